@@ -1,0 +1,217 @@
+//! Arm kinematics (eq14, with the translation of frame j that the print
+//! drops): DH forward kinematics after the base pose `^B T_0`, link CoM
+//! positions, velocities and accelerations, link angular velocities and
+//! accelerations, and CoM Jacobians. All results are relative to Σ_B (the
+//! UAV body is the arm's fixed base), expressed in Σ_B.
+
+use crate::error::{check_finite, ErrorKind, Input, InputError};
+use crate::model::Model;
+use crate::{math, Mat3, Real, Vec3, MAX_LINKS};
+use nalgebra::SMatrix;
+
+/// Geometric CoM Jacobian of one link: rows 0..3 linear, 3..6 angular, one
+/// column per joint (columns beyond the link index, and beyond `n`, are zero).
+pub type ComJacobian = SMatrix<Real, 6, MAX_LINKS>;
+
+/// Per-link kinematic quantities (the "data" of the model/data split).
+/// Entries past `n` are left at zero.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ArmKinematics {
+    /// Number of valid links.
+    pub n: usize,
+    /// `^B R_j`: orientation of Σ_j in Σ_B.
+    pub rot_b: [Mat3; MAX_LINKS],
+    /// `^B o_j`: origin of Σ_j in Σ_B, m.
+    pub origin_b: [Vec3; MAX_LINKS],
+    /// `^B z_{j-1}`: axis of joint j in Σ_B (unit).
+    pub axis_b: [Vec3; MAX_LINKS],
+    /// `^B o_{j-1}`: a point on the axis of joint j, m.
+    pub axis_point_b: [Vec3; MAX_LINKS],
+    /// `^B p_cj = ^B o_j + ^B R_j ^j p_cj`, m.
+    pub p_c_b: [Vec3; MAX_LINKS],
+    /// `^B v_cj`, m/s.
+    pub v_c_b: [Vec3; MAX_LINKS],
+    /// `^B a_cj = J_vj q̈ + J̇_vj q̇`, m/s².
+    pub a_c_b: [Vec3; MAX_LINKS],
+    /// `^B ω_j`: angular velocity of link j relative to Σ_B, rad/s.
+    pub omega_b: [Vec3; MAX_LINKS],
+    /// `^B ω̇_j`, rad/s².
+    pub alpha_b: [Vec3; MAX_LINKS],
+    /// `^B R_j I_j ^B R_jᵀ`: link inertia about its CoM in Σ_B, kg m².
+    pub inertia_b: [Mat3; MAX_LINKS],
+}
+
+impl Default for ArmKinematics {
+    fn default() -> Self {
+        Self {
+            n: 0,
+            rot_b: [Mat3::zeros(); MAX_LINKS],
+            origin_b: [Vec3::zeros(); MAX_LINKS],
+            axis_b: [Vec3::zeros(); MAX_LINKS],
+            axis_point_b: [Vec3::zeros(); MAX_LINKS],
+            p_c_b: [Vec3::zeros(); MAX_LINKS],
+            v_c_b: [Vec3::zeros(); MAX_LINKS],
+            a_c_b: [Vec3::zeros(); MAX_LINKS],
+            omega_b: [Vec3::zeros(); MAX_LINKS],
+            alpha_b: [Vec3::zeros(); MAX_LINKS],
+            inertia_b: [Mat3::zeros(); MAX_LINKS],
+        }
+    }
+}
+
+/// Check that a joint-space slice has the model's length and finite entries.
+pub(crate) fn check_joint_slice(model: &Model, input: Input, x: &[Real]) -> Result<(), InputError> {
+    if x.len() != model.n_links() {
+        return Err(InputError::new(input, ErrorKind::WrongLength));
+    }
+    check_finite(input, x)
+}
+
+impl ArmKinematics {
+    /// Forward kinematics of positions, velocities and accelerations.
+    ///
+    /// `q`, `qd`, `qdd` (rad, rad/s, rad/s²) must have the model's length;
+    /// pass `qdd = None` for `q̈ = 0`, which leaves the velocity-product
+    /// term `J̇ q̇` in `a_c_b` and `ω_{j-1} × z q̇` in `alpha_b`.
+    /// On error `self` is left unchanged.
+    pub fn update(
+        &mut self,
+        model: &Model,
+        q: &[Real],
+        qd: &[Real],
+        qdd: Option<&[Real]>,
+    ) -> Result<(), InputError> {
+        check_joint_slice(model, Input::Q, q)?;
+        check_joint_slice(model, Input::Qd, qd)?;
+        if let Some(a) = qdd {
+            check_joint_slice(model, Input::Qdd, a)?;
+        }
+        self.n = model.n_links();
+        let mut rot = *model.base_rotation_b();
+        let mut org = *model.base_position_b();
+        let mut w = Vec3::zeros();
+        let mut wd = Vec3::zeros();
+        let mut v_o = Vec3::zeros();
+        let mut a_o = Vec3::zeros();
+        for (j, link) in model.links().iter().enumerate() {
+            let qj = q.get(j).copied().unwrap_or(0.0);
+            let qdj = qd.get(j).copied().unwrap_or(0.0);
+            let qddj = qdd.and_then(|a| a.get(j).copied()).unwrap_or(0.0);
+            let z = rot.column(2).into_owned();
+            // Joint j rotates link j about z_{j-1} through o_{j-1}.
+            let w_new = w + z * qdj;
+            let wd_new = wd + z * qddj + w.cross(&z) * qdj;
+            let (st, ct) = math::sin_cos(qj + link.theta_offset);
+            let (sa, ca) = math::sin_cos(link.alpha);
+            // Rz(θ) Rx(α)
+            let local = Mat3::new(ct, -st * ca, st * sa, st, ct * ca, -ct * sa, 0.0, sa, ca);
+            let delta = rot * Vec3::new(link.a * ct, link.a * st, link.d);
+            let rot_new = rot * local;
+            let org_new = org + delta;
+            let v_o_new = v_o + w_new.cross(&delta);
+            let a_o_new = a_o + wd_new.cross(&delta) + w_new.cross(&w_new.cross(&delta));
+            let rho = rot_new * link.com_j;
+            let slot = |arr: &mut [Vec3; MAX_LINKS], val: Vec3| {
+                if let Some(s) = arr.get_mut(j) {
+                    *s = val;
+                }
+            };
+            slot(&mut self.axis_b, z);
+            slot(&mut self.axis_point_b, org);
+            slot(&mut self.origin_b, org_new);
+            slot(&mut self.p_c_b, org_new + rho);
+            slot(&mut self.v_c_b, v_o_new + w_new.cross(&rho));
+            slot(
+                &mut self.a_c_b,
+                a_o_new + wd_new.cross(&rho) + w_new.cross(&w_new.cross(&rho)),
+            );
+            slot(&mut self.omega_b, w_new);
+            slot(&mut self.alpha_b, wd_new);
+            if let Some(s) = self.rot_b.get_mut(j) {
+                *s = rot_new;
+            }
+            if let Some(s) = self.inertia_b.get_mut(j) {
+                *s = rot_new * link.inertia_j * rot_new.transpose();
+            }
+            rot = rot_new;
+            org = org_new;
+            w = w_new;
+            wd = wd_new;
+            v_o = v_o_new;
+            a_o = a_o_new;
+        }
+        Ok(())
+    }
+
+    /// eq14: the CoM Jacobian `^B J_cj` of link `j` (0-based) at the pose of
+    /// the last [`ArmKinematics::update`]; `[v_cj; ω_j] = J_cj q̇`.
+    /// Returns zeros for `j >= n`.
+    pub fn com_jacobian(&self, j: usize) -> ComJacobian {
+        let mut jac = ComJacobian::zeros();
+        let Some(p) = self.p_c_b.get(j).filter(|_| j < self.n) else {
+            return jac;
+        };
+        for (i, (z, o)) in self
+            .axis_b
+            .iter()
+            .zip(self.axis_point_b.iter())
+            .enumerate()
+            .take(j + 1)
+        {
+            let lin = z.cross(&(p - o));
+            jac.fixed_view_mut::<3, 1>(0, i).copy_from(&lin);
+            jac.fixed_view_mut::<3, 1>(3, i).copy_from(z);
+        }
+        jac
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::tests::paper;
+
+    #[test]
+    fn paper_arm_at_zero() {
+        let m = paper();
+        let mut k = ArmKinematics::default();
+        k.update(&m, &[0.0, 0.0], &[0.0, 0.0], None).unwrap();
+        // Joint 1 axis is the base z = B x (forward), base at (0,0,0.1).
+        assert!((k.axis_b[0] - Vec3::new(1.0, 0.0, 0.0)).norm() < 1e-15);
+        // Link 1 (a = 0.15 along base x = B z) ends 0.25 below O.
+        assert!((k.origin_b[0] - Vec3::new(0.0, 0.0, 0.25)).norm() < 1e-15);
+        assert!((k.origin_b[1] - Vec3::new(0.0, 0.0, 0.5)).norm() < 1e-15);
+        assert!((k.p_c_b[1] - Vec3::new(0.0, 0.0, 0.4)).norm() < 1e-15);
+    }
+
+    #[test]
+    fn jacobian_matches_velocities() {
+        let m = paper();
+        let mut k = ArmKinematics::default();
+        let qd = [0.7, -1.1];
+        k.update(&m, &[0.3, -0.9], &qd, None).unwrap();
+        for j in 0..2 {
+            let jac = k.com_jacobian(j);
+            let mut qdf = nalgebra::SVector::<Real, MAX_LINKS>::zeros();
+            qdf[0] = qd[0];
+            qdf[1] = qd[1];
+            let tw = jac * qdf;
+            assert!((tw.fixed_rows::<3>(0) - k.v_c_b[j]).norm() < 1e-14);
+            assert!((tw.fixed_rows::<3>(3) - k.omega_b[j]).norm() < 1e-14);
+        }
+    }
+
+    #[test]
+    fn wrong_length_and_nan_are_refused() {
+        let m = paper();
+        let mut k = ArmKinematics::default();
+        assert_eq!(
+            k.update(&m, &[0.0], &[0.0, 0.0], None),
+            Err(InputError::new(Input::Q, ErrorKind::WrongLength))
+        );
+        assert_eq!(
+            k.update(&m, &[0.0, 0.0], &[0.0, Real::NAN], None),
+            Err(InputError::new(Input::Qd, ErrorKind::NonFinite))
+        );
+    }
+}

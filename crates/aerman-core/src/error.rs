@@ -1,0 +1,117 @@
+//! Error values of the core. All are `#[repr(C)]` plain data so that the C ABI
+//! can hand them over unchanged.
+
+/// Which model parameter an error is about.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Field {
+    Gravity = 1,
+    UavMass,
+    UavInertia,
+    RotorArmLength,
+    RotorThrustCoeff,
+    RotorTorqueCoeff,
+    RotorMinSpeed,
+    RotorMaxSpeed,
+    ArmBasePosition,
+    ArmBaseRotation,
+    ArmLinks,
+    LinkDh,
+    LinkMass,
+    LinkCom,
+    LinkInertia,
+}
+
+/// What is wrong with a parameter or an input.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ErrorKind {
+    /// NaN or infinite.
+    NonFinite = 1,
+    /// Must be strictly positive.
+    NotPositive,
+    /// Matrix must be symmetric.
+    NotSymmetric,
+    /// Matrix must be positive definite (principal moments must also obey the
+    /// triangle inequality for a physical inertia).
+    NotPositiveDefinite,
+    /// Matrix must be a proper rotation (orthonormal, det +1).
+    NotRotation,
+    /// Count outside `1..=MAX_LINKS`.
+    BadCount,
+    /// Slice length does not match the model.
+    WrongLength,
+    /// A range whose lower end is not below its upper end.
+    BadRange,
+    /// Pitch at ±π/2, where T(Φ) is singular.
+    GimbalLock,
+}
+
+/// A refused model parameter; `link` is the 0-based link index or -1.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ModelError {
+    pub field: Field,
+    pub kind: ErrorKind,
+    pub link: i32,
+}
+
+impl ModelError {
+    pub(crate) const fn new(field: Field, kind: ErrorKind) -> Self {
+        Self {
+            field,
+            kind,
+            link: -1,
+        }
+    }
+    pub(crate) const fn link(field: Field, kind: ErrorKind, link: usize) -> Self {
+        Self {
+            field,
+            kind,
+            link: link as i32,
+        }
+    }
+}
+
+/// Which input of a step an error is about.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Input {
+    Q = 1,
+    Qd,
+    Qdd,
+    Euler,
+    BodyRate,
+    BodyRateDot,
+    VDot,
+    Position,
+    Velocity,
+    SpecificForce,
+    RotorSpeeds,
+    Setpoint,
+    Dt,
+    Noise,
+}
+
+/// A refused step input.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct InputError {
+    pub input: Input,
+    pub kind: ErrorKind,
+}
+
+impl InputError {
+    pub(crate) const fn new(input: Input, kind: ErrorKind) -> Self {
+        Self { input, kind }
+    }
+}
+
+/// Check that a slice is finite, naming the input.
+pub(crate) fn check_finite(input: Input, x: &[crate::Real]) -> Result<(), InputError> {
+    if crate::all_finite(x) {
+        Ok(())
+    } else {
+        Err(InputError::new(input, ErrorKind::NonFinite))
+    }
+}

@@ -1,0 +1,76 @@
+//! # aerman-core
+//!
+//! The model, estimator and controller of an aerial manipulator (a hex-rotor
+//! carrying a serial arm) after Zhang et al., "Robust Control of An Aerial
+//! Manipulator Based on A Variable Inertia Parameters Model". `no_std`, no
+//! heap: every type has a fixed size, every step works in caller-owned memory.
+//!
+//! ## Frames and units (stated once; names carry them)
+//! - `Σ_I` is NED: x north, y east, z down; gravity is `+g e3`. Suffix `_n`.
+//! - `Σ_B` is FRD: x forward (head), y right, z down, origin `O` at the UAV's
+//!   own centre of mass (not the system's). Suffix `_b`.
+//! - Euler angles `Φ = (φ roll, θ pitch, ψ yaw)`, Z-Y-X:
+//!   `R = Rz(ψ) Ry(θ) Rx(φ)` maps `Σ_B` vectors into `Σ_I` (eq18).
+//!   `Φ̇ = T(Φ) ω_b`; `T` is singular at `θ = ±π/2`.
+//! - Arm: standard DH with revolute joints,
+//!   `T_{j-1,j} = Rz(q_j + offset_j) Tz(d_j) Tx(a_j) Rx(α_j)`, after a fixed
+//!   base pose `^B T_0`. Quantities of link `j` are relative to `Σ_B`.
+//! - SI units throughout: m, s, kg, rad, N, N m.
+//!
+//! Equation numbers (`eqN`) are the paper's; where the print is wrong the
+//! doc comment says what is implemented instead.
+#![no_std]
+
+pub mod arm;
+pub mod disturbance;
+pub mod error;
+pub mod inertia;
+pub mod model;
+pub mod rotation;
+
+pub use error::{ErrorKind, Field, Input, InputError, ModelError};
+pub use model::{LinkParams, Model, RotorParams, UavParams};
+
+/// The float type of the core.
+pub type Real = f64;
+/// Largest number of arm links a [`Model`] can hold.
+pub const MAX_LINKS: usize = 7;
+
+pub use nalgebra;
+/// 3-vector.
+pub type Vec3 = nalgebra::Vector3<Real>;
+/// 3x3 matrix.
+pub type Mat3 = nalgebra::Matrix3<Real>;
+
+/// True when every element of `x` is finite.
+pub(crate) fn all_finite(x: &[Real]) -> bool {
+    x.iter().all(|v| v.is_finite())
+}
+
+/// Scalar math that works in `no_std` (through nalgebra's `libm` feature),
+/// called by path so that std's inherent methods never shadow it.
+pub mod math {
+    use crate::Real;
+    use nalgebra::{ComplexField, RealField};
+
+    /// `(sin x, cos x)`.
+    pub fn sin_cos(x: Real) -> (Real, Real) {
+        <Real as ComplexField>::sin_cos(x)
+    }
+    /// `√x`.
+    pub fn sqrt(x: Real) -> Real {
+        <Real as ComplexField>::sqrt(x)
+    }
+    /// `|x|`.
+    pub fn abs(x: Real) -> Real {
+        <Real as ComplexField>::abs(x)
+    }
+    /// `asin x`.
+    pub fn asin(x: Real) -> Real {
+        <Real as ComplexField>::asin(x)
+    }
+    /// `atan2(y, x)`.
+    pub fn atan2(y: Real, x: Real) -> Real {
+        <Real as RealField>::atan2(y, x)
+    }
+}

@@ -1,0 +1,336 @@
+//! Validated physical parameters of the platform (the "model" half of the
+//! model/data split): UAV, rotors (eq22) and arm (DH table, link inertias).
+
+use crate::error::{ErrorKind, Field, ModelError};
+use crate::{Mat3, Real, Vec3, MAX_LINKS};
+
+/// One revolute link: its DH row and its rigid-body inertia.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LinkParams {
+    /// DH `a_j`, m.
+    pub a: Real,
+    /// DH `α_j`, rad.
+    pub alpha: Real,
+    /// DH `d_j`, m.
+    pub d: Real,
+    /// Joint offset added to `q_j`, rad.
+    pub theta_offset: Real,
+    /// `m_j`, kg.
+    pub mass: Real,
+    /// `^j p_cj`: link CoM in Σ_j, m.
+    pub com_j: Vec3,
+    /// `I_j^{cj}`: inertia about the link CoM in Σ_j, kg m².
+    pub inertia_j: Mat3,
+}
+
+impl LinkParams {
+    /// A massless-free placeholder used to fill unused slots.
+    pub const fn empty() -> Self {
+        Self {
+            a: 0.0,
+            alpha: 0.0,
+            d: 0.0,
+            theta_offset: 0.0,
+            mass: 0.0,
+            com_j: Vec3::new(0.0, 0.0, 0.0),
+            inertia_j: Mat3::new(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0),
+        }
+    }
+}
+
+/// The UAV alone.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct UavParams {
+    /// `m_b`, kg.
+    pub mass: Real,
+    /// `I_b` about O in Σ_B, kg m².
+    pub inertia_b: Mat3,
+}
+
+/// Hex-rotor of eq22 (layout in `allocation`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RotorParams {
+    /// `d`, m.
+    pub arm_length: Real,
+    /// `c_T`, N/(rad/s)².
+    pub thrust_coeff: Real,
+    /// `c_τ`, N m/(rad/s)².
+    pub torque_coeff: Real,
+    /// rad/s.
+    pub min_speed: Real,
+    /// rad/s.
+    pub max_speed: Real,
+}
+
+/// Validated platform parameters. Build with [`Model::new`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Model {
+    gravity: Real,
+    uav: UavParams,
+    rotors: RotorParams,
+    base_position_b: Vec3,
+    base_rotation_b: Mat3,
+    links: [LinkParams; MAX_LINKS],
+    n_links: usize,
+    mass_arm: Real,
+}
+
+fn finite_all(m: &[Real]) -> bool {
+    crate::all_finite(m)
+}
+
+/// Symmetric (to a relative 1e-9) and positive definite, with the triangle
+/// inequality of principal moments (checked as `tr(I) > 2 λ_max`, sufficient
+/// and necessary for a physical inertia).
+fn check_inertia(i: &Mat3, field: Field, link: Option<usize>) -> Result<(), ModelError> {
+    let mk = |kind| match link {
+        Some(j) => ModelError::link(field, kind, j),
+        None => ModelError::new(field, kind),
+    };
+    if !finite_all(i.as_slice()) {
+        return Err(mk(ErrorKind::NonFinite));
+    }
+    let scale = i.amax().max(Real::MIN_POSITIVE);
+    if (i - i.transpose()).amax() > 1e-9 * scale {
+        return Err(mk(ErrorKind::NotSymmetric));
+    }
+    let sym = (i + i.transpose()) * 0.5;
+    let eig = sym.symmetric_eigenvalues();
+    let (mut lo, mut hi) = (Real::INFINITY, Real::NEG_INFINITY);
+    for v in eig.iter() {
+        lo = lo.min(*v);
+        hi = hi.max(*v);
+    }
+    if lo.is_nan() || lo <= 0.0 || sym.trace() < 2.0 * hi * (1.0 - 1e-12) {
+        return Err(mk(ErrorKind::NotPositiveDefinite));
+    }
+    Ok(())
+}
+
+fn positive(x: Real, field: Field, link: Option<usize>) -> Result<(), ModelError> {
+    let mk = |kind| match link {
+        Some(j) => ModelError::link(field, kind, j),
+        None => ModelError::new(field, kind),
+    };
+    if !x.is_finite() {
+        Err(mk(ErrorKind::NonFinite))
+    } else if x <= 0.0 {
+        Err(mk(ErrorKind::NotPositive))
+    } else {
+        Ok(())
+    }
+}
+
+impl Model {
+    /// Validate and build. `links` must hold 1..=[`MAX_LINKS`] links.
+    pub fn new(
+        gravity: Real,
+        uav: UavParams,
+        rotors: RotorParams,
+        base_position_b: Vec3,
+        base_rotation_b: Mat3,
+        links: &[LinkParams],
+    ) -> Result<Self, ModelError> {
+        positive(gravity, Field::Gravity, None)?;
+        positive(uav.mass, Field::UavMass, None)?;
+        check_inertia(&uav.inertia_b, Field::UavInertia, None)?;
+        positive(rotors.arm_length, Field::RotorArmLength, None)?;
+        positive(rotors.thrust_coeff, Field::RotorThrustCoeff, None)?;
+        positive(rotors.torque_coeff, Field::RotorTorqueCoeff, None)?;
+        if !rotors.min_speed.is_finite() {
+            return Err(ModelError::new(Field::RotorMinSpeed, ErrorKind::NonFinite));
+        }
+        if rotors.min_speed < 0.0 {
+            return Err(ModelError::new(
+                Field::RotorMinSpeed,
+                ErrorKind::NotPositive,
+            ));
+        }
+        positive(rotors.max_speed, Field::RotorMaxSpeed, None)?;
+        if rotors.min_speed >= rotors.max_speed {
+            return Err(ModelError::new(Field::RotorMaxSpeed, ErrorKind::BadRange));
+        }
+        if !finite_all(base_position_b.as_slice()) {
+            return Err(ModelError::new(
+                Field::ArmBasePosition,
+                ErrorKind::NonFinite,
+            ));
+        }
+        if !finite_all(base_rotation_b.as_slice()) {
+            return Err(ModelError::new(
+                Field::ArmBaseRotation,
+                ErrorKind::NonFinite,
+            ));
+        }
+        let orth = (base_rotation_b.transpose() * base_rotation_b - Mat3::identity()).amax();
+        if orth > 1e-9 || base_rotation_b.determinant() < 0.0 {
+            return Err(ModelError::new(
+                Field::ArmBaseRotation,
+                ErrorKind::NotRotation,
+            ));
+        }
+        if links.is_empty() || links.len() > MAX_LINKS {
+            return Err(ModelError::new(Field::ArmLinks, ErrorKind::BadCount));
+        }
+        let mut stored = [LinkParams::empty(); MAX_LINKS];
+        let mut mass_arm = 0.0;
+        for (j, (l, slot)) in links.iter().zip(stored.iter_mut()).enumerate() {
+            if !finite_all(&[l.a, l.alpha, l.d, l.theta_offset]) {
+                return Err(ModelError::link(Field::LinkDh, ErrorKind::NonFinite, j));
+            }
+            positive(l.mass, Field::LinkMass, Some(j))?;
+            if !finite_all(l.com_j.as_slice()) {
+                return Err(ModelError::link(Field::LinkCom, ErrorKind::NonFinite, j));
+            }
+            check_inertia(&l.inertia_j, Field::LinkInertia, Some(j))?;
+            *slot = *l;
+            mass_arm += l.mass;
+        }
+        Ok(Self {
+            gravity,
+            uav,
+            rotors,
+            base_position_b,
+            base_rotation_b,
+            links: stored,
+            n_links: links.len(),
+            mass_arm,
+        })
+    }
+
+    /// `g`, m/s² (NED, +z down).
+    pub fn gravity(&self) -> Real {
+        self.gravity
+    }
+    pub fn uav(&self) -> &UavParams {
+        &self.uav
+    }
+    pub fn rotors(&self) -> &RotorParams {
+        &self.rotors
+    }
+    /// `^B o_0`, m.
+    pub fn base_position_b(&self) -> &Vec3 {
+        &self.base_position_b
+    }
+    /// `^B R_0`.
+    pub fn base_rotation_b(&self) -> &Mat3 {
+        &self.base_rotation_b
+    }
+    /// The model's links (length [`Model::n_links`]).
+    pub fn links(&self) -> &[LinkParams] {
+        self.links.get(..self.n_links).unwrap_or(&[])
+    }
+    pub fn n_links(&self) -> usize {
+        self.n_links
+    }
+    /// `m_man`, kg.
+    pub fn mass_arm(&self) -> Real {
+        self.mass_arm
+    }
+    /// `m_s = m_b + m_man`, kg.
+    pub fn mass_total(&self) -> Real {
+        self.uav.mass + self.mass_arm
+    }
+}
+
+#[cfg(test)]
+pub(crate) mod tests {
+    use super::*;
+    use core::f64::consts::FRAC_PI_2;
+
+    /// The paper platform of `examples/paper_hexarm.toml`.
+    pub(crate) fn paper() -> Model {
+        let l1 = LinkParams {
+            a: 0.15,
+            alpha: FRAC_PI_2,
+            d: 0.0,
+            theta_offset: 0.0,
+            mass: 0.45,
+            com_j: Vec3::new(-0.075, 0.0, 0.0),
+            inertia_j: Mat3::from_diagonal(&Vec3::new(2.0e-4, 1.1e-3, 1.1e-3)),
+        };
+        let l2 = LinkParams {
+            a: 0.25,
+            alpha: 0.0,
+            d: 0.0,
+            theta_offset: 0.0,
+            mass: 0.35,
+            com_j: Vec3::new(-0.10, 0.0, 0.0),
+            inertia_j: Mat3::from_diagonal(&Vec3::new(1.5e-4, 2.2e-3, 2.2e-3)),
+        };
+        Model::new(
+            9.81,
+            UavParams {
+                mass: 4.2,
+                inertia_b: Mat3::from_diagonal(&Vec3::new(0.09, 0.09, 0.16)),
+            },
+            RotorParams {
+                arm_length: 0.45,
+                thrust_coeff: 1.2e-5,
+                torque_coeff: 2.0e-7,
+                min_speed: 150.0,
+                max_speed: 1050.0,
+            },
+            Vec3::new(0.0, 0.0, 0.1),
+            Mat3::new(0.0, 0.0, 1.0, 0.0, -1.0, 0.0, 1.0, 0.0, 0.0),
+            &[l1, l2],
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn paper_masses() {
+        let m = paper();
+        assert_eq!(m.n_links(), 2);
+        assert!((m.mass_total() - 5.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn refuses_bad_parameters() {
+        let m = paper();
+        let mut links = [m.links()[0], m.links()[1]];
+        links[1].mass = -1.0;
+        let err = Model::new(
+            9.81,
+            *m.uav(),
+            *m.rotors(),
+            *m.base_position_b(),
+            *m.base_rotation_b(),
+            &links,
+        );
+        assert_eq!(
+            err,
+            Err(ModelError::link(Field::LinkMass, ErrorKind::NotPositive, 1))
+        );
+        links[1].mass = 0.3;
+        links[0].inertia_j[(0, 1)] = 1e-4;
+        let err = Model::new(
+            9.81,
+            *m.uav(),
+            *m.rotors(),
+            *m.base_position_b(),
+            *m.base_rotation_b(),
+            &links,
+        );
+        assert_eq!(
+            err,
+            Err(ModelError::link(
+                Field::LinkInertia,
+                ErrorKind::NotSymmetric,
+                0
+            ))
+        );
+        let err = Model::new(
+            9.81,
+            *m.uav(),
+            *m.rotors(),
+            *m.base_position_b(),
+            *m.base_rotation_b(),
+            &[],
+        );
+        assert_eq!(
+            err,
+            Err(ModelError::new(Field::ArmLinks, ErrorKind::BadCount))
+        );
+    }
+}

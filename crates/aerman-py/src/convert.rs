@@ -1,0 +1,181 @@
+//! Argument conversion at the Python boundary: every shape is checked and
+//! the argument named in the error.
+
+use aerman_core::{ErrorKind, Field, Input, InputError, Mat3, ModelError as CoreModelError, Vec3};
+use numpy::{
+    AllowTypeChange, PyArray1, PyArray2, PyArrayLikeDyn, PyArrayMethods, PyUntypedArrayMethods,
+};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+
+pub type ArrayArg<'py> = PyArrayLikeDyn<'py, f64, AllowTypeChange>;
+
+/// Any array-like of numbers, as float64.
+pub fn array_arg<'py>(name: &str, obj: &Bound<'py, PyAny>) -> PyResult<ArrayArg<'py>> {
+    obj.extract::<ArrayArg<'py>>()
+        .map_err(|_| PyValueError::new_err(format!("{name}: expected an array of numbers")))
+}
+
+pub fn check_shape(name: &str, a: &ArrayArg<'_>, shape: &[usize]) -> PyResult<()> {
+    if a.shape() == shape {
+        Ok(())
+    } else {
+        Err(PyValueError::new_err(format!(
+            "{name}: expected shape {}, got {}",
+            fmt_shape(shape),
+            fmt_shape(a.shape())
+        )))
+    }
+}
+
+fn fmt_shape(s: &[usize]) -> String {
+    match s {
+        [n] => format!("({n},)"),
+        _ => format!(
+            "({})",
+            s.iter()
+                .map(|v| v.to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
+    }
+}
+
+pub fn vec3_arg(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<Vec3> {
+    let a = array_arg(name, obj)?;
+    check_shape(name, &a, &[3])?;
+    let v = a.as_array();
+    Ok(Vec3::new(v[[0]], v[[1]], v[[2]]))
+}
+
+pub fn mat3_arg(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<Mat3> {
+    let a = array_arg(name, obj)?;
+    check_shape(name, &a, &[3, 3])?;
+    let v = a.as_array();
+    Ok(Mat3::from_fn(|r, c| v[[r, c]]))
+}
+
+pub fn finite(name: &str, v: Vec3) -> PyResult<Vec3> {
+    if v.iter().all(|x| x.is_finite()) {
+        Ok(v)
+    } else {
+        Err(PyValueError::new_err(format!(
+            "{name}: contains NaN or infinite values"
+        )))
+    }
+}
+
+/// A joint-space vector of the model's length, copied to a fixed buffer.
+pub struct JointArg {
+    buf: [f64; aerman_core::MAX_LINKS],
+    n: usize,
+}
+
+impl JointArg {
+    pub fn zeros(n: usize) -> Self {
+        Self {
+            buf: [0.0; aerman_core::MAX_LINKS],
+            n,
+        }
+    }
+    pub fn extract(name: &str, obj: &Bound<'_, PyAny>, n: usize) -> PyResult<Self> {
+        let a = array_arg(name, obj)?;
+        check_shape(name, &a, &[n])?;
+        let mut out = Self::zeros(n);
+        for (dst, src) in out.buf.iter_mut().zip(a.as_array().iter()) {
+            *dst = *src;
+        }
+        Ok(out)
+    }
+    pub fn as_slice(&self) -> &[f64] {
+        self.buf.get(..self.n).unwrap_or(&[])
+    }
+}
+
+pub fn to_np_vec3<'py>(py: Python<'py>, v: &Vec3) -> Bound<'py, PyArray1<f64>> {
+    PyArray1::from_slice(py, v.as_slice())
+}
+
+pub fn to_np_mat3<'py>(py: Python<'py>, m: &Mat3) -> Bound<'py, PyArray2<f64>> {
+    let rows = [
+        [m[(0, 0)], m[(0, 1)], m[(0, 2)]],
+        [m[(1, 0)], m[(1, 1)], m[(1, 2)]],
+        [m[(2, 0)], m[(2, 1)], m[(2, 2)]],
+    ];
+    let out = PyArray2::<f64>::zeros(py, [3, 3], false);
+    {
+        let mut w = out.readwrite();
+        let mut a = w.as_array_mut();
+        for (r, row) in rows.iter().enumerate() {
+            for (c, v) in row.iter().enumerate() {
+                a[[r, c]] = *v;
+            }
+        }
+    }
+    out
+}
+
+pub fn input_name(i: Input) -> &'static str {
+    match i {
+        Input::Q => "q",
+        Input::Qd => "qd",
+        Input::Qdd => "qdd",
+        Input::Euler => "euler",
+        Input::BodyRate => "body_rate",
+        Input::BodyRateDot => "body_rate_dot",
+        Input::VDot => "v_dot",
+        Input::Position => "position",
+        Input::Velocity => "velocity",
+        Input::SpecificForce => "specific_force",
+        Input::RotorSpeeds => "rotor_speeds",
+        Input::Setpoint => "setpoint",
+        Input::Dt => "dt",
+        Input::Noise => "noise",
+    }
+}
+
+pub fn kind_text(k: ErrorKind) -> &'static str {
+    match k {
+        ErrorKind::NonFinite => "contains NaN or infinite values",
+        ErrorKind::NotPositive => "must be positive",
+        ErrorKind::NotSymmetric => "must be symmetric",
+        ErrorKind::NotPositiveDefinite => {
+            "must be positive definite and satisfy the triangle inequality of principal moments"
+        }
+        ErrorKind::NotRotation => "must be a proper rotation matrix (orthonormal, det +1)",
+        ErrorKind::BadCount => "must hold between 1 and MAX_LINKS links",
+        ErrorKind::WrongLength => "has the wrong length for the model",
+        ErrorKind::BadRange => "must be greater than the lower limit",
+        ErrorKind::GimbalLock => "pitch is at +-pi/2, where T(Phi) is singular",
+    }
+}
+
+pub fn err_input(e: InputError) -> PyErr {
+    PyValueError::new_err(format!("{}: {}", input_name(e.input), kind_text(e.kind)))
+}
+
+/// The model-file path of a field (as in the TOML schema).
+pub fn field_path(e: &CoreModelError) -> String {
+    let link = |leaf: &str| format!("arm.links[{}].{leaf}", e.link);
+    match e.field {
+        Field::Gravity => "gravity".into(),
+        Field::UavMass => "uav.mass".into(),
+        Field::UavInertia => "uav.inertia".into(),
+        Field::RotorArmLength => "rotors.arm_length".into(),
+        Field::RotorThrustCoeff => "rotors.thrust_coeff".into(),
+        Field::RotorTorqueCoeff => "rotors.torque_coeff".into(),
+        Field::RotorMinSpeed => "rotors.min_speed".into(),
+        Field::RotorMaxSpeed => "rotors.max_speed".into(),
+        Field::ArmBasePosition => "arm.base_position".into(),
+        Field::ArmBaseRotation => "arm.base_rotation".into(),
+        Field::ArmLinks => "arm.links".into(),
+        Field::LinkDh => link("dh"),
+        Field::LinkMass => link("mass"),
+        Field::LinkCom => link("com"),
+        Field::LinkInertia => link("inertia"),
+    }
+}
+
+pub fn err_model(e: CoreModelError) -> PyErr {
+    super::ModelError::new_err(format!("{}: {}", field_path(&e), kind_text(e.kind)))
+}

@@ -1,0 +1,19 @@
+"""aerman: keep an aerial manipulator steady while its arm moves.
+
+The model of Zhang et al. (variable inertia parameters of the arm and the
+coupling disturbance they cause), with a no_std Rust core.
+Frames: Σ_I NED, Σ_B FRD at the UAV's CoM, Euler Z-Y-X (see README).
+"""
+
+from ._core import MAX_LINKS, InertiaParams
+from .model import Link, Model, ModelError, Rotors, load_model
+
+__all__ = [
+    "MAX_LINKS",
+    "InertiaParams",
+    "Link",
+    "Model",
+    "ModelError",
+    "Rotors",
+    "load_model",
+]
