@@ -21,10 +21,12 @@
 //! doc comment says what is implemented instead.
 #![no_std]
 
+pub mod allocation;
 pub mod arm;
 pub mod disturbance;
 pub mod error;
 pub mod inertia;
+pub mod kalman;
 pub mod model;
 pub mod rotation;
 

@@ -1,0 +1,127 @@
+//! Fixed-size linear Kalman filters for the accelerations that are not
+//! measured (Section III-B-1): `ω̇_b`, `v̇_b` and `q̈` (hence `r̈_oc`).
+//!
+//! Each axis (body rate, NED position, joint) has its own filter on an
+//! integrator chain `[x, ẋ, ẍ]` driven by white jerk (continuous PSD `s`,
+//! discretised exactly for `dt`). Every measurement observes one state
+//! directly, so updates are sequential scalar updates in Joseph form,
+//! `P⁺ = (I − k h) P (I − k h)ᵀ + k r kᵀ`, which keeps `P` symmetric
+//! positive definite without any matrix inverse.
+
+use crate::Real;
+use nalgebra::{SMatrix, SVector};
+
+/// Three-state filter `[x, ẋ, ẍ]` of one axis.
+pub type AxisFilter = ChainFilter<3>;
+
+/// Filter on an `N`-state integrator chain.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ChainFilter<const N: usize> {
+    /// State estimate.
+    pub x: SVector<Real, N>,
+    /// Covariance.
+    pub p: SMatrix<Real, N, N>,
+    f: SMatrix<Real, N, N>,
+    q: SMatrix<Real, N, N>,
+    p0: SMatrix<Real, N, N>,
+}
+
+impl ChainFilter<3> {
+    /// Chain `[x, ẋ, ẍ]` with jerk PSD `jerk_psd` (units²/s⁵), step `dt` (s),
+    /// initial variances `p0_diag`.
+    pub fn new(dt: Real, jerk_psd: Real, p0_diag: [Real; 3]) -> Self {
+        let (t, t2) = (dt, dt * dt);
+        let (t3, t4, t5) = (t2 * dt, t2 * t2, t2 * t2 * dt);
+        let f = SMatrix::<Real, 3, 3>::new(1.0, t, 0.5 * t2, 0.0, 1.0, t, 0.0, 0.0, 1.0);
+        let q = SMatrix::<Real, 3, 3>::new(
+            t5 / 20.0,
+            t4 / 8.0,
+            t3 / 6.0,
+            t4 / 8.0,
+            t3 / 3.0,
+            t2 / 2.0,
+            t3 / 6.0,
+            t2 / 2.0,
+            t,
+        ) * jerk_psd;
+        let p0 = SMatrix::<Real, 3, 3>::from_diagonal(&SVector::<Real, 3>::from(p0_diag));
+        Self {
+            x: SVector::zeros(),
+            p: p0,
+            f,
+            q,
+            p0,
+        }
+    }
+}
+
+impl<const N: usize> ChainFilter<N> {
+    /// Back to the initial covariance with state `x0`.
+    pub fn reset(&mut self, x0: SVector<Real, N>) {
+        self.x = x0;
+        self.p = self.p0;
+    }
+
+    /// Time update `x ← F x`, `P ← F P Fᵀ + Q`.
+    pub fn predict(&mut self) {
+        self.x = self.f * self.x;
+        let p = self.f * self.p * self.f.transpose() + self.q;
+        self.p = (p + p.transpose()) * 0.5;
+    }
+
+    /// Joseph-form update with a direct measurement `z` of state `idx`
+    /// (variance `r`). Returns `false` (and changes nothing) when `idx` is
+    /// out of range or the innovation variance is not positive.
+    pub fn update(&mut self, idx: usize, z: Real, r: Real) -> bool {
+        let (Some(pii), Some(xi)) = (self.p.get((idx, idx)), self.x.get(idx)) else {
+            return false;
+        };
+        let s = pii + r;
+        if s.is_nan() || s <= 0.0 || s.is_infinite() {
+            return false;
+        }
+        let innov = z - xi;
+        let k = self.p.column(idx).into_owned() / s;
+        self.x += k * innov;
+        let mut a = SMatrix::<Real, N, N>::identity();
+        a.column_mut(idx).axpy(-1.0, &k, 1.0);
+        let p = a * self.p * a.transpose() + k * k.transpose() * r;
+        self.p = (p + p.transpose()) * 0.5;
+        true
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn tracks_a_sinusoid_and_its_derivatives() {
+        let dt = 1e-3;
+        let mut f = AxisFilter::new(dt, 1e4, [1.0, 1.0, 1.0]);
+        let w = 2.0;
+        let mut err = 0.0_f64;
+        for k in 0..5000 {
+            let t = k as Real * dt;
+            f.predict();
+            f.update(0, (w * t).sin(), 1e-8);
+            f.update(1, w * (w * t).cos(), 1e-6);
+            if t > 1.0 {
+                err = err.max((f.x[2] + w * w * (w * t).sin()).abs());
+            }
+        }
+        assert!(err < 0.05, "max accel error {err}");
+        let sym = (f.p - f.p.transpose()).norm();
+        assert!(sym == 0.0);
+        assert!(f.p.symmetric_eigenvalues().min() > 0.0);
+    }
+
+    #[test]
+    fn bad_update_changes_nothing() {
+        let mut f = AxisFilter::new(1e-3, 1.0, [1.0, 1.0, 1.0]);
+        let before = f;
+        assert!(!f.update(3, 1.0, 1.0));
+        assert!(!f.update(0, 1.0, -10.0));
+        assert_eq!(f, before);
+    }
+}
