@@ -41,7 +41,7 @@ pub enum ErrorKind {
     BadCount,
     /// Slice length does not match the model.
     WrongLength,
-    /// A range whose lower end is not below its upper end.
+    /// Outside its allowed range (or a range whose ends are out of order).
     BadRange,
     /// Pitch at ±π/2, where T(Φ) is singular.
     GimbalLock,

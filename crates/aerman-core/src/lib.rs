@@ -25,6 +25,7 @@ pub mod allocation;
 pub mod arm;
 pub mod disturbance;
 pub mod error;
+pub mod estimator;
 pub mod inertia;
 pub mod kalman;
 pub mod model;

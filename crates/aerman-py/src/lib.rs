@@ -16,10 +16,11 @@ use pyo3::exceptions::{PyException, PyValueError};
 use pyo3::prelude::*;
 
 mod convert;
+mod estimator;
 use convert::{err_input, err_model, mat3_arg, to_np_mat3, to_np_vec3, vec3_arg, JointArg};
 
 /// A pair of 3-vectors returned to Python.
-type Vec3Pair<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>);
+pub(crate) type Vec3Pair<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>);
 
 create_exception!(
     _core,
@@ -324,11 +325,29 @@ impl PyModel {
     }
 }
 
+/// The core model behind a Python object: an `aerman._core.Model` or
+/// anything with a `.core` attribute holding one (the `aerman.Model` wrapper).
+pub(crate) fn core_model(obj: &Bound<'_, PyAny>) -> PyResult<core::Model> {
+    if let Ok(m) = obj.cast::<PyModel>() {
+        return Ok(m.get().inner);
+    }
+    if let Ok(inner) = obj.getattr("core") {
+        if let Ok(m) = inner.cast::<PyModel>() {
+            return Ok(m.get().inner);
+        }
+    }
+    Err(pyo3::exceptions::PyTypeError::new_err(
+        "model: expected an aerman.Model (from aerman.load_model)",
+    ))
+}
+
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("MAX_LINKS", MAX_LINKS)?;
     m.add("ModelError", m.py().get_type::<ModelError>())?;
     m.add_class::<PyModel>()?;
     m.add_class::<PyInertiaParams>()?;
+    m.add_class::<estimator::PyDisturbanceEstimator>()?;
+    m.add_class::<estimator::PyEstimate>()?;
     Ok(())
 }

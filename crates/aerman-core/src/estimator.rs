@@ -1,0 +1,517 @@
+//! Disturbance estimator (Section III-B-1): Kalman filters for the
+//! unmeasured `ω̇_b`, `v̇_b` and `q̈`, then `F̂_dis` and `τ̂_dis` by eq20 and
+//! eq21 (or the exact form).
+//!
+//! Process model shipped: per-axis integrator chains `[x, ẋ, ẍ]` with white
+//! jerk ([`crate::kalman`]), observed by the gyro (`ω_b`), motion capture
+//! (`p_n`, `v_n`), the accelerometer (`v̇_n = R f_b + g e3`) and the joint
+//! encoders (`q`, `q̇`). When the rotor speeds are known, the coupled rigid
+//! body dynamics (eq12/eq13 with the exact arm momentum) are solved for
+//! `(v̇_b, ω̇_b)` and fed to the filters as a pseudo-measurement: the chain
+//! alone must differentiate the gyro and lags; the model does not. A known
+//! `q̈` (trajectory planner) replaces the joint filters' estimate.
+
+use crate::allocation::{Allocator, RotorVec};
+use crate::arm::ArmKinematics;
+use crate::disturbance::{BodyMotion, Disturbance, TauForm};
+use crate::error::{check_finite, ErrorKind, Input, InputError};
+use crate::inertia::InertiaParams;
+use crate::kalman::AxisFilter;
+use crate::model::Model;
+use crate::rotation::{skew, EulerTrig};
+use crate::{Mat3, Real, Vec3, MAX_LINKS};
+use nalgebra::{SMatrix, SVector, Vector3};
+
+/// Joint-space vector (entries past `n_links` are ignored).
+pub type JointVec = [Real; MAX_LINKS];
+
+/// Noise model: measurement standard deviations per sample and the
+/// process-noise (jerk) power spectral densities.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EstimatorNoise {
+    /// Gyro, rad/s.
+    pub gyro: Real,
+    /// Accelerometer specific force, m/s².
+    pub accel: Real,
+    /// Motion-capture position, m.
+    pub position: Real,
+    /// Motion-capture velocity, m/s.
+    pub velocity: Real,
+    /// Joint encoder angle, rad.
+    pub encoder: Real,
+    /// Joint rate, rad/s.
+    pub joint_rate: Real,
+    /// Model-predicted `ω̇_b` (pseudo-measurement), rad/s².
+    pub model_omega_dot: Real,
+    /// Model-predicted `v̇_n` (pseudo-measurement), m/s².
+    pub model_v_dot: Real,
+    /// Angular jerk PSD, rad²/s⁵.
+    pub jerk_angular: Real,
+    /// Linear jerk PSD, m²/s⁵.
+    pub jerk_linear: Real,
+    /// Joint jerk PSD, rad²/s⁵.
+    pub jerk_joint: Real,
+}
+
+impl Default for EstimatorNoise {
+    /// The sensors of a real vehicle (issue 3): gyro 0.003 rad/s,
+    /// accelerometer 0.02 m/s², encoders 5e-4 rad, joint rates 0.01 rad/s,
+    /// motion capture 1 mm and 0.01 m/s.
+    fn default() -> Self {
+        Self {
+            gyro: 3e-3,
+            accel: 2e-2,
+            position: 1e-3,
+            velocity: 1e-2,
+            encoder: 5e-4,
+            joint_rate: 1e-2,
+            model_omega_dot: 0.2,
+            model_v_dot: 0.2,
+            jerk_angular: 1e3,
+            jerk_linear: 1e3,
+            jerk_joint: 1e3,
+        }
+    }
+}
+
+impl EstimatorNoise {
+    fn check(&self) -> Result<(), InputError> {
+        let all = [
+            self.gyro,
+            self.accel,
+            self.position,
+            self.velocity,
+            self.encoder,
+            self.joint_rate,
+            self.model_omega_dot,
+            self.model_v_dot,
+            self.jerk_angular,
+            self.jerk_linear,
+            self.jerk_joint,
+        ];
+        check_finite(Input::Noise, &all)?;
+        if all.iter().any(|v| *v <= 0.0) {
+            return Err(InputError::new(Input::Noise, ErrorKind::NotPositive));
+        }
+        Ok(())
+    }
+}
+
+/// What a vehicle measures at one instant.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Measurement {
+    /// `p_n`, NED position of O, m.
+    pub position_n: Vec3,
+    /// `v_n`, NED velocity of O, m/s.
+    pub velocity_n: Vec3,
+    /// `Φ = (φ, θ, ψ)`, rad.
+    pub euler: Vec3,
+    /// `ω_b`, gyro, rad/s, Σ_B.
+    pub omega_b: Vec3,
+    /// Joint angles, rad.
+    pub q: JointVec,
+    /// Joint rates, rad/s.
+    pub qd: JointVec,
+    /// Known joint accelerations (planner), rad/s².
+    pub qdd: Option<JointVec>,
+    /// Accelerometer `f_b = Rᵀ(v̇_n − g e3)`, m/s², Σ_B.
+    pub specific_force_b: Option<Vec3>,
+    /// Rotor speeds acting over the last step, rad/s, eq22 order.
+    pub rotor_speeds: Option<[Real; 6]>,
+}
+
+/// Largest magnitude accepted for any measured value: beyond it products in
+/// the filters could overflow, so such an input is refused at the boundary.
+pub const INPUT_LIMIT: Real = 1e6;
+
+/// Finite and within ±[`INPUT_LIMIT`].
+pub(crate) fn check_input(input: Input, x: &[Real]) -> Result<(), InputError> {
+    check_finite(input, x)?;
+    if x.iter().any(|v| v.abs() > INPUT_LIMIT) {
+        return Err(InputError::new(input, ErrorKind::BadRange));
+    }
+    Ok(())
+}
+
+impl Measurement {
+    /// Refuse NaN, infinite and out-of-range values, naming the input.
+    pub fn check(&self, n: usize) -> Result<(), InputError> {
+        check_input(Input::Position, self.position_n.as_slice())?;
+        check_input(Input::Velocity, self.velocity_n.as_slice())?;
+        check_input(Input::Euler, self.euler.as_slice())?;
+        check_input(Input::BodyRate, self.omega_b.as_slice())?;
+        check_input(Input::Q, self.q.get(..n).unwrap_or(&[]))?;
+        check_input(Input::Qd, self.qd.get(..n).unwrap_or(&[]))?;
+        if let Some(a) = &self.qdd {
+            check_input(Input::Qdd, a.get(..n).unwrap_or(&[]))?;
+        }
+        if let Some(f) = &self.specific_force_b {
+            check_input(Input::SpecificForce, f.as_slice())?;
+        }
+        if let Some(w) = &self.rotor_speeds {
+            check_input(Input::RotorSpeeds, w)?;
+            if w.iter().any(|v| *v < 0.0) {
+                return Err(InputError::new(Input::RotorSpeeds, ErrorKind::NotPositive));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// One step's estimate and each term's contribution.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Estimate {
+    /// Filtered `ω_b`, rad/s.
+    pub omega_b: Vec3,
+    /// `ω̇_b` estimate, rad/s², Σ_B.
+    pub omega_dot_b: Vec3,
+    /// `v̇_n` estimate, m/s², NED.
+    pub v_dot_n: Vec3,
+    /// Filtered joint angles, rates and the accelerations used.
+    pub q: JointVec,
+    pub qd: JointVec,
+    pub qdd: JointVec,
+    /// Model-predicted `(ω̇_b, v̇_n)` when rotor speeds were given.
+    pub model_omega_dot_b: Option<Vec3>,
+    pub model_v_dot_n: Option<Vec3>,
+    /// Variable inertia parameters at the estimate (includes `r̈_oc`).
+    pub inertia: InertiaParams,
+    /// `F̂_dis` (NED), `τ̂_dis` (Σ_B) and their terms.
+    pub disturbance: Disturbance,
+}
+
+/// Kalman filters plus eq20/eq21: measurements in, `F̂_dis`, `τ̂_dis` out.
+#[derive(Debug, Clone, Copy)]
+pub struct DisturbanceEstimator {
+    model: Model,
+    allocator: Allocator,
+    form: TauForm,
+    noise: EstimatorNoise,
+    dt: Real,
+    rate: [AxisFilter; 3],
+    pos: [AxisFilter; 3],
+    joint: [AxisFilter; MAX_LINKS],
+    kin: ArmKinematics,
+    initialised: bool,
+}
+
+/// The whole system's spatial inertia about O in Σ_B, acting on `(a_b, ω̇_b)`.
+fn spatial_inertia(model: &Model, ip: &InertiaParams) -> SMatrix<Real, 6, 6> {
+    let ms = model.mass_total();
+    let sr = skew(&ip.r_oc_b) * ms;
+    let mut m = SMatrix::<Real, 6, 6>::zeros();
+    m.fixed_view_mut::<3, 3>(0, 0)
+        .copy_from(&(Mat3::identity() * ms));
+    m.fixed_view_mut::<3, 3>(0, 3).copy_from(&(-sr));
+    m.fixed_view_mut::<3, 3>(3, 0).copy_from(&sr);
+    m.fixed_view_mut::<3, 3>(3, 3)
+        .copy_from(&(model.uav().inertia_b + ip.i_man_b));
+    m
+}
+
+/// eq12/eq13 with the exact arm momentum solved for `(v̇_n, ω̇_b)` given the
+/// rotor wrench: `M [a_b; ω̇_b] = rhs` with `M` the spatial inertia about O.
+pub fn model_accelerations(
+    model: &Model,
+    ip: &InertiaParams,
+    rot_nb: &Mat3,
+    omega_b: &Vec3,
+    thrust: Real,
+    torque_b: &Vec3,
+) -> Option<(Vec3, Vec3)> {
+    let ms = model.mass_total();
+    let w = omega_b;
+    let r = &ip.r_oc_b;
+    let g_b = rot_nb.transpose() * Vec3::new(0.0, 0.0, model.gravity());
+    let ib = model.uav().inertia_b;
+    let rhs1 = Vec3::new(0.0, 0.0, -thrust) + g_b * ms
+        - (w.cross(&w.cross(r)) + w.cross(&ip.r_oc_dot_b) * 2.0 + ip.r_oc_ddot_b) * ms;
+    let rhs2 = torque_b - w.cross(&(ib * w)) - w.cross(&(ip.i_man_b * w)) - ip.i_man_dot_b * w
+        + r.cross(&g_b) * ms
+        - w.cross(&ip.l_man_b)
+        - ip.l_man_dot_b;
+    let mut rhs = SVector::<Real, 6>::zeros();
+    rhs.fixed_rows_mut::<3>(0).copy_from(&rhs1);
+    rhs.fixed_rows_mut::<3>(3).copy_from(&rhs2);
+    let sol = spatial_inertia(model, ip).cholesky()?.solve(&rhs);
+    let a_b: Vector3<Real> = sol.fixed_rows::<3>(0).into_owned();
+    let wd_b: Vector3<Real> = sol.fixed_rows::<3>(3).into_owned();
+    Some((rot_nb * a_b, wd_b))
+}
+
+/// The first `n` entries of a joint vector.
+pub(crate) fn joints(v: &JointVec, n: usize) -> &[Real] {
+    v.get(..n).unwrap_or(&[])
+}
+
+fn seed(f: &mut AxisFilter, x: Real, xd: Real) {
+    f.reset(SVector::<Real, 3>::new(x, xd, 0.0));
+}
+
+impl DisturbanceEstimator {
+    /// Build for a model, loop step `dt` (s) and noise model.
+    pub fn new(
+        model: &Model,
+        dt: Real,
+        form: TauForm,
+        noise: EstimatorNoise,
+    ) -> Result<Self, InputError> {
+        if !dt.is_finite() {
+            return Err(InputError::new(Input::Dt, ErrorKind::NonFinite));
+        }
+        if dt <= 0.0 || dt > 1.0 {
+            return Err(InputError::new(Input::Dt, ErrorKind::BadRange));
+        }
+        noise.check()?;
+        let big = 1e2;
+        let rate = AxisFilter::new(dt, noise.jerk_angular, [big, big, big]);
+        let pos = AxisFilter::new(dt, noise.jerk_linear, [big, big, big]);
+        let joint = AxisFilter::new(dt, noise.jerk_joint, [big, big, big]);
+        Ok(Self {
+            model: *model,
+            allocator: Allocator::new(model.rotors()),
+            form,
+            noise,
+            dt,
+            rate: [rate; 3],
+            pos: [pos; 3],
+            joint: [joint; MAX_LINKS],
+            kin: ArmKinematics::default(),
+            initialised: false,
+        })
+    }
+
+    /// Forget the filters' state; the next update starts afresh.
+    pub fn reset(&mut self) {
+        self.initialised = false;
+    }
+
+    pub fn model(&self) -> &Model {
+        &self.model
+    }
+    pub fn dt(&self) -> Real {
+        self.dt
+    }
+    pub fn form(&self) -> TauForm {
+        self.form
+    }
+    pub fn noise(&self) -> &EstimatorNoise {
+        &self.noise
+    }
+
+    /// One filter step. A refused measurement leaves the filters as they were.
+    pub fn update(&mut self, m: &Measurement) -> Result<Estimate, InputError> {
+        let n = self.model.n_links();
+        m.check(n)?;
+        let trig = EulerTrig::new(&m.euler);
+        let rot = trig.rotation();
+        let nz = self.noise;
+        if !self.initialised {
+            for (f, w) in self.rate.iter_mut().zip(m.omega_b.iter()) {
+                seed(f, *w, 0.0);
+            }
+            for ((f, p), v) in self
+                .pos
+                .iter_mut()
+                .zip(m.position_n.iter())
+                .zip(m.velocity_n.iter())
+            {
+                seed(f, *p, *v);
+            }
+            for ((f, q), qd) in self
+                .joint
+                .iter_mut()
+                .zip(m.q.iter())
+                .zip(m.qd.iter())
+                .take(n)
+            {
+                seed(f, *q, *qd);
+            }
+            self.initialised = true;
+        }
+        for f in self
+            .rate
+            .iter_mut()
+            .chain(self.pos.iter_mut())
+            .chain(self.joint.iter_mut().take(n))
+        {
+            f.predict();
+        }
+        let (rg, ra) = (nz.gyro * nz.gyro, nz.accel * nz.accel);
+        for (f, w) in self.rate.iter_mut().zip(m.omega_b.iter()) {
+            f.update(0, *w, rg);
+        }
+        let accel_n = m
+            .specific_force_b
+            .map(|f| rot * f + Vec3::new(0.0, 0.0, self.model.gravity()));
+        let (rp, rv) = (nz.position * nz.position, nz.velocity * nz.velocity);
+        for (i, ((f, p), v)) in self
+            .pos
+            .iter_mut()
+            .zip(m.position_n.iter())
+            .zip(m.velocity_n.iter())
+            .enumerate()
+        {
+            f.update(0, *p, rp);
+            f.update(1, *v, rv);
+            if let Some(a) = accel_n.as_ref().and_then(|a| a.get(i)) {
+                f.update(2, *a, ra);
+            }
+        }
+        let (re, rr) = (nz.encoder * nz.encoder, nz.joint_rate * nz.joint_rate);
+        let mut q = [0.0; MAX_LINKS];
+        let mut qd = [0.0; MAX_LINKS];
+        let mut qdd = [0.0; MAX_LINKS];
+        for (j, f) in self.joint.iter_mut().enumerate().take(n) {
+            let (zq, zqd) = (m.q.get(j).copied(), m.qd.get(j).copied());
+            if let (Some(zq), Some(zqd)) = (zq, zqd) {
+                f.update(0, zq, re);
+                f.update(1, zqd, rr);
+            }
+            let known = m.qdd.as_ref().and_then(|a| a.get(j).copied());
+            if let Some(a) = known {
+                // The planner's value is exact: pin the chain to it.
+                f.update(2, a, 1e-12);
+            }
+            if let (Some(a), Some(b), Some(c)) = (q.get_mut(j), qd.get_mut(j), qdd.get_mut(j)) {
+                *a = f.x.x;
+                *b = f.x.y;
+                *c = known.unwrap_or(f.x.z);
+            }
+        }
+        self.kin.update(
+            &self.model,
+            joints(&q, n),
+            joints(&qd, n),
+            Some(joints(&qdd, n)),
+        )?;
+        let ip = InertiaParams::from_kinematics(&self.model, &self.kin);
+        let [r0, r1, r2] = &self.rate;
+        let omega_b = Vec3::new(r0.x.x, r1.x.x, r2.x.x);
+        let mut model_acc = None;
+        if let Some(speeds) = &m.rotor_speeds {
+            let wr = self.allocator.wrench(&RotorVec::from(*speeds));
+            model_acc =
+                model_accelerations(&self.model, &ip, &rot, &omega_b, wr.thrust, &wr.torque_b);
+        }
+        if let Some((vd, wd)) = &model_acc {
+            let (rw, rv) = (
+                nz.model_omega_dot * nz.model_omega_dot,
+                nz.model_v_dot * nz.model_v_dot,
+            );
+            for (f, z) in self.rate.iter_mut().zip(wd.iter()) {
+                f.update(1, *z, rw);
+            }
+            for (f, z) in self.pos.iter_mut().zip(vd.iter()) {
+                f.update(2, *z, rv);
+            }
+        }
+        // The gyro chain is [ω, ω̇, ω̈]; the position chain [p, v, v̇].
+        let [r0, r1, r2] = &self.rate;
+        let [p0, p1, p2] = &self.pos;
+        let omega_b = Vec3::new(r0.x.x, r1.x.x, r2.x.x);
+        let omega_dot_b = Vec3::new(r0.x.y, r1.x.y, r2.x.y);
+        let v_dot_n = Vec3::new(p0.x.z, p1.x.z, p2.x.z);
+        let motion = BodyMotion {
+            rot_nb: rot,
+            omega_b,
+            omega_dot_b,
+            v_dot_n,
+        };
+        let disturbance = Disturbance::compute(&self.model, &ip, &motion, self.form);
+        Ok(Estimate {
+            omega_b,
+            omega_dot_b,
+            v_dot_n,
+            q,
+            qd,
+            qdd,
+            model_omega_dot_b: model_acc.map(|(_, wd)| wd),
+            model_v_dot_n: model_acc.map(|(vd, _)| vd),
+            inertia: ip,
+            disturbance,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::tests::paper;
+
+    /// The model accelerations satisfy eq19 with the exact disturbance.
+    #[test]
+    fn model_accelerations_satisfy_eq19() {
+        let m = paper();
+        let mut k = ArmKinematics::default();
+        k.update(&m, &[0.4, -0.8], &[1.2, -0.7], Some(&[3.0, -5.0]))
+            .unwrap();
+        let ip = InertiaParams::from_kinematics(&m, &k);
+        let rot = EulerTrig::new(&Vec3::new(0.1, -0.2, 0.7)).rotation();
+        let w = Vec3::new(0.3, -0.5, 0.2);
+        let (thrust, tau) = (52.0, Vec3::new(0.4, -0.3, 0.05));
+        let (vd, wd) = model_accelerations(&m, &ip, &rot, &w, thrust, &tau).unwrap();
+        let d = Disturbance::compute(
+            &m,
+            &ip,
+            &BodyMotion {
+                rot_nb: rot,
+                omega_b: w,
+                omega_dot_b: wd,
+                v_dot_n: vd,
+            },
+            TauForm::Exact,
+        );
+        let ib = m.uav().inertia_b;
+        let res_rot = ib * wd + w.cross(&(ib * w)) - tau - d.tau_dis_b;
+        let ms = m.mass_total();
+        let res_lin = vd * ms + rot * Vec3::new(0.0, 0.0, thrust)
+            - Vec3::new(0.0, 0.0, ms * m.gravity())
+            - d.f_dis_n;
+        assert!(res_rot.norm() < 1e-12, "{res_rot}");
+        assert!(res_lin.norm() < 1e-12, "{res_lin}");
+    }
+
+    #[test]
+    fn refuses_bad_measurements_and_parameters() {
+        let m = paper();
+        assert_eq!(
+            DisturbanceEstimator::new(&m, 0.0, TauForm::Exact, EstimatorNoise::default()).err(),
+            Some(InputError::new(Input::Dt, ErrorKind::BadRange))
+        );
+        let noise = EstimatorNoise {
+            gyro: -1.0,
+            ..EstimatorNoise::default()
+        };
+        assert_eq!(
+            DisturbanceEstimator::new(&m, 1e-3, TauForm::Exact, noise).err(),
+            Some(InputError::new(Input::Noise, ErrorKind::NotPositive))
+        );
+        let mut est =
+            DisturbanceEstimator::new(&m, 1e-3, TauForm::Exact, EstimatorNoise::default()).unwrap();
+        let mut meas = Measurement {
+            position_n: Vec3::zeros(),
+            velocity_n: Vec3::zeros(),
+            euler: Vec3::zeros(),
+            omega_b: Vec3::zeros(),
+            q: [0.0; MAX_LINKS],
+            qd: [0.0; MAX_LINKS],
+            qdd: None,
+            specific_force_b: None,
+            rotor_speeds: None,
+        };
+        assert!(est.update(&meas).is_ok());
+        meas.omega_b.y = Real::NAN;
+        assert_eq!(
+            est.update(&meas).err(),
+            Some(InputError::new(Input::BodyRate, ErrorKind::NonFinite))
+        );
+        meas.omega_b.y = 0.0;
+        meas.q[1] = 1e300;
+        assert_eq!(
+            est.update(&meas).err(),
+            Some(InputError::new(Input::Q, ErrorKind::BadRange))
+        );
+    }
+}
