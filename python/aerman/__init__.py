@@ -5,11 +5,12 @@ coupling disturbance they cause), with a no_std Rust core.
 Frames: Σ_I NED, Σ_B FRD at the UAV's CoM, Euler Z-Y-X (see README).
 """
 
-from ._core import MAX_LINKS, DisturbanceEstimator, Estimate, InertiaParams
+from ._core import MAX_LINKS, Controller, DisturbanceEstimator, Estimate, InertiaParams
 from .model import Link, Model, ModelError, Rotors, load_model
 
 __all__ = [
     "MAX_LINKS",
+    "Controller",
     "DisturbanceEstimator",
     "Estimate",
     "InertiaParams",

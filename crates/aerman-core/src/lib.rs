@@ -23,6 +23,7 @@
 
 pub mod allocation;
 pub mod arm;
+pub mod control;
 pub mod disturbance;
 pub mod error;
 pub mod estimator;

@@ -31,11 +31,13 @@ pub fn noise_from_kwargs(kwargs: Option<&Bound<'_, PyDict>>) -> PyResult<Estimat
                 "jerk_angular" => &mut n.jerk_angular,
                 "jerk_linear" => &mut n.jerk_linear,
                 "jerk_joint" => &mut n.jerk_joint,
-                other => return Err(PyTypeError::new_err(format!(
+                other => {
+                    return Err(PyTypeError::new_err(format!(
                     "unknown noise parameter {other:?} (known: gyro, accel, position, velocity, \
                          encoder, joint_rate, model_omega_dot, model_v_dot, jerk_angular, \
                          jerk_linear, jerk_joint)"
-                ))),
+                )))
+                }
             };
             if !(val.is_finite() && val > 0.0) {
                 return Err(PyValueError::new_err(format!(

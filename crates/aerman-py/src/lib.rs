@@ -15,6 +15,7 @@ use pyo3::create_exception;
 use pyo3::exceptions::{PyException, PyValueError};
 use pyo3::prelude::*;
 
+mod controller;
 mod convert;
 mod estimator;
 use convert::{err_input, err_model, mat3_arg, to_np_mat3, to_np_vec3, vec3_arg, JointArg};
@@ -349,5 +350,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyInertiaParams>()?;
     m.add_class::<estimator::PyDisturbanceEstimator>()?;
     m.add_class::<estimator::PyEstimate>()?;
+    m.add_class::<controller::PyController>()?;
     Ok(())
 }
