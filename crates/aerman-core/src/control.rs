@@ -83,6 +83,10 @@ pub struct ControllerConfig {
     pub max_tilt: Real,
     /// Time constant of the filtered differences (Φ̈_d, dF̂/dt), s.
     pub derivative_tau: Real,
+    /// Time constant of the low-pass on `v̇_b` used for `Φ̇_d`, s: `v̇` of O
+    /// responds at once to the torque (through `ω̇ × r_oc`), so an unfiltered
+    /// feed-forward closes a one-step loop through the attitude reference.
+    pub accel_tau: Real,
 }
 
 impl Default for ControllerConfig {
@@ -93,7 +97,8 @@ impl Default for ControllerConfig {
             form: TauForm::Paper,
             noise: EstimatorNoise::default(),
             max_tilt: 0.6,
-            derivative_tau: 0.01,
+            derivative_tau: 0.05,
+            accel_tau: 0.02,
         }
     }
 }
@@ -145,6 +150,7 @@ pub struct Controller {
     f_hat_prev: Option<Vec3>,
     f_hat_rate: Vec3,
     nu2_prev: Vec3,
+    v_dot_filt: Option<Vec3>,
     last: ControlOutput,
 }
 
@@ -199,7 +205,8 @@ impl Controller {
         if !(cfg.max_tilt.is_finite() && cfg.max_tilt > 0.0 && cfg.max_tilt < 1.5) {
             return Err(InputError::new(Input::Setpoint, ErrorKind::BadRange));
         }
-        if !(cfg.derivative_tau.is_finite() && cfg.derivative_tau >= 0.0) {
+        let tau_ok = |t: Real| t.is_finite() && t >= 0.0;
+        if !(tau_ok(cfg.derivative_tau) && tau_ok(cfg.accel_tau)) {
             return Err(InputError::new(Input::Dt, ErrorKind::BadRange));
         }
         let estimator = DisturbanceEstimator::new(model, cfg.dt, cfg.form, cfg.noise)?;
@@ -223,6 +230,7 @@ impl Controller {
             f_hat_prev: None,
             f_hat_rate: Vec3::zeros(),
             nu2_prev: Vec3::zeros(),
+            v_dot_filt: None,
             last: ControlOutput::default(),
         })
     }
@@ -237,6 +245,7 @@ impl Controller {
         self.f_hat_prev = None;
         self.f_hat_rate = Vec3::zeros();
         self.nu2_prev = Vec3::zeros();
+        self.v_dot_filt = None;
         self.last = ControlOutput::default();
     }
 
@@ -388,7 +397,17 @@ impl Controller {
         }
         let euler_d = Vec3::new(phi_d, theta_d, sp.yaw);
         // Desired-attitude rate: ḟ = dF̂/dt − m_s ν̇1, ν̇1 = K₁ ẋ (+ p⃛_d = 0).
-        let e_vdot = est.v_dot_n - sp.accel_n;
+        let beta = if self.cfg.accel_tau > 0.0 {
+            dt / (self.cfg.accel_tau + dt)
+        } else {
+            1.0
+        };
+        let v_dot = match self.v_dot_filt {
+            Some(prev) => prev + (est.v_dot_n - prev) * beta,
+            None => est.v_dot_n,
+        };
+        self.v_dot_filt = Some(v_dot);
+        let e_vdot = v_dot - sp.accel_n;
         let e_rate_now = euler_rate - self.euler_rate_d_prev;
         let e_acc = self.nu2_prev - self.euler_accel_d;
         let mut xdot = SVector::<Real, 12>::zeros();

@@ -51,7 +51,9 @@ pub struct PyController {
 #[pymethods]
 impl PyController {
     #[new]
-    #[pyo3(signature = (model, gains, dt=0.001, compensate=true, exact=false, max_tilt=0.6, **noise))]
+    #[pyo3(signature = (model, gains, dt=0.001, compensate=true, exact=false, max_tilt=0.6,
+        derivative_tau=0.05, accel_tau=0.02, **noise))]
+    #[allow(clippy::too_many_arguments)]
     fn new(
         model: &Bound<'_, PyAny>,
         gains: &Bound<'_, PyAny>,
@@ -59,6 +61,8 @@ impl PyController {
         compensate: bool,
         exact: bool,
         max_tilt: f64,
+        derivative_tau: f64,
+        accel_tau: f64,
         noise: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
         let m = core_model(model)?;
@@ -88,8 +92,16 @@ impl PyController {
             },
             noise: noise_from_kwargs(noise)?,
             max_tilt,
-            ..ControllerConfig::default()
+            derivative_tau,
+            accel_tau,
         };
+        for (name, v) in [("derivative_tau", derivative_tau), ("accel_tau", accel_tau)] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(PyValueError::new_err(format!(
+                    "{name}: must be a non-negative number of seconds, got {v}"
+                )));
+            }
+        }
         let inner = Controller::new(&m, &k, cfg).map_err(err_input)?;
         Ok(Self { inner, last: None })
     }
