@@ -60,6 +60,28 @@ def cmd_info(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_estimate(args: argparse.Namespace) -> int:
+    from .estimate import replay, write_estimates
+    from .logio import LogError, read_log
+    from .metrics import format_table
+    from .model import ModelError, load_model
+
+    try:
+        model = load_model(args.model)
+        log = read_log(args.log, model.n_links)
+    except (ModelError, LogError) as e:
+        print(f"aerman: error: {e}", file=sys.stderr)
+        return 2
+    rep = replay(model, log, exact=args.exact)
+    write_estimates(args.output, rep)
+    form = "exact" if args.exact else "eq21"
+    print(f"estimated {len(rep.t)} rows at dt = {log.dt:g} s ({form} form) -> {args.output}")
+    for name, rows in rep.table(log).items():
+        print()
+        print(format_table(f"{name} vs measured (after the first 0.5 s)", rows))
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="aerman",
@@ -72,6 +94,13 @@ def build_parser() -> argparse.ArgumentParser:
     info.add_argument("--qd", type=float, nargs="+", help="joint rates, rad/s")
     info.add_argument("--qdd", type=float, nargs="+", help="joint accelerations, rad/s^2")
     info.set_defaults(func=cmd_info)
+    est = sub.add_parser("estimate", help="replay a flight log through the disturbance estimator")
+    est.add_argument("model", help="model TOML file")
+    est.add_argument("log", help="flight log CSV (columns in the README)")
+    est.add_argument("-o", "--output", required=True, help="output CSV of F_hat and tau_hat")
+    est.add_argument("--exact", action="store_true",
+                     help="exact arm momentum instead of the paper's eq21 approximation")
+    est.set_defaults(func=cmd_estimate)
     return p
 
 
