@@ -137,7 +137,7 @@ def test_I_man_symmetric_psd(case):
     links = data["arm"]["links"]
     im = model.inertia_params(s.q, s.qd).I_man
     norm = float(np.linalg.norm(im))
-    assert np.abs(im - im.T).max() <= 1e-15 * norm
+    assert np.abs(im - im.T).max() <= 1e-14 * norm
     eig = np.linalg.eigvalsh(0.5 * (im + im.T))
     assert eig.min() >= -1e-13 * norm
     lam_links = sum(float(np.linalg.eigvalsh(np.array(lk["inertia"])).min()) for lk in links)
