@@ -1,0 +1,498 @@
+"""The generated MuJoCo model and plant against the core model.
+
+Checks: link CoMs and the full mass matrix (composite inertia about O) of the
+MJCF against the core's kinematics and an independent numpy DH chain; the
+disturbance "measured" from MuJoCo's own accelerations against
+``Model.disturbance(exact=True)`` fed with those accelerations; the mount
+sensor moved to O; MuJoCo's gyro/accelerometer; the servo; the hover helper.
+"""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+import pytest
+
+import aerman
+from aerman.sim import build_mjcf
+from aerman.sim.plant import (
+    HoverController,
+    Plant,
+    SensorNoise,
+    allocate,
+    allocation_matrix,
+    euler_zyx,
+    hover_rotor_speeds,
+    rotation_zyx,
+    rotor_wrench,
+)
+from aerman.trajectories import experiment1, random_multisine
+
+
+# ---------------------------------------------------------------------------
+# helpers: an independent numpy DH chain and random platforms
+# ---------------------------------------------------------------------------
+def _skew(v):
+    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
+
+
+def _dh_chain(model, q):
+    """Per link: (^B R_j, ^B o_j) of DH frame j, and (^B R_{j-1}, ^B o_{j-1}) of its joint frame."""
+    rot, pos = np.array(model.base_rotation), np.array(model.base_position)
+    out = []
+    for lk, qj in zip(model.links, q):
+        th = qj + lk.theta_offset
+        ct, st, ca, sa = math.cos(th), math.sin(th), math.cos(lk.alpha), math.sin(lk.alpha)
+        r = np.array([[ct, -st * ca, st * sa], [st, ct * ca, -ct * sa], [0.0, sa, ca]])
+        p = np.array([lk.a * ct, lk.a * st, lk.d])
+        prev = (rot, pos)
+        pos = pos + rot @ p
+        rot = rot @ r
+        out.append(((rot, pos), prev))
+    return out
+
+
+def _mass_matrix_numpy(model, q, rot_nb):
+    """Mass matrix in MuJoCo's free-joint coordinates (v NED, ω Σ_B, q̇), from the DH chain."""
+    n = model.n_links
+    nv = 6 + n
+    M = np.zeros((nv, nv))
+    M[:3, :3] += model.mass_uav * np.eye(3)
+    M[3:6, 3:6] += model.uav_inertia
+    chain = _dh_chain(model, q)
+    for j, (lk, ((rj, oj), _)) in enumerate(zip(model.links, chain)):
+        p = oj + rj @ lk.com
+        jv = np.zeros((3, n))
+        jw = np.zeros((3, n))
+        for k in range(j + 1):
+            (_, (rk, ok)) = chain[k]
+            z = rk[:, 2]
+            jw[:, k] = z
+            jv[:, k] = np.cross(z, p - ok)
+        Jv = np.hstack([np.eye(3), -rot_nb @ _skew(p), rot_nb @ jv])
+        Jw = np.hstack([np.zeros((3, 3)), np.eye(3), jw])
+        ib = rj @ lk.inertia @ rj.T
+        M += lk.mass * Jv.T @ Jv + Jw.T @ ib @ Jw
+    return M
+
+
+def _box_inertia(rng, mass):
+    dims = rng.uniform(0.02, 0.3, 3)
+    x, y, z = dims
+    diag = mass / 12.0 * np.array([y * y + z * z, x * x + z * z, x * x + y * y])
+    a = rng.normal(size=(3, 3))
+    qm, _ = np.linalg.qr(a)
+    if np.linalg.det(qm) < 0:
+        qm[:, 0] *= -1
+    return qm @ np.diag(diag) @ qm.T
+
+
+def _random_model(seed: int, n_links: int):
+    rng = np.random.default_rng(seed)
+    a = rng.normal(size=(3, 3))
+    base_rot, _ = np.linalg.qr(a)
+    if np.linalg.det(base_rot) < 0:
+        base_rot[:, 0] *= -1
+    links = []
+    for _ in range(n_links):
+        mass = float(rng.uniform(0.1, 0.6))
+        links.append({
+            "dh": {"a": float(rng.uniform(-0.3, 0.3)), "alpha": float(rng.uniform(-3, 3)),
+                   "d": float(rng.uniform(-0.2, 0.2)), "theta_offset": float(rng.uniform(-3, 3))},
+            "mass": mass,
+            "com": rng.uniform(-0.15, 0.15, 3).tolist(),
+            "inertia": _box_inertia(rng, mass).tolist(),
+        })
+    data = {
+        "name": f"random-{seed}",
+        "gravity": 9.81,
+        "uav": {"mass": float(rng.uniform(2, 6)), "inertia": _box_inertia(rng, 4.0).tolist()},
+        "rotors": {"arm_length": 0.4, "thrust_coeff": 1.2e-5, "torque_coeff": 2e-7,
+                   "min_speed": 100.0, "max_speed": 1200.0},
+        "arm": {"base_position": rng.uniform(-0.1, 0.1, 3).tolist(),
+                "base_rotation": base_rot.tolist(), "links": links},
+    }
+    return aerman.Model(data, source=f"<random {seed}>")
+
+
+MODELS = ["paper", "random3", "random1"]
+
+
+@pytest.fixture(scope="module", params=MODELS)
+def any_model(request, paper_model):
+    if request.param == "paper":
+        return paper_model
+    if request.param == "random3":
+        return _random_model(11, 3)
+    return _random_model(5, 1)
+
+
+def _mj(model):
+    m = mujoco.MjModel.from_xml_string(build_mjcf(model))
+    return m, mujoco.MjData(m)
+
+
+def _place(m, d, model, pos, euler, q):
+    d.qpos[:3] = pos
+    quat = np.zeros(4)
+    mujoco.mju_mat2Quat(quat, rotation_zyx(euler).ravel())
+    d.qpos[3:7] = quat
+    d.qpos[7:] = q
+    d.qvel[:] = 0.0
+    mujoco.mj_forward(m, d)
+
+
+# ---------------------------------------------------------------------------
+# the MJCF against the core model
+# ---------------------------------------------------------------------------
+def test_link_coms_and_frames_match_core(any_model):
+    """MuJoCo's link CoMs (body xipos) and DH frames (sites), moved into Σ_B,
+    equal Model.link_coms(q) and an independent numpy DH chain, to 1e-12 m,
+    with the UAV at a random pose."""
+    m, d = _mj(any_model)
+    rng = np.random.default_rng(1)
+    uav = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "uav")
+    for _ in range(5):
+        q = rng.uniform(-math.pi, math.pi, any_model.n_links)
+        pos, eul = rng.normal(size=3), rng.uniform(-1, 1, 3)
+        _place(m, d, any_model, pos, eul, q)
+        R = d.xmat[uav].reshape(3, 3)
+        assert np.abs(R - rotation_zyx(eul)).max() < 1e-12
+        coms = np.array([R.T @ (d.xipos[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, f"link{j}")] - pos)
+                         for j in range(1, any_model.n_links + 1)])
+        assert np.abs(coms - any_model.link_coms(q)).max() < 1e-12
+        for j, ((rj, oj), _) in enumerate(_dh_chain(any_model, q), start=1):
+            sid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, f"frame{j}")
+            assert np.abs(R.T @ (d.site_xpos[sid] - pos) - oj).max() < 1e-12
+            assert np.abs(R.T @ d.site_xmat[sid].reshape(3, 3) - rj).max() < 1e-12
+
+
+def test_mass_matrix_matches_core_composite_inertia(any_model):
+    """MuJoCo's mass matrix: total mass m_s, the cross block −m_s R [r_oc]×, the
+    rotational block I_b + I_man (about O, Σ_B) from Model.inertia_params, and
+    every entry against a numpy DH/Jacobian construction, to 1e-10; the subtree
+    CoM equals p + R r_oc."""
+    m, d = _mj(any_model)
+    rng = np.random.default_rng(2)
+    uav = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "uav")
+    M = np.zeros((m.nv, m.nv))
+    assert abs(m.body_subtreemass[uav] - any_model.mass_total) < 1e-12
+    for _ in range(5):
+        q = rng.uniform(-math.pi, math.pi, any_model.n_links)
+        pos, eul = rng.normal(size=3), rng.uniform(-1, 1, 3)
+        _place(m, d, any_model, pos, eul, q)
+        mujoco.mj_fullM(m, d, M)
+        R = rotation_zyx(eul)
+        ip = any_model.inertia_params(q, np.zeros(any_model.n_links))
+        ms = any_model.mass_total
+        scale = np.abs(M).max()
+        assert np.abs(M[:3, :3] - ms * np.eye(3)).max() < 1e-10 * scale
+        assert np.abs(M[:3, 3:6] + ms * R @ _skew(ip.r_oc)).max() < 1e-10 * scale
+        assert np.abs(M[3:6, 3:6] - (any_model.uav_inertia + ip.I_man)).max() < 1e-10 * scale
+        assert np.abs(M - _mass_matrix_numpy(any_model, q, R)).max() < 1e-10 * scale
+        assert np.abs(d.subtree_com[uav] - (pos + R @ ip.r_oc)).max() < 1e-12
+
+
+def test_rotor_actuators_reproduce_eq22(paper_model):
+    """The six site actuators give the UAV the generalized force of eq22:
+    −F_t e3 (in NED via R) and τ = A ω² about O, at a random attitude."""
+    m, d = _mj(paper_model)
+    rng = np.random.default_rng(3)
+    eul = rng.uniform(-1, 1, 3)
+    _place(m, d, paper_model, np.zeros(3), eul, np.zeros(paper_model.n_links))
+    w = rng.uniform(200, 1000, 6)
+    d.ctrl[:6] = paper_model.rotors.thrust_coeff * w * w
+    d.ctrl[6:] = 0.0
+    mujoco.mj_forward(m, d)
+    ft, tau = rotor_wrench(paper_model, w)
+    R = rotation_zyx(eul)
+    assert np.abs(d.qfrc_actuator[:3] - R @ np.array([0, 0, -ft])).max() < 1e-10 * ft
+    assert np.abs(d.qfrc_actuator[3:6] - tau).max() < 1e-12 * ft
+    assert np.abs(d.qfrc_actuator[6:]).max() < 1e-12 * ft
+
+
+def test_build_mjcf_rejects_bad_options(paper_model):
+    """Bad integrator/timestep names the argument."""
+    with pytest.raises(ValueError, match="integrator"):
+        build_mjcf(paper_model, integrator="leapfrog")
+    with pytest.raises(ValueError, match="timestep"):
+        build_mjcf(paper_model, timestep=0.0)
+
+
+# ---------------------------------------------------------------------------
+# the plant's "measured" disturbance against the core model
+# ---------------------------------------------------------------------------
+def _moving_plant(model, integrator="euler", substeps=1, seed=4):
+    traj = random_multisine(duration=5.0, n_joints=model.n_links, seed=seed, ramp=0.0)
+    plant = Plant(model, integrator=integrator, substeps=substeps)
+    plant.reset(position=(0.1, -0.2, -1.0), euler=(0.2, -0.15, 1.0), velocity=(1.0, 0.2, -0.5),
+                body_rate=(0.5, -0.4, 0.8), reference=traj)
+    u = hover_rotor_speeds(model) * np.array([1.03, 0.97, 1.0, 1.02, 0.98, 1.01])
+    return plant, u
+
+
+@pytest.mark.parametrize("integrator,substeps", [("euler", 1), ("rk4", 2), ("implicitfast", 3)])
+def test_measured_disturbance_equals_exact_model(paper_model, integrator, substeps):
+    """τ_dis = I_b ω̇ + ω × I_b ω − τ_rotors and F_dis = m_s v̇ + F_t R e3 − m_s g e3
+    from MuJoCo's own accelerations equal Model.disturbance(exact=True) fed with
+    MuJoCo's q, q̇, q̈, attitude, ω, ω̇, v̇, to 1e-9 of the disturbance scale, at
+    every step of a fast arm motion with the UAV rotating; the mount sensor moved
+    to O gives the same wrench; MuJoCo's gyro and accelerometer equal ω and f."""
+    plant, u = _moving_plant(paper_model, integrator, substeps)
+    rows = []
+    for _ in range(200):
+        s = plant.step(u)
+        T = s.truth
+        F, tau = paper_model.disturbance(T.q, T.qd, T.qdd, T.euler, T.body_rate,
+                                         T.body_rate_dot, T.v_dot, exact=True)
+        rows.append((T.tau_dis, tau, T.F_dis, F, T.tau_dis_mount, T.F_dis_mount))
+        assert np.abs(T.gyro - T.body_rate).max() < 1e-12
+        assert np.abs(T.accelerometer - T.specific_force).max() < 1e-12
+        assert np.abs(T.specific_force - T.rotation.T @ (T.v_dot - [0, 0, paper_model.gravity])).max() < 1e-12
+    a = np.array(rows)  # (N, 6, 3)
+    tau_scale = np.abs(a[:, 0]).max()
+    f_scale = np.abs(a[:, 2]).max()
+    assert tau_scale > 0.1 and f_scale > 0.5  # the motion does disturb
+    assert np.abs(a[:, 0] - a[:, 1]).max() < 1e-9 * tau_scale
+    assert np.abs(a[:, 2] - a[:, 3]).max() < 1e-9 * f_scale
+    assert np.abs(a[:, 4] - a[:, 0]).max() < 1e-9 * tau_scale
+    assert np.abs(a[:, 5] - a[:, 2]).max() < 1e-9 * f_scale
+
+
+def test_measured_disturbance_exact_on_random_models():
+    """The same agreement (1e-9) on random 1- and 3-link platforms with DH
+    offsets, d ≠ 0, full link inertias and a tilted arm base."""
+    for model in (_random_model(11, 3), _random_model(5, 1)):
+        plant, u = _moving_plant(model, seed=7)
+        worst_t = worst_f = scale_t = scale_f = 0.0
+        for _ in range(100):
+            T = plant.step(u).truth
+            F, tau = model.disturbance(T.q, T.qd, T.qdd, T.euler, T.body_rate,
+                                       T.body_rate_dot, T.v_dot, exact=True)
+            worst_t = max(worst_t, np.abs(tau - T.tau_dis).max(), np.abs(T.tau_dis_mount - T.tau_dis).max())
+            worst_f = max(worst_f, np.abs(F - T.F_dis).max(), np.abs(T.F_dis_mount - T.F_dis).max())
+            scale_t = max(scale_t, np.abs(T.tau_dis).max())
+            scale_f = max(scale_f, np.abs(T.F_dis).max())
+        assert scale_t > 0.01 and scale_f > 0.1
+        assert worst_t < 1e-9 * scale_t
+        assert worst_f < 1e-9 * scale_f
+
+
+def test_paper_form_differs_measurably(paper_model):
+    """eq21 (exact=False) against the same MuJoCo truth: on this fast motion with
+    the UAV rotating its NRMSE is tens of percent on every axis (measured ~0.6,
+    0.8, 1.2), far above the exact form's ~1e-14; F_dis (eq20, exact) is the same
+    in both forms."""
+    plant, u = _moving_plant(paper_model)
+    truth, paper = [], []
+    for _ in range(300):
+        T = plant.step(u).truth
+        F2, tau2 = paper_model.disturbance(T.q, T.qd, T.qdd, T.euler, T.body_rate,
+                                           T.body_rate_dot, T.v_dot, exact=False)
+        truth.append(T.tau_dis)
+        paper.append(tau2)
+        assert np.abs(F2 - T.F_dis).max() < 1e-9 * max(1.0, np.abs(T.F_dis).max())
+    truth, paper = np.array(truth), np.array(paper)
+    nrmse = np.sqrt(((paper - truth) ** 2).mean(0)) / np.sqrt((truth ** 2).mean(0))
+    assert np.all(nrmse > 0.2), nrmse
+
+
+def test_paper_form_error_on_experiment1(paper_model):
+    """On experiment 1 with both joints swinging (1.5 s from t = 26 s) and the UAV
+    hovering, eq21 misses the MuJoCo truth by an NRMSE of several percent (x) to
+    tens of percent (y, z) (measured 0.042, 0.24, 0.62 over 2 s; over the whole
+    50 s run 0.047, 0.103, 0.570), while the exact form agrees to 1e-9."""
+    traj = experiment1()
+    plant = Plant(paper_model)
+    s = plant.reset(reference=lambda t: traj(t + 26.0))
+    ctrl = HoverController(paper_model)
+    truth, paper, exact = [], [], []
+    for _ in range(1500):
+        s = plant.step(ctrl(s))
+        T = s.truth
+        args = (T.q, T.qd, T.qdd, T.euler, T.body_rate, T.body_rate_dot, T.v_dot)
+        truth.append(T.tau_dis)
+        paper.append(paper_model.disturbance(*args, exact=False)[1])
+        exact.append(paper_model.disturbance(*args, exact=True)[1])
+    truth, paper, exact = map(np.array, (truth, paper, exact))
+    rms = np.sqrt((truth ** 2).mean(0))
+    nrmse_paper = np.sqrt(((paper - truth) ** 2).mean(0)) / rms
+    assert np.abs(exact - truth).max() < 1e-9 * np.abs(truth).max()
+    assert nrmse_paper[0] > 0.02 and nrmse_paper[1] > 0.1 and nrmse_paper[2] > 0.3, nrmse_paper
+
+
+def test_external_wrench_shows_in_body_disturbance_not_mount(paper_model):
+    """An external wrench on the UAV enters τ_dis/F_dis (body accelerations) and
+    not the mount pair: the difference is exactly that wrench."""
+    plant, u = _moving_plant(paper_model)
+    f_ext, t_ext = np.array([1.5, -2.0, 0.7]), np.array([0.3, -0.1, 0.05])
+    plant.set_external_wrench(f_ext, t_ext)
+    for _ in range(50):
+        T = plant.step(u).truth
+        assert np.abs(T.tau_dis - T.tau_dis_mount - t_ext).max() < 1e-10
+        assert np.abs(T.F_dis - T.F_dis_mount - f_ext).max() < 1e-10
+
+
+def test_mount_sensor_at_rest_carries_arm_weight(paper_model):
+    """Held static (thrust m_s g, rotor torque −m_s r_oc × g e3 from allocate, arm
+    still) nothing accelerates, the arm pushes the UAV down with m_man g at the
+    mount (Σ_B) and τ_dis is the arm's gravity moment m_s r_oc × g e3."""
+    q = np.array([0.7, -0.4])
+    ip = paper_model.inertia_params(q, np.zeros(2))
+    g, ms = paper_model.gravity, paper_model.mass_total
+    moment = ms * np.cross(ip.r_oc, [0.0, 0.0, g])
+    w, sat = allocate(paper_model, ms * g, -moment)
+    assert not sat
+    plant = Plant(paper_model)
+    T = plant.reset(q=q, rotor_speeds=w).truth
+    assert np.abs(np.concatenate([T.v_dot, T.body_rate_dot, T.qdd])).max() < 1e-9
+    assert np.abs(T.mount_force - [0, 0, paper_model.mass_arm * g]).max() < 1e-9
+    assert np.abs(T.tau_dis - moment).max() < 1e-9
+    assert np.abs(T.tau_dis_mount - moment).max() < 1e-9
+    assert np.abs(T.F_dis).max() < 1e-9
+
+
+# ---------------------------------------------------------------------------
+# servo, timing and API
+# ---------------------------------------------------------------------------
+def test_servo_tracks_reference_and_state_is_one_instant(paper_model):
+    """The joints follow the reference (|q − q_ref| < 2e-3 rad on a fast
+    multisine, < 2e-4 on experiment 1); q̈ is the servo law at the logged
+    instant; t advances by dt exactly; state() is the step's return value."""
+    for traj, tol in ((random_multisine(duration=2.0, seed=2, ramp=0.0), 2e-3),
+                      (experiment1(ramp=0.0), 2e-4)):
+        plant = Plant(paper_model)
+        s = plant.reset(reference=traj)
+        u = hover_rotor_speeds(paper_model)
+        for k in range(1, 301):
+            s = plant.step(u)
+            assert s is plant.state()
+            assert s.t == pytest.approx(k * 1e-3, abs=1e-12)
+            T = s.truth
+            assert np.abs(T.q - s.q_ref).max() < tol
+            law = s.qdd_ref + plant.kd * (s.qd_ref - T.qd) + plant.kp * (s.q_ref - T.q)
+            assert np.abs(T.qdd - law).max() < 1e-9 * max(1.0, np.abs(law).max())
+            q_ref, qd_ref, qdd_ref = traj(s.t)
+            assert np.array_equal(q_ref, s.q_ref) and np.array_equal(qdd_ref, s.qdd_ref)
+
+
+def test_array_reference_is_held_and_reported(paper_model):
+    """An array reference is held over the period and reported; a joint at a held
+    q_ref with q̇_ref = q̈_ref = 0 stays there."""
+    plant = Plant(paper_model, substeps=2)
+    q = np.array([0.3, -0.2])
+    plant.reset(q=q)
+    for _ in range(100):
+        s = plant.step(hover_rotor_speeds(paper_model), q, np.zeros(2), np.zeros(2))
+    assert np.array_equal(s.q_ref, q)
+    assert np.abs(s.truth.q - q).max() < 1e-9
+
+
+def test_rotor_clipping_and_saturation_flag(paper_model):
+    """Commands outside [min_speed, max_speed] are clipped and flagged."""
+    plant = Plant(paper_model)
+    r = paper_model.rotors
+    cmd = np.array([0.0, 2000.0, 500.0, 500.0, 500.0, 500.0])
+    T = plant.step(cmd).truth
+    assert T.saturated
+    assert T.rotor_speeds[0] == r.min_speed and T.rotor_speeds[1] == r.max_speed
+    ft, tau = rotor_wrench(paper_model, T.rotor_speeds)
+    assert T.thrust == pytest.approx(ft) and np.allclose(T.torque, tau)
+    assert not plant.step(hover_rotor_speeds(paper_model)).truth.saturated
+
+
+def test_bad_inputs_name_the_argument(paper_model):
+    """Shapes, NaN and options are checked with the argument's name."""
+    plant = Plant(paper_model)
+    with pytest.raises(ValueError, match="rotor_speeds"):
+        plant.step(np.ones(5))
+    with pytest.raises(ValueError, match="rotor_speeds"):
+        plant.step([np.nan] * 6)
+    with pytest.raises(ValueError, match="q_ref"):
+        plant.step(hover_rotor_speeds(paper_model), np.zeros(3))
+    with pytest.raises(ValueError, match="qd_ref"):
+        plant.step(hover_rotor_speeds(paper_model), experiment1(), np.zeros(2))
+    with pytest.raises(ValueError, match="euler"):
+        plant.reset(euler=(0.0, 0.0))
+    with pytest.raises(ValueError, match="integrator"):
+        Plant(paper_model, integrator="verlet")
+    with pytest.raises(ValueError, match="substeps"):
+        Plant(paper_model, substeps=0)
+    with pytest.raises(ValueError, match="reference q"):
+        plant.reset(reference=lambda t: (np.zeros(3), np.zeros(3), np.zeros(3)))
+    with pytest.raises(ValueError, match="SensorNoise.gyro"):
+        SensorNoise(gyro=-1.0)
+
+
+def test_reset_pose_round_trips(paper_model):
+    """reset() puts O at the NED position with the Z-Y-X attitude and rates asked for."""
+    plant = Plant(paper_model)
+    eul = np.array([0.3, -0.5, 2.5])
+    s = plant.reset(position=(1, 2, -3), euler=eul, velocity=(0.1, 0.2, 0.3), body_rate=(0.4, 0.5, 0.6))
+    assert np.allclose(s.position, [1, 2, -3]) and np.allclose(s.velocity, [0.1, 0.2, 0.3])
+    assert np.abs(s.euler - eul).max() < 1e-12
+    assert np.abs(euler_zyx(rotation_zyx(eul)) - eul).max() < 1e-12
+    assert np.allclose(s.body_rate, [0.4, 0.5, 0.6]) and s.t == 0.0
+
+
+def test_sensor_noise_is_seeded_and_has_the_asked_spread(paper_model):
+    """Noise is reproducible per seed, absent from the truth, and its sample
+    standard deviation is within 10 % of the configured one (2000 samples)."""
+    noise = SensorNoise(position=1e-3, attitude=1e-3, velocity=0.01, gyro=5e-3,
+                        accelerometer=0.05, encoder=5e-4, joint_rate=0.01)
+
+    def run(seed):
+        plant = Plant(paper_model, noise=noise, seed=seed)
+        s = plant.reset(q=[0.2, -0.3])
+        errs = {k: [] for k in ("position", "velocity", "euler", "body_rate", "specific_force", "q", "qd")}
+        u = hover_rotor_speeds(paper_model)
+        for _ in range(2000):
+            T = s.truth
+            for k in errs:
+                errs[k].append(getattr(s, k) - getattr(T, k))
+            s = plant.step(u)
+        return {k: np.array(v) for k, v in errs.items()}
+
+    a, b = run(7), run(7)
+    assert all(np.array_equal(a[k], b[k]) for k in a)
+    expect = {"position": 1e-3, "velocity": 0.01, "euler": 1e-3, "body_rate": 5e-3,
+              "specific_force": 0.05, "q": 5e-4, "qd": 0.01}
+    for k, std in expect.items():
+        assert np.all(np.abs(a[k].std(0) / std - 1.0) < 0.1), k
+    c = run(8)
+    assert not np.array_equal(a["q"], c["q"])
+
+
+# ---------------------------------------------------------------------------
+# the hover helper
+# ---------------------------------------------------------------------------
+def test_allocate_inverts_eq22_and_desaturates_yaw_first(paper_model):
+    """allocate reproduces (F_t, τ) exactly when it fits; with too much yaw demand
+    it keeps thrust, roll and pitch and reduces only yaw."""
+    ms, g = paper_model.mass_total, paper_model.gravity
+    A = allocation_matrix(paper_model)
+    w, sat = allocate(paper_model, ms * g, [0.3, -0.2, 0.1])
+    assert not sat
+    assert np.abs(A @ (w * w) - [ms * g, 0.3, -0.2, 0.1]).max() < 1e-9
+    w, sat = allocate(paper_model, ms * g, [0.3, -0.2, 5.0])
+    assert sat
+    out = A @ (w * w)
+    assert np.abs(out[:3] - [ms * g, 0.3, -0.2]).max() < 1e-9
+    assert 0.0 < out[3] < 5.0
+    r = paper_model.rotors
+    assert np.all(w >= r.min_speed - 1e-9) and np.all(w <= r.max_speed + 1e-9)
+
+
+def test_hover_controller_holds_position_during_experiment1(paper_model):
+    """The hover helper keeps O within 0.1 m and the tilt within 0.1 rad of the
+    set point over 3 s of experiment 1, without rotor saturation."""
+    plant = Plant(paper_model)
+    s = plant.reset(reference=experiment1())
+    ctrl = HoverController(paper_model)
+    for _ in range(3000):
+        s = plant.step(ctrl(s))
+        assert not s.truth.saturated
+        assert np.abs(s.truth.position).max() < 0.1
+        assert np.abs(s.truth.euler[:2]).max() < 0.1
