@@ -5,7 +5,16 @@ coupling disturbance they cause), with a no_std Rust core.
 Frames: Σ_I NED, Σ_B FRD at the UAV's CoM, Euler Z-Y-X (see README).
 """
 
-from ._core import MAX_LINKS, Controller, DisturbanceEstimator, Estimate, InertiaParams
+from ._core import (
+    MAX_LINKS,
+    Controller,
+    DisturbanceEstimator,
+    Estimate,
+    InertiaParams,
+    allocate,
+    rotor_wrench,
+    thrust_attitude,
+)
 from .model import Link, Model, ModelError, Rotors, load_model
 
 __all__ = [
@@ -19,4 +28,7 @@ __all__ = [
     "ModelError",
     "Rotors",
     "load_model",
+    "allocate",
+    "rotor_wrench",
+    "thrust_attitude",
 ]

@@ -15,6 +15,7 @@ use pyo3::create_exception;
 use pyo3::exceptions::{PyException, PyValueError};
 use pyo3::prelude::*;
 
+mod allocation;
 mod controller;
 mod convert;
 mod estimator;
@@ -351,5 +352,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<estimator::PyDisturbanceEstimator>()?;
     m.add_class::<estimator::PyEstimate>()?;
     m.add_class::<controller::PyController>()?;
+    m.add_function(wrap_pyfunction!(allocation::rotor_wrench, m)?)?;
+    m.add_function(wrap_pyfunction!(allocation::allocate, m)?)?;
+    m.add_function(wrap_pyfunction!(allocation::thrust_attitude, m)?)?;
     Ok(())
 }
