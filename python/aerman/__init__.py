@@ -31,4 +31,26 @@ __all__ = [
     "allocate",
     "rotor_wrench",
     "thrust_attitude",
+    "synthesize",
+    "Gains",
+    "GainsFileError",
+    "SynthesisError",
+    "load_gains",
 ]
+
+# Gain synthesis (Clarabel, scipy) is imported on first use, not with the package.
+_LAZY = {
+    "synthesize": "synthesis",
+    "SynthesisError": "synthesis",
+    "Gains": "gains",
+    "GainsFileError": "gains",
+    "load_gains": "gains",
+}
+
+
+def __getattr__(name: str):
+    if name in _LAZY:
+        import importlib
+
+        return getattr(importlib.import_module(f".{_LAZY[name]}", __name__), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from pathlib import Path
 from typing import Sequence
 
 import numpy as np
@@ -82,6 +83,84 @@ def cmd_estimate(args: argparse.Namespace) -> int:
     return 0
 
 
+def _synth_values(name: str, values: Sequence[str] | None):
+    """'auto' / 'none' / one number / six numbers (x y z roll pitch yaw)."""
+    if values is None:
+        return "auto"
+    if len(values) == 1 and values[0].lower() in ("auto", "none"):
+        return None if values[0].lower() == "none" else "auto"
+    try:
+        nums = [float(v) for v in values]
+    except ValueError:
+        raise SystemExit(f"aerman: error: --{name}: expected 'auto', 'none', one number or six "
+                         f"numbers, got {' '.join(values)}") from None
+    if len(nums) not in (1, 6):
+        raise SystemExit(f"aerman: error: --{name}: expected one number or six "
+                         f"(x y z roll pitch yaw), got {len(nums)}")
+    return nums[0] if len(nums) == 1 else nums
+
+
+def cmd_synth(args: argparse.Namespace) -> int:
+    from .gains import _atomic_write
+    from .model import ModelError, load_model
+    from .synthesis import AXES, SynthesisError, structure_groups, synthesize
+
+    sigma: str | float = args.sigma
+    try:
+        sigma = float(args.sigma)
+    except ValueError:
+        pass
+    damping = _synth_values("damping", args.damping)
+    if isinstance(damping, list):
+        raise SystemExit("aerman: error: --damping: expected one number, 'auto' or 'none'")
+    try:
+        model = load_model(args.model)
+        g = synthesize(model, lam=args.lam, sigma=sigma,
+                       decay=_synth_values("decay", args.decay),
+                       radius=_synth_values("radius", args.radius),
+                       damping=damping, kmax=args.kmax, structure=args.structure,
+                       loop_rate=args.loop_rate)
+        g.save(args.output)
+        if args.header:
+            _atomic_write(Path(args.header), g.to_c_header())
+        if args.rust:
+            _atomic_write(Path(args.rust), g.to_rust())
+    except (ModelError, SynthesisError) as e:
+        print(f"aerman: error: {e}", file=sys.stderr)
+        return 2
+    c = g.constraints
+    poles = g.poles
+    zeta = -poles.real / np.abs(poles)
+    print(f"model       {model.name}  ({model.source}, sha256 {model.sha256[:12]})")
+    print(f"structure   {c['structure']}   loop rate {c['loop_rate']:g} Hz")
+    print(f"gamma       {g.gamma:.6g}   (H-inf norm Delta -> y: {g.hinf_norm:.6g}, certified)")
+    how = (f"searched, {c['solves']} solves in [{c['lam_range'][0]:g}, {c['lam_range'][1]:g}]"
+           if c["lam_search"] == "search" else "fixed")
+    print(f"lambda      {g.lam:.6g}   ({how})")
+    print(f"sigma       {g.sigma:.6g}   ({c['sigma_source']})")
+    print(f"max |K|     {g.max_abs_gain:.6g}")
+    print(f"poles       max Re {poles.real.max():.4g}, max |s| {np.abs(poles).max():.4g}, "
+          f"min damping {zeta.min():.3f}   (ZOH spectral radius "
+          f"{g.certificate['zoh_spectral_radius']:.6f})")
+    if "radius" in c:
+        print(f"disc        |s| <= {_fmt(np.array(c['radius']))}  ({' '.join(AXES)})")
+    if "decay" in c:
+        print(f"decay       Re s <= -{_fmt(np.array(c['decay']))}")
+    if "damping" in c:
+        print(f"damping     zeta >= {c['damping']:.4g}")
+    if "kmax" in c:
+        print(f"kmax        max |K_ij| <= {c['kmax']:g} ({c['kmax_method']})")
+    if c["structure"] == "axis":
+        print("axis gains  (u_i = k_p e_i + k_d e_i_dot)")
+        for (idx, inp), name in zip(structure_groups("axis"), AXES):
+            kp, kd = g.K[inp[0], idx[0]], g.K[inp[0], idx[1]]
+            print(f"  {name:<6}    k_p {kp:12.6g}   k_d {kd:12.6g}")
+    print(f"solve time  {g.solve_time:.3f} s")
+    written = [args.output] + [x for x in (args.header, args.rust) if x]
+    print(f"wrote       {', '.join(str(w) for w in written)}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="aerman",
@@ -101,6 +180,27 @@ def build_parser() -> argparse.ArgumentParser:
     est.add_argument("--exact", action="store_true",
                      help="exact arm momentum instead of the paper's eq21 approximation")
     est.set_defaults(func=cmd_estimate)
+    syn = sub.add_parser("synth", help="certified H-infinity gain synthesis (Theorem II, Clarabel)")
+    syn.add_argument("model", help="model TOML file")
+    syn.add_argument("-o", "--output", required=True, help="gains TOML file to write")
+    syn.add_argument("--lam", type=float, help="fixed lambda (default: searched)")
+    syn.add_argument("--sigma", default="bound",
+                     help="sigma of Theorem I: a number, 'bound' (sqrt(3) k2/m_s, default), "
+                          "'appendix' (sqrt(13) k2/m_s) or 'hover' (sampled k1, hover thrust)")
+    syn.add_argument("--decay", nargs="+", metavar="A",
+                     help="decay rate(s), 1/s: one or six (x y z roll pitch yaw), 'auto', 'none'")
+    syn.add_argument("--radius", nargs="+", metavar="R",
+                     help="pole disc radius(es), rad/s: one or six, 'auto', 'none'")
+    syn.add_argument("--damping", nargs=1, metavar="ZETA",
+                     help="minimum damping ratio in (0, 1), 'auto' (1/sqrt 2) or 'none'")
+    syn.add_argument("--kmax", type=float, help="bound on max |K_ij|")
+    syn.add_argument("--structure", choices=("axis", "loop", "full"), default="axis",
+                     help="structure of K (default: axis, a PD law per axis)")
+    syn.add_argument("--loop-rate", type=float, default=1000.0,
+                     help="controller rate in Hz for the sampled-loop check (default 1000)")
+    syn.add_argument("--header", help="also write a C header with AERMAN_K[6][12]")
+    syn.add_argument("--rust", help="also write a Rust const block with K: [[f64; 12]; 6]")
+    syn.set_defaults(func=cmd_synth)
     return p
 
 
