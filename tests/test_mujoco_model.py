@@ -213,6 +213,28 @@ def test_rotor_actuators_reproduce_eq22(paper_model):
     assert np.abs(d.qfrc_actuator[6:]).max() < 1e-12 * ft
 
 
+def test_allocation_matrix_is_eq22_as_printed(paper_model):
+    """allocation_matrix (which places the MJCF's rotor actuators) is eq22's matrix
+    typed from the paper's LaTeX; the Rust core's rotor_wrench agrees (when built)."""
+    r = paper_model.rotors
+    d, ct, cq = r.arm_length, r.thrust_coeff, r.torque_coeff
+    h = math.sqrt(3.0) / 2.0
+    eq22 = np.array([
+        [ct, ct, ct, ct, ct, ct],
+        [-d * ct, d * ct, 0.5 * d * ct, -0.5 * d * ct, -0.5 * d * ct, 0.5 * d * ct],
+        [0, 0, h * d * ct, -h * d * ct, h * d * ct, -h * d * ct],
+        [-cq, cq, -cq, cq, cq, -cq],
+    ])
+    assert np.abs(allocation_matrix(paper_model) - eq22).max() < 1e-18
+    core_wrench = getattr(aerman, "rotor_wrench", None)
+    if core_wrench is None:
+        pytest.skip("aerman.rotor_wrench (Rust) not in this build")
+    w = np.random.default_rng(9).uniform(150, 1050, 6)
+    ft, tau = core_wrench(paper_model, w)
+    ft2, tau2 = rotor_wrench(paper_model, w)
+    assert ft == pytest.approx(ft2, rel=1e-12) and np.allclose(tau, tau2, rtol=0, atol=1e-12)
+
+
 def test_build_mjcf_rejects_bad_options(paper_model):
     """Bad integrator/timestep names the argument."""
     with pytest.raises(ValueError, match="integrator"):
@@ -496,3 +518,32 @@ def test_hover_controller_holds_position_during_experiment1(paper_model):
         assert not s.truth.saturated
         assert np.abs(s.truth.position).max() < 0.1
         assert np.abs(s.truth.euler[:2]).max() < 0.1
+
+
+def test_log_row_round_trips_through_the_log_reader(paper_model, tmp_path):
+    """PlantState.log_row() follows logio.log_header(n): written with
+    write_csv_atomic and read back with read_log, every group is the state's."""
+    from aerman.logio import log_header, read_log, write_csv_atomic
+
+    plant = Plant(paper_model, noise=SensorNoise.estimator_experiment(), seed=3)
+    s = plant.reset(reference=experiment1())
+    states = [s]
+    for _ in range(20):
+        s = plant.step(hover_rotor_speeds(paper_model) * 1.01)
+        states.append(s)
+    header = log_header(paper_model.n_links)
+    rows = [x.log_row() for x in states]
+    assert all(len(r) == len(header) for r in rows)
+    path = tmp_path / "log.csv"
+    write_csv_atomic(path, header, rows)
+    log = read_log(path, paper_model.n_links)
+    pick = lambda f: np.array([f(x) for x in states])
+    assert np.array_equal(log.t, pick(lambda x: x.t))
+    assert np.array_equal(log.position, pick(lambda x: x.position))
+    assert np.array_equal(log.body_rate, pick(lambda x: x.body_rate))
+    assert np.array_equal(log.q, pick(lambda x: x.q))
+    assert np.array_equal(log.qdd, pick(lambda x: x.qdd_ref))
+    assert np.array_equal(log.specific_force, pick(lambda x: x.specific_force))
+    assert np.array_equal(log.rotor_speeds, pick(lambda x: x.truth.rotor_speeds))
+    assert np.array_equal(log.tau_measured, pick(lambda x: x.truth.tau_dis))
+    assert np.array_equal(log.F_measured, pick(lambda x: x.truth.F_dis))

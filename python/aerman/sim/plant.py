@@ -215,6 +215,17 @@ class PlantState:
     qdd_ref: np.ndarray
     truth: Truth = field(repr=False)
 
+    def log_row(self) -> np.ndarray:
+        """One row in the column order of ``aerman.logio.log_header(n)`` (all groups):
+        the measured ``t, x y z, vx vy vz, roll pitch yaw, wx wy wz, q, qd``, the
+        planner's ``qdd`` (``qdd_ref``), the measured specific force ``ax ay az``,
+        the rotor speeds in effect up to ``t`` (``truth.rotor_speeds``) and the
+        "measured" disturbance ``tau_x..`` = ``truth.tau_dis``, ``F_x..`` = ``truth.F_dis``."""
+        T = self.truth
+        return np.concatenate([[self.t], self.position, self.velocity, self.euler, self.body_rate,
+                               self.q, self.qd, self.qdd_ref, self.specific_force,
+                               T.rotor_speeds, T.tau_dis, T.F_dis])
+
 
 # ---------------------------------------------------------------------------
 # the plant
