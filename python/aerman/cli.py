@@ -161,6 +161,48 @@ def cmd_synth(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_experiment(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from .model import ModelError, load_model
+
+    try:
+        model = load_model(args.model)
+    except ModelError as e:
+        print(f"aerman: error: {e}", file=sys.stderr)
+        return 2
+    out = Path(args.out)
+    progress = not args.no_progress
+    if args.which == "disturbance":
+        from .experiments import disturbance
+
+        duration = 50.0 if args.duration is None else args.duration
+        rows = disturbance.run(model, out, duration=duration, noise=args.noise,
+                               fast_duration=min(30.0, duration), progress=progress)
+        print(f"Table 1 ({'noisy' if args.noise else 'clean'} sensors), {duration:g} s:")
+        print("case                 form                    quantity axis   MAPD%  maskedMAPD%   NRMSE")
+        for r in rows:
+            print(f"{r[0]:<20} {r[1]:<23} {r[2]:<8} {r[3]:<4} {r[4]:7.2f} {r[5]:12.2f} {r[6]:8.4f}")
+        print(f"wrote {out / 'experiment1_log.csv'}, {out / 'table1.md'}, {out / 'table1.csv'}, "
+              f"{out / 'fig5_tau_dis.png'}")
+    else:
+        from .experiments import hover
+
+        duration = 30.0 if args.duration is None else args.duration
+        header, rows = hover.run(model, out, duration=duration, noise=args.noise,
+                                 progress=progress)
+        print(f"Hover experiment ({'noisy' if args.noise else 'perfect'} sensing), "
+              f"{duration:g} s per period:")
+        print("period variant   mean|ex|   mean|ey|   mean|ez|  mean|eyaw|  sat(s)  x-ratio  y-ratio")
+        for r in rows:
+            print(f"{r[0]:>6} {r[1]:<7} {r[2]:10.3e} {r[3]:10.3e} {r[4]:10.3e} {r[5]:10.3e} "
+                  f"{r[11]:7.3f} {r[12]:8.3f} {r[13]:8.3f}")
+        stem = "hover_noisy" if args.noise else "hover"
+        print(f"wrote {out / (stem + '.md')}, {out / (stem + '.csv')}, figures fig9-fig12 and "
+              f"{out / 'gains.toml'}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="aerman",
@@ -180,6 +222,16 @@ def build_parser() -> argparse.ArgumentParser:
     est.add_argument("--exact", action="store_true",
                      help="exact arm momentum instead of the paper's eq21 approximation")
     est.set_defaults(func=cmd_estimate)
+    exp = sub.add_parser("experiment", help="the paper's experiments in MuJoCo")
+    exp.add_argument("which", choices=["hover", "disturbance"],
+                     help="hover: control experiment (Fig. 9-12); disturbance: Table 1, Fig. 5")
+    exp.add_argument("--model", default=DEFAULT_MODEL, help="model TOML file")
+    exp.add_argument("--out", default="out", help="output folder (default: out)")
+    exp.add_argument("--noise", action="store_true", help="realistic sensor noise")
+    exp.add_argument("--duration", type=float, default=None,
+                     help="seconds per run (default: 50 disturbance, 30 per hover period)")
+    exp.add_argument("--no-progress", action="store_true", help="no progress bar")
+    exp.set_defaults(func=cmd_experiment)
     syn = sub.add_parser("synth", help="certified H-infinity gain synthesis (Theorem II, Clarabel)")
     syn.add_argument("model", help="model TOML file")
     syn.add_argument("-o", "--output", required=True, help="gains TOML file to write")
