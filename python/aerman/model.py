@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import hashlib
 import math
+import re
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
@@ -262,6 +263,36 @@ def _flatten(d: Any, prefix: str = "") -> list[tuple[str, str]]:
     return [(prefix, repr(d))]
 
 
+_KEY_LINE = re.compile(r"^\s*([A-Za-z0-9_\-]+)\s*=")
+_TABLE_LINE = re.compile(r"^\s*(\[\[?)\s*([A-Za-z0-9_.\-]+)\s*\]\]?")
+_AT_LINE = re.compile(r"at line (\d+)")
+
+
+def _field_at_error(text: str, message: str) -> str:
+    """The schema path (``arm.links[1].inertia``) of the key on the line a
+    TOML syntax error points at (the last key for "end of document")."""
+    lines = text.splitlines()
+    m = _AT_LINE.search(message)
+    upto = int(m.group(1)) if m else len(lines)
+    table, counts, field = "", {}, ""
+    for line in lines[:upto]:
+        code = line.split("#", 1)[0]
+        t = _TABLE_LINE.match(code)
+        if t:
+            name = t.group(2)
+            if t.group(1) == "[[":
+                counts[name] = counts.get(name, -1) + 1
+                table = f"{name}[{counts[name]}]"
+            else:
+                table = name
+            field = table
+            continue
+        k = _KEY_LINE.match(code)
+        if k:
+            field = f"{table}.{k.group(1)}" if table else k.group(1)
+    return field
+
+
 def load_model(path: str | Path) -> Model:
     """Load and validate a model TOML file (schema in the README)."""
     p = Path(path)
@@ -276,5 +307,7 @@ def load_model(path: str | Path) -> Model:
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
-        raise ModelError(f"{p}: invalid TOML: {e}") from None
+        where = _field_at_error(text, str(e))
+        where = f"{where}: " if where else ""
+        raise ModelError(f"{p}: {where}invalid TOML: {e}") from None
     return Model(data, source=str(p), sha256=hashlib.sha256(raw).hexdigest())
