@@ -78,3 +78,35 @@ def test_log_round_trips_through_the_estimate_cli(tmp_path, exp1_case, paper_mod
     assert main(["estimate", str(PAPER_MODEL), str(path), "-o", str(out), "--exact"]) == 0
     got = np.loadtxt(out, delimiter=",", skiprows=1)
     np.testing.assert_allclose(got[:, 4:7], exp1_case.exact.tau_hat, rtol=0, atol=1e-12)
+
+
+@pytest.fixture(scope="module")
+def gains(paper_model):
+    from aerman.synthesis import synthesize
+
+    return synthesize(paper_model)
+
+
+@pytest.mark.parametrize("noisy", [False, True], ids=["perfect", "noisy"])
+@pytest.mark.parametrize("period", [1, 2])
+def test_hover_compensation_halves_the_xy_error(paper_model, gains, period, noisy):
+    """Closed loop in MuJoCo at 1 kHz, same gains: with compensation the mean
+    |e_x| and |e_y| are at most half of those without (the paper: "decreased by
+    half approximately"); the exact form beats eq21; no rotor saturation."""
+    from aerman.experiments import hover
+
+    make = tr.hover_period1 if period == 1 else tr.hover_period2
+    traj = make(duration=6.0)
+    noise = hover.hover_noise() if noisy else None
+    runs = {v: hover.fly(paper_model, gains.K, traj, period, v, c, e, noise, progress=False)
+            for v, c, e in hover.VARIANTS}
+    off = runs["off"].stats
+    for v in ("eq21", "exact"):
+        s = runs[v].stats
+        assert s["completed"]
+        assert s["mean_abs_x"] <= 0.5 * off["mean_abs_x"], (v, s, off)
+        assert s["mean_abs_y"] <= 0.5 * off["mean_abs_y"], (v, s, off)
+        assert s["saturation_s"] == 0.0
+    ex, pa = runs["exact"].stats, runs["eq21"].stats
+    assert ex["mean_abs_x"] + ex["mean_abs_y"] < pa["mean_abs_x"] + pa["mean_abs_y"]
+    assert off["saturation_s"] == 0.0
