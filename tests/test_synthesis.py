@@ -1,0 +1,535 @@
+"""Gain synthesis (Theorem II, eq30/eq31): the conic build, the certificate,
+the gains file and the firmware exports.
+
+Run alone: ``pytest tests/test_synthesis.py`` (about 10 s).  The cvxpy
+comparison runs when cvxpy is installed (test extra).
+"""
+
+from __future__ import annotations
+
+import math
+import re
+
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+from scipy.optimize import minimize_scalar
+from scipy.signal import cont2discrete
+
+import aerman
+from aerman import synthesis as syn
+from aerman.gains import GainsFileError, load_gains
+from aerman.model import Model
+
+from conftest import PAPER_MODEL
+
+
+@pytest.fixture(scope="module")
+def default_gains(paper_model):
+    return aerman.synthesize(paper_model)
+
+
+def _eq30_by_hand(sigma):
+    """eq30 typed in from the paper, block by block."""
+    Z, I = np.zeros((3, 3)), np.eye(3)
+    A = np.block([[Z, I, Z, Z], [Z, Z, Z, Z], [Z, Z, Z, I], [Z, Z, Z, Z]])
+    B = np.block([[Z, Z], [I, Z], [Z, Z], [Z, I]])
+    E = np.vstack([Z, I, Z, Z])
+    C = np.zeros((4, 12))
+    C[:3, :3] = I
+    C[3, 8] = 1.0  # e_psi
+    F = np.hstack([Z, Z, sigma * I, Z])
+    return A, B, E, C, F
+
+
+def _axis_pd(g):
+    """(k_p, k_d) of each axis from a per-axis K."""
+    out = []
+    for idx, inp in syn.structure_groups("axis"):
+        out.append((g.K[inp[0], idx[0]], g.K[inp[0], idx[1]]))
+    return out
+
+
+# ---- building blocks -----------------------------------------------------
+def test_eq30_matrices_match_the_paper():
+    """A, B, D = B, E, C (e_p and e_psi), F = [0 0 σI 0] against eq30 typed in by hand."""
+    m = syn.eq30_matrices(7.5)
+    A, B, E, C, F = _eq30_by_hand(7.5)
+    for got, want in ((m.A, A), (m.B, B), (m.D, B), (m.E, E), (m.C, C), (m.F, F)):
+        np.testing.assert_array_equal(got, want)
+
+
+def test_svec_is_clarabels_scaled_upper_triangle():
+    """svec stacks the upper triangle column by column with √2 off the diagonal,
+    so <svec A, svec B> = tr(AB) (the isometry Clarabel's PSD cone assumes)."""
+    r, c, scale = syn._svec_pattern(3)
+    assert list(zip(r, c)) == [(0, 0), (0, 1), (1, 1), (0, 2), (1, 2), (2, 2)]
+    rng = np.random.default_rng(1)
+    P = rng.normal(size=(3, 3))
+    Q = rng.normal(size=(3, 3))
+    P, Q = P + P.T, Q + Q.T
+    sp, sq = P[r, c] * scale, Q[r, c] * scale
+    assert math.isclose(sp @ sq, np.trace(P @ Q), rel_tol=1e-12)
+
+
+def test_yaw_authority_matches_the_closed_form(paper_model):
+    """Yaw: raise the three + spinning rotors and lower the three − ones by the
+    same thrust (roll, pitch and total thrust unchanged), so the authority is
+    6 (c_τ/c_T) min(f_max − f_h, f_h − f_min) / I_zz."""
+    r = paper_model.rotors
+    f_min, f_max = r.thrust_coeff * r.min_speed ** 2, r.thrust_coeff * r.max_speed ** 2
+    f_h = paper_model.mass_total * paper_model.gravity / 6
+    want = 6 * r.torque_coeff / r.thrust_coeff * min(f_max - f_h, f_h - f_min)
+    got = syn.actuator_authority(paper_model)["yaw"] * paper_model.uav_inertia[2, 2]
+    assert math.isclose(got, want, rel_tol=1e-9)
+
+
+def _R(phi, th, psi):
+    cf, sf, ct, stt, cp, sp = (np.cos(phi), np.sin(phi), np.cos(th), np.sin(th),
+                               np.cos(psi), np.sin(psi))
+    Rz = np.array([[cp, -sp, 0], [sp, cp, 0], [0, 0, 1]])
+    Ry = np.array([[ct, 0, stt], [0, 1, 0], [-stt, 0, ct]])
+    Rx = np.array([[1, 0, 0], [0, cf, -sf], [0, sf, cf]])
+    return Rz @ Ry @ Rx
+
+
+angle = st.floats(-math.pi, math.pi)
+
+
+@given(st.tuples(angle, angle, angle), st.tuples(angle, angle, angle))
+def test_k1_sqrt3_bounds_the_thrust_direction_error(phi_d, e):
+    """‖(R_d − R) e3‖ ≤ √3 ‖e_Φ‖ for any attitudes (Z-Y-X), the bound behind
+    the default σ = √3 k2 / m_s."""
+    d = np.array(phi_d)
+    x = d + np.array(e)
+    h = (_R(*d) - _R(*x))[:, 2]
+    assert np.linalg.norm(h) <= syn.K1_BOUND * np.linalg.norm(e) + 1e-12
+
+
+def test_sigma_choices(paper_model):
+    """'bound' = √3 k2/m_s and 'appendix' = √13 k2/m_s with k2 = 6 c_T ω_max²;
+    the sampled 'hover' value lies below the bound; numbers pass through."""
+    r = paper_model.rotors
+    k2 = 6 * r.thrust_coeff * r.max_speed ** 2
+    m_s = paper_model.mass_total
+    assert math.isclose(syn.sigma_value(paper_model, "bound")[0], math.sqrt(3) * k2 / m_s)
+    assert math.isclose(syn.sigma_value(paper_model, "appendix")[0], math.sqrt(13) * k2 / m_s)
+    hover = syn.sigma_value(paper_model, "hover")[0]
+    assert paper_model.gravity < hover < math.sqrt(3) * paper_model.gravity
+    assert syn.sigma_value(paper_model, 4.5)[0] == 4.5
+
+
+# ---- the independent H∞ norm ----------------------------------------------
+def test_hinf_norm_of_a_resonance_matches_the_closed_form():
+    """1/(s² + 2ζω s + ω²) peaks at 1/(2ζω²√(1−ζ²)); a sharp peak a coarse
+    sweep would miss."""
+    z, w = 0.01, 3.0
+    A = np.array([[0.0, 1.0], [-w * w, -2 * z * w]])
+    B = np.array([[0.0], [1.0]])
+    C = np.array([[1.0, 0.0]])
+    want = 1.0 / (2 * z * w * w * math.sqrt(1 - z * z))
+    assert math.isclose(syn.hinf_norm(A, B, C), want, rel_tol=1e-8)
+
+
+def test_hinf_norm_matches_a_brute_force_sweep():
+    """Random stable 6-state, 2-input, 3-output system: a dense frequency sweep
+    refined at its maximum is a lower bound within 1e-6 of the bisection."""
+    rng = np.random.default_rng(7)
+    A = rng.normal(size=(6, 6))
+    A -= (np.max(np.linalg.eigvals(A).real) + 0.3) * np.eye(6)
+    B = rng.normal(size=(6, 2))
+    C = rng.normal(size=(3, 6))
+
+    def sv(w):
+        return np.linalg.norm(C @ np.linalg.solve(1j * w * np.eye(6) - A, B), 2)
+
+    ws = np.concatenate([[0.0], np.logspace(-3, 3, 6000)])
+    vals = np.array([sv(w) for w in ws])
+    k = int(np.argmax(vals))
+    lo, hi = ws[max(k - 1, 0)], ws[min(k + 1, len(ws) - 1)]
+    res = minimize_scalar(lambda w: -sv(w), bounds=(lo, hi), method="bounded",
+                          options={"xatol": 1e-12})
+    sweep = max(vals[k], -res.fun)
+    got = syn.hinf_norm(A, B, C)
+    assert sweep <= got * (1 + 1e-9)
+    assert got <= sweep * (1 + 1e-6)
+
+
+def test_hinf_norm_refuses_an_unstable_system():
+    """A norm of an unstable system proves nothing: refused."""
+    with pytest.raises(syn.SynthesisError, match="not Hurwitz"):
+        syn.hinf_norm(np.array([[0.1]]), np.array([[1.0]]), np.array([[1.0]]))
+
+
+# ---- the default design and its certificate ------------------------------
+def test_default_design_is_certified(default_gains, paper_model):
+    """The default design: K (6, 12) per axis with u = K x negative feedback;
+    A+BK Hurwitz; the ZOH loop at 1 kHz Schur (scipy.signal.cont2discrete,
+    not the module's own expm); the H∞ norm ≤ γ; eq31 ≤ 0 at P; the poles
+    in the per-axis regions (roots of s² − k_d s − k_p)."""
+    g = default_gains
+    assert g.K.shape == (6, 12) and g.P.shape == (12, 12) and g.X.shape == (12, 12)
+    A, B, E, C, F = _eq30_by_hand(g.sigma)
+    Acl = A + B @ g.K
+    assert np.max(np.linalg.eigvals(Acl).real) < 0
+    Ad, Bd, *_ = cont2discrete((A, B, np.eye(12), np.zeros((12, 6))), 1e-3, method="zoh")
+    assert np.max(np.abs(np.linalg.eigvals(Ad + Bd @ g.K))) < 1
+    assert g.hinf_norm <= g.gamma
+    PB = g.P @ B
+    PE = g.P @ E
+    ric = (g.P @ Acl + Acl.T @ g.P + PB @ PB.T / g.gamma ** 2 + PE @ PE.T / g.lam
+           + C.T @ C + g.lam * F.T @ F)
+    assert np.max(np.linalg.eigvalsh(0.5 * (ric + ric.T))) <= 0
+    assert np.min(np.linalg.eigvalsh(g.P)) > 0
+    np.testing.assert_allclose(g.P @ g.X, np.eye(12), atol=1e-8)
+    c = g.constraints
+    for (kp, kd), r, a in zip(_axis_pd(g), c["radius"], c["decay"]):
+        assert kp < 0 and kd < 0  # negative feedback: e = actual − desired
+        s = np.roots([1.0, -kd, -kp])
+        assert np.max(np.abs(s)) <= r * (1 + 1e-6)
+        assert np.max(s.real) <= -a * (1 - 1e-6)
+        assert np.min(-s.real / np.abs(s)) >= c["damping"] * (1 - 1e-6)
+    mask = np.zeros((6, 12), bool)
+    for idx, inp in syn.structure_groups("axis"):
+        mask[np.ix_(inp, idx)] = True
+    assert not np.any(g.K[~mask])
+    assert g.model_sha256 == paper_model.sha256 and g.model_name == paper_model.name
+    assert c["solves"] <= 30
+
+
+def test_lambda_search_finds_the_minimum(default_gains, paper_model):
+    """γ at the searched λ is no larger than at 2λ or λ/2."""
+    g = default_gains
+    reg, _ = syn.resolve_regions(paper_model)
+    for lam in (2 * g.lam, g.lam / 2):
+        try:
+            other = syn.solve_lmi(g.sigma, lam, "axis", reg).gamma
+        except syn.SynthesisError:
+            continue
+        assert g.gamma <= other * (1 + 1e-6)
+
+
+def test_certify_fails_on_an_unstable_K(default_gains):
+    """Positive feedback (the default K with its sign flipped) is not Hurwitz."""
+    g = default_gains
+    m = syn.eq30_matrices(g.sigma)
+    with pytest.raises(syn.SynthesisError, match="hurwitz"):
+        syn.check_hurwitz(m.A - m.B @ g.K)
+    with pytest.raises(syn.SynthesisError, match="hurwitz"):
+        syn.certify(-g.K, g.P, g.gamma, g.lam, g.sigma, 1000.0, "axis")
+
+
+def test_certify_fails_on_a_K_that_is_not_schur_at_1khz(default_gains):
+    """k_p = 4e6, k_d = 4e3 per axis: double poles at −2000, stable in
+    continuous time, unstable when sampled and held at 1 kHz."""
+    K = np.zeros((6, 12))
+    for idx, inp in syn.structure_groups("axis"):
+        K[inp[0], idx[0]], K[inp[0], idx[1]] = -4e6, -4e3
+    m = syn.eq30_matrices(default_gains.sigma)
+    assert syn.check_hurwitz(m.A + m.B @ K) < 0
+    with pytest.raises(syn.SynthesisError, match="schur"):
+        syn.check_schur(m.A, m.B, K, 1000.0)
+    assert syn.check_schur(m.A, m.B, K, 1e5) < 1  # fine at 100 kHz
+    with pytest.raises(syn.SynthesisError, match="schur"):
+        syn.certify(K, default_gains.P, 1.0, default_gains.lam, default_gains.sigma, 1000.0)
+
+
+def test_certify_fails_when_gamma_is_too_small_for_K(default_gains):
+    """γ below the H∞ norm of the K: the H∞ check and eq31 both fail."""
+    g = default_gains
+    small = 0.5 * g.hinf_norm
+    with pytest.raises(syn.SynthesisError, match="hinf"):
+        syn.certify(g.K, g.P, small, g.lam, g.sigma, 1000.0, "axis")
+    with pytest.raises(syn.SynthesisError, match="riccati"):
+        syn.check_riccati(syn.eq30_matrices(g.sigma), g.K, g.P, small, g.lam)
+
+
+def test_certify_fails_on_a_wrong_P(default_gains):
+    """eq31 does not hold at P = I for the default K."""
+    g = default_gains
+    with pytest.raises(syn.SynthesisError, match="riccati"):
+        syn.check_riccati(syn.eq30_matrices(g.sigma), g.K, np.eye(12), g.gamma, g.lam)
+
+
+def test_certify_fails_outside_the_pole_regions(default_gains):
+    """The default K checked against a disc smaller than its fastest pole."""
+    g = default_gains
+    tight = syn.Regions(radius=[0.5 * float(np.max(np.abs(g.poles)))] * 6)
+    with pytest.raises(syn.SynthesisError, match="disc"):
+        syn.certify(g.K, g.P, g.gamma, g.lam, g.sigma, 1000.0, "axis", tight)
+
+
+def test_printed_problem_gives_huge_gains(paper_model):
+    """The LMI as printed (no structure, no regions) has no minimum since D = B:
+    the solver returns γ ≈ 0.004 with max |K| ~ 1e5 at λ = 1 (NOTES: 1.3e3 to
+    1e7), and at λ = 100 a K that is not Schur at 1 kHz, which synthesize refuses."""
+    sigma = syn.sigma_value(paper_model)[0]
+    raw = syn.solve_lmi(sigma, 1.0, "full", None)
+    assert raw.gamma < 0.01
+    assert np.max(np.abs(raw.K)) > 1e4
+    with pytest.raises(syn.SynthesisError, match="schur"):
+        aerman.synthesize(paper_model, structure="full", radius=None, decay=None,
+                          damping=None, lam=100.0)
+
+
+def test_kmax_bounds_the_gains(paper_model):
+    """kmax = 100 (axis structure, imposed through the discs) gives max |K| ≤ 100
+    and a larger γ than the default."""
+    g = aerman.synthesize(paper_model, kmax=100.0)
+    assert g.max_abs_gain <= 100.0
+    assert g.constraints["kmax_method"] == "radius"
+    assert g.gamma > 0.07
+
+
+def test_loop_structure_with_the_lmi_gain_bound(paper_model):
+    """Outer/inner blocks with ‖K‖₂ ≤ 300 by the LMI bound at a fixed λ:
+    certified, no position-attitude coupling in K, max |K| ≤ 300."""
+    g = aerman.synthesize(paper_model, structure="loop", lam=0.004, kmax=300.0)
+    assert g.constraints["kmax_method"] == "lmi"
+    assert g.max_abs_gain <= 300.0
+    assert not np.any(g.K[:3, 6:]) and not np.any(g.K[3:, :6])
+
+
+@pytest.mark.parametrize("options, field", [
+    ({"decay": -1.0}, "decay"),
+    ({"radius": 2.0, "decay": 3.0}, "radius"),
+    ({"lam": 0.0}, "lam"),
+    ({"lam": -1.0}, "lam"),
+    ({"lam": float("nan")}, "lam"),
+    ({"damping": 1.5}, "damping"),
+    ({"structure": "diagonal"}, "structure"),
+    ({"sigma": "large"}, "sigma"),
+    ({"sigma": -1.0}, "sigma"),
+    ({"loop_rate": 0.0}, "loop_rate"),
+    ({"kmax": 0.0}, "kmax"),
+    ({"radius": [1.0, 2.0]}, "radius"),
+    ({"radius": "big"}, "radius"),
+    ({"lam": 1e-5}, "PrimalInfeasible"),
+])
+def test_ill_posed_options_name_the_cause(paper_model, options, field):
+    """Bad or infeasible options raise SynthesisError naming the option or status."""
+    with pytest.raises(syn.SynthesisError, match=field):
+        aerman.synthesize(paper_model, **options)
+
+
+def test_infeasible_for_every_lambda_says_so(paper_model):
+    """σ = 1e4 with every pole in |s| ≤ 1: no λ gives a solution."""
+    with pytest.raises(syn.SynthesisError, match="infeasible for every λ"):
+        aerman.synthesize(paper_model, sigma=1e4, radius=1.0)
+
+
+def test_matches_cvxpy_on_one_lmi(paper_model):
+    """The same LMI (axis structure, default regions, λ = 0.01) built by cvxpy
+    from the matrix expressions gives the same optimal μ = γ²."""
+    cp = pytest.importorskip("cvxpy")
+    sigma = syn.sigma_value(paper_model)[0]
+    reg, _ = syn.resolve_regions(paper_model)
+    lam = 0.01
+    mine = syn.solve_lmi(sigma, lam, "axis", reg)
+    A, B, E, C, F = _eq30_by_hand(sigma)
+    groups = syn.structure_groups("axis")
+    X = cp.Variable((12, 12), symmetric=True)
+    W = cp.Variable((6, 12))
+    mu = cp.Variable()
+    xmask = np.ones((12, 12))
+    wmask = np.ones((6, 12))
+    for idx, inp in groups:
+        xmask[np.ix_(idx, idx)] = 0
+        wmask[np.ix_(inp, idx)] = 0
+    cons = [cp.multiply(xmask, X) == 0, cp.multiply(wmask, W) == 0]
+    M = A @ X + B @ W
+    Z = np.zeros
+    L = cp.bmat([
+        [M + M.T + E @ E.T / lam, B, X @ C.T, math.sqrt(lam) * X @ F.T],
+        [B.T, -mu * np.eye(6), Z((6, 4)), Z((6, 3))],
+        [C @ X, Z((4, 6)), -np.eye(4), Z((4, 3))],
+        [math.sqrt(lam) * F @ X, Z((3, 6)), Z((3, 4)), -np.eye(3)],
+    ])
+    cons.append(0.5 * (L + L.T) << 0)
+    for (idx, inp), gv in zip(groups, reg.group_values(groups)):
+        Xg = X[idx][:, idx]
+        Mg = M[idx][:, idx]
+        cons.append(Xg >> 1e-9 * np.eye(2))
+        cons.append(Mg + Mg.T + 2 * gv["decay"] * Xg << 0)
+        disc = cp.bmat([[-gv["radius"] * Xg, Mg], [Mg.T, -gv["radius"] * Xg]])
+        cons.append(0.5 * (disc + disc.T) << 0)
+        th = math.acos(gv["damping"])
+        sec = cp.bmat([[math.sin(th) * (Mg + Mg.T), math.cos(th) * (Mg - Mg.T)],
+                       [math.cos(th) * (Mg.T - Mg), math.sin(th) * (Mg + Mg.T)]])
+        cons.append(0.5 * (sec + sec.T) << 0)
+    prob = cp.Problem(cp.Minimize(mu), cons)
+    prob.solve(solver=cp.CLARABEL)
+    assert prob.status == "optimal"
+    assert math.isclose(mine.mu, mu.value, rel_tol=1e-4)
+
+
+# ---- the gains file -------------------------------------------------------
+def test_gains_round_trip_exactly(default_gains, paper_model, tmp_path):
+    """save → load_gains returns the same K, P, γ, λ, σ and constraints, bit for bit."""
+    p = default_gains.save(tmp_path / "g.toml")
+    back = load_gains(p, paper_model)
+    g = default_gains
+    assert np.array_equal(back.K, g.K) and np.array_equal(back.P, g.P)
+    assert (back.gamma, back.lam, back.sigma, back.hinf_norm, back.solve_time) == \
+           (g.gamma, g.lam, g.sigma, g.hinf_norm, g.solve_time)
+    assert back.constraints == g.constraints
+    assert back.model_sha256 == paper_model.sha256
+    assert not list(tmp_path.glob(".*.tmp"))  # the atomic write left nothing behind
+    again = load_gains(p)  # without a model: no hash check
+    assert np.array_equal(again.K, g.K)
+
+
+def _edited(tmp_path, default_gains, edit, name="edited.toml"):
+    text = default_gains.to_toml()
+    p = tmp_path / name
+    p.write_text(edit(text))
+    return p
+
+
+def test_load_refuses_another_models_gains(default_gains, tmp_path):
+    """A model with a different mass has another hash: refused, naming the file
+    and model.sha256."""
+    import tomllib
+
+    data = tomllib.loads(PAPER_MODEL.read_text())
+    data["uav"]["mass"] = 4.3
+    other = Model(data, source="heavier.toml")
+    p = default_gains.save(tmp_path / "g.toml")
+    with pytest.raises(GainsFileError, match="model.sha256") as ei:
+        load_gains(p, other)
+    assert str(p) in str(ei.value)
+
+
+def _first_k_row(text):
+    start = text.index("K = [\n") + len("K = [\n")
+    end = text.index("\n", start)
+    return start, end
+
+
+def test_load_refuses_a_wrong_shape(default_gains, tmp_path):
+    """A row of K with 11 numbers: refused, naming gains.K[0]."""
+    def drop_one(text):
+        s, e = _first_k_row(text)
+        row = text[s:e]
+        return text[:s] + row[:row.index("[") + 1] + row[row.index(",") + 2:] + text[e:]
+
+    p = _edited(tmp_path, default_gains, drop_one)
+    with pytest.raises(GainsFileError, match=r"gains\.K\[0\]") as ei:
+        load_gains(p)
+    assert str(p) in str(ei.value)
+
+
+def test_load_refuses_nan(default_gains, tmp_path):
+    """nan in K: refused, naming gains.K[0][0]."""
+    def put_nan(text):
+        s, e = _first_k_row(text)
+        row = text[s:e]
+        i = row.index("[") + 1
+        return text[:s] + row[:i] + "nan" + row[row.index(","):] + text[e:]
+
+    p = _edited(tmp_path, default_gains, put_nan)
+    with pytest.raises(GainsFileError, match=r"gains\.K\[0\]\[0\]: must be finite"):
+        load_gains(p)
+
+
+def test_load_refuses_unknown_keys(default_gains, tmp_path):
+    """An extra key in [design] and at the top level: refused by name."""
+    p = _edited(tmp_path, default_gains, lambda t: t.replace("[design]\n", "[design]\nbogus = 1\n"))
+    with pytest.raises(GainsFileError, match=r"design\.bogus: unknown key"):
+        load_gains(p)
+    p = _edited(tmp_path, default_gains, lambda t: "extra = true\n" + t, "top.toml")
+    with pytest.raises(GainsFileError, match="extra: unknown key"):
+        load_gains(p)
+
+
+def test_load_refuses_a_truncated_file(default_gains, tmp_path):
+    """Half a file (cut inside K, and cut before [gains]): refused, naming the file."""
+    text = default_gains.to_toml()
+    for cut in (text.index("K = [") + 40, text.index("[gains]")):
+        p = tmp_path / f"cut{cut}.toml"
+        p.write_text(text[:cut])
+        with pytest.raises(GainsFileError) as ei:
+            load_gains(p)
+        assert str(p) in str(ei.value)
+
+
+def test_load_refuses_an_edited_K_by_its_certificate(default_gains, tmp_path):
+    """The yaw k_p made positive (still finite, right shape): the certificate,
+    run again on load, refuses it."""
+    kp = default_gains.K[5, 8]
+
+    def flip(text):
+        return text.replace(repr(float(kp)), repr(float(-kp)), 1)
+
+    p = _edited(tmp_path, default_gains, flip)
+    with pytest.raises(GainsFileError, match="certificate: hurwitz"):
+        load_gains(p)
+
+
+def test_load_refuses_a_reordered_state_list(default_gains, tmp_path):
+    """The state names fix the column order of K: a different order is refused."""
+    p = _edited(tmp_path, default_gains,
+                lambda t: t.replace('"e_x", "e_y"', '"e_y", "e_x"', 1))
+    with pytest.raises(GainsFileError, match="gains.states"):
+        load_gains(p)
+
+
+# ---- exports --------------------------------------------------------------
+def _numbers(rows_text, opener, closer):
+    rows = re.findall(re.escape(opener) + r"([^\[\]{}]*)" + re.escape(closer), rows_text)
+    return np.array([[float(v) for v in r.split(",")] for r in rows])
+
+
+def test_c_header_holds_K_exactly(default_gains):
+    """The C header: banner, include guard, and AERMAN_K parsed back equal to K."""
+    h = default_gains.to_c_header()
+    assert "autogenerated" in h
+    assert "#ifndef AERMAN_GAINS_H" in h and "#define AERMAN_GAINS_H" in h
+    assert h.rstrip().endswith("#endif /* AERMAN_GAINS_H */")
+    block = re.search(r"static const double AERMAN_K\[6\]\[12\] = \{(.*?)\};", h, re.S).group(1)
+    np.testing.assert_array_equal(_numbers(block, "{", "}"), default_gains.K)
+    gamma = float(re.search(r"AERMAN_GAMMA = ([^;]+);", h).group(1))
+    assert gamma == default_gains.gamma
+
+
+def test_rust_const_holds_K_exactly(default_gains):
+    """The Rust block: pub const K: [[f64; 12]; 6] parsed back equal to K; every
+    literal is a float literal (has '.' or 'e')."""
+    r = default_gains.to_rust()
+    assert "autogenerated" in r
+    block = re.search(r"pub const K: \[\[f64; 12\]; 6\] = \[(.*?)\];", r, re.S).group(1)
+    K = _numbers(block, "[", "]")
+    np.testing.assert_array_equal(K, default_gains.K)
+    for lit in re.findall(r"-?[0-9][0-9.e+-]*", block):
+        assert "." in lit or "e" in lit
+    assert float(re.search(r"pub const GAMMA: f64 = ([^;]+);", r).group(1)) == default_gains.gamma
+
+
+# ---- CLI ------------------------------------------------------------------
+def test_cli_synth_writes_the_files(tmp_path, capsys, paper_model):
+    """`aerman synth` prints γ, λ, σ, max |K|, the poles and the solve time and
+    writes a gains file that loads for the model, plus the header and Rust file."""
+    from aerman.cli import main
+
+    out, h, rs = tmp_path / "g.toml", tmp_path / "g.h", tmp_path / "g.rs"
+    rc = main(["synth", str(PAPER_MODEL), "-o", str(out), "--header", str(h), "--rust", str(rs)])
+    text = capsys.readouterr().out
+    assert rc == 0
+    for word in ("gamma", "lambda", "sigma", "max |K|", "max Re", "max |s|", "solve time"):
+        assert word in text
+    g = load_gains(out, paper_model)
+    block = re.search(r"AERMAN_K\[6\]\[12\] = \{(.*?)\};", h.read_text(), re.S).group(1)
+    np.testing.assert_array_equal(_numbers(block, "{", "}"), g.K)
+    assert "pub const K" in rs.read_text()
+
+
+def test_cli_synth_reports_bad_options(tmp_path, capsys):
+    """An empty region (disc inside the decay half-plane) exits with status 2."""
+    from aerman.cli import main
+
+    rc = main(["synth", str(PAPER_MODEL), "-o", str(tmp_path / "g.toml"),
+               "--radius", "3", "--decay", "5"])
+    assert rc == 2
+    assert "region is empty" in capsys.readouterr().err
+    assert not (tmp_path / "g.toml").exists()
