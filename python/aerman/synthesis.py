@@ -39,8 +39,8 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
-from typing import Any, Callable, Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any, Callable
 
 import clarabel
 import numpy as np
@@ -958,7 +958,8 @@ def synthesize(model, *, lam: float | None = None, sigma: str | float = "bound",
     'bound' | 'appendix' | 'hover', see :func:`sigma_value`), ``decay``,
     ``radius`` (a number or 6 per-axis values x, y, z, roll, pitch, yaw;
     'auto' = :func:`default_regions`; None = not imposed), ``damping``
-    (minimum damping ratio ζ, 'auto' or None), ``kmax`` (bound on ‖K‖₂),
+    (minimum damping ratio ζ, 'auto' or None), ``kmax`` (bound on max |K_ij|,
+    see :func:`resolve_regions`),
     ``structure`` ('axis' | 'loop' | 'full'), ``loop_rate`` (Hz, for the
     sampled-loop check and the 'auto' radius cap).
     """
