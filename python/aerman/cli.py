@@ -185,6 +185,17 @@ def cmd_experiment(args: argparse.Namespace) -> int:
             print(f"{r[0]:<20} {r[1]:<23} {r[2]:<8} {r[3]:<4} {r[4]:7.2f} {r[5]:12.2f} {r[6]:8.4f}")
         print(f"wrote {out / 'experiment1_log.csv'}, {out / 'table1.md'}, {out / 'table1.csv'}, "
               f"{out / 'fig5_tau_dis.png'}")
+    elif args.which == "faults":
+        from .experiments import faults
+
+        duration = 15.0 if args.duration is None else args.duration
+        header, rows = faults.run(model, out, duration=duration, progress=progress)
+        print(f"Faults, {2 * duration:g} s each (hover period 1 then 2):")
+        print(f"{'fault':<24} {'variant':<7} done  max|e_p|  mean|ex|   mean|ey|   sat(s) x-ratio y-ratio")
+        for r in rows:
+            print(f"{r[0]:<24} {r[1]:<7} {str(r[2]):<5} {r[3]:8.4f} {r[4]:10.3e} {r[5]:10.3e} "
+                  f"{r[7]:7.3f} {r[8]:7.3f} {r[9]:7.3f}")
+        print(f"wrote {out / 'faults.md'}, {out / 'faults.csv'}")
     else:
         from .experiments import hover
 
@@ -223,13 +234,15 @@ def build_parser() -> argparse.ArgumentParser:
                      help="exact arm momentum instead of the paper's eq21 approximation")
     est.set_defaults(func=cmd_estimate)
     exp = sub.add_parser("experiment", help="the paper's experiments in MuJoCo")
-    exp.add_argument("which", choices=["hover", "disturbance"],
-                     help="hover: control experiment (Fig. 9-12); disturbance: Table 1, Fig. 5")
+    exp.add_argument("which", choices=["hover", "disturbance", "faults"],
+                     help="hover: control experiment (Fig. 9-12); disturbance: Table 1, Fig. 5; "
+                          "faults: the hover experiment under faults (issue 6)")
     exp.add_argument("--model", default=DEFAULT_MODEL, help="model TOML file")
     exp.add_argument("--out", default="out", help="output folder (default: out)")
     exp.add_argument("--noise", action="store_true", help="realistic sensor noise")
     exp.add_argument("--duration", type=float, default=None,
-                     help="seconds per run (default: 50 disturbance, 30 per hover period)")
+                     help="seconds per run (default: 50 disturbance, 30 per hover period, "
+                          "15 per period for faults)")
     exp.add_argument("--no-progress", action="store_true", help="no progress bar")
     exp.set_defaults(func=cmd_experiment)
     syn = sub.add_parser("synth", help="certified H-infinity gain synthesis (Theorem II, Clarabel)")

@@ -61,11 +61,15 @@ class Run:
 
 def fly(model, K, traj, period: int, variant: str, compensate: bool, exact: bool,
         noise: SensorNoise | None = None, seed: int = 0, progress: bool = True,
-        setpoint=(0.0, 0.0, 0.0), plant_model=None, latency_steps: int = 0) -> Run:
+        setpoint=(0.0, 0.0, 0.0), plant_model=None, latency_steps: int = 0,
+        rotor_thrust_scale=None) -> Run:
     """One closed-loop flight of ``traj``; ``plant_model`` (default ``model``)
     is what MuJoCo simulates, so a fault can make it differ from the
-    controller's model; ``latency_steps`` delays the measurements."""
+    controller's model; ``latency_steps`` delays the measurements;
+    ``rotor_thrust_scale`` (6,) scales the plant's rotor thrust coefficients."""
     plant = Plant(plant_model or model, dt=DT, noise=noise, seed=seed)
+    if rotor_thrust_scale is not None:
+        plant.set_rotor_thrust_scale(rotor_thrust_scale)
     state = plant.reset(reference=traj)
     ctrl = _core.Controller(model, K, dt=DT, compensate=compensate, exact=exact,
                             **estimator_noise(noise))

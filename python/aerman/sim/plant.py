@@ -295,6 +295,7 @@ class Plant:
             self._rhs[1 + j, 6 + j] = 1.0  # S: the joint torque directions
         self._sol = np.zeros_like(self._rhs)
         self._alloc = allocation_matrix(model)
+        self._thrust_scale = np.ones(6)
         self._last_ref = None
         self._I_b = np.array(model.uav_inertia, dtype=float)
         self._p0 = np.array(model.base_position, dtype=float)
@@ -355,6 +356,23 @@ class Plant:
         self._set_rotors(hover_rotor_speeds(self.model) if rotor_speeds is None else rotor_speeds)
         self._instant()
         return self._state
+
+    def set_rotor_thrust_scale(self, scale) -> None:
+        """Scale each rotor's thrust coefficient (a fault: e.g. ``[0.7, 1, 1, 1, 1, 1]``)
+        while its drag torque ``c_τ ω²`` stays as modelled. The truth's rotor
+        wrench (``thrust``, ``torque``, hence ``tau_dis``, ``F_dis``) follows."""
+        sc = _vec(scale, 6, "scale")
+        if np.any(sc <= 0.0) or not np.all(np.isfinite(sc)):
+            raise ValueError(f"scale: every rotor's factor must be a positive finite number, got {sc}")
+        self._thrust_scale = sc
+        ratio = self.model.rotors.torque_coeff / self.model.rotors.thrust_coeff
+        for i, (aid, (_x, _y, sgn)) in enumerate(zip(self._rotor, ROTOR_LAYOUT)):
+            self.mj_model.actuator_gear[aid, 5] = sgn * ratio / sc[i]
+        alloc = allocation_matrix(self.model)
+        alloc[:3, :] *= sc
+        self._alloc = alloc
+        self._set_rotors(self._speeds)
+        self._instant()
 
     def set_external_wrench(self, force=(0.0, 0.0, 0.0), torque=(0.0, 0.0, 0.0)) -> None:
         """An extra wrench on the UAV at O: ``force`` in NED (N), ``torque`` in Σ_B (N m),
@@ -422,7 +440,7 @@ class Plant:
             w = np.clip(w, r.min_speed, r.max_speed)
         self._speeds = w
         self._saturated = sat
-        self.mj_data.ctrl[self._rotor] = self.model.rotors.thrust_coeff * w * w
+        self.mj_data.ctrl[self._rotor] = self._thrust_scale * self.model.rotors.thrust_coeff * w * w
 
     def _eval_reference(self, ref: Reference, t: float):
         try:
