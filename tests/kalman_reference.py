@@ -105,10 +105,6 @@ class Chain:
         self.p = 0.5 * (p + p.T)
 
 
-def ref_model_from_dict(data: Mapping) -> RefModel:
-    return RefModel.from_dict(data)
-
-
 @dataclass
 class RefEstimate:
     body_rate: np.ndarray
@@ -151,16 +147,17 @@ def model_accelerations(ref: RefModel, uav_inertia: np.ndarray, st, rot: np.ndar
 class RefEstimator:
     """The estimator of ``estimator.rs`` in numpy (see the module docstring)."""
 
-    def __init__(self, data: Mapping, dt: float = 1e-3, exact: bool = False,
-                 noise: Mapping[str, float] | None = None, defaults: Mapping[str, float] = ()):
-        self.ref = ref_model_from_dict(data)
+    def __init__(self, data: Mapping, noise: Mapping[str, float], dt: float = 1e-3,
+                 exact: bool = False):
+        """``data``: the model dict (TOML schema); ``noise``: every key of
+        NOISE_KEYS (e.g. ``DisturbanceEstimator.noise``)."""
+        self.ref = RefModel.from_dict(data)
         self.uav_inertia = np.asarray(data["uav"]["inertia"], float)
         r = data["rotors"]
         self.mix = mixer(r["arm_length"], r["thrust_coeff"], r["torque_coeff"])
         self.dt = dt
         self.exact = exact
-        self.noise = dict(defaults)
-        self.noise.update(noise or {})
+        self.noise = dict(noise)
         missing = [k for k in NOISE_KEYS if k not in self.noise]
         if missing:
             raise KeyError(f"noise parameters missing: {missing}")
