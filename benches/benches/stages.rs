@@ -1,0 +1,166 @@
+//! Criterion benches of each stage of the estimate-and-control step, for the
+//! paper's 2-link arm and a 7-link arm (f64; the core has no f32 build).
+//!
+//! `cargo bench -p aerman-benches` (all), or e.g.
+//! `cargo bench -p aerman-benches -- step/paper2`. Not run in CI.
+//!
+//! Stages:
+//! - `kinematics_inertia`: DH forward kinematics with rates and accelerations
+//!   (`ArmKinematics::update`) and eq15-eq17 (`InertiaParams::from_kinematics`);
+//! - `kalman`: the estimator's filter work, as `DisturbanceEstimator::update`
+//!   does it: predict all chains (3 body-rate, 3 position, n joint), the
+//!   gyro, motion-capture, accelerometer and encoder updates, and the model
+//!   pseudo-measurement updates;
+//! - `model_accelerations`: the 6×6 Cholesky solve of the coupled dynamics;
+//! - `disturbance`: eq20/eq21 (`Disturbance::compute`, paper and exact form);
+//! - `estimator`: the whole `DisturbanceEstimator::update`;
+//! - `allocation`: eq22 with limits (`Allocator::allocate`);
+//! - `step`: the whole `Controller::step` (estimator, control law,
+//!   allocation). The control law alone is not public in the core; its cost
+//!   is `step − estimator`.
+
+use aerman_benches::{controller, measurement, sequence, setpoint, Arm};
+use aerman_core::allocation::{Allocator, Wrench};
+use aerman_core::arm::ArmKinematics;
+use aerman_core::disturbance::{BodyMotion, Disturbance, TauForm};
+use aerman_core::estimator::{model_accelerations, DisturbanceEstimator, EstimatorNoise};
+use aerman_core::inertia::InertiaParams;
+use aerman_core::kalman::AxisFilter;
+use aerman_core::rotation::EulerTrig;
+use aerman_core::Vec3;
+use criterion::{criterion_group, criterion_main, Criterion};
+use std::hint::black_box;
+
+fn stages(c: &mut Criterion) {
+    for arm in Arm::ALL {
+        let Ok(model) = arm.model() else {
+            return;
+        };
+        let name = arm.name();
+        let n = model.n_links();
+        let q: Vec<f64> = (0..n).map(|j| 0.3 - 0.2 * j as f64).collect();
+        let qd: Vec<f64> = (0..n).map(|j| 0.5 + 0.1 * j as f64).collect();
+        let qdd: Vec<f64> = (0..n).map(|j| -1.0 + 0.4 * j as f64).collect();
+
+        let mut kin = ArmKinematics::default();
+        c.bench_function(&format!("kinematics_inertia/{name}"), |b| {
+            b.iter(|| {
+                let r = kin.update(&model, black_box(&q), black_box(&qd), Some(black_box(&qdd)));
+                black_box(r.is_ok());
+                black_box(InertiaParams::from_kinematics(&model, &kin))
+            })
+        });
+
+        let noise = EstimatorNoise::default();
+        let mk = |s| AxisFilter::new(1e-3, s, [1e2; 3]);
+        let mut rate = [mk(noise.jerk_angular); 3];
+        let mut pos = [mk(noise.jerk_linear); 3];
+        let mut joints = vec![mk(noise.jerk_joint); n];
+        c.bench_function(&format!("kalman/{name}"), |b| {
+            b.iter(|| {
+                let z = black_box(0.01);
+                for f in rate
+                    .iter_mut()
+                    .chain(pos.iter_mut())
+                    .chain(joints.iter_mut())
+                {
+                    f.predict();
+                }
+                for f in rate.iter_mut() {
+                    f.update(0, z, 9e-6);
+                    f.update(1, z, 0.04);
+                }
+                for f in pos.iter_mut() {
+                    f.update(0, z, 1e-6);
+                    f.update(1, z, 1e-4);
+                    f.update(2, z, 4e-4);
+                    f.update(2, z, 0.04);
+                }
+                for f in joints.iter_mut() {
+                    f.update(0, z, 2.5e-7);
+                    f.update(1, z, 1e-4);
+                }
+                black_box(rate[0].x.x + pos[0].x.x)
+            })
+        });
+
+        let Ok(()) = kin.update(&model, &q, &qd, Some(&qdd)) else {
+            return;
+        };
+        let ip = InertiaParams::from_kinematics(&model, &kin);
+        let rot = EulerTrig::new(&Vec3::new(0.05, -0.03, 0.4)).rotation();
+        let w = Vec3::new(0.2, -0.1, 0.05);
+        c.bench_function(&format!("model_accelerations/{name}"), |b| {
+            b.iter(|| {
+                black_box(model_accelerations(
+                    &model,
+                    black_box(&ip),
+                    &rot,
+                    black_box(&w),
+                    50.0,
+                    &Vec3::new(0.1, -0.2, 0.01),
+                ))
+            })
+        });
+
+        let motion = BodyMotion {
+            rot_nb: rot,
+            omega_b: w,
+            omega_dot_b: Vec3::new(0.5, 0.2, -0.1),
+            v_dot_n: Vec3::new(0.1, 0.0, -0.2),
+        };
+        for form in [TauForm::Paper, TauForm::Exact] {
+            let f = if form == TauForm::Paper {
+                "paper"
+            } else {
+                "exact"
+            };
+            c.bench_function(&format!("disturbance_{f}/{name}"), |b| {
+                b.iter(|| {
+                    black_box(Disturbance::compute(
+                        &model,
+                        black_box(&ip),
+                        black_box(&motion),
+                        form,
+                    ))
+                })
+            });
+        }
+
+        let seq = sequence(&model, 1000);
+        if let Ok(mut est) = DisturbanceEstimator::new(&model, 1e-3, TauForm::Paper, noise) {
+            let mut it = seq.iter().cycle();
+            c.bench_function(&format!("estimator/{name}"), |b| {
+                b.iter(|| {
+                    let m = it.next().copied().unwrap_or_else(|| measurement(&model, 0));
+                    let mut m = m;
+                    m.rotor_speeds = Some([820.0; 6]);
+                    black_box(est.update(black_box(&m)).is_ok())
+                })
+            });
+        }
+
+        let alloc = Allocator::new(model.rotors());
+        let demand = Wrench {
+            thrust: 49.0,
+            torque_b: Vec3::new(0.3, -0.2, 0.02),
+        };
+        c.bench_function(&format!("allocation/{name}"), |b| {
+            b.iter(|| black_box(alloc.allocate(black_box(&demand))))
+        });
+
+        if let Ok(mut ctl) = controller(&model) {
+            let sp = setpoint();
+            let mut it = seq.iter().cycle();
+            c.bench_function(&format!("step/{name}"), |b| {
+                b.iter(|| {
+                    let m = it.next().copied().unwrap_or_else(|| measurement(&model, 0));
+                    black_box(ctl.step(black_box(&m), &sp).rotor_speeds)
+                })
+            });
+        }
+    }
+}
+
+criterion_group!(benches, stages);
+criterion_main!(benches);

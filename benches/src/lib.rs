@@ -1,0 +1,255 @@
+//! Fixtures shared by the criterion benches (`benches/stages.rs`) and the
+//! `step_loop` example: the paper platform (2 links, as
+//! `examples/paper_hexarm.toml`), a 7-link arm on the same UAV, a per-axis
+//! PD gain and a deterministic, varying measurement sequence near hover.
+
+use aerman_core::control::{Controller, ControllerConfig, GainMatrix, Setpoint};
+use aerman_core::estimator::Measurement;
+use aerman_core::{
+    math, InputError, LinkParams, Mat3, Model, ModelError, RotorParams, UavParams, Vec3, MAX_LINKS,
+};
+use core::f64::consts::FRAC_PI_2;
+
+/// Which arm a benchmark runs on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Arm {
+    /// The paper's 2-link arm (0.45 + 0.35 kg).
+    Paper,
+    /// A 7-link arm of 1.05 kg in total.
+    Seven,
+}
+
+impl Arm {
+    pub const ALL: [Arm; 2] = [Arm::Paper, Arm::Seven];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Arm::Paper => "paper2",
+            Arm::Seven => "seven7",
+        }
+    }
+
+    /// Parse `paper`/`paper2` or `seven`/`seven7`/`7`.
+    pub fn parse(s: &str) -> Option<Arm> {
+        match s {
+            "paper" | "paper2" | "2" => Some(Arm::Paper),
+            "seven" | "seven7" | "7" => Some(Arm::Seven),
+            _ => None,
+        }
+    }
+
+    pub fn model(self) -> Result<Model, ModelError> {
+        match self {
+            Arm::Paper => paper_model(),
+            Arm::Seven => seven_link_model(),
+        }
+    }
+}
+
+fn uav() -> UavParams {
+    UavParams {
+        mass: 4.2,
+        inertia_b: Mat3::from_diagonal(&Vec3::new(0.09, 0.09, 0.16)),
+    }
+}
+
+fn rotors() -> RotorParams {
+    RotorParams {
+        arm_length: 0.45,
+        thrust_coeff: 1.2e-5,
+        torque_coeff: 2.0e-7,
+        min_speed: 150.0,
+        max_speed: 1050.0,
+    }
+}
+
+/// `^B R_0` of the paper platform: the arm's base z axis points forward.
+fn base_rotation() -> Mat3 {
+    Mat3::new(0.0, 0.0, 1.0, 0.0, -1.0, 0.0, 1.0, 0.0, 0.0)
+}
+
+fn link(a: f64, alpha: f64, d: f64, mass: f64, com: Vec3, inertia: Vec3) -> LinkParams {
+    LinkParams {
+        a,
+        alpha,
+        d,
+        theta_offset: 0.0,
+        mass,
+        com_j: com,
+        inertia_j: Mat3::from_diagonal(&inertia),
+    }
+}
+
+/// The platform of `examples/paper_hexarm.toml`.
+pub fn paper_model() -> Result<Model, ModelError> {
+    Model::new(
+        9.81,
+        uav(),
+        rotors(),
+        Vec3::new(0.0, 0.0, 0.1),
+        base_rotation(),
+        &[
+            link(
+                0.15,
+                FRAC_PI_2,
+                0.0,
+                0.45,
+                Vec3::new(-0.075, 0.0, 0.0),
+                Vec3::new(2.0e-4, 1.1e-3, 1.1e-3),
+            ),
+            link(
+                0.25,
+                0.0,
+                0.0,
+                0.35,
+                Vec3::new(-0.10, 0.0, 0.0),
+                Vec3::new(1.5e-4, 2.2e-3, 2.2e-3),
+            ),
+        ],
+    )
+}
+
+/// A 7-link arm (alternating ±π/2 twists, short offsets, light links) on the
+/// paper's UAV: the largest arm the core holds.
+pub fn seven_link_model() -> Result<Model, ModelError> {
+    let rows: [(f64, f64, f64, f64); MAX_LINKS] = [
+        (0.00, FRAC_PI_2, 0.05, 0.25),
+        (0.12, -FRAC_PI_2, 0.00, 0.20),
+        (0.00, FRAC_PI_2, 0.10, 0.18),
+        (0.10, -FRAC_PI_2, 0.00, 0.15),
+        (0.00, FRAC_PI_2, 0.08, 0.12),
+        (0.06, -FRAC_PI_2, 0.00, 0.10),
+        (0.04, 0.0, 0.02, 0.05),
+    ];
+    let mut links = [LinkParams::empty(); MAX_LINKS];
+    for (l, (a, alpha, d, m)) in links.iter_mut().zip(rows) {
+        // CoM half-way back along the link; slender-rod-like inertia.
+        let len = (a * a + d * d).sqrt().max(0.02);
+        let ix = 0.5 * m * 0.02 * 0.02;
+        let iyz = m * len * len / 12.0 + ix / 2.0;
+        *l = link(
+            a,
+            alpha,
+            d,
+            m,
+            Vec3::new(-a / 2.0, 0.0, -d / 2.0),
+            Vec3::new(ix, iyz, iyz),
+        );
+    }
+    Model::new(
+        9.81,
+        uav(),
+        rotors(),
+        Vec3::new(0.0, 0.0, 0.1),
+        base_rotation(),
+        &links,
+    )
+}
+
+/// Per-axis PD gain of eq32: `ν1 = −4 e_p − 4 e_v` (closed-loop poles at
+/// −2, −2 rad/s), `ν2 = −100 e_Φ − 20 e_Φ̇` (−10, −10 rad/s).
+pub fn pd_gains() -> GainMatrix {
+    let (kp, kd, kpa, kda) = (4.0, 4.0, 100.0, 20.0);
+    GainMatrix::from_fn(|r, c| match (r, c) {
+        (r, c) if r < 3 && c == r => -kp,
+        (r, c) if r < 3 && c == r + 3 => -kd,
+        (r, c) if r >= 3 && c == r + 3 => -kpa,
+        (r, c) if r >= 3 && c == r + 6 => -kda,
+        _ => 0.0,
+    })
+}
+
+/// A controller with the default options and [`pd_gains`].
+pub fn controller(model: &Model) -> Result<Controller, InputError> {
+    Controller::new(model, &pd_gains(), ControllerConfig::default())
+}
+
+/// Cheap deterministic noise in [−1, 1] (a 64-bit LCG hash of `k`).
+fn noise(k: u64) -> f64 {
+    let x = k
+        .wrapping_mul(6_364_136_223_846_793_005)
+        .wrapping_add(1_442_695_040_888_963_407);
+    ((x >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+}
+
+/// The measurement of step `k` (1 kHz): the vehicle near hover with a slow
+/// wobble and sensor noise, the arm swinging, accelerometer present, rotor
+/// speeds left to the controller's own last command.
+pub fn measurement(model: &Model, k: usize) -> Measurement {
+    let t = k as f64 * 1e-3;
+    let kk = k as u64 * 16;
+    let s = |w: f64| math::sin_cos(w * t).0;
+    let c = |w: f64| math::sin_cos(w * t).1;
+    let mut q = [0.0; MAX_LINKS];
+    let mut qd = [0.0; MAX_LINKS];
+    for (j, (qj, qdj)) in q.iter_mut().zip(qd.iter_mut()).enumerate() {
+        if j < model.n_links() {
+            let w = 1.0 + 0.3 * j as f64;
+            *qj = 0.4 * s(w) - if j == 1 { 1.0 } else { 0.0 };
+            *qdj = 0.4 * w * c(w) + 0.01 * noise(kk + 8 + j as u64);
+        }
+    }
+    Measurement {
+        position_n: Vec3::new(0.02 * s(0.7), -0.01 * c(0.5), -1.0 + 0.01 * s(0.9))
+            + Vec3::new(noise(kk), noise(kk + 1), noise(kk + 2)) * 1e-3,
+        velocity_n: Vec3::new(0.014 * c(0.7), 0.005 * s(0.5), 0.009 * c(0.9))
+            + Vec3::new(noise(kk + 3), noise(kk + 4), noise(kk + 5)) * 1e-2,
+        euler: Vec3::new(0.02 * s(1.1), -0.015 * c(1.3), 0.1 + 0.01 * s(0.3)),
+        omega_b: Vec3::new(0.022 * c(1.1), 0.0195 * s(1.3), 0.003 * c(0.3))
+            + Vec3::new(noise(kk + 6), noise(kk + 7), noise(kk + 15)) * 3e-3,
+        q,
+        qd,
+        qdd: None,
+        specific_force_b: Some(
+            Vec3::new(0.0, 0.0, -model.gravity())
+                + Vec3::new(noise(kk + 9), noise(kk + 10), noise(kk + 11)) * 2e-2,
+        ),
+        rotor_speeds: None,
+    }
+}
+
+/// A fixed setpoint: hold 1 m up (NED z = −1) at yaw 0.1 rad.
+pub fn setpoint() -> Setpoint {
+    Setpoint {
+        position_n: Vec3::new(0.0, 0.0, -1.0),
+        yaw: 0.1,
+        ..Setpoint::default()
+    }
+}
+
+/// `n` consecutive measurements starting at step 0.
+pub fn sequence(model: &Model, n: usize) -> Vec<Measurement> {
+    (0..n).map(|k| measurement(model, k)).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use aerman_core::control::ControlStatus;
+
+    /// Both fixtures are valid models, and the PD controller runs the
+    /// sequence without refusing an input or saturating (so the benches time
+    /// the regular path, not the safe-command shortcut).
+    #[test]
+    fn fixtures_run_the_regular_path() {
+        for arm in Arm::ALL {
+            let m = arm.model().unwrap();
+            assert_eq!(m.n_links(), if arm == Arm::Paper { 2 } else { 7 });
+            let mut c = controller(&m).unwrap();
+            let sp = setpoint();
+            for k in 0..3000 {
+                let out = c.step(&measurement(&m, k), &sp);
+                assert_eq!(out.status, ControlStatus::default(), "{arm:?} step {k}");
+            }
+        }
+    }
+
+    #[test]
+    fn noise_is_bounded_and_varies() {
+        let v: Vec<f64> = (0..1000).map(noise).collect();
+        assert!(v.iter().all(|x| (-1.0..=1.0).contains(x)));
+        let mean = v.iter().sum::<f64>() / v.len() as f64;
+        assert!(mean.abs() < 0.1);
+        assert!(v.windows(2).all(|w| w[0] != w[1]));
+    }
+}

@@ -1,0 +1,156 @@
+//! Helpers shared by the integration tests: the benches' fixtures in the C
+//! ABI's types.
+// Test code: out-of-range indices and failed unwraps are test failures.
+#![allow(dead_code, unsafe_code, clippy::indexing_slicing, clippy::unwrap_used)]
+
+use aerman_core::control::{GainMatrix, Setpoint};
+use aerman_core::estimator::Measurement;
+use aerman_core::{Mat3, Model, Vec3};
+use aerman_ffi::*;
+
+pub fn a3(v: &Vec3) -> [f64; 3] {
+    [v.x, v.y, v.z]
+}
+
+/// Row-major.
+pub fn a9(m: &Mat3) -> [f64; 9] {
+    let mut out = [0.0; 9];
+    for r in 0..3 {
+        for c in 0..3 {
+            out[3 * r + c] = m[(r, c)];
+        }
+    }
+    out
+}
+
+pub fn params(m: &Model) -> AermanModelParams {
+    let empty = AermanLink {
+        a: 0.0,
+        alpha: 0.0,
+        d: 0.0,
+        theta_offset: 0.0,
+        mass: 0.0,
+        com: [0.0; 3],
+        inertia: [0.0; 9],
+    };
+    let mut links = [empty; AERMAN_MAX_LINKS];
+    for (dst, l) in links.iter_mut().zip(m.links()) {
+        *dst = AermanLink {
+            a: l.a,
+            alpha: l.alpha,
+            d: l.d,
+            theta_offset: l.theta_offset,
+            mass: l.mass,
+            com: a3(&l.com_j),
+            inertia: a9(&l.inertia_j),
+        };
+    }
+    let r = m.rotors();
+    AermanModelParams {
+        gravity: m.gravity(),
+        uav_mass: m.uav().mass,
+        uav_inertia: a9(&m.uav().inertia_b),
+        rotor_arm_length: r.arm_length,
+        rotor_thrust_coeff: r.thrust_coeff,
+        rotor_torque_coeff: r.torque_coeff,
+        rotor_min_speed: r.min_speed,
+        rotor_max_speed: r.max_speed,
+        base_position: a3(m.base_position_b()),
+        base_rotation: a9(m.base_rotation_b()),
+        n_links: m.n_links() as u32,
+        links,
+    }
+}
+
+pub fn gains(k: &GainMatrix) -> AermanGains {
+    let mut g = AermanGains { k: [0.0; 72] };
+    for r in 0..6 {
+        for c in 0..12 {
+            g.k[12 * r + c] = k[(r, c)];
+        }
+    }
+    g
+}
+
+pub fn measurement(m: &Measurement, n: usize) -> AermanMeasurement {
+    AermanMeasurement {
+        position: a3(&m.position_n),
+        velocity: a3(&m.velocity_n),
+        euler: a3(&m.euler),
+        body_rate: a3(&m.omega_b),
+        q: m.q,
+        qd: m.qd,
+        qdd: m.qdd.unwrap_or([0.0; AERMAN_MAX_LINKS]),
+        specific_force: m.specific_force_b.map(|f| a3(&f)).unwrap_or([0.0; 3]),
+        rotor_speeds: m.rotor_speeds.unwrap_or([0.0; AERMAN_N_ROTORS]),
+        n_joints: n as u32,
+        has_qdd: m.qdd.is_some() as u32,
+        has_specific_force: m.specific_force_b.is_some() as u32,
+        has_rotor_speeds: m.rotor_speeds.is_some() as u32,
+    }
+}
+
+pub fn setpoint(s: &Setpoint) -> AermanSetpoint {
+    AermanSetpoint {
+        position: a3(&s.position_n),
+        velocity: a3(&s.velocity_n),
+        accel: a3(&s.accel_n),
+        yaw: s.yaw,
+        yaw_rate: s.yaw_rate,
+        yaw_accel: s.yaw_accel,
+    }
+}
+
+pub fn c_default_config() -> AermanConfig {
+    let mut c = std::mem::MaybeUninit::<AermanConfig>::uninit();
+    // SAFETY: a valid, writable out-pointer; `aerman_config_default`
+    // initialises it fully when it returns OK (asserted).
+    unsafe {
+        assert_eq!(aerman_config_default(c.as_mut_ptr()), AermanCode::Ok);
+        c.assume_init()
+    }
+}
+
+/// A zeroed (not initialised) controller state on the heap.
+pub fn zeroed_state() -> Box<AermanController> {
+    Box::new(AermanController {
+        words: [0; AERMAN_CONTROLLER_WORDS],
+    })
+}
+
+/// A controller initialised for `model` with the PD gains and the defaults.
+pub fn init(model: &Model) -> Box<AermanController> {
+    let mut st = zeroed_state();
+    let p = params(model);
+    let g = gains(&aerman_benches::pd_gains());
+    let c = c_default_config();
+    let mut err = AermanError {
+        field: AermanField::None,
+        link: 0,
+        input: AermanInput::None,
+        kind: AermanErrorKind::None,
+    };
+    // SAFETY: every pointer is valid for its type.
+    let code = unsafe { aerman_controller_init(&mut *st, &p, &g, &c, &mut err) };
+    assert_eq!(code, AermanCode::Ok, "{err:?}");
+    st
+}
+
+/// One FFI step.
+pub fn step(
+    st: &mut AermanController,
+    m: &AermanMeasurement,
+    s: &AermanSetpoint,
+) -> (AermanCode, AermanOutput) {
+    let mut out = std::mem::MaybeUninit::<AermanOutput>::uninit();
+    // SAFETY: valid pointers; `out` is fully written whenever the code is
+    // OK or SAFE_COMMAND (the only codes for valid pointers, asserted).
+    unsafe {
+        let code = aerman_controller_step(st, m, s, out.as_mut_ptr());
+        assert!(
+            matches!(code, AermanCode::Ok | AermanCode::SafeCommand),
+            "{code:?}"
+        );
+        (code, out.assume_init())
+    }
+}

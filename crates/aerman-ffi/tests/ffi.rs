@@ -1,0 +1,386 @@
+//! The C ABI against the core it wraps, and its refusals.
+#![allow(unsafe_code)]
+
+mod common;
+
+use aerman_benches::{controller, measurement, paper_model, pd_gains, setpoint, seven_link_model};
+use aerman_ffi::*;
+use common::*;
+use std::mem::MaybeUninit;
+use std::ptr;
+
+fn no_error() -> AermanError {
+    AermanError {
+        field: AermanField::None,
+        link: 7,
+        input: AermanInput::None,
+        kind: AermanErrorKind::None,
+    }
+}
+
+/// Init a fresh state with the given inputs; returns the code and error.
+fn try_init(
+    p: &AermanModelParams,
+    g: &AermanGains,
+    c: &AermanConfig,
+) -> (AermanCode, AermanError, Box<AermanController>) {
+    let mut st = zeroed_state();
+    let mut err = no_error();
+    // SAFETY: valid pointers for their types.
+    let code = unsafe { aerman_controller_init(&mut *st, p, g, c, &mut err) };
+    (code, err, st)
+}
+
+/// Every step output and diagnostic of the FFI equals, bit for bit, the
+/// core `Controller` run on the same sequence (2-link and 7-link arms).
+#[test]
+fn ffi_step_equals_core_step() {
+    for model in [paper_model().unwrap(), seven_link_model().unwrap()] {
+        let n = model.n_links();
+        let mut core = controller(&model).unwrap();
+        let mut st = init(&model);
+        let sp = setpoint();
+        let csp = common::setpoint(&sp);
+        for k in 0..500 {
+            let mut m = measurement(&model, k);
+            if k % 7 == 3 {
+                m.rotor_speeds = Some([700.0 + k as f64 * 0.1; 6]);
+            }
+            if k % 11 == 5 {
+                m.qdd = Some([0.3; 7]);
+            }
+            if k % 13 == 0 {
+                m.specific_force_b = None;
+            }
+            let want = core.step(&m, &sp);
+            let (code, got) = step(&mut st, &common::measurement(&m, n), &csp);
+            assert_eq!(code, AermanCode::Ok);
+            assert_eq!(got.rotor_speeds, want.rotor_speeds, "step {k}");
+            assert_eq!(got.status, want.status.0);
+            let mut d = MaybeUninit::<AermanDiagnostics>::uninit();
+            // SAFETY: valid pointers; written fully on OK (asserted).
+            let d = unsafe {
+                assert_eq!(
+                    aerman_controller_diagnostics(&*st, d.as_mut_ptr()),
+                    AermanCode::Ok
+                );
+                d.assume_init()
+            };
+            assert_eq!(d.rotor_speeds, want.rotor_speeds);
+            assert_eq!(d.hover_speeds, *core.hover_speeds());
+            assert_eq!(d.nu1, a3(&want.nu1));
+            assert_eq!(d.nu2, a3(&want.nu2));
+            assert_eq!(d.euler_d, a3(&want.euler_d));
+            assert_eq!(d.thrust, want.thrust);
+            assert_eq!(d.torque, a3(&want.torque_b));
+            assert_eq!(d.f_dis_hat, a3(&want.f_dis_hat_n));
+            assert_eq!(d.tau_dis_hat, a3(&want.tau_dis_hat_b));
+            assert_eq!(d.x, want.x);
+        }
+    }
+}
+
+/// Refused inputs give the core's safe hover command with
+/// `AERMAN_CODE_SAFE_COMMAND`, name the input, and the controller goes on.
+#[test]
+fn bad_inputs_give_the_safe_command() {
+    let model = paper_model().unwrap();
+    let core = controller(&model).unwrap();
+    let hover = *core.hover_speeds();
+    let mut st = init(&model);
+    let csp = common::setpoint(&setpoint());
+    let good = common::measurement(&measurement(&model, 0), 2);
+    assert_eq!(step(&mut st, &good, &csp).0, AermanCode::Ok);
+
+    let mut m = good;
+    m.velocity[1] = f64::NAN;
+    let (code, out) = step(&mut st, &m, &csp);
+    assert_eq!(code, AermanCode::SafeCommand);
+    assert_eq!(out.rotor_speeds, hover);
+    assert_ne!(out.status & AERMAN_STATUS_INPUT_REJECTED, 0);
+    assert_eq!(
+        (out.error_input, out.error_kind),
+        (AermanInput::Velocity, AermanErrorKind::NonFinite)
+    );
+
+    let mut m = good;
+    m.n_joints = 3;
+    let (code, out) = step(&mut st, &m, &csp);
+    assert_eq!(code, AermanCode::SafeCommand);
+    assert_eq!(out.rotor_speeds, hover);
+    assert_eq!(
+        (out.error_input, out.error_kind),
+        (AermanInput::NJoints, AermanErrorKind::WrongLength)
+    );
+
+    let mut m = good;
+    m.euler[1] = std::f64::consts::FRAC_PI_2;
+    let (code, out) = step(&mut st, &m, &csp);
+    assert_eq!(code, AermanCode::SafeCommand);
+    assert_ne!(out.status & AERMAN_STATUS_GIMBAL_LOCK, 0);
+
+    let mut sp = csp;
+    sp.yaw = f64::INFINITY;
+    let (code, out) = step(&mut st, &good, &sp);
+    assert_eq!(code, AermanCode::SafeCommand);
+    assert_eq!(out.error_input, AermanInput::Setpoint);
+
+    let mut m = good;
+    m.has_rotor_speeds = 1;
+    m.rotor_speeds = [-1.0; 6];
+    let (code, out) = step(&mut st, &m, &csp);
+    assert_eq!(code, AermanCode::SafeCommand);
+    assert_eq!(
+        (out.error_input, out.error_kind),
+        (AermanInput::RotorSpeeds, AermanErrorKind::NotPositive)
+    );
+
+    for k in 1..50 {
+        let m = common::measurement(&measurement(&model, k), 2);
+        let (code, out) = step(&mut st, &m, &csp);
+        assert_eq!(code, AermanCode::Ok);
+        assert_eq!(out.status, 0);
+    }
+}
+
+/// Model, gain and option errors are reported with the field, link or
+/// option they are about, and leave the state uninitialised.
+#[test]
+fn init_refuses_bad_parameters() {
+    let model = paper_model().unwrap();
+    let p0 = params(&model);
+    let g0 = gains(&pd_gains());
+    let c0 = c_default_config();
+    assert_eq!(try_init(&p0, &g0, &c0).0, AermanCode::Ok);
+
+    let mut p = p0;
+    p.links[1].mass = -0.1;
+    let (code, err, mut st) = try_init(&p, &g0, &c0);
+    assert_eq!(code, AermanCode::InvalidModel);
+    assert_eq!(
+        (err.field, err.link, err.kind),
+        (AermanField::LinkMass, 1, AermanErrorKind::NotPositive)
+    );
+    let csp = common::setpoint(&setpoint());
+    let m = common::measurement(&measurement(&model, 0), 2);
+    let mut out = MaybeUninit::<AermanOutput>::uninit();
+    // SAFETY: valid pointers; the state is not initialised, which the
+    // function detects from the magic word.
+    let code = unsafe { aerman_controller_step(&mut *st, &m, &csp, out.as_mut_ptr()) };
+    assert_eq!(code, AermanCode::NotInitialised);
+
+    for n in [0, 8, u32::MAX] {
+        let mut p = p0;
+        p.n_links = n;
+        let (code, err, _) = try_init(&p, &g0, &c0);
+        assert_eq!(code, AermanCode::InvalidModel);
+        assert_eq!(
+            (err.field, err.kind),
+            (AermanField::ArmLinks, AermanErrorKind::BadCount)
+        );
+    }
+    let mut p = p0;
+    p.uav_inertia[1] = 0.01;
+    let (_, err, _) = try_init(&p, &g0, &c0);
+    assert_eq!(
+        (err.field, err.link, err.kind),
+        (AermanField::UavInertia, -1, AermanErrorKind::NotSymmetric)
+    );
+    let mut p = p0;
+    p.base_rotation[0] = 2.0;
+    assert_eq!(try_init(&p, &g0, &c0).1.field, AermanField::ArmBaseRotation);
+
+    let mut g = g0;
+    g.k[40] = f64::NAN;
+    let (code, err, _) = try_init(&p0, &g, &c0);
+    assert_eq!(code, AermanCode::InvalidGains);
+    assert_eq!(err.input, AermanInput::Gains);
+
+    type Case = (fn(&mut AermanConfig), AermanInput, AermanErrorKind);
+    let cases: [Case; 7] = [
+        (|c| c.dt = 0.0, AermanInput::Dt, AermanErrorKind::BadRange),
+        (
+            |c| c.dt = f64::NAN,
+            AermanInput::Dt,
+            AermanErrorKind::NonFinite,
+        ),
+        (
+            |c| c.max_tilt = 2.0,
+            AermanInput::MaxTilt,
+            AermanErrorKind::BadRange,
+        ),
+        (
+            |c| c.max_tilt = f64::NAN,
+            AermanInput::MaxTilt,
+            AermanErrorKind::NonFinite,
+        ),
+        (
+            |c| c.derivative_tau = -1.0,
+            AermanInput::DerivativeTau,
+            AermanErrorKind::BadRange,
+        ),
+        (
+            |c| c.accel_tau = f64::INFINITY,
+            AermanInput::AccelTau,
+            AermanErrorKind::NonFinite,
+        ),
+        (
+            |c| c.noise.gyro = 0.0,
+            AermanInput::Noise,
+            AermanErrorKind::NotPositive,
+        ),
+    ];
+    for (f, input, kind) in cases {
+        let mut c = c0;
+        f(&mut c);
+        let (code, err, _) = try_init(&p0, &g0, &c);
+        assert_eq!(code, AermanCode::InvalidConfig);
+        assert_eq!((err.input, err.kind), (input, kind));
+    }
+
+    let mut err = no_error();
+    // SAFETY: valid pointers.
+    assert_eq!(unsafe { aerman_model_check(&p0, &mut err) }, AermanCode::Ok);
+    assert_eq!(err.field, AermanField::None);
+    let mut p = p0;
+    p.rotor_min_speed = 2000.0;
+    // SAFETY: valid pointers; a NULL error pointer is allowed.
+    assert_eq!(
+        unsafe { aerman_model_check(&p, ptr::null_mut()) },
+        AermanCode::InvalidModel
+    );
+    // SAFETY: valid pointers.
+    unsafe { aerman_model_check(&p, &mut err) };
+    assert_eq!(
+        (err.field, err.kind),
+        (AermanField::RotorMaxSpeed, AermanErrorKind::BadRange)
+    );
+}
+
+/// NULL and misaligned pointers are refused by every function before
+/// anything is read or written.
+#[test]
+fn null_and_misaligned_pointers_are_refused() {
+    let model = paper_model().unwrap();
+    let p = params(&model);
+    let g = gains(&pd_gains());
+    let c = c_default_config();
+    let m = common::measurement(&measurement(&model, 0), 2);
+    let sp = common::setpoint(&setpoint());
+    let mut st = init(&model);
+    let mut out = MaybeUninit::<AermanOutput>::uninit();
+    let mut diag = MaybeUninit::<AermanDiagnostics>::uninit();
+    let null = AermanCode::NullPointer;
+    // SAFETY: every non-null pointer is valid; the functions must refuse the
+    // NULL ones without dereferencing them.
+    unsafe {
+        assert_eq!(aerman_config_default(ptr::null_mut()), null);
+        assert_eq!(aerman_model_check(ptr::null(), ptr::null_mut()), null);
+        let s: *mut AermanController = &mut *st;
+        assert_eq!(
+            aerman_controller_init(ptr::null_mut(), &p, &g, &c, ptr::null_mut()),
+            null
+        );
+        assert_eq!(
+            aerman_controller_init(s, ptr::null(), &g, &c, ptr::null_mut()),
+            null
+        );
+        assert_eq!(
+            aerman_controller_init(s, &p, ptr::null(), &c, ptr::null_mut()),
+            null
+        );
+        assert_eq!(
+            aerman_controller_init(s, &p, &g, ptr::null(), ptr::null_mut()),
+            null
+        );
+        let o = out.as_mut_ptr();
+        assert_eq!(aerman_controller_step(ptr::null_mut(), &m, &sp, o), null);
+        assert_eq!(aerman_controller_step(s, ptr::null(), &sp, o), null);
+        assert_eq!(aerman_controller_step(s, &m, ptr::null(), o), null);
+        assert_eq!(aerman_controller_step(s, &m, &sp, ptr::null_mut()), null);
+        assert_eq!(
+            aerman_controller_diagnostics(ptr::null(), diag.as_mut_ptr()),
+            null
+        );
+        assert_eq!(aerman_controller_diagnostics(s, ptr::null_mut()), null);
+        assert_eq!(aerman_controller_reset(ptr::null_mut()), null);
+        // A failed init call above must not have touched the state.
+        assert_eq!(aerman_controller_step(s, &m, &sp, o), AermanCode::Ok);
+        assert_eq!(aerman_controller_reset(s), AermanCode::Ok);
+
+        // Misaligned: an 8-byte-aligned buffer offset by 4 bytes.
+        let mut buf = vec![0u64; AERMAN_CONTROLLER_WORDS + 2];
+        let bad = buf.as_mut_ptr().cast::<u8>().add(4);
+        let mis = AermanCode::Misaligned;
+        assert_eq!(
+            aerman_controller_init(bad.cast(), &p, &g, &c, ptr::null_mut()),
+            mis
+        );
+        assert_eq!(aerman_controller_step(bad.cast(), &m, &sp, o), mis);
+        assert_eq!(aerman_controller_step(s, bad.cast(), &sp, o), mis);
+        assert_eq!(aerman_controller_step(s, &m, &sp, bad.cast()), mis);
+        assert_eq!(aerman_controller_reset(bad.cast()), mis);
+        assert_eq!(aerman_config_default(bad.cast()), mis);
+        // Zeroed memory is not an initialised controller.
+        let zero = buf.as_mut_ptr().cast::<AermanController>();
+        assert_eq!(
+            aerman_controller_step(zero, &m, &sp, o),
+            AermanCode::NotInitialised
+        );
+        assert_eq!(aerman_controller_reset(zero), AermanCode::NotInitialised);
+    }
+}
+
+/// A byte copy of the state is an independent controller that continues
+/// exactly as the original (the state holds no pointers).
+#[test]
+fn state_copies_continue_identically() {
+    let model = seven_link_model().unwrap();
+    let mut a = init(&model);
+    let csp = common::setpoint(&setpoint());
+    for k in 0..100 {
+        step(
+            &mut a,
+            &common::measurement(&measurement(&model, k), 7),
+            &csp,
+        );
+    }
+    let mut b = zeroed_state();
+    // SAFETY: both are valid, distinct buffers of AERMAN_CONTROLLER_SIZE bytes.
+    unsafe { ptr::copy_nonoverlapping(&*a, &mut *b, 1) };
+    for k in 100..200 {
+        let m = common::measurement(&measurement(&model, k), 7);
+        assert_eq!(step(&mut a, &m, &csp).1, step(&mut b, &m, &csp).1);
+    }
+}
+
+/// The default configuration equals the core's defaults, and the state
+/// buffer holds the Rust state with less than 50 % slack (keep
+/// AERMAN_CONTROLLER_SIZE honest for firmware budgets).
+#[test]
+fn defaults_and_sizes() {
+    let c = c_default_config();
+    let d = aerman_core::control::ControllerConfig::default();
+    assert_eq!(c.dt, d.dt);
+    assert_eq!(c.compensate != 0, d.compensate);
+    assert_eq!(c.max_tilt, d.max_tilt);
+    assert_eq!(c.derivative_tau, d.derivative_tau);
+    assert_eq!(c.accel_tau, d.accel_tau);
+    assert_eq!(c.noise.gyro, d.noise.gyro);
+    assert_eq!(c.noise.jerk_joint, d.noise.jerk_joint);
+    assert_eq!(c.noise.bias_linear, d.noise.bias_linear);
+    assert!(state_size() <= AERMAN_CONTROLLER_SIZE);
+    assert!(
+        state_size() * 4 > AERMAN_CONTROLLER_SIZE * 3,
+        "{}",
+        state_size()
+    );
+    assert_eq!(
+        std::mem::size_of::<AermanController>(),
+        AERMAN_CONTROLLER_SIZE
+    );
+    assert_eq!(
+        std::mem::align_of::<AermanController>(),
+        AERMAN_CONTROLLER_ALIGN
+    );
+}
