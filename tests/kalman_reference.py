@@ -8,8 +8,12 @@ round-off:
   ``[x, ẋ, ẍ]`` driven by white jerk of PSD ``s``, discretised exactly for
   ``dt``: ``F = [[1, T, T²/2], [0, 1, T], [0, 0, 1]]``,
   ``Q = s [[T⁵/20, T⁴/8, T³/6], [T⁴/8, T³/3, T²/2], [T³/6, T²/2, T]]``;
-* initial covariance ``100 I``; on the first update each chain is seeded with
-  the measured value and rate and zero acceleration ``[x, ẋ, 0]``;
+* the body-rate and NED-position chains carry a fourth state, a random-walk
+  bias ``b`` of the model-predicted acceleration (PSD ``bias_angular`` /
+  ``bias_linear``: ``F`` gets a 1 and ``Q`` the entry ``s_b T``);
+* initial covariance ``100 I`` (bias variance 1); on the first update each
+  chain is seeded with the measured value and rate and zero acceleration
+  ``[x, ẋ, 0]`` (and zero bias);
 * every step: predict all chains, then sequential scalar Joseph-form updates
   ``P⁺ = (I − k h) P (I − k h)ᵀ + r k kᵀ`` in this order: gyro on each body
   rate; per NED axis position, velocity, then the accelerometer's
@@ -17,8 +21,9 @@ round-off:
   (variance 1e-12, when given);
 * with rotor speeds: the eq22 wrench and the coupled Newton-Euler equations
   about O (exact arm momentum) solved for ``(v̇_n, ω̇_b)`` at the filtered
-  ``ω_b`` and joint state, fed back as pseudo-measurements of ``ω̇_b``
-  (state 1 of the rate chains) and ``v̇_n`` (state 2 of the position chains);
+  ``ω_b`` and joint state, fed back as pseudo-measurements of ``ω̇_b − b``
+  (``h = [0, 1, 0, −1]`` on the rate chains) and ``v̇_n − b``
+  (``h = [0, 0, 1, −1]`` on the position chains);
 * F̂_dis and τ̂_dis from the filtered state by eq20/eq21 (numpy model of
   ``reference.py``).
 
@@ -40,7 +45,8 @@ P0_DIAG = 100.0
 QDD_KNOWN_VARIANCE = 1e-12
 
 NOISE_KEYS = ("gyro", "accel", "position", "velocity", "encoder", "joint_rate",
-              "model_omega_dot", "model_v_dot", "jerk_angular", "jerk_linear", "jerk_joint")
+              "model_omega_dot", "model_v_dot", "jerk_angular", "jerk_linear", "jerk_joint",
+              "bias_angular", "bias_linear")
 
 # NOTES.md, "Rotor layout implied by eq22": (x_i / d, y_i / d, s_i).
 S3 = np.sqrt(3.0) / 2.0
@@ -78,16 +84,27 @@ def chain_matrices(dt: float, jerk_psd: float) -> tuple[np.ndarray, np.ndarray]:
 
 
 class Chain:
-    """One axis ``[x, ẋ, ẍ]`` with its covariance."""
+    """One axis ``[x, ẋ, ẍ]`` (plus a bias ``b`` if ``bias_psd`` is given)
+    with its covariance."""
 
-    def __init__(self, dt: float, jerk_psd: float):
-        self.f, self.q = chain_matrices(dt, jerk_psd)
-        self.x = np.zeros(3)
-        self.p = P0_DIAG * np.eye(3)
+    def __init__(self, dt: float, jerk_psd: float, bias_psd: float | None = None):
+        f, q = chain_matrices(dt, jerk_psd)
+        self.p0 = P0_DIAG * np.eye(3)
+        if bias_psd is not None:
+            f4, q4 = np.eye(4), np.zeros((4, 4))
+            f4[:3, :3], q4[:3, :3] = f, q
+            q4[3, 3] = bias_psd * dt
+            f, q = f4, q4
+            self.p0 = np.diag([P0_DIAG] * 3 + [1.0])
+        self.f, self.q = f, q
+        self.n = f.shape[0]
+        self.x = np.zeros(self.n)
+        self.p = self.p0.copy()
 
     def seed(self, x: float, xd: float) -> None:
-        self.x = np.array([x, xd, 0.0])
-        self.p = P0_DIAG * np.eye(3)
+        self.x = np.zeros(self.n)
+        self.x[:2] = (x, xd)
+        self.p = self.p0.copy()
 
     def predict(self) -> None:
         self.x = self.f @ self.x
@@ -99,8 +116,18 @@ class Chain:
         s = self.p[idx, idx] + r
         k = self.p[:, idx] / s
         self.x = self.x + k * (z - self.x[idx])
-        a = np.eye(3)
+        a = np.eye(self.n)
         a[:, idx] -= k
+        p = a @ self.p @ a.T + r * np.outer(k, k)
+        self.p = 0.5 * (p + p.T)
+
+    def update_row(self, h: np.ndarray, z: float, r: float) -> None:
+        """Joseph-form update with a scalar measurement ``z = h x``."""
+        ph = self.p @ h
+        s = h @ ph + r
+        k = ph / s
+        self.x = self.x + k * (z - h @ self.x)
+        a = np.eye(self.n) - np.outer(k, h)
         p = a @ self.p @ a.T + r * np.outer(k, k)
         self.p = 0.5 * (p + p.T)
 
@@ -163,8 +190,8 @@ class RefEstimator:
             raise KeyError(f"noise parameters missing: {missing}")
         n = self.ref.n
         nz = self.noise
-        self.rate = [Chain(dt, nz["jerk_angular"]) for _ in range(3)]
-        self.pos = [Chain(dt, nz["jerk_linear"]) for _ in range(3)]
+        self.rate = [Chain(dt, nz["jerk_angular"], nz["bias_angular"]) for _ in range(3)]
+        self.pos = [Chain(dt, nz["jerk_linear"], nz["bias_linear"]) for _ in range(3)]
         self.joint = [Chain(dt, nz["jerk_joint"]) for _ in range(n)]
         self.initialised = False
 
@@ -218,9 +245,9 @@ class RefEstimator:
             model_vd, model_wd = model_accelerations(
                 self.ref, self.uav_inertia, st, rot, omega, wrench[0], wrench[1:])
             for c, z in zip(self.rate, model_wd):
-                c.update(1, z, nz["model_omega_dot"] ** 2)
+                c.update_row(np.array([0.0, 1.0, 0.0, -1.0]), z, nz["model_omega_dot"] ** 2)
             for c, z in zip(self.pos, model_vd):
-                c.update(2, z, nz["model_v_dot"] ** 2)
+                c.update_row(np.array([0.0, 0.0, 1.0, -1.0]), z, nz["model_v_dot"] ** 2)
         omega = np.array([c.x[0] for c in self.rate])
         omega_dot = np.array([c.x[1] for c in self.rate])
         v_dot = np.array([c.x[2] for c in self.pos])

@@ -36,6 +36,9 @@ GROUPS = {
     "F_measured": ["F_x", "F_y", "F_z"],
 }
 _JOINT = re.compile(r"^(q|qd|qdd)(\d+)$")
+#: The estimator refuses any input with |x| above this (aerman-core INPUT_LIMIT).
+INPUT_LIMIT = 1e6
+_NONNEG = set(GROUPS["rotor_speeds"])
 
 
 @dataclass
@@ -138,6 +141,12 @@ def read_log(path: str | Path, n_joints: int) -> FlightLog:
                         raise LogError(f"{p}: line {line}: column {name!r}: not a number: {s!r}") from None
                     if not math.isfinite(v):
                         raise LogError(f"{p}: line {line}: column {name!r}: non-finite value {s!r}")
+                    if abs(v) > INPUT_LIMIT:
+                        raise LogError(f"{p}: line {line}: column {name!r}: {s} is out of range "
+                                       f"(|x| <= {INPUT_LIMIT:g})")
+                    if v < 0.0 and name in _NONNEG:
+                        raise LogError(f"{p}: line {line}: column {name!r}: a rotor speed cannot be "
+                                       f"negative ({s})")
                     vals.append(v)
                 if vals[0] <= prev_t:
                     raise LogError(f"{p}: line {line}: column 't' is not increasing "

@@ -22,7 +22,8 @@ def mapd(est: np.ndarray, meas: np.ndarray) -> float:
 def masked_mapd(est: np.ndarray, meas: np.ndarray, fraction: float = 0.1) -> float:
     """MAPD over the samples where |meas| ≥ fraction × rms(meas), %."""
     est, meas = np.asarray(est, float), np.asarray(meas, float)
-    keep = np.abs(meas) >= fraction * np.sqrt(np.mean(meas**2))
+    rms = np.sqrt(np.mean(meas**2))
+    keep = (np.abs(meas) >= fraction * rms) & (meas != 0.0)
     if not keep.any():
         return float("nan")
     return float(np.mean(np.abs((est[keep] - meas[keep]) / meas[keep])) * 100.0)

@@ -15,10 +15,18 @@
 //! | 6 | −√3/2 d | −d/2 | −1 |
 //!
 //! Desaturation order when the demand cannot be met within
-//! `[min_speed², max_speed²]`: roll and pitch torque are kept first (scaled
-//! down only if their spread alone exceeds the range), then thrust (shifted
-//! to the nearest feasible value), then yaw torque (scaled down last, since a
-//! hex-rotor's yaw authority is small).
+//! `[min_speed², max_speed²]`, exact over the whole box of squared speeds:
+//! 1. roll and pitch torque: the demanded vector if any rotor setting gives
+//!    it, else the largest fraction of it in the same direction;
+//! 2. thrust: the feasible value nearest the demand, given 1;
+//! 3. yaw torque (last: a hex-rotor's yaw authority is small): the feasible
+//!    value nearest the demand, given 1 and 2.
+//!
+//! The common case costs one minimum-norm solution: when it fits the limits
+//! it delivers everything and is returned. Otherwise each stage is a small
+//! linear program over the six squared speeds, solved exactly by enumerating
+//! the vertices of the box cut by the stage's equalities (at most 240
+//! k×k solves, k ≤ 3; no iteration, no tolerance on convergence).
 
 use crate::math;
 use crate::model::RotorParams;
@@ -127,12 +135,25 @@ impl Allocator {
     /// with the documented priorities, and what was not delivered.
     /// Non-finite demands give all rotors at `min_speed` and full deficits.
     pub fn allocate(&self, demand: &Wrench) -> (RotorVec, Saturation) {
-        let (lo, hi) = (self.u_min, self.u_max);
         let finite = demand.thrust.is_finite() && demand.torque_b.iter().all(|v| v.is_finite());
         if !finite {
-            let u = RotorVec::repeat(lo);
+            let u = RotorVec::repeat(self.u_min);
             return (u.map(math::sqrt), self.deficit(demand, &u));
         }
+        let (w, sat) = self.allocate_fast(demand);
+        if !sat.any() {
+            return (w, sat);
+        }
+        match self.allocate_exact(demand) {
+            Some(u) => (u.map(math::sqrt), self.deficit(demand, &u)),
+            None => (w, sat),
+        }
+    }
+
+    /// Minimum-norm allocation with a uniform thrust shift and a yaw scale;
+    /// exact whenever it reports no saturation.
+    fn allocate_fast(&self, demand: &Wrench) -> (RotorVec, Saturation) {
+        let (lo, hi) = (self.u_min, self.u_max);
         let col = |k: usize| self.pinv.column(k).into_owned();
         let mut rp = col(1) * demand.torque_b.x + col(2) * demand.torque_b.y;
         let thrust_dir = col(0);
@@ -162,6 +183,47 @@ impl Allocator {
         (u.map(math::sqrt), self.deficit(demand, &u))
     }
 
+    /// The three prioritised stages as exact linear programs (module docs).
+    fn allocate_exact(&self, demand: &Wrench) -> Option<RotorVec> {
+        let (lo, hi) = (self.u_min, self.u_max);
+        let row = |k: usize| -> RotorVec { self.mix.row(k).transpose() };
+        let (r_roll, r_pitch, r_thrust, r_yaw) = (row(1), row(2), row(0), row(3));
+        let d = nalgebra::Vector2::new(demand.torque_b.x, demand.torque_b.y);
+        let dn = d.norm();
+        // 1. roll/pitch: largest fraction of d along its own direction.
+        let target = if dn > 0.0 {
+            let (ux, uy) = (d.x / dn, d.y / dn);
+            let along = r_roll * ux + r_pitch * uy;
+            let across = r_roll * (-uy) + r_pitch * ux;
+            let a1 = SMatrix::<Real, 1, N_ROTORS>::from_rows(&[across.transpose()]);
+            let r1 = lp_range_1(&a1, &nalgebra::Vector1::new(0.0), &along, lo, hi)?;
+            d * (r1.max / dn).min(1.0)
+        } else {
+            nalgebra::Vector2::zeros()
+        };
+        // 2. thrust nearest the demand.
+        let a2 =
+            SMatrix::<Real, 2, N_ROTORS>::from_rows(&[r_roll.transpose(), r_pitch.transpose()]);
+        let r2 = lp_range_2(&a2, &target, &r_thrust, lo, hi)?;
+        let thrust = demand.thrust.clamp(r2.min, r2.max);
+        // 3. yaw nearest the demand: a convex combination of the two extremes.
+        let a3 = SMatrix::<Real, 3, N_ROTORS>::from_rows(&[
+            r_roll.transpose(),
+            r_pitch.transpose(),
+            r_thrust.transpose(),
+        ]);
+        let b3 = Vec3::new(target.x, target.y, thrust);
+        let r3 = lp_range_3(&a3, &b3, &r_yaw, lo, hi)?;
+        let yaw = demand.torque_b.z.clamp(r3.min, r3.max);
+        let span = r3.max - r3.min;
+        let s = if span > 0.0 {
+            (yaw - r3.min) / span
+        } else {
+            0.0
+        };
+        Some((r3.u_min + (r3.u_max - r3.u_min) * s).map(|v| v.clamp(lo, hi)))
+    }
+
     fn deficit(&self, demand: &Wrench, u: &RotorVec) -> Saturation {
         let got = self.mix * u;
         let tol = 1e-9 * (1.0 + demand.thrust.abs());
@@ -181,6 +243,108 @@ impl Allocator {
         }
     }
 }
+
+/// Smallest and largest value of a linear functional over a polytope, with
+/// the squared-speed vectors that attain them.
+#[derive(Debug, Clone, Copy)]
+struct LpRange {
+    min: Real,
+    u_min: RotorVec,
+    max: Real,
+    u_max: RotorVec,
+}
+
+/// `lp_range_K(a, b, c, lo, hi)`: the range of `c·u` over
+/// `{u : a u = b, lo ≤ u ≤ hi}` (`a` is K×6), by enumerating basic solutions:
+/// K free variables solved from the equalities, the others at a bound.
+/// `None` when the set is empty.
+macro_rules! lp_range_impl {
+    ($name:ident, $k:literal) => {
+        fn $name(
+            a: &SMatrix<Real, $k, N_ROTORS>,
+            b: &SVector<Real, $k>,
+            c: &RotorVec,
+            lo: Real,
+            hi: Real,
+        ) -> Option<LpRange> {
+            let tol = 1e-9 * (hi.abs() + 1.0);
+            let mut best: Option<LpRange> = None;
+            for free_mask in 0u32..(1 << N_ROTORS) {
+                if free_mask.count_ones() != $k {
+                    continue;
+                }
+                let mut free = [0usize; $k];
+                let mut bound = [0usize; N_ROTORS];
+                let (mut nf, mut nb) = (0usize, 0usize);
+                for j in 0..N_ROTORS {
+                    let slot = if (free_mask >> j) & 1 == 1 {
+                        nf += 1;
+                        free.get_mut(nf - 1)
+                    } else {
+                        nb += 1;
+                        bound.get_mut(nb - 1)
+                    };
+                    if let Some(s) = slot {
+                        *s = j;
+                    }
+                }
+                let af = SMatrix::<Real, $k, $k>::from_fn(|r, cc| {
+                    free.get(cc)
+                        .and_then(|&j| a.get((r, j)).copied())
+                        .unwrap_or(0.0)
+                });
+                let lu = af.lu();
+                if !lu.is_invertible() {
+                    continue;
+                }
+                for bound_mask in 0u32..(1 << nb) {
+                    let mut u = RotorVec::zeros();
+                    for (bi, &j) in bound.iter().take(nb).enumerate() {
+                        if let Some(x) = u.get_mut(j) {
+                            *x = if (bound_mask >> bi) & 1 == 1 { hi } else { lo };
+                        }
+                    }
+                    let Some(uf) = lu.solve(&(b - a * u)) else {
+                        continue;
+                    };
+                    let inside = uf.iter().all(|v| *v >= lo - tol && *v <= hi + tol);
+                    if !inside {
+                        continue;
+                    }
+                    for (v, &j) in uf.iter().zip(free.iter()) {
+                        if let Some(x) = u.get_mut(j) {
+                            *x = v.clamp(lo, hi);
+                        }
+                    }
+                    let val = c.dot(&u);
+                    best = Some(match best {
+                        None => LpRange {
+                            min: val,
+                            u_min: u,
+                            max: val,
+                            u_max: u,
+                        },
+                        Some(mut r) => {
+                            if val < r.min {
+                                r.min = val;
+                                r.u_min = u;
+                            }
+                            if val > r.max {
+                                r.max = val;
+                                r.u_max = u;
+                            }
+                            r
+                        }
+                    });
+                }
+            }
+            best
+        }
+    };
+}
+lp_range_impl!(lp_range_1, 1);
+lp_range_impl!(lp_range_2, 2);
+lp_range_impl!(lp_range_3, 3);
 
 #[cfg(test)]
 mod tests {

@@ -41,7 +41,9 @@ pub enum ErrorKind {
     BadCount,
     /// Slice length does not match the model.
     WrongLength,
-    /// Outside its allowed range (or a range whose ends are out of order).
+    /// For an input: outside its allowed range (`|x| ≤ INPUT_LIMIT`, `dt`
+    /// in (0, 1] s, options as documented). For a model: a range whose
+    /// upper end is not above its lower end.
     BadRange,
     /// Pitch at ±π/2, where T(Φ) is singular.
     GimbalLock,

@@ -7,16 +7,18 @@
 //! (`p_n`, `v_n`), the accelerometer (`v̇_n = R f_b + g e3`) and the joint
 //! encoders (`q`, `q̇`). When the rotor speeds are known, the coupled rigid
 //! body dynamics (eq12/eq13 with the exact arm momentum) are solved for
-//! `(v̇_b, ω̇_b)` and fed to the filters as a pseudo-measurement: the chain
-//! alone must differentiate the gyro and lags; the model does not. A known
-//! `q̈` (trajectory planner) replaces the joint filters' estimate.
+//! `(v̇_b, ω̇_b)` and fed to the filters as a pseudo-measurement of the
+//! acceleration minus a random-walk bias: the chain alone must differentiate
+//! the gyro and lags; the model does not, and the bias state keeps what the
+//! model does not know (payload, a weak rotor) from biasing `ω̇` and `v̇`.
+//! A known `q̈` (trajectory planner) replaces the joint filters' estimate.
 
 use crate::allocation::{Allocator, RotorVec};
 use crate::arm::ArmKinematics;
 use crate::disturbance::{BodyMotion, Disturbance, TauForm};
 use crate::error::{check_finite, ErrorKind, Input, InputError};
 use crate::inertia::InertiaParams;
-use crate::kalman::AxisFilter;
+use crate::kalman::{AxisFilter, BiasedAxisFilter};
 use crate::model::Model;
 use crate::rotation::{skew, EulerTrig};
 use crate::{Mat3, Real, Vec3, MAX_LINKS};
@@ -52,6 +54,10 @@ pub struct EstimatorNoise {
     pub jerk_linear: Real,
     /// Joint jerk PSD, rad²/s⁵.
     pub jerk_joint: Real,
+    /// PSD of the rate of the unmodelled angular acceleration, rad²/s⁵.
+    pub bias_angular: Real,
+    /// PSD of the rate of the unmodelled linear acceleration, m²/s⁵.
+    pub bias_linear: Real,
 }
 
 impl Default for EstimatorNoise {
@@ -71,6 +77,8 @@ impl Default for EstimatorNoise {
             jerk_angular: 1e3,
             jerk_linear: 1e3,
             jerk_joint: 1e3,
+            bias_angular: 1.0,
+            bias_linear: 1.0,
         }
     }
 }
@@ -89,6 +97,8 @@ impl EstimatorNoise {
             self.jerk_angular,
             self.jerk_linear,
             self.jerk_joint,
+            self.bias_angular,
+            self.bias_linear,
         ];
         check_finite(Input::Noise, &all)?;
         if all.iter().any(|v| *v <= 0.0) {
@@ -175,6 +185,10 @@ pub struct Estimate {
     /// Model-predicted `(ω̇_b, v̇_n)` when rotor speeds were given.
     pub model_omega_dot_b: Option<Vec3>,
     pub model_v_dot_n: Option<Vec3>,
+    /// Estimated acceleration the model does not explain (the bias states,
+    /// true − model): `ω̇_b`, rad/s², and `v̇_n`, m/s².
+    pub unmodelled_omega_dot_b: Vec3,
+    pub unmodelled_v_dot_n: Vec3,
     /// Variable inertia parameters at the estimate (includes `r̈_oc`).
     pub inertia: InertiaParams,
     /// `F̂_dis` (NED), `τ̂_dis` (Σ_B) and their terms.
@@ -189,8 +203,8 @@ pub struct DisturbanceEstimator {
     form: TauForm,
     noise: EstimatorNoise,
     dt: Real,
-    rate: [AxisFilter; 3],
-    pos: [AxisFilter; 3],
+    rate: [BiasedAxisFilter; 3],
+    pos: [BiasedAxisFilter; 3],
     joint: [AxisFilter; MAX_LINKS],
     kin: ArmKinematics,
     initialised: bool,
@@ -249,6 +263,10 @@ fn seed(f: &mut AxisFilter, x: Real, xd: Real) {
     f.reset(SVector::<Real, 3>::new(x, xd, 0.0));
 }
 
+fn seed_biased(f: &mut BiasedAxisFilter, x: Real, xd: Real) {
+    f.reset(SVector::<Real, 4>::new(x, xd, 0.0, 0.0));
+}
+
 impl DisturbanceEstimator {
     /// Build for a model, loop step `dt` (s) and noise model.
     pub fn new(
@@ -265,8 +283,18 @@ impl DisturbanceEstimator {
         }
         noise.check()?;
         let big = 1e2;
-        let rate = AxisFilter::new(dt, noise.jerk_angular, [big, big, big]);
-        let pos = AxisFilter::new(dt, noise.jerk_linear, [big, big, big]);
+        let rate = BiasedAxisFilter::with_bias(
+            dt,
+            noise.jerk_angular,
+            noise.bias_angular,
+            [big, big, big, 1.0],
+        );
+        let pos = BiasedAxisFilter::with_bias(
+            dt,
+            noise.jerk_linear,
+            noise.bias_linear,
+            [big, big, big, 1.0],
+        );
         let joint = AxisFilter::new(dt, noise.jerk_joint, [big, big, big]);
         Ok(Self {
             model: *model,
@@ -309,7 +337,7 @@ impl DisturbanceEstimator {
         let nz = self.noise;
         if !self.initialised {
             for (f, w) in self.rate.iter_mut().zip(m.omega_b.iter()) {
-                seed(f, *w, 0.0);
+                seed_biased(f, *w, 0.0);
             }
             for ((f, p), v) in self
                 .pos
@@ -317,7 +345,7 @@ impl DisturbanceEstimator {
                 .zip(m.position_n.iter())
                 .zip(m.velocity_n.iter())
             {
-                seed(f, *p, *v);
+                seed_biased(f, *p, *v);
             }
             for ((f, q), qd) in self
                 .joint
@@ -330,12 +358,10 @@ impl DisturbanceEstimator {
             }
             self.initialised = true;
         }
-        for f in self
-            .rate
-            .iter_mut()
-            .chain(self.pos.iter_mut())
-            .chain(self.joint.iter_mut().take(n))
-        {
+        for f in self.rate.iter_mut().chain(self.pos.iter_mut()) {
+            f.predict();
+        }
+        for f in self.joint.iter_mut().take(n) {
             f.predict();
         }
         let (rg, ra) = (nz.gyro * nz.gyro, nz.accel * nz.accel);
@@ -400,11 +426,14 @@ impl DisturbanceEstimator {
                 nz.model_omega_dot * nz.model_omega_dot,
                 nz.model_v_dot * nz.model_v_dot,
             );
+            // z_model = acceleration − bias
+            let h_rate = SVector::<Real, 4>::new(0.0, 1.0, 0.0, -1.0);
+            let h_pos = SVector::<Real, 4>::new(0.0, 0.0, 1.0, -1.0);
             for (f, z) in self.rate.iter_mut().zip(wd.iter()) {
-                f.update(1, *z, rw);
+                f.update_row(&h_rate, *z, rw);
             }
             for (f, z) in self.pos.iter_mut().zip(vd.iter()) {
-                f.update(2, *z, rv);
+                f.update_row(&h_pos, *z, rv);
             }
         }
         // The gyro chain is [ω, ω̇, ω̈]; the position chain [p, v, v̇].
@@ -429,6 +458,8 @@ impl DisturbanceEstimator {
             qdd,
             model_omega_dot_b: model_acc.map(|(_, wd)| wd),
             model_v_dot_n: model_acc.map(|(vd, _)| vd),
+            unmodelled_omega_dot_b: Vec3::new(r0.x.w, r1.x.w, r2.x.w),
+            unmodelled_v_dot_n: Vec3::new(p0.x.w, p1.x.w, p2.x.w),
             inertia: ip,
             disturbance,
         })

@@ -3,8 +3,11 @@
 //!
 //! Each axis (body rate, NED position, joint) has its own filter on an
 //! integrator chain `[x, ẋ, ẍ]` driven by white jerk (continuous PSD `s`,
-//! discretised exactly for `dt`). Every measurement observes one state
-//! directly, so updates are sequential scalar updates in Joseph form,
+//! discretised exactly for `dt`); the body-rate and position chains carry a
+//! fourth state, a random-walk bias `b` of the model-predicted acceleration
+//! (what the rigid-body model does not know: payload, a weak rotor, wind).
+//! Every measurement is one scalar `z = h x + noise`, so updates are
+//! sequential scalar updates in Joseph form,
 //! `P⁺ = (I − k h) P (I − k h)ᵀ + k r kᵀ`, which keeps `P` symmetric
 //! positive definite without any matrix inverse.
 
@@ -13,6 +16,26 @@ use nalgebra::{SMatrix, SVector};
 
 /// Three-state filter `[x, ẋ, ẍ]` of one axis.
 pub type AxisFilter = ChainFilter<3>;
+/// Four-state filter `[x, ẋ, ẍ, b]`: the chain plus a random-walk bias.
+pub type BiasedAxisFilter = ChainFilter<4>;
+
+fn chain3(dt: Real, jerk_psd: Real) -> (SMatrix<Real, 3, 3>, SMatrix<Real, 3, 3>) {
+    let (t, t2) = (dt, dt * dt);
+    let (t3, t4, t5) = (t2 * dt, t2 * t2, t2 * t2 * dt);
+    let f = SMatrix::<Real, 3, 3>::new(1.0, t, 0.5 * t2, 0.0, 1.0, t, 0.0, 0.0, 1.0);
+    let q = SMatrix::<Real, 3, 3>::new(
+        t5 / 20.0,
+        t4 / 8.0,
+        t3 / 6.0,
+        t4 / 8.0,
+        t3 / 3.0,
+        t2 / 2.0,
+        t3 / 6.0,
+        t2 / 2.0,
+        t,
+    ) * jerk_psd;
+    (f, q)
+}
 
 /// Filter on an `N`-state integrator chain.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -30,21 +53,31 @@ impl ChainFilter<3> {
     /// Chain `[x, ẋ, ẍ]` with jerk PSD `jerk_psd` (units²/s⁵), step `dt` (s),
     /// initial variances `p0_diag`.
     pub fn new(dt: Real, jerk_psd: Real, p0_diag: [Real; 3]) -> Self {
-        let (t, t2) = (dt, dt * dt);
-        let (t3, t4, t5) = (t2 * dt, t2 * t2, t2 * t2 * dt);
-        let f = SMatrix::<Real, 3, 3>::new(1.0, t, 0.5 * t2, 0.0, 1.0, t, 0.0, 0.0, 1.0);
-        let q = SMatrix::<Real, 3, 3>::new(
-            t5 / 20.0,
-            t4 / 8.0,
-            t3 / 6.0,
-            t4 / 8.0,
-            t3 / 3.0,
-            t2 / 2.0,
-            t3 / 6.0,
-            t2 / 2.0,
-            t,
-        ) * jerk_psd;
+        let (f, q) = chain3(dt, jerk_psd);
         let p0 = SMatrix::<Real, 3, 3>::from_diagonal(&SVector::<Real, 3>::from(p0_diag));
+        Self {
+            x: SVector::zeros(),
+            p: p0,
+            f,
+            q,
+            p0,
+        }
+    }
+}
+
+impl ChainFilter<4> {
+    /// Chain `[x, ẋ, ẍ]` (jerk PSD `jerk_psd`) plus a bias `b` whose rate
+    /// is white with PSD `bias_psd` (units²/s³), step `dt`.
+    pub fn with_bias(dt: Real, jerk_psd: Real, bias_psd: Real, p0_diag: [Real; 4]) -> Self {
+        let (f3, q3) = chain3(dt, jerk_psd);
+        let mut f = SMatrix::<Real, 4, 4>::identity();
+        f.fixed_view_mut::<3, 3>(0, 0).copy_from(&f3);
+        let mut q = SMatrix::<Real, 4, 4>::zeros();
+        q.fixed_view_mut::<3, 3>(0, 0).copy_from(&q3);
+        if let Some(v) = q.get_mut((3, 3)) {
+            *v = bias_psd * dt;
+        }
+        let p0 = SMatrix::<Real, 4, 4>::from_diagonal(&SVector::<Real, 4>::from(p0_diag));
         Self {
             x: SVector::zeros(),
             p: p0,
@@ -67,6 +100,24 @@ impl<const N: usize> ChainFilter<N> {
         self.x = self.f * self.x;
         let p = self.f * self.p * self.f.transpose() + self.q;
         self.p = (p + p.transpose()) * 0.5;
+    }
+
+    /// Joseph-form update with a scalar measurement `z = h x` (variance `r`).
+    /// Returns `false` (and changes nothing) when the innovation variance is
+    /// not positive or not finite.
+    pub fn update_row(&mut self, h: &SVector<Real, N>, z: Real, r: Real) -> bool {
+        let ph = self.p * h;
+        let s = h.dot(&ph) + r;
+        if s.is_nan() || s <= 0.0 || s.is_infinite() {
+            return false;
+        }
+        let k = ph / s;
+        let innov = z - h.dot(&self.x);
+        self.x += k * innov;
+        let a = SMatrix::<Real, N, N>::identity() - k * h.transpose();
+        let p = a * self.p * a.transpose() + k * k.transpose() * r;
+        self.p = (p + p.transpose()) * 0.5;
+        true
     }
 
     /// Joseph-form update with a direct measurement `z` of state `idx`

@@ -151,7 +151,12 @@ pub fn kind_text(k: ErrorKind) -> &'static str {
 }
 
 pub fn err_input(e: InputError) -> PyErr {
-    PyValueError::new_err(format!("{}: {}", input_name(e.input), kind_text(e.kind)))
+    let text = match (e.input, e.kind) {
+        (Input::Dt, ErrorKind::BadRange) => "out of range: must be in (0, 1] s",
+        (_, ErrorKind::BadRange) => "out of range: every value must satisfy |x| <= 1e6",
+        (_, k) => kind_text(k),
+    };
+    PyValueError::new_err(format!("{}: {}", input_name(e.input), text))
 }
 
 /// The model-file path of a field (as in the TOML schema).

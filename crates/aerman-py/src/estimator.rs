@@ -31,11 +31,13 @@ pub fn noise_from_kwargs(kwargs: Option<&Bound<'_, PyDict>>) -> PyResult<Estimat
                 "jerk_angular" => &mut n.jerk_angular,
                 "jerk_linear" => &mut n.jerk_linear,
                 "jerk_joint" => &mut n.jerk_joint,
+                "bias_angular" => &mut n.bias_angular,
+                "bias_linear" => &mut n.bias_linear,
                 other => {
                     return Err(PyTypeError::new_err(format!(
                     "unknown noise parameter {other:?} (known: gyro, accel, position, velocity, \
                          encoder, joint_rate, model_omega_dot, model_v_dot, jerk_angular, \
-                         jerk_linear, jerk_joint)"
+                         jerk_linear, jerk_joint, bias_angular, bias_linear)"
                 )))
                 }
             };
@@ -64,6 +66,8 @@ pub fn noise_dict<'py>(py: Python<'py>, n: &EstimatorNoise) -> PyResult<Bound<'p
         ("jerk_angular", n.jerk_angular),
         ("jerk_linear", n.jerk_linear),
         ("jerk_joint", n.jerk_joint),
+        ("bias_angular", n.bias_angular),
+        ("bias_linear", n.bias_linear),
     ] {
         d.set_item(k, v)?;
     }
@@ -172,6 +176,16 @@ impl PyEstimate {
     #[getter]
     fn model_body_rate_dot<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray1<f64>>> {
         self.inner.model_omega_dot_b.map(|v| to_np_vec3(py, &v))
+    }
+    /// Angular acceleration the model does not explain (bias state), rad/s².
+    #[getter]
+    fn unmodelled_body_rate_dot<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        to_np_vec3(py, &self.inner.unmodelled_omega_dot_b)
+    }
+    /// Linear acceleration (NED) the model does not explain, m/s².
+    #[getter]
+    fn unmodelled_v_dot<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        to_np_vec3(py, &self.inner.unmodelled_v_dot_n)
     }
     /// τ̂_dis terms: dict of name → (3,) N m.
     fn tau_terms<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
