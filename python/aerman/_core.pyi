@@ -134,6 +134,7 @@ class Controller:
         max_tilt: float = 0.6,
         derivative_tau: float = 0.05,
         accel_tau: float = 0.02,
+        reject_unmodelled: bool = False,
         **noise: float,
     ) -> None: ...
     def step(

@@ -165,7 +165,7 @@ impl Allocator {
         // 2. thrust: uniform offset, nearest feasible to the demand. The
         // thrust column of the right inverse is uniform for this layout.
         let per_rotor = thrust_dir.mean() * demand.thrust;
-        let c = per_rotor.clamp(lo - rp.min(), hi - rp.max());
+        let c = math::clamp(per_rotor, lo - rp.min(), hi - rp.max());
         let mut u = rp.add_scalar(c);
         // 3. yaw: largest fraction that fits.
         let yaw = col(3) * demand.torque_b.z;
@@ -179,7 +179,7 @@ impl Allocator {
         }
         u += yaw * alpha;
         // Round-off guard: keep strictly inside the limits.
-        u = u.map(|v| v.clamp(lo, hi));
+        u = u.map(|v| math::clamp(v, lo, hi));
         (u.map(math::sqrt), self.deficit(demand, &u))
     }
 
@@ -205,7 +205,7 @@ impl Allocator {
         let a2 =
             SMatrix::<Real, 2, N_ROTORS>::from_rows(&[r_roll.transpose(), r_pitch.transpose()]);
         let r2 = lp_range_2(&a2, &target, &r_thrust, lo, hi)?;
-        let thrust = demand.thrust.clamp(r2.min, r2.max);
+        let thrust = math::clamp(demand.thrust, r2.min, r2.max);
         // 3. yaw nearest the demand: a convex combination of the two extremes.
         let a3 = SMatrix::<Real, 3, N_ROTORS>::from_rows(&[
             r_roll.transpose(),
@@ -214,14 +214,14 @@ impl Allocator {
         ]);
         let b3 = Vec3::new(target.x, target.y, thrust);
         let r3 = lp_range_3(&a3, &b3, &r_yaw, lo, hi)?;
-        let yaw = demand.torque_b.z.clamp(r3.min, r3.max);
+        let yaw = math::clamp(demand.torque_b.z, r3.min, r3.max);
         let span = r3.max - r3.min;
         let s = if span > 0.0 {
             (yaw - r3.min) / span
         } else {
             0.0
         };
-        Some((r3.u_min + (r3.u_max - r3.u_min) * s).map(|v| v.clamp(lo, hi)))
+        Some((r3.u_min + (r3.u_max - r3.u_min) * s).map(|v| math::clamp(v, lo, hi)))
     }
 
     fn deficit(&self, demand: &Wrench, u: &RotorVec) -> Saturation {
@@ -313,7 +313,7 @@ macro_rules! lp_range_impl {
                     }
                     for (v, &j) in uf.iter().zip(free.iter()) {
                         if let Some(x) = u.get_mut(j) {
-                            *x = v.clamp(lo, hi);
+                            *x = math::clamp(*v, lo, hi);
                         }
                     }
                     let val = c.dot(&u);
@@ -381,6 +381,53 @@ mod tests {
         assert!(sat.yaw > 0.0 && got.torque_b.z > 0.0);
         for v in w.iter() {
             assert!(*v >= m.rotors().min_speed - 1e-9 && *v <= m.rotors().max_speed + 1e-9);
+        }
+    }
+
+    /// Demands of every size and sign, including the edge where the
+    /// roll/pitch spread equals the speed range: never a panic, speeds
+    /// always within the limits, deficits always finite.
+    #[test]
+    fn fuzzed_demands_never_panic() {
+        let m = paper();
+        let r = m.rotors();
+        let a = Allocator::new(r);
+        let mut state = 0x9E37_79B9_7F4A_7C15_u64;
+        let mut next = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as Real / (1u64 << 53) as Real
+        };
+        let scales = [0.0, 1e-300, 1e-3, 1.0, 10.0, 100.0, 1e6, 1e300];
+        for i in 0..20_000 {
+            let mut pick = || {
+                let s = scales[(next() * scales.len() as Real) as usize % scales.len()];
+                (2.0 * next() - 1.0) * s
+            };
+            let demand = Wrench {
+                thrust: pick() + if i % 2 == 0 { 49.05 } else { 0.0 },
+                torque_b: Vec3::new(pick(), pick(), pick()),
+            };
+            let (w, sat) = a.allocate(&demand);
+            for v in w.iter() {
+                assert!(
+                    *v >= r.min_speed - 1e-9 && *v <= r.max_speed + 1e-9,
+                    "{demand:?} -> {w}"
+                );
+            }
+            assert!(sat.thrust.is_finite() && sat.yaw.is_finite());
+        }
+        // The spread of the roll demand equals the range up to round-off.
+        let u_range = r.max_speed * r.max_speed - r.min_speed * r.min_speed;
+        let tx = u_range * r.thrust_coeff * r.arm_length;
+        for k in -4..=4 {
+            let demand = Wrench {
+                thrust: 40.0,
+                torque_b: Vec3::new(tx * (1.0 + k as Real * 1e-16), 0.0, 0.0),
+            };
+            let (w, _) = a.allocate(&demand);
+            assert!(w.iter().all(|v| v.is_finite()));
         }
     }
 }

@@ -75,6 +75,11 @@ pub struct ControllerConfig {
     pub dt: Real,
     /// Use `F̂_dis` in eq24 and `−τ̂_dis` in eq28.
     pub compensate: bool,
+    /// With `compensate`, also cancel the wrench the model does not explain
+    /// (the estimator's bias states: payload, a weak rotor, wind), a
+    /// disturbance observer beyond the paper: `F_u = m_s b_v`,
+    /// `τ_u = (I_b + I_man) b_ω`.
+    pub reject_unmodelled: bool,
     /// eq21 or the exact form for `τ̂_dis`.
     pub form: TauForm,
     /// Estimator noise model.
@@ -94,6 +99,7 @@ impl Default for ControllerConfig {
         Self {
             dt: 1e-3,
             compensate: true,
+            reject_unmodelled: false,
             form: TauForm::Paper,
             noise: EstimatorNoise::default(),
             max_tilt: 0.6,
@@ -128,6 +134,10 @@ pub struct ControlOutput {
     /// `F̂_dis` (NED) and `τ̂_dis` (Σ_B) as estimated (used only if compensating).
     pub f_dis_hat_n: Vec3,
     pub tau_dis_hat_b: Vec3,
+    /// The unmodelled wrench estimate `F_u` (NED), `τ_u` (Σ_B) (used only
+    /// with `reject_unmodelled`).
+    pub f_unmodelled_n: Vec3,
+    pub tau_unmodelled_b: Vec3,
     /// What allocation did not deliver.
     pub saturation: Saturation,
     /// The 12-state error `x`.
@@ -174,7 +184,7 @@ pub fn thrust_attitude(f: &Vec3, yaw_d: Real) -> (Real, Real, Real, bool) {
     let (sp, cp) = math::sin_cos(yaw_d);
     let s = b.x * sp - b.y * cp;
     let clamped = !(-1.0..=1.0).contains(&s);
-    let phi = math::asin(s.clamp(-1.0, 1.0));
+    let phi = math::asin(math::clamp(s, -1.0, 1.0));
     let theta = math::atan2(b.x * cp + b.y * sp, b.z);
     (ft, phi, theta, clamped)
 }
@@ -344,10 +354,16 @@ impl Controller {
         let ms = self.model.mass_total();
         let g = self.model.gravity();
         let dt = self.cfg.dt;
-        let (f_hat, tau_hat) = if self.cfg.compensate {
-            (est.disturbance.f_dis_n, est.disturbance.tau_dis_b)
-        } else {
-            (Vec3::zeros(), Vec3::zeros())
+        let f_unmodelled_n = est.unmodelled_v_dot_n * ms;
+        let tau_unmodelled_b =
+            (self.model.uav().inertia_b + est.inertia.i_man_b) * est.unmodelled_omega_dot_b;
+        let (f_hat, tau_hat) = match (self.cfg.compensate, self.cfg.reject_unmodelled) {
+            (true, false) => (est.disturbance.f_dis_n, est.disturbance.tau_dis_b),
+            (true, true) => (
+                est.disturbance.f_dis_n + f_unmodelled_n,
+                est.disturbance.tau_dis_b + tau_unmodelled_b,
+            ),
+            (false, _) => (Vec3::zeros(), Vec3::zeros()),
         };
         let omega = m.omega_b;
         let euler_rate = t_mat * omega;
@@ -477,6 +493,8 @@ impl Controller {
             torque_compensation_b,
             f_dis_hat_n: est.disturbance.f_dis_n,
             tau_dis_hat_b: est.disturbance.tau_dis_b,
+            f_unmodelled_n,
+            tau_unmodelled_b,
             saturation,
             x: xs,
         }

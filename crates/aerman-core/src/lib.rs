@@ -73,6 +73,16 @@ pub mod math {
     pub fn asin(x: Real) -> Real {
         <Real as ComplexField>::asin(x)
     }
+    /// `x` limited to `[lo, hi]` without ever panicking (`f64::clamp`
+    /// panics when `lo > hi` or a bound is NaN): if the bounds cross, their
+    /// midpoint; a NaN `x` stays NaN for the caller to catch.
+    pub fn clamp(x: Real, lo: Real, hi: Real) -> Real {
+        if lo <= hi {
+            x.max(lo).min(hi)
+        } else {
+            0.5 * (lo + hi)
+        }
+    }
     /// `atan2(y, x)`.
     pub fn atan2(y: Real, x: Real) -> Real {
         <Real as RealField>::atan2(y, x)

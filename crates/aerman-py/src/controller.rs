@@ -52,7 +52,7 @@ pub struct PyController {
 impl PyController {
     #[new]
     #[pyo3(signature = (model, gains, dt=0.001, compensate=true, exact=false, max_tilt=0.6,
-        derivative_tau=0.05, accel_tau=0.02, **noise))]
+        derivative_tau=0.05, accel_tau=0.02, reject_unmodelled=false, **noise))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         model: &Bound<'_, PyAny>,
@@ -63,6 +63,7 @@ impl PyController {
         max_tilt: f64,
         derivative_tau: f64,
         accel_tau: f64,
+        reject_unmodelled: bool,
         noise: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
         let m = core_model(model)?;
@@ -85,6 +86,7 @@ impl PyController {
         let cfg = ControllerConfig {
             dt,
             compensate,
+            reject_unmodelled,
             form: if exact {
                 TauForm::Exact
             } else {
@@ -211,6 +213,8 @@ impl PyController {
         )?;
         d.set_item("F_hat", to_np_vec3(py, &o.f_dis_hat_n))?;
         d.set_item("tau_hat", to_np_vec3(py, &o.tau_dis_hat_b))?;
+        d.set_item("F_unmodelled", to_np_vec3(py, &o.f_unmodelled_n))?;
+        d.set_item("tau_unmodelled", to_np_vec3(py, &o.tau_unmodelled_b))?;
         d.set_item("thrust", o.thrust)?;
         d.set_item("torque", to_np_vec3(py, &o.torque_b))?;
         d.set_item(

@@ -19,6 +19,10 @@ from ..model import Model
 from .common import write_table
 from .hover import SETTLE, VARIANTS, fly, hover_noise
 
+#: The hover variants plus the exact form with the unmodelled wrench also
+#: rejected (the estimator's bias states; a disturbance observer beyond the paper).
+VARIANTS_FAULTS = [(v, c, e, False) for v, c, e in VARIANTS] + [("exact+dob", True, True, True)]
+
 
 class TimeScaled:
     """``traj`` played ``factor`` times faster: q(t) = q₀(factor·t)."""
@@ -114,11 +118,11 @@ def run(model: Model, out: Path, duration: float = 15.0, progress: bool = True,
         traj = TimeScaled(base, f.speed) if f.speed != 1.0 else base
         plant_model = f.plant_model(model) if f.plant_model else None
         off = None
-        for variant, comp, exact in VARIANTS:
+        for variant, comp, exact, dob in VARIANTS_FAULTS:
             r = fly(model, gains.K, traj, 0, f"{f.name}: {variant}", comp, exact,
                     hover_noise() if f.noise else None, progress=progress,
                     plant_model=plant_model, latency_steps=f.latency_steps,
-                    rotor_thrust_scale=f.rotor_thrust_scale)
+                    rotor_thrust_scale=f.rotor_thrust_scale, reject_unmodelled=dob)
             s = r.stats
             if variant == "off":
                 off = s

@@ -62,7 +62,7 @@ class Run:
 def fly(model, K, traj, period: int, variant: str, compensate: bool, exact: bool,
         noise: SensorNoise | None = None, seed: int = 0, progress: bool = True,
         setpoint=(0.0, 0.0, 0.0), plant_model=None, latency_steps: int = 0,
-        rotor_thrust_scale=None) -> Run:
+        rotor_thrust_scale=None, reject_unmodelled: bool = False) -> Run:
     """One closed-loop flight of ``traj``; ``plant_model`` (default ``model``)
     is what MuJoCo simulates, so a fault can make it differ from the
     controller's model; ``latency_steps`` delays the measurements;
@@ -72,7 +72,7 @@ def fly(model, K, traj, period: int, variant: str, compensate: bool, exact: bool
         plant.set_rotor_thrust_scale(rotor_thrust_scale)
     state = plant.reset(reference=traj)
     ctrl = _core.Controller(model, K, dt=DT, compensate=compensate, exact=exact,
-                            **estimator_noise(noise))
+                            reject_unmodelled=reject_unmodelled, **estimator_noise(noise))
     sp = np.asarray(setpoint, float)
     n = int(round(traj.duration / DT))
     t = np.empty(n)
