@@ -712,6 +712,7 @@ pub fn controller_from_params(
         max_tilt: c.max_tilt,
         derivative_tau: c.derivative_tau,
         accel_tau: c.accel_tau,
+        reject_unmodelled: false,
     };
     Controller::new(&model, &k, cfg).map_err(|e: InputError| {
         (
