@@ -191,6 +191,10 @@ enum AermanInput
   AERMAN_INPUT_DT = 13,
   AERMAN_INPUT_NOISE = 14,
   /**
+   * The estimator's own state (numeric fault; it was reset).
+   */
+  AERMAN_INPUT_STATE = 15,
+  /**
    * `AermanMeasurement.n_joints` differs from the model's link count.
    */
   AERMAN_INPUT_N_JOINTS = 100,

@@ -93,6 +93,8 @@ pub enum Input {
     Setpoint,
     Dt,
     Noise,
+    /// The filter state itself (a numeric fault; the filter was reset).
+    State,
 }
 
 /// A refused step input.

@@ -413,13 +413,14 @@ impl DisturbanceEstimator {
             Some(joints(&qdd, n)),
         )?;
         let ip = InertiaParams::from_kinematics(&self.model, &self.kin);
-        let [r0, r1, r2] = &self.rate;
-        let omega_b = Vec3::new(r0.x.x, r1.x.x, r2.x.x);
+        // The model is evaluated at the measured rate, not the filtered one:
+        // a filtered rate inside the model would close a loop through the
+        // quadratic ω terms that bad data can drive to overflow.
         let mut model_acc = None;
         if let Some(speeds) = &m.rotor_speeds {
             let wr = self.allocator.wrench(&RotorVec::from(*speeds));
             model_acc =
-                model_accelerations(&self.model, &ip, &rot, &omega_b, wr.thrust, &wr.torque_b);
+                model_accelerations(&self.model, &ip, &rot, &m.omega_b, wr.thrust, &wr.torque_b);
         }
         if let Some((vd, wd)) = &model_acc {
             let (rw, rv) = (
@@ -449,6 +450,14 @@ impl DisturbanceEstimator {
             v_dot_n,
         };
         let disturbance = Disturbance::compute(&self.model, &ip, &motion, self.form);
+        let finite = crate::all_finite(disturbance.f_dis_n.as_slice())
+            && crate::all_finite(disturbance.tau_dis_b.as_slice())
+            && crate::all_finite(v_dot_n.as_slice())
+            && crate::all_finite(omega_dot_b.as_slice());
+        if !finite {
+            self.initialised = false;
+            return Err(InputError::new(Input::State, ErrorKind::NonFinite));
+        }
         Ok(Estimate {
             omega_b,
             omega_dot_b,

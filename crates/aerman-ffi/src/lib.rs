@@ -156,6 +156,8 @@ pub enum AermanInput {
     Setpoint = 12,
     Dt = 13,
     Noise = 14,
+    /// The estimator's own state (numeric fault; it was reset).
+    State = 15,
     /// `AermanMeasurement.n_joints` differs from the model's link count.
     NJoints = 100,
     /// `AermanConfig.max_tilt`.
@@ -493,6 +495,7 @@ fn input(i: Input) -> AermanInput {
         Input::Setpoint => AermanInput::Setpoint,
         Input::Dt => AermanInput::Dt,
         Input::Noise => AermanInput::Noise,
+        Input::State => AermanInput::State,
     }
 }
 

@@ -131,6 +131,7 @@ pub fn input_name(i: Input) -> &'static str {
         Input::Setpoint => "setpoint",
         Input::Dt => "dt",
         Input::Noise => "noise",
+        Input::State => "state",
     }
 }
 
