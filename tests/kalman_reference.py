@@ -20,8 +20,8 @@ round-off:
   ``v̇ = R f + g e3`` (when given); per joint angle, rate, then a known q̈
   (variance 1e-12, when given);
 * with rotor speeds: the eq22 wrench and the coupled Newton-Euler equations
-  about O (exact arm momentum) solved for ``(v̇_n, ω̇_b)`` at the filtered
-  ``ω_b`` and joint state, fed back as pseudo-measurements of ``ω̇_b − b``
+  about O (exact arm momentum) solved for ``(v̇_n, ω̇_b)`` at the measured
+  ``ω_b`` and the filtered joint state, fed back as pseudo-measurements of ``ω̇_b − b``
   (``h = [0, 1, 0, −1]`` on the rate chains) and ``v̇_n − b``
   (``h = [0, 0, 1, −1]`` on the position chains);
 * F̂_dis and τ̂_dis from the filtered state by eq20/eq21 (numpy model of
@@ -234,7 +234,8 @@ class RefEstimator:
         qdf = np.array([c.x[1] for c in self.joint])
         qddf = known.copy() if known is not None else np.array([c.x[2] for c in self.joint])
         st = self.ref.state(qf, qdf, qddf)
-        omega = np.array([c.x[0] for c in self.rate])
+        # The model is evaluated at the measured body rate (estimator.rs).
+        omega = body_rate.copy()
         model_inputs = model_wd = model_vd = None
         if rotor_speeds is not None:
             u = np.asarray(rotor_speeds, float) ** 2
