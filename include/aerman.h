@@ -369,6 +369,11 @@ typedef struct {
    * forward into the desired attitude rate, s, ≥ 0.
    */
   double accel_tau;
+  /**
+   * Nonzero: also cancel the estimator's unmodelled wrench (bias states,
+   * a disturbance observer) along with F̂_dis, τ̂_dis (needs `compensate`).
+   */
+  uint32_t reject_unmodelled;
 } AermanConfig;
 
 /**

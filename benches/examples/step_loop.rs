@@ -1,24 +1,56 @@
-//! Run N estimate-and-control steps of the core controller in a Rust loop.
+//! Run N estimate-and-control steps (or one stage of them) in a Rust loop.
 //!
 //! ```text
-//! step_loop [--arm paper|seven] [--steps N] [--batches B]
+//! step_loop [--arm paper|seven] [--stage step|kinematics_inertia|kin_inertia_disturbance]
+//!           [--steps N] [--batches B]
+//! step_loop --arm seven --print-model      # the arm's model in the TOML schema
 //! ```
-//! Prints one `key=value` line: the median and minimum time per step over
-//! `B` batches of `N` steps (wall clock), the size of the controller state
-//! and a checksum of the rotor speeds. The measurement sequence (1000
-//! distinct steps, cycled) is built before timing starts, so under
-//! `valgrind --tool=callgrind` the difference of the instruction counts of
-//! two runs with different `N` (and `--batches 1`) is the cost of the steps
-//! alone: `benches/compare.py` does that.
+//! Prints one `key=value` line: the median and minimum time per call over
+//! `B` batches of `N` calls (wall clock), the size of the controller state
+//! and a checksum of the results. The inputs (1000 distinct measurements,
+//! cycled) are built before the loop, so under `valgrind --tool=callgrind`
+//! the difference of the instruction counts of two runs with different `N`
+//! (and `--batches 1`) is the cost of the calls alone: `benches/compare.py`
+//! does that.
 
 use aerman_benches::{controller, sequence, setpoint, Arm};
+use aerman_core::arm::ArmKinematics;
 use aerman_core::control::Controller;
+use aerman_core::disturbance::{BodyMotion, Disturbance, TauForm};
 use aerman_core::estimator::Measurement;
+use aerman_core::inertia::InertiaParams;
+use aerman_core::rotation::EulerTrig;
+use aerman_core::{Model, Vec3, MAX_LINKS};
 use std::hint::black_box;
 use std::process::ExitCode;
 use std::time::Instant;
 
-/// The timed loop: `steps` steps, cycling through `seq`.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Stage {
+    Step,
+    KinematicsInertia,
+    KinInertiaDisturbance,
+}
+
+impl Stage {
+    fn name(self) -> &'static str {
+        match self {
+            Stage::Step => "step",
+            Stage::KinematicsInertia => "kinematics_inertia",
+            Stage::KinInertiaDisturbance => "kin_inertia_disturbance",
+        }
+    }
+}
+
+struct Args {
+    arm: Arm,
+    stage: Stage,
+    steps: usize,
+    batches: usize,
+    print_model: bool,
+}
+
+/// The timed loop of the whole step: `steps` calls, cycling through `seq`.
 #[inline(never)]
 fn run_steps(c: &mut Controller, seq: &[Measurement], steps: usize) -> f64 {
     let sp = setpoint();
@@ -30,57 +62,158 @@ fn run_steps(c: &mut Controller, seq: &[Measurement], steps: usize) -> f64 {
     sum
 }
 
-fn parse_args() -> Result<(Arm, usize, usize), String> {
-    let mut arm = Arm::Paper;
-    let mut steps = 100_000;
-    let mut batches = 21;
+/// Joint accelerations used by the model stages (what a planner would give).
+fn qdd_of(m: &Measurement) -> [f64; MAX_LINKS] {
+    m.qd.map(|v| -2.0 * v)
+}
+
+/// The timed loop of kinematics + inertia (and optionally eq20/eq21).
+#[inline(never)]
+fn run_model(model: &Model, seq: &[Measurement], steps: usize, disturbance: bool) -> f64 {
+    let n = model.n_links();
+    let mut kin = ArmKinematics::default();
+    let mut sum = 0.0;
+    for m in seq.iter().cycle().take(steps) {
+        let m = black_box(m);
+        let qdd = qdd_of(m);
+        let (q, qd, a) = (m.q.get(..n), m.qd.get(..n), qdd.get(..n));
+        let (Some(q), Some(qd), Some(a)) = (q, qd, a) else {
+            continue;
+        };
+        if kin.update(model, q, qd, Some(a)).is_err() {
+            continue;
+        }
+        let ip = InertiaParams::from_kinematics(model, &kin);
+        sum += ip.r_oc_b.x + ip.i_man_b[(0, 0)];
+        if disturbance {
+            let motion = BodyMotion {
+                rot_nb: EulerTrig::new(&m.euler).rotation(),
+                omega_b: m.omega_b,
+                omega_dot_b: Vec3::new(0.1, -0.2, 0.05),
+                v_dot_n: Vec3::new(0.0, 0.1, -0.1),
+            };
+            let d = Disturbance::compute(model, &ip, &motion, TauForm::Paper);
+            sum += d.tau_dis_b.x + d.f_dis_n.z;
+        }
+        black_box(&ip);
+    }
+    sum
+}
+
+fn parse_args() -> Result<Args, String> {
+    let mut a = Args {
+        arm: Arm::Paper,
+        stage: Stage::Step,
+        steps: 100_000,
+        batches: 21,
+        print_model: false,
+    };
     let mut args = std::env::args().skip(1);
-    while let Some(a) = args.next() {
+    while let Some(flag) = args.next() {
         let mut value = |name: &str| args.next().ok_or(format!("{name}: missing value"));
-        match a.as_str() {
+        match flag.as_str() {
             "--arm" => {
                 let v = value("--arm")?;
-                arm = Arm::parse(&v).ok_or(format!("--arm: unknown arm {v:?} (paper, seven)"))?;
+                a.arm = Arm::parse(&v).ok_or(format!("--arm: unknown arm {v:?} (paper, seven)"))?;
+            }
+            "--stage" => {
+                let v = value("--stage")?;
+                a.stage = match v.as_str() {
+                    "step" => Stage::Step,
+                    "kinematics_inertia" => Stage::KinematicsInertia,
+                    "kin_inertia_disturbance" => Stage::KinInertiaDisturbance,
+                    _ => {
+                        return Err(format!(
+                            "--stage: unknown stage {v:?} \
+                             (step, kinematics_inertia, kin_inertia_disturbance)"
+                        ))
+                    }
+                };
             }
             "--steps" => {
                 let v = value("--steps")?;
-                steps = v
+                a.steps = v
                     .parse()
                     .map_err(|_| format!("--steps: not a count: {v:?}"))?;
             }
             "--batches" => {
                 let v = value("--batches")?;
-                batches = v
+                a.batches = v
                     .parse()
                     .ok()
                     .filter(|b| *b > 0)
                     .ok_or(format!("--batches: not a positive count: {v:?}"))?;
             }
+            "--print-model" => a.print_model = true,
             other => {
                 return Err(format!(
-                    "unknown argument {other:?} (--arm, --steps, --batches)"
+                    "unknown argument {other:?} (--arm, --stage, --steps, --batches, --print-model)"
                 ))
             }
         }
     }
-    Ok((arm, steps, batches))
+    Ok(a)
+}
+
+/// The model in the TOML schema of `examples/paper_hexarm.toml` (floats as
+/// Rust's shortest round-trip representation).
+fn model_toml(name: &str, m: &Model) -> String {
+    let v3 = |v: &Vec3| format!("[{:?}, {:?}, {:?}]", v.x, v.y, v.z);
+    let m3 = |a: &aerman_core::Mat3| {
+        let row = |r: usize| format!("[{:?}, {:?}, {:?}]", a[(r, 0)], a[(r, 1)], a[(r, 2)]);
+        format!("[{}, {}, {}]", row(0), row(1), row(2))
+    };
+    let r = m.rotors();
+    let mut s = format!(
+        "name = \"{name}\"\ngravity = {:?}\n[uav]\nmass = {:?}\ninertia = {}\n[rotors]\n\
+         arm_length = {:?}\nthrust_coeff = {:?}\ntorque_coeff = {:?}\nmin_speed = {:?}\n\
+         max_speed = {:?}\n[arm]\nbase_position = {}\nbase_rotation = {}\n",
+        m.gravity(),
+        m.uav().mass,
+        m3(&m.uav().inertia_b),
+        r.arm_length,
+        r.thrust_coeff,
+        r.torque_coeff,
+        r.min_speed,
+        r.max_speed,
+        v3(m.base_position_b()),
+        m3(m.base_rotation_b()),
+    );
+    for l in m.links() {
+        s += &format!(
+            "[[arm.links]]\ndh = {{ a = {:?}, alpha = {:?}, d = {:?}, theta_offset = {:?} }}\n\
+             mass = {:?}\ncom = {}\ninertia = {}\n",
+            l.a,
+            l.alpha,
+            l.d,
+            l.theta_offset,
+            l.mass,
+            v3(&l.com_j),
+            m3(&l.inertia_j)
+        );
+    }
+    s
 }
 
 fn main() -> ExitCode {
-    let (arm, steps, batches) = match parse_args() {
+    let a = match parse_args() {
         Ok(v) => v,
         Err(e) => {
             eprintln!("step_loop: {e}");
             return ExitCode::from(2);
         }
     };
-    let model = match arm.model() {
+    let model = match a.arm.model() {
         Ok(m) => m,
         Err(e) => {
             eprintln!("step_loop: model refused: {e:?}");
             return ExitCode::FAILURE;
         }
     };
+    if a.print_model {
+        print!("{}", model_toml(a.arm.name(), &model));
+        return ExitCode::SUCCESS;
+    }
     let mut c = match controller(&model) {
         Ok(c) => c,
         Err(e) => {
@@ -89,27 +222,32 @@ fn main() -> ExitCode {
         }
     };
     let seq = sequence(&model, 1000);
-    let mut per_step = Vec::with_capacity(batches);
+    let mut per_call = Vec::with_capacity(a.batches);
     let mut checksum = 0.0;
-    for _ in 0..batches {
+    for _ in 0..a.batches {
         let t0 = Instant::now();
-        checksum += run_steps(&mut c, &seq, steps);
+        checksum += match a.stage {
+            Stage::Step => run_steps(&mut c, &seq, a.steps),
+            Stage::KinematicsInertia => run_model(&model, &seq, a.steps, false),
+            Stage::KinInertiaDisturbance => run_model(&model, &seq, a.steps, true),
+        };
         let dt = t0.elapsed().as_secs_f64();
-        per_step.push(dt * 1e9 / steps.max(1) as f64);
+        per_call.push(dt * 1e9 / a.steps.max(1) as f64);
     }
-    per_step.sort_by(f64::total_cmp);
-    let median = per_step
-        .get(per_step.len() / 2)
+    per_call.sort_by(f64::total_cmp);
+    let median = per_call
+        .get(per_call.len() / 2)
         .copied()
         .unwrap_or(f64::NAN);
-    let min = per_step.first().copied().unwrap_or(f64::NAN);
+    let min = per_call.first().copied().unwrap_or(f64::NAN);
     println!(
-        "arm={} n_links={} steps={} batches={} ns_per_step_median={:.1} ns_per_step_min={:.1} \
-         controller_bytes={} checksum={:.6e}",
-        arm.name(),
+        "arm={} n_links={} stage={} steps={} batches={} ns_per_call_median={:.1} \
+         ns_per_call_min={:.1} controller_bytes={} checksum={:.6e}",
+        a.arm.name(),
         model.n_links(),
-        steps,
-        batches,
+        a.stage.name(),
+        a.steps,
+        a.batches,
         median,
         min,
         core::mem::size_of::<Controller>(),

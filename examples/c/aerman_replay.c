@@ -7,9 +7,10 @@
  * model, gains, options and one measurement + setpoint per step. For each
  * step one line is printed:
  *
- *     code status error_input error_kind w1 w2 w3 w4 w5 w6 thrust
+ *     code status error_input error_kind w1 w2 w3 w4 w5 w6 thrust tx ty tz
  *
- * with the rotor speeds (rad/s) and the demanded thrust (N) as %.17g, which
+ * with the rotor speeds (rad/s), the demanded thrust (N) and body torque
+ * (N m, from the diagnostics) as %.17g, which
  * reads back to the same double. The controller state is a static object:
  * no heap is used by the controller (this program's stdio aside).
  */
@@ -142,6 +143,7 @@ int main(int argc, char **argv)
     config.dt = num();
     config.compensate = count();
     config.exact = count();
+    config.reject_unmodelled = count();
     config.max_tilt = num();
     config.noise.gyro = num();
     config.noise.accel = num();
@@ -207,7 +209,8 @@ int main(int argc, char **argv)
                (int)out.error_kind);
         for (int i = 0; i < AERMAN_N_ROTORS; i++)
             printf(" %.17g", out.rotor_speeds[i]);
-        printf(" %.17g\n", d.thrust);
+        printf(" %.17g %.17g %.17g %.17g\n", d.thrust, d.torque[0], d.torque[1],
+               d.torque[2]);
     }
     fclose(in);
     return 0;

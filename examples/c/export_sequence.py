@@ -16,7 +16,7 @@ File format (whitespace-separated tokens; matrices row-major)::
            min_speed max_speed base_position[3] base_rotation[9] n_links
     link   a alpha d theta_offset mass com[3] inertia[9]          (n_links lines)
     gains  K[72]
-    config dt compensate exact max_tilt noise[13]                 (noise in NOISE order)
+    config dt compensate exact reject_unmodelled max_tilt noise[13] (noise in NOISE order)
     steps  N
     step   position[3] velocity[3] euler[3] body_rate[3] q[n] qd[n]
            has_qdd qdd[n] has_specific_force specific_force[3]
@@ -81,6 +81,7 @@ class Recording:
     dt: float
     compensate: bool
     exact: bool
+    reject_unmodelled: bool
     max_tilt: float
     noise: dict
     steps: list[Step]
@@ -91,6 +92,7 @@ class Recording:
 
         return aerman.Controller(self.model, self.gains, dt=self.dt,
                                  compensate=self.compensate, exact=self.exact,
+                                 reject_unmodelled=self.reject_unmodelled,
                                  max_tilt=self.max_tilt, **self.noise)
 
 
@@ -104,7 +106,8 @@ def pd_gains(kp: float = 4.0, kd: float = 4.0, kp_att: float = 100.0,
     return k
 
 
-def record(model=None, steps: int = 2000, seed: int = 1) -> Recording:
+def record(model=None, steps: int = 2000, seed: int = 1, exact: bool = False,
+           reject_unmodelled: bool = False) -> Recording:
     """A deterministic 1 kHz sequence near hover: a slow wobble with sensor
     noise, the arm swinging, a setpoint jump at 40 % (which drives the tilt
     limit and saturation), known joint accelerations on some steps, the
@@ -146,7 +149,7 @@ def record(model=None, steps: int = 2000, seed: int = 1) -> Recording:
              "encoder": 5e-4, "joint_rate": 1e-2, "model_omega_dot": 0.2,
              "model_v_dot": 0.2, "jerk_angular": 1e3, "jerk_linear": 1e3,
              "jerk_joint": 1e3, "bias_angular": 2.0, "bias_linear": 0.5}
-    return Recording(model, pd_gains(), dt, True, False, 0.6, noise, out)
+    return Recording(model, pd_gains(), dt, True, exact, reject_unmodelled, 0.6, noise, out)
 
 
 def _f(x: float) -> str:
@@ -171,7 +174,8 @@ def write(rec: Recording, path: str | Path) -> Path:
                                _f(lk.mass), _fs(lk.com), _fs(lk.inertia)]))
     lines.append("gains " + _fs(rec.gains))
     lines.append(" ".join(["config", _f(rec.dt), str(int(rec.compensate)), str(int(rec.exact)),
-                           _f(rec.max_tilt), _fs([rec.noise[k] for k in NOISE])]))
+                           str(int(rec.reject_unmodelled)), _f(rec.max_tilt),
+                           _fs([rec.noise[k] for k in NOISE])]))
     lines.append(f"steps {len(rec.steps)}")
     n = m.n_links
     for s in rec.steps:
@@ -191,10 +195,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--model", default=str(DEFAULT_MODEL))
     ap.add_argument("--steps", type=int, default=2000)
     ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--exact", action="store_true", help="exact arm momentum for tau_dis")
+    ap.add_argument("--reject-unmodelled", action="store_true")
     a = ap.parse_args(argv)
     import aerman
 
-    rec = record(aerman.load_model(a.model), a.steps, a.seed)
+    rec = record(aerman.load_model(a.model), a.steps, a.seed, a.exact, a.reject_unmodelled)
     print(write(rec, a.out))
     return 0
 

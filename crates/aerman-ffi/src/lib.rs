@@ -322,6 +322,9 @@ pub struct AermanConfig {
     /// Time constant of the low-pass on the estimated acceleration fed
     /// forward into the desired attitude rate, s, ≥ 0.
     pub accel_tau: f64,
+    /// Nonzero: also cancel the estimator's unmodelled wrench (bias states,
+    /// a disturbance observer) along with F̂_dis, τ̂_dis (needs `compensate`).
+    pub reject_unmodelled: u32,
 }
 
 /// What the vehicle measures at one instant.
@@ -658,6 +661,7 @@ pub fn default_config() -> AermanConfig {
         max_tilt: c.max_tilt,
         derivative_tau: c.derivative_tau,
         accel_tau: c.accel_tau,
+        reject_unmodelled: u32::from(c.reject_unmodelled),
     }
 }
 
@@ -715,7 +719,7 @@ pub fn controller_from_params(
         max_tilt: c.max_tilt,
         derivative_tau: c.derivative_tau,
         accel_tau: c.accel_tau,
-        reject_unmodelled: false,
+        reject_unmodelled: c.reject_unmodelled != 0,
     };
     Controller::new(&model, &k, cfg).map_err(|e: InputError| {
         (

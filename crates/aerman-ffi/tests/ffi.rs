@@ -366,6 +366,7 @@ fn defaults_and_sizes() {
     assert_eq!(c.max_tilt, d.max_tilt);
     assert_eq!(c.derivative_tau, d.derivative_tau);
     assert_eq!(c.accel_tau, d.accel_tau);
+    assert_eq!(c.reject_unmodelled != 0, d.reject_unmodelled);
     assert_eq!(c.noise.gyro, d.noise.gyro);
     assert_eq!(c.noise.jerk_joint, d.noise.jerk_joint);
     assert_eq!(c.noise.bias_linear, d.noise.bias_linear);

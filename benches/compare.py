@@ -1,0 +1,369 @@
+"""One run, one table: the per-call cost of the estimate-and-control step and of
+its model part in Rust, from Python, in the numpy reference and in Pinocchio.
+
+    python benches/compare.py [--quick] [--arms paper,seven] [--no-callgrind]
+                              [--json OUT.json]
+
+Rows (per arm: the paper's 2-link arm and a 7-link arm, both from the Rust
+fixtures of ``aerman-benches``, exported with ``step_loop --print-model``):
+
+* ``step``: the whole estimate-and-control step. Rust: ``Controller::step`` in
+  a Rust loop (the ``step_loop`` example, wall clock, median over batches).
+  Python: ``aerman.Controller.step`` with numpy arguments; its overhead over
+  the Rust step is the binding (argument conversion, result array), broken
+  down by the cheapest calls into the extension. Instructions per step come
+  from ``valgrind --tool=callgrind``: the difference of two runs with
+  different step counts, divided by the difference in steps.
+* ``kin+inertia``: DH kinematics with rates and accelerations plus eq15-eq17.
+  Rust loop; ``aerman.Model.inertia_params`` from Python; the numpy reference
+  ``tests/reference.py`` (``RefModel.state``); Pinocchio's four calls from
+  Python (forwardKinematics, centerOfMass, jacobianCenterOfMass, crba).
+* ``kin+inertia+dist``: the same plus eq20/eq21. Rust loop;
+  ``aerman.Model.disturbance``; ``RefModel.disturbance``. The numpy
+  reference has no estimator or controller, so this is the largest part of
+  the step it can be timed on; its ratio to the whole Rust step is reported
+  as well (it understates the true ratio).
+
+Times are medians of batch means (``time.perf_counter_ns``), in ns per call,
+on whatever else this machine is running: compare within one run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib.util
+import json
+import os
+import platform
+import re
+import shutil
+import statistics
+import subprocess
+import sys
+import time
+import tomllib
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+STEP_LOOP = ROOT / "target" / "release" / "examples" / "step_loop"
+ARMS = {"paper": "paper2", "seven": "seven7"}
+
+TARGETS = {
+    "rust_step_ns": 1000.0,
+    "instructions_per_step": 10_000,
+    "numpy_over_rust": 200.0,
+    "python_step_ns": 5000.0,
+}
+
+
+def _load(name: str, path: Path):
+    spec = importlib.util.spec_from_file_location(name, path)
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules[name] = mod
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def _run(cmd: list[str]) -> subprocess.CompletedProcess:
+    r = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
+    if r.returncode != 0:
+        sys.exit(f"compare.py: {' '.join(cmd)} failed:\n{r.stderr}")
+    return r
+
+
+def machine() -> dict:
+    cpu = platform.processor() or platform.machine()
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    import numpy
+
+    info = {"cpu": cpu, "cores": os.cpu_count(), "python": platform.python_version(),
+            "numpy": numpy.__version__, "os": platform.platform()}
+    rustc = shutil.which("rustc")
+    if rustc:
+        info["rustc"] = _run([rustc, "--version"]).stdout.strip()
+    try:
+        import pinocchio
+
+        info["pinocchio"] = pinocchio.__version__
+    except ImportError:
+        pass
+    return info
+
+
+# ---------------------------------------------------------------------------
+# Rust side
+# ---------------------------------------------------------------------------
+def step_loop(arm: str, stage: str, steps: int, batches: int) -> dict:
+    out = _run([str(STEP_LOOP), "--arm", arm, "--stage", stage, "--steps", str(steps),
+                "--batches", str(batches)]).stdout
+    return {k: v for k, v in re.findall(r"(\w+)=(\S+)", out)}
+
+
+def callgrind_instructions(arm: str, n1: int, n2: int) -> float | None:
+    """Instructions per step: (Ir(n2 steps) − Ir(n1 steps)) / (n2 − n1)."""
+    if shutil.which("valgrind") is None:
+        return None
+
+    def ir(n: int) -> int:
+        r = subprocess.run(["valgrind", "--tool=callgrind", "--callgrind-out-file=/dev/null",
+                            str(STEP_LOOP), "--arm", arm, "--steps", str(n), "--batches", "1"],
+                           cwd=ROOT, capture_output=True, text=True)
+        m = re.search(r"Collected\s*:\s*(\d+)", r.stderr)
+        if r.returncode != 0 or not m:
+            sys.exit(f"compare.py: callgrind failed:\n{r.stderr}")
+        return int(m.group(1))
+
+    return (ir(n2) - ir(n1)) / (n2 - n1)
+
+
+# ---------------------------------------------------------------------------
+# Python side
+# ---------------------------------------------------------------------------
+def per_call(fn, args: list[tuple], n: int, batches: int) -> float:
+    """Median over batches of the mean ns per call of ``fn(*a)``."""
+    reps = (n + len(args) - 1) // len(args)
+    seq = (args * reps)[:n]
+    for a in seq[: min(200, n)]:
+        fn(*a)  # warm up
+    means = []
+    for _ in range(batches):
+        t0 = time.perf_counter_ns()
+        for a in seq:
+            fn(*a)
+        means.append((time.perf_counter_ns() - t0) / n)
+    return statistics.median(means)
+
+
+def inputs(n_links: int, count: int, seed: int = 0) -> list[dict]:
+    """Near-hover measurements with the arm moving (as the Rust fixtures)."""
+    rng = np.random.default_rng(seed)
+    out = []
+    for k in range(count):
+        t = k * 1e-3
+        w = 1.0 + 0.3 * np.arange(n_links)
+        out.append({
+            "position": np.array([0.02 * np.sin(0.7 * t), 0.0, -1.0]) + 1e-3 * rng.standard_normal(3),
+            "velocity": 1e-2 * rng.standard_normal(3),
+            "euler": np.array([0.02 * np.sin(1.1 * t), -0.015 * np.cos(1.3 * t), 0.1]),
+            "body_rate": 3e-3 * rng.standard_normal(3),
+            "q": 0.4 * np.sin(w * t) - np.where(np.arange(n_links) == 1, 1.0, 0.0),
+            "qd": 0.4 * w * np.cos(w * t),
+            "qdd": -0.4 * w * w * np.sin(w * t),
+            "specific_force": np.array([0.0, 0.0, -9.81]) + 2e-2 * rng.standard_normal(3),
+            "body_rate_dot": np.array([0.1, -0.2, 0.05]),
+            "v_dot": np.array([0.0, 0.1, -0.1]),
+        })
+    return out
+
+
+def build_pinocchio(data: dict):
+    """The arm as a Pinocchio model on a fixed base (world = Σ_B), as in
+    tests/test_pinocchio.py: revolute-Z joints, joint 1 at the base pose,
+    joint j+1 at the constant part of link j's DH transform."""
+    import pinocchio as pin
+
+    ref = _load("aerman_reference", ROOT / "tests" / "reference.py")
+    arm = data["arm"]
+    pm = pin.Model()
+    parent = 0
+    placement = pin.SE3(np.array(arm["base_rotation"], float),
+                        np.array(arm["base_position"], float))
+    for j, lk in enumerate(arm["links"]):
+        jid = pm.addJoint(parent, pin.JointModelRZ(), placement, f"joint{j + 1}")
+        dh = lk["dh"]
+        t = ref.dh_transform(dh.get("theta_offset", 0.0), dh["d"], dh["a"], dh["alpha"])
+        link_in_joint = pin.SE3(t[:3, :3], t[:3, 3])
+        body = pin.Inertia(lk["mass"], np.array(lk["com"], float),
+                           np.array(lk["inertia"], float))
+        pm.appendBodyToJoint(jid, link_in_joint.act(body), pin.SE3.Identity())
+        parent, placement = jid, link_in_joint
+    return pm
+
+
+def measure_arm(arm: str, args: argparse.Namespace) -> dict:
+    import aerman
+
+    ex = _load("aerman_export_sequence", ROOT / "examples" / "c" / "export_sequence.py")
+    ref_mod = _load("aerman_reference", ROOT / "tests" / "reference.py")
+    n_rust, b_rust = (5000, 5) if args.quick else (20000, 11)
+    n_py, b_py = (1000, 5) if args.quick else (5000, 9)
+    res: dict = {"arm": ARMS[arm]}
+
+    for stage in ("step", "kinematics_inertia", "kin_inertia_disturbance"):
+        r = step_loop(arm, stage, n_rust, b_rust)
+        res[f"rust_{stage}_ns"] = float(r["ns_per_call_median"])
+        res["controller_bytes"] = int(r["controller_bytes"])
+    if not args.no_callgrind:
+        n1, n2 = (200, 1200) if args.quick else (1000, 6000)
+        res["instructions_per_step"] = callgrind_instructions(arm, n1, n2)
+
+    data = tomllib.loads(_run([str(STEP_LOOP), "--arm", arm, "--print-model"]).stdout)
+    model = aerman.Model(data, source=f"step_loop --arm {arm}")
+    n = model.n_links
+    ins = inputs(n, 200)
+    ctrl = aerman.Controller(model, ex.pd_gains())
+    sp = np.array([0.0, 0.0, -1.0])
+
+    def step(i):
+        return ctrl.step(i["position"], i["velocity"], i["euler"], i["body_rate"], i["q"],
+                         i["qd"], sp, 0.1, specific_force=i["specific_force"])
+
+    res["python_step_ns"] = per_call(step, [(i,) for i in ins], n_py, b_py)
+    lists = [({k: v.tolist() for k, v in i.items()},) for i in ins]
+    res["python_step_lists_ns"] = per_call(step, lists, n_py, b_py)
+    res["python_getter_ns"] = per_call(lambda: ctrl.status, [()], n_py, b_py)
+    f = np.array([0.3, -0.2, 49.0])
+    res["python_vec3_call_ns"] = per_call(aerman.thrust_attitude, [(f, 0.1)], n_py, b_py)
+    res["python_step_overhead_ns"] = res["python_step_ns"] - res["rust_step_ns"]
+
+    res["python_kin_inertia_ns"] = per_call(
+        lambda i: model.inertia_params(i["q"], i["qd"], i["qdd"]), [(i,) for i in ins], n_py, b_py)
+    res["python_kin_inertia_dist_ns"] = per_call(
+        lambda i: model.disturbance(i["q"], i["qd"], i["qdd"], i["euler"], i["body_rate"],
+                                    i["body_rate_dot"], i["v_dot"]),
+        [(i,) for i in ins], n_py, b_py)
+
+    ref = ref_mod.RefModel.from_dict(data)
+    n_np, b_np = (100, 3) if args.quick else (400, 5)
+    res["numpy_kin_inertia_ns"] = per_call(
+        lambda i: ref.state(i["q"], i["qd"], i["qdd"]), [(i,) for i in ins], n_np, b_np)
+    res["numpy_kin_inertia_dist_ns"] = per_call(
+        lambda i: ref.disturbance(i["q"], i["qd"], i["qdd"], i["euler"], i["body_rate"],
+                                  i["body_rate_dot"], i["v_dot"]),
+        [(i,) for i in ins], n_np, b_np)
+
+    try:
+        import pinocchio as pin
+    except ImportError:
+        pin = None
+    if pin is not None:
+        pm = build_pinocchio(data)
+        pd = pm.createData()
+
+        def four(i):
+            pin.forwardKinematics(pm, pd, i["q"], i["qd"], i["qdd"])
+            pin.centerOfMass(pm, pd, i["q"], i["qd"], i["qdd"])
+            pin.jacobianCenterOfMass(pm, pd, i["q"])
+            pin.crba(pm, pd, i["q"])
+
+        res["pinocchio_kin_inertia_ns"] = per_call(four, [(i,) for i in ins], n_py, b_py)
+    return res
+
+
+# ---------------------------------------------------------------------------
+# report
+# ---------------------------------------------------------------------------
+def fmt_ns(ns: float | None) -> str:
+    if ns is None:
+        return "—"
+    return f"{ns / 1000:.2f} µs" if ns >= 1000 else f"{ns:.0f} ns"
+
+
+def table(results: list[dict]) -> str:
+    rows = []
+    for r in results:
+        a = r["arm"]
+        rust = r["rust_step_ns"]
+        ki, kid = r["rust_kinematics_inertia_ns"], r["rust_kin_inertia_disturbance_ns"]
+        rows += [
+            (a, "step", "Rust loop (Controller::step)", rust, rust),
+            (a, "step", "Python aerman.Controller.step", r["python_step_ns"], rust),
+            (a, "step", "  same, Python lists as arguments", r["python_step_lists_ns"], rust),
+            (a, "kin+inertia", "Rust loop", ki, ki),
+            (a, "kin+inertia", "Python aerman.Model.inertia_params", r["python_kin_inertia_ns"], ki),
+            (a, "kin+inertia", "Pinocchio, 4 calls from Python", r.get("pinocchio_kin_inertia_ns"), ki),
+            (a, "kin+inertia", "numpy reference RefModel.state", r["numpy_kin_inertia_ns"], ki),
+            (a, "kin+inertia+dist", "Rust loop", kid, kid),
+            (a, "kin+inertia+dist", "Python aerman.Model.disturbance", r["python_kin_inertia_dist_ns"], kid),
+            (a, "kin+inertia+dist", "numpy reference RefModel.disturbance", r["numpy_kin_inertia_dist_ns"], kid),
+        ]
+    w = [max(len(str(x[i])) for x in rows) for i in range(3)]
+    head = f"{'arm':<{w[0]}}  {'part':<{w[1]}}  {'implementation':<{w[2]}}  {'per call':>10}  {'× Rust':>8}"
+    lines = [head, "-" * len(head)]
+    for arm, part, impl, ns, base in rows:
+        ratio = "—" if ns is None else f"{ns / base:.1f}"
+        lines.append(f"{arm:<{w[0]}}  {part:<{w[1]}}  {impl:<{w[2]}}  {fmt_ns(ns):>10}  {ratio:>8}")
+    return "\n".join(lines)
+
+
+def verdicts(results: list[dict]) -> list[str]:
+    out = []
+    for r in results:
+        a = r["arm"]
+        checks = [
+            (f"{a}: Rust step median ≤ 1 µs", r["rust_step_ns"] <= TARGETS["rust_step_ns"],
+             fmt_ns(r["rust_step_ns"])),
+            (f"{a}: Python Controller.step ≤ 5 µs",
+             r["python_step_ns"] <= TARGETS["python_step_ns"], fmt_ns(r["python_step_ns"])),
+            (f"{a}: numpy reference (kin+inertia+dist only) ≥ 200 × Rust whole step",
+             r["numpy_kin_inertia_dist_ns"] / r["rust_step_ns"] >= TARGETS["numpy_over_rust"],
+             f"{r['numpy_kin_inertia_dist_ns'] / r['rust_step_ns']:.0f} ×"),
+        ]
+        if r.get("instructions_per_step") is not None:
+            checks.append((f"{a}: ≤ 10,000 instructions per step",
+                           r["instructions_per_step"] <= TARGETS["instructions_per_step"],
+                           f"{r['instructions_per_step']:,.0f}"))
+        if r.get("pinocchio_kin_inertia_ns") is not None:
+            checks.append((f"{a}: Rust kin+inertia no slower than Pinocchio's 4 calls",
+                           r["rust_kinematics_inertia_ns"] <= r["pinocchio_kin_inertia_ns"],
+                           f"{fmt_ns(r['rust_kinematics_inertia_ns'])} vs "
+                           f"{fmt_ns(r['pinocchio_kin_inertia_ns'])}"))
+            checks.append((f"{a}: aerman inertia_params from Python no slower than Pinocchio",
+                           r["python_kin_inertia_ns"] <= r["pinocchio_kin_inertia_ns"],
+                           f"{fmt_ns(r['python_kin_inertia_ns'])} vs "
+                           f"{fmt_ns(r['pinocchio_kin_inertia_ns'])}"))
+        out += [f"  [{'met ' if ok else 'MISS'}] {name}: {val}" for name, ok, val in checks]
+        out.append(
+            f"  {a}: Python step = Rust step {fmt_ns(r['rust_step_ns'])} + binding "
+            f"{fmt_ns(r['python_step_overhead_ns'])} (a no-argument getter costs "
+            f"{fmt_ns(r['python_getter_ns'])}, a call with one (3,) array "
+            f"{fmt_ns(r['python_vec3_call_ns'])}; the step converts 7 arrays and returns one)")
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--quick", action="store_true", help="fewer repetitions (noisier)")
+    ap.add_argument("--arms", default="paper,seven")
+    ap.add_argument("--no-callgrind", action="store_true")
+    ap.add_argument("--no-build", action="store_true",
+                    help="do not run cargo build for the step_loop example")
+    ap.add_argument("--json", type=Path, help="also write the figures as JSON")
+    args = ap.parse_args(argv)
+    arms = [a.strip() for a in args.arms.split(",") if a.strip()]
+    bad = [a for a in arms if a not in ARMS]
+    if bad:
+        ap.error(f"--arms: unknown {bad} (known: {', '.join(ARMS)})")
+    if not args.no_build:
+        _run(["cargo", "build", "--release", "-p", "aerman-benches", "--example", "step_loop"])
+    if not STEP_LOOP.is_file():
+        sys.exit(f"compare.py: {STEP_LOOP} missing (cargo build --release -p aerman-benches "
+                 "--example step_loop)")
+    info = machine()
+    results = [measure_arm(a, args) for a in arms]
+    print("machine: " + ", ".join(f"{k} {v}" for k, v in info.items()))
+    print()
+    print(table(results))
+    print()
+    for r in results:
+        ips = r.get("instructions_per_step")
+        print(f"{r['arm']}: controller state {r['controller_bytes']} bytes"
+              + (f", {ips:,.0f} instructions per step (callgrind)" if ips is not None else ""))
+    print()
+    print("targets (issue 5):")
+    print("\n".join(verdicts(results)))
+    if args.json:
+        args.json.write_text(json.dumps({"machine": info, "results": results}, indent=2))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
