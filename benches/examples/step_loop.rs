@@ -84,7 +84,7 @@ fn run_model(model: &Model, seq: &[Measurement], steps: usize, disturbance: bool
             continue;
         }
         let ip = InertiaParams::from_kinematics(model, &kin);
-        sum += ip.r_oc_b.x + ip.i_man_b[(0, 0)];
+        sum += ip.r_oc_b.x + ip.i_man_b.trace();
         if disturbance {
             let motion = BodyMotion {
                 rot_nb: EulerTrig::new(&m.euler).rotation(),
