@@ -127,8 +127,8 @@ def callgrind_instructions(arm: str, n1: int, n2: int) -> float | None:
 # ---------------------------------------------------------------------------
 # Python side
 # ---------------------------------------------------------------------------
-def per_call(fn, args: list[tuple], n: int, batches: int) -> float:
-    """Median over batches of the mean ns per call of ``fn(*a)``."""
+def per_call(fn, args: list[tuple], n: int, batches: int) -> tuple[float, float]:
+    """(median, best) over batches of the mean ns per call of ``fn(*a)``."""
     reps = (n + len(args) - 1) // len(args)
     seq = (args * reps)[:n]
     for a in seq[: min(200, n)]:
@@ -139,27 +139,23 @@ def per_call(fn, args: list[tuple], n: int, batches: int) -> float:
         for a in seq:
             fn(*a)
         means.append((time.perf_counter_ns() - t0) / n)
-    return statistics.median(means)
+    return statistics.median(means), min(means)
 
 
-def inputs(n_links: int, count: int, seed: int = 0) -> list[dict]:
-    """Near-hover measurements with the arm moving (as the Rust fixtures)."""
-    rng = np.random.default_rng(seed)
+def inputs(arm: str, n_links: int) -> list[dict]:
+    """The measurements the Rust loop runs (``step_loop --print-sequence``),
+    so every implementation gets the same inputs; ``qdd = −2 q̇``, ``ω̇_b``
+    and ``v̇`` are the constants of the Rust model-stage loop."""
+    text = _run([str(STEP_LOOP), "--arm", arm, "--print-sequence"]).stdout
+    n = n_links
     out = []
-    for k in range(count):
-        t = k * 1e-3
-        w = 1.0 + 0.3 * np.arange(n_links)
+    for line in text.splitlines():
+        v = np.array([float(x) for x in line.split()])
         out.append({
-            "position": np.array([0.02 * np.sin(0.7 * t), 0.0, -1.0]) + 1e-3 * rng.standard_normal(3),
-            "velocity": 1e-2 * rng.standard_normal(3),
-            "euler": np.array([0.02 * np.sin(1.1 * t), -0.015 * np.cos(1.3 * t), 0.1]),
-            "body_rate": 3e-3 * rng.standard_normal(3),
-            "q": 0.4 * np.sin(w * t) - np.where(np.arange(n_links) == 1, 1.0, 0.0),
-            "qd": 0.4 * w * np.cos(w * t),
-            "qdd": -0.4 * w * w * np.sin(w * t),
-            "specific_force": np.array([0.0, 0.0, -9.81]) + 2e-2 * rng.standard_normal(3),
-            "body_rate_dot": np.array([0.1, -0.2, 0.05]),
-            "v_dot": np.array([0.0, 0.1, -0.1]),
+            "position": v[0:3], "velocity": v[3:6], "euler": v[6:9], "body_rate": v[9:12],
+            "q": v[12:12 + n], "qd": v[12 + n:12 + 2 * n], "qdd": -2.0 * v[12 + n:12 + 2 * n],
+            "specific_force": v[12 + 2 * n:15 + 2 * n],
+            "body_rate_dot": np.array([0.1, -0.2, 0.05]), "v_dot": np.array([0.0, 0.1, -0.1]),
         })
     return out
 
@@ -197,9 +193,13 @@ def measure_arm(arm: str, args: argparse.Namespace) -> dict:
     n_py, b_py = (1000, 5) if args.quick else (5000, 9)
     res: dict = {"arm": ARMS[arm]}
 
+    def timed(key: str, fn, fargs, n: int, b: int) -> None:
+        res[key], res[key + "_best"] = per_call(fn, fargs, n, b)
+
     for stage in ("step", "kinematics_inertia", "kin_inertia_disturbance"):
         r = step_loop(arm, stage, n_rust, b_rust)
         res[f"rust_{stage}_ns"] = float(r["ns_per_call_median"])
+        res[f"rust_{stage}_ns_best"] = float(r["ns_per_call_min"])
         res["controller_bytes"] = int(r["controller_bytes"])
     if not args.no_callgrind:
         n1, n2 = (200, 1200) if args.quick else (1000, 6000)
@@ -208,7 +208,7 @@ def measure_arm(arm: str, args: argparse.Namespace) -> dict:
     data = tomllib.loads(_run([str(STEP_LOOP), "--arm", arm, "--print-model"]).stdout)
     model = aerman.Model(data, source=f"step_loop --arm {arm}")
     n = model.n_links
-    ins = inputs(n, 200)
+    ins = inputs(arm, n)
     ctrl = aerman.Controller(model, ex.pd_gains())
     sp = np.array([0.0, 0.0, -1.0])
 
@@ -216,29 +216,39 @@ def measure_arm(arm: str, args: argparse.Namespace) -> dict:
         return ctrl.step(i["position"], i["velocity"], i["euler"], i["body_rate"], i["q"],
                          i["qd"], sp, 0.1, specific_force=i["specific_force"])
 
-    res["python_step_ns"] = per_call(step, [(i,) for i in ins], n_py, b_py)
+    timed("python_step_ns", step, [(i,) for i in ins], n_py, b_py)
     lists = [({k: v.tolist() for k, v in i.items()},) for i in ins]
-    res["python_step_lists_ns"] = per_call(step, lists, n_py, b_py)
-    res["python_getter_ns"] = per_call(lambda: ctrl.status, [()], n_py, b_py)
+    timed("python_step_lists_ns", step, lists, n_py, b_py)
+    timed("python_getter_ns", lambda: ctrl.status, [()], n_py, b_py)
     f = np.array([0.3, -0.2, 49.0])
-    res["python_vec3_call_ns"] = per_call(aerman.thrust_attitude, [(f, 0.1)], n_py, b_py)
+    timed("python_vec3_call_ns", aerman.thrust_attitude, [(f, 0.1)], n_py, b_py)
     res["python_step_overhead_ns"] = res["python_step_ns"] - res["rust_step_ns"]
+    res["python_step_overhead_ns_best"] = res["python_step_ns_best"] - res["rust_step_ns_best"]
 
-    res["python_kin_inertia_ns"] = per_call(
-        lambda i: model.inertia_params(i["q"], i["qd"], i["qdd"]), [(i,) for i in ins], n_py, b_py)
-    res["python_kin_inertia_dist_ns"] = per_call(
-        lambda i: model.disturbance(i["q"], i["qd"], i["qdd"], i["euler"], i["body_rate"],
-                                    i["body_rate_dot"], i["v_dot"]),
-        [(i,) for i in ins], n_py, b_py)
+    each = [(i,) for i in ins]
+
+    def inertia_params(i):
+        return model.inertia_params(i["q"], i["qd"], i["qdd"])
+
+    def disturbance(i):
+        return model.disturbance(i["q"], i["qd"], i["qdd"], i["euler"], i["body_rate"],
+                                 i["body_rate_dot"], i["v_dot"])
+
+    timed("python_kin_inertia_ns", inertia_params, each, n_py, b_py)
+    timed("python_kin_inertia_dist_ns", disturbance, each, n_py, b_py)
 
     ref = ref_mod.RefModel.from_dict(data)
     n_np, b_np = (100, 3) if args.quick else (400, 5)
-    res["numpy_kin_inertia_ns"] = per_call(
-        lambda i: ref.state(i["q"], i["qd"], i["qdd"]), [(i,) for i in ins], n_np, b_np)
-    res["numpy_kin_inertia_dist_ns"] = per_call(
-        lambda i: ref.disturbance(i["q"], i["qd"], i["qdd"], i["euler"], i["body_rate"],
-                                  i["body_rate_dot"], i["v_dot"]),
-        [(i,) for i in ins], n_np, b_np)
+
+    def ref_state(i):
+        return ref.state(i["q"], i["qd"], i["qdd"])
+
+    def ref_disturbance(i):
+        return ref.disturbance(i["q"], i["qd"], i["qdd"], i["euler"], i["body_rate"],
+                               i["body_rate_dot"], i["v_dot"])
+
+    timed("numpy_kin_inertia_ns", ref_state, each, n_np, b_np)
+    timed("numpy_kin_inertia_dist_ns", ref_disturbance, each, n_np, b_np)
 
     try:
         import pinocchio as pin
@@ -254,7 +264,7 @@ def measure_arm(arm: str, args: argparse.Namespace) -> dict:
             pin.jacobianCenterOfMass(pm, pd, i["q"])
             pin.crba(pm, pd, i["q"])
 
-        res["pinocchio_kin_inertia_ns"] = per_call(four, [(i,) for i in ins], n_py, b_py)
+        timed("pinocchio_kin_inertia_ns", four, each, n_py, b_py)
     return res
 
 
@@ -273,24 +283,30 @@ def table(results: list[dict]) -> str:
         a = r["arm"]
         rust = r["rust_step_ns"]
         ki, kid = r["rust_kinematics_inertia_ns"], r["rust_kin_inertia_disturbance_ns"]
-        rows += [
-            (a, "step", "Rust loop (Controller::step)", rust, rust),
-            (a, "step", "Python aerman.Controller.step", r["python_step_ns"], rust),
-            (a, "step", "  same, Python lists as arguments", r["python_step_lists_ns"], rust),
-            (a, "kin+inertia", "Rust loop", ki, ki),
-            (a, "kin+inertia", "Python aerman.Model.inertia_params", r["python_kin_inertia_ns"], ki),
-            (a, "kin+inertia", "Pinocchio, 4 calls from Python", r.get("pinocchio_kin_inertia_ns"), ki),
-            (a, "kin+inertia", "numpy reference RefModel.state", r["numpy_kin_inertia_ns"], ki),
-            (a, "kin+inertia+dist", "Rust loop", kid, kid),
-            (a, "kin+inertia+dist", "Python aerman.Model.disturbance", r["python_kin_inertia_dist_ns"], kid),
-            (a, "kin+inertia+dist", "numpy reference RefModel.disturbance", r["numpy_kin_inertia_dist_ns"], kid),
+        spec = [
+            ("step", "Rust loop (Controller::step)", "rust_step_ns", rust),
+            ("step", "Python aerman.Controller.step", "python_step_ns", rust),
+            ("step", "  same, Python lists as arguments", "python_step_lists_ns", rust),
+            ("kin+inertia", "Rust loop", "rust_kinematics_inertia_ns", ki),
+            ("kin+inertia", "Python aerman.Model.inertia_params", "python_kin_inertia_ns", ki),
+            ("kin+inertia", "Pinocchio, 4 calls from Python", "pinocchio_kin_inertia_ns", ki),
+            ("kin+inertia", "numpy reference RefModel.state", "numpy_kin_inertia_ns", ki),
+            ("kin+inertia+dist", "Rust loop", "rust_kin_inertia_disturbance_ns", kid),
+            ("kin+inertia+dist", "Python aerman.Model.disturbance",
+             "python_kin_inertia_dist_ns", kid),
+            ("kin+inertia+dist", "numpy reference RefModel.disturbance",
+             "numpy_kin_inertia_dist_ns", kid),
         ]
+        rows += [(a, part, impl, r.get(key), r.get(key + "_best"), base)
+                 for part, impl, key, base in spec]
     w = [max(len(str(x[i])) for x in rows) for i in range(3)]
-    head = f"{'arm':<{w[0]}}  {'part':<{w[1]}}  {'implementation':<{w[2]}}  {'per call':>10}  {'× Rust':>8}"
+    head = (f"{'arm':<{w[0]}}  {'part':<{w[1]}}  {'implementation':<{w[2]}}  "
+            f"{'median':>10}  {'best':>10}  {'× Rust':>8}")
     lines = [head, "-" * len(head)]
-    for arm, part, impl, ns, base in rows:
+    for arm, part, impl, ns, best, base in rows:
         ratio = "—" if ns is None else f"{ns / base:.1f}"
-        lines.append(f"{arm:<{w[0]}}  {part:<{w[1]}}  {impl:<{w[2]}}  {fmt_ns(ns):>10}  {ratio:>8}")
+        lines.append(f"{arm:<{w[0]}}  {part:<{w[1]}}  {impl:<{w[2]}}  {fmt_ns(ns):>10}  "
+                     f"{fmt_ns(best):>10}  {ratio:>8}")
     return "\n".join(lines)
 
 

@@ -4,7 +4,11 @@
 //! step_loop [--arm paper|seven] [--stage step|kinematics_inertia|kin_inertia_disturbance]
 //!           [--steps N] [--batches B]
 //! step_loop --arm seven --print-model      # the arm's model in the TOML schema
+//! step_loop --arm paper --print-sequence   # the 1000 measurements, one per line
 //! ```
+//! `--print-sequence` lines: position(3) velocity(3) euler(3) body_rate(3)
+//! q(n) qd(n) specific_force(3) as Rust's shortest round-trip floats; the
+//! setpoint is position (0, 0, −1), yaw 0.1.
 //! Prints one `key=value` line: the median and minimum time per call over
 //! `B` batches of `N` calls (wall clock), the size of the controller state
 //! and a checksum of the results. The inputs (1000 distinct measurements,
@@ -22,6 +26,7 @@ use aerman_core::inertia::InertiaParams;
 use aerman_core::rotation::EulerTrig;
 use aerman_core::{Model, Vec3, MAX_LINKS};
 use std::hint::black_box;
+use std::io::Write;
 use std::process::ExitCode;
 use std::time::Instant;
 
@@ -48,6 +53,7 @@ struct Args {
     steps: usize,
     batches: usize,
     print_model: bool,
+    print_sequence: bool,
 }
 
 /// The timed loop of the whole step: `steps` calls, cycling through `seq`.
@@ -107,6 +113,7 @@ fn parse_args() -> Result<Args, String> {
         steps: 100_000,
         batches: 21,
         print_model: false,
+        print_sequence: false,
     };
     let mut args = std::env::args().skip(1);
     while let Some(flag) = args.next() {
@@ -145,9 +152,11 @@ fn parse_args() -> Result<Args, String> {
                     .ok_or(format!("--batches: not a positive count: {v:?}"))?;
             }
             "--print-model" => a.print_model = true,
+            "--print-sequence" => a.print_sequence = true,
             other => {
                 return Err(format!(
-                    "unknown argument {other:?} (--arm, --stage, --steps, --batches, --print-model)"
+                    "unknown argument {other:?} \
+                     (--arm, --stage, --steps, --batches, --print-model, --print-sequence)"
                 ))
             }
         }
@@ -222,6 +231,24 @@ fn main() -> ExitCode {
         }
     };
     let seq = sequence(&model, 1000);
+    if a.print_sequence {
+        let n = model.n_links();
+        let mut out = std::io::stdout().lock();
+        for m in &seq {
+            let mut v: Vec<f64> = Vec::new();
+            for x in [&m.position_n, &m.velocity_n, &m.euler, &m.omega_b] {
+                v.extend(x.iter());
+            }
+            v.extend(m.q.iter().take(n));
+            v.extend(m.qd.iter().take(n));
+            v.extend(m.specific_force_b.unwrap_or_default().iter());
+            let line: Vec<String> = v.iter().map(|x| format!("{x:?}")).collect();
+            if writeln!(out, "{}", line.join(" ")).is_err() {
+                return ExitCode::FAILURE;
+            }
+        }
+        return ExitCode::SUCCESS;
+    }
     let mut per_call = Vec::with_capacity(a.batches);
     let mut checksum = 0.0;
     for _ in 0..a.batches {
