@@ -37,7 +37,7 @@ PAPER_DATA = tomllib.loads(PAPER_MODEL.read_text())
 NOISE_DEFAULTS = {
     "gyro": 3e-3, "accel": 2e-2, "position": 1e-3, "velocity": 1e-2, "encoder": 5e-4,
     "joint_rate": 1e-2, "model_omega_dot": 0.2, "model_v_dot": 0.2, "jerk_angular": 1e3,
-    "jerk_linear": 1e3, "jerk_joint": 1e3, "bias_angular": 1.0, "bias_linear": 1.0,
+    "jerk_linear": 1e3, "jerk_joint": 1e3, "bias_angular": 1e-2, "bias_linear": 1e-2,
 }
 
 

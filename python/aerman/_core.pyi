@@ -135,6 +135,7 @@ class Controller:
         derivative_tau: float = 0.05,
         accel_tau: float = 0.02,
         reject_unmodelled: bool = False,
+        delay_steps: int = 0,
         **noise: float,
     ) -> None: ...
     def step(

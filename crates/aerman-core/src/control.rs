@@ -13,7 +13,9 @@
 use crate::allocation::{Allocator, Saturation, Wrench, N_ROTORS};
 use crate::disturbance::TauForm;
 use crate::error::{ErrorKind, Input, InputError};
-use crate::estimator::{check_input, DisturbanceEstimator, Estimate, EstimatorNoise, Measurement};
+use crate::estimator::{
+    check_input, spatial_inertia, DisturbanceEstimator, Estimate, EstimatorNoise, Measurement,
+};
 use crate::model::Model;
 use crate::rotation::EulerTrig;
 use crate::{math, Mat3, Real, Vec3};
@@ -68,6 +70,9 @@ pub struct Setpoint {
     pub yaw_accel: Real,
 }
 
+/// Longest measurement delay the controller can account for, steps.
+pub const MAX_DELAY_STEPS: usize = 32;
+
 /// Controller options, validated by [`Controller::new`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ControllerConfig {
@@ -77,8 +82,9 @@ pub struct ControllerConfig {
     pub compensate: bool,
     /// With `compensate`, also cancel the wrench the model does not explain
     /// (the estimator's bias states: payload, a weak rotor, wind), a
-    /// disturbance observer beyond the paper: `F_u = m_s b_v`,
-    /// `τ_u = (I_b + I_man) b_ω`.
+    /// disturbance observer beyond the paper: `[F_u; τ_u] = M_O [Rᵀ b_v; b_ω]`
+    /// with `M_O` the system's spatial inertia about O (Σ_B), `F_u` then
+    /// rotated to NED.
     pub reject_unmodelled: bool,
     /// eq21 or the exact form for `τ̂_dis`.
     pub form: TauForm,
@@ -88,6 +94,10 @@ pub struct ControllerConfig {
     pub max_tilt: Real,
     /// Time constant of the filtered differences (Φ̈_d, dF̂/dt), s.
     pub derivative_tau: Real,
+    /// Known measurement latency, in steps (≤ [`MAX_DELAY_STEPS`]): the
+    /// estimator's model is then fed the rotor command that was acting when
+    /// the measurement was taken, not the latest one.
+    pub delay_steps: u32,
     /// Time constant of the low-pass on `v̇_b` used for `Φ̇_d`, s: `v̇` of O
     /// responds at once to the torque (through `ω̇ × r_oc`), so an unfiltered
     /// feed-forward closes a one-step loop through the attitude reference.
@@ -100,6 +110,7 @@ impl Default for ControllerConfig {
             dt: 1e-3,
             compensate: true,
             reject_unmodelled: false,
+            delay_steps: 0,
             form: TauForm::Paper,
             noise: EstimatorNoise::default(),
             max_tilt: 0.6,
@@ -154,6 +165,10 @@ pub struct Controller {
     allocator: Allocator,
     hover_speeds: [Real; N_ROTORS],
     last_speeds: Option<[Real; N_ROTORS]>,
+    /// Past commands, newest at `history_head`; `history_len` valid entries.
+    history: [[Real; N_ROTORS]; MAX_DELAY_STEPS + 1],
+    history_head: usize,
+    history_len: usize,
     euler_d_prev: Option<Vec3>,
     euler_rate_d_prev: Vec3,
     euler_accel_d: Vec3,
@@ -215,6 +230,9 @@ impl Controller {
         if !(cfg.max_tilt.is_finite() && cfg.max_tilt > 0.0 && cfg.max_tilt < 1.5) {
             return Err(InputError::new(Input::Setpoint, ErrorKind::BadRange));
         }
+        if cfg.delay_steps as usize > MAX_DELAY_STEPS {
+            return Err(InputError::new(Input::Dt, ErrorKind::BadRange));
+        }
         let tau_ok = |t: Real| t.is_finite() && t >= 0.0;
         if !(tau_ok(cfg.derivative_tau) && tau_ok(cfg.accel_tau)) {
             return Err(InputError::new(Input::Dt, ErrorKind::BadRange));
@@ -234,6 +252,9 @@ impl Controller {
             allocator,
             hover_speeds,
             last_speeds: None,
+            history: [[0.0; N_ROTORS]; MAX_DELAY_STEPS + 1],
+            history_head: 0,
+            history_len: 0,
             euler_d_prev: None,
             euler_rate_d_prev: Vec3::zeros(),
             euler_accel_d: Vec3::zeros(),
@@ -249,6 +270,7 @@ impl Controller {
     pub fn reset(&mut self) {
         self.estimator.reset();
         self.last_speeds = None;
+        self.history_len = 0;
         self.euler_d_prev = None;
         self.euler_rate_d_prev = Vec3::zeros();
         self.euler_accel_d = Vec3::zeros();
@@ -289,7 +311,7 @@ impl Controller {
             ..ControlOutput::default()
         };
         out.status.set(status);
-        self.last_speeds = Some(self.hover_speeds);
+        self.remember(self.hover_speeds);
         self.last = out;
         out
     }
@@ -317,7 +339,7 @@ impl Controller {
         }
         let mut m = *meas;
         if m.rotor_speeds.is_none() {
-            m.rotor_speeds = self.last_speeds;
+            m.rotor_speeds = self.command_at_measurement();
         }
         let est = match self.estimator.update(&m) {
             Ok(e) => e,
@@ -336,9 +358,29 @@ impl Controller {
             self.reset();
             return self.safe(ControlStatus::NUMERIC_FAULT, None);
         }
-        self.last_speeds = Some(out.rotor_speeds);
+        self.remember(out.rotor_speeds);
         self.last = out;
         out
+    }
+
+    /// The command acting `delay_steps` steps before the latest one (the
+    /// one the measurement saw), or the latest if the history is shorter.
+    fn command_at_measurement(&self) -> Option<[Real; N_ROTORS]> {
+        if self.history_len == 0 {
+            return self.last_speeds;
+        }
+        let back = (self.cfg.delay_steps as usize).min(self.history_len - 1);
+        let idx = (self.history_head + MAX_DELAY_STEPS + 1 - back) % (MAX_DELAY_STEPS + 1);
+        self.history.get(idx).copied().or(self.last_speeds)
+    }
+
+    fn remember(&mut self, speeds: [Real; N_ROTORS]) {
+        self.last_speeds = Some(speeds);
+        self.history_head = (self.history_head + 1) % (MAX_DELAY_STEPS + 1);
+        if let Some(slot) = self.history.get_mut(self.history_head) {
+            *slot = speeds;
+        }
+        self.history_len = (self.history_len + 1).min(MAX_DELAY_STEPS + 1);
     }
 
     fn law(
@@ -354,9 +396,17 @@ impl Controller {
         let ms = self.model.mass_total();
         let g = self.model.gravity();
         let dt = self.cfg.dt;
-        let f_unmodelled_n = est.unmodelled_v_dot_n * ms;
-        let tau_unmodelled_b =
-            (self.model.uav().inertia_b + est.inertia.i_man_b) * est.unmodelled_omega_dot_b;
+        let rot = trig.rotation();
+        let mut acc_u = SVector::<Real, 6>::zeros();
+        acc_u
+            .fixed_rows_mut::<3>(0)
+            .copy_from(&(rot.transpose() * est.unmodelled_v_dot_n));
+        acc_u
+            .fixed_rows_mut::<3>(3)
+            .copy_from(&est.unmodelled_omega_dot_b);
+        let wrench_u = spatial_inertia(&self.model, &est.inertia) * acc_u;
+        let f_unmodelled_n = rot * wrench_u.fixed_rows::<3>(0).into_owned();
+        let tau_unmodelled_b: Vec3 = wrench_u.fixed_rows::<3>(3).into_owned();
         let (f_hat, tau_hat) = match (self.cfg.compensate, self.cfg.reject_unmodelled) {
             (true, false) => (est.disturbance.f_dis_n, est.disturbance.tau_dis_b),
             (true, true) => (

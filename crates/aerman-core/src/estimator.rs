@@ -77,8 +77,8 @@ impl Default for EstimatorNoise {
             jerk_angular: 1e3,
             jerk_linear: 1e3,
             jerk_joint: 1e3,
-            bias_angular: 1.0,
-            bias_linear: 1.0,
+            bias_angular: 1e-2,
+            bias_linear: 1e-2,
         }
     }
 }
@@ -211,7 +211,7 @@ pub struct DisturbanceEstimator {
 }
 
 /// The whole system's spatial inertia about O in Σ_B, acting on `(a_b, ω̇_b)`.
-fn spatial_inertia(model: &Model, ip: &InertiaParams) -> SMatrix<Real, 6, 6> {
+pub(crate) fn spatial_inertia(model: &Model, ip: &InertiaParams) -> SMatrix<Real, 6, 6> {
     let ms = model.mass_total();
     let sr = skew(&ip.r_oc_b) * ms;
     let mut m = SMatrix::<Real, 6, 6>::zeros();

@@ -52,7 +52,7 @@ pub struct PyController {
 impl PyController {
     #[new]
     #[pyo3(signature = (model, gains, dt=0.001, compensate=true, exact=false, max_tilt=0.6,
-        derivative_tau=0.05, accel_tau=0.02, reject_unmodelled=false, **noise))]
+        derivative_tau=0.05, accel_tau=0.02, reject_unmodelled=false, delay_steps=0, **noise))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         model: &Bound<'_, PyAny>,
@@ -64,6 +64,7 @@ impl PyController {
         derivative_tau: f64,
         accel_tau: f64,
         reject_unmodelled: bool,
+        delay_steps: u32,
         noise: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
         let m = core_model(model)?;
@@ -87,6 +88,7 @@ impl PyController {
             dt,
             compensate,
             reject_unmodelled,
+            delay_steps,
             form: if exact {
                 TauForm::Exact
             } else {
@@ -103,6 +105,12 @@ impl PyController {
                     "{name}: must be a non-negative number of seconds, got {v}"
                 )));
             }
+        }
+        if delay_steps as usize > aerman_core::control::MAX_DELAY_STEPS {
+            return Err(PyValueError::new_err(format!(
+                "delay_steps: at most {} steps, got {delay_steps}",
+                aerman_core::control::MAX_DELAY_STEPS
+            )));
         }
         let inner = Controller::new(&m, &k, cfg).map_err(err_input)?;
         Ok(Self { inner, last: None })

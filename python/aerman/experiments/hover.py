@@ -83,7 +83,7 @@ def fly(model, K, traj, period: int, variant: str, compensate: bool, exact: bool
     F_hat = np.empty((n, 3))
     tau_hat = np.empty((n, 3))
     tau_true = np.empty((n, 3))
-    queue = [state] * (latency_steps + 1)
+    queue = [state] * latency_steps  # the measurement of step k is the state of step k - latency
     bar = Progress(n, f"period {period}, {variant}", progress)
     for k in range(n):
         queue.append(state)
