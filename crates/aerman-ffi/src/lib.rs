@@ -720,6 +720,7 @@ pub fn controller_from_params(
         derivative_tau: c.derivative_tau,
         accel_tau: c.accel_tau,
         reject_unmodelled: c.reject_unmodelled != 0,
+        delay_steps: 0,
     };
     Controller::new(&model, &k, cfg).map_err(|e: InputError| {
         (
