@@ -14,7 +14,9 @@
 //! - `model_accelerations`: the 6×6 Cholesky solve of the coupled dynamics;
 //! - `disturbance`: eq20/eq21 (`Disturbance::compute`, paper and exact form);
 //! - `estimator`: the whole `DisturbanceEstimator::update`;
-//! - `allocation`: eq22 with limits (`Allocator::allocate`);
+//! - `allocation`: eq22 with limits (`Allocator::allocate`), for a demand
+//!   within the limits and (`allocation_saturated`) one that needs the exact
+//!   prioritised fallback;
 //! - `step`: the whole `Controller::step` (estimator, control law,
 //!   allocation). The control law alone is not public in the core; its cost
 //!   is `step − estimator`.
@@ -147,6 +149,15 @@ fn stages(c: &mut Criterion) {
         };
         c.bench_function(&format!("allocation/{name}"), |b| {
             b.iter(|| black_box(alloc.allocate(black_box(&demand))))
+        });
+        // A roll/pitch demand the minimum-norm allocation cannot meet within
+        // the rotor limits: the exact prioritised fallback runs.
+        let hard = Wrench {
+            thrust: 49.0,
+            torque_b: Vec3::new(-6.0, -3.2, 0.27),
+        };
+        c.bench_function(&format!("allocation_saturated/{name}"), |b| {
+            b.iter(|| black_box(alloc.allocate(black_box(&hard))))
         });
 
         if let Ok(mut ctl) = controller(&model) {

@@ -174,36 +174,45 @@ fn noise(k: u64) -> f64 {
 
 /// The measurement of step `k` (1 kHz): the vehicle near hover with a slow
 /// wobble and sensor noise, the arm swinging, accelerometer present, rotor
-/// speeds left to the controller's own last command.
+/// speeds left to the controller's own last command. Every motion has a
+/// whole number of periods in 1 s, so a loop cycling through 1000 steps
+/// has no jump where it wraps around.
 pub fn measurement(model: &Model, k: usize) -> Measurement {
     let t = k as f64 * 1e-3;
     let kk = k as u64 * 16;
+    let w1 = 2.0 * core::f64::consts::PI;
     let s = |w: f64| math::sin_cos(w * t).0;
     let c = |w: f64| math::sin_cos(w * t).1;
     let mut q = [0.0; MAX_LINKS];
     let mut qd = [0.0; MAX_LINKS];
     for (j, (qj, qdj)) in q.iter_mut().zip(qd.iter_mut()).enumerate() {
         if j < model.n_links() {
-            let w = 1.0 + 0.3 * j as f64;
-            *qj = 0.4 * s(w) - if j == 1 { 1.0 } else { 0.0 };
-            *qdj = 0.4 * w * c(w) + 0.01 * noise(kk + 8 + j as u64);
+            let w = w1 * (1 + j % 2) as f64;
+            let phase = j as f64;
+            let (sj, cj) = math::sin_cos(w * t + phase);
+            *qj = 0.1 * sj - if j == 1 { 1.0 } else { 0.0 };
+            *qdj = 0.1 * w * cj + 0.01 * noise(kk + 8 + j as u64);
         }
     }
+    let n3 =
+        |o: u64, scale: f64| Vec3::new(noise(kk + o), noise(kk + o + 1), noise(kk + o + 2)) * scale;
     Measurement {
-        position_n: Vec3::new(0.02 * s(0.7), -0.01 * c(0.5), -1.0 + 0.01 * s(0.9))
-            + Vec3::new(noise(kk), noise(kk + 1), noise(kk + 2)) * 1e-3,
-        velocity_n: Vec3::new(0.014 * c(0.7), 0.005 * s(0.5), 0.009 * c(0.9))
-            + Vec3::new(noise(kk + 3), noise(kk + 4), noise(kk + 5)) * 1e-2,
-        euler: Vec3::new(0.02 * s(1.1), -0.015 * c(1.3), 0.1 + 0.01 * s(0.3)),
-        omega_b: Vec3::new(0.022 * c(1.1), 0.0195 * s(1.3), 0.003 * c(0.3))
-            + Vec3::new(noise(kk + 6), noise(kk + 7), noise(kk + 15)) * 3e-3,
+        position_n: Vec3::new(0.02 * s(w1), -0.01 * c(w1), -1.0 + 0.01 * s(2.0 * w1)) + n3(0, 1e-3),
+        velocity_n: Vec3::new(
+            0.02 * w1 * c(w1),
+            0.01 * w1 * s(w1),
+            0.02 * w1 * c(2.0 * w1),
+        ) + n3(3, 1e-2),
+        euler: Vec3::new(0.02 * s(w1), -0.015 * c(2.0 * w1), 0.1 + 0.01 * s(w1)),
+        omega_b: Vec3::new(
+            0.02 * w1 * c(w1),
+            0.03 * w1 * s(2.0 * w1),
+            0.01 * w1 * c(w1),
+        ) + n3(9, 3e-3),
         q,
         qd,
         qdd: None,
-        specific_force_b: Some(
-            Vec3::new(0.0, 0.0, -model.gravity())
-                + Vec3::new(noise(kk + 9), noise(kk + 10), noise(kk + 11)) * 2e-2,
-        ),
+        specific_force_b: Some(Vec3::new(0.0, 0.0, -model.gravity()) + n3(12, 2e-2)),
         rotor_speeds: None,
     }
 }
@@ -228,8 +237,9 @@ mod tests {
     use aerman_core::control::ControlStatus;
 
     /// Both fixtures are valid models, and the PD controller runs the
-    /// sequence without refusing an input or saturating (so the benches time
-    /// the regular path, not the safe-command shortcut).
+    /// sequence, cycled three times as the benches do, without refusing an
+    /// input, saturating or putting a rotor at a limit (so the benches time
+    /// the regular path, not the safe command or the exact allocation).
     #[test]
     fn fixtures_run_the_regular_path() {
         for arm in Arm::ALL {
@@ -238,8 +248,9 @@ mod tests {
             let mut c = controller(&m).unwrap();
             let sp = setpoint();
             for k in 0..3000 {
-                let out = c.step(&measurement(&m, k), &sp);
+                let out = c.step(&measurement(&m, k % 1000), &sp);
                 assert_eq!(out.status, ControlStatus::default(), "{arm:?} step {k}");
+                assert_eq!(out.saturation.rotors_at_limit, 0, "{arm:?} step {k}");
             }
         }
     }
