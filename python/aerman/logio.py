@@ -189,6 +189,13 @@ def read_log(path: str | Path, n_joints: int) -> FlightLog:
     )
 
 
+def _umask_mode() -> int:
+    """The mode a plain ``open`` would give a new file (mkstemp uses 0600)."""
+    mask = os.umask(0)
+    os.umask(mask)
+    return 0o666 & ~mask
+
+
 def write_csv_atomic(path: str | Path, header: Sequence[str], rows: Iterable[Sequence[float]]) -> None:
     """Write a CSV through a temporary file in the same folder, then rename:
     the destination is either the whole new file or untouched."""
@@ -201,6 +208,7 @@ def write_csv_atomic(path: str | Path, header: Sequence[str], rows: Iterable[Seq
             w.writerow(header)
             for r in rows:
                 w.writerow([repr(float(v)) for v in r])
+        os.chmod(tmp, _umask_mode())
         os.replace(tmp, dest)
     except BaseException:
         try:
@@ -216,8 +224,11 @@ def write_text_atomic(path: str | Path, text: str) -> None:
     dest.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{dest.name}.", suffix=".tmp", dir=dest.parent)
     try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+        with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as fh:
             fh.write(text)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.chmod(tmp, _umask_mode())
         os.replace(tmp, dest)
     except BaseException:
         try:
