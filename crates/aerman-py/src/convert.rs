@@ -41,7 +41,30 @@ fn fmt_shape(s: &[usize]) -> String {
     }
 }
 
+/// Fast path: a 1-D float64 numpy array of length `n`, copied into `out`.
+/// Returns false (and leaves `out` alone) for anything else, which then goes
+/// through the general array-like conversion.
+pub fn copy_f64_vector(obj: &Bound<'_, PyAny>, out: &mut [f64]) -> bool {
+    let Ok(arr) = obj.cast::<PyArray1<f64>>() else {
+        return false;
+    };
+    let Ok(ro) = arr.try_readonly() else {
+        return false;
+    };
+    match ro.as_slice() {
+        Ok(s) if s.len() == out.len() => {
+            out.copy_from_slice(s);
+            true
+        }
+        _ => false,
+    }
+}
+
 pub fn vec3_arg(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<Vec3> {
+    let mut buf = [0.0; 3];
+    if copy_f64_vector(obj, &mut buf) {
+        return Ok(Vec3::from(buf));
+    }
     let a = array_arg(name, obj)?;
     check_shape(name, &a, &[3])?;
     let v = a.as_array();
@@ -79,9 +102,14 @@ impl JointArg {
         }
     }
     pub fn extract(name: &str, obj: &Bound<'_, PyAny>, n: usize) -> PyResult<Self> {
+        let mut out = Self::zeros(n);
+        if let Some(dst) = out.buf.get_mut(..n) {
+            if copy_f64_vector(obj, dst) {
+                return Ok(out);
+            }
+        }
         let a = array_arg(name, obj)?;
         check_shape(name, &a, &[n])?;
-        let mut out = Self::zeros(n);
         for (dst, src) in out.buf.iter_mut().zip(a.as_array().iter()) {
             *dst = *src;
         }

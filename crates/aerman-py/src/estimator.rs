@@ -99,11 +99,13 @@ pub fn measurement(
 ) -> PyResult<Measurement> {
     let rotor_speeds = match rotor_speeds {
         Some(obj) => {
-            let a: ArrayArg<'_> = crate::convert::array_arg("rotor_speeds", obj)?;
-            crate::convert::check_shape("rotor_speeds", &a, &[6])?;
             let mut w = [0.0; 6];
-            for (d, s) in w.iter_mut().zip(a.as_array().iter()) {
-                *d = *s;
+            if !crate::convert::copy_f64_vector(obj, &mut w) {
+                let a: ArrayArg<'_> = crate::convert::array_arg("rotor_speeds", obj)?;
+                crate::convert::check_shape("rotor_speeds", &a, &[6])?;
+                for (d, s) in w.iter_mut().zip(a.as_array().iter()) {
+                    *d = *s;
+                }
             }
             Some(w)
         }
