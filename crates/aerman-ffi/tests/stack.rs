@@ -64,8 +64,9 @@ mod painting {
     }
 }
 
-/// One step (2- and 7-link arms, after a warm-up, with and without the
-/// model pseudo-measurement) uses less than the budget: 16 KiB optimised
+/// One step (2- and 7-link arms, with and without the model
+/// pseudo-measurement, regular and saturated with the exact allocation)
+/// uses less than the budget: 16 KiB optimised
 /// (what firmware links), 128 KiB unoptimised. The painting is checked to
 /// see a 4 KiB stack array.
 #[cfg(target_arch = "x86_64")]
@@ -95,14 +96,19 @@ fn one_step_fits_the_stack_budget() {
             for model in [paper_model().unwrap(), seven_link_model().unwrap()] {
                 let n = model.n_links();
                 let mut st = common::init(&model);
-                let sp = common::setpoint(&setpoint());
+                let near = common::setpoint(&setpoint());
+                // 5 m away: tilt-limited, saturated, the exact allocation runs.
+                let mut far = near;
+                far.position = [5.0, -5.0, -1.0];
                 let mut peak = 0;
-                for k in 0..20 {
+                let mut saturated = 0;
+                for k in 0..40 {
                     let mut m = common::measurement(&measurement(&model, k), n);
                     if k % 2 == 1 {
                         m.has_rotor_speeds = 1;
                         m.rotor_speeds = [800.0; 6];
                     }
+                    let sp = if k >= 20 { far } else { near };
                     let mut out = std::mem::MaybeUninit::<AermanOutput>::uninit();
                     let stp: *mut AermanController = &mut *st;
                     let mut run = || {
@@ -112,7 +118,13 @@ fn one_step_fits_the_stack_budget() {
                         assert_eq!(code, AermanCode::Ok);
                     };
                     peak = peak.max(painting::stack_used(&mut run));
+                    // SAFETY: written by the OK step above.
+                    let status = unsafe { out.assume_init() }.status;
+                    if status & AERMAN_STATUS_SATURATED != 0 {
+                        saturated += 1;
+                    }
                 }
+                assert!(saturated > 0, "{n} links: the saturated path never ran");
                 peaks.push((n, peak));
             }
             peaks
