@@ -110,3 +110,30 @@ def test_hover_compensation_halves_the_xy_error(paper_model, gains, period, nois
     ex, pa = runs["exact"].stats, runs["eq21"].stats
     assert ex["mean_abs_x"] + ex["mean_abs_y"] < pa["mean_abs_x"] + pa["mean_abs_y"]
     assert off["saturation_s"] == 0.0
+
+
+def test_recovers_from_saturation_without_windup(paper_model, gains):
+    """A set point 15 m away saturates the outer loop (tilt limit) and the
+    rotors; the controller has no integrators, so once the demand is feasible
+    again it settles on the set point without a wound-up overshoot: within
+    5 cm after 12 s, and the overshoot past the set point stays small."""
+    import aerman
+    from aerman.sim import Plant
+
+    plant = Plant(paper_model)
+    s = plant.reset(q=np.array([0.0, -1.0]))
+    ctrl = aerman.Controller(paper_model, gains, compensate=True, exact=True)
+    target = np.array([15.0, 0.0, 0.0])
+    flags = set()
+    xs = []
+    for _ in range(12000):
+        w = ctrl.step(s.position, s.velocity, s.euler, s.body_rate, s.q, s.qd, target, 0.0,
+                      qdd=np.zeros(2), specific_force=s.specific_force)
+        flags.update(ctrl.status_flags)
+        assert np.all(np.isfinite(w))
+        s = plant.step(w, q_ref=np.array([0.0, -1.0]), qd_ref=np.zeros(2), qdd_ref=np.zeros(2))
+        xs.append(s.truth.position[0])
+    xs = np.array(xs)
+    assert "tilt_limited" in flags
+    assert np.linalg.norm(s.truth.position - target) < 0.05
+    assert xs.max() - target[0] < 0.5  # bounded overshoot, no windup

@@ -136,6 +136,7 @@ class Controller:
         accel_tau: float = 0.02,
         reject_unmodelled: bool = False,
         delay_steps: int = 0,
+        max_position_error: float = 1.0,
         **noise: float,
     ) -> None: ...
     def step(

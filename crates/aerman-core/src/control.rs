@@ -92,6 +92,12 @@ pub struct ControllerConfig {
     pub noise: EstimatorNoise,
     /// Largest desired tilt, rad.
     pub max_tilt: Real,
+    /// Largest position error fed to `K`, m (the error vector is scaled
+    /// down to this norm). A linear outer loop behind a tilt limit overshoots
+    /// a far set point (a 15 m step overshot by 10 m in MuJoCo); with the
+    /// error bounded, the approach speed is bounded by about
+    /// `k_p e_max / k_d` and the vehicle can brake within the tilt limit.
+    pub max_position_error: Real,
     /// Time constant of the filtered differences (Φ̈_d, dF̂/dt), s.
     pub derivative_tau: Real,
     /// Known measurement latency, in steps (≤ [`MAX_DELAY_STEPS`]): the
@@ -114,6 +120,7 @@ impl Default for ControllerConfig {
             form: TauForm::Paper,
             noise: EstimatorNoise::default(),
             max_tilt: 0.6,
+            max_position_error: 1.0,
             derivative_tau: 0.05,
             accel_tau: 0.02,
         }
@@ -228,6 +235,9 @@ impl Controller {
             return Err(InputError::new(Input::Setpoint, ErrorKind::NonFinite));
         }
         if !(cfg.max_tilt.is_finite() && cfg.max_tilt > 0.0 && cfg.max_tilt < 1.5) {
+            return Err(InputError::new(Input::Setpoint, ErrorKind::BadRange));
+        }
+        if !(cfg.max_position_error.is_finite() && cfg.max_position_error > 0.0) {
             return Err(InputError::new(Input::Setpoint, ErrorKind::BadRange));
         }
         if cfg.delay_steps as usize > MAX_DELAY_STEPS {
@@ -417,7 +427,11 @@ impl Controller {
         };
         let omega = m.omega_b;
         let euler_rate = t_mat * omega;
-        let e_p = m.position_n - sp.position_n;
+        let mut e_p = m.position_n - sp.position_n;
+        let e_norm = e_p.norm();
+        if e_norm > self.cfg.max_position_error {
+            e_p *= self.cfg.max_position_error / e_norm;
+        }
         let e_v = m.velocity_n - sp.velocity_n;
         let euler_d_prev = self.euler_d_prev.unwrap_or(Vec3::new(0.0, 0.0, sp.yaw));
         let err_att = |euler_d: &Vec3| {

@@ -52,7 +52,8 @@ pub struct PyController {
 impl PyController {
     #[new]
     #[pyo3(signature = (model, gains, dt=0.001, compensate=true, exact=false, max_tilt=0.6,
-        derivative_tau=0.05, accel_tau=0.02, reject_unmodelled=false, delay_steps=0, **noise))]
+        derivative_tau=0.05, accel_tau=0.02, reject_unmodelled=false, delay_steps=0,
+        max_position_error=1.0, **noise))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         model: &Bound<'_, PyAny>,
@@ -65,6 +66,7 @@ impl PyController {
         accel_tau: f64,
         reject_unmodelled: bool,
         delay_steps: u32,
+        max_position_error: f64,
         noise: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
         let m = core_model(model)?;
@@ -96,9 +98,15 @@ impl PyController {
             },
             noise: noise_from_kwargs(noise)?,
             max_tilt,
+            max_position_error,
             derivative_tau,
             accel_tau,
         };
+        if !(max_position_error.is_finite() && max_position_error > 0.0) {
+            return Err(PyValueError::new_err(format!(
+                "max_position_error: must be a positive number of metres, got {max_position_error}"
+            )));
+        }
         for (name, v) in [("derivative_tau", derivative_tau), ("accel_tau", accel_tau)] {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(PyValueError::new_err(format!(
