@@ -180,8 +180,9 @@ def test_controller_thrust_and_attitude_satisfy_eq24(model, s, compensate, exact
 def test_tilt_limit_is_flagged_and_respected(model):
     """A large position error (10 m) demands more tilt than max_tilt: the
     tilt_limited flag is set and the desired attitude's tilt, the angle of
-    R(Φ_d) e3 from e3, is max_tilt (to 1e-12)."""
-    c = aerman.Controller(model, pd_gains(), max_tilt=0.4)
+    R(Φ_d) e3 from e3, is max_tilt (to 1e-12). (The position-error bound is
+    raised so that the error reaches K whole.)"""
+    c = aerman.Controller(model, pd_gains(), max_tilt=0.4, max_position_error=100.0)
     c.step(np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(3), np.array([0.0, -1.5]),
            np.zeros(2), np.array([10.0, -5.0, 0.0]), 0.3, specific_force=-9.81 * E3)
     assert "tilt_limited" in c.status_flags
@@ -192,7 +193,7 @@ def test_tilt_limit_is_flagged_and_respected(model):
 def test_thrust_floor_is_flagged(model):
     """A set point far below in NED (+z, 50 m down) with a stiff gain asks for
     negative thrust: the thrust_floor flag is set and the thrust stays positive."""
-    c = aerman.Controller(model, pd_gains(kp=10.0))
+    c = aerman.Controller(model, pd_gains(kp=10.0), max_position_error=100.0)
     c.step(np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(3), np.array([0.0, -1.5]),
            np.zeros(2), np.array([0.0, 0.0, 50.0]), 0.0, specific_force=-9.81 * E3)
     assert "thrust_floor" in c.status_flags
