@@ -196,36 +196,16 @@ def _umask_mode() -> int:
     return 0o666 & ~mask
 
 
-def write_csv_atomic(path: str | Path, header: Sequence[str], rows: Iterable[Sequence[float]]) -> None:
-    """Write a CSV through a temporary file in the same folder, then rename:
+def _write_atomic(path: str | Path, fill, newline: str | None) -> None:
+    """Write through a temporary file in the destination folder (``fill``
+    gets the open text file), fsync, give it a plain file's mode, rename:
     the destination is either the whole new file or untouched."""
     dest = Path(path)
     dest.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{dest.name}.", suffix=".tmp", dir=dest.parent)
     try:
-        with os.fdopen(fd, "w", newline="", encoding="utf-8") as fh:
-            w = csv.writer(fh)
-            w.writerow(header)
-            for r in rows:
-                w.writerow([repr(float(v)) for v in r])
-        os.chmod(tmp, _umask_mode())
-        os.replace(tmp, dest)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
-
-
-def write_text_atomic(path: str | Path, text: str) -> None:
-    """Write text through a temporary file and rename."""
-    dest = Path(path)
-    dest.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{dest.name}.", suffix=".tmp", dir=dest.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as fh:
-            fh.write(text)
+        with os.fdopen(fd, "w", newline=newline, encoding="utf-8") as fh:
+            fill(fh)
             fh.flush()
             os.fsync(fh.fileno())
         os.chmod(tmp, _umask_mode())
@@ -236,6 +216,21 @@ def write_text_atomic(path: str | Path, text: str) -> None:
         except OSError:
             pass
         raise
+
+
+def write_csv_atomic(path: str | Path, header: Sequence[str], rows: Iterable[Sequence[float]]) -> None:
+    """A CSV with ``header``; floats written exactly (``repr``)."""
+    def fill(fh):
+        w = csv.writer(fh)
+        w.writerow(header)
+        for r in rows:
+            w.writerow([repr(float(v)) for v in r])
+    _write_atomic(path, fill, newline="")
+
+
+def write_text_atomic(path: str | Path, text: str) -> None:
+    """A text file (``\n`` line ends)."""
+    _write_atomic(path, lambda fh: fh.write(text), newline="\n")
 
 
 LOG_HEADER_BASE = REQUIRED
