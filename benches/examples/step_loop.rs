@@ -269,7 +269,7 @@ fn main() -> ExitCode {
     let min = per_call.first().copied().unwrap_or(f64::NAN);
     println!(
         "arm={} n_links={} stage={} steps={} batches={} ns_per_call_median={:.1} \
-         ns_per_call_min={:.1} controller_bytes={} checksum={:.6e}",
+         ns_per_call_min={:.1} controller_bytes={} checksum={:?}",
         a.arm.name(),
         model.n_links(),
         a.stage.name(),

@@ -97,9 +97,11 @@ fn one_step_fits_the_stack_budget() {
                 let n = model.n_links();
                 let mut st = common::init(&model);
                 let near = common::setpoint(&setpoint());
-                // 5 m away: tilt-limited, saturated, the exact allocation runs.
+                // 50 m away and a 2.5 rad yaw error: tilt-limited and
+                // saturated (yaw authority is small), the exact allocation runs.
                 let mut far = near;
-                far.position = [5.0, -5.0, -1.0];
+                far.position = [50.0, -50.0, -1.0];
+                far.yaw = 2.6;
                 let mut peak = 0;
                 let mut saturated = 0;
                 for k in 0..40 {
