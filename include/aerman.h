@@ -31,6 +31,11 @@
 #define AERMAN_N_ROTORS 6
 
 /**
+ * Largest `AermanConfig.delay_steps`.
+ */
+#define AERMAN_MAX_DELAY_STEPS 32
+
+/**
  * Size in bytes of an `AermanController` (checked at compile time to hold
  * the Rust state).
  */
@@ -214,6 +219,14 @@ enum AermanInput
    * `AermanConfig.accel_tau`.
    */
   AERMAN_INPUT_ACCEL_TAU = 104,
+  /**
+   * `AermanConfig.max_position_error`.
+   */
+  AERMAN_INPUT_MAX_POSITION_ERROR = 105,
+  /**
+   * `AermanConfig.delay_steps`.
+   */
+  AERMAN_INPUT_DELAY_STEPS = 106,
 };
 #ifndef __cplusplus
 #if __STDC_VERSION__ >= 202311L
@@ -374,6 +387,16 @@ typedef struct {
    * a disturbance observer) along with F̂_dis, τ̂_dis (needs `compensate`).
    */
   uint32_t reject_unmodelled;
+  /**
+   * Known measurement latency in steps, ≤ `AERMAN_MAX_DELAY_STEPS`: the
+   * estimator's model is fed the command that was acting then.
+   */
+  uint32_t delay_steps;
+  /**
+   * Largest position error fed to the gain, m, > 0 (a far setpoint is
+   * approached at a bounded speed instead of overshooting).
+   */
+  double max_position_error;
 } AermanConfig;
 
 /**

@@ -109,8 +109,8 @@ def pd_gains(kp: float = 4.0, kd: float = 4.0, kp_att: float = 100.0,
 def record(model=None, steps: int = 2000, seed: int = 1, exact: bool = False,
            reject_unmodelled: bool = False) -> Recording:
     """A deterministic 1 kHz sequence near hover: a slow wobble with sensor
-    noise, the arm swinging, a setpoint jump at 40 % (which drives the tilt
-    limit and saturation), known joint accelerations on some steps, the
+    noise, the arm swinging, a setpoint jump in position and yaw at 40 % (which
+    drives rotors to their limits), known joint accelerations on some steps, the
     accelerometer missing on some, measured rotor speeds on others, and one
     refused (NaN) and one gimbal-locked measurement."""
     import aerman
@@ -144,7 +144,8 @@ def record(model=None, steps: int = 2000, seed: int = 1, exact: bool = False,
             velocity[1] = math.nan
         if k == steps // 4 + 10:
             euler[1] = math.pi / 2
-        out.append(Step(position, velocity, euler, body_rate, q, qd, qdd, sf, rs, sp, 0.1))
+        yaw = 0.1 if k < 0.4 * steps else 2.0
+        out.append(Step(position, velocity, euler, body_rate, q, qd, qdd, sf, rs, sp, yaw))
     noise = {"gyro": 3e-3, "accel": 2e-2, "position": 1e-3, "velocity": 1e-2,
              "encoder": 5e-4, "joint_rate": 1e-2, "model_omega_dot": 0.2,
              "model_v_dot": 0.2, "jerk_angular": 1e3, "jerk_linear": 1e3,

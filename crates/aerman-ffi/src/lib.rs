@@ -36,6 +36,7 @@ extern crate std;
 
 use aerman_core::control::{
     ControlOutput, ControlStatus, Controller, ControllerConfig, GainMatrix, Setpoint,
+    MAX_DELAY_STEPS,
 };
 use aerman_core::disturbance::TauForm;
 use aerman_core::estimator::{EstimatorNoise, Measurement};
@@ -50,6 +51,8 @@ use core::ptr;
 pub const AERMAN_MAX_LINKS: usize = 7;
 /// Number of rotors (eq22 order).
 pub const AERMAN_N_ROTORS: usize = 6;
+/// Largest `AermanConfig.delay_steps`.
+pub const AERMAN_MAX_DELAY_STEPS: usize = 32;
 /// Size in bytes of an `AermanController` (checked at compile time to hold
 /// the Rust state).
 pub const AERMAN_CONTROLLER_SIZE: usize = 16384;
@@ -77,6 +80,7 @@ pub const AERMAN_STATUS_NUMERIC_FAULT: u32 = 1 << 6;
 const _: () = {
     assert!(AERMAN_MAX_LINKS == MAX_LINKS);
     assert!(AERMAN_N_ROTORS == aerman_core::allocation::N_ROTORS);
+    assert!(AERMAN_MAX_DELAY_STEPS == MAX_DELAY_STEPS);
     assert!(size_of::<State>() <= AERMAN_CONTROLLER_SIZE);
     assert!(align_of::<State>() <= AERMAN_CONTROLLER_ALIGN);
     assert!(align_of::<AermanController>() == AERMAN_CONTROLLER_ALIGN);
@@ -168,6 +172,10 @@ pub enum AermanInput {
     Gains = 103,
     /// `AermanConfig.accel_tau`.
     AccelTau = 104,
+    /// `AermanConfig.max_position_error`.
+    MaxPositionError = 105,
+    /// `AermanConfig.delay_steps`.
+    DelaySteps = 106,
 }
 
 /// What is wrong (0 = nothing).
@@ -325,6 +333,12 @@ pub struct AermanConfig {
     /// Nonzero: also cancel the estimator's unmodelled wrench (bias states,
     /// a disturbance observer) along with F̂_dis, τ̂_dis (needs `compensate`).
     pub reject_unmodelled: u32,
+    /// Known measurement latency in steps, ≤ `AERMAN_MAX_DELAY_STEPS`: the
+    /// estimator's model is fed the command that was acting then.
+    pub delay_steps: u32,
+    /// Largest position error fed to the gain, m, > 0 (a far setpoint is
+    /// approached at a bounded speed instead of overshooting).
+    pub max_position_error: f64,
 }
 
 /// What the vehicle measures at one instant.
@@ -662,6 +676,8 @@ pub fn default_config() -> AermanConfig {
         derivative_tau: c.derivative_tau,
         accel_tau: c.accel_tau,
         reject_unmodelled: u32::from(c.reject_unmodelled),
+        delay_steps: c.delay_steps,
+        max_position_error: c.max_position_error,
     }
 }
 
@@ -697,6 +713,24 @@ pub fn controller_from_params(
             AermanErrorKind::BadRange,
         ));
     }
+    if !c.max_position_error.is_finite() {
+        return Err(bad_config(
+            AermanInput::MaxPositionError,
+            AermanErrorKind::NonFinite,
+        ));
+    }
+    if c.max_position_error <= 0.0 {
+        return Err(bad_config(
+            AermanInput::MaxPositionError,
+            AermanErrorKind::NotPositive,
+        ));
+    }
+    if c.delay_steps as usize > MAX_DELAY_STEPS {
+        return Err(bad_config(
+            AermanInput::DelaySteps,
+            AermanErrorKind::BadRange,
+        ));
+    }
     if !c.accel_tau.is_finite() {
         return Err(bad_config(
             AermanInput::AccelTau,
@@ -720,7 +754,8 @@ pub fn controller_from_params(
         derivative_tau: c.derivative_tau,
         accel_tau: c.accel_tau,
         reject_unmodelled: c.reject_unmodelled != 0,
-        delay_steps: 0,
+        delay_steps: c.delay_steps,
+        max_position_error: c.max_position_error,
     };
     Controller::new(&model, &k, cfg).map_err(|e: InputError| {
         (

@@ -197,7 +197,7 @@ fn init_refuses_bad_parameters() {
     assert_eq!(err.input, AermanInput::Gains);
 
     type Case = (fn(&mut AermanConfig), AermanInput, AermanErrorKind);
-    let cases: [Case; 7] = [
+    let cases: [Case; 10] = [
         (|c| c.dt = 0.0, AermanInput::Dt, AermanErrorKind::BadRange),
         (
             |c| c.dt = f64::NAN,
@@ -223,6 +223,21 @@ fn init_refuses_bad_parameters() {
             |c| c.accel_tau = f64::INFINITY,
             AermanInput::AccelTau,
             AermanErrorKind::NonFinite,
+        ),
+        (
+            |c| c.max_position_error = 0.0,
+            AermanInput::MaxPositionError,
+            AermanErrorKind::NotPositive,
+        ),
+        (
+            |c| c.max_position_error = f64::NAN,
+            AermanInput::MaxPositionError,
+            AermanErrorKind::NonFinite,
+        ),
+        (
+            |c| c.delay_steps = 33,
+            AermanInput::DelaySteps,
+            AermanErrorKind::BadRange,
         ),
         (
             |c| c.noise.gyro = 0.0,
@@ -367,6 +382,8 @@ fn defaults_and_sizes() {
     assert_eq!(c.derivative_tau, d.derivative_tau);
     assert_eq!(c.accel_tau, d.accel_tau);
     assert_eq!(c.reject_unmodelled != 0, d.reject_unmodelled);
+    assert_eq!(c.delay_steps, d.delay_steps);
+    assert_eq!(c.max_position_error, d.max_position_error);
     assert_eq!(c.noise.gyro, d.noise.gyro);
     assert_eq!(c.noise.jerk_joint, d.noise.jerk_joint);
     assert_eq!(c.noise.bias_linear, d.noise.bias_linear);
