@@ -84,8 +84,71 @@ pub struct Allocator {
     mix: SMatrix<Real, 4, N_ROTORS>,
     /// Minimum-norm right inverse `Mᵀ (M Mᵀ)⁻¹` (from a Cholesky solve).
     pinv: SMatrix<Real, N_ROTORS, 4>,
+    /// Orthonormal basis of the null space of `M` (6 − 4 = 2 columns).
+    null: SMatrix<Real, N_ROTORS, 2>,
     u_min: Real,
     u_max: Real,
+}
+
+/// Two orthonormal vectors orthogonal to the rows of `mix`: Gram-Schmidt of
+/// the unit vectors against the orthonormalised rows, keeping the two with
+/// the largest residuals.
+fn null_space(mix: &SMatrix<Real, 4, N_ROTORS>) -> SMatrix<Real, N_ROTORS, 2> {
+    let mut basis: [RotorVec; N_ROTORS] = [RotorVec::zeros(); N_ROTORS];
+    let mut nb = 0usize;
+    let push = |v: RotorVec, basis: &mut [RotorVec; N_ROTORS], nb: &mut usize| {
+        let mut w = v;
+        for b in basis.iter().take(*nb) {
+            w -= b * b.dot(&w);
+        }
+        let n = w.norm();
+        if n > 1e-9 * v.norm().max(Real::MIN_POSITIVE) {
+            if let Some(slot) = basis.get_mut(*nb) {
+                *slot = w / n;
+                *nb += 1;
+            }
+            true
+        } else {
+            false
+        }
+    };
+    for row in mix.row_iter() {
+        push(row.transpose(), &mut basis, &mut nb);
+    }
+    let rows = nb;
+    let mut out = SMatrix::<Real, N_ROTORS, 2>::zeros();
+    let mut found = 0usize;
+    // Try the unit vectors in order of their residual after the rows.
+    let mut order: [(Real, usize); N_ROTORS] = [(0.0, 0); N_ROTORS];
+    for (i, o) in order.iter_mut().enumerate() {
+        let mut e = RotorVec::zeros();
+        if let Some(v) = e.get_mut(i) {
+            *v = 1.0;
+        }
+        let mut w = e;
+        for b in basis.iter().take(rows) {
+            w -= b * b.dot(&w);
+        }
+        *o = (w.norm(), i);
+    }
+    order.sort_unstable_by(|a, b| b.0.total_cmp(&a.0));
+    for &(_, i) in order.iter() {
+        if found == 2 {
+            break;
+        }
+        let mut e = RotorVec::zeros();
+        if let Some(v) = e.get_mut(i) {
+            *v = 1.0;
+        }
+        let before = nb;
+        if push(e, &mut basis, &mut nb) {
+            if let Some(b) = basis.get(before) {
+                out.column_mut(found).copy_from(b);
+            }
+            found += 1;
+        }
+    }
+    out
 }
 
 impl Allocator {
@@ -111,6 +174,7 @@ impl Allocator {
         Self {
             mix,
             pinv,
+            null: null_space(&mix),
             u_min: r.min_speed * r.min_speed,
             u_max: r.max_speed * r.max_speed,
         }
@@ -215,13 +279,74 @@ impl Allocator {
         let b3 = Vec3::new(target.x, target.y, thrust);
         let r3 = lp_range_3(&a3, &b3, &r_yaw, lo, hi)?;
         let yaw = math::clamp(demand.torque_b.z, r3.min, r3.max);
-        let span = r3.max - r3.min;
-        let s = if span > 0.0 {
-            (yaw - r3.min) / span
-        } else {
-            0.0
+        // 4. Among the settings that deliver all four, the smallest ‖ω²‖:
+        // unique, so the command moves continuously with the demand (the
+        // LP vertices above can flip between equally good ones).
+        let b4 = nalgebra::Vector4::new(thrust, target.x, target.y, yaw);
+        let fallback = {
+            let span = r3.max - r3.min;
+            let s = if span > 0.0 {
+                (yaw - r3.min) / span
+            } else {
+                0.0
+            };
+            r3.u_min + (r3.u_max - r3.u_min) * s
         };
-        Some((r3.u_min + (r3.u_max - r3.u_min) * s).map(|v| math::clamp(v, lo, hi)))
+        let u = self.min_norm_feasible(&b4).unwrap_or(fallback);
+        Some(u.map(|v| math::clamp(v, lo, hi)))
+    }
+
+    /// `argmin ‖u‖` over `{u : M u = b, lo ≤ u ≤ hi}`. With `u = u_p + N z`
+    /// (`u_p` the minimum-norm solution, `N` the null-space basis),
+    /// `‖u‖² = ‖u_p‖² + ‖z‖²`, so this is the point of a polygon in the
+    /// plane nearest the origin: the origin itself, the foot of the
+    /// perpendicular on one of the 12 edge lines, or a vertex of two.
+    fn min_norm_feasible(&self, b: &nalgebra::Vector4<Real>) -> Option<RotorVec> {
+        let (lo, hi) = (self.u_min, self.u_max);
+        let tol = 1e-9 * (hi.abs() + 1.0);
+        let up = self.pinv * b;
+        let n = &self.null;
+        // Lines a·z = c: for rotor i, N_i z = hi − u_p,i and N_i z = lo − u_p,i.
+        let mut lines = [(nalgebra::Vector2::<Real>::zeros(), 0.0); 2 * N_ROTORS];
+        for (i, (l, u)) in lines.chunks_mut(2).zip(up.iter()).enumerate() {
+            let a = n.row(i).transpose();
+            if let [upper, lower] = l {
+                *upper = (a, hi - u);
+                *lower = (a, lo - u);
+            }
+        }
+        let feasible = |z: &nalgebra::Vector2<Real>| {
+            let u = up + n * z;
+            u.iter().all(|v| *v >= lo - tol && *v <= hi + tol)
+        };
+        let mut best: Option<nalgebra::Vector2<Real>> = None;
+        let mut consider = |z: nalgebra::Vector2<Real>| {
+            if z.iter().all(|v| v.is_finite())
+                && feasible(&z)
+                && best.is_none_or(|b| z.norm_squared() < b.norm_squared())
+            {
+                best = Some(z);
+            }
+        };
+        consider(nalgebra::Vector2::zeros());
+        for (a, c) in lines.iter() {
+            let aa = a.norm_squared();
+            if aa > 1e-24 {
+                consider(a * (c / aa));
+            }
+        }
+        for (k, (a1, c1)) in lines.iter().enumerate() {
+            for (a2, c2) in lines.iter().skip(k + 1) {
+                let det = a1.x * a2.y - a1.y * a2.x;
+                if det.abs() > 1e-12 * (a1.norm() * a2.norm()).max(Real::MIN_POSITIVE) {
+                    consider(nalgebra::Vector2::new(
+                        (c1 * a2.y - c2 * a1.y) / det,
+                        (a1.x * c2 - a2.x * c1) / det,
+                    ));
+                }
+            }
+        }
+        best.map(|z| up + n * z)
     }
 
     fn deficit(&self, demand: &Wrench, u: &RotorVec) -> Saturation {
@@ -428,6 +553,30 @@ mod tests {
             };
             let (w, _) = a.allocate(&demand);
             assert!(w.iter().all(|v| v.is_finite()));
+        }
+    }
+
+    /// When saturated, the command moves continuously with the demand: the
+    /// final stage picks the unique minimum-norm setting, not an arbitrary
+    /// optimal vertex (which flipped between 172 and 1036 rad/s for a 1e-13
+    /// change of the demand).
+    #[test]
+    fn saturated_command_is_continuous() {
+        let a = Allocator::new(paper().rotors());
+        let base = Wrench {
+            thrust: 40.755864735728764,
+            torque_b: Vec3::new(-2.8161689177046654, -4.94520959336484, 0.3133274230383596),
+        };
+        let (w0, sat) = a.allocate(&base);
+        assert!(sat.any());
+        for eps in [1e-13, 1e-9, 1e-6] {
+            let d = Wrench {
+                thrust: base.thrust,
+                torque_b: base.torque_b * (1.0 + eps),
+            };
+            let (w1, _) = a.allocate(&d);
+            let jump = (w1 - w0).amax();
+            assert!(jump < 1e-3 + 1e5 * eps, "eps {eps}: jump {jump} rad/s");
         }
     }
 }

@@ -152,8 +152,8 @@ pub struct ControlOutput {
     /// `F̂_dis` (NED) and `τ̂_dis` (Σ_B) as estimated (used only if compensating).
     pub f_dis_hat_n: Vec3,
     pub tau_dis_hat_b: Vec3,
-    /// The unmodelled wrench estimate `F_u` (NED), `τ_u` (Σ_B) (used only
-    /// with `reject_unmodelled`).
+    /// The unmodelled wrench estimate `F_u` (NED), `τ_u` (Σ_B); computed
+    /// (and used) only with `reject_unmodelled`, zero otherwise.
     pub f_unmodelled_n: Vec3,
     pub tau_unmodelled_b: Vec3,
     /// What allocation did not deliver.
@@ -351,11 +351,14 @@ impl Controller {
         if m.rotor_speeds.is_none() {
             m.rotor_speeds = self.command_at_measurement();
         }
-        let est = match self.estimator.update(&m) {
+        if let Err(e) = m.check(self.model.n_links()) {
+            return self.safe(ControlStatus::INPUT_REJECTED, Some(e));
+        }
+        let trig = EulerTrig::new(&m.euler);
+        let est = match self.estimator.update_checked(&m, &trig) {
             Ok(e) => e,
             Err(e) => return self.safe(ControlStatus::INPUT_REJECTED, Some(e)),
         };
-        let trig = EulerTrig::new(&m.euler);
         let (t_mat, t_inv) = match trig.euler_rate_matrix() {
             Ok(t) => (t, trig.euler_rate_matrix_inv()),
             Err(e) => return self.safe(ControlStatus::GIMBAL_LOCK, Some(e)),
@@ -406,17 +409,22 @@ impl Controller {
         let ms = self.model.mass_total();
         let g = self.model.gravity();
         let dt = self.cfg.dt;
-        let rot = trig.rotation();
-        let mut acc_u = SVector::<Real, 6>::zeros();
-        acc_u
-            .fixed_rows_mut::<3>(0)
-            .copy_from(&(rot.transpose() * est.unmodelled_v_dot_n));
-        acc_u
-            .fixed_rows_mut::<3>(3)
-            .copy_from(&est.unmodelled_omega_dot_b);
-        let wrench_u = spatial_inertia(&self.model, &est.inertia) * acc_u;
-        let f_unmodelled_n = rot * wrench_u.fixed_rows::<3>(0).into_owned();
-        let tau_unmodelled_b: Vec3 = wrench_u.fixed_rows::<3>(3).into_owned();
+        let (f_unmodelled_n, tau_unmodelled_b) = if self.cfg.reject_unmodelled {
+            let rot = trig.rotation();
+            let mut acc_u = SVector::<Real, 6>::zeros();
+            acc_u
+                .fixed_rows_mut::<3>(0)
+                .copy_from(&(rot.transpose() * est.unmodelled_v_dot_n));
+            acc_u
+                .fixed_rows_mut::<3>(3)
+                .copy_from(&est.unmodelled_omega_dot_b);
+            let wrench_u = spatial_inertia(&self.model, &est.inertia) * acc_u;
+            let f: Vec3 = rot * wrench_u.fixed_rows::<3>(0).into_owned();
+            let t: Vec3 = wrench_u.fixed_rows::<3>(3).into_owned();
+            (f, t)
+        } else {
+            (Vec3::zeros(), Vec3::zeros())
+        };
         let (f_hat, tau_hat) = match (self.cfg.compensate, self.cfg.reject_unmodelled) {
             (true, false) => (est.disturbance.f_dis_n, est.disturbance.tau_dis_b),
             (true, true) => (

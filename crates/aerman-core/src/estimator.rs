@@ -330,9 +330,19 @@ impl DisturbanceEstimator {
 
     /// One filter step. A refused measurement leaves the filters as they were.
     pub fn update(&mut self, m: &Measurement) -> Result<Estimate, InputError> {
+        m.check(self.model.n_links())?;
+        self.update_checked(m, &EulerTrig::new(&m.euler))
+    }
+
+    /// [`DisturbanceEstimator::update`] for a measurement already checked
+    /// with [`Measurement::check`], reusing the caller's `sin`/`cos` of its
+    /// Euler angles.
+    pub(crate) fn update_checked(
+        &mut self,
+        m: &Measurement,
+        trig: &EulerTrig,
+    ) -> Result<Estimate, InputError> {
         let n = self.model.n_links();
-        m.check(n)?;
-        let trig = EulerTrig::new(&m.euler);
         let rot = trig.rotation();
         let nz = self.noise;
         if !self.initialised {

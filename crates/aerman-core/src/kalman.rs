@@ -9,7 +9,10 @@
 //! Every measurement is one scalar `z = h x + noise`, so updates are
 //! sequential scalar updates in Joseph form,
 //! `P⁺ = (I − k h) P (I − k h)ᵀ + k r kᵀ`, which keeps `P` symmetric
-//! positive definite without any matrix inverse.
+//! positive definite without any matrix inverse. It is evaluated expanded,
+//! `P⁺ = P − k pᵀ − p kᵀ + s k kᵀ` with `p = P hᵀ`, `s = h P hᵀ + r`: the
+//! same algebra for any gain `k` (so the same robustness to a suboptimal
+//! gain), in O(N²) instead of two N×N products.
 
 use crate::Real;
 use nalgebra::{SMatrix, SVector};
@@ -95,11 +98,40 @@ impl<const N: usize> ChainFilter<N> {
         self.p = self.p0;
     }
 
-    /// Time update `x ← F x`, `P ← F P Fᵀ + Q`.
+    /// Time update `x ← F x`, `P ← F P Fᵀ + Q`, using the chain's shape:
+    /// `F` is the identity plus `T` and `T²/2` on the first two
+    /// super-diagonals of states 0-2 (row and column operations, not two
+    /// N×N products); `P` is re-symmetrised, so it stays exactly symmetric.
     pub fn predict(&mut self) {
-        self.x = self.f * self.x;
-        let p = self.f * self.p * self.f.transpose() + self.q;
-        self.p = (p + p.transpose()) * 0.5;
+        let (Some(&t), Some(&h)) = (self.f.get((0, 1)), self.f.get((0, 2))) else {
+            self.x = self.f * self.x;
+            self.p = self.f * self.p * self.f.transpose() + self.q;
+            return;
+        };
+        let (x1, x2) = (self.x.get(1).copied(), self.x.get(2).copied());
+        if let (Some(x1), Some(x2)) = (x1, x2) {
+            if let Some(x0) = self.x.get_mut(0) {
+                *x0 += t * x1 + h * x2;
+            }
+            if let Some(v) = self.x.get_mut(1) {
+                *v += t * x2;
+            }
+        }
+        // rows: P ← F P
+        let r1 = self.p.row(1).clone_owned();
+        let r2 = self.p.row(2).clone_owned();
+        let mut row0 = self.p.row_mut(0);
+        row0 += r1 * t + r2 * h;
+        let mut row1 = self.p.row_mut(1);
+        row1 += r2 * t;
+        // columns: P ← P Fᵀ
+        let c1 = self.p.column(1).clone_owned();
+        let c2 = self.p.column(2).clone_owned();
+        self.p.column_mut(0).axpy(t, &c1, 1.0);
+        self.p.column_mut(0).axpy(h, &c2, 1.0);
+        self.p.column_mut(1).axpy(t, &c2, 1.0);
+        self.p += self.q;
+        self.p = (self.p + self.p.transpose()) * 0.5;
     }
 
     /// Joseph-form update with a scalar measurement `z = h x` (variance `r`).
@@ -114,10 +146,31 @@ impl<const N: usize> ChainFilter<N> {
         let k = ph / s;
         let innov = z - h.dot(&self.x);
         self.x += k * innov;
-        let a = SMatrix::<Real, N, N>::identity() - k * h.transpose();
-        let p = a * self.p * a.transpose() + k * k.transpose() * r;
-        self.p = (p + p.transpose()) * 0.5;
+        self.joseph(&k, &ph, s);
         true
+    }
+
+    /// `P ← P − k pᵀ − p kᵀ + s k kᵀ` (the expanded Joseph form), kept
+    /// exactly symmetric by computing each pair once.
+    fn joseph(&mut self, k: &SVector<Real, N>, p: &SVector<Real, N>, s: Real) {
+        for i in 0..N {
+            for j in i..N {
+                let (Some(ki), Some(kj), Some(pi), Some(pj)) =
+                    (k.get(i), k.get(j), p.get(i), p.get(j))
+                else {
+                    continue;
+                };
+                let d = -ki * pj - pi * kj + s * ki * kj;
+                if let Some(v) = self.p.get_mut((i, j)) {
+                    *v += d;
+                }
+                if i != j {
+                    if let Some(v) = self.p.get_mut((j, i)) {
+                        *v += d;
+                    }
+                }
+            }
+        }
     }
 
     /// Joseph-form update with a direct measurement `z` of state `idx`
@@ -132,12 +185,10 @@ impl<const N: usize> ChainFilter<N> {
             return false;
         }
         let innov = z - xi;
-        let k = self.p.column(idx).into_owned() / s;
+        let ph = self.p.column(idx).into_owned();
+        let k = ph / s;
         self.x += k * innov;
-        let mut a = SMatrix::<Real, N, N>::identity();
-        a.column_mut(idx).axpy(-1.0, &k, 1.0);
-        let p = a * self.p * a.transpose() + k * k.transpose() * r;
-        self.p = (p + p.transpose()) * 0.5;
+        self.joseph(&k, &ph, s);
         true
     }
 }
