@@ -9,10 +9,11 @@
 //! Every measurement is one scalar `z = h x + noise`, so updates are
 //! sequential scalar updates in Joseph form,
 //! `P⁺ = (I − k h) P (I − k h)ᵀ + k r kᵀ`, which keeps `P` symmetric
-//! positive definite without any matrix inverse. It is evaluated expanded,
-//! `P⁺ = P − k pᵀ − p kᵀ + s k kᵀ` with `p = P hᵀ`, `s = h P hᵀ + r`: the
-//! same algebra for any gain `k` (so the same robustness to a suboptimal
-//! gain), in O(N²) instead of two N×N products.
+//! positive definite without any matrix inverse. The two products are
+//! rank-one updates, `B = P − k (h P)`, `P⁺ = B − (B hᵀ) kᵀ + r k kᵀ`: the
+//! Joseph form's own arithmetic in O(N²) rather than two N×N products (the
+//! expanded `P − k pᵀ − p kᵀ + s k kᵀ` is the same algebra but cancels
+//! badly when a precise measurement shrinks a large variance).
 
 use crate::Real;
 use nalgebra::{SMatrix, SVector};
@@ -146,31 +147,19 @@ impl<const N: usize> ChainFilter<N> {
         let k = ph / s;
         let innov = z - h.dot(&self.x);
         self.x += k * innov;
-        self.joseph(&k, &ph, s);
+        // B = (I − k hᵀ) P = P − k (P h)ᵀ (P symmetric)
+        let mut b = self.p - k * ph.transpose();
+        // P⁺ = B (I − h kᵀ) + r k kᵀ
+        let bh = b * h;
+        b -= bh * k.transpose();
+        self.joseph_finish(b, &k, r);
         true
     }
 
-    /// `P ← P − k pᵀ − p kᵀ + s k kᵀ` (the expanded Joseph form), kept
-    /// exactly symmetric by computing each pair once.
-    fn joseph(&mut self, k: &SVector<Real, N>, p: &SVector<Real, N>, s: Real) {
-        for i in 0..N {
-            for j in i..N {
-                let (Some(ki), Some(kj), Some(pi), Some(pj)) =
-                    (k.get(i), k.get(j), p.get(i), p.get(j))
-                else {
-                    continue;
-                };
-                let d = -ki * pj - pi * kj + s * ki * kj;
-                if let Some(v) = self.p.get_mut((i, j)) {
-                    *v += d;
-                }
-                if i != j {
-                    if let Some(v) = self.p.get_mut((j, i)) {
-                        *v += d;
-                    }
-                }
-            }
-        }
+    /// `P ← B + r k kᵀ`, re-symmetrised.
+    fn joseph_finish(&mut self, b: SMatrix<Real, N, N>, k: &SVector<Real, N>, r: Real) {
+        let p = b + k * k.transpose() * r;
+        self.p = (p + p.transpose()) * 0.5;
     }
 
     /// Joseph-form update with a direct measurement `z` of state `idx`
@@ -185,10 +174,14 @@ impl<const N: usize> ChainFilter<N> {
             return false;
         }
         let innov = z - xi;
-        let ph = self.p.column(idx).into_owned();
-        let k = ph / s;
+        let k = self.p.column(idx).into_owned() / s;
         self.x += k * innov;
-        self.joseph(&k, &ph, s);
+        // B = (I − k e_iᵀ) P = P − k P[i, :]
+        let mut b = self.p - k * self.p.row(idx);
+        // B (I − e_i kᵀ) = B − B[:, i] kᵀ
+        let bi = b.column(idx).into_owned();
+        b -= bi * k.transpose();
+        self.joseph_finish(b, &k, r);
         true
     }
 }
