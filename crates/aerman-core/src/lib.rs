@@ -20,6 +20,7 @@
 //! Equation numbers (`eqN`) are the paper's; where the print is wrong the
 //! doc comment says what is implemented instead.
 #![no_std]
+#![forbid(unsafe_code)]
 
 pub mod allocation;
 pub mod arm;
