@@ -18,7 +18,7 @@ use crate::arm::ArmKinematics;
 use crate::disturbance::{BodyMotion, Disturbance, TauForm};
 use crate::error::{check_finite, ErrorKind, Input, InputError};
 use crate::inertia::InertiaParams;
-use crate::kalman::{AxisFilter, BiasedAxisFilter};
+use crate::kalman::ChainBank;
 use crate::model::Model;
 use crate::rotation::{skew, EulerTrig};
 use crate::{Mat3, Real, Vec3, MAX_LINKS};
@@ -203,9 +203,12 @@ pub struct DisturbanceEstimator {
     form: TauForm,
     noise: EstimatorNoise,
     dt: Real,
-    rate: [BiasedAxisFilter; 3],
-    pos: [BiasedAxisFilter; 3],
-    joint: [AxisFilter; MAX_LINKS],
+    /// Body-rate chains `[ω, ω̇, ω̈, b_ω]`, one per axis.
+    rate: ChainBank<4, 3>,
+    /// NED chains `[p, v, v̇, b_v]`.
+    pos: ChainBank<4, 3>,
+    /// Joint chains `[q, q̇, q̈]`.
+    joint: ChainBank<3, MAX_LINKS>,
     kin: ArmKinematics,
     initialised: bool,
 }
@@ -259,14 +262,6 @@ pub(crate) fn joints(v: &JointVec, n: usize) -> &[Real] {
     v.get(..n).unwrap_or(&[])
 }
 
-fn seed(f: &mut AxisFilter, x: Real, xd: Real) {
-    f.reset(SVector::<Real, 3>::new(x, xd, 0.0));
-}
-
-fn seed_biased(f: &mut BiasedAxisFilter, x: Real, xd: Real) {
-    f.reset(SVector::<Real, 4>::new(x, xd, 0.0, 0.0));
-}
-
 impl DisturbanceEstimator {
     /// Build for a model, loop step `dt` (s) and noise model.
     pub fn new(
@@ -283,28 +278,28 @@ impl DisturbanceEstimator {
         }
         noise.check()?;
         let big = 1e2;
-        let rate = BiasedAxisFilter::with_bias(
+        let rate = ChainBank::with_bias(
             dt,
             noise.jerk_angular,
             noise.bias_angular,
             [big, big, big, 1.0],
         );
-        let pos = BiasedAxisFilter::with_bias(
+        let pos = ChainBank::with_bias(
             dt,
             noise.jerk_linear,
             noise.bias_linear,
             [big, big, big, 1.0],
         );
-        let joint = AxisFilter::new(dt, noise.jerk_joint, [big, big, big]);
+        let joint = ChainBank::new(dt, noise.jerk_joint, [big, big, big]);
         Ok(Self {
             model: *model,
             allocator: Allocator::new(model.rotors()),
             form,
             noise,
             dt,
-            rate: [rate; 3],
-            pos: [pos; 3],
-            joint: [joint; MAX_LINKS],
+            rate,
+            pos,
+            joint,
             kin: ArmKinematics::default(),
             initialised: false,
         })
@@ -346,74 +341,52 @@ impl DisturbanceEstimator {
         let rot = trig.rotation();
         let nz = self.noise;
         if !self.initialised {
-            for (f, w) in self.rate.iter_mut().zip(m.omega_b.iter()) {
-                seed_biased(f, *w, 0.0);
+            let w = &m.omega_b;
+            let (p, v) = (&m.position_n, &m.velocity_n);
+            self.rate.reset(
+                [0, 1, 2].map(|i| {
+                    SVector::<Real, 4>::new(w.get(i).copied().unwrap_or(0.0), 0.0, 0.0, 0.0)
+                }),
+            );
+            self.pos.reset([0, 1, 2].map(|i| {
+                let (pi, vi) = (p.get(i).copied(), v.get(i).copied());
+                SVector::<Real, 4>::new(pi.unwrap_or(0.0), vi.unwrap_or(0.0), 0.0, 0.0)
+            }));
+            let mut x0 = [SVector::<Real, 3>::zeros(); MAX_LINKS];
+            for ((x, q), qd) in x0.iter_mut().zip(m.q.iter()).zip(m.qd.iter()) {
+                *x = SVector::<Real, 3>::new(*q, *qd, 0.0);
             }
-            for ((f, p), v) in self
-                .pos
-                .iter_mut()
-                .zip(m.position_n.iter())
-                .zip(m.velocity_n.iter())
-            {
-                seed_biased(f, *p, *v);
-            }
-            for ((f, q), qd) in self
-                .joint
-                .iter_mut()
-                .zip(m.q.iter())
-                .zip(m.qd.iter())
-                .take(n)
-            {
-                seed(f, *q, *qd);
-            }
+            self.joint.reset(x0);
             self.initialised = true;
         }
-        for f in self.rate.iter_mut().chain(self.pos.iter_mut()) {
-            f.predict();
-        }
-        for f in self.joint.iter_mut().take(n) {
-            f.predict();
-        }
+        self.rate.predict();
+        self.pos.predict();
+        self.joint.predict();
         let (rg, ra) = (nz.gyro * nz.gyro, nz.accel * nz.accel);
-        for (f, w) in self.rate.iter_mut().zip(m.omega_b.iter()) {
-            f.update(0, *w, rg);
-        }
-        let accel_n = m
-            .specific_force_b
-            .map(|f| rot * f + Vec3::new(0.0, 0.0, self.model.gravity()));
+        self.rate.update(0, m.omega_b.as_slice(), rg);
         let (rp, rv) = (nz.position * nz.position, nz.velocity * nz.velocity);
-        for (i, ((f, p), v)) in self
-            .pos
-            .iter_mut()
-            .zip(m.position_n.iter())
-            .zip(m.velocity_n.iter())
-            .enumerate()
-        {
-            f.update(0, *p, rp);
-            f.update(1, *v, rv);
-            if let Some(a) = accel_n.as_ref().and_then(|a| a.get(i)) {
-                f.update(2, *a, ra);
-            }
+        self.pos.update(0, m.position_n.as_slice(), rp);
+        self.pos.update(1, m.velocity_n.as_slice(), rv);
+        if let Some(f) = &m.specific_force_b {
+            let accel_n = rot * f + Vec3::new(0.0, 0.0, self.model.gravity());
+            self.pos.update(2, accel_n.as_slice(), ra);
         }
         let (re, rr) = (nz.encoder * nz.encoder, nz.joint_rate * nz.joint_rate);
+        self.joint.update(0, joints(&m.q, n), re);
+        self.joint.update(1, joints(&m.qd, n), rr);
+        if let Some(a) = &m.qdd {
+            // The planner's value is exact: pin the chains to it.
+            self.joint.update(2, joints(a, n), 1e-12);
+        }
         let mut q = [0.0; MAX_LINKS];
         let mut qd = [0.0; MAX_LINKS];
         let mut qdd = [0.0; MAX_LINKS];
-        for (j, f) in self.joint.iter_mut().enumerate().take(n) {
-            let (zq, zqd) = (m.q.get(j).copied(), m.qd.get(j).copied());
-            if let (Some(zq), Some(zqd)) = (zq, zqd) {
-                f.update(0, zq, re);
-                f.update(1, zqd, rr);
-            }
+        for (j, x) in self.joint.x.iter().enumerate().take(n) {
             let known = m.qdd.as_ref().and_then(|a| a.get(j).copied());
-            if let Some(a) = known {
-                // The planner's value is exact: pin the chain to it.
-                f.update(2, a, 1e-12);
-            }
             if let (Some(a), Some(b), Some(c)) = (q.get_mut(j), qd.get_mut(j), qdd.get_mut(j)) {
-                *a = f.x.x;
-                *b = f.x.y;
-                *c = known.unwrap_or(f.x.z);
+                *a = x.x;
+                *b = x.y;
+                *c = known.unwrap_or(x.z);
             }
         }
         self.kin.update(
@@ -440,19 +413,15 @@ impl DisturbanceEstimator {
             // z_model = acceleration − bias
             let h_rate = SVector::<Real, 4>::new(0.0, 1.0, 0.0, -1.0);
             let h_pos = SVector::<Real, 4>::new(0.0, 0.0, 1.0, -1.0);
-            for (f, z) in self.rate.iter_mut().zip(wd.iter()) {
-                f.update_row(&h_rate, *z, rw);
-            }
-            for (f, z) in self.pos.iter_mut().zip(vd.iter()) {
-                f.update_row(&h_pos, *z, rv);
-            }
+            self.rate.update_row(&h_rate, wd.as_slice(), rw);
+            self.pos.update_row(&h_pos, vd.as_slice(), rv);
         }
         // The gyro chain is [ω, ω̇, ω̈]; the position chain [p, v, v̇].
-        let [r0, r1, r2] = &self.rate;
-        let [p0, p1, p2] = &self.pos;
-        let omega_b = Vec3::new(r0.x.x, r1.x.x, r2.x.x);
-        let omega_dot_b = Vec3::new(r0.x.y, r1.x.y, r2.x.y);
-        let v_dot_n = Vec3::new(p0.x.z, p1.x.z, p2.x.z);
+        let [r0, r1, r2] = &self.rate.x;
+        let [p0, p1, p2] = &self.pos.x;
+        let omega_b = Vec3::new(r0.x, r1.x, r2.x);
+        let omega_dot_b = Vec3::new(r0.y, r1.y, r2.y);
+        let v_dot_n = Vec3::new(p0.z, p1.z, p2.z);
         let motion = BodyMotion {
             rot_nb: rot,
             omega_b,
@@ -477,8 +446,8 @@ impl DisturbanceEstimator {
             qdd,
             model_omega_dot_b: model_acc.map(|(_, wd)| wd),
             model_v_dot_n: model_acc.map(|(vd, _)| vd),
-            unmodelled_omega_dot_b: Vec3::new(r0.x.w, r1.x.w, r2.x.w),
-            unmodelled_v_dot_n: Vec3::new(p0.x.w, p1.x.w, p2.x.w),
+            unmodelled_omega_dot_b: Vec3::new(r0.w, r1.w, r2.w),
+            unmodelled_v_dot_n: Vec3::new(p0.w, p1.w, p2.w),
             inertia: ip,
             disturbance,
         })

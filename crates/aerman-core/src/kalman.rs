@@ -19,9 +19,9 @@ use crate::Real;
 use nalgebra::{SMatrix, SVector};
 
 /// Three-state filter `[x, ẋ, ẍ]` of one axis.
-pub type AxisFilter = ChainFilter<3>;
+pub type AxisFilter = ChainBank<3, 1>;
 /// Four-state filter `[x, ẋ, ẍ, b]`: the chain plus a random-walk bias.
-pub type BiasedAxisFilter = ChainFilter<4>;
+pub type BiasedAxisFilter = ChainBank<4, 1>;
 
 fn chain3(dt: Real, jerk_psd: Real) -> (SMatrix<Real, 3, 3>, SMatrix<Real, 3, 3>) {
     let (t, t2) = (dt, dt * dt);
@@ -41,26 +41,30 @@ fn chain3(dt: Real, jerk_psd: Real) -> (SMatrix<Real, 3, 3>, SMatrix<Real, 3, 3>
     (f, q)
 }
 
-/// Filter on an `N`-state integrator chain.
+/// `M` axes that share one `N`-state chain model and, measured alike at
+/// every step, one covariance: the three body rates, the three NED axes, the
+/// joints. Each axis keeps its own state; the gain and the covariance
+/// update are computed once for all of them, which is exact (the axes'
+/// covariances would evolve identically) and `M` times cheaper.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ChainFilter<const N: usize> {
-    /// State estimate.
-    pub x: SVector<Real, N>,
-    /// Covariance.
+pub struct ChainBank<const N: usize, const M: usize> {
+    /// State estimate of each axis.
+    pub x: [SVector<Real, N>; M],
+    /// The shared covariance.
     pub p: SMatrix<Real, N, N>,
     f: SMatrix<Real, N, N>,
     q: SMatrix<Real, N, N>,
     p0: SMatrix<Real, N, N>,
 }
 
-impl ChainFilter<3> {
+impl<const M: usize> ChainBank<3, M> {
     /// Chain `[x, ẋ, ẍ]` with jerk PSD `jerk_psd` (units²/s⁵), step `dt` (s),
     /// initial variances `p0_diag`.
     pub fn new(dt: Real, jerk_psd: Real, p0_diag: [Real; 3]) -> Self {
         let (f, q) = chain3(dt, jerk_psd);
         let p0 = SMatrix::<Real, 3, 3>::from_diagonal(&SVector::<Real, 3>::from(p0_diag));
         Self {
-            x: SVector::zeros(),
+            x: [SVector::zeros(); M],
             p: p0,
             f,
             q,
@@ -69,7 +73,7 @@ impl ChainFilter<3> {
     }
 }
 
-impl ChainFilter<4> {
+impl<const M: usize> ChainBank<4, M> {
     /// Chain `[x, ẋ, ẍ]` (jerk PSD `jerk_psd`) plus a bias `b` whose rate
     /// is white with PSD `bias_psd` (units²/s³), step `dt`.
     pub fn with_bias(dt: Real, jerk_psd: Real, bias_psd: Real, p0_diag: [Real; 4]) -> Self {
@@ -83,7 +87,7 @@ impl ChainFilter<4> {
         }
         let p0 = SMatrix::<Real, 4, 4>::from_diagonal(&SVector::<Real, 4>::from(p0_diag));
         Self {
-            x: SVector::zeros(),
+            x: [SVector::zeros(); M],
             p: p0,
             f,
             q,
@@ -92,9 +96,9 @@ impl ChainFilter<4> {
     }
 }
 
-impl<const N: usize> ChainFilter<N> {
-    /// Back to the initial covariance with state `x0`.
-    pub fn reset(&mut self, x0: SVector<Real, N>) {
+impl<const N: usize, const M: usize> ChainBank<N, M> {
+    /// Back to the initial covariance with states `x0`.
+    pub fn reset(&mut self, x0: [SVector<Real, N>; M]) {
         self.x = x0;
         self.p = self.p0;
     }
@@ -105,17 +109,21 @@ impl<const N: usize> ChainFilter<N> {
     /// N×N products); `P` is re-symmetrised, so it stays exactly symmetric.
     pub fn predict(&mut self) {
         let (Some(&t), Some(&h)) = (self.f.get((0, 1)), self.f.get((0, 2))) else {
-            self.x = self.f * self.x;
+            for x in self.x.iter_mut() {
+                *x = self.f * *x;
+            }
             self.p = self.f * self.p * self.f.transpose() + self.q;
             return;
         };
-        let (x1, x2) = (self.x.get(1).copied(), self.x.get(2).copied());
-        if let (Some(x1), Some(x2)) = (x1, x2) {
-            if let Some(x0) = self.x.get_mut(0) {
-                *x0 += t * x1 + h * x2;
-            }
-            if let Some(v) = self.x.get_mut(1) {
-                *v += t * x2;
+        for x in self.x.iter_mut() {
+            let (x1, x2) = (x.get(1).copied(), x.get(2).copied());
+            if let (Some(x1), Some(x2)) = (x1, x2) {
+                if let Some(x0) = x.get_mut(0) {
+                    *x0 += t * x1 + h * x2;
+                }
+                if let Some(v) = x.get_mut(1) {
+                    *v += t * x2;
+                }
             }
         }
         // rows: P ← F P
@@ -135,18 +143,21 @@ impl<const N: usize> ChainFilter<N> {
         self.p = (self.p + self.p.transpose()) * 0.5;
     }
 
-    /// Joseph-form update with a scalar measurement `z = h x` (variance `r`).
+    /// Joseph-form update of every axis with its scalar measurement
+    /// `z[m] = h x[m]` (variance `r`); axes beyond `z.len()` are left alone.
     /// Returns `false` (and changes nothing) when the innovation variance is
     /// not positive or not finite.
-    pub fn update_row(&mut self, h: &SVector<Real, N>, z: Real, r: Real) -> bool {
+    pub fn update_row(&mut self, h: &SVector<Real, N>, z: &[Real], r: Real) -> bool {
         let ph = self.p * h;
         let s = h.dot(&ph) + r;
         if s.is_nan() || s <= 0.0 || s.is_infinite() {
             return false;
         }
         let k = ph / s;
-        let innov = z - h.dot(&self.x);
-        self.x += k * innov;
+        for (x, zm) in self.x.iter_mut().zip(z.iter()) {
+            let innov = zm - h.dot(x);
+            *x += k * innov;
+        }
         // B = (I − k hᵀ) P = P − k (P h)ᵀ (P symmetric)
         let mut b = self.p - k * ph.transpose();
         // P⁺ = B (I − h kᵀ) + r k kᵀ
@@ -162,20 +173,24 @@ impl<const N: usize> ChainFilter<N> {
         self.p = (p + p.transpose()) * 0.5;
     }
 
-    /// Joseph-form update with a direct measurement `z` of state `idx`
-    /// (variance `r`). Returns `false` (and changes nothing) when `idx` is
-    /// out of range or the innovation variance is not positive.
-    pub fn update(&mut self, idx: usize, z: Real, r: Real) -> bool {
-        let (Some(pii), Some(xi)) = (self.p.get((idx, idx)), self.x.get(idx)) else {
+    /// Joseph-form update of every axis with a direct measurement `z[m]` of
+    /// its state `idx` (variance `r`); axes beyond `z.len()` are left alone.
+    /// Returns `false` (and changes nothing) when `idx` is out of range or
+    /// the innovation variance is not positive.
+    pub fn update(&mut self, idx: usize, z: &[Real], r: Real) -> bool {
+        let Some(pii) = self.p.get((idx, idx)) else {
             return false;
         };
         let s = pii + r;
         if s.is_nan() || s <= 0.0 || s.is_infinite() {
             return false;
         }
-        let innov = z - xi;
         let k = self.p.column(idx).into_owned() / s;
-        self.x += k * innov;
+        for (x, zm) in self.x.iter_mut().zip(z.iter()) {
+            if let Some(xi) = x.get(idx).copied() {
+                *x += k * (zm - xi);
+            }
+        }
         // B = (I − k e_iᵀ) P = P − k P[i, :]
         let mut b = self.p - k * self.p.row(idx);
         // B (I − e_i kᵀ) = B − B[:, i] kᵀ
@@ -199,10 +214,10 @@ mod tests {
         for k in 0..5000 {
             let t = k as Real * dt;
             f.predict();
-            f.update(0, (w * t).sin(), 1e-8);
-            f.update(1, w * (w * t).cos(), 1e-6);
+            f.update(0, &[(w * t).sin()], 1e-8);
+            f.update(1, &[w * (w * t).cos()], 1e-6);
             if t > 1.0 {
-                err = err.max((f.x[2] + w * w * (w * t).sin()).abs());
+                err = err.max((f.x[0][2] + w * w * (w * t).sin()).abs());
             }
         }
         assert!(err < 0.05, "max accel error {err}");
@@ -215,8 +230,8 @@ mod tests {
     fn bad_update_changes_nothing() {
         let mut f = AxisFilter::new(1e-3, 1.0, [1.0, 1.0, 1.0]);
         let before = f;
-        assert!(!f.update(3, 1.0, 1.0));
-        assert!(!f.update(0, 1.0, -10.0));
+        assert!(!f.update(3, &[1.0], 1.0));
+        assert!(!f.update(0, &[1.0], -10.0));
         assert_eq!(f, before);
     }
 }
