@@ -27,9 +27,10 @@ use aerman_core::arm::ArmKinematics;
 use aerman_core::disturbance::{BodyMotion, Disturbance, TauForm};
 use aerman_core::estimator::{model_accelerations, DisturbanceEstimator, EstimatorNoise};
 use aerman_core::inertia::InertiaParams;
-use aerman_core::kalman::AxisFilter;
+use aerman_core::kalman::ChainBank;
+use aerman_core::nalgebra::SVector;
 use aerman_core::rotation::EulerTrig;
-use aerman_core::Vec3;
+use aerman_core::{Vec3, MAX_LINKS};
 use criterion::{criterion_group, criterion_main, Criterion};
 use std::hint::black_box;
 
@@ -54,35 +55,39 @@ fn stages(c: &mut Criterion) {
         });
 
         let noise = EstimatorNoise::default();
-        let mk = |s| AxisFilter::new(1e-3, s, [1e2; 3]);
-        let mut rate = [mk(noise.jerk_angular); 3];
-        let mut pos = [mk(noise.jerk_linear); 3];
-        let mut joints = vec![mk(noise.jerk_joint); n];
+        // The estimator's filters: three banks of identically measured axes
+        // (body rates and NED axes with a bias state, the joints).
+        let mut rate = ChainBank::<4, 3>::with_bias(
+            1e-3,
+            noise.jerk_angular,
+            noise.bias_angular,
+            [1e2, 1e2, 1e2, 1.0],
+        );
+        let mut pos = ChainBank::<4, 3>::with_bias(
+            1e-3,
+            noise.jerk_linear,
+            noise.bias_linear,
+            [1e2, 1e2, 1e2, 1.0],
+        );
+        let mut joints = ChainBank::<3, MAX_LINKS>::new(1e-3, noise.jerk_joint, [1e2; 3]);
+        let h_rate = SVector::<f64, 4>::new(0.0, 1.0, 0.0, -1.0);
+        let h_pos = SVector::<f64, 4>::new(0.0, 0.0, 1.0, -1.0);
         c.bench_function(&format!("kalman/{name}"), |b| {
             b.iter(|| {
-                let z = black_box(0.01);
-                for f in rate
-                    .iter_mut()
-                    .chain(pos.iter_mut())
-                    .chain(joints.iter_mut())
-                {
-                    f.predict();
-                }
-                for f in rate.iter_mut() {
-                    f.update(0, z, 9e-6);
-                    f.update(1, z, 0.04);
-                }
-                for f in pos.iter_mut() {
-                    f.update(0, z, 1e-6);
-                    f.update(1, z, 1e-4);
-                    f.update(2, z, 4e-4);
-                    f.update(2, z, 0.04);
-                }
-                for f in joints.iter_mut() {
-                    f.update(0, z, 2.5e-7);
-                    f.update(1, z, 1e-4);
-                }
-                black_box(rate[0].x.x + pos[0].x.x)
+                let z3 = [black_box(0.01); 3];
+                let zj = [black_box(0.01); MAX_LINKS];
+                rate.predict();
+                pos.predict();
+                joints.predict();
+                rate.update(0, &z3, 9e-6);
+                rate.update_row(&h_rate, &z3, 0.04);
+                pos.update(0, &z3, 1e-6);
+                pos.update(1, &z3, 1e-4);
+                pos.update(2, &z3, 4e-4);
+                pos.update_row(&h_pos, &z3, 0.04);
+                joints.update(0, zj.get(..n).unwrap_or(&[]), 2.5e-7);
+                joints.update(1, zj.get(..n).unwrap_or(&[]), 1e-4);
+                black_box(rate.x[0].x + pos.x[0].x)
             })
         });
 
