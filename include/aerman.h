@@ -39,7 +39,7 @@
  * Size in bytes of an `AermanController` (checked at compile time to hold
  * the Rust state).
  */
-#define AERMAN_CONTROLLER_SIZE 16384
+#define AERMAN_CONTROLLER_SIZE 12288
 
 /**
  * Required alignment in bytes of an `AermanController`.

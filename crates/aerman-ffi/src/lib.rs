@@ -55,7 +55,7 @@ pub const AERMAN_N_ROTORS: usize = 6;
 pub const AERMAN_MAX_DELAY_STEPS: usize = 32;
 /// Size in bytes of an `AermanController` (checked at compile time to hold
 /// the Rust state).
-pub const AERMAN_CONTROLLER_SIZE: usize = 16384;
+pub const AERMAN_CONTROLLER_SIZE: usize = 12288;
 /// Required alignment in bytes of an `AermanController`.
 pub const AERMAN_CONTROLLER_ALIGN: usize = 8;
 /// `AermanController` is this many 64-bit words (hence 8-byte aligned).
