@@ -171,6 +171,8 @@ pub struct Controller {
     estimator: DisturbanceEstimator,
     allocator: Allocator,
     hover_speeds: [Real; N_ROTORS],
+    /// `tan(max_tilt)`, once.
+    tan_max_tilt: Real,
     last_speeds: Option<[Real; N_ROTORS]>,
     /// Past commands, newest at `history_head`; `history_len` valid entries.
     history: [[Real; N_ROTORS]; MAX_DELAY_STEPS + 1],
@@ -201,9 +203,13 @@ pub fn wrap_pi(a: Real) -> Real {
 /// eq24 solved for thrust and attitude: `F_t R(φ_d, θ_d, ψ_d) e3 = f`.
 /// Returns `(F_t, φ_d, θ_d, asin clamped)`; `f` must have `f_z > 0`.
 pub fn thrust_attitude(f: &Vec3, yaw_d: Real) -> (Real, Real, Real, bool) {
+    thrust_attitude_sc(f, math::sin_cos(yaw_d))
+}
+
+/// [`thrust_attitude`] with `(sin ψ_d, cos ψ_d)` given.
+fn thrust_attitude_sc(f: &Vec3, (sp, cp): (Real, Real)) -> (Real, Real, Real, bool) {
     let ft = f.norm();
     let b = f / ft;
-    let (sp, cp) = math::sin_cos(yaw_d);
     let s = b.x * sp - b.y * cp;
     let clamped = !(-1.0..=1.0).contains(&s);
     let phi = math::asin(math::clamp(s, -1.0, 1.0));
@@ -212,11 +218,15 @@ pub fn thrust_attitude(f: &Vec3, yaw_d: Real) -> (Real, Real, Real, bool) {
 }
 
 /// Time derivative of `(φ_d, θ_d)` of [`thrust_attitude`] along `ḟ`, `ψ̇_d`.
-fn thrust_attitude_rate(f: &Vec3, f_dot: &Vec3, yaw_d: Real, yaw_rate: Real) -> (Real, Real) {
+fn thrust_attitude_rate(
+    f: &Vec3,
+    f_dot: &Vec3,
+    (sp, cp): (Real, Real),
+    yaw_rate: Real,
+) -> (Real, Real) {
     let ft = f.norm();
     let b = f / ft;
     let b_dot = (f_dot - b * b.dot(f_dot)) / ft;
-    let (sp, cp) = math::sin_cos(yaw_d);
     let s = b.x * sp - b.y * cp;
     let s_dot = b_dot.x * sp - b_dot.y * cp + (b.x * cp + b.y * sp) * yaw_rate;
     let c = math::sqrt((1.0 - s * s).max(1e-12));
@@ -261,6 +271,10 @@ impl Controller {
             estimator,
             allocator,
             hover_speeds,
+            tan_max_tilt: {
+                let (s, c) = math::sin_cos(cfg.max_tilt);
+                s / c
+            },
             last_speeds: None,
             history: [[0.0; N_ROTORS]; MAX_DELAY_STEPS + 1],
             history_head: 0,
@@ -471,7 +485,7 @@ impl Controller {
             status.set(ControlStatus::THRUST_FLOOR);
         }
         let horiz = math::sqrt(f.x * f.x + f.y * f.y);
-        let max_h = f.z * math::sin_cos(self.cfg.max_tilt).0 / math::sin_cos(self.cfg.max_tilt).1;
+        let max_h = f.z * self.tan_max_tilt;
         let tilt_limited = horiz > max_h;
         if tilt_limited {
             let s = max_h / horiz;
@@ -479,7 +493,8 @@ impl Controller {
             f.y *= s;
             status.set(ControlStatus::TILT_LIMITED);
         }
-        let (thrust, phi_d, theta_d, clamped) = thrust_attitude(&f, sp.yaw);
+        let yaw_sc = math::sin_cos(sp.yaw);
+        let (thrust, phi_d, theta_d, clamped) = thrust_attitude_sc(&f, yaw_sc);
         if clamped {
             status.set(ControlStatus::ASIN_CLAMPED);
         }
@@ -518,7 +533,7 @@ impl Controller {
         } else {
             self.f_hat_rate - nu1_dot * ms
         };
-        let (phi_rate, theta_rate) = thrust_attitude_rate(&f, &f_dot, sp.yaw, sp.yaw_rate);
+        let (phi_rate, theta_rate) = thrust_attitude_rate(&f, &f_dot, yaw_sc, sp.yaw_rate);
         let euler_rate_d = Vec3::new(phi_rate, theta_rate, sp.yaw_rate);
         if self.euler_d_prev.is_some() {
             let raw = (euler_rate_d - self.euler_rate_d_prev) / dt;
@@ -596,7 +611,7 @@ mod tests {
         let (yaw, yr, h) = (0.7, 0.3, 1e-6);
         let (_, p1, t1, _) = thrust_attitude(&(f + fd * h), yaw + yr * h);
         let (_, p0, t0, _) = thrust_attitude(&(f - fd * h), yaw - yr * h);
-        let (pr, tr) = thrust_attitude_rate(&f, &fd, yaw, yr);
+        let (pr, tr) = thrust_attitude_rate(&f, &fd, math::sin_cos(yaw), yr);
         assert!(((p1 - p0) / (2.0 * h) - pr).abs() < 1e-7);
         assert!(((t1 - t0) / (2.0 * h) - tr).abs() < 1e-7);
     }
