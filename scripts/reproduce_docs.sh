@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Re-measures every figure quoted in docs/: runs the full-length experiments
-# and copies their tables and figures to docs/results/. About 10 minutes on
+# and copies their tables and figures to docs/results/. About 5 minutes on
 # a 2-core machine. Needs the package installed with its sim extras.
 set -euo pipefail
 cd "$(dirname "$0")/.."
