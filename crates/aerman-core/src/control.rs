@@ -173,7 +173,6 @@ pub struct Controller {
     hover_speeds: [Real; N_ROTORS],
     /// `tan(max_tilt)`, once.
     tan_max_tilt: Real,
-    last_speeds: Option<[Real; N_ROTORS]>,
     /// Past commands, newest at `history_head`; `history_len` valid entries.
     history: [[Real; N_ROTORS]; MAX_DELAY_STEPS + 1],
     history_head: usize,
@@ -275,7 +274,6 @@ impl Controller {
                 let (s, c) = math::sin_cos(cfg.max_tilt);
                 s / c
             },
-            last_speeds: None,
             history: [[0.0; N_ROTORS]; MAX_DELAY_STEPS + 1],
             history_head: 0,
             history_len: 0,
@@ -293,7 +291,6 @@ impl Controller {
     /// Forget all state (estimator, references, last command).
     pub fn reset(&mut self) {
         self.estimator.reset();
-        self.last_speeds = None;
         self.history_len = 0;
         self.euler_d_prev = None;
         self.euler_rate_d_prev = Vec3::zeros();
@@ -321,10 +318,6 @@ impl Controller {
     /// The safe command: hover thrust, zero torque.
     pub fn hover_speeds(&self) -> &[Real; N_ROTORS] {
         &self.hover_speeds
-    }
-    /// Rotor speeds assumed acting before the first command (None: unknown).
-    pub fn set_last_rotor_speeds(&mut self, speeds: Option<[Real; N_ROTORS]>) {
-        self.last_speeds = speeds;
     }
 
     fn safe(&mut self, status: u32, error: Option<InputError>) -> ControlOutput {
@@ -394,15 +387,14 @@ impl Controller {
     /// one the measurement saw), or the latest if the history is shorter.
     fn command_at_measurement(&self) -> Option<[Real; N_ROTORS]> {
         if self.history_len == 0 {
-            return self.last_speeds;
+            return None;
         }
         let back = (self.cfg.delay_steps as usize).min(self.history_len - 1);
         let idx = (self.history_head + MAX_DELAY_STEPS + 1 - back) % (MAX_DELAY_STEPS + 1);
-        self.history.get(idx).copied().or(self.last_speeds)
+        self.history.get(idx).copied()
     }
 
     fn remember(&mut self, speeds: [Real; N_ROTORS]) {
-        self.last_speeds = Some(speeds);
         self.history_head = (self.history_head + 1) % (MAX_DELAY_STEPS + 1);
         if let Some(slot) = self.history.get_mut(self.history_head) {
             *slot = speeds;

@@ -24,7 +24,7 @@ pub struct LinkParams {
 }
 
 impl LinkParams {
-    /// A massless-free placeholder used to fill unused slots.
+    /// A zero placeholder for the unused slots of a fixed-capacity arm.
     pub const fn empty() -> Self {
         Self {
             a: 0.0,
