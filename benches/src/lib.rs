@@ -6,7 +6,7 @@
 use aerman_core::control::{Controller, ControllerConfig, GainMatrix, Setpoint};
 use aerman_core::estimator::Measurement;
 use aerman_core::{
-    math, InputError, LinkParams, Mat3, Model, ModelError, RotorParams, UavParams, Vec3, MAX_LINKS,
+    math, ConfigError, LinkParams, Mat3, Model, ModelError, RotorParams, UavParams, Vec3, MAX_LINKS,
 };
 use core::f64::consts::FRAC_PI_2;
 
@@ -160,7 +160,7 @@ pub fn pd_gains() -> GainMatrix {
 }
 
 /// A controller with the default options and [`pd_gains`].
-pub fn controller(model: &Model) -> Result<Controller, InputError> {
+pub fn controller(model: &Model) -> Result<Controller, ConfigError> {
     Controller::new(model, &pd_gains(), ControllerConfig::default())
 }
 

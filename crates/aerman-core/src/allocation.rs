@@ -49,6 +49,13 @@ const LAYOUT: [(Real, Real, Real); N_ROTORS] = [
     (-S3, -0.5, -1.0),
 ];
 
+/// eq22 layout for rotor distance `d` (m): per rotor `[x_i, y_i, s_i]`,
+/// position in Σ_B (m) and the sign of its reaction (yaw) torque. The one
+/// source of the layout: the allocator, the bindings and the simulator use it.
+pub fn rotor_layout(d: Real) -> [[Real; 3]; N_ROTORS] {
+    LAYOUT.map(|(x, y, s)| [x * d, y * d, s])
+}
+
 /// A thrust and body-torque pair: `F_t` (N, along −z_B), `τ` (N m, Σ_B).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Wrench {

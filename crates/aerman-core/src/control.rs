@@ -12,9 +12,10 @@
 
 use crate::allocation::{Allocator, Saturation, Wrench, N_ROTORS};
 use crate::disturbance::TauForm;
-use crate::error::{ErrorKind, Input, InputError};
+use crate::error::{ConfigError, ConfigOption, ErrorKind, Input, InputError};
 use crate::estimator::{
-    check_input, spatial_inertia, DisturbanceEstimator, Estimate, EstimatorNoise, Measurement,
+    check_input, spatial_inertia, validate_dt, DisturbanceEstimator, Estimate, EstimatorNoise,
+    Measurement,
 };
 use crate::model::Model;
 use crate::rotation::EulerTrig;
@@ -108,6 +109,44 @@ pub struct ControllerConfig {
     /// responds at once to the torque (through `ω̇ × r_oc`), so an unfiltered
     /// feed-forward closes a one-step loop through the attitude reference.
     pub accel_tau: Real,
+}
+
+impl ControllerConfig {
+    /// Check every option once; the error names the option. `max_tilt` in
+    /// (0, 1.5) rad, `max_position_error` > 0, `derivative_tau` and
+    /// `accel_tau` ≥ 0, `delay_steps` ≤ [`MAX_DELAY_STEPS`], `dt` in (0, 1]
+    /// s and every noise figure > 0; all finite.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        let bad = |option, kind| Err(ConfigError::new(option, kind));
+        validate_dt(self.dt)?;
+        if !self.max_tilt.is_finite() {
+            return bad(ConfigOption::MaxTilt, ErrorKind::NonFinite);
+        }
+        if !(self.max_tilt > 0.0 && self.max_tilt < 1.5) {
+            return bad(ConfigOption::MaxTilt, ErrorKind::BadRange);
+        }
+        if !self.max_position_error.is_finite() {
+            return bad(ConfigOption::MaxPositionError, ErrorKind::NonFinite);
+        }
+        if self.max_position_error <= 0.0 {
+            return bad(ConfigOption::MaxPositionError, ErrorKind::NotPositive);
+        }
+        for (option, tau) in [
+            (ConfigOption::DerivativeTau, self.derivative_tau),
+            (ConfigOption::AccelTau, self.accel_tau),
+        ] {
+            if !tau.is_finite() {
+                return bad(option, ErrorKind::NonFinite);
+            }
+            if tau < 0.0 {
+                return bad(option, ErrorKind::BadRange);
+            }
+        }
+        if self.delay_steps as usize > MAX_DELAY_STEPS {
+            return bad(ConfigOption::DelaySteps, ErrorKind::BadRange);
+        }
+        self.noise.validate()
+    }
 }
 
 impl Default for ControllerConfig {
@@ -239,23 +278,11 @@ fn thrust_attitude_rate(
 
 impl Controller {
     /// Validate gains and options and build.
-    pub fn new(model: &Model, k: &GainMatrix, cfg: ControllerConfig) -> Result<Self, InputError> {
+    pub fn new(model: &Model, k: &GainMatrix, cfg: ControllerConfig) -> Result<Self, ConfigError> {
         if !crate::all_finite(k.as_slice()) {
-            return Err(InputError::new(Input::Setpoint, ErrorKind::NonFinite));
+            return Err(ConfigError::new(ConfigOption::Gains, ErrorKind::NonFinite));
         }
-        if !(cfg.max_tilt.is_finite() && cfg.max_tilt > 0.0 && cfg.max_tilt < 1.5) {
-            return Err(InputError::new(Input::Setpoint, ErrorKind::BadRange));
-        }
-        if !(cfg.max_position_error.is_finite() && cfg.max_position_error > 0.0) {
-            return Err(InputError::new(Input::Setpoint, ErrorKind::BadRange));
-        }
-        if cfg.delay_steps as usize > MAX_DELAY_STEPS {
-            return Err(InputError::new(Input::Dt, ErrorKind::BadRange));
-        }
-        let tau_ok = |t: Real| t.is_finite() && t >= 0.0;
-        if !(tau_ok(cfg.derivative_tau) && tau_ok(cfg.accel_tau)) {
-            return Err(InputError::new(Input::Dt, ErrorKind::BadRange));
-        }
+        cfg.validate()?;
         let estimator = DisturbanceEstimator::new(model, cfg.dt, cfg.form, cfg.noise)?;
         let allocator = Allocator::new(model.rotors());
         let (hover, _) = allocator.allocate(&Wrench {

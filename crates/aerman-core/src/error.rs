@@ -111,6 +111,72 @@ impl InputError {
     }
 }
 
+/// Which option of a controller or an estimator an error is about (the
+/// names are those of [`crate::control::ControllerConfig`] and
+/// [`crate::estimator::EstimatorNoise`]; every front end reports them by
+/// these names).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ConfigOption {
+    /// The loop step `dt`, s.
+    Dt = 1,
+    /// The gain matrix `K` of eq32.
+    Gains,
+    /// `max_tilt`, rad.
+    MaxTilt,
+    /// `max_position_error`, m.
+    MaxPositionError,
+    /// `derivative_tau`, s.
+    DerivativeTau,
+    /// `accel_tau`, s.
+    AccelTau,
+    /// `delay_steps`.
+    DelaySteps,
+    /// `noise.gyro`.
+    NoiseGyro,
+    /// `noise.accel`.
+    NoiseAccel,
+    /// `noise.position`.
+    NoisePosition,
+    /// `noise.velocity`.
+    NoiseVelocity,
+    /// `noise.encoder`.
+    NoiseEncoder,
+    /// `noise.joint_rate`.
+    NoiseJointRate,
+    /// `noise.model_omega_dot`.
+    NoiseModelOmegaDot,
+    /// `noise.model_v_dot`.
+    NoiseModelVDot,
+    /// `noise.jerk_angular`.
+    NoiseJerkAngular,
+    /// `noise.jerk_linear`.
+    NoiseJerkLinear,
+    /// `noise.jerk_joint`.
+    NoiseJerkJoint,
+    /// `noise.bias_angular`.
+    NoiseBiasAngular,
+    /// `noise.bias_linear`.
+    NoiseBiasLinear,
+}
+
+/// A refused option of a controller or an estimator.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ConfigError {
+    /// The option.
+    pub option: ConfigOption,
+    /// What is wrong with it.
+    pub kind: ErrorKind,
+}
+
+impl ConfigError {
+    /// An error about `option`.
+    pub const fn new(option: ConfigOption, kind: ErrorKind) -> Self {
+        Self { option, kind }
+    }
+}
+
 /// Check that a slice is finite, naming the input.
 pub(crate) fn check_finite(input: Input, x: &[crate::Real]) -> Result<(), InputError> {
     if crate::all_finite(x) {

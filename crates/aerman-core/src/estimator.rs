@@ -16,7 +16,7 @@
 use crate::allocation::{Allocator, RotorVec};
 use crate::arm::ArmKinematics;
 use crate::disturbance::{BodyMotion, Disturbance, TauForm};
-use crate::error::{check_finite, ErrorKind, Input, InputError};
+use crate::error::{check_finite, ConfigError, ConfigOption, ErrorKind, Input, InputError};
 use crate::inertia::InertiaParams;
 use crate::kalman::ChainBank;
 use crate::model::Model;
@@ -84,28 +84,44 @@ impl Default for EstimatorNoise {
 }
 
 impl EstimatorNoise {
-    fn check(&self) -> Result<(), InputError> {
+    /// Every field finite and strictly positive; the error names the field.
+    pub fn validate(&self) -> Result<(), ConfigError> {
         let all = [
-            self.gyro,
-            self.accel,
-            self.position,
-            self.velocity,
-            self.encoder,
-            self.joint_rate,
-            self.model_omega_dot,
-            self.model_v_dot,
-            self.jerk_angular,
-            self.jerk_linear,
-            self.jerk_joint,
-            self.bias_angular,
-            self.bias_linear,
+            (ConfigOption::NoiseGyro, self.gyro),
+            (ConfigOption::NoiseAccel, self.accel),
+            (ConfigOption::NoisePosition, self.position),
+            (ConfigOption::NoiseVelocity, self.velocity),
+            (ConfigOption::NoiseEncoder, self.encoder),
+            (ConfigOption::NoiseJointRate, self.joint_rate),
+            (ConfigOption::NoiseModelOmegaDot, self.model_omega_dot),
+            (ConfigOption::NoiseModelVDot, self.model_v_dot),
+            (ConfigOption::NoiseJerkAngular, self.jerk_angular),
+            (ConfigOption::NoiseJerkLinear, self.jerk_linear),
+            (ConfigOption::NoiseJerkJoint, self.jerk_joint),
+            (ConfigOption::NoiseBiasAngular, self.bias_angular),
+            (ConfigOption::NoiseBiasLinear, self.bias_linear),
         ];
-        check_finite(Input::Noise, &all)?;
-        if all.iter().any(|v| *v <= 0.0) {
-            return Err(InputError::new(Input::Noise, ErrorKind::NotPositive));
+        for (option, v) in all {
+            if !v.is_finite() {
+                return Err(ConfigError::new(option, ErrorKind::NonFinite));
+            }
+            if v <= 0.0 {
+                return Err(ConfigError::new(option, ErrorKind::NotPositive));
+            }
         }
         Ok(())
     }
+}
+
+/// The loop step: finite, in (0, 1] s.
+pub fn validate_dt(dt: Real) -> Result<(), ConfigError> {
+    if !dt.is_finite() {
+        return Err(ConfigError::new(ConfigOption::Dt, ErrorKind::NonFinite));
+    }
+    if dt <= 0.0 || dt > 1.0 {
+        return Err(ConfigError::new(ConfigOption::Dt, ErrorKind::BadRange));
+    }
+    Ok(())
 }
 
 /// What a vehicle measures at one instant.
@@ -269,14 +285,9 @@ impl DisturbanceEstimator {
         dt: Real,
         form: TauForm,
         noise: EstimatorNoise,
-    ) -> Result<Self, InputError> {
-        if !dt.is_finite() {
-            return Err(InputError::new(Input::Dt, ErrorKind::NonFinite));
-        }
-        if dt <= 0.0 || dt > 1.0 {
-            return Err(InputError::new(Input::Dt, ErrorKind::BadRange));
-        }
-        noise.check()?;
+    ) -> Result<Self, ConfigError> {
+        validate_dt(dt)?;
+        noise.validate()?;
         let big = 1e2;
         let rate = ChainBank::with_bias(
             dt,
@@ -497,7 +508,7 @@ mod tests {
         let m = paper();
         assert_eq!(
             DisturbanceEstimator::new(&m, 0.0, TauForm::Exact, EstimatorNoise::default()).err(),
-            Some(InputError::new(Input::Dt, ErrorKind::BadRange))
+            Some(ConfigError::new(ConfigOption::Dt, ErrorKind::BadRange))
         );
         let noise = EstimatorNoise {
             gyro: -1.0,
@@ -505,7 +516,10 @@ mod tests {
         };
         assert_eq!(
             DisturbanceEstimator::new(&m, 1e-3, TauForm::Exact, noise).err(),
-            Some(InputError::new(Input::Noise, ErrorKind::NotPositive))
+            Some(ConfigError::new(
+                ConfigOption::NoiseGyro,
+                ErrorKind::NotPositive
+            ))
         );
         let mut est =
             DisturbanceEstimator::new(&m, 1e-3, TauForm::Exact, EstimatorNoise::default()).unwrap();

@@ -33,7 +33,7 @@ pub mod kalman;
 pub mod model;
 pub mod rotation;
 
-pub use error::{ErrorKind, Field, Input, InputError, ModelError};
+pub use error::{ConfigError, ConfigOption, ErrorKind, Field, Input, InputError, ModelError};
 pub use model::{LinkParams, Model, RotorParams, UavParams};
 
 /// The float type of the core.

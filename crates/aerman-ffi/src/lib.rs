@@ -41,8 +41,8 @@ use aerman_core::control::{
 use aerman_core::disturbance::TauForm;
 use aerman_core::estimator::{EstimatorNoise, Measurement};
 use aerman_core::{
-    ErrorKind, Field, Input, InputError, LinkParams, Mat3, Model, ModelError, RotorParams,
-    UavParams, Vec3, MAX_LINKS,
+    ConfigError, ConfigOption, ErrorKind, Field, Input, LinkParams, Mat3, Model, ModelError,
+    RotorParams, UavParams, Vec3, MAX_LINKS,
 };
 use core::mem::{align_of, size_of};
 use core::ptr;
@@ -546,6 +546,19 @@ fn model_error(e: ModelError) -> AermanError {
     }
 }
 
+fn config_option(o: ConfigOption) -> AermanInput {
+    match o {
+        ConfigOption::Dt => AermanInput::Dt,
+        ConfigOption::Gains => AermanInput::Gains,
+        ConfigOption::MaxTilt => AermanInput::MaxTilt,
+        ConfigOption::MaxPositionError => AermanInput::MaxPositionError,
+        ConfigOption::DerivativeTau => AermanInput::DerivativeTau,
+        ConfigOption::AccelTau => AermanInput::AccelTau,
+        ConfigOption::DelaySteps => AermanInput::DelaySteps,
+        _ => AermanInput::Noise,
+    }
+}
+
 fn config_error(i: AermanInput, k: AermanErrorKind) -> AermanError {
     AermanError {
         input: i,
@@ -757,11 +770,13 @@ pub fn controller_from_params(
         delay_steps: c.delay_steps,
         max_position_error: c.max_position_error,
     };
-    Controller::new(&model, &k, cfg).map_err(|e: InputError| {
-        (
-            AermanCode::InvalidConfig,
-            config_error(input(e.input), kind(e.kind)),
-        )
+    Controller::new(&model, &k, cfg).map_err(|e: ConfigError| {
+        let code = if e.option == ConfigOption::Gains {
+            AermanCode::InvalidGains
+        } else {
+            AermanCode::InvalidConfig
+        };
+        (code, config_error(config_option(e.option), kind(e.kind)))
     })
 }
 

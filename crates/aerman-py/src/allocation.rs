@@ -3,9 +3,11 @@
 
 use crate::convert::{array_arg, check_shape, to_np_vec3, vec3_arg};
 use crate::core_model;
-use aerman_core::allocation::{Allocator, RotorVec, Wrench};
+use aerman_core::allocation::{rotor_layout as core_rotor_layout, Allocator, RotorVec, Wrench};
 use aerman_core::control::thrust_attitude as core_thrust_attitude;
+use aerman_core::rotation::rotation_zyx as core_rotation_zyx;
 use numpy::PyArray1;
+use numpy::PyArray2;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -72,4 +74,40 @@ pub fn thrust_attitude(f: &Bound<'_, PyAny>, yaw: f64) -> PyResult<(f64, f64, f6
     }
     let (ft, phi, theta, _) = core_thrust_attitude(&f, yaw);
     Ok((ft, phi, theta))
+}
+
+/// eq22 rotor layout of a model: (6, 3) rows `(x_i, y_i, s_i)`, position in
+/// Σ_B (m) and the sign of the reaction torque. The package takes the
+/// layout from here, never from a copy.
+#[pyfunction]
+pub fn rotor_layout<'py>(
+    py: Python<'py>,
+    model: &Bound<'py, PyAny>,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let m = core_model(model)?;
+    let rows: Vec<Vec<f64>> = core_rotor_layout(m.rotors().arm_length)
+        .iter()
+        .map(|r| r.to_vec())
+        .collect();
+    Ok(PyArray2::from_vec2(py, &rows)?)
+}
+
+/// eq18: `R = Rz(ψ) Ry(θ) Rx(φ)` (3, 3), mapping Σ_B vectors into NED, for
+/// `euler = (φ, θ, ψ)` rad.
+#[pyfunction]
+pub fn rotation_zyx<'py>(
+    py: Python<'py>,
+    euler: &Bound<'py, PyAny>,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let e = vec3_arg("euler", euler)?;
+    if !e.iter().all(|x| x.is_finite()) {
+        return Err(PyValueError::new_err(
+            "euler: contains NaN or infinite values",
+        ));
+    }
+    let r = core_rotation_zyx(&e);
+    let rows: Vec<Vec<f64>> = (0..3)
+        .map(|i| (0..3).map(|j| r[(i, j)]).collect())
+        .collect();
+    Ok(PyArray2::from_vec2(py, &rows)?)
 }

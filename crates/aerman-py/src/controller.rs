@@ -1,7 +1,7 @@
 //! `aerman.Controller`: estimator, eq32/eq24/eq28 and allocation in Rust.
 
 use crate::convert::{
-    array_arg, check_shape, err_input, input_name, kind_text, to_np_vec3, vec3_arg,
+    array_arg, check_shape, err_config, input_name, kind_text, to_np_vec3, vec3_arg,
 };
 use crate::core_model;
 use crate::estimator::{measurement, noise_from_kwargs};
@@ -120,7 +120,7 @@ impl PyController {
                 aerman_core::control::MAX_DELAY_STEPS
             )));
         }
-        let inner = Controller::new(&m, &k, cfg).map_err(err_input)?;
+        let inner = Controller::new(&m, &k, cfg).map_err(err_config)?;
         Ok(Self { inner, last: None })
     }
 

@@ -1,7 +1,10 @@
 //! Argument conversion at the Python boundary: every shape is checked and
 //! the argument named in the error.
 
-use aerman_core::{ErrorKind, Field, Input, InputError, Mat3, ModelError as CoreModelError, Vec3};
+use aerman_core::{
+    ConfigError, ConfigOption, ErrorKind, Field, Input, InputError, Mat3,
+    ModelError as CoreModelError, Vec3,
+};
 use numpy::{
     AllowTypeChange, PyArray1, PyArray2, PyArrayLikeDyn, PyArrayMethods, PyUntypedArrayMethods,
 };
@@ -186,6 +189,48 @@ pub fn err_input(e: InputError) -> PyErr {
         (_, k) => kind_text(k),
     };
     PyValueError::new_err(format!("{}: {}", input_name(e.input), text))
+}
+
+/// The keyword-argument name of a controller or estimator option.
+pub fn option_name(o: ConfigOption) -> &'static str {
+    match o {
+        ConfigOption::Dt => "dt",
+        ConfigOption::Gains => "gains",
+        ConfigOption::MaxTilt => "max_tilt",
+        ConfigOption::MaxPositionError => "max_position_error",
+        ConfigOption::DerivativeTau => "derivative_tau",
+        ConfigOption::AccelTau => "accel_tau",
+        ConfigOption::DelaySteps => "delay_steps",
+        ConfigOption::NoiseGyro => "noise.gyro",
+        ConfigOption::NoiseAccel => "noise.accel",
+        ConfigOption::NoisePosition => "noise.position",
+        ConfigOption::NoiseVelocity => "noise.velocity",
+        ConfigOption::NoiseEncoder => "noise.encoder",
+        ConfigOption::NoiseJointRate => "noise.joint_rate",
+        ConfigOption::NoiseModelOmegaDot => "noise.model_omega_dot",
+        ConfigOption::NoiseModelVDot => "noise.model_v_dot",
+        ConfigOption::NoiseJerkAngular => "noise.jerk_angular",
+        ConfigOption::NoiseJerkLinear => "noise.jerk_linear",
+        ConfigOption::NoiseJerkJoint => "noise.jerk_joint",
+        ConfigOption::NoiseBiasAngular => "noise.bias_angular",
+        ConfigOption::NoiseBiasLinear => "noise.bias_linear",
+    }
+}
+
+/// A refused option, as `ValueError("option: what is wrong")`.
+pub fn err_config(e: ConfigError) -> PyErr {
+    let text = match (e.option, e.kind) {
+        (ConfigOption::Dt, ErrorKind::BadRange) => "out of range: must be in (0, 1] s",
+        (ConfigOption::MaxTilt, ErrorKind::BadRange) => "must be in (0, 1.5) rad",
+        (ConfigOption::DelaySteps, ErrorKind::BadRange) => {
+            "must be at most MAX_DELAY_STEPS (32) steps"
+        }
+        (ConfigOption::DerivativeTau | ConfigOption::AccelTau, ErrorKind::BadRange) => {
+            "must be a non-negative number of seconds"
+        }
+        (_, k) => kind_text(k),
+    };
+    PyValueError::new_err(format!("{}: {}", option_name(e.option), text))
 }
 
 /// The model-file path of a field (as in the TOML schema).

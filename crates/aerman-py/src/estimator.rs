@@ -1,6 +1,6 @@
 //! `aerman.DisturbanceEstimator`: the core's Kalman filters and eq20/eq21.
 
-use crate::convert::{err_input, to_np_vec3, vec3_arg, ArrayArg, JointArg};
+use crate::convert::{err_config, err_input, to_np_vec3, vec3_arg, ArrayArg, JointArg};
 use crate::{core_model, Vec3Pair};
 use aerman_core::disturbance::TauForm;
 use aerman_core::estimator::{DisturbanceEstimator, Estimate, EstimatorNoise, Measurement};
@@ -226,7 +226,7 @@ impl PyDisturbanceEstimator {
         } else {
             TauForm::Paper
         };
-        let inner = DisturbanceEstimator::new(&m, dt, form, noise).map_err(err_input)?;
+        let inner = DisturbanceEstimator::new(&m, dt, form, noise).map_err(err_config)?;
         Ok(Self { inner, last: None })
     }
 

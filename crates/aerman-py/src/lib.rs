@@ -355,5 +355,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(allocation::rotor_wrench, m)?)?;
     m.add_function(wrap_pyfunction!(allocation::allocate, m)?)?;
     m.add_function(wrap_pyfunction!(allocation::thrust_attitude, m)?)?;
+    m.add_function(wrap_pyfunction!(allocation::rotor_layout, m)?)?;
+    m.add_function(wrap_pyfunction!(allocation::rotation_zyx, m)?)?;
     Ok(())
 }
