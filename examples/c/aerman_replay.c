@@ -163,8 +163,8 @@ int main(int argc, char **argv)
     AermanCode code = aerman_controller_init(&controller, &model, &gains, &config, &err);
     if (code != AERMAN_CODE_OK) {
         fprintf(stderr,
-                "aerman_replay: init refused (%s): field %d link %d input %d kind %d\n",
-                code_name(code), (int)err.field, (int)err.link, (int)err.input,
+                "aerman_replay: init refused (%s): field %d link %d option %d kind %d\n",
+                code_name(code), (int)err.field, (int)err.link, (int)err.option,
                 (int)err.kind);
         return 1;
     }

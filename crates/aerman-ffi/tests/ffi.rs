@@ -11,10 +11,10 @@ use std::ptr;
 
 fn no_error() -> AermanError {
     AermanError {
-        field: AermanField::None,
+        field: AERMAN_FIELD_NONE,
         link: 7,
-        input: AermanInput::None,
-        kind: AermanErrorKind::None,
+        option: AERMAN_CONFIG_OPTION_NONE,
+        kind: AERMAN_ERROR_KIND_NONE,
     }
 }
 
@@ -76,6 +76,8 @@ fn ffi_step_equals_core_step() {
             assert_eq!(d.f_dis_hat, a3(&want.f_dis_hat_n));
             assert_eq!(d.tau_dis_hat, a3(&want.tau_dis_hat_b));
             assert_eq!(d.x, want.x);
+            assert_eq!(d.saturation, want.saturation);
+            assert_eq!((d.status, d.error_input), (got.status, got.error_input));
         }
     }
 }
@@ -97,10 +99,10 @@ fn bad_inputs_give_the_safe_command() {
     let (code, out) = step(&mut st, &m, &csp);
     assert_eq!(code, AermanCode::SafeCommand);
     assert_eq!(out.rotor_speeds, hover);
-    assert_ne!(out.status & AERMAN_STATUS_INPUT_REJECTED, 0);
+    assert_ne!(out.status & ControlStatus::INPUT_REJECTED, 0);
     assert_eq!(
         (out.error_input, out.error_kind),
-        (AermanInput::Velocity, AermanErrorKind::NonFinite)
+        (Input::Velocity as i32, ErrorKind::NonFinite as i32)
     );
 
     let mut m = good;
@@ -110,20 +112,20 @@ fn bad_inputs_give_the_safe_command() {
     assert_eq!(out.rotor_speeds, hover);
     assert_eq!(
         (out.error_input, out.error_kind),
-        (AermanInput::NJoints, AermanErrorKind::WrongLength)
+        (AERMAN_INPUT_N_JOINTS, ErrorKind::WrongLength as i32)
     );
 
     let mut m = good;
     m.euler[1] = std::f64::consts::FRAC_PI_2;
     let (code, out) = step(&mut st, &m, &csp);
     assert_eq!(code, AermanCode::SafeCommand);
-    assert_ne!(out.status & AERMAN_STATUS_GIMBAL_LOCK, 0);
+    assert_ne!(out.status & ControlStatus::GIMBAL_LOCK, 0);
 
     let mut sp = csp;
     sp.yaw = f64::INFINITY;
     let (code, out) = step(&mut st, &good, &sp);
     assert_eq!(code, AermanCode::SafeCommand);
-    assert_eq!(out.error_input, AermanInput::Setpoint);
+    assert_eq!(out.error_input, Input::Setpoint as i32);
 
     let mut m = good;
     m.has_rotor_speeds = 1;
@@ -132,7 +134,7 @@ fn bad_inputs_give_the_safe_command() {
     assert_eq!(code, AermanCode::SafeCommand);
     assert_eq!(
         (out.error_input, out.error_kind),
-        (AermanInput::RotorSpeeds, AermanErrorKind::NotPositive)
+        (Input::RotorSpeeds as i32, ErrorKind::NotPositive as i32)
     );
 
     for k in 1..50 {
@@ -159,7 +161,7 @@ fn init_refuses_bad_parameters() {
     assert_eq!(code, AermanCode::InvalidModel);
     assert_eq!(
         (err.field, err.link, err.kind),
-        (AermanField::LinkMass, 1, AermanErrorKind::NotPositive)
+        (Field::LinkMass as i32, 1, ErrorKind::NotPositive as i32)
     );
     let csp = common::setpoint(&setpoint());
     let m = common::measurement(&measurement(&model, 0), 2);
@@ -176,7 +178,7 @@ fn init_refuses_bad_parameters() {
         assert_eq!(code, AermanCode::InvalidModel);
         assert_eq!(
             (err.field, err.kind),
-            (AermanField::ArmLinks, AermanErrorKind::BadCount)
+            (Field::ArmLinks as i32, ErrorKind::BadCount as i32)
         );
     }
     let mut p = p0;
@@ -184,79 +186,89 @@ fn init_refuses_bad_parameters() {
     let (_, err, _) = try_init(&p, &g0, &c0);
     assert_eq!(
         (err.field, err.link, err.kind),
-        (AermanField::UavInertia, -1, AermanErrorKind::NotSymmetric)
+        (Field::UavInertia as i32, -1, ErrorKind::NotSymmetric as i32)
     );
     let mut p = p0;
     p.base_rotation[0] = 2.0;
-    assert_eq!(try_init(&p, &g0, &c0).1.field, AermanField::ArmBaseRotation);
+    assert_eq!(
+        try_init(&p, &g0, &c0).1.field,
+        Field::ArmBaseRotation as i32
+    );
 
     let mut g = g0;
     g.k[40] = f64::NAN;
     let (code, err, _) = try_init(&p0, &g, &c0);
     assert_eq!(code, AermanCode::InvalidGains);
-    assert_eq!(err.input, AermanInput::Gains);
+    assert_eq!(
+        (err.option, err.kind),
+        (ConfigOption::Gains as i32, ErrorKind::NonFinite as i32)
+    );
 
-    type Case = (fn(&mut AermanConfig), AermanInput, AermanErrorKind);
-    let cases: [Case; 10] = [
-        (|c| c.dt = 0.0, AermanInput::Dt, AermanErrorKind::BadRange),
-        (
-            |c| c.dt = f64::NAN,
-            AermanInput::Dt,
-            AermanErrorKind::NonFinite,
-        ),
+    type Case = (fn(&mut AermanConfig), ConfigOption, ErrorKind);
+    let cases: [Case; 11] = [
+        (|c| c.dt = 0.0, ConfigOption::Dt, ErrorKind::BadRange),
+        (|c| c.dt = f64::NAN, ConfigOption::Dt, ErrorKind::NonFinite),
         (
             |c| c.max_tilt = 2.0,
-            AermanInput::MaxTilt,
-            AermanErrorKind::BadRange,
+            ConfigOption::MaxTilt,
+            ErrorKind::BadRange,
         ),
         (
             |c| c.max_tilt = f64::NAN,
-            AermanInput::MaxTilt,
-            AermanErrorKind::NonFinite,
+            ConfigOption::MaxTilt,
+            ErrorKind::NonFinite,
         ),
         (
             |c| c.derivative_tau = -1.0,
-            AermanInput::DerivativeTau,
-            AermanErrorKind::BadRange,
+            ConfigOption::DerivativeTau,
+            ErrorKind::BadRange,
         ),
         (
             |c| c.accel_tau = f64::INFINITY,
-            AermanInput::AccelTau,
-            AermanErrorKind::NonFinite,
+            ConfigOption::AccelTau,
+            ErrorKind::NonFinite,
         ),
         (
             |c| c.max_position_error = 0.0,
-            AermanInput::MaxPositionError,
-            AermanErrorKind::NotPositive,
+            ConfigOption::MaxPositionError,
+            ErrorKind::NotPositive,
         ),
         (
             |c| c.max_position_error = f64::NAN,
-            AermanInput::MaxPositionError,
-            AermanErrorKind::NonFinite,
+            ConfigOption::MaxPositionError,
+            ErrorKind::NonFinite,
         ),
         (
             |c| c.delay_steps = 33,
-            AermanInput::DelaySteps,
-            AermanErrorKind::BadRange,
+            ConfigOption::DelaySteps,
+            ErrorKind::BadRange,
         ),
         (
             |c| c.noise.gyro = 0.0,
-            AermanInput::Noise,
-            AermanErrorKind::NotPositive,
+            ConfigOption::NoiseGyro,
+            ErrorKind::NotPositive,
+        ),
+        (
+            |c| c.noise.bias_linear = f64::NAN,
+            ConfigOption::NoiseBiasLinear,
+            ErrorKind::NonFinite,
         ),
     ];
-    for (f, input, kind) in cases {
+    for (f, option, kind) in cases {
         let mut c = c0;
         f(&mut c);
         let (code, err, _) = try_init(&p0, &g0, &c);
-        assert_eq!(code, AermanCode::InvalidConfig);
-        assert_eq!((err.input, err.kind), (input, kind));
+        assert_eq!(code, AermanCode::InvalidConfig, "{option:?}");
+        assert_eq!(
+            (err.field, err.option, err.kind),
+            (AERMAN_FIELD_NONE, option as i32, kind as i32)
+        );
     }
 
     let mut err = no_error();
     // SAFETY: valid pointers.
     assert_eq!(unsafe { aerman_model_check(&p0, &mut err) }, AermanCode::Ok);
-    assert_eq!(err.field, AermanField::None);
+    assert_eq!(err.field, AERMAN_FIELD_NONE);
     let mut p = p0;
     p.rotor_min_speed = 2000.0;
     // SAFETY: valid pointers; a NULL error pointer is allowed.
@@ -268,7 +280,7 @@ fn init_refuses_bad_parameters() {
     unsafe { aerman_model_check(&p, &mut err) };
     assert_eq!(
         (err.field, err.kind),
-        (AermanField::RotorMaxSpeed, AermanErrorKind::BadRange)
+        (Field::RotorMaxSpeed as i32, ErrorKind::BadRange as i32)
     );
 }
 
@@ -384,9 +396,11 @@ fn defaults_and_sizes() {
     assert_eq!(c.reject_unmodelled != 0, d.reject_unmodelled);
     assert_eq!(c.delay_steps, d.delay_steps);
     assert_eq!(c.max_position_error, d.max_position_error);
-    assert_eq!(c.noise.gyro, d.noise.gyro);
-    assert_eq!(c.noise.jerk_joint, d.noise.jerk_joint);
-    assert_eq!(c.noise.bias_linear, d.noise.bias_linear);
+    assert_eq!(c.noise, d.noise);
+    assert_eq!(
+        c.exact != 0,
+        d.form == aerman_core::disturbance::TauForm::Exact
+    );
     assert!(state_size() <= AERMAN_CONTROLLER_SIZE);
     assert!(
         state_size() * 4 > AERMAN_CONTROLLER_SIZE * 3,

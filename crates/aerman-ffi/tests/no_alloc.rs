@@ -87,8 +87,8 @@ fn steps_allocate_nothing() {
     let mut out = AermanOutput {
         rotor_speeds: [0.0; 6],
         status: 0,
-        error_input: AermanInput::None,
-        error_kind: AermanErrorKind::None,
+        error_input: AERMAN_INPUT_NONE,
+        error_kind: AERMAN_ERROR_KIND_NONE,
     };
     let mut diag = std::mem::MaybeUninit::<AermanDiagnostics>::uninit();
     let (mut ok, mut safe) = (0usize, 0usize);

@@ -122,7 +122,7 @@ fn one_step_fits_the_stack_budget() {
                     peak = peak.max(painting::stack_used(&mut run));
                     // SAFETY: written by the OK step above.
                     let status = unsafe { out.assume_init() }.status;
-                    if status & AERMAN_STATUS_SATURATED != 0 {
+                    if status & ControlStatus::SATURATED != 0 {
                         saturated += 1;
                     }
                 }

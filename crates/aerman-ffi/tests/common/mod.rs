@@ -125,10 +125,10 @@ pub fn init(model: &Model) -> Box<AermanController> {
     let g = gains(&aerman_benches::pd_gains());
     let c = c_default_config();
     let mut err = AermanError {
-        field: AermanField::None,
+        field: AERMAN_FIELD_NONE,
         link: 0,
-        input: AermanInput::None,
-        kind: AermanErrorKind::None,
+        option: AERMAN_CONFIG_OPTION_NONE,
+        kind: AERMAN_ERROR_KIND_NONE,
     };
     // SAFETY: every pointer is valid for its type.
     let code = unsafe { aerman_controller_init(&mut *st, &p, &g, &c, &mut err) };

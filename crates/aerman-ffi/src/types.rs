@@ -1,0 +1,310 @@
+//! The `#[repr(C)]` types of the C ABI.
+//!
+//! Inputs ([`AermanModelParams`], [`AermanGains`], [`AermanConfig`],
+//! [`AermanMeasurement`], [`AermanSetpoint`]) hold only `double` and
+//! `uint32_t`, so every bit pattern is a valid input; flags are `uint32_t`
+//! (0 = false, anything else = true). Outputs report errors with the core's
+//! own enums ([`Field`], [`Input`], [`ConfigOption`], [`ErrorKind`], named
+//! `AermanField`, ... in C) stored as `int32_t`, so that 0 can mean "none"
+//! (the core's values start at 1).
+
+use aerman_core::control::{Controller, MAX_DELAY_STEPS};
+use core::mem::{align_of, size_of};
+
+pub use aerman_core::allocation::Saturation;
+pub use aerman_core::control::ControlStatus;
+pub use aerman_core::estimator::EstimatorNoise;
+pub use aerman_core::{ConfigOption, ErrorKind, Field, Input};
+
+/// Largest number of arm links (the size of the joint arrays).
+pub const AERMAN_MAX_LINKS: usize = 7;
+/// Number of rotors (eq22 order).
+pub const AERMAN_N_ROTORS: usize = 6;
+/// Largest `AermanConfig.delay_steps`.
+pub const AERMAN_MAX_DELAY_STEPS: usize = 32;
+/// Size in bytes of an `AermanController` (checked at compile time to hold
+/// the Rust state).
+pub const AERMAN_CONTROLLER_SIZE: usize = 12288;
+/// Required alignment in bytes of an `AermanController`.
+pub const AERMAN_CONTROLLER_ALIGN: usize = 8;
+/// `AermanController` is this many 64-bit words (hence 8-byte aligned).
+pub const AERMAN_CONTROLLER_WORDS: usize = AERMAN_CONTROLLER_SIZE / 8;
+
+/// `AermanError.field`: no model parameter (else an `AermanField`).
+pub const AERMAN_FIELD_NONE: i32 = 0;
+/// `AermanOutput.error_input`: no input (else an `AermanInput`).
+pub const AERMAN_INPUT_NONE: i32 = 0;
+/// `AermanOutput.error_input`: `AermanMeasurement.n_joints` differs from the
+/// model's link count.
+pub const AERMAN_INPUT_N_JOINTS: i32 = 100;
+/// `AermanError.option`: no option (else an `AermanConfigOption`).
+pub const AERMAN_CONFIG_OPTION_NONE: i32 = 0;
+/// `.kind` / `.error_kind`: nothing wrong (else an `AermanErrorKind`).
+pub const AERMAN_ERROR_KIND_NONE: i32 = 0;
+
+const _: () = {
+    assert!(AERMAN_MAX_LINKS == aerman_core::MAX_LINKS);
+    assert!(AERMAN_N_ROTORS == aerman_core::allocation::N_ROTORS);
+    assert!(AERMAN_MAX_DELAY_STEPS == MAX_DELAY_STEPS);
+    assert!(size_of::<State>() <= AERMAN_CONTROLLER_SIZE);
+    assert!(align_of::<State>() <= AERMAN_CONTROLLER_ALIGN);
+    assert!(align_of::<AermanController>() == AERMAN_CONTROLLER_ALIGN);
+    assert!(size_of::<AermanController>() == AERMAN_CONTROLLER_SIZE);
+    // The C header stores the core's enums as `int32_t`.
+    assert!(size_of::<Field>() == size_of::<i32>());
+    assert!(size_of::<Input>() == size_of::<i32>());
+    assert!(size_of::<ConfigOption>() == size_of::<i32>());
+    assert!(size_of::<ErrorKind>() == size_of::<i32>());
+};
+
+/// What a function did. Every function returns one.
+#[repr(i32)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum AermanCode {
+    /// Done. For a step: a regular command (status bits may still report
+    /// saturation or limits).
+    Ok = 0,
+    /// A required pointer was NULL; nothing was read or written.
+    NullPointer = 1,
+    /// A pointer was not aligned for its type; nothing was read or written.
+    Misaligned = 2,
+    /// The controller was not initialised by `aerman_controller_init` (or
+    /// its last init failed).
+    NotInitialised = 3,
+    /// The model parameters were refused; see `AermanError.field`, `.link`, `.kind`.
+    InvalidModel = 4,
+    /// The gain matrix holds NaN or infinite values
+    /// (`AermanError.option` is `AERMAN_CONFIG_OPTION_GAINS`).
+    InvalidGains = 5,
+    /// Another option was refused; see `AermanError.option`, `.kind`.
+    InvalidConfig = 6,
+    /// The step wrote the safe hover command (input refused, gimbal lock or
+    /// numeric fault); `AermanOutput.status` and `.error_*` say why.
+    SafeCommand = 7,
+}
+
+/// Why `aerman_controller_init` or `aerman_model_check` refused its input.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct AermanError {
+    /// The model parameter (an `AermanField`), for
+    /// `AERMAN_CODE_INVALID_MODEL`; else `AERMAN_FIELD_NONE`.
+    pub field: i32,
+    /// 0-based link index for link fields, else -1.
+    pub link: i32,
+    /// The option (an `AermanConfigOption`), for `AERMAN_CODE_INVALID_CONFIG`
+    /// / `_INVALID_GAINS`; else `AERMAN_CONFIG_OPTION_NONE`.
+    pub option: i32,
+    /// What is wrong (an `AermanErrorKind`), or `AERMAN_ERROR_KIND_NONE`.
+    pub kind: i32,
+}
+
+/// One arm link: standard DH row (`T = Rz(q + theta_offset) Tz(d) Tx(a) Rx(alpha)`)
+/// and rigid-body inertia.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AermanLink {
+    /// DH `a`, m.
+    pub a: f64,
+    /// DH `alpha`, rad.
+    pub alpha: f64,
+    /// DH `d`, m.
+    pub d: f64,
+    /// Offset added to the joint angle, rad.
+    pub theta_offset: f64,
+    /// Mass, kg.
+    pub mass: f64,
+    /// CoM in the link frame, m.
+    pub com: [f64; 3],
+    /// Inertia about the CoM in the link frame, kg m², row-major.
+    pub inertia: [f64; 9],
+}
+
+/// The platform: UAV, hex-rotor (eq22 layout) and arm. Validated by
+/// `aerman_controller_init` / `aerman_model_check`.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AermanModelParams {
+    /// `g`, m/s² (NED, +z down).
+    pub gravity: f64,
+    /// UAV mass `m_b`, kg.
+    pub uav_mass: f64,
+    /// UAV inertia about its CoM in the body frame, kg m², row-major.
+    pub uav_inertia: [f64; 9],
+    /// Rotor distance `d` from the centre, m.
+    pub rotor_arm_length: f64,
+    /// `c_T`, N/(rad/s)².
+    pub rotor_thrust_coeff: f64,
+    /// `c_tau`, N m/(rad/s)².
+    pub rotor_torque_coeff: f64,
+    /// rad/s.
+    pub rotor_min_speed: f64,
+    /// rad/s.
+    pub rotor_max_speed: f64,
+    /// Origin of the arm's base frame in the body frame, m.
+    pub base_position: [f64; 3],
+    /// Orientation of the arm's base frame in the body frame, row-major.
+    pub base_rotation: [f64; 9],
+    /// Number of links used, `1..=AERMAN_MAX_LINKS`.
+    pub n_links: u32,
+    /// Links; entries past `n_links` are ignored.
+    pub links: [AermanLink; AERMAN_MAX_LINKS],
+}
+
+/// State-feedback gain of eq32, row-major 6×12: rows (ν1 x,y,z, ν2 φ,θ,ψ),
+/// columns (e_p, e_v, e_Φ, e_Φ̇), each x,y,z / φ,θ,ψ.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AermanGains {
+    pub k: [f64; 72],
+}
+
+/// Controller options; `aerman_config_default` fills the defaults. The
+/// core checks them (ranges as documented at each field).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AermanConfig {
+    /// Loop step, s, in (0, 1].
+    pub dt: f64,
+    /// Nonzero: compensate the estimated disturbance (eq24, eq28).
+    pub compensate: u32,
+    /// Nonzero: exact arm momentum for τ̂_dis; zero: eq21 as in the paper.
+    pub exact: u32,
+    /// The estimator's noise model (the core's `EstimatorNoise`); every
+    /// figure positive and finite.
+    pub noise: EstimatorNoise,
+    /// Largest desired tilt, rad, in (0, 1.5).
+    pub max_tilt: f64,
+    /// Time constant of the filtered differences (desired attitude
+    /// acceleration, rate of F̂_dis), s, ≥ 0.
+    pub derivative_tau: f64,
+    /// Time constant of the low-pass on the estimated acceleration fed
+    /// forward into the desired attitude rate, s, ≥ 0.
+    pub accel_tau: f64,
+    /// Nonzero: also cancel the estimator's unmodelled wrench (bias states,
+    /// a disturbance observer) along with F̂_dis, τ̂_dis (needs `compensate`).
+    pub reject_unmodelled: u32,
+    /// Known measurement latency in steps, ≤ `AERMAN_MAX_DELAY_STEPS`: the
+    /// estimator's model is fed the command that was acting then.
+    pub delay_steps: u32,
+    /// Largest position error fed to the gain, m, > 0 (a far setpoint is
+    /// approached at a bounded speed instead of overshooting).
+    pub max_position_error: f64,
+}
+
+/// What the vehicle measures at one instant.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AermanMeasurement {
+    /// NED position of the UAV's CoM, m.
+    pub position: [f64; 3],
+    /// NED velocity, m/s.
+    pub velocity: [f64; 3],
+    /// Euler angles (roll, pitch, yaw), rad.
+    pub euler: [f64; 3],
+    /// Gyro, body frame, rad/s.
+    pub body_rate: [f64; 3],
+    /// Joint angles, rad (first `n_joints` used).
+    pub q: [f64; AERMAN_MAX_LINKS],
+    /// Joint rates, rad/s.
+    pub qd: [f64; AERMAN_MAX_LINKS],
+    /// Known joint accelerations (planner), rad/s²; used if `has_qdd`.
+    pub qdd: [f64; AERMAN_MAX_LINKS],
+    /// Accelerometer specific force, body frame, m/s²; used if `has_specific_force`.
+    pub specific_force: [f64; 3],
+    /// Rotor speeds acting over the last step, rad/s; used if
+    /// `has_rotor_speeds`, else the controller's own last command.
+    pub rotor_speeds: [f64; AERMAN_N_ROTORS],
+    /// Number of joints filled in; must equal the model's `n_links`.
+    pub n_joints: u32,
+    pub has_qdd: u32,
+    pub has_specific_force: u32,
+    pub has_rotor_speeds: u32,
+}
+
+/// Reference of one step.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct AermanSetpoint {
+    /// NED position, m.
+    pub position: [f64; 3],
+    /// NED velocity, m/s.
+    pub velocity: [f64; 3],
+    /// NED acceleration, m/s².
+    pub accel: [f64; 3],
+    /// Yaw, rad; its rate (rad/s) and acceleration (rad/s²).
+    pub yaw: f64,
+    pub yaw_rate: f64,
+    pub yaw_accel: f64,
+}
+
+/// The command of one step.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AermanOutput {
+    /// Rotor speeds, rad/s, eq22 order, within [min_speed, max_speed].
+    pub rotor_speeds: [f64; AERMAN_N_ROTORS],
+    /// `AERMAN_STATUS_*` bits (0 = nominal).
+    pub status: u32,
+    /// The refused input (an `AermanInput`, or `AERMAN_INPUT_N_JOINTS`) when
+    /// `AERMAN_STATUS_INPUT_REJECTED` (or gimbal lock) is set, else
+    /// `AERMAN_INPUT_NONE`.
+    pub error_input: i32,
+    /// What is wrong with it (an `AermanErrorKind`), or `AERMAN_ERROR_KIND_NONE`.
+    pub error_kind: i32,
+}
+
+/// Everything the last step produced (all zero before the first step).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AermanDiagnostics {
+    pub rotor_speeds: [f64; AERMAN_N_ROTORS],
+    /// The safe hover command, rad/s.
+    pub hover_speeds: [f64; AERMAN_N_ROTORS],
+    /// Outer-loop virtual input ν1, m/s², NED.
+    pub nu1: [f64; 3],
+    /// Attitude virtual input ν2, rad/s².
+    pub nu2: [f64; 3],
+    /// Desired attitude, its rate and acceleration.
+    pub euler_d: [f64; 3],
+    pub euler_rate_d: [f64; 3],
+    pub euler_accel_d: [f64; 3],
+    /// Demanded thrust, N.
+    pub thrust: f64,
+    /// Demanded body torque, N m, and its eq28 terms.
+    pub torque: [f64; 3],
+    pub torque_linearising: [f64; 3],
+    pub torque_gyro: [f64; 3],
+    pub torque_compensation: [f64; 3],
+    /// Estimated F_dis (NED, N) and τ_dis (body, N m).
+    pub f_dis_hat: [f64; 3],
+    pub tau_dis_hat: [f64; 3],
+    /// What allocation did not deliver (the core's `Saturation`).
+    pub saturation: Saturation,
+    /// The 12-state error (e_p, e_v, e_Φ, e_Φ̇).
+    pub x: [f64; 12],
+    /// As in `AermanOutput`.
+    pub status: u32,
+    pub error_input: i32,
+    pub error_kind: i32,
+}
+
+/// Opaque controller state, allocated by the caller (static, stack or
+/// embedded), written only by `aerman_controller_init`. Holds no pointers:
+/// copying it copies the controller.
+#[repr(C)]
+pub struct AermanController {
+    /// Opaque: never read or write these words directly.
+    pub words: [u64; AERMAN_CONTROLLER_WORDS],
+}
+
+/// What lives inside an [`AermanController`].
+#[repr(C)]
+pub(crate) struct State {
+    pub(crate) magic: u64,
+    pub(crate) controller: Controller,
+}
+
+/// Marks an initialised state ("AERMAN" + layout version), mixed with the
+/// size of the Rust state so that a library with another layout refuses it.
+pub(crate) const MAGIC: u64 = 0x4145_524D_414E_0001 ^ (size_of::<State>() as u64);
