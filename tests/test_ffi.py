@@ -12,13 +12,14 @@ missing tool, where one is absent). The release library is built here with
 from __future__ import annotations
 
 import importlib.util
-import os
 import platform
 import re
 import shutil
 import subprocess
 import sys
 from pathlib import Path
+from types import ModuleType
+from typing import Any
 
 import numpy as np
 import pytest
@@ -36,15 +37,16 @@ def _need(*tools: str) -> None:
             pytest.skip(f"{t} not found on PATH")
 
 
-def _run(cmd: list[str], **kw) -> subprocess.CompletedProcess:
+def _run(cmd: list[str], **kw: Any) -> subprocess.CompletedProcess[str]:
     r = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, **kw)
     assert r.returncode == 0, f"{' '.join(cmd)} failed:\n{r.stdout}\n{r.stderr}"
     return r
 
 
-def _exporter():
+def _exporter() -> ModuleType:
     path = ROOT / "examples" / "c" / "export_sequence.py"
     spec = importlib.util.spec_from_file_location("aerman_export_sequence", path)
+    assert spec is not None and spec.loader is not None
     mod = importlib.util.module_from_spec(spec)
     sys.modules[spec.name] = mod
     spec.loader.exec_module(mod)
@@ -60,7 +62,7 @@ def static_lib() -> Path:
 
 
 @pytest.fixture(scope="module")
-def replay(static_lib) -> Path:
+def replay(static_lib: Path) -> Path:
     _need("make", "cc")
     _run(["make", "-C", "examples/c"])
     assert REPLAY.is_file()
@@ -68,7 +70,9 @@ def replay(static_lib) -> Path:
 
 
 @pytest.mark.parametrize("exact,reject", [(False, False), (True, True)])
-def test_c_replay_matches_python_controller(replay, tmp_path, exact, reject):
+def test_c_replay_matches_python_controller(
+    replay: Path, tmp_path: Path, exact: bool, reject: bool
+) -> None:
     """The C program, fed the exported model, gains, options and 2000
     recorded steps, gives the rotor speeds, status bits, thrust and torque of the
     Python Controller on the same sequence (rtol 1e-12), and the return code
@@ -87,8 +91,10 @@ def test_c_replay_matches_python_controller(replay, tmp_path, exact, reject):
     assert len(rows) == len(rec.steps)
 
     ctrl = rec.controller()
-    statuses, codes, at_limit = [], [], []
-    for k, (step, row) in enumerate(zip(rec.steps, rows)):
+    statuses: list[int] = []
+    codes: list[int] = []
+    at_limit: list[int] = []
+    for k, (step, row) in enumerate(zip(rec.steps, rows, strict=True)):
         w = ctrl.step(**step.kwargs())
         code, status = int(row[0]), int(row[1])
         w_c = np.array([float(x) for x in row[4:10]])
@@ -98,22 +104,23 @@ def test_c_replay_matches_python_controller(replay, tmp_path, exact, reject):
         assert thrust_c == pytest.approx(ctrl.last["thrust"], rel=1e-12, abs=0), f"step {k}"
         assert code == (CODE_SAFE if status & SAFE_BITS else CODE_OK), f"step {k}"
         torque_c = np.array([float(x) for x in row[11:14]])
-        np.testing.assert_allclose(torque_c, ctrl.last["torque"], rtol=1e-12, atol=1e-15,
-                                   err_msg=f"step {k}")
+        np.testing.assert_allclose(
+            torque_c, ctrl.last["torque"], rtol=1e-12, atol=1e-15, err_msg=f"step {k}"
+        )
         statuses.append(status)
         codes.append(code)
         at_limit.append(ctrl.last["saturation"]["rotors_at_limit"])
-    statuses = np.array(statuses)
-    assert (statuses == 0).sum() >= 30, "too few nominal steps"
+    st = np.array(statuses)
+    assert (st == 0).sum() >= 30, "too few nominal steps"
     assert max(at_limit) > 0, "no rotor at a limit: the setpoint jump did not bite"
-    assert ((statuses & (1 << 4)) != 0).sum() == 1
-    assert ((statuses & (1 << 5)) != 0).sum() == 1
+    assert ((st & (1 << 4)) != 0).sum() == 1
+    assert ((st & (1 << 5)) != 0).sum() == 1
     assert codes.count(CODE_SAFE) == 2
 
 
-def test_c_replay_reports_a_refused_model(replay, tmp_path):
+def test_c_replay_reports_a_refused_model(replay: Path, tmp_path: Path) -> None:
     """A model with a negative link mass is refused by aerman_controller_init
-    with INVALID_MODEL naming the field (LINK_MASS = 13) and the link (1)."""
+    with INVALID_MODEL naming the field (AERMAN_FIELD_LINK_MASS) and the link (1)."""
     ex = _exporter()
     rec = ex.record(steps=3)
     text = ex.write(rec, tmp_path / "good.txt").read_text().splitlines()
@@ -125,7 +132,47 @@ def test_c_replay_reports_a_refused_model(replay, tmp_path):
     bad.write_text("\n".join(text) + "\n")
     r = subprocess.run([str(replay), str(bad)], capture_output=True, text=True, timeout=60)
     assert r.returncode == 1
-    assert "init refused (invalid model): field 13 link 1" in r.stderr
+    field = _enum_values("AermanField")["AERMAN_FIELD_LINK_MASS"]
+    assert field == 13
+    assert f"init refused (invalid model): field {field} link 1 option 0" in r.stderr
+
+
+def _enum_values(name: str) -> dict[str, int]:
+    """The values of the C enum ``name`` of include/aerman.h (cbindgen writes
+    the first value and lets C count up from there)."""
+    header = (ROOT / "include" / "aerman.h").read_text()
+    m = re.search(r"typedef enum \{(.*?)\} " + name + ";", header, re.S)
+    assert m, f"enum {name} not in the header"
+    body = re.sub(r"/\*.*?\*/", "", m.group(1), flags=re.S)
+    values, nxt = {}, 0
+    for item in filter(None, (x.strip() for x in body.split(","))):
+        key, _, val = (t.strip() for t in item.partition("="))
+        nxt = int(val) if val else nxt
+        values[key] = nxt
+        nxt += 1
+    return values
+
+
+def test_c_replay_reports_a_refused_option(replay: Path, tmp_path: Path) -> None:
+    """An option the core refuses (max_tilt = 2 rad, outside (0, 1.5)) stops
+    aerman_controller_init with INVALID_CONFIG naming the core's option
+    (AERMAN_CONFIG_OPTION_MAX_TILT) and kind (AERMAN_ERROR_KIND_BAD_RANGE),
+    no model field and link -1."""
+    ex = _exporter()
+    text = ex.write(ex.record(steps=3), tmp_path / "good.txt").read_text().splitlines()
+    (i,) = [i for i, line in enumerate(text) if line.startswith("config ")]
+    fields = text[i].split()
+    fields[5] = "2.0"  # config, dt, compensate, exact, reject_unmodelled, max_tilt
+    text[i] = " ".join(fields)
+    bad = tmp_path / "bad.txt"
+    bad.write_text("\n".join(text) + "\n")
+    r = subprocess.run([str(replay), str(bad)], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 1
+    option = _enum_values("AermanConfigOption")["AERMAN_CONFIG_OPTION_MAX_TILT"]
+    kind = _enum_values("AermanErrorKind")["AERMAN_ERROR_KIND_BAD_RANGE"]
+    assert (option, kind) == (3, 8)  # the core's ConfigOption and ErrorKind
+    want = f"init refused (invalid config): field 0 link -1 option {option} kind {kind}"
+    assert want in r.stderr
 
 
 def _net_undefined(lib: Path) -> tuple[set[str], set[str]]:
@@ -135,8 +182,9 @@ def _net_undefined(lib: Path) -> tuple[set[str], set[str]]:
         # Rust objects embed LLVM bitcode; without an explicit target GNU nm
         # hands them to its LTO plugin, which may not read them.
         cmd.append("--target=elf64-x86-64")
-    out = _run(cmd + [str(lib)]).stdout
-    und, dfn = set(), set()
+    out = _run([*cmd, str(lib)]).stdout
+    und: set[str] = set()
+    dfn: set[str] = set()
     for line in out.splitlines():
         m = re.match(r"^.*:\s*(?:[0-9a-fA-F]+\s+)?([A-Za-z?-])\s+(\S+)$", line)
         if not m:
@@ -146,63 +194,73 @@ def _net_undefined(lib: Path) -> tuple[set[str], set[str]]:
     return und - dfn, dfn
 
 
-def test_static_library_needs_no_allocator_or_unwinder(static_lib):
+def test_static_library_needs_no_allocator_or_unwinder(static_lib: Path) -> None:
     """nm of the release static library: no undefined malloc, calloc,
     realloc, free (or any allocator), no unwinding or C++ runtime symbol;
     what it does need is only libc's memory functions and libm's fmod; and
     it defines every aerman_* function of the header."""
     _need("nm")
     und, dfn = _net_undefined(static_lib)
-    forbidden = re.compile(r"^(malloc|calloc|realloc|free|posix_memalign|aligned_alloc|"
-                           r"memalign|__rust_alloc.*|__rust_dealloc|__rust_realloc|"
-                           r"_Unwind_.*|__gcc_personality.*|rust_eh_personality|__cxa_.*|"
-                           r"pthread_.*|abort)$")
+    forbidden = re.compile(
+        r"^(malloc|calloc|realloc|free|posix_memalign|aligned_alloc|"
+        r"memalign|__rust_alloc.*|__rust_dealloc|__rust_realloc|"
+        r"_Unwind_.*|__gcc_personality.*|rust_eh_personality|__cxa_.*|"
+        r"pthread_.*|abort)$"
+    )
     bad = sorted(s for s in und if forbidden.match(s))
     assert not bad, f"forbidden undefined symbols: {bad}"
     allowed = {"memcpy", "memmove", "memset", "memcmp", "bcmp", "fmod", "fmodf"}
     assert und <= allowed, f"unexpected undefined symbols: {sorted(und - allowed)}"
     header = (ROOT / "include" / "aerman.h").read_text()
     functions = set(re.findall(r"\b(aerman_[a-z_]+)\(", header))
-    assert functions >= {"aerman_controller_init", "aerman_controller_step",
-                         "aerman_controller_diagnostics", "aerman_config_default"}
+    assert functions >= {
+        "aerman_controller_init",
+        "aerman_controller_step",
+        "aerman_controller_diagnostics",
+        "aerman_config_default",
+    }
     assert functions <= dfn, f"not defined: {sorted(functions - dfn)}"
 
 
-def test_core_builds_no_std_without_nalgebra_std():
+def test_core_builds_no_std_without_nalgebra_std() -> None:
     """aerman-core is #![no_std], builds on its own, and its nalgebra has
     the std feature off (cargo tree)."""
     _need("cargo")
     lib_rs = (ROOT / "crates" / "aerman-core" / "src" / "lib.rs").read_text()
     assert re.search(r"^#!\[no_std\]", lib_rs, re.M)
     _run(["cargo", "build", "-p", "aerman-core"])
-    tree = _run(["cargo", "tree", "-p", "aerman-core", "-e", "features",
-                 "--prefix", "none"]).stdout
+    tree = _run(["cargo", "tree", "-p", "aerman-core", "-e", "features", "--prefix", "none"]).stdout
     assert re.search(r'^nalgebra feature "libm"', tree, re.M)
     assert not re.search(r'^nalgebra feature "std"', tree, re.M), tree
 
 
-def test_core_builds_for_cortex_m():
+def test_core_builds_for_cortex_m() -> None:
     """Where the thumbv7em-none-eabihf target is installed, the core builds
     for it (a target without std: proof that nothing needs std)."""
     _need("cargo", "rustup")
     installed = _run(["rustup", "target", "list", "--installed"]).stdout.split()
     if "thumbv7em-none-eabihf" not in installed:
-        pytest.skip("thumbv7em-none-eabihf not installed "
-                    "(rustup target add thumbv7em-none-eabihf)")
-    _run(["cargo", "build", "--release", "-p", "aerman-core",
-          "--target", "thumbv7em-none-eabihf"])
+        pytest.skip("thumbv7em-none-eabihf not installed (rustup target add thumbv7em-none-eabihf)")
+    _run(["cargo", "build", "--release", "-p", "aerman-core", "--target", "thumbv7em-none-eabihf"])
 
 
-def test_unsafe_code_only_in_the_ffi_crate():
+def test_unsafe_code_only_in_the_ffi_crate() -> None:
     """No Rust source outside crates/aerman-ffi allows or uses unsafe code,
     and every unsafe block or impl inside it is preceded by a SAFETY comment."""
-    sources = [p for d in ("crates", "benches") for p in (ROOT / d).rglob("*.rs")
-               if "target" not in p.parts]
+    sources = [
+        p
+        for d in ("crates", "benches")
+        for p in (ROOT / d).rglob("*.rs")
+        if "target" not in p.parts
+    ]
     assert sources
     unsafe = re.compile(r"\ballow\s*\(\s*unsafe_code|\bunsafe\s*(\{|fn\b|impl\b|extern\b)")
     ffi = ROOT / "crates" / "aerman-ffi"
-    offenders = [str(p.relative_to(ROOT)) for p in sources
-                 if ffi not in p.parents and unsafe.search(p.read_text())]
+    offenders = [
+        str(p.relative_to(ROOT))
+        for p in sources
+        if ffi not in p.parents and unsafe.search(p.read_text())
+    ]
     assert not offenders, f"unsafe code outside aerman-ffi: {offenders}"
     undocumented = []
     for p in sources:
@@ -212,7 +270,7 @@ def test_unsafe_code_only_in_the_ffi_crate():
         for i, line in enumerate(lines):
             code = line.split("//")[0]
             if re.search(r"\bunsafe\s*(\{|impl\b)", code):
-                above = "\n".join(lines[max(0, i - 8):i + 1])
+                above = "\n".join(lines[max(0, i - 8) : i + 1])
                 if "SAFETY:" not in above:
                     undocumented.append(f"{p.relative_to(ROOT)}:{i + 1}")
     assert not undocumented, f"unsafe without a SAFETY comment: {undocumented}"
