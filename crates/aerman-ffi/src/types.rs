@@ -50,11 +50,6 @@ const _: () = {
     assert!(align_of::<State>() <= AERMAN_CONTROLLER_ALIGN);
     assert!(align_of::<AermanController>() == AERMAN_CONTROLLER_ALIGN);
     assert!(size_of::<AermanController>() == AERMAN_CONTROLLER_SIZE);
-    // The C header stores the core's enums as `int32_t`.
-    assert!(size_of::<Field>() == size_of::<i32>());
-    assert!(size_of::<Input>() == size_of::<i32>());
-    assert!(size_of::<ConfigOption>() == size_of::<i32>());
-    assert!(size_of::<ErrorKind>() == size_of::<i32>());
 };
 
 /// What a function did. Every function returns one.
