@@ -168,6 +168,41 @@ def test_bad_model_text_is_refused(tmp_path, text, field):
     _refused(tmp_path, text, field)
 
 
+PHYSICAL = [
+    ("zero link mass", lambda d: _link(1)(d).update(mass=0.0)),
+    ("negative gravity", lambda d: d.update(gravity=-9.81)),
+    ("max_speed below min_speed", lambda d: d["rotors"].update(max_speed=100.0)),
+    ("indefinite inertia",
+     lambda d: _link(1)(d).update(inertia=[[-1.5e-4, 0.0, 0.0], [0.0, 2.2e-3, 0.0],
+                                           [0.0, 0.0, 2.2e-3]])),
+    ("improper base rotation",
+     lambda d: d["arm"].update(base_rotation=[[0.0, 0.0, 1.0], [0.0, 1.0, 0.0],
+                                              [1.0, 0.0, 0.0]])),
+]
+
+
+@pytest.mark.parametrize("mutate", [m for _, m in PHYSICAL], ids=[i for i, _ in PHYSICAL])
+def test_physical_checks_are_the_cores(tmp_path, mutate):
+    """The physical checks are made once, by the core: the file's message is
+    the file name followed by the message of aerman._core.Model built directly
+    from the same values."""
+    data = copy.deepcopy(PAPER)
+    mutate(data)
+    msg = _refused(tmp_path, tomli_w.dumps(data), "")
+    links = data["arm"]["links"]
+    with pytest.raises(aerman.ModelError) as core:
+        aerman._core.Model(
+            gravity=data["gravity"], uav_mass=data["uav"]["mass"],
+            uav_inertia=data["uav"]["inertia"], **data["rotors"],
+            base_position=data["arm"]["base_position"],
+            base_rotation=data["arm"]["base_rotation"],
+            dh=[[lk["dh"]["a"], lk["dh"]["alpha"], lk["dh"]["d"], lk["dh"]["theta_offset"]]
+                for lk in links],
+            link_mass=[lk["mass"] for lk in links], link_com=[lk["com"] for lk in links],
+            link_inertia=[lk["inertia"] for lk in links])
+    assert msg == f"{tmp_path / 'model.toml'}: {core.value}"
+
+
 def test_not_utf8_is_refused(tmp_path):
     """A file that is not UTF-8 is refused naming the file and where the bad byte is."""
     raw = PAPER_TEXT.encode("utf-8").replace(b'"paper-hexarm"', b'"paper-\xe9xarm"')
