@@ -42,7 +42,8 @@ def _refused(tmp_path, content, field: str) -> str:
     msg = str(info.value)
     assert str(path) in msg, f"file not named: {msg}"
     assert re.search(r"(^|[\s:'\"`])" + re.escape(field) + r"($|[\s:'\"`,])", msg), (
-        f"field {field!r} not named: {msg}")
+        f"field {field!r} not named: {msg}"
+    )
     return msg
 
 
@@ -72,19 +73,31 @@ BAD_DATA = [
     ("missing arm.links", lambda d: d["arm"].pop("links"), "arm.links"),
     # wrong shapes
     ("com of length 2", lambda d: _link(1)(d).update(com=[0.0, 0.0]), "arm.links[1].com"),
-    ("uav inertia 2 rows", lambda d: d["uav"].update(inertia=d["uav"]["inertia"][:2]),
-     "uav.inertia"),
-    ("inertia row of length 2",
-     lambda d: _link(0)(d)["inertia"].__setitem__(1, [0.0, 1.1e-3]), "arm.links[0].inertia[1]"),
-    ("base_position of length 4",
-     lambda d: d["arm"].update(base_position=[0.0, 0.0, 0.1, 0.0]), "arm.base_position"),
+    (
+        "uav inertia 2 rows",
+        lambda d: d["uav"].update(inertia=d["uav"]["inertia"][:2]),
+        "uav.inertia",
+    ),
+    (
+        "inertia row of length 2",
+        lambda d: _link(0)(d)["inertia"].__setitem__(1, [0.0, 1.1e-3]),
+        "arm.links[0].inertia[1]",
+    ),
+    (
+        "base_position of length 4",
+        lambda d: d["arm"].update(base_position=[0.0, 0.0, 0.1, 0.0]),
+        "arm.base_position",
+    ),
     ("empty links", lambda d: d["arm"].update(links=[]), "arm.links"),
     # wrong types
     ("mass as string", lambda d: _link(1)(d).update(mass="0.35"), "arm.links[1].mass"),
     ("mass as bool", lambda d: _link(1)(d).update(mass=True), "arm.links[1].mass"),
     ("com as string", lambda d: _link(0)(d).update(com="origin"), "arm.links[0].com"),
-    ("com element as string", lambda d: _link(0)(d)["com"].__setitem__(2, "0"),
-     "arm.links[0].com[2]"),
+    (
+        "com element as string",
+        lambda d: _link(0)(d)["com"].__setitem__(2, "0"),
+        "arm.links[0].com[2]",
+    ),
     ("dh as number", lambda d: _link(0)(d).update(dh=3.0), "arm.links[0].dh"),
     ("links as table", lambda d: d["arm"].update(links={"a": 1}), "arm.links"),
     ("uav as number", lambda d: d.update(uav=4.2), "uav"),
@@ -95,51 +108,89 @@ BAD_DATA = [
     ("negative link mass", lambda d: _link(0)(d).update(mass=-0.45), "arm.links[0].mass"),
     ("zero uav mass", lambda d: d["uav"].update(mass=0.0), "uav.mass"),
     ("negative gravity", lambda d: d.update(gravity=-9.81), "gravity"),
-    ("zero thrust coefficient", lambda d: d["rotors"].update(thrust_coeff=0.0),
-     "rotors.thrust_coeff"),
-    ("max_speed below min_speed", lambda d: d["rotors"].update(max_speed=100.0),
-     "rotors.max_speed"),
+    (
+        "zero thrust coefficient",
+        lambda d: d["rotors"].update(thrust_coeff=0.0),
+        "rotors.thrust_coeff",
+    ),
+    (
+        "max_speed below min_speed",
+        lambda d: d["rotors"].update(max_speed=100.0),
+        "rotors.max_speed",
+    ),
     # inertia tensors
-    ("non-symmetric inertia",
-     lambda d: _link(0)(d).update(inertia=[[2e-4, 1e-5, 0.0], [0.0, 1.1e-3, 0.0],
-                                           [0.0, 0.0, 1.1e-3]]), "arm.links[0].inertia"),
-    ("indefinite inertia",
-     lambda d: _link(1)(d).update(inertia=[[-1.5e-4, 0.0, 0.0], [0.0, 2.2e-3, 0.0],
-                                           [0.0, 0.0, 2.2e-3]]), "arm.links[1].inertia"),
-    ("singular inertia",
-     lambda d: _link(1)(d).update(inertia=[[0.0, 0.0, 0.0], [0.0, 2.2e-3, 0.0],
-                                           [0.0, 0.0, 2.2e-3]]), "arm.links[1].inertia"),
-    ("non-PD symmetric off-diagonal inertia",
-     lambda d: d["uav"].update(inertia=[[0.09, 0.2, 0.0], [0.2, 0.09, 0.0],
-                                        [0.0, 0.0, 0.16]]), "uav.inertia"),
-    ("triangle inequality violated",
-     lambda d: _link(0)(d).update(inertia=[[1e-4, 0.0, 0.0], [0.0, 1e-4, 0.0],
-                                           [0.0, 0.0, 3e-4]]), "arm.links[0].inertia"),
-    ("uav inertia triangle inequality violated",
-     lambda d: d["uav"].update(inertia=[[0.09, 0.0, 0.0], [0.0, 0.05, 0.0],
-                                        [0.0, 0.0, 0.16]]), "uav.inertia"),
+    (
+        "non-symmetric inertia",
+        lambda d: _link(0)(d).update(
+            inertia=[[2e-4, 1e-5, 0.0], [0.0, 1.1e-3, 0.0], [0.0, 0.0, 1.1e-3]]
+        ),
+        "arm.links[0].inertia",
+    ),
+    (
+        "indefinite inertia",
+        lambda d: _link(1)(d).update(
+            inertia=[[-1.5e-4, 0.0, 0.0], [0.0, 2.2e-3, 0.0], [0.0, 0.0, 2.2e-3]]
+        ),
+        "arm.links[1].inertia",
+    ),
+    (
+        "singular inertia",
+        lambda d: _link(1)(d).update(
+            inertia=[[0.0, 0.0, 0.0], [0.0, 2.2e-3, 0.0], [0.0, 0.0, 2.2e-3]]
+        ),
+        "arm.links[1].inertia",
+    ),
+    (
+        "non-PD symmetric off-diagonal inertia",
+        lambda d: d["uav"].update(inertia=[[0.09, 0.2, 0.0], [0.2, 0.09, 0.0], [0.0, 0.0, 0.16]]),
+        "uav.inertia",
+    ),
+    (
+        "triangle inequality violated",
+        lambda d: _link(0)(d).update(
+            inertia=[[1e-4, 0.0, 0.0], [0.0, 1e-4, 0.0], [0.0, 0.0, 3e-4]]
+        ),
+        "arm.links[0].inertia",
+    ),
+    (
+        "uav inertia triangle inequality violated",
+        lambda d: d["uav"].update(inertia=[[0.09, 0.0, 0.0], [0.0, 0.05, 0.0], [0.0, 0.0, 0.16]]),
+        "uav.inertia",
+    ),
     # base rotation
-    ("improper base rotation",
-     lambda d: d["arm"].update(base_rotation=[[0.0, 0.0, 1.0], [0.0, 1.0, 0.0],
-                                              [1.0, 0.0, 0.0]]), "arm.base_rotation"),
-    ("non-orthonormal base rotation",
-     lambda d: d["arm"].update(base_rotation=[[2.0, 0.0, 0.0], [0.0, 1.0, 0.0],
-                                              [0.0, 0.0, 1.0]]), "arm.base_rotation"),
+    (
+        "improper base rotation",
+        lambda d: d["arm"].update(
+            base_rotation=[[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [1.0, 0.0, 0.0]]
+        ),
+        "arm.base_rotation",
+    ),
+    (
+        "non-orthonormal base rotation",
+        lambda d: d["arm"].update(
+            base_rotation=[[2.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
+        ),
+        "arm.base_rotation",
+    ),
     # too many links
-    ("too many links",
-     lambda d: d["arm"].update(links=[copy.deepcopy(d["arm"]["links"][1])
-                                      for _ in range(aerman.MAX_LINKS + 1)]), "arm.links"),
+    (
+        "too many links",
+        lambda d: d["arm"].update(
+            links=[copy.deepcopy(d["arm"]["links"][1]) for _ in range(aerman.MAX_LINKS + 1)]
+        ),
+        "arm.links",
+    ),
     # unknown keys
     ("unknown top-level key", lambda d: d.update(colour="red"), "colour"),
     ("unknown key in uav", lambda d: d["uav"].update(volume=1.0), "uav.volume"),
-    ("unknown key in a link", lambda d: _link(1)(d).update(colour="red"),
-     "arm.links[1].colour"),
+    ("unknown key in a link", lambda d: _link(1)(d).update(colour="red"), "arm.links[1].colour"),
     ("unknown key in dh", lambda d: _link(0)(d)["dh"].update(beta=0.1), "arm.links[0].dh.beta"),
 ]
 
 
-@pytest.mark.parametrize("mutate, field", [(m, f) for _, m, f in BAD_DATA],
-                         ids=[i for i, _, _ in BAD_DATA])
+@pytest.mark.parametrize(
+    "mutate, field", [(m, f) for _, m, f in BAD_DATA], ids=[i for i, _, _ in BAD_DATA]
+)
 def test_bad_model_data_is_refused(tmp_path, mutate, field):
     """A structurally or physically bad file raises ModelError naming file and field."""
     _refused(tmp_path, _edit(mutate), field)
@@ -149,19 +200,25 @@ BAD_TEXT = [
     ("nan mass", _sub("mass = 0.35", "mass = nan"), "arm.links[1].mass"),
     ("inf mass", _sub("mass = 0.45 ", "mass = inf "), "arm.links[0].mass"),
     ("-inf gravity", _sub("gravity = 9.81", "gravity = -inf"), "gravity"),
-    ("nan in com", _sub("com = [-0.10, 0.0, 0.0]", "com = [-0.10, nan, 0.0]"),
-     "arm.links[1].com[1]"),
+    (
+        "nan in com",
+        _sub("com = [-0.10, 0.0, 0.0]", "com = [-0.10, nan, 0.0]"),
+        "arm.links[1].com[1]",
+    ),
     ("inf in inertia", _sub("[0.0, 0.0, 0.160]", "[0.0, 0.0, inf]"), "uav.inertia[2][2]"),
     ("duplicate key", _sub("mass = 4.2 ", "mass = 4.2\nmass = 4.3 "), "uav.mass"),
-    ("truncated inside a value", PAPER_TEXT[:PAPER_TEXT.rindex("2.2e-3")],
-     "arm.links[1].inertia"),
-    ("truncated before a field", PAPER_TEXT[:PAPER_TEXT.rindex("inertia = ")],
-     "arm.links[1].inertia"),
+    ("truncated inside a value", PAPER_TEXT[: PAPER_TEXT.rindex("2.2e-3")], "arm.links[1].inertia"),
+    (
+        "truncated before a field",
+        PAPER_TEXT[: PAPER_TEXT.rindex("inertia = ")],
+        "arm.links[1].inertia",
+    ),
 ]
 
 
-@pytest.mark.parametrize("text, field", [(t, f) for _, t, f in BAD_TEXT],
-                         ids=[i for i, _, _ in BAD_TEXT])
+@pytest.mark.parametrize(
+    "text, field", [(t, f) for _, t, f in BAD_TEXT], ids=[i for i, _, _ in BAD_TEXT]
+)
 def test_bad_model_text_is_refused(tmp_path, text, field):
     """Non-finite numbers, duplicate keys and truncated files: ModelError naming
     the file and the field."""
@@ -172,12 +229,18 @@ PHYSICAL = [
     ("zero link mass", lambda d: _link(1)(d).update(mass=0.0)),
     ("negative gravity", lambda d: d.update(gravity=-9.81)),
     ("max_speed below min_speed", lambda d: d["rotors"].update(max_speed=100.0)),
-    ("indefinite inertia",
-     lambda d: _link(1)(d).update(inertia=[[-1.5e-4, 0.0, 0.0], [0.0, 2.2e-3, 0.0],
-                                           [0.0, 0.0, 2.2e-3]])),
-    ("improper base rotation",
-     lambda d: d["arm"].update(base_rotation=[[0.0, 0.0, 1.0], [0.0, 1.0, 0.0],
-                                              [1.0, 0.0, 0.0]])),
+    (
+        "indefinite inertia",
+        lambda d: _link(1)(d).update(
+            inertia=[[-1.5e-4, 0.0, 0.0], [0.0, 2.2e-3, 0.0], [0.0, 0.0, 2.2e-3]]
+        ),
+    ),
+    (
+        "improper base rotation",
+        lambda d: d["arm"].update(
+            base_rotation=[[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [1.0, 0.0, 0.0]]
+        ),
+    ),
 ]
 
 
@@ -192,14 +255,20 @@ def test_physical_checks_are_the_cores(tmp_path, mutate):
     links = data["arm"]["links"]
     with pytest.raises(aerman.ModelError) as core:
         aerman._core.Model(
-            gravity=data["gravity"], uav_mass=data["uav"]["mass"],
-            uav_inertia=data["uav"]["inertia"], **data["rotors"],
+            gravity=data["gravity"],
+            uav_mass=data["uav"]["mass"],
+            uav_inertia=data["uav"]["inertia"],
+            **data["rotors"],
             base_position=data["arm"]["base_position"],
             base_rotation=data["arm"]["base_rotation"],
-            dh=[[lk["dh"]["a"], lk["dh"]["alpha"], lk["dh"]["d"], lk["dh"]["theta_offset"]]
-                for lk in links],
-            link_mass=[lk["mass"] for lk in links], link_com=[lk["com"] for lk in links],
-            link_inertia=[lk["inertia"] for lk in links])
+            dh=[
+                [lk["dh"]["a"], lk["dh"]["alpha"], lk["dh"]["d"], lk["dh"]["theta_offset"]]
+                for lk in links
+            ],
+            link_mass=[lk["mass"] for lk in links],
+            link_com=[lk["com"] for lk in links],
+            link_inertia=[lk["inertia"] for lk in links],
+        )
     assert msg == f"{tmp_path / 'model.toml'}: {core.value}"
 
 
@@ -266,9 +335,16 @@ def test_defaults_apply(tmp_path):
     assert [lk.theta_offset for lk in m.links] == [0.0, 0.0]
     q = [0.3, -0.8]
     np.testing.assert_array_equal(m.link_coms(q), ref.link_coms(q))
-    args = (q, [0.4, 0.2], [1.0, -1.0], [0.1, 0.2, 0.3], [0.1, 0.0, -0.2], [0.0, 1.0, 0.0],
-            [0.5, 0.0, -0.3])
-    for a, b in zip(m.disturbance(*args), ref.disturbance(*args)):
+    args = (
+        q,
+        [0.4, 0.2],
+        [1.0, -1.0],
+        [0.1, 0.2, 0.3],
+        [0.1, 0.0, -0.2],
+        [0.0, 1.0, 0.0],
+        [0.5, 0.0, -0.3],
+    )
+    for a, b in zip(m.disturbance(*args), ref.disturbance(*args), strict=True):
         np.testing.assert_array_equal(a, b)
 
 
@@ -278,22 +354,33 @@ def test_theta_offset_shifts_the_joint():
     data["arm"]["links"][1]["dh"]["theta_offset"] = 0.3
     m = aerman.Model(data)
     ref = aerman.load_model(PAPER_MODEL)
-    np.testing.assert_allclose(m.link_coms([0.2, 0.1]), ref.link_coms([0.2, 0.4]),
-                               rtol=1e-14, atol=1e-16)
+    np.testing.assert_allclose(
+        m.link_coms([0.2, 0.1]), ref.link_coms([0.2, 0.4]), rtol=1e-14, atol=1e-16
+    )
 
 
 # ---------------------------------------------------------------------------
 # arguments of the Model methods
 # ---------------------------------------------------------------------------
-GOOD = {"q": [0.1, 0.2], "qd": [0.3, -0.1], "qdd": [1.0, 0.5], "euler": [0.1, 0.2, 0.3],
-        "body_rate": [0.1, 0.0, -0.1], "body_rate_dot": [0.0, 0.5, 0.0],
-        "v_dot": [0.2, 0.0, -0.4]}
+GOOD = {
+    "q": [0.1, 0.2],
+    "qd": [0.3, -0.1],
+    "qdd": [1.0, 0.5],
+    "euler": [0.1, 0.2, 0.3],
+    "body_rate": [0.1, 0.0, -0.1],
+    "body_rate_dot": [0.0, 0.5, 0.0],
+    "v_dot": [0.2, 0.0, -0.4],
+}
 
 
 def _bad_values(name):
     k = len(GOOD[name])
-    return {"too long": [0.0] * (k + 1), "too short": [0.0] * (k - 1),
-            "2-d": [[0.0] * k], "scalar": 0.0}
+    return {
+        "too long": [0.0] * (k + 1),
+        "too short": [0.0] * (k - 1),
+        "2-d": [[0.0] * k],
+        "scalar": 0.0,
+    }
 
 
 SHAPE_CASES = [(name, kind, bad) for name in GOOD for kind, bad in _bad_values(name).items()]
@@ -304,8 +391,9 @@ def _assert_names(excinfo, name):
     assert msg.startswith(f"{name}:") or re.search(rf"\b{name}\b", msg), msg
 
 
-@pytest.mark.parametrize("name, bad", [(n, b) for n, _, b in SHAPE_CASES],
-                         ids=[f"{n}-{k}" for n, k, _ in SHAPE_CASES])
+@pytest.mark.parametrize(
+    "name, bad", [(n, b) for n, _, b in SHAPE_CASES], ids=[f"{n}-{k}" for n, k, _ in SHAPE_CASES]
+)
 def test_disturbance_shape_errors_name_the_argument(paper_model, name, bad):
     """disturbance(...) with a wrongly shaped argument raises ValueError naming it."""
     with pytest.raises(ValueError) as e:

@@ -21,7 +21,6 @@ import aerman
 from aerman import synthesis as syn
 from aerman.gains import GainsFileError, load_gains
 from aerman.model import Model
-
 from conftest import PAPER_MODEL
 
 
@@ -64,7 +63,7 @@ def test_svec_is_clarabels_scaled_upper_triangle():
     """svec stacks the upper triangle column by column with √2 off the diagonal,
     so <svec A, svec B> = tr(AB) (the isometry Clarabel's PSD cone assumes)."""
     r, c, scale = syn._svec_pattern(3)
-    assert list(zip(r, c)) == [(0, 0), (0, 1), (1, 1), (0, 2), (1, 2), (2, 2)]
+    assert list(zip(r, c, strict=True)) == [(0, 0), (0, 1), (1, 1), (0, 2), (1, 2), (2, 2)]
     rng = np.random.default_rng(1)
     P = rng.normal(size=(3, 3))
     Q = rng.normal(size=(3, 3))
@@ -78,7 +77,7 @@ def test_yaw_authority_matches_the_closed_form(paper_model):
     same thrust (roll, pitch and total thrust unchanged), so the authority is
     6 (c_τ/c_T) min(f_max − f_h, f_h − f_min) / I_zz."""
     r = paper_model.rotors
-    f_min, f_max = r.thrust_coeff * r.min_speed ** 2, r.thrust_coeff * r.max_speed ** 2
+    f_min, f_max = r.thrust_coeff * r.min_speed**2, r.thrust_coeff * r.max_speed**2
     f_h = paper_model.mass_total * paper_model.gravity / 6
     want = 6 * r.torque_coeff / r.thrust_coeff * min(f_max - f_h, f_h - f_min)
     got = syn.actuator_authority(paper_model)["yaw"] * paper_model.uav_inertia[2, 2]
@@ -86,8 +85,14 @@ def test_yaw_authority_matches_the_closed_form(paper_model):
 
 
 def _R(phi, th, psi):
-    cf, sf, ct, stt, cp, sp = (np.cos(phi), np.sin(phi), np.cos(th), np.sin(th),
-                               np.cos(psi), np.sin(psi))
+    cf, sf, ct, stt, cp, sp = (
+        np.cos(phi),
+        np.sin(phi),
+        np.cos(th),
+        np.sin(th),
+        np.cos(psi),
+        np.sin(psi),
+    )
     Rz = np.array([[cp, -sp, 0], [sp, cp, 0], [0, 0, 1]])
     Ry = np.array([[ct, 0, stt], [0, 1, 0], [-stt, 0, ct]])
     Rx = np.array([[1, 0, 0], [0, cf, -sf], [0, sf, cf]])
@@ -111,7 +116,7 @@ def test_sigma_choices(paper_model):
     """'bound' = √3 k2/m_s and 'appendix' = √13 k2/m_s with k2 = 6 c_T ω_max²;
     the sampled 'hover' value lies below the bound; numbers pass through."""
     r = paper_model.rotors
-    k2 = 6 * r.thrust_coeff * r.max_speed ** 2
+    k2 = 6 * r.thrust_coeff * r.max_speed**2
     m_s = paper_model.mass_total
     assert math.isclose(syn.sigma_value(paper_model, "bound")[0], math.sqrt(3) * k2 / m_s)
     assert math.isclose(syn.sigma_value(paper_model, "appendix")[0], math.sqrt(13) * k2 / m_s)
@@ -148,8 +153,9 @@ def test_hinf_norm_matches_a_brute_force_sweep():
     vals = np.array([sv(w) for w in ws])
     k = int(np.argmax(vals))
     lo, hi = ws[max(k - 1, 0)], ws[min(k + 1, len(ws) - 1)]
-    res = minimize_scalar(lambda w: -sv(w), bounds=(lo, hi), method="bounded",
-                          options={"xatol": 1e-12})
+    res = minimize_scalar(
+        lambda w: -sv(w), bounds=(lo, hi), method="bounded", options={"xatol": 1e-12}
+    )
     sweep = max(vals[k], -res.fun)
     got = syn.hinf_norm(A, B, C)
     assert sweep <= got * (1 + 1e-9)
@@ -178,13 +184,19 @@ def test_default_design_is_certified(default_gains, paper_model):
     assert g.hinf_norm <= g.gamma
     PB = g.P @ B
     PE = g.P @ E
-    ric = (g.P @ Acl + Acl.T @ g.P + PB @ PB.T / g.gamma ** 2 + PE @ PE.T / g.lam
-           + C.T @ C + g.lam * F.T @ F)
+    ric = (
+        g.P @ Acl
+        + Acl.T @ g.P
+        + PB @ PB.T / g.gamma**2
+        + PE @ PE.T / g.lam
+        + C.T @ C
+        + g.lam * F.T @ F
+    )
     assert np.max(np.linalg.eigvalsh(0.5 * (ric + ric.T))) <= 0
     assert np.min(np.linalg.eigvalsh(g.P)) > 0
     np.testing.assert_allclose(g.P @ g.X, np.eye(12), atol=1e-8)
     c = g.constraints
-    for (kp, kd), r, a in zip(_axis_pd(g), c["radius"], c["decay"]):
+    for (kp, kd), r, a in zip(_axis_pd(g), c["radius"], c["decay"], strict=True):
         assert kp < 0 and kd < 0  # negative feedback: e = actual − desired
         s = np.roots([1.0, -kd, -kp])
         assert np.max(np.abs(s)) <= r * (1 + 1e-6)
@@ -199,15 +211,68 @@ def test_default_design_is_certified(default_gains, paper_model):
 
 
 def test_lambda_search_finds_the_minimum(default_gains, paper_model):
-    """γ at the searched λ is no larger than at 2λ or λ/2."""
+    """γ(λ) has an interior minimum for the default design, and the search
+    lands on it: 0.05 decade (five times the search tolerance) on either side
+    the LMI still solves (a failed solve fails the test) and γ is larger, by
+    6.8 % below and 4.4 % above as measured; asserted ≥ 2 % (half the smaller
+    measured rise).  0.3 decade below the LMI is infeasible: the minimum lies
+    close to the feasibility edge, which is why the step matters."""
     g = default_gains
     reg, _ = syn.resolve_regions(paper_model)
-    for lam in (2 * g.lam, g.lam / 2):
-        try:
-            other = syn.solve_lmi(g.sigma, lam, "axis", reg).gamma
-        except syn.SynthesisError:
-            continue
-        assert g.gamma <= other * (1 + 1e-6)
+    for lam in (g.lam * 10**-0.05, g.lam * 10**0.05):
+        other = syn.solve_lmi(g.sigma, lam, "axis", reg).gamma
+        assert other >= g.gamma * 1.02, (lam, other, g.gamma)
+    with pytest.raises(syn.SynthesisError, match="Infeasible"):
+        syn.solve_lmi(g.sigma, g.lam * 10**-0.3, "axis", reg)
+
+
+def test_lambda_search_reports_failed_solves():
+    """search_lambda on a solver that fails everywhere raises and counts the
+    failures by status; one feasible point is found and refined around."""
+
+    def never(lam):
+        raise syn.SynthesisError("no", status="PrimalInfeasible")
+
+    with pytest.raises(syn.SynthesisError, match=r"infeasible for every λ.*PrimalInfeasible ×"):
+        syn.search_lambda(never)
+    calls = []
+
+    def bowl(lam):  # feasible on [1e-2, 1e2] only, γ minimal at λ = 1
+        calls.append(lam)
+        t = math.log10(lam)
+        if abs(t) > 2:
+            raise syn.SynthesisError("no", status="PrimalInfeasible")
+        return syn.LMISolution(
+            "Solved",
+            lam,
+            (1 + t * t) ** 2,
+            np.eye(12),
+            np.zeros((6, 12)),
+            np.zeros((6, 12)),
+            0.0,
+            0,
+        )
+
+    best, info = syn.search_lambda(bowl)
+    assert abs(math.log10(best.lam)) <= syn.LAM_TOL_DECADES
+    assert info["infeasible"] >= 1 and info["solves"] == len(set(calls))
+
+
+def test_rotor_allocation_takes_the_cores_eq22_layout(paper_model):
+    """The thrust/torque map of the authority LP is built from
+    aerman._core.rotor_layout (one source for eq22); checked against the
+    layout typed in here from the paper (rotors 1..6 at 90°, −90°, −30°,
+    150°, 30°, −150°, spins −, +, −, +, +, −)."""
+    d = paper_model.rotors.arm_length
+    h = math.sqrt(3.0) / 2.0 * d
+    x = [0.0, 0.0, h, -h, h, -h]
+    y = [d, -d, -d / 2, d / 2, d / 2, -d / 2]
+    s = np.array([-1.0, 1.0, -1.0, 1.0, 1.0, -1.0])
+    r = paper_model.rotors
+    want = np.vstack([np.ones(6), -np.array(y), x, s * r.torque_coeff / r.thrust_coeff])
+    np.testing.assert_allclose(syn.rotor_allocation(paper_model), want, rtol=0, atol=1e-15)
+    layout = aerman._core.rotor_layout(paper_model.core)
+    np.testing.assert_array_equal(syn.rotor_allocation(paper_model)[2], layout[:, 0])
 
 
 def test_certify_fails_on_an_unstable_K(default_gains):
@@ -262,15 +327,17 @@ def test_certify_fails_outside_the_pole_regions(default_gains):
 
 def test_printed_problem_gives_huge_gains(paper_model):
     """The LMI as printed (no structure, no regions) has no minimum since D = B:
-    the solver returns γ ≈ 0.004 with max |K| ~ 1e5 at λ = 1 (NOTES: 1.3e3 to
-    1e7), and at λ = 100 a K that is not Schur at 1 kHz, which synthesize refuses."""
+    the solver returns γ ≈ 0.004 with max |K| ~ 1e5 at λ = 1 (measured 0.0037
+    and 1.2e5; docs/derivations.md#lmi), and at λ = 100 a K that is not Schur
+    at 1 kHz, which synthesize refuses."""
     sigma = syn.sigma_value(paper_model)[0]
     raw = syn.solve_lmi(sigma, 1.0, "full", None)
     assert raw.gamma < 0.01
     assert np.max(np.abs(raw.K)) > 1e4
     with pytest.raises(syn.SynthesisError, match="schur"):
-        aerman.synthesize(paper_model, structure="full", radius=None, decay=None,
-                          damping=None, lam=100.0)
+        aerman.synthesize(
+            paper_model, structure="full", radius=None, decay=None, damping=None, lam=100.0
+        )
 
 
 def test_kmax_bounds_the_gains(paper_model):
@@ -291,22 +358,25 @@ def test_loop_structure_with_the_lmi_gain_bound(paper_model):
     assert not np.any(g.K[:3, 6:]) and not np.any(g.K[3:, :6])
 
 
-@pytest.mark.parametrize("options, field", [
-    ({"decay": -1.0}, "decay"),
-    ({"radius": 2.0, "decay": 3.0}, "radius"),
-    ({"lam": 0.0}, "lam"),
-    ({"lam": -1.0}, "lam"),
-    ({"lam": float("nan")}, "lam"),
-    ({"damping": 1.5}, "damping"),
-    ({"structure": "diagonal"}, "structure"),
-    ({"sigma": "large"}, "sigma"),
-    ({"sigma": -1.0}, "sigma"),
-    ({"loop_rate": 0.0}, "loop_rate"),
-    ({"kmax": 0.0}, "kmax"),
-    ({"radius": [1.0, 2.0]}, "radius"),
-    ({"radius": "big"}, "radius"),
-    ({"lam": 1e-5}, "PrimalInfeasible"),
-])
+@pytest.mark.parametrize(
+    "options, field",
+    [
+        ({"decay": -1.0}, "decay"),
+        ({"radius": 2.0, "decay": 3.0}, "radius"),
+        ({"lam": 0.0}, "lam"),
+        ({"lam": -1.0}, "lam"),
+        ({"lam": float("nan")}, "lam"),
+        ({"damping": 1.5}, "damping"),
+        ({"structure": "diagonal"}, "structure"),
+        ({"sigma": "large"}, "sigma"),
+        ({"sigma": -1.0}, "sigma"),
+        ({"loop_rate": 0.0}, "loop_rate"),
+        ({"kmax": 0.0}, "kmax"),
+        ({"radius": [1.0, 2.0]}, "radius"),
+        ({"radius": "big"}, "radius"),
+        ({"lam": 1e-5}, "PrimalInfeasible"),
+    ],
+)
 def test_ill_posed_options_name_the_cause(paper_model, options, field):
     """Bad or infeasible options raise SynthesisError naming the option or status."""
     with pytest.raises(syn.SynthesisError, match=field):
@@ -340,14 +410,16 @@ def test_matches_cvxpy_on_one_lmi(paper_model):
     cons = [cp.multiply(xmask, X) == 0, cp.multiply(wmask, W) == 0]
     M = A @ X + B @ W
     Z = np.zeros
-    L = cp.bmat([
-        [M + M.T + E @ E.T / lam, B, X @ C.T, math.sqrt(lam) * X @ F.T],
-        [B.T, -mu * np.eye(6), Z((6, 4)), Z((6, 3))],
-        [C @ X, Z((4, 6)), -np.eye(4), Z((4, 3))],
-        [math.sqrt(lam) * F @ X, Z((3, 6)), Z((3, 4)), -np.eye(3)],
-    ])
+    L = cp.bmat(
+        [
+            [M + M.T + E @ E.T / lam, B, X @ C.T, math.sqrt(lam) * X @ F.T],
+            [B.T, -mu * np.eye(6), Z((6, 4)), Z((6, 3))],
+            [C @ X, Z((4, 6)), -np.eye(4), Z((4, 3))],
+            [math.sqrt(lam) * F @ X, Z((3, 6)), Z((3, 4)), -np.eye(3)],
+        ]
+    )
     cons.append(0.5 * (L + L.T) << 0)
-    for (idx, inp), gv in zip(groups, reg.group_values(groups)):
+    for (idx, _inp), gv in zip(groups, reg.group_values(groups), strict=True):
         Xg = X[idx][:, idx]
         Mg = M[idx][:, idx]
         cons.append(Xg >> 1e-9 * np.eye(2))
@@ -355,8 +427,12 @@ def test_matches_cvxpy_on_one_lmi(paper_model):
         disc = cp.bmat([[-gv["radius"] * Xg, Mg], [Mg.T, -gv["radius"] * Xg]])
         cons.append(0.5 * (disc + disc.T) << 0)
         th = math.acos(gv["damping"])
-        sec = cp.bmat([[math.sin(th) * (Mg + Mg.T), math.cos(th) * (Mg - Mg.T)],
-                       [math.cos(th) * (Mg.T - Mg), math.sin(th) * (Mg + Mg.T)]])
+        sec = cp.bmat(
+            [
+                [math.sin(th) * (Mg + Mg.T), math.cos(th) * (Mg - Mg.T)],
+                [math.cos(th) * (Mg.T - Mg), math.sin(th) * (Mg + Mg.T)],
+            ]
+        )
         cons.append(0.5 * (sec + sec.T) << 0)
     prob = cp.Problem(cp.Minimize(mu), cons)
     prob.solve(solver=cp.CLARABEL)
@@ -371,8 +447,13 @@ def test_gains_round_trip_exactly(default_gains, paper_model, tmp_path):
     back = load_gains(p, paper_model)
     g = default_gains
     assert np.array_equal(back.K, g.K) and np.array_equal(back.P, g.P)
-    assert (back.gamma, back.lam, back.sigma, back.hinf_norm, back.solve_time) == \
-           (g.gamma, g.lam, g.sigma, g.hinf_norm, g.solve_time)
+    assert (back.gamma, back.lam, back.sigma, back.hinf_norm, back.solve_time) == (
+        g.gamma,
+        g.lam,
+        g.sigma,
+        g.hinf_norm,
+        g.solve_time,
+    )
     assert back.constraints == g.constraints
     assert back.model_sha256 == paper_model.sha256
     assert not list(tmp_path.glob(".*.tmp"))  # the atomic write left nothing behind
@@ -396,7 +477,7 @@ def test_load_refuses_another_models_gains(default_gains, tmp_path):
     data["uav"]["mass"] = 4.3
     other = Model(data, source="heavier.toml")
     p = default_gains.save(tmp_path / "g.toml")
-    with pytest.raises(GainsFileError, match="model.sha256") as ei:
+    with pytest.raises(GainsFileError, match=r"model\.sha256") as ei:
         load_gains(p, other)
     assert str(p) in str(ei.value)
 
@@ -409,10 +490,11 @@ def _first_k_row(text):
 
 def test_load_refuses_a_wrong_shape(default_gains, tmp_path):
     """A row of K with 11 numbers: refused, naming gains.K[0]."""
+
     def drop_one(text):
         s, e = _first_k_row(text)
         row = text[s:e]
-        return text[:s] + row[:row.index("[") + 1] + row[row.index(",") + 2:] + text[e:]
+        return text[:s] + row[: row.index("[") + 1] + row[row.index(",") + 2 :] + text[e:]
 
     p = _edited(tmp_path, default_gains, drop_one)
     with pytest.raises(GainsFileError, match=r"gains\.K\[0\]") as ei:
@@ -422,11 +504,12 @@ def test_load_refuses_a_wrong_shape(default_gains, tmp_path):
 
 def test_load_refuses_nan(default_gains, tmp_path):
     """nan in K: refused, naming gains.K[0][0]."""
+
     def put_nan(text):
         s, e = _first_k_row(text)
         row = text[s:e]
         i = row.index("[") + 1
-        return text[:s] + row[:i] + "nan" + row[row.index(","):] + text[e:]
+        return text[:s] + row[:i] + "nan" + row[row.index(",") :] + text[e:]
 
     p = _edited(tmp_path, default_gains, put_nan)
     with pytest.raises(GainsFileError, match=r"gains\.K\[0\]\[0\]: must be finite"):
@@ -469,9 +552,8 @@ def test_load_refuses_an_edited_K_by_its_certificate(default_gains, tmp_path):
 
 def test_load_refuses_a_reordered_state_list(default_gains, tmp_path):
     """The state names fix the column order of K: a different order is refused."""
-    p = _edited(tmp_path, default_gains,
-                lambda t: t.replace('"e_x", "e_y"', '"e_y", "e_x"', 1))
-    with pytest.raises(GainsFileError, match="gains.states"):
+    p = _edited(tmp_path, default_gains, lambda t: t.replace('"e_x", "e_y"', '"e_y", "e_x"', 1))
+    with pytest.raises(GainsFileError, match=r"gains\.states"):
         load_gains(p)
 
 
@@ -528,8 +610,9 @@ def test_cli_synth_reports_bad_options(tmp_path, capsys):
     """An empty region (disc inside the decay half-plane) exits with status 2."""
     from aerman.cli import main
 
-    rc = main(["synth", str(PAPER_MODEL), "-o", str(tmp_path / "g.toml"),
-               "--radius", "3", "--decay", "5"])
+    rc = main(
+        ["synth", str(PAPER_MODEL), "-o", str(tmp_path / "g.toml"), "--radius", "3", "--decay", "5"]
+    )
     assert rc == 2
     assert "region is empty" in capsys.readouterr().err
     assert not (tmp_path / "g.toml").exists()
