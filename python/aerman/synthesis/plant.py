@@ -137,7 +137,8 @@ def actuator_authority(model: Model) -> dict[str, float]:
 
 def _tilt_limited_k1(samples: int = 20000, seed: int = 0) -> float:
     """Sampled max of ‖(R_d − R)e3‖/‖e_Φ‖ over attitudes tilted ≤ TILT_MAX
-    (yaw errors up to TILT_MAX). A sample, not a bound."""
+    (yaw errors up to TILT_MAX). A sample, not a bound.  R is the core's
+    Z-Y-X rotation (:func:`aerman._core.rotation_zyx`)."""
     rng = np.random.default_rng(seed)
 
     def draw(n: int) -> Mat:
@@ -148,15 +149,8 @@ def _tilt_limited_k1(samples: int = 20000, seed: int = 0) -> float:
             out = np.vstack([out, a[ok]])
         return out[:n]
 
-    def b3(phi: Mat, th: Mat, psi: Mat) -> Mat:  # R(Φ) e3 for Z-Y-X Euler angles
-        return np.stack(
-            [
-                np.cos(phi) * np.sin(th) * np.cos(psi) + np.sin(phi) * np.sin(psi),
-                np.cos(phi) * np.sin(th) * np.sin(psi) - np.sin(phi) * np.cos(psi),
-                np.cos(phi) * np.cos(th),
-            ],
-            axis=-1,
-        )
+    def b3(phi: Mat, th: Mat, psi: Mat) -> Mat:  # R(Φ) e3, Z-Y-X, from the core
+        return np.array([_core.rotation_zyx(e)[:, 2] for e in zip(phi, th, psi, strict=True)])
 
     d, x = draw(samples), draw(samples)
     psi_d = rng.uniform(-math.pi, math.pi, samples)
