@@ -35,7 +35,8 @@ from .certificate import (
     zoh,
 )
 from .errors import SynthesisError
-from .lmi import LMISolution, _svec_pattern, solve_lmi
+from .lmi import LMISolution, solve_lmi
+from .lmi import _svec_pattern as _svec_pattern  # for the tests of the vectorisation
 from .plant import (
     AXES,
     INPUT_NAMES,
@@ -98,7 +99,6 @@ __all__ = [
     "LMISolution",
     "Regions",
     "SynthesisError",
-    "_svec_pattern",
     "actuator_authority",
     "certify",
     "check_hurwitz",
