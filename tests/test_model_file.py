@@ -251,7 +251,9 @@ def test_physical_checks_are_the_cores(tmp_path, mutate):
     from the same values."""
     data = copy.deepcopy(PAPER)
     mutate(data)
-    msg = _refused(tmp_path, tomli_w.dumps(data), "")
+    path, load = _load_text(tmp_path, tomli_w.dumps(data))
+    with pytest.raises(aerman.ModelError) as from_file:
+        load()
     links = data["arm"]["links"]
     with pytest.raises(aerman.ModelError) as core:
         aerman._core.Model(
@@ -269,7 +271,7 @@ def test_physical_checks_are_the_cores(tmp_path, mutate):
             link_com=[lk["com"] for lk in links],
             link_inertia=[lk["inertia"] for lk in links],
         )
-    assert msg == f"{tmp_path / 'model.toml'}: {core.value}"
+    assert str(from_file.value) == f"{path}: {core.value}"
 
 
 def test_not_utf8_is_refused(tmp_path):
