@@ -182,20 +182,25 @@ pub fn kind_text(k: ErrorKind) -> &'static str {
     }
 }
 
-pub fn err_input(e: InputError) -> PyErr {
+/// A refused input as `"name: what is wrong"`.
+pub fn input_message(e: InputError) -> String {
     let text = match (e.input, e.kind) {
         (Input::Dt, ErrorKind::BadRange) => "out of range: must be in (0, 1] s",
         (_, ErrorKind::BadRange) => "out of range: every value must satisfy |x| <= 1e6",
         (_, k) => kind_text(k),
     };
-    PyValueError::new_err(format!("{}: {}", input_name(e.input), text))
+    format!("{}: {}", input_name(e.input), text)
+}
+
+pub fn err_input(e: InputError) -> PyErr {
+    PyValueError::new_err(input_message(e))
 }
 
 /// The keyword-argument name of a controller or estimator option.
 pub fn option_name(o: ConfigOption) -> &'static str {
     match o {
         ConfigOption::Dt => "dt",
-        ConfigOption::Gains => "gains",
+        ConfigOption::Gains => "gains.K",
         ConfigOption::MaxTilt => "max_tilt",
         ConfigOption::MaxPositionError => "max_position_error",
         ConfigOption::DerivativeTau => "derivative_tau",

@@ -6,11 +6,11 @@ use aerman_core::disturbance::TauForm;
 use aerman_core::estimator::{DisturbanceEstimator, Estimate, EstimatorNoise, Measurement};
 use aerman_core::{Real, MAX_LINKS};
 use numpy::PyArray1;
-use pyo3::exceptions::{PyTypeError, PyValueError};
+use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-/// Noise fields by keyword name.
+/// Noise fields by keyword name; their values are checked by the core.
 pub fn noise_from_kwargs(kwargs: Option<&Bound<'_, PyDict>>) -> PyResult<EstimatorNoise> {
     let mut n = EstimatorNoise::default();
     if let Some(kw) = kwargs {
@@ -18,7 +18,7 @@ pub fn noise_from_kwargs(kwargs: Option<&Bound<'_, PyDict>>) -> PyResult<Estimat
             let key: String = k.extract()?;
             let val: f64 = v
                 .extract()
-                .map_err(|_| PyTypeError::new_err(format!("{key}: expected a number")))?;
+                .map_err(|_| PyTypeError::new_err(format!("noise.{key}: expected a number")))?;
             let slot = match key.as_str() {
                 "gyro" => &mut n.gyro,
                 "accel" => &mut n.accel,
@@ -41,11 +41,6 @@ pub fn noise_from_kwargs(kwargs: Option<&Bound<'_, PyDict>>) -> PyResult<Estimat
                 )))
                 }
             };
-            if !(val.is_finite() && val > 0.0) {
-                return Err(PyValueError::new_err(format!(
-                    "{key}: must be a positive finite number, got {val}"
-                )));
-            }
             *slot = val;
         }
     }
@@ -212,7 +207,7 @@ pub struct PyDisturbanceEstimator {
 #[pymethods]
 impl PyDisturbanceEstimator {
     #[new]
-    #[pyo3(signature = (model, dt=0.001, exact=false, **noise))]
+    #[pyo3(signature = (model, dt=0.001, exact=true, **noise))]
     fn new(
         model: &Bound<'_, PyAny>,
         dt: f64,

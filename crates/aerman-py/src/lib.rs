@@ -19,6 +19,7 @@ mod allocation;
 mod controller;
 mod convert;
 mod estimator;
+mod step_info;
 use convert::{err_input, err_model, mat3_arg, to_np_mat3, to_np_vec3, vec3_arg, JointArg};
 
 /// A pair of 3-vectors returned to Python.
@@ -282,8 +283,9 @@ impl PyModel {
         Ok(out)
     }
 
-    /// eq20 and eq21 (or the exact form): returns (F_dis in NED, τ_dis in Σ_B).
-    #[pyo3(signature = (q, qd, qdd, euler, body_rate, body_rate_dot, v_dot, exact=false))]
+    /// eq20 with the exact arm momentum (default) or eq21 (`exact=False`):
+    /// returns (F_dis in NED, N; τ_dis in Σ_B, N m).
+    #[pyo3(signature = (q, qd, qdd, euler, body_rate, body_rate_dot, v_dot, exact=true))]
     #[allow(clippy::too_many_arguments)]
     fn disturbance<'py>(
         &self,
@@ -352,6 +354,9 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<estimator::PyDisturbanceEstimator>()?;
     m.add_class::<estimator::PyEstimate>()?;
     m.add_class::<controller::PyController>()?;
+    m.add_class::<step_info::PyStepInfo>()?;
+    m.add_class::<step_info::PySaturation>()?;
+    m.add_class::<step_info::PyTorqueTerms>()?;
     m.add_function(wrap_pyfunction!(allocation::rotor_wrench, m)?)?;
     m.add_function(wrap_pyfunction!(allocation::allocate, m)?)?;
     m.add_function(wrap_pyfunction!(allocation::thrust_attitude, m)?)?;
