@@ -5,37 +5,49 @@ coupling disturbance they cause), with a no_std Rust core.
 Frames: Σ_I NED, Σ_B FRD at the UAV's CoM, Euler Z-Y-X (see README).
 """
 
+from typing import TYPE_CHECKING
+
 from ._core import (
     MAX_LINKS,
     Controller,
     DisturbanceEstimator,
     Estimate,
     InertiaParams,
+    Saturation,
+    StepInfo,
+    TorqueTerms,
     allocate,
     rotor_wrench,
     thrust_attitude,
 )
 from .model import Link, Model, ModelError, Rotors, load_model
 
+if TYPE_CHECKING:
+    from .gains import Gains, GainsFileError, load_gains
+    from .synthesis import SynthesisError, synthesize
+
 __all__ = [
     "MAX_LINKS",
     "Controller",
     "DisturbanceEstimator",
     "Estimate",
+    "Gains",
+    "GainsFileError",
     "InertiaParams",
     "Link",
     "Model",
     "ModelError",
     "Rotors",
-    "load_model",
-    "allocate",
-    "rotor_wrench",
-    "thrust_attitude",
-    "synthesize",
-    "Gains",
-    "GainsFileError",
+    "Saturation",
+    "StepInfo",
     "SynthesisError",
+    "TorqueTerms",
+    "allocate",
     "load_gains",
+    "load_model",
+    "rotor_wrench",
+    "synthesize",
+    "thrust_attitude",
 ]
 
 # Gain synthesis (Clarabel, scipy) is imported on first use, not with the package.
@@ -48,7 +60,7 @@ _LAZY = {
 }
 
 
-def __getattr__(name: str):
+def __getattr__(name: str) -> object:
     if name in _LAZY:
         import importlib
 

@@ -1,54 +1,102 @@
-"""Type stubs of the Rust extension ``aerman._core`` (crates/aerman-py)."""
+"""Type stubs of the Rust extension ``aerman._core`` (crates/aerman-py).
 
-from typing import Any
+Frames and units: NED for positions, velocities and ``F``; Σ_B (FRD) for body
+rates and torques; Z-Y-X Euler angles (φ, θ, ψ) in rad; rotor speeds in rad/s,
+eq22 order.
+"""
+
+from typing import Final, Protocol, Self, TypedDict, final
 
 import numpy as np
 import numpy.typing as npt
 
-ArrayLike = npt.ArrayLike
-Vec = npt.NDArray[np.float64]
+from aerman.gains import Gains as _Gains
+from aerman.model import Model as _PackageModel
 
-MAX_LINKS: int
+_ArrayLike = npt.ArrayLike
+_Vec = npt.NDArray[np.float64]
 
-class ModelError(Exception): ...
+class _HasK(Protocol):
+    """Any object with a (6, 12) gain ``K`` (and optionally ``model_sha256``)."""
 
+    @property
+    def K(self) -> _ArrayLike: ...
+
+#: A gain: ``aerman.Gains``, anything with a ``K`` attribute, or the (6, 12) array.
+_GainsArg = _Gains | _HasK | _ArrayLike
+
+class _Deficit(TypedDict):
+    """What ``allocate`` did not deliver (demanded − delivered)."""
+
+    roll_pitch: _Vec
+    thrust: float
+    yaw: float
+    rotors_at_limit: int
+
+__all__ = [
+    "MAX_LINKS",
+    "Controller",
+    "DisturbanceEstimator",
+    "Estimate",
+    "InertiaParams",
+    "Model",
+    "ModelError",
+    "Saturation",
+    "StepInfo",
+    "TorqueTerms",
+    "allocate",
+    "rotation_zyx",
+    "rotor_layout",
+    "rotor_wrench",
+    "thrust_attitude",
+]
+
+MAX_LINKS: Final[int]
+
+class ModelError(Exception):
+    """A model file or model parameter was refused."""
+
+@final
 class InertiaParams:
     """Variable inertia parameters at one instant, Σ_B about O."""
 
     @property
-    def r_oc(self) -> Vec: ...
+    def r_oc(self) -> _Vec: ...
     @property
-    def r_oc_dot(self) -> Vec: ...
+    def r_oc_dot(self) -> _Vec: ...
     @property
-    def r_oc_ddot(self) -> Vec | None: ...
+    def r_oc_ddot(self) -> _Vec | None: ...
     @property
-    def I_man(self) -> Vec: ...
+    def I_man(self) -> _Vec: ...
     @property
-    def I_man_dot(self) -> Vec: ...
+    def I_man_dot(self) -> _Vec: ...
     @property
-    def L_man(self) -> Vec: ...
+    def L_man(self) -> _Vec: ...
     @property
-    def L_man_dot(self) -> Vec | None: ...
+    def L_man_dot(self) -> _Vec | None: ...
 
+@final
 class Model:
-    def __init__(
-        self,
+    """Validated platform parameters; ``aerman.load_model`` is the usual way in."""
+
+    def __new__(
+        cls,
         *,
         gravity: float,
         uav_mass: float,
-        uav_inertia: ArrayLike,
+        uav_inertia: _ArrayLike,
         arm_length: float,
         thrust_coeff: float,
         torque_coeff: float,
         min_speed: float,
         max_speed: float,
-        base_position: ArrayLike,
-        base_rotation: ArrayLike,
-        dh: ArrayLike,
-        link_mass: ArrayLike,
-        link_com: ArrayLike,
-        link_inertia: ArrayLike,
-    ) -> None: ...
+        base_position: _ArrayLike,
+        base_rotation: _ArrayLike,
+        dh: _ArrayLike,
+        link_mass: _ArrayLike,
+        link_com: _ArrayLike,
+        link_inertia: _ArrayLike,
+    ) -> Self: ...
     @property
     def n_links(self) -> int: ...
     @property
@@ -60,59 +108,70 @@ class Model:
     @property
     def gravity(self) -> float: ...
     def inertia_params(
-        self, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike | None = None
+        self, q: _ArrayLike, qd: _ArrayLike, qdd: _ArrayLike | None = None
     ) -> InertiaParams: ...
-    def link_coms(self, q: ArrayLike) -> Vec: ...
-    def com_jacobians(self, q: ArrayLike) -> Vec: ...
+    def link_coms(self, q: _ArrayLike) -> _Vec: ...
+    def com_jacobians(self, q: _ArrayLike) -> _Vec: ...
     def disturbance(
         self,
-        q: ArrayLike,
-        qd: ArrayLike,
-        qdd: ArrayLike,
-        euler: ArrayLike,
-        body_rate: ArrayLike,
-        body_rate_dot: ArrayLike,
-        v_dot: ArrayLike,
-        exact: bool = False,
-    ) -> tuple[Vec, Vec]: ...
+        q: _ArrayLike,
+        qd: _ArrayLike,
+        qdd: _ArrayLike,
+        euler: _ArrayLike,
+        body_rate: _ArrayLike,
+        body_rate_dot: _ArrayLike,
+        v_dot: _ArrayLike,
+        exact: bool = True,
+    ) -> tuple[_Vec, _Vec]: ...
 
+#: A model: the package's ``aerman.Model`` (from ``load_model``) or the core one.
+_ModelArg = Model | _PackageModel
+
+@final
 class Estimate:
-    @property
-    def F_dis(self) -> Vec: ...
-    @property
-    def tau_dis(self) -> Vec: ...
-    @property
-    def body_rate(self) -> Vec: ...
-    @property
-    def body_rate_dot(self) -> Vec: ...
-    @property
-    def v_dot(self) -> Vec: ...
-    @property
-    def qdd(self) -> Vec: ...
-    @property
-    def r_oc_ddot(self) -> Vec: ...
-    @property
-    def model_body_rate_dot(self) -> Vec | None: ...
-    @property
-    def unmodelled_body_rate_dot(self) -> Vec: ...
-    @property
-    def unmodelled_v_dot(self) -> Vec: ...
-    def tau_terms(self) -> dict[str, Vec]: ...
+    """The last estimate of a ``DisturbanceEstimator``."""
 
+    @property
+    def F_dis(self) -> _Vec: ...
+    @property
+    def tau_dis(self) -> _Vec: ...
+    @property
+    def body_rate(self) -> _Vec: ...
+    @property
+    def body_rate_dot(self) -> _Vec: ...
+    @property
+    def v_dot(self) -> _Vec: ...
+    @property
+    def qdd(self) -> _Vec: ...
+    @property
+    def r_oc_ddot(self) -> _Vec: ...
+    @property
+    def model_body_rate_dot(self) -> _Vec | None: ...
+    @property
+    def unmodelled_body_rate_dot(self) -> _Vec: ...
+    @property
+    def unmodelled_v_dot(self) -> _Vec: ...
+    def tau_terms(self) -> dict[str, _Vec]: ...
+
+@final
 class DisturbanceEstimator:
-    def __init__(self, model: Any, dt: float = 0.001, exact: bool = False, **noise: float) -> None: ...
+    """Kalman filters for ω̇_b, v̇_b, q̈, then F̂_dis (NED) and τ̂_dis (Σ_B)."""
+
+    def __new__(
+        cls, model: _ModelArg, dt: float = 0.001, exact: bool = True, **noise: float
+    ) -> Self: ...
     def update(
         self,
-        position: ArrayLike,
-        velocity: ArrayLike,
-        euler: ArrayLike,
-        body_rate: ArrayLike,
-        q: ArrayLike,
-        qd: ArrayLike,
-        qdd: ArrayLike | None = None,
-        specific_force: ArrayLike | None = None,
-        rotor_speeds: ArrayLike | None = None,
-    ) -> tuple[Vec, Vec]: ...
+        position: _ArrayLike,
+        velocity: _ArrayLike,
+        euler: _ArrayLike,
+        body_rate: _ArrayLike,
+        q: _ArrayLike,
+        qd: _ArrayLike,
+        qdd: _ArrayLike | None = None,
+        specific_force: _ArrayLike | None = None,
+        rotor_speeds: _ArrayLike | None = None,
+    ) -> tuple[_Vec, _Vec]: ...
     def reset(self) -> None: ...
     @property
     def last(self) -> Estimate | None: ...
@@ -123,14 +182,98 @@ class DisturbanceEstimator:
     @property
     def noise(self) -> dict[str, float]: ...
 
+@final
+class Saturation:
+    """What allocation could not deliver (demanded − delivered)."""
+
+    @property
+    def roll_pitch(self) -> _Vec: ...
+    @property
+    def thrust(self) -> float: ...
+    @property
+    def yaw(self) -> float: ...
+    @property
+    def rotors_at_limit(self) -> int: ...
+    @property
+    def any(self) -> bool: ...
+
+@final
+class TorqueTerms:
+    """The eq28 terms of ``StepInfo.torque`` (N m, Σ_B); they sum to it."""
+
+    @property
+    def linearising(self) -> _Vec: ...
+    @property
+    def gyro(self) -> _Vec: ...
+    @property
+    def compensation(self) -> _Vec: ...
+
+@final
+class StepInfo:
+    """Everything one ``Controller.step`` produced."""
+
+    @property
+    def rotor_speeds(self) -> _Vec: ...
+    @property
+    def F_dis_hat(self) -> _Vec: ...
+    @property
+    def tau_dis_hat(self) -> _Vec: ...
+    @property
+    def F_unmodelled(self) -> _Vec: ...
+    @property
+    def tau_unmodelled(self) -> _Vec: ...
+    @property
+    def thrust(self) -> float: ...
+    @property
+    def torque(self) -> _Vec: ...
+    @property
+    def torque_terms(self) -> TorqueTerms: ...
+    @property
+    def nu1(self) -> _Vec: ...
+    @property
+    def nu2(self) -> _Vec: ...
+    @property
+    def euler_d(self) -> _Vec: ...
+    @property
+    def euler_rate_d(self) -> _Vec: ...
+    @property
+    def euler_accel_d(self) -> _Vec: ...
+    @property
+    def x(self) -> _Vec: ...
+    @property
+    def saturation(self) -> Saturation: ...
+    @property
+    def status(self) -> int: ...
+    @property
+    def status_flags(self) -> list[str]: ...
+    @property
+    def saturated(self) -> bool: ...
+    @property
+    def thrust_floor(self) -> bool: ...
+    @property
+    def tilt_limited(self) -> bool: ...
+    @property
+    def asin_clamped(self) -> bool: ...
+    @property
+    def input_rejected(self) -> bool: ...
+    @property
+    def gimbal_lock(self) -> bool: ...
+    @property
+    def numeric_fault(self) -> bool: ...
+    @property
+    def error(self) -> str | None: ...
+
+@final
 class Controller:
-    def __init__(
-        self,
-        model: Any,
-        gains: Any,
+    """The hierarchical controller with disturbance compensation."""
+
+    def __new__(
+        cls,
+        model: _ModelArg,
+        gains: _GainsArg,
         dt: float = 0.001,
         compensate: bool = True,
-        exact: bool = False,
+        exact: bool = True,
         max_tilt: float = 0.6,
         derivative_tau: float = 0.05,
         accel_tau: float = 0.02,
@@ -138,35 +281,40 @@ class Controller:
         delay_steps: int = 0,
         max_position_error: float = 1.0,
         **noise: float,
-    ) -> None: ...
+    ) -> Self: ...
     def step(
         self,
-        position: ArrayLike,
-        velocity: ArrayLike,
-        euler: ArrayLike,
-        body_rate: ArrayLike,
-        q: ArrayLike,
-        qd: ArrayLike,
-        setpoint_position: ArrayLike,
+        position: _ArrayLike,
+        velocity: _ArrayLike,
+        euler: _ArrayLike,
+        body_rate: _ArrayLike,
+        q: _ArrayLike,
+        qd: _ArrayLike,
+        setpoint_position: _ArrayLike,
         setpoint_yaw: float,
-        qdd: ArrayLike | None = None,
-        specific_force: ArrayLike | None = None,
-        rotor_speeds: ArrayLike | None = None,
-    ) -> Vec: ...
+        qdd: _ArrayLike | None = None,
+        specific_force: _ArrayLike | None = None,
+        rotor_speeds: _ArrayLike | None = None,
+        *,
+        setpoint_velocity: _ArrayLike | None = None,
+        setpoint_acceleration: _ArrayLike | None = None,
+        setpoint_yaw_rate: float = 0.0,
+        setpoint_yaw_acceleration: float = 0.0,
+    ) -> _Vec: ...
     def reset(self) -> None: ...
     @property
     def status(self) -> int: ...
     @property
     def status_flags(self) -> list[str]: ...
     @property
-    def hover_speeds(self) -> Vec: ...
+    def hover_speeds(self) -> _Vec: ...
     @property
-    def K(self) -> Vec: ...
+    def K(self) -> _Vec: ...
     @property
-    def last(self) -> dict[str, Any] | None: ...
+    def last(self) -> StepInfo | None: ...
 
-def rotor_wrench(model: Any, rotor_speeds: ArrayLike) -> tuple[float, Vec]: ...
-def allocate(model: Any, thrust: float, torque: ArrayLike) -> tuple[Vec, dict[str, Any]]: ...
-def thrust_attitude(f: ArrayLike, yaw: float) -> tuple[float, float, float]: ...
-def rotor_layout(model: Any) -> Vec: ...
-def rotation_zyx(euler: ArrayLike) -> Vec: ...
+def rotor_wrench(model: _ModelArg, rotor_speeds: _ArrayLike) -> tuple[float, _Vec]: ...
+def allocate(model: _ModelArg, thrust: float, torque: _ArrayLike) -> tuple[_Vec, _Deficit]: ...
+def thrust_attitude(f: _ArrayLike, yaw: float) -> tuple[float, float, float]: ...
+def rotor_layout(model: _ModelArg) -> _Vec: ...
+def rotation_zyx(euler: _ArrayLike) -> _Vec: ...

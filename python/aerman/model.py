@@ -235,7 +235,7 @@ class Model:
         return self.core.com_jacobians(q)
 
     def disturbance(self, q, qd, qdd, euler, body_rate, body_rate_dot, v_dot,
-                    exact: bool = False) -> tuple[np.ndarray, np.ndarray]:
+                    exact: bool = True) -> tuple[np.ndarray, np.ndarray]:
         """eq20/eq21: (F_dis in NED [N], τ_dis in Σ_B about O [N m]).
 
         ``v_dot`` is the UAV's acceleration in NED, not the accelerometer's
