@@ -323,7 +323,7 @@ def probe_accelerations(model, inputs, exact=True):
 @settings(max_examples=20)
 def test_model_body_rate_dot_solves_coupled_dynamics(seed, qdd):
     """Estimate.model_body_rate_dot equals (to 1e-9) the ω̇ that solves the
-    coupled UAV-arm dynamics with the rotor wrench (eq22, NOTES.md layout) at
+    coupled UAV-arm dynamics with the rotor wrench (eq22, docs/derivations.md#eq22) at
     the state the model used (filtered ω and joints, taken from the numpy
     reference of the filter), solved by probing ``model.disturbance(exact=True)``.
     Rotor speeds span min..max speed, so the torques are far from hover."""
@@ -555,6 +555,21 @@ def test_wrong_shape_or_type_refused_naming_argument(arg, value):
     assert e.last is None
 
 
+def test_exact_form_is_the_default():
+    """DisturbanceEstimator and Model.disturbance use the exact form unless
+    exact=False (eq21) is passed (τ_dis of the two forms differs by 0.025 N m
+    at the joint state below; asserted > 0.012, about half)."""
+    model = aerman.load_model(PAPER_MODEL)
+    assert aerman.DisturbanceEstimator(model).exact
+    assert not aerman.DisturbanceEstimator(model, exact=False).exact
+    args = ([0.3, -1.2], [2.0, -1.5], [1.0, 3.0], np.zeros(3), [0.1, -0.2, 0.3],
+            np.zeros(3), np.zeros(3))
+    for a, b in zip(model.disturbance(*args), model.disturbance(*args, exact=True)):
+        np.testing.assert_array_equal(a, b)
+    gap = np.abs(model.disturbance(*args)[1] - model.disturbance(*args, exact=False)[1]).max()
+    assert gap > 0.012, gap
+
+
 def test_unknown_noise_kwarg_refused():
     """An unknown noise keyword raises TypeError naming it and listing the known ones."""
     model = aerman.load_model(PAPER_MODEL)
@@ -565,16 +580,17 @@ def test_unknown_noise_kwarg_refused():
 @pytest.mark.parametrize("key", list(NOISE_DEFAULTS))
 @pytest.mark.parametrize("value", [0.0, -1e-3, math.nan, math.inf])
 def test_non_positive_noise_refused(key, value):
-    """Each noise parameter must be positive and finite: ValueError naming it."""
+    """Each noise parameter must be positive and finite: ValueError naming it
+    as ``noise.<key>``."""
     model = aerman.load_model(PAPER_MODEL)
-    with pytest.raises(ValueError, match=rf"^{key}:"):
+    with pytest.raises(ValueError, match=rf"^noise\.{key}: (must be positive|contains NaN)"):
         aerman.DisturbanceEstimator(model, **{key: value})
 
 
 def test_non_numeric_noise_refused():
     """A noise value that is not a number raises TypeError naming the key."""
     model = aerman.load_model(PAPER_MODEL)
-    with pytest.raises(TypeError, match=r"^gyro:"):
+    with pytest.raises(TypeError, match=r"^noise\.gyro: expected a number"):
         aerman.DisturbanceEstimator(model, gyro="small")
 
 
