@@ -1,4 +1,4 @@
-"""The hierarchical controller (``aerman.Controller``) and ``aerman.thrust_attitude``.
+"""The hierarchical controller's law (``aerman.Controller``) and ``aerman.thrust_attitude``.
 
 Checked against numpy written here from the equations
 (docs/derivations.md#eq24, #eq28, #feedforward), not from the Rust code:
@@ -13,10 +13,10 @@ Checked against numpy written here from the equations
 * hover at rest with K = 0 demands m_s g and (without compensation) no torque;
 * eq32 with the set point's feed-forward: ``ν1 = K₁ x + p̈_d`` (x built in
   numpy from the measurement and the previous step's Φ_d, Φ̇_d), the velocity
-  and yaw-rate set points in ``x``, the yaw acceleration in Φ̈_d;
-* ``Controller.last`` is a typed ``StepInfo`` whose flags agree with its bits;
-* bad numbers never raise and give finite speeds within the rotor limits with a
-  status flag; bad shapes, options and gains raise naming the argument.
+  and yaw-rate set points in ``x``, the yaw acceleration in Φ̈_d.
+
+The typed result is tested in test_step_info.py, refused input in
+test_controller_input.py.
 """
 
 from __future__ import annotations
@@ -30,49 +30,8 @@ from hypothesis import strategies as st
 
 import aerman
 from conftest import PAPER_MODEL
+from control_support import euler_rate_matrix, euler_rate_matrix_dot, finite, pd_gains, vec
 from reference import E3, euler_zyx, skew
-
-
-def _f(lo, hi):
-    return st.floats(lo, hi, allow_nan=False, allow_infinity=False)
-
-
-def vec(lo, hi, n=3):
-    return st.lists(_f(lo, hi), min_size=n, max_size=n).map(np.array)
-
-
-def pd_gains(kp=4.0, kd=4.0, ka=60.0, kw=15.0) -> np.ndarray:
-    """A simple per-axis PD gain in the layout of eq32: rows (ν1, ν2), columns
-    (e_p, e_v, e_Φ, e_Φ̇), u = K x with e = actual − desired."""
-    k = np.zeros((6, 12))
-    k[0:3, 0:3] = -kp * np.eye(3)
-    k[0:3, 3:6] = -kd * np.eye(3)
-    k[3:6, 6:9] = -ka * np.eye(3)
-    k[3:6, 9:12] = -kw * np.eye(3)
-    return k
-
-
-def euler_rate_matrix(e) -> np.ndarray:
-    """T(Φ) with Φ̇ = T ω (Z-Y-X Euler angles)."""
-    phi, theta, _ = e
-    sf, cf, ct, tt = math.sin(phi), math.cos(phi), math.cos(theta), math.tan(theta)
-    return np.array([[1.0, sf * tt, cf * tt], [0.0, cf, -sf], [0.0, sf / ct, cf / ct]])
-
-
-def euler_rate_matrix_dot(e, ed) -> np.ndarray:
-    """dT/dt along Φ̇ = ed, differentiated by hand."""
-    phi, theta, _ = e
-    fd, td = ed[0], ed[1]
-    sf, cf = math.sin(phi), math.cos(phi)
-    ct, st_ = math.cos(theta), math.sin(theta)
-    tt, sec = st_ / ct, 1.0 / ct
-    return np.array(
-        [
-            [0.0, cf * fd * tt + sf * sec**2 * td, -sf * fd * tt + cf * sec**2 * td],
-            [0.0, -sf * fd, -cf * fd],
-            [0.0, cf * fd * sec + sf * sec * tt * td, -sf * fd * sec + cf * sec * tt * td],
-        ]
-    )
 
 
 @pytest.fixture(scope="module")
@@ -83,7 +42,7 @@ def model():
 # ---------------------------------------------------------------------------
 # numpy helpers checked themselves
 # ---------------------------------------------------------------------------
-@given(e=st.tuples(_f(-3, 3), _f(-1.3, 1.3), _f(-3, 3)).map(np.array), ed=vec(-3, 3))
+@given(e=st.tuples(finite(-3, 3), finite(-1.3, 1.3), finite(-3, 3)).map(np.array), ed=vec(-3, 3))
 def test_numpy_t_and_tdot_helpers(e, ed):
     """The numpy T(Φ) maps ω to the Euler rates of R(t) = R exp(t Skew(ω))
     (finite difference of the angles), and Ṫ equals a central difference of T
@@ -109,7 +68,7 @@ def test_numpy_t_and_tdot_helpers(e, ed):
 # ---------------------------------------------------------------------------
 # eq24
 # ---------------------------------------------------------------------------
-@given(f_h=vec(-150.0, 150.0, 2), f_z=_f(1e-2, 300.0), yaw=_f(-10.0, 10.0))
+@given(f_h=vec(-150.0, 150.0, 2), f_z=finite(1e-2, 300.0), yaw=finite(-10.0, 10.0))
 def test_thrust_attitude_eq24_identity(f_h, f_z, yaw):
     """For every f with f_z > 0 and every yaw, (F_t, φ_d, θ_d) =
     thrust_attitude(f, ψ) satisfy F_t R(φ_d, θ_d, ψ) e3 = f (numpy eq18) to
@@ -141,12 +100,12 @@ states = st.fixed_dictionaries(
     {
         "position": vec(-0.5, 0.5),
         "velocity": vec(-0.5, 0.5),
-        "euler": st.tuples(_f(-0.3, 0.3), _f(-0.3, 0.3), _f(-3.0, 3.0)).map(np.array),
+        "euler": st.tuples(finite(-0.3, 0.3), finite(-0.3, 0.3), finite(-3.0, 3.0)).map(np.array),
         "body_rate": vec(-1.0, 1.0),
         "q": vec(-1.5, 1.5, 2),
         "qd": vec(-2.0, 2.0, 2),
         "setpoint_position": vec(-0.5, 0.5),
-        "setpoint_yaw": _f(-3.0, 3.0),
+        "setpoint_yaw": finite(-3.0, 3.0),
         "specific_force": vec(-2.0, 2.0).map(lambda v: v - 9.81 * E3),
     }
 )
@@ -352,77 +311,11 @@ def test_gain_matrix_is_kept(model):
 
 
 # ---------------------------------------------------------------------------
-# StepInfo and the set point's feed-forward (eq32)
+# eq32: the set point's feed-forward
 # ---------------------------------------------------------------------------
-STATUS_BITS = {
-    "saturated": 1,
-    "thrust_floor": 2,
-    "tilt_limited": 4,
-    "asin_clamped": 8,
-    "input_rejected": 16,
-    "gimbal_lock": 32,
-    "numeric_fault": 64,
-}
-
-
 def _wrap(a):
     """Angles to (−π, π]."""
     return -np.angle(np.exp(-1j * np.asarray(a)))
-
-
-def test_last_is_typed_step_info(model):
-    """Controller.last is None before a step, then an aerman.StepInfo whose
-    arrays have their documented shapes, whose torque terms sum to the torque,
-    whose saturation is an aerman.Saturation, and whose status flags agree
-    with its bits, its per-flag booleans and Controller.status(_flags)."""
-    c = aerman.Controller(model, pd_gains(kp=10.0), max_position_error=100.0)
-    assert c.last is None
-    # a set point 50 m below asks for negative thrust: thrust_floor is set
-    c.step(
-        np.zeros(3),
-        np.zeros(3),
-        np.zeros(3),
-        np.zeros(3),
-        np.array([0.0, -1.5]),
-        np.zeros(2),
-        np.array([0.0, 0.0, 50.0]),
-        0.0,
-        specific_force=-9.81 * E3,
-    )
-    last = c.last
-    assert isinstance(last, aerman.StepInfo)
-    for name, shape in [
-        ("rotor_speeds", (6,)),
-        ("F_dis_hat", (3,)),
-        ("tau_dis_hat", (3,)),
-        ("F_unmodelled", (3,)),
-        ("tau_unmodelled", (3,)),
-        ("torque", (3,)),
-        ("nu1", (3,)),
-        ("nu2", (3,)),
-        ("euler_d", (3,)),
-        ("euler_rate_d", (3,)),
-        ("euler_accel_d", (3,)),
-        ("x", (12,)),
-    ]:
-        v = getattr(last, name)
-        assert v.shape == shape and v.dtype == np.float64, name
-    t = last.torque_terms
-    np.testing.assert_allclose(
-        t.linearising + t.gyro + t.compensation, last.torque, rtol=1e-12, atol=1e-12
-    )
-    sat = last.saturation
-    assert isinstance(sat, aerman.Saturation)
-    assert sat.roll_pitch.shape == (2,)
-    assert isinstance(sat.thrust, float) and isinstance(sat.rotors_at_limit, int)
-    assert sat.any == last.saturated
-    assert "thrust_floor" in last.status_flags and last.thrust_floor
-    assert last.status == sum(STATUS_BITS[f] for f in last.status_flags)
-    for flag, bit in STATUS_BITS.items():
-        assert getattr(last, flag) == bool(last.status & bit), flag
-    assert (last.status, last.status_flags) == (c.status, c.status_flags)
-    assert last.error is None
-    np.testing.assert_array_equal(last.F_unmodelled, 0.0)  # reject_unmodelled is off
 
 
 def test_setpoint_feed_forward_defaults_to_zero(model):
@@ -454,7 +347,11 @@ def test_setpoint_feed_forward_defaults_to_zero(model):
 
 
 @given(
-    s=states, v_d=vec(-0.5, 0.5), a_d=vec(-1.0, 1.0), yaw_rate=_f(-1.0, 1.0), yaw_acc=_f(-2.0, 2.0)
+    s=states,
+    v_d=vec(-0.5, 0.5),
+    a_d=vec(-1.0, 1.0),
+    yaw_rate=finite(-1.0, 1.0),
+    yaw_acc=finite(-2.0, 2.0),
 )
 @settings(max_examples=30)
 def test_setpoint_feed_forward_enters_eq32(model, s, v_d, a_d, yaw_rate, yaw_acc):
@@ -502,259 +399,3 @@ def test_setpoint_feed_forward_enters_eq32(model, s, v_d, a_d, yaw_rate, yaw_acc
         nu2 = k[3:6] @ last.x + last.euler_accel_d
         np.testing.assert_allclose(last.nu2, nu2, atol=1e-9 * (1.0 + np.abs(nu2).max()))
         prev_d, prev_rate_d = last.euler_d, last.euler_rate_d
-
-
-# ---------------------------------------------------------------------------
-# bad input
-# ---------------------------------------------------------------------------
-wild = st.one_of(
-    st.floats(allow_nan=True, allow_infinity=True),
-    st.sampled_from(
-        [
-            math.nan,
-            math.inf,
-            -math.inf,
-            1e300,
-            -1e300,
-            5e-324,
-            0.0,
-            1e6,
-            -1e6,
-            math.pi / 2,
-            -math.pi / 2,
-        ]
-    ),
-    _f(-2.0, 2.0),
-)
-
-
-def wild_vec(n=3):
-    return st.lists(wild, min_size=n, max_size=n).map(lambda v: np.array(v, float))
-
-
-@given(
-    position=wild_vec(),
-    velocity=wild_vec(),
-    euler=wild_vec(),
-    body_rate=wild_vec(),
-    q=wild_vec(2),
-    qd=wild_vec(2),
-    sp=wild_vec(),
-    yaw=wild,
-    sf=st.none() | wild_vec(),
-    rs=st.none() | wild_vec(6),
-    qdd=st.none() | wild_vec(2),
-    compensate=st.booleans(),
-)
-@settings(max_examples=200)
-def test_fuzzed_step_never_raises_and_is_safe(
-    model, position, velocity, euler, body_rate, q, qd, sp, yaw, sf, rs, qdd, compensate
-):
-    """Arbitrary floats (NaN, ±inf, ±1e300, subnormals, θ = ±π/2) in every
-    numeric input: step() never raises, and returns finite rotor speeds within
-    [min_speed, max_speed]. A non-finite or beyond-1e6 value sets
-    input_rejected and the output is the hover command; otherwise a pitch with
-    |cos θ| < 1e-6 sets gimbal_lock and the output is the hover command."""
-    c = aerman.Controller(model, pd_gains(), compensate=compensate)
-    good = dict(
-        position=np.zeros(3),
-        velocity=np.zeros(3),
-        euler=np.zeros(3),
-        body_rate=np.zeros(3),
-        q=np.array([0.0, -1.5]),
-        qd=np.zeros(2),
-        setpoint_position=np.zeros(3),
-        setpoint_yaw=0.0,
-        specific_force=-9.81 * E3,
-    )
-    c.step(**good)
-    kw = dict(
-        position=position,
-        velocity=velocity,
-        euler=euler,
-        body_rate=body_rate,
-        q=q,
-        qd=qd,
-        setpoint_position=sp,
-        setpoint_yaw=yaw,
-        specific_force=sf,
-        rotor_speeds=rs,
-        qdd=qdd,
-    )
-    out = c.step(**kw)
-    lo, hi = model.rotors.min_speed, model.rotors.max_speed
-    assert out.shape == (6,)
-    assert np.all(np.isfinite(out)), out
-    assert np.all((out >= lo) & (out <= hi)), out
-    np.testing.assert_array_equal(out, c.last.rotor_speeds)
-    vals = [v for v in kw.values() if v is not None]
-    flat = np.concatenate([np.atleast_1d(np.asarray(v, float)) for v in vals])
-    bad = (
-        (not np.all(np.isfinite(flat)))
-        or np.abs(flat).max() > 1e6
-        or (rs is not None and np.any(rs < 0))
-    )
-    if bad:
-        assert "input_rejected" in c.status_flags, (c.status_flags, kw)
-        assert c.last.error is not None
-        np.testing.assert_array_equal(out, c.hover_speeds)
-    elif abs(math.cos(euler[1])) < 1e-6:
-        assert "gimbal_lock" in c.status_flags, (c.status_flags, kw)
-        np.testing.assert_array_equal(out, c.hover_speeds)
-    # the controller is usable afterwards
-    out = c.step(**good)
-    assert np.all(np.isfinite(out)) and "input_rejected" not in c.status_flags
-
-
-@pytest.mark.parametrize(
-    "arg,bad,flag",
-    [
-        ("position", [math.nan, 0, 0], "input_rejected"),
-        ("velocity", [0, math.inf, 0], "input_rejected"),
-        ("body_rate", [0, 0, 1e300], "input_rejected"),
-        ("q", [-math.inf, 0], "input_rejected"),
-        ("setpoint_position", [0, math.nan, 0], "input_rejected"),
-        ("setpoint_velocity", [0, 0, math.inf], "input_rejected"),
-        ("setpoint_acceleration", [1e300, 0, 0], "input_rejected"),
-        ("setpoint_yaw_rate", math.nan, "input_rejected"),
-        ("setpoint_yaw_acceleration", -math.inf, "input_rejected"),
-        ("setpoint_yaw", math.nan, "input_rejected"),
-        ("setpoint_yaw", 1e300, "input_rejected"),
-        ("euler", [0.0, math.pi / 2, 0.0], "gimbal_lock"),
-        ("euler", [0.3, -math.pi / 2, 1.0], "gimbal_lock"),
-    ],
-)
-def test_bad_numbers_give_safe_output_and_flag(model, arg, bad, flag):
-    """Each bad number gives the hover command (finite, within the rotor
-    limits), its status flag, and no exception; an input refusal names the
-    input in .last.error (gimbal lock names euler)."""
-    c = aerman.Controller(model, pd_gains())
-    kw = dict(
-        position=np.zeros(3),
-        velocity=np.zeros(3),
-        euler=np.zeros(3),
-        body_rate=np.zeros(3),
-        q=np.array([0.0, -1.5]),
-        qd=np.zeros(2),
-        setpoint_position=np.zeros(3),
-        setpoint_yaw=0.0,
-    )
-    kw[arg] = np.array(bad, float) if isinstance(bad, list) else bad
-    out = c.step(**kw)
-    assert flag in c.status_flags
-    np.testing.assert_array_equal(out, c.hover_speeds)
-    lo, hi = model.rotors.min_speed, model.rotors.max_speed
-    assert np.all((out >= lo) & (out <= hi))
-    if flag == "input_rejected":
-        name = "setpoint" if arg.startswith("setpoint") else arg
-        assert c.last.error.startswith(f"{name}:"), c.last.error
-        assert c.last.input_rejected
-    else:
-        assert c.last.gimbal_lock and c.last.error.startswith("euler:"), c.last.error
-
-
-@pytest.mark.parametrize(
-    "arg,value",
-    [
-        ("position", np.zeros(2)),
-        ("velocity", np.zeros(4)),
-        ("euler", np.zeros((3, 1))),
-        ("body_rate", np.zeros(0)),
-        ("q", np.zeros(3)),
-        ("qd", np.zeros(1)),
-        ("setpoint_position", np.zeros(2)),
-        ("qdd", np.zeros(3)),
-        ("specific_force", np.zeros(4)),
-        ("rotor_speeds", np.zeros(7)),
-        ("q", "abc"),
-        ("setpoint_velocity", np.zeros(2)),
-        ("setpoint_acceleration", np.zeros((1, 3))),
-        ("setpoint_velocity", "abc"),
-    ],
-)
-def test_wrong_shape_raises_naming_argument(model, arg, value):
-    """Shapes are programming errors, not sensor faults: ValueError starting
-    with the argument's name."""
-    c = aerman.Controller(model, pd_gains())
-    kw = dict(
-        position=np.zeros(3),
-        velocity=np.zeros(3),
-        euler=np.zeros(3),
-        body_rate=np.zeros(3),
-        q=np.array([0.0, -1.5]),
-        qd=np.zeros(2),
-        setpoint_position=np.zeros(3),
-        setpoint_yaw=0.0,
-    )
-    kw[arg] = value
-    with pytest.raises(ValueError, match=rf"^{arg}:"):
-        c.step(**kw)
-
-
-def test_gains_for_another_model_refused(model):
-    """A gains object whose model_sha256 differs from the model's sha256 is
-    refused (ValueError saying it was made for another model); the same K with
-    the right hash is accepted."""
-
-    class G:
-        K = pd_gains()
-        model_sha256 = "0" * 64
-
-    with pytest.raises(ValueError, match=r"another model"):
-        aerman.Controller(model, G())
-    G.model_sha256 = model.sha256
-    aerman.Controller(model, G())
-
-
-@pytest.mark.parametrize("bad", [math.nan, math.inf])
-def test_gain_with_non_finite_entry_refused(model, bad):
-    """K with a NaN or infinite entry is refused naming gains.K."""
-    k = pd_gains()
-    k[4, 7] = bad
-    with pytest.raises(ValueError, match=r"^gains\.K:.*NaN"):
-        aerman.Controller(model, k)
-
-
-@pytest.mark.parametrize("shape", [(12, 6), (6, 11), (72,)])
-def test_gain_with_wrong_shape_refused(model, shape):
-    """K of the wrong shape is refused naming gains.K and the expected shape."""
-    with pytest.raises(ValueError, match=r"^gains\.K: expected shape \(6, 12\)"):
-        aerman.Controller(model, np.zeros(shape))
-
-
-@pytest.mark.parametrize(
-    "kw,message",
-    [
-        ({"max_tilt": 0.0}, "max_tilt: must be in (0, 1.5) rad"),
-        ({"max_tilt": 2.0}, "max_tilt: must be in (0, 1.5) rad"),
-        ({"max_tilt": math.nan}, "max_tilt: contains NaN or infinite values"),
-        ({"max_position_error": 0.0}, "max_position_error: must be positive"),
-        ({"max_position_error": math.inf}, "max_position_error: contains NaN or infinite values"),
-        ({"derivative_tau": -1.0}, "derivative_tau: must be a non-negative number of seconds"),
-        ({"accel_tau": math.inf}, "accel_tau: contains NaN or infinite values"),
-        ({"accel_tau": -0.1}, "accel_tau: must be a non-negative number of seconds"),
-        ({"delay_steps": 33}, "delay_steps: must be at most MAX_DELAY_STEPS (32) steps"),
-        ({"dt": 0.0}, "dt: out of range: must be in (0, 1] s"),
-        ({"dt": -1e-3}, "dt: out of range: must be in (0, 1] s"),
-        ({"dt": math.nan}, "dt: contains NaN or infinite values"),
-        ({"gyro": -1.0}, "noise.gyro: must be positive"),
-        ({"bias_linear": math.inf}, "noise.bias_linear: contains NaN or infinite values"),
-    ],
-)
-def test_bad_options_refused(model, kw, message):
-    """Out-of-range options raise ValueError with the core's message, which
-    starts with the option's name (noise figures as ``noise.<name>``)."""
-    with pytest.raises(ValueError) as info:
-        aerman.Controller(model, pd_gains(), **kw)
-    assert str(info.value) == message
-
-
-def test_largest_delay_accepted(model):
-    """delay_steps = MAX_DELAY_STEPS (32) is accepted, one more is not (above)."""
-    aerman.Controller(model, pd_gains(), delay_steps=32)
-
-
-def test_unknown_option_refused(model):
-    """An unknown keyword (here a noise name typo) raises TypeError naming it."""
-    with pytest.raises(TypeError, match=r"gyr0"):
-        aerman.Controller(model, pd_gains(), gyr0=1e-3)
