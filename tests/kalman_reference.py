@@ -41,9 +41,10 @@ documented algorithm.
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from math import factorial
-from typing import Any, Mapping, Sequence
+from typing import Any
 
 import numpy as np
 from scipy.linalg import block_diag, cho_factor, cho_solve
@@ -54,32 +55,48 @@ P0_DIAG = 100.0
 P0_BIAS = 1.0
 QDD_KNOWN_VARIANCE = 1e-12
 
-NOISE_KEYS = ("gyro", "accel", "position", "velocity", "encoder", "joint_rate",
-              "model_omega_dot", "model_v_dot", "jerk_angular", "jerk_linear", "jerk_joint",
-              "bias_angular", "bias_linear")
+NOISE_KEYS = (
+    "gyro",
+    "accel",
+    "position",
+    "velocity",
+    "encoder",
+    "joint_rate",
+    "model_omega_dot",
+    "model_v_dot",
+    "jerk_angular",
+    "jerk_linear",
+    "jerk_joint",
+    "bias_angular",
+    "bias_linear",
+)
 
 # docs/derivations.md#eq22: (x_i / d, y_i / d, s_i); thrust along −z_B.
 S3 = np.sqrt(3.0) / 2.0
-ROTOR_LAYOUT = np.array([
-    [0.0, 1.0, -1.0],
-    [0.0, -1.0, 1.0],
-    [S3, -0.5, -1.0],
-    [-S3, 0.5, 1.0],
-    [S3, 0.5, 1.0],
-    [-S3, -0.5, -1.0],
-])
+ROTOR_LAYOUT = np.array(
+    [
+        [0.0, 1.0, -1.0],
+        [0.0, -1.0, 1.0],
+        [S3, -0.5, -1.0],
+        [-S3, 0.5, 1.0],
+        [S3, 0.5, 1.0],
+        [-S3, -0.5, -1.0],
+    ]
+)
 
 
 def mixer(arm_length: float, thrust_coeff: float, torque_coeff: float) -> np.ndarray:
     """eq22 as a 4×6 matrix: ``[F_t, τx, τy, τz] = M ω²`` with
     ``τx = −Σ y f``, ``τy = Σ x f``, ``τz = Σ s c_τ ω²``."""
     x, y, s = ROTOR_LAYOUT.T * np.array([[arm_length], [arm_length], [1.0]])
-    return np.vstack([
-        thrust_coeff * np.ones(6),
-        -thrust_coeff * y,
-        thrust_coeff * x,
-        torque_coeff * s,
-    ])
+    return np.vstack(
+        [
+            thrust_coeff * np.ones(6),
+            -thrust_coeff * y,
+            thrust_coeff * x,
+            torque_coeff * s,
+        ]
+    )
 
 
 # ---------------------------------------------------------------------------
@@ -110,8 +127,9 @@ def _expm_nilpotent(a: np.ndarray, t: float) -> np.ndarray:
     return out
 
 
-def discretise(a: np.ndarray, g: np.ndarray, psd: np.ndarray, dt: float,
-               nodes: int = 6) -> tuple[np.ndarray, np.ndarray]:
+def discretise(
+    a: np.ndarray, g: np.ndarray, psd: np.ndarray, dt: float, nodes: int = 6
+) -> tuple[np.ndarray, np.ndarray]:
     """Exact zero-order discretisation of ``ẋ = A x + G w``, ``E[w wᵀ] = S δ``:
     ``F = expm(A T)``, ``Q = ∫₀ᵀ expm(Aτ) G S Gᵀ expm(Aτ)ᵀ dτ`` by
     Gauss-Legendre quadrature with ``nodes`` points (exact for polynomial
@@ -120,15 +138,16 @@ def discretise(a: np.ndarray, g: np.ndarray, psd: np.ndarray, dt: float,
     xs, ws = np.polynomial.legendre.leggauss(nodes)
     gsg = g @ psd @ g.T
     q = np.zeros_like(a)
-    for x, w in zip(xs, ws):
+    for x, w in zip(xs, ws, strict=True):
         tau = 0.5 * dt * (x + 1.0)
         e = _expm_nilpotent(a, tau)
         q = q + 0.5 * dt * w * (e @ gsg @ e.T)
     return f, 0.5 * (q + q.T)
 
 
-def chain_matrices(dt: float, jerk_psd: float,
-                   bias_psd: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+def chain_matrices(
+    dt: float, jerk_psd: float, bias_psd: float | None = None
+) -> tuple[np.ndarray, np.ndarray]:
     """``(F, Q)`` of one axis (white-jerk chain, optional bias random walk)."""
     a, g = continuous_axis(bias_psd is not None)
     psd = np.diag([jerk_psd] if bias_psd is None else [jerk_psd, bias_psd])
@@ -196,18 +215,18 @@ class AxisGroup(KalmanFilter):
     def start(self, value: np.ndarray, rate: np.ndarray) -> None:
         """Measured value and rate, zero acceleration and bias, ``P = P₀``."""
         self.x = np.zeros(self.n)
-        self.x[0::self.per_axis] = value
-        self.x[1::self.per_axis] = rate
+        self.x[0 :: self.per_axis] = value
+        self.x[1 :: self.per_axis] = rate
         self.p = self.p0.copy()
 
     def rows(self, weights: Sequence[float]) -> np.ndarray:
         """``H`` (m × n) measuring ``Σ weights[i] x_i`` on every axis."""
         w = np.zeros(self.per_axis)
-        w[:len(weights)] = weights
+        w[: len(weights)] = weights
         return np.kron(np.eye(self.m), w)
 
     def component(self, i: int) -> np.ndarray:
-        return self.x[i::self.per_axis].copy()
+        return self.x[i :: self.per_axis].copy()
 
 
 @dataclass
@@ -227,9 +246,15 @@ class RefEstimate:
     model_v_dot: np.ndarray | None
 
 
-def model_accelerations(ref: RefModel, uav_inertia: np.ndarray, st: Any, rot: np.ndarray,
-                        omega: np.ndarray, thrust: float,
-                        torque: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def model_accelerations(
+    ref: RefModel,
+    uav_inertia: np.ndarray,
+    st: Any,
+    rot: np.ndarray,
+    omega: np.ndarray,
+    thrust: float,
+    torque: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:
     """Newton-Euler of the whole system about O (exact arm momentum), solved
     for ``(v̇_n, ω̇_b)`` given the rotor wrench: returns (v̇_n, ω̇_b)."""
     ms = ref.mass_total
@@ -242,10 +267,20 @@ def model_accelerations(ref: RefModel, uav_inertia: np.ndarray, st: Any, rot: np
     m[:3, 3:] = -sr
     m[3:, :3] = sr
     m[3:, 3:] = uav_inertia + st.I_man
-    rhs1 = (np.array([0.0, 0.0, -thrust]) + ms * g_b
-            - ms * (np.cross(w, np.cross(w, r)) + 2.0 * np.cross(w, st.r_oc_dot) + st.r_oc_ddot))
-    rhs2 = (torque - np.cross(w, uav_inertia @ w) - np.cross(w, st.I_man @ w) - st.I_man_dot @ w
-            + ms * np.cross(r, g_b) - np.cross(w, st.L_man) - st.L_man_dot)
+    rhs1 = (
+        np.array([0.0, 0.0, -thrust])
+        + ms * g_b
+        - ms * (np.cross(w, np.cross(w, r)) + 2.0 * np.cross(w, st.r_oc_dot) + st.r_oc_ddot)
+    )
+    rhs2 = (
+        torque
+        - np.cross(w, uav_inertia @ w)
+        - np.cross(w, st.I_man @ w)
+        - st.I_man_dot @ w
+        + ms * np.cross(r, g_b)
+        - np.cross(w, st.L_man)
+        - st.L_man_dot
+    )
     sol = np.linalg.solve(m, np.concatenate([rhs1, rhs2]))
     return rot @ sol[:3], sol[3:]
 
@@ -254,8 +289,13 @@ class RefEstimator:
     """The disturbance estimator as three textbook Kalman filters (see the
     module docstring)."""
 
-    def __init__(self, data: Mapping[str, Any], noise: Mapping[str, float], dt: float = 1e-3,
-                 exact: bool = False):
+    def __init__(
+        self,
+        data: Mapping[str, Any],
+        noise: Mapping[str, float],
+        dt: float = 1e-3,
+        exact: bool = False,
+    ):
         """``data``: the model dict (TOML schema); ``noise``: every key of
         NOISE_KEYS (e.g. ``DisturbanceEstimator.noise``)."""
         self.ref = RefModel.from_dict(data)
@@ -278,19 +318,30 @@ class RefEstimator:
         self.initialised = False
 
     @staticmethod
-    def _stack(parts: list[tuple[np.ndarray, np.ndarray, float]]
-               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def _stack(
+        parts: list[tuple[np.ndarray, np.ndarray, float]],
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         h = np.vstack([p[0] for p in parts])
         z = np.concatenate([p[1] for p in parts])
         r = np.diag(np.concatenate([np.full(len(p[1]), p[2]) for p in parts]))
         return h, z, r
 
-    def update(self, position: Any, velocity: Any, euler: Any, body_rate: Any, q: Any,
-               qd: Any, qdd: Any = None, specific_force: Any = None,
-               rotor_speeds: Any = None) -> RefEstimate:
+    def update(
+        self,
+        position: Any,
+        velocity: Any,
+        euler: Any,
+        body_rate: Any,
+        q: Any,
+        qd: Any,
+        qdd: Any = None,
+        specific_force: Any = None,
+        rotor_speeds: Any = None,
+    ) -> RefEstimate:
         nz = self.noise
         position, velocity, euler, body_rate, q, qd = (
-            np.asarray(a, float) for a in (position, velocity, euler, body_rate, q, qd))
+            np.asarray(a, float) for a in (position, velocity, euler, body_rate, q, qd)
+        )
         rot = euler_zyx(euler)
         if not self.initialised:
             self.rate.start(body_rate, np.zeros(3))
@@ -302,8 +353,10 @@ class RefEstimator:
 
         # joints first: the model below is evaluated at their posterior
         known = None if qdd is None else np.asarray(qdd, float)
-        parts = [(self.joint.rows([1.0]), q, nz["encoder"] ** 2),
-                 (self.joint.rows([0.0, 1.0]), qd, nz["joint_rate"] ** 2)]
+        parts = [
+            (self.joint.rows([1.0]), q, nz["encoder"] ** 2),
+            (self.joint.rows([0.0, 1.0]), qd, nz["joint_rate"] ** 2),
+        ]
         if known is not None:
             parts.append((self.joint.rows([0.0, 0.0, 1.0]), known, QDD_KNOWN_VARIANCE))
         self.joint.correct(*self._stack(parts))
@@ -314,34 +367,55 @@ class RefEstimator:
         model_inputs = model_wd = model_vd = None
         if rotor_speeds is not None:
             wrench = self.mix @ np.asarray(rotor_speeds, float) ** 2
-            model_inputs = {"q": qf, "qd": qdf, "qdd": qddf, "euler": euler.copy(),
-                            "body_rate": body_rate.copy(), "thrust": wrench[0],
-                            "torque": wrench[1:].copy()}
+            model_inputs = {
+                "q": qf,
+                "qd": qdf,
+                "qdd": qddf,
+                "euler": euler.copy(),
+                "body_rate": body_rate.copy(),
+                "thrust": wrench[0],
+                "torque": wrench[1:].copy(),
+            }
             model_vd, model_wd = model_accelerations(
-                self.ref, self.uav_inertia, st, rot, body_rate, wrench[0], wrench[1:])
+                self.ref, self.uav_inertia, st, rot, body_rate, wrench[0], wrench[1:]
+            )
 
         rate_parts = [(self.rate.rows([1.0]), body_rate, nz["gyro"] ** 2)]
         if model_wd is not None:
-            rate_parts.append((self.rate.rows([0.0, 1.0, 0.0, -1.0]), model_wd,
-                               nz["model_omega_dot"] ** 2))
+            rate_parts.append(
+                (self.rate.rows([0.0, 1.0, 0.0, -1.0]), model_wd, nz["model_omega_dot"] ** 2)
+            )
         self.rate.correct(*self._stack(rate_parts))
 
-        pos_parts = [(self.pos.rows([1.0]), position, nz["position"] ** 2),
-                     (self.pos.rows([0.0, 1.0]), velocity, nz["velocity"] ** 2)]
+        pos_parts = [
+            (self.pos.rows([1.0]), position, nz["position"] ** 2),
+            (self.pos.rows([0.0, 1.0]), velocity, nz["velocity"] ** 2),
+        ]
         if specific_force is not None:
             accel_n = rot @ np.asarray(specific_force, float) + self.ref.gravity * E3
             pos_parts.append((self.pos.rows([0.0, 0.0, 1.0]), accel_n, nz["accel"] ** 2))
         if model_vd is not None:
-            pos_parts.append((self.pos.rows([0.0, 0.0, 1.0, -1.0]), model_vd,
-                              nz["model_v_dot"] ** 2))
+            pos_parts.append(
+                (self.pos.rows([0.0, 0.0, 1.0, -1.0]), model_vd, nz["model_v_dot"] ** 2)
+            )
         self.pos.correct(*self._stack(pos_parts))
 
         omega, omega_dot = self.rate.component(0), self.rate.component(1)
         v_dot = self.pos.component(2)
-        f_dis, tau_dis = self.ref.disturbance(qf, qdf, qddf, euler, omega, omega_dot, v_dot,
-                                              exact=self.exact)
+        f_dis, tau_dis = self.ref.disturbance(
+            qf, qdf, qddf, euler, omega, omega_dot, v_dot, exact=self.exact
+        )
         return RefEstimate(
-            body_rate=omega, body_rate_dot=omega_dot, v_dot=v_dot, q=qf, qd=qdf, qdd=qddf,
-            r_oc_ddot=st.r_oc_ddot, F_dis=f_dis, tau_dis=tau_dis, model_inputs=model_inputs,
-            model_body_rate_dot=model_wd, model_v_dot=model_vd,
+            body_rate=omega,
+            body_rate_dot=omega_dot,
+            v_dot=v_dot,
+            q=qf,
+            qd=qdf,
+            qdd=qddf,
+            r_oc_ddot=st.r_oc_ddot,
+            F_dis=f_dis,
+            tau_dis=tau_dis,
+            model_inputs=model_inputs,
+            model_body_rate_dot=model_wd,
+            model_v_dot=model_vd,
         )
