@@ -1,6 +1,6 @@
 """``aerman estimate MODEL.toml LOG.csv -o OUT.csv`` and ``aerman.metrics``.
 
-Bad logs (issue 3, item 3): each is refused with exit code 2 and a message on
+Bad logs: each is refused with exit code 2 and a message on
 stderr naming the column and, where one row is at fault, its line number in
 the file; no OUT.csv is written and no temporary file is left behind. A good
 log gives OUT.csv with one row per input row, equal to a direct replay through
@@ -309,26 +309,98 @@ def test_good_log_writes_estimates_and_table(tmp_path, capsys, model):
     assert "800 rows" in cap.out
 
 
+def _printed_tables(out):
+    """{title word: {axis: (MAPD, masked MAPD, NRMSE)}} parsed from stdout."""
+    tables, name = {}, None
+    for ln in out.splitlines():
+        if " vs measured" in ln:
+            name = ln.split()[0]
+            tables[name] = {}
+        elif ln.startswith("| ") and not ln.startswith("| axis") and name is not None:
+            cells = [c.strip() for c in ln.split("|")[1:5]]
+            tables[name][cells[0]] = tuple(float(c) for c in cells[1:])
+    return tables
+
+
+def _metrics_by_hand(est, meas):
+    """MAPD, masked MAPD (|meas| ≥ 10 % of the axis RMS) and NRMSE per axis,
+    written from their definitions (docs/derivations.md#mapd)."""
+    out = {}
+    for i, axis in enumerate("xyz"):
+        e, m = est[:, i], meas[:, i]
+        rms = math.sqrt(sum(v * v for v in m) / len(m))
+        ratios = [abs((a - b) / b) for a, b in zip(e, m, strict=True)]
+        kept = [abs((a - b) / b) for a, b in zip(e, m, strict=True) if abs(b) >= 0.1 * rms]
+        err = math.sqrt(sum((a - b) ** 2 for a, b in zip(e, m, strict=True)) / len(m))
+        out[axis] = (100.0 * sum(ratios) / len(ratios), 100.0 * sum(kept) / len(kept), err / rms)
+    return out
+
+
 def test_good_log_with_all_optional_columns(tmp_path, capsys, model):
     """All optional groups present (qdd, accelerometer, rotor speeds, F and tau
-    measured): exit 0, one output row per input row, and both tables (tau_dis
-    and F_dis) printed; --exact is accepted."""
-    rows = good_rows(model, 700)
+    measured) and --exact: OUT.csv equals, bit for bit, a direct replay through
+    ``aerman.DisturbanceEstimator(exact=True)`` with every optional input; the
+    printed tau_dis and F_dis tables equal MAPD / masked MAPD / NRMSE worked
+    out here from OUT.csv and the measured columns after the first 0.5 s (to
+    the printed digits: half a unit of the last place)."""
+    n = 700
+    rows = good_rows(model, n)
     hover = math.sqrt(model.mass_total * model.gravity / (6 * model.rotors.thrust_coeff))
     from reference import euler_zyx
     f_b = euler_zyx(EULER).T @ np.array([0.0, 0.0, -model.gravity])
-    for r in rows:
-        r.update(qdd1=0.0, qdd2=0.0, ax=f_b[0], ay=f_b[1], az=f_b[2],
-                 F_x=0.1, F_y=-0.2, F_z=0.3)
-        r.update({f"w{i}": hover for i in range(1, 7)})
+    rng = np.random.default_rng(5)
+    speeds = hover + rng.normal(0.0, 5.0, (n, 6))
+    tau_meas = np.array([[r["tau_x"], r["tau_y"], r["tau_z"]] for r in rows])
+    tau_meas *= 1.0 + 0.05 * np.sin(np.arange(n)[:, None] * 0.01 + np.arange(3))
+    f_meas = np.array([0.1, -0.2, 0.3]) + 0.05 * rng.standard_normal((n, 3))
+    for k, r in enumerate(rows):
+        r.update(qdd1=0.0, qdd2=0.0, ax=f_b[0], ay=f_b[1], az=f_b[2])
+        r.update(tau_x=tau_meas[k, 0], tau_y=tau_meas[k, 1], tau_z=tau_meas[k, 2])
+        r.update(F_x=f_meas[k, 0], F_y=f_meas[k, 1], F_z=f_meas[k, 2])
+        r.update({f"w{i}": speeds[k, i - 1] for i in range(1, 7)})
     log = write_log(tmp_path / "log.csv", rows)
     out = tmp_path / "OUT.csv"
     code = main(["estimate", str(PAPER_MODEL), str(log), "-o", str(out), "--exact"])
     cap = capsys.readouterr()
     assert code == 0, cap.err
-    assert len(out.read_text().splitlines()) == 701
-    assert "tau_dis vs measured" in cap.out and "F_dis vs measured" in cap.out
-    assert "exact" in cap.out
+    assert "exact" in cap.out and f"{n} rows" in cap.out
+    data = np.loadtxt(out, delimiter=",", skiprows=1)
+    assert data.shape == (n, 7)
+
+    # the replay runs at the log's rate: the median sample interval of t
+    dt_log = float(np.median(np.diff([r["t"] for r in rows])))
+    est = aerman.DisturbanceEstimator(model, dt=dt_log, exact=True)
+    replay = np.array([
+        np.concatenate(est.update(np.array([0.0, 0.0, -1.0]), np.zeros(3), EULER, np.zeros(3),
+                                  Q, np.zeros(2), qdd=np.zeros(2), specific_force=f_b,
+                                  rotor_speeds=speeds[k]))
+        for k in range(n)
+    ])
+    np.testing.assert_array_equal(data[:, 1:], replay)
+    # the rotor speeds reached the estimator: the replay without them differs
+    plain = aerman.DisturbanceEstimator(model, dt=dt_log, exact=True)
+    no_rotors = np.array([
+        np.concatenate(plain.update(np.array([0.0, 0.0, -1.0]), np.zeros(3), EULER, np.zeros(3),
+                                    Q, np.zeros(2), qdd=np.zeros(2), specific_force=f_b))
+        for _ in range(n)
+    ])
+    assert np.abs(no_rotors - replay).max() > 1e-6
+
+    keep = data[:, 0] >= 0.5 - 1e-12
+    assert keep.sum() == n - 500
+    printed = _printed_tables(cap.out)
+    assert set(printed) == {"tau_dis", "F_dis"}
+    for name, est_cols, meas in (("tau_dis", data[:, 4:7], tau_meas),
+                                 ("F_dis", data[:, 1:4], f_meas)):
+        expected = _metrics_by_hand(est_cols[keep], meas[keep])
+        assert set(printed[name]) == {"x", "y", "z"}
+        for axis, (mapd, masked, nrmse) in printed[name].items():
+            want = expected[axis]
+            assert abs(mapd - want[0]) <= 0.005 + 1e-9, (name, axis, mapd, want)
+            assert abs(masked - want[1]) <= 0.005 + 1e-9, (name, axis, masked, want)
+            assert abs(nrmse - want[2]) <= 0.00005 + 1e-9, (name, axis, nrmse, want)
+        # not a trivial table: the measured columns differ from the estimate
+        assert min(v[2] for v in printed[name].values()) > 0.001
 
 
 # ---------------------------------------------------------------------------
