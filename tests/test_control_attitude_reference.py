@@ -141,3 +141,35 @@ def test_controller_rate_matches_finite_difference(yaw: float) -> None:
     # the rates are of order 0.1 rad/s: the check is not vacuous
     assert np.abs(_last(ctrl, "euler_rate_d")[:2]).max() > 0.05
     assert worst < TOL
+
+
+def _printed_eq27(nu1: np.ndarray, yaw: float, ms: float, g: float) -> tuple[float, float, float]:
+    """eq27 exactly as printed in the paper (F̂_dis = 0)."""
+    ft = float(np.linalg.norm(ms * nu1 - ms * g * E3))
+    s, c = np.sin(yaw), np.cos(yaw)
+    phi = float(np.arcsin(ms / ft * (nu1[0] * s - nu1[1] * c)))
+    theta = float(np.arctan((nu1[0] * c - nu1[1] * s) / (nu1[2] - g)))
+    return ft, phi, theta
+
+
+def test_printed_eq27_misses_the_eq24_identity() -> None:
+    """docs/derivations.md#eq27: over 2000 draws of ν1 (each component within
+    ±3 m/s²) and ψ_d on the paper platform, without F̂_dis, the printed eq27
+    misses F_t R(Φ_d) e3 = m_s g e3 − m_s ν1 by up to 45 N (measured 45.2 N;
+    asserted > 23 N, half of it), while the map of the core meets it to
+    round-off (measured 1.5e-14 N; asserted < 1e-12 N)."""
+    ms, g = 5.0, 9.81
+    assert aerman.load_model(PAPER_MODEL).mass_total == ms
+    rng = np.random.default_rng(0)
+    worst_printed = worst_core = 0.0
+    for _ in range(2000):
+        nu1, yaw = rng.uniform(-3.0, 3.0, 3), rng.uniform(-np.pi, np.pi)
+        f = ms * g * E3 - ms * nu1
+        ft, phi, theta = _printed_eq27(nu1, yaw, ms, g)
+        r = np.asarray(_core.rotation_zyx([phi, theta, yaw]))
+        worst_printed = max(worst_printed, float(np.linalg.norm(ft * r @ E3 - f)))
+        ft, phi, theta = _core.thrust_attitude(f, yaw)
+        r = np.asarray(_core.rotation_zyx([phi, theta, yaw]))
+        worst_core = max(worst_core, float(np.linalg.norm(ft * r @ E3 - f)))
+    assert worst_printed > 23.0, worst_printed
+    assert worst_core < 1e-12, worst_core
