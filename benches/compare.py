@@ -374,7 +374,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{r['arm']}: controller state {r['controller_bytes']} bytes"
               + (f", {ips:,.0f} instructions per step (callgrind)" if ips is not None else ""))
     print()
-    print("targets (issue 5):")
+    print("targets (docs/benchmarks.md):")
     print("\n".join(verdicts(results)))
     if args.json:
         args.json.write_text(json.dumps({"machine": info, "results": results}, indent=2))

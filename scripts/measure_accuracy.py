@@ -1,7 +1,7 @@
 """Largest relative errors of the Rust core vs the numpy reference and vs Pinocchio.
 
-Run:  cd /work/main && . /work/venv/bin/activate && \
-      PYTHONPATH=tests python scripts/measure_accuracy.py [N]
+Run from the repository root, in the environment of ``bash scripts/test.sh``
+(``.venv`` with the test extras):  PYTHONPATH=tests python scripts/measure_accuracy.py [N]
 Metric (as asserted in the tests): ||a-b|| / (||b|| + floor), floor = natural magnitude
 (strategies.scales); also the plain ||a-b||/||b|| over entries with ||b|| > 1e-6 * floor.
 """

@@ -1,7 +1,7 @@
 """Independent numpy reference of the model half of Zhang et al. (eq14-eq21).
 
-Written from the paper and /work/shared/NOTES.md, not from the Rust core; it is a
-test oracle and is not shipped in the package. Conventions (NOTES.md):
+Written from the paper and docs/derivations.md, not from the Rust core; it is a
+test oracle and is not shipped in the package. Conventions (docs/derivations.md#frames):
 
 * Σ_I is NED (gravity ``+g e3``), Σ_B is FRD with origin O at the UAV's CoM.
 * Euler angles (roll φ, pitch θ, yaw ψ), Z-Y-X: ``R = Rz(ψ) Ry(θ) Rx(φ)`` (eq18)
@@ -9,7 +9,8 @@ test oracle and is not shipped in the package. Conventions (NOTES.md):
 * Arm: the base frame Σ_0 sits at the fixed pose ``^B T_0``; standard DH
   ``T_{j-1,j} = Rz(q_j + offset_j) Tz(d_j) Tx(a_j) Rx(alpha_j)``; joint j turns
   about z_{j-1} through o_{j-1}.
-* Link CoM ``^B p_cj = ^B o_j + ^B R_j ^j p_cj`` (eq14 corrected).
+* Link CoM ``^B p_cj = ^B o_j + ^B R_j ^j p_cj`` (eq14 corrected,
+  docs/derivations.md#eq14).
 * Everything arm-related is relative to Σ_B and about O.
 
 The time derivative of the CoM Jacobians is computed analytically, column by

@@ -98,7 +98,7 @@ def _model(data):
 
 @given(cases())
 def test_rates_match_finite_differences(case):
-    """ṙ_oc, r̈_oc (eq15 + NOTES), İ_man (eq17 corrected) and L̇_man equal 4th-order
+    """ṙ_oc, r̈_oc (eq15, docs/derivations.md#eq17), İ_man (eq17 corrected) and L̇_man equal 4th-order
     central differences of r_oc, ṙ_oc, I_man and L_man along q(t)."""
     data, s, tr = case
     model = _model(data)

@@ -236,7 +236,7 @@ def build_parser() -> argparse.ArgumentParser:
     exp = sub.add_parser("experiment", help="the paper's experiments in MuJoCo")
     exp.add_argument("which", choices=["hover", "disturbance", "faults"],
                      help="hover: control experiment (Fig. 9-12); disturbance: Table 1, Fig. 5; "
-                          "faults: the hover experiment under faults (issue 6)")
+                          "faults: the hover experiment under faults (docs/robustness.md)")
     exp.add_argument("--model", default=DEFAULT_MODEL, help="model TOML file")
     exp.add_argument("--out", default="out", help="output folder (default: out)")
     exp.add_argument("--noise", action="store_true", help="realistic sensor noise")
