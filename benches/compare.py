@@ -84,8 +84,13 @@ def machine() -> dict:
         pass
     import numpy
 
-    info = {"cpu": cpu, "cores": os.cpu_count(), "python": platform.python_version(),
-            "numpy": numpy.__version__, "os": platform.platform()}
+    info = {
+        "cpu": cpu,
+        "cores": os.cpu_count(),
+        "python": platform.python_version(),
+        "numpy": numpy.__version__,
+        "os": platform.platform(),
+    }
     rustc = shutil.which("rustc")
     if rustc:
         info["rustc"] = _run([rustc, "--version"]).stdout.strip()
@@ -102,8 +107,19 @@ def machine() -> dict:
 # Rust side
 # ---------------------------------------------------------------------------
 def step_loop(arm: str, stage: str, steps: int, batches: int) -> dict:
-    out = _run([str(STEP_LOOP), "--arm", arm, "--stage", stage, "--steps", str(steps),
-                "--batches", str(batches)]).stdout
+    out = _run(
+        [
+            str(STEP_LOOP),
+            "--arm",
+            arm,
+            "--stage",
+            stage,
+            "--steps",
+            str(steps),
+            "--batches",
+            str(batches),
+        ]
+    ).stdout
     return {k: v for k, v in re.findall(r"(\w+)=(\S+)", out)}
 
 
@@ -113,9 +129,23 @@ def callgrind_instructions(arm: str, n1: int, n2: int) -> float | None:
         return None
 
     def ir(n: int) -> int:
-        r = subprocess.run(["valgrind", "--tool=callgrind", "--callgrind-out-file=/dev/null",
-                            str(STEP_LOOP), "--arm", arm, "--steps", str(n), "--batches", "1"],
-                           cwd=ROOT, capture_output=True, text=True)
+        r = subprocess.run(
+            [
+                "valgrind",
+                "--tool=callgrind",
+                "--callgrind-out-file=/dev/null",
+                str(STEP_LOOP),
+                "--arm",
+                arm,
+                "--steps",
+                str(n),
+                "--batches",
+                "1",
+            ],
+            cwd=ROOT,
+            capture_output=True,
+            text=True,
+        )
         m = re.search(r"Collected\s*:\s*(\d+)", r.stderr)
         if r.returncode != 0 or not m:
             sys.exit(f"compare.py: callgrind failed:\n{r.stderr}")
@@ -151,12 +181,20 @@ def inputs(arm: str, n_links: int) -> list[dict]:
     out = []
     for line in text.splitlines():
         v = np.array([float(x) for x in line.split()])
-        out.append({
-            "position": v[0:3], "velocity": v[3:6], "euler": v[6:9], "body_rate": v[9:12],
-            "q": v[12:12 + n], "qd": v[12 + n:12 + 2 * n], "qdd": -2.0 * v[12 + n:12 + 2 * n],
-            "specific_force": v[12 + 2 * n:15 + 2 * n],
-            "body_rate_dot": np.array([0.1, -0.2, 0.05]), "v_dot": np.array([0.0, 0.1, -0.1]),
-        })
+        out.append(
+            {
+                "position": v[0:3],
+                "velocity": v[3:6],
+                "euler": v[6:9],
+                "body_rate": v[9:12],
+                "q": v[12 : 12 + n],
+                "qd": v[12 + n : 12 + 2 * n],
+                "qdd": -2.0 * v[12 + n : 12 + 2 * n],
+                "specific_force": v[12 + 2 * n : 15 + 2 * n],
+                "body_rate_dot": np.array([0.1, -0.2, 0.05]),
+                "v_dot": np.array([0.0, 0.1, -0.1]),
+            }
+        )
     return out
 
 
@@ -170,15 +208,15 @@ def build_pinocchio(data: dict):
     arm = data["arm"]
     pm = pin.Model()
     parent = 0
-    placement = pin.SE3(np.array(arm["base_rotation"], float),
-                        np.array(arm["base_position"], float))
+    placement = pin.SE3(
+        np.array(arm["base_rotation"], float), np.array(arm["base_position"], float)
+    )
     for j, lk in enumerate(arm["links"]):
         jid = pm.addJoint(parent, pin.JointModelRZ(), placement, f"joint{j + 1}")
         dh = lk["dh"]
         t = ref.dh_transform(dh.get("theta_offset", 0.0), dh["d"], dh["a"], dh["alpha"])
         link_in_joint = pin.SE3(t[:3, :3], t[:3, 3])
-        body = pin.Inertia(lk["mass"], np.array(lk["com"], float),
-                           np.array(lk["inertia"], float))
+        body = pin.Inertia(lk["mass"], np.array(lk["com"], float), np.array(lk["inertia"], float))
         pm.appendBodyToJoint(jid, link_in_joint.act(body), pin.SE3.Identity())
         parent, placement = jid, link_in_joint
     return pm
@@ -213,8 +251,17 @@ def measure_arm(arm: str, args: argparse.Namespace) -> dict:
     sp = np.array([0.0, 0.0, -1.0])
 
     def step(i):
-        return ctrl.step(i["position"], i["velocity"], i["euler"], i["body_rate"], i["q"],
-                         i["qd"], sp, 0.1, specific_force=i["specific_force"])
+        return ctrl.step(
+            i["position"],
+            i["velocity"],
+            i["euler"],
+            i["body_rate"],
+            i["q"],
+            i["qd"],
+            sp,
+            0.1,
+            specific_force=i["specific_force"],
+        )
 
     timed("python_step_ns", step, [(i,) for i in ins], n_py, b_py)
     lists = [({k: v.tolist() for k, v in i.items()},) for i in ins]
@@ -231,8 +278,9 @@ def measure_arm(arm: str, args: argparse.Namespace) -> dict:
         return model.inertia_params(i["q"], i["qd"], i["qdd"])
 
     def disturbance(i):
-        return model.disturbance(i["q"], i["qd"], i["qdd"], i["euler"], i["body_rate"],
-                                 i["body_rate_dot"], i["v_dot"])
+        return model.disturbance(
+            i["q"], i["qd"], i["qdd"], i["euler"], i["body_rate"], i["body_rate_dot"], i["v_dot"]
+        )
 
     timed("python_kin_inertia_ns", inertia_params, each, n_py, b_py)
     timed("python_kin_inertia_dist_ns", disturbance, each, n_py, b_py)
@@ -244,8 +292,9 @@ def measure_arm(arm: str, args: argparse.Namespace) -> dict:
         return ref.state(i["q"], i["qd"], i["qdd"])
 
     def ref_disturbance(i):
-        return ref.disturbance(i["q"], i["qd"], i["qdd"], i["euler"], i["body_rate"],
-                               i["body_rate_dot"], i["v_dot"])
+        return ref.disturbance(
+            i["q"], i["qd"], i["qdd"], i["euler"], i["body_rate"], i["body_rate_dot"], i["v_dot"]
+        )
 
     timed("numpy_kin_inertia_ns", ref_state, each, n_np, b_np)
     timed("numpy_kin_inertia_dist_ns", ref_disturbance, each, n_np, b_np)
@@ -292,21 +341,35 @@ def table(results: list[dict]) -> str:
             ("kin+inertia", "Pinocchio, 4 calls from Python", "pinocchio_kin_inertia_ns", ki),
             ("kin+inertia", "numpy reference RefModel.state", "numpy_kin_inertia_ns", ki),
             ("kin+inertia+dist", "Rust loop", "rust_kin_inertia_disturbance_ns", kid),
-            ("kin+inertia+dist", "Python aerman.Model.disturbance",
-             "python_kin_inertia_dist_ns", kid),
-            ("kin+inertia+dist", "numpy reference RefModel.disturbance",
-             "numpy_kin_inertia_dist_ns", kid),
+            (
+                "kin+inertia+dist",
+                "Python aerman.Model.disturbance",
+                "python_kin_inertia_dist_ns",
+                kid,
+            ),
+            (
+                "kin+inertia+dist",
+                "numpy reference RefModel.disturbance",
+                "numpy_kin_inertia_dist_ns",
+                kid,
+            ),
         ]
-        rows += [(a, part, impl, r.get(key), r.get(key + "_best"), base)
-                 for part, impl, key, base in spec]
+        rows += [
+            (a, part, impl, r.get(key), r.get(key + "_best"), base)
+            for part, impl, key, base in spec
+        ]
     w = [max(len(str(x[i])) for x in rows) for i in range(3)]
-    head = (f"{'arm':<{w[0]}}  {'part':<{w[1]}}  {'implementation':<{w[2]}}  "
-            f"{'median':>10}  {'best':>10}  {'× Rust':>8}")
+    head = (
+        f"{'arm':<{w[0]}}  {'part':<{w[1]}}  {'implementation':<{w[2]}}  "
+        f"{'median':>10}  {'best':>10}  {'× Rust':>8}"
+    )
     lines = [head, "-" * len(head)]
     for arm, part, impl, ns, best, base in rows:
         ratio = "—" if ns is None else f"{ns / base:.1f}"
-        lines.append(f"{arm:<{w[0]}}  {part:<{w[1]}}  {impl:<{w[2]}}  {fmt_ns(ns):>10}  "
-                     f"{fmt_ns(best):>10}  {ratio:>8}")
+        lines.append(
+            f"{arm:<{w[0]}}  {part:<{w[1]}}  {impl:<{w[2]}}  {fmt_ns(ns):>10}  "
+            f"{fmt_ns(best):>10}  {ratio:>8}"
+        )
     return "\n".join(lines)
 
 
@@ -315,33 +378,54 @@ def verdicts(results: list[dict]) -> list[str]:
     for r in results:
         a = r["arm"]
         checks = [
-            (f"{a}: Rust step median ≤ 1 µs", r["rust_step_ns"] <= TARGETS["rust_step_ns"],
-             fmt_ns(r["rust_step_ns"])),
-            (f"{a}: Python Controller.step ≤ 5 µs",
-             r["python_step_ns"] <= TARGETS["python_step_ns"], fmt_ns(r["python_step_ns"])),
-            (f"{a}: numpy reference (kin+inertia+dist only) ≥ 200 × Rust whole step",
-             r["numpy_kin_inertia_dist_ns"] / r["rust_step_ns"] >= TARGETS["numpy_over_rust"],
-             f"{r['numpy_kin_inertia_dist_ns'] / r['rust_step_ns']:.0f} ×"),
+            (
+                f"{a}: Rust step median ≤ 1 µs",
+                r["rust_step_ns"] <= TARGETS["rust_step_ns"],
+                fmt_ns(r["rust_step_ns"]),
+            ),
+            (
+                f"{a}: Python Controller.step ≤ 5 µs",
+                r["python_step_ns"] <= TARGETS["python_step_ns"],
+                fmt_ns(r["python_step_ns"]),
+            ),
+            (
+                f"{a}: numpy reference (kin+inertia+dist only) ≥ 200 × Rust whole step",
+                r["numpy_kin_inertia_dist_ns"] / r["rust_step_ns"] >= TARGETS["numpy_over_rust"],
+                f"{r['numpy_kin_inertia_dist_ns'] / r['rust_step_ns']:.0f} ×",
+            ),
         ]
         if r.get("instructions_per_step") is not None:
-            checks.append((f"{a}: ≤ 10,000 instructions per step",
-                           r["instructions_per_step"] <= TARGETS["instructions_per_step"],
-                           f"{r['instructions_per_step']:,.0f}"))
+            checks.append(
+                (
+                    f"{a}: ≤ 10,000 instructions per step",
+                    r["instructions_per_step"] <= TARGETS["instructions_per_step"],
+                    f"{r['instructions_per_step']:,.0f}",
+                )
+            )
         if r.get("pinocchio_kin_inertia_ns") is not None:
-            checks.append((f"{a}: Rust kin+inertia no slower than Pinocchio's 4 calls",
-                           r["rust_kinematics_inertia_ns"] <= r["pinocchio_kin_inertia_ns"],
-                           f"{fmt_ns(r['rust_kinematics_inertia_ns'])} vs "
-                           f"{fmt_ns(r['pinocchio_kin_inertia_ns'])}"))
-            checks.append((f"{a}: aerman inertia_params from Python no slower than Pinocchio",
-                           r["python_kin_inertia_ns"] <= r["pinocchio_kin_inertia_ns"],
-                           f"{fmt_ns(r['python_kin_inertia_ns'])} vs "
-                           f"{fmt_ns(r['pinocchio_kin_inertia_ns'])}"))
+            checks.append(
+                (
+                    f"{a}: Rust kin+inertia no slower than Pinocchio's 4 calls",
+                    r["rust_kinematics_inertia_ns"] <= r["pinocchio_kin_inertia_ns"],
+                    f"{fmt_ns(r['rust_kinematics_inertia_ns'])} vs "
+                    f"{fmt_ns(r['pinocchio_kin_inertia_ns'])}",
+                )
+            )
+            checks.append(
+                (
+                    f"{a}: aerman inertia_params from Python no slower than Pinocchio",
+                    r["python_kin_inertia_ns"] <= r["pinocchio_kin_inertia_ns"],
+                    f"{fmt_ns(r['python_kin_inertia_ns'])} vs "
+                    f"{fmt_ns(r['pinocchio_kin_inertia_ns'])}",
+                )
+            )
         out += [f"  [{'met ' if ok else 'MISS'}] {name}: {val}" for name, ok, val in checks]
         out.append(
             f"  {a}: Python step = Rust step {fmt_ns(r['rust_step_ns'])} + binding "
             f"{fmt_ns(r['python_step_overhead_ns'])} (a no-argument getter costs "
             f"{fmt_ns(r['python_getter_ns'])}, a call with one (3,) array "
-            f"{fmt_ns(r['python_vec3_call_ns'])}; the step converts 7 arrays and returns one)")
+            f"{fmt_ns(r['python_vec3_call_ns'])}; the step converts 7 arrays and returns one)"
+        )
     return out
 
 
@@ -350,8 +434,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--quick", action="store_true", help="fewer repetitions (noisier)")
     ap.add_argument("--arms", default="paper,seven")
     ap.add_argument("--no-callgrind", action="store_true")
-    ap.add_argument("--no-build", action="store_true",
-                    help="do not run cargo build for the step_loop example")
+    ap.add_argument(
+        "--no-build", action="store_true", help="do not run cargo build for the step_loop example"
+    )
     ap.add_argument("--json", type=Path, help="also write the figures as JSON")
     args = ap.parse_args(argv)
     arms = [a.strip() for a in args.arms.split(",") if a.strip()]
@@ -361,8 +446,10 @@ def main(argv: list[str] | None = None) -> int:
     if not args.no_build:
         _run(["cargo", "build", "--release", "-p", "aerman-benches", "--example", "step_loop"])
     if not STEP_LOOP.is_file():
-        sys.exit(f"compare.py: {STEP_LOOP} missing (cargo build --release -p aerman-benches "
-                 "--example step_loop)")
+        sys.exit(
+            f"compare.py: {STEP_LOOP} missing (cargo build --release -p aerman-benches "
+            "--example step_loop)"
+        )
     info = machine()
     results = [measure_arm(a, args) for a in arms]
     print("machine: " + ", ".join(f"{k} {v}" for k, v in info.items()))
@@ -371,8 +458,10 @@ def main(argv: list[str] | None = None) -> int:
     print()
     for r in results:
         ips = r.get("instructions_per_step")
-        print(f"{r['arm']}: controller state {r['controller_bytes']} bytes"
-              + (f", {ips:,.0f} instructions per step (callgrind)" if ips is not None else ""))
+        print(
+            f"{r['arm']}: controller state {r['controller_bytes']} bytes"
+            + (f", {ips:,.0f} instructions per step (callgrind)" if ips is not None else "")
+        )
     print()
     print("targets (docs/benchmarks.md):")
     print("\n".join(verdicts(results)))

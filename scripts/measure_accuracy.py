@@ -5,6 +5,7 @@ Run from the repository root, in the environment of ``bash scripts/test.sh``
 Metric (as asserted in the tests): ||a-b|| / (||b|| + floor), floor = natural magnitude
 (strategies.scales); also the plain ||a-b||/||b|| over entries with ||b|| > 1e-6 * floor.
 """
+
 import sys
 from collections import defaultdict
 
@@ -43,10 +44,15 @@ def run(case):
     rec("ref", "link_coms", coms, r.coms, sc["position"])
     rec("ref", "J_v", jac[:, :3], r.jacobians[:, :3], sc["position"])
     rec("ref", "J_w", jac[:, 3:], r.jacobians[:, 3:], 1.0)
-    for name, key in [("r_oc", "position"), ("r_oc_dot", "velocity"),
-                      ("r_oc_ddot", "acceleration"), ("I_man", "inertia"),
-                      ("I_man_dot", "inertia_dot"), ("L_man", "momentum"),
-                      ("L_man_dot", "momentum_dot")]:
+    for name, key in [
+        ("r_oc", "position"),
+        ("r_oc_dot", "velocity"),
+        ("r_oc_ddot", "acceleration"),
+        ("I_man", "inertia"),
+        ("I_man_dot", "inertia_dot"),
+        ("L_man", "momentum"),
+        ("L_man_dot", "momentum_dot"),
+    ]:
         rec("ref", name, getattr(p, name), getattr(r, name), sc[key])
     for exact in (False, True):
         f, t = m.disturbance(*s.args(), exact=exact)
@@ -58,7 +64,9 @@ def run(case):
     pin.computeJointJacobians(pm, pd, s.q)
     pin.updateFramePlacements(pm, pd)
     for j, fid in enumerate(frames):
-        jp = np.asarray(pin.getFrameJacobian(pm, pd, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)).reshape(6, pm.nv)
+        jp = np.asarray(
+            pin.getFrameJacobian(pm, pd, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+        ).reshape(6, pm.nv)
         rec("pin", "link_coms", coms[j], pd.oMf[fid].translation, sc["position"])
         rec("pin", "J_v", jac[j, :3], jp[:3], sc["position"])
         rec("pin", "J_w", jac[j, 3:], jp[3:], 1.0)
@@ -81,5 +89,10 @@ print(f"{'against':8s} {'quantity':16s} {'max rel (floored)':>18s} {'max plain r
 for (g, name), (a, b) in worst.items():
     print(f"{g:8s} {name:16s} {a:18.2e} {b:14.2e}")
 for g in ("ref", "pin"):
-    print(g, "overall max floored", f"{max(v[0] for k, v in worst.items() if k[0] == g):.2e}",
-          "plain", f"{max(v[1] for k, v in worst.items() if k[0] == g):.2e}")
+    print(
+        g,
+        "overall max floored",
+        f"{max(v[0] for k, v in worst.items() if k[0] == g):.2e}",
+        "plain",
+        f"{max(v[1] for k, v in worst.items() if k[0] == g):.2e}",
+    )

@@ -20,8 +20,9 @@ column, from the rates of the joint axes and of the joint origins
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any, Mapping, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -122,12 +123,17 @@ class RefState:
 class RefModel:
     """The platform as far as eq14-eq21 need it."""
 
-    def __init__(self, mass_uav: float, base_position, base_rotation,
-                 links: Sequence[RefLink], gravity: float = 9.81):
+    def __init__(
+        self,
+        mass_uav: float,
+        base_position,
+        base_rotation,
+        links: Sequence[RefLink],
+        gravity: float = 9.81,
+    ):
         self.mass_uav = float(mass_uav)
         self.gravity = float(gravity)
-        self.base = homogeneous(np.asarray(base_rotation, float),
-                                np.asarray(base_position, float))
+        self.base = homogeneous(np.asarray(base_rotation, float), np.asarray(base_position, float))
         self.links = list(links)
         self.n = len(self.links)
         self.masses = np.array([lk.mass for lk in self.links])
@@ -135,7 +141,7 @@ class RefModel:
         self.mass_total = self.mass_uav + self.mass_arm
 
     @classmethod
-    def from_dict(cls, data: Mapping[str, Any]) -> "RefModel":
+    def from_dict(cls, data: Mapping[str, Any]) -> RefModel:
         """Build from a dict with the model-file (TOML) schema."""
         arm = data["arm"]
         links = [
@@ -150,8 +156,13 @@ class RefModel:
             )
             for lk in arm["links"]
         ]
-        return cls(data["uav"]["mass"], arm["base_position"], arm["base_rotation"],
-                   links, data.get("gravity", 9.81))
+        return cls(
+            data["uav"]["mass"],
+            arm["base_position"],
+            arm["base_rotation"],
+            links,
+            data.get("gravity", 9.81),
+        )
 
     # ---- kinematics -------------------------------------------------------
     def frames(self, q: Sequence[float]) -> list[np.ndarray]:
@@ -176,8 +187,7 @@ class RefModel:
         v_origin = np.zeros((n + 1, 3))
         for i in range(1, n + 1):
             w_frame[i] = sum((z[k] * qd[k] for k in range(i)), np.zeros(3))
-            v_origin[i] = sum((np.cross(z[k], o[i] - o[k]) * qd[k] for k in range(i)),
-                              np.zeros(3))
+            v_origin[i] = sum((np.cross(z[k], o[i] - o[k]) * qd[k] for k in range(i)), np.zeros(3))
         zdot = np.array([np.cross(w_frame[k], z[k]) for k in range(n + 1)])
 
         jac = np.zeros((n, 6, n))
@@ -230,15 +240,29 @@ class RefModel:
                 l_man_dot += np.cross(w[j], ij @ w[j]) + ij @ wd[j]
 
         return RefState(
-            origins=o, rotations=rot, coms=coms, jacobians=jac, jdot_qd=jdq, v=v, w=w,
-            a=a, wd=wd, r_oc=r_oc, r_oc_dot=r_oc_dot, r_oc_ddot=r_oc_ddot,
-            I_man=i_man, I_man_dot=i_man_dot, L_man=l_man, L_man_dot=l_man_dot,
+            origins=o,
+            rotations=rot,
+            coms=coms,
+            jacobians=jac,
+            jdot_qd=jdq,
+            v=v,
+            w=w,
+            a=a,
+            wd=wd,
+            r_oc=r_oc,
+            r_oc_dot=r_oc_dot,
+            r_oc_ddot=r_oc_ddot,
+            I_man=i_man,
+            I_man_dot=i_man_dot,
+            L_man=l_man,
+            L_man_dot=l_man_dot,
             extra={"world_inertia": np.array(world_inertia)},
         )
 
     # ---- disturbance ------------------------------------------------------
-    def disturbance(self, q, qd, qdd, euler, body_rate, body_rate_dot, v_dot,
-                    exact: bool = False) -> tuple[np.ndarray, np.ndarray]:
+    def disturbance(
+        self, q, qd, qdd, euler, body_rate, body_rate_dot, v_dot, exact: bool = False
+    ) -> tuple[np.ndarray, np.ndarray]:
         """eq20 (F_dis, NED) and eq21 (τ_dis, Σ_B), approximate (eq9) or exact."""
         s = self.state(q, qd, qdd)
         r = euler_zyx(euler)
@@ -247,10 +271,17 @@ class RefModel:
         vd = np.asarray(v_dot, float)
         ms, mm = self.mass_total, self.mass_arm
         roc, rocd, rocdd = s.r_oc, s.r_oc_dot, s.r_oc_ddot
-        f_dis = -ms * r @ (np.cross(w, np.cross(w, roc)) + np.cross(wd, roc)
-                           + 2.0 * np.cross(w, rocd) + rocdd)
-        tau = (-s.I_man @ wd - np.cross(w, s.I_man @ w) - s.I_man_dot @ w
-               + ms * np.cross(roc, r.T @ (self.gravity * E3 - vd)))
+        f_dis = (
+            -ms
+            * r
+            @ (np.cross(w, np.cross(w, roc)) + np.cross(wd, roc) + 2.0 * np.cross(w, rocd) + rocdd)
+        )
+        tau = (
+            -s.I_man @ wd
+            - np.cross(w, s.I_man @ w)
+            - s.I_man_dot @ w
+            + ms * np.cross(roc, r.T @ (self.gravity * E3 - vd))
+        )
         if exact:
             tau = tau - np.cross(w, s.L_man) - s.L_man_dot
         else:

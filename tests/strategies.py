@@ -27,8 +27,11 @@ def _f(lo: float, hi: float) -> st.SearchStrategy[float]:
 @st.composite
 def rotations(draw) -> np.ndarray:
     """Proper rotations (all of SO(3) is reached through Z-Y-X angles)."""
-    e = (draw(_f(-math.pi, math.pi)), draw(_f(-math.pi / 2, math.pi / 2)),
-         draw(_f(-math.pi, math.pi)))
+    e = (
+        draw(_f(-math.pi, math.pi)),
+        draw(_f(-math.pi / 2, math.pi / 2)),
+        draw(_f(-math.pi, math.pi)),
+    )
     return euler_zyx(e)
 
 
@@ -72,10 +75,14 @@ def model_dicts(draw, min_links: int = 1, max_links: int = MAX_LINKS) -> dict:
     return {
         "name": "random",
         "gravity": draw(_f(1.0, 20.0)),
-        "uav": {"mass": draw(_f(0.5, 10.0)),
-                "inertia": draw(inertia_tensors(1e-3, 0.5)).tolist()},
-        "rotors": {"arm_length": 0.45, "thrust_coeff": 1.2e-5, "torque_coeff": 2.0e-7,
-                   "min_speed": 150.0, "max_speed": 1050.0},
+        "uav": {"mass": draw(_f(0.5, 10.0)), "inertia": draw(inertia_tensors(1e-3, 0.5)).tolist()},
+        "rotors": {
+            "arm_length": 0.45,
+            "thrust_coeff": 1.2e-5,
+            "torque_coeff": 2.0e-7,
+            "min_speed": 150.0,
+            "max_speed": 1050.0,
+        },
         "arm": {
             "base_position": draw(_vec(-0.3, 0.3)),
             "base_rotation": draw(rotations()).tolist(),
@@ -97,8 +104,15 @@ class State:
     v_dot: np.ndarray  # UAV acceleration in NED
 
     def args(self):
-        return (self.q, self.qd, self.qdd, self.euler, self.body_rate,
-                self.body_rate_dot, self.v_dot)
+        return (
+            self.q,
+            self.qd,
+            self.qdd,
+            self.euler,
+            self.body_rate,
+            self.body_rate_dot,
+            self.v_dot,
+        )
 
 
 @st.composite
@@ -108,8 +122,9 @@ def states(draw, n: int) -> State:
         q=arr(-math.pi, math.pi, n),
         qd=arr(-3.0, 3.0, n),
         qdd=arr(-10.0, 10.0, n),
-        euler=np.array([draw(_f(-math.pi, math.pi)), draw(_f(-1.4, 1.4)),
-                        draw(_f(-math.pi, math.pi))]),
+        euler=np.array(
+            [draw(_f(-math.pi, math.pi)), draw(_f(-1.4, 1.4)), draw(_f(-math.pi, math.pi))]
+        ),
         body_rate=arr(-3.0, 3.0, 3),
         body_rate_dot=arr(-10.0, 10.0, 3),
         v_dot=arr(-10.0, 10.0, 3),
@@ -134,9 +149,14 @@ def scales(data: dict, s: State) -> dict[str, float]:
     mass and inertia scales and the state's rates.
     """
     arm = data["arm"]
-    length = float(np.linalg.norm(arm["base_position"])) + sum(
-        abs(lk["dh"]["a"]) + abs(lk["dh"]["d"]) + float(np.linalg.norm(lk["com"]))
-        for lk in arm["links"]) + 1e-3
+    length = (
+        float(np.linalg.norm(arm["base_position"]))
+        + sum(
+            abs(lk["dh"]["a"]) + abs(lk["dh"]["d"]) + float(np.linalg.norm(lk["com"]))
+            for lk in arm["links"]
+        )
+        + 1e-3
+    )
     m_arm = sum(lk["mass"] for lk in arm["links"])
     m_s = data["uav"]["mass"] + m_arm
     inertia = m_arm * length**2 + sum(float(np.abs(lk["inertia"]).sum()) for lk in arm["links"])
@@ -174,4 +194,5 @@ def assert_close(actual, expected, floor: float, rtol: float = 1e-9, what: str =
     assert np.all(np.isfinite(a)), f"{what}: non-finite result {a}"
     err = rel_err(a, b, floor)
     assert err <= rtol, (
-        f"{what}: relative error {err:.3e} > {rtol:.1e}\nactual   = {a!r}\nexpected = {b!r}")
+        f"{what}: relative error {err:.3e} > {rtol:.1e}\nactual   = {a!r}\nexpected = {b!r}"
+    )

@@ -29,8 +29,9 @@ Q = np.array([0.4, -1.1])
 
 
 def _tau_static(model):
-    _, tau = model.disturbance(Q, np.zeros(2), np.zeros(2), EULER, np.zeros(3), np.zeros(3),
-                               np.zeros(3), exact=False)
+    _, tau = model.disturbance(
+        Q, np.zeros(2), np.zeros(2), EULER, np.zeros(3), np.zeros(3), np.zeros(3), exact=False
+    )
     return tau
 
 
@@ -38,10 +39,30 @@ def good_rows(model, n=800, dt=1e-3):
     tau = _tau_static(model)
     rows = []
     for k in range(n):
-        rows.append({"t": k * dt, "x": 0.0, "y": 0.0, "z": -1.0, "vx": 0.0, "vy": 0.0, "vz": 0.0,
-                     "roll": EULER[0], "pitch": EULER[1], "yaw": EULER[2],
-                     "wx": 0.0, "wy": 0.0, "wz": 0.0, "q1": Q[0], "q2": Q[1],
-                     "qd1": 0.0, "qd2": 0.0, "tau_x": tau[0], "tau_y": tau[1], "tau_z": tau[2]})
+        rows.append(
+            {
+                "t": k * dt,
+                "x": 0.0,
+                "y": 0.0,
+                "z": -1.0,
+                "vx": 0.0,
+                "vy": 0.0,
+                "vz": 0.0,
+                "roll": EULER[0],
+                "pitch": EULER[1],
+                "yaw": EULER[2],
+                "wx": 0.0,
+                "wy": 0.0,
+                "wz": 0.0,
+                "q1": Q[0],
+                "q2": Q[1],
+                "qd1": 0.0,
+                "qd2": 0.0,
+                "tau_x": tau[0],
+                "tau_y": tau[1],
+                "tau_z": tau[2],
+            }
+        )
     return rows
 
 
@@ -115,8 +136,7 @@ def test_decreasing_t_names_line(tmp_path, capsys, model):
 def test_non_finite_value_names_column_and_line(tmp_path, capsys, model, text, col, row):
     """NaN or inf in a cell is refused naming the column and its line."""
     rows = good_rows(model, 20)
-    err = run_bad(tmp_path, capsys,
-                  write_log(tmp_path / "log.csv", rows, raw={(row, col): text}))
+    err = run_bad(tmp_path, capsys, write_log(tmp_path / "log.csv", rows, raw={(row, col): text}))
     assert f"line {row + 2}" in err and f"'{col}'" in err and "non-finite" in err, err
 
 
@@ -124,15 +144,17 @@ def test_non_finite_value_names_column_and_line(tmp_path, capsys, model, text, c
 def test_non_numeric_value_names_column_and_line(tmp_path, capsys, model, text):
     """Text that is not a number (or an empty cell) is refused naming column and line."""
     rows = good_rows(model, 20)
-    err = run_bad(tmp_path, capsys,
-                  write_log(tmp_path / "log.csv", rows, raw={(7, "vx"): text}))
+    err = run_bad(tmp_path, capsys, write_log(tmp_path / "log.csv", rows, raw={(7, "vx"): text}))
     assert "line 9" in err and "'vx'" in err and "not a number" in err, err
 
 
-@pytest.mark.parametrize("col,text,extra", [("q1", "1e300", []), ("wx", "-2e7", []),
-                                            ("w3", "-5.0", [f"w{i}" for i in range(1, 7)])])
-def test_value_the_estimator_refuses_names_column_and_line(tmp_path, capsys, model, col, text,
-                                                           extra):
+@pytest.mark.parametrize(
+    "col,text,extra",
+    [("q1", "1e300", []), ("wx", "-2e7", []), ("w3", "-5.0", [f"w{i}" for i in range(1, 7)])],
+)
+def test_value_the_estimator_refuses_names_column_and_line(
+    tmp_path, capsys, model, col, text, extra
+):
     """A finite value the estimator refuses (beyond its input range of ±1e6,
     or a negative rotor speed) on data row 9 is a bad log like any other:
     exit 2, the message names the column and line 10, nothing is written
@@ -140,15 +162,16 @@ def test_value_the_estimator_refuses_names_column_and_line(tmp_path, capsys, mod
     rows = good_rows(model, 20)
     for r in rows:
         r.update({c: 560.0 for c in extra})
-    err = run_bad(tmp_path, capsys, write_log(tmp_path / "log.csv", rows, list(rows[0]),
-                                              raw={(8, col): text}))
+    err = run_bad(
+        tmp_path, capsys, write_log(tmp_path / "log.csv", rows, list(rows[0]), raw={(8, col): text})
+    )
     assert "line 10" in err and f"'{col}'" in err, err
 
 
 def test_extra_joint_column_is_wrong_joint_count(tmp_path, capsys, model):
     """q3 in a log for the two-joint paper arm: wrong joint count, naming q3."""
     rows = good_rows(model, 20)
-    cols = list(rows[0]) + ["q3"]
+    cols = [*rows[0], "q3"]
     err = run_bad(tmp_path, capsys, write_log(tmp_path / "log.csv", rows, cols))
     assert "wrong joint count" in err and "q3" in err and "2 joints" in err, err
 
@@ -164,14 +187,19 @@ def test_missing_joint_rate_is_wrong_joint_count(tmp_path, capsys, model):
 def test_partial_qdd_is_wrong_joint_count(tmp_path, capsys, model):
     """qdd1 without qdd2: the optional q̈ group must cover every joint."""
     rows = good_rows(model, 20)
-    cols = list(rows[0]) + ["qdd1"]
+    cols = [*rows[0], "qdd1"]
     err = run_bad(tmp_path, capsys, write_log(tmp_path / "log.csv", rows, cols))
     assert "qdd2" in err, err
 
 
-@pytest.mark.parametrize("group,drop", [(["ax", "ay", "az"], "az"),
-                                        ([f"w{i}" for i in range(1, 7)], "w4"),
-                                        (["F_x", "F_y", "F_z"], "F_y")])
+@pytest.mark.parametrize(
+    "group,drop",
+    [
+        (["ax", "ay", "az"], "az"),
+        ([f"w{i}" for i in range(1, 7)], "w4"),
+        (["F_x", "F_y", "F_z"], "F_y"),
+    ],
+)
 def test_partial_optional_group(tmp_path, capsys, model, group, drop):
     """An optional group with a member missing names the missing column."""
     rows = good_rows(model, 20)
@@ -228,7 +256,7 @@ def test_short_row_names_line(tmp_path, capsys, model):
 def test_duplicate_column(tmp_path, capsys, model):
     """A column that appears twice is refused naming it."""
     rows = good_rows(model, 20)
-    cols = list(rows[0]) + ["wx"]
+    cols = [*rows[0], "wx"]
     err = run_bad(tmp_path, capsys, write_log(tmp_path / "log.csv", rows, cols))
     assert "'wx'" in err and "twice" in err, err
 
@@ -296,9 +324,16 @@ def test_good_log_writes_estimates_and_table(tmp_path, capsys, model):
     np.testing.assert_allclose(data[:, 1:4], 0.0, atol=1e-12)
     np.testing.assert_allclose(data[:, 4:7], np.tile(tau, (800, 1)), atol=1e-12)
     est = aerman.DisturbanceEstimator(model, dt=1e-3)
-    replay = np.array([np.concatenate(est.update(np.array([0.0, 0.0, -1.0]), np.zeros(3), EULER,
-                                                 np.zeros(3), Q, np.zeros(2)))
-                       for _ in range(800)])
+    replay = np.array(
+        [
+            np.concatenate(
+                est.update(
+                    np.array([0.0, 0.0, -1.0]), np.zeros(3), EULER, np.zeros(3), Q, np.zeros(2)
+                )
+            )
+            for _ in range(800)
+        ]
+    )
     np.testing.assert_array_equal(data[:, 1:], replay)
     table = [ln for ln in cap.out.splitlines() if ln.startswith("| ")]
     assert table[0].startswith("| axis | MAPD (%) | masked MAPD (%) | NRMSE |")
@@ -347,6 +382,7 @@ def test_good_log_with_all_optional_columns(tmp_path, capsys, model):
     rows = good_rows(model, n)
     hover = math.sqrt(model.mass_total * model.gravity / (6 * model.rotors.thrust_coeff))
     from reference import euler_zyx
+
     f_b = euler_zyx(EULER).T @ np.array([0.0, 0.0, -model.gravity])
     rng = np.random.default_rng(5)
     speeds = hover + rng.normal(0.0, 5.0, (n, 6))
@@ -370,28 +406,54 @@ def test_good_log_with_all_optional_columns(tmp_path, capsys, model):
     # the replay runs at the log's rate: the median sample interval of t
     dt_log = float(np.median(np.diff([r["t"] for r in rows])))
     est = aerman.DisturbanceEstimator(model, dt=dt_log, exact=True)
-    replay = np.array([
-        np.concatenate(est.update(np.array([0.0, 0.0, -1.0]), np.zeros(3), EULER, np.zeros(3),
-                                  Q, np.zeros(2), qdd=np.zeros(2), specific_force=f_b,
-                                  rotor_speeds=speeds[k]))
-        for k in range(n)
-    ])
+    replay = np.array(
+        [
+            np.concatenate(
+                est.update(
+                    np.array([0.0, 0.0, -1.0]),
+                    np.zeros(3),
+                    EULER,
+                    np.zeros(3),
+                    Q,
+                    np.zeros(2),
+                    qdd=np.zeros(2),
+                    specific_force=f_b,
+                    rotor_speeds=speeds[k],
+                )
+            )
+            for k in range(n)
+        ]
+    )
     np.testing.assert_array_equal(data[:, 1:], replay)
     # the rotor speeds reached the estimator: the replay without them differs
     plain = aerman.DisturbanceEstimator(model, dt=dt_log, exact=True)
-    no_rotors = np.array([
-        np.concatenate(plain.update(np.array([0.0, 0.0, -1.0]), np.zeros(3), EULER, np.zeros(3),
-                                    Q, np.zeros(2), qdd=np.zeros(2), specific_force=f_b))
-        for _ in range(n)
-    ])
+    no_rotors = np.array(
+        [
+            np.concatenate(
+                plain.update(
+                    np.array([0.0, 0.0, -1.0]),
+                    np.zeros(3),
+                    EULER,
+                    np.zeros(3),
+                    Q,
+                    np.zeros(2),
+                    qdd=np.zeros(2),
+                    specific_force=f_b,
+                )
+            )
+            for _ in range(n)
+        ]
+    )
     assert np.abs(no_rotors - replay).max() > 1e-6
 
     keep = data[:, 0] >= 0.5 - 1e-12
     assert keep.sum() == n - 500
     printed = _printed_tables(cap.out)
     assert set(printed) == {"tau_dis", "F_dis"}
-    for name, est_cols, meas in (("tau_dis", data[:, 4:7], tau_meas),
-                                 ("F_dis", data[:, 1:4], f_meas)):
+    for name, est_cols, meas in (
+        ("tau_dis", data[:, 4:7], tau_meas),
+        ("F_dis", data[:, 1:4], f_meas),
+    ):
         expected = _metrics_by_hand(est_cols[keep], meas[keep])
         assert set(printed[name]) == {"x", "y", "z"}
         for axis, (mapd, masked, nrmse) in printed[name].items():
@@ -445,8 +507,9 @@ def test_nrmse_known_values():
     """NRMSE = rms(est − meas) / rms(meas): meas = [3, −4] (rms √12.5) and
     error [1, −1] (rms 1) give 1/√12.5; est = meas gives 0; an all-zero
     measurement gives NaN."""
-    assert metrics.nrmse([4.0, -5.0], [3.0, -4.0]) == pytest.approx(1.0 / math.sqrt(12.5),
-                                                                    rel=1e-12)
+    assert metrics.nrmse([4.0, -5.0], [3.0, -4.0]) == pytest.approx(
+        1.0 / math.sqrt(12.5), rel=1e-12
+    )
     assert metrics.nrmse([3.0, -4.0], [3.0, -4.0]) == 0.0
     assert math.isnan(metrics.nrmse([1.0, 2.0], [0.0, 0.0]))
 

@@ -126,8 +126,18 @@ def test_controller_rate_matches_finite_difference(yaw: float) -> None:
         kw: dict[str, Any] = {}
         if yaw_rate:
             kw["setpoint_yaw_rate"] = yaw_rate
-        ctrl.step(p0 + v * t, v, euler, zero, [0.4, -1.2], [0.0, 0.0], zero, path(t)[1],
-                  specific_force=-9.81 * E3, **kw)
+        ctrl.step(
+            p0 + v * t,
+            v,
+            euler,
+            zero,
+            [0.4, -1.2],
+            [0.0, 0.0],
+            zero,
+            path(t)[1],
+            specific_force=-9.81 * E3,
+            **kw,
+        )
         assert not ctrl.status_flags or ctrl.status_flags == ["saturated"], ctrl.status_flags
         f, psi = path(t)
         np.testing.assert_allclose(_last(ctrl, "nu1"), kp * (p0 + v * t), rtol=0, atol=1e-13)
@@ -135,8 +145,9 @@ def test_controller_rate_matches_finite_difference(yaw: float) -> None:
         rate_d = np.asarray(_last(ctrl, "euler_rate_d"))
         np.testing.assert_allclose(rate_d[:2], fd, rtol=0, atol=TOL, err_msg=f"step {step}")
         assert rate_d[2] == yaw_rate
-        np.testing.assert_allclose(attitude_rate(f, -ms * kp * v, psi, yaw_rate), fd,
-                                   rtol=0, atol=TOL)
+        np.testing.assert_allclose(
+            attitude_rate(f, -ms * kp * v, psi, yaw_rate), fd, rtol=0, atol=TOL
+        )
         worst = max(worst, float(np.abs(rate_d[:2] - fd).max()))
     # the rates are of order 0.1 rad/s: the check is not vacuous
     assert np.abs(_last(ctrl, "euler_rate_d")[:2]).max() > 0.05

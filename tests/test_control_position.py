@@ -50,13 +50,21 @@ def _last(ctrl: Any, name: str) -> Any:
 def rot_zyx(euler: np.ndarray) -> np.ndarray:
     """R = Rz(ψ) Ry(θ) Rx(φ) (eq18), written out."""
     phi, theta, psi = euler
-    cf, sf, ct, st, cp, sp = (np.cos(phi), np.sin(phi), np.cos(theta), np.sin(theta),
-                              np.cos(psi), np.sin(psi))
-    return np.array([
-        [cp * ct, cp * st * sf - sp * cf, cp * st * cf + sp * sf],
-        [sp * ct, sp * st * sf + cp * cf, sp * st * cf - cp * sf],
-        [-st, ct * sf, ct * cf],
-    ])
+    cf, sf, ct, st, cp, sp = (
+        np.cos(phi),
+        np.sin(phi),
+        np.cos(theta),
+        np.sin(theta),
+        np.cos(psi),
+        np.sin(psi),
+    )
+    return np.array(
+        [
+            [cp * ct, cp * st * sf - sp * cf, cp * st * cf + sp * sf],
+            [sp * ct, sp * st * sf + cp * cf, sp * st * cf - cp * sf],
+            [-st, ct * sf, ct * cf],
+        ]
+    )
 
 
 def euler_rate_matrix(euler: np.ndarray) -> np.ndarray:
@@ -78,8 +86,13 @@ def thrust_attitude_np(f: np.ndarray, yaw: float) -> tuple[float, float, float]:
     return ft, float(np.arcsin(b[0] * s - b[1] * c)), float(np.arctan2(b[0] * c + b[1] * s, b[2]))
 
 
-def error_state(meas: dict[str, np.ndarray], sp: dict[str, Any], euler_d: np.ndarray,
-                euler_rate_d: np.ndarray, max_position_error: float) -> np.ndarray:
+def error_state(
+    meas: dict[str, np.ndarray],
+    sp: dict[str, Any],
+    euler_d: np.ndarray,
+    euler_rate_d: np.ndarray,
+    max_position_error: float,
+) -> np.ndarray:
     e_p = meas["position"] - sp["position"]
     n = np.linalg.norm(e_p)
     if n > max_position_error:
@@ -93,18 +106,36 @@ def error_state(meas: dict[str, np.ndarray], sp: dict[str, Any], euler_d: np.nda
 
 def _step(ctrl: Any, meas: dict[str, np.ndarray], sp: dict[str, Any]) -> np.ndarray:
     kw: dict[str, Any] = {"specific_force": meas["specific_force"]}
-    optional = {"setpoint_velocity": sp["velocity"], "setpoint_acceleration": sp["accel"],
-                "setpoint_yaw_rate": sp["yaw_rate"], "setpoint_yaw_acceleration": sp["yaw_accel"]}
+    optional = {
+        "setpoint_velocity": sp["velocity"],
+        "setpoint_acceleration": sp["accel"],
+        "setpoint_yaw_rate": sp["yaw_rate"],
+        "setpoint_yaw_acceleration": sp["yaw_accel"],
+    }
     kw.update({k: v for k, v in optional.items() if k in STEP_PARAMS})
-    return ctrl.step(meas["position"], meas["velocity"], meas["euler"], meas["body_rate"],
-                     meas["q"], meas["qd"], sp["position"], sp["yaw"], **kw)
+    return ctrl.step(
+        meas["position"],
+        meas["velocity"],
+        meas["euler"],
+        meas["body_rate"],
+        meas["q"],
+        meas["qd"],
+        sp["position"],
+        sp["yaw"],
+        **kw,
+    )
 
 
 def _setpoint(rng: np.random.Generator, yaw: float) -> dict[str, Any]:
     """The set point; the parts the binding cannot take yet stay zero."""
-    sp: dict[str, Any] = {"position": np.array([0.3, -0.2, -1.0]), "yaw": yaw,
-                          "velocity": np.zeros(3), "accel": np.zeros(3),
-                          "yaw_rate": 0.0, "yaw_accel": 0.0}
+    sp: dict[str, Any] = {
+        "position": np.array([0.3, -0.2, -1.0]),
+        "yaw": yaw,
+        "velocity": np.zeros(3),
+        "accel": np.zeros(3),
+        "yaw_rate": 0.0,
+        "yaw_accel": 0.0,
+    }
     if "setpoint_velocity" in STEP_PARAMS:
         sp["velocity"] = rng.normal(0.0, 0.05, 3)
     if "setpoint_acceleration" in STEP_PARAMS:
@@ -155,8 +186,9 @@ def _gain(rng: np.random.Generator) -> np.ndarray:
 @pytest.mark.parametrize("compensate", [False, True])
 @pytest.mark.parametrize("max_position_error", [1.0, 0.04])
 @pytest.mark.parametrize(("yaw_d", "yaw_meas"), [(0.3, 0.3), (3.1, -3.1)])
-def test_nu_equals_k_x_plus_feedforward(compensate: bool, max_position_error: float,
-                                        yaw_d: float, yaw_meas: float) -> None:
+def test_nu_equals_k_x_plus_feedforward(
+    compensate: bool, max_position_error: float, yaw_d: float, yaw_meas: float
+) -> None:
     """Over 200 steps of a smooth random motion: ν1 = K₁ x(Φ_d⁻, Φ̇_d⁻) + p̈_d,
     Φ_d and F_t from eq24 with that ν1, x(Φ_d, Φ̇_d) equal to the reported
     error state, ν2 = K₂ x + Φ̈_d, and Φ̈_d the low-pass of ΔΦ̇_d / dt.
@@ -168,8 +200,14 @@ def test_nu_equals_k_x_plus_feedforward(compensate: bool, max_position_error: fl
     ms, g = model.mass_total, 9.81
     dt, tau = 1e-3, 0.05
     k = _gain(rng)
-    ctrl = aerman.Controller(model, k, dt=dt, compensate=compensate,
-                             max_position_error=max_position_error, derivative_tau=tau)
+    ctrl = aerman.Controller(
+        model,
+        k,
+        dt=dt,
+        compensate=compensate,
+        max_position_error=max_position_error,
+        derivative_tau=tau,
+    )
     sp = _setpoint(rng, yaw_d)
     euler_d_prev = np.array([0.0, 0.0, yaw_d])
     rate_d_prev = np.zeros(3)
@@ -181,16 +219,23 @@ def test_nu_equals_k_x_plus_feedforward(compensate: bool, max_position_error: fl
         meas = motion.at(step * dt)
         _step(ctrl, meas, sp)
         flags = ctrl.status_flags
-        assert not {"tilt_limited", "thrust_floor", "asin_clamped", "input_rejected",
-                    "gimbal_lock", "numeric_fault"} & set(flags), (step, flags)
+        assert not {
+            "tilt_limited",
+            "thrust_floor",
+            "asin_clamped",
+            "input_rejected",
+            "gimbal_lock",
+            "numeric_fault",
+        } & set(flags), (step, flags)
         if np.linalg.norm(meas["position"] - sp["position"]) > max_position_error:
             saturated_position += 1
 
         # outer loop, previous reference
         x_prev = error_state(meas, sp, euler_d_prev, rate_d_prev, max_position_error)
         nu1 = k[:3] @ x_prev + sp["accel"]
-        np.testing.assert_allclose(_last(ctrl, "nu1"), nu1, rtol=RTOL, atol=RTOL,
-                                   err_msg=f"step {step} nu1")
+        np.testing.assert_allclose(
+            _last(ctrl, "nu1"), nu1, rtol=RTOL, atol=RTOL, err_msg=f"step {step} nu1"
+        )
 
         # eq24 → (F_t, Φ_d) from that ν1
         f_hat = np.asarray(_last(ctrl, "F_hat")) if compensate else np.zeros(3)
@@ -199,26 +244,36 @@ def test_nu_equals_k_x_plus_feedforward(compensate: bool, max_position_error: fl
         euler_d = np.array([phi_d, theta_d, yaw_d])
         np.testing.assert_allclose(rot_zyx(euler_d) @ (ft * E3), f, rtol=0, atol=1e-12 * ft)
         assert _last(ctrl, "thrust") == pytest.approx(ft, rel=RTOL)
-        np.testing.assert_allclose(_last(ctrl, "euler_d"), euler_d, rtol=0, atol=RTOL,
-                                   err_msg=f"step {step} euler_d")
+        np.testing.assert_allclose(
+            _last(ctrl, "euler_d"), euler_d, rtol=0, atol=RTOL, err_msg=f"step {step} euler_d"
+        )
 
         # attitude rows, current reference
         rate_d = np.asarray(_last(ctrl, "euler_rate_d"))
         assert rate_d[2] == sp["yaw_rate"]
         x = error_state(meas, sp, euler_d, rate_d, max_position_error)
-        np.testing.assert_allclose(_last(ctrl, "x"), x, rtol=RTOL, atol=RTOL,
-                                   err_msg=f"step {step} x")
+        np.testing.assert_allclose(
+            _last(ctrl, "x"), x, rtol=RTOL, atol=RTOL, err_msg=f"step {step} x"
+        )
         accel_d = accel_d_prev.copy()
         if step > 0:
             accel_d += alpha * ((rate_d - rate_d_prev) / dt - accel_d_prev)
         accel_d[2] = sp["yaw_accel"]
-        np.testing.assert_allclose(_last(ctrl, "euler_accel_d"), accel_d, rtol=1e-9,
-                                   atol=1e-9 * (1.0 + np.abs(accel_d).max()),
-                                   err_msg=f"step {step} euler_accel_d")
+        np.testing.assert_allclose(
+            _last(ctrl, "euler_accel_d"),
+            accel_d,
+            rtol=1e-9,
+            atol=1e-9 * (1.0 + np.abs(accel_d).max()),
+            err_msg=f"step {step} euler_accel_d",
+        )
         nu2 = k[3:] @ x + accel_d
-        np.testing.assert_allclose(_last(ctrl, "nu2"), nu2, rtol=RTOL,
-                                   atol=RTOL * (1.0 + np.abs(nu2).max()),
-                                   err_msg=f"step {step} nu2")
+        np.testing.assert_allclose(
+            _last(ctrl, "nu2"),
+            nu2,
+            rtol=RTOL,
+            atol=RTOL * (1.0 + np.abs(nu2).max()),
+            err_msg=f"step {step} nu2",
+        )
         euler_d_prev, rate_d_prev, accel_d_prev = euler_d, rate_d, accel_d
     if max_position_error < 1.0:
         assert saturated_position > 50, saturated_position
@@ -239,12 +294,24 @@ def test_nu1_at_a_steady_state_is_k_x() -> None:
     k[:3, 9:12] = 0.0
     ctrl = aerman.Controller(model, k, compensate=False)
     yaw = 0.5
-    sp = {"position": np.zeros(3), "yaw": yaw, "velocity": np.zeros(3), "accel": np.zeros(3),
-          "yaw_rate": 0.0, "yaw_accel": 0.0}
+    sp = {
+        "position": np.zeros(3),
+        "yaw": yaw,
+        "velocity": np.zeros(3),
+        "accel": np.zeros(3),
+        "yaw_rate": 0.0,
+        "yaw_accel": 0.0,
+    }
     euler = np.array([0.03, -0.02, yaw + 0.01])
-    meas = {"position": np.array([0.05, -0.03, 0.02]), "velocity": np.zeros(3),
-            "euler": euler, "body_rate": np.zeros(3), "q": np.array([0.4, -1.2]),
-            "qd": np.zeros(2), "specific_force": rot_zyx(euler).T @ (-9.81 * E3)}
+    meas = {
+        "position": np.array([0.05, -0.03, 0.02]),
+        "velocity": np.zeros(3),
+        "euler": euler,
+        "body_rate": np.zeros(3),
+        "q": np.array([0.4, -1.2]),
+        "qd": np.zeros(2),
+        "specific_force": rot_zyx(euler).T @ (-9.81 * E3),
+    }
     for _ in range(1000):
         _step(ctrl, meas, sp)
     assert not ctrl.status_flags, ctrl.status_flags

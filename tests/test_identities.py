@@ -108,12 +108,11 @@ def test_rates_match_finite_differences(case):
     now = model.inertia_params(tr.q(0.0), tr.qd(0.0), tr.qdd(0.0))
     rtol = 1e-7
     assert_close(now.r_oc_dot, d1(lambda t: p(t).r_oc, h), sc["velocity"], rtol, "r_oc_dot")
-    assert_close(now.r_oc_ddot, d1(lambda t: p(t).r_oc_dot, h), sc["acceleration"], rtol,
-                 "r_oc_ddot")
-    assert_close(now.I_man_dot, d1(lambda t: p(t).I_man, h), sc["inertia_dot"], rtol,
-                 "I_man_dot")
-    assert_close(now.L_man_dot, d1(lambda t: p(t).L_man, h), sc["momentum_dot"], rtol,
-                 "L_man_dot")
+    assert_close(
+        now.r_oc_ddot, d1(lambda t: p(t).r_oc_dot, h), sc["acceleration"], rtol, "r_oc_ddot"
+    )
+    assert_close(now.I_man_dot, d1(lambda t: p(t).I_man, h), sc["inertia_dot"], rtol, "I_man_dot")
+    assert_close(now.L_man_dot, d1(lambda t: p(t).L_man, h), sc["momentum_dot"], rtol, "L_man_dot")
 
 
 @given(cases())
@@ -143,8 +142,9 @@ def test_I_man_symmetric_psd(case):
     lam_links = sum(float(np.linalg.eigvalsh(np.array(lk["inertia"])).min()) for lk in links)
     assert eig.min() >= lam_links * (1 - 1e-9) - 1e-13 * norm
     coms = model.link_coms(s.q)
-    trace = sum(np.trace(lk["inertia"]) + 2 * lk["mass"] * coms[j] @ coms[j]
-                for j, lk in enumerate(links))
+    trace = sum(
+        np.trace(lk["inertia"]) + 2 * lk["mass"] * coms[j] @ coms[j] for j, lk in enumerate(links)
+    )
     assert abs(np.trace(im) - trace) <= 1e-12 * trace
 
 
@@ -165,8 +165,16 @@ def test_F_dis_is_minus_ms_times_com_acceleration(case, exact):
 
     h = 2e-3 / (tr.rate + float(np.abs(s.body_rate).sum()) + 1.0)
     want = -ms * d2(com, h)
-    f, _ = model.disturbance(tr.q(0.0), tr.qd(0.0), tr.qdd(0.0), s.euler, s.body_rate,
-                             s.body_rate_dot, s.v_dot, exact=exact)
+    f, _ = model.disturbance(
+        tr.q(0.0),
+        tr.qd(0.0),
+        tr.qdd(0.0),
+        s.euler,
+        s.body_rate,
+        s.body_rate_dot,
+        s.v_dot,
+        exact=exact,
+    )
     assert_close(f, want, sc["force"], 1e-6, "F_dis")
 
 
@@ -214,11 +222,20 @@ def test_exact_tau_dis_is_rate_of_arm_angular_momentum(case):
     r0 = att.R(0.0)
     p0 = model.link_coms(tr.q(0.0))
     g = model.gravity * E3
-    gravity_and_frame = sum(masses[j] * np.cross(r0 @ p0[j], g - s.v_dot)
-                            for j in range(len(links)))
+    gravity_and_frame = sum(
+        masses[j] * np.cross(r0 @ p0[j], g - s.v_dot) for j in range(len(links))
+    )
     want = r0.T @ (gravity_and_frame - d1(momentum, hstep))
-    _, tau = model.disturbance(tr.q(0.0), tr.qd(0.0), tr.qdd(0.0), s.euler, s.body_rate,
-                               s.body_rate_dot, s.v_dot, exact=True)
+    _, tau = model.disturbance(
+        tr.q(0.0),
+        tr.qd(0.0),
+        tr.qdd(0.0),
+        s.euler,
+        s.body_rate,
+        s.body_rate_dot,
+        s.v_dot,
+        exact=True,
+    )
     assert_close(tau, want, sc["torque"], 1e-6, "tau_dis exact")
 
 

@@ -33,20 +33,19 @@ def build_pinocchio(data: dict):
     arm = data["arm"]
     pm = pin.Model()
     parent = 0
-    placement = pin.SE3(np.array(arm["base_rotation"], float),
-                        np.array(arm["base_position"], float))
+    placement = pin.SE3(
+        np.array(arm["base_rotation"], float), np.array(arm["base_position"], float)
+    )
     frames = []
     for j, lk in enumerate(arm["links"]):
         jid = pm.addJoint(parent, pin.JointModelRZ(), placement, f"joint{j + 1}")
         dh = lk["dh"]
         t = dh_transform(dh.get("theta_offset", 0.0), dh["d"], dh["a"], dh["alpha"])
         link_in_joint = pin.SE3(t[:3, :3], t[:3, 3])
-        body = pin.Inertia(lk["mass"], np.array(lk["com"], float),
-                           np.array(lk["inertia"], float))
+        body = pin.Inertia(lk["mass"], np.array(lk["com"], float), np.array(lk["inertia"], float))
         pm.appendBodyToJoint(jid, link_in_joint.act(body), pin.SE3.Identity())
         com_frame = link_in_joint * pin.SE3(np.eye(3), np.array(lk["com"], float))
-        frames.append(pm.addFrame(pin.Frame(f"com{j + 1}", jid, com_frame,
-                                            pin.FrameType.OP_FRAME)))
+        frames.append(pm.addFrame(pin.Frame(f"com{j + 1}", jid, com_frame, pin.FrameType.OP_FRAME)))
         parent, placement = jid, link_in_joint
     return pm, frames
 
@@ -88,8 +87,7 @@ def test_composite_inertia_and_com_match_pinocchio(case):
     assert ycrb.mass == pytest.approx(model.mass_arm, rel=1e-14)
     assert_close(p.I_man, ycrb.matrix()[3:, 3:], sc["inertia"], RTOL, "I_man")
     com = pin.centerOfMass(pm, pd, s.q)
-    assert_close(p.r_oc * model.mass_total / model.mass_arm, com, sc["position"], RTOL,
-                 "arm CoM")
+    assert_close(p.r_oc * model.mass_total / model.mass_arm, com, sc["position"], RTOL, "arm CoM")
     assert_close(ycrb.lever, com, sc["position"], RTOL, "oYcrb[0] lever")
 
 
@@ -112,5 +110,6 @@ def test_momentum_and_rates_match_pinocchio(case):
     assert_close(p.r_oc_dot * ms, hg.linear, sc["velocity"] * ms, RTOL, "m_s r_oc_dot")
     assert_close(p.r_oc_ddot * ms, dhg.linear, sc["acceleration"] * ms, RTOL, "m_s r_oc_ddot")
     assert_close(p.L_man, hg.angular + np.cross(c, hg.linear), sc["momentum"], RTOL, "L_man")
-    assert_close(p.L_man_dot, dhg.angular + np.cross(c, dhg.linear), sc["momentum_dot"], RTOL,
-                 "L_man_dot")
+    assert_close(
+        p.L_man_dot, dhg.angular + np.cross(c, dhg.linear), sc["momentum_dot"], RTOL, "L_man_dot"
+    )

@@ -134,8 +134,9 @@ def test_paper_model_matches_reference(paper_model):
     p = paper_model.inertia_params(q, qd, qdd)
     r = ref.state(q, qd, qdd)
     for name in ("r_oc", "r_oc_dot", "r_oc_ddot", "I_man", "I_man_dot", "L_man", "L_man_dot"):
-        np.testing.assert_allclose(getattr(p, name), getattr(r, name), rtol=1e-12,
-                                   atol=1e-15, err_msg=name)
+        np.testing.assert_allclose(
+            getattr(p, name), getattr(r, name), rtol=1e-12, atol=1e-15, err_msg=name
+        )
     for exact in (False, True):
         got = paper_model.disturbance(*args, exact=exact)
         want = ref.disturbance(*args, exact=exact)
@@ -151,13 +152,21 @@ def test_reference_euler_is_eq18(e):
     """The reference's Rz(ψ)Ry(θ)Rx(φ) equals the matrix printed as eq18."""
     phi, th, psi = e
     c, s = math.cos, math.sin
-    printed = np.array([
-        [c(th) * c(psi), s(phi) * s(th) * c(psi) - c(phi) * s(psi),
-         c(phi) * s(th) * c(psi) + s(phi) * s(psi)],
-        [c(th) * s(psi), s(phi) * s(th) * s(psi) + c(phi) * c(psi),
-         c(phi) * s(th) * s(psi) - s(phi) * c(psi)],
-        [-s(th), s(phi) * c(th), c(phi) * c(th)],
-    ])
+    printed = np.array(
+        [
+            [
+                c(th) * c(psi),
+                s(phi) * s(th) * c(psi) - c(phi) * s(psi),
+                c(phi) * s(th) * c(psi) + s(phi) * s(psi),
+            ],
+            [
+                c(th) * s(psi),
+                s(phi) * s(th) * s(psi) + c(phi) * c(psi),
+                c(phi) * s(th) * s(psi) - s(phi) * c(psi),
+            ],
+            [-s(th), s(phi) * c(th), c(phi) * c(th)],
+        ]
+    )
     np.testing.assert_allclose(euler_zyx(e), printed, atol=1e-15)
 
 
@@ -173,5 +182,4 @@ def test_reference_jdot_matches_finite_difference(case):
     fd = np.einsum("jrk,k->jr", jdot, s.qd)
     an = ref.state(s.q, s.qd).jdot_qd
     assert_close(an[:, :3], fd[:, :3], sc["acceleration"], 1e-8, "Jdot_v qd")
-    assert_close(an[:, 3:], fd[:, 3:], float(np.abs(s.qd).sum()) ** 2 + 1e-3, 1e-8,
-                 "Jdot_w qd")
+    assert_close(an[:, 3:], fd[:, 3:], float(np.abs(s.qd).sum()) ** 2 + 1e-3, 1e-8, "Jdot_w qd")

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import argparse
 import sys
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Sequence
 
 import numpy as np
 
@@ -20,7 +20,9 @@ def _joint_vector(name: str, values: Sequence[float] | None, n: int) -> np.ndarr
     if values is None:
         return np.zeros(n)
     if len(values) != n:
-        raise SystemExit(f"aerman: error: --{name} needs {n} values (one per joint), got {len(values)}")
+        raise SystemExit(
+            f"aerman: error: --{name} needs {n} values (one per joint), got {len(values)}"
+        )
     return np.asarray(values, dtype=float)
 
 
@@ -48,7 +50,8 @@ def cmd_info(args: argparse.Namespace) -> int:
     print("variable inertia parameters (Σ_B, about O):")
     print(f"  r_oc      {_fmt(ip.r_oc)} m")
     print(f"  r_oc_dot  {_fmt(ip.r_oc_dot)} m/s")
-    print(f"  r_oc_ddot {_fmt(ip.r_oc_ddot)} m/s^2")
+    r_oc_ddot = ip.r_oc_ddot  # given, since qdd is always passed here
+    print(f"  r_oc_ddot {'-' if r_oc_ddot is None else _fmt(r_oc_ddot)} m/s^2")
     print("  I_man     kg m^2")
     for row in ip.I_man:
         print(f"            {_fmt(row)}")
@@ -83,7 +86,7 @@ def cmd_estimate(args: argparse.Namespace) -> int:
     return 0
 
 
-def _synth_values(name: str, values: Sequence[str] | None):
+def _synth_values(name: str, values: Sequence[str] | None) -> str | float | list[float] | None:
     """'auto' / 'none' / one number / six numbers (x y z roll pitch yaw)."""
     if values is None:
         return "auto"
@@ -92,11 +95,15 @@ def _synth_values(name: str, values: Sequence[str] | None):
     try:
         nums = [float(v) for v in values]
     except ValueError:
-        raise SystemExit(f"aerman: error: --{name}: expected 'auto', 'none', one number or six "
-                         f"numbers, got {' '.join(values)}") from None
+        raise SystemExit(
+            f"aerman: error: --{name}: expected 'auto', 'none', one number or six "
+            f"numbers, got {' '.join(values)}"
+        ) from None
     if len(nums) not in (1, 6):
-        raise SystemExit(f"aerman: error: --{name}: expected one number or six "
-                         f"(x y z roll pitch yaw), got {len(nums)}")
+        raise SystemExit(
+            f"aerman: error: --{name}: expected one number or six "
+            f"(x y z roll pitch yaw), got {len(nums)}"
+        )
     return nums[0] if len(nums) == 1 else nums
 
 
@@ -115,11 +122,17 @@ def cmd_synth(args: argparse.Namespace) -> int:
         raise SystemExit("aerman: error: --damping: expected one number, 'auto' or 'none'")
     try:
         model = load_model(args.model)
-        g = synthesize(model, lam=args.lam, sigma=sigma,
-                       decay=_synth_values("decay", args.decay),
-                       radius=_synth_values("radius", args.radius),
-                       damping=damping, kmax=args.kmax, structure=args.structure,
-                       loop_rate=args.loop_rate)
+        g = synthesize(
+            model,
+            lam=args.lam,
+            sigma=sigma,
+            decay=_synth_values("decay", args.decay),
+            radius=_synth_values("radius", args.radius),
+            damping=damping,
+            kmax=args.kmax,
+            structure=args.structure,
+            loop_rate=args.loop_rate,
+        )
         g.save(args.output)
         if args.header:
             _atomic_write(Path(args.header), g.to_c_header())
@@ -134,14 +147,19 @@ def cmd_synth(args: argparse.Namespace) -> int:
     print(f"model       {model.name}  ({model.source}, sha256 {model.sha256[:12]})")
     print(f"structure   {c['structure']}   loop rate {c['loop_rate']:g} Hz")
     print(f"gamma       {g.gamma:.6g}   (H-inf norm Delta -> y: {g.hinf_norm:.6g}, certified)")
-    how = (f"searched, {c['solves']} solves in [{c['lam_range'][0]:g}, {c['lam_range'][1]:g}]"
-           if c["lam_search"] == "search" else "fixed")
+    how = (
+        f"searched, {c['solves']} solves in [{c['lam_range'][0]:g}, {c['lam_range'][1]:g}]"
+        if c["lam_search"] == "search"
+        else "fixed"
+    )
     print(f"lambda      {g.lam:.6g}   ({how})")
     print(f"sigma       {g.sigma:.6g}   ({c['sigma_source']})")
     print(f"max |K|     {g.max_abs_gain:.6g}")
-    print(f"poles       max Re {poles.real.max():.4g}, max |s| {np.abs(poles).max():.4g}, "
-          f"min damping {zeta.min():.3f}   (ZOH spectral radius "
-          f"{g.certificate['zoh_spectral_radius']:.6f})")
+    print(
+        f"poles       max Re {poles.real.max():.4g}, max |s| {np.abs(poles).max():.4g}, "
+        f"min damping {zeta.min():.3f}   (ZOH spectral radius "
+        f"{g.certificate['zoh_spectral_radius']:.6f})"
+    )
     if "radius" in c:
         print(f"disc        |s| <= {_fmt(np.array(c['radius']))}  ({' '.join(AXES)})")
     if "decay" in c:
@@ -152,7 +170,7 @@ def cmd_synth(args: argparse.Namespace) -> int:
         print(f"kmax        max |K_ij| <= {c['kmax']:g} ({c['kmax_method']})")
     if c["structure"] == "axis":
         print("axis gains  (u_i = k_p e_i + k_d e_i_dot)")
-        for (idx, inp), name in zip(structure_groups("axis"), AXES):
+        for (idx, inp), name in zip(structure_groups("axis"), AXES, strict=True):
             kp, kd = g.K[inp[0], idx[0]], g.K[inp[0], idx[1]]
             print(f"  {name:<6}    k_p {kp:12.6g}   k_d {kd:12.6g}")
     print(f"solve time  {g.solve_time:.3f} s")
@@ -177,40 +195,65 @@ def cmd_experiment(args: argparse.Namespace) -> int:
         from .experiments import disturbance
 
         duration = 50.0 if args.duration is None else args.duration
-        rows = disturbance.run(model, out, duration=duration, noise=args.noise,
-                               fast_duration=min(30.0, duration), progress=progress)
+        rows = disturbance.run(
+            model,
+            out,
+            duration=duration,
+            noise=args.noise,
+            fast_duration=min(30.0, duration),
+            progress=progress,
+        )
         print(f"Table 1 ({'noisy' if args.noise else 'clean'} sensors), {duration:g} s:")
-        print("case                 form                    quantity axis   MAPD%  maskedMAPD%   NRMSE")
+        print(
+            "case                 form                    quantity axis   "
+            "MAPD%  maskedMAPD%   NRMSE"
+        )
         for r in rows:
             print(f"{r[0]:<20} {r[1]:<23} {r[2]:<8} {r[3]:<4} {r[4]:7.2f} {r[5]:12.2f} {r[6]:8.4f}")
-        print(f"wrote {out / 'experiment1_log.csv'}, {out / 'table1.md'}, {out / 'table1.csv'}, "
-              f"{out / 'fig5_tau_dis.png'}")
+        print(
+            f"wrote {out / 'experiment1_log.csv'}, {out / 'table1.md'}, {out / 'table1.csv'}, "
+            f"{out / 'fig5_tau_dis.png'}"
+        )
     elif args.which == "faults":
         from .experiments import faults
 
         duration = 15.0 if args.duration is None else args.duration
-        header, rows = faults.run(model, out, duration=duration, progress=progress)
+        _header, rows = faults.run(model, out, duration=duration, progress=progress)
         print(f"Faults, {2 * duration:g} s each (hover period 1 then 2):")
-        print(f"{'fault':<24} {'variant':<7} done  max|e_p|  mean|ex|   mean|ey|   sat(s) x-ratio y-ratio")
+        print(
+            f"{'fault':<24} {'variant':<7} done  max|e_p|  mean|ex|   mean|ey|   "
+            "sat(s) x-ratio y-ratio"
+        )
         for r in rows:
-            print(f"{r[0]:<24} {r[1]:<7} {str(r[2]):<5} {r[3]:8.4f} {r[4]:10.3e} {r[5]:10.3e} "
-                  f"{r[7]:7.3f} {r[8]:7.3f} {r[9]:7.3f}")
+            print(
+                f"{r[0]:<24} {r[1]:<7} {r[2]!s:<5} {r[3]:8.4f} {r[4]:10.3e} {r[5]:10.3e} "
+                f"{r[7]:7.3f} {r[8]:7.3f} {r[9]:7.3f}"
+            )
         print(f"wrote {out / 'faults.md'}, {out / 'faults.csv'}")
     else:
         from .experiments import hover
 
         duration = 30.0 if args.duration is None else args.duration
-        header, rows = hover.run(model, out, duration=duration, noise=args.noise,
-                                 progress=progress)
-        print(f"Hover experiment ({'noisy' if args.noise else 'perfect'} sensing), "
-              f"{duration:g} s per period:")
-        print("period variant   mean|ex|   mean|ey|   mean|ez|  mean|eyaw|  sat(s)  x-ratio  y-ratio")
+        _header, rows = hover.run(
+            model, out, duration=duration, noise=args.noise, progress=progress
+        )
+        print(
+            f"Hover experiment ({'noisy' if args.noise else 'perfect'} sensing), "
+            f"{duration:g} s per period:"
+        )
+        print(
+            "period variant   mean|ex|   mean|ey|   mean|ez|  mean|eyaw|  sat(s)  x-ratio  y-ratio"
+        )
         for r in rows:
-            print(f"{r[0]:>6} {r[1]:<7} {r[2]:10.3e} {r[3]:10.3e} {r[4]:10.3e} {r[5]:10.3e} "
-                  f"{r[11]:7.3f} {r[12]:8.3f} {r[13]:8.3f}")
+            print(
+                f"{r[0]:>6} {r[1]:<7} {r[2]:10.3e} {r[3]:10.3e} {r[4]:10.3e} {r[5]:10.3e} "
+                f"{r[11]:7.3f} {r[12]:8.3f} {r[13]:8.3f}"
+            )
         stem = "hover_noisy" if args.noise else "hover"
-        print(f"wrote {out / (stem + '.md')}, {out / (stem + '.csv')}, figures fig9-fig12 and "
-              f"{out / 'gains.toml'}")
+        print(
+            f"wrote {out / (stem + '.md')}, {out / (stem + '.csv')}, figures fig9-fig12 and "
+            f"{out / 'gains.toml'}"
+        )
     return 0
 
 
@@ -230,39 +273,72 @@ def build_parser() -> argparse.ArgumentParser:
     est.add_argument("model", help="model TOML file")
     est.add_argument("log", help="flight log CSV (columns in the README)")
     est.add_argument("-o", "--output", required=True, help="output CSV of F_hat and tau_hat")
-    est.add_argument("--exact", action="store_true",
-                     help="exact arm momentum instead of the paper's eq21 approximation")
+    est.add_argument(
+        "--exact",
+        action="store_true",
+        help="exact arm momentum instead of the paper's eq21 approximation",
+    )
     est.set_defaults(func=cmd_estimate)
     exp = sub.add_parser("experiment", help="the paper's experiments in MuJoCo")
-    exp.add_argument("which", choices=["hover", "disturbance", "faults"],
-                     help="hover: control experiment (Fig. 9-12); disturbance: Table 1, Fig. 5; "
-                          "faults: the hover experiment under faults (docs/robustness.md)")
+    exp.add_argument(
+        "which",
+        choices=["hover", "disturbance", "faults"],
+        help="hover: control experiment (Fig. 9-12); disturbance: Table 1, Fig. 5; "
+        "faults: the hover experiment under faults (docs/robustness.md)",
+    )
     exp.add_argument("--model", default=DEFAULT_MODEL, help="model TOML file")
     exp.add_argument("--out", default="out", help="output folder (default: out)")
     exp.add_argument("--noise", action="store_true", help="realistic sensor noise")
-    exp.add_argument("--duration", type=float, default=None,
-                     help="seconds per run (default: 50 disturbance, 30 per hover period, "
-                          "15 per period for faults)")
+    exp.add_argument(
+        "--duration",
+        type=float,
+        default=None,
+        help="seconds per run (default: 50 disturbance, 30 per hover period, "
+        "15 per period for faults)",
+    )
     exp.add_argument("--no-progress", action="store_true", help="no progress bar")
     exp.set_defaults(func=cmd_experiment)
     syn = sub.add_parser("synth", help="certified H-infinity gain synthesis (Theorem II, Clarabel)")
     syn.add_argument("model", help="model TOML file")
     syn.add_argument("-o", "--output", required=True, help="gains TOML file to write")
     syn.add_argument("--lam", type=float, help="fixed lambda (default: searched)")
-    syn.add_argument("--sigma", default="bound",
-                     help="sigma of Theorem I: a number, 'bound' (sqrt(3) k2/m_s, default), "
-                          "'appendix' (sqrt(13) k2/m_s) or 'hover' (sampled k1, hover thrust)")
-    syn.add_argument("--decay", nargs="+", metavar="A",
-                     help="decay rate(s), 1/s: one or six (x y z roll pitch yaw), 'auto', 'none'")
-    syn.add_argument("--radius", nargs="+", metavar="R",
-                     help="pole disc radius(es), rad/s: one or six, 'auto', 'none'")
-    syn.add_argument("--damping", nargs=1, metavar="ZETA",
-                     help="minimum damping ratio in (0, 1), 'auto' (1/sqrt 2) or 'none'")
+    syn.add_argument(
+        "--sigma",
+        default="bound",
+        help="sigma of Theorem I: a number, 'bound' (sqrt(3) k2/m_s, default), "
+        "'appendix' (sqrt(13) k2/m_s) or 'hover' (sampled k1, hover thrust)",
+    )
+    syn.add_argument(
+        "--decay",
+        nargs="+",
+        metavar="A",
+        help="decay rate(s), 1/s: one or six (x y z roll pitch yaw), 'auto', 'none'",
+    )
+    syn.add_argument(
+        "--radius",
+        nargs="+",
+        metavar="R",
+        help="pole disc radius(es), rad/s: one or six, 'auto', 'none'",
+    )
+    syn.add_argument(
+        "--damping",
+        nargs=1,
+        metavar="ZETA",
+        help="minimum damping ratio in (0, 1), 'auto' (1/sqrt 2) or 'none'",
+    )
     syn.add_argument("--kmax", type=float, help="bound on max |K_ij|")
-    syn.add_argument("--structure", choices=("axis", "loop", "full"), default="axis",
-                     help="structure of K (default: axis, a PD law per axis)")
-    syn.add_argument("--loop-rate", type=float, default=1000.0,
-                     help="controller rate in Hz for the sampled-loop check (default 1000)")
+    syn.add_argument(
+        "--structure",
+        choices=("axis", "loop", "full"),
+        default="axis",
+        help="structure of K (default: axis, a PD law per axis)",
+    )
+    syn.add_argument(
+        "--loop-rate",
+        type=float,
+        default=1000.0,
+        help="controller rate in Hz for the sampled-loop check (default 1000)",
+    )
     syn.add_argument("--header", help="also write a C header with AERMAN_K[6][12]")
     syn.add_argument("--rust", help="also write a Rust const block with K: [[f64; 12]; 6]")
     syn.set_defaults(func=cmd_synth)

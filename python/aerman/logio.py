@@ -17,9 +17,10 @@ import math
 import os
 import re
 import tempfile
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Iterable, Sequence
+from typing import TextIO
 
 import numpy as np
 
@@ -83,13 +84,17 @@ def read_log(path: str | Path, n_joints: int) -> FlightLog:
         seen: dict[str, int] = {}
         for i, h in enumerate(header):
             if h in seen:
-                raise LogError(f"{p}: column {h!r} appears twice (columns {seen[h] + 1} and {i + 1})")
+                raise LogError(
+                    f"{p}: column {h!r} appears twice (columns {seen[h] + 1} and {i + 1})"
+                )
             seen[h] = i
         for name in REQUIRED:
             if name not in seen:
                 raise LogError(f"{p}: missing column {name!r}")
         for kind in ("q", "qd", "qdd"):
-            idx = sorted(int(m.group(2)) for h in header if (m := _JOINT.match(h)) and m.group(1) == kind)
+            idx = sorted(
+                int(m.group(2)) for h in header if (m := _JOINT.match(h)) and m.group(1) == kind
+            )
             if kind == "qdd" and not idx:
                 continue
             expected = list(range(1, n_joints + 1))
@@ -110,7 +115,9 @@ def read_log(path: str | Path, n_joints: int) -> FlightLog:
             have = [c for c in cols if c in seen]
             if have and len(have) != len(cols):
                 miss = [c for c in cols if c not in seen]
-                raise LogError(f"{p}: missing column {miss[0]!r} (the group {' '.join(cols)} is partial)")
+                raise LogError(
+                    f"{p}: missing column {miss[0]!r} (the group {' '.join(cols)} is partial)"
+                )
             present[group] = bool(have)
         wanted = list(REQUIRED)
         wanted += [f"q{j}" for j in range(1, n_joints + 1)]
@@ -131,26 +138,36 @@ def read_log(path: str | Path, n_joints: int) -> FlightLog:
                 if not row or all(not c.strip() for c in row):
                     continue
                 if len(row) < len(header):
-                    raise LogError(f"{p}: line {line}: {len(row)} fields, the header has {len(header)}")
+                    raise LogError(
+                        f"{p}: line {line}: {len(row)} fields, the header has {len(header)}"
+                    )
                 vals = []
-                for name, ci in zip(wanted, cols_idx):
+                for name, ci in zip(wanted, cols_idx, strict=True):
                     s = row[ci].strip()
                     try:
                         v = float(s)
                     except ValueError:
-                        raise LogError(f"{p}: line {line}: column {name!r}: not a number: {s!r}") from None
+                        raise LogError(
+                            f"{p}: line {line}: column {name!r}: not a number: {s!r}"
+                        ) from None
                     if not math.isfinite(v):
                         raise LogError(f"{p}: line {line}: column {name!r}: non-finite value {s!r}")
                     if abs(v) > INPUT_LIMIT:
-                        raise LogError(f"{p}: line {line}: column {name!r}: {s} is out of range "
-                                       f"(|x| <= {INPUT_LIMIT:g})")
+                        raise LogError(
+                            f"{p}: line {line}: column {name!r}: {s} is out of range "
+                            f"(|x| <= {INPUT_LIMIT:g})"
+                        )
                     if v < 0.0 and name in _NONNEG:
-                        raise LogError(f"{p}: line {line}: column {name!r}: a rotor speed cannot be "
-                                       f"negative ({s})")
+                        raise LogError(
+                            f"{p}: line {line}: column {name!r}: a rotor speed cannot be "
+                            f"negative ({s})"
+                        )
                     vals.append(v)
                 if vals[0] <= prev_t:
-                    raise LogError(f"{p}: line {line}: column 't' is not increasing "
-                                   f"({vals[0]!r} after {prev_t!r})")
+                    raise LogError(
+                        f"{p}: line {line}: column 't' is not increasing "
+                        f"({vals[0]!r} after {prev_t!r})"
+                    )
                 prev_t = vals[0]
                 data.append(vals)
                 lines.append(line)
@@ -162,15 +179,20 @@ def read_log(path: str | Path, n_joints: int) -> FlightLog:
         raise LogError(f"{p}: needs at least 2 data rows, found {len(data)}")
     a = np.array(data)
     col = {name: a[:, i] for i, name in enumerate(wanted)}
-    stack = lambda names: np.column_stack([col[c] for c in names])
+
+    def stack(names: list[str]) -> np.ndarray:
+        return np.column_stack([col[c] for c in names])
+
     t = col["t"]
     dts = np.diff(t)
     med = float(np.median(dts))
     bad = np.nonzero(np.abs(dts - med) > 0.1 * med)[0]
     if bad.size:
         k = int(bad[0])
-        raise LogError(f"{p}: line {lines[k + 1]}: column 't': sample interval {dts[k]:.6g} s differs "
-                       f"from the log's {med:.6g} s by more than 10 % (the filter runs at a fixed rate)")
+        raise LogError(
+            f"{p}: line {lines[k + 1]}: column 't': sample interval {dts[k]:.6g} s differs "
+            f"from the log's {med:.6g} s by more than 10 % (the filter runs at a fixed rate)"
+        )
     n = n_joints
     return FlightLog(
         path=p,
@@ -196,7 +218,7 @@ def _umask_mode() -> int:
     return 0o666 & ~mask
 
 
-def _write_atomic(path: str | Path, fill, newline: str | None) -> None:
+def _write_atomic(path: str | Path, fill: Callable[[TextIO], None], newline: str | None) -> None:
     """Write through a temporary file in the destination folder (``fill``
     gets the open text file), fsync, give it a plain file's mode, rename:
     the destination is either the whole new file or untouched."""
@@ -218,26 +240,39 @@ def _write_atomic(path: str | Path, fill, newline: str | None) -> None:
         raise
 
 
-def write_csv_atomic(path: str | Path, header: Sequence[str], rows: Iterable[Sequence[float]]) -> None:
+def write_csv_atomic(
+    path: str | Path, header: Sequence[str], rows: Iterable[Sequence[float]]
+) -> None:
     """A CSV with ``header``; floats written exactly (``repr``)."""
-    def fill(fh):
+
+    def fill(fh: TextIO) -> None:
         w = csv.writer(fh)
         w.writerow(header)
         for r in rows:
             w.writerow([repr(float(v)) for v in r])
+
     _write_atomic(path, fill, newline="")
 
 
 def write_text_atomic(path: str | Path, text: str) -> None:
     """A text file (``\n`` line ends)."""
-    _write_atomic(path, lambda fh: fh.write(text), newline="\n")
+
+    def fill(fh: TextIO) -> None:
+        fh.write(text)
+
+    _write_atomic(path, fill, newline="\n")
 
 
 LOG_HEADER_BASE = REQUIRED
 
 
-def log_header(n_joints: int, qdd: bool = True, specific_force: bool = True,
-               rotor_speeds: bool = True, measured: bool = True) -> list[str]:
+def log_header(
+    n_joints: int,
+    qdd: bool = True,
+    specific_force: bool = True,
+    rotor_speeds: bool = True,
+    measured: bool = True,
+) -> list[str]:
     """The column names of a log written by aerman's experiments."""
     h = list(REQUIRED)
     h += [f"q{j}" for j in range(1, n_joints + 1)]

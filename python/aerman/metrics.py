@@ -8,7 +8,14 @@ axis RMS are skipped) and NRMSE = rms(est − meas) / rms(meas).
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+from typing import Any
+
 import numpy as np
+
+#: One row of :func:`axis_table`: ``axis`` (str), ``mapd_pct``,
+#: ``masked_mapd_pct`` (%) and ``nrmse`` (floats).
+AxisRow = dict[str, Any]
 
 
 def mapd(est: np.ndarray, meas: np.ndarray) -> float:
@@ -36,23 +43,28 @@ def nrmse(est: np.ndarray, meas: np.ndarray) -> float:
     return float(np.sqrt(np.mean((est - meas) ** 2)) / den) if den > 0 else float("nan")
 
 
-def axis_table(est: np.ndarray, meas: np.ndarray, names=("x", "y", "z")) -> list[dict]:
+def axis_table(
+    est: np.ndarray, meas: np.ndarray, names: Sequence[str] = ("x", "y", "z")
+) -> list[AxisRow]:
     """Per-axis MAPD, masked MAPD and NRMSE for (N, 3) arrays."""
     rows = []
     for i, name in enumerate(names):
-        rows.append({
-            "axis": name,
-            "mapd_pct": mapd(est[:, i], meas[:, i]),
-            "masked_mapd_pct": masked_mapd(est[:, i], meas[:, i]),
-            "nrmse": nrmse(est[:, i], meas[:, i]),
-        })
+        rows.append(
+            {
+                "axis": name,
+                "mapd_pct": mapd(est[:, i], meas[:, i]),
+                "masked_mapd_pct": masked_mapd(est[:, i], meas[:, i]),
+                "nrmse": nrmse(est[:, i], meas[:, i]),
+            }
+        )
     return rows
 
 
-def format_table(title: str, rows: list[dict]) -> str:
+def format_table(title: str, rows: list[AxisRow]) -> str:
     """A Markdown table of :func:`axis_table` rows."""
     out = [f"{title}", "", "| axis | MAPD (%) | masked MAPD (%) | NRMSE |", "|---|---|---|---|"]
     for r in rows:
-        out.append(f"| {r['axis']} | {r['mapd_pct']:.2f} | {r['masked_mapd_pct']:.2f} | "
-                   f"{r['nrmse']:.4f} |")
+        out.append(
+            f"| {r['axis']} | {r['mapd_pct']:.2f} | {r['masked_mapd_pct']:.2f} | {r['nrmse']:.4f} |"
+        )
     return "\n".join(out)
