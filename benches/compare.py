@@ -42,7 +42,10 @@ import subprocess
 import sys
 import time
 import tomllib
+from collections.abc import Callable
 from pathlib import Path
+from types import ModuleType
+from typing import Any
 
 import numpy as np
 
@@ -58,22 +61,24 @@ TARGETS = {
 }
 
 
-def _load(name: str, path: Path):
+def _load(name: str, path: Path) -> ModuleType:
     spec = importlib.util.spec_from_file_location(name, path)
+    if spec is None or spec.loader is None:
+        sys.exit(f"compare.py: cannot load {path}")
     mod = importlib.util.module_from_spec(spec)
     sys.modules[name] = mod
     spec.loader.exec_module(mod)
     return mod
 
 
-def _run(cmd: list[str]) -> subprocess.CompletedProcess:
+def _run(cmd: list[str]) -> subprocess.CompletedProcess[str]:
     r = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
     if r.returncode != 0:
         sys.exit(f"compare.py: {' '.join(cmd)} failed:\n{r.stderr}")
     return r
 
 
-def machine() -> dict:
+def machine() -> dict[str, Any]:
     cpu = platform.processor() or platform.machine()
     try:
         for line in Path("/proc/cpuinfo").read_text().splitlines():
@@ -84,7 +89,7 @@ def machine() -> dict:
         pass
     import numpy
 
-    info = {
+    info: dict[str, Any] = {
         "cpu": cpu,
         "cores": os.cpu_count(),
         "python": platform.python_version(),
@@ -106,7 +111,7 @@ def machine() -> dict:
 # ---------------------------------------------------------------------------
 # Rust side
 # ---------------------------------------------------------------------------
-def step_loop(arm: str, stage: str, steps: int, batches: int) -> dict:
+def step_loop(arm: str, stage: str, steps: int, batches: int) -> dict[str, str]:
     out = _run(
         [
             str(STEP_LOOP),
@@ -157,7 +162,9 @@ def callgrind_instructions(arm: str, n1: int, n2: int) -> float | None:
 # ---------------------------------------------------------------------------
 # Python side
 # ---------------------------------------------------------------------------
-def per_call(fn, args: list[tuple], n: int, batches: int) -> tuple[float, float]:
+def per_call(
+    fn: Callable[..., object], args: list[tuple[Any, ...]], n: int, batches: int
+) -> tuple[float, float]:
     """(median, best) over batches of the mean ns per call of ``fn(*a)``."""
     reps = (n + len(args) - 1) // len(args)
     seq = (args * reps)[:n]
@@ -172,7 +179,7 @@ def per_call(fn, args: list[tuple], n: int, batches: int) -> tuple[float, float]
     return statistics.median(means), min(means)
 
 
-def inputs(arm: str, n_links: int) -> list[dict]:
+def inputs(arm: str, n_links: int) -> list[dict[str, np.ndarray]]:
     """The measurements the Rust loop runs (``step_loop --print-sequence``),
     so every implementation gets the same inputs; ``qdd = −2 q̇``, ``ω̇_b``
     and ``v̇`` are the constants of the Rust model-stage loop."""
@@ -198,7 +205,7 @@ def inputs(arm: str, n_links: int) -> list[dict]:
     return out
 
 
-def build_pinocchio(data: dict):
+def build_pinocchio(data: dict[str, Any]) -> Any:
     """The arm as a Pinocchio model on a fixed base (world = Σ_B), as in
     tests/test_pinocchio.py: revolute-Z joints, joint 1 at the base pose,
     joint j+1 at the constant part of link j's DH transform."""
@@ -222,16 +229,18 @@ def build_pinocchio(data: dict):
     return pm
 
 
-def measure_arm(arm: str, args: argparse.Namespace) -> dict:
+def measure_arm(arm: str, args: argparse.Namespace) -> dict[str, Any]:
     import aerman
 
     ex = _load("aerman_export_sequence", ROOT / "examples" / "c" / "export_sequence.py")
     ref_mod = _load("aerman_reference", ROOT / "tests" / "reference.py")
     n_rust, b_rust = (5000, 5) if args.quick else (20000, 11)
     n_py, b_py = (1000, 5) if args.quick else (5000, 9)
-    res: dict = {"arm": ARMS[arm]}
+    res: dict[str, Any] = {"arm": ARMS[arm]}
 
-    def timed(key: str, fn, fargs, n: int, b: int) -> None:
+    def timed(
+        key: str, fn: Callable[..., object], fargs: list[tuple[Any, ...]], n: int, b: int
+    ) -> None:
         res[key], res[key + "_best"] = per_call(fn, fargs, n, b)
 
     for stage in ("step", "kinematics_inertia", "kin_inertia_disturbance"):
@@ -250,7 +259,7 @@ def measure_arm(arm: str, args: argparse.Namespace) -> dict:
     ctrl = aerman.Controller(model, ex.pd_gains())
     sp = np.array([0.0, 0.0, -1.0])
 
-    def step(i):
+    def step(i: dict[str, Any]) -> Any:
         return ctrl.step(
             i["position"],
             i["velocity"],
@@ -274,10 +283,10 @@ def measure_arm(arm: str, args: argparse.Namespace) -> dict:
 
     each = [(i,) for i in ins]
 
-    def inertia_params(i):
+    def inertia_params(i: dict[str, Any]) -> Any:
         return model.inertia_params(i["q"], i["qd"], i["qdd"])
 
-    def disturbance(i):
+    def disturbance(i: dict[str, Any]) -> Any:
         return model.disturbance(
             i["q"], i["qd"], i["qdd"], i["euler"], i["body_rate"], i["body_rate_dot"], i["v_dot"]
         )
@@ -288,10 +297,10 @@ def measure_arm(arm: str, args: argparse.Namespace) -> dict:
     ref = ref_mod.RefModel.from_dict(data)
     n_np, b_np = (100, 3) if args.quick else (400, 5)
 
-    def ref_state(i):
+    def ref_state(i: dict[str, Any]) -> Any:
         return ref.state(i["q"], i["qd"], i["qdd"])
 
-    def ref_disturbance(i):
+    def ref_disturbance(i: dict[str, Any]) -> Any:
         return ref.disturbance(
             i["q"], i["qd"], i["qdd"], i["euler"], i["body_rate"], i["body_rate_dot"], i["v_dot"]
         )
@@ -307,7 +316,7 @@ def measure_arm(arm: str, args: argparse.Namespace) -> dict:
         pm = build_pinocchio(data)
         pd = pm.createData()
 
-        def four(i):
+        def four(i: dict[str, Any]) -> None:
             pin.forwardKinematics(pm, pd, i["q"], i["qd"], i["qdd"])
             pin.centerOfMass(pm, pd, i["q"], i["qd"], i["qdd"])
             pin.jacobianCenterOfMass(pm, pd, i["q"])
@@ -326,7 +335,7 @@ def fmt_ns(ns: float | None) -> str:
     return f"{ns / 1000:.2f} µs" if ns >= 1000 else f"{ns:.0f} ns"
 
 
-def table(results: list[dict]) -> str:
+def table(results: list[dict[str, Any]]) -> str:
     rows = []
     for r in results:
         a = r["arm"]
@@ -373,7 +382,7 @@ def table(results: list[dict]) -> str:
     return "\n".join(lines)
 
 
-def verdicts(results: list[dict]) -> list[str]:
+def verdicts(results: list[dict[str, Any]]) -> list[str]:
     out = []
     for r in results:
         a = r["arm"]
