@@ -1,28 +1,42 @@
 """Largest relative errors of the Rust core vs the numpy reference and vs Pinocchio.
 
 Run from the repository root, in the environment of ``bash scripts/test.sh``
-(``.venv`` with the test extras):  PYTHONPATH=tests python scripts/measure_accuracy.py [N]
+(``.venv`` with the test extras):  python scripts/measure_accuracy.py [N]
+(the oracles ``reference``, ``strategies`` and ``test_pinocchio`` are imported
+from ``tests/``).
 Metric (as asserted in the tests): ||a-b|| / (||b|| + floor), floor = natural magnitude
 (strategies.scales); also the plain ||a-b||/||b|| over entries with ||b|| > 1e-6 * floor.
 """
 
+import importlib
 import sys
 from collections import defaultdict
+from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
 from hypothesis import Phase, given, settings
 
 import aerman
-from reference import RefModel
-from strategies import models_and_states, rel_err, scales
-from test_pinocchio import build_pinocchio
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+_reference: Any = importlib.import_module("reference")
+_strategies: Any = importlib.import_module("strategies")
+_test_pinocchio: Any = importlib.import_module("test_pinocchio")
+RefModel = _reference.RefModel
+models_and_states, rel_err, scales = (
+    _strategies.models_and_states,
+    _strategies.rel_err,
+    _strategies.scales,
+)
+build_pinocchio = _test_pinocchio.build_pinocchio
 
 N = int(sys.argv[1]) if len(sys.argv) > 1 else 2000
-worst = defaultdict(lambda: [0.0, 0.0])
+worst: defaultdict[tuple[str, str], list[float]] = defaultdict(lambda: [0.0, 0.0])
 
 
-def rec(group, name, a, b, floor):
+def rec(group: str, name: str, a: Any, b: Any, floor: float) -> None:
     a, b = np.asarray(a, float), np.asarray(b, float)
     w = worst[(group, name)]
     w[0] = max(w[0], rel_err(a, b, floor))
@@ -33,7 +47,7 @@ def rec(group, name, a, b, floor):
 
 @settings(max_examples=N, database=None, phases=[Phase.generate], deadline=None)
 @given(models_and_states())
-def run(case):
+def run(case: Any) -> None:
     data, s = case
     m = aerman.Model(data)
     ref = RefModel.from_dict(data)
@@ -54,9 +68,10 @@ def run(case):
         ("L_man_dot", "momentum_dot"),
     ]:
         rec("ref", name, getattr(p, name), getattr(r, name), sc[key])
+    q, qd, qdd, euler, w, w_dot, v_dot = s.args()
     for exact in (False, True):
-        f, t = m.disturbance(*s.args(), exact=exact)
-        fr, tr = ref.disturbance(*s.args(), exact=exact)
+        f, t = m.disturbance(q, qd, qdd, euler, w, w_dot, v_dot, exact=exact)
+        fr, tr = ref.disturbance(q, qd, qdd, euler, w, w_dot, v_dot, exact=exact)
         rec("ref", "F_dis", f, fr, sc["force"])
         rec("ref", f"tau_dis_{'exact' if exact else 'eq21'}", t, tr, sc["torque"])
     pm, frames = build_pinocchio(data)
@@ -78,6 +93,7 @@ def run(case):
     c, hg, dhg = pd.com[0].copy(), pd.hg, pd.dhg
     ms = m.mass_total
     rec("pin", "r_oc_dot", p.r_oc_dot * ms, hg.linear, sc["velocity"] * ms)
+    assert p.r_oc_ddot is not None  # qdd was given
     rec("pin", "r_oc_ddot", p.r_oc_ddot * ms, dhg.linear, sc["acceleration"] * ms)
     rec("pin", "L_man", p.L_man, hg.angular + np.cross(c, hg.linear), sc["momentum"])
     rec("pin", "L_man_dot", p.L_man_dot, dhg.angular + np.cross(c, dhg.linear), sc["momentum_dot"])
