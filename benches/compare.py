@@ -42,7 +42,10 @@ import subprocess
 import sys
 import time
 import tomllib
+from collections.abc import Callable
 from pathlib import Path
+from types import ModuleType
+from typing import Any
 
 import numpy as np
 
@@ -58,22 +61,24 @@ TARGETS = {
 }
 
 
-def _load(name: str, path: Path):
+def _load(name: str, path: Path) -> ModuleType:
     spec = importlib.util.spec_from_file_location(name, path)
+    if spec is None or spec.loader is None:
+        sys.exit(f"compare.py: cannot load {path}")
     mod = importlib.util.module_from_spec(spec)
     sys.modules[name] = mod
     spec.loader.exec_module(mod)
     return mod
 
 
-def _run(cmd: list[str]) -> subprocess.CompletedProcess:
+def _run(cmd: list[str]) -> subprocess.CompletedProcess[str]:
     r = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
     if r.returncode != 0:
         sys.exit(f"compare.py: {' '.join(cmd)} failed:\n{r.stderr}")
     return r
 
 
-def machine() -> dict:
+def machine() -> dict[str, Any]:
     cpu = platform.processor() or platform.machine()
     try:
         for line in Path("/proc/cpuinfo").read_text().splitlines():
@@ -84,8 +89,13 @@ def machine() -> dict:
         pass
     import numpy
 
-    info = {"cpu": cpu, "cores": os.cpu_count(), "python": platform.python_version(),
-            "numpy": numpy.__version__, "os": platform.platform()}
+    info: dict[str, Any] = {
+        "cpu": cpu,
+        "cores": os.cpu_count(),
+        "python": platform.python_version(),
+        "numpy": numpy.__version__,
+        "os": platform.platform(),
+    }
     rustc = shutil.which("rustc")
     if rustc:
         info["rustc"] = _run([rustc, "--version"]).stdout.strip()
@@ -101,9 +111,20 @@ def machine() -> dict:
 # ---------------------------------------------------------------------------
 # Rust side
 # ---------------------------------------------------------------------------
-def step_loop(arm: str, stage: str, steps: int, batches: int) -> dict:
-    out = _run([str(STEP_LOOP), "--arm", arm, "--stage", stage, "--steps", str(steps),
-                "--batches", str(batches)]).stdout
+def step_loop(arm: str, stage: str, steps: int, batches: int) -> dict[str, str]:
+    out = _run(
+        [
+            str(STEP_LOOP),
+            "--arm",
+            arm,
+            "--stage",
+            stage,
+            "--steps",
+            str(steps),
+            "--batches",
+            str(batches),
+        ]
+    ).stdout
     return {k: v for k, v in re.findall(r"(\w+)=(\S+)", out)}
 
 
@@ -113,9 +134,23 @@ def callgrind_instructions(arm: str, n1: int, n2: int) -> float | None:
         return None
 
     def ir(n: int) -> int:
-        r = subprocess.run(["valgrind", "--tool=callgrind", "--callgrind-out-file=/dev/null",
-                            str(STEP_LOOP), "--arm", arm, "--steps", str(n), "--batches", "1"],
-                           cwd=ROOT, capture_output=True, text=True)
+        r = subprocess.run(
+            [
+                "valgrind",
+                "--tool=callgrind",
+                "--callgrind-out-file=/dev/null",
+                str(STEP_LOOP),
+                "--arm",
+                arm,
+                "--steps",
+                str(n),
+                "--batches",
+                "1",
+            ],
+            cwd=ROOT,
+            capture_output=True,
+            text=True,
+        )
         m = re.search(r"Collected\s*:\s*(\d+)", r.stderr)
         if r.returncode != 0 or not m:
             sys.exit(f"compare.py: callgrind failed:\n{r.stderr}")
@@ -127,7 +162,9 @@ def callgrind_instructions(arm: str, n1: int, n2: int) -> float | None:
 # ---------------------------------------------------------------------------
 # Python side
 # ---------------------------------------------------------------------------
-def per_call(fn, args: list[tuple], n: int, batches: int) -> tuple[float, float]:
+def per_call(
+    fn: Callable[..., object], args: list[tuple[Any, ...]], n: int, batches: int
+) -> tuple[float, float]:
     """(median, best) over batches of the mean ns per call of ``fn(*a)``."""
     reps = (n + len(args) - 1) // len(args)
     seq = (args * reps)[:n]
@@ -142,7 +179,7 @@ def per_call(fn, args: list[tuple], n: int, batches: int) -> tuple[float, float]
     return statistics.median(means), min(means)
 
 
-def inputs(arm: str, n_links: int) -> list[dict]:
+def inputs(arm: str, n_links: int) -> list[dict[str, np.ndarray]]:
     """The measurements the Rust loop runs (``step_loop --print-sequence``),
     so every implementation gets the same inputs; ``qdd = −2 q̇``, ``ω̇_b``
     and ``v̇`` are the constants of the Rust model-stage loop."""
@@ -151,16 +188,24 @@ def inputs(arm: str, n_links: int) -> list[dict]:
     out = []
     for line in text.splitlines():
         v = np.array([float(x) for x in line.split()])
-        out.append({
-            "position": v[0:3], "velocity": v[3:6], "euler": v[6:9], "body_rate": v[9:12],
-            "q": v[12:12 + n], "qd": v[12 + n:12 + 2 * n], "qdd": -2.0 * v[12 + n:12 + 2 * n],
-            "specific_force": v[12 + 2 * n:15 + 2 * n],
-            "body_rate_dot": np.array([0.1, -0.2, 0.05]), "v_dot": np.array([0.0, 0.1, -0.1]),
-        })
+        out.append(
+            {
+                "position": v[0:3],
+                "velocity": v[3:6],
+                "euler": v[6:9],
+                "body_rate": v[9:12],
+                "q": v[12 : 12 + n],
+                "qd": v[12 + n : 12 + 2 * n],
+                "qdd": -2.0 * v[12 + n : 12 + 2 * n],
+                "specific_force": v[12 + 2 * n : 15 + 2 * n],
+                "body_rate_dot": np.array([0.1, -0.2, 0.05]),
+                "v_dot": np.array([0.0, 0.1, -0.1]),
+            }
+        )
     return out
 
 
-def build_pinocchio(data: dict):
+def build_pinocchio(data: dict[str, Any]) -> Any:
     """The arm as a Pinocchio model on a fixed base (world = Σ_B), as in
     tests/test_pinocchio.py: revolute-Z joints, joint 1 at the base pose,
     joint j+1 at the constant part of link j's DH transform."""
@@ -170,30 +215,32 @@ def build_pinocchio(data: dict):
     arm = data["arm"]
     pm = pin.Model()
     parent = 0
-    placement = pin.SE3(np.array(arm["base_rotation"], float),
-                        np.array(arm["base_position"], float))
+    placement = pin.SE3(
+        np.array(arm["base_rotation"], float), np.array(arm["base_position"], float)
+    )
     for j, lk in enumerate(arm["links"]):
         jid = pm.addJoint(parent, pin.JointModelRZ(), placement, f"joint{j + 1}")
         dh = lk["dh"]
         t = ref.dh_transform(dh.get("theta_offset", 0.0), dh["d"], dh["a"], dh["alpha"])
         link_in_joint = pin.SE3(t[:3, :3], t[:3, 3])
-        body = pin.Inertia(lk["mass"], np.array(lk["com"], float),
-                           np.array(lk["inertia"], float))
+        body = pin.Inertia(lk["mass"], np.array(lk["com"], float), np.array(lk["inertia"], float))
         pm.appendBodyToJoint(jid, link_in_joint.act(body), pin.SE3.Identity())
         parent, placement = jid, link_in_joint
     return pm
 
 
-def measure_arm(arm: str, args: argparse.Namespace) -> dict:
+def measure_arm(arm: str, args: argparse.Namespace) -> dict[str, Any]:
     import aerman
 
     ex = _load("aerman_export_sequence", ROOT / "examples" / "c" / "export_sequence.py")
     ref_mod = _load("aerman_reference", ROOT / "tests" / "reference.py")
     n_rust, b_rust = (5000, 5) if args.quick else (20000, 11)
     n_py, b_py = (1000, 5) if args.quick else (5000, 9)
-    res: dict = {"arm": ARMS[arm]}
+    res: dict[str, Any] = {"arm": ARMS[arm]}
 
-    def timed(key: str, fn, fargs, n: int, b: int) -> None:
+    def timed(
+        key: str, fn: Callable[..., object], fargs: list[tuple[Any, ...]], n: int, b: int
+    ) -> None:
         res[key], res[key + "_best"] = per_call(fn, fargs, n, b)
 
     for stage in ("step", "kinematics_inertia", "kin_inertia_disturbance"):
@@ -212,9 +259,18 @@ def measure_arm(arm: str, args: argparse.Namespace) -> dict:
     ctrl = aerman.Controller(model, ex.pd_gains())
     sp = np.array([0.0, 0.0, -1.0])
 
-    def step(i):
-        return ctrl.step(i["position"], i["velocity"], i["euler"], i["body_rate"], i["q"],
-                         i["qd"], sp, 0.1, specific_force=i["specific_force"])
+    def step(i: dict[str, Any]) -> Any:
+        return ctrl.step(
+            i["position"],
+            i["velocity"],
+            i["euler"],
+            i["body_rate"],
+            i["q"],
+            i["qd"],
+            sp,
+            0.1,
+            specific_force=i["specific_force"],
+        )
 
     timed("python_step_ns", step, [(i,) for i in ins], n_py, b_py)
     lists = [({k: v.tolist() for k, v in i.items()},) for i in ins]
@@ -227,12 +283,13 @@ def measure_arm(arm: str, args: argparse.Namespace) -> dict:
 
     each = [(i,) for i in ins]
 
-    def inertia_params(i):
+    def inertia_params(i: dict[str, Any]) -> Any:
         return model.inertia_params(i["q"], i["qd"], i["qdd"])
 
-    def disturbance(i):
-        return model.disturbance(i["q"], i["qd"], i["qdd"], i["euler"], i["body_rate"],
-                                 i["body_rate_dot"], i["v_dot"])
+    def disturbance(i: dict[str, Any]) -> Any:
+        return model.disturbance(
+            i["q"], i["qd"], i["qdd"], i["euler"], i["body_rate"], i["body_rate_dot"], i["v_dot"]
+        )
 
     timed("python_kin_inertia_ns", inertia_params, each, n_py, b_py)
     timed("python_kin_inertia_dist_ns", disturbance, each, n_py, b_py)
@@ -240,12 +297,13 @@ def measure_arm(arm: str, args: argparse.Namespace) -> dict:
     ref = ref_mod.RefModel.from_dict(data)
     n_np, b_np = (100, 3) if args.quick else (400, 5)
 
-    def ref_state(i):
+    def ref_state(i: dict[str, Any]) -> Any:
         return ref.state(i["q"], i["qd"], i["qdd"])
 
-    def ref_disturbance(i):
-        return ref.disturbance(i["q"], i["qd"], i["qdd"], i["euler"], i["body_rate"],
-                               i["body_rate_dot"], i["v_dot"])
+    def ref_disturbance(i: dict[str, Any]) -> Any:
+        return ref.disturbance(
+            i["q"], i["qd"], i["qdd"], i["euler"], i["body_rate"], i["body_rate_dot"], i["v_dot"]
+        )
 
     timed("numpy_kin_inertia_ns", ref_state, each, n_np, b_np)
     timed("numpy_kin_inertia_dist_ns", ref_disturbance, each, n_np, b_np)
@@ -258,7 +316,7 @@ def measure_arm(arm: str, args: argparse.Namespace) -> dict:
         pm = build_pinocchio(data)
         pd = pm.createData()
 
-        def four(i):
+        def four(i: dict[str, Any]) -> None:
             pin.forwardKinematics(pm, pd, i["q"], i["qd"], i["qdd"])
             pin.centerOfMass(pm, pd, i["q"], i["qd"], i["qdd"])
             pin.jacobianCenterOfMass(pm, pd, i["q"])
@@ -277,7 +335,7 @@ def fmt_ns(ns: float | None) -> str:
     return f"{ns / 1000:.2f} µs" if ns >= 1000 else f"{ns:.0f} ns"
 
 
-def table(results: list[dict]) -> str:
+def table(results: list[dict[str, Any]]) -> str:
     rows = []
     for r in results:
         a = r["arm"]
@@ -292,56 +350,91 @@ def table(results: list[dict]) -> str:
             ("kin+inertia", "Pinocchio, 4 calls from Python", "pinocchio_kin_inertia_ns", ki),
             ("kin+inertia", "numpy reference RefModel.state", "numpy_kin_inertia_ns", ki),
             ("kin+inertia+dist", "Rust loop", "rust_kin_inertia_disturbance_ns", kid),
-            ("kin+inertia+dist", "Python aerman.Model.disturbance",
-             "python_kin_inertia_dist_ns", kid),
-            ("kin+inertia+dist", "numpy reference RefModel.disturbance",
-             "numpy_kin_inertia_dist_ns", kid),
+            (
+                "kin+inertia+dist",
+                "Python aerman.Model.disturbance",
+                "python_kin_inertia_dist_ns",
+                kid,
+            ),
+            (
+                "kin+inertia+dist",
+                "numpy reference RefModel.disturbance",
+                "numpy_kin_inertia_dist_ns",
+                kid,
+            ),
         ]
-        rows += [(a, part, impl, r.get(key), r.get(key + "_best"), base)
-                 for part, impl, key, base in spec]
+        rows += [
+            (a, part, impl, r.get(key), r.get(key + "_best"), base)
+            for part, impl, key, base in spec
+        ]
     w = [max(len(str(x[i])) for x in rows) for i in range(3)]
-    head = (f"{'arm':<{w[0]}}  {'part':<{w[1]}}  {'implementation':<{w[2]}}  "
-            f"{'median':>10}  {'best':>10}  {'× Rust':>8}")
+    head = (
+        f"{'arm':<{w[0]}}  {'part':<{w[1]}}  {'implementation':<{w[2]}}  "
+        f"{'median':>10}  {'best':>10}  {'× Rust':>8}"
+    )
     lines = [head, "-" * len(head)]
     for arm, part, impl, ns, best, base in rows:
         ratio = "—" if ns is None else f"{ns / base:.1f}"
-        lines.append(f"{arm:<{w[0]}}  {part:<{w[1]}}  {impl:<{w[2]}}  {fmt_ns(ns):>10}  "
-                     f"{fmt_ns(best):>10}  {ratio:>8}")
+        lines.append(
+            f"{arm:<{w[0]}}  {part:<{w[1]}}  {impl:<{w[2]}}  {fmt_ns(ns):>10}  "
+            f"{fmt_ns(best):>10}  {ratio:>8}"
+        )
     return "\n".join(lines)
 
 
-def verdicts(results: list[dict]) -> list[str]:
+def verdicts(results: list[dict[str, Any]]) -> list[str]:
     out = []
     for r in results:
         a = r["arm"]
         checks = [
-            (f"{a}: Rust step median ≤ 1 µs", r["rust_step_ns"] <= TARGETS["rust_step_ns"],
-             fmt_ns(r["rust_step_ns"])),
-            (f"{a}: Python Controller.step ≤ 5 µs",
-             r["python_step_ns"] <= TARGETS["python_step_ns"], fmt_ns(r["python_step_ns"])),
-            (f"{a}: numpy reference (kin+inertia+dist only) ≥ 200 × Rust whole step",
-             r["numpy_kin_inertia_dist_ns"] / r["rust_step_ns"] >= TARGETS["numpy_over_rust"],
-             f"{r['numpy_kin_inertia_dist_ns'] / r['rust_step_ns']:.0f} ×"),
+            (
+                f"{a}: Rust step median ≤ 1 µs",
+                r["rust_step_ns"] <= TARGETS["rust_step_ns"],
+                fmt_ns(r["rust_step_ns"]),
+            ),
+            (
+                f"{a}: Python Controller.step ≤ 5 µs",
+                r["python_step_ns"] <= TARGETS["python_step_ns"],
+                fmt_ns(r["python_step_ns"]),
+            ),
+            (
+                f"{a}: numpy reference (kin+inertia+dist only) ≥ 200 × Rust whole step",
+                r["numpy_kin_inertia_dist_ns"] / r["rust_step_ns"] >= TARGETS["numpy_over_rust"],
+                f"{r['numpy_kin_inertia_dist_ns'] / r['rust_step_ns']:.0f} ×",
+            ),
         ]
         if r.get("instructions_per_step") is not None:
-            checks.append((f"{a}: ≤ 10,000 instructions per step",
-                           r["instructions_per_step"] <= TARGETS["instructions_per_step"],
-                           f"{r['instructions_per_step']:,.0f}"))
+            checks.append(
+                (
+                    f"{a}: ≤ 10,000 instructions per step",
+                    r["instructions_per_step"] <= TARGETS["instructions_per_step"],
+                    f"{r['instructions_per_step']:,.0f}",
+                )
+            )
         if r.get("pinocchio_kin_inertia_ns") is not None:
-            checks.append((f"{a}: Rust kin+inertia no slower than Pinocchio's 4 calls",
-                           r["rust_kinematics_inertia_ns"] <= r["pinocchio_kin_inertia_ns"],
-                           f"{fmt_ns(r['rust_kinematics_inertia_ns'])} vs "
-                           f"{fmt_ns(r['pinocchio_kin_inertia_ns'])}"))
-            checks.append((f"{a}: aerman inertia_params from Python no slower than Pinocchio",
-                           r["python_kin_inertia_ns"] <= r["pinocchio_kin_inertia_ns"],
-                           f"{fmt_ns(r['python_kin_inertia_ns'])} vs "
-                           f"{fmt_ns(r['pinocchio_kin_inertia_ns'])}"))
+            checks.append(
+                (
+                    f"{a}: Rust kin+inertia no slower than Pinocchio's 4 calls",
+                    r["rust_kinematics_inertia_ns"] <= r["pinocchio_kin_inertia_ns"],
+                    f"{fmt_ns(r['rust_kinematics_inertia_ns'])} vs "
+                    f"{fmt_ns(r['pinocchio_kin_inertia_ns'])}",
+                )
+            )
+            checks.append(
+                (
+                    f"{a}: aerman inertia_params from Python no slower than Pinocchio",
+                    r["python_kin_inertia_ns"] <= r["pinocchio_kin_inertia_ns"],
+                    f"{fmt_ns(r['python_kin_inertia_ns'])} vs "
+                    f"{fmt_ns(r['pinocchio_kin_inertia_ns'])}",
+                )
+            )
         out += [f"  [{'met ' if ok else 'MISS'}] {name}: {val}" for name, ok, val in checks]
         out.append(
             f"  {a}: Python step = Rust step {fmt_ns(r['rust_step_ns'])} + binding "
             f"{fmt_ns(r['python_step_overhead_ns'])} (a no-argument getter costs "
             f"{fmt_ns(r['python_getter_ns'])}, a call with one (3,) array "
-            f"{fmt_ns(r['python_vec3_call_ns'])}; the step converts 7 arrays and returns one)")
+            f"{fmt_ns(r['python_vec3_call_ns'])}; the step converts 7 arrays and returns one)"
+        )
     return out
 
 
@@ -350,8 +443,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--quick", action="store_true", help="fewer repetitions (noisier)")
     ap.add_argument("--arms", default="paper,seven")
     ap.add_argument("--no-callgrind", action="store_true")
-    ap.add_argument("--no-build", action="store_true",
-                    help="do not run cargo build for the step_loop example")
+    ap.add_argument(
+        "--no-build", action="store_true", help="do not run cargo build for the step_loop example"
+    )
     ap.add_argument("--json", type=Path, help="also write the figures as JSON")
     args = ap.parse_args(argv)
     arms = [a.strip() for a in args.arms.split(",") if a.strip()]
@@ -361,8 +455,10 @@ def main(argv: list[str] | None = None) -> int:
     if not args.no_build:
         _run(["cargo", "build", "--release", "-p", "aerman-benches", "--example", "step_loop"])
     if not STEP_LOOP.is_file():
-        sys.exit(f"compare.py: {STEP_LOOP} missing (cargo build --release -p aerman-benches "
-                 "--example step_loop)")
+        sys.exit(
+            f"compare.py: {STEP_LOOP} missing (cargo build --release -p aerman-benches "
+            "--example step_loop)"
+        )
     info = machine()
     results = [measure_arm(a, args) for a in arms]
     print("machine: " + ", ".join(f"{k} {v}" for k, v in info.items()))
@@ -371,10 +467,12 @@ def main(argv: list[str] | None = None) -> int:
     print()
     for r in results:
         ips = r.get("instructions_per_step")
-        print(f"{r['arm']}: controller state {r['controller_bytes']} bytes"
-              + (f", {ips:,.0f} instructions per step (callgrind)" if ips is not None else ""))
+        print(
+            f"{r['arm']}: controller state {r['controller_bytes']} bytes"
+            + (f", {ips:,.0f} instructions per step (callgrind)" if ips is not None else "")
+        )
     print()
-    print("targets (issue 5):")
+    print("targets (docs/benchmarks.md):")
     print("\n".join(verdicts(results)))
     if args.json:
         args.json.write_text(json.dumps({"machine": info, "results": results}, indent=2))
