@@ -256,7 +256,8 @@ def measure_arm(arm: str, args: argparse.Namespace) -> dict[str, Any]:
     model = aerman.Model(data, source=f"step_loop --arm {arm}")
     n = model.n_links
     ins = inputs(arm, n)
-    ctrl = aerman.Controller(model, ex.pd_gains())
+    # eq21, as the Rust loop (ControllerConfig::default) it is compared with.
+    ctrl = aerman.Controller(model, ex.pd_gains(), exact=False)
     sp = np.array([0.0, 0.0, -1.0])
 
     def step(i: dict[str, Any]) -> Any:
@@ -288,7 +289,14 @@ def measure_arm(arm: str, args: argparse.Namespace) -> dict[str, Any]:
 
     def disturbance(i: dict[str, Any]) -> Any:
         return model.disturbance(
-            i["q"], i["qd"], i["qdd"], i["euler"], i["body_rate"], i["body_rate_dot"], i["v_dot"]
+            i["q"],
+            i["qd"],
+            i["qdd"],
+            i["euler"],
+            i["body_rate"],
+            i["body_rate_dot"],
+            i["v_dot"],
+            exact=False,
         )
 
     timed("python_kin_inertia_ns", inertia_params, each, n_py, b_py)

@@ -2,7 +2,7 @@
 
 Oracles, all in numpy/scipy here:
 
-* the eq22 matrix built from the rotor table of NOTES.md
+* the eq22 matrix built from the rotor table (docs/derivations.md#eq22)
   (``kalman_reference.mixer``);
 * its minimum-norm inverse (numpy ``pinv``) to pick demands the allocator can
   meet without touching a limit;
@@ -11,7 +11,7 @@ Oracles, all in numpy/scipy here:
   the largest roll/pitch torque in a direction, the thrust range that keeps a
   roll/pitch demand, the largest yaw torque that keeps roll/pitch and thrust.
 
-The documented order (issue 4/6, allocation.rs): roll and pitch are kept first,
+The documented order (allocation.rs): roll and pitch are kept first,
 then thrust, then yaw; speeds stay within [min_speed, max_speed]; the
 saturation report is demanded − delivered.
 """
@@ -67,8 +67,9 @@ def _lp(model, c, a_eq=None, b_eq=None, extra_var=False):
     m = _mix(model) / r.thrust_coeff  # maps f_i to [F_t, τx, τy, τz]
     lo, hi = r.thrust_coeff * r.min_speed**2, r.thrust_coeff * r.max_speed**2
     bounds = [(lo, hi)] * 6 + ([(0.0, None)] if extra_var else [])
-    res = linprog(c, A_eq=a_eq if a_eq is not None else None, b_eq=b_eq, bounds=bounds,
-                  method="highs")
+    res = linprog(
+        c, A_eq=a_eq if a_eq is not None else None, b_eq=b_eq, bounds=bounds, method="highs"
+    )
     assert res.status == 0, res.message
     return m, res.x
 
@@ -108,11 +109,15 @@ def lp_yaw_range(model, thrust, tau_xy):
 # ---------------------------------------------------------------------------
 # eq22
 # ---------------------------------------------------------------------------
-@given(speeds=st.lists(_f(0.0, 1500.0), min_size=6, max_size=6).map(np.array),
-       arm=_f(0.1, 1.0), ct=_f(1e-6, 1e-4), cq=_f(1e-8, 1e-5))
+@given(
+    speeds=st.lists(_f(0.0, 1500.0), min_size=6, max_size=6).map(np.array),
+    arm=_f(0.1, 1.0),
+    ct=_f(1e-6, 1e-4),
+    cq=_f(1e-8, 1e-5),
+)
 @settings(max_examples=40)
-def test_rotor_wrench_is_eq22_of_notes_table(speeds, arm, ct, cq):
-    """rotor_wrench equals the eq22 matrix of NOTES.md's rotor table
+def test_rotor_wrench_is_eq22_of_rotor_table(speeds, arm, ct, cq):
+    """rotor_wrench equals the eq22 matrix of the rotor table (docs/derivations.md#eq22)
     (F_t = Σ c_T ω², τx = −Σ y_i c_T ω², τy = Σ x_i c_T ω², τz = Σ s_i c_τ ω²)
     to 1e-12 relative, for random speeds and rotor parameters."""
     import tomllib
@@ -149,8 +154,9 @@ def test_rotor_wrench_single_rotor_signs(model):
     assert yaw_signs == [-1, 1, -1, 1, 1, -1]
 
 
-@pytest.mark.parametrize("bad", [np.zeros(5), np.zeros((6, 1)),
-                                 np.array([1, 2, 3, 4, 5, math.nan])])
+@pytest.mark.parametrize(
+    "bad", [np.zeros(5), np.zeros((6, 1)), np.array([1, 2, 3, 4, 5, math.nan])]
+)
 def test_rotor_wrench_bad_input(model, bad):
     """Wrong shape or NaN speeds are refused naming rotor_speeds."""
     with pytest.raises(ValueError, match=r"^rotor_speeds:"):
@@ -185,8 +191,9 @@ def test_hover_demand_gives_equal_speeds(model):
     """m_s g and no torque: six equal speeds √(m_s g / (6 c_T))."""
     hover = model.mass_total * model.gravity
     speeds, sat = aerman.allocate(model, hover, np.zeros(3))
-    np.testing.assert_allclose(speeds, math.sqrt(hover / (6 * model.rotors.thrust_coeff)),
-                               rtol=1e-12)
+    np.testing.assert_allclose(
+        speeds, math.sqrt(hover / (6 * model.rotors.thrust_coeff)), rtol=1e-12
+    )
 
 
 # ---------------------------------------------------------------------------
@@ -195,8 +202,10 @@ def test_hover_demand_gives_equal_speeds(model):
 demand_floats = st.one_of(_f(-1e3, 1e3), _f(-5.0, 5.0), st.sampled_from([0.0, 1e9, -1e9]))
 
 
-@given(t=st.one_of(_f(-100.0, 300.0), st.sampled_from([0.0, 1e9, -1e9])),
-       tau=st.tuples(demand_floats, demand_floats, demand_floats).map(np.array))
+@given(
+    t=st.one_of(_f(-100.0, 300.0), st.sampled_from([0.0, 1e9, -1e9])),
+    tau=st.tuples(demand_floats, demand_floats, demand_floats).map(np.array),
+)
 @settings(max_examples=150)
 def test_speeds_within_limits_and_deficit_is_demand_minus_delivered(model, t, tau):
     """For any finite demand: speeds within [min_speed, max_speed], and each
@@ -216,8 +225,15 @@ def test_speeds_within_limits_and_deficit_is_demand_minus_delivered(model, t, ta
     assert count(1e-14) <= sat["rotors_at_limit"] <= count(1e-10), (sat["rotors_at_limit"], speeds)
 
 
-@pytest.mark.parametrize("bad", [(math.nan, [0, 0, 0]), (49.0, [math.inf, 0, 0]),
-                                 (-math.inf, [0, 0, 0]), (49.0, [0, 0, math.nan])])
+@pytest.mark.parametrize(
+    "bad",
+    [
+        (math.nan, [0, 0, 0]),
+        (49.0, [math.inf, 0, 0]),
+        (-math.inf, [0, 0, 0]),
+        (49.0, [0, 0, math.nan]),
+    ],
+)
 def test_non_finite_demand_gives_min_speed(model, bad):
     """A non-finite demand gives every rotor min_speed (documented safe output)."""
     speeds, sat = aerman.allocate(model, bad[0], np.array(bad[1], float))
@@ -284,8 +300,13 @@ def test_thrust_below_min_keeps_roll_pitch(model, thrust):
     assert sat["thrust"] < 0
 
 
-@given(t=_f(-50.0, 200.0), t2=_f(-50.0, 200.0), txy=st.tuples(_f(-15, 15), _f(-15, 15)),
-       tz=_f(-5.0, 5.0), tz2=_f(-5.0, 5.0))
+@given(
+    t=_f(-50.0, 200.0),
+    t2=_f(-50.0, 200.0),
+    txy=st.tuples(_f(-15, 15), _f(-15, 15)),
+    tz=_f(-5.0, 5.0),
+    tz2=_f(-5.0, 5.0),
+)
 @settings(max_examples=100)
 def test_lower_priorities_never_take_from_higher(model, t, t2, txy, tz, tz2):
     """The order as a property: the delivered roll/pitch torque does not
@@ -303,8 +324,7 @@ def test_lower_priorities_never_take_from_higher(model, t, t2, txy, tz, tz2):
 # ---------------------------------------------------------------------------
 # priorities against linear programs: is each level as good as it can be?
 # ---------------------------------------------------------------------------
-@given(angle=_f(-math.pi, math.pi), frac=_f(0.05, 0.99), thrust=_f(0.0, 100.0),
-       yaw=_f(-2.0, 2.0))
+@given(angle=_f(-math.pi, math.pi), frac=_f(0.05, 0.99), thrust=_f(0.0, 100.0), yaw=_f(-2.0, 2.0))
 @settings(max_examples=40)
 def test_roll_pitch_kept_exactly_whenever_feasible(model, angle, frac, thrust, yaw):
     """Roll and pitch come first: a roll/pitch demand that some rotor command
@@ -315,12 +335,16 @@ def test_roll_pitch_kept_exactly_whenever_feasible(model, angle, frac, thrust, y
     txy = frac * lp_max_roll_pitch(model, d) * d
     speeds, _ = aerman.allocate(model, thrust, np.r_[txy, yaw])
     got = delivered(model, speeds)
-    np.testing.assert_allclose(got[1:3], txy, atol=1e-7,
-                               err_msg=f"demand τxy={txy}, thrust={thrust}, yaw={yaw}")
+    np.testing.assert_allclose(
+        got[1:3], txy, atol=1e-7, err_msg=f"demand τxy={txy}, thrust={thrust}, yaw={yaw}"
+    )
 
 
-@given(txy=st.tuples(_f(-3.0, 3.0), _f(-3.0, 3.0)).map(np.array),
-       thrust=st.one_of(_f(-50.0, 5.0), _f(70.0, 300.0)), yaw=_f(-1.0, 1.0))
+@given(
+    txy=st.tuples(_f(-3.0, 3.0), _f(-3.0, 3.0)).map(np.array),
+    thrust=st.one_of(_f(-50.0, 5.0), _f(70.0, 300.0)),
+    yaw=_f(-1.0, 1.0),
+)
 @settings(max_examples=40)
 def test_thrust_is_nearest_feasible_given_roll_pitch(model, txy, thrust, yaw):
     """Thrust comes second: with a feasible roll/pitch demand kept, the
@@ -333,11 +357,15 @@ def test_thrust_is_nearest_feasible_given_roll_pitch(model, txy, thrust, yaw):
     expect = min(max(thrust, t_lo), t_hi)
     t_max = 6 * model.rotors.thrust_coeff * model.rotors.max_speed**2
     assert got[0] == pytest.approx(expect, abs=1e-6 * t_max), (
-        f"demand thrust={thrust}, τxy={txy}: delivered {got[0]}, LP range [{t_lo}, {t_hi}]")
+        f"demand thrust={thrust}, τxy={txy}: delivered {got[0]}, LP range [{t_lo}, {t_hi}]"
+    )
 
 
-@given(txy=st.tuples(_f(-3.0, 3.0), _f(-3.0, 3.0)).map(np.array), t=_f(0.7, 1.3),
-       yaw=st.sampled_from([-20.0, 20.0]))
+@given(
+    txy=st.tuples(_f(-3.0, 3.0), _f(-3.0, 3.0)).map(np.array),
+    t=_f(0.7, 1.3),
+    yaw=st.sampled_from([-20.0, 20.0]),
+)
 @settings(max_examples=30)
 def test_yaw_is_largest_feasible_given_roll_pitch_and_thrust(model, txy, t, yaw):
     """Yaw comes last but is not thrown away: with roll/pitch and thrust
@@ -352,7 +380,8 @@ def test_yaw_is_largest_feasible_given_roll_pitch_and_thrust(model, txy, t, yaw)
     expect = y_hi if yaw > 0 else y_lo
     assert got[3] == pytest.approx(expect, abs=1e-6), (
         f"thrust {t * hover}, τxy={txy}, yaw demand {yaw}: delivered {got[3]}, "
-        f"LP range [{y_lo}, {y_hi}]")
+        f"LP range [{y_lo}, {y_hi}]"
+    )
 
 
 @pytest.mark.parametrize("arg,value", [("torque", np.zeros(2)), ("torque", np.zeros((3, 1)))])

@@ -35,12 +35,8 @@ STEP_PARAMS = inspect.signature(aerman.Controller.step).parameters
 
 
 def _last(ctrl: Any, name: str) -> Any:
-    """One field of the last step's output (today ``ctrl.last[name]``; a typed
-    ``StepInfo`` will make this ``getattr(ctrl.last, name)``)."""
-    last = ctrl.last
-    if isinstance(last, dict):
-        return last[name]
-    return getattr(last, name)
+    """One field of the last step's typed output (``aerman.StepInfo``)."""
+    return getattr(ctrl.last, name)
 
 
 def attitude(f: np.ndarray, yaw: float) -> np.ndarray:

@@ -39,12 +39,8 @@ STEP_PARAMS = inspect.signature(aerman.Controller.step).parameters
 
 
 def _last(ctrl: Any, name: str) -> Any:
-    """One field of the last step's output (today ``ctrl.last[name]``; a typed
-    ``StepInfo`` will make this ``getattr(ctrl.last, name)``)."""
-    last = ctrl.last
-    if isinstance(last, dict):
-        return last[name]
-    return getattr(last, name)
+    """One field of the last step's typed output (``aerman.StepInfo``)."""
+    return getattr(ctrl.last, name)
 
 
 def rot_zyx(euler: np.ndarray) -> np.ndarray:
@@ -238,7 +234,7 @@ def test_nu_equals_k_x_plus_feedforward(
         )
 
         # eq24 → (F_t, Φ_d) from that ν1
-        f_hat = np.asarray(_last(ctrl, "F_hat")) if compensate else np.zeros(3)
+        f_hat = np.asarray(_last(ctrl, "F_dis_hat")) if compensate else np.zeros(3)
         f = ms * g * E3 + f_hat - ms * nu1
         ft, phi_d, theta_d = thrust_attitude_np(f, yaw_d)
         euler_d = np.array([phi_d, theta_d, yaw_d])

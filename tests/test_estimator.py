@@ -1,8 +1,9 @@
 """The disturbance estimator (``aerman.DisturbanceEstimator``).
 
-* Against the numpy reference of the filter (``kalman_reference.py``): the same
-  chains, discretisation, initialisation and sequential Joseph-form updates in
-  the order of ``estimator.rs``; ω̇, v̇, q̈, F̂_dis and τ̂_dis agree to 1e-9.
+* Against a textbook Kalman filter written from the equations
+  (``kalman_reference.py``: the same white-jerk chains and measurements, but
+  vector updates with K = P Hᵀ S⁻¹ and the Joseph form, not the order of
+  ``estimator.rs``); ω̇, v̇, q̈, F̂_dis and τ̂_dis agree to 1e-9.
 * On synthetic signals with known derivatives: exact (to 1e-9) for polynomial
   signals once converged; bounded error and lag (causal, never leading) for
   sinusoids.
@@ -35,9 +36,19 @@ from strategies import assert_close, model_dicts
 
 PAPER_DATA = tomllib.loads(PAPER_MODEL.read_text())
 NOISE_DEFAULTS = {
-    "gyro": 3e-3, "accel": 2e-2, "position": 1e-3, "velocity": 1e-2, "encoder": 5e-4,
-    "joint_rate": 1e-2, "model_omega_dot": 0.2, "model_v_dot": 0.2, "jerk_angular": 1e3,
-    "jerk_linear": 1e3, "jerk_joint": 1e3, "bias_angular": 1e-2, "bias_linear": 1e-2,
+    "gyro": 3e-3,
+    "accel": 2e-2,
+    "position": 1e-3,
+    "velocity": 1e-2,
+    "encoder": 5e-4,
+    "joint_rate": 1e-2,
+    "model_omega_dot": 0.2,
+    "model_v_dot": 0.2,
+    "jerk_angular": 1e3,
+    "jerk_linear": 1e3,
+    "jerk_joint": 1e3,
+    "bias_angular": 1e-2,
+    "bias_linear": 1e-2,
 }
 
 
@@ -45,8 +56,16 @@ def _zero_args(n: int):
     return (np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(n), np.zeros(n))
 
 
-def random_sequence(rng: np.random.Generator, n: int, steps: int, *, qdd: bool,
-                    specific_force: bool, rotor_speeds: bool, rotor_range=(300.0, 900.0)):
+def random_sequence(
+    rng: np.random.Generator,
+    n: int,
+    steps: int,
+    *,
+    qdd: bool,
+    specific_force: bool,
+    rotor_speeds: bool,
+    rotor_range=(300.0, 900.0),
+):
     """Random measurements: a random smooth motion plus white noise of random size."""
     t = np.arange(steps) * 1e-3
     out = []
@@ -61,8 +80,8 @@ def random_sequence(rng: np.random.Generator, n: int, steps: int, *, qdd: bool,
             c[0:3] + noise * rng.standard_normal(3),  # velocity
             0.4 * s[3:6] + noise * rng.standard_normal(3),  # euler
             c[3:6] + noise * rng.standard_normal(3),  # body rate
-            s[6:6 + n] + noise * rng.standard_normal(n),  # q
-            c[6:6 + n] + noise * rng.standard_normal(n),  # qd
+            s[6 : 6 + n] + noise * rng.standard_normal(n),  # q
+            c[6 : 6 + n] + noise * rng.standard_normal(n),  # qd
         ]
         kw = {}
         if qdd:
@@ -87,14 +106,19 @@ def _compare(e, r, floor=1.0, rtol=1e-9, what=""):
     if r.model_body_rate_dot is None:
         assert last.model_body_rate_dot is None
     else:
-        assert_close(last.model_body_rate_dot, r.model_body_rate_dot, floor, rtol,
-                     f"{what} model_body_rate_dot")
+        assert_close(
+            last.model_body_rate_dot,
+            r.model_body_rate_dot,
+            floor,
+            rtol,
+            f"{what} model_body_rate_dot",
+        )
 
 
 # ---------------------------------------------------------------------------
 # (a) against the numpy reference
 # ---------------------------------------------------------------------------
-log_factor = st.floats(-1.0, 1.0).map(lambda x: 10.0 ** x)
+log_factor = st.floats(-1.0, 1.0).map(lambda x: 10.0**x)
 
 
 @given(
@@ -107,8 +131,9 @@ log_factor = st.floats(-1.0, 1.0).map(lambda x: 10.0 ** x)
     noise_scale=st.fixed_dictionaries({k: log_factor for k in NOISE_DEFAULTS}),
 )
 @settings(max_examples=25)
-def test_filter_matches_numpy_reference_on_paper_platform(seed, qdd, specific_force,
-                                                           rotor_speeds, exact, dt, noise_scale):
+def test_filter_matches_numpy_reference_on_paper_platform(
+    seed, qdd, specific_force, rotor_speeds, exact, dt, noise_scale
+):
     """ω̇, v̇, q̈, ω, r̈_oc, F̂_dis, τ̂_dis and the model's ω̇ equal the numpy
     reference (kalman_reference.RefEstimator) to 1e-9 over 60 random steps, for
     every combination of optional measurements, both τ forms, several dt and
@@ -119,8 +144,9 @@ def test_filter_matches_numpy_reference_on_paper_platform(seed, qdd, specific_fo
     assert e.noise == pytest.approx(noise, rel=1e-15)
     r = RefEstimator(PAPER_DATA, dt=dt, exact=exact, noise=e.noise)
     rng = np.random.default_rng(seed)
-    seq = random_sequence(rng, model.n_links, 60, qdd=qdd, specific_force=specific_force,
-                          rotor_speeds=rotor_speeds)
+    seq = random_sequence(
+        rng, model.n_links, 60, qdd=qdd, specific_force=specific_force, rotor_speeds=rotor_speeds
+    )
     for k, (args, kw) in enumerate(seq):
         f_hat, tau_hat = e.update(*args, **kw)
         ref = r.update(*args, **kw)
@@ -129,8 +155,12 @@ def test_filter_matches_numpy_reference_on_paper_platform(seed, qdd, specific_fo
         _compare(e, ref, what=f"step {k}")
 
 
-@given(data=model_dicts(), seed=st.integers(0, 2**32 - 1), exact=st.booleans(),
-       rotor_speeds=st.booleans())
+@given(
+    data=model_dicts(),
+    seed=st.integers(0, 2**32 - 1),
+    exact=st.booleans(),
+    rotor_speeds=st.booleans(),
+)
 @settings(max_examples=15)
 def test_filter_matches_numpy_reference_on_random_platforms(data, seed, exact, rotor_speeds):
     """Same as above on random platforms (1..MAX_LINKS links, full inertia
@@ -140,8 +170,14 @@ def test_filter_matches_numpy_reference_on_random_platforms(data, seed, exact, r
     e = aerman.DisturbanceEstimator(model, exact=exact)
     r = RefEstimator(data, dt=1e-3, exact=exact, noise=e.noise)
     rng = np.random.default_rng(seed)
-    seq = random_sequence(rng, model.n_links, 30, qdd=bool(seed % 2),
-                          specific_force=bool(seed % 3), rotor_speeds=rotor_speeds)
+    seq = random_sequence(
+        rng,
+        model.n_links,
+        30,
+        qdd=bool(seed % 2),
+        specific_force=bool(seed % 3),
+        rotor_speeds=rotor_speeds,
+    )
     for k, (args, kw) in enumerate(seq):
         e.update(*args, **kw)
         _compare(e, r.update(*args, **kw), what=f"step {k}")
@@ -152,8 +188,7 @@ def test_reset_starts_afresh():
     same following measurements (state forgotten, covariance back to P0)."""
     model = aerman.load_model(PAPER_MODEL)
     rng = np.random.default_rng(7)
-    seq = random_sequence(rng, model.n_links, 80, qdd=False, specific_force=True,
-                          rotor_speeds=True)
+    seq = random_sequence(rng, model.n_links, 80, qdd=False, specific_force=True, rotor_speeds=True)
     used = aerman.DisturbanceEstimator(model)
     for args, kw in seq[:40]:
         used.update(*args, **kw)
@@ -176,8 +211,14 @@ def test_known_qdd_is_used_as_given():
     r = RefEstimator(PAPER_DATA, noise=e.noise)
     for k in range(20):
         qdd = np.array([3.0 * math.sin(0.1 * k), -2.0 + 0.05 * k])
-        args = (np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(3),
-                np.array([0.2, -1.0]) + 0.001 * k, np.array([0.5, -0.3]))
+        args = (
+            np.zeros(3),
+            np.zeros(3),
+            np.zeros(3),
+            np.zeros(3),
+            np.array([0.2, -1.0]) + 0.001 * k,
+            np.array([0.5, -0.3]),
+        )
         e.update(*args, qdd=qdd)
         ref = r.update(*args, qdd=qdd)
         np.testing.assert_array_equal(e.last.qdd, qdd)
@@ -203,8 +244,14 @@ def test_polynomial_signals_give_exact_derivatives():
     worst = 0.0
     for k in range(2000):
         t = k * 1e-3
-        e.update(v0 * t + 0.5 * acc * t * t, v0 + acc * t, np.zeros(3), w0 + alpha * t,
-                 np.array([0.1, -1.0]) + 0.5 * jacc * t * t, jacc * t)
+        e.update(
+            v0 * t + 0.5 * acc * t * t,
+            v0 + acc * t,
+            np.zeros(3),
+            w0 + alpha * t,
+            np.array([0.1, -1.0]) + 0.5 * jacc * t * t,
+            jacc * t,
+        )
         if t >= 1.5:
             last = e.last
             err = np.concatenate([last.body_rate_dot - alpha, last.v_dot - acc, last.qdd - jacc])
@@ -215,20 +262,25 @@ def test_polynomial_signals_give_exact_derivatives():
 def _best_lag(est: np.ndarray, true: np.ndarray, lags: range) -> int:
     """The shift (samples) of ``true`` that best explains ``est`` (least squares);
     positive = the estimate lags the truth."""
+
     def cost(lag):
         if lag >= 0:
-            a, b = est[lag:], true[:len(true) - lag]
+            a, b = est[lag:], true[: len(true) - lag]
         else:
             a, b = est[:lag], true[-lag:]
         return float(np.mean((a - b) ** 2))
+
     return min(lags, key=cost)
 
 
 def _sinusoid_run(model, steps, specific_force=False):
     dt = 1e-3
     t = np.arange(steps) * dt
-    aw, fw, pw = np.array([0.5, 0.3, 0.2]), 2 * np.pi * np.array([1.0, 1.5, 0.7]), \
-        np.array([0.1, 0.7, 1.3])
+    aw, fw, pw = (
+        np.array([0.5, 0.3, 0.2]),
+        2 * np.pi * np.array([1.0, 1.5, 0.7]),
+        np.array([0.1, 0.7, 1.3]),
+    )
     ap, fp = np.array([0.2, 0.1, 0.3]), 2 * np.pi * np.array([0.8, 1.2, 0.5])
     aq, fq, q0 = np.array([0.78, 0.6]), np.array([2 * np.pi / 3, np.pi]), np.array([0.0, -1.2])
     e = aerman.DisturbanceEstimator(model)
@@ -238,8 +290,15 @@ def _sinusoid_run(model, steps, specific_force=False):
         v = ap * fp * np.cos(fp * tk)
         a = -ap * fp**2 * np.sin(fp * tk)
         kw = {"specific_force": a - 9.81 * E3} if specific_force else {}
-        e.update(p, v, np.zeros(3), aw * np.sin(fw * tk + pw), q0 + aq * np.sin(fq * tk),
-                 aq * fq * np.cos(fq * tk), **kw)
+        e.update(
+            p,
+            v,
+            np.zeros(3),
+            aw * np.sin(fw * tk + pw),
+            q0 + aq * np.sin(fq * tk),
+            aq * fq * np.cos(fq * tk),
+            **kw,
+        )
         est["wd"].append(e.last.body_rate_dot)
         est["vd"].append(e.last.v_dot)
         est["qdd"].append(e.last.qdd)
@@ -307,8 +366,9 @@ def probe_accelerations(model, inputs, exact=True):
 
     def residual(x):
         wd, vd = x[:3], x[3:]
-        f_dis, tau_dis = model.disturbance(inputs["q"], inputs["qd"], inputs["qdd"],
-                                           inputs["euler"], w, wd, vd, exact=exact)
+        f_dis, tau_dis = model.disturbance(
+            inputs["q"], inputs["qd"], inputs["qdd"], inputs["euler"], w, wd, vd, exact=exact
+        )
         r_rot = ib @ wd + np.cross(w, ib @ w) - torque - tau_dis
         r_lin = ms * vd - ms * g * E3 + thrust * rot @ E3 - f_dis
         return np.concatenate([r_rot, r_lin])
@@ -331,9 +391,15 @@ def test_model_body_rate_dot_solves_coupled_dynamics(seed, qdd):
     e = aerman.DisturbanceEstimator(model)
     r = RefEstimator(PAPER_DATA, noise=e.noise)
     rng = np.random.default_rng(seed)
-    seq = random_sequence(rng, model.n_links, 12, qdd=qdd, specific_force=False,
-                          rotor_speeds=True, rotor_range=(model.rotors.min_speed,
-                                                          model.rotors.max_speed))
+    seq = random_sequence(
+        rng,
+        model.n_links,
+        12,
+        qdd=qdd,
+        specific_force=False,
+        rotor_speeds=True,
+        rotor_range=(model.rotors.min_speed, model.rotors.max_speed),
+    )
     for k, (args, kw) in enumerate(seq):
         e.update(*args, **kw)
         ref = r.update(*args, **kw)
@@ -341,8 +407,9 @@ def test_model_body_rate_dot_solves_coupled_dynamics(seed, qdd):
         scale = 1.0 + float(np.abs(wd).max())
         assert_close(e.last.model_body_rate_dot, wd, scale, 1e-9, f"step {k} model ω̇")
         # the reference's own Newton-Euler solve agrees with the probing one
-        assert_close(ref.model_v_dot, vd, 1.0 + float(np.abs(vd).max()), 1e-9,
-                     f"step {k} reference model v̇")
+        assert_close(
+            ref.model_v_dot, vd, 1.0 + float(np.abs(vd).max()), 1e-9, f"step {k} reference model v̇"
+        )
 
 
 def test_rotor_wrench_in_reference_matches_notes_table():
@@ -351,8 +418,9 @@ def test_rotor_wrench_in_reference_matches_notes_table():
     rot = PAPER_DATA["rotors"]
     mix = mixer(rot["arm_length"], rot["thrust_coeff"], rot["torque_coeff"])
     w = np.full(6, 600.0)
-    np.testing.assert_allclose(mix @ w**2, [6 * rot["thrust_coeff"] * 600.0**2, 0, 0, 0],
-                               atol=1e-12)
+    np.testing.assert_allclose(
+        mix @ w**2, [6 * rot["thrust_coeff"] * 600.0**2, 0, 0, 0], atol=1e-12
+    )
 
 
 # ---------------------------------------------------------------------------
@@ -363,11 +431,16 @@ def _noisy_hover_run(model, steps, rng, rotor_speeds=None):
     out = np.empty((steps, 14))
     q0 = np.array([0.0, -1.5])
     for k in range(steps):
-        f, tau = e.update(rng.normal(0, 1e-3, 3), rng.normal(0, 1e-2, 3), rng.normal(0, 1e-3, 3),
-                          rng.normal(0, 3e-3, 3), q0 + rng.normal(0, 5e-4, 2),
-                          rng.normal(0, 1e-2, 2),
-                          specific_force=-9.81 * E3 + rng.normal(0, 0.02, 3),
-                          rotor_speeds=rotor_speeds)
+        f, tau = e.update(
+            rng.normal(0, 1e-3, 3),
+            rng.normal(0, 1e-2, 3),
+            rng.normal(0, 1e-3, 3),
+            rng.normal(0, 3e-3, 3),
+            q0 + rng.normal(0, 5e-4, 2),
+            rng.normal(0, 1e-2, 2),
+            specific_force=-9.81 * E3 + rng.normal(0, 0.02, 3),
+            rotor_speeds=rotor_speeds,
+        )
         last = e.last
         out[k] = np.concatenate([last.body_rate_dot, last.v_dot, last.qdd, f, tau])
     return out
@@ -407,8 +480,10 @@ def test_gain_after_long_run_equals_reference_riccati():
     model = aerman.load_model(PAPER_MODEL)
     steps, delta = 10_000, 1e-3
     rng = np.random.default_rng(11)
-    meas = [(rng.normal(0, 1e-3, 3), rng.normal(0, 1e-2, 3), rng.normal(0, 3e-3, 3))
-            for _ in range(steps)]
+    meas = [
+        (rng.normal(0, 1e-3, 3), rng.normal(0, 1e-2, 3), rng.normal(0, 3e-3, 3))
+        for _ in range(steps)
+    ]
     q, qd = np.array([0.3, -1.2]), np.zeros(2)
     a = aerman.DisturbanceEstimator(model)
     b = aerman.DisturbanceEstimator(model)
@@ -418,8 +493,9 @@ def test_gain_after_long_run_equals_reference_riccati():
         if k < steps - 1:
             b.update(p, v, np.zeros(3), w, q, qd)
         else:
-            b.update(p, v + np.array([delta, 0, 0]), np.zeros(3), w + np.array([delta, 0, 0]),
-                     q, qd)
+            b.update(
+                p, v + np.array([delta, 0, 0]), np.zeros(3), w + np.array([delta, 0, 0]), q, qd
+            )
     d_rate = (b.last.body_rate[0] - a.last.body_rate[0]) / delta
     d_rate_dot = (b.last.body_rate_dot[0] - a.last.body_rate_dot[0]) / delta
     d_vdot = (b.last.v_dot[0] - a.last.v_dot[0]) / delta
@@ -451,9 +527,14 @@ ARG_NAMES = ["position", "velocity", "euler", "body_rate", "q", "qd"]
 
 
 def _good(n):
-    return dict(position=np.array([0.1, -0.2, -1.0]), velocity=np.array([0.01, 0.0, 0.02]),
-                euler=np.array([0.02, -0.01, 0.3]), body_rate=np.array([0.01, 0.02, -0.03]),
-                q=np.array([0.2, -1.1])[:n], qd=np.array([0.1, -0.2])[:n])
+    return dict(
+        position=np.array([0.1, -0.2, -1.0]),
+        velocity=np.array([0.01, 0.0, 0.02]),
+        euler=np.array([0.02, -0.01, 0.3]),
+        body_rate=np.array([0.01, 0.02, -0.03]),
+        q=np.array([0.2, -1.1])[:n],
+        qd=np.array([0.1, -0.2])[:n],
+    )
 
 
 @pytest.mark.parametrize("bad", [math.nan, math.inf, -math.inf, 1e300, -1e300])
@@ -467,8 +548,11 @@ def test_bad_value_is_refused_naming_argument_and_changes_nothing(arg, bad):
     n = model.n_links
     e = aerman.DisturbanceEstimator(model)
     twin = aerman.DisturbanceEstimator(model)
-    optional = {"qdd": np.array([0.5, -0.5]), "specific_force": -9.81 * E3,
-                "rotor_speeds": np.full(6, 560.0)}
+    optional = {
+        "qdd": np.array([0.5, -0.5]),
+        "specific_force": -9.81 * E3,
+        "rotor_speeds": np.full(6, 560.0),
+    }
     rng = np.random.default_rng(5)
 
     def kw(k):
@@ -533,12 +617,22 @@ def test_negative_rotor_speed_refused():
     assert e.last is None
 
 
-@pytest.mark.parametrize("arg,value", [
-    ("position", np.zeros(2)), ("velocity", np.zeros(4)), ("euler", np.zeros((3, 1))),
-    ("body_rate", np.zeros(0)), ("q", np.zeros(3)), ("qd", np.zeros(1)), ("qdd", np.zeros(3)),
-    ("specific_force", np.zeros(2)), ("rotor_speeds", np.zeros(5)),
-    ("q", "abc"), ("position", [1.0, "x", 2.0]),
-])
+@pytest.mark.parametrize(
+    "arg,value",
+    [
+        ("position", np.zeros(2)),
+        ("velocity", np.zeros(4)),
+        ("euler", np.zeros((3, 1))),
+        ("body_rate", np.zeros(0)),
+        ("q", np.zeros(3)),
+        ("qd", np.zeros(1)),
+        ("qdd", np.zeros(3)),
+        ("specific_force", np.zeros(2)),
+        ("rotor_speeds", np.zeros(5)),
+        ("q", "abc"),
+        ("position", [1.0, "x", 2.0]),
+    ],
+)
 def test_wrong_shape_or_type_refused_naming_argument(arg, value):
     """A wrong shape (or non-numeric data) raises ValueError starting with the
     argument's name; for shapes the message gives the expected and actual shape."""
@@ -562,8 +656,15 @@ def test_exact_form_is_the_default():
     model = aerman.load_model(PAPER_MODEL)
     assert aerman.DisturbanceEstimator(model).exact
     assert not aerman.DisturbanceEstimator(model, exact=False).exact
-    args = ([0.3, -1.2], [2.0, -1.5], [1.0, 3.0], np.zeros(3), [0.1, -0.2, 0.3],
-            np.zeros(3), np.zeros(3))
+    args = (
+        [0.3, -1.2],
+        [2.0, -1.5],
+        [1.0, 3.0],
+        np.zeros(3),
+        [0.1, -0.2, 0.3],
+        np.zeros(3),
+        np.zeros(3),
+    )
     for a, b in zip(model.disturbance(*args), model.disturbance(*args, exact=True)):
         np.testing.assert_array_equal(a, b)
     gap = np.abs(model.disturbance(*args)[1] - model.disturbance(*args, exact=False)[1]).max()

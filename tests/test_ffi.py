@@ -101,15 +101,15 @@ def test_c_replay_matches_python_controller(
         thrust_c = float(row[10])
         np.testing.assert_allclose(w_c, w, rtol=1e-12, atol=0, err_msg=f"step {k}")
         assert status == ctrl.status, f"step {k}: status {status} vs {ctrl.status}"
-        assert thrust_c == pytest.approx(ctrl.last["thrust"], rel=1e-12, abs=0), f"step {k}"
+        assert thrust_c == pytest.approx(ctrl.last.thrust, rel=1e-12, abs=0), f"step {k}"
         assert code == (CODE_SAFE if status & SAFE_BITS else CODE_OK), f"step {k}"
         torque_c = np.array([float(x) for x in row[11:14]])
         np.testing.assert_allclose(
-            torque_c, ctrl.last["torque"], rtol=1e-12, atol=1e-15, err_msg=f"step {k}"
+            torque_c, ctrl.last.torque, rtol=1e-12, atol=1e-15, err_msg=f"step {k}"
         )
         statuses.append(status)
         codes.append(code)
-        at_limit.append(ctrl.last["saturation"]["rotors_at_limit"])
+        at_limit.append(ctrl.last.saturation.rotors_at_limit)
     st = np.array(statuses)
     assert (st == 0).sum() >= 30, "too few nominal steps"
     assert max(at_limit) > 0, "no rotor at a limit: the setpoint jump did not bite"

@@ -112,12 +112,12 @@ def test_disturbance_matches_reference(case, exact):
 
 
 @given(models_and_states())
-def test_disturbance_default_is_approximate(case):
-    """``exact`` defaults to False: the default call equals the eq21 (eq9) form."""
+def test_disturbance_default_is_exact(case):
+    """``exact`` defaults to True: the default call equals the exact form."""
     data, s = case
     model, _ = _build(data)
     f0, t0 = model.disturbance(*s.args())
-    f1, t1 = model.disturbance(*s.args(), exact=False)
+    f1, t1 = model.disturbance(*s.args(), exact=True)
     np.testing.assert_array_equal(f0, f1)
     np.testing.assert_array_equal(t0, t1)
 

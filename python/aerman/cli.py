@@ -108,7 +108,7 @@ def _synth_values(name: str, values: Sequence[str] | None) -> str | float | list
 
 
 def cmd_synth(args: argparse.Namespace) -> int:
-    from .gains import _atomic_write
+    from .logio import write_text_atomic
     from .model import ModelError, load_model
     from .synthesis import AXES, SynthesisError, structure_groups, synthesize
 
@@ -135,9 +135,9 @@ def cmd_synth(args: argparse.Namespace) -> int:
         )
         g.save(args.output)
         if args.header:
-            _atomic_write(Path(args.header), g.to_c_header())
+            write_text_atomic(Path(args.header), g.to_c_header())
         if args.rust:
-            _atomic_write(Path(args.rust), g.to_rust())
+            write_text_atomic(Path(args.rust), g.to_rust())
     except (ModelError, SynthesisError) as e:
         print(f"aerman: error: {e}", file=sys.stderr)
         return 2
@@ -273,10 +273,19 @@ def build_parser() -> argparse.ArgumentParser:
     est.add_argument("model", help="model TOML file")
     est.add_argument("log", help="flight log CSV (columns in the README)")
     est.add_argument("-o", "--output", required=True, help="output CSV of F_hat and tau_hat")
-    est.add_argument(
+    form = est.add_mutually_exclusive_group()
+    form.add_argument(
         "--exact",
+        dest="exact",
         action="store_true",
-        help="exact arm momentum instead of the paper's eq21 approximation",
+        default=True,
+        help="exact arm momentum (the default)",
+    )
+    form.add_argument(
+        "--eq21",
+        dest="exact",
+        action="store_false",
+        help="the paper's eq21 approximation of the arm momentum instead of the exact form",
     )
     est.set_defaults(func=cmd_estimate)
     exp = sub.add_parser("experiment", help="the paper's experiments in MuJoCo")

@@ -39,7 +39,7 @@ class Replay:
 def replay(
     model: Model,
     log: FlightLog,
-    exact: bool = False,
+    exact: bool = True,
     use_qdd: bool = True,
     use_accel: bool = True,
     use_rotors: bool = True,

@@ -14,8 +14,7 @@ from .synthesis.result import (
     VERSION,
     Gains,
     GainsFileError,
-    _atomic_write,
     load_gains,
 )
 
-__all__ = ["FORMAT", "VERSION", "Gains", "GainsFileError", "_atomic_write", "load_gains"]
+__all__ = ["FORMAT", "VERSION", "Gains", "GainsFileError", "load_gains"]

@@ -167,9 +167,17 @@ class Model:
         """eq14 ^B J_cj, (n, 6, n): rows linear velocity then angular velocity."""
         return self.core.com_jacobians(q)
 
-    # fmt: off
-    def disturbance(self, q, qd, qdd, euler, body_rate, body_rate_dot, v_dot,
-                    exact: bool = True) -> tuple[np.ndarray, np.ndarray]:
+    def disturbance(
+        self,
+        q: npt.ArrayLike,
+        qd: npt.ArrayLike,
+        qdd: npt.ArrayLike,
+        euler: npt.ArrayLike,
+        body_rate: npt.ArrayLike,
+        body_rate_dot: npt.ArrayLike,
+        v_dot: npt.ArrayLike,
+        exact: bool = True,
+    ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
         """eq20/eq21: (F_dis in NED [N], τ_dis in Σ_B about O [N m]).
 
         ``v_dot`` is the UAV's acceleration in NED, not the accelerometer's
@@ -177,7 +185,6 @@ class Model:
         arm instead of the eq9 approximation.
         """
         return self.core.disturbance(q, qd, qdd, euler, body_rate, body_rate_dot, v_dot, exact)
-    # fmt: on
 
     def __repr__(self) -> str:
         return (

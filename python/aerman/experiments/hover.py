@@ -94,9 +94,9 @@ def fly(model, K, traj, period: int, variant: str, compensate: bool, exact: bool
         t[k] = state.t
         pos[k] = state.truth.position - sp
         eul[k] = state.truth.euler
-        eul_d[k] = last["euler_d"]
-        sat[k] = bool(last["status"] & 1) or state.truth.saturated
-        F_hat[k], tau_hat[k] = last["F_hat"], last["tau_hat"]
+        eul_d[k] = last.euler_d
+        sat[k] = last.saturated or state.truth.saturated
+        F_hat[k], tau_hat[k] = last.F_dis_hat, last.tau_dis_hat
         tau_true[k] = state.truth.tau_dis
         state = plant.step(w)
         if not np.all(np.isfinite(state.truth.position)) or np.abs(state.truth.position).max() > 1e3:
