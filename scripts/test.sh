@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# Runs every test of aerman: Rust (fmt, clippy, unit tests, no_std build) and
-# Python (pytest, against the numpy reference, Pinocchio and MuJoCo).
+# Runs every test of aerman: Rust (fmt, clippy, unit tests, API docs, no_std
+# build) and Python (ruff lint and format, mypy --strict, stubtest of the
+# extension's stubs, pytest against the numpy reference, Pinocchio and MuJoCo).
 # Sets itself up: creates .venv (or uses $AERMAN_VENV) and installs the
 # package with its test extras from this checkout.
 set -euo pipefail
@@ -21,6 +22,8 @@ if rustup target list --installed 2>/dev/null | grep -qx thumbv7em-none-eabihf; 
 else
   echo "thumbv7em-none-eabihf not installed: skipped (rustup target add thumbv7em-none-eabihf)"
 fi
+step "Rust: API docs of the core (missing_docs denied, warnings are errors)"
+RUSTDOCFLAGS="-D warnings" cargo doc -p aerman-core --no-deps
 step "Rust: stack budget of one optimised step (release, panic = abort)"
 cargo test --release -p aerman-ffi --test stack
 
@@ -30,6 +33,13 @@ if [ ! -x "$VENV/bin/python" ]; then
 fi
 "$VENV/bin/python" -m pip install --quiet --upgrade pip
 "$VENV/bin/python" -m pip install --quiet ".[test]"
+
+step "Python: lint and format (ruff)"
+"$VENV/bin/ruff" check python tests benches scripts examples
+"$VENV/bin/ruff" format --check python tests benches scripts examples
+step "Python: types (mypy --strict) and the extension's stubs (stubtest)"
+"$VENV/bin/mypy"
+"$VENV/bin/python" -m mypy.stubtest aerman._core
 
 step "Python: pytest"
 "$VENV/bin/python" -m pytest -q "$@"

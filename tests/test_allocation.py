@@ -190,7 +190,7 @@ def test_round_trip_of_feasible_demands(model, t, txy, tz):
 def test_hover_demand_gives_equal_speeds(model):
     """m_s g and no torque: six equal speeds √(m_s g / (6 c_T))."""
     hover = model.mass_total * model.gravity
-    speeds, sat = aerman.allocate(model, hover, np.zeros(3))
+    speeds, _sat = aerman.allocate(model, hover, np.zeros(3))
     np.testing.assert_allclose(
         speeds, math.sqrt(hover / (6 * model.rotors.thrust_coeff)), rtol=1e-12
     )
@@ -236,7 +236,7 @@ def test_speeds_within_limits_and_deficit_is_demand_minus_delivered(model, t, ta
 )
 def test_non_finite_demand_gives_min_speed(model, bad):
     """A non-finite demand gives every rotor min_speed (documented safe output)."""
-    speeds, sat = aerman.allocate(model, bad[0], np.array(bad[1], float))
+    speeds, _sat = aerman.allocate(model, bad[0], np.array(bad[1], float))
     np.testing.assert_array_equal(speeds, np.full(6, model.rotors.min_speed))
 
 

@@ -538,7 +538,7 @@ def _good(n):
 
 
 @pytest.mark.parametrize("bad", [math.nan, math.inf, -math.inf, 1e300, -1e300])
-@pytest.mark.parametrize("arg", ARG_NAMES + ["qdd", "specific_force", "rotor_speeds"])
+@pytest.mark.parametrize("arg", [*ARG_NAMES, "qdd", "specific_force", "rotor_speeds"])
 def test_bad_value_is_refused_naming_argument_and_changes_nothing(arg, bad):
     """NaN, ±inf and ±1e300 in any measurement raise ValueError whose message
     starts with the argument's name; the refused update leaves the estimator
@@ -665,7 +665,7 @@ def test_exact_form_is_the_default():
         np.zeros(3),
         np.zeros(3),
     )
-    for a, b in zip(model.disturbance(*args), model.disturbance(*args, exact=True)):
+    for a, b in zip(model.disturbance(*args), model.disturbance(*args, exact=True), strict=False):
         np.testing.assert_array_equal(a, b)
     gap = np.abs(model.disturbance(*args)[1] - model.disturbance(*args, exact=False)[1]).max()
     assert gap > 0.012, gap

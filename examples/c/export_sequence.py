@@ -41,9 +41,21 @@ ROOT = Path(__file__).resolve().parents[2]
 DEFAULT_MODEL = ROOT / "examples" / "paper_hexarm.toml"
 
 # Noise keywords of aerman.Controller, in the file's (and AermanNoise's) order.
-NOISE = ("gyro", "accel", "position", "velocity", "encoder", "joint_rate",
-         "model_omega_dot", "model_v_dot", "jerk_angular", "jerk_linear", "jerk_joint",
-         "bias_angular", "bias_linear")
+NOISE = (
+    "gyro",
+    "accel",
+    "position",
+    "velocity",
+    "encoder",
+    "joint_rate",
+    "model_omega_dot",
+    "model_v_dot",
+    "jerk_angular",
+    "jerk_linear",
+    "jerk_joint",
+    "bias_angular",
+    "bias_linear",
+)
 
 
 @dataclass
@@ -64,10 +76,16 @@ class Step:
 
     def kwargs(self) -> dict:
         return {
-            "position": self.position, "velocity": self.velocity, "euler": self.euler,
-            "body_rate": self.body_rate, "q": self.q, "qd": self.qd,
-            "setpoint_position": self.setpoint_position, "setpoint_yaw": self.setpoint_yaw,
-            "qdd": self.qdd, "specific_force": self.specific_force,
+            "position": self.position,
+            "velocity": self.velocity,
+            "euler": self.euler,
+            "body_rate": self.body_rate,
+            "q": self.q,
+            "qd": self.qd,
+            "setpoint_position": self.setpoint_position,
+            "setpoint_yaw": self.setpoint_yaw,
+            "qdd": self.qdd,
+            "specific_force": self.specific_force,
             "rotor_speeds": self.rotor_speeds,
         }
 
@@ -90,14 +108,21 @@ class Recording:
         """The Python controller that the C program must reproduce."""
         import aerman
 
-        return aerman.Controller(self.model, self.gains, dt=self.dt,
-                                 compensate=self.compensate, exact=self.exact,
-                                 reject_unmodelled=self.reject_unmodelled,
-                                 max_tilt=self.max_tilt, **self.noise)
+        return aerman.Controller(
+            self.model,
+            self.gains,
+            dt=self.dt,
+            compensate=self.compensate,
+            exact=self.exact,
+            reject_unmodelled=self.reject_unmodelled,
+            max_tilt=self.max_tilt,
+            **self.noise,
+        )
 
 
-def pd_gains(kp: float = 4.0, kd: float = 4.0, kp_att: float = 100.0,
-             kd_att: float = 20.0) -> np.ndarray:
+def pd_gains(
+    kp: float = 4.0, kd: float = 4.0, kp_att: float = 100.0, kd_att: float = 20.0
+) -> np.ndarray:
     """Per-axis PD gain of eq32: ν1 = −kp e_p − kd e_v, ν2 = −kp' e_Φ − kd' e_Φ̇."""
     k = np.zeros((6, 12))
     for i in range(3):
@@ -106,8 +131,13 @@ def pd_gains(kp: float = 4.0, kd: float = 4.0, kp_att: float = 100.0,
     return k
 
 
-def record(model=None, steps: int = 2000, seed: int = 1, exact: bool = False,
-           reject_unmodelled: bool = False) -> Recording:
+def record(
+    model=None,
+    steps: int = 2000,
+    seed: int = 1,
+    exact: bool = False,
+    reject_unmodelled: bool = False,
+) -> Recording:
     """A deterministic 1 kHz sequence near hover: a slow wobble with sensor
     noise, the arm swinging, a setpoint jump in position and yaw at 40 % (which
     drives rotors to their limits), known joint accelerations on some steps, the
@@ -128,16 +158,23 @@ def record(model=None, steps: int = 2000, seed: int = 1, exact: bool = False,
         q = 0.4 * np.sin(w * t) - np.where(np.arange(n) == 1, 1.0, 0.0)
         qd = 0.4 * w * np.cos(w * t) + 0.01 * rng.standard_normal(n)
         qdd = -0.4 * w * w * np.sin(w * t) if k % 5 == 0 else None
-        position = np.array([0.02 * np.sin(0.7 * t), -0.01 * np.cos(0.5 * t),
-                             -1.0 + 0.01 * np.sin(0.9 * t)]) + 1e-3 * rng.standard_normal(3)
-        velocity = np.array([0.014 * np.cos(0.7 * t), 0.005 * np.sin(0.5 * t),
-                             0.009 * np.cos(0.9 * t)]) + 1e-2 * rng.standard_normal(3)
-        euler = np.array([0.02 * np.sin(1.1 * t), -0.015 * np.cos(1.3 * t),
-                          0.1 + 0.01 * np.sin(0.3 * t)])
-        body_rate = np.array([0.022 * np.cos(1.1 * t), 0.0195 * np.sin(1.3 * t),
-                              0.003 * np.cos(0.3 * t)]) + 3e-3 * rng.standard_normal(3)
-        sf = None if k % 17 == 3 else (np.array([0.0, 0.0, -model.gravity])
-                                       + 2e-2 * rng.standard_normal(3))
+        position = np.array(
+            [0.02 * np.sin(0.7 * t), -0.01 * np.cos(0.5 * t), -1.0 + 0.01 * np.sin(0.9 * t)]
+        ) + 1e-3 * rng.standard_normal(3)
+        velocity = np.array(
+            [0.014 * np.cos(0.7 * t), 0.005 * np.sin(0.5 * t), 0.009 * np.cos(0.9 * t)]
+        ) + 1e-2 * rng.standard_normal(3)
+        euler = np.array(
+            [0.02 * np.sin(1.1 * t), -0.015 * np.cos(1.3 * t), 0.1 + 0.01 * np.sin(0.3 * t)]
+        )
+        body_rate = np.array(
+            [0.022 * np.cos(1.1 * t), 0.0195 * np.sin(1.3 * t), 0.003 * np.cos(0.3 * t)]
+        ) + 3e-3 * rng.standard_normal(3)
+        sf = (
+            None
+            if k % 17 == 3
+            else (np.array([0.0, 0.0, -model.gravity]) + 2e-2 * rng.standard_normal(3))
+        )
         rs = hover + 5.0 * rng.standard_normal(6) if k % 3 == 1 else None
         sp = np.array([0.0, 0.0, -1.0]) if k < 0.4 * steps else np.array([1.5, -0.5, -1.2])
         if k == steps // 4:
@@ -146,10 +183,21 @@ def record(model=None, steps: int = 2000, seed: int = 1, exact: bool = False,
             euler[1] = math.pi / 2
         yaw = 0.1 if k < 0.4 * steps else 2.0
         out.append(Step(position, velocity, euler, body_rate, q, qd, qdd, sf, rs, sp, yaw))
-    noise = {"gyro": 3e-3, "accel": 2e-2, "position": 1e-3, "velocity": 1e-2,
-             "encoder": 5e-4, "joint_rate": 1e-2, "model_omega_dot": 0.2,
-             "model_v_dot": 0.2, "jerk_angular": 1e3, "jerk_linear": 1e3,
-             "jerk_joint": 1e3, "bias_angular": 2.0, "bias_linear": 0.5}
+    noise = {
+        "gyro": 3e-3,
+        "accel": 2e-2,
+        "position": 1e-3,
+        "velocity": 1e-2,
+        "encoder": 5e-4,
+        "joint_rate": 1e-2,
+        "model_omega_dot": 0.2,
+        "model_v_dot": 0.2,
+        "jerk_angular": 1e3,
+        "jerk_linear": 1e3,
+        "jerk_joint": 1e3,
+        "bias_angular": 2.0,
+        "bias_linear": 0.5,
+    }
     return Recording(model, pd_gains(), dt, True, exact, reject_unmodelled, 0.6, noise, out)
 
 
@@ -165,26 +213,76 @@ def write(rec: Recording, path: str | Path) -> Path:
     """Write ``rec`` in the format of the module docstring."""
     m = rec.model
     r = m.rotors
-    lines = ["aerman-sequence 1",
-             " ".join(["model", _f(m.gravity), _f(m.mass_uav), _fs(m.uav_inertia),
-                       _f(r.arm_length), _f(r.thrust_coeff), _f(r.torque_coeff),
-                       _f(r.min_speed), _f(r.max_speed), _fs(m.base_position),
-                       _fs(m.base_rotation), str(m.n_links)])]
+    lines = [
+        "aerman-sequence 1",
+        " ".join(
+            [
+                "model",
+                _f(m.gravity),
+                _f(m.mass_uav),
+                _fs(m.uav_inertia),
+                _f(r.arm_length),
+                _f(r.thrust_coeff),
+                _f(r.torque_coeff),
+                _f(r.min_speed),
+                _f(r.max_speed),
+                _fs(m.base_position),
+                _fs(m.base_rotation),
+                str(m.n_links),
+            ]
+        ),
+    ]
     for lk in m.links:
-        lines.append(" ".join(["link", _f(lk.a), _f(lk.alpha), _f(lk.d), _f(lk.theta_offset),
-                               _f(lk.mass), _fs(lk.com), _fs(lk.inertia)]))
+        lines.append(
+            " ".join(
+                [
+                    "link",
+                    _f(lk.a),
+                    _f(lk.alpha),
+                    _f(lk.d),
+                    _f(lk.theta_offset),
+                    _f(lk.mass),
+                    _fs(lk.com),
+                    _fs(lk.inertia),
+                ]
+            )
+        )
     lines.append("gains " + _fs(rec.gains))
-    lines.append(" ".join(["config", _f(rec.dt), str(int(rec.compensate)), str(int(rec.exact)),
-                           str(int(rec.reject_unmodelled)), _f(rec.max_tilt),
-                           _fs([rec.noise[k] for k in NOISE])]))
+    lines.append(
+        " ".join(
+            [
+                "config",
+                _f(rec.dt),
+                str(int(rec.compensate)),
+                str(int(rec.exact)),
+                str(int(rec.reject_unmodelled)),
+                _f(rec.max_tilt),
+                _fs([rec.noise[k] for k in NOISE]),
+            ]
+        )
+    )
     lines.append(f"steps {len(rec.steps)}")
     n = m.n_links
     for s in rec.steps:
         opt = lambda v, size: ("1 " + _fs(v)) if v is not None else ("0 " + _fs(np.zeros(size)))  # noqa: E731
-        lines.append(" ".join(["step", _fs(s.position), _fs(s.velocity), _fs(s.euler),
-                               _fs(s.body_rate), _fs(s.q), _fs(s.qd), opt(s.qdd, n),
-                               opt(s.specific_force, 3), opt(s.rotor_speeds, 6),
-                               _fs(s.setpoint_position), _f(s.setpoint_yaw)]))
+        lines.append(
+            " ".join(
+                [
+                    "step",
+                    _fs(s.position),
+                    _fs(s.velocity),
+                    _fs(s.euler),
+                    _fs(s.body_rate),
+                    _fs(s.q),
+                    _fs(s.qd),
+                    opt(s.qdd, n),
+                    opt(s.specific_force, 3),
+                    opt(s.rotor_speeds, 6),
+                    _fs(s.setpoint_position),
+                    _f(s.setpoint_yaw),
+                ]
+            )
+        )
     path = Path(path)
     path.write_text("\n".join(lines) + "\n")
     return path
