@@ -32,7 +32,7 @@ from __future__ import annotations
 import argparse
 import math
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
@@ -175,12 +175,16 @@ class SampledLoop:
     (``y = K x``: the controller's output, channel by channel), with
     ``ξ = (x, ν_delivered if τ > 0, the delay line of u)``.  The loop closed
     on every channel is ``u = y``; ``state_axis[s]`` is the input channel
-    state s belongs to (−1: none)."""
+    state s belongs to (−1: none); the first ``n_plant`` states are the
+    plant's (x and ν_delivered), then ``delay_steps`` blocks of m delayed
+    commands, newest first."""
 
     Phi: FloatArray
     Gamma: FloatArray
     C: FloatArray
     state_axis: tuple[int, ...]
+    n_plant: int
+    delay_steps: int
 
     def closed(self, open_channel: int | None = None) -> FloatArray:
         """Φ with every loop closed except ``open_channel``."""
@@ -212,7 +216,7 @@ def _check_inputs(
 def _state_channels(A: FloatArray, B: FloatArray) -> list[int]:
     """Channel of each plant state: the input that reaches it through the
     fewest integrations (A^k B), largest entry first (−1 if none does)."""
-    n, m = B.shape
+    n = B.shape[0]
     out = [-1] * n
     R = B.copy()
     for _ in range(n):
@@ -272,17 +276,22 @@ def sampled_loop(
         chans += list(range(m)) * delay_steps
     C = np.zeros((m, N))
     C[:, :n] = K
-    return SampledLoop(Phi=Phi, Gamma=Gamma, C=C, state_axis=tuple(chans))
+    return SampledLoop(
+        Phi=Phi, Gamma=Gamma, C=C, state_axis=tuple(chans), n_plant=npl, delay_steps=delay_steps
+    )
 
 
-def _check_stable(loop: SampledLoop, names: Sequence[str], what: str) -> float:
-    """Spectral radius of the closed loop; raises naming the axes of the
-    unstable modes (largest share of each eigenvector) unless < 1."""
-    ev, V = np.linalg.eig(loop.closed())
+def _check_stable(loop: SampledLoop, names: Sequence[str], what: str) -> ComplexArray:
+    """Eigenvalues of the closed loop; raises naming the axes of the
+    unstable modes (largest share of each eigenvector) unless all |z| < 1."""
+    ev = np.linalg.eigvals(loop.closed())
     mag = np.abs(ev)
     rho = float(np.max(mag)) if mag.size else 0.0
     if math.isfinite(rho) and rho < 1.0 - SCHUR_TOL:
-        return rho
+        out: ComplexArray = ev.astype(complex)
+        return out
+    ev, V = np.linalg.eig(loop.closed())
+    mag = np.abs(ev)
     chans = np.asarray(loop.state_axis)
     bad: list[str] = []
     for k in np.flatnonzero(~(mag < 1.0 - SCHUR_TOL)):
@@ -320,9 +329,10 @@ def _path_states(
 
 
 def _return_ratio(
-    Phi_i: FloatArray, b: FloatArray, c: FloatArray, dt: float
-) -> tuple[Any, Any]:
-    """``L(ω) = −c (e^{jω dt} I − Φ_i)⁻¹ b`` as a vectorised and a scalar function."""
+    Phi_i: FloatArray, b: FloatArray, c: FloatArray, dt: float, delay: int
+) -> tuple[Callable[[FloatArray], ComplexArray], Callable[[float], complex]]:
+    """``L(ω) = −z^-delay c (zI − Φ_i)⁻¹ b`` at ``z = e^{jω dt}``, as a
+    vectorised and a scalar function."""
     N = Phi_i.shape[0]
     eye = np.eye(N)
     bc = b.astype(complex)
@@ -333,12 +343,12 @@ def _return_ratio(
             z = np.exp(1j * w[s : s + _CHUNK] * dt)
             M = z[:, None, None] * eye[None, :, :] - Phi_i[None, :, :]
             rhs = np.broadcast_to(bc, (z.size, N))[:, :, None]
-            out[s : s + _CHUNK] = -(np.linalg.solve(M, rhs)[:, :, 0] @ c)
+            out[s : s + _CHUNK] = -(np.linalg.solve(M, rhs)[:, :, 0] @ c) * z**-delay
         return out
 
     def one(w: float) -> complex:
         z = complex(np.exp(1j * w * dt))
-        return complex(-(c @ np.linalg.solve(z * eye - Phi_i, bc)))
+        return complex(-(c @ np.linalg.solve(z * eye - Phi_i, bc)) * z**-delay)
 
     return many, one
 
@@ -349,11 +359,20 @@ def _db(ratio: float) -> float:
     return 20.0 * math.log10(ratio)
 
 
-def _axis_margins(
-    loop: SampledLoop, i: int, name: str, dt: float, w_lo: float
-) -> AxisMargins:
-    Phi_i, b, c = _path_states(loop.closed(open_channel=i), loop.Gamma[:, i], loop.C[i])
-    many, one = _return_ratio(Phi_i, b, c, dt)
+def _axis_margins(loop: SampledLoop, i: int, name: str, dt: float, w_lo: float) -> AxisMargins:
+    # Channel i's own delay line is a pure z^-d once loop i is open: the loop
+    # is broken where it meets the plant, and z^-d is applied analytically
+    # (the same return ratio, the delay line being in series in channel i).
+    Phi_i = loop.closed(open_channel=i)
+    d, m = loop.delay_steps, loop.Gamma.shape[1]
+    b, c = loop.Gamma[:, i], loop.C[i]
+    if d > 0:
+        b = Phi_i[:, loop.n_plant + (d - 1) * m + i]  # oldest command into the plant
+        own = [loop.n_plant + j * m + i for j in range(d)]
+        rest = np.setdiff1d(np.arange(Phi_i.shape[0]), own)
+        Phi_i, b, c = Phi_i[np.ix_(rest, rest)], b[rest], c[rest]
+    Phi_i, b, c = _path_states(Phi_i, b, c)
+    many, one = _return_ratio(Phi_i, b, c, dt, d)
     w_nyq = math.pi / dt
     w_hi = HIGH_NYQUIST_FRACTION * w_nyq
     decades = math.log10(w_hi / w_lo)
@@ -442,9 +461,9 @@ def loop_margins(
     if len(names) != m:
         raise MarginsError(f"names: need {m} input names, got {len(names)}")
     what = f"tau_rotor = {tau_rotor:g} s, {delay_steps} step(s) of delay at dt = {dt:g} s"
-    rho = _check_stable(loop, names, what)
-    ev = np.linalg.eigvals(loop.closed())
-    rates = np.abs(np.log(ev[np.abs(ev) > 1e-300].astype(complex))) / dt
+    ev = _check_stable(loop, names, what)
+    rho = float(np.max(np.abs(ev)))
+    rates = np.abs(np.log(ev[np.abs(ev) > 1e-300])) / dt
     rates = rates[rates > 0]
     w_lo = LOW_NYQUIST_FRACTION * math.pi / dt
     if rates.size:
@@ -489,9 +508,7 @@ def _main(argv: Sequence[str] | None = None) -> int:
     )
     p.add_argument("model", help="model file (TOML)")
     p.add_argument("--gains", help="gains file (default: synthesise the default design)")
-    p.add_argument(
-        "--tau", type=float, nargs="+", default=None, help="rotor time constant(s), s"
-    )
+    p.add_argument("--tau", type=float, nargs="+", default=None, help="rotor time constant(s), s")
     p.add_argument("--delay-steps", type=int, default=1, help="computation delay, samples")
     p.add_argument("--dt", type=float, default=None, help="loop period, s (default: gains)")
     a = p.parse_args(argv)
