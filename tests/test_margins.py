@@ -371,6 +371,10 @@ def test_default_design_margins(paper: Paper, tau: float) -> None:
     assert mg.missing() == MISSING[tau]
     assert not mg.meets()
     assert mg.meets(phase_deg=0.0, delay_s=0.0)
+    assert mg.require(phase_deg=0.0, delay_s=0.0) is mg
+    with pytest.raises(MarginsError, match="pitch: phase margin") as e:
+        mg.require()
+    assert e.value.axes == MISSING[tau]
 
 
 def test_default_design_ideal_rotors_and_slow_rotors(paper: Paper) -> None:

@@ -23,7 +23,9 @@ lag and the delay is shown stable (eigenvalues of the augmented discrete
 system); an unstable loop raises :class:`MarginsError` naming its axes.
 
 Derivations, definitions and the measured margins of the default design:
-``docs/margins.md``.  ``python -m aerman.margins MODEL.toml --tau 0.05``
+``docs/margins.md``.  (Over 400 lines because the result types, the
+augmented loop, the sweep and the small CLI are one unit; the sweep itself
+is ``_axis_margins``.)  ``python -m aerman.margins MODEL.toml --tau 0.05``
 prints them.
 """
 
@@ -137,6 +139,24 @@ class Margins:
     def missing(self, phase_deg: float = 45.0, delay_s: float = 0.010) -> tuple[str, ...]:
         """Names of the axes that miss ``phase_deg`` or ``delay_s``."""
         return tuple(a.axis for a in self.axes if not a.meets(phase_deg, delay_s))
+
+    def require(self, phase_deg: float = 45.0, delay_s: float = 0.010) -> Margins:
+        """``self`` if :meth:`meets`, else :class:`MarginsError` naming each
+        axis that misses and by how much."""
+        bad = [a for a in self.axes if not a.meets(phase_deg, delay_s)]
+        if not bad:
+            return self
+        parts = [
+            f"{a.axis}: phase margin {a.phase_margin:.2f}°, delay margin "
+            f"{1e3 * a.delay_margin:.2f} ms"
+            for a in bad
+        ]
+        raise MarginsError(
+            f"margins (tau_rotor = {self.tau_rotor:g} s, {self.delay_steps} step(s) of delay "
+            f"at dt = {self.dt:g} s) below phase ≥ {phase_deg:g}° and delay ≥ "
+            f"{1e3 * delay_s:g} ms: " + "; ".join(parts),
+            axes=[a.axis for a in bad],
+        )
 
     def as_dict(self) -> dict[str, Any]:
         """Plain values (floats, lists) for a ``[certificate.margins]`` table."""
@@ -389,7 +409,9 @@ def _axis_margins(loop: SampledLoop, i: int, name: str, dt: float, w_lo: float) 
     f = np.log(np.abs(Lg))
     wc: list[float] = []
     for k in np.flatnonzero(np.sign(f[:-1]) * np.sign(f[1:]) <= 0):
-        wc.append(float(brentq(logmag, grid[k], grid[k + 1], xtol=1e-14, rtol=1e-13)))
+        r = float(brentq(logmag, grid[k], grid[k + 1], xtol=1e-14, rtol=1e-13))
+        if not wc or not math.isclose(r, wc[-1], rel_tol=1e-9):
+            wc.append(r)
     # phase crossovers: L real negative (arg L = −180° mod 360°), Nyquist included
     wp: list[float] = []
     mags: list[float] = []
