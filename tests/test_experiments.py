@@ -43,7 +43,7 @@ def test_force_estimate_meets_the_target(exp1_case):
 
 
 def test_eq21_is_limited_by_its_approximation(exp1_case):
-    """eq21 drops the spread of the link masses (NOTES.md): it is clearly worse
+    """eq21 drops the spread of the link masses (docs/derivations.md#eq21): it is clearly worse
     than the exact form on every axis, and worst on z."""
     exact = _table(exp1_case, exp1_case.exact, "tau")
     paper = _table(exp1_case, exp1_case.eq21, "tau")

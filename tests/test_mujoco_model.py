@@ -16,8 +16,7 @@ import numpy as np
 import pytest
 
 import aerman
-from aerman.sim import build_mjcf
-from aerman.sim.plant import (
+from aerman.sim import (
     HoverController,
     Plant,
     SensorNoise,

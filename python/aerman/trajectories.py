@@ -307,7 +307,7 @@ def random_multisine(duration: float = 30.0, n_joints: int = 2, seed: int = 0,
                      max_frequency: float = 1.5, min_frequency: float = 0.1,
                      amplitude: float = 1.2, components: int = 6,
                      ramp: float = 1.0) -> JointTrajectory:
-    """A seeded random multisine per joint (the fast arm motion of issue 3).
+    """A seeded random multisine per joint (the fast arm motion of the disturbance experiment).
 
     Each joint: ``components`` sines with frequencies uniform in
     ``[min_frequency, max_frequency]`` Hz, phases uniform, relative amplitudes

@@ -6,46 +6,29 @@ import csv
 import io
 import os
 import sys
-import time
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Sequence
+from typing import Any, NoReturn
+
+from tqdm import tqdm
 
 from ..logio import write_text_atomic
 
 
-class Progress:
-    """A plain text progress bar on stderr (no dependency); silent if disabled."""
-
-    def __init__(self, total: int, label: str, enabled: bool = True, width: int = 30):
-        self.total = max(int(total), 1)
-        self.label = label
-        self.enabled = enabled
-        self.width = width
-        self.start = time.perf_counter()
-        self._last = -1
-        self.tty = sys.stderr.isatty()
-
-    def update(self, done: int) -> None:
-        if not self.enabled:
-            return
-        pct = int(100 * done / self.total)
-        step = 1 if self.tty else 10
-        if pct // step == self._last // step and done < self.total:
-            return
-        self._last = pct
-        filled = int(self.width * done / self.total)
-        el = time.perf_counter() - self.start
-        bar = "#" * filled + "-" * (self.width - filled)
-        end = "\r" if self.tty and done < self.total else "\n"
-        sys.stderr.write(f"{self.label:<28} [{bar}] {pct:3d}% {el:6.1f}s{end}")
-        sys.stderr.flush()
-
-    def close(self) -> None:
-        self.update(self.total)
+def progress(total: int, label: str, enabled: bool = True) -> tqdm[NoReturn]:
+    """A ``tqdm`` bar on stderr for ``total`` steps; off when ``enabled`` is false
+    and, by ``disable=None``, whenever stderr is not a terminal (a log file
+    gets no carriage-return clutter)."""
+    return tqdm(total=max(int(total), 1), desc=f"{label:<28}", file=sys.stderr,
+                disable=None if enabled else True, mininterval=0.5, unit="step",
+                unit_scale=True, leave=True, dynamic_ncols=True)
 
 
-def markdown_table(header: Sequence[str], rows: Sequence[Sequence], floatfmt: str = ".4g") -> str:
-    def cell(v):
+def markdown_table(header: Sequence[str], rows: Sequence[Sequence[Any]],
+                   floatfmt: str = ".4g") -> str:
+    """A Markdown table; floats formatted with ``floatfmt``."""
+
+    def cell(v: Any) -> str:
         return format(v, floatfmt) if isinstance(v, float) else str(v)
 
     out = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
@@ -53,10 +36,11 @@ def markdown_table(header: Sequence[str], rows: Sequence[Sequence], floatfmt: st
     return "\n".join(out) + "\n"
 
 
-def write_table(stem: Path, header: Sequence[str], rows: Sequence[Sequence], title: str = "",
-                note: str = "") -> None:
-    """``stem.md`` (Markdown, with title and note) and ``stem.csv``."""
-    md = (f"# {title}\n\n" if title else "") + markdown_table(header, rows) + (f"\n{note}\n" if note else "")
+def write_table(stem: Path, header: Sequence[str], rows: Sequence[Sequence[Any]],
+                title: str = "", note: str = "") -> None:
+    """``stem.md`` (Markdown, with title and note) and ``stem.csv`` (floats exact)."""
+    md = (f"# {title}\n\n" if title else "") + markdown_table(header, rows)
+    md += f"\n{note}\n" if note else ""
     write_text_atomic(stem.with_suffix(".md"), md)
     buf = io.StringIO()
     w = csv.writer(buf)
@@ -66,7 +50,7 @@ def write_table(stem: Path, header: Sequence[str], rows: Sequence[Sequence], tit
     write_text_atomic(stem.with_suffix(".csv"), buf.getvalue())
 
 
-def pyplot():
+def pyplot() -> Any:
     """matplotlib with the headless Agg backend."""
     os.environ.setdefault("MPLBACKEND", "Agg")
     import matplotlib
@@ -77,7 +61,7 @@ def pyplot():
     return plt
 
 
-def save_figure(fig, path: Path) -> None:
+def save_figure(fig: Any, path: Path) -> None:
     """Save a PNG through a temporary file and rename."""
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.name}.tmp.png")

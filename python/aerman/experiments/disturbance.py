@@ -21,10 +21,14 @@ from ..estimate import Replay, replay
 from ..logio import FlightLog, log_header, write_csv_atomic
 from ..metrics import axis_table
 from ..sim import HoverController, Plant, SensorNoise
-from .common import Progress, pyplot, save_figure, write_table
+from .common import progress as progress_bar
+from .common import pyplot, save_figure, write_table
 
 DT = 0.001
 SKIP = 0.5
+SWITCH = 25.0  # s: when joint 2 starts to swing (half the run if that is shorter)
+#: The sensors of ``--noise`` (one profile, :mod:`aerman.sim.sensors`).
+NOISE = SensorNoise.estimator_experiment
 
 
 def simulate(model, traj, noise: SensorNoise | None = None, seed: int = 0,
@@ -41,7 +45,7 @@ def simulate(model, traj, noise: SensorNoise | None = None, seed: int = 0,
     qdd = np.empty((n, nj))
     rotors = np.empty((n, 6))
     t = np.empty(n)
-    bar = Progress(n, label, progress)
+    bar = progress_bar(n, label, progress)
     for k in range(n):
         tr_ = state.truth
         t[k] = state.t
@@ -52,7 +56,7 @@ def simulate(model, traj, noise: SensorNoise | None = None, seed: int = 0,
         cols["tau"][k], cols["F"][k] = tr_.tau_dis, tr_.F_dis
         if k + 1 < n:
             state = plant.step(hold(state))
-        bar.update(k + 1)
+        bar.update(1)
     bar.close()
     return FlightLog(path="<simulated>", t=t, position=cols["p"], velocity=cols["v"],
                      euler=cols["e"], body_rate=cols["w"], q=q, qd=qd, qdd=qdd,
@@ -138,10 +142,11 @@ def run(model, out: Path, duration: float = 50.0, fast_duration: float = 30.0,
     """Run experiment 1 (and the fast multisine), write log, Table 1 and Fig. 5."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    sensors = SensorNoise.estimator_experiment() if noise else None
+    sensors = NOISE() if noise else None
     tag = "noisy" if noise else "clean"
     cases = []
-    log = simulate(model, tr.experiment1(duration=duration), sensors, progress=progress,
+    traj = tr.experiment1(duration=duration, switch=min(SWITCH, duration / 2))
+    log = simulate(model, traj, sensors, progress=progress,
                    label=f"experiment 1 ({tag})")
     write_log(out / "experiment1_log.csv", log)
     cases.append(evaluate(f"experiment1-{tag}", model, log))

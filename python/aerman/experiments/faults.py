@@ -1,4 +1,4 @@
-"""Faults in the MuJoCo closed loop (issue 6): the world differs from the
+"""Faults in the MuJoCo closed loop: the world differs from the
 controller's model, and the sensors are worse than perfect.
 
 Each fault is flown on the hover experiment's arm motion (period 1, then
@@ -17,7 +17,7 @@ import numpy as np
 from .. import trajectories as tr
 from ..model import Model
 from .common import write_table
-from .hover import SETTLE, VARIANTS, fly, hover_noise
+from .hover import NOISE, SETTLE, VARIANTS, fly
 
 #: The hover variants plus the exact form with the unmodelled wrench also
 #: rejected (the estimator's bias states; a disturbance observer beyond the paper).
@@ -120,7 +120,7 @@ def run(model: Model, out: Path, duration: float = 15.0, progress: bool = True,
         off = None
         for variant, comp, exact, dob in VARIANTS_FAULTS:
             r = fly(model, gains.K, traj, 0, f"{f.name}: {variant}", comp, exact,
-                    hover_noise() if f.noise else None, progress=progress,
+                    NOISE() if f.noise else None, progress=progress,
                     plant_model=plant_model, latency_steps=f.latency_steps,
                     rotor_thrust_scale=f.rotor_thrust_scale, reject_unmodelled=dob)
             s = r.stats

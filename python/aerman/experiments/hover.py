@@ -13,26 +13,25 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from .. import _core
 from .. import trajectories as tr
 from ..logio import write_csv_atomic
-from ..sim import Plant, SensorNoise
-from .common import Progress, pyplot, save_figure, write_table
+from ..sim import Delay, Plant, PlantState, SensorNoise
+from ..sim._checks import FloatArray
+from .common import progress as progress_bar
+from .common import pyplot, save_figure, write_table
 
 DT = 0.001
 SETTLE = 2.0  # s skipped before statistics (the arm's motion is blended in over 1 s)
+#: (name, compensate, exact): every variant names the disturbance form explicitly.
 VARIANTS = (("off", False, False), ("eq21", True, False), ("exact", True, True))
 OUTPUTS = ("x", "y", "z", "yaw")
-
-
-def hover_noise() -> SensorNoise:
-    """Issue 4's noise option: motion capture 1 mm and 1 mrad, gyro 5e-3 rad/s,
-    accelerometer 0.05 m/s², encoders 5e-4 rad and 0.01 rad/s."""
-    return SensorNoise(position=1e-3, attitude=1e-3, velocity=0.01, gyro=5e-3,
-                       accelerometer=0.05, encoder=5e-4, joint_rate=0.01)
+#: The sensors of ``--noise`` (one profile, :mod:`aerman.sim.sensors`).
+NOISE = SensorNoise.hover_experiment
 
 
 def estimator_noise(noise: SensorNoise | None) -> dict[str, float]:
@@ -46,23 +45,25 @@ def estimator_noise(noise: SensorNoise | None) -> dict[str, float]:
 
 @dataclass
 class Run:
+    """One flight: time (s), truth errors (NED m, rad), estimates, statistics."""
+
     period: int
     variant: str
-    t: np.ndarray
-    position: np.ndarray  # truth, NED (set point at 0)
-    euler: np.ndarray  # truth
-    euler_d: np.ndarray
-    saturated: np.ndarray  # bool per step
-    F_hat: np.ndarray
-    tau_hat: np.ndarray
-    tau_true: np.ndarray
-    stats: dict = field(default_factory=dict)
+    t: FloatArray
+    position: FloatArray  # truth, NED (set point at 0)
+    euler: FloatArray  # truth
+    euler_d: FloatArray
+    saturated: np.ndarray[Any, np.dtype[np.bool_]]  # bool per step
+    F_hat: FloatArray
+    tau_hat: FloatArray
+    tau_true: FloatArray
+    stats: dict[str, Any] = field(default_factory=dict)
 
 
-def fly(model, K, traj, period: int, variant: str, compensate: bool, exact: bool,
-        noise: SensorNoise | None = None, seed: int = 0, progress: bool = True,
-        setpoint=(0.0, 0.0, 0.0), plant_model=None, latency_steps: int = 0,
-        rotor_thrust_scale=None, reject_unmodelled: bool = False) -> Run:
+def fly(model: Any, K: Any, traj: Any, period: int, variant: str, compensate: bool,
+        exact: bool, noise: SensorNoise | None = None, seed: int = 0, progress: bool = True,
+        setpoint: Any = (0.0, 0.0, 0.0), plant_model: Any = None, latency_steps: int = 0,
+        rotor_thrust_scale: Any = None, reject_unmodelled: bool = False) -> Run:
     """One closed-loop flight of ``traj``; ``plant_model`` (default ``model``)
     is what MuJoCo simulates, so a fault can make it differ from the
     controller's model; ``latency_steps`` delays the measurements;
@@ -83,11 +84,10 @@ def fly(model, K, traj, period: int, variant: str, compensate: bool, exact: bool
     F_hat = np.empty((n, 3))
     tau_hat = np.empty((n, 3))
     tau_true = np.empty((n, 3))
-    queue = [state] * latency_steps  # the measurement of step k is the state of step k - latency
-    bar = Progress(n, f"period {period}, {variant}", progress)
+    delay = Delay[PlantState](latency_steps, state)  # step k measures the state of k - latency
+    bar = progress_bar(n, f"period {period}, {variant}", progress)
     for k in range(n):
-        queue.append(state)
-        s = queue.pop(0)
+        s = delay(state)
         w = ctrl.step(s.position, s.velocity, s.euler, s.body_rate, s.q, s.qd, sp, 0.0,
                       qdd=s.qdd_ref, specific_force=s.specific_force)
         last = ctrl.last
@@ -103,14 +103,16 @@ def fly(model, K, traj, period: int, variant: str, compensate: bool, exact: bool
             t, pos, eul, eul_d = t[:k + 1], pos[:k + 1], eul[:k + 1], eul_d[:k + 1]
             sat, F_hat, tau_hat, tau_true = sat[:k + 1], F_hat[:k + 1], tau_hat[:k + 1], tau_true[:k + 1]
             break
-        bar.update(k + 1)
+        bar.update(1)
     bar.close()
     run = Run(period, variant, t, pos, eul, eul_d, sat, F_hat, tau_hat, tau_true)
     run.stats = statistics(run, traj.duration)
     return run
 
 
-def statistics(run: Run, duration: float) -> dict:
+def statistics(run: Run, duration: float) -> dict[str, Any]:
+    """Mean and variance of |error| per output after ``SETTLE``, max position error,
+    saturated time (s), and whether the flight ran to ``duration``."""
     keep = run.t >= SETTLE
     err = np.column_stack([run.position, _wrap(run.euler[:, 2])])[keep]
     a = np.abs(err)
@@ -123,11 +125,13 @@ def statistics(run: Run, duration: float) -> dict:
     return out
 
 
-def _wrap(a: np.ndarray) -> np.ndarray:
-    return (a + np.pi) % (2 * np.pi) - np.pi
+def _wrap(a: FloatArray) -> FloatArray:
+    out: FloatArray = (a + np.pi) % (2 * np.pi) - np.pi
+    return out
 
 
-def summary_rows(runs: list[Run]) -> tuple[list[str], list[list]]:
+def summary_rows(runs: list[Run]) -> tuple[list[str], list[list[Any]]]:
+    """The table of every run: statistics and the x/y ratios against "off"."""
     header = ["period", "variant"]
     header += [f"mean|e_{o}|" for o in OUTPUTS] + [f"var|e_{o}|" for o in OUTPUTS]
     header += ["max|e_p| (m)", "saturation (s)", "x ratio vs off", "y ratio vs off"]
@@ -135,7 +139,7 @@ def summary_rows(runs: list[Run]) -> tuple[list[str], list[list]]:
     rows = []
     for r in runs:
         s, b = r.stats, base[r.period].stats
-        row = [r.period, r.variant]
+        row: list[Any] = [r.period, r.variant]
         row += [s[f"mean_abs_{o}"] for o in OUTPUTS] + [s[f"var_abs_{o}"] for o in OUTPUTS]
         row += [s["max_abs_position"], s["saturation_s"],
                 s["mean_abs_x"] / b["mean_abs_x"], s["mean_abs_y"] / b["mean_abs_y"]]
@@ -144,6 +148,7 @@ def summary_rows(runs: list[Run]) -> tuple[list[str], list[list]]:
 
 
 def figures(runs: list[Run], out: Path, tag: str) -> None:
+    """Fig. 9 (position error), 10 (attitude error), 11-12 (statistics per period)."""
     plt = pyplot()
     periods = sorted({r.period for r in runs})
     colors = {"off": "C3", "eq21": "C1", "exact": "C0"}
@@ -190,8 +195,8 @@ def figures(runs: list[Run], out: Path, tag: str) -> None:
         plt.close(fig)
 
 
-def run(model, out: Path, duration: float = 30.0, noise: bool = False, progress: bool = True,
-        gains=None) -> tuple[list[str], list[list]]:
+def run(model: Any, out: Path, duration: float = 30.0, noise: bool = False,
+        progress: bool = True, gains: Any = None) -> tuple[list[str], list[list[Any]]]:
     """Fly both periods with every variant; write gains, table and Fig. 9-12."""
     from ..synthesis import synthesize
 
@@ -200,7 +205,7 @@ def run(model, out: Path, duration: float = 30.0, noise: bool = False, progress:
     if gains is None:
         gains = synthesize(model)
     gains.save(out / "gains.toml")
-    sensors = hover_noise() if noise else None
+    sensors = NOISE() if noise else None
     tag = "noisy sensors" if noise else "perfect sensing"
     runs = []
     for period, make in ((1, tr.hover_period1), (2, tr.hover_period2)):

@@ -1,40 +1,43 @@
 """MuJoCo plant for the aerial manipulator (PyPI ``mujoco``).
 
-:func:`build_mjcf` writes the MJCF of an :class:`aerman.Model` (world frame =
-NED); :class:`Plant` steps it at the control rate with the arm on an exact
-computed-torque servo and reports what a vehicle measures and the truth
-(:class:`PlantState`, :class:`Truth`); :class:`HoverController` is a plain PID
-that holds the vehicle near a set point (experiment 1), separate from the
+:func:`build_spec` builds the ``mujoco.MjSpec`` of an :class:`aerman.Model`
+(world frame = NED; :func:`build_mjcf` writes it as XML); :class:`Plant`
+steps it at the control rate with the arm on an exact computed-torque servo
+and reports what a vehicle measures (:class:`PlantState`, with the
+:class:`SensorNoise` profiles and :class:`Delay` of :mod:`.sensors`) and the
+truth (:class:`Truth`); :class:`HoverController` is a plain PID that holds
+the vehicle near a set point (the disturbance experiment), separate from the
 project's controller.
+
+Modules: :mod:`.mjcf` (the model), :mod:`.plant` (stepping, truth),
+:mod:`.sensors` (noise, measurement, latency), :mod:`.reference` (the arm's
+joint reference), :mod:`.rotors` (eq22), :mod:`.hover` (the hover PID).
 """
 
-from .mjcf import ROTOR_LAYOUT, build_mjcf
-from .plant import (
-    HoverController,
-    Plant,
-    PlantState,
-    SensorNoise,
-    Truth,
-    allocate,
-    allocation_matrix,
-    euler_zyx,
-    hover_rotor_speeds,
-    rotation_zyx,
-    rotor_wrench,
-)
+from .hover import HoverController
+from .mjcf import build_mjcf, build_model, build_spec
+from .plant import Plant, Truth, euler_zyx, rotation_zyx
+from .reference import JointReference, Reference
+from .rotors import allocate, allocation_matrix, hover_rotor_speeds, rotor_wrench
+from .sensors import Delay, PlantState, SensorNoise, measure
 
 __all__ = [
-    "ROTOR_LAYOUT",
+    "Delay",
     "HoverController",
+    "JointReference",
     "Plant",
     "PlantState",
+    "Reference",
     "SensorNoise",
     "Truth",
     "allocate",
     "allocation_matrix",
     "build_mjcf",
+    "build_model",
+    "build_spec",
     "euler_zyx",
     "hover_rotor_speeds",
+    "measure",
     "rotation_zyx",
     "rotor_wrench",
 ]

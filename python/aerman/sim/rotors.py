@@ -1,0 +1,85 @@
+"""eq22 in the simulator: rotor speeds ↔ (F_t, τ), the layout from the core.
+
+The rotor geometry is :func:`aerman._core.rotor_layout` (docs/derivations.md#eq22);
+nothing here re-types it.  :func:`allocate` is the hover PID's own allocator
+(minimum-norm inverse, yaw scaled down first), separate from the project's
+``aerman.allocate``.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from .. import _core
+from ._checks import FloatArray, vec
+
+
+def allocation_matrix(model: Any) -> FloatArray:
+    """eq22's 4×6 matrix ``A``: ``(F_t, τx, τy, τz) = A (ω_1², …, ω_6²)`` (N, N m)."""
+    r = model.rotors
+    ct, cq = r.thrust_coeff, r.torque_coeff
+    a = np.empty((4, 6))
+    for i, (x, y, s) in enumerate(np.asarray(_core.rotor_layout(model), dtype=float)):
+        a[:, i] = (ct, -ct * y, ct * x, cq * s)
+    return a
+
+
+#: eq22: ``rotor_wrench(model, speeds) -> (F_t, τ)``, thrust (N, along −z_B) and
+#: body torque (Σ_B, N m): the core's function.
+rotor_wrench = _core.rotor_wrench
+
+
+_PINV: dict[int, tuple[object, FloatArray]] = {}
+
+
+def _pinv(model: Any) -> FloatArray:
+    """eq22's minimum-norm right inverse ``Aᵀ (A Aᵀ)⁻¹`` (6×4), cached per model."""
+    hit = _PINV.get(id(model))
+    if hit is not None and hit[0] is model:
+        return hit[1]
+    a = allocation_matrix(model)
+    pinv: FloatArray = np.linalg.solve(a @ a.T, a).T  # (A Aᵀ)⁻¹ A, transposed
+    _PINV[id(model)] = (model, pinv)
+    return pinv
+
+
+def hover_rotor_speeds(model: Any) -> FloatArray:
+    """Equal rotor speeds whose thrust carries ``m_s g`` (rad/s, (6,))."""
+    r = model.rotors
+    w = math.sqrt(model.mass_total * model.gravity / (6.0 * r.thrust_coeff))
+    return np.full(6, w)
+
+
+def allocate(model: Any, thrust: float, torque: Any) -> tuple[FloatArray, bool]:
+    """Rotor speeds (rad/s) for a demanded ``(F_t, τ)`` by eq22's minimum-norm inverse.
+
+    Within ``[min_speed, max_speed]``: when the exact solution does not fit,
+    the yaw torque is scaled down first (the hex-rotor's yaw authority is
+    small), then whatever is still out of range is clipped.
+    Returns ``(speeds, saturated)``.
+    """
+    r = model.rotors
+    tau = vec(torque, 3, "torque")
+    if not math.isfinite(thrust):
+        raise ValueError(f"thrust: must be finite, got {thrust!r}")
+    pinv = _pinv(model)
+    lo, hi = r.min_speed**2, r.max_speed**2
+    base = pinv[:, 0] * thrust + pinv[:, 1] * tau[0] + pinv[:, 2] * tau[1]
+    yaw_dir = pinv[:, 3]
+    w2 = base + tau[2] * yaw_dir
+    saturated = bool(np.any(w2 < lo) or np.any(w2 > hi))
+    if saturated and np.all(base >= lo) and np.all(base <= hi):
+        # largest k in [0, 1] with base + k τz yaw_dir inside the box
+        step = tau[2] * yaw_dir
+        k = 1.0
+        for b, s in zip(base, step, strict=True):
+            if s > 0.0:
+                k = min(k, (hi - b) / s)
+            elif s < 0.0:
+                k = min(k, (lo - b) / s)
+        w2 = base + max(k, 0.0) * step
+    w2 = np.clip(w2, lo, hi)
+    return np.sqrt(w2), saturated
