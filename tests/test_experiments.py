@@ -1,6 +1,9 @@
-"""Short runs of the paper's experiments in MuJoCo, asserting the issue
-targets at a proportionally looser bound (the full-length figures are in
-docs/). The "measured" disturbance is MuJoCo's own (body accelerations)."""
+"""Short runs of the paper's experiments in MuJoCo (the full-length figures are
+in docs/). The "measured" disturbance is MuJoCo's own (body accelerations).
+
+Every threshold is about twice the value measured on these short runs (each
+test states the measured value), so that a real regression fails; the
+project's targets at full length are far looser."""
 
 from __future__ import annotations
 
@@ -9,9 +12,10 @@ import pytest
 
 pytest.importorskip("mujoco")
 
-from aerman import trajectories as tr  # noqa: E402
-from aerman.experiments import disturbance as dist  # noqa: E402
-from aerman.metrics import axis_table  # noqa: E402
+from aerman import trajectories as tr
+from aerman.experiments import disturbance as dist
+from aerman.metrics import axis_table
+from aerman.sim import SensorNoise
 
 
 @pytest.fixture(scope="module")
@@ -29,46 +33,55 @@ def _table(case, rep, quantity):
 
 
 def test_exact_form_meets_the_tau_targets(exp1_case):
-    """Exact form + Kalman filter vs MuJoCo: NRMSE <= 0.03 and masked MAPD <= 5 %
-    on every axis at full length; asserted here at twice those bounds."""
-    for row in _table(exp1_case, exp1_case.exact, "tau"):
-        assert row["nrmse"] <= 0.06, row
-        assert row["masked_mapd_pct"] <= 10.0, row
+    """Exact form + Kalman filter vs MuJoCo (targets at full length: NRMSE <= 0.03,
+    masked MAPD <= 5 %). Measured here (x, y, z): NRMSE 0.0011, 0.0011, 0.0050;
+    masked MAPD 0.15, 0.16, 0.65 %; asserted at about 2x."""
+    nrmse_max = (0.0025, 0.0025, 0.010)
+    mapd_max = (0.3, 0.3, 1.3)
+    rows = _table(exp1_case, exp1_case.exact, "tau")
+    for row, n_max, m_max in zip(rows, nrmse_max, mapd_max, strict=True):
+        assert row["nrmse"] <= n_max, row
+        assert row["masked_mapd_pct"] <= m_max, row
 
 
 def test_force_estimate_meets_the_target(exp1_case):
-    """F̂_dis vs MuJoCo's F_dis: NRMSE <= 0.05 at full length, 0.10 here."""
-    for row in _table(exp1_case, exp1_case.exact, "F"):
-        assert row["nrmse"] <= 0.10, row
+    """F̂_dis vs MuJoCo's F_dis (target 0.05 at full length). Measured NRMSE
+    (x, y, z): 0.0043, 0.0054, 0.0013; asserted at about 2x."""
+    rows = _table(exp1_case, exp1_case.exact, "F")
+    for row, n_max in zip(rows, (0.009, 0.011, 0.0025), strict=True):
+        assert row["nrmse"] <= n_max, row
 
 
 def test_eq21_is_limited_by_its_approximation(exp1_case):
-    """eq21 drops the spread of the link masses (docs/derivations.md#eq21): it is clearly worse
-    than the exact form on every axis, and worst on z."""
+    """eq21 drops the spread of the link masses (docs/derivations.md#eq21): it is
+    far worse than the exact form on every axis, and worst on z. Measured NRMSE
+    ratio eq21 / exact (x, y, z): 49, 122, 115, asserted above about half of that;
+    eq21's own NRMSE 0.055, 0.13, 0.57, asserted within a factor 2 either way."""
     exact = _table(exp1_case, exp1_case.exact, "tau")
     paper = _table(exp1_case, exp1_case.eq21, "tau")
-    for e, p in zip(exact, paper):
-        assert p["nrmse"] > 5 * e["nrmse"]
+    for e, p, r_min, n in zip(exact, paper, (25, 60, 57), (0.055, 0.13, 0.57), strict=True):
+        assert p["nrmse"] > r_min * e["nrmse"], (p, e)
+        assert n / 2 < p["nrmse"] < 2 * n, p
     assert paper[2]["nrmse"] == max(r["nrmse"] for r in paper)
 
 
 def test_fast_motion_exact_form(paper_model):
-    """A random multisine up to 1.5 Hz within ±1.2 rad: exact-form NRMSE <= 0.10
-    at full length; 0.20 here on a short run."""
+    """A random multisine up to 1.5 Hz within ±1.2 rad (target at full length:
+    exact-form NRMSE <= 0.10). Measured (x, y, z): 0.0086, 0.0080, 0.0089;
+    asserted at 0.018 (about 2x)."""
     traj = tr.random_multisine(duration=5.0, n_joints=paper_model.n_links, seed=1)
     log = dist.simulate(paper_model, traj, progress=False)
     case = dist.evaluate("fast", paper_model, log)
     for row in _table(case, case.exact, "tau"):
-        assert row["nrmse"] <= 0.20, row
+        assert row["nrmse"] <= 0.018, row
 
 
 def test_log_round_trips_through_the_estimate_cli(tmp_path, exp1_case, paper_model):
     """The experiment's log replays through `aerman estimate` to the same
     estimates as the in-memory replay."""
-    from conftest import PAPER_MODEL
-
     from aerman.cli import main
     from aerman.logio import read_log
+    from conftest import PAPER_MODEL
 
     path = tmp_path / "log.csv"
     dist.write_log(path, exp1_case.log)
@@ -87,36 +100,69 @@ def gains(paper_model):
     return synthesize(paper_model)
 
 
+#: (period, variant) -> largest mean|e_x|, mean|e_y| with / without compensation,
+#: about 2x the measured (x, y) ratios (perfect, noisy sensing): period 1 eq21
+#: (0.072, 0.023), (0.071, 0.023); exact (0.034, 0.022), (0.038, 0.022); period 2
+#: eq21 (0.121, 0.046), (0.117, 0.049); exact (0.044, 0.034), (0.048, 0.035).
+HOVER_RATIO_MAX = {
+    (1, "eq21"): (0.15, 0.05),
+    (1, "exact"): (0.08, 0.045),
+    (2, "eq21"): (0.25, 0.10),
+    (2, "exact"): (0.10, 0.07),
+}
+
+
+def test_each_experiment_has_one_noise_profile():
+    """One named sensor-noise profile per experiment, from aerman.sim.sensors: the
+    hover experiment and its faults use SensorNoise.hover_experiment, the
+    disturbance experiment SensorNoise.estimator_experiment."""
+    from aerman.experiments import faults, hover
+
+    assert hover.NOISE is SensorNoise.hover_experiment
+    assert faults.NOISE is SensorNoise.hover_experiment
+    assert dist.NOISE is SensorNoise.estimator_experiment
+    assert not hasattr(hover, "hover_noise")
+
+
 @pytest.mark.parametrize("noisy", [False, True], ids=["perfect", "noisy"])
 @pytest.mark.parametrize("period", [1, 2])
 def test_hover_compensation_halves_the_xy_error(paper_model, gains, period, noisy):
     """Closed loop in MuJoCo at 1 kHz, same gains: with compensation the mean
-    |e_x| and |e_y| are at most half of those without (the paper: "decreased by
-    half approximately"); the exact form beats eq21; no rotor saturation."""
+    |e_x| and |e_y| fall far below half of those without (the paper: "decreased
+    by half approximately"); the exact form beats eq21; no rotor saturation.
+    Thresholds on mean|e| with / without compensation are about 2x the measured
+    ratio, the larger of perfect and noisy sensing (HOVER_RATIO_MAX)."""
     from aerman.experiments import hover
 
     make = tr.hover_period1 if period == 1 else tr.hover_period2
     traj = make(duration=6.0)
-    noise = hover.hover_noise() if noisy else None
-    runs = {v: hover.fly(paper_model, gains.K, traj, period, v, c, e, noise, progress=False)
-            for v, c, e in hover.VARIANTS}
+    noise = hover.NOISE() if noisy else None
+    runs = {
+        v: hover.fly(paper_model, gains.K, traj, period, v, c, e, noise, progress=False)
+        for v, c, e in hover.VARIANTS
+    }
     off = runs["off"].stats
     for v in ("eq21", "exact"):
         s = runs[v].stats
+        x_max, y_max = HOVER_RATIO_MAX[period, v]
         assert s["completed"]
-        assert s["mean_abs_x"] <= 0.5 * off["mean_abs_x"], (v, s, off)
-        assert s["mean_abs_y"] <= 0.5 * off["mean_abs_y"], (v, s, off)
+        assert s["mean_abs_x"] <= x_max * off["mean_abs_x"], (v, s, off)
+        assert s["mean_abs_y"] <= y_max * off["mean_abs_y"], (v, s, off)
         assert s["saturation_s"] == 0.0
     ex, pa = runs["exact"].stats, runs["eq21"].stats
-    assert ex["mean_abs_x"] + ex["mean_abs_y"] < pa["mean_abs_x"] + pa["mean_abs_y"]
+    # exact / eq21 on mean|e_x| + mean|e_y|: measured 0.67 (perfect) and 0.72 (noisy)
+    # in period 1, 0.52 and 0.54 in period 2
+    beat = 0.85 if period == 1 else 0.7
+    assert ex["mean_abs_x"] + ex["mean_abs_y"] < beat * (pa["mean_abs_x"] + pa["mean_abs_y"])
     assert off["saturation_s"] == 0.0
 
 
 def test_recovers_from_saturation_without_windup(paper_model, gains):
     """A set point 15 m away saturates the outer loop (tilt limit) and the
     rotors; the controller has no integrators, so once the demand is feasible
-    again it settles on the set point without a wound-up overshoot: within
-    5 cm after 12 s, and the overshoot past the set point stays small."""
+    again it settles on the set point without a wound-up overshoot. Measured:
+    7.4e-5 m from the set point after 12 s, overshoot 0.169 m; asserted at
+    2e-4 m and 0.35 m (about 2x)."""
     import aerman
     from aerman.sim import Plant
 
@@ -127,13 +173,23 @@ def test_recovers_from_saturation_without_windup(paper_model, gains):
     flags = set()
     xs = []
     for _ in range(12000):
-        w = ctrl.step(s.position, s.velocity, s.euler, s.body_rate, s.q, s.qd, target, 0.0,
-                      qdd=np.zeros(2), specific_force=s.specific_force)
+        w = ctrl.step(
+            s.position,
+            s.velocity,
+            s.euler,
+            s.body_rate,
+            s.q,
+            s.qd,
+            target,
+            0.0,
+            qdd=np.zeros(2),
+            specific_force=s.specific_force,
+        )
         flags.update(ctrl.status_flags)
         assert np.all(np.isfinite(w))
         s = plant.step(w, q_ref=np.array([0.0, -1.0]), qd_ref=np.zeros(2), qdd_ref=np.zeros(2))
         xs.append(s.truth.position[0])
     xs = np.array(xs)
     assert "tilt_limited" in flags
-    assert np.linalg.norm(s.truth.position - target) < 0.05
-    assert xs.max() - target[0] < 0.5  # bounded overshoot, no windup
+    assert np.linalg.norm(s.truth.position - target) < 2e-4
+    assert xs.max() - target[0] < 0.35  # bounded overshoot, no windup

@@ -16,12 +16,15 @@ import numpy as np
 import pytest
 
 import aerman
+from aerman import _core
 from aerman.sim import (
     HoverController,
     Plant,
     SensorNoise,
     allocate,
     allocation_matrix,
+    build_mjcf,
+    build_model,
     euler_zyx,
     hover_rotor_speeds,
     rotation_zyx,
@@ -41,7 +44,7 @@ def _dh_chain(model, q):
     """Per link: (^B R_j, ^B o_j) of DH frame j, and (^B R_{j-1}, ^B o_{j-1}) of its joint frame."""
     rot, pos = np.array(model.base_rotation), np.array(model.base_position)
     out = []
-    for lk, qj in zip(model.links, q):
+    for lk, qj in zip(model.links, q, strict=False):
         th = qj + lk.theta_offset
         ct, st, ca, sa = math.cos(th), math.sin(th), math.cos(lk.alpha), math.sin(lk.alpha)
         r = np.array([[ct, -st * ca, st * sa], [st, ct * ca, -ct * sa], [0.0, sa, ca]])
@@ -61,7 +64,7 @@ def _mass_matrix_numpy(model, q, rot_nb):
     M[:3, :3] += model.mass_uav * np.eye(3)
     M[3:6, 3:6] += model.uav_inertia
     chain = _dh_chain(model, q)
-    for j, (lk, ((rj, oj), _)) in enumerate(zip(model.links, chain)):
+    for j, (lk, ((rj, oj), _)) in enumerate(zip(model.links, chain, strict=False)):
         p = oj + rj @ lk.com
         jv = np.zeros((3, n))
         jw = np.zeros((3, n))
@@ -97,21 +100,35 @@ def _random_model(seed: int, n_links: int):
     links = []
     for _ in range(n_links):
         mass = float(rng.uniform(0.1, 0.6))
-        links.append({
-            "dh": {"a": float(rng.uniform(-0.3, 0.3)), "alpha": float(rng.uniform(-3, 3)),
-                   "d": float(rng.uniform(-0.2, 0.2)), "theta_offset": float(rng.uniform(-3, 3))},
-            "mass": mass,
-            "com": rng.uniform(-0.15, 0.15, 3).tolist(),
-            "inertia": _box_inertia(rng, mass).tolist(),
-        })
+        links.append(
+            {
+                "dh": {
+                    "a": float(rng.uniform(-0.3, 0.3)),
+                    "alpha": float(rng.uniform(-3, 3)),
+                    "d": float(rng.uniform(-0.2, 0.2)),
+                    "theta_offset": float(rng.uniform(-3, 3)),
+                },
+                "mass": mass,
+                "com": rng.uniform(-0.15, 0.15, 3).tolist(),
+                "inertia": _box_inertia(rng, mass).tolist(),
+            }
+        )
     data = {
         "name": f"random-{seed}",
         "gravity": 9.81,
         "uav": {"mass": float(rng.uniform(2, 6)), "inertia": _box_inertia(rng, 4.0).tolist()},
-        "rotors": {"arm_length": 0.4, "thrust_coeff": 1.2e-5, "torque_coeff": 2e-7,
-                   "min_speed": 100.0, "max_speed": 1200.0},
-        "arm": {"base_position": rng.uniform(-0.1, 0.1, 3).tolist(),
-                "base_rotation": base_rot.tolist(), "links": links},
+        "rotors": {
+            "arm_length": 0.4,
+            "thrust_coeff": 1.2e-5,
+            "torque_coeff": 2e-7,
+            "min_speed": 100.0,
+            "max_speed": 1200.0,
+        },
+        "arm": {
+            "base_position": rng.uniform(-0.1, 0.1, 3).tolist(),
+            "base_rotation": base_rot.tolist(),
+            "links": links,
+        },
     }
     return aerman.Model(data, source=f"<random {seed}>")
 
@@ -129,7 +146,7 @@ def any_model(request, paper_model):
 
 
 def _mj(model):
-    m = mujoco.MjModel.from_xml_string(build_mjcf(model))
+    m = build_model(model)
     return m, mujoco.MjData(m)
 
 
@@ -159,8 +176,12 @@ def test_link_coms_and_frames_match_core(any_model):
         _place(m, d, any_model, pos, eul, q)
         R = d.xmat[uav].reshape(3, 3)
         assert np.abs(R - rotation_zyx(eul)).max() < 1e-12
-        coms = np.array([R.T @ (d.xipos[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, f"link{j}")] - pos)
-                         for j in range(1, any_model.n_links + 1)])
+        coms = np.array(
+            [
+                R.T @ (d.xipos[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, f"link{j}")] - pos)
+                for j in range(1, any_model.n_links + 1)
+            ]
+        )
         assert np.abs(coms - any_model.link_coms(q)).max() < 1e-12
         for j, ((rj, oj), _) in enumerate(_dh_chain(any_model, q), start=1):
             sid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, f"frame{j}")
@@ -213,25 +234,181 @@ def test_rotor_actuators_reproduce_eq22(paper_model):
 
 
 def test_allocation_matrix_is_eq22_as_printed(paper_model):
-    """allocation_matrix (which places the MJCF's rotor actuators) is eq22's matrix
-    typed from the paper's LaTeX; the Rust core's rotor_wrench agrees (when built)."""
+    """allocation_matrix (the plant's rotor wrench) is eq22's matrix typed from the
+    paper's LaTeX, and its wrench is the core's rotor_wrench."""
     r = paper_model.rotors
     d, ct, cq = r.arm_length, r.thrust_coeff, r.torque_coeff
     h = math.sqrt(3.0) / 2.0
-    eq22 = np.array([
-        [ct, ct, ct, ct, ct, ct],
-        [-d * ct, d * ct, 0.5 * d * ct, -0.5 * d * ct, -0.5 * d * ct, 0.5 * d * ct],
-        [0, 0, h * d * ct, -h * d * ct, h * d * ct, -h * d * ct],
-        [-cq, cq, -cq, cq, cq, -cq],
-    ])
+    eq22 = np.array(
+        [
+            [ct, ct, ct, ct, ct, ct],
+            [-d * ct, d * ct, 0.5 * d * ct, -0.5 * d * ct, -0.5 * d * ct, 0.5 * d * ct],
+            [0, 0, h * d * ct, -h * d * ct, h * d * ct, -h * d * ct],
+            [-cq, cq, -cq, cq, cq, -cq],
+        ]
+    )
     assert np.abs(allocation_matrix(paper_model) - eq22).max() < 1e-18
-    core_wrench = getattr(aerman, "rotor_wrench", None)
-    if core_wrench is None:
-        pytest.skip("aerman.rotor_wrench (Rust) not in this build")
     w = np.random.default_rng(9).uniform(150, 1050, 6)
-    ft, tau = core_wrench(paper_model, w)
-    ft2, tau2 = rotor_wrench(paper_model, w)
-    assert ft == pytest.approx(ft2, rel=1e-12) and np.allclose(tau, tau2, rtol=0, atol=1e-12)
+    ft, tau = aerman.rotor_wrench(paper_model, w)
+    out = allocation_matrix(paper_model) @ (w * w)
+    assert ft == pytest.approx(out[0], rel=1e-12)
+    assert np.allclose(tau, out[1:], rtol=0, atol=1e-12)
+
+
+def test_sim_takes_layout_and_rotation_from_the_core(any_model):
+    """One source: the MuJoCo rotor sites and actuator yaw gears, and the sim's
+    allocation matrix, are built from ``aerman._core.rotor_layout`` (bit for bit);
+    ``aerman.sim.rotation_zyx`` is ``aerman._core.rotation_zyx``."""
+    layout = np.asarray(_core.rotor_layout(any_model))
+    m, _ = _mj(any_model)
+    r = any_model.rotors
+    for i, (x, y, s) in enumerate(layout, start=1):
+        sid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, f"rotor{i}")
+        assert np.array_equal(m.site_pos[sid], [x, y, 0.0])
+        aid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, f"rotor{i}")
+        assert m.actuator_gear[aid, 5] == s * (r.torque_coeff / r.thrust_coeff)
+    a = allocation_matrix(any_model)
+    assert np.array_equal(a[1], -r.thrust_coeff * layout[:, 1])
+    assert np.array_equal(a[2], r.thrust_coeff * layout[:, 0])
+    assert np.array_equal(a[3], r.torque_coeff * layout[:, 2])
+    eul = [0.3, -0.7, 2.1]
+    assert np.array_equal(rotation_zyx(eul), _core.rotation_zyx(eul))
+
+
+# ---------------------------------------------------------------------------
+# the MjSpec build against an XML build of the same model
+# ---------------------------------------------------------------------------
+_PAPER_LAYOUT = [
+    (0.0, 1.0, -1.0),
+    (0.0, -1.0, 1.0),
+    (math.sqrt(3.0) / 2.0, -0.5, -1.0),
+    (-math.sqrt(3.0) / 2.0, 0.5, 1.0),
+    (math.sqrt(3.0) / 2.0, 0.5, 1.0),
+    (-math.sqrt(3.0) / 2.0, -0.5, -1.0),
+]  # eq22 as printed: x/d, y/d, spin
+
+
+def _xml_model(model):
+    """The model written as MJCF text (17 significant digits) with numpy DH maths
+    and the layout typed from eq22: the XML build the MjSpec one replaced."""
+
+    def v(x):
+        return " ".join(f"{float(e):.17g}" for e in np.ravel(x))
+
+    def quat(r):
+        q = np.zeros(4)
+        mujoco.mju_mat2Quat(q, np.ascontiguousarray(r, dtype=float).ravel())
+        return v(q)
+
+    def full(i):
+        i = 0.5 * (i + i.T)
+        return v([i[0, 0], i[1, 1], i[2, 2], i[0, 1], i[0, 2], i[1, 2]])
+
+    d, rot = model.rotors.arm_length, model.rotors
+    w = [
+        f'<mujoco><compiler angle="radian" inertiafromgeom="false" autolimits="true"/>'
+        f'<option timestep="0.001" gravity="0 0 {v(model.gravity)}"><flag contact="disable"/>'
+        '</option><worldbody><body name="uav"><freejoint name="uav_free"/>'
+        f'<inertial pos="0 0 0" mass="{v(model.mass_uav)}" '
+        f'fullinertia="{full(model.uav_inertia)}"/>'
+        '<site name="imu"/>'
+    ]
+    w += [
+        f'<site name="rotor{i}" pos="{v([x * d, y * d, 0.0])}"/>'
+        for i, (x, y, _) in enumerate(_PAPER_LAYOUT, start=1)
+    ]
+    w.append(
+        f'<body name="arm_base" pos="{v(model.base_position)}" '
+        f'quat="{quat(model.base_rotation)}"><site name="mount"/>'
+    )
+    pos, q = np.zeros(3), "1 0 0 0"
+    for j, lk in enumerate(model.links, start=1):
+        ct, st = math.cos(lk.theta_offset), math.sin(lk.theta_offset)
+        ca, sa = math.cos(lk.alpha), math.sin(lk.alpha)
+        rz = np.array([[ct, -st, 0.0], [st, ct, 0.0], [0.0, 0.0, 1.0]])
+        r = rz @ np.array([[1.0, 0.0, 0.0], [0.0, ca, -sa], [0.0, sa, ca]])
+        p = rz @ np.array([lk.a, 0.0, lk.d])
+        com = p + r @ lk.com
+        w.append(
+            f'<body name="link{j}" pos="{v(pos)}" quat="{q}">'
+            f'<joint name="joint{j}" type="hinge" axis="0 0 1"/>'
+            f'<inertial pos="{v(com)}" mass="{v(lk.mass)}" '
+            f'fullinertia="{full(r @ lk.inertia @ r.T)}"/>'
+            f'<site name="frame{j}" pos="{v(p)}" quat="{quat(r)}"/>'
+            f'<site name="com{j}" pos="{v(com)}"/>'
+        )
+        pos, q = p, quat(r)
+    w.append("</body>" * (model.n_links + 2) + "</worldbody><actuator>")
+    ratio = rot.torque_coeff / rot.thrust_coeff
+    w += [
+        f'<general name="rotor{i}" site="rotor{i}" gear="0 0 -1 0 0 {v(s * ratio)}"/>'
+        for i, (_, _, s) in enumerate(_PAPER_LAYOUT, start=1)
+    ]
+    w += [
+        f'<motor name="motor{j}" joint="joint{j}" gear="1"/>' for j in range(1, model.n_links + 1)
+    ]
+    w.append(
+        '</actuator><sensor><force name="mount_force" site="mount"/>'
+        '<torque name="mount_torque" site="mount"/><gyro name="gyro" site="imu"/>'
+        '<accelerometer name="accelerometer" site="imu"/></sensor></mujoco>'
+    )
+    return mujoco.MjModel.from_xml_string("".join(w))
+
+
+def test_spec_matches_the_xml_build(any_model):
+    """The MjSpec model compiles to the XML build's: body masses, inertias (principal,
+    and iquat up to sign), CoMs, body poses, site poses, actuator gears and the mass
+    matrix at random poses, to 1e-12: an equality up to rounding (measured: bit-equal
+    fields on the paper platform; on the random ones at most 6e-17 in a quaternion,
+    5e-18 m in a position, 4e-18 of max|M| in M, |q_a·q_b| = 1 − 5e-15 for iquat)."""
+    a, b = _xml_model(any_model), build_model(any_model)
+    for field in (
+        "body_mass",
+        "body_inertia",
+        "body_ipos",
+        "body_pos",
+        "body_quat",
+        "site_pos",
+        "site_quat",
+        "actuator_gear",
+    ):
+        x, y = getattr(a, field), getattr(b, field)
+        assert x.shape == y.shape and np.abs(x - y).max() < 1e-12, field
+    iq = np.abs(np.einsum("ij,ij->i", a.body_iquat, b.body_iquat))  # q and -q are one rotation
+    assert np.abs(iq - 1.0).max() < 1e-12
+    assert [a.body(i).name for i in range(a.nbody)] == [b.body(i).name for i in range(b.nbody)]
+    da, db = mujoco.MjData(a), mujoco.MjData(b)
+    rng = np.random.default_rng(21)
+    Ma, Mb = np.zeros((a.nv, a.nv)), np.zeros((b.nv, b.nv))
+    for _ in range(5):
+        _place(
+            a,
+            da,
+            any_model,
+            rng.normal(size=3),
+            rng.uniform(-1, 1, 3),
+            rng.uniform(-math.pi, math.pi, any_model.n_links),
+        )
+        db.qpos[:] = da.qpos
+        mujoco.mj_forward(b, db)
+        mujoco.mj_fullM(a, da, Ma)
+        mujoco.mj_fullM(b, db, Mb)
+        assert np.abs(Ma - Mb).max() < 1e-12 * np.abs(Ma).max()
+
+
+def test_build_mjcf_writes_a_loadable_model(paper_model):
+    """build_mjcf's XML (for a viewer; MuJoCo prints it rounded) loads and has
+    the same bodies, joints, actuators and sensors."""
+    a = mujoco.MjModel.from_xml_string(build_mjcf(paper_model))
+    b = build_model(paper_model)
+    assert (a.nbody, a.njnt, a.nu, a.nsensor, a.nsite) == (
+        b.nbody,
+        b.njnt,
+        b.nu,
+        b.nsensor,
+        b.nsite,
+    )
+    assert np.abs(a.body_mass - b.body_mass).max() < 1e-5 * b.body_mass.max()
 
 
 def test_build_mjcf_rejects_bad_options(paper_model):
@@ -248,8 +425,13 @@ def test_build_mjcf_rejects_bad_options(paper_model):
 def _moving_plant(model, integrator="euler", substeps=1, seed=4):
     traj = random_multisine(duration=5.0, n_joints=model.n_links, seed=seed, ramp=0.0)
     plant = Plant(model, integrator=integrator, substeps=substeps)
-    plant.reset(position=(0.1, -0.2, -1.0), euler=(0.2, -0.15, 1.0), velocity=(1.0, 0.2, -0.5),
-                body_rate=(0.5, -0.4, 0.8), reference=traj)
+    plant.reset(
+        position=(0.1, -0.2, -1.0),
+        euler=(0.2, -0.15, 1.0),
+        velocity=(1.0, 0.2, -0.5),
+        body_rate=(0.5, -0.4, 0.8),
+        reference=traj,
+    )
     u = hover_rotor_speeds(model) * np.array([1.03, 0.97, 1.0, 1.02, 0.98, 1.01])
     return plant, u
 
@@ -266,12 +448,16 @@ def test_measured_disturbance_equals_exact_model(paper_model, integrator, subste
     for _ in range(200):
         s = plant.step(u)
         T = s.truth
-        F, tau = paper_model.disturbance(T.q, T.qd, T.qdd, T.euler, T.body_rate,
-                                         T.body_rate_dot, T.v_dot, exact=True)
+        F, tau = paper_model.disturbance(
+            T.q, T.qd, T.qdd, T.euler, T.body_rate, T.body_rate_dot, T.v_dot, exact=True
+        )
         rows.append((T.tau_dis, tau, T.F_dis, F, T.tau_dis_mount, T.F_dis_mount))
         assert np.abs(T.gyro - T.body_rate).max() < 1e-12
         assert np.abs(T.accelerometer - T.specific_force).max() < 1e-12
-        assert np.abs(T.specific_force - T.rotation.T @ (T.v_dot - [0, 0, paper_model.gravity])).max() < 1e-12
+        assert (
+            np.abs(T.specific_force - T.rotation.T @ (T.v_dot - [0, 0, paper_model.gravity])).max()
+            < 1e-12
+        )
     a = np.array(rows)  # (N, 6, 3)
     tau_scale = np.abs(a[:, 0]).max()
     f_scale = np.abs(a[:, 2]).max()
@@ -290,9 +476,12 @@ def test_measured_disturbance_exact_on_random_models():
         worst_t = worst_f = scale_t = scale_f = 0.0
         for _ in range(100):
             T = plant.step(u).truth
-            F, tau = model.disturbance(T.q, T.qd, T.qdd, T.euler, T.body_rate,
-                                       T.body_rate_dot, T.v_dot, exact=True)
-            worst_t = max(worst_t, np.abs(tau - T.tau_dis).max(), np.abs(T.tau_dis_mount - T.tau_dis).max())
+            F, tau = model.disturbance(
+                T.q, T.qd, T.qdd, T.euler, T.body_rate, T.body_rate_dot, T.v_dot, exact=True
+            )
+            worst_t = max(
+                worst_t, np.abs(tau - T.tau_dis).max(), np.abs(T.tau_dis_mount - T.tau_dis).max()
+            )
             worst_f = max(worst_f, np.abs(F - T.F_dis).max(), np.abs(T.F_dis_mount - T.F_dis).max())
             scale_t = max(scale_t, np.abs(T.tau_dis).max())
             scale_f = max(scale_f, np.abs(T.F_dis).max())
@@ -310,13 +499,14 @@ def test_paper_form_differs_measurably(paper_model):
     truth, paper = [], []
     for _ in range(300):
         T = plant.step(u).truth
-        F2, tau2 = paper_model.disturbance(T.q, T.qd, T.qdd, T.euler, T.body_rate,
-                                           T.body_rate_dot, T.v_dot, exact=False)
+        F2, tau2 = paper_model.disturbance(
+            T.q, T.qd, T.qdd, T.euler, T.body_rate, T.body_rate_dot, T.v_dot, exact=False
+        )
         truth.append(T.tau_dis)
         paper.append(tau2)
         assert np.abs(F2 - T.F_dis).max() < 1e-9 * max(1.0, np.abs(T.F_dis).max())
     truth, paper = np.array(truth), np.array(paper)
-    nrmse = np.sqrt(((paper - truth) ** 2).mean(0)) / np.sqrt((truth ** 2).mean(0))
+    nrmse = np.sqrt(((paper - truth) ** 2).mean(0)) / np.sqrt((truth**2).mean(0))
     assert np.all(nrmse > 0.2), nrmse
 
 
@@ -338,7 +528,7 @@ def test_paper_form_error_on_experiment1(paper_model):
         paper.append(paper_model.disturbance(*args, exact=False)[1])
         exact.append(paper_model.disturbance(*args, exact=True)[1])
     truth, paper, exact = map(np.array, (truth, paper, exact))
-    rms = np.sqrt((truth ** 2).mean(0))
+    rms = np.sqrt((truth**2).mean(0))
     nrmse_paper = np.sqrt(((paper - truth) ** 2).mean(0)) / rms
     assert np.abs(exact - truth).max() < 1e-9 * np.abs(truth).max()
     assert nrmse_paper[0] > 0.02 and nrmse_paper[1] > 0.1 and nrmse_paper[2] > 0.3, nrmse_paper
@@ -382,8 +572,10 @@ def test_servo_tracks_reference_and_state_is_one_instant(paper_model):
     """The joints follow the reference (|q − q_ref| < 2e-3 rad on a fast
     multisine, < 2e-4 on experiment 1); q̈ is the servo law at the logged
     instant; t advances by dt exactly; state() is the step's return value."""
-    for traj, tol in ((random_multisine(duration=2.0, seed=2, ramp=0.0), 2e-3),
-                      (experiment1(ramp=0.0), 2e-4)):
+    for traj, tol in (
+        (random_multisine(duration=2.0, seed=2, ramp=0.0), 2e-3),
+        (experiment1(ramp=0.0), 2e-4),
+    ):
         plant = Plant(paper_model)
         s = plant.reset(reference=traj)
         u = hover_rotor_speeds(paper_model)
@@ -395,7 +587,7 @@ def test_servo_tracks_reference_and_state_is_one_instant(paper_model):
             assert np.abs(T.q - s.q_ref).max() < tol
             law = s.qdd_ref + plant.kd * (s.qd_ref - T.qd) + plant.kp * (s.q_ref - T.q)
             assert np.abs(T.qdd - law).max() < 1e-9 * max(1.0, np.abs(law).max())
-            q_ref, qd_ref, qdd_ref = traj(s.t)
+            q_ref, _qd_ref, qdd_ref = traj(s.t)
             assert np.array_equal(q_ref, s.q_ref) and np.array_equal(qdd_ref, s.qdd_ref)
 
 
@@ -443,7 +635,7 @@ def test_bad_inputs_name_the_argument(paper_model):
         Plant(paper_model, substeps=0)
     with pytest.raises(ValueError, match="reference q"):
         plant.reset(reference=lambda t: (np.zeros(3), np.zeros(3), np.zeros(3)))
-    with pytest.raises(ValueError, match="SensorNoise.gyro"):
+    with pytest.raises(ValueError, match=r"SensorNoise\.gyro"):
         SensorNoise(gyro=-1.0)
 
 
@@ -451,7 +643,9 @@ def test_reset_pose_round_trips(paper_model):
     """reset() puts O at the NED position with the Z-Y-X attitude and rates asked for."""
     plant = Plant(paper_model)
     eul = np.array([0.3, -0.5, 2.5])
-    s = plant.reset(position=(1, 2, -3), euler=eul, velocity=(0.1, 0.2, 0.3), body_rate=(0.4, 0.5, 0.6))
+    s = plant.reset(
+        position=(1, 2, -3), euler=eul, velocity=(0.1, 0.2, 0.3), body_rate=(0.4, 0.5, 0.6)
+    )
     assert np.allclose(s.position, [1, 2, -3]) and np.allclose(s.velocity, [0.1, 0.2, 0.3])
     assert np.abs(s.euler - eul).max() < 1e-12
     assert np.abs(euler_zyx(rotation_zyx(eul)) - eul).max() < 1e-12
@@ -461,13 +655,15 @@ def test_reset_pose_round_trips(paper_model):
 def test_sensor_noise_is_seeded_and_has_the_asked_spread(paper_model):
     """Noise is reproducible per seed, absent from the truth, and its sample
     standard deviation is within 10 % of the configured one (2000 samples)."""
-    noise = SensorNoise(position=1e-3, attitude=1e-3, velocity=0.01, gyro=5e-3,
-                        accelerometer=0.05, encoder=5e-4, joint_rate=0.01)
+    noise = SensorNoise.hover_experiment()
 
     def run(seed):
         plant = Plant(paper_model, noise=noise, seed=seed)
         s = plant.reset(q=[0.2, -0.3])
-        errs = {k: [] for k in ("position", "velocity", "euler", "body_rate", "specific_force", "q", "qd")}
+        errs = {
+            k: []
+            for k in ("position", "velocity", "euler", "body_rate", "specific_force", "q", "qd")
+        }
         u = hover_rotor_speeds(paper_model)
         for _ in range(2000):
             T = s.truth
@@ -478,8 +674,15 @@ def test_sensor_noise_is_seeded_and_has_the_asked_spread(paper_model):
 
     a, b = run(7), run(7)
     assert all(np.array_equal(a[k], b[k]) for k in a)
-    expect = {"position": 1e-3, "velocity": 0.01, "euler": 1e-3, "body_rate": 5e-3,
-              "specific_force": 0.05, "q": 5e-4, "qd": 0.01}
+    expect = {
+        "position": 1e-3,
+        "velocity": 0.01,
+        "euler": 1e-3,
+        "body_rate": 5e-3,
+        "specific_force": 0.05,
+        "q": 5e-4,
+        "qd": 0.01,
+    }
     for k, std in expect.items():
         assert np.all(np.abs(a[k].std(0) / std - 1.0) < 0.1), k
     c = run(8)
@@ -536,7 +739,10 @@ def test_log_row_round_trips_through_the_log_reader(paper_model, tmp_path):
     path = tmp_path / "log.csv"
     write_csv_atomic(path, header, rows)
     log = read_log(path, paper_model.n_links)
-    pick = lambda f: np.array([f(x) for x in states])
+
+    def pick(f):
+        return np.array([f(x) for x in states])
+
     assert np.array_equal(log.t, pick(lambda x: x.t))
     assert np.array_equal(log.position, pick(lambda x: x.position))
     assert np.array_equal(log.body_rate, pick(lambda x: x.body_rate))

@@ -48,7 +48,7 @@ JOINS = {
 
 
 def _fd_errors(traj, t, h=1e-5):
-    q, qd, qdd = traj(t)
+    _q, qd, qdd = traj(t)
     qp, qdp, _ = traj(t + h)
     qm, qdm, _ = traj(t - h)
     e1 = np.abs((qp - qm) / (2 * h) - qd).max()
@@ -64,7 +64,7 @@ def test_derivatives_match_finite_differences(name):
     traj = ALL[name]
     t = np.linspace(1e-4, traj.duration - 1e-4, 20001)
     # q⃛ jumps at a C² join, where the central difference of q̇ is O(h) off: skip ±3h there
-    joins = np.array(JOINS.get(name.replace("_noramp", ""), []) + [0.0])
+    joins = np.array([*JOINS.get(name.replace("_noramp", ""), []), 0.0])
     t = t[np.abs(t[:, None] - joins[None, :]).min(1) > 3e-5]
     t = np.concatenate([t, joins[joins > 0] + 1e-3, joins[joins > 0] - 1e-3])
     e1, e2, s1, s2 = _fd_errors(traj, t)
@@ -92,14 +92,12 @@ def test_continuous_in_q_qd_qdd(name):
     q̇, q̈ differ by at most the next derivative's bound times the spacing (×1.01)."""
     traj = ALL[name]
     dt = 1e-4
-    t, q, qd, qdd = traj.sample(dt)
+    _t, q, qd, qdd = traj.sample(dt)
     assert np.abs(np.diff(q, axis=0)).max() <= 1.01 * np.abs(qd).max() * dt + 1e-15
     assert np.abs(np.diff(qd, axis=0)).max() <= 1.01 * np.abs(qdd).max() * dt + 1e-15
     # q̈ has no jump: a jump of 0.2 rad/s² would show as a difference quotient of
     # 2e3 rad/s³, above every smooth jerk here (measured max 367, the multisine)
     assert np.abs(np.diff(qdd, axis=0)).max() / dt < 2e3
-
-
 
 
 @pytest.mark.parametrize("name", sorted(JOINS))
@@ -110,7 +108,7 @@ def test_joins_are_c2(name):
     for tj in JOINS[name]:
         a = traj(tj - 1e-9)
         b = traj(tj + 1e-9)
-        for x, y in zip(a, b):
+        for x, y in zip(a, b, strict=False):
             assert np.abs(x - y).max() < 1e-6, (tj, x, y)
 
 
@@ -138,7 +136,9 @@ def test_experiment1_spec():
     assert q[blend, 1].min() >= -PI / 2 - 1e-12 and q[blend, 1].max() <= PI / 3 + 1e-12
     # with ramp = 0 joint 1 is the plain sinusoid from t = 0
     t0 = np.linspace(0, 50, 1001)
-    assert np.allclose(experiment1(ramp=0.0)(t0)[0][:, 0], PI / 4 * np.sin(2 * PI * t0 / 3), atol=1e-12)
+    assert np.allclose(
+        experiment1(ramp=0.0)(t0)[0][:, 0], PI / 4 * np.sin(2 * PI * t0 / 3), atol=1e-12
+    )
     # with the ramp the vehicle starts from rest
     q0, qd0, qdd0 = traj(0.0)
     assert np.allclose(q0, [0, -PI / 2]) and np.all(qd0 == 0) and np.all(qdd0 == 0)
@@ -149,7 +149,7 @@ def test_hover_experiment_spec():
     with period 3 s (after a 1 s blend from π/3), q2 unchanged."""
     traj = hover_experiment(period1=20.0, period2=20.0)
     assert traj.duration == 40.0
-    t, q, qd, qdd = traj.sample(1e-3)
+    t, q, _qd, _qdd = traj.sample(1e-3)
     p1 = t <= 20.0
     assert np.all(q[p1, 0] == PI / 3)
     assert np.abs(q[t >= 1.0, 1]).max() == pytest.approx(PI / 3, abs=1e-6)
@@ -176,7 +176,7 @@ def test_multisine_bound_and_band(seed):
     (same seed, same motion; other seed, other motion); frequencies in
     [0.1, 1.5] Hz; the ramp starts it from rest."""
     traj = random_multisine(duration=30.0, seed=seed)
-    t, q, qd, qdd = traj.sample(1e-4)
+    t, q, _qd, _qdd = traj.sample(1e-4)
     peak = np.abs(q).max(0)
     assert np.all(peak <= 1.2) and np.all(peak >= 0.8 * 1.2), peak
     for p in traj.profiles:

@@ -35,9 +35,10 @@ The experiments (angles in rad)
 from __future__ import annotations
 
 import math
-from typing import Sequence
+from collections.abc import Sequence
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 ArrayTriple = tuple[np.ndarray, np.ndarray, np.ndarray]
 
@@ -65,41 +66,42 @@ class Constant(Profile):
     def __init__(self, value: float):
         self.value = float(value)
 
-    def eval(self, t):
+    def eval(self, t: np.ndarray) -> ArrayTriple:
         z = np.zeros_like(t)
         return z + self.value, z, z.copy()
 
-    def eval1(self, t):
+    def eval1(self, t: float) -> tuple[float, float, float]:
         return self.value, 0.0, 0.0
 
-    def bounds(self):
+    def bounds(self) -> tuple[float, float]:
         return self.value, self.value
 
 
 class Sine(Profile):
     """``center + amplitude sin(2π (t − t0) / period + phase)``."""
 
-    def __init__(self, center: float, amplitude: float, period: float, phase: float = 0.0,
-                 t0: float = 0.0):
+    def __init__(
+        self, center: float, amplitude: float, period: float, phase: float = 0.0, t0: float = 0.0
+    ):
         if not period > 0:
             raise ValueError(f"period: must be positive, got {period!r}")
         self.center, self.amplitude = float(center), float(amplitude)
         self.omega = 2.0 * math.pi / float(period)
         self.phase, self.t0 = float(phase), float(t0)
 
-    def eval(self, t):
+    def eval(self, t: np.ndarray) -> ArrayTriple:
         arg = self.omega * (t - self.t0) + self.phase
         s, c = np.sin(arg), np.cos(arg)
         a, w = self.amplitude, self.omega
         return self.center + a * s, a * w * c, -a * w * w * s
 
-    def eval1(self, t):
+    def eval1(self, t: float) -> tuple[float, float, float]:
         arg = self.omega * (t - self.t0) + self.phase
         s, c = math.sin(arg), math.cos(arg)
         a, w = self.amplitude, self.omega
         return self.center + a * s, a * w * c, -a * w * w * s
 
-    def bounds(self):
+    def bounds(self) -> tuple[float, float]:
         a = abs(self.amplitude)
         return self.center - a, self.center + a
 
@@ -123,7 +125,7 @@ class Blend(Profile):
         self.a, self.b = a, b
         self.start, self.length = float(start), float(length)
 
-    def eval(self, t):
+    def eval(self, t: np.ndarray) -> ArrayTriple:
         xa, va, aa = self.a.eval(t)
         xb, vb, ab = self.b.eval(t)
         s, ds, dds = smoothstep((t - self.start) / self.length)
@@ -132,7 +134,7 @@ class Blend(Profile):
         dx, dv, da = xb - xa, vb - va, ab - aa
         return xa + s * dx, va + s * dv + ds * dx, aa + s * da + 2.0 * ds * dv + dds * dx
 
-    def eval1(self, t):
+    def eval1(self, t: float) -> tuple[float, float, float]:
         u = (t - self.start) / self.length
         if u <= 0.0:
             return self.a.eval1(t)
@@ -146,7 +148,7 @@ class Blend(Profile):
         dx, dv, da = xb - xa, vb - va, ab - aa
         return xa + s * dx, va + s * dv + ds * dx, aa + s * da + 2.0 * ds * dv + dds * dx
 
-    def bounds(self):
+    def bounds(self) -> tuple[float, float]:
         la, ha = self.a.bounds()
         lb, hb = self.b.bounds()
         return min(la, lb), max(ha, hb)
@@ -155,22 +157,23 @@ class Blend(Profile):
 class SumOfSines(Profile):
     """``Σ_k A_k sin(2π f_k t + φ_k)`` (centre 0)."""
 
-    def __init__(self, amplitudes: Sequence[float], frequencies: Sequence[float],
-                 phases: Sequence[float]):
+    def __init__(
+        self, amplitudes: ArrayLike, frequencies: ArrayLike, phases: ArrayLike
+    ):
         self.amplitudes = np.asarray(amplitudes, dtype=float)
         self.omegas = 2.0 * math.pi * np.asarray(frequencies, dtype=float)
         self.phases = np.asarray(phases, dtype=float)
         if not (self.amplitudes.shape == self.omegas.shape == self.phases.shape):
             raise ValueError("amplitudes, frequencies, phases: must have the same length")
 
-    def eval(self, t):
+    def eval(self, t: np.ndarray) -> ArrayTriple:
         t = np.asarray(t, dtype=float)
         arg = t[..., None] * self.omegas + self.phases
         s, c = np.sin(arg), np.cos(arg)
         a, w = self.amplitudes, self.omegas
         return (s * a).sum(-1), (c * (a * w)).sum(-1), -(s * (a * w * w)).sum(-1)
 
-    def bounds(self):
+    def bounds(self) -> tuple[float, float]:
         r = float(np.abs(self.amplitudes).sum())
         return -r, r
 
@@ -181,8 +184,9 @@ class SumOfSines(Profile):
 class JointTrajectory:
     """A joint trajectory: ``traj(t) -> (q, qd, qdd)``; ``duration``; ``n_joints``."""
 
-    def __init__(self, profiles: Sequence[Profile], duration: float, name: str = "",
-                 description: str = ""):
+    def __init__(
+        self, profiles: Sequence[Profile], duration: float, name: str = "", description: str = ""
+    ):
         if not profiles:
             raise ValueError("profiles: need at least one joint")
         if not (math.isfinite(duration) and duration > 0):
@@ -196,7 +200,7 @@ class JointTrajectory:
     def n_joints(self) -> int:
         return len(self.profiles)
 
-    def __call__(self, t) -> ArrayTriple:
+    def __call__(self, t: ArrayLike) -> ArrayTriple:
         if isinstance(t, (float, int)) and not isinstance(t, bool):
             tf = float(t)
             if not math.isfinite(tf):
@@ -216,7 +220,7 @@ class JointTrajectory:
         """``t, q, qd, qdd`` on ``t = 0, dt, …, duration`` (arrays ``(N,)``, ``(N, n)``)."""
         if not dt > 0:
             raise ValueError(f"dt: must be positive, got {dt!r}")
-        t = np.arange(int(round(self.duration / dt)) + 1) * dt
+        t = np.arange(round(self.duration / dt) + 1) * dt
         return (t, *self(t))
 
     def bounds(self) -> np.ndarray:
@@ -224,7 +228,8 @@ class JointTrajectory:
         return np.array([p.bounds() for p in self.profiles])
 
     def __repr__(self) -> str:
-        return f"JointTrajectory({self.name!r}, n_joints={self.n_joints}, duration={self.duration:g} s)"
+        n, dur = self.n_joints, self.duration
+        return f"JointTrajectory({self.name!r}, n_joints={n}, duration={dur:g} s)"
 
 
 def _ramped(motion: Profile, rest: float, ramp: float) -> Profile:
@@ -242,8 +247,9 @@ def _positive(name: str, x: float) -> float:
 # ---------------------------------------------------------------------------
 # the experiments
 # ---------------------------------------------------------------------------
-def experiment1(duration: float = 50.0, switch: float = 25.0, transition: float = 1.0,
-                ramp: float = 1.0) -> JointTrajectory:
+def experiment1(
+    duration: float = 50.0, switch: float = 25.0, transition: float = 1.0, ramp: float = 1.0
+) -> JointTrajectory:
     """Experiment 1 (Table 1, Fig. 5): see the module docstring.
 
     ``ramp``: joint 1's swing is blended in from rest at 0 over the first
@@ -257,9 +263,11 @@ def experiment1(duration: float = 50.0, switch: float = 25.0, transition: float 
     swing2 = Sine(0.0, math.pi / 3, 2.0, phase=-math.pi / 2, t0=switch)
     q2 = Blend(Constant(-math.pi / 2), swing2, switch, transition)
     return JointTrajectory(
-        [q1, q2], duration, "experiment1",
-        f"q1 = (π/4) sin(2πt/3); q2 = −π/2 until {switch:g} s, then (π/3) sin(π(t−{switch:g}) − π/2) "
-        f"blended in over {transition:g} s; {duration:g} s",
+        [q1, q2],
+        duration,
+        "experiment1",
+        f"q1 = (π/4) sin(2πt/3); q2 = −π/2 until {switch:g} s, "
+        f"then (π/3) sin(π(t−{switch:g}) − π/2) blended in over {transition:g} s; {duration:g} s",
     )
 
 
@@ -268,8 +276,9 @@ def hover_period1(duration: float = 20.0, ramp: float = 1.0) -> JointTrajectory:
     duration = _positive("duration", duration)
     q1 = Constant(math.pi / 3)
     q2 = _ramped(Sine(0.0, math.pi / 3, 2.0), 0.0, ramp)
-    return JointTrajectory([q1, q2], duration, "hover_period1",
-                           f"q1 = π/3; q2 = (π/3) sin(πt); {duration:g} s")
+    return JointTrajectory(
+        [q1, q2], duration, "hover_period1", f"q1 = π/3; q2 = (π/3) sin(πt); {duration:g} s"
+    )
 
 
 def hover_period2(duration: float = 20.0, ramp: float = 1.0) -> JointTrajectory:
@@ -277,12 +286,17 @@ def hover_period2(duration: float = 20.0, ramp: float = 1.0) -> JointTrajectory:
     duration = _positive("duration", duration)
     q1 = _ramped(Sine(0.0, math.pi / 4, 3.0), 0.0, ramp)
     q2 = _ramped(Sine(0.0, math.pi / 3, 2.0), 0.0, ramp)
-    return JointTrajectory([q1, q2], duration, "hover_period2",
-                           f"q1 = (π/4) sin(2πt/3); q2 = (π/3) sin(πt); {duration:g} s")
+    return JointTrajectory(
+        [q1, q2],
+        duration,
+        "hover_period2",
+        f"q1 = (π/4) sin(2πt/3); q2 = (π/3) sin(πt); {duration:g} s",
+    )
 
 
-def hover_experiment(period1: float = 20.0, period2: float = 20.0, transition: float = 1.0,
-                     ramp: float = 1.0) -> JointTrajectory:
+def hover_experiment(
+    period1: float = 20.0, period2: float = 20.0, transition: float = 1.0, ramp: float = 1.0
+) -> JointTrajectory:
     """Period 1 for ``period1`` s, then period 2 for ``period2`` s.
 
     q2 swings ``(π/3) sin(πt)`` throughout (blended in from 0 over ``ramp``);
@@ -296,17 +310,25 @@ def hover_experiment(period1: float = 20.0, period2: float = 20.0, transition: f
     q1 = Blend(Constant(math.pi / 3), swing1, period1, transition)
     q2 = _ramped(Sine(0.0, math.pi / 3, 2.0), 0.0, ramp)
     return JointTrajectory(
-        [q1, q2], period1 + period2, "hover_experiment",
+        [q1, q2],
+        period1 + period2,
+        "hover_experiment",
         f"period 1 (0-{period1:g} s): q1 = π/3, q2 = (π/3) sin(πt); period 2 "
-        f"({period1:g}-{period1 + period2:g} s): q1 = (π/4) cos(2π(t−{period1:g})/3) blended in over "
-        f"{transition:g} s",
+        f"({period1:g}-{period1 + period2:g} s): q1 = (π/4) cos(2π(t−{period1:g})/3) "
+        f"blended in over {transition:g} s",
     )
 
 
-def random_multisine(duration: float = 30.0, n_joints: int = 2, seed: int = 0,
-                     max_frequency: float = 1.5, min_frequency: float = 0.1,
-                     amplitude: float = 1.2, components: int = 6,
-                     ramp: float = 1.0) -> JointTrajectory:
+def random_multisine(
+    duration: float = 30.0,
+    n_joints: int = 2,
+    seed: int = 0,
+    max_frequency: float = 1.5,
+    min_frequency: float = 0.1,
+    amplitude: float = 1.2,
+    components: int = 6,
+    ramp: float = 1.0,
+) -> JointTrajectory:
     """A seeded random multisine per joint (the fast arm motion of the disturbance experiment).
 
     Each joint: ``components`` sines with frequencies uniform in
@@ -329,7 +351,7 @@ def random_multisine(duration: float = 30.0, n_joints: int = 2, seed: int = 0,
     amplitude = _positive("amplitude", amplitude)
     rng = np.random.default_rng(seed)
     delta = 1e-3
-    t = np.arange(int(math.ceil(duration / delta)) + 1) * delta
+    t = np.arange(math.ceil(duration / delta) + 1) * delta
     t[-1] = min(t[-1], duration)
     profiles: list[Profile] = []
     for _ in range(n_joints):
@@ -338,10 +360,12 @@ def random_multisine(duration: float = 30.0, n_joints: int = 2, seed: int = 0,
         a = rng.uniform(0.5, 1.0, components)
         raw = SumOfSines(a, f, ph)
         w = 2.0 * math.pi * f
-        peak = float(np.abs(raw.eval(t)[0]).max()) + float((a * w * w).sum()) * delta ** 2 / 8.0
+        peak = float(np.abs(raw.eval(t)[0]).max()) + float((a * w * w).sum()) * delta**2 / 8.0
         profiles.append(_ramped(SumOfSines(a * (amplitude / peak), f, ph), 0.0, ramp))
     return JointTrajectory(
-        profiles, duration, "random_multisine",
+        profiles,
+        duration,
+        "random_multisine",
         f"seed {seed}: {components} sines per joint, {min_frequency:g}-{max_frequency:g} Hz, "
         f"|q| <= {amplitude:g} rad; {duration:g} s",
     )

@@ -19,13 +19,22 @@ def progress(total: int, label: str, enabled: bool = True) -> tqdm[NoReturn]:
     """A ``tqdm`` bar on stderr for ``total`` steps; off when ``enabled`` is false
     and, by ``disable=None``, whenever stderr is not a terminal (a log file
     gets no carriage-return clutter)."""
-    return tqdm(total=max(int(total), 1), desc=f"{label:<28}", file=sys.stderr,
-                disable=None if enabled else True, mininterval=0.5, unit="step",
-                unit_scale=True, leave=True, dynamic_ncols=True)
+    return tqdm(
+        total=max(int(total), 1),
+        desc=f"{label:<28}",
+        file=sys.stderr,
+        disable=None if enabled else True,
+        mininterval=0.5,
+        unit="step",
+        unit_scale=True,
+        leave=True,
+        dynamic_ncols=True,
+    )
 
 
-def markdown_table(header: Sequence[str], rows: Sequence[Sequence[Any]],
-                   floatfmt: str = ".4g") -> str:
+def markdown_table(
+    header: Sequence[str], rows: Sequence[Sequence[Any]], floatfmt: str = ".4g"
+) -> str:
     """A Markdown table; floats formatted with ``floatfmt``."""
 
     def cell(v: Any) -> str:
@@ -36,8 +45,13 @@ def markdown_table(header: Sequence[str], rows: Sequence[Sequence[Any]],
     return "\n".join(out) + "\n"
 
 
-def write_table(stem: Path, header: Sequence[str], rows: Sequence[Sequence[Any]],
-                title: str = "", note: str = "") -> None:
+def write_table(
+    stem: Path,
+    header: Sequence[str],
+    rows: Sequence[Sequence[Any]],
+    title: str = "",
+    note: str = "",
+) -> None:
     """``stem.md`` (Markdown, with title and note) and ``stem.csv`` (floats exact)."""
     md = (f"# {title}\n\n" if title else "") + markdown_table(header, rows)
     md += f"\n{note}\n" if note else ""

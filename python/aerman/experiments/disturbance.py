@@ -13,6 +13,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -26,18 +27,24 @@ from .common import pyplot, save_figure, write_table
 
 DT = 0.001
 SKIP = 0.5
-SWITCH = 25.0  # s: when joint 2 starts to swing (half the run if that is shorter)
+SWITCH = 25.0  # s: when joint 2 starts to swing (at half a run of SWITCH s or less)
 #: The sensors of ``--noise`` (one profile, :mod:`aerman.sim.sensors`).
 NOISE = SensorNoise.estimator_experiment
 
 
-def simulate(model, traj, noise: SensorNoise | None = None, seed: int = 0,
-             progress: bool = True, label: str = "simulate") -> FlightLog:
+def simulate(
+    model: Any,
+    traj: Any,
+    noise: SensorNoise | None = None,
+    seed: int = 0,
+    progress: bool = True,
+    label: str = "simulate",
+) -> FlightLog:
     """Fly ``traj`` in MuJoCo under the hover PID; return the flight log."""
     plant = Plant(model, dt=DT, noise=noise, seed=seed)
     state = plant.reset(reference=traj)
     hold = HoverController(model, dt=DT)
-    n = int(round(traj.duration / DT)) + 1
+    n = round(traj.duration / DT) + 1
     nj = model.n_links
     cols = {k: np.empty((n, 3)) for k in ("p", "v", "e", "w", "f", "tau", "F")}
     q = np.empty((n, nj))
@@ -58,18 +65,42 @@ def simulate(model, traj, noise: SensorNoise | None = None, seed: int = 0,
             state = plant.step(hold(state))
         bar.update(1)
     bar.close()
-    return FlightLog(path="<simulated>", t=t, position=cols["p"], velocity=cols["v"],
-                     euler=cols["e"], body_rate=cols["w"], q=q, qd=qd, qdd=qdd,
-                     specific_force=cols["f"], rotor_speeds=rotors,
-                     tau_measured=cols["tau"], F_measured=cols["F"])
+    return FlightLog(
+        path="<simulated>",
+        t=t,
+        position=cols["p"],
+        velocity=cols["v"],
+        euler=cols["e"],
+        body_rate=cols["w"],
+        q=q,
+        qd=qd,
+        qdd=qdd,
+        specific_force=cols["f"],
+        rotor_speeds=rotors,
+        tau_measured=cols["tau"],
+        F_measured=cols["F"],
+    )
 
 
 def write_log(path: Path, log: FlightLog) -> None:
     """The log in the ``aerman estimate`` format."""
     n = log.q.shape[1]
-    data = np.column_stack([log.t, log.position, log.velocity, log.euler, log.body_rate, log.q,
-                            log.qd, log.qdd, log.specific_force, log.rotor_speeds,
-                            log.tau_measured, log.F_measured])
+    data = np.column_stack(
+        [
+            log.t,
+            log.position,
+            log.velocity,
+            log.euler,
+            log.body_rate,
+            log.q,
+            log.qd,
+            column(log.qdd, "qdd"),
+            column(log.specific_force, "specific force"),
+            column(log.rotor_speeds, "rotor speeds"),
+            column(log.tau_measured, "measured tau_dis"),
+            column(log.F_measured, "measured F_dis"),
+        ]
+    )
     write_csv_atomic(path, log_header(n), data)
 
 
@@ -84,8 +115,17 @@ VARIANTS = {
 }
 
 
+def column(x: np.ndarray | None, name: str) -> np.ndarray:
+    """A log column a simulated log always has (``ValueError`` if it is missing)."""
+    if x is None:
+        raise ValueError(f"log: no {name} column (not a simulated log)")
+    return x
+
+
 @dataclass
 class Case:
+    """One simulated log and its estimator replays by variant name."""
+
     name: str
     log: FlightLog
     replays: dict[str, Replay]
@@ -99,32 +139,49 @@ class Case:
         return self.replays["exact"]
 
 
-def evaluate(name: str, model, log: FlightLog, **noise) -> Case:
-    reps = {v: replay(model, log, exact=ex, use_qdd=qdd, use_rotors=rot, **noise)
-            for v, (ex, qdd, rot) in VARIANTS.items()}
+def evaluate(name: str, model: Any, log: FlightLog, **noise: Any) -> Case:
+    """Replay ``log`` through every estimator variant (each names ``exact``)."""
+    reps = {
+        v: replay(model, log, exact=ex, use_qdd=qdd, use_rotors=rot, **noise)
+        for v, (ex, qdd, rot) in VARIANTS.items()
+    }
     return Case(name, log, reps)
 
 
-def table_rows(case: Case) -> list[list]:
+def table_rows(case: Case) -> list[list[Any]]:
+    """Table 1 rows: per variant, quantity and axis, MAPD, masked MAPD, NRMSE."""
     keep = case.log.t >= case.log.t[0] + SKIP
-    rows = []
+    rows: list[list[Any]] = []
     for form, rep in case.replays.items():
-        for quantity, est, meas in (("tau_dis", rep.tau_hat, case.log.tau_measured),
-                                    ("F_dis", rep.F_hat, case.log.F_measured)):
+        for quantity, est, meas in (
+            ("tau_dis", rep.tau_hat, column(case.log.tau_measured, "measured tau_dis")),
+            ("F_dis", rep.F_hat, column(case.log.F_measured, "measured F_dis")),
+        ):
             if quantity == "F_dis" and form == "eq21":
                 continue  # F_dis (eq20) is the same in both forms
             for r in axis_table(est[keep], meas[keep]):
-                rows.append([case.name, form, quantity, r["axis"], r["mapd_pct"],
-                             r["masked_mapd_pct"], r["nrmse"]])
+                rows.append(
+                    [
+                        case.name,
+                        form,
+                        quantity,
+                        r["axis"],
+                        r["mapd_pct"],
+                        r["masked_mapd_pct"],
+                        r["nrmse"],
+                    ]
+                )
     return rows
 
 
 def figure5(case: Case, path: Path) -> None:
+    """Fig. 5: measured and estimated τ_dis per axis."""
     plt = pyplot()
+    measured = column(case.log.tau_measured, "measured tau_dis")
     fig, axes = plt.subplots(3, 1, figsize=(10, 8), sharex=True)
     t = case.log.t
-    for i, (ax, name) in enumerate(zip(axes, "XYZ")):
-        ax.plot(t, case.log.tau_measured[:, i], "k", lw=1.2, label="measured (MuJoCo)")
+    for i, (ax, name) in enumerate(zip(axes, "XYZ", strict=False)):
+        ax.plot(t, measured[:, i], "k", lw=1.2, label="measured (MuJoCo)")
         ax.plot(t, case.eq21.tau_hat[:, i], "C1", lw=0.8, label="estimated, eq21")
         ax.plot(t, case.exact.tau_hat[:, i], "C0--", lw=0.8, label="estimated, exact")
         ax.set_ylabel(f"τ_dis {name} (N m)")
@@ -137,17 +194,23 @@ def figure5(case: Case, path: Path) -> None:
     plt.close(fig)
 
 
-def run(model, out: Path, duration: float = 50.0, fast_duration: float = 30.0,
-        noise: bool = False, progress: bool = True) -> list[list]:
+def run(
+    model: Any,
+    out: Path,
+    duration: float = 50.0,
+    fast_duration: float = 30.0,
+    noise: bool = False,
+    progress: bool = True,
+) -> list[list[Any]]:
     """Run experiment 1 (and the fast multisine), write log, Table 1 and Fig. 5."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     sensors = NOISE() if noise else None
     tag = "noisy" if noise else "clean"
     cases = []
-    traj = tr.experiment1(duration=duration, switch=min(SWITCH, duration / 2))
-    log = simulate(model, traj, sensors, progress=progress,
-                   label=f"experiment 1 ({tag})")
+    switch = SWITCH if duration > SWITCH else duration / 2
+    traj = tr.experiment1(duration=duration, switch=switch)
+    log = simulate(model, traj, sensors, progress=progress, label=f"experiment 1 ({tag})")
     write_log(out / "experiment1_log.csv", log)
     cases.append(evaluate(f"experiment1-{tag}", model, log))
     if fast_duration > 0:
@@ -156,11 +219,17 @@ def run(model, out: Path, duration: float = 50.0, fast_duration: float = 30.0,
         cases.append(evaluate(f"multisine-{tag}", model, flog))
     rows = [r for c in cases for r in table_rows(c)]
     header = ["case", "form", "quantity", "axis", "MAPD_pct", "masked_MAPD_pct", "NRMSE"]
-    write_table(out / "table1", header, rows,
-                title="Table 1: estimated vs measured disturbance",
-                note=("MAPD as the paper defines it; masked MAPD skips samples with |measured| "
-                      "< 10 % of the axis RMS; NRMSE = rms(error)/rms(measured); the first "
-                      f"{SKIP} s are skipped. Paper (hardware, eq21): MAPD 9.92 % (X), "
-                      "6.59 % (Y), 11.97 % (Z)."))
+    write_table(
+        out / "table1",
+        header,
+        rows,
+        title="Table 1: estimated vs measured disturbance",
+        note=(
+            "MAPD as the paper defines it; masked MAPD skips samples with |measured| "
+            "< 10 % of the axis RMS; NRMSE = rms(error)/rms(measured); the first "
+            f"{SKIP} s are skipped. Paper (hardware, eq21): MAPD 9.92 % (X), "
+            "6.59 % (Y), 11.97 % (Z)."
+        ),
+    )
     figure5(cases[0], out / "fig5_tau_dis.png")
     return rows

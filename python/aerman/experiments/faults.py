@@ -8,9 +8,10 @@ and the controller's nominal model; the plant (MuJoCo) carries the fault.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable
+from typing import Any
 
 import numpy as np
 
@@ -27,17 +28,17 @@ VARIANTS_FAULTS = [(v, c, e, False) for v, c, e in VARIANTS] + [("exact+dob", Tr
 class TimeScaled:
     """``traj`` played ``factor`` times faster: q(t) = q₀(factor·t)."""
 
-    def __init__(self, traj, factor: float):
+    def __init__(self, traj: Any, factor: float):
         self.traj, self.factor = traj, float(factor)
         self.duration = traj.duration / self.factor
         self.n_joints = traj.n_joints
 
-    def __call__(self, t):
+    def __call__(self, t: Any) -> tuple[Any, Any, Any]:
         q, qd, qdd = self.traj(self.factor * np.asarray(t, float))
         return q, qd * self.factor, qdd * self.factor**2
 
 
-def _model_dict(model: Model) -> dict:
+def _model_dict(model: Model) -> dict[str, Any]:
     return {
         "name": model.name,
         "gravity": model.gravity,
@@ -46,10 +47,20 @@ def _model_dict(model: Model) -> dict:
         "arm": {
             "base_position": model.base_position.tolist(),
             "base_rotation": model.base_rotation.tolist(),
-            "links": [{"dh": {"a": lk.a, "alpha": lk.alpha, "d": lk.d,
-                              "theta_offset": lk.theta_offset},
-                       "mass": lk.mass, "com": lk.com.tolist(), "inertia": lk.inertia.tolist()}
-                      for lk in model.links],
+            "links": [
+                {
+                    "dh": {
+                        "a": lk.a,
+                        "alpha": lk.alpha,
+                        "d": lk.d,
+                        "theta_offset": lk.theta_offset,
+                    },
+                    "mass": lk.mass,
+                    "com": lk.com.tolist(),
+                    "inertia": lk.inertia.tolist(),
+                }
+                for lk in model.links
+            ],
         },
     }
 
@@ -62,8 +73,10 @@ def with_payload(model: Model, mass: float) -> Model:
     m, c, inertia = lk["mass"], np.array(lk["com"]), np.array(lk["inertia"])
     mt = m + mass
     c_new = m * c / mt  # the payload sits at the frame origin (0, 0, 0)
-    def shift(mm, r):
-        return mm * (r @ r * np.eye(3) - np.outer(r, r))
+
+    def shift(mm: float, r: np.ndarray) -> np.ndarray:
+        return np.asarray(mm * (r @ r * np.eye(3) - np.outer(r, r)), dtype=float)
+
     lk["inertia"] = (inertia + shift(m, c - c_new) + shift(mass, -c_new)).tolist()
     lk["mass"], lk["com"] = mt, c_new.tolist()
     return Model(d, source=f"{model.source} + payload {mass:g} kg")
@@ -80,11 +93,13 @@ def with_link_masses(model: Model, factor: float) -> Model:
 
 @dataclass
 class Fault:
+    """A fault of the plant (the controller keeps the nominal model)."""
+
     name: str
     plant_model: Callable[[Model], Model] | None = None
     noise: bool = False
     latency_steps: int = 0
-    rotor_thrust_scale: tuple | None = None
+    rotor_thrust_scale: tuple[float, ...] | None = None
     speed: float = 1.0
 
 
@@ -101,8 +116,14 @@ FAULTS = [
 ]
 
 
-def run(model: Model, out: Path, duration: float = 15.0, progress: bool = True,
-        gains=None, faults=FAULTS) -> tuple[list[str], list[list]]:
+def run(
+    model: Model,
+    out: Path,
+    duration: float = 15.0,
+    progress: bool = True,
+    gains: Any = None,
+    faults: list[Fault] = FAULTS,
+) -> tuple[list[str], list[list[Any]]]:
     """Fly every fault with every variant; write ``faults.md`` / ``faults.csv``."""
     from ..synthesis import synthesize
 
@@ -110,8 +131,18 @@ def run(model: Model, out: Path, duration: float = 15.0, progress: bool = True,
     out.mkdir(parents=True, exist_ok=True)
     if gains is None:
         gains = synthesize(model)
-    header = ["fault", "variant", "completed", "max|e_p| (m)", "mean|e_x| (m)", "mean|e_y| (m)",
-              "mean|e_z| (m)", "saturation (s)", "x ratio vs off", "y ratio vs off"]
+    header = [
+        "fault",
+        "variant",
+        "completed",
+        "max|e_p| (m)",
+        "mean|e_x| (m)",
+        "mean|e_y| (m)",
+        "mean|e_z| (m)",
+        "saturation (s)",
+        "x ratio vs off",
+        "y ratio vs off",
+    ]
     rows = []
     for f in faults:
         base = tr.hover_experiment(period1=duration, period2=duration)
@@ -119,19 +150,48 @@ def run(model: Model, out: Path, duration: float = 15.0, progress: bool = True,
         plant_model = f.plant_model(model) if f.plant_model else None
         off = None
         for variant, comp, exact, dob in VARIANTS_FAULTS:
-            r = fly(model, gains.K, traj, 0, f"{f.name}: {variant}", comp, exact,
-                    NOISE() if f.noise else None, progress=progress,
-                    plant_model=plant_model, latency_steps=f.latency_steps,
-                    rotor_thrust_scale=f.rotor_thrust_scale, reject_unmodelled=dob)
+            r = fly(
+                model,
+                gains.K,
+                traj,
+                0,
+                f"{f.name}: {variant}",
+                comp,
+                exact,
+                NOISE() if f.noise else None,
+                progress=progress,
+                plant_model=plant_model,
+                latency_steps=f.latency_steps,
+                rotor_thrust_scale=f.rotor_thrust_scale,
+                reject_unmodelled=dob,
+            )
             s = r.stats
             if variant == "off":
                 off = s
-            rows.append([f.name, variant, s["completed"], s["max_abs_position"], s["mean_abs_x"],
-                         s["mean_abs_y"], s["mean_abs_z"], s["saturation_s"],
-                         s["mean_abs_x"] / off["mean_abs_x"], s["mean_abs_y"] / off["mean_abs_y"]])
-    write_table(out / "faults", header, rows,
-                title=f"Faults in the MuJoCo closed loop ({2 * duration:g} s: hover period 1 then 2)",
-                note=(f"Statistics after the first {SETTLE:g} s. The controller keeps the nominal "
-                      "model; the plant carries the fault. 'completed': the flight ran to the end "
-                      "without leaving a 1 km box or producing non-finite states."))
+            assert off is not None  # "off" is the first variant
+            rows.append(
+                [
+                    f.name,
+                    variant,
+                    s["completed"],
+                    s["max_abs_position"],
+                    s["mean_abs_x"],
+                    s["mean_abs_y"],
+                    s["mean_abs_z"],
+                    s["saturation_s"],
+                    s["mean_abs_x"] / off["mean_abs_x"],
+                    s["mean_abs_y"] / off["mean_abs_y"],
+                ]
+            )
+    write_table(
+        out / "faults",
+        header,
+        rows,
+        title=f"Faults in the MuJoCo closed loop ({2 * duration:g} s: hover period 1 then 2)",
+        note=(
+            f"Statistics after the first {SETTLE:g} s. The controller keeps the nominal "
+            "model; the plant carries the fault. 'completed': the flight ran to the end "
+            "without leaving a 1 km box or producing non-finite states."
+        ),
+    )
     return header, rows

@@ -34,13 +34,18 @@ OUTPUTS = ("x", "y", "z", "yaw")
 NOISE = SensorNoise.hover_experiment
 
 
-def estimator_noise(noise: SensorNoise | None) -> dict[str, float]:
+def estimator_noise(noise: SensorNoise | None) -> dict[str, Any]:
     """Estimator noise parameters matching the plant's sensors (defaults if clean)."""
     if noise is None:
         return {}
-    return dict(gyro=max(noise.gyro, 1e-4), accel=max(noise.accelerometer, 1e-3),
-                position=max(noise.position, 1e-4), velocity=max(noise.velocity, 1e-3),
-                encoder=max(noise.encoder, 1e-5), joint_rate=max(noise.joint_rate, 1e-4))
+    return dict(
+        gyro=max(noise.gyro, 1e-4),
+        accel=max(noise.accelerometer, 1e-3),
+        position=max(noise.position, 1e-4),
+        velocity=max(noise.velocity, 1e-3),
+        encoder=max(noise.encoder, 1e-5),
+        joint_rate=max(noise.joint_rate, 1e-4),
+    )
 
 
 @dataclass
@@ -60,10 +65,23 @@ class Run:
     stats: dict[str, Any] = field(default_factory=dict)
 
 
-def fly(model: Any, K: Any, traj: Any, period: int, variant: str, compensate: bool,
-        exact: bool, noise: SensorNoise | None = None, seed: int = 0, progress: bool = True,
-        setpoint: Any = (0.0, 0.0, 0.0), plant_model: Any = None, latency_steps: int = 0,
-        rotor_thrust_scale: Any = None, reject_unmodelled: bool = False) -> Run:
+def fly(
+    model: Any,
+    K: Any,
+    traj: Any,
+    period: int,
+    variant: str,
+    compensate: bool,
+    exact: bool,
+    noise: SensorNoise | None = None,
+    seed: int = 0,
+    progress: bool = True,
+    setpoint: Any = (0.0, 0.0, 0.0),
+    plant_model: Any = None,
+    latency_steps: int = 0,
+    rotor_thrust_scale: Any = None,
+    reject_unmodelled: bool = False,
+) -> Run:
     """One closed-loop flight of ``traj``; ``plant_model`` (default ``model``)
     is what MuJoCo simulates, so a fault can make it differ from the
     controller's model; ``latency_steps`` delays the measurements;
@@ -72,10 +90,17 @@ def fly(model: Any, K: Any, traj: Any, period: int, variant: str, compensate: bo
     if rotor_thrust_scale is not None:
         plant.set_rotor_thrust_scale(rotor_thrust_scale)
     state = plant.reset(reference=traj)
-    ctrl = _core.Controller(model, K, dt=DT, compensate=compensate, exact=exact,
-                            reject_unmodelled=reject_unmodelled, **estimator_noise(noise))
+    ctrl = _core.Controller(
+        model,
+        K,
+        dt=DT,
+        compensate=compensate,
+        exact=exact,
+        reject_unmodelled=reject_unmodelled,
+        **estimator_noise(noise),
+    )
     sp = np.asarray(setpoint, float)
-    n = int(round(traj.duration / DT))
+    n = round(traj.duration / DT)
     t = np.empty(n)
     pos = np.empty((n, 3))
     eul = np.empty((n, 3))
@@ -88,9 +113,20 @@ def fly(model: Any, K: Any, traj: Any, period: int, variant: str, compensate: bo
     bar = progress_bar(n, f"period {period}, {variant}", progress)
     for k in range(n):
         s = delay(state)
-        w = ctrl.step(s.position, s.velocity, s.euler, s.body_rate, s.q, s.qd, sp, 0.0,
-                      qdd=s.qdd_ref, specific_force=s.specific_force)
+        w = ctrl.step(
+            s.position,
+            s.velocity,
+            s.euler,
+            s.body_rate,
+            s.q,
+            s.qd,
+            sp,
+            0.0,
+            qdd=s.qdd_ref,
+            specific_force=s.specific_force,
+        )
         last = ctrl.last
+        assert last is not None  # set by every step
         t[k] = state.t
         pos[k] = state.truth.position - sp
         eul[k] = state.truth.euler
@@ -99,9 +135,17 @@ def fly(model: Any, K: Any, traj: Any, period: int, variant: str, compensate: bo
         F_hat[k], tau_hat[k] = last["F_hat"], last["tau_hat"]
         tau_true[k] = state.truth.tau_dis
         state = plant.step(w)
-        if not np.all(np.isfinite(state.truth.position)) or np.abs(state.truth.position).max() > 1e3:
-            t, pos, eul, eul_d = t[:k + 1], pos[:k + 1], eul[:k + 1], eul_d[:k + 1]
-            sat, F_hat, tau_hat, tau_true = sat[:k + 1], F_hat[:k + 1], tau_hat[:k + 1], tau_true[:k + 1]
+        if (
+            not np.all(np.isfinite(state.truth.position))
+            or np.abs(state.truth.position).max() > 1e3
+        ):
+            t, pos, eul, eul_d = t[: k + 1], pos[: k + 1], eul[: k + 1], eul_d[: k + 1]
+            sat, F_hat, tau_hat, tau_true = (
+                sat[: k + 1],
+                F_hat[: k + 1],
+                tau_hat[: k + 1],
+                tau_true[: k + 1],
+            )
             break
         bar.update(1)
     bar.close()
@@ -116,7 +160,7 @@ def statistics(run: Run, duration: float) -> dict[str, Any]:
     keep = run.t >= SETTLE
     err = np.column_stack([run.position, _wrap(run.euler[:, 2])])[keep]
     a = np.abs(err)
-    out = {"completed": bool(run.t[-1] >= duration - 2 * DT)}
+    out: dict[str, Any] = {"completed": bool(run.t[-1] >= duration - 2 * DT)}
     for i, name in enumerate(OUTPUTS):
         out[f"mean_abs_{name}"] = float(a[:, i].mean())
         out[f"var_abs_{name}"] = float(a[:, i].var())
@@ -141,8 +185,12 @@ def summary_rows(runs: list[Run]) -> tuple[list[str], list[list[Any]]]:
         s, b = r.stats, base[r.period].stats
         row: list[Any] = [r.period, r.variant]
         row += [s[f"mean_abs_{o}"] for o in OUTPUTS] + [s[f"var_abs_{o}"] for o in OUTPUTS]
-        row += [s["max_abs_position"], s["saturation_s"],
-                s["mean_abs_x"] / b["mean_abs_x"], s["mean_abs_y"] / b["mean_abs_y"]]
+        row += [
+            s["max_abs_position"],
+            s["saturation_s"],
+            s["mean_abs_x"] / b["mean_abs_x"],
+            s["mean_abs_y"] / b["mean_abs_y"],
+        ]
         rows.append(row)
     return header, rows
 
@@ -152,10 +200,13 @@ def figures(runs: list[Run], out: Path, tag: str) -> None:
     plt = pyplot()
     periods = sorted({r.period for r in runs})
     colors = {"off": "C3", "eq21": "C1", "exact": "C0"}
-    for fig_no, what, labels in ((9, "position", ("e_x (m)", "e_y (m)", "e_z (m)")),
-                                 (10, "attitude", ("e_φ (rad)", "e_θ (rad)", "e_ψ (rad)"))):
-        fig, axes = plt.subplots(3, len(periods), figsize=(6 * len(periods), 7), sharex="col",
-                                 squeeze=False)
+    for fig_no, what, labels in (
+        (9, "position", ("e_x (m)", "e_y (m)", "e_z (m)")),
+        (10, "attitude", ("e_φ (rad)", "e_θ (rad)", "e_ψ (rad)")),
+    ):
+        fig, axes = plt.subplots(
+            3, len(periods), figsize=(6 * len(periods), 7), sharex="col", squeeze=False
+        )
         for c, p in enumerate(periods):
             for r in (r for r in runs if r.period == p):
                 data = r.position if what == "position" else r.euler - r.euler_d
@@ -163,7 +214,9 @@ def figures(runs: list[Run], out: Path, tag: str) -> None:
                     data = data.copy()
                     data[:, 2] = _wrap(data[:, 2])
                 for i in range(3):
-                    axes[i][c].plot(r.t, data[:, i], color=colors[r.variant], lw=0.8, label=r.variant)
+                    axes[i][c].plot(
+                        r.t, data[:, i], color=colors[r.variant], lw=0.8, label=r.variant
+                    )
             axes[0][c].set_title(f"period {p}")
             axes[-1][c].set_xlabel("t (s)")
             for i in range(3):
@@ -174,16 +227,16 @@ def figures(runs: list[Run], out: Path, tag: str) -> None:
         fig.tight_layout()
         save_figure(fig, out / f"fig{fig_no}_{what}_error.png")
         plt.close(fig)
-    for fig_no, p in zip((11, 12), periods):
+    for fig_no, p in zip((11, 12), periods, strict=False):
         fig, axes = plt.subplots(1, 2, figsize=(10, 4))
         sel = [r for r in runs if r.period == p]
         x = np.arange(len(OUTPUTS))
         wdt = 0.8 / len(sel)
         for j, r in enumerate(sel):
-            for ax, kind in zip(axes, ("mean", "var")):
+            for ax, kind in zip(axes, ("mean", "var"), strict=False):
                 vals = [r.stats[f"{kind}_abs_{o}"] for o in OUTPUTS]
                 ax.bar(x + j * wdt, vals, wdt, color=colors[r.variant], label=r.variant)
-        for ax, kind in zip(axes, ("mean", "variance")):
+        for ax, kind in zip(axes, ("mean", "variance"), strict=False):
             ax.set_xticks(x + wdt * (len(sel) - 1) / 2, ["x (m)", "y (m)", "z (m)", "ψ (rad)"])
             ax.set_yscale("log")
             ax.set_title(f"{kind} of absolute error")
@@ -195,8 +248,14 @@ def figures(runs: list[Run], out: Path, tag: str) -> None:
         plt.close(fig)
 
 
-def run(model: Any, out: Path, duration: float = 30.0, noise: bool = False,
-        progress: bool = True, gains: Any = None) -> tuple[list[str], list[list[Any]]]:
+def run(
+    model: Any,
+    out: Path,
+    duration: float = 30.0,
+    noise: bool = False,
+    progress: bool = True,
+    gains: Any = None,
+) -> tuple[list[str], list[list[Any]]]:
     """Fly both periods with every variant; write gains, table and Fig. 9-12."""
     from ..synthesis import synthesize
 
@@ -211,19 +270,39 @@ def run(model: Any, out: Path, duration: float = 30.0, noise: bool = False,
     for period, make in ((1, tr.hover_period1), (2, tr.hover_period2)):
         traj = make(duration=duration)
         for variant, comp, exact in VARIANTS:
-            runs.append(fly(model, gains.K, traj, period, variant, comp, exact, sensors,
-                            progress=progress))
+            runs.append(
+                fly(model, gains.K, traj, period, variant, comp, exact, sensors, progress=progress)
+            )
     header, rows = summary_rows(runs)
     stem = "hover_noisy" if noise else "hover"
-    write_table(out / stem, header, rows,
-                title=f"Hover experiment ({tag}), {duration:g} s per period",
-                note=(f"Absolute errors after the first {SETTLE:g} s; set point at the origin, yaw 0. "
-                      f"Gains: γ = {gains.gamma:.4g}, λ = {gains.lam:.4g}, max|K| = "
-                      f"{np.abs(gains.K).max():.4g}. Ratios are mean|e| with / without compensation."))
+    write_table(
+        out / stem,
+        header,
+        rows,
+        title=f"Hover experiment ({tag}), {duration:g} s per period",
+        note=(
+            f"Absolute errors after the first {SETTLE:g} s; set point at the origin, yaw 0. "
+            f"Gains: γ = {gains.gamma:.4g}, λ = {gains.lam:.4g}, max|K| = "
+            f"{np.abs(gains.K).max():.4g}. Ratios are mean|e| with / without compensation."
+        ),
+    )
     figures(runs, out, tag)
     for r in runs:
-        write_csv_atomic(out / f"hover_{'noisy_' if noise else ''}p{r.period}_{r.variant}.csv",
-                         ["t", "e_x", "e_y", "e_z", "roll", "pitch", "yaw", "roll_d", "pitch_d",
-                          "yaw_d", "saturated"],
-                         np.column_stack([r.t, r.position, r.euler, r.euler_d, r.saturated]))
+        write_csv_atomic(
+            out / f"hover_{'noisy_' if noise else ''}p{r.period}_{r.variant}.csv",
+            [
+                "t",
+                "e_x",
+                "e_y",
+                "e_z",
+                "roll",
+                "pitch",
+                "yaw",
+                "roll_d",
+                "pitch_d",
+                "yaw_d",
+                "saturated",
+            ],
+            np.column_stack([r.t, r.position, r.euler, r.euler_d, r.saturated]),
+        )
     return header, rows

@@ -25,5 +25,6 @@ def vec(x: Any, n: int, name: str) -> FloatArray:
 
 def cross(a: FloatArray, b: FloatArray) -> FloatArray:
     """``a × b`` of two 3-vectors (faster than ``np.cross`` on this size)."""
-    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
-                     a[0] * b[1] - a[1] * b[0]])
+    return np.array(
+        [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    )

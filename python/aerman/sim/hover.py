@@ -28,10 +28,19 @@ class HoverController:
     first).  The integral terms take up the static moment of an offset arm.
     """
 
-    def __init__(self, model: Any, position: Any = (0.0, 0.0, 0.0), yaw: float = 0.0,
-                 dt: float = 0.001, pos_frequency: float = 2.0, att_frequency: float = 15.0,
-                 damping: float = 0.9, pos_integral: float = 0.5, att_integral: float = 2.0,
-                 max_tilt: float = math.radians(30.0)):
+    def __init__(
+        self,
+        model: Any,
+        position: Any = (0.0, 0.0, 0.0),
+        yaw: float = 0.0,
+        dt: float = 0.001,
+        pos_frequency: float = 2.0,
+        att_frequency: float = 15.0,
+        damping: float = 0.9,
+        pos_integral: float = 0.5,
+        att_integral: float = 2.0,
+        max_tilt: float = math.radians(30.0),
+    ):
         self.model = model
         self.position = vec(position, 3, "position")
         self.yaw = float(yaw)

@@ -77,7 +77,9 @@ def quaternion(rot: ArrayLike) -> FloatArray:
     return q
 
 
-def dh_constant(a: float, alpha: float, d: float, theta_offset: float) -> tuple[FloatArray, FloatArray]:
+def dh_constant(
+    a: float, alpha: float, d: float, theta_offset: float
+) -> tuple[FloatArray, FloatArray]:
     """Position (m) and rotation of DH frame j in body j: ``Rz(θ_off) Tz(d) Tx(a) Rx(α)``."""
     rz = np.asarray(_core.rotation_zyx([0.0, 0.0, theta_offset]), dtype=float)
     rot = np.asarray(_core.rotation_zyx([alpha, 0.0, theta_offset]), dtype=float)  # Rz(θ) Rx(α)
@@ -139,17 +141,34 @@ def build_spec(model: Any, timestep: float = 0.001, integrator: str = "euler") -
     uav.add_freejoint(name="uav_free")
     _inertial(uav, [0.0, 0.0, 0.0], model.mass_uav, model.uav_inertia)
     uav.add_site(name="imu")
-    uav.add_geom(name="uav_hub", type=mujoco.mjtGeom.mjGEOM_CYLINDER,
-                 size=[0.2 * d, 0.02 * d, 0.0], rgba=_GREY)
+    uav.add_geom(
+        name="uav_hub",
+        type=mujoco.mjtGeom.mjGEOM_CYLINDER,
+        size=[0.2 * d, 0.02 * d, 0.0],
+        rgba=_GREY,
+    )
     for i, (x, y, _s) in enumerate(layout, start=1):
         p = np.array([x, y, 0.0])
         uav.add_site(name=f"rotor{i}", pos=p)
-        uav.add_geom(name=f"boom{i}", type=mujoco.mjtGeom.mjGEOM_CAPSULE,
-                     fromto=[0.0, 0.0, 0.0, *p], size=[0.015 * d, 0.0, 0.0], rgba=_GREY)
-        uav.add_geom(name=f"prop{i}", type=mujoco.mjtGeom.mjGEOM_CYLINDER,
-                     pos=p - [0.0, 0.0, 0.05 * d], size=[0.3 * d, 0.005 * d, 0.0], rgba=_PROP)
-    parent = uav.add_body(name="arm_base", pos=np.asarray(model.base_position, dtype=float),
-                          quat=quaternion(model.base_rotation))
+        uav.add_geom(
+            name=f"boom{i}",
+            type=mujoco.mjtGeom.mjGEOM_CAPSULE,
+            fromto=[0.0, 0.0, 0.0, *p],
+            size=[0.015 * d, 0.0, 0.0],
+            rgba=_GREY,
+        )
+        uav.add_geom(
+            name=f"prop{i}",
+            type=mujoco.mjtGeom.mjGEOM_CYLINDER,
+            pos=p - [0.0, 0.0, 0.05 * d],
+            size=[0.3 * d, 0.005 * d, 0.0],
+            rgba=_PROP,
+        )
+    parent = uav.add_body(
+        name="arm_base",
+        pos=np.asarray(model.base_position, dtype=float),
+        quat=quaternion(model.base_rotation),
+    )
     parent.add_site(name="mount")
     pos, quat = np.zeros(3), np.array([1.0, 0.0, 0.0, 0.0])
     for j, lk in enumerate(model.links, start=1):
@@ -162,26 +181,45 @@ def build_spec(model: Any, timestep: float = 0.001, integrator: str = "euler") -
         body.add_site(name=f"frame{j}", pos=p, quat=quaternion(r))
         body.add_site(name=f"com{j}", pos=com)
         if float(np.linalg.norm(p)) > 1e-9:
-            body.add_geom(name=f"link{j}_geom", type=mujoco.mjtGeom.mjGEOM_CAPSULE,
-                          fromto=[0.0, 0.0, 0.0, *p], size=[0.02, 0.0, 0.0], rgba=_LINK)
+            body.add_geom(
+                name=f"link{j}_geom",
+                type=mujoco.mjtGeom.mjGEOM_CAPSULE,
+                fromto=[0.0, 0.0, 0.0, *p],
+                size=[0.02, 0.0, 0.0],
+                rgba=_LINK,
+            )
         else:
-            body.add_geom(name=f"link{j}_geom", type=mujoco.mjtGeom.mjGEOM_SPHERE,
-                          size=[0.025, 0.0, 0.0], rgba=_LINK)
+            body.add_geom(
+                name=f"link{j}_geom",
+                type=mujoco.mjtGeom.mjGEOM_SPHERE,
+                size=[0.025, 0.0, 0.0],
+                rgba=_LINK,
+            )
         pos, quat = p, quaternion(r)
         parent = body
 
     ratio = rot.torque_coeff / rot.thrust_coeff
     for i, (_x, _y, s) in enumerate(layout, start=1):
-        spec.add_actuator(name=f"rotor{i}", target=f"rotor{i}", trntype=mujoco.mjtTrn.mjTRN_SITE,
-                          gear=[0.0, 0.0, -1.0, 0.0, 0.0, s * ratio])
+        spec.add_actuator(
+            name=f"rotor{i}",
+            target=f"rotor{i}",
+            trntype=mujoco.mjtTrn.mjTRN_SITE,
+            gear=[0.0, 0.0, -1.0, 0.0, 0.0, s * ratio],
+        )
     for j in range(1, model.n_links + 1):
-        spec.add_actuator(name=f"motor{j}", target=f"joint{j}", trntype=mujoco.mjtTrn.mjTRN_JOINT,
-                          gear=[1.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+        spec.add_actuator(
+            name=f"motor{j}",
+            target=f"joint{j}",
+            trntype=mujoco.mjtTrn.mjTRN_JOINT,
+            gear=[1.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+        )
     sens = mujoco.mjtSensor
-    for name, kind, site in (("mount_force", sens.mjSENS_FORCE, "mount"),
-                             ("mount_torque", sens.mjSENS_TORQUE, "mount"),
-                             ("gyro", sens.mjSENS_GYRO, "imu"),
-                             ("accelerometer", sens.mjSENS_ACCELEROMETER, "imu")):
+    for name, kind, site in (
+        ("mount_force", sens.mjSENS_FORCE, "mount"),
+        ("mount_torque", sens.mjSENS_TORQUE, "mount"),
+        ("gyro", sens.mjSENS_GYRO, "imu"),
+        ("accelerometer", sens.mjSENS_ACCELEROMETER, "imu"),
+    ):
         spec.add_sensor(name=name, type=kind, objtype=mujoco.mjtObj.mjOBJ_SITE, objname=site)
     return spec
 

@@ -87,11 +87,13 @@ def rotation_zyx(euler: Any) -> FloatArray:
 def euler_zyx(rot: Any) -> FloatArray:
     """(φ, θ, ψ) of ``R = Rz(ψ) Ry(θ) Rx(φ)`` (rad)."""
     r = np.asarray(rot, dtype=float)
-    return np.array([
-        math.atan2(r[2, 1], r[2, 2]),
-        math.asin(max(-1.0, min(1.0, -r[2, 0]))),
-        math.atan2(r[1, 0], r[0, 0]),
-    ])
+    return np.array(
+        [
+            math.atan2(r[2, 1], r[2, 2]),
+            math.asin(max(-1.0, min(1.0, -r[2, 0]))),
+            math.atan2(r[1, 0], r[0, 0]),
+        ]
+    )
 
 
 def _positive(name: str, v: Any) -> float:
@@ -119,10 +121,18 @@ class Plant:
         (``truth.saturated`` tells when it happened).
     """
 
-    def __init__(self, model: Any, dt: float = 0.001, substeps: int = 1,
-                 integrator: str = "euler", servo_frequency: float = 60.0,
-                 servo_damping: float = 1.0, noise: SensorNoise | None = None,
-                 seed: int | None = 0, clip_rotors: bool = True):
+    def __init__(
+        self,
+        model: Any,
+        dt: float = 0.001,
+        substeps: int = 1,
+        integrator: str = "euler",
+        servo_frequency: float = 60.0,
+        servo_damping: float = 1.0,
+        noise: SensorNoise | None = None,
+        seed: int | None = 0,
+        clip_rotors: bool = True,
+    ):
         if not (isinstance(dt, (int, float)) and math.isfinite(dt) and dt > 0):
             raise ValueError(f"dt: must be a positive number of seconds, got {dt!r}")
         if isinstance(substeps, bool) or not isinstance(substeps, int) or substeps < 1:
@@ -144,8 +154,11 @@ class Plant:
         self.kp = wn**2
         self.kd = 2.0 * zeta * wn
         self.n = model.n_links
-        self.spec = build_spec(model, timestep=self.dt / substeps,
-                               integrator="implicitfast" if key == "implicitfast" else "euler")
+        self.spec = build_spec(
+            model,
+            timestep=self.dt / substeps,
+            integrator="implicitfast" if key == "implicitfast" else "euler",
+        )
         self.mj_model = self.spec.compile()
         self.mj_data = mujoco.MjData(self.mj_model)
         m = self.mj_model
@@ -156,8 +169,9 @@ class Plant:
 
         self._uav = ident(obj.mjOBJ_BODY, "uav")
         self._nv = m.nv
-        self._motor = np.array([ident(obj.mjOBJ_ACTUATOR, f"motor{j}")
-                                for j in range(1, self.n + 1)])
+        self._motor = np.array(
+            [ident(obj.mjOBJ_ACTUATOR, f"motor{j}") for j in range(1, self.n + 1)]
+        )
         self._rotor = np.array([ident(obj.mjOBJ_ACTUATOR, f"rotor{i}") for i in range(1, 7)])
 
         def adr(name: str) -> int:
@@ -189,10 +203,18 @@ class Plant:
         self.reset()
 
     # ---- set-up ------------------------------------------------------------
-    def reset(self, position: Any = (0.0, 0.0, 0.0), euler: Any = (0.0, 0.0, 0.0),
-              velocity: Any = (0.0, 0.0, 0.0), body_rate: Any = (0.0, 0.0, 0.0),
-              q: Any = None, qd: Any = None, reference: Reference | None = None,
-              rotor_speeds: Any = None, seed: int | None = None) -> PlantState:
+    def reset(
+        self,
+        position: Any = (0.0, 0.0, 0.0),
+        euler: Any = (0.0, 0.0, 0.0),
+        velocity: Any = (0.0, 0.0, 0.0),
+        body_rate: Any = (0.0, 0.0, 0.0),
+        q: Any = None,
+        qd: Any = None,
+        reference: Reference | None = None,
+        rotor_speeds: Any = None,
+        seed: int | None = None,
+    ) -> PlantState:
         """Put the vehicle at ``position`` (NED), ``euler`` (Z-Y-X), at time 0.
 
         The joints start at ``q, qd`` (default: the reference at t = 0 if
@@ -238,7 +260,9 @@ class Plant:
         wrench (``thrust``, ``torque``, hence ``tau_dis``, ``F_dis``) follows."""
         sc = vec(scale, 6, "scale")
         if np.any(sc <= 0.0):
-            raise ValueError(f"scale: every rotor's factor must be a positive finite number, got {sc}")
+            raise ValueError(
+                f"scale: every rotor's factor must be a positive finite number, got {sc}"
+            )
         self._thrust_scale = sc
         self.mj_model.actuator_gear[self._rotor, 5] = self._gear_yaw / sc
         alloc = allocation_matrix(self.model)
@@ -247,8 +271,9 @@ class Plant:
         self._set_rotors(self._speeds)
         self._instant()
 
-    def set_external_wrench(self, force: Any = (0.0, 0.0, 0.0),
-                            torque: Any = (0.0, 0.0, 0.0)) -> None:
+    def set_external_wrench(
+        self, force: Any = (0.0, 0.0, 0.0), torque: Any = (0.0, 0.0, 0.0)
+    ) -> None:
         """An extra wrench on the UAV at O: ``force`` in NED (N), ``torque`` in Σ_B (N m),
         held until changed (e.g. a gust). It shows in ``truth.tau_dis`` / ``F_dis``
         (body accelerations), not in the mount-sensor pair."""
@@ -262,8 +287,9 @@ class Plant:
         """Simulated time, s."""
         return float(self.mj_data.time)
 
-    def step(self, rotor_speeds: Any, q_ref: Any = None, qd_ref: Any = None,
-             qdd_ref: Any = None) -> PlantState:
+    def step(
+        self, rotor_speeds: Any, q_ref: Any = None, qd_ref: Any = None, qdd_ref: Any = None
+    ) -> PlantState:
         """Advance one control period with ``rotor_speeds`` (rad/s, eq22 order) held.
 
         Joint reference: a callable ``q_ref(t) -> (q, qd, qdd)`` (evaluated at
@@ -275,7 +301,9 @@ class Plant:
         ref_changed = q_ref is not None
         if callable(q_ref):
             if qd_ref is not None or qdd_ref is not None:
-                raise ValueError("qd_ref, qdd_ref: give them only with an array q_ref, not a callable")
+                raise ValueError(
+                    "qd_ref, qdd_ref: give them only with an array q_ref, not a callable"
+                )
             self._reference.follow(q_ref)
         elif q_ref is not None:
             self._reference.hold(q_ref, qd_ref, qdd_ref)
@@ -339,8 +367,15 @@ class Plant:
         if self._has_ext:
             ext = np.zeros(self._nv)
             rot = d.xmat[self._uav].reshape(3, 3)
-            mujoco.mj_applyFT(m, d, self._ext_force.copy(), rot @ self._ext_torque,
-                              d.xipos[self._uav].copy(), self._uav, ext)
+            mujoco.mj_applyFT(
+                m,
+                d,
+                self._ext_force.copy(),
+                rot @ self._ext_torque,
+                d.xipos[self._uav].copy(),
+                self._uav,
+                ext,
+            )
             d.qfrc_applied[:] = ext
             rhs[0] += ext
         else:
@@ -372,22 +407,33 @@ class Plant:
         # the child subtree (the arm) at the site, in the site frame (frame 0); the
         # arm's wrench on the UAV is minus that (checked: at rest F_mount = +m_man g e3).
         sd = d.sensordata
-        mount_force = -(self._R0 @ sd[self._s_force:self._s_force + 3])
-        mount_torque = -(self._R0 @ sd[self._s_torque:self._s_torque + 3])
+        mount_force = -(self._R0 @ sd[self._s_force : self._s_force + 3])
+        mount_torque = -(self._R0 @ sd[self._s_torque : self._s_torque + 3])
         truth = Truth(
-            t=t, position=d.qpos[0:3].copy(), velocity=d.qvel[0:3].copy(), euler=euler_zyx(rot),
-            rotation=rot, body_rate=w, q=d.qpos[7:].copy(), qd=d.qvel[6:].copy(),
-            qdd=d.qacc[6:].copy(), v_dot=v_dot, body_rate_dot=w_dot,
+            t=t,
+            position=d.qpos[0:3].copy(),
+            velocity=d.qvel[0:3].copy(),
+            euler=euler_zyx(rot),
+            rotation=rot,
+            body_rate=w,
+            q=d.qpos[7:].copy(),
+            qd=d.qvel[6:].copy(),
+            qdd=d.qacc[6:].copy(),
+            v_dot=v_dot,
+            body_rate_dot=w_dot,
             specific_force=rot.T @ (v_dot - g_n),
-            rotor_speeds=self._speeds.copy(), thrust=thrust, torque=torque,
+            rotor_speeds=self._speeds.copy(),
+            thrust=thrust,
+            torque=torque,
             joint_torque=np.array(tau_j, dtype=float),
             tau_dis=I_b @ w_dot + cross(w, I_b @ w) - torque,
             F_dis=self._ms * v_dot + thrust * rot[:, 2] - self._ms * g_n,
-            mount_force=mount_force, mount_torque=mount_torque,
+            mount_force=mount_force,
+            mount_torque=mount_torque,
             tau_dis_mount=mount_torque + cross(self._p0, mount_force),
             F_dis_mount=rot @ mount_force + self._mman * (v_dot - g_n),
-            gyro=sd[self._s_gyro:self._s_gyro + 3].copy(),
-            accelerometer=sd[self._s_acc:self._s_acc + 3].copy(),
+            gyro=sd[self._s_gyro : self._s_gyro + 3].copy(),
+            accelerometer=sd[self._s_acc : self._s_acc + 3].copy(),
             saturated=self._saturated,
         )
         self._state = measure(truth, self._last_ref, self.noise, self.rng)
@@ -398,10 +444,11 @@ def _solve_small(a: FloatArray, b: FloatArray) -> FloatArray:
     """``a x = b`` for the servo's small SPD system (closed form up to 2×2)."""
     n = b.shape[0]
     if n == 1:
-        return b / a[0, 0]
+        one: FloatArray = b / a[0, 0]
+        return one
     if n == 2:
         det = a[0, 0] * a[1, 1] - a[0, 1] * a[1, 0]
-        return np.array([(a[1, 1] * b[0] - a[0, 1] * b[1]) / det,
-                         (a[0, 0] * b[1] - a[1, 0] * b[0]) / det])
-    out: FloatArray = np.linalg.solve(a, b)
-    return out
+        return np.array(
+            [(a[1, 1] * b[0] - a[0, 1] * b[1]) / det, (a[0, 0] * b[1] - a[1, 0] * b[0]) / det]
+        )
+    return np.asarray(np.linalg.solve(a, b), dtype=float)

@@ -46,9 +46,11 @@ class JointReference:
         """Hold ``q`` (``qd``, ``qdd`` default to zero) until changed."""
         z = np.zeros(self.n)
         self.function = None
-        self.held = (vec(q, self.n, "q_ref"),
-                     z if qd is None else vec(qd, self.n, "qd_ref"),
-                     z.copy() if qdd is None else vec(qdd, self.n, "qdd_ref"))
+        self.held = (
+            vec(q, self.n, "q_ref"),
+            z if qd is None else vec(qd, self.n, "qd_ref"),
+            z.copy() if qdd is None else vec(qdd, self.n, "qdd_ref"),
+        )
 
     def __call__(self, t: float) -> Triple:
         if self.function is not None:

@@ -41,7 +41,7 @@ def _pinv(model: Any) -> FloatArray:
     if hit is not None and hit[0] is model:
         return hit[1]
     a = allocation_matrix(model)
-    pinv: FloatArray = np.linalg.solve(a @ a.T, a).T  # (A Aᵀ)⁻¹ A, transposed
+    pinv = np.asarray(np.linalg.solve(a @ a.T, a).T, dtype=float)  # (A Aᵀ)⁻¹ A, transposed
     _PINV[id(model)] = (model, pinv)
     return pinv
 

@@ -44,7 +44,8 @@ class SensorNoise:
         for k, v in self.__dict__.items():
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0.0):
                 raise ValueError(
-                    f"SensorNoise.{k}: must be a finite standard deviation >= 0, got {v!r}")
+                    f"SensorNoise.{k}: must be a finite standard deviation >= 0, got {v!r}"
+                )
 
     @classmethod
     def estimator_experiment(cls) -> SensorNoise:
@@ -58,8 +59,15 @@ class SensorNoise:
         """The hover experiment's (and its faults') noise: motion capture 1 mm and
         1 mrad, velocity 0.01 m/s, gyro 5e-3 rad/s, accelerometer 0.05 m/s²,
         encoders 5e-4 rad, joint rates 0.01 rad/s."""
-        return cls(position=1e-3, attitude=1e-3, velocity=0.01, gyro=5e-3,
-                   accelerometer=0.05, encoder=5e-4, joint_rate=0.01)
+        return cls(
+            position=1e-3,
+            attitude=1e-3,
+            velocity=0.01,
+            gyro=5e-3,
+            accelerometer=0.05,
+            encoder=5e-4,
+            joint_rate=0.01,
+        )
 
     @property
     def any(self) -> bool:
@@ -97,27 +105,54 @@ class PlantState:
         the rotor speeds in effect up to ``t`` (``truth.rotor_speeds``) and the
         "measured" disturbance ``tau_x..`` = ``truth.tau_dis``, ``F_x..`` = ``truth.F_dis``."""
         T = self.truth
-        return np.concatenate([[self.t], self.position, self.velocity, self.euler, self.body_rate,
-                               self.q, self.qd, self.qdd_ref, self.specific_force,
-                               T.rotor_speeds, T.tau_dis, T.F_dis])
+        return np.concatenate(
+            [
+                [self.t],
+                self.position,
+                self.velocity,
+                self.euler,
+                self.body_rate,
+                self.q,
+                self.qd,
+                self.qdd_ref,
+                self.specific_force,
+                T.rotor_speeds,
+                T.tau_dis,
+                T.F_dis,
+            ]
+        )
 
 
-def measure(truth: Truth, reference: tuple[FloatArray, FloatArray, FloatArray],
-            noise: SensorNoise | None, rng: np.random.Generator) -> PlantState:
+def measure(
+    truth: Truth,
+    reference: tuple[FloatArray, FloatArray, FloatArray],
+    noise: SensorNoise | None,
+    rng: np.random.Generator,
+) -> PlantState:
     """The measurement of ``truth``: position, velocity, Euler angles, body rate,
     specific force, q, q̇, each with its white noise of ``noise`` drawn from
     ``rng`` in that order (none drawn for a zero standard deviation)."""
     T = truth
     meas = [T.position, T.velocity, T.euler, T.body_rate, T.specific_force, T.q, T.qd]
     if noise is not None and noise.any:
-        stds = (noise.position, noise.velocity, noise.attitude, noise.gyro,
-                noise.accelerometer, noise.encoder, noise.joint_rate)
-        meas = [x + std * rng.standard_normal(x.shape) if std > 0.0 else x.copy()
-                for x, std in zip(meas, stds, strict=True)]
+        stds = (
+            noise.position,
+            noise.velocity,
+            noise.attitude,
+            noise.gyro,
+            noise.accelerometer,
+            noise.encoder,
+            noise.joint_rate,
+        )
+        meas = [
+            x + std * rng.standard_normal(x.shape) if std > 0.0 else x.copy()
+            for x, std in zip(meas, stds, strict=True)
+        ]
     else:
         meas = [x.copy() for x in meas]
+    pos, vel, eul, rate, f, q, qd = meas
     q_r, qd_r, qdd_r = reference
-    return PlantState(T.t, *meas, q_r.copy(), qd_r.copy(), qdd_r.copy(), T)
+    return PlantState(T.t, pos, vel, eul, rate, f, q, qd, q_r.copy(), qd_r.copy(), qdd_r.copy(), T)
 
 
 S = TypeVar("S")
