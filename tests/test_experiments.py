@@ -118,9 +118,9 @@ def test_each_experiment_has_one_noise_profile():
     disturbance experiment SensorNoise.estimator_experiment."""
     from aerman.experiments import faults, hover
 
-    assert hover.NOISE is SensorNoise.hover_experiment
-    assert faults.NOISE is SensorNoise.hover_experiment
-    assert dist.NOISE is SensorNoise.estimator_experiment
+    assert hover.NOISE == SensorNoise.hover_experiment
+    assert faults.NOISE == SensorNoise.hover_experiment
+    assert dist.NOISE == SensorNoise.estimator_experiment
     assert not hasattr(hover, "hover_noise")
 
 

@@ -157,9 +157,7 @@ class Blend(Profile):
 class SumOfSines(Profile):
     """``Σ_k A_k sin(2π f_k t + φ_k)`` (centre 0)."""
 
-    def __init__(
-        self, amplitudes: ArrayLike, frequencies: ArrayLike, phases: ArrayLike
-    ):
+    def __init__(self, amplitudes: ArrayLike, frequencies: ArrayLike, phases: ArrayLike):
         self.amplitudes = np.asarray(amplitudes, dtype=float)
         self.omegas = 2.0 * math.pi * np.asarray(frequencies, dtype=float)
         self.phases = np.asarray(phases, dtype=float)

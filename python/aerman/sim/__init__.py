@@ -9,17 +9,19 @@ truth (:class:`Truth`); :class:`HoverController` is a plain PID that holds
 the vehicle near a set point (the disturbance experiment), separate from the
 project's controller.
 
-Modules: :mod:`.mjcf` (the model), :mod:`.plant` (stepping, truth),
-:mod:`.sensors` (noise, measurement, latency), :mod:`.reference` (the arm's
-joint reference), :mod:`.rotors` (eq22), :mod:`.hover` (the hover PID).
+Modules: :mod:`.mjcf` (the model), :mod:`.plant` (stepping), :mod:`.sensors`
+(truth, noise profiles, measurement, latency), :mod:`.reference` (the arm's
+joint reference), :mod:`.rotors` (eq22), :mod:`.frames` (Z-Y-X attitude),
+:mod:`.hover` (the hover PID).
 """
 
+from .frames import euler_zyx, quaternion, rotation_zyx
 from .hover import HoverController
 from .mjcf import build_mjcf, build_model, build_spec
-from .plant import Plant, Truth, euler_zyx, rotation_zyx
+from .plant import Plant
 from .reference import JointReference, Reference
 from .rotors import allocate, allocation_matrix, hover_rotor_speeds, rotor_wrench
-from .sensors import Delay, PlantState, SensorNoise, measure
+from .sensors import Delay, PlantState, SensorNoise, Truth, measure
 
 __all__ = [
     "Delay",
@@ -38,6 +40,7 @@ __all__ = [
     "euler_zyx",
     "hover_rotor_speeds",
     "measure",
+    "quaternion",
     "rotation_zyx",
     "rotor_wrench",
 ]

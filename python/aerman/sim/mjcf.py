@@ -53,11 +53,11 @@ from typing import Any
 
 import mujoco
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
 from .. import _core
-
-FloatArray = NDArray[np.float64]
+from ._checks import FloatArray
+from .frames import quaternion
 
 INTEGRATORS = {
     "euler": mujoco.mjtIntegrator.mjINT_EULER,
@@ -68,13 +68,6 @@ INTEGRATORS = {
 _GREY = [0.3, 0.3, 0.35, 1.0]
 _PROP = [0.8, 0.8, 0.9, 0.4]
 _LINK = [0.85, 0.45, 0.1, 1.0]
-
-
-def quaternion(rot: ArrayLike) -> FloatArray:
-    """(w, x, y, z) of a rotation matrix (MuJoCo's ``mju_mat2Quat``)."""
-    q = np.zeros(4)
-    mujoco.mju_mat2Quat(q, np.ascontiguousarray(rot, dtype=float).ravel())
-    return q
 
 
 def dh_constant(

@@ -32,68 +32,19 @@ Disturbances reported (docs/derivations.md#mount)
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from typing import Any
 
 import mujoco
 import numpy as np
 
-from .. import _core
 from ._checks import FloatArray, cross, vec
-from .mjcf import build_spec, quaternion
+from .frames import euler_zyx, quaternion, rotation_zyx
+from .mjcf import build_spec
 from .reference import JointReference, Reference, Triple, evaluate
 from .rotors import allocation_matrix, hover_rotor_speeds
-from .sensors import PlantState, SensorNoise, measure
+from .sensors import PlantState, SensorNoise, Truth, measure
 
 INTEGRATORS = ("euler", "implicitfast", "rk4")
-
-
-@dataclass(frozen=True)
-class Truth:
-    """The simulator's own values at one instant (module docstring: timing)."""
-
-    t: float
-    position: FloatArray  # NED, m (O)
-    velocity: FloatArray  # NED, m/s
-    euler: FloatArray  # (roll, pitch, yaw) Z-Y-X, rad
-    rotation: FloatArray  # ^I R_B
-    body_rate: FloatArray  # ω_b, Σ_B, rad/s
-    q: FloatArray
-    qd: FloatArray
-    qdd: FloatArray  # MuJoCo's joint accelerations
-    v_dot: FloatArray  # NED acceleration of O, m/s²
-    body_rate_dot: FloatArray  # ω̇_b, Σ_B, rad/s²
-    specific_force: FloatArray  # f = Rᵀ(v̇ − g e3), Σ_B, m/s²
-    rotor_speeds: FloatArray  # applied (after clipping), rad/s
-    thrust: float  # F_t, N
-    torque: FloatArray  # rotor torque τ, Σ_B, N m
-    joint_torque: FloatArray  # servo torques, N m
-    tau_dis: FloatArray  # I_b ω̇ + ω × I_b ω − τ, Σ_B about O
-    F_dis: FloatArray  # m_s v̇ + F_t R e3 − m_s g e3, NED
-    mount_force: FloatArray  # force of the arm on the UAV at the mount, Σ_B
-    mount_torque: FloatArray  # torque of the arm on the UAV about the mount point, Σ_B
-    tau_dis_mount: FloatArray  # τ_mount + p_0 × F_mount: the mount wrench moved to O, Σ_B
-    F_dis_mount: FloatArray  # R F_mount + m_man (v̇ − g e3), NED
-    gyro: FloatArray  # MuJoCo's gyro sensor at O (= body_rate)
-    accelerometer: FloatArray  # MuJoCo's accelerometer at O (= specific_force)
-    saturated: bool  # the commanded rotor speeds were clipped
-
-
-def rotation_zyx(euler: Any) -> FloatArray:
-    """eq18: ``R = Rz(ψ) Ry(θ) Rx(φ)`` for ``euler = (φ, θ, ψ)`` (the core's)."""
-    return np.asarray(_core.rotation_zyx(vec(euler, 3, "euler")), dtype=float)
-
-
-def euler_zyx(rot: Any) -> FloatArray:
-    """(φ, θ, ψ) of ``R = Rz(ψ) Ry(θ) Rx(φ)`` (rad)."""
-    r = np.asarray(rot, dtype=float)
-    return np.array(
-        [
-            math.atan2(r[2, 1], r[2, 2]),
-            math.asin(max(-1.0, min(1.0, -r[2, 0]))),
-            math.atan2(r[1, 0], r[0, 0]),
-        ]
-    )
 
 
 def _positive(name: str, v: Any) -> float:

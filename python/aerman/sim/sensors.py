@@ -1,4 +1,4 @@
-"""What the vehicle measures: sensor noise, its named profiles, latency.
+"""What the vehicle measures: the truth, sensor noise and its named profiles, latency.
 
 :class:`SensorNoise` holds white Gaussian standard deviations; each
 experiment has exactly one named profile, here and nowhere else
@@ -13,14 +13,11 @@ from __future__ import annotations
 import math
 from collections import deque
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Generic, TypeVar
+from typing import Generic, TypeVar
 
 import numpy as np
 
 from ._checks import FloatArray
-
-if TYPE_CHECKING:
-    from .plant import Truth
 
 
 @dataclass(frozen=True)
@@ -76,9 +73,40 @@ class SensorNoise:
 
 
 @dataclass(frozen=True)
+class Truth:
+    """The simulator's own values at one instant (:mod:`aerman.sim.plant`: timing)."""
+
+    t: float
+    position: FloatArray  # NED, m (O)
+    velocity: FloatArray  # NED, m/s
+    euler: FloatArray  # (roll, pitch, yaw) Z-Y-X, rad
+    rotation: FloatArray  # ^I R_B
+    body_rate: FloatArray  # ω_b, Σ_B, rad/s
+    q: FloatArray
+    qd: FloatArray
+    qdd: FloatArray  # MuJoCo's joint accelerations
+    v_dot: FloatArray  # NED acceleration of O, m/s²
+    body_rate_dot: FloatArray  # ω̇_b, Σ_B, rad/s²
+    specific_force: FloatArray  # f = Rᵀ(v̇ − g e3), Σ_B, m/s²
+    rotor_speeds: FloatArray  # applied (after clipping), rad/s
+    thrust: float  # F_t, N
+    torque: FloatArray  # rotor torque τ, Σ_B, N m
+    joint_torque: FloatArray  # servo torques, N m
+    tau_dis: FloatArray  # I_b ω̇ + ω × I_b ω − τ, Σ_B about O
+    F_dis: FloatArray  # m_s v̇ + F_t R e3 − m_s g e3, NED
+    mount_force: FloatArray  # force of the arm on the UAV at the mount, Σ_B
+    mount_torque: FloatArray  # torque of the arm on the UAV about the mount point, Σ_B
+    tau_dis_mount: FloatArray  # τ_mount + p_0 × F_mount: the mount wrench moved to O, Σ_B
+    F_dis_mount: FloatArray  # R F_mount + m_man (v̇ − g e3), NED
+    gyro: FloatArray  # MuJoCo's gyro sensor at O (= body_rate)
+    accelerometer: FloatArray  # MuJoCo's accelerometer at O (= specific_force)
+    saturated: bool  # the commanded rotor speeds were clipped
+
+
+@dataclass(frozen=True)
 class PlantState:
     """What the vehicle measures (noisy if the plant has :class:`SensorNoise`),
-    the arm planner's reference, and the :class:`~aerman.sim.Truth`.
+    the arm planner's reference, and the :class:`Truth`.
 
     ``position`` (NED, m), ``velocity`` (NED, m/s), ``euler`` (Z-Y-X, rad),
     ``body_rate`` (Σ_B, rad/s), ``specific_force`` (Σ_B, m/s²), ``q`` (rad),
