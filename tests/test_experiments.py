@@ -93,6 +93,19 @@ def test_log_round_trips_through_the_estimate_cli(tmp_path, exp1_case, paper_mod
     np.testing.assert_allclose(got[:, 4:7], exp1_case.exact.tau_hat, rtol=0, atol=1e-12)
 
 
+def test_progress_bar_is_silent_off_a_terminal(capsys):
+    """The tqdm bar writes nothing when stderr is not a terminal (a log file, or
+    pytest's capture) and nothing when disabled."""
+    from aerman.experiments.common import progress
+
+    for enabled in (True, False):
+        bar = progress(1000, "label", enabled)
+        for _ in range(1000):
+            bar.update(1)
+        bar.close()
+    assert capsys.readouterr().err == ""
+
+
 @pytest.fixture(scope="module")
 def gains(paper_model):
     from aerman.synthesis import synthesize

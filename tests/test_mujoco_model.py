@@ -18,6 +18,7 @@ import pytest
 import aerman
 from aerman import _core
 from aerman.sim import (
+    Delay,
     HoverController,
     Plant,
     SensorNoise,
@@ -687,6 +688,17 @@ def test_sensor_noise_is_seeded_and_has_the_asked_spread(paper_model):
         assert np.all(np.abs(a[k].std(0) / std - 1.0) < 0.1), k
     c = run(8)
     assert not np.array_equal(a["q"], c["q"])
+
+
+def test_delay_returns_the_state_of_k_minus_steps():
+    """Delay(steps, x0): the first ``steps`` calls return x0, then call k returns
+    the argument of call k − steps; steps = 0 is the identity."""
+    d = Delay(3, -1)
+    assert [d(k) for k in range(8)] == [-1, -1, -1, 0, 1, 2, 3, 4]
+    z = Delay(0, -1)
+    assert [z(k) for k in range(3)] == [0, 1, 2]
+    with pytest.raises(ValueError, match="steps"):
+        Delay(-1, 0)
 
 
 # ---------------------------------------------------------------------------

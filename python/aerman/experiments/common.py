@@ -28,7 +28,6 @@ def progress(total: int, label: str, enabled: bool = True) -> tqdm[NoReturn]:
         unit="step",
         unit_scale=True,
         leave=True,
-        dynamic_ncols=True,
     )
 
 
