@@ -149,7 +149,8 @@ def evaluate(name: str, model: Any, log: FlightLog, **noise: Any) -> Case:
 
 
 def table_rows(case: Case) -> list[list[Any]]:
-    """Table 1 rows: per variant, quantity and axis, MAPD, masked MAPD, NRMSE."""
+    """Table 1 rows: per variant, quantity and axis, MAPD (docs/derivations.md#mapd),
+    masked MAPD, NRMSE."""
     keep = case.log.t >= case.log.t[0] + SKIP
     rows: list[list[Any]] = []
     for form, rep in case.replays.items():

@@ -223,7 +223,8 @@ def build_model(model: Any, timestep: float = 0.001, integrator: str = "euler") 
 
 
 def build_mjcf(model: Any, timestep: float = 0.001, integrator: str = "euler") -> str:
-    """MJCF XML of :func:`build_spec` (for a viewer or a file; the plant compiles the spec)."""
+    """MJCF XML of :func:`build_spec`, for a viewer: MuJoCo's writer rounds the
+    numbers (6 significant digits); the plant compiles the spec itself."""
     spec = build_spec(model, timestep, integrator)
     spec.compile()
     return str(spec.to_xml())
