@@ -4,8 +4,9 @@
 //! accelerations, and CoM Jacobians. All results are relative to Σ_B (the
 //! UAV body is the arm's fixed base), expressed in Σ_B.
 
-use crate::error::{check_finite, ErrorKind, Input, InputError};
+use crate::error::{Input, InputError};
 use crate::model::Model;
+use crate::validate::check_joint_slice;
 use crate::{math, Mat3, Real, Vec3, MAX_LINKS};
 use nalgebra::SMatrix;
 
@@ -57,14 +58,6 @@ impl Default for ArmKinematics {
             inertia_b: [Mat3::zeros(); MAX_LINKS],
         }
     }
-}
-
-/// Check that a joint-space slice has the model's length and finite entries.
-pub(crate) fn check_joint_slice(model: &Model, input: Input, x: &[Real]) -> Result<(), InputError> {
-    if x.len() != model.n_links() {
-        return Err(InputError::new(input, ErrorKind::WrongLength));
-    }
-    check_finite(input, x)
 }
 
 impl ArmKinematics {
@@ -169,6 +162,7 @@ impl ArmKinematics {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::error::ErrorKind;
     use crate::model::tests::paper;
 
     #[test]

@@ -176,12 +176,3 @@ impl ConfigError {
         Self { option, kind }
     }
 }
-
-/// Check that a slice is finite, naming the input.
-pub(crate) fn check_finite(input: Input, x: &[crate::Real]) -> Result<(), InputError> {
-    if crate::all_finite(x) {
-        Ok(())
-    } else {
-        Err(InputError::new(input, ErrorKind::NonFinite))
-    }
-}

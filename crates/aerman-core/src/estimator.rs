@@ -16,11 +16,12 @@
 use crate::allocation::{Allocator, RotorVec};
 use crate::arm::ArmKinematics;
 use crate::disturbance::{BodyMotion, Disturbance, TauForm};
-use crate::error::{check_finite, ConfigError, ConfigOption, ErrorKind, Input, InputError};
+use crate::error::{ConfigError, ConfigOption, ErrorKind, Input, InputError};
 use crate::inertia::InertiaParams;
 use crate::kalman::ChainBank;
 use crate::model::Model;
 use crate::rotation::{skew, EulerTrig};
+pub use crate::validate::{validate_dt, INPUT_LIMIT};
 use crate::{Mat3, Real, Vec3, MAX_LINKS};
 use nalgebra::{SMatrix, SVector, Vector3};
 
@@ -113,17 +114,6 @@ impl EstimatorNoise {
     }
 }
 
-/// The loop step: finite, in (0, 1] s.
-pub fn validate_dt(dt: Real) -> Result<(), ConfigError> {
-    if !dt.is_finite() {
-        return Err(ConfigError::new(ConfigOption::Dt, ErrorKind::NonFinite));
-    }
-    if dt <= 0.0 || dt > 1.0 {
-        return Err(ConfigError::new(ConfigOption::Dt, ErrorKind::BadRange));
-    }
-    Ok(())
-}
-
 /// What a vehicle measures at one instant.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Measurement {
@@ -145,44 +135,6 @@ pub struct Measurement {
     pub specific_force_b: Option<Vec3>,
     /// Rotor speeds acting over the last step, rad/s, eq22 order.
     pub rotor_speeds: Option<[Real; 6]>,
-}
-
-/// Largest magnitude accepted for any measured value: beyond it products in
-/// the filters could overflow, so such an input is refused at the boundary.
-pub const INPUT_LIMIT: Real = 1e6;
-
-/// Finite and within ±[`INPUT_LIMIT`].
-pub(crate) fn check_input(input: Input, x: &[Real]) -> Result<(), InputError> {
-    check_finite(input, x)?;
-    if x.iter().any(|v| v.abs() > INPUT_LIMIT) {
-        return Err(InputError::new(input, ErrorKind::BadRange));
-    }
-    Ok(())
-}
-
-impl Measurement {
-    /// Refuse NaN, infinite and out-of-range values, naming the input.
-    pub fn check(&self, n: usize) -> Result<(), InputError> {
-        check_input(Input::Position, self.position_n.as_slice())?;
-        check_input(Input::Velocity, self.velocity_n.as_slice())?;
-        check_input(Input::Euler, self.euler.as_slice())?;
-        check_input(Input::BodyRate, self.omega_b.as_slice())?;
-        check_input(Input::Q, self.q.get(..n).unwrap_or(&[]))?;
-        check_input(Input::Qd, self.qd.get(..n).unwrap_or(&[]))?;
-        if let Some(a) = &self.qdd {
-            check_input(Input::Qdd, a.get(..n).unwrap_or(&[]))?;
-        }
-        if let Some(f) = &self.specific_force_b {
-            check_input(Input::SpecificForce, f.as_slice())?;
-        }
-        if let Some(w) = &self.rotor_speeds {
-            check_input(Input::RotorSpeeds, w)?;
-            if w.iter().any(|v| *v < 0.0) {
-                return Err(InputError::new(Input::RotorSpeeds, ErrorKind::NotPositive));
-            }
-        }
-        Ok(())
-    }
 }
 
 /// One step's estimate and each term's contribution.
@@ -440,10 +392,10 @@ impl DisturbanceEstimator {
             v_dot_n,
         };
         let disturbance = Disturbance::compute(&self.model, &ip, &motion, self.form);
-        let finite = crate::all_finite(disturbance.f_dis_n.as_slice())
-            && crate::all_finite(disturbance.tau_dis_b.as_slice())
-            && crate::all_finite(v_dot_n.as_slice())
-            && crate::all_finite(omega_dot_b.as_slice());
+        let finite = crate::validate::all_finite(disturbance.f_dis_n.as_slice())
+            && crate::validate::all_finite(disturbance.tau_dis_b.as_slice())
+            && crate::validate::all_finite(v_dot_n.as_slice())
+            && crate::validate::all_finite(omega_dot_b.as_slice());
         if !finite {
             self.initialised = false;
             return Err(InputError::new(Input::State, ErrorKind::NonFinite));

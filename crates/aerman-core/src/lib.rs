@@ -28,10 +28,12 @@ pub mod control;
 pub mod disturbance;
 pub mod error;
 pub mod estimator;
+pub mod filter;
 pub mod inertia;
 pub mod kalman;
 pub mod model;
 pub mod rotation;
+pub mod validate;
 
 pub use error::{ConfigError, ConfigOption, ErrorKind, Field, Input, InputError, ModelError};
 pub use model::{LinkParams, Model, RotorParams, UavParams};
@@ -46,11 +48,6 @@ pub use nalgebra;
 pub type Vec3 = nalgebra::Vector3<Real>;
 /// 3x3 matrix.
 pub type Mat3 = nalgebra::Matrix3<Real>;
-
-/// True when every element of `x` is finite.
-pub(crate) fn all_finite(x: &[Real]) -> bool {
-    x.iter().all(|v| v.is_finite())
-}
 
 /// Scalar math that works in `no_std` (through nalgebra's `libm` feature),
 /// called by path so that std's inherent methods never shadow it.

@@ -76,7 +76,7 @@ pub struct Model {
 }
 
 fn finite_all(m: &[Real]) -> bool {
-    crate::all_finite(m)
+    crate::validate::all_finite(m)
 }
 
 /// Symmetric (to a relative 1e-9) and positive definite, with the triangle

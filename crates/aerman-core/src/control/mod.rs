@@ -1,26 +1,39 @@
-//! The hierarchical controller (Section III-B-2/3): outer position loop
-//! `ν = K x + (p̈_d, Φ̈_d)` (eq32), thrust and desired roll/pitch from eq24
-//! (derived as in NOTES.md, not eq27 as printed), the feedback-linearising
-//! torque of eq28 with `−τ̂_dis`, and eq22 allocation.
+//! The hierarchical controller (Section III-B-2/3), composed of
+//! - [`position`]: the outer loop `ν1 = K₁ x + p̈_d` (eq32) and the force
+//!   demand of eq24 with its thrust floor and tilt limit;
+//! - [`reference`]: the desired attitude `Φ_d` that eq24 gives (derived as
+//!   in `docs/derivations.md#eq27`, not eq27 as printed), its rate fed
+//!   forward analytically and its acceleration;
+//! - [`attitude`]: `ν2 = K₂ x + Φ̈_d` and the feedback-linearising torque
+//!   of eq28 with `−τ̂_dis`;
+//! - eq22 allocation ([`crate::allocation`]).
 //!
 //! State `x = (e_p, e_v, e_Φ, e_Φ̇)` (eq30), `e = actual − desired`, NED and
 //! Euler rates. The rows of `K` for `ν1` are evaluated with the previous
 //! step's `Φ_d` (the attitude reference they help define), the rows for `ν2`
-//! with the current one. The desired attitude's rate is fed forward
-//! analytically from the estimated acceleration `v̇_b` (through `ν̇1 = K₁ ẋ`);
-//! its acceleration, and the rate of `F̂_dis`, by filtered differences.
+//! with the current one.
+
+pub mod attitude;
+pub mod position;
+pub mod reference;
+
+pub use attitude::wrap_pi;
+pub use reference::thrust_attitude;
 
 use crate::allocation::{Allocator, Saturation, Wrench, N_ROTORS};
 use crate::disturbance::TauForm;
-use crate::error::{ConfigError, ConfigOption, ErrorKind, Input, InputError};
+use crate::error::{ConfigError, ConfigOption, ErrorKind, InputError};
 use crate::estimator::{
-    check_input, spatial_inertia, validate_dt, DisturbanceEstimator, Estimate, EstimatorNoise,
-    Measurement,
+    spatial_inertia, DisturbanceEstimator, Estimate, EstimatorNoise, Measurement,
 };
 use crate::model::Model;
 use crate::rotation::EulerTrig;
-use crate::{math, Mat3, Real, Vec3};
+use crate::validate::validate_dt;
+use crate::{Mat3, Real, Vec3};
+use attitude::attitude_error;
 use nalgebra::{SMatrix, SVector};
+use position::PositionLoop;
+use reference::{AttitudeReference, ReferenceInput};
 
 /// State feedback gain of eq32: `u = K x`, rows `(ν1, ν2)`, columns
 /// `(e_p, e_v, e_Φ, e_Φ̇)`.
@@ -210,76 +223,47 @@ pub struct Controller {
     estimator: DisturbanceEstimator,
     allocator: Allocator,
     hover_speeds: [Real; N_ROTORS],
-    /// `tan(max_tilt)`, once.
-    tan_max_tilt: Real,
+    position: PositionLoop,
+    reference: AttitudeReference,
     /// Past commands, newest at `history_head`; `history_len` valid entries.
     history: [[Real; N_ROTORS]; MAX_DELAY_STEPS + 1],
     history_head: usize,
     history_len: usize,
-    euler_d_prev: Option<Vec3>,
-    euler_rate_d_prev: Vec3,
-    euler_accel_d: Vec3,
-    f_hat_prev: Option<Vec3>,
-    f_hat_rate: Vec3,
-    nu2_prev: Vec3,
-    v_dot_filt: Option<Vec3>,
     last: ControlOutput,
 }
 
-/// Wrap an angle to (−π, π].
-pub fn wrap_pi(a: Real) -> Real {
-    let two_pi = 2.0 * core::f64::consts::PI;
-    let mut x = a % two_pi;
-    if x > core::f64::consts::PI {
-        x -= two_pi;
-    } else if x <= -core::f64::consts::PI {
-        x += two_pi;
-    }
+/// The 12-state error `x = (e_p, e_v, e_Φ, e_Φ̇)` of eq30.
+fn error_state(e_p: &Vec3, e_v: &Vec3, e_att: &Vec3, e_rate: &Vec3) -> SVector<Real, 12> {
+    let mut x = SVector::<Real, 12>::zeros();
+    x.fixed_rows_mut::<3>(0).copy_from(e_p);
+    x.fixed_rows_mut::<3>(3).copy_from(e_v);
+    x.fixed_rows_mut::<3>(6).copy_from(e_att);
+    x.fixed_rows_mut::<3>(9).copy_from(e_rate);
     x
 }
 
-/// eq24 solved for thrust and attitude: `F_t R(φ_d, θ_d, ψ_d) e3 = f`.
-/// Returns `(F_t, φ_d, θ_d, asin clamped)`; `f` must have `f_z > 0`.
-pub fn thrust_attitude(f: &Vec3, yaw_d: Real) -> (Real, Real, Real, bool) {
-    thrust_attitude_sc(f, math::sin_cos(yaw_d))
-}
-
-/// [`thrust_attitude`] with `(sin ψ_d, cos ψ_d)` given.
-fn thrust_attitude_sc(f: &Vec3, (sp, cp): (Real, Real)) -> (Real, Real, Real, bool) {
-    let ft = f.norm();
-    let b = f / ft;
-    let s = b.x * sp - b.y * cp;
-    let clamped = !(-1.0..=1.0).contains(&s);
-    let phi = math::asin(math::clamp(s, -1.0, 1.0));
-    let theta = math::atan2(b.x * cp + b.y * sp, b.z);
-    (ft, phi, theta, clamped)
-}
-
-/// Time derivative of `(φ_d, θ_d)` of [`thrust_attitude`] along `ḟ`, `ψ̇_d`.
-fn thrust_attitude_rate(
-    f: &Vec3,
-    f_dot: &Vec3,
-    (sp, cp): (Real, Real),
-    yaw_rate: Real,
-) -> (Real, Real) {
-    let ft = f.norm();
-    let b = f / ft;
-    let b_dot = (f_dot - b * b.dot(f_dot)) / ft;
-    let s = b.x * sp - b.y * cp;
-    let s_dot = b_dot.x * sp - b_dot.y * cp + (b.x * cp + b.y * sp) * yaw_rate;
-    let c = math::sqrt((1.0 - s * s).max(1e-12));
-    let u = b.x * cp + b.y * sp;
-    let u_dot = b_dot.x * cp + b_dot.y * sp + (-b.x * sp + b.y * cp) * yaw_rate;
-    let w = b.z;
-    let w_dot = b_dot.z;
-    let den = (u * u + w * w).max(1e-12);
-    (s_dot / c, (w * u_dot - u * w_dot) / den)
+/// The wrench the model does not explain, from the estimator's bias states
+/// (`ControllerConfig::reject_unmodelled`): `[F_u; τ_u] = M_O [Rᵀ b_v; b_ω]`,
+/// `F_u` rotated to NED (N), `τ_u` in Σ_B (N m).
+fn unmodelled_wrench(model: &Model, est: &Estimate, trig: &EulerTrig) -> (Vec3, Vec3) {
+    let rot = trig.rotation();
+    let mut acc_u = SVector::<Real, 6>::zeros();
+    acc_u
+        .fixed_rows_mut::<3>(0)
+        .copy_from(&(rot.transpose() * est.unmodelled_v_dot_n));
+    acc_u
+        .fixed_rows_mut::<3>(3)
+        .copy_from(&est.unmodelled_omega_dot_b);
+    let wrench_u = spatial_inertia(model, &est.inertia) * acc_u;
+    let f: Vec3 = rot * wrench_u.fixed_rows::<3>(0).into_owned();
+    let t: Vec3 = wrench_u.fixed_rows::<3>(3).into_owned();
+    (f, t)
 }
 
 impl Controller {
     /// Validate gains and options and build.
     pub fn new(model: &Model, k: &GainMatrix, cfg: ControllerConfig) -> Result<Self, ConfigError> {
-        if !crate::all_finite(k.as_slice()) {
+        if !crate::validate::all_finite(k.as_slice()) {
             return Err(ConfigError::new(ConfigOption::Gains, ErrorKind::NonFinite));
         }
         cfg.validate()?;
@@ -290,6 +274,7 @@ impl Controller {
             torque_b: Vec3::zeros(),
         });
         let hover_speeds: [Real; N_ROTORS] = hover.into();
+        let ms = model.mass_total();
         Ok(Self {
             model: *model,
             k: *k,
@@ -297,20 +282,11 @@ impl Controller {
             estimator,
             allocator,
             hover_speeds,
-            tan_max_tilt: {
-                let (s, c) = math::sin_cos(cfg.max_tilt);
-                s / c
-            },
+            position: PositionLoop::new(ms, model.gravity(), cfg.max_tilt, cfg.max_position_error),
+            reference: AttitudeReference::new(ms, cfg.dt, cfg.derivative_tau, cfg.accel_tau),
             history: [[0.0; N_ROTORS]; MAX_DELAY_STEPS + 1],
             history_head: 0,
             history_len: 0,
-            euler_d_prev: None,
-            euler_rate_d_prev: Vec3::zeros(),
-            euler_accel_d: Vec3::zeros(),
-            f_hat_prev: None,
-            f_hat_rate: Vec3::zeros(),
-            nu2_prev: Vec3::zeros(),
-            v_dot_filt: None,
             last: ControlOutput::default(),
         })
     }
@@ -319,22 +295,19 @@ impl Controller {
     pub fn reset(&mut self) {
         self.estimator.reset();
         self.history_len = 0;
-        self.euler_d_prev = None;
-        self.euler_rate_d_prev = Vec3::zeros();
-        self.euler_accel_d = Vec3::zeros();
-        self.f_hat_prev = None;
-        self.f_hat_rate = Vec3::zeros();
-        self.nu2_prev = Vec3::zeros();
-        self.v_dot_filt = None;
+        self.reference.reset();
         self.last = ControlOutput::default();
     }
 
+    /// The platform.
     pub fn model(&self) -> &Model {
         &self.model
     }
+    /// The gain `K` of eq32.
     pub fn gains(&self) -> &GainMatrix {
         &self.k
     }
+    /// The options.
     pub fn config(&self) -> &ControllerConfig {
         &self.cfg
     }
@@ -364,21 +337,7 @@ impl Controller {
     /// the controller then uses its own last command. Never panics; a bad
     /// input gives the safe hover command and `INPUT_REJECTED`.
     pub fn step(&mut self, meas: &Measurement, sp: &Setpoint) -> ControlOutput {
-        let sp_vals = [
-            sp.position_n.x,
-            sp.position_n.y,
-            sp.position_n.z,
-            sp.velocity_n.x,
-            sp.velocity_n.y,
-            sp.velocity_n.z,
-            sp.accel_n.x,
-            sp.accel_n.y,
-            sp.accel_n.z,
-            sp.yaw,
-            sp.yaw_rate,
-            sp.yaw_accel,
-        ];
-        if let Err(e) = check_input(Input::Setpoint, &sp_vals) {
+        if let Err(e) = sp.check() {
             return self.safe(ControlStatus::INPUT_REJECTED, Some(e));
         }
         let mut m = *meas;
@@ -399,7 +358,7 @@ impl Controller {
         };
         let out = self.law(&m, sp, &est, &trig, &t_mat, &t_inv);
         let finite = out.rotor_speeds.iter().all(|v| v.is_finite())
-            && crate::all_finite(out.x.as_slice())
+            && crate::validate::all_finite(out.x.as_slice())
             && out.thrust.is_finite();
         if !finite {
             self.reset();
@@ -429,6 +388,26 @@ impl Controller {
         self.history_len = (self.history_len + 1).min(MAX_DELAY_STEPS + 1);
     }
 
+    /// `(F̂, τ̂)` used in eq24 and eq28 (`ControllerConfig::compensate`,
+    /// `reject_unmodelled`) and the unmodelled wrench `(F_u, τ_u)`.
+    fn compensation(&self, est: &Estimate, trig: &EulerTrig) -> ((Vec3, Vec3), (Vec3, Vec3)) {
+        let (f_u, tau_u) = if self.cfg.reject_unmodelled {
+            unmodelled_wrench(&self.model, est, trig)
+        } else {
+            (Vec3::zeros(), Vec3::zeros())
+        };
+        let d = &est.disturbance;
+        let hat = match (self.cfg.compensate, self.cfg.reject_unmodelled) {
+            (true, false) => (d.f_dis_n, d.tau_dis_b),
+            (true, true) => (d.f_dis_n + f_u, d.tau_dis_b + tau_u),
+            (false, _) => (Vec3::zeros(), Vec3::zeros()),
+        };
+        (hat, (f_u, tau_u))
+    }
+
+    /// The control law after the estimator: the position loop with the
+    /// previous attitude reference, the new reference, the attitude loop
+    /// with it, allocation.
     fn law(
         &mut self,
         m: &Measurement,
@@ -438,171 +417,67 @@ impl Controller {
         t_mat: &Mat3,
         t_inv: &Mat3,
     ) -> ControlOutput {
-        let mut status = ControlStatus::default();
-        let ms = self.model.mass_total();
-        let g = self.model.gravity();
-        let dt = self.cfg.dt;
-        let (f_unmodelled_n, tau_unmodelled_b) = if self.cfg.reject_unmodelled {
-            let rot = trig.rotation();
-            let mut acc_u = SVector::<Real, 6>::zeros();
-            acc_u
-                .fixed_rows_mut::<3>(0)
-                .copy_from(&(rot.transpose() * est.unmodelled_v_dot_n));
-            acc_u
-                .fixed_rows_mut::<3>(3)
-                .copy_from(&est.unmodelled_omega_dot_b);
-            let wrench_u = spatial_inertia(&self.model, &est.inertia) * acc_u;
-            let f: Vec3 = rot * wrench_u.fixed_rows::<3>(0).into_owned();
-            let t: Vec3 = wrench_u.fixed_rows::<3>(3).into_owned();
-            (f, t)
-        } else {
-            (Vec3::zeros(), Vec3::zeros())
-        };
-        let (f_hat, tau_hat) = match (self.cfg.compensate, self.cfg.reject_unmodelled) {
-            (true, false) => (est.disturbance.f_dis_n, est.disturbance.tau_dis_b),
-            (true, true) => (
-                est.disturbance.f_dis_n + f_unmodelled_n,
-                est.disturbance.tau_dis_b + tau_unmodelled_b,
-            ),
-            (false, _) => (Vec3::zeros(), Vec3::zeros()),
-        };
+        let ((f_hat, tau_hat), (f_unmodelled_n, tau_unmodelled_b)) = self.compensation(est, trig);
         let omega = m.omega_b;
         let euler_rate = t_mat * omega;
-        let mut e_p = m.position_n - sp.position_n;
-        let e_norm = e_p.norm();
-        if e_norm > self.cfg.max_position_error {
-            e_p *= self.cfg.max_position_error / e_norm;
-        }
-        let e_v = m.velocity_n - sp.velocity_n;
-        let euler_d_prev = self.euler_d_prev.unwrap_or(Vec3::new(0.0, 0.0, sp.yaw));
-        let err_att = |euler_d: &Vec3| {
-            let mut e = m.euler - euler_d;
-            e.z = wrap_pi(e.z);
-            e
-        };
-        let build_x = |e_att: &Vec3, e_rate: &Vec3| {
-            let mut x = SVector::<Real, 12>::zeros();
-            x.fixed_rows_mut::<3>(0).copy_from(&e_p);
-            x.fixed_rows_mut::<3>(3).copy_from(&e_v);
-            x.fixed_rows_mut::<3>(6).copy_from(e_att);
-            x.fixed_rows_mut::<3>(9).copy_from(e_rate);
-            x
-        };
-        let k1 = self.k.fixed_rows::<3>(0);
-        let k2 = self.k.fixed_rows::<3>(3);
+        let (e_p, e_v) =
+            self.position
+                .errors(&m.position_n, &m.velocity_n, &sp.position_n, &sp.velocity_n);
         // Outer loop with the previous attitude reference.
-        let x_prev = build_x(
-            &err_att(&euler_d_prev),
-            &(euler_rate - self.euler_rate_d_prev),
-        );
-        let nu1 = k1 * x_prev + sp.accel_n;
-        // eq24: F_t R_d e3 = m_s g e3 + F̂ − m_s ν1 =: f
-        let mut f = Vec3::new(0.0, 0.0, ms * g) + f_hat - nu1 * ms;
-        let f_floor = 0.1 * ms * g;
-        if f.z < f_floor {
-            f.z = f_floor;
-            status.set(ControlStatus::THRUST_FLOOR);
-        }
-        let horiz = math::sqrt(f.x * f.x + f.y * f.y);
-        let max_h = f.z * self.tan_max_tilt;
-        let tilt_limited = horiz > max_h;
-        if tilt_limited {
-            let s = max_h / horiz;
-            f.x *= s;
-            f.y *= s;
-            status.set(ControlStatus::TILT_LIMITED);
-        }
-        let yaw_sc = math::sin_cos(sp.yaw);
-        let (thrust, phi_d, theta_d, clamped) = thrust_attitude_sc(&f, yaw_sc);
+        let prev = self.reference.previous(sp.yaw);
+        let e_rate_prev = euler_rate - prev.rate;
+        let e_att_prev = attitude_error(&m.euler, &prev.euler);
+        let x_prev = error_state(&e_p, &e_v, &e_att_prev, &e_rate_prev);
+        let nu1 = position::nu1(&self.k, &x_prev, &sp.accel_n);
+        let demand = self.position.force(&f_hat, &nu1);
+        let mut status = demand.status;
+        let input = ReferenceInput {
+            f: demand.f,
+            tilt_limited: demand.tilt_limited,
+            f_hat,
+            v_dot_n: est.v_dot_n,
+            e_v,
+            e_rate_prev,
+        };
+        let (thrust, desired, clamped) = self.reference.update(&self.k, sp, &input);
         if clamped {
             status.set(ControlStatus::ASIN_CLAMPED);
         }
-        let euler_d = Vec3::new(phi_d, theta_d, sp.yaw);
-        // Desired-attitude rate: ḟ = dF̂/dt − m_s ν̇1, ν̇1 = K₁ ẋ (+ p⃛_d = 0).
-        let beta = if self.cfg.accel_tau > 0.0 {
-            dt / (self.cfg.accel_tau + dt)
-        } else {
-            1.0
-        };
-        let v_dot = match self.v_dot_filt {
-            Some(prev) => prev + (est.v_dot_n - prev) * beta,
-            None => est.v_dot_n,
-        };
-        self.v_dot_filt = Some(v_dot);
-        let e_vdot = v_dot - sp.accel_n;
-        let e_rate_now = euler_rate - self.euler_rate_d_prev;
-        let e_acc = self.nu2_prev - self.euler_accel_d;
-        let mut xdot = SVector::<Real, 12>::zeros();
-        xdot.fixed_rows_mut::<3>(0).copy_from(&e_v);
-        xdot.fixed_rows_mut::<3>(3).copy_from(&e_vdot);
-        xdot.fixed_rows_mut::<3>(6).copy_from(&e_rate_now);
-        xdot.fixed_rows_mut::<3>(9).copy_from(&e_acc);
-        let nu1_dot = k1 * xdot;
-        let alpha = if self.cfg.derivative_tau > 0.0 {
-            dt / (self.cfg.derivative_tau + dt)
-        } else {
-            1.0
-        };
-        if let Some(prev) = self.f_hat_prev {
-            self.f_hat_rate += ((f_hat - prev) / dt - self.f_hat_rate) * alpha;
-        }
-        self.f_hat_prev = Some(f_hat);
-        let f_dot = if tilt_limited {
-            Vec3::zeros()
-        } else {
-            self.f_hat_rate - nu1_dot * ms
-        };
-        let (phi_rate, theta_rate) = thrust_attitude_rate(&f, &f_dot, yaw_sc, sp.yaw_rate);
-        let euler_rate_d = Vec3::new(phi_rate, theta_rate, sp.yaw_rate);
-        if self.euler_d_prev.is_some() {
-            let raw = (euler_rate_d - self.euler_rate_d_prev) / dt;
-            self.euler_accel_d += (raw - self.euler_accel_d) * alpha;
-        }
-        self.euler_accel_d.z = sp.yaw_accel;
-        let euler_accel_d = self.euler_accel_d;
         // Attitude loop with the current reference.
-        let e_att = err_att(&euler_d);
-        let e_rate = euler_rate - euler_rate_d;
-        let x = build_x(&e_att, &e_rate);
-        let nu2 = k2 * x + euler_accel_d;
-        // eq28: τ = I_b T⁻¹(ν2 − Ṫ ω) + ω × I_b ω − τ̂_dis
+        let e_att = attitude_error(&m.euler, &desired.euler);
+        let x = error_state(&e_p, &e_v, &e_att, &(euler_rate - desired.rate));
+        let nu2 = attitude::nu2(&self.k, &x, &desired.accel);
         let t_dot = trig
             .euler_rate_matrix_dot(&euler_rate)
             .unwrap_or(Mat3::zeros());
-        let ib = self.model.uav().inertia_b;
-        let torque_linearising_b = ib * (t_inv * (nu2 - t_dot * omega));
-        let torque_gyro_b = omega.cross(&(ib * omega));
-        let torque_compensation_b = -tau_hat;
-        let torque_b = torque_linearising_b + torque_gyro_b + torque_compensation_b;
+        let ib = &self.model.uav().inertia_b;
+        let tq = attitude::torque(ib, t_inv, &t_dot, &omega, &nu2, &tau_hat);
+        let torque_b = tq.total_b;
         let (speeds, saturation) = self.allocator.allocate(&Wrench { thrust, torque_b });
         if saturation.any() {
             status.set(ControlStatus::SATURATED);
         }
-        self.euler_d_prev = Some(euler_d);
-        self.euler_rate_d_prev = euler_rate_d;
-        self.nu2_prev = nu2;
-        let rotor_speeds: [Real; N_ROTORS] = speeds.into();
-        let xs: [Real; 12] = x.into();
+        self.reference.finish(desired, nu2);
         ControlOutput {
-            rotor_speeds,
+            rotor_speeds: speeds.into(),
             status,
             error: None,
             nu1,
             nu2,
-            euler_d,
-            euler_rate_d,
-            euler_accel_d,
+            euler_d: desired.euler,
+            euler_rate_d: desired.rate,
+            euler_accel_d: desired.accel,
             thrust,
             torque_b,
-            torque_linearising_b,
-            torque_gyro_b,
-            torque_compensation_b,
+            torque_linearising_b: tq.linearising_b,
+            torque_gyro_b: tq.gyro_b,
+            torque_compensation_b: tq.compensation_b,
             f_dis_hat_n: est.disturbance.f_dis_n,
             tau_dis_hat_b: est.disturbance.tau_dis_b,
             f_unmodelled_n,
             tau_unmodelled_b,
             saturation,
-            x: xs,
+            x: x.into(),
         }
     }
 }
@@ -611,29 +486,6 @@ impl Controller {
 mod tests {
     use super::*;
     use crate::model::tests::paper;
-
-    #[test]
-    fn eq24_identity() {
-        let f = Vec3::new(3.0, -7.0, 45.0);
-        for yaw in [-2.5, 0.0, 0.4, 3.0] {
-            let (ft, phi, theta, clamped) = thrust_attitude(&f, yaw);
-            assert!(!clamped);
-            let r = EulerTrig::new(&Vec3::new(phi, theta, yaw)).rotation();
-            assert!((r * Vec3::new(0.0, 0.0, ft) - f).norm() < 1e-12);
-        }
-    }
-
-    #[test]
-    fn attitude_rate_matches_finite_difference() {
-        let f = Vec3::new(3.0, -7.0, 45.0);
-        let fd = Vec3::new(10.0, 4.0, -3.0);
-        let (yaw, yr, h) = (0.7, 0.3, 1e-6);
-        let (_, p1, t1, _) = thrust_attitude(&(f + fd * h), yaw + yr * h);
-        let (_, p0, t0, _) = thrust_attitude(&(f - fd * h), yaw - yr * h);
-        let (pr, tr) = thrust_attitude_rate(&f, &fd, math::sin_cos(yaw), yr);
-        assert!(((p1 - p0) / (2.0 * h) - pr).abs() < 1e-7);
-        assert!(((t1 - t0) / (2.0 * h) - tr).abs() < 1e-7);
-    }
 
     fn hover_measurement() -> Measurement {
         Measurement {

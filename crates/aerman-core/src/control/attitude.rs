@@ -1,0 +1,98 @@
+//! The attitude loop: eq32's rows for `ν2 = K₂ x + Φ̈_d` (rad/s²) and the
+//! feedback-linearising torque of eq28,
+//! `τ = I_b T⁻¹(ν2 − Ṫ ω) + ω × I_b ω − τ̂_dis` (Σ_B, N m;
+//! `docs/derivations.md#eq28`).
+
+use super::GainMatrix;
+use crate::{Mat3, Real, Vec3};
+use nalgebra::SVector;
+
+/// Wrap an angle (rad) to (−π, π].
+pub fn wrap_pi(a: Real) -> Real {
+    let two_pi = 2.0 * core::f64::consts::PI;
+    let mut x = a % two_pi;
+    if x > core::f64::consts::PI {
+        x -= two_pi;
+    } else if x <= -core::f64::consts::PI {
+        x += two_pi;
+    }
+    x
+}
+
+/// `e_Φ = Φ − Φ_d` (rad), the yaw error wrapped to (−π, π].
+pub(crate) fn attitude_error(euler: &Vec3, euler_d: &Vec3) -> Vec3 {
+    let mut e = euler - euler_d;
+    e.z = wrap_pi(e.z);
+    e
+}
+
+/// eq32's rotational rows: `ν2 = K₂ x + Φ̈_d`, rad/s².
+pub(crate) fn nu2(k: &GainMatrix, x: &SVector<Real, 12>, euler_accel_d: &Vec3) -> Vec3 {
+    k.fixed_rows::<3>(3) * x + euler_accel_d
+}
+
+/// eq28's three terms and their sum, N m, Σ_B.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Torque {
+    /// `I_b T⁻¹(ν2 − Ṫ ω)`.
+    pub linearising_b: Vec3,
+    /// `ω × I_b ω`.
+    pub gyro_b: Vec3,
+    /// `−τ̂_dis`.
+    pub compensation_b: Vec3,
+    /// The sum.
+    pub total_b: Vec3,
+}
+
+/// eq28 for the UAV inertia `ib` (kg m², Σ_B), `T⁻¹` and `Ṫ` at the
+/// measured attitude, the body rate `omega` (rad/s), `ν2` and `τ̂_dis`.
+pub(crate) fn torque(
+    ib: &Mat3,
+    t_inv: &Mat3,
+    t_dot: &Mat3,
+    omega: &Vec3,
+    nu2: &Vec3,
+    tau_hat: &Vec3,
+) -> Torque {
+    let linearising_b = ib * (t_inv * (nu2 - t_dot * omega));
+    let gyro_b = omega.cross(&(ib * omega));
+    let compensation_b = -tau_hat;
+    Torque {
+        linearising_b,
+        gyro_b,
+        compensation_b,
+        total_b: linearising_b + gyro_b + compensation_b,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn wraps_to_half_open_interval() {
+        let pi = core::f64::consts::PI;
+        assert_eq!(wrap_pi(pi), pi);
+        assert_eq!(wrap_pi(-pi), pi);
+        assert!((wrap_pi(3.0 * pi / 2.0) + pi / 2.0).abs() < 1e-12);
+        let e = attitude_error(&Vec3::new(0.1, 0.0, 3.0), &Vec3::new(0.0, 0.0, -3.0));
+        assert!((e.z - (6.0 - 2.0 * pi)).abs() < 1e-12);
+    }
+
+    #[test]
+    fn torque_terms_add_up() {
+        let ib = Mat3::from_diagonal(&Vec3::new(0.09, 0.09, 0.16));
+        let w = Vec3::new(0.3, -0.2, 0.1);
+        let t = torque(
+            &ib,
+            &Mat3::identity(),
+            &Mat3::zeros(),
+            &w,
+            &Vec3::new(1.0, 2.0, 3.0),
+            &Vec3::new(0.01, 0.0, -0.02),
+        );
+        assert!((t.linearising_b - Vec3::new(0.09, 0.18, 0.48)).norm() < 1e-15);
+        assert_eq!(t.compensation_b, Vec3::new(-0.01, 0.0, 0.02));
+        assert_eq!(t.total_b, t.linearising_b + t.gyro_b + t.compensation_b);
+    }
+}
