@@ -79,14 +79,17 @@ fn stages(c: &mut Criterion) {
                 rate.predict();
                 pos.predict();
                 joints.predict();
-                rate.update(0, &z3, 9e-6);
-                rate.update_row(&h_rate, &z3, 0.04);
-                pos.update(0, &z3, 1e-6);
-                pos.update(1, &z3, 1e-4);
-                pos.update(2, &z3, 4e-4);
-                pos.update_row(&h_pos, &z3, 0.04);
-                joints.update(0, zj.get(..n).unwrap_or(&[]), 2.5e-7);
-                joints.update(1, zj.get(..n).unwrap_or(&[]), 1e-4);
+                let zn = zj.get(..n).unwrap_or(&[]);
+                // Every update runs (`&`, not `&&`); the faults are kept.
+                let applied = rate.update(0, &z3, 9e-6).is_ok()
+                    & rate.update_row(&h_rate, &z3, 0.04).is_ok()
+                    & pos.update(0, &z3, 1e-6).is_ok()
+                    & pos.update(1, &z3, 1e-4).is_ok()
+                    & pos.update(2, &z3, 4e-4).is_ok()
+                    & pos.update_row(&h_pos, &z3, 0.04).is_ok()
+                    & joints.update(0, zn, 2.5e-7).is_ok()
+                    & joints.update(1, zn, 1e-4).is_ok();
+                black_box(applied);
                 black_box(rate.x[0].x + pos.x[0].x)
             })
         });

@@ -18,7 +18,7 @@ use crate::arm::ArmKinematics;
 use crate::disturbance::{BodyMotion, Disturbance, TauForm};
 use crate::error::{ConfigError, ConfigOption, ErrorKind, Input, InputError};
 use crate::inertia::InertiaParams;
-use crate::kalman::ChainBank;
+use crate::kalman::{ChainBank, KalmanFault};
 use crate::model::Model;
 use crate::rotation::{skew, EulerTrig};
 pub use crate::validate::{validate_dt, INPUT_LIMIT};
@@ -137,6 +137,52 @@ pub struct Measurement {
     pub rotor_speeds: Option<[Real; 6]>,
 }
 
+/// The scalar filter updates a step skipped ([`crate::kalman::KalmanFault`]:
+/// innovation variance not positive or not finite), one bit per
+/// measurement; 0 when every update was applied. A skipped update leaves
+/// its filter as the prediction made it.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct SkippedUpdates(pub u32);
+
+impl SkippedUpdates {
+    /// Every update applied.
+    pub const NONE: u32 = 0;
+    /// Gyro `ω_b`.
+    pub const GYRO: u32 = 1;
+    /// Motion-capture position.
+    pub const POSITION: u32 = 1 << 1;
+    /// Motion-capture velocity.
+    pub const VELOCITY: u32 = 1 << 2;
+    /// Accelerometer.
+    pub const ACCEL: u32 = 1 << 3;
+    /// Joint encoders.
+    pub const ENCODER: u32 = 1 << 4;
+    /// Joint rates.
+    pub const JOINT_RATE: u32 = 1 << 5;
+    /// Known joint accelerations.
+    pub const JOINT_ACCEL: u32 = 1 << 6;
+    /// Model-predicted `ω̇_b`.
+    pub const MODEL_OMEGA_DOT: u32 = 1 << 7;
+    /// Model-predicted `v̇_n`.
+    pub const MODEL_V_DOT: u32 = 1 << 8;
+
+    /// True when `bit` is set.
+    pub fn has(&self, bit: u32) -> bool {
+        self.0 & bit != 0
+    }
+    /// True when any update was skipped.
+    pub fn any(&self) -> bool {
+        self.0 != 0
+    }
+    /// Set `bit` when `r` is a fault.
+    fn note(&mut self, bit: u32, r: Result<(), KalmanFault>) {
+        if r.is_err() {
+            self.0 |= bit;
+        }
+    }
+}
+
 /// One step's estimate and each term's contribution.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Estimate {
@@ -161,6 +207,8 @@ pub struct Estimate {
     pub inertia: InertiaParams,
     /// `F̂_dis` (NED), `τ̂_dis` (Σ_B) and their terms.
     pub disturbance: Disturbance,
+    /// The filter updates skipped this step.
+    pub skipped: SkippedUpdates,
 }
 
 /// Kalman filters plus eq20/eq21: measurements in, `F̂_dis`, `τ̂_dis` out.
@@ -325,21 +373,29 @@ impl DisturbanceEstimator {
         self.rate.predict();
         self.pos.predict();
         self.joint.predict();
+        let mut skipped = SkippedUpdates::default();
         let (rg, ra) = (nz.gyro * nz.gyro, nz.accel * nz.accel);
-        self.rate.update(0, m.omega_b.as_slice(), rg);
+        let r = self.rate.update(0, m.omega_b.as_slice(), rg);
+        skipped.note(SkippedUpdates::GYRO, r);
         let (rp, rv) = (nz.position * nz.position, nz.velocity * nz.velocity);
-        self.pos.update(0, m.position_n.as_slice(), rp);
-        self.pos.update(1, m.velocity_n.as_slice(), rv);
+        let r = self.pos.update(0, m.position_n.as_slice(), rp);
+        skipped.note(SkippedUpdates::POSITION, r);
+        let r = self.pos.update(1, m.velocity_n.as_slice(), rv);
+        skipped.note(SkippedUpdates::VELOCITY, r);
         if let Some(f) = &m.specific_force_b {
             let accel_n = rot * f + Vec3::new(0.0, 0.0, self.model.gravity());
-            self.pos.update(2, accel_n.as_slice(), ra);
+            let r = self.pos.update(2, accel_n.as_slice(), ra);
+            skipped.note(SkippedUpdates::ACCEL, r);
         }
         let (re, rr) = (nz.encoder * nz.encoder, nz.joint_rate * nz.joint_rate);
-        self.joint.update(0, joints(&m.q, n), re);
-        self.joint.update(1, joints(&m.qd, n), rr);
+        let r = self.joint.update(0, joints(&m.q, n), re);
+        skipped.note(SkippedUpdates::ENCODER, r);
+        let r = self.joint.update(1, joints(&m.qd, n), rr);
+        skipped.note(SkippedUpdates::JOINT_RATE, r);
         if let Some(a) = &m.qdd {
             // The planner's value is exact: pin the chains to it.
-            self.joint.update(2, joints(a, n), 1e-12);
+            let r = self.joint.update(2, joints(a, n), 1e-12);
+            skipped.note(SkippedUpdates::JOINT_ACCEL, r);
         }
         let mut q = [0.0; MAX_LINKS];
         let mut qd = [0.0; MAX_LINKS];
@@ -376,8 +432,10 @@ impl DisturbanceEstimator {
             // z_model = acceleration − bias
             let h_rate = SVector::<Real, 4>::new(0.0, 1.0, 0.0, -1.0);
             let h_pos = SVector::<Real, 4>::new(0.0, 0.0, 1.0, -1.0);
-            self.rate.update_row(&h_rate, wd.as_slice(), rw);
-            self.pos.update_row(&h_pos, vd.as_slice(), rv);
+            let r = self.rate.update_row(&h_rate, wd.as_slice(), rw);
+            skipped.note(SkippedUpdates::MODEL_OMEGA_DOT, r);
+            let r = self.pos.update_row(&h_pos, vd.as_slice(), rv);
+            skipped.note(SkippedUpdates::MODEL_V_DOT, r);
         }
         // The gyro chain is [ω, ω̇, ω̈]; the position chain [p, v, v̇].
         let [r0, r1, r2] = &self.rate.x;
@@ -413,6 +471,7 @@ impl DisturbanceEstimator {
             unmodelled_v_dot_n: Vec3::new(p0.w, p1.w, p2.w),
             inertia: ip,
             disturbance,
+            skipped,
         })
     }
 }
@@ -498,5 +557,37 @@ mod tests {
             est.update(&meas).err(),
             Some(InputError::new(Input::Q, ErrorKind::BadRange))
         );
+    }
+
+    /// A filter whose covariance went bad skips its updates, and the
+    /// estimate says which (the other filters are unaffected).
+    #[test]
+    fn skipped_updates_are_reported() {
+        let m = paper();
+        let mut est =
+            DisturbanceEstimator::new(&m, 1e-3, TauForm::Exact, EstimatorNoise::default()).unwrap();
+        let meas = Measurement {
+            position_n: Vec3::zeros(),
+            velocity_n: Vec3::zeros(),
+            euler: Vec3::zeros(),
+            omega_b: Vec3::zeros(),
+            q: [0.0; MAX_LINKS],
+            qd: [0.0; MAX_LINKS],
+            qdd: None,
+            specific_force_b: Some(Vec3::new(0.0, 0.0, -9.81)),
+            rotor_speeds: Some([600.0; 6]),
+        };
+        assert_eq!(
+            est.update(&meas).unwrap().skipped,
+            SkippedUpdates::default()
+        );
+        est.pos.p = SMatrix::<Real, 4, 4>::identity() * -1e6;
+        let skipped = est.update(&meas).unwrap().skipped;
+        let pos = SkippedUpdates::POSITION
+            | SkippedUpdates::VELOCITY
+            | SkippedUpdates::ACCEL
+            | SkippedUpdates::MODEL_V_DOT;
+        assert_eq!(skipped, SkippedUpdates(pos));
+        assert!(!skipped.has(SkippedUpdates::GYRO));
     }
 }

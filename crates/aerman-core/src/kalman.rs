@@ -18,6 +18,16 @@
 use crate::Real;
 use nalgebra::{SMatrix, SVector};
 
+/// Why a scalar update was skipped; the filter is then left as it was.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum KalmanFault {
+    /// The measured state index is outside the chain.
+    StateIndex = 1,
+    /// The innovation variance `h P hᵀ + r` is not positive or not finite.
+    InnovationVariance,
+}
+
 /// Three-state filter `[x, ẋ, ẍ]` of one axis.
 pub type AxisFilter = ChainBank<3, 1>;
 /// Four-state filter `[x, ẋ, ẍ, b]`: the chain plus a random-walk bias.
@@ -145,13 +155,18 @@ impl<const N: usize, const M: usize> ChainBank<N, M> {
 
     /// Joseph-form update of every axis with its scalar measurement
     /// `z[m] = h x[m]` (variance `r`); axes beyond `z.len()` are left alone.
-    /// Returns `false` (and changes nothing) when the innovation variance is
-    /// not positive or not finite.
-    pub fn update_row(&mut self, h: &SVector<Real, N>, z: &[Real], r: Real) -> bool {
+    /// Changes nothing and returns [`KalmanFault::InnovationVariance`] when
+    /// the innovation variance is not positive or not finite.
+    pub fn update_row(
+        &mut self,
+        h: &SVector<Real, N>,
+        z: &[Real],
+        r: Real,
+    ) -> Result<(), KalmanFault> {
         let ph = self.p * h;
         let s = h.dot(&ph) + r;
         if s.is_nan() || s <= 0.0 || s.is_infinite() {
-            return false;
+            return Err(KalmanFault::InnovationVariance);
         }
         let k = ph / s;
         for (x, zm) in self.x.iter_mut().zip(z.iter()) {
@@ -164,7 +179,7 @@ impl<const N: usize, const M: usize> ChainBank<N, M> {
         let bh = b * h;
         b -= bh * k.transpose();
         self.joseph_finish(b, &k, r);
-        true
+        Ok(())
     }
 
     /// `P ← B + r k kᵀ`, re-symmetrised.
@@ -175,15 +190,15 @@ impl<const N: usize, const M: usize> ChainBank<N, M> {
 
     /// Joseph-form update of every axis with a direct measurement `z[m]` of
     /// its state `idx` (variance `r`); axes beyond `z.len()` are left alone.
-    /// Returns `false` (and changes nothing) when `idx` is out of range or
-    /// the innovation variance is not positive.
-    pub fn update(&mut self, idx: usize, z: &[Real], r: Real) -> bool {
+    /// Changes nothing and returns the fault when `idx` is out of range or
+    /// the innovation variance is not positive or not finite.
+    pub fn update(&mut self, idx: usize, z: &[Real], r: Real) -> Result<(), KalmanFault> {
         let Some(pii) = self.p.get((idx, idx)) else {
-            return false;
+            return Err(KalmanFault::StateIndex);
         };
         let s = pii + r;
         if s.is_nan() || s <= 0.0 || s.is_infinite() {
-            return false;
+            return Err(KalmanFault::InnovationVariance);
         }
         let k = self.p.column(idx).into_owned() / s;
         for (x, zm) in self.x.iter_mut().zip(z.iter()) {
@@ -197,7 +212,7 @@ impl<const N: usize, const M: usize> ChainBank<N, M> {
         let bi = b.column(idx).into_owned();
         b -= bi * k.transpose();
         self.joseph_finish(b, &k, r);
-        true
+        Ok(())
     }
 }
 
@@ -214,8 +229,8 @@ mod tests {
         for k in 0..5000 {
             let t = k as Real * dt;
             f.predict();
-            f.update(0, &[(w * t).sin()], 1e-8);
-            f.update(1, &[w * (w * t).cos()], 1e-6);
+            assert_eq!(f.update(0, &[(w * t).sin()], 1e-8), Ok(()));
+            assert_eq!(f.update(1, &[w * (w * t).cos()], 1e-6), Ok(()));
             if t > 1.0 {
                 err = err.max((f.x[0][2] + w * w * (w * t).sin()).abs());
             }
@@ -230,8 +245,16 @@ mod tests {
     fn bad_update_changes_nothing() {
         let mut f = AxisFilter::new(1e-3, 1.0, [1.0, 1.0, 1.0]);
         let before = f;
-        assert!(!f.update(3, &[1.0], 1.0));
-        assert!(!f.update(0, &[1.0], -10.0));
+        assert_eq!(f.update(3, &[1.0], 1.0), Err(KalmanFault::StateIndex));
+        assert_eq!(
+            f.update(0, &[1.0], -10.0),
+            Err(KalmanFault::InnovationVariance)
+        );
+        let h = SVector::<Real, 3>::new(0.0, 1.0, 0.0);
+        assert_eq!(
+            f.update_row(&h, &[1.0], Real::NAN),
+            Err(KalmanFault::InnovationVariance)
+        );
         assert_eq!(f, before);
     }
 }

@@ -60,6 +60,9 @@ impl ControlStatus {
     pub const GIMBAL_LOCK: u32 = 1 << 5;
     /// Something non-finite appeared inside the step; safe hover command.
     pub const NUMERIC_FAULT: u32 = 1 << 6;
+    /// The estimator skipped a filter update (`Estimate::skipped`); the
+    /// command was computed as usual.
+    pub const ESTIMATOR_SKIPPED: u32 = 1 << 7;
 
     pub fn has(&self, bit: u32) -> bool {
         self.0 & bit != 0
@@ -431,6 +434,9 @@ impl Controller {
         let nu1 = position::nu1(&self.k, &x_prev, &sp.accel_n);
         let demand = self.position.force(&f_hat, &nu1);
         let mut status = demand.status;
+        if est.skipped.any() {
+            status.set(ControlStatus::ESTIMATOR_SKIPPED);
+        }
         let input = ReferenceInput {
             f: demand.f,
             tilt_limited: demand.tilt_limited,
