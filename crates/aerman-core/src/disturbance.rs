@@ -48,21 +48,53 @@ pub struct Disturbance {
     pub tau_momentum_b: Vec3,
 }
 
+/// The terms of eq20 and eq21 (exact form) that depend on the arm's motion
+/// and `ω_b` only, not on the UAV's accelerations `ω̇_b`, `v̇_b`: the one
+/// source of these products, used by [`Disturbance::compute`] and by
+/// `estimator::model_accelerations` (which moves the acceleration terms to
+/// the left of eq12/eq13). All in Σ_B.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MotionTerms {
+    /// `ω_b × (ω_b × r_oc)`, centripetal, m/s².
+    pub centripetal_b: Vec3,
+    /// `2 ω_b × ṙ_oc`, Coriolis, m/s².
+    pub coriolis_b: Vec3,
+    /// `ω_b × (I_man ω_b)`, N m.
+    pub gyro_b: Vec3,
+    /// `İ_man ω_b`, N m.
+    pub inertia_rate_b: Vec3,
+    /// `ω_b × L_man` with the exact `L_man`, N m.
+    pub momentum_transport_b: Vec3,
+}
+
+impl MotionTerms {
+    /// The products at the inertia parameters `ip` and body rate `omega_b`
+    /// (rad/s, Σ_B).
+    pub fn new(ip: &InertiaParams, omega_b: &Vec3) -> Self {
+        let w = omega_b;
+        Self {
+            centripetal_b: w.cross(&w.cross(&ip.r_oc_b)),
+            coriolis_b: w.cross(&ip.r_oc_dot_b) * 2.0,
+            gyro_b: w.cross(&(ip.i_man_b * w)),
+            inertia_rate_b: ip.i_man_dot_b * w,
+            momentum_transport_b: w.cross(&ip.l_man_b),
+        }
+    }
+}
+
 impl Disturbance {
-    /// eq20 and eq21 (or the exact form, NOTES.md).
+    /// eq20 and eq21, or the exact form (`docs/derivations.md#eq21`).
     pub fn compute(model: &Model, ip: &InertiaParams, m: &BodyMotion, form: TauForm) -> Self {
         let ms = model.mass_total();
         let w = m.omega_b;
         let r = ip.r_oc_b;
+        let t = MotionTerms::new(ip, &w);
         // eq20: F_dis = -m_s R (ω×(ω×r) + ω̇×r + 2ω×ṙ + r̈)
-        let a_rel_b = w.cross(&w.cross(&r))
-            + m.omega_dot_b.cross(&r)
-            + w.cross(&ip.r_oc_dot_b) * 2.0
-            + ip.r_oc_ddot_b;
+        let a_rel_b = t.centripetal_b + m.omega_dot_b.cross(&r) + t.coriolis_b + ip.r_oc_ddot_b;
         let f_dis_n = m.rot_nb * a_rel_b * (-ms);
         let tau_inertial_b = -(ip.i_man_b * m.omega_dot_b);
-        let tau_gyro_b = -w.cross(&(ip.i_man_b * w));
-        let tau_inertia_rate_b = -(ip.i_man_dot_b * w);
+        let tau_gyro_b = -t.gyro_b;
+        let tau_inertia_rate_b = -t.inertia_rate_b;
         let g_n = Vec3::new(0.0, 0.0, model.gravity());
         let tau_gravity_b = r.cross(&(m.rot_nb.transpose() * (g_n - m.v_dot_n))) * ms;
         let tau_momentum_b = match form {
@@ -70,7 +102,7 @@ impl Disturbance {
                 let k = ms * ms / model.mass_arm();
                 -(r.cross(&ip.r_oc_ddot_b) * k) - w.cross(&r.cross(&ip.r_oc_dot_b)) * k
             }
-            TauForm::Exact => -w.cross(&ip.l_man_b) - ip.l_man_dot_b,
+            TauForm::Exact => -t.momentum_transport_b - ip.l_man_dot_b,
         };
         Self {
             f_dis_n,

@@ -15,7 +15,7 @@
 
 use crate::allocation::{Allocator, RotorVec};
 use crate::arm::ArmKinematics;
-use crate::disturbance::{BodyMotion, Disturbance, TauForm};
+use crate::disturbance::{BodyMotion, Disturbance, MotionTerms, TauForm};
 use crate::error::{ConfigError, ConfigOption, ErrorKind, Input, InputError};
 use crate::inertia::InertiaParams;
 use crate::kalman::{ChainBank, KalmanFault};
@@ -256,13 +256,13 @@ pub fn model_accelerations(
     let ms = model.mass_total();
     let w = omega_b;
     let r = &ip.r_oc_b;
+    let t = MotionTerms::new(ip, w);
     let g_b = rot_nb.transpose() * Vec3::new(0.0, 0.0, model.gravity());
     let ib = model.uav().inertia_b;
     let rhs1 = Vec3::new(0.0, 0.0, -thrust) + g_b * ms
-        - (w.cross(&w.cross(r)) + w.cross(&ip.r_oc_dot_b) * 2.0 + ip.r_oc_ddot_b) * ms;
-    let rhs2 = torque_b - w.cross(&(ib * w)) - w.cross(&(ip.i_man_b * w)) - ip.i_man_dot_b * w
-        + r.cross(&g_b) * ms
-        - w.cross(&ip.l_man_b)
+        - (t.centripetal_b + t.coriolis_b + ip.r_oc_ddot_b) * ms;
+    let rhs2 = torque_b - w.cross(&(ib * w)) - t.gyro_b - t.inertia_rate_b + r.cross(&g_b) * ms
+        - t.momentum_transport_b
         - ip.l_man_dot_b;
     let mut rhs = SVector::<Real, 6>::zeros();
     rhs.fixed_rows_mut::<3>(0).copy_from(&rhs1);
