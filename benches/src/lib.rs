@@ -1,14 +1,12 @@
 //! Fixtures shared by the criterion benches (`benches/stages.rs`) and the
-//! `step_loop` example: the paper platform (2 links, as
-//! `examples/paper_hexarm.toml`), a 7-link arm on the same UAV, a per-axis
-//! PD gain and a deterministic, varying measurement sequence near hover.
+//! `step_loop` example: the platforms of `aerman_core::fixtures` (the paper
+//! platform, 2 links as `examples/paper_hexarm.toml`, and a 7-link arm on
+//! the same UAV), a per-axis PD gain and a deterministic, varying
+//! measurement sequence near hover.
 
 use aerman_core::control::{Controller, ControllerConfig, GainMatrix, Setpoint};
 use aerman_core::estimator::Measurement;
-use aerman_core::{
-    math, ConfigError, LinkParams, Mat3, Model, ModelError, RotorParams, UavParams, Vec3, MAX_LINKS,
-};
-use core::f64::consts::FRAC_PI_2;
+use aerman_core::{fixtures, math, ConfigError, Model, ModelError, Vec3, MAX_LINKS};
 
 /// Which arm a benchmark runs on.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -46,104 +44,15 @@ impl Arm {
     }
 }
 
-fn uav() -> UavParams {
-    UavParams {
-        mass: 4.2,
-        inertia_b: Mat3::from_diagonal(&Vec3::new(0.09, 0.09, 0.16)),
-    }
-}
-
-fn rotors() -> RotorParams {
-    RotorParams {
-        arm_length: 0.45,
-        thrust_coeff: 1.2e-5,
-        torque_coeff: 2.0e-7,
-        min_speed: 150.0,
-        max_speed: 1050.0,
-    }
-}
-
-/// `^B R_0` of the paper platform: the arm's base z axis points forward.
-fn base_rotation() -> Mat3 {
-    Mat3::new(0.0, 0.0, 1.0, 0.0, -1.0, 0.0, 1.0, 0.0, 0.0)
-}
-
-fn link(a: f64, alpha: f64, d: f64, mass: f64, com: Vec3, inertia: Vec3) -> LinkParams {
-    LinkParams {
-        a,
-        alpha,
-        d,
-        theta_offset: 0.0,
-        mass,
-        com_j: com,
-        inertia_j: Mat3::from_diagonal(&inertia),
-    }
-}
-
-/// The platform of `examples/paper_hexarm.toml`.
+/// The platform of `examples/paper_hexarm.toml` ([`fixtures::paper_model`];
+/// a `Result` for the callers that unwrap it).
 pub fn paper_model() -> Result<Model, ModelError> {
-    Model::new(
-        9.81,
-        uav(),
-        rotors(),
-        Vec3::new(0.0, 0.0, 0.1),
-        base_rotation(),
-        &[
-            link(
-                0.15,
-                FRAC_PI_2,
-                0.0,
-                0.45,
-                Vec3::new(-0.075, 0.0, 0.0),
-                Vec3::new(2.0e-4, 1.1e-3, 1.1e-3),
-            ),
-            link(
-                0.25,
-                0.0,
-                0.0,
-                0.35,
-                Vec3::new(-0.10, 0.0, 0.0),
-                Vec3::new(1.5e-4, 2.2e-3, 2.2e-3),
-            ),
-        ],
-    )
+    Ok(fixtures::paper_model())
 }
 
-/// A 7-link arm (alternating ±π/2 twists, short offsets, light links) on the
-/// paper's UAV: the largest arm the core holds.
+/// A 7-link arm on the paper's UAV ([`fixtures::seven_link_model`]).
 pub fn seven_link_model() -> Result<Model, ModelError> {
-    let rows: [(f64, f64, f64, f64); MAX_LINKS] = [
-        (0.00, FRAC_PI_2, 0.05, 0.25),
-        (0.12, -FRAC_PI_2, 0.00, 0.20),
-        (0.00, FRAC_PI_2, 0.10, 0.18),
-        (0.10, -FRAC_PI_2, 0.00, 0.15),
-        (0.00, FRAC_PI_2, 0.08, 0.12),
-        (0.06, -FRAC_PI_2, 0.00, 0.10),
-        (0.04, 0.0, 0.02, 0.05),
-    ];
-    let mut links = [LinkParams::empty(); MAX_LINKS];
-    for (l, (a, alpha, d, m)) in links.iter_mut().zip(rows) {
-        // CoM half-way back along the link; slender-rod-like inertia.
-        let len = (a * a + d * d).sqrt().max(0.02);
-        let ix = 0.5 * m * 0.02 * 0.02;
-        let iyz = m * len * len / 12.0 + ix / 2.0;
-        *l = link(
-            a,
-            alpha,
-            d,
-            m,
-            Vec3::new(-a / 2.0, 0.0, -d / 2.0),
-            Vec3::new(ix, iyz, iyz),
-        );
-    }
-    Model::new(
-        9.81,
-        uav(),
-        rotors(),
-        Vec3::new(0.0, 0.0, 0.1),
-        base_rotation(),
-        &links,
-    )
+    Ok(fixtures::seven_link_model())
 }
 
 /// Per-axis PD gain of eq32: `ν1 = −4 e_p − 4 e_v` (closed-loop poles at

@@ -481,7 +481,7 @@ lp_range_impl!(lp_range_3, 3);
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::tests::paper;
+    use crate::fixtures::paper_model as paper;
 
     #[test]
     fn reproduces_feasible_wrench() {

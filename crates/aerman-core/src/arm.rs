@@ -163,7 +163,7 @@ impl ArmKinematics {
 mod tests {
     use super::*;
     use crate::error::ErrorKind;
-    use crate::model::tests::paper;
+    use crate::fixtures::paper_model as paper;
 
     #[test]
     fn paper_arm_at_zero() {

@@ -479,7 +479,7 @@ impl DisturbanceEstimator {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::tests::paper;
+    use crate::fixtures::paper_model as paper;
 
     /// The model accelerations satisfy eq19 with the exact disturbance.
     #[test]

@@ -68,7 +68,7 @@ impl InertiaParams {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::tests::paper;
+    use crate::fixtures::paper_model as paper;
 
     fn at(t: f64) -> InertiaParams {
         let m = paper();

@@ -29,6 +29,8 @@ pub mod disturbance;
 pub mod error;
 pub mod estimator;
 pub mod filter;
+#[cfg(feature = "fixtures")]
+pub mod fixtures;
 pub mod inertia;
 pub mod kalman;
 pub mod model;

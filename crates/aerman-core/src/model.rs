@@ -2,6 +2,7 @@
 //! model/data split): UAV, rotors (eq22) and arm (DH table, link inertias).
 
 use crate::error::{ErrorKind, Field, ModelError};
+use crate::validate::all_finite;
 use crate::{Mat3, Real, Vec3, MAX_LINKS};
 
 /// One revolute link: its DH row and its rigid-body inertia.
@@ -75,10 +76,6 @@ pub struct Model {
     mass_arm: Real,
 }
 
-fn finite_all(m: &[Real]) -> bool {
-    crate::validate::all_finite(m)
-}
-
 /// Symmetric (to a relative 1e-9) and positive definite, with the triangle
 /// inequality of principal moments (checked as `tr(I) > 2 λ_max`, sufficient
 /// and necessary for a physical inertia).
@@ -87,7 +84,7 @@ fn check_inertia(i: &Mat3, field: Field, link: Option<usize>) -> Result<(), Mode
         Some(j) => ModelError::link(field, kind, j),
         None => ModelError::new(field, kind),
     };
-    if !finite_all(i.as_slice()) {
+    if !all_finite(i.as_slice()) {
         return Err(mk(ErrorKind::NonFinite));
     }
     let scale = i.amax().max(Real::MIN_POSITIVE);
@@ -150,13 +147,13 @@ impl Model {
         if rotors.min_speed >= rotors.max_speed {
             return Err(ModelError::new(Field::RotorMaxSpeed, ErrorKind::BadRange));
         }
-        if !finite_all(base_position_b.as_slice()) {
+        if !all_finite(base_position_b.as_slice()) {
             return Err(ModelError::new(
                 Field::ArmBasePosition,
                 ErrorKind::NonFinite,
             ));
         }
-        if !finite_all(base_rotation_b.as_slice()) {
+        if !all_finite(base_rotation_b.as_slice()) {
             return Err(ModelError::new(
                 Field::ArmBaseRotation,
                 ErrorKind::NonFinite,
@@ -172,30 +169,53 @@ impl Model {
         if links.is_empty() || links.len() > MAX_LINKS {
             return Err(ModelError::new(Field::ArmLinks, ErrorKind::BadCount));
         }
-        let mut stored = [LinkParams::empty(); MAX_LINKS];
-        let mut mass_arm = 0.0;
-        for (j, (l, slot)) in links.iter().zip(stored.iter_mut()).enumerate() {
-            if !finite_all(&[l.a, l.alpha, l.d, l.theta_offset]) {
+        for (j, l) in links.iter().enumerate() {
+            if !all_finite(&[l.a, l.alpha, l.d, l.theta_offset]) {
                 return Err(ModelError::link(Field::LinkDh, ErrorKind::NonFinite, j));
             }
             positive(l.mass, Field::LinkMass, Some(j))?;
-            if !finite_all(l.com_j.as_slice()) {
+            if !all_finite(l.com_j.as_slice()) {
                 return Err(ModelError::link(Field::LinkCom, ErrorKind::NonFinite, j));
             }
             check_inertia(&l.inertia_j, Field::LinkInertia, Some(j))?;
+        }
+        Ok(Self::assemble(
+            gravity,
+            uav,
+            rotors,
+            base_position_b,
+            base_rotation_b,
+            links,
+        ))
+    }
+
+    /// The model of parameters already known valid (by [`Model::new`], or
+    /// the fixtures' constants, which a test passes through it); links past
+    /// [`MAX_LINKS`] are dropped.
+    pub(crate) fn assemble(
+        gravity: Real,
+        uav: UavParams,
+        rotors: RotorParams,
+        base_position_b: Vec3,
+        base_rotation_b: Mat3,
+        links: &[LinkParams],
+    ) -> Self {
+        let mut stored = [LinkParams::empty(); MAX_LINKS];
+        let mut mass_arm = 0.0;
+        for (l, slot) in links.iter().zip(stored.iter_mut()) {
             *slot = *l;
             mass_arm += l.mass;
         }
-        Ok(Self {
+        Self {
             gravity,
             uav,
             rotors,
             base_position_b,
             base_rotation_b,
             links: stored,
-            n_links: links.len(),
+            n_links: links.len().min(MAX_LINKS),
             mass_arm,
-        })
+        }
     }
 
     /// `g`, m/s² (NED, +z down).
@@ -234,49 +254,9 @@ impl Model {
 }
 
 #[cfg(test)]
-pub(crate) mod tests {
+mod tests {
     use super::*;
-    use core::f64::consts::FRAC_PI_2;
-
-    /// The paper platform of `examples/paper_hexarm.toml`.
-    pub(crate) fn paper() -> Model {
-        let l1 = LinkParams {
-            a: 0.15,
-            alpha: FRAC_PI_2,
-            d: 0.0,
-            theta_offset: 0.0,
-            mass: 0.45,
-            com_j: Vec3::new(-0.075, 0.0, 0.0),
-            inertia_j: Mat3::from_diagonal(&Vec3::new(2.0e-4, 1.1e-3, 1.1e-3)),
-        };
-        let l2 = LinkParams {
-            a: 0.25,
-            alpha: 0.0,
-            d: 0.0,
-            theta_offset: 0.0,
-            mass: 0.35,
-            com_j: Vec3::new(-0.10, 0.0, 0.0),
-            inertia_j: Mat3::from_diagonal(&Vec3::new(1.5e-4, 2.2e-3, 2.2e-3)),
-        };
-        Model::new(
-            9.81,
-            UavParams {
-                mass: 4.2,
-                inertia_b: Mat3::from_diagonal(&Vec3::new(0.09, 0.09, 0.16)),
-            },
-            RotorParams {
-                arm_length: 0.45,
-                thrust_coeff: 1.2e-5,
-                torque_coeff: 2.0e-7,
-                min_speed: 150.0,
-                max_speed: 1050.0,
-            },
-            Vec3::new(0.0, 0.0, 0.1),
-            Mat3::new(0.0, 0.0, 1.0, 0.0, -1.0, 0.0, 1.0, 0.0, 0.0),
-            &[l1, l2],
-        )
-        .unwrap()
-    }
+    use crate::fixtures::paper_model as paper;
 
     #[test]
     fn paper_masses() {

@@ -12,7 +12,8 @@
 use aerman_core::control::{ControlStatus, Controller, ControllerConfig, GainMatrix, Setpoint};
 use aerman_core::disturbance::TauForm;
 use aerman_core::estimator::{DisturbanceEstimator, EstimatorNoise, Measurement};
-use aerman_core::{LinkParams, Mat3, Model, Real, RotorParams, UavParams, Vec3, MAX_LINKS};
+use aerman_core::fixtures::paper_platform;
+use aerman_core::{LinkParams, Mat3, Model, Real, Vec3, MAX_LINKS};
 
 struct Rng(u64);
 
@@ -69,6 +70,7 @@ fn link(a: Real, alpha: Real, mass: Real) -> LinkParams {
     }
 }
 
+/// `n` links of a family on the paper platform.
 fn model(n: usize) -> Model {
     let links: Vec<LinkParams> = (0..n)
         .map(|j| {
@@ -79,24 +81,7 @@ fn model(n: usize) -> Model {
             )
         })
         .collect();
-    Model::new(
-        9.81,
-        UavParams {
-            mass: 4.2,
-            inertia_b: Mat3::from_diagonal(&Vec3::new(0.09, 0.09, 0.16)),
-        },
-        RotorParams {
-            arm_length: 0.45,
-            thrust_coeff: 1.2e-5,
-            torque_coeff: 2.0e-7,
-            min_speed: 150.0,
-            max_speed: 1050.0,
-        },
-        Vec3::new(0.0, 0.0, 0.1),
-        Mat3::new(0.0, 0.0, 1.0, 0.0, -1.0, 0.0, 1.0, 0.0, 0.0),
-        &links,
-    )
-    .expect("valid test model")
+    paper_platform(&links).expect("valid test model")
 }
 
 fn gains() -> GainMatrix {

@@ -491,7 +491,7 @@ impl Controller {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::tests::paper;
+    use crate::fixtures::paper_model as paper;
 
     fn hover_measurement() -> Measurement {
         Measurement {
