@@ -59,7 +59,9 @@ pub fn rotor_layout(d: Real) -> [[Real; 3]; N_ROTORS] {
 /// A thrust and body-torque pair: `F_t` (N, along −z_B), `τ` (N m, Σ_B).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Wrench {
+    /// `F_t`, N, along −z_B.
     pub thrust: Real,
+    /// `τ`, N m, Σ_B.
     pub torque_b: Vec3,
 }
 

@@ -5,20 +5,35 @@
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Field {
+    /// `g`, m/s².
     Gravity = 1,
+    /// `m_b`, kg.
     UavMass,
+    /// `I_b`, kg m².
     UavInertia,
+    /// Rotor distance `d`, m.
     RotorArmLength,
+    /// `c_T`, N/(rad/s)².
     RotorThrustCoeff,
+    /// `c_τ`, N m/(rad/s)².
     RotorTorqueCoeff,
+    /// Lowest rotor speed, rad/s.
     RotorMinSpeed,
+    /// Highest rotor speed, rad/s.
     RotorMaxSpeed,
+    /// `^B o_0`, m.
     ArmBasePosition,
+    /// `^B R_0`.
     ArmBaseRotation,
+    /// The list of links.
     ArmLinks,
+    /// A link's DH row.
     LinkDh,
+    /// A link's mass, kg.
     LinkMass,
+    /// A link's CoM `^j p_cj`, m.
     LinkCom,
+    /// A link's inertia `I_j^{cj}`, kg m².
     LinkInertia,
 }
 
@@ -53,8 +68,11 @@ pub enum ErrorKind {
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct ModelError {
+    /// The parameter.
     pub field: Field,
+    /// What is wrong with it.
     pub kind: ErrorKind,
+    /// The 0-based link index, or -1 when not about a link.
     pub link: i32,
 }
 
@@ -79,19 +97,35 @@ impl ModelError {
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Input {
+    /// Joint angles `q`, rad.
     Q = 1,
+    /// Joint rates `q̇`, rad/s.
     Qd,
+    /// Joint accelerations `q̈`, rad/s².
     Qdd,
+    /// Euler angles `Φ`, rad.
     Euler,
+    /// Body rate `ω_b`, rad/s.
     BodyRate,
+    /// Body angular acceleration `ω̇_b`, rad/s² (not produced by the core
+    /// at present, which estimates it; kept for the C ABI's numbering).
     BodyRateDot,
+    /// Linear acceleration `v̇_b`, m/s² (as [`Input::BodyRateDot`]).
     VDot,
+    /// Position `p_n`, m.
     Position,
+    /// Velocity `v_n`, m/s.
     Velocity,
+    /// Accelerometer specific force `f_b`, m/s².
     SpecificForce,
+    /// Rotor speeds, rad/s.
     RotorSpeeds,
+    /// The set point.
     Setpoint,
+    /// Not produced by the core any more (options are [`ConfigError`]s);
+    /// kept so that the numbering of the C ABI stays.
     Dt,
+    /// Not produced by the core any more, as [`Input::Dt`].
     Noise,
     /// The filter state itself (a numeric fault; the filter was reset).
     State,
@@ -101,7 +135,9 @@ pub enum Input {
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct InputError {
+    /// The input.
     pub input: Input,
+    /// What is wrong with it.
     pub kind: ErrorKind,
 }
 

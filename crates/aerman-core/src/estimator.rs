@@ -192,16 +192,20 @@ pub struct Estimate {
     pub omega_dot_b: Vec3,
     /// `v̇_n` estimate, m/s², NED.
     pub v_dot_n: Vec3,
-    /// Filtered joint angles, rates and the accelerations used.
+    /// Filtered joint angles, rad.
     pub q: JointVec,
+    /// Filtered joint rates, rad/s.
     pub qd: JointVec,
+    /// The joint accelerations used (the planner's or the filters'), rad/s².
     pub qdd: JointVec,
-    /// Model-predicted `(ω̇_b, v̇_n)` when rotor speeds were given.
+    /// Model-predicted `ω̇_b` (rad/s², Σ_B) when rotor speeds were given.
     pub model_omega_dot_b: Option<Vec3>,
+    /// Model-predicted `v̇_n` (m/s², NED) when rotor speeds were given.
     pub model_v_dot_n: Option<Vec3>,
-    /// Estimated acceleration the model does not explain (the bias states,
-    /// true − model): `ω̇_b`, rad/s², and `v̇_n`, m/s².
+    /// Estimated angular acceleration the model does not explain (the bias
+    /// state, true − model), rad/s², Σ_B.
     pub unmodelled_omega_dot_b: Vec3,
+    /// Estimated linear acceleration the model does not explain, m/s², NED.
     pub unmodelled_v_dot_n: Vec3,
     /// Variable inertia parameters at the estimate (includes `r̈_oc`).
     pub inertia: InertiaParams,
@@ -321,15 +325,19 @@ impl DisturbanceEstimator {
         self.initialised = false;
     }
 
+    /// The platform.
     pub fn model(&self) -> &Model {
         &self.model
     }
+    /// The loop step, s.
     pub fn dt(&self) -> Real {
         self.dt
     }
+    /// The `τ̂_dis` form.
     pub fn form(&self) -> TauForm {
         self.form
     }
+    /// The noise model.
     pub fn noise(&self) -> &EstimatorNoise {
         &self.noise
     }

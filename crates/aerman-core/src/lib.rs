@@ -21,6 +21,7 @@
 //! doc comment says what is implemented instead.
 #![no_std]
 #![forbid(unsafe_code)]
+#![deny(missing_docs)]
 
 pub mod allocation;
 pub mod arm;

@@ -222,9 +222,11 @@ impl Model {
     pub fn gravity(&self) -> Real {
         self.gravity
     }
+    /// The UAV alone.
     pub fn uav(&self) -> &UavParams {
         &self.uav
     }
+    /// The rotors of eq22.
     pub fn rotors(&self) -> &RotorParams {
         &self.rotors
     }
@@ -240,6 +242,7 @@ impl Model {
     pub fn links(&self) -> &[LinkParams] {
         self.links.get(..self.n_links).unwrap_or(&[])
     }
+    /// Number of arm links, 1..=[`MAX_LINKS`].
     pub fn n_links(&self) -> usize {
         self.n_links
     }

@@ -9,11 +9,17 @@ pub const GIMBAL_LOCK_COS: Real = 1e-6;
 /// Sines and cosines of the three Euler angles, computed once per step.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct EulerTrig {
+    /// `sin φ`.
     pub sphi: Real,
+    /// `cos φ`.
     pub cphi: Real,
+    /// `sin θ`.
     pub stheta: Real,
+    /// `cos θ`.
     pub ctheta: Real,
+    /// `sin ψ`.
     pub spsi: Real,
+    /// `cos ψ`.
     pub cpsi: Real,
 }
 

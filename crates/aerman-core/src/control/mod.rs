@@ -1,7 +1,7 @@
 //! The hierarchical controller (Section III-B-2/3), composed of
 //! - [`position`]: the outer loop `ν1 = K₁ x + p̈_d` (eq32) and the force
 //!   demand of eq24 with its thrust floor and tilt limit;
-//! - [`reference`]: the desired attitude `Φ_d` that eq24 gives (derived as
+//! - [`reference`](mod@reference): the desired attitude `Φ_d` that eq24 gives (derived as
 //!   in `docs/derivations.md#eq27`, not eq27 as printed), its rate fed
 //!   forward analytically and its acceleration;
 //! - [`attitude`]: `ν2 = K₂ x + Φ̈_d` and the feedback-linearising torque
@@ -45,6 +45,7 @@ pub type GainMatrix = SMatrix<Real, 6, 12>;
 pub struct ControlStatus(pub u32);
 
 impl ControlStatus {
+    /// Nominal: nothing to report.
     pub const OK: u32 = 0;
     /// Allocation could not deliver the demanded wrench.
     pub const SATURATED: u32 = 1;
@@ -64,6 +65,7 @@ impl ControlStatus {
     /// command was computed as usual.
     pub const ESTIMATOR_SKIPPED: u32 = 1 << 7;
 
+    /// True when `bit` is set.
     pub fn has(&self, bit: u32) -> bool {
         self.0 & bit != 0
     }
@@ -81,9 +83,11 @@ pub struct Setpoint {
     pub velocity_n: Vec3,
     /// `p̈_d`, NED, m/s².
     pub accel_n: Vec3,
-    /// `ψ_d`, rad; its rate (rad/s) and acceleration (rad/s²).
+    /// `ψ_d`, rad.
     pub yaw: Real,
+    /// `ψ̇_d`, rad/s.
     pub yaw_rate: Real,
+    /// `ψ̈_d`, rad/s².
     pub yaw_accel: Real,
 }
 
@@ -187,29 +191,39 @@ impl Default for ControllerConfig {
 pub struct ControlOutput {
     /// Rotor speeds, rad/s, eq22 order, within `[min_speed, max_speed]`.
     pub rotor_speeds: [Real; N_ROTORS],
+    /// What happened ([`ControlStatus`] bits).
     pub status: ControlStatus,
     /// The refused input, when `INPUT_REJECTED` is set.
     pub error: Option<InputError>,
-    /// `ν1` (m/s², NED) and `ν2` (rad/s²).
+    /// `ν1` of eq32, m/s², NED.
     pub nu1: Vec3,
+    /// `ν2` of eq32, rad/s².
     pub nu2: Vec3,
-    /// Desired attitude `Φ_d`, its rate and acceleration.
+    /// Desired attitude `Φ_d`, rad.
     pub euler_d: Vec3,
+    /// Its rate `Φ̇_d`, rad/s.
     pub euler_rate_d: Vec3,
+    /// Its acceleration `Φ̈_d`, rad/s².
     pub euler_accel_d: Vec3,
-    /// Demanded thrust (N) and body torque (N m, Σ_B).
+    /// Demanded thrust `F_t` (eq24), N.
     pub thrust: Real,
+    /// Demanded body torque `τ` (eq28), N m, Σ_B.
     pub torque_b: Vec3,
-    /// eq28 terms: `I_b T⁻¹(ν2 − Ṫ ω)`, `ω × I_b ω`, `−τ̂_dis`.
+    /// eq28 term `I_b T⁻¹(ν2 − Ṫ ω)`, N m, Σ_B.
     pub torque_linearising_b: Vec3,
+    /// eq28 term `ω × I_b ω`, N m, Σ_B.
     pub torque_gyro_b: Vec3,
+    /// eq28 term `−τ̂` (zero without `compensate`), N m, Σ_B.
     pub torque_compensation_b: Vec3,
-    /// `F̂_dis` (NED) and `τ̂_dis` (Σ_B) as estimated (used only if compensating).
+    /// `F̂_dis` as estimated (eq20), N, NED (used only if compensating).
     pub f_dis_hat_n: Vec3,
+    /// `τ̂_dis` as estimated (eq21 or exact), N m, Σ_B (used only if
+    /// compensating).
     pub tau_dis_hat_b: Vec3,
-    /// The unmodelled wrench estimate `F_u` (NED), `τ_u` (Σ_B); computed
-    /// (and used) only with `reject_unmodelled`, zero otherwise.
+    /// The unmodelled force estimate `F_u`, N, NED; computed (and used)
+    /// only with `reject_unmodelled`, zero otherwise.
     pub f_unmodelled_n: Vec3,
+    /// The unmodelled torque estimate `τ_u`, N m, Σ_B; as `f_unmodelled_n`.
     pub tau_unmodelled_b: Vec3,
     /// What allocation did not deliver.
     pub saturation: Saturation,
