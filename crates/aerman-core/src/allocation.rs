@@ -1,7 +1,7 @@
 //! Hex-rotor allocation (eq22): rotor speeds ↔ thrust and body torque,
 //! with rotor limits and a fixed desaturation order.
 //!
-//! Layout read from eq22 (NOTES.md): rotor i at `(x_i, y_i)` in Σ_B, thrust
+//! Layout read from eq22 (`docs/derivations.md#eq22`): rotor i at `(x_i, y_i)` in Σ_B, thrust
 //! `f_i = c_T ω_i²` along `−z_B`, yaw torque `s_i c_τ ω_i²`, so
 //! `F_t = Σ f_i`, `τx = −Σ y_i f_i`, `τy = Σ x_i f_i`, `τz = Σ s_i c_τ ω_i²`.
 //!

@@ -1,5 +1,5 @@
-//! Arm kinematics (eq14, with the translation of frame j that the print
-//! drops): DH forward kinematics after the base pose `^B T_0`, link CoM
+//! Arm kinematics (eq14 with the translation of frame j that the print
+//! drops, `docs/derivations.md#eq14`): DH forward kinematics after the base pose `^B T_0`, link CoM
 //! positions, velocities and accelerations, link angular velocities and
 //! accelerations, and CoM Jacobians. All results are relative to Σ_B (the
 //! UAV body is the arm's fixed base), expressed in Σ_B.

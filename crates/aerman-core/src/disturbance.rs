@@ -8,10 +8,12 @@ use crate::{Mat3, Vec3};
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum TauForm {
-    /// eq21 with eq9: `L_man ≈ (m_s²/m_man) r_oc × ṙ_oc`.
+    /// eq21 with eq9: `L_man ≈ (m_s²/m_man) r_oc × ṙ_oc`
+    /// (`docs/derivations.md#eq9`).
     #[default]
     Paper = 0,
-    /// `L_man = Σ (m_j p_cj × v_cj + R_j I_j R_jᵀ ω_j)`: exact.
+    /// `L_man = Σ (m_j p_cj × v_cj + R_j I_j R_jᵀ ω_j)`: exact
+    /// (`docs/derivations.md#eq21`).
     Exact = 1,
 }
 

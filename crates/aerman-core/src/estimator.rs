@@ -62,7 +62,7 @@ pub struct EstimatorNoise {
 }
 
 impl Default for EstimatorNoise {
-    /// The sensors of a real vehicle (issue 3): gyro 0.003 rad/s,
+    /// The sensors of a real vehicle: gyro 0.003 rad/s,
     /// accelerometer 0.02 m/s², encoders 5e-4 rad, joint rates 0.01 rad/s,
     /// motion capture 1 mm and 0.01 m/s.
     fn default() -> Self {

@@ -13,7 +13,7 @@ pub struct InertiaParams {
     pub r_oc_b: Vec3,
     /// eq15: `^B ṙ_oc = Σ m_j v_cj / m_s`, m/s.
     pub r_oc_dot_b: Vec3,
-    /// `^B r̈_oc = Σ m_j (J_vj q̈ + J̇_vj q̇) / m_s`, m/s² (NOTES.md).
+    /// `^B r̈_oc = Σ m_j (J_vj q̈ + J̇_vj q̇) / m_s`, m/s² (`docs/derivations.md#eq17`).
     pub r_oc_ddot_b: Vec3,
     /// eq16: `^B I_man^o`, arm inertia about O, kg m².
     pub i_man_b: Mat3,

@@ -5,7 +5,7 @@
 //! Manipulator Based on A Variable Inertia Parameters Model". `no_std`, no
 //! heap: every type has a fixed size, every step works in caller-owned memory.
 //!
-//! ## Frames and units (stated once; names carry them)
+//! ## Frames and units (stated once; names carry them; `docs/derivations.md#frames`)
 //! - `Σ_I` is NED: x north, y east, z down; gravity is `+g e3`. Suffix `_n`.
 //! - `Σ_B` is FRD: x forward (head), y right, z down, origin `O` at the UAV's
 //!   own centre of mass (not the system's). Suffix `_b`.

@@ -8,10 +8,10 @@
 //!   of eq28 with `−τ̂_dis`;
 //! - eq22 allocation ([`crate::allocation`]).
 //!
-//! State `x = (e_p, e_v, e_Φ, e_Φ̇)` (eq30), `e = actual − desired`, NED and
-//! Euler rates. The rows of `K` for `ν1` are evaluated with the previous
-//! step's `Φ_d` (the attitude reference they help define), the rows for `ν2`
-//! with the current one.
+//! State `x = (e_p, e_v, e_Φ, e_Φ̇)` (eq30, `docs/derivations.md#eq30`),
+//! `e = actual − desired`, NED and Euler rates. The rows of `K` for `ν1` are
+//! evaluated with the previous step's `Φ_d` (the attitude reference they
+//! help define), the rows for `ν2` with the current one.
 
 pub mod attitude;
 pub mod position;
