@@ -27,6 +27,7 @@ pub mod allocation;
 pub mod arm;
 pub mod control;
 pub mod disturbance;
+pub mod dynamics;
 pub mod error;
 pub mod estimator;
 pub mod filter;

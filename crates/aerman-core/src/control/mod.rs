@@ -8,6 +8,11 @@
 //!   of eq28 with `−τ̂_dis`;
 //! - eq22 allocation ([`crate::allocation`]).
 //!
+//! This module is over 400 lines because it holds what a caller of the
+//! controller sees, each type documented field by field (the options and
+//! their one validation, the set point, the status bits, the output), and
+//! the composition; the arithmetic of the loops is in the submodules.
+//!
 //! State `x = (e_p, e_v, e_Φ, e_Φ̇)` (eq30, `docs/derivations.md#eq30`),
 //! `e = actual − desired`, NED and Euler rates. The rows of `K` for `ν1` are
 //! evaluated with the previous step's `Φ_d` (the attitude reference they

@@ -12,107 +12,31 @@
 //! the gyro and lags; the model does not, and the bias state keeps what the
 //! model does not know (payload, a weak rotor) from biasing `ω̇` and `v̇`.
 //! A known `q̈` (trajectory planner) replaces the joint filters' estimate.
+//!
+//! Over 400 lines with its tests: one update is one sequence of filter
+//! steps, kept in one function so that its order can be read; the noise
+//! model is in `noise.rs`, the rigid-body model in [`crate::dynamics`].
 
 use crate::allocation::{Allocator, RotorVec};
 use crate::arm::ArmKinematics;
-use crate::disturbance::{BodyMotion, Disturbance, MotionTerms, TauForm};
-use crate::error::{ConfigError, ConfigOption, ErrorKind, Input, InputError};
+use crate::disturbance::{BodyMotion, Disturbance, TauForm};
+use crate::error::{ConfigError, ErrorKind, Input, InputError};
 use crate::inertia::InertiaParams;
 use crate::kalman::{ChainBank, KalmanFault};
 use crate::model::Model;
-use crate::rotation::{skew, EulerTrig};
+use crate::rotation::EulerTrig;
 pub use crate::validate::{validate_dt, INPUT_LIMIT};
-use crate::{Mat3, Real, Vec3, MAX_LINKS};
-use nalgebra::{SMatrix, SVector, Vector3};
+use crate::{Real, Vec3, MAX_LINKS};
+use nalgebra::SVector;
+
+mod noise;
+
+pub use crate::dynamics::model_accelerations;
+pub(crate) use crate::dynamics::spatial_inertia;
+pub use noise::EstimatorNoise;
 
 /// Joint-space vector (entries past `n_links` are ignored).
 pub type JointVec = [Real; MAX_LINKS];
-
-/// Noise model: measurement standard deviations per sample and the
-/// process-noise (jerk) power spectral densities.
-#[repr(C)]
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct EstimatorNoise {
-    /// Gyro, rad/s.
-    pub gyro: Real,
-    /// Accelerometer specific force, m/s².
-    pub accel: Real,
-    /// Motion-capture position, m.
-    pub position: Real,
-    /// Motion-capture velocity, m/s.
-    pub velocity: Real,
-    /// Joint encoder angle, rad.
-    pub encoder: Real,
-    /// Joint rate, rad/s.
-    pub joint_rate: Real,
-    /// Model-predicted `ω̇_b` (pseudo-measurement), rad/s².
-    pub model_omega_dot: Real,
-    /// Model-predicted `v̇_n` (pseudo-measurement), m/s².
-    pub model_v_dot: Real,
-    /// Angular jerk PSD, rad²/s⁵.
-    pub jerk_angular: Real,
-    /// Linear jerk PSD, m²/s⁵.
-    pub jerk_linear: Real,
-    /// Joint jerk PSD, rad²/s⁵.
-    pub jerk_joint: Real,
-    /// PSD of the rate of the unmodelled angular acceleration, rad²/s⁵.
-    pub bias_angular: Real,
-    /// PSD of the rate of the unmodelled linear acceleration, m²/s⁵.
-    pub bias_linear: Real,
-}
-
-impl Default for EstimatorNoise {
-    /// The sensors of a real vehicle: gyro 0.003 rad/s,
-    /// accelerometer 0.02 m/s², encoders 5e-4 rad, joint rates 0.01 rad/s,
-    /// motion capture 1 mm and 0.01 m/s.
-    fn default() -> Self {
-        Self {
-            gyro: 3e-3,
-            accel: 2e-2,
-            position: 1e-3,
-            velocity: 1e-2,
-            encoder: 5e-4,
-            joint_rate: 1e-2,
-            model_omega_dot: 0.2,
-            model_v_dot: 0.2,
-            jerk_angular: 1e3,
-            jerk_linear: 1e3,
-            jerk_joint: 1e3,
-            bias_angular: 1e-2,
-            bias_linear: 1e-2,
-        }
-    }
-}
-
-impl EstimatorNoise {
-    /// Every field finite and strictly positive; the error names the field.
-    pub fn validate(&self) -> Result<(), ConfigError> {
-        let all = [
-            (ConfigOption::NoiseGyro, self.gyro),
-            (ConfigOption::NoiseAccel, self.accel),
-            (ConfigOption::NoisePosition, self.position),
-            (ConfigOption::NoiseVelocity, self.velocity),
-            (ConfigOption::NoiseEncoder, self.encoder),
-            (ConfigOption::NoiseJointRate, self.joint_rate),
-            (ConfigOption::NoiseModelOmegaDot, self.model_omega_dot),
-            (ConfigOption::NoiseModelVDot, self.model_v_dot),
-            (ConfigOption::NoiseJerkAngular, self.jerk_angular),
-            (ConfigOption::NoiseJerkLinear, self.jerk_linear),
-            (ConfigOption::NoiseJerkJoint, self.jerk_joint),
-            (ConfigOption::NoiseBiasAngular, self.bias_angular),
-            (ConfigOption::NoiseBiasLinear, self.bias_linear),
-        ];
-        for (option, v) in all {
-            if !v.is_finite() {
-                return Err(ConfigError::new(option, ErrorKind::NonFinite));
-            }
-            if v <= 0.0 {
-                return Err(ConfigError::new(option, ErrorKind::NotPositive));
-            }
-        }
-        Ok(())
-    }
-}
 
 /// What a vehicle measures at one instant.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -231,50 +155,6 @@ pub struct DisturbanceEstimator {
     joint: ChainBank<3, MAX_LINKS>,
     kin: ArmKinematics,
     initialised: bool,
-}
-
-/// The whole system's spatial inertia about O in Σ_B, acting on `(a_b, ω̇_b)`.
-pub(crate) fn spatial_inertia(model: &Model, ip: &InertiaParams) -> SMatrix<Real, 6, 6> {
-    let ms = model.mass_total();
-    let sr = skew(&ip.r_oc_b) * ms;
-    let mut m = SMatrix::<Real, 6, 6>::zeros();
-    m.fixed_view_mut::<3, 3>(0, 0)
-        .copy_from(&(Mat3::identity() * ms));
-    m.fixed_view_mut::<3, 3>(0, 3).copy_from(&(-sr));
-    m.fixed_view_mut::<3, 3>(3, 0).copy_from(&sr);
-    m.fixed_view_mut::<3, 3>(3, 3)
-        .copy_from(&(model.uav().inertia_b + ip.i_man_b));
-    m
-}
-
-/// eq12/eq13 with the exact arm momentum solved for `(v̇_n, ω̇_b)` given the
-/// rotor wrench: `M [a_b; ω̇_b] = rhs` with `M` the spatial inertia about O.
-pub fn model_accelerations(
-    model: &Model,
-    ip: &InertiaParams,
-    rot_nb: &Mat3,
-    omega_b: &Vec3,
-    thrust: Real,
-    torque_b: &Vec3,
-) -> Option<(Vec3, Vec3)> {
-    let ms = model.mass_total();
-    let w = omega_b;
-    let r = &ip.r_oc_b;
-    let t = MotionTerms::new(ip, w);
-    let g_b = rot_nb.transpose() * Vec3::new(0.0, 0.0, model.gravity());
-    let ib = model.uav().inertia_b;
-    let rhs1 = Vec3::new(0.0, 0.0, -thrust) + g_b * ms
-        - (t.centripetal_b + t.coriolis_b + ip.r_oc_ddot_b) * ms;
-    let rhs2 = torque_b - w.cross(&(ib * w)) - t.gyro_b - t.inertia_rate_b + r.cross(&g_b) * ms
-        - t.momentum_transport_b
-        - ip.l_man_dot_b;
-    let mut rhs = SVector::<Real, 6>::zeros();
-    rhs.fixed_rows_mut::<3>(0).copy_from(&rhs1);
-    rhs.fixed_rows_mut::<3>(3).copy_from(&rhs2);
-    let sol = spatial_inertia(model, ip).cholesky()?.solve(&rhs);
-    let a_b: Vector3<Real> = sol.fixed_rows::<3>(0).into_owned();
-    let wd_b: Vector3<Real> = sol.fixed_rows::<3>(3).into_owned();
-    Some((rot_nb * a_b, wd_b))
 }
 
 /// The first `n` entries of a joint vector.
@@ -487,40 +367,9 @@ impl DisturbanceEstimator {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::error::ConfigOption;
     use crate::fixtures::paper_model as paper;
-
-    /// The model accelerations satisfy eq19 with the exact disturbance.
-    #[test]
-    fn model_accelerations_satisfy_eq19() {
-        let m = paper();
-        let mut k = ArmKinematics::default();
-        k.update(&m, &[0.4, -0.8], &[1.2, -0.7], Some(&[3.0, -5.0]))
-            .unwrap();
-        let ip = InertiaParams::from_kinematics(&m, &k);
-        let rot = EulerTrig::new(&Vec3::new(0.1, -0.2, 0.7)).rotation();
-        let w = Vec3::new(0.3, -0.5, 0.2);
-        let (thrust, tau) = (52.0, Vec3::new(0.4, -0.3, 0.05));
-        let (vd, wd) = model_accelerations(&m, &ip, &rot, &w, thrust, &tau).unwrap();
-        let d = Disturbance::compute(
-            &m,
-            &ip,
-            &BodyMotion {
-                rot_nb: rot,
-                omega_b: w,
-                omega_dot_b: wd,
-                v_dot_n: vd,
-            },
-            TauForm::Exact,
-        );
-        let ib = m.uav().inertia_b;
-        let res_rot = ib * wd + w.cross(&(ib * w)) - tau - d.tau_dis_b;
-        let ms = m.mass_total();
-        let res_lin = vd * ms + rot * Vec3::new(0.0, 0.0, thrust)
-            - Vec3::new(0.0, 0.0, ms * m.gravity())
-            - d.f_dis_n;
-        assert!(res_rot.norm() < 1e-12, "{res_rot}");
-        assert!(res_lin.norm() < 1e-12, "{res_lin}");
-    }
+    use nalgebra::SMatrix;
 
     #[test]
     fn refuses_bad_measurements_and_parameters() {

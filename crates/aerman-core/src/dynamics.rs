@@ -1,0 +1,96 @@
+//! The coupled rigid-body dynamics of UAV and arm (eq12/eq13 with the exact
+//! arm momentum): the system's spatial inertia about O and the accelerations
+//! that a rotor wrench produces. The velocity-product terms come from
+//! [`crate::disturbance::MotionTerms`], the one source shared with eq20/eq21.
+
+use crate::disturbance::MotionTerms;
+use crate::inertia::InertiaParams;
+use crate::model::Model;
+use crate::rotation::skew;
+use crate::{Mat3, Real, Vec3};
+use nalgebra::{SMatrix, SVector, Vector3};
+
+/// The whole system's spatial inertia about O in Σ_B, acting on `(a_b, ω̇_b)`.
+pub(crate) fn spatial_inertia(model: &Model, ip: &InertiaParams) -> SMatrix<Real, 6, 6> {
+    let ms = model.mass_total();
+    let sr = skew(&ip.r_oc_b) * ms;
+    let mut m = SMatrix::<Real, 6, 6>::zeros();
+    m.fixed_view_mut::<3, 3>(0, 0)
+        .copy_from(&(Mat3::identity() * ms));
+    m.fixed_view_mut::<3, 3>(0, 3).copy_from(&(-sr));
+    m.fixed_view_mut::<3, 3>(3, 0).copy_from(&sr);
+    m.fixed_view_mut::<3, 3>(3, 3)
+        .copy_from(&(model.uav().inertia_b + ip.i_man_b));
+    m
+}
+
+/// eq12/eq13 with the exact arm momentum solved for `(v̇_n, ω̇_b)` given the
+/// rotor wrench: `M [a_b; ω̇_b] = rhs` with `M` the spatial inertia about O.
+pub fn model_accelerations(
+    model: &Model,
+    ip: &InertiaParams,
+    rot_nb: &Mat3,
+    omega_b: &Vec3,
+    thrust: Real,
+    torque_b: &Vec3,
+) -> Option<(Vec3, Vec3)> {
+    let ms = model.mass_total();
+    let w = omega_b;
+    let r = &ip.r_oc_b;
+    let t = MotionTerms::new(ip, w);
+    let g_b = rot_nb.transpose() * Vec3::new(0.0, 0.0, model.gravity());
+    let ib = model.uav().inertia_b;
+    let rhs1 = Vec3::new(0.0, 0.0, -thrust) + g_b * ms
+        - (t.centripetal_b + t.coriolis_b + ip.r_oc_ddot_b) * ms;
+    let rhs2 = torque_b - w.cross(&(ib * w)) - t.gyro_b - t.inertia_rate_b + r.cross(&g_b) * ms
+        - t.momentum_transport_b
+        - ip.l_man_dot_b;
+    let mut rhs = SVector::<Real, 6>::zeros();
+    rhs.fixed_rows_mut::<3>(0).copy_from(&rhs1);
+    rhs.fixed_rows_mut::<3>(3).copy_from(&rhs2);
+    let sol = spatial_inertia(model, ip).cholesky()?.solve(&rhs);
+    let a_b: Vector3<Real> = sol.fixed_rows::<3>(0).into_owned();
+    let wd_b: Vector3<Real> = sol.fixed_rows::<3>(3).into_owned();
+    Some((rot_nb * a_b, wd_b))
+}
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::arm::ArmKinematics;
+    use crate::disturbance::{BodyMotion, Disturbance, TauForm};
+    use crate::fixtures::paper_model as paper;
+    use crate::rotation::EulerTrig;
+
+    /// The model accelerations satisfy eq19 with the exact disturbance.
+    #[test]
+    fn model_accelerations_satisfy_eq19() {
+        let m = paper();
+        let mut k = ArmKinematics::default();
+        k.update(&m, &[0.4, -0.8], &[1.2, -0.7], Some(&[3.0, -5.0]))
+            .unwrap();
+        let ip = InertiaParams::from_kinematics(&m, &k);
+        let rot = EulerTrig::new(&Vec3::new(0.1, -0.2, 0.7)).rotation();
+        let w = Vec3::new(0.3, -0.5, 0.2);
+        let (thrust, tau) = (52.0, Vec3::new(0.4, -0.3, 0.05));
+        let (vd, wd) = model_accelerations(&m, &ip, &rot, &w, thrust, &tau).unwrap();
+        let d = Disturbance::compute(
+            &m,
+            &ip,
+            &BodyMotion {
+                rot_nb: rot,
+                omega_b: w,
+                omega_dot_b: wd,
+                v_dot_n: vd,
+            },
+            TauForm::Exact,
+        );
+        let ib = m.uav().inertia_b;
+        let res_rot = ib * wd + w.cross(&(ib * w)) - tau - d.tau_dis_b;
+        let ms = m.mass_total();
+        let res_lin = vd * ms + rot * Vec3::new(0.0, 0.0, thrust)
+            - Vec3::new(0.0, 0.0, ms * m.gravity())
+            - d.f_dis_n;
+        assert!(res_rot.norm() < 1e-12, "{res_rot}");
+        assert!(res_lin.norm() < 1e-12, "{res_lin}");
+    }
+}
