@@ -1,0 +1,134 @@
+//! Tests of the composed controller.
+
+use super::*;
+use crate::fixtures::paper_model as paper;
+use crate::rotation::rotation_zyx;
+
+fn hover_measurement() -> Measurement {
+    Measurement {
+        position_n: Vec3::zeros(),
+        velocity_n: Vec3::zeros(),
+        euler: Vec3::zeros(),
+        omega_b: Vec3::zeros(),
+        q: [0.0, -1.5, 0.0, 0.0, 0.0, 0.0, 0.0],
+        qd: [0.0; crate::MAX_LINKS],
+        qdd: None,
+        specific_force_b: Some(Vec3::new(0.0, 0.0, -9.81)),
+        rotor_speeds: None,
+    }
+}
+
+#[test]
+fn bad_input_gives_safe_output_and_status() {
+    let m = paper();
+    let mut c = Controller::new(&m, &GainMatrix::zeros(), ControllerConfig::default()).unwrap();
+    let mut meas = hover_measurement();
+    meas.velocity_n.x = Real::NAN;
+    let out = c.step(&meas, &Setpoint::default());
+    assert!(out.status.has(ControlStatus::INPUT_REJECTED));
+    assert_eq!(out.rotor_speeds, *c.hover_speeds());
+    meas.velocity_n.x = 0.0;
+    meas.euler.y = core::f64::consts::FRAC_PI_2;
+    let out = c.step(&meas, &Setpoint::default());
+    assert!(out.status.has(ControlStatus::GIMBAL_LOCK));
+    for w in out.rotor_speeds {
+        assert!(w >= m.rotors().min_speed && w <= m.rotors().max_speed);
+    }
+}
+
+#[test]
+fn level_hover_demands_weight() {
+    let m = paper();
+    let cfg = ControllerConfig {
+        compensate: false,
+        ..ControllerConfig::default()
+    };
+    let mut c = Controller::new(&m, &GainMatrix::zeros(), cfg).unwrap();
+    let out = c.step(&hover_measurement(), &Setpoint::default());
+    assert_eq!(out.status, ControlStatus::default());
+    assert!((out.thrust - m.mass_total() * m.gravity()).abs() < 1e-9);
+    assert!(out.torque_b.norm() < 1e-12);
+}
+
+/// `T(Φ)` of `Φ̇ = T ω_b` (Z-Y-X), written out here from its definition.
+fn euler_rate_matrix(euler: &Vec3) -> Mat3 {
+    let (sf, cf) = crate::math::sin_cos(euler.x);
+    let (st, ct) = crate::math::sin_cos(euler.y);
+    let tt = st / ct;
+    Mat3::new(1.0, sf * tt, cf * tt, 0.0, cf, -sf, 0.0, sf / ct, cf / ct)
+}
+
+/// eq32 and eq24 at a known state, computed here independently of the
+/// controller: on the first step the previous reference is level at the
+/// set point's yaw and at rest, so `x` of the outer loop is known from the
+/// measurement and the set point alone; `ν1 = K₁ x + p̈_d`, the thrust
+/// vector `F_t R(Φ_d) e3 = m_s g e3 − m_s ν1` (no compensation), and
+/// `ν2 = K₂ x + Φ̈_d` with `Φ̈_d = (0, 0, ψ̈_d)`. Tolerances: a few ulps of
+/// the magnitudes (|ν| ~ 1, |f| ~ 50 N).
+#[test]
+fn nu_is_k_x_plus_feed_forward() {
+    let m = paper();
+    let k = GainMatrix::from_fn(|r, c| {
+        let sign = if (r + c) % 3 == 0 { 1.0 } else { -1.0 };
+        sign * 0.1 * (1.0 + r as Real + 0.5 * c as Real)
+    });
+    let cfg = ControllerConfig {
+        compensate: false,
+        max_tilt: 1.4,
+        max_position_error: 1e3,
+        ..ControllerConfig::default()
+    };
+    let mut c = Controller::new(&m, &k, cfg).unwrap();
+    let meas = Measurement {
+        position_n: Vec3::new(0.1, -0.2, 0.05),
+        velocity_n: Vec3::new(0.05, 0.02, -0.01),
+        euler: Vec3::new(0.02, -0.03, 0.1),
+        omega_b: Vec3::new(0.01, 0.02, -0.03),
+        ..hover_measurement()
+    };
+    let sp = Setpoint {
+        position_n: Vec3::zeros(),
+        velocity_n: Vec3::new(0.01, 0.0, 0.0),
+        accel_n: Vec3::new(0.1, -0.05, 0.02),
+        yaw: 0.05,
+        yaw_rate: 0.1,
+        yaw_accel: 0.2,
+    };
+    let out = c.step(&meas, &sp);
+    assert_eq!(out.status, ControlStatus::default());
+    let t = euler_rate_matrix(&meas.euler);
+    let euler_rate = t * meas.omega_b;
+    let x_of = |euler_d: &Vec3, rate_d: &Vec3| {
+        let mut x = SVector::<Real, 12>::zeros();
+        let rows = [
+            meas.position_n - sp.position_n,
+            meas.velocity_n - sp.velocity_n,
+            meas.euler - euler_d,
+            euler_rate - rate_d,
+        ];
+        for (i, v) in rows.iter().enumerate() {
+            for j in 0..3 {
+                x[3 * i + j] = v[j];
+            }
+        }
+        x
+    };
+    let x_prev = x_of(&Vec3::new(0.0, 0.0, sp.yaw), &Vec3::zeros());
+    let mut nu1 = sp.accel_n;
+    let mut nu2 = Vec3::new(0.0, 0.0, sp.yaw_accel);
+    let x = x_of(&out.euler_d, &out.euler_rate_d);
+    for r in 0..3 {
+        for j in 0..12 {
+            nu1[r] += k[(r, j)] * x_prev[j];
+            nu2[r] += k[(3 + r, j)] * x[j];
+        }
+    }
+    assert!((out.nu1 - nu1).norm() < 1e-14, "{} vs {}", out.nu1, nu1);
+    assert!((out.nu2 - nu2).norm() < 1e-13, "{} vs {}", out.nu2, nu2);
+    assert_eq!(out.euler_accel_d, Vec3::new(0.0, 0.0, sp.yaw_accel));
+    let ms = m.mass_total();
+    let f = Vec3::new(0.0, 0.0, ms * m.gravity()) - nu1 * ms;
+    let thrust_vector = rotation_zyx(&out.euler_d) * Vec3::new(0.0, 0.0, out.thrust);
+    assert!((thrust_vector - f).norm() < 1e-12, "{thrust_vector} vs {f}");
+    assert_eq!(out.euler_d.z, sp.yaw);
+}
