@@ -1,9 +1,9 @@
 //! The hierarchical controller (Section III-B-2/3), composed of
 //! - [`position`]: the outer loop `ν1 = K₁ x + p̈_d` (eq32) and the force
 //!   demand of eq24 with its thrust floor and tilt limit;
-//! - [`reference`](mod@reference): the desired attitude `Φ_d` that eq24 gives (derived as
-//!   in `docs/derivations.md#eq27`, not eq27 as printed), its rate fed
-//!   forward analytically and its acceleration;
+//! - [`reference`](mod@reference): the desired attitude `Φ_d` that eq24
+//!   gives (derived as in `docs/derivations.md#eq27`, not eq27 as printed),
+//!   its rate fed forward analytically and its acceleration;
 //! - [`attitude`]: `ν2 = K₂ x + Φ̈_d` and the feedback-linearising torque
 //!   of eq28 with `−τ̂_dis`;
 //! - eq22 allocation ([`crate::allocation`]).
@@ -27,10 +27,9 @@ pub use reference::thrust_attitude;
 
 use crate::allocation::{Allocator, Saturation, Wrench, N_ROTORS};
 use crate::disturbance::TauForm;
+use crate::dynamics::spatial_inertia;
 use crate::error::{ConfigError, ConfigOption, ErrorKind, InputError};
-use crate::estimator::{
-    spatial_inertia, DisturbanceEstimator, Estimate, EstimatorNoise, Measurement,
-};
+use crate::estimator::{DisturbanceEstimator, Estimate, EstimatorNoise, Measurement};
 use crate::model::Model;
 use crate::rotation::EulerTrig;
 use crate::validate::validate_dt;

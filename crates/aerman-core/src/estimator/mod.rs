@@ -32,7 +32,6 @@ use nalgebra::SVector;
 mod noise;
 
 pub use crate::dynamics::model_accelerations;
-pub(crate) use crate::dynamics::spatial_inertia;
 pub use noise::EstimatorNoise;
 
 /// Joint-space vector (entries past `n_links` are ignored).
