@@ -5,7 +5,7 @@
 //! Manipulator Based on A Variable Inertia Parameters Model". `no_std`, no
 //! heap: every type has a fixed size, every step works in caller-owned memory.
 //!
-//! ## Frames and units (stated once; names carry them)
+//! ## Frames and units (stated once; names carry them; `docs/derivations.md#frames`)
 //! - `Σ_I` is NED: x north, y east, z down; gravity is `+g e3`. Suffix `_n`.
 //! - `Σ_B` is FRD: x forward (head), y right, z down, origin `O` at the UAV's
 //!   own centre of mass (not the system's). Suffix `_b`.
@@ -21,17 +21,23 @@
 //! doc comment says what is implemented instead.
 #![no_std]
 #![forbid(unsafe_code)]
+#![deny(missing_docs)]
 
 pub mod allocation;
 pub mod arm;
 pub mod control;
 pub mod disturbance;
+pub mod dynamics;
 pub mod error;
 pub mod estimator;
+pub mod filter;
+#[cfg(feature = "fixtures")]
+pub mod fixtures;
 pub mod inertia;
 pub mod kalman;
 pub mod model;
 pub mod rotation;
+pub mod validate;
 
 pub use error::{ConfigError, ConfigOption, ErrorKind, Field, Input, InputError, ModelError};
 pub use model::{LinkParams, Model, RotorParams, UavParams};
@@ -46,11 +52,6 @@ pub use nalgebra;
 pub type Vec3 = nalgebra::Vector3<Real>;
 /// 3x3 matrix.
 pub type Mat3 = nalgebra::Matrix3<Real>;
-
-/// True when every element of `x` is finite.
-pub(crate) fn all_finite(x: &[Real]) -> bool {
-    x.iter().all(|v| v.is_finite())
-}
 
 /// Scalar math that works in `no_std` (through nalgebra's `libm` feature),
 /// called by path so that std's inherent methods never shadow it.

@@ -12,117 +12,30 @@
 //! the gyro and lags; the model does not, and the bias state keeps what the
 //! model does not know (payload, a weak rotor) from biasing `ω̇` and `v̇`.
 //! A known `q̈` (trajectory planner) replaces the joint filters' estimate.
+//!
+//! Over 400 lines with its tests: one update is one sequence of filter
+//! steps, kept in one function so that its order can be read; the noise
+//! model is in `noise.rs`, the rigid-body model in [`crate::dynamics`].
 
 use crate::allocation::{Allocator, RotorVec};
 use crate::arm::ArmKinematics;
 use crate::disturbance::{BodyMotion, Disturbance, TauForm};
-use crate::error::{check_finite, ConfigError, ConfigOption, ErrorKind, Input, InputError};
+use crate::error::{ConfigError, ErrorKind, Input, InputError};
 use crate::inertia::InertiaParams;
-use crate::kalman::ChainBank;
+use crate::kalman::{ChainBank, KalmanFault};
 use crate::model::Model;
-use crate::rotation::{skew, EulerTrig};
-use crate::{Mat3, Real, Vec3, MAX_LINKS};
-use nalgebra::{SMatrix, SVector, Vector3};
+use crate::rotation::EulerTrig;
+pub use crate::validate::{validate_dt, INPUT_LIMIT};
+use crate::{Real, Vec3, MAX_LINKS};
+use nalgebra::SVector;
+
+mod noise;
+
+pub use crate::dynamics::model_accelerations;
+pub use noise::EstimatorNoise;
 
 /// Joint-space vector (entries past `n_links` are ignored).
 pub type JointVec = [Real; MAX_LINKS];
-
-/// Noise model: measurement standard deviations per sample and the
-/// process-noise (jerk) power spectral densities.
-#[repr(C)]
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct EstimatorNoise {
-    /// Gyro, rad/s.
-    pub gyro: Real,
-    /// Accelerometer specific force, m/s².
-    pub accel: Real,
-    /// Motion-capture position, m.
-    pub position: Real,
-    /// Motion-capture velocity, m/s.
-    pub velocity: Real,
-    /// Joint encoder angle, rad.
-    pub encoder: Real,
-    /// Joint rate, rad/s.
-    pub joint_rate: Real,
-    /// Model-predicted `ω̇_b` (pseudo-measurement), rad/s².
-    pub model_omega_dot: Real,
-    /// Model-predicted `v̇_n` (pseudo-measurement), m/s².
-    pub model_v_dot: Real,
-    /// Angular jerk PSD, rad²/s⁵.
-    pub jerk_angular: Real,
-    /// Linear jerk PSD, m²/s⁵.
-    pub jerk_linear: Real,
-    /// Joint jerk PSD, rad²/s⁵.
-    pub jerk_joint: Real,
-    /// PSD of the rate of the unmodelled angular acceleration, rad²/s⁵.
-    pub bias_angular: Real,
-    /// PSD of the rate of the unmodelled linear acceleration, m²/s⁵.
-    pub bias_linear: Real,
-}
-
-impl Default for EstimatorNoise {
-    /// The sensors of a real vehicle (issue 3): gyro 0.003 rad/s,
-    /// accelerometer 0.02 m/s², encoders 5e-4 rad, joint rates 0.01 rad/s,
-    /// motion capture 1 mm and 0.01 m/s.
-    fn default() -> Self {
-        Self {
-            gyro: 3e-3,
-            accel: 2e-2,
-            position: 1e-3,
-            velocity: 1e-2,
-            encoder: 5e-4,
-            joint_rate: 1e-2,
-            model_omega_dot: 0.2,
-            model_v_dot: 0.2,
-            jerk_angular: 1e3,
-            jerk_linear: 1e3,
-            jerk_joint: 1e3,
-            bias_angular: 1e-2,
-            bias_linear: 1e-2,
-        }
-    }
-}
-
-impl EstimatorNoise {
-    /// Every field finite and strictly positive; the error names the field.
-    pub fn validate(&self) -> Result<(), ConfigError> {
-        let all = [
-            (ConfigOption::NoiseGyro, self.gyro),
-            (ConfigOption::NoiseAccel, self.accel),
-            (ConfigOption::NoisePosition, self.position),
-            (ConfigOption::NoiseVelocity, self.velocity),
-            (ConfigOption::NoiseEncoder, self.encoder),
-            (ConfigOption::NoiseJointRate, self.joint_rate),
-            (ConfigOption::NoiseModelOmegaDot, self.model_omega_dot),
-            (ConfigOption::NoiseModelVDot, self.model_v_dot),
-            (ConfigOption::NoiseJerkAngular, self.jerk_angular),
-            (ConfigOption::NoiseJerkLinear, self.jerk_linear),
-            (ConfigOption::NoiseJerkJoint, self.jerk_joint),
-            (ConfigOption::NoiseBiasAngular, self.bias_angular),
-            (ConfigOption::NoiseBiasLinear, self.bias_linear),
-        ];
-        for (option, v) in all {
-            if !v.is_finite() {
-                return Err(ConfigError::new(option, ErrorKind::NonFinite));
-            }
-            if v <= 0.0 {
-                return Err(ConfigError::new(option, ErrorKind::NotPositive));
-            }
-        }
-        Ok(())
-    }
-}
-
-/// The loop step: finite, in (0, 1] s.
-pub fn validate_dt(dt: Real) -> Result<(), ConfigError> {
-    if !dt.is_finite() {
-        return Err(ConfigError::new(ConfigOption::Dt, ErrorKind::NonFinite));
-    }
-    if dt <= 0.0 || dt > 1.0 {
-        return Err(ConfigError::new(ConfigOption::Dt, ErrorKind::BadRange));
-    }
-    Ok(())
-}
 
 /// What a vehicle measures at one instant.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -147,41 +60,49 @@ pub struct Measurement {
     pub rotor_speeds: Option<[Real; 6]>,
 }
 
-/// Largest magnitude accepted for any measured value: beyond it products in
-/// the filters could overflow, so such an input is refused at the boundary.
-pub const INPUT_LIMIT: Real = 1e6;
+/// The scalar filter updates a step skipped ([`crate::kalman::KalmanFault`]:
+/// innovation variance not positive or not finite), one bit per
+/// measurement; 0 when every update was applied. A skipped update leaves
+/// its filter as the prediction made it.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct SkippedUpdates(pub u32);
 
-/// Finite and within ±[`INPUT_LIMIT`].
-pub(crate) fn check_input(input: Input, x: &[Real]) -> Result<(), InputError> {
-    check_finite(input, x)?;
-    if x.iter().any(|v| v.abs() > INPUT_LIMIT) {
-        return Err(InputError::new(input, ErrorKind::BadRange));
+impl SkippedUpdates {
+    /// Every update applied.
+    pub const NONE: u32 = 0;
+    /// Gyro `ω_b`.
+    pub const GYRO: u32 = 1;
+    /// Motion-capture position.
+    pub const POSITION: u32 = 1 << 1;
+    /// Motion-capture velocity.
+    pub const VELOCITY: u32 = 1 << 2;
+    /// Accelerometer.
+    pub const ACCEL: u32 = 1 << 3;
+    /// Joint encoders.
+    pub const ENCODER: u32 = 1 << 4;
+    /// Joint rates.
+    pub const JOINT_RATE: u32 = 1 << 5;
+    /// Known joint accelerations.
+    pub const JOINT_ACCEL: u32 = 1 << 6;
+    /// Model-predicted `ω̇_b`.
+    pub const MODEL_OMEGA_DOT: u32 = 1 << 7;
+    /// Model-predicted `v̇_n`.
+    pub const MODEL_V_DOT: u32 = 1 << 8;
+
+    /// True when `bit` is set.
+    pub fn has(&self, bit: u32) -> bool {
+        self.0 & bit != 0
     }
-    Ok(())
-}
-
-impl Measurement {
-    /// Refuse NaN, infinite and out-of-range values, naming the input.
-    pub fn check(&self, n: usize) -> Result<(), InputError> {
-        check_input(Input::Position, self.position_n.as_slice())?;
-        check_input(Input::Velocity, self.velocity_n.as_slice())?;
-        check_input(Input::Euler, self.euler.as_slice())?;
-        check_input(Input::BodyRate, self.omega_b.as_slice())?;
-        check_input(Input::Q, self.q.get(..n).unwrap_or(&[]))?;
-        check_input(Input::Qd, self.qd.get(..n).unwrap_or(&[]))?;
-        if let Some(a) = &self.qdd {
-            check_input(Input::Qdd, a.get(..n).unwrap_or(&[]))?;
+    /// True when any update was skipped.
+    pub fn any(&self) -> bool {
+        self.0 != 0
+    }
+    /// Set `bit` when `r` is a fault.
+    fn note(&mut self, bit: u32, r: Result<(), KalmanFault>) {
+        if r.is_err() {
+            self.0 |= bit;
         }
-        if let Some(f) = &self.specific_force_b {
-            check_input(Input::SpecificForce, f.as_slice())?;
-        }
-        if let Some(w) = &self.rotor_speeds {
-            check_input(Input::RotorSpeeds, w)?;
-            if w.iter().any(|v| *v < 0.0) {
-                return Err(InputError::new(Input::RotorSpeeds, ErrorKind::NotPositive));
-            }
-        }
-        Ok(())
     }
 }
 
@@ -194,21 +115,27 @@ pub struct Estimate {
     pub omega_dot_b: Vec3,
     /// `v̇_n` estimate, m/s², NED.
     pub v_dot_n: Vec3,
-    /// Filtered joint angles, rates and the accelerations used.
+    /// Filtered joint angles, rad.
     pub q: JointVec,
+    /// Filtered joint rates, rad/s.
     pub qd: JointVec,
+    /// The joint accelerations used (the planner's or the filters'), rad/s².
     pub qdd: JointVec,
-    /// Model-predicted `(ω̇_b, v̇_n)` when rotor speeds were given.
+    /// Model-predicted `ω̇_b` (rad/s², Σ_B) when rotor speeds were given.
     pub model_omega_dot_b: Option<Vec3>,
+    /// Model-predicted `v̇_n` (m/s², NED) when rotor speeds were given.
     pub model_v_dot_n: Option<Vec3>,
-    /// Estimated acceleration the model does not explain (the bias states,
-    /// true − model): `ω̇_b`, rad/s², and `v̇_n`, m/s².
+    /// Estimated angular acceleration the model does not explain (the bias
+    /// state, true − model), rad/s², Σ_B.
     pub unmodelled_omega_dot_b: Vec3,
+    /// Estimated linear acceleration the model does not explain, m/s², NED.
     pub unmodelled_v_dot_n: Vec3,
     /// Variable inertia parameters at the estimate (includes `r̈_oc`).
     pub inertia: InertiaParams,
     /// `F̂_dis` (NED), `τ̂_dis` (Σ_B) and their terms.
     pub disturbance: Disturbance,
+    /// The filter updates skipped this step.
+    pub skipped: SkippedUpdates,
 }
 
 /// Kalman filters plus eq20/eq21: measurements in, `F̂_dis`, `τ̂_dis` out.
@@ -227,50 +154,6 @@ pub struct DisturbanceEstimator {
     joint: ChainBank<3, MAX_LINKS>,
     kin: ArmKinematics,
     initialised: bool,
-}
-
-/// The whole system's spatial inertia about O in Σ_B, acting on `(a_b, ω̇_b)`.
-pub(crate) fn spatial_inertia(model: &Model, ip: &InertiaParams) -> SMatrix<Real, 6, 6> {
-    let ms = model.mass_total();
-    let sr = skew(&ip.r_oc_b) * ms;
-    let mut m = SMatrix::<Real, 6, 6>::zeros();
-    m.fixed_view_mut::<3, 3>(0, 0)
-        .copy_from(&(Mat3::identity() * ms));
-    m.fixed_view_mut::<3, 3>(0, 3).copy_from(&(-sr));
-    m.fixed_view_mut::<3, 3>(3, 0).copy_from(&sr);
-    m.fixed_view_mut::<3, 3>(3, 3)
-        .copy_from(&(model.uav().inertia_b + ip.i_man_b));
-    m
-}
-
-/// eq12/eq13 with the exact arm momentum solved for `(v̇_n, ω̇_b)` given the
-/// rotor wrench: `M [a_b; ω̇_b] = rhs` with `M` the spatial inertia about O.
-pub fn model_accelerations(
-    model: &Model,
-    ip: &InertiaParams,
-    rot_nb: &Mat3,
-    omega_b: &Vec3,
-    thrust: Real,
-    torque_b: &Vec3,
-) -> Option<(Vec3, Vec3)> {
-    let ms = model.mass_total();
-    let w = omega_b;
-    let r = &ip.r_oc_b;
-    let g_b = rot_nb.transpose() * Vec3::new(0.0, 0.0, model.gravity());
-    let ib = model.uav().inertia_b;
-    let rhs1 = Vec3::new(0.0, 0.0, -thrust) + g_b * ms
-        - (w.cross(&w.cross(r)) + w.cross(&ip.r_oc_dot_b) * 2.0 + ip.r_oc_ddot_b) * ms;
-    let rhs2 = torque_b - w.cross(&(ib * w)) - w.cross(&(ip.i_man_b * w)) - ip.i_man_dot_b * w
-        + r.cross(&g_b) * ms
-        - w.cross(&ip.l_man_b)
-        - ip.l_man_dot_b;
-    let mut rhs = SVector::<Real, 6>::zeros();
-    rhs.fixed_rows_mut::<3>(0).copy_from(&rhs1);
-    rhs.fixed_rows_mut::<3>(3).copy_from(&rhs2);
-    let sol = spatial_inertia(model, ip).cholesky()?.solve(&rhs);
-    let a_b: Vector3<Real> = sol.fixed_rows::<3>(0).into_owned();
-    let wd_b: Vector3<Real> = sol.fixed_rows::<3>(3).into_owned();
-    Some((rot_nb * a_b, wd_b))
 }
 
 /// The first `n` entries of a joint vector.
@@ -321,15 +204,19 @@ impl DisturbanceEstimator {
         self.initialised = false;
     }
 
+    /// The platform.
     pub fn model(&self) -> &Model {
         &self.model
     }
+    /// The loop step, s.
     pub fn dt(&self) -> Real {
         self.dt
     }
+    /// The `τ̂_dis` form.
     pub fn form(&self) -> TauForm {
         self.form
     }
+    /// The noise model.
     pub fn noise(&self) -> &EstimatorNoise {
         &self.noise
     }
@@ -373,21 +260,29 @@ impl DisturbanceEstimator {
         self.rate.predict();
         self.pos.predict();
         self.joint.predict();
+        let mut skipped = SkippedUpdates::default();
         let (rg, ra) = (nz.gyro * nz.gyro, nz.accel * nz.accel);
-        self.rate.update(0, m.omega_b.as_slice(), rg);
+        let r = self.rate.update(0, m.omega_b.as_slice(), rg);
+        skipped.note(SkippedUpdates::GYRO, r);
         let (rp, rv) = (nz.position * nz.position, nz.velocity * nz.velocity);
-        self.pos.update(0, m.position_n.as_slice(), rp);
-        self.pos.update(1, m.velocity_n.as_slice(), rv);
+        let r = self.pos.update(0, m.position_n.as_slice(), rp);
+        skipped.note(SkippedUpdates::POSITION, r);
+        let r = self.pos.update(1, m.velocity_n.as_slice(), rv);
+        skipped.note(SkippedUpdates::VELOCITY, r);
         if let Some(f) = &m.specific_force_b {
             let accel_n = rot * f + Vec3::new(0.0, 0.0, self.model.gravity());
-            self.pos.update(2, accel_n.as_slice(), ra);
+            let r = self.pos.update(2, accel_n.as_slice(), ra);
+            skipped.note(SkippedUpdates::ACCEL, r);
         }
         let (re, rr) = (nz.encoder * nz.encoder, nz.joint_rate * nz.joint_rate);
-        self.joint.update(0, joints(&m.q, n), re);
-        self.joint.update(1, joints(&m.qd, n), rr);
+        let r = self.joint.update(0, joints(&m.q, n), re);
+        skipped.note(SkippedUpdates::ENCODER, r);
+        let r = self.joint.update(1, joints(&m.qd, n), rr);
+        skipped.note(SkippedUpdates::JOINT_RATE, r);
         if let Some(a) = &m.qdd {
             // The planner's value is exact: pin the chains to it.
-            self.joint.update(2, joints(a, n), 1e-12);
+            let r = self.joint.update(2, joints(a, n), 1e-12);
+            skipped.note(SkippedUpdates::JOINT_ACCEL, r);
         }
         let mut q = [0.0; MAX_LINKS];
         let mut qd = [0.0; MAX_LINKS];
@@ -424,8 +319,10 @@ impl DisturbanceEstimator {
             // z_model = acceleration − bias
             let h_rate = SVector::<Real, 4>::new(0.0, 1.0, 0.0, -1.0);
             let h_pos = SVector::<Real, 4>::new(0.0, 0.0, 1.0, -1.0);
-            self.rate.update_row(&h_rate, wd.as_slice(), rw);
-            self.pos.update_row(&h_pos, vd.as_slice(), rv);
+            let r = self.rate.update_row(&h_rate, wd.as_slice(), rw);
+            skipped.note(SkippedUpdates::MODEL_OMEGA_DOT, r);
+            let r = self.pos.update_row(&h_pos, vd.as_slice(), rv);
+            skipped.note(SkippedUpdates::MODEL_V_DOT, r);
         }
         // The gyro chain is [ω, ω̇, ω̈]; the position chain [p, v, v̇].
         let [r0, r1, r2] = &self.rate.x;
@@ -440,10 +337,10 @@ impl DisturbanceEstimator {
             v_dot_n,
         };
         let disturbance = Disturbance::compute(&self.model, &ip, &motion, self.form);
-        let finite = crate::all_finite(disturbance.f_dis_n.as_slice())
-            && crate::all_finite(disturbance.tau_dis_b.as_slice())
-            && crate::all_finite(v_dot_n.as_slice())
-            && crate::all_finite(omega_dot_b.as_slice());
+        let finite = crate::validate::all_finite(disturbance.f_dis_n.as_slice())
+            && crate::validate::all_finite(disturbance.tau_dis_b.as_slice())
+            && crate::validate::all_finite(v_dot_n.as_slice())
+            && crate::validate::all_finite(omega_dot_b.as_slice());
         if !finite {
             self.initialised = false;
             return Err(InputError::new(Input::State, ErrorKind::NonFinite));
@@ -461,6 +358,7 @@ impl DisturbanceEstimator {
             unmodelled_v_dot_n: Vec3::new(p0.w, p1.w, p2.w),
             inertia: ip,
             disturbance,
+            skipped,
         })
     }
 }
@@ -468,40 +366,9 @@ impl DisturbanceEstimator {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::tests::paper;
-
-    /// The model accelerations satisfy eq19 with the exact disturbance.
-    #[test]
-    fn model_accelerations_satisfy_eq19() {
-        let m = paper();
-        let mut k = ArmKinematics::default();
-        k.update(&m, &[0.4, -0.8], &[1.2, -0.7], Some(&[3.0, -5.0]))
-            .unwrap();
-        let ip = InertiaParams::from_kinematics(&m, &k);
-        let rot = EulerTrig::new(&Vec3::new(0.1, -0.2, 0.7)).rotation();
-        let w = Vec3::new(0.3, -0.5, 0.2);
-        let (thrust, tau) = (52.0, Vec3::new(0.4, -0.3, 0.05));
-        let (vd, wd) = model_accelerations(&m, &ip, &rot, &w, thrust, &tau).unwrap();
-        let d = Disturbance::compute(
-            &m,
-            &ip,
-            &BodyMotion {
-                rot_nb: rot,
-                omega_b: w,
-                omega_dot_b: wd,
-                v_dot_n: vd,
-            },
-            TauForm::Exact,
-        );
-        let ib = m.uav().inertia_b;
-        let res_rot = ib * wd + w.cross(&(ib * w)) - tau - d.tau_dis_b;
-        let ms = m.mass_total();
-        let res_lin = vd * ms + rot * Vec3::new(0.0, 0.0, thrust)
-            - Vec3::new(0.0, 0.0, ms * m.gravity())
-            - d.f_dis_n;
-        assert!(res_rot.norm() < 1e-12, "{res_rot}");
-        assert!(res_lin.norm() < 1e-12, "{res_lin}");
-    }
+    use crate::error::ConfigOption;
+    use crate::fixtures::paper_model as paper;
+    use nalgebra::SMatrix;
 
     #[test]
     fn refuses_bad_measurements_and_parameters() {
@@ -546,5 +413,37 @@ mod tests {
             est.update(&meas).err(),
             Some(InputError::new(Input::Q, ErrorKind::BadRange))
         );
+    }
+
+    /// A filter whose covariance went bad skips its updates, and the
+    /// estimate says which (the other filters are unaffected).
+    #[test]
+    fn skipped_updates_are_reported() {
+        let m = paper();
+        let mut est =
+            DisturbanceEstimator::new(&m, 1e-3, TauForm::Exact, EstimatorNoise::default()).unwrap();
+        let meas = Measurement {
+            position_n: Vec3::zeros(),
+            velocity_n: Vec3::zeros(),
+            euler: Vec3::zeros(),
+            omega_b: Vec3::zeros(),
+            q: [0.0; MAX_LINKS],
+            qd: [0.0; MAX_LINKS],
+            qdd: None,
+            specific_force_b: Some(Vec3::new(0.0, 0.0, -9.81)),
+            rotor_speeds: Some([600.0; 6]),
+        };
+        assert_eq!(
+            est.update(&meas).unwrap().skipped,
+            SkippedUpdates::default()
+        );
+        est.pos.p = SMatrix::<Real, 4, 4>::identity() * -1e6;
+        let skipped = est.update(&meas).unwrap().skipped;
+        let pos = SkippedUpdates::POSITION
+            | SkippedUpdates::VELOCITY
+            | SkippedUpdates::ACCEL
+            | SkippedUpdates::MODEL_V_DOT;
+        assert_eq!(skipped, SkippedUpdates(pos));
+        assert!(!skipped.has(SkippedUpdates::GYRO));
     }
 }

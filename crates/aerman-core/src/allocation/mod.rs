@@ -1,7 +1,7 @@
 //! Hex-rotor allocation (eq22): rotor speeds ↔ thrust and body torque,
 //! with rotor limits and a fixed desaturation order.
 //!
-//! Layout read from eq22 (NOTES.md): rotor i at `(x_i, y_i)` in Σ_B, thrust
+//! Layout read from eq22 (`docs/derivations.md#eq22`): rotor i at `(x_i, y_i)` in Σ_B, thrust
 //! `f_i = c_T ω_i²` along `−z_B`, yaw torque `s_i c_τ ω_i²`, so
 //! `F_t = Σ f_i`, `τx = −Σ y_i f_i`, `τy = Σ x_i f_i`, `τz = Σ s_i c_τ ω_i²`.
 //!
@@ -28,9 +28,12 @@
 //! the vertices of the box cut by the stage's equalities (at most 240
 //! k×k solves, k ≤ 3; no iteration, no tolerance on convergence).
 
+mod lp;
+
 use crate::math;
 use crate::model::RotorParams;
 use crate::{Real, Vec3};
+use lp::{lp_range_1, lp_range_2, lp_range_3, null_space};
 use nalgebra::{SMatrix, SVector};
 
 /// Number of rotors.
@@ -59,7 +62,9 @@ pub fn rotor_layout(d: Real) -> [[Real; 3]; N_ROTORS] {
 /// A thrust and body-torque pair: `F_t` (N, along −z_B), `τ` (N m, Σ_B).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Wrench {
+    /// `F_t`, N, along −z_B.
     pub thrust: Real,
+    /// `τ`, N m, Σ_B.
     pub torque_b: Vec3,
 }
 
@@ -95,67 +100,6 @@ pub struct Allocator {
     null: SMatrix<Real, N_ROTORS, 2>,
     u_min: Real,
     u_max: Real,
-}
-
-/// Two orthonormal vectors orthogonal to the rows of `mix`: Gram-Schmidt of
-/// the unit vectors against the orthonormalised rows, keeping the two with
-/// the largest residuals.
-fn null_space(mix: &SMatrix<Real, 4, N_ROTORS>) -> SMatrix<Real, N_ROTORS, 2> {
-    let mut basis: [RotorVec; N_ROTORS] = [RotorVec::zeros(); N_ROTORS];
-    let mut nb = 0usize;
-    let push = |v: RotorVec, basis: &mut [RotorVec; N_ROTORS], nb: &mut usize| {
-        let mut w = v;
-        for b in basis.iter().take(*nb) {
-            w -= b * b.dot(&w);
-        }
-        let n = w.norm();
-        if n > 1e-9 * v.norm().max(Real::MIN_POSITIVE) {
-            if let Some(slot) = basis.get_mut(*nb) {
-                *slot = w / n;
-                *nb += 1;
-            }
-            true
-        } else {
-            false
-        }
-    };
-    for row in mix.row_iter() {
-        push(row.transpose(), &mut basis, &mut nb);
-    }
-    let rows = nb;
-    let mut out = SMatrix::<Real, N_ROTORS, 2>::zeros();
-    let mut found = 0usize;
-    // Try the unit vectors in order of their residual after the rows.
-    let mut order: [(Real, usize); N_ROTORS] = [(0.0, 0); N_ROTORS];
-    for (i, o) in order.iter_mut().enumerate() {
-        let mut e = RotorVec::zeros();
-        if let Some(v) = e.get_mut(i) {
-            *v = 1.0;
-        }
-        let mut w = e;
-        for b in basis.iter().take(rows) {
-            w -= b * b.dot(&w);
-        }
-        *o = (w.norm(), i);
-    }
-    order.sort_unstable_by(|a, b| b.0.total_cmp(&a.0));
-    for &(_, i) in order.iter() {
-        if found == 2 {
-            break;
-        }
-        let mut e = RotorVec::zeros();
-        if let Some(v) = e.get_mut(i) {
-            *v = 1.0;
-        }
-        let before = nb;
-        if push(e, &mut basis, &mut nb) {
-            if let Some(b) = basis.get(before) {
-                out.column_mut(found).copy_from(b);
-            }
-            found += 1;
-        }
-    }
-    out
 }
 
 impl Allocator {
@@ -376,214 +320,5 @@ impl Allocator {
     }
 }
 
-/// Smallest and largest value of a linear functional over a polytope, with
-/// the squared-speed vectors that attain them.
-#[derive(Debug, Clone, Copy)]
-struct LpRange {
-    min: Real,
-    u_min: RotorVec,
-    max: Real,
-    u_max: RotorVec,
-}
-
-/// `lp_range_K(a, b, c, lo, hi)`: the range of `c·u` over
-/// `{u : a u = b, lo ≤ u ≤ hi}` (`a` is K×6), by enumerating basic solutions:
-/// K free variables solved from the equalities, the others at a bound.
-/// `None` when the set is empty.
-macro_rules! lp_range_impl {
-    ($name:ident, $k:literal) => {
-        fn $name(
-            a: &SMatrix<Real, $k, N_ROTORS>,
-            b: &SVector<Real, $k>,
-            c: &RotorVec,
-            lo: Real,
-            hi: Real,
-        ) -> Option<LpRange> {
-            let tol = 1e-9 * (hi.abs() + 1.0);
-            let mut best: Option<LpRange> = None;
-            for free_mask in 0u32..(1 << N_ROTORS) {
-                if free_mask.count_ones() != $k {
-                    continue;
-                }
-                let mut free = [0usize; $k];
-                let mut bound = [0usize; N_ROTORS];
-                let (mut nf, mut nb) = (0usize, 0usize);
-                for j in 0..N_ROTORS {
-                    let slot = if (free_mask >> j) & 1 == 1 {
-                        nf += 1;
-                        free.get_mut(nf - 1)
-                    } else {
-                        nb += 1;
-                        bound.get_mut(nb - 1)
-                    };
-                    if let Some(s) = slot {
-                        *s = j;
-                    }
-                }
-                let af = SMatrix::<Real, $k, $k>::from_fn(|r, cc| {
-                    free.get(cc)
-                        .and_then(|&j| a.get((r, j)).copied())
-                        .unwrap_or(0.0)
-                });
-                let lu = af.lu();
-                if !lu.is_invertible() {
-                    continue;
-                }
-                for bound_mask in 0u32..(1 << nb) {
-                    let mut u = RotorVec::zeros();
-                    for (bi, &j) in bound.iter().take(nb).enumerate() {
-                        if let Some(x) = u.get_mut(j) {
-                            *x = if (bound_mask >> bi) & 1 == 1 { hi } else { lo };
-                        }
-                    }
-                    let Some(uf) = lu.solve(&(b - a * u)) else {
-                        continue;
-                    };
-                    let inside = uf.iter().all(|v| *v >= lo - tol && *v <= hi + tol);
-                    if !inside {
-                        continue;
-                    }
-                    for (v, &j) in uf.iter().zip(free.iter()) {
-                        if let Some(x) = u.get_mut(j) {
-                            *x = math::clamp(*v, lo, hi);
-                        }
-                    }
-                    let val = c.dot(&u);
-                    best = Some(match best {
-                        None => LpRange {
-                            min: val,
-                            u_min: u,
-                            max: val,
-                            u_max: u,
-                        },
-                        Some(mut r) => {
-                            if val < r.min {
-                                r.min = val;
-                                r.u_min = u;
-                            }
-                            if val > r.max {
-                                r.max = val;
-                                r.u_max = u;
-                            }
-                            r
-                        }
-                    });
-                }
-            }
-            best
-        }
-    };
-}
-lp_range_impl!(lp_range_1, 1);
-lp_range_impl!(lp_range_2, 2);
-lp_range_impl!(lp_range_3, 3);
-
 #[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::model::tests::paper;
-
-    #[test]
-    fn reproduces_feasible_wrench() {
-        let a = Allocator::new(paper().rotors());
-        let demand = Wrench {
-            thrust: 49.05,
-            torque_b: Vec3::new(0.8, -1.2, 0.15),
-        };
-        let (w, sat) = a.allocate(&demand);
-        let got = a.wrench(&w);
-        assert!((got.thrust - demand.thrust).abs() < 1e-9);
-        assert!((got.torque_b - demand.torque_b).norm() < 1e-9);
-        assert!(!sat.any());
-    }
-
-    #[test]
-    fn yaw_gives_way_first() {
-        let m = paper();
-        let a = Allocator::new(m.rotors());
-        let demand = Wrench {
-            thrust: 49.05,
-            torque_b: Vec3::new(1.0, 0.5, 5.0),
-        };
-        let (w, sat) = a.allocate(&demand);
-        let got = a.wrench(&w);
-        assert!((got.torque_b.x - 1.0).abs() < 1e-9);
-        assert!((got.torque_b.y - 0.5).abs() < 1e-9);
-        assert!((got.thrust - 49.05).abs() < 1e-9);
-        assert!(sat.yaw > 0.0 && got.torque_b.z > 0.0);
-        for v in w.iter() {
-            assert!(*v >= m.rotors().min_speed - 1e-9 && *v <= m.rotors().max_speed + 1e-9);
-        }
-    }
-
-    /// Demands of every size and sign, including the edge where the
-    /// roll/pitch spread equals the speed range: never a panic, speeds
-    /// always within the limits, deficits always finite.
-    #[test]
-    fn fuzzed_demands_never_panic() {
-        let m = paper();
-        let r = m.rotors();
-        let a = Allocator::new(r);
-        let mut state = 0x9E37_79B9_7F4A_7C15_u64;
-        let mut next = || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state >> 11) as Real / (1u64 << 53) as Real
-        };
-        let scales = [0.0, 1e-300, 1e-3, 1.0, 10.0, 100.0, 1e6, 1e300];
-        for i in 0..20_000 {
-            let mut pick = || {
-                let s = scales[(next() * scales.len() as Real) as usize % scales.len()];
-                (2.0 * next() - 1.0) * s
-            };
-            let demand = Wrench {
-                thrust: pick() + if i % 2 == 0 { 49.05 } else { 0.0 },
-                torque_b: Vec3::new(pick(), pick(), pick()),
-            };
-            let (w, sat) = a.allocate(&demand);
-            for v in w.iter() {
-                assert!(
-                    *v >= r.min_speed - 1e-9 && *v <= r.max_speed + 1e-9,
-                    "{demand:?} -> {w}"
-                );
-            }
-            assert!(sat.thrust.is_finite() && sat.yaw.is_finite());
-        }
-        // The spread of the roll demand equals the range up to round-off.
-        let u_range = r.max_speed * r.max_speed - r.min_speed * r.min_speed;
-        let tx = u_range * r.thrust_coeff * r.arm_length;
-        for k in -4..=4 {
-            let demand = Wrench {
-                thrust: 40.0,
-                torque_b: Vec3::new(tx * (1.0 + k as Real * 1e-16), 0.0, 0.0),
-            };
-            let (w, _) = a.allocate(&demand);
-            assert!(w.iter().all(|v| v.is_finite()));
-        }
-    }
-
-    /// When saturated, the command moves continuously with the demand: the
-    /// final stage picks the unique minimum-norm setting, not an arbitrary
-    /// optimal vertex (which flipped between 172 and 1036 rad/s for a 1e-13
-    /// change of the demand).
-    #[test]
-    fn saturated_command_is_continuous() {
-        let a = Allocator::new(paper().rotors());
-        let base = Wrench {
-            thrust: 40.755864735728764,
-            torque_b: Vec3::new(-2.8161689177046654, -4.94520959336484, 0.3133274230383596),
-        };
-        let (w0, sat) = a.allocate(&base);
-        assert!(sat.any());
-        for eps in [1e-13, 1e-9, 1e-6] {
-            let d = Wrench {
-                thrust: base.thrust,
-                torque_b: base.torque_b * (1.0 + eps),
-            };
-            let (w1, _) = a.allocate(&d);
-            let jump = (w1 - w0).amax();
-            assert!(jump < 1e-3 + 1e5 * eps, "eps {eps}: jump {jump} rad/s");
-        }
-    }
-}
+mod tests;

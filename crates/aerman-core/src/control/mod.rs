@@ -1,0 +1,510 @@
+//! The hierarchical controller (Section III-B-2/3), composed of
+//! - [`position`]: the outer loop `ν1 = K₁ x + p̈_d` (eq32) and the force
+//!   demand of eq24 with its thrust floor and tilt limit;
+//! - [`reference`](mod@reference): the desired attitude `Φ_d` that eq24
+//!   gives (derived as in `docs/derivations.md#eq27`, not eq27 as printed),
+//!   its rate fed forward analytically and its acceleration;
+//! - [`attitude`]: `ν2 = K₂ x + Φ̈_d` and the feedback-linearising torque
+//!   of eq28 with `−τ̂_dis`;
+//! - eq22 allocation ([`crate::allocation`]).
+//!
+//! This module is over 400 lines because it holds what a caller of the
+//! controller sees, each type documented field by field (the options and
+//! their one validation, the set point, the status bits, the output), and
+//! the composition; the arithmetic of the loops is in the submodules.
+//!
+//! State `x = (e_p, e_v, e_Φ, e_Φ̇)` (eq30, `docs/derivations.md#eq30`),
+//! `e = actual − desired`, NED and Euler rates. The rows of `K` for `ν1` are
+//! evaluated with the previous step's `Φ_d` (the attitude reference they
+//! help define), the rows for `ν2` with the current one.
+
+pub mod attitude;
+pub mod position;
+pub mod reference;
+
+pub use attitude::wrap_pi;
+pub use reference::thrust_attitude;
+
+use crate::allocation::{Allocator, Saturation, Wrench, N_ROTORS};
+use crate::disturbance::TauForm;
+use crate::dynamics::spatial_inertia;
+use crate::error::{ConfigError, ConfigOption, ErrorKind, InputError};
+use crate::estimator::{DisturbanceEstimator, Estimate, EstimatorNoise, Measurement};
+use crate::model::Model;
+use crate::rotation::EulerTrig;
+use crate::validate::validate_dt;
+use crate::{Mat3, Real, Vec3};
+use attitude::attitude_error;
+use nalgebra::{SMatrix, SVector};
+use position::PositionLoop;
+use reference::{AttitudeReference, ReferenceInput};
+
+/// State feedback gain of eq32: `u = K x`, rows `(ν1, ν2)`, columns
+/// `(e_p, e_v, e_Φ, e_Φ̇)`.
+pub type GainMatrix = SMatrix<Real, 6, 12>;
+
+/// Status bits of one control step (0 = nominal).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct ControlStatus(pub u32);
+
+impl ControlStatus {
+    /// Nominal: nothing to report.
+    pub const OK: u32 = 0;
+    /// Allocation could not deliver the demanded wrench.
+    pub const SATURATED: u32 = 1;
+    /// The vertical thrust demand was raised to its floor.
+    pub const THRUST_FLOOR: u32 = 1 << 1;
+    /// The desired tilt was limited to `max_tilt`.
+    pub const TILT_LIMITED: u32 = 1 << 2;
+    /// The `asin` argument of `φ_d` was clamped to [−1, 1].
+    pub const ASIN_CLAMPED: u32 = 1 << 3;
+    /// An input was refused; the output is the safe hover command.
+    pub const INPUT_REJECTED: u32 = 1 << 4;
+    /// Measured pitch at ±π/2; the output is the safe hover command.
+    pub const GIMBAL_LOCK: u32 = 1 << 5;
+    /// Something non-finite appeared inside the step; safe hover command.
+    pub const NUMERIC_FAULT: u32 = 1 << 6;
+    /// The estimator skipped a filter update (`Estimate::skipped`); the
+    /// command was computed as usual.
+    pub const ESTIMATOR_SKIPPED: u32 = 1 << 7;
+
+    /// True when `bit` is set.
+    pub fn has(&self, bit: u32) -> bool {
+        self.0 & bit != 0
+    }
+    fn set(&mut self, bit: u32) {
+        self.0 |= bit;
+    }
+}
+
+/// Reference of one step.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Setpoint {
+    /// `p_d`, NED, m.
+    pub position_n: Vec3,
+    /// `ṗ_d`, NED, m/s.
+    pub velocity_n: Vec3,
+    /// `p̈_d`, NED, m/s².
+    pub accel_n: Vec3,
+    /// `ψ_d`, rad.
+    pub yaw: Real,
+    /// `ψ̇_d`, rad/s.
+    pub yaw_rate: Real,
+    /// `ψ̈_d`, rad/s².
+    pub yaw_accel: Real,
+}
+
+/// Longest measurement delay the controller can account for, steps.
+pub const MAX_DELAY_STEPS: usize = 32;
+
+/// Controller options, validated by [`Controller::new`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ControllerConfig {
+    /// Loop step, s.
+    pub dt: Real,
+    /// Use `F̂_dis` in eq24 and `−τ̂_dis` in eq28.
+    pub compensate: bool,
+    /// With `compensate`, also cancel the wrench the model does not explain
+    /// (the estimator's bias states: payload, a weak rotor, wind), a
+    /// disturbance observer beyond the paper: `[F_u; τ_u] = M_O [Rᵀ b_v; b_ω]`
+    /// with `M_O` the system's spatial inertia about O (Σ_B), `F_u` then
+    /// rotated to NED.
+    pub reject_unmodelled: bool,
+    /// eq21 or the exact form for `τ̂_dis`.
+    pub form: TauForm,
+    /// Estimator noise model.
+    pub noise: EstimatorNoise,
+    /// Largest desired tilt, rad.
+    pub max_tilt: Real,
+    /// Largest position error fed to `K`, m (the error vector is scaled
+    /// down to this norm). A linear outer loop behind a tilt limit overshoots
+    /// a far set point (a 15 m step overshot by 10 m in MuJoCo); with the
+    /// error bounded, the approach speed is bounded by about
+    /// `k_p e_max / k_d` and the vehicle can brake within the tilt limit.
+    pub max_position_error: Real,
+    /// Time constant of the filtered differences (Φ̈_d, dF̂/dt), s.
+    pub derivative_tau: Real,
+    /// Known measurement latency, in steps (≤ [`MAX_DELAY_STEPS`]): the
+    /// estimator's model is then fed the rotor command that was acting when
+    /// the measurement was taken, not the latest one.
+    pub delay_steps: u32,
+    /// Time constant of the low-pass on `v̇_b` used for `Φ̇_d`, s: `v̇` of O
+    /// responds at once to the torque (through `ω̇ × r_oc`), so an unfiltered
+    /// feed-forward closes a one-step loop through the attitude reference.
+    pub accel_tau: Real,
+}
+
+impl ControllerConfig {
+    /// Check every option once; the error names the option. `max_tilt` in
+    /// (0, 1.5) rad, `max_position_error` > 0, `derivative_tau` and
+    /// `accel_tau` ≥ 0, `delay_steps` ≤ [`MAX_DELAY_STEPS`], `dt` in (0, 1]
+    /// s and every noise figure > 0; all finite.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        let bad = |option, kind| Err(ConfigError::new(option, kind));
+        validate_dt(self.dt)?;
+        if !self.max_tilt.is_finite() {
+            return bad(ConfigOption::MaxTilt, ErrorKind::NonFinite);
+        }
+        if !(self.max_tilt > 0.0 && self.max_tilt < 1.5) {
+            return bad(ConfigOption::MaxTilt, ErrorKind::BadRange);
+        }
+        if !self.max_position_error.is_finite() {
+            return bad(ConfigOption::MaxPositionError, ErrorKind::NonFinite);
+        }
+        if self.max_position_error <= 0.0 {
+            return bad(ConfigOption::MaxPositionError, ErrorKind::NotPositive);
+        }
+        for (option, tau) in [
+            (ConfigOption::DerivativeTau, self.derivative_tau),
+            (ConfigOption::AccelTau, self.accel_tau),
+        ] {
+            if !tau.is_finite() {
+                return bad(option, ErrorKind::NonFinite);
+            }
+            if tau < 0.0 {
+                return bad(option, ErrorKind::BadRange);
+            }
+        }
+        if self.delay_steps as usize > MAX_DELAY_STEPS {
+            return bad(ConfigOption::DelaySteps, ErrorKind::BadRange);
+        }
+        self.noise.validate()
+    }
+}
+
+impl Default for ControllerConfig {
+    fn default() -> Self {
+        Self {
+            dt: 1e-3,
+            compensate: true,
+            reject_unmodelled: false,
+            delay_steps: 0,
+            form: TauForm::Paper,
+            noise: EstimatorNoise::default(),
+            max_tilt: 0.6,
+            max_position_error: 1.0,
+            derivative_tau: 0.05,
+            accel_tau: 0.02,
+        }
+    }
+}
+
+/// Everything one step produced; each term's contribution is kept.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ControlOutput {
+    /// Rotor speeds, rad/s, eq22 order, within `[min_speed, max_speed]`.
+    pub rotor_speeds: [Real; N_ROTORS],
+    /// What happened ([`ControlStatus`] bits).
+    pub status: ControlStatus,
+    /// The refused input, when `INPUT_REJECTED` is set.
+    pub error: Option<InputError>,
+    /// `ν1` of eq32, m/s², NED.
+    pub nu1: Vec3,
+    /// `ν2` of eq32, rad/s².
+    pub nu2: Vec3,
+    /// Desired attitude `Φ_d`, rad.
+    pub euler_d: Vec3,
+    /// Its rate `Φ̇_d`, rad/s.
+    pub euler_rate_d: Vec3,
+    /// Its acceleration `Φ̈_d`, rad/s².
+    pub euler_accel_d: Vec3,
+    /// Demanded thrust `F_t` (eq24), N.
+    pub thrust: Real,
+    /// Demanded body torque `τ` (eq28), N m, Σ_B.
+    pub torque_b: Vec3,
+    /// eq28 term `I_b T⁻¹(ν2 − Ṫ ω)`, N m, Σ_B.
+    pub torque_linearising_b: Vec3,
+    /// eq28 term `ω × I_b ω`, N m, Σ_B.
+    pub torque_gyro_b: Vec3,
+    /// eq28 term `−τ̂` (zero without `compensate`), N m, Σ_B.
+    pub torque_compensation_b: Vec3,
+    /// `F̂_dis` as estimated (eq20), N, NED (used only if compensating).
+    pub f_dis_hat_n: Vec3,
+    /// `τ̂_dis` as estimated (eq21 or exact), N m, Σ_B (used only if
+    /// compensating).
+    pub tau_dis_hat_b: Vec3,
+    /// The unmodelled force estimate `F_u`, N, NED; computed (and used)
+    /// only with `reject_unmodelled`, zero otherwise.
+    pub f_unmodelled_n: Vec3,
+    /// The unmodelled torque estimate `τ_u`, N m, Σ_B; as `f_unmodelled_n`.
+    pub tau_unmodelled_b: Vec3,
+    /// What allocation did not deliver.
+    pub saturation: Saturation,
+    /// The 12-state error `x`.
+    pub x: [Real; 12],
+}
+
+/// Estimator + outer loop + attitude loop + allocation, in fixed memory.
+#[derive(Debug, Clone, Copy)]
+pub struct Controller {
+    model: Model,
+    k: GainMatrix,
+    cfg: ControllerConfig,
+    estimator: DisturbanceEstimator,
+    allocator: Allocator,
+    hover_speeds: [Real; N_ROTORS],
+    position: PositionLoop,
+    reference: AttitudeReference,
+    /// Past commands, newest at `history_head`; `history_len` valid entries.
+    history: [[Real; N_ROTORS]; MAX_DELAY_STEPS + 1],
+    history_head: usize,
+    history_len: usize,
+    last: ControlOutput,
+}
+
+/// The 12-state error `x = (e_p, e_v, e_Φ, e_Φ̇)` of eq30.
+fn error_state(e_p: &Vec3, e_v: &Vec3, e_att: &Vec3, e_rate: &Vec3) -> SVector<Real, 12> {
+    let mut x = SVector::<Real, 12>::zeros();
+    x.fixed_rows_mut::<3>(0).copy_from(e_p);
+    x.fixed_rows_mut::<3>(3).copy_from(e_v);
+    x.fixed_rows_mut::<3>(6).copy_from(e_att);
+    x.fixed_rows_mut::<3>(9).copy_from(e_rate);
+    x
+}
+
+/// The wrench the model does not explain, from the estimator's bias states
+/// (`ControllerConfig::reject_unmodelled`): `[F_u; τ_u] = M_O [Rᵀ b_v; b_ω]`,
+/// `F_u` rotated to NED (N), `τ_u` in Σ_B (N m).
+fn unmodelled_wrench(model: &Model, est: &Estimate, trig: &EulerTrig) -> (Vec3, Vec3) {
+    let rot = trig.rotation();
+    let mut acc_u = SVector::<Real, 6>::zeros();
+    acc_u
+        .fixed_rows_mut::<3>(0)
+        .copy_from(&(rot.transpose() * est.unmodelled_v_dot_n));
+    acc_u
+        .fixed_rows_mut::<3>(3)
+        .copy_from(&est.unmodelled_omega_dot_b);
+    let wrench_u = spatial_inertia(model, &est.inertia) * acc_u;
+    let f: Vec3 = rot * wrench_u.fixed_rows::<3>(0).into_owned();
+    let t: Vec3 = wrench_u.fixed_rows::<3>(3).into_owned();
+    (f, t)
+}
+
+impl Controller {
+    /// Validate gains and options and build.
+    pub fn new(model: &Model, k: &GainMatrix, cfg: ControllerConfig) -> Result<Self, ConfigError> {
+        if !crate::validate::all_finite(k.as_slice()) {
+            return Err(ConfigError::new(ConfigOption::Gains, ErrorKind::NonFinite));
+        }
+        cfg.validate()?;
+        let estimator = DisturbanceEstimator::new(model, cfg.dt, cfg.form, cfg.noise)?;
+        let allocator = Allocator::new(model.rotors());
+        let (hover, _) = allocator.allocate(&Wrench {
+            thrust: model.mass_total() * model.gravity(),
+            torque_b: Vec3::zeros(),
+        });
+        let hover_speeds: [Real; N_ROTORS] = hover.into();
+        let ms = model.mass_total();
+        Ok(Self {
+            model: *model,
+            k: *k,
+            cfg,
+            estimator,
+            allocator,
+            hover_speeds,
+            position: PositionLoop::new(ms, model.gravity(), cfg.max_tilt, cfg.max_position_error),
+            reference: AttitudeReference::new(ms, cfg.dt, cfg.derivative_tau, cfg.accel_tau),
+            history: [[0.0; N_ROTORS]; MAX_DELAY_STEPS + 1],
+            history_head: 0,
+            history_len: 0,
+            last: ControlOutput::default(),
+        })
+    }
+
+    /// Forget all state (estimator, references, last command).
+    pub fn reset(&mut self) {
+        self.estimator.reset();
+        self.history_len = 0;
+        self.reference.reset();
+        self.last = ControlOutput::default();
+    }
+
+    /// The platform.
+    pub fn model(&self) -> &Model {
+        &self.model
+    }
+    /// The gain `K` of eq32.
+    pub fn gains(&self) -> &GainMatrix {
+        &self.k
+    }
+    /// The options.
+    pub fn config(&self) -> &ControllerConfig {
+        &self.cfg
+    }
+    /// The output of the last step.
+    pub fn last(&self) -> &ControlOutput {
+        &self.last
+    }
+    /// The safe command: hover thrust, zero torque.
+    pub fn hover_speeds(&self) -> &[Real; N_ROTORS] {
+        &self.hover_speeds
+    }
+
+    fn safe(&mut self, status: u32, error: Option<InputError>) -> ControlOutput {
+        let mut out = ControlOutput {
+            rotor_speeds: self.hover_speeds,
+            error,
+            thrust: self.model.mass_total() * self.model.gravity(),
+            ..ControlOutput::default()
+        };
+        out.status.set(status);
+        self.remember(self.hover_speeds);
+        self.last = out;
+        out
+    }
+
+    /// One estimate-and-control step. `meas.rotor_speeds` may be `None`:
+    /// the controller then uses its own last command. Never panics; a bad
+    /// input gives the safe hover command and `INPUT_REJECTED`.
+    pub fn step(&mut self, meas: &Measurement, sp: &Setpoint) -> ControlOutput {
+        if let Err(e) = sp.check() {
+            return self.safe(ControlStatus::INPUT_REJECTED, Some(e));
+        }
+        let mut m = *meas;
+        if m.rotor_speeds.is_none() {
+            m.rotor_speeds = self.command_at_measurement();
+        }
+        if let Err(e) = m.check(self.model.n_links()) {
+            return self.safe(ControlStatus::INPUT_REJECTED, Some(e));
+        }
+        let trig = EulerTrig::new(&m.euler);
+        let est = match self.estimator.update_checked(&m, &trig) {
+            Ok(e) => e,
+            Err(e) => return self.safe(ControlStatus::INPUT_REJECTED, Some(e)),
+        };
+        let (t_mat, t_inv) = match trig.euler_rate_matrix() {
+            Ok(t) => (t, trig.euler_rate_matrix_inv()),
+            Err(e) => return self.safe(ControlStatus::GIMBAL_LOCK, Some(e)),
+        };
+        let out = self.law(&m, sp, &est, &trig, &t_mat, &t_inv);
+        let finite = out.rotor_speeds.iter().all(|v| v.is_finite())
+            && crate::validate::all_finite(out.x.as_slice())
+            && out.thrust.is_finite();
+        if !finite {
+            self.reset();
+            return self.safe(ControlStatus::NUMERIC_FAULT, None);
+        }
+        self.remember(out.rotor_speeds);
+        self.last = out;
+        out
+    }
+
+    /// The command acting `delay_steps` steps before the latest one (the
+    /// one the measurement saw), or the latest if the history is shorter.
+    fn command_at_measurement(&self) -> Option<[Real; N_ROTORS]> {
+        if self.history_len == 0 {
+            return None;
+        }
+        let back = (self.cfg.delay_steps as usize).min(self.history_len - 1);
+        let idx = (self.history_head + MAX_DELAY_STEPS + 1 - back) % (MAX_DELAY_STEPS + 1);
+        self.history.get(idx).copied()
+    }
+
+    fn remember(&mut self, speeds: [Real; N_ROTORS]) {
+        self.history_head = (self.history_head + 1) % (MAX_DELAY_STEPS + 1);
+        if let Some(slot) = self.history.get_mut(self.history_head) {
+            *slot = speeds;
+        }
+        self.history_len = (self.history_len + 1).min(MAX_DELAY_STEPS + 1);
+    }
+
+    /// `(F̂, τ̂)` used in eq24 and eq28 (`ControllerConfig::compensate`,
+    /// `reject_unmodelled`) and the unmodelled wrench `(F_u, τ_u)`.
+    fn compensation(&self, est: &Estimate, trig: &EulerTrig) -> ((Vec3, Vec3), (Vec3, Vec3)) {
+        let (f_u, tau_u) = if self.cfg.reject_unmodelled {
+            unmodelled_wrench(&self.model, est, trig)
+        } else {
+            (Vec3::zeros(), Vec3::zeros())
+        };
+        let d = &est.disturbance;
+        let hat = match (self.cfg.compensate, self.cfg.reject_unmodelled) {
+            (true, false) => (d.f_dis_n, d.tau_dis_b),
+            (true, true) => (d.f_dis_n + f_u, d.tau_dis_b + tau_u),
+            (false, _) => (Vec3::zeros(), Vec3::zeros()),
+        };
+        (hat, (f_u, tau_u))
+    }
+
+    /// The control law after the estimator: the position loop with the
+    /// previous attitude reference, the new reference, the attitude loop
+    /// with it, allocation.
+    fn law(
+        &mut self,
+        m: &Measurement,
+        sp: &Setpoint,
+        est: &Estimate,
+        trig: &EulerTrig,
+        t_mat: &Mat3,
+        t_inv: &Mat3,
+    ) -> ControlOutput {
+        let ((f_hat, tau_hat), (f_unmodelled_n, tau_unmodelled_b)) = self.compensation(est, trig);
+        let omega = m.omega_b;
+        let euler_rate = t_mat * omega;
+        let (e_p, e_v) =
+            self.position
+                .errors(&m.position_n, &m.velocity_n, &sp.position_n, &sp.velocity_n);
+        // Outer loop with the previous attitude reference.
+        let prev = self.reference.previous(sp.yaw);
+        let e_rate_prev = euler_rate - prev.rate;
+        let e_att_prev = attitude_error(&m.euler, &prev.euler);
+        let x_prev = error_state(&e_p, &e_v, &e_att_prev, &e_rate_prev);
+        let nu1 = position::nu1(&self.k, &x_prev, &sp.accel_n);
+        let demand = self.position.force(&f_hat, &nu1);
+        let mut status = demand.status;
+        if est.skipped.any() {
+            status.set(ControlStatus::ESTIMATOR_SKIPPED);
+        }
+        let input = ReferenceInput {
+            f: demand.f,
+            tilt_limited: demand.tilt_limited,
+            f_hat,
+            v_dot_n: est.v_dot_n,
+            e_v,
+            e_rate_prev,
+        };
+        let (thrust, desired, clamped) = self.reference.update(&self.k, sp, &input);
+        if clamped {
+            status.set(ControlStatus::ASIN_CLAMPED);
+        }
+        // Attitude loop with the current reference.
+        let e_att = attitude_error(&m.euler, &desired.euler);
+        let x = error_state(&e_p, &e_v, &e_att, &(euler_rate - desired.rate));
+        let nu2 = attitude::nu2(&self.k, &x, &desired.accel);
+        let t_dot = trig
+            .euler_rate_matrix_dot(&euler_rate)
+            .unwrap_or(Mat3::zeros());
+        let ib = &self.model.uav().inertia_b;
+        let tq = attitude::torque(ib, t_inv, &t_dot, &omega, &nu2, &tau_hat);
+        let torque_b = tq.total_b;
+        let (speeds, saturation) = self.allocator.allocate(&Wrench { thrust, torque_b });
+        if saturation.any() {
+            status.set(ControlStatus::SATURATED);
+        }
+        self.reference.finish(desired, nu2);
+        ControlOutput {
+            rotor_speeds: speeds.into(),
+            status,
+            error: None,
+            nu1,
+            nu2,
+            euler_d: desired.euler,
+            euler_rate_d: desired.rate,
+            euler_accel_d: desired.accel,
+            thrust,
+            torque_b,
+            torque_linearising_b: tq.linearising_b,
+            torque_gyro_b: tq.gyro_b,
+            torque_compensation_b: tq.compensation_b,
+            f_dis_hat_n: est.disturbance.f_dis_n,
+            tau_dis_hat_b: est.disturbance.tau_dis_b,
+            f_unmodelled_n,
+            tau_unmodelled_b,
+            saturation,
+            x: x.into(),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests;
