@@ -135,20 +135,65 @@ typedef int32_t AermanCode;
  * Which model parameter an error is about.
  */
 typedef enum {
+  /**
+   * `g`, m/s².
+   */
   AERMAN_FIELD_GRAVITY = 1,
+  /**
+   * `m_b`, kg.
+   */
   AERMAN_FIELD_UAV_MASS,
+  /**
+   * `I_b`, kg m².
+   */
   AERMAN_FIELD_UAV_INERTIA,
+  /**
+   * Rotor distance `d`, m.
+   */
   AERMAN_FIELD_ROTOR_ARM_LENGTH,
+  /**
+   * `c_T`, N/(rad/s)².
+   */
   AERMAN_FIELD_ROTOR_THRUST_COEFF,
+  /**
+   * `c_τ`, N m/(rad/s)².
+   */
   AERMAN_FIELD_ROTOR_TORQUE_COEFF,
+  /**
+   * Lowest rotor speed, rad/s.
+   */
   AERMAN_FIELD_ROTOR_MIN_SPEED,
+  /**
+   * Highest rotor speed, rad/s.
+   */
   AERMAN_FIELD_ROTOR_MAX_SPEED,
+  /**
+   * `^B o_0`, m.
+   */
   AERMAN_FIELD_ARM_BASE_POSITION,
+  /**
+   * `^B R_0`.
+   */
   AERMAN_FIELD_ARM_BASE_ROTATION,
+  /**
+   * The list of links.
+   */
   AERMAN_FIELD_ARM_LINKS,
+  /**
+   * A link's DH row.
+   */
   AERMAN_FIELD_LINK_DH,
+  /**
+   * A link's mass, kg.
+   */
   AERMAN_FIELD_LINK_MASS,
+  /**
+   * A link's CoM `^j p_cj`, m.
+   */
   AERMAN_FIELD_LINK_COM,
+  /**
+   * A link's inertia `I_j^{cj}`, kg m².
+   */
   AERMAN_FIELD_LINK_INERTIA,
 } AermanField;
 
@@ -156,19 +201,63 @@ typedef enum {
  * Which input of a step an error is about.
  */
 typedef enum {
+  /**
+   * Joint angles `q`, rad.
+   */
   AERMAN_INPUT_Q = 1,
+  /**
+   * Joint rates `q̇`, rad/s.
+   */
   AERMAN_INPUT_QD,
+  /**
+   * Joint accelerations `q̈`, rad/s².
+   */
   AERMAN_INPUT_QDD,
+  /**
+   * Euler angles `Φ`, rad.
+   */
   AERMAN_INPUT_EULER,
+  /**
+   * Body rate `ω_b`, rad/s.
+   */
   AERMAN_INPUT_BODY_RATE,
+  /**
+   * Body angular acceleration `ω̇_b`, rad/s² (not produced by the core
+   * at present, which estimates it; kept for the C ABI's numbering).
+   */
   AERMAN_INPUT_BODY_RATE_DOT,
+  /**
+   * Linear acceleration `v̇_b`, m/s² (as [`Input::BodyRateDot`]).
+   */
   AERMAN_INPUT_V_DOT,
+  /**
+   * Position `p_n`, m.
+   */
   AERMAN_INPUT_POSITION,
+  /**
+   * Velocity `v_n`, m/s.
+   */
   AERMAN_INPUT_VELOCITY,
+  /**
+   * Accelerometer specific force `f_b`, m/s².
+   */
   AERMAN_INPUT_SPECIFIC_FORCE,
+  /**
+   * Rotor speeds, rad/s.
+   */
   AERMAN_INPUT_ROTOR_SPEEDS,
+  /**
+   * The set point.
+   */
   AERMAN_INPUT_SETPOINT,
+  /**
+   * Not produced by the core any more (options are [`ConfigError`]s);
+   * kept so that the numbering of the C ABI stays.
+   */
   AERMAN_INPUT_DT,
+  /**
+   * Not produced by the core any more, as [`Input::Dt`].
+   */
   AERMAN_INPUT_NOISE,
   /**
    * The filter state itself (a numeric fault; the filter was reset).
@@ -739,9 +828,10 @@ typedef struct {
 /**
  * Status bits of one control step (0 = nominal).
  */
-typedef struct {
-  uint32_t _0;
-} AermanStatus;
+typedef uint32_t AermanStatus;
+/**
+ * Nominal: nothing to report.
+ */
 #define AERMAN_STATUS_OK 0
 /**
  * Allocation could not deliver the demanded wrench.
@@ -771,6 +861,11 @@ typedef struct {
  * Something non-finite appeared inside the step; safe hover command.
  */
 #define AERMAN_STATUS_NUMERIC_FAULT (1 << 6)
+/**
+ * The estimator skipped a filter update (`Estimate::skipped`); the
+ * command was computed as usual.
+ */
+#define AERMAN_STATUS_ESTIMATOR_SKIPPED (1 << 7)
 
 #ifdef __cplusplus
 extern "C" {

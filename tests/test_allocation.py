@@ -11,7 +11,7 @@ Oracles, all in numpy/scipy here:
   the largest roll/pitch torque in a direction, the thrust range that keeps a
   roll/pitch demand, the largest yaw torque that keeps roll/pitch and thrust.
 
-The documented order (allocation.rs): roll and pitch are kept first,
+The documented order (``allocation/mod.rs``): roll and pitch are kept first,
 then thrust, then yaw; speeds stay within [min_speed, max_speed]; the
 saturation report is demanded − delivered.
 """

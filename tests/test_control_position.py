@@ -4,7 +4,7 @@ The 12-state error ``x = (e_p, e_v, e_Φ, e_Φ̇)`` (eq30, ``e = actual −
 desired``, NED and Euler rates) is built here in numpy from the measurement
 and the set point, with the Euler rates ``Φ̇ = T(Φ) ω`` from the textbook
 Z-Y-X matrix, and ``K x`` is a numpy product. The controller's documented
-timing (``crates/aerman-core/src/control.rs``): the ``ν1`` rows use the
+timing (``crates/aerman-core/src/control/``): the ``ν1`` rows use the
 previous step's attitude reference ``(Φ_d, Φ̇_d)`` (on the first step
 ``(0, 0, ψ_d)`` and zero), the ``ν2`` rows the current one. The reference
 attitude itself is recomputed here from eq24 (``docs/derivations.md#eq27``):

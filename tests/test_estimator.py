@@ -3,7 +3,7 @@
 * Against a textbook Kalman filter written from the equations
   (``kalman_reference.py``: the same white-jerk chains and measurements, but
   vector updates with K = P Hᵀ S⁻¹ and the Joseph form, not the order of
-  ``estimator.rs``); ω̇, v̇, q̈, F̂_dis and τ̂_dis agree to 1e-9.
+  ``estimator/mod.rs``); ω̇, v̇, q̈, F̂_dis and τ̂_dis agree to 1e-9.
 * On synthetic signals with known derivatives: exact (to 1e-9) for polynomial
   signals once converged; bounded error and lag (causal, never leading) for
   sinusoids.

@@ -34,6 +34,7 @@ class _Deficit(TypedDict):
     rotors_at_limit: int
 
 __all__ = [
+    "INPUT_LIMIT",
     "MAX_LINKS",
     "Controller",
     "DisturbanceEstimator",
@@ -52,6 +53,7 @@ __all__ = [
 ]
 
 MAX_LINKS: Final[int]
+INPUT_LIMIT: Final[float]
 
 class ModelError(Exception):
     """A model file or model parameter was refused."""
@@ -151,6 +153,8 @@ class Estimate:
     def unmodelled_body_rate_dot(self) -> _Vec: ...
     @property
     def unmodelled_v_dot(self) -> _Vec: ...
+    @property
+    def skipped(self) -> int: ...
     def tau_terms(self) -> dict[str, _Vec]: ...
 
 @final
@@ -260,6 +264,8 @@ class StepInfo:
     def gimbal_lock(self) -> bool: ...
     @property
     def numeric_fault(self) -> bool: ...
+    @property
+    def estimator_skipped(self) -> bool: ...
     @property
     def error(self) -> str | None: ...
 

@@ -24,6 +24,8 @@ from typing import TextIO
 
 import numpy as np
 
+from . import _core
+
 
 class LogError(ValueError):
     """A log file was refused; the message names the file, column and line."""
@@ -37,8 +39,9 @@ GROUPS = {
     "F_measured": ["F_x", "F_y", "F_z"],
 }
 _JOINT = re.compile(r"^(q|qd|qdd)(\d+)$")
-#: The estimator refuses any input with |x| above this (aerman-core INPUT_LIMIT).
-INPUT_LIMIT = 1e6
+#: The estimator refuses any input with |x| above this (the core's limit); the
+#: reader refuses it first, naming the line.
+INPUT_LIMIT = _core.INPUT_LIMIT
 _NONNEG = set(GROUPS["rotor_speeds"])
 
 

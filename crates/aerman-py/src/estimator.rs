@@ -184,6 +184,12 @@ impl PyEstimate {
     fn unmodelled_v_dot<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         to_np_vec3(py, &self.inner.unmodelled_v_dot_n)
     }
+    /// Bits of the filter updates skipped this step (0 = every update
+    /// applied; a skipped update left its filter as the prediction made it).
+    #[getter]
+    fn skipped(&self) -> u32 {
+        self.inner.skipped.0
+    }
     /// τ̂_dis terms: dict of name → (3,) N m.
     fn tau_terms<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let d = PyDict::new(py);

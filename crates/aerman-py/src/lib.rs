@@ -348,6 +348,7 @@ pub(crate) fn core_model(obj: &Bound<'_, PyAny>) -> PyResult<core::Model> {
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("MAX_LINKS", MAX_LINKS)?;
+    m.add("INPUT_LIMIT", aerman_core::validate::INPUT_LIMIT)?;
     m.add("ModelError", m.py().get_type::<ModelError>())?;
     m.add_class::<PyModel>()?;
     m.add_class::<PyInertiaParams>()?;

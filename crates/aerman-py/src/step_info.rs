@@ -8,20 +8,9 @@ use aerman_core::control::{ControlOutput, ControlStatus};
 use numpy::PyArray1;
 use pyo3::prelude::*;
 
-/// Status bits and their names, in bit order.
-pub const STATUS_NAMES: [(u32, &str); 7] = [
-    (ControlStatus::SATURATED, "saturated"),
-    (ControlStatus::THRUST_FLOOR, "thrust_floor"),
-    (ControlStatus::TILT_LIMITED, "tilt_limited"),
-    (ControlStatus::ASIN_CLAMPED, "asin_clamped"),
-    (ControlStatus::INPUT_REJECTED, "input_rejected"),
-    (ControlStatus::GIMBAL_LOCK, "gimbal_lock"),
-    (ControlStatus::NUMERIC_FAULT, "numeric_fault"),
-];
-
-/// Names of the bits set in `status`, in bit order.
+/// Names of the bits set in `status`, in bit order (the core's list).
 pub fn status_names(status: u32) -> Vec<&'static str> {
-    STATUS_NAMES
+    ControlStatus::NAMES
         .iter()
         .filter(|(b, _)| status & b != 0)
         .map(|(_, n)| *n)
@@ -233,6 +222,12 @@ impl PyStepInfo {
     #[getter]
     fn numeric_fault(&self) -> bool {
         self.has(ControlStatus::NUMERIC_FAULT)
+    }
+    /// The estimator skipped a filter update this step; the command was
+    /// computed as usual.
+    #[getter]
+    fn estimator_skipped(&self) -> bool {
+        self.has(ControlStatus::ESTIMATOR_SKIPPED)
     }
     /// The refused input and why (`"q: contains NaN or infinite values"`),
     /// or None when nothing was refused.

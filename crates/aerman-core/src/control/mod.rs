@@ -44,7 +44,7 @@ use reference::{AttitudeReference, ReferenceInput};
 pub type GainMatrix = SMatrix<Real, 6, 12>;
 
 /// Status bits of one control step (0 = nominal).
-#[repr(C)]
+#[repr(transparent)]
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct ControlStatus(pub u32);
 
@@ -68,6 +68,18 @@ impl ControlStatus {
     /// The estimator skipped a filter update (`Estimate::skipped`); the
     /// command was computed as usual.
     pub const ESTIMATOR_SKIPPED: u32 = 1 << 7;
+    /// Every bit with its name, in bit order: the one list the front ends
+    /// report flags by.
+    pub const NAMES: [(u32, &'static str); 8] = [
+        (Self::SATURATED, "saturated"),
+        (Self::THRUST_FLOOR, "thrust_floor"),
+        (Self::TILT_LIMITED, "tilt_limited"),
+        (Self::ASIN_CLAMPED, "asin_clamped"),
+        (Self::INPUT_REJECTED, "input_rejected"),
+        (Self::GIMBAL_LOCK, "gimbal_lock"),
+        (Self::NUMERIC_FAULT, "numeric_fault"),
+        (Self::ESTIMATOR_SKIPPED, "estimator_skipped"),
+    ];
 
     /// True when `bit` is set.
     pub fn has(&self, bit: u32) -> bool {
