@@ -92,12 +92,7 @@ def _tree(
     if len(roots) > 1:
         raise UrdfError(file, "", f"more than one root link: {', '.join(map(repr, roots))}")
     if not roots:
-        name = next(iter(links))
-        seen = set()
-        while name not in seen:  # walk up until the walk repeats: it is in the loop
-            seen.add(name)
-            name = parent_joint[name].parent
-        raise UrdfError(file, f"joint {parent_joint[name].name!r}", "closes a loop (no root link)")
+        raise _loop(file, next(iter(links)), parent_joint)
     reached = {roots[0]}
     stack = [roots[0]]
     while stack:
@@ -106,11 +101,22 @@ def _tree(
             stack.append(j.child)
     for name in links:
         if name not in reached:  # every link has one parent, so an unreached one is in a loop
-            while name not in reached and parent_joint[name].parent not in reached:
-                reached.add(name)
-                name = parent_joint[name].parent
-            raise UrdfError(file, f"joint {parent_joint[name].name!r}", "closes a loop")
+            raise _loop(file, name, parent_joint)
     return roots[0], children
+
+
+def _loop(file: str, start: str, parent_joint: dict[str, RawJoint]) -> UrdfError:
+    """The error for the loop above link ``start``: walk up until a link repeats."""
+    walk = [start]
+    while parent_joint[walk[-1]].parent not in walk:
+        walk.append(parent_joint[walk[-1]].parent)
+    first = walk.index(parent_joint[walk[-1]].parent)
+    loop = walk[first:]
+    return UrdfError(
+        file,
+        f"joint {parent_joint[loop[-1]].name!r}",
+        f"closes a loop through the links {', '.join(map(repr, reversed(loop)))}",
+    )
 
 
 def _bodies(root: str, children: dict[str, list[RawJoint]]) -> list[_Body]:
