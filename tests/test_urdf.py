@@ -341,3 +341,27 @@ def test_forward_kinematics_rejects_bad_q():
         p.link_coms([0.0])
     with pytest.raises(ValueError, match="not finite"):
         p.r_oc([0.0, math.nan])
+
+
+def test_to_toml_round_trips_through_tomllib():
+    """The written model file reads back to to_model_dict() exactly (numbers by
+    repr), with the [rotors] table copied in or a comment saying it is absent."""
+    import tomllib
+
+    from aerman.urdf import to_toml
+
+    p = read_urdf(ROOT / "examples" / "borinot_flying_arm_2.urdf")
+    text = to_toml(p)
+    assert "# No [rotors] table" in text and "[rotors]" not in text.replace("# No [rotors]", "")
+    assert tomllib.loads(text) == p.to_model_dict()
+    rotors = {
+        "thrust_coeff": 1.2e-5,
+        "rotor": [{"position": [0.185, 0.0, 0.0], "spin": 1}, {"position": [0.0, 0.185, 0.0]}],
+    }
+    back = tomllib.loads(to_toml(p, rotors))
+    assert back.pop("rotors") == rotors and back == p.to_model_dict()
+    assert (
+        "# joint 'flying_arm_2__j_link1_link2': links flying_arm_2__link2, flying_arm_2__ee" in text
+    )
+    with pytest.raises(ValueError, match=r"rotors.thrust_coeff: nan is not finite"):
+        to_toml(p, {"thrust_coeff": math.nan})

@@ -44,7 +44,10 @@ def fold(parts: list[tuple[Mat, Mat, RawLink]]) -> tuple[float, Mat, Mat]:
     mass = sum(lk.mass for _, _, lk in parts)
     coms = [r @ lk.com + p for r, p, lk in parts]
     com = np.zeros(3)
-    if mass > 0.0:
+    massive = [c for (_, _, lk), c in zip(parts, coms, strict=True) if lk.mass > 0.0]
+    if len(massive) == 1:  # one link with mass: its CoM exactly
+        com = massive[0]
+    elif massive:
         com = sum((lk.mass * c for (_, _, lk), c in zip(parts, coms, strict=True)), com) / mass
     inertia = np.zeros((3, 3))
     for (r, _, lk), c in zip(parts, coms, strict=True):
