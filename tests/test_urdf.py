@@ -365,3 +365,22 @@ def test_to_toml_round_trips_through_tomllib():
     )
     with pytest.raises(ValueError, match=r"rotors.thrust_coeff: nan is not finite"):
         to_toml(p, {"thrust_coeff": math.nan})
+
+
+def test_the_rotation_about_the_joint_axis_does_not_change_results(monkeypatch):
+    """Any A with A e_z = axis gives the same kinematics: axis_to_z followed by
+    an extra turn about z changes the link data but no Σ_B quantity (to 2e-16:
+    rounding, measured 5.6e-17)."""
+    from aerman.urdf import _build
+
+    path = ROOT / "examples" / "borinot_flying_arm_2.urdf"
+    q = np.array([0.4, -1.1])
+    a = read_urdf(path)
+    c, s = math.cos(0.7), math.sin(0.7)
+    turn = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    monkeypatch.setattr(_build, "axis_to_z", lambda axis: axis_to_z(axis) @ turn)
+    b = read_urdf(path)
+    assert np.abs(a.links[0].com - b.links[0].com).max() > 1e-3  # the link data did change
+    for f in ("link_coms", "com_jacobians", "r_oc", "inertia_arm"):
+        x, y = getattr(a, f)(q), getattr(b, f)(q)
+        assert np.abs(x - y).max() <= 2e-16 * max(1.0, np.abs(y).max()), f

@@ -6,8 +6,8 @@ held at the identity, so Pinocchio's world is the base link's URDF frame (FLU,
 origin at the link origin). Its quantities are moved to Σ_B with
 ``p_B = diag(1, −1, −1) (p − O)``, O the UAV body's CoM. Asserted, to 1e-10
 relative (‖a − b‖ ≤ 1e-10 (‖b‖ + floor), floor the arm's reach or inertia
-scale; measured ≤ 1e-15, so the margin is large on purpose: it is the
-tolerance the core must meet later):
+scale), the tolerance the core will be held to; the numpy reader's own worst
+error is also asserted, ≤ 1e-14 (measured 1.2e-15):
 
 - m_b, I_b and O against the free flyer's body inertia ``model.inertias[1]``
   (Pinocchio merges fixed links into it);
@@ -38,7 +38,8 @@ import pytest
 from aerman import MAX_LINKS
 from aerman.urdf import FLU_TO_FRD, UrdfPlatform, read_urdf
 
-RTOL = 1e-10
+RTOL = 1e-10  # the tolerance the core will be held to on these platforms
+READER_RTOL = 1e-14  # this numpy reader: measured 1.2e-15 worst over all cases, 8x margin
 D = FLU_TO_FRD
 ROBOTS = Path(
     str(
@@ -150,7 +151,7 @@ def test_published_robots_match_pinocchio(robot):
     path = PUBLISHED[robot]
     p = read_urdf(path)
     assert p.n == {"borinot": 2, "hextilt": 5}[robot]
-    check_against_pinocchio(path, p, np.random.default_rng(7), n_states=10)
+    assert check_against_pinocchio(path, p, np.random.default_rng(7), n_states=10) <= READER_RTOL
 
 
 # --- random URDF chains -------------------------------------------------------
@@ -271,4 +272,4 @@ def test_random_chains_match_pinocchio(seed, tmp_path):
     p = read_urdf(path)
     assert p.joint_names == arm
     assert list(p.dropped_joints) == dropped
-    check_against_pinocchio(path, p, rng)
+    assert check_against_pinocchio(path, p, rng) <= READER_RTOL
