@@ -1,5 +1,7 @@
 """One run, one table: the per-call cost of the estimate-and-control step and of
 its model part in Rust, from Python, in the numpy reference and in Pinocchio.
+Over 400 lines because every row of the one table is measured here, in one
+run, so that ratios between rows compare like with like.
 
     python benches/compare.py [--quick] [--arms paper,seven] [--no-callgrind]
                               [--json OUT.json]

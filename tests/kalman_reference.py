@@ -1,5 +1,8 @@
 """Textbook Kalman filter for the disturbance estimator (test oracle, not shipped).
 
+Over 400 lines because it is the whole estimator written independently:
+chains, measurement models and the rigid-body pseudo-measurement together.
+
 Written from the filter's equations, not from the Rust code
 (``crates/aerman-core/src/kalman.rs`` runs per-axis scalar updates on shared
 covariances; this file runs whole-vector updates on stacked states):

@@ -6,6 +6,7 @@ the file; no OUT.csv is written and no temporary file is left behind. A good
 log gives OUT.csv with one row per input row, equal to a direct replay through
 ``aerman.DisturbanceEstimator``, and the per-axis table. The metrics are
 checked on arrays whose MAPD, masked MAPD and NRMSE are worked out by hand.
+Over 400 lines: one refused-log case per column rule, each a few lines.
 """
 
 from __future__ import annotations

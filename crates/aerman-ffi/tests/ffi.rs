@@ -1,4 +1,6 @@
-//! The C ABI against the core it wraps, and its refusals.
+//! The C ABI against the core it wraps, and its refusals. One file over 400
+//! lines: every test drives the same init/step/diagnostics cycle through the
+//! shared helpers of `common`, and splitting it would split that cycle.
 #![allow(unsafe_code)]
 
 mod common;
