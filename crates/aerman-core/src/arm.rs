@@ -1,5 +1,7 @@
 //! Arm kinematics (eq14 with the translation of frame j that the print
-//! drops, `docs/derivations.md#eq14`): DH forward kinematics after the base pose `^B T_0`, link CoM
+//! drops, `docs/derivations.md#eq14`): forward kinematics of general joints
+//! (a fixed placement, the rotation about the local z, a DH row;
+//! `docs/platforms.md#joints`) after the base pose `^B T_0`, link CoM
 //! positions, velocities and accelerations, link angular velocities and
 //! accelerations, and CoM Jacobians. All results are relative to Σ_B (the
 //! UAV body is the arm's fixed base), expressed in Σ_B.
@@ -24,9 +26,11 @@ pub struct ArmKinematics {
     pub rot_b: [Mat3; MAX_LINKS],
     /// `^B o_j`: origin of Σ_j in Σ_B, m.
     pub origin_b: [Vec3; MAX_LINKS],
-    /// `^B z_{j-1}`: axis of joint j in Σ_B (unit).
+    /// `^B z_{j-1}`: axis of joint j in Σ_B (unit): the z of Σ_{j-1} after
+    /// link j's placement.
     pub axis_b: [Vec3; MAX_LINKS],
-    /// `^B o_{j-1}`: a point on the axis of joint j, m.
+    /// `^B o_{j-1}` (after link j's placement): a point on the axis of
+    /// joint j, m.
     pub axis_point_b: [Vec3; MAX_LINKS],
     /// `^B p_cj = ^B o_j + ^B R_j ^j p_cj`, m.
     pub p_c_b: [Vec3; MAX_LINKS],
@@ -90,6 +94,14 @@ impl ArmKinematics {
             let qj = q.get(j).copied().unwrap_or(0.0);
             let qdj = qd.get(j).copied().unwrap_or(0.0);
             let qddj = qdd.and_then(|a| a.get(j).copied()).unwrap_or(0.0);
+            if let Some(p) = &link.placement {
+                // The placement is fixed in Σ_{j-1}: it moves with ω_{j-1}.
+                let t = rot * p.translation;
+                org += t;
+                v_o += w.cross(&t);
+                a_o += wd.cross(&t) + w.cross(&w.cross(&t));
+                rot *= p.rotation;
+            }
             let z = rot.column(2).into_owned();
             // Joint j rotates link j about z_{j-1} through o_{j-1}.
             let w_new = w + z * qdj;
@@ -164,6 +176,7 @@ mod tests {
     use super::*;
     use crate::error::ErrorKind;
     use crate::fixtures::paper_model as paper;
+    use crate::model::LinkParams;
 
     #[test]
     fn paper_arm_at_zero() {
@@ -207,5 +220,94 @@ mod tests {
             k.update(&m, &[0.0, 0.0], &[0.0, Real::NAN], None),
             Err(InputError::new(Input::Qd, ErrorKind::NonFinite))
         );
+    }
+
+    /// A model with the fixture UAV and rotors, the base at Σ_B.
+    fn placed(links: &[LinkParams]) -> Model {
+        use crate::fixtures::{paper_rotors, paper_uav, GRAVITY};
+        Model::new(
+            GRAVITY,
+            paper_uav(),
+            paper_rotors(),
+            Vec3::zeros(),
+            Mat3::identity(),
+            links,
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn dh_arms_equal_their_placement_form() {
+        use crate::fixtures::{dh_to_placements, paper_base_position, paper_base_rotation};
+        use crate::fixtures::{seven_link_model, seven_links};
+        let mut with_offsets = seven_links();
+        for (j, l) in with_offsets.iter_mut().enumerate() {
+            l.theta_offset = 0.3 * j as Real - 0.8;
+        }
+        let dh_seven = crate::fixtures::paper_platform(&with_offsets).unwrap();
+        for dh in [paper(), seven_link_model(), dh_seven] {
+            let n = dh.n_links();
+            let conv = dh_to_placements(&paper_base_position(), &paper_base_rotation(), dh.links());
+            let gen = placed(conv.get(..n).unwrap());
+            let q: [Real; MAX_LINKS] = core::array::from_fn(|j| 0.7 * j as Real - 1.1);
+            let qd: [Real; MAX_LINKS] = core::array::from_fn(|j| 0.4 - 0.3 * j as Real);
+            let qdd: [Real; MAX_LINKS] = core::array::from_fn(|j| 1.3 * j as Real - 2.0);
+            let (q, qd, qdd) = (&q[..n], &qd[..n], &qdd[..n]);
+            let (mut a, mut b) = (ArmKinematics::default(), ArmKinematics::default());
+            a.update(&dh, q, qd, Some(qdd)).unwrap();
+            b.update(&gen, q, qd, Some(qdd)).unwrap();
+            // Measured ≤ 3e-16; 1e-14 is the margin for other platforms' rounding.
+            let close =
+                |x: &[Vec3], y: &[Vec3]| x.iter().zip(y).all(|(u, v)| (u - v).norm() < 1e-14);
+            assert!(close(&a.p_c_b, &b.p_c_b));
+            assert!(close(&a.v_c_b, &b.v_c_b));
+            assert!(close(&a.a_c_b, &b.a_c_b));
+            assert!(close(&a.omega_b, &b.omega_b));
+            assert!(close(&a.alpha_b, &b.alpha_b));
+            assert!(close(&a.axis_b, &b.axis_b));
+            assert!(close(&a.axis_point_b, &b.axis_point_b));
+            for j in 0..n {
+                assert!((a.inertia_b[j] - b.inertia_b[j]).norm() < 1e-17);
+                assert!((a.com_jacobian(j) - b.com_jacobian(j)).norm() < 1e-14);
+            }
+        }
+    }
+
+    #[test]
+    fn placement_moves_the_joint_and_a_massless_link_is_allowed() {
+        use crate::model::Placement;
+        // Joint 1 about B's y through (0, 0, 0.2); link 2 massless, placed
+        // 0.3 m along link 1's x and turned about it.
+        let (s, c) = math::sin_cos(0.4);
+        let l1 = LinkParams {
+            placement: Some(Placement {
+                rotation: Mat3::new(1.0, 0.0, 0.0, 0.0, 0.0, -1.0, 0.0, 1.0, 0.0),
+                translation: Vec3::new(0.0, 0.0, 0.2),
+            }),
+            mass: 0.5,
+            com_j: Vec3::new(0.15, 0.0, 0.0),
+            inertia_j: Mat3::from_diagonal(&Vec3::new(1e-4, 2e-3, 2e-3)),
+            ..LinkParams::empty()
+        };
+        let l2 = LinkParams {
+            placement: Some(Placement {
+                rotation: Mat3::new(1.0, 0.0, 0.0, 0.0, c, -s, 0.0, s, c),
+                translation: Vec3::new(0.3, 0.0, 0.0),
+            }),
+            com_j: Vec3::new(0.05, 0.0, 0.0),
+            ..LinkParams::empty()
+        };
+        let m = placed(&[l1, l2]);
+        assert!((m.mass_arm() - 0.5).abs() < 1e-15);
+        let mut k = ArmKinematics::default();
+        k.update(&m, &[0.0, 0.0], &[1.0, 0.0], None).unwrap();
+        // The joint axis is Σ_B's −y (rotation x by +π/2 maps z to −y).
+        assert!((k.axis_b[0] - Vec3::new(0.0, -1.0, 0.0)).norm() < 1e-15);
+        assert!((k.axis_point_b[0] - Vec3::new(0.0, 0.0, 0.2)).norm() < 1e-15);
+        assert!((k.p_c_b[0] - Vec3::new(0.15, 0.0, 0.2)).norm() < 1e-15);
+        assert!((k.axis_point_b[1] - Vec3::new(0.3, 0.0, 0.2)).norm() < 1e-15);
+        // ω = −y: the point 0.15 m along x moves along +z.
+        assert!((k.v_c_b[0] - Vec3::new(0.0, 0.0, 0.15)).norm() < 1e-15);
+        assert!((k.v_c_b[1] - Vec3::new(0.0, 0.0, 0.35)).norm() < 1e-15);
     }
 }

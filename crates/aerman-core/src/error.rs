@@ -35,6 +35,10 @@ pub enum Field {
     LinkCom,
     /// A link's inertia `I_j^{cj}`, kg m².
     LinkInertia,
+    /// The rotation of a link's placement.
+    LinkPlacementRotation,
+    /// The translation of a link's placement, m.
+    LinkPlacementTranslation,
 }
 
 /// What is wrong with a parameter or an input.

@@ -1,9 +1,9 @@
 //! Test and benchmark platforms, typed once (cargo feature `fixtures`, off
-//! by default): the paper platform of `examples/paper_hexarm.toml` and a
-//! 7-link arm on the same UAV.
+//! by default): the paper platform of `examples/paper_hexarm.toml`, a
+//! 7-link arm on the same UAV, and the conversion of a DH arm to placements.
 
 use crate::error::ModelError;
-use crate::model::{LinkParams, Model, RotorParams, UavParams};
+use crate::model::{LinkParams, Model, Placement, RotorParams, UavParams};
 use crate::{math, Mat3, Real, Vec3, MAX_LINKS};
 use core::f64::consts::FRAC_PI_2;
 
@@ -42,6 +42,7 @@ pub fn paper_base_rotation() -> Mat3 {
 
 fn link(a: Real, alpha: Real, d: Real, mass: Real, com: Vec3, inertia: Vec3) -> LinkParams {
     LinkParams {
+        placement: None,
         a,
         alpha,
         d,
@@ -142,6 +143,54 @@ pub fn seven_link_model() -> Model {
     )
 }
 
+/// `Rz(θ)`.
+fn rot_z(theta: Real) -> Mat3 {
+    let (s, c) = math::sin_cos(theta);
+    Mat3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0)
+}
+
+/// `Rx(α)`.
+fn rot_x(alpha: Real) -> Mat3 {
+    let (s, c) = math::sin_cos(alpha);
+    Mat3::new(1.0, 0.0, 0.0, 0.0, c, -s, 0.0, s, c)
+}
+
+/// The same arm after the base pose `(base_position, base_rotation)`,
+/// written as pure general joints (DH rows and `θ` zero) with the base at
+/// Σ_B (`docs/platforms.md#joints`): `P_1 = ^B T_0 P'_1 Rz(θ_1)`,
+/// `P_j = Tz(d_{j-1}) Tx(a_{j-1}) Rx(α_{j-1}) P'_j Rz(θ_j)` (`P'_j` link j's
+/// own placement, identity for a DH row), and link j's CoM and inertia
+/// moved from Σ_j to the frame right after its rotation by
+/// `Tz(d_j) Tx(a_j) Rx(α_j)`.
+pub fn dh_to_placements(
+    base_position: &Vec3,
+    base_rotation: &Mat3,
+    links: &[LinkParams],
+) -> [LinkParams; MAX_LINKS] {
+    let mut out = [LinkParams::empty(); MAX_LINKS];
+    let (mut prev_r, mut prev_t) = (*base_rotation, *base_position);
+    for (l, o) in links.iter().zip(out.iter_mut()) {
+        let (own_r, own_t) = match &l.placement {
+            Some(p) => (p.rotation, p.translation),
+            None => (Mat3::identity(), Vec3::zeros()),
+        };
+        let rx = rot_x(l.alpha);
+        let tx = Vec3::new(l.a, 0.0, l.d);
+        *o = LinkParams {
+            placement: Some(Placement {
+                rotation: prev_r * own_r * rot_z(l.theta_offset),
+                translation: prev_t + prev_r * own_t,
+            }),
+            mass: l.mass,
+            com_j: rx * l.com_j + tx,
+            inertia_j: rx * l.inertia_j * rx.transpose(),
+            ..LinkParams::empty()
+        };
+        (prev_r, prev_t) = (rx, tx);
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -153,5 +202,11 @@ mod tests {
         assert_eq!(paper_model().n_links(), 2);
         assert!((paper_model().mass_total() - 5.0).abs() < 1e-12);
         assert!((seven_link_model().mass_arm() - 1.05).abs() < 1e-12);
+        let conv = dh_to_placements(
+            &paper_base_position(),
+            &paper_base_rotation(),
+            &seven_links(),
+        );
+        assert!(paper_platform(&conv).is_ok());
     }
 }

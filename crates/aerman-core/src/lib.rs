@@ -40,7 +40,7 @@ pub mod rotation;
 pub mod validate;
 
 pub use error::{ConfigError, ConfigOption, ErrorKind, Field, Input, InputError, ModelError};
-pub use model::{LinkParams, Model, RotorParams, UavParams};
+pub use model::{LinkParams, Model, Placement, RotorParams, UavParams};
 
 /// The float type of the core.
 pub type Real = f64;

@@ -1,13 +1,30 @@
 //! Validated physical parameters of the platform (the "model" half of the
-//! model/data split): UAV, rotors (eq22) and arm (DH table, link inertias).
+//! model/data split): UAV, rotors (eq22) and arm (general joints, link
+//! inertias; `docs/platforms.md#joints`).
 
 use crate::error::{ErrorKind, Field, ModelError};
 use crate::validate::all_finite;
 use crate::{Mat3, Real, Vec3, MAX_LINKS};
 
-/// One revolute link: its DH row and its rigid-body inertia.
+/// The fixed placement of a general joint: the frame that joint j turns
+/// about, in Σ_{j-1} (the previous link's frame, `Σ_0` for the first link).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Placement {
+    /// `^{j-1}R`: a proper rotation.
+    pub rotation: Mat3,
+    /// `^{j-1}t`, m.
+    pub translation: Vec3,
+}
+
+/// One revolute link: its joint and its rigid-body inertia. Link j's frame
+/// is `^{j-1}T_j = P_j Rz(q_j + θ_j) Tz(d_j) Tx(a_j) Rx(α_j)`
+/// (`docs/platforms.md#joints`): `P_j` the [`Placement`] (identity when
+/// `None`: a DH row), the rotation about the local z, then the DH row
+/// (zero for a URDF joint).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LinkParams {
+    /// Fixed placement before the joint's rotation; `None` is the identity.
+    pub placement: Option<Placement>,
     /// DH `a_j`, m.
     pub a: Real,
     /// DH `α_j`, rad.
@@ -16,7 +33,7 @@ pub struct LinkParams {
     pub d: Real,
     /// Joint offset added to `q_j`, rad.
     pub theta_offset: Real,
-    /// `m_j`, kg.
+    /// `m_j` ≥ 0, kg (a massless link has a zero inertia).
     pub mass: Real,
     /// `^j p_cj`: link CoM in Σ_j, m.
     pub com_j: Vec3,
@@ -28,6 +45,7 @@ impl LinkParams {
     /// A zero placeholder for the unused slots of a fixed-capacity arm.
     pub const fn empty() -> Self {
         Self {
+            placement: None,
             a: 0.0,
             alpha: 0.0,
             d: 0.0,
@@ -104,6 +122,65 @@ fn check_inertia(i: &Mat3, field: Field, link: Option<usize>) -> Result<(), Mode
     Ok(())
 }
 
+/// Finite, orthonormal (to 1e-9) with determinant +1.
+fn check_rotation(r: &Mat3, field: Field, link: Option<usize>) -> Result<(), ModelError> {
+    let mk = |kind| match link {
+        Some(j) => ModelError::link(field, kind, j),
+        None => ModelError::new(field, kind),
+    };
+    if !all_finite(r.as_slice()) {
+        return Err(mk(ErrorKind::NonFinite));
+    }
+    let orth = (r.transpose() * r - Mat3::identity()).amax();
+    if orth > 1e-9 || r.determinant() < 0.0 {
+        return Err(mk(ErrorKind::NotRotation));
+    }
+    Ok(())
+}
+
+/// A link's joint, mass and inertia: finite placement and DH row, a proper
+/// placement rotation, `m ≥ 0`, a finite CoM, and a physical inertia for a
+/// link with mass or a zero one for a massless link (whose mass is then
+/// reported as not positive).
+fn check_link(l: &LinkParams, j: usize) -> Result<(), ModelError> {
+    if let Some(p) = &l.placement {
+        check_rotation(&p.rotation, Field::LinkPlacementRotation, Some(j))?;
+        if !all_finite(p.translation.as_slice()) {
+            return Err(ModelError::link(
+                Field::LinkPlacementTranslation,
+                ErrorKind::NonFinite,
+                j,
+            ));
+        }
+    }
+    if !all_finite(&[l.a, l.alpha, l.d, l.theta_offset]) {
+        return Err(ModelError::link(Field::LinkDh, ErrorKind::NonFinite, j));
+    }
+    if !l.mass.is_finite() {
+        return Err(ModelError::link(Field::LinkMass, ErrorKind::NonFinite, j));
+    }
+    if l.mass < 0.0 {
+        return Err(ModelError::link(Field::LinkMass, ErrorKind::NotPositive, j));
+    }
+    if !all_finite(l.com_j.as_slice()) {
+        return Err(ModelError::link(Field::LinkCom, ErrorKind::NonFinite, j));
+    }
+    if l.mass > 0.0 {
+        return check_inertia(&l.inertia_j, Field::LinkInertia, Some(j));
+    }
+    if !all_finite(l.inertia_j.as_slice()) {
+        return Err(ModelError::link(
+            Field::LinkInertia,
+            ErrorKind::NonFinite,
+            j,
+        ));
+    }
+    if l.inertia_j.iter().any(|v| *v != 0.0) {
+        return Err(ModelError::link(Field::LinkMass, ErrorKind::NotPositive, j));
+    }
+    Ok(())
+}
+
 fn positive(x: Real, field: Field, link: Option<usize>) -> Result<(), ModelError> {
     let mk = |kind| match link {
         Some(j) => ModelError::link(field, kind, j),
@@ -119,7 +196,9 @@ fn positive(x: Real, field: Field, link: Option<usize>) -> Result<(), ModelError
 }
 
 impl Model {
-    /// Validate and build. `links` must hold 1..=[`MAX_LINKS`] links.
+    /// Validate and build. `links` must hold 1..=[`MAX_LINKS`] links (an
+    /// arm without a moving joint is refused as [`Field::ArmLinks`]); the
+    /// UAV's mass must be positive, a link's may be zero.
     pub fn new(
         gravity: Real,
         uav: UavParams,
@@ -153,31 +232,12 @@ impl Model {
                 ErrorKind::NonFinite,
             ));
         }
-        if !all_finite(base_rotation_b.as_slice()) {
-            return Err(ModelError::new(
-                Field::ArmBaseRotation,
-                ErrorKind::NonFinite,
-            ));
-        }
-        let orth = (base_rotation_b.transpose() * base_rotation_b - Mat3::identity()).amax();
-        if orth > 1e-9 || base_rotation_b.determinant() < 0.0 {
-            return Err(ModelError::new(
-                Field::ArmBaseRotation,
-                ErrorKind::NotRotation,
-            ));
-        }
+        check_rotation(&base_rotation_b, Field::ArmBaseRotation, None)?;
         if links.is_empty() || links.len() > MAX_LINKS {
             return Err(ModelError::new(Field::ArmLinks, ErrorKind::BadCount));
         }
         for (j, l) in links.iter().enumerate() {
-            if !all_finite(&[l.a, l.alpha, l.d, l.theta_offset]) {
-                return Err(ModelError::link(Field::LinkDh, ErrorKind::NonFinite, j));
-            }
-            positive(l.mass, Field::LinkMass, Some(j))?;
-            if !all_finite(l.com_j.as_slice()) {
-                return Err(ModelError::link(Field::LinkCom, ErrorKind::NonFinite, j));
-            }
-            check_inertia(&l.inertia_j, Field::LinkInertia, Some(j))?;
+            check_link(l, j)?;
         }
         Ok(Self::assemble(
             gravity,
@@ -314,6 +374,76 @@ mod tests {
         assert_eq!(
             err,
             Err(ModelError::new(Field::ArmLinks, ErrorKind::BadCount))
+        );
+    }
+
+    #[test]
+    fn refuses_bad_placements_and_massless_inertia() {
+        let m = paper();
+        let build = |links: &[LinkParams]| {
+            Model::new(
+                9.81,
+                *m.uav(),
+                *m.rotors(),
+                *m.base_position_b(),
+                *m.base_rotation_b(),
+                links,
+            )
+        };
+        let mut links = [m.links()[0], m.links()[1]];
+        links[1].placement = Some(Placement {
+            rotation: Mat3::identity() * 2.0,
+            translation: Vec3::zeros(),
+        });
+        assert_eq!(
+            build(&links),
+            Err(ModelError::link(
+                Field::LinkPlacementRotation,
+                ErrorKind::NotRotation,
+                1
+            ))
+        );
+        links[1].placement = Some(Placement {
+            rotation: -Mat3::identity(),
+            translation: Vec3::zeros(),
+        });
+        assert_eq!(
+            build(&links),
+            Err(ModelError::link(
+                Field::LinkPlacementRotation,
+                ErrorKind::NotRotation,
+                1
+            ))
+        );
+        links[1].placement = Some(Placement {
+            rotation: Mat3::identity(),
+            translation: Vec3::new(0.0, Real::NAN, 0.0),
+        });
+        assert_eq!(
+            build(&links),
+            Err(ModelError::link(
+                Field::LinkPlacementTranslation,
+                ErrorKind::NonFinite,
+                1
+            ))
+        );
+        links[1].placement = None;
+        links[0].mass = 0.0;
+        assert_eq!(
+            build(&links),
+            Err(ModelError::link(Field::LinkMass, ErrorKind::NotPositive, 0))
+        );
+        links[0].inertia_j = Mat3::zeros();
+        let ok = build(&links).unwrap();
+        assert!((ok.mass_arm() - 0.35).abs() < 1e-15);
+        links[1].inertia_j = Mat3::zeros();
+        assert_eq!(
+            build(&links),
+            Err(ModelError::link(
+                Field::LinkInertia,
+                ErrorKind::NotPositiveDefinite,
+                1
+            ))
         );
     }
 }

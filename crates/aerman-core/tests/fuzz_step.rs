@@ -60,6 +60,7 @@ impl Rng {
 
 fn link(a: Real, alpha: Real, mass: Real) -> LinkParams {
     LinkParams {
+        placement: None,
         a,
         alpha,
         d: 0.0,
