@@ -195,6 +195,14 @@ typedef enum {
    * A link's inertia `I_j^{cj}`, kg m².
    */
   AERMAN_FIELD_LINK_INERTIA,
+  /**
+   * The rotation of a link's placement.
+   */
+  AERMAN_FIELD_LINK_PLACEMENT_ROTATION,
+  /**
+   * The translation of a link's placement, m.
+   */
+  AERMAN_FIELD_LINK_PLACEMENT_TRANSLATION,
 } AermanField;
 
 /**
@@ -517,8 +525,12 @@ typedef struct {
 } AermanConfig;
 
 /**
- * One arm link: standard DH row (`T = Rz(q + theta_offset) Tz(d) Tx(a) Rx(alpha)`)
- * and rigid-body inertia.
+ * One arm link: its joint and rigid-body inertia. The link frame is
+ * `T = P Rz(q + theta_offset) Tz(d) Tx(a) Rx(alpha)` in the previous link's
+ * frame (the arm base for the first link), `P` the placement when
+ * `has_placement` is nonzero and the identity otherwise (a zeroed link
+ * with a DH row is the DH form; a URDF joint is a placement with the DH
+ * row zero).
  */
 typedef struct {
   /**
@@ -538,7 +550,7 @@ typedef struct {
    */
   double theta_offset;
   /**
-   * Mass, kg.
+   * Mass, kg, ≥ 0 (a massless link has a zero inertia).
    */
   double mass;
   /**
@@ -549,6 +561,18 @@ typedef struct {
    * Inertia about the CoM in the link frame, kg m², row-major.
    */
   double inertia[9];
+  /**
+   * Nonzero: `placement_rotation` and `placement_translation` are used.
+   */
+  uint32_t has_placement;
+  /**
+   * Rotation of the placement in the previous link's frame, row-major.
+   */
+  double placement_rotation[9];
+  /**
+   * Translation of the placement in the previous link's frame, m.
+   */
+  double placement_translation[3];
 } AermanLink;
 
 /**

@@ -11,7 +11,8 @@ use aerman_core::control::{ControlOutput, Controller, ControllerConfig, GainMatr
 use aerman_core::disturbance::TauForm;
 use aerman_core::estimator::Measurement;
 use aerman_core::{
-    ConfigError, LinkParams, Mat3, Model, ModelError, RotorParams, UavParams, Vec3, MAX_LINKS,
+    ConfigError, LinkParams, Mat3, Model, ModelError, Placement, RotorParams, UavParams, Vec3,
+    MAX_LINKS,
 };
 
 fn v3(a: &[f64; 3]) -> Vec3 {
@@ -77,6 +78,10 @@ pub fn model_from_params(p: &AermanModelParams) -> Result<Model, AermanError> {
     let mut links = [LinkParams::empty(); MAX_LINKS];
     for (dst, src) in links.iter_mut().zip(p.links.iter()) {
         *dst = LinkParams {
+            placement: (src.has_placement != 0).then(|| Placement {
+                rotation: m3(&src.placement_rotation),
+                translation: v3(&src.placement_translation),
+            }),
             a: src.a,
             alpha: src.alpha,
             d: src.d,

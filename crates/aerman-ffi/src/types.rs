@@ -94,8 +94,12 @@ pub struct AermanError {
     pub kind: i32,
 }
 
-/// One arm link: standard DH row (`T = Rz(q + theta_offset) Tz(d) Tx(a) Rx(alpha)`)
-/// and rigid-body inertia.
+/// One arm link: its joint and rigid-body inertia. The link frame is
+/// `T = P Rz(q + theta_offset) Tz(d) Tx(a) Rx(alpha)` in the previous link's
+/// frame (the arm base for the first link), `P` the placement when
+/// `has_placement` is nonzero and the identity otherwise (a zeroed link
+/// with a DH row is the DH form; a URDF joint is a placement with the DH
+/// row zero).
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AermanLink {
@@ -107,12 +111,18 @@ pub struct AermanLink {
     pub d: f64,
     /// Offset added to the joint angle, rad.
     pub theta_offset: f64,
-    /// Mass, kg.
+    /// Mass, kg, ≥ 0 (a massless link has a zero inertia).
     pub mass: f64,
     /// CoM in the link frame, m.
     pub com: [f64; 3],
     /// Inertia about the CoM in the link frame, kg m², row-major.
     pub inertia: [f64; 9],
+    /// Nonzero: `placement_rotation` and `placement_translation` are used.
+    pub has_placement: u32,
+    /// Rotation of the placement in the previous link's frame, row-major.
+    pub placement_rotation: [f64; 9],
+    /// Translation of the placement in the previous link's frame, m.
+    pub placement_translation: [f64; 3],
 }
 
 /// The platform: UAV, hex-rotor (eq22 layout) and arm. Validated by

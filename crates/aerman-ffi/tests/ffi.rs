@@ -33,9 +33,32 @@ fn try_init(
 
 /// Every step output and diagnostic of the FFI equals, bit for bit, the
 /// core `Controller` run on the same sequence (2-link and 7-link arms).
+/// The seven-link arm as general joints (placements), base at Σ_B.
+fn placed_seven() -> aerman_core::Model {
+    use aerman_core::fixtures as fx;
+    let links = fx::dh_to_placements(
+        &fx::paper_base_position(),
+        &fx::paper_base_rotation(),
+        &fx::seven_links(),
+    );
+    aerman_core::Model::new(
+        fx::GRAVITY,
+        fx::paper_uav(),
+        fx::paper_rotors(),
+        aerman_core::Vec3::zeros(),
+        aerman_core::Mat3::identity(),
+        &links,
+    )
+    .unwrap()
+}
+
 #[test]
 fn ffi_step_equals_core_step() {
-    for model in [paper_model().unwrap(), seven_link_model().unwrap()] {
+    for model in [
+        paper_model().unwrap(),
+        seven_link_model().unwrap(),
+        placed_seven(),
+    ] {
         let n = model.n_links();
         let mut core = controller(&model).unwrap();
         let mut st = init(&model);
@@ -193,6 +216,20 @@ fn init_refuses_bad_parameters() {
     assert_eq!(
         try_init(&p, &g0, &c0).1.field,
         Field::ArmBaseRotation as i32
+    );
+    // A placement is read only with has_placement set, then checked.
+    let mut p = p0;
+    p.links[1].placement_rotation = [2.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0];
+    assert_eq!(try_init(&p, &g0, &c0).0, AermanCode::Ok);
+    p.links[1].has_placement = 1;
+    let (_, err, _) = try_init(&p, &g0, &c0);
+    assert_eq!(
+        (err.field, err.link, err.kind),
+        (
+            Field::LinkPlacementRotation as i32,
+            1,
+            ErrorKind::NotRotation as i32
+        )
     );
 
     let mut g = g0;

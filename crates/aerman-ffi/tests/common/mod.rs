@@ -32,6 +32,9 @@ pub fn params(m: &Model) -> AermanModelParams {
         mass: 0.0,
         com: [0.0; 3],
         inertia: [0.0; 9],
+        has_placement: 0,
+        placement_rotation: [0.0; 9],
+        placement_translation: [0.0; 3],
     };
     let mut links = [empty; AERMAN_MAX_LINKS];
     for (dst, l) in links.iter_mut().zip(m.links()) {
@@ -43,6 +46,9 @@ pub fn params(m: &Model) -> AermanModelParams {
             mass: l.mass,
             com: a3(&l.com_j),
             inertia: a9(&l.inertia_j),
+            has_placement: u32::from(l.placement.is_some()),
+            placement_rotation: l.placement.map_or([0.0; 9], |p| a9(&p.rotation)),
+            placement_translation: l.placement.map_or([0.0; 3], |p| a3(&p.translation)),
         };
     }
     let r = m.rotors();
