@@ -34,7 +34,7 @@ fn try_init(
 /// Every step output and diagnostic of the FFI equals, bit for bit, the
 /// core `Controller` run on the same sequence (2-link and 7-link arms).
 /// The seven-link arm as general joints (placements), base at Σ_B.
-fn placed_seven() -> aerman_core::Model {
+fn placed_seven() -> Result<aerman_core::Model, aerman_core::ModelError> {
     use aerman_core::fixtures as fx;
     let links = fx::dh_to_placements(
         &fx::paper_base_position(),
@@ -49,7 +49,6 @@ fn placed_seven() -> aerman_core::Model {
         aerman_core::Mat3::identity(),
         &links,
     )
-    .unwrap()
 }
 
 #[test]
@@ -57,7 +56,7 @@ fn ffi_step_equals_core_step() {
     for model in [
         paper_model().unwrap(),
         seven_link_model().unwrap(),
-        placed_seven(),
+        placed_seven().unwrap(),
     ] {
         let n = model.n_links();
         let mut core = controller(&model).unwrap();
