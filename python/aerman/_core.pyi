@@ -98,6 +98,8 @@ class Model:
         link_mass: _ArrayLike,
         link_com: _ArrayLike,
         link_inertia: _ArrayLike,
+        placement_rotation: _ArrayLike | None = None,
+        placement_translation: _ArrayLike | None = None,
     ) -> Self: ...
     @property
     def n_links(self) -> int: ...

@@ -2,8 +2,10 @@
 
 This module checks the schema and the types of a model file (known keys,
 required fields, finite numbers, array shapes) with the shared reader of
-:mod:`aerman.schema`.  The physical checks (positive masses and parameters,
-symmetric positive-definite inertias with the triangle inequality, a proper
+:mod:`aerman.schema`.  An arm's links are DH rows (``dh``) or general joints
+(``placement``), docs/platforms.md#joints; a ``[urdf]`` table reads the UAV
+and the arm from a URDF file instead (docs/platforms.md#urdf).  The physical
+checks (positive masses and parameters, symmetric positive-definite inertias with the triangle inequality, a proper
 base rotation, the rotor speed range) are made once, by the Rust core's
 constructor.  Every refusal raises :class:`ModelError` naming the file and
 the field (``arm.links[1].mass``).
@@ -28,7 +30,15 @@ Mat = npt.NDArray[np.float64]
 ModelError = _core.ModelError
 MAX_LINKS: int = _core.MAX_LINKS
 
-_TOP_KEYS = {"name": False, "gravity": False, "uav": True, "rotors": True, "arm": True}
+_TOP_KEYS = {
+    "name": False,
+    "gravity": False,
+    "uav": False,
+    "rotors": True,
+    "arm": False,
+    "urdf": False,
+}
+_URDF_KEYS = {"file": True, "base_link": False}
 _UAV_KEYS = {"mass": True, "inertia": True}
 _ROTOR_KEYS = {
     "arm_length": True,
@@ -37,8 +47,9 @@ _ROTOR_KEYS = {
     "min_speed": True,
     "max_speed": True,
 }
-_ARM_KEYS = {"base_position": True, "base_rotation": True, "links": True}
-_LINK_KEYS = {"dh": True, "mass": True, "com": True, "inertia": True}
+_ARM_KEYS = {"base_position": False, "base_rotation": False, "links": True}
+_LINK_KEYS = {"dh": False, "placement": False, "mass": True, "com": True, "inertia": True}
+_PLACEMENT_KEYS = {"rotation": True, "translation": True}
 _DH_KEYS = {"a": True, "alpha": True, "d": True, "theta_offset": False}
 
 
@@ -56,7 +67,10 @@ class Rotors:
 
 @dataclass(frozen=True)
 class Link:
-    """One revolute link: standard DH row and rigid-body inertia in Σ_j."""
+    """One revolute link and its rigid-body inertia in Σ_j: a DH row
+    (``rotation`` None) or a general joint (``rotation``, ``translation``: the
+    placement in Σ_{j−1}, Σ_B for the first link, the DH row zero);
+    docs/platforms.md#joints."""
 
     a: float
     alpha: float
@@ -65,6 +79,33 @@ class Link:
     mass: float
     com: Mat  # (3,), m, in Σ_j
     inertia: Mat  # (3, 3), kg m², about the link CoM, in Σ_j
+    rotation: Mat | None = None  # (3, 3), the placement's rotation
+    translation: Mat | None = None  # (3,), m, the placement's translation
+
+    def table(self) -> dict[str, Any]:
+        """The link's ``[[arm.links]]`` table of a model file."""
+        joint: dict[str, Any]
+        if self.rotation is not None and self.translation is not None:
+            joint = {
+                "placement": {
+                    "rotation": self.rotation.tolist(),
+                    "translation": self.translation.tolist(),
+                }
+            }
+        else:
+            joint = {
+                "dh": {
+                    "a": self.a,
+                    "alpha": self.alpha,
+                    "d": self.d,
+                    "theta_offset": self.theta_offset,
+                }
+            }
+        return joint | {
+            "mass": self.mass,
+            "com": self.com.tolist(),
+            "inertia": self.inertia.tolist(),
+        }
 
 
 class Model:
@@ -81,34 +122,56 @@ class Model:
         self.name: str = c.string(top.get("name", default_name), "name")
         self.source: str = source
         self.gravity: float = c.number(top.get("gravity", 9.81), "gravity")
+        #: The URDF file the UAV and the arm were read from, or None.
+        self.urdf_file: Path | None = None
+        urdf_sha = ""
+        if "urdf" in top:
+            top, self.urdf_file = _from_urdf(c, top, source)
+            urdf_sha = hashlib.sha256(self.urdf_file.read_bytes()).hexdigest()
+        for k in ("uav", "arm"):
+            if k not in top:
+                raise c.fail(k, "missing required field (or give a [urdf] table)")
         uav = c.table(top["uav"], "uav", _UAV_KEYS)
         self.mass_uav: float = c.number(uav["mass"], "uav.mass")
         self.uav_inertia: Mat = c.matrix(uav["inertia"], "uav.inertia", (3, 3))
         r = c.table(top["rotors"], "rotors", _ROTOR_KEYS)
         self.rotors = Rotors(**{k: c.number(r[k], f"rotors.{k}") for k in _ROTOR_KEYS})
         arm = c.table(top["arm"], "arm", _ARM_KEYS)
-        self.base_position: Mat = np.array(c.vector(arm["base_position"], "arm.base_position", 3))
-        self.base_rotation: Mat = c.matrix(arm["base_rotation"], "arm.base_rotation", (3, 3))
         # The core holds at most MAX_LINKS links (fixed-size arrays): a bound of the schema.
         links = c.array(
             arm["links"], "arm.links", min_len=1, max_len=MAX_LINKS, what="tables [[arm.links]]"
         )
-        self.links: list[Link] = []
-        for j, raw in enumerate(links):
-            f = f"arm.links[{j}]"
-            lk = c.table(raw, f, _LINK_KEYS)
-            dh = c.table(lk["dh"], f"{f}.dh", _DH_KEYS)
-            self.links.append(
-                Link(
-                    a=c.number(dh["a"], f"{f}.dh.a"),
-                    alpha=c.number(dh["alpha"], f"{f}.dh.alpha"),
-                    d=c.number(dh["d"], f"{f}.dh.d"),
-                    theta_offset=c.number(dh.get("theta_offset", 0.0), f"{f}.dh.theta_offset"),
-                    mass=c.number(lk["mass"], f"{f}.mass"),
-                    com=np.array(c.vector(lk["com"], f"{f}.com", 3)),
-                    inertia=c.matrix(lk["inertia"], f"{f}.inertia", (3, 3)),
-                )
+        self.links: list[Link] = [_link(c, raw, j) for j, raw in enumerate(links)]
+        placed = [lk.rotation is not None for lk in self.links]
+        if any(placed) and not all(placed):
+            j = placed.index(not placed[0])
+            raise c.fail(
+                f"arm.links[{j}]",
+                "every link has a dh row, or every link a placement (not a mix)",
             )
+        #: True when the links are general joints (placements; base at Σ_B).
+        self.placements: bool = all(placed)
+        if self.placements:
+            for k in ("base_position", "base_rotation"):
+                if k in arm:
+                    raise c.fail(
+                        f"arm.{k}",
+                        "not allowed with placements: the first link's placement is in Σ_B",
+                    )
+            self.base_position: Mat = np.zeros(3)
+            self.base_rotation: Mat = np.eye(3)
+        else:
+            for k in ("base_position", "base_rotation"):
+                if k not in arm:
+                    raise c.fail(f"arm.{k}", "missing required field (an arm of dh rows)")
+            self.base_position = np.array(c.vector(arm["base_position"], "arm.base_position", 3))
+            self.base_rotation = c.matrix(arm["base_rotation"], "arm.base_rotation", (3, 3))
+        place: dict[str, Any] = {}
+        if self.placements:
+            place = {
+                "placement_rotation": np.array([lk.rotation for lk in self.links]),
+                "placement_translation": np.array([lk.translation for lk in self.links]),
+            }
         try:
             self.core: _core.Model = _core.Model(
                 gravity=self.gravity,
@@ -125,6 +188,7 @@ class Model:
                 link_mass=np.array([lk.mass for lk in self.links]),
                 link_com=np.array([lk.com for lk in self.links]),
                 link_inertia=np.array([lk.inertia for lk in self.links]),
+                **place,
             )
         except ModelError as e:  # the physical checks: the core names the field
             raise ModelError(f"{source}: {e}") from None
@@ -133,6 +197,8 @@ class Model:
             if sha256 is not None
             else hashlib.sha256(repr(sorted(_flatten(data))).encode()).hexdigest()
         )
+        if urdf_sha:  # the model's identity covers the URDF it reads
+            self.sha256 = hashlib.sha256((self.sha256 + urdf_sha).encode()).hexdigest()
 
     # ---- mass properties -------------------------------------------------
     @property
@@ -147,9 +213,21 @@ class Model:
     def mass_total(self) -> float:
         return self.core.mass_total
 
+    def arm_table(self) -> dict[str, Any]:
+        """The ``[arm]`` table of a model file with these links (base fields only
+        for an arm of DH rows)."""
+        links = [lk.table() for lk in self.links]
+        if self.placements:
+            return {"links": links}
+        return {
+            "base_position": self.base_position.tolist(),
+            "base_rotation": self.base_rotation.tolist(),
+            "links": links,
+        }
+
     @property
     def dh_table(self) -> Mat:
-        """(n, 4): a, alpha, d, theta_offset per link."""
+        """(n, 4): a, alpha, d, theta_offset per link (zero for placements)."""
         return np.array([[lk.a, lk.alpha, lk.d, lk.theta_offset] for lk in self.links])
 
     # ---- kinematics and variable inertia parameters (Rust) ---------------
@@ -191,6 +269,62 @@ class Model:
             f"Model(name={self.name!r}, n_links={self.n_links}, "
             f"mass_total={self.mass_total:.4g} kg)"
         )
+
+
+def _link(c: Reader, raw: Any, j: int) -> Link:
+    """``arm.links[j]``: a ``dh`` row or a ``placement``, then the inertia."""
+    f = f"arm.links[{j}]"
+    lk = c.table(raw, f, _LINK_KEYS)
+    inertial = {
+        "mass": c.number(lk["mass"], f"{f}.mass"),
+        "com": np.array(c.vector(lk["com"], f"{f}.com", 3)),
+        "inertia": c.matrix(lk["inertia"], f"{f}.inertia", (3, 3)),
+    }
+    if ("dh" in lk) == ("placement" in lk):
+        raise c.fail(f, "give exactly one of dh (a DH row) and placement (a general joint)")
+    if "placement" in lk:
+        pl = c.table(lk["placement"], f"{f}.placement", _PLACEMENT_KEYS)
+        return Link(
+            a=0.0,
+            alpha=0.0,
+            d=0.0,
+            theta_offset=0.0,
+            rotation=c.matrix(pl["rotation"], f"{f}.placement.rotation", (3, 3)),
+            translation=np.array(c.vector(pl["translation"], f"{f}.placement.translation", 3)),
+            **inertial,
+        )
+    dh = c.table(lk["dh"], f"{f}.dh", _DH_KEYS)
+    return Link(
+        a=c.number(dh["a"], f"{f}.dh.a"),
+        alpha=c.number(dh["alpha"], f"{f}.dh.alpha"),
+        d=c.number(dh["d"], f"{f}.dh.d"),
+        theta_offset=c.number(dh.get("theta_offset", 0.0), f"{f}.dh.theta_offset"),
+        **inertial,
+    )
+
+
+def _from_urdf(c: Reader, top: Mapping[str, Any], source: str) -> tuple[dict[str, Any], Path]:
+    """``top`` with its ``[urdf]`` table replaced by the URDF's ``[uav]`` and
+    ``[arm]`` (the file relative to the model file's directory), and the file."""
+    from .urdf import UrdfError, read_urdf
+
+    for k in ("uav", "arm"):
+        if k in top:
+            raise c.fail(k, "not allowed with [urdf] (the URDF gives the UAV and the arm)")
+    u = c.table(top["urdf"], "urdf", _URDF_KEYS)
+    name = c.string(u["file"], "urdf.file")
+    base_link = c.string(u["base_link"], "urdf.base_link") if "base_link" in u else None
+    base = Path(source).parent if source != "<dict>" else Path.cwd()
+    path = base / name
+    if not path.is_file():
+        raise c.fail("urdf.file", f"no such file: {path}")
+    try:
+        platform = read_urdf(path, base_link=base_link)
+    except UrdfError as e:
+        raise c.fail("urdf.file", str(e)) from None
+    d = platform.to_model_dict()
+    out = {k: v for k, v in top.items() if k != "urdf"}
+    return out | {"uav": d["uav"], "arm": d["arm"]}, path
 
 
 def _flatten(d: Any, prefix: str = "") -> list[tuple[str, str]]:

@@ -257,9 +257,18 @@ pub fn field_path(e: &CoreModelError) -> String {
         Field::LinkMass => link("mass"),
         Field::LinkCom => link("com"),
         Field::LinkInertia => link("inertia"),
+        Field::LinkPlacementRotation => link("placement.rotation"),
+        Field::LinkPlacementTranslation => link("placement.translation"),
     }
 }
 
 pub fn err_model(e: CoreModelError) -> PyErr {
-    super::ModelError::new_err(format!("{}: {}", field_path(&e), kind_text(e.kind)))
+    let text = match (e.field, e.kind) {
+        (Field::LinkMass, ErrorKind::NotPositive) => {
+            "must not be negative, and positive for a link with inertia (a massless link \
+             has a zero inertia)"
+        }
+        (_, k) => kind_text(k),
+    };
+    super::ModelError::new_err(format!("{}: {}", field_path(&e), text))
 }

@@ -121,10 +121,14 @@ impl PyModel {
 
 #[pymethods]
 impl PyModel {
-    /// Build from arrays; `aerman.load_model` is the usual way in.
+    /// Build from arrays; `aerman.load_model` is the usual way in. With
+    /// `placement_rotation` (n, 3, 3) and `placement_translation` (n, 3)
+    /// every link has a placement before its joint's rotation
+    /// (`docs/platforms.md#joints`); without them the links are DH rows.
     #[new]
     #[pyo3(signature = (*, gravity, uav_mass, uav_inertia, arm_length, thrust_coeff, torque_coeff,
-        min_speed, max_speed, base_position, base_rotation, dh, link_mass, link_com, link_inertia))]
+        min_speed, max_speed, base_position, base_rotation, dh, link_mass, link_com, link_inertia,
+        placement_rotation=None, placement_translation=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         gravity: f64,
@@ -141,6 +145,8 @@ impl PyModel {
         link_mass: &Bound<'_, PyAny>,
         link_com: &Bound<'_, PyAny>,
         link_inertia: &Bound<'_, PyAny>,
+        placement_rotation: Option<&Bound<'_, PyAny>>,
+        placement_translation: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
         let dh = convert::array_arg("dh", dh)?;
         let shape = dh.shape().to_vec();
@@ -173,6 +179,27 @@ impl PyModel {
             l.mass = mass[[j]];
             l.com_j = Vec3::new(com[[j, 0]], com[[j, 1]], com[[j, 2]]);
             l.inertia_j = Mat3::from_fn(|r, c| inertia[[j, r, c]]);
+        }
+        match (placement_rotation, placement_translation) {
+            (None, None) => {}
+            (Some(rot), Some(tr)) => {
+                let rot = convert::array_arg("placement_rotation", rot)?;
+                convert::check_shape("placement_rotation", &rot, &[n, 3, 3])?;
+                let tr = convert::array_arg("placement_translation", tr)?;
+                convert::check_shape("placement_translation", &tr, &[n, 3])?;
+                let (rot, tr) = (rot.as_array(), tr.as_array());
+                for (j, l) in links.iter_mut().enumerate().take(n) {
+                    l.placement = Some(core::Placement {
+                        rotation: Mat3::from_fn(|r, c| rot[[j, r, c]]),
+                        translation: Vec3::new(tr[[j, 0]], tr[[j, 1]], tr[[j, 2]]),
+                    });
+                }
+            }
+            _ => {
+                return Err(PyValueError::new_err(
+                    "placement_rotation and placement_translation: give both or neither",
+                ))
+            }
         }
         let uav = core::UavParams {
             mass: uav_mass,
