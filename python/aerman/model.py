@@ -5,8 +5,9 @@ required fields, finite numbers, array shapes) with the shared reader of
 :mod:`aerman.schema`.  An arm's links are DH rows (``dh``) or general joints
 (``placement``), docs/platforms.md#joints; a ``[urdf]`` table reads the UAV
 and the arm from a URDF file instead (docs/platforms.md#urdf).  The physical
-checks (positive masses and parameters, symmetric positive-definite inertias with the triangle inequality, a proper
-base rotation, the rotor speed range) are made once, by the Rust core's
+checks (positive UAV mass and parameters, non-negative link masses,
+symmetric positive-definite inertias with the triangle inequality, proper
+rotations, the rotor speed range) are made once, by the Rust core's
 constructor.  Every refusal raises :class:`ModelError` naming the file and
 the field (``arm.links[1].mass``).
 """
