@@ -276,11 +276,9 @@ def _link(c: Reader, raw: Any, j: int) -> Link:
     """``arm.links[j]``: a ``dh`` row or a ``placement``, then the inertia."""
     f = f"arm.links[{j}]"
     lk = c.table(raw, f, _LINK_KEYS)
-    inertial = {
-        "mass": c.number(lk["mass"], f"{f}.mass"),
-        "com": np.array(c.vector(lk["com"], f"{f}.com", 3)),
-        "inertia": c.matrix(lk["inertia"], f"{f}.inertia", (3, 3)),
-    }
+    mass = c.number(lk["mass"], f"{f}.mass")
+    com = np.array(c.vector(lk["com"], f"{f}.com", 3))
+    inertia = c.matrix(lk["inertia"], f"{f}.inertia", (3, 3))
     if ("dh" in lk) == ("placement" in lk):
         raise c.fail(f, "give exactly one of dh (a DH row) and placement (a general joint)")
     if "placement" in lk:
@@ -292,7 +290,9 @@ def _link(c: Reader, raw: Any, j: int) -> Link:
             theta_offset=0.0,
             rotation=c.matrix(pl["rotation"], f"{f}.placement.rotation", (3, 3)),
             translation=np.array(c.vector(pl["translation"], f"{f}.placement.translation", 3)),
-            **inertial,
+            mass=mass,
+            com=com,
+            inertia=inertia,
         )
     dh = c.table(lk["dh"], f"{f}.dh", _DH_KEYS)
     return Link(
@@ -300,7 +300,9 @@ def _link(c: Reader, raw: Any, j: int) -> Link:
         alpha=c.number(dh["alpha"], f"{f}.dh.alpha"),
         d=c.number(dh["d"], f"{f}.dh.d"),
         theta_offset=c.number(dh.get("theta_offset", 0.0), f"{f}.dh.theta_offset"),
-        **inertial,
+        mass=mass,
+        com=com,
+        inertia=inertia,
     )
 
 
