@@ -257,6 +257,35 @@ def cmd_experiment(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_import_urdf(args: argparse.Namespace) -> int:
+    """A self-contained model file (placements written out) from a URDF."""
+    import tomllib
+
+    from .logio import write_text_atomic
+    from .model import Model, ModelError
+    from .schema import read_toml
+    from .urdf import UrdfError, read_urdf, to_toml
+
+    try:
+        platform = read_urdf(args.urdf, base_link=args.base_link)
+        rotors = None
+        if args.rotors is not None:
+            data, _ = read_toml(args.rotors, ModelError, "rotors file")
+            if not isinstance(data.get("rotors"), dict):
+                raise ModelError(f"{args.rotors}: rotors: missing required table [rotors]")
+            rotors = data["rotors"]
+        text = to_toml(platform, rotors)
+        if rotors is not None:  # a complete model: refuse it here rather than on load
+            Model(tomllib.loads(text), source=str(args.output))
+    except (UrdfError, ModelError, ValueError) as e:
+        print(f"aerman: error: {e}", file=sys.stderr)
+        return 2
+    write_text_atomic(Path(args.output), text)
+    note = "" if rotors is not None else " (no [rotors] table: add one before use)"
+    print(f"wrote {args.output}: {platform.n} joints, m_s = {platform.mass_total:.6g} kg{note}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="aerman",
@@ -351,6 +380,14 @@ def build_parser() -> argparse.ArgumentParser:
     syn.add_argument("--header", help="also write a C header with AERMAN_K[6][12]")
     syn.add_argument("--rust", help="also write a Rust const block with K: [[f64; 12]; 6]")
     syn.set_defaults(func=cmd_synth)
+    imp = sub.add_parser(
+        "import-urdf", help="write the self-contained model TOML of a URDF aerial manipulator"
+    )
+    imp.add_argument("urdf", help="URDF file (docs/platforms.md#urdf)")
+    imp.add_argument("-o", "--output", required=True, help="model TOML file to write")
+    imp.add_argument("--rotors", help="TOML file with a [rotors] table to copy in")
+    imp.add_argument("--base-link", help="the UAV's base link (default: the URDF root)")
+    imp.set_defaults(func=cmd_import_urdf)
     return p
 
 
