@@ -1,6 +1,7 @@
 //! Validated physical parameters of the platform (the "model" half of the
 //! model/data split): UAV, rotors (eq22) and arm (general joints, link
-//! inertias; `docs/platforms.md#joints`).
+//! inertias; `docs/platforms.md#joints`). Over 400 lines because its tests
+//! refuse each parameter in turn; the checks themselves are ~150 lines.
 
 use crate::error::{ErrorKind, Field, ModelError};
 use crate::validate::all_finite;

@@ -12,7 +12,7 @@
 use aerman_core::control::{ControlStatus, Controller, ControllerConfig, GainMatrix, Setpoint};
 use aerman_core::disturbance::TauForm;
 use aerman_core::estimator::{DisturbanceEstimator, EstimatorNoise, Measurement};
-use aerman_core::fixtures::paper_platform;
+use aerman_core::fixtures::{self, paper_platform};
 use aerman_core::{LinkParams, Mat3, Model, Real, Vec3, MAX_LINKS};
 
 struct Rng(u64);
@@ -71,8 +71,24 @@ fn link(a: Real, alpha: Real, mass: Real) -> LinkParams {
     }
 }
 
-/// `n` links of a family on the paper platform.
+/// `n` links of a family on the paper platform; links numbered 7 and up are
+/// the same arm as general joints (placements, base at Σ_B).
 fn model(n: usize) -> Model {
+    if n > MAX_LINKS {
+        let dh = model(n - MAX_LINKS);
+        let links =
+            fixtures::dh_to_placements(dh.base_position_b(), dh.base_rotation_b(), dh.links());
+        let placed = links.get(..dh.n_links()).expect("n links");
+        return Model::new(
+            fixtures::GRAVITY,
+            *dh.uav(),
+            *dh.rotors(),
+            Vec3::zeros(),
+            Mat3::identity(),
+            placed,
+        )
+        .expect("valid test model");
+    }
     let links: Vec<LinkParams> = (0..n)
         .map(|j| {
             link(
@@ -132,7 +148,7 @@ fn measurement(rng: &mut Rng) -> Measurement {
 #[test]
 fn controller_step_never_panics_and_stays_within_limits() {
     let n = steps();
-    for (links, seed) in [(2usize, 1u64), (7, 2)] {
+    for (links, seed) in [(2usize, 1u64), (7, 2), (MAX_LINKS + 5, 3)] {
         let m = model(links);
         let r = *m.rotors();
         let mut rng = Rng(0x2545_F491_4F6C_DD1D ^ seed);
