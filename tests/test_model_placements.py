@@ -294,3 +294,29 @@ def test_urdf_table_refusals(tmp_path):
     no_uav = copy.deepcopy(PAPER)
     no_uav.pop("uav")
     _refused(tmp_path, no_uav, "uav", "missing")
+
+
+def test_binding_takes_both_placement_arrays_or_neither():
+    m = aerman.load_model(PAPER_MODEL)
+    args = {
+        "gravity": m.gravity,
+        "uav_mass": m.mass_uav,
+        "uav_inertia": m.uav_inertia,
+        **vars(m.rotors),
+        "base_position": np.zeros(3),
+        "base_rotation": np.eye(3),
+        "dh": np.zeros((2, 4)),
+        "link_mass": [lk.mass for lk in m.links],
+        "link_com": [lk.com for lk in m.links],
+        "link_inertia": [lk.inertia for lk in m.links],
+    }
+    with pytest.raises(ValueError, match="both or neither"):
+        aerman._core.Model(**args, placement_rotation=np.array([np.eye(3)] * 2))
+    with pytest.raises(ValueError, match="placement_translation"):
+        aerman._core.Model(
+            **args, placement_rotation=np.array([np.eye(3)] * 2), placement_translation=np.zeros(3)
+        )
+    core = aerman._core.Model(
+        **args, placement_rotation=np.array([np.eye(3)] * 2), placement_translation=np.zeros((2, 3))
+    )
+    assert core.n_links == 2
