@@ -320,3 +320,17 @@ def test_binding_takes_both_placement_arrays_or_neither():
         **args, placement_rotation=np.array([np.eye(3)] * 2), placement_translation=np.zeros((2, 3))
     )
     assert core.n_links == 2
+
+
+def test_to_dict_loads_back_to_the_same_model(paper_model):
+    """``Model(m.to_dict())`` is the same model: equal inertia parameters and
+    disturbance at a state, bit for bit (the dict carries the parsed numbers)."""
+    again = aerman.Model(paper_model.to_dict(), source="round trip")
+    q, qd, qdd = [0.3, -0.5], [1.0, 0.5], [0.2, 2.0]
+    a = paper_model.inertia_params(q, qd, qdd)
+    b = again.inertia_params(q, qd, qdd)
+    for name in ("r_oc", "r_oc_dot", "r_oc_ddot", "I_man", "I_man_dot"):
+        np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=name)
+    args = (q, qd, qdd, [0.1, -0.2, 0.3], [0.2, 0.1, -0.3], [1.0, -2.0, 0.5], [0.3, 0.0, -1.0])
+    for fa, fb in zip(paper_model.disturbance(*args), again.disturbance(*args), strict=True):
+        np.testing.assert_array_equal(fa, fb)

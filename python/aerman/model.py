@@ -214,6 +214,19 @@ class Model:
     def mass_total(self) -> float:
         return self.core.mass_total
 
+    def to_dict(self) -> dict[str, Any]:
+        """The model file's tables for these parameters (``[urdf]`` written out
+        as ``[uav]`` and ``[arm]``): ``Model(m.to_dict())`` is the same model.
+        Variants (payloads, perturbed truths) edit a copy and load it again,
+        so the core validates them like any file."""
+        return {
+            "name": self.name,
+            "gravity": self.gravity,
+            "uav": {"mass": self.mass_uav, "inertia": self.uav_inertia.tolist()},
+            "rotors": dict(vars(self.rotors)),
+            "arm": self.arm_table(),
+        }
+
     def arm_table(self) -> dict[str, Any]:
         """The ``[arm]`` table of a model file with these links (base fields only
         for an arm of DH rows)."""

@@ -38,37 +38,10 @@ class TimeScaled:
         return q, qd * self.factor, qdd * self.factor**2
 
 
-def _model_dict(model: Model) -> dict[str, Any]:
-    return {
-        "name": model.name,
-        "gravity": model.gravity,
-        "uav": {"mass": model.mass_uav, "inertia": model.uav_inertia.tolist()},
-        "rotors": dict(vars(model.rotors)),
-        "arm": {
-            "base_position": model.base_position.tolist(),
-            "base_rotation": model.base_rotation.tolist(),
-            "links": [
-                {
-                    "dh": {
-                        "a": lk.a,
-                        "alpha": lk.alpha,
-                        "d": lk.d,
-                        "theta_offset": lk.theta_offset,
-                    },
-                    "mass": lk.mass,
-                    "com": lk.com.tolist(),
-                    "inertia": lk.inertia.tolist(),
-                }
-                for lk in model.links
-            ],
-        },
-    }
-
-
 def with_payload(model: Model, mass: float) -> Model:
     """A point mass at the end of the arm (the origin of the last DH frame),
     lumped into the last link by the parallel-axis theorem."""
-    d = _model_dict(model)
+    d = model.to_dict()
     lk = d["arm"]["links"][-1]
     m, c, inertia = lk["mass"], np.array(lk["com"]), np.array(lk["inertia"])
     mt = m + mass
@@ -84,7 +57,7 @@ def with_payload(model: Model, mass: float) -> Model:
 
 def with_link_masses(model: Model, factor: float) -> Model:
     """Every link's mass (and inertia, same shape) scaled by ``factor``."""
-    d = _model_dict(model)
+    d = model.to_dict()
     for lk in d["arm"]["links"]:
         lk["mass"] *= factor
         lk["inertia"] = (np.array(lk["inertia"]) * factor).tolist()
