@@ -26,7 +26,15 @@ Disturbances reported (docs/derivations.md#mount)
     ``F_dis = m_s v̇ + F_t R e3 − m_s g e3`` (NED, eq19) from the body's own
     accelerations; and the same from the mount sensor, ``τ_mount + p_0 × F_mount``
     and ``R F_mount + m_man (v̇ − g e3)``.  They agree unless an external wrench
-    is set (which the first pair contains and the mount pair does not).
+    or the rotor drag is set (which the first pair contains and the mount pair
+    does not).
+
+Realism options (docs/plant.md), all off by default (the plant is then the
+model exactly): rotor lag and slew limit (``rotors``, from the model's
+``rotors.time_constant`` / ``rotors.slew_rate``), linear rotor drag
+(``rotor_drag``) and the sensors of :class:`SensorNoise` (:mod:`.sensing`).
+The module is over 400 lines because the servo, the rotor lag and the drag
+all act inside one integrator loop that must stay in one place.
 """
 
 from __future__ import annotations
@@ -41,8 +49,10 @@ from ._checks import FloatArray, cross, vec
 from .frames import euler_zyx, quaternion, rotation_zyx
 from .mjcf import build_spec
 from .reference import JointReference, Reference, Triple, evaluate
-from .rotors import allocation_matrix, hover_rotor_speeds
-from .sensors import PlantState, SensorNoise, Truth, measure
+from .rotors import RotorDynamics, allocation_matrix, check_dynamics, hover_rotor_speeds, lag_step
+from .rotors import rotor_dynamics as model_rotor_dynamics
+from .sensing import Sensors
+from .sensors import PlantState, SensorNoise, Truth
 
 INTEGRATORS = ("euler", "implicitfast", "rk4")
 
@@ -70,6 +80,12 @@ class Plant:
     noise : :class:`SensorNoise` or None; ``seed`` seeds its numpy Generator.
     clip_rotors : clip commanded speeds to ``[min_speed, max_speed]``
         (``truth.saturated`` tells when it happened).
+    rotors : :class:`RotorDynamics` ``(time_constant s, slew_rate rad/s²)`` of the
+        plant's rotors; None (default) takes them from ``model``
+        (:func:`aerman.sim.rotor_dynamics`; absent fields = ideal rotors).
+        Definition and timing: docs/plant.md#rotor-dynamics.
+    rotor_drag : linear rotor drag ``k_d`` (s/m, >= 0): the force
+        ``−k_d F_t (v_x, v_y, 0)`` in Σ_B at O (docs/plant.md#rotor-drag).
     """
 
     def __init__(
@@ -83,6 +99,8 @@ class Plant:
         noise: SensorNoise | None = None,
         seed: int | None = 0,
         clip_rotors: bool = True,
+        rotors: RotorDynamics | None = None,
+        rotor_drag: float = 0.0,
     ):
         if not (isinstance(dt, (int, float)) and math.isfinite(dt) and dt > 0):
             raise ValueError(f"dt: must be a positive number of seconds, got {dt!r}")
@@ -101,6 +119,16 @@ class Plant:
         self.integrator = key
         self.noise = noise
         self.clip_rotors = bool(clip_rotors)
+        dyn = model_rotor_dynamics(model) if rotors is None else check_dynamics(rotors)
+        self.rotor_dynamics: RotorDynamics = dyn
+        if not (
+            isinstance(rotor_drag, (int, float))
+            and math.isfinite(rotor_drag)
+            and rotor_drag >= 0.0
+        ):
+            raise ValueError(f"rotor_drag: must be a finite number of s/m >= 0, got {rotor_drag!r}")
+        self.rotor_drag = float(rotor_drag)
+        self.sensors = Sensors(noise, self.dt)
         self.rng = np.random.default_rng(seed)
         self.kp = wn**2
         self.kd = 2.0 * zeta * wn
@@ -148,7 +176,9 @@ class Plant:
         self._ext_torque = np.zeros(3)
         self._has_ext = False
         self._reference = JointReference(self.n)
-        self._speeds = hover_rotor_speeds(model)
+        self._speeds = hover_rotor_speeds(model)  # delivered (after the lag), rad/s
+        self._command = self._speeds.copy()  # last command (after clipping), rad/s
+        self._drag = np.zeros(3)
         self._saturated = False
         self._state: PlantState | None = None
         self.reset()
@@ -171,8 +201,10 @@ class Plant:
         The joints start at ``q, qd`` (default: the reference at t = 0 if
         ``reference`` is given, else zero).  ``reference`` (callable
         ``t -> (q, qd, qdd)``) is the joint reference used when ``step`` gets
-        none; without it the start pose is held.  ``rotor_speeds`` default to
-        :func:`hover_rotor_speeds`.  ``seed`` re-seeds the noise generator.
+        none; without it the start pose is held.  ``rotor_speeds`` (the
+        delivered speeds and the command at t = 0) default to
+        :func:`hover_rotor_speeds`.  ``seed`` re-seeds the noise generator;
+        the sensors start a new run (biases drawn, delays filled).
         """
         if seed is not None:
             self.rng = np.random.default_rng(seed)
@@ -202,8 +234,12 @@ class Plant:
         d.qvel[3:6] = rate
         d.qvel[6:] = qdv
         d.time = 0.0
-        self._set_rotors(hover_rotor_speeds(self.model) if rotor_speeds is None else rotor_speeds)
-        return self._instant()
+        w0 = self._command_speeds(
+            hover_rotor_speeds(self.model) if rotor_speeds is None else rotor_speeds
+        )
+        self._speeds = w0
+        self._apply(w0)
+        return self._instant(first=True)
 
     def set_rotor_thrust_scale(self, scale: Any) -> None:
         """Scale each rotor's thrust coefficient (a fault: e.g. ``[0.7, 1, 1, 1, 1, 1]``)
@@ -219,8 +255,11 @@ class Plant:
         alloc = allocation_matrix(self.model)
         alloc[:3, :] *= sc
         self._alloc = alloc
-        self._set_rotors(self._speeds)
-        self._instant()
+        r = self.model.rotors
+        w = self._speeds
+        self._saturated = bool(np.any(w < r.min_speed) or np.any(w > r.max_speed))
+        self._apply(w)
+        self._instant(first=True)
 
     def set_external_wrench(
         self, force: Any = (0.0, 0.0, 0.0), torque: Any = (0.0, 0.0, 0.0)
@@ -238,10 +277,17 @@ class Plant:
         """Simulated time, s."""
         return float(self.mj_data.time)
 
+    @property
+    def rotor_speeds(self) -> FloatArray:
+        """The delivered rotor speeds at ``t`` (rad/s): the per-step lag of
+        docs/plant.md#rotor-dynamics; with ideal rotors the last command."""
+        return self._speeds.copy()
+
     def step(
         self, rotor_speeds: Any, q_ref: Any = None, qd_ref: Any = None, qdd_ref: Any = None
     ) -> PlantState:
-        """Advance one control period with ``rotor_speeds`` (rad/s, eq22 order) held.
+        """Advance one control period with the command ``rotor_speeds`` (rad/s, eq22
+        order) held; the delivered speeds follow it through the rotor lag.
 
         Joint reference: a callable ``q_ref(t) -> (q, qd, qdd)`` (evaluated at
         every integrator step and kept for later steps), or arrays
@@ -260,11 +306,19 @@ class Plant:
             self._reference.hold(q_ref, qd_ref, qdd_ref)
         elif qd_ref is not None or qdd_ref is not None:
             raise ValueError("q_ref: missing (qd_ref/qdd_ref need it)")
-        self._set_rotors(rotor_speeds)
+        w_c = self._command_speeds(rotor_speeds)
+        dyn = self.rotor_dynamics
+        lo, hi = self._range()
+        w0 = self._speeds
+        w_end = w_c if dyn.ideal else lag_step(w0, w_c, self.dt, dyn, lo, hi)
         m, d = self.mj_model, self.mj_data
         t0 = float(d.time)
         h = self.dt / self.substeps
         for k in range(self.substeps):
+            if k == 0 or not dyn.ideal:
+                # each substep applies the lag at its end; the last one is the step's value
+                last = k == self.substeps - 1
+                self._apply(w_end if last else lag_step(w0, w_c, (k + 1) * h, dyn, lo, hi))
             # at k = 0 the state is the instant already evaluated: only the rotors changed
             self._compute(t0 + k * h, reuse=(k == 0 and not ref_changed))
             if self.integrator == "rk4":
@@ -274,6 +328,7 @@ class Plant:
             else:
                 mujoco.mj_Euler(m, d)
             d.time = t0 + (k + 1) * h  # no drift from repeated += h
+        self._speeds = w_end
         return self._instant()
 
     def state(self) -> PlantState:
@@ -282,15 +337,23 @@ class Plant:
         return self._state
 
     # ---- internals ---------------------------------------------------------
-    def _set_rotors(self, rotor_speeds: Any) -> None:
+    def _range(self) -> tuple[float, float]:
+        r = self.model.rotors
+        return (r.min_speed, r.max_speed) if self.clip_rotors else (-math.inf, math.inf)
+
+    def _command_speeds(self, rotor_speeds: Any) -> FloatArray:
+        """The checked command, clipped (``clip_rotors``); sets the saturation flag."""
         w = vec(rotor_speeds, 6, "rotor_speeds")
         r = self.model.rotors
-        sat = bool(np.any(w < r.min_speed) or np.any(w > r.max_speed))
+        self._saturated = bool(np.any(w < r.min_speed) or np.any(w > r.max_speed))
         if self.clip_rotors:
             w = np.clip(w, r.min_speed, r.max_speed)
-        self._speeds = w
-        self._saturated = sat
-        self.mj_data.ctrl[self._rotor] = self._thrust_scale * r.thrust_coeff * w * w
+        self._command = w
+        return w
+
+    def _apply(self, w: FloatArray) -> None:
+        """Rotor thrusts ``c_T ω²`` (per rotor, N) of the speeds ``w`` into MuJoCo."""
+        self.mj_data.ctrl[self._rotor] = self._thrust_scale * self.model.rotors.thrust_coeff * w * w
 
     def _compute(self, t: float, sensors: bool = False, reuse: bool = False) -> FloatArray:
         """Forward dynamics at the current state with the servo solved at time ``t``;
@@ -315,13 +378,20 @@ class Plant:
         mujoco.mj_fwdActuation(m, d)  # rotors only (the motors are at zero)
         rhs = self._rhs
         rhs[0] = d.qfrc_actuator + d.qfrc_passive - d.qfrc_bias
-        if self._has_ext:
+        if self._has_ext or self.rotor_drag > 0.0:
             ext = np.zeros(self._nv)
             rot = d.xmat[self._uav].reshape(3, 3)
+            force = self._ext_force.copy()
+            if self.rotor_drag > 0.0:
+                # docs/plant.md#rotor-drag: −k_d F_t (v_x, v_y, 0) in Σ_B, F_t = Σ c_T ω²
+                v_b = rot.T @ d.qvel[0:3]
+                k = -self.rotor_drag * float(d.ctrl[self._rotor].sum())
+                self._drag = rot @ np.array([k * v_b[0], k * v_b[1], 0.0])
+                force = force + self._drag
             mujoco.mj_applyFT(
                 m,
                 d,
-                self._ext_force.copy(),
+                force,
                 rot @ self._ext_torque,
                 d.xipos[self._uav].copy(),
                 self._uav,
@@ -341,7 +411,8 @@ class Plant:
         mujoco.mj_forwardSkip(m, d, int(mujoco.mjtStage.mjSTAGE_VEL), 0 if sensors else 1)
         return tau
 
-    def _instant(self) -> PlantState:
+    def _instant(self, first: bool = False) -> PlantState:
+        """Evaluate the instant ``t`` and measure it (``first``: a new sensor run)."""
         d = self.mj_data
         t = float(d.time)
         tau_j = self._compute(t, sensors=True)
@@ -386,8 +457,11 @@ class Plant:
             gyro=sd[self._s_gyro : self._s_gyro + 3].copy(),
             accelerometer=sd[self._s_acc : self._s_acc + 3].copy(),
             saturated=self._saturated,
+            rotor_command=self._command.copy(),
+            drag_force=self._drag.copy(),
         )
-        self._state = measure(truth, self._last_ref, self.noise, self.rng)
+        sense = self.sensors.reset if first else self.sensors
+        self._state = sense(truth, self._last_ref, self.rng)
         return self._state
 
 

@@ -3,13 +3,14 @@
 The rotor geometry is :func:`aerman._core.rotor_layout` (docs/derivations.md#eq22);
 nothing here re-types it.  :func:`allocate` is the hover PID's own allocator
 (minimum-norm inverse, yaw scaled down first), separate from the project's
-``aerman.allocate``.
+``aerman.allocate``.  :func:`rotor_dynamics` and :func:`lag_step` are the
+plant's rotor lag (docs/plant.md#rotor-dynamics).
 """
 
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -83,3 +84,60 @@ def allocate(model: Any, thrust: float, torque: Any) -> tuple[FloatArray, bool]:
         w2 = base + max(k, 0.0) * step
     w2 = np.clip(w2, lo, hi)
     return np.sqrt(w2), saturated
+
+
+class RotorDynamics(NamedTuple):
+    """First-order rotor lag (docs/plant.md#rotor-dynamics): time constant ``τ``
+    (s, >= 0; 0 = the speed is the command) and slew limit (rad/s², None = unlimited)."""
+
+    time_constant: float = 0.0
+    slew_rate: float | None = None
+
+    @property
+    def ideal(self) -> bool:
+        """True when the delivered speed is the command (``τ = 0``, no slew limit)."""
+        return self.time_constant == 0.0 and self.slew_rate is None
+
+
+def check_dynamics(dyn: RotorDynamics) -> RotorDynamics:
+    """``dyn`` with float fields; ``ValueError`` for a negative or non-finite ``τ``
+    or a non-positive slew rate."""
+    tau, slew = dyn
+    if not (isinstance(tau, (int, float)) and math.isfinite(tau) and tau >= 0.0):
+        raise ValueError(f"rotors.time_constant: must be a finite number of s >= 0, got {tau!r}")
+    if slew is not None and not (
+        isinstance(slew, (int, float)) and math.isfinite(slew) and slew > 0.0
+    ):
+        raise ValueError(f"rotors.slew_rate: must be a positive rad/s² or absent, got {slew!r}")
+    return RotorDynamics(float(tau), None if slew is None else float(slew))
+
+
+def rotor_dynamics(model: Any) -> RotorDynamics:
+    """The rotor lag of ``model``: ``rotors.time_constant`` (s, absent = 0) and
+    ``rotors.slew_rate`` (rad/s², absent or None = unlimited), checked.
+
+    The one place that reads these optional model-file fields."""
+    r = model.rotors
+    return check_dynamics(
+        RotorDynamics(getattr(r, "time_constant", 0.0), getattr(r, "slew_rate", None))
+    )
+
+
+def lag_step(
+    speed: FloatArray,
+    command: FloatArray,
+    dt: float,
+    dyn: RotorDynamics,
+    lo: float = 0.0,
+    hi: float = math.inf,
+) -> FloatArray:
+    """One step of the rotor lag (docs/plant.md#rotor-dynamics), rad/s:
+    ``ω⁺ = ω_c + (ω − ω_c) e^(−dt/τ)`` (``τ = 0``: ``ω⁺ = ω_c``), then the change
+    limited to ``|ω⁺ − ω| <= slew dt``, then clipped to ``[lo, hi]``."""
+    tau, slew = dyn
+    w = command.copy() if tau == 0.0 else command + (speed - command) * math.exp(-dt / tau)
+    if slew is not None:
+        lim = slew * dt
+        w = speed + np.clip(w - speed, -lim, lim)
+    out: FloatArray = np.clip(w, lo, hi)
+    return out

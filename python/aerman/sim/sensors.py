@@ -1,11 +1,14 @@
 """What the vehicle measures: the truth, sensor noise and its named profiles, latency.
 
-:class:`SensorNoise` holds white Gaussian standard deviations; each
+:class:`SensorNoise` holds the sensor options (docs/plant.md#sensors); each
 experiment has exactly one named profile, here and nowhere else
 (:meth:`SensorNoise.estimator_experiment` for the disturbance experiment,
 :meth:`SensorNoise.hover_experiment` for the hover experiment and its
-faults).  :func:`measure` turns the truth into a :class:`PlantState`;
-:class:`Delay` holds measurements back by whole control periods.
+faults, :meth:`SensorNoise.realistic` for the reality experiment).
+:func:`measure` turns the truth into a :class:`PlantState` with white noise;
+:class:`Sensors` adds the stateful parts (biases, rates, latency,
+quantisation, telemetry); :class:`Delay` holds values back by whole control
+periods.
 """
 
 from __future__ import annotations
@@ -20,13 +23,48 @@ import numpy as np
 from ._checks import FloatArray
 
 
+#: The white-noise fields of :class:`SensorNoise`, in the order :func:`measure` draws them.
+WHITE = ("position", "velocity", "attitude", "gyro", "accelerometer", "encoder", "joint_rate")
+_FLOATS = WHITE + (
+    "gyro_bias",
+    "gyro_bias_walk",
+    "accel_bias",
+    "accel_bias_walk",
+    "mocap_rate",
+    "rotor_speed",
+)
+_STEPS = (
+    "gyro_latency",
+    "accel_latency",
+    "mocap_latency",
+    "encoder_latency",
+    "rotor_speed_latency",
+    "encoder_counts",
+)
+
+
 @dataclass(frozen=True)
 class SensorNoise:
-    """White Gaussian measurement noise (standard deviations, per sample).
+    """The sensors of the vehicle (docs/plant.md#sensors); every default is off.
 
-    ``position`` m and ``attitude`` rad (motion capture, on each Euler angle),
-    ``velocity`` m/s, ``gyro`` rad/s, ``accelerometer`` m/s² (on the
-    specific force), ``encoder`` rad (q), ``joint_rate`` rad/s (q̇).
+    White Gaussian noise (standard deviations, per sample): ``position`` m and
+    ``attitude`` rad (motion capture, on each Euler angle), ``velocity`` m/s,
+    ``gyro`` rad/s, ``accelerometer`` m/s² (on the specific force), ``encoder``
+    rad (q), ``joint_rate`` rad/s (q̇).
+
+    Biases (per axis, Σ_B): ``gyro_bias`` rad/s and ``accel_bias`` m/s², the
+    standard deviation of a constant drawn once per run; ``gyro_bias_walk``
+    rad/s/√s and ``accel_bias_walk`` m/s²/√s, the density of a random walk
+    added to it (increment ``σ √dt N(0, 1)`` per control step).
+
+    Rates, latency, resolution: ``mocap_rate`` Hz (0 = every control step; the
+    position, velocity and attitude are sampled at this rate and held);
+    ``mocap_latency``, ``gyro_latency``, ``accel_latency``, ``encoder_latency``
+    (q and q̇), ``rotor_speed_latency``: whole control steps; ``encoder_counts``
+    per revolution (0 = no quantisation; ``q`` in steps of ``2π / counts``).
+
+    ESC telemetry: ``rotor_speed_telemetry`` reports the delivered rotor speeds
+    in ``PlantState.rotor_speeds`` with white noise ``rotor_speed`` rad/s.
     """
 
     position: float = 0.0
@@ -36,13 +74,36 @@ class SensorNoise:
     accelerometer: float = 0.0
     encoder: float = 0.0
     joint_rate: float = 0.0
+    gyro_bias: float = 0.0
+    gyro_bias_walk: float = 0.0
+    accel_bias: float = 0.0
+    accel_bias_walk: float = 0.0
+    mocap_rate: float = 0.0
+    mocap_latency: int = 0
+    gyro_latency: int = 0
+    accel_latency: int = 0
+    encoder_latency: int = 0
+    encoder_counts: int = 0
+    rotor_speed_telemetry: bool = False
+    rotor_speed: float = 0.0
+    rotor_speed_latency: int = 0
 
     def __post_init__(self) -> None:
-        for k, v in self.__dict__.items():
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0.0):
-                raise ValueError(
-                    f"SensorNoise.{k}: must be a finite standard deviation >= 0, got {v!r}"
-                )
+        for k in _FLOATS:
+            v = getattr(self, k)
+            if isinstance(v, bool) or not (
+                isinstance(v, (int, float)) and math.isfinite(v) and v >= 0.0
+            ):
+                raise ValueError(f"SensorNoise.{k}: must be a finite number >= 0, got {v!r}")
+        for k in _STEPS:
+            v = getattr(self, k)
+            if isinstance(v, bool) or not isinstance(v, int) or v < 0:
+                raise ValueError(f"SensorNoise.{k}: must be an integer >= 0, got {v!r}")
+        if not isinstance(self.rotor_speed_telemetry, bool):
+            raise ValueError(
+                "SensorNoise.rotor_speed_telemetry: must be True or False, "
+                f"got {self.rotor_speed_telemetry!r}"
+            )
 
     @classmethod
     def estimator_experiment(cls) -> SensorNoise:
@@ -66,10 +127,52 @@ class SensorNoise:
             joint_rate=0.01,
         )
 
+    @classmethod
+    def realistic(
+        cls, dt: float = 0.001, bias: bool = True, telemetry: bool = False
+    ) -> SensorNoise:
+        """The reality experiment's sensors (docs/plant.md#realistic), for control
+        period ``dt`` (s; latencies in seconds are rounded to whole steps):
+        motion capture at 120 Hz with 10 ms latency, 1 mm, 1 mrad, 0.01 m/s;
+        gyro 3e-3 rad/s with bias std 5e-3 rad/s and walk 1e-4 rad/s/√s;
+        accelerometer 0.05 m/s² with bias std 0.05 m/s² and walk 1e-3 m/s²/√s;
+        encoders of 4096 counts, joint rates 0.01 rad/s.  ``bias=False`` leaves
+        the biases and walks out; ``telemetry=True`` adds ESC rotor speeds
+        (5 rad/s, 2 ms latency)."""
+        if not (isinstance(dt, (int, float)) and math.isfinite(dt) and dt > 0.0):
+            raise ValueError(f"dt: must be a positive number of seconds, got {dt!r}")
+        b = 1.0 if bias else 0.0
+        return cls(
+            position=1e-3,
+            attitude=1e-3,
+            velocity=0.01,
+            gyro=3e-3,
+            accelerometer=0.05,
+            joint_rate=0.01,
+            gyro_bias=5e-3 * b,
+            gyro_bias_walk=1e-4 * b,
+            accel_bias=0.05 * b,
+            accel_bias_walk=1e-3 * b,
+            mocap_rate=120.0,
+            mocap_latency=round(0.010 / dt),
+            encoder_counts=4096,
+            rotor_speed_telemetry=telemetry,
+            rotor_speed=5.0 if telemetry else 0.0,
+            rotor_speed_latency=round(0.002 / dt) if telemetry else 0,
+        )
+
     @property
     def any(self) -> bool:
-        """True when any standard deviation is positive."""
-        return any(v > 0.0 for v in self.__dict__.values())
+        """True when any white-noise standard deviation (:data:`WHITE`) is positive."""
+        return any(getattr(self, k) > 0.0 for k in WHITE)
+
+    @property
+    def white_only(self) -> bool:
+        """True when nothing but white noise is on (no bias, rate, latency,
+        quantisation or telemetry): :func:`measure` is then the whole model."""
+        return all(getattr(self, k) == 0 for k in _FLOATS + _STEPS if k not in WHITE) and (
+            not self.rotor_speed_telemetry
+        )
 
 
 @dataclass(frozen=True)
@@ -88,7 +191,7 @@ class Truth:
     v_dot: FloatArray  # NED acceleration of O, m/s²
     body_rate_dot: FloatArray  # ω̇_b, Σ_B, rad/s²
     specific_force: FloatArray  # f = Rᵀ(v̇ − g e3), Σ_B, m/s²
-    rotor_speeds: FloatArray  # applied (after clipping), rad/s
+    rotor_speeds: FloatArray  # delivered over the last period (after lag, clipping), rad/s
     thrust: float  # F_t, N
     torque: FloatArray  # rotor torque τ, Σ_B, N m
     joint_torque: FloatArray  # servo torques, N m
@@ -101,6 +204,8 @@ class Truth:
     gyro: FloatArray  # MuJoCo's gyro sensor at O (= body_rate)
     accelerometer: FloatArray  # MuJoCo's accelerometer at O (= specific_force)
     saturated: bool  # the commanded rotor speeds were clipped
+    rotor_command: FloatArray = field(default_factory=lambda: np.zeros(6))  # last command, clipped
+    drag_force: FloatArray = field(default_factory=lambda: np.zeros(3))  # rotor drag at O, NED, N
 
 
 @dataclass(frozen=True)
@@ -110,7 +215,9 @@ class PlantState:
 
     ``position`` (NED, m), ``velocity`` (NED, m/s), ``euler`` (Z-Y-X, rad),
     ``body_rate`` (Σ_B, rad/s), ``specific_force`` (Σ_B, m/s²), ``q`` (rad),
-    ``qd`` (rad/s); ``q_ref, qd_ref, qdd_ref`` the joint reference at ``t``.
+    ``qd`` (rad/s); ``q_ref, qd_ref, qdd_ref`` the joint reference at ``t``;
+    ``rotor_speeds`` (rad/s) the ESC telemetry, None unless
+    ``SensorNoise.rotor_speed_telemetry``.
     """
 
     t: float
@@ -125,6 +232,7 @@ class PlantState:
     qd_ref: FloatArray
     qdd_ref: FloatArray
     truth: Truth = field(repr=False)
+    rotor_speeds: FloatArray | None = None
 
     def log_row(self) -> FloatArray:
         """One row in the column order of ``aerman.logio.log_header(n)`` (all groups):
