@@ -3,7 +3,9 @@ mass matrix, random platforms, and placing a MuJoCo model at a state."""
 
 from __future__ import annotations
 
+import copy
 import math
+from types import SimpleNamespace
 
 import mujoco
 import numpy as np
@@ -139,3 +141,14 @@ def _place(m, d, model, pos, euler, q):
     d.qpos[7:] = q
     d.qvel[:] = 0.0
     mujoco.mj_forward(m, d)
+
+
+def lagged_model(model, time_constant, slew_rate=None):
+    """A copy of ``model`` whose ``rotors`` carry ``time_constant`` (s) and
+    ``slew_rate`` (rad/s², None = unlimited), as a model file with those
+    optional fields gives them."""
+    out = copy.copy(model)
+    out.rotors = SimpleNamespace(
+        **{**vars(model.rotors), "time_constant": time_constant, "slew_rate": slew_rate}
+    )
+    return out

@@ -122,9 +122,7 @@ class Plant:
         dyn = model_rotor_dynamics(model) if rotors is None else check_dynamics(rotors)
         self.rotor_dynamics: RotorDynamics = dyn
         if not (
-            isinstance(rotor_drag, (int, float))
-            and math.isfinite(rotor_drag)
-            and rotor_drag >= 0.0
+            isinstance(rotor_drag, (int, float)) and math.isfinite(rotor_drag) and rotor_drag >= 0.0
         ):
             raise ValueError(f"rotor_drag: must be a finite number of s/m >= 0, got {rotor_drag!r}")
         self.rotor_drag = float(rotor_drag)

@@ -22,10 +22,10 @@ import numpy as np
 
 from ._checks import FloatArray
 
-
 #: The white-noise fields of :class:`SensorNoise`, in the order :func:`measure` draws them.
 WHITE = ("position", "velocity", "attitude", "gyro", "accelerometer", "encoder", "joint_rate")
-_FLOATS = WHITE + (
+_FLOATS = (
+    *WHITE,
     "gyro_bias",
     "gyro_bias_walk",
     "accel_bias",
