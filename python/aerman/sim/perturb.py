@@ -49,7 +49,8 @@ def model_data(model: Any) -> dict[str, Any]:
 def scale_inertia(inertia: Any, factors: Any) -> FloatArray:
     """A rigid body's inertia (kg m²) with its mass distribution stretched per
     principal axis: the principal second moments ``s_i = tr(I)/2 − λ_i``
-    (``∫x_i² dm`` >= 0) times ``factors`` (> 0), then ``λ_i' = Σ s' − s_i'``.
+    (``∫x_i² dm`` >= 0) times ``factors`` (> 0), so ``λ_i' = Σ_{j≠i} f_j s_j``
+    (computed as ``I + Q diag(λ' − λ) Qᵀ``: factors of 1 give ``I`` back exactly).
 
     Every principal moment then changes by a factor between the smallest and the
     largest of ``factors``; the result is symmetric, positive definite and
@@ -62,9 +63,9 @@ def scale_inertia(inertia: Any, factors: Any) -> FloatArray:
         lam, axes = np.diag(a).copy(), np.eye(3)
     else:
         lam, axes = np.linalg.eigh(a)
-    s = np.maximum(0.5 * lam.sum() - lam, 0.0) * f
-    lam2 = s.sum() - s
-    out = axes @ np.diag(lam2) @ axes.T
+    ds = np.maximum(0.5 * lam.sum() - lam, 0.0) * (f - 1.0)
+    dlam = ds.sum() - ds
+    out = a + axes @ np.diag(dlam) @ axes.T
     res: FloatArray = 0.5 * (out + out.T)
     return res
 
