@@ -9,7 +9,7 @@ import math
 import numpy as np
 import pytest
 
-from aerman.sim import Plant, RotorDynamics, Sensors, SensorNoise, Truth, hover_rotor_speeds
+from aerman.sim import Plant, RotorDynamics, SensorNoise, Sensors, Truth, hover_rotor_speeds
 
 DT = 1e-3
 Z3 = np.zeros(3)
