@@ -66,8 +66,8 @@ def test_hover_stays_airborne_with_20ms_rotors(paper_model, gains):
 def test_hover_stays_airborne_in_the_realistic_plant(paper_model, gains):
     """τ = 20 ms, the realistic sensors (biases, 120 Hz motion capture with 10 ms
     latency, 4096-count encoders), a ±10 % model draw and rotor drag 0.01 s/m:
-    airborne for 2 s; measured max |e_p| 16.9 mm (seed 1), asserted < 35 mm."""
+    airborne for 2 s; measured max |e_p| 14.7 mm (seed 1), asserted < 30 mm."""
     noise = SensorNoise.realistic()
     truth = aerman.sim.perturb(paper_model, 1)
     plant = Plant(truth, dt=DT, rotors=RotorDynamics(0.02), rotor_drag=0.01, noise=noise, seed=1)
-    assert _hover(paper_model, gains.K, plant, noise=noise) < 35e-3
+    assert _hover(paper_model, gains.K, plant, noise=noise) < 30e-3

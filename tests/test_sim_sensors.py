@@ -113,6 +113,17 @@ def test_mocap_is_held_between_samples_and_delayed(latency):
         assert np.array_equal(s.body_rate, _truth(k).body_rate)
 
 
+def test_onboard_attitude_is_not_held_with_the_mocap():
+    """attitude_latency = L: the Euler angles are the truth of k − L at every step
+    while position and velocity keep the motion capture's hold and latency."""
+    noise = SensorNoise(mocap_rate=250.0, mocap_latency=3, attitude_latency=1)
+    _, out = _run(noise, 20)
+    for k, s in enumerate(out):
+        assert np.array_equal(s.euler, _truth(max(k - 1, 0)).euler)
+        j = 4 * ((k - 3) // 4) if k >= 3 else 0
+        assert np.array_equal(s.position, _truth(j).position)
+
+
 def test_mocap_at_a_rate_that_is_not_a_multiple_of_the_step():
     """120 Hz at 1 kHz: 120 new samples per second after the one at t = 0, each
     taken at the first control instant at or after j/120 s (8 or 9 steps apart)."""
@@ -179,6 +190,7 @@ def test_realistic_profile_in_the_plant_is_seeded(paper_model):
         4096,
     )
     assert n.mocap_latency == 10 and SensorNoise.realistic(dt=0.002).mocap_latency == 5
+    assert n.attitude_latency == 1
     assert not n.white_only and SensorNoise.hover_experiment().white_only
     nb = SensorNoise.realistic(bias=False)
     assert nb.gyro_bias == nb.accel_bias == nb.gyro_bias_walk == nb.accel_bias_walk == 0.0
@@ -210,6 +222,7 @@ def test_bad_sensor_options_are_refused():
         (dict(encoder_counts=-4), "encoder_counts"),
         (dict(gyro_latency=True), "gyro_latency"),
         (dict(rotor_speed_telemetry=1), "rotor_speed_telemetry"),
+        (dict(attitude_latency=-1), "attitude_latency"),
     ):
         with pytest.raises(ValueError, match=name):
             SensorNoise(**kw)

@@ -8,7 +8,9 @@ noise exactly as without these options; (2) the gyro and accelerometer get
 their current bias, ``q`` is quantised; (3) the motion capture (position,
 velocity, attitude) takes a new sample if one is due, else holds the last;
 (4) the telemetry draws its noise; (5) each group passes its own
-:class:`Delay`; (6) the bias walks draw their increments for the next step.
+:class:`Delay` (the attitude its own one when ``attitude_latency`` is set:
+an onboard estimate, not the motion capture); (6) the bias walks draw their
+increments for the next step.
 """
 
 from __future__ import annotations
@@ -43,6 +45,7 @@ class Sensors:
         self._next_sample = 0
         self._held: _Mocap | None = None
         self._d_mocap: Delay[_Mocap] | None = None
+        self._d_att: Delay[FloatArray] | None = None
         self._d_gyro: Delay[FloatArray] | None = None
         self._d_accel: Delay[FloatArray] | None = None
         self._d_enc: Delay[_Encoders] | None = None
@@ -93,13 +96,16 @@ class Sensors:
                 speeds = speeds + n.rotor_speed * rng.standard_normal(6)
         if self._d_mocap is None:  # first measurement of the run: it fills the delays
             self._d_mocap = Delay(n.mocap_latency, held)
+            self._d_att = Delay(n.attitude_latency or 0, s0.euler)
             self._d_gyro = Delay(n.gyro_latency, rate)
             self._d_accel = Delay(n.accel_latency, force)
             self._d_enc = Delay(n.encoder_latency, (q, s0.qd))
             self._d_rotor = None if speeds is None else Delay(n.rotor_speed_latency, speeds)
         assert self._d_gyro is not None and self._d_accel is not None
-        assert self._d_enc is not None
+        assert self._d_enc is not None and self._d_att is not None
         pos, vel, eul = self._d_mocap(held)
+        if n.attitude_latency is not None:  # onboard attitude: every step, its own latency
+            eul = self._d_att(s0.euler)
         rate = self._d_gyro(rate)
         force = self._d_accel(force)
         q, qd = self._d_enc((q, s0.qd))

@@ -62,6 +62,9 @@ class SensorNoise:
     ``mocap_latency``, ``gyro_latency``, ``accel_latency``, ``encoder_latency``
     (q and q̇), ``rotor_speed_latency``: whole control steps; ``encoder_counts``
     per revolution (0 = no quantisation; ``q`` in steps of ``2π / counts``).
+    ``attitude_latency``: None (default) = the attitude comes with the motion
+    capture; a number of steps = it comes from an onboard attitude estimate,
+    every control step with that latency.
 
     ESC telemetry: ``rotor_speed_telemetry`` reports the delivered rotor speeds
     in ``PlantState.rotor_speeds`` with white noise ``rotor_speed`` rad/s.
@@ -80,6 +83,7 @@ class SensorNoise:
     accel_bias_walk: float = 0.0
     mocap_rate: float = 0.0
     mocap_latency: int = 0
+    attitude_latency: int | None = None
     gyro_latency: int = 0
     accel_latency: int = 0
     encoder_latency: int = 0
@@ -99,6 +103,11 @@ class SensorNoise:
             v = getattr(self, k)
             if isinstance(v, bool) or not isinstance(v, int) or v < 0:
                 raise ValueError(f"SensorNoise.{k}: must be an integer >= 0, got {v!r}")
+        a = self.attitude_latency
+        if a is not None and (isinstance(a, bool) or not isinstance(a, int) or a < 0):
+            raise ValueError(
+                f"SensorNoise.attitude_latency: must be None or an integer >= 0, got {a!r}"
+            )
         if not isinstance(self.rotor_speed_telemetry, bool):
             raise ValueError(
                 "SensorNoise.rotor_speed_telemetry: must be True or False, "
@@ -133,7 +142,8 @@ class SensorNoise:
     ) -> SensorNoise:
         """The reality experiment's sensors (docs/plant.md#realistic), for control
         period ``dt`` (s; latencies in seconds are rounded to whole steps):
-        motion capture at 120 Hz with 10 ms latency, 1 mm, 1 mrad, 0.01 m/s;
+        motion capture at 120 Hz with 10 ms latency, 1 mm, 0.01 m/s; attitude
+        from an onboard estimate every step, 1 mrad, 1 ms latency;
         gyro 3e-3 rad/s with bias std 5e-3 rad/s and walk 1e-4 rad/s/√s;
         accelerometer 0.05 m/s² with bias std 0.05 m/s² and walk 1e-3 m/s²/√s;
         encoders of 4096 counts, joint rates 0.01 rad/s.  ``bias=False`` leaves
@@ -155,6 +165,7 @@ class SensorNoise:
             accel_bias_walk=1e-3 * b,
             mocap_rate=120.0,
             mocap_latency=round(0.010 / dt),
+            attitude_latency=round(0.001 / dt),
             encoder_counts=4096,
             rotor_speed_telemetry=telemetry,
             rotor_speed=5.0 if telemetry else 0.0,
@@ -170,8 +181,10 @@ class SensorNoise:
     def white_only(self) -> bool:
         """True when nothing but white noise is on (no bias, rate, latency,
         quantisation or telemetry): :func:`measure` is then the whole model."""
-        return all(getattr(self, k) == 0 for k in _FLOATS + _STEPS if k not in WHITE) and (
-            not self.rotor_speed_telemetry
+        return (
+            all(getattr(self, k) == 0 for k in _FLOATS + _STEPS if k not in WHITE)
+            and not self.rotor_speed_telemetry
+            and self.attitude_latency in (None, 0)
         )
 
 
