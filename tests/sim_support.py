@@ -143,7 +143,9 @@ def _place(m, d, model, pos, euler, q):
     mujoco.mj_forward(m, d)
 
 
-def lagged_model(model, time_constant, slew_rate=None):
+def lagged_model(
+    model: aerman.Model, time_constant: float, slew_rate: float | None = None
+) -> aerman.Model:
     """A copy of ``model`` whose ``rotors`` carry ``time_constant`` (s) and
     ``slew_rate`` (rad/s², None = unlimited), as a model file with those
     optional fields gives them."""

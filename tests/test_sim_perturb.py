@@ -7,12 +7,14 @@ import numpy as np
 import pytest
 
 import aerman
+from aerman import Model
 from aerman.sim import perturb
+from aerman.sim._checks import FloatArray
 from aerman.sim.perturb import model_data, scale_inertia
 from sim_support import _random_model
 
 
-def _params(m):
+def _params(m: Model) -> FloatArray:
     """Every perturbed parameter of a model, flattened."""
     parts = [
         [m.mass_uav],
@@ -24,11 +26,11 @@ def _params(m):
     return np.concatenate([np.asarray(p, dtype=float) for p in parts])
 
 
-def _principal(inertia):
-    return np.linalg.eigvalsh(inertia)
+def _principal(inertia: FloatArray) -> FloatArray:
+    return np.asarray(np.linalg.eigvalsh(inertia), dtype=float)
 
 
-def _physical(inertia):
+def _physical(inertia: FloatArray) -> bool:
     lam = _principal(inertia)
     return (
         np.allclose(inertia, inertia.T, atol=0.0)
@@ -37,7 +39,7 @@ def _physical(inertia):
     )
 
 
-def test_same_seed_same_model_and_seeds_differ(paper_model):
+def test_same_seed_same_model_and_seeds_differ(paper_model: Model) -> None:
     """Same seed → bit-identical parameters (and file hash); another seed → another
     model; the name and source say perturbed and the seed."""
     a, b, c = perturb(paper_model, 3), perturb(paper_model, 3), perturb(paper_model, 4)
@@ -50,7 +52,7 @@ def test_same_seed_same_model_and_seeds_differ(paper_model):
     assert np.array_equal(_params(paper_model), _params(aerman.load_model(paper_model.source)))
 
 
-def test_zero_sizes_give_the_model_back(paper_model):
+def test_zero_sizes_give_the_model_back(paper_model: Model) -> None:
     """Sizes 0: every parameter equal to the nominal one (the dict round trip is exact)."""
     z = perturb(paper_model, 9, mass=0.0, com=0.0, inertia=0.0, rotor=0.0)
     assert np.array_equal(_params(z), _params(paper_model))
@@ -61,7 +63,7 @@ def test_zero_sizes_give_the_model_back(paper_model):
 
 
 @pytest.mark.parametrize("which", ["paper", "random"])
-def test_draws_stay_within_bounds_and_physical(paper_model, which):
+def test_draws_stay_within_bounds_and_physical(paper_model: Model, which: str) -> None:
     """Over 100 seeds: masses and coefficients within ±size, CoMs within ±com per
     component, each principal moment within ±inertia of the nominal one, every
     inertia symmetric positive definite with the triangle inequality; the draw
@@ -101,7 +103,7 @@ def test_draws_stay_within_bounds_and_physical(paper_model, which):
         assert all(_physical(lk.inertia) for lk in p.links)
 
 
-def test_draws_are_uniform(paper_model):
+def test_draws_are_uniform(paper_model: Model) -> None:
     """The UAV mass factor over 1000 seeds is uniform in ±10 %: mean 0 and standard
     deviation 0.1/√3 (within 5 standard errors: 0.0091 and 0.0041), and a
     quarter of the draws in each quarter of the range (±5 standard errors)."""
@@ -112,7 +114,7 @@ def test_draws_are_uniform(paper_model):
     assert np.all(np.abs(counts - 250) < 5 * np.sqrt(1000 * 0.25 * 0.75))
 
 
-def test_scale_inertia_is_a_stretch_of_the_mass_distribution():
+def test_scale_inertia_is_a_stretch_of_the_mass_distribution() -> None:
     """A rotated box: scaling the principal second moments by f keeps the principal
     axes, moves each moment by a factor within [min f, max f]; a diagonal input
     stays diagonal; independent per-moment scaling would break the triangle
@@ -136,7 +138,7 @@ def test_scale_inertia_is_a_stretch_of_the_mass_distribution():
     assert np.count_nonzero(diag - np.diag(np.diag(diag))) == 0
 
 
-def test_bad_sizes_are_refused(paper_model):
+def test_bad_sizes_are_refused(paper_model: Model) -> None:
     for kw, name in (
         (dict(mass=1.0), "mass"),
         (dict(inertia=-0.1), "inertia"),

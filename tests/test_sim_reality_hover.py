@@ -4,10 +4,13 @@ arm moves (hover period 1), with lagged rotors in the plant."""
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 import pytest
 
 import aerman
+from aerman import Model
 from aerman import trajectories as tr
 from aerman.sim import Plant, RotorDynamics, SensorNoise
 
@@ -15,15 +18,21 @@ DT = 1e-3
 
 
 @pytest.fixture(scope="module")
-def gains(paper_model):
+def gains(paper_model: Model) -> Any:
     return aerman.synthesize(paper_model)
 
 
-def _hover(model, K, plant, duration=2.0, noise=None):
+def _hover(
+    model: Model,
+    K: Any,
+    plant: Plant,
+    duration: float = 2.0,
+    noise: SensorNoise | None = None,
+) -> float:
     """Max |p − p_d| (m) of a hover at the origin; inf once it passes 0.5 m."""
     traj = tr.hover_period1(duration=duration)
     s = plant.reset(reference=traj)
-    kw = {}
+    kw: dict[str, Any] = {}
     if noise is not None:
         kw = dict(
             gyro=noise.gyro,
@@ -56,14 +65,14 @@ def _hover(model, K, plant, duration=2.0, noise=None):
     return worst
 
 
-def test_hover_stays_airborne_with_20ms_rotors(paper_model, gains):
+def test_hover_stays_airborne_with_20ms_rotors(paper_model: Model, gains: Any) -> None:
     """τ = 20 ms rotors (perfect model and sensors otherwise): airborne
     (|e_p| < 0.5 m) for 2 s; measured max |e_p| 0.79 mm, asserted < 2 mm."""
     plant = Plant(paper_model, dt=DT, rotors=RotorDynamics(0.02))
     assert _hover(paper_model, gains.K, plant) < 2e-3
 
 
-def test_hover_stays_airborne_in_the_realistic_plant(paper_model, gains):
+def test_hover_stays_airborne_in_the_realistic_plant(paper_model: Model, gains: Any) -> None:
     """τ = 20 ms, the realistic sensors (biases, 120 Hz motion capture with 10 ms
     latency, 4096-count encoders), a ±10 % model draw and rotor drag 0.01 s/m:
     airborne for 2 s; measured max |e_p| 14.7 mm (seed 1), asserted < 30 mm."""

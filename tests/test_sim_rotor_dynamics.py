@@ -5,10 +5,12 @@ from __future__ import annotations
 
 import math
 from types import SimpleNamespace
+from typing import Any
 
 import numpy as np
 import pytest
 
+from aerman import Model
 from aerman.sim import (
     Plant,
     RotorDynamics,
@@ -18,11 +20,14 @@ from aerman.sim import (
     rotor_dynamics,
     rotor_wrench,
 )
+from aerman.sim._checks import FloatArray
 from aerman.trajectories import random_multisine
 from sim_support import lagged_model
 
 
-def _step_response(model, dyn, substeps=1, n=200, factor=1.2):
+def _step_response(
+    model: Any, dyn: RotorDynamics | None, substeps: int = 1, n: int = 200, factor: float = 1.2
+) -> tuple[FloatArray, FloatArray, FloatArray]:
     """Delivered speeds at the step boundaries after a step command from hover."""
     plant = Plant(model, substeps=substeps, rotors=dyn)
     w0 = hover_rotor_speeds(model)
@@ -38,7 +43,7 @@ def _step_response(model, dyn, substeps=1, n=200, factor=1.2):
 
 
 @pytest.mark.parametrize("substeps", [1, 4])
-def test_lag_is_the_exact_exponential_at_step_boundaries(paper_model, substeps):
+def test_lag_is_the_exact_exponential_at_step_boundaries(paper_model: Model, substeps: int) -> None:
     """A step command: ω_k = ω_c + (ω_0 − ω_c) e^(−k dt/τ) at every boundary k, to
     1e-12 of the step size (measured: < 1e-14), with one and with four substeps
     (the boundary value is the per-step definition either way)."""
@@ -53,7 +58,7 @@ def test_lag_is_the_exact_exponential_at_step_boundaries(paper_model, substeps):
     assert np.abs(w[0] - w0).max() == pytest.approx(size * (1 - math.exp(-1e-3 / tau)))
 
 
-def test_lag_step_follows_the_definition():
+def test_lag_step_follows_the_definition() -> None:
     """lag_step: exponential, then the slew bound, then the speed range; τ = 0 is the command."""
     w = np.array([500.0, 500.0, 500.0])
     c = np.array([900.0, 100.0, 505.0])
@@ -66,7 +71,7 @@ def test_lag_step_follows_the_definition():
     assert np.array_equal(lag_step(w, c, 1e-3, RotorDynamics(), 150.0, 1050.0), [900, 150, 505])
 
 
-def test_slew_limit_is_respected_and_reached(paper_model):
+def test_slew_limit_is_respected_and_reached(paper_model: Model) -> None:
     """With a slew limit the speed changes by at most slew·dt per step (and by
     exactly that while the lag asks for more); it still reaches the command."""
     slew = 5.0e3
@@ -77,7 +82,7 @@ def test_slew_limit_is_respected_and_reached(paper_model):
     assert np.abs(w[-1] - cmd).max() < 1e-6
 
 
-def test_lagged_speeds_stay_in_range_and_saturation_is_the_command(paper_model):
+def test_lagged_speeds_stay_in_range_and_saturation_is_the_command(paper_model: Model) -> None:
     """A command beyond max_speed is clipped first (flagged); the lag then
     approaches the clipped command and never leaves [min_speed, max_speed]."""
     r = paper_model.rotors
@@ -91,7 +96,7 @@ def test_lagged_speeds_stay_in_range_and_saturation_is_the_command(paper_model):
     assert np.abs(T.rotor_speeds - T.rotor_command).max() < 1e-3
 
 
-def test_tau_zero_is_the_ideal_plant_bit_for_bit(paper_model):
+def test_tau_zero_is_the_ideal_plant_bit_for_bit(paper_model: Model) -> None:
     """τ = 0 delivers the command; forcing the lag path (τ = 0 with a slew limit
     too large to act) gives the ideal plant bit for bit, with substeps, a
     moving arm and noise. A model without the fields has ideal rotors."""
@@ -99,7 +104,7 @@ def test_tau_zero_is_the_ideal_plant_bit_for_bit(paper_model):
     assert Plant(paper_model).rotor_dynamics.ideal
     traj = random_multisine(duration=1.0, n_joints=2, seed=3, ramp=0.0)
 
-    def run(dyn):
+    def run(dyn: RotorDynamics | None) -> FloatArray:
         plant = Plant(
             paper_model, substeps=3, rotors=dyn, noise=SensorNoise.hover_experiment(), seed=2
         )
@@ -116,7 +121,7 @@ def test_tau_zero_is_the_ideal_plant_bit_for_bit(paper_model):
     assert not np.array_equal(ideal, run(RotorDynamics(0.02)))
 
 
-def test_plant_takes_the_lag_from_its_truth_model(paper_model):
+def test_plant_takes_the_lag_from_its_truth_model(paper_model: Model) -> None:
     """rotor_dynamics reads rotors.time_constant / rotors.slew_rate of the model
     the plant is built from; bad values are refused with the field's name."""
     m = lagged_model(paper_model, 0.04, 3.0e4)
@@ -130,7 +135,7 @@ def test_plant_takes_the_lag_from_its_truth_model(paper_model):
         Plant(paper_model, rotors=RotorDynamics(0.01, 0.0))
 
 
-def test_truth_wrench_and_disturbance_follow_the_delivered_speeds(paper_model):
+def test_truth_wrench_and_disturbance_follow_the_delivered_speeds(paper_model: Model) -> None:
     """Under the lag (four substeps) the truth's thrust and torque are eq22 of the
     delivered speeds, and the disturbance from MuJoCo's accelerations still
     equals Model.disturbance(exact=True) to 1e-9 of its scale: MuJoCo applied
@@ -155,7 +160,7 @@ def test_truth_wrench_and_disturbance_follow_the_delivered_speeds(paper_model):
 # ---------------------------------------------------------------------------
 # rotor drag
 # ---------------------------------------------------------------------------
-def test_rotor_drag_opposes_the_in_plane_velocity(paper_model):
+def test_rotor_drag_opposes_the_in_plane_velocity(paper_model: Model) -> None:
     """drag = −k_d F_t (v_x, v_y, 0) in Σ_B at O: opposes the velocity's rotor-plane
     part, has no component along z_B, shows in F_dis (body accelerations) and
     not in the mount pair; off by default."""

@@ -9,13 +9,23 @@ import math
 import numpy as np
 import pytest
 
-from aerman.sim import Plant, RotorDynamics, SensorNoise, Sensors, Truth, hover_rotor_speeds
+from aerman import Model
+from aerman.sim import (
+    Plant,
+    PlantState,
+    RotorDynamics,
+    SensorNoise,
+    Sensors,
+    Truth,
+    hover_rotor_speeds,
+)
+from aerman.sim._checks import FloatArray
 
 DT = 1e-3
 Z3 = np.zeros(3)
 
 
-def _truth(k, n=2):
+def _truth(k: int, n: int = 2) -> Truth:
     """A made-up truth at step k whose every signal is a different ramp in k."""
     t = k * DT
     r = np.arange(1.0, 4.0)
@@ -51,7 +61,7 @@ def _truth(k, n=2):
 REF = (np.zeros(2), np.zeros(2), np.zeros(2))
 
 
-def _run(noise, steps, seed=0):
+def _run(noise: SensorNoise | None, steps: int, seed: int = 0) -> tuple[Sensors, list[PlantState]]:
     sensors = Sensors(noise, DT)
     rng = np.random.default_rng(seed)
     out = [sensors.reset(_truth(0), REF, rng)]
@@ -59,7 +69,7 @@ def _run(noise, steps, seed=0):
     return sensors, out
 
 
-def test_constant_bias_statistics_over_many_seeds():
+def test_constant_bias_statistics_over_many_seeds() -> None:
     """Per-axis constant biases over 500 seeds × 3 axes: sample mean within 5
     standard errors of 0 and sample std within 10 % of the asked one (the
     standard error of the std is 2 %); constant over a run without walk;
@@ -82,7 +92,7 @@ def test_constant_bias_statistics_over_many_seeds():
     assert np.array_equal(o1[1].body_rate, o2[1].body_rate)
 
 
-def test_bias_random_walk_has_the_asked_density():
+def test_bias_random_walk_has_the_asked_density() -> None:
     """Bias walk σ: increments σ √dt N(0, 1) per step; over 4000 steps × 3 axes the
     increment std is within 5 % of σ √dt (standard error 0.6 %) and the drift of
     the measurement is the walk (no white noise asked)."""
@@ -99,7 +109,7 @@ def test_bias_random_walk_has_the_asked_density():
 
 
 @pytest.mark.parametrize("latency", [0, 3])
-def test_mocap_is_held_between_samples_and_delayed(latency):
+def test_mocap_is_held_between_samples_and_delayed(latency: int) -> None:
     """Motion capture at 250 Hz (dt = 1 ms): position, velocity and attitude at
     step k are the truth of step 4 ⌊(k − L)/4⌋ (L = latency steps; the t = 0
     sample before that), exactly; the gyro is unaffected."""
@@ -113,7 +123,7 @@ def test_mocap_is_held_between_samples_and_delayed(latency):
         assert np.array_equal(s.body_rate, _truth(k).body_rate)
 
 
-def test_onboard_attitude_is_not_held_with_the_mocap():
+def test_onboard_attitude_is_not_held_with_the_mocap() -> None:
     """attitude_latency = L: the Euler angles are the truth of k − L at every step
     while position and velocity keep the motion capture's hold and latency."""
     noise = SensorNoise(mocap_rate=250.0, mocap_latency=3, attitude_latency=1)
@@ -124,7 +134,7 @@ def test_onboard_attitude_is_not_held_with_the_mocap():
         assert np.array_equal(s.position, _truth(j).position)
 
 
-def test_mocap_at_a_rate_that_is_not_a_multiple_of_the_step():
+def test_mocap_at_a_rate_that_is_not_a_multiple_of_the_step() -> None:
     """120 Hz at 1 kHz: 120 new samples per second after the one at t = 0, each
     taken at the first control instant at or after j/120 s (8 or 9 steps apart)."""
     _, out = _run(SensorNoise(mocap_rate=120.0), 1001)
@@ -136,7 +146,7 @@ def test_mocap_at_a_rate_that_is_not_a_multiple_of_the_step():
     assert new.tolist() == expect
 
 
-def test_per_sensor_latency_in_steps():
+def test_per_sensor_latency_in_steps() -> None:
     """Gyro L=2, accelerometer L=5, encoders L=1 (q and q̇), each the truth of
     k − L (the first value before that); no quantisation or noise asked."""
     noise = SensorNoise(gyro_latency=2, accel_latency=5, encoder_latency=1)
@@ -149,7 +159,7 @@ def test_per_sensor_latency_in_steps():
         assert np.array_equal(s.position, _truth(k).position)
 
 
-def test_encoder_quantisation_step_is_exact():
+def test_encoder_quantisation_step_is_exact() -> None:
     """4096 counts: q is an integer multiple of 2π/4096 (to 1e-9 of a count) and
     within half a count of the truth; q̇ is not quantised."""
     step = 2 * math.pi / 4096
@@ -162,7 +172,7 @@ def test_encoder_quantisation_step_is_exact():
     assert len({s.q[0] for s in out}) < len(out)  # q1 moves 1 mrad per step < one count
 
 
-def test_rotor_speed_telemetry_reports_the_delivered_speeds(paper_model):
+def test_rotor_speed_telemetry_reports_the_delivered_speeds(paper_model: Model) -> None:
     """ESC telemetry: PlantState.rotor_speeds is the plant's delivered (lagged)
     speeds, L steps late; None without the option."""
     noise = SensorNoise(rotor_speed_telemetry=True, rotor_speed_latency=2)
@@ -173,11 +183,12 @@ def test_rotor_speed_telemetry_reports_the_delivered_speeds(paper_model):
     for k in range(1, 10):
         s = plant.step(cmd)
         delivered.append(plant.rotor_speeds)
+        assert s.rotor_speeds is not None
         assert np.array_equal(s.rotor_speeds, delivered[max(k - 2, 0)])
     assert not np.array_equal(delivered[1], delivered[2])
 
 
-def test_realistic_profile_in_the_plant_is_seeded(paper_model):
+def test_realistic_profile_in_the_plant_is_seeded(paper_model: Model) -> None:
     """SensorNoise.realistic(): the documented values; in the plant, same seed →
     identical measurements, another seed → other biases; reset re-draws; the
     white-only profiles take the plain path."""
@@ -195,7 +206,7 @@ def test_realistic_profile_in_the_plant_is_seeded(paper_model):
     nb = SensorNoise.realistic(bias=False)
     assert nb.gyro_bias == nb.accel_bias == nb.gyro_bias_walk == nb.accel_bias_walk == 0.0
 
-    def run(seed):
+    def run(seed: int) -> tuple[Plant, FloatArray]:
         plant = Plant(paper_model, noise=n, seed=seed)
         u = hover_rotor_speeds(paper_model)
         rows = [
@@ -214,7 +225,7 @@ def test_realistic_profile_in_the_plant_is_seeded(paper_model):
     assert not np.array_equal(before, p1.sensors.gyro_bias)
 
 
-def test_bad_sensor_options_are_refused():
+def test_bad_sensor_options_are_refused() -> None:
     for kw, name in (
         (dict(gyro_bias=-1.0), "gyro_bias"),
         (dict(mocap_rate=float("inf")), "mocap_rate"),
