@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import aerman
 from aerman import Model
@@ -12,6 +14,7 @@ from aerman.sim import perturb
 from aerman.sim._checks import FloatArray
 from aerman.sim.perturb import model_data, scale_inertia
 from sim_support import _random_model
+from strategies import model_dicts
 
 
 def _params(m: Model) -> FloatArray:
@@ -101,6 +104,23 @@ def test_draws_stay_within_bounds_and_physical(paper_model: Model, which: str) -
     for seed in range(50):
         p = perturb(paper_model, seed, mass=0.3, inertia=0.3)
         assert all(_physical(lk.inertia) for lk in p.links)
+
+
+@settings(max_examples=30)
+@given(data=model_dicts(max_links=3), seed=st.integers(0, 2**32 - 1), size=st.floats(0.0, 0.5))
+def test_any_valid_model_gives_a_valid_draw(
+    data: dict[str, object], seed: int, size: float
+) -> None:
+    """Any valid platform (full inertias, 1-3 links) perturbed by up to 50 %:
+    the core accepts the draw and every principal moment stays within ±size."""
+    nominal = aerman.Model(data)
+    p = perturb(nominal, seed, mass=size, inertia=size, rotor=size, com=0.01)
+    pairs = [(p.uav_inertia, nominal.uav_inertia)]
+    pairs += [(a.inertia, b.inertia) for a, b in zip(p.links, nominal.links, strict=True)]
+    for i1, i0 in pairs:
+        assert _physical(i1)
+        r = _principal(i1) / _principal(i0)
+        assert np.all(r >= 1 - size - 1e-9) and np.all(r <= 1 + size + 1e-9)
 
 
 def test_draws_are_uniform(paper_model: Model) -> None:

@@ -9,6 +9,8 @@ from typing import Any
 
 import numpy as np
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 
 from aerman import Model
 from aerman.sim import (
@@ -69,6 +71,32 @@ def test_lag_step_follows_the_definition() -> None:
     assert out[0] == 500.0 + 10.0 and out[1] == 500.0 - 10.0
     assert out[2] == lag[2]  # within the slew bound: the exponential
     assert np.array_equal(lag_step(w, c, 1e-3, RotorDynamics(), 150.0, 1050.0), [900, 150, 505])
+
+
+_speed = st.floats(0.0, 1200.0)
+
+
+@given(
+    w=st.lists(_speed, min_size=6, max_size=6),
+    c=st.lists(_speed, min_size=6, max_size=6),
+    tau=st.floats(0.0, 0.2),
+    slew=st.none() | st.floats(1.0, 1e6),
+    dt=st.floats(1e-4, 2e-2),
+)
+def test_lag_step_moves_towards_the_command_within_bounds(
+    w: list[float], c: list[float], tau: float, slew: float | None, dt: float
+) -> None:
+    """For any speeds, τ, slew and dt: the new speed lies between the old speed
+    (clipped) and the command, changes by at most slew·dt, stays in the range."""
+    lo, hi = 150.0, 1050.0
+    wa, ca = np.array(w), np.clip(np.array(c), lo, hi)
+    out = lag_step(wa, ca, dt, RotorDynamics(tau, slew), lo, hi)
+    assert np.all(out >= lo) and np.all(out <= hi)
+    a, b = np.minimum(np.clip(wa, lo, hi), ca), np.maximum(np.clip(wa, lo, hi), ca)
+    assert np.all(out >= a - 1e-9) and np.all(out <= b + 1e-9)
+    if slew is not None:
+        inside = (wa >= lo) & (wa <= hi)
+        assert np.all(np.abs(out - wa)[inside] <= slew * dt * (1 + 1e-12) + 1e-9)
 
 
 def test_slew_limit_is_respected_and_reached(paper_model: Model) -> None:

@@ -13,14 +13,15 @@ Timing of the truth (docs/derivations.md#timing)
     After :meth:`Plant.reset` and after every :meth:`Plant.step` the plant
     evaluates the instant ``t`` it has reached: MuJoCo's forward dynamics at
     the current ``qpos, qvel`` with the rotor speeds delivered at ``t`` (the
-    last command with ideal rotors) and the joint reference at ``t``.  Every field of :meth:`Plant.state`, the
-    accelerations (``qacc``), the sensors (mount force/torque, gyro,
-    accelerometer) and the disturbances, belongs to that one evaluation: there
-    is no mid-step sampling.  The rotor commands are held over each control
-    period (zero-order hold); ideal rotors deliver them at once, lagged ones
-    approach them within the period (docs/plant.md#rotor-dynamics).  The truth
-    at ``t`` is the left limit: the next ``step`` applies new speeds from ``t``
-    on and the accelerations jump by the change of rotor wrench.
+    last command with ideal rotors) and the joint reference at ``t``.  Every
+    field of :meth:`Plant.state`, the accelerations (``qacc``), the sensors
+    (mount force/torque, gyro, accelerometer) and the disturbances, belongs to
+    that one evaluation: there is no mid-step sampling.  The rotor commands
+    are held over each control period (zero-order hold); ideal rotors deliver
+    them at once, lagged ones approach them within the period
+    (docs/plant.md#rotor-dynamics).  The truth at ``t`` is the left limit: the
+    next ``step`` applies new speeds from ``t`` on and the accelerations jump
+    by the change of rotor wrench.
 
 Disturbances reported (docs/derivations.md#mount)
     ``tau_dis = I_b ω̇ + ω × I_b ω − τ_rotors`` (Σ_B, about O) and
