@@ -12,6 +12,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
+import aerman
 from aerman import Model
 from aerman.sim import (
     Plant,
@@ -23,6 +24,7 @@ from aerman.sim import (
     rotor_wrench,
 )
 from aerman.sim._checks import FloatArray
+from aerman.sim.perturb import model_data
 from aerman.trajectories import random_multisine
 from sim_support import lagged_model
 
@@ -161,6 +163,23 @@ def test_plant_takes_the_lag_from_its_truth_model(paper_model: Model) -> None:
         rotor_dynamics(SimpleNamespace(rotors=SimpleNamespace(time_constant=-0.01)))
     with pytest.raises(ValueError, match="slew_rate"):
         Plant(paper_model, rotors=RotorDynamics(0.01, 0.0))
+
+
+def test_model_file_fields_reach_the_plant_and_survive_perturb(paper_model: Model) -> None:
+    """A model built by the loader with ``rotors.time_constant`` and
+    ``rotors.slew_rate`` gives the plant that lag, and perturb keeps it
+    (skipped while the loader does not know the optional fields)."""
+    data = model_data(paper_model)
+    data["rotors"].update(time_constant=0.05, slew_rate=4.0e4)
+    try:
+        m = aerman.Model(data)
+    except aerman.ModelError:
+        pytest.skip("the model loader has no rotors.time_constant / rotors.slew_rate yet")
+    assert rotor_dynamics(m) == (0.05, 4.0e4)
+    assert Plant(m).rotor_dynamics == (0.05, 4.0e4)
+    assert rotor_dynamics(aerman.sim.perturb(m, 2)) == (0.05, 4.0e4)
+    del data["rotors"]["slew_rate"]
+    assert rotor_dynamics(aerman.Model(data)) == (0.05, None)
 
 
 def test_truth_wrench_and_disturbance_follow_the_delivered_speeds(paper_model: Model) -> None:
