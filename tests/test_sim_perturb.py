@@ -12,7 +12,7 @@ import aerman
 from aerman import Model
 from aerman.sim import perturb
 from aerman.sim._checks import FloatArray
-from aerman.sim.perturb import model_data, scale_inertia
+from aerman.sim.perturb import scale_inertia
 from sim_support import _random_model
 from strategies import model_dicts
 
@@ -61,7 +61,7 @@ def test_zero_sizes_give_the_model_back(paper_model: Model) -> None:
     assert np.array_equal(_params(z), _params(paper_model))
     assert np.array_equal(z.dh_table, paper_model.dh_table)
     assert z.mass_total == paper_model.mass_total
-    a, b = model_data(paper_model), model_data(z)
+    a, b = paper_model.to_dict(), z.to_dict()
     assert a.pop("name") != b.pop("name") and a == b
 
 

@@ -24,7 +24,6 @@ from aerman.sim import (
     rotor_wrench,
 )
 from aerman.sim._checks import FloatArray
-from aerman.sim.perturb import model_data
 from aerman.trajectories import random_multisine
 from sim_support import lagged_model
 
@@ -169,7 +168,7 @@ def test_model_file_fields_reach_the_plant_and_survive_perturb(paper_model: Mode
     """A model built by the loader with ``rotors.time_constant`` and
     ``rotors.slew_rate`` gives the plant that lag, and perturb keeps it
     (skipped while the loader does not know the optional fields)."""
-    data = model_data(paper_model)
+    data = paper_model.to_dict()
     data["rotors"].update(time_constant=0.05, slew_rate=4.0e4)
     try:
         m = aerman.Model(data)

@@ -223,7 +223,7 @@ class Model:
             "name": self.name,
             "gravity": self.gravity,
             "uav": {"mass": self.mass_uav, "inertia": self.uav_inertia.tolist()},
-            "rotors": dict(vars(self.rotors)),
+            "rotors": {k: v for k, v in vars(self.rotors).items() if v is not None},
             "arm": self.arm_table(),
         }
 

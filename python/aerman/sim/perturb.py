@@ -17,35 +17,6 @@ from ..model import Model
 from ._checks import FloatArray
 
 
-def model_data(model: Any) -> dict[str, Any]:
-    """The model-file tables of ``model`` as a dict :class:`aerman.Model` accepts
-    (optional rotor fields that are None are left out)."""
-    rotors = {k: float(v) for k, v in vars(model.rotors).items() if v is not None}
-    links = [
-        {
-            "dh": {"a": lk.a, "alpha": lk.alpha, "d": lk.d, "theta_offset": lk.theta_offset},
-            "mass": lk.mass,
-            "com": np.asarray(lk.com, dtype=float).tolist(),
-            "inertia": np.asarray(lk.inertia, dtype=float).tolist(),
-        }
-        for lk in model.links
-    ]
-    return {
-        "name": model.name,
-        "gravity": model.gravity,
-        "uav": {
-            "mass": model.mass_uav,
-            "inertia": np.asarray(model.uav_inertia, dtype=float).tolist(),
-        },
-        "rotors": rotors,
-        "arm": {
-            "base_position": np.asarray(model.base_position, dtype=float).tolist(),
-            "base_rotation": np.asarray(model.base_rotation, dtype=float).tolist(),
-            "links": links,
-        },
-    }
-
-
 def scale_inertia(inertia: Any, factors: Any) -> FloatArray:
     """A rigid body's inertia (kg m²) with its mass distribution stretched per
     principal axis: the principal second moments ``s_i = tr(I)/2 − λ_i``
@@ -112,7 +83,7 @@ def perturb(
         out: FloatArray = rng.uniform(-size, size, n)
         return out
 
-    data = model_data(model)
+    data = model.to_dict()
     uav = data["uav"]
     uav["mass"] = uav["mass"] * (1.0 + float(u(fm, 1)[0]))
     uav["inertia"] = scale_inertia(uav["inertia"], 1.0 + u(fi, 3)).tolist()
