@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 import aerman
+import aerman.urdf
 from aerman import _core
 from aerman.sim import (
     allocation_matrix,
@@ -293,3 +294,50 @@ def test_build_mjcf_rejects_bad_options(paper_model):
         build_mjcf(paper_model, integrator="leapfrog")
     with pytest.raises(ValueError, match="timestep"):
         build_mjcf(paper_model, timestep=0.0)
+
+
+def _borinot():
+    """Borinot (a published URDF, general joints) with a hexarotor table."""
+    from conftest import PAPER_MODEL
+
+    root = PAPER_MODEL.parent
+    p = aerman.urdf.read_urdf(root / "borinot_flying_arm_2.urdf")
+    rotors = {
+        "arm_length": 0.185,
+        "thrust_coeff": 1.2e-5,
+        "torque_coeff": 2.0e-7,
+        "min_speed": 100.0,
+        "max_speed": 1000.0,
+    }
+    return aerman.Model(p.to_model_dict() | {"rotors": rotors}, source="borinot")
+
+
+def test_placement_arm_compiles_to_the_core_model():
+    """An arm of general joints (Borinot's URDF): MuJoCo's link CoMs, total mass
+    and composite inertia equal the core's link_coms, m_s, r_oc and I_b + I_man
+    (the core is checked against Pinocchio's URDF parser in test_urdf_core),
+    to 1e-12 m and 1e-10 of max|M|, at random poses and joint angles."""
+    model = _borinot()
+    assert model.placements
+    m, d = _mj(model)
+    rng = np.random.default_rng(3)
+    uav = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "uav")
+    M = np.zeros((m.nv, m.nv))
+    assert abs(m.body_subtreemass[uav] - model.mass_total) < 1e-12
+    for _ in range(5):
+        q = rng.uniform(-math.pi, math.pi, model.n_links)
+        pos, eul = rng.normal(size=3), rng.uniform(-1, 1, 3)
+        _place(m, d, model, pos, eul, q)
+        R = d.xmat[uav].reshape(3, 3)
+        coms = np.array(
+            [
+                R.T @ (d.xipos[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, f"link{j}")] - pos)
+                for j in range(1, model.n_links + 1)
+            ]
+        )
+        assert np.abs(coms - model.link_coms(q)).max() < 1e-12
+        mujoco.mj_fullM(m, d, M)
+        ip = model.inertia_params(q, np.zeros(model.n_links))
+        scale = np.abs(M).max()
+        assert np.abs(M[3:6, 3:6] - (model.uav_inertia + ip.I_man)).max() < 1e-10 * scale
+        assert np.abs(M[:3, 3:6] + model.mass_total * R @ _skew(ip.r_oc)).max() < 1e-10 * scale

@@ -164,8 +164,13 @@ def build_spec(model: Any, timestep: float = 0.001, integrator: str = "euler") -
     )
     parent.add_site(name="mount")
     pos, quat = np.zeros(3), np.array([1.0, 0.0, 0.0, 0.0])
+    frame_p, frame_r = np.zeros(3), np.eye(3)  # link frame j-1 in body j-1
     for j, lk in enumerate(model.links, start=1):
-        # body j = DH frame j-1 (the pose of frame j-1 in body j-1), turned by q_j about z
+        # body j = link frame j-1 (its pose in body j-1), then the link's fixed
+        # placement when it has one (docs/platforms.md#joints), turned by q_j about z
+        if lk.rotation is not None and lk.translation is not None:
+            pos = frame_p + frame_r @ np.asarray(lk.translation, dtype=float)
+            quat = quaternion(frame_r @ np.asarray(lk.rotation, dtype=float))
         body = parent.add_body(name=f"link{j}", pos=pos, quat=quat)
         body.add_joint(name=f"joint{j}", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0.0, 0.0, 1.0])
         p, r = dh_constant(lk.a, lk.alpha, lk.d, lk.theta_offset)
@@ -189,6 +194,7 @@ def build_spec(model: Any, timestep: float = 0.001, integrator: str = "euler") -
                 rgba=_LINK,
             )
         pos, quat = p, quaternion(r)
+        frame_p, frame_r = p, r
         parent = body
 
     ratio = rot.torque_coeff / rot.thrust_coeff
