@@ -36,7 +36,11 @@ _ROTOR_KEYS = {
     "torque_coeff": True,
     "min_speed": True,
     "max_speed": True,
+    "time_constant": False,
+    "slew_rate": False,
 }
+#: The eq22 parameters among the rotor keys (the core's constructor takes them).
+_ROTOR_EQ22 = ("arm_length", "thrust_coeff", "torque_coeff", "min_speed", "max_speed")
 _ARM_KEYS = {"base_position": True, "base_rotation": True, "links": True}
 _LINK_KEYS = {"dh": True, "mass": True, "com": True, "inertia": True}
 _DH_KEYS = {"a": True, "alpha": True, "d": True, "theta_offset": False}
@@ -45,13 +49,21 @@ _DH_KEYS = {"a": True, "alpha": True, "d": True, "theta_offset": False}
 @dataclass(frozen=True)
 class Rotors:
     """eq22 hex-rotor parameters (layout: docs/derivations.md#eq22): arm length
-    (m), thrust and torque coefficients (N s², N m s²), rotor speed range (rad/s)."""
+    (m), thrust and torque coefficients (N s², N m s²), rotor speed range (rad/s).
+
+    Optional rotor dynamics (docs/margins.md#lag): ``time_constant`` (s), the
+    first-order lag of each rotor's speed, 0 = ideal rotors; ``slew_rate``
+    (rad/s²), a limit on the rate of change of each rotor's speed, None =
+    unlimited.  Their physical ranges are checked by the core.
+    """
 
     arm_length: float
     thrust_coeff: float
     torque_coeff: float
     min_speed: float
     max_speed: float
+    time_constant: float = 0.0
+    slew_rate: float | None = None
 
 
 @dataclass(frozen=True)
@@ -85,7 +97,13 @@ class Model:
         self.mass_uav: float = c.number(uav["mass"], "uav.mass")
         self.uav_inertia: Mat = c.matrix(uav["inertia"], "uav.inertia", (3, 3))
         r = c.table(top["rotors"], "rotors", _ROTOR_KEYS)
-        self.rotors = Rotors(**{k: c.number(r[k], f"rotors.{k}") for k in _ROTOR_KEYS})
+        self.rotors = Rotors(
+            **{k: c.number(r[k], f"rotors.{k}") for k in _ROTOR_EQ22},
+            time_constant=c.number(r.get("time_constant", 0.0), "rotors.time_constant"),
+            slew_rate=(
+                None if "slew_rate" not in r else c.number(r["slew_rate"], "rotors.slew_rate")
+            ),
+        )
         arm = c.table(top["arm"], "arm", _ARM_KEYS)
         self.base_position: Mat = np.array(c.vector(arm["base_position"], "arm.base_position", 3))
         self.base_rotation: Mat = c.matrix(arm["base_rotation"], "arm.base_rotation", (3, 3))

@@ -14,6 +14,9 @@ The package is split by concept, each module importing only those above it:
   has no minimum, since ``D = B`` more gain always lowers γ);
 - :mod:`.lmi`: the LMI at fixed λ in conic form, solved by Clarabel;
 - :mod:`.certificate`: the checks computed independently of the solver;
+- :mod:`.margins`: gain, phase and delay margins of the sampled loop with
+  rotor lag and computation delay (public home :mod:`aerman.margins`), and
+  :mod:`.requirement`: what they must meet;
 - :mod:`.result`: the certified :class:`Gains`, its file and firmware exports;
 - :mod:`.search`: the λ search and :func:`synthesize`.
 
@@ -37,6 +40,7 @@ from .certificate import (
 from .errors import SynthesisError
 from .lmi import LMISolution, solve_lmi
 from .lmi import _svec_pattern as _svec_pattern  # for the tests of the vectorisation
+from .margins import AxisMargins, Margins, MarginsError, design_margins, loop_margins
 from .plant import (
     AXES,
     INPUT_NAMES,
@@ -67,13 +71,30 @@ from .regions import (
     resolve_regions,
     structure_groups,
 )
+from .requirement import (
+    DELAY_MARGIN,
+    NOMINAL_PHASE_MARGIN,
+    NOMINAL_TIME_CONSTANT,
+    PHASE_MARGIN,
+    MarginRequirement,
+    margin_requirement,
+)
 from .result import FORMAT, VERSION, Gains, GainsFileError, load_gains
-from .search import LAM_DECADES, LAM_TOL_DECADES, MAX_CERTIFY_TRIES, search_lambda, synthesize
+from .search import (
+    LAM_DECADES,
+    LAM_TOL_DECADES,
+    MARGIN_ITERATIONS,
+    MAX_CERTIFY_TRIES,
+    MIN_RADIUS_SCALE,
+    search_lambda,
+    synthesize,
+)
 
 __all__ = [
     "AXES",
     "DAMPING",
     "DECAY_FRACTIONS",
+    "DELAY_MARGIN",
     "E_REF_ATTITUDE",
     "E_REF_POSITION",
     "FORMAT",
@@ -83,20 +104,29 @@ __all__ = [
     "LAM_DECADES",
     "LAM_TOL_DECADES",
     "LOOP_SEPARATION",
+    "MARGIN_ITERATIONS",
     "MAX_CERTIFY_TRIES",
+    "MIN_RADIUS_SCALE",
     "N_INPUTS",
     "N_OUTPUTS",
+    "NOMINAL_PHASE_MARGIN",
+    "NOMINAL_TIME_CONSTANT",
     "N_STATES",
     "OUTPUT_NAMES",
+    "PHASE_MARGIN",
     "SAMPLES_PER_RAD",
     "STATE_NAMES",
     "STRUCTURES",
     "TILT_MAX",
     "VERSION",
+    "AxisMargins",
     "Eq30",
     "Gains",
     "GainsFileError",
     "LMISolution",
+    "MarginRequirement",
+    "Margins",
+    "MarginsError",
     "Regions",
     "SynthesisError",
     "actuator_authority",
@@ -106,9 +136,12 @@ __all__ = [
     "check_riccati",
     "check_schur",
     "default_regions",
+    "design_margins",
     "eq30_matrices",
     "hinf_norm",
     "load_gains",
+    "loop_margins",
+    "margin_requirement",
     "resolve_regions",
     "riccati_lhs",
     "rotor_allocation",

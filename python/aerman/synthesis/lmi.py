@@ -37,7 +37,7 @@ Idx = npt.NDArray[np.int_]
 # Numerical margins of the conic problem (see docs/synthesis.md).
 _EPS_STATE = 1e-7  # strictness of the Riccati block: ... ⪯ −ε I
 _EPS_X = 1e-9  # X ⪰ ε I
-_REGION_SHRINK = 1e-6  # regions are imposed this much (relatively) inside
+_REGION_SHRINK = 1e-5  # regions are imposed this much (relatively) inside
 
 
 def _svec_pattern(n: int) -> tuple[Idx, Idx, Mat]:

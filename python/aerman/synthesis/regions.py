@@ -147,7 +147,10 @@ class Regions:
 
 
 def default_regions(
-    model: Model, loop_rate: float = 1000.0, radius_cap: float = math.inf
+    model: Model,
+    loop_rate: float = 1000.0,
+    radius_cap: float = math.inf,
+    scale: Sequence[float] | None = None,
 ) -> dict[str, Any]:
     """Per-axis pole regions of the default design, from the rotor limits.
 
@@ -160,17 +163,24 @@ def default_regions(
     further capped at min(α_roll, α_pitch) / LOOP_SEPARATION, so the fastest
     position pole is LOOP_SEPARATION times slower than the slowest roll and
     pitch poles.  Minimum damping ratio DAMPING everywhere.
+
+    ``scale`` (6 factors in (0, 1], x, y, z, roll, pitch, yaw; default all 1)
+    multiplies each disc after its caps, before the position caps are taken
+    from the roll and pitch decay: the margin search of
+    :func:`aerman.synthesize` narrows the axes that miss their margins
+    with it (docs/synthesis.md#margins).
     """
     auth = actuator_authority(model)
     cap = min(2.0 * math.pi * loop_rate / SAMPLES_PER_RAD, radius_cap)
+    sc = dict(zip(AXES, [1.0] * 6 if scale is None else [float(v) for v in scale], strict=True))
     radius = {}
     for a in ("roll", "pitch", "yaw"):
-        radius[a] = min(math.sqrt(auth[a] / E_REF_ATTITUDE), cap)
+        radius[a] = sc[a] * min(math.sqrt(auth[a] / E_REF_ATTITUDE), cap)
     frac = dict(zip(AXES, DECAY_FRACTIONS, strict=True))
     inner_decay = min(frac[a] * radius[a] for a in ("roll", "pitch"))
     outer_cap = inner_decay / LOOP_SEPARATION
     for a in ("x", "y", "z"):
-        radius[a] = min(math.sqrt(auth[a] / E_REF_POSITION), cap, outer_cap)
+        radius[a] = sc[a] * min(math.sqrt(auth[a] / E_REF_POSITION), cap, outer_cap)
     r = [radius[a] for a in AXES]
     return {
         "radius": r,
@@ -196,6 +206,7 @@ def resolve_regions(
     damping: Any = "auto",
     kmax: float | None = None,
     loop_rate: float = 1000.0,
+    scale: Sequence[float] | None = None,
 ) -> tuple[Regions, dict[str, Any]]:
     """Turn the options of :func:`synthesize` into :class:`Regions`.
 
@@ -205,8 +216,9 @@ def resolve_regions(
     and |k_d| = |s1 + s2| ≤ 2r, so max |K_ij| ≤ kmax exactly.  Other
     structures use the LMI bound ‖K‖₂ ≤ kmax (conservative).  An 'auto' decay
     is DECAY_FRACTIONS times the radius of the block the axis belongs to (the
-    strictest radius of the block's axes).  Returns the regions and the
-    'auto' design (empty if nothing was 'auto').
+    strictest radius of the block's axes).  ``scale`` narrows the 'auto'
+    discs (:func:`default_regions`).  Returns the regions and the 'auto'
+    design (empty if nothing was 'auto').
     """
     groups = structure_groups(structure)
     for name, val in (("decay", decay), ("radius", radius), ("damping", damping)):
@@ -222,7 +234,7 @@ def resolve_regions(
     rcap = math.inf
     if kmax is not None and structure == "axis":
         rcap = min(math.sqrt(kmax), kmax / 2.0)
-    auto = default_regions(model, loop_rate, rcap)
+    auto = default_regions(model, loop_rate, rcap, scale)
     rad: list[float] | None
     if isinstance(radius, str):
         rad = auto["radius"]

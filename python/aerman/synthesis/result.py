@@ -6,7 +6,12 @@ atomically (temporary file + ``os.replace``), and read with the shared
 reader of :mod:`aerman.schema`.  :func:`load_gains` validates every field,
 refuses unknown keys, and runs the certificate
 (:func:`aerman.synthesis.certificate.certify`) again on what it read, so a
-file that was edited into an uncertified K is refused.
+file that was edited into an uncertified K is refused.  The margins of the
+sampled loop with rotor lag and delay are stored under
+``[certificate.margins]``; :func:`load_gains` computes them again from K and
+refuses a file whose stored margins differ (relative 1e-9) or miss the
+requirement.  (Over 400 lines: the file's writer and its validating reader
+are one unit.)
 """
 
 from __future__ import annotations
@@ -24,8 +29,10 @@ from ..logio import write_text_atomic
 from ..schema import Reader, read_toml
 from .certificate import certify
 from .errors import SynthesisError
-from .plant import INPUT_NAMES, N_INPUTS, N_STATES, STATE_NAMES
+from .margins import Margins, MarginsError, loop_margins
+from .plant import AXES, INPUT_NAMES, N_INPUTS, N_STATES, STATE_NAMES, eq30_matrices
 from .regions import STRUCTURES, Regions, structure_groups
+from .requirement import MarginRequirement
 
 if TYPE_CHECKING:
     from ..model import Model
@@ -33,7 +40,11 @@ if TYPE_CHECKING:
 Mat = npt.NDArray[np.float64]
 
 FORMAT = "aerman-gains"
-VERSION = 1
+VERSION = 2  # 2: [certificate.margins]
+#: Where each loop of the margins is broken.
+BREAK = "plant input, per axis, other loops closed"
+#: Relative agreement of the stored margins with those computed on load.
+MARGINS_RTOL = 1e-9
 
 
 class GainsFileError(SynthesisError):
@@ -50,7 +61,9 @@ class Gains:
     ``constraints`` (what the design imposed), ``poles`` (closed-loop
     eigenvalues of A+BK, 1/s), ``hinf_norm`` (independently computed H∞ norm
     Δ → y), ``solve_time`` (s), ``model_sha256``, ``model_name``,
-    ``certificate`` (the measured figures of the checks).
+    ``certificate`` (the measured figures of the checks), ``margins`` (the
+    per-axis margins of the sampled loop with the rotor lag and the delay,
+    :class:`aerman.margins.Margins`) and the ``margin_requirement`` they meet.
     """
 
     K: Mat
@@ -66,6 +79,8 @@ class Gains:
     model_sha256: str
     model_name: str
     certificate: dict[str, Any] = field(default_factory=dict)
+    margins: Margins | None = None
+    margin_requirement: MarginRequirement | None = None
 
     @property
     def loop_rate(self) -> float:
@@ -125,8 +140,33 @@ class Gains:
             *[f"  [{', '.join(_f(v) for v in row)}]," for row in self.P],
             "]",
             "",
+            *self._margins_toml(),
         ]
         return "\n".join(lines)
+
+    def _margins_toml(self) -> list[str]:
+        mg, req = self.margins, self.margin_requirement
+        if mg is None or req is None:
+            raise SynthesisError("a gains file needs the margins of the certificate (none here)")
+        d = mg.as_dict()
+        lines = [
+            "# Margins of the sampled loop: eq30 behind the rotor lag 1/(tau s + 1), the",
+            "# computation delay and the hold, each loop broken at the plant input of its",
+            "# axis with the other loops closed (docs/margins.md); load_gains recomputes them.",
+            "[certificate.margins]",
+            f"break = {_s(BREAK)}",
+            f"tau_rotor = {_f(mg.tau_rotor)}",
+            f"tau_source = {_s(req.source)}",
+            f"delay_steps = {mg.delay_steps}",
+            f"dt = {_f(mg.dt)}",
+            f"required_phase_margin_deg = {_f(req.phase_deg)}",
+            f"required_delay_margin = {_f(req.delay_s)}",
+            f"spectral_radius = {_f(mg.spectral_radius)}",
+            "axes = [" + ", ".join(_s(a) for a in d["axes"]) + "]",
+        ]
+        for key in _MARGIN_LISTS:
+            lines.append(f"{key} = [" + ", ".join(_fi(v) for v in d[key]) + "]")
+        return [*lines, ""]
 
     def save(self, path: str | os.PathLike[str]) -> Path:
         """Write the gains file atomically (temporary file, then os.replace)."""
@@ -209,8 +249,18 @@ def _regions(c: dict[str, Any]) -> Regions:
 # ---------------------------------------------------------------------------
 _CONSTRAINT_KEYS = (
     "structure", "sigma_source", "loop_rate", "lam_search", "lam_range", "solves", "decay",
-    "radius", "damping", "kmax", "kmax_method", "authority", "rejected",
+    "radius", "damping", "kmax", "kmax_method", "authority", "radius_scale", "margin_designs",
+    "rejected",
 )  # fmt: skip
+#: Per-axis lists of ``[certificate.margins]`` (see :meth:`Margins.as_dict`).
+_MARGIN_LISTS = (
+    "gain_margin", "lower_gain_margin", "phase_margin_deg", "crossover", "delay_margin",
+)  # fmt: skip
+
+
+def _fi(v: float) -> str:
+    """A float that may be +inf (a gain margin with no phase crossover)."""
+    return "inf" if float(v) == math.inf else _f(v)
 
 
 def _f(v: float) -> str:
@@ -257,7 +307,17 @@ def _atomic_write(path: Path, text: str) -> Path:
 # ---------------------------------------------------------------------------
 # Loading
 # ---------------------------------------------------------------------------
-_TOP = {k: True for k in ("format", "version", "model", "design", "constraints", "gains")}
+_TOP = {
+    k: True for k in ("format", "version", "model", "design", "constraints", "gains", "certificate")
+}
+_CERT = {"margins": True}
+_MARGINS = {
+    k: True
+    for k in (
+        "break", "tau_rotor", "tau_source", "delay_steps", "dt", "required_phase_margin_deg",
+        "required_delay_margin", "spectral_radius", "axes", *_MARGIN_LISTS,
+    )
+}  # fmt: skip
 _MODEL = {"name": True, "sha256": True}
 _DESIGN = {k: True for k in ("gamma", "lam", "sigma", "hinf_norm", "solve_time")}
 _CONSTRAINTS = {k: k in ("structure", "loop_rate") for k in _CONSTRAINT_KEYS}
@@ -276,15 +336,72 @@ def _read_constraints(rd: Reader, con: Any) -> dict[str, Any]:
     out["loop_rate"] = rd.number(con["loop_rate"], "constraints.loop_rate", positive=True)
     if "lam_range" in con:
         out["lam_range"] = rd.vector(con["lam_range"], "constraints.lam_range", 2)
-    if "solves" in con:
-        out["solves"] = rd.integer(con["solves"], "constraints.solves")
-    for k in ("decay", "radius", "authority"):
+    for k in ("solves", "margin_designs"):
+        if k in con:
+            out[k] = rd.integer(con[k], f"constraints.{k}")
+    for k in ("decay", "radius", "authority", "radius_scale"):
         if k in con:
             out[k] = rd.vector(con[k], f"constraints.{k}", 6)
     for k in ("damping", "kmax"):
         if k in con:
             out[k] = rd.number(con[k], f"constraints.{k}", positive=True)
     return out
+
+
+def _number_or_inf(rd: Reader, value: Any, field: str) -> float:
+    """A number, +inf allowed (a gain margin with no phase crossover)."""
+    if isinstance(value, float) and value == math.inf:
+        return value
+    return rd.number(value, field)
+
+
+def _read_margins(
+    rd: Reader, cert: Any, K: Mat, sigma: float, loop_rate: float
+) -> tuple[Margins, MarginRequirement]:
+    """``[certificate.margins]``: the margins computed again from K must equal
+    the stored ones (relative MARGINS_RTOL) and meet the stored requirement,
+    which must be the rule (:meth:`MarginRequirement.check`)."""
+    f = "certificate.margins"
+    mt = rd.table(rd.table(cert, "certificate", _CERT)["margins"], f, _MARGINS)
+    if rd.string(mt["break"], f"{f}.break") != BREAK:
+        raise rd.fail(f"{f}.break", f"expected {BREAK!r}")
+    if rd.strings(mt["axes"], f"{f}.axes") != list(AXES):
+        raise rd.fail(f"{f}.axes", f"expected the axis order {list(AXES)}")
+    tau = rd.number(mt["tau_rotor"], f"{f}.tau_rotor", nonneg=True)
+    delay_steps = rd.integer(mt["delay_steps"], f"{f}.delay_steps")
+    dt = rd.number(mt["dt"], f"{f}.dt", positive=True)
+    if not math.isclose(dt, 1.0 / loop_rate, rel_tol=1e-12):
+        raise rd.fail(f"{f}.dt", f"{dt!r} s is not the period of constraints.loop_rate")
+    req = MarginRequirement(
+        tau_rotor=tau,
+        phase_deg=rd.number(mt["required_phase_margin_deg"], f"{f}.required_phase_margin_deg"),
+        delay_s=rd.number(mt["required_delay_margin"], f"{f}.required_delay_margin"),
+        source=rd.string(mt["tau_source"], f"{f}.tau_source"),
+    )
+    sysm = eq30_matrices(sigma)
+    try:
+        req.check()
+        mg = loop_margins(sysm.A, sysm.B, K, dt, tau, delay_steps)
+    except SynthesisError as e:
+        raise rd.fail(f, str(e)) from None
+    d = mg.as_dict()
+    stored = {"spectral_radius": [rd.number(mt["spectral_radius"], f"{f}.spectral_radius")]}
+    for key in _MARGIN_LISTS:
+        v = mt[key]
+        if not isinstance(v, list) or len(v) != len(AXES):
+            raise rd.fail(f"{f}.{key}", f"expected {len(AXES)} numbers (one per axis)")
+        stored[key] = [_number_or_inf(rd, x, f"{f}.{key}[{i}]") for i, x in enumerate(v)]
+    d["spectral_radius"] = [d["spectral_radius"]]
+    for key, vals in stored.items():
+        for i, (a, b) in enumerate(zip(vals, d[key], strict=True)):
+            if not (a == b or math.isclose(a, b, rel_tol=MARGINS_RTOL)):
+                where = f"{f}.{key}" + ("" if key == "spectral_radius" else f"[{i}]")
+                raise rd.fail(where, f"stored {a!r}, but the gain has {b!r}: the file was edited")
+    try:
+        mg.require(req.phase_deg, req.delay_s)
+    except MarginsError as e:
+        raise rd.fail(f, str(e)) from None
+    return mg, req
 
 
 def load_gains(path: str | os.PathLike[str], model: Model | None = None) -> Gains:
@@ -332,6 +449,7 @@ def load_gains(path: str | os.PathLike[str], model: Model | None = None) -> Gain
         cert = certify(K, P, gamma, lam, sigma, constraints["loop_rate"], structure, regions)
     except SynthesisError as e:
         raise GainsFileError(f"{p}: {e}") from None
+    margins, req = _read_margins(rd, top["certificate"], K, sigma, constraints["loop_rate"])
     X = np.linalg.solve(P, np.eye(N_STATES))
     return Gains(
         K=K,
@@ -347,4 +465,6 @@ def load_gains(path: str | os.PathLike[str], model: Model | None = None) -> Gain
         model_sha256=sha,
         model_name=name,
         certificate={k: v for k, v in cert.items() if k != "poles"},
+        margins=margins,
+        margin_requirement=req,
     )

@@ -3,7 +3,10 @@
 μ = γ² is minimised for each λ (:func:`aerman.synthesis.lmi.solve_lmi`); λ is
 searched in one dimension (a grid in log λ, then golden-section refinement).
 The best solutions are certified (:func:`aerman.synthesis.certificate.certify`)
-before a :class:`Gains` is returned.
+and the margins of the sampled loop with rotor lag and computation delay
+(:func:`aerman.synthesis.margins.loop_margins`) checked against
+:func:`margin_requirement` before a :class:`Gains` is returned; the axes that
+miss are narrowed and the design repeated (docs/synthesis.md#margins).
 """
 
 from __future__ import annotations
@@ -11,6 +14,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
+from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -18,8 +22,10 @@ import numpy as np
 from .certificate import certify
 from .errors import SynthesisError
 from .lmi import LMISolution, solve_lmi
-from .plant import sigma_value
-from .regions import resolve_regions, structure_groups
+from .margins import AxisMargins, Margins, MarginsError, loop_margins
+from .plant import AXES, eq30_matrices, sigma_value
+from .regions import Regions, resolve_regions, structure_groups
+from .requirement import MarginRequirement, margin_requirement
 from .result import Gains
 
 if TYPE_CHECKING:
@@ -30,6 +36,16 @@ LAM_DECADES = (-6.0, 6.0)
 LAM_TOL_DECADES = 0.01
 #: Solved λ candidates (best γ first) tried against the certificate.
 MAX_CERTIFY_TRIES = 3
+
+#: The margin search: at most this many designs; a disc narrowed below
+#: MIN_RADIUS_SCALE of its rotor-limit radius is refused; each step narrows a
+#: missing axis by a factor in SHRINK_RANGE, aiming MARGIN_HEADROOM_DEG (deg)
+#: and MARGIN_HEADROOM_DELAY (relative) above the requirement.
+MARGIN_ITERATIONS = 8
+MIN_RADIUS_SCALE = 0.05
+SHRINK_RANGE = (0.5, 0.97)
+MARGIN_HEADROOM_DEG = 0.5
+MARGIN_HEADROOM_DELAY = 0.02
 
 
 def _golden(f: Callable[[float], float], a: float, b: float, tol: float) -> tuple[float, float]:
@@ -118,36 +134,19 @@ def _is_positive(x: Any) -> bool:
     return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x) and x > 0
 
 
-def synthesize(
+def _design(
     model: Model,
-    *,
-    lam: float | None = None,
-    sigma: str | float = "bound",
-    decay: Any = "auto",
-    radius: Any = "auto",
-    damping: Any = "auto",
-    kmax: float | None = None,
-    structure: str = "axis",
-    loop_rate: float = 1000.0,
+    sig: float,
+    sig_source: str,
+    sigma: str | float,
+    lam: float | None,
+    structure: str,
+    loop_rate: float,
+    regions: Regions,
+    auto: dict[str, Any],
+    t0: float,
 ) -> Gains:
-    """Certified gain K for eq30 (Theorem II), the practical design by default.
-
-    Options: ``lam`` (λ > 0, or None to search), ``sigma`` (a number or
-    'bound' | 'appendix' | 'hover', see :func:`sigma_value`), ``decay``,
-    ``radius`` (1/s, a number or 6 per-axis values x, y, z, roll, pitch, yaw;
-    'auto' = :func:`default_regions`; None = not imposed), ``damping``
-    (minimum damping ratio ζ, 'auto' or None), ``kmax`` (bound on max |K_ij|,
-    see :func:`resolve_regions`), ``structure`` ('axis' | 'loop' | 'full'),
-    ``loop_rate`` (Hz, for the sampled-loop check and the 'auto' radius cap).
-    """
-    t0 = time.perf_counter()
-    if not (isinstance(loop_rate, (int, float)) and math.isfinite(loop_rate) and loop_rate > 0):
-        raise SynthesisError(f"loop_rate: must be a positive rate in Hz, got {loop_rate!r}")
-    structure_groups(structure)  # validates
-    if lam is not None and not _is_positive(lam):
-        raise SynthesisError(f"lam: λ must be a positive number or None (search), got {lam!r}")
-    sig, sig_source = sigma_value(model, sigma)
-    regions, auto = resolve_regions(model, structure, decay, radius, damping, kmax, loop_rate)
+    """One certified design for fixed regions: λ search, certificate (no margins)."""
 
     def solve(lm: float) -> LMISolution:
         return solve_lmi(sig, lm, structure, regions)
@@ -221,4 +220,157 @@ def synthesize(
         model_sha256=model.sha256,
         model_name=model.name,
         certificate={k: v for k, v in cert.items() if k != "poles"},
+    )
+
+
+def _shrink(a: AxisMargins, req: MarginRequirement, T: float) -> float:
+    """Factor on an axis's disc predicted to meet ``req`` (docs/synthesis.md#margins).
+
+    Narrowing the disc scales the PD gains as (s² k_p, s k_d), which keeps
+    the phase lead of the PD law at crossover and moves the crossover to
+    s ω_c, so PM(s) ≈ lead − atan(τ s ω_c) − s ω_c T (T = delay + half a
+    sample) and DM(s) = PM(s) / (s ω_c).  The largest s meeting both with
+    MARGIN_HEADROOM, clamped to SHRINK_RANGE.
+    """
+    w, tau = a.crossover, req.tau_rotor
+    lo, hi = SHRINK_RANGE
+    if not (math.isfinite(w) and w > 0 and math.isfinite(a.phase_margin)):
+        return lo
+    lead = math.radians(a.phase_margin) + math.atan(tau * w) + w * T
+    pm_min = math.radians(req.phase_deg + MARGIN_HEADROOM_DEG)
+    dm_min = req.delay_s * (1.0 + MARGIN_HEADROOM_DELAY)
+
+    def ok(s: float) -> bool:
+        pm = lead - math.atan(tau * s * w) - s * w * T
+        return pm >= pm_min and pm / (s * w) >= dm_min
+
+    if not ok(lo):
+        return lo
+    if ok(hi):
+        return hi
+    a_, b_ = lo, hi
+    for _ in range(60):
+        m = 0.5 * (a_ + b_)
+        a_, b_ = (m, b_) if ok(m) else (a_, m)
+    return a_
+
+
+def _missing_text(mg: Margins | None, bad: Sequence[str], req: MarginRequirement) -> str:
+    if mg is None:
+        return f"{', '.join(bad)}: unstable with the lag and the delay"
+    parts = [
+        f"{a.axis}: phase margin {a.phase_margin:.2f}° (≥ {req.phase_deg:g}° required), "
+        f"delay margin {1e3 * a.delay_margin:.2f} ms (≥ {1e3 * req.delay_s:g} ms)"
+        for a in mg.axes
+        if a.axis in bad
+    ]
+    return "; ".join(parts)
+
+
+def synthesize(
+    model: Model,
+    *,
+    lam: float | None = None,
+    sigma: str | float = "bound",
+    decay: Any = "auto",
+    radius: Any = "auto",
+    damping: Any = "auto",
+    kmax: float | None = None,
+    structure: str = "axis",
+    loop_rate: float = 1000.0,
+    tau_rotor: float | None = None,
+    delay_steps: int = 1,
+) -> Gains:
+    """Certified gain K for eq30 (Theorem II), the practical design by default.
+
+    Options: ``lam`` (λ > 0, or None to search), ``sigma`` (a number or
+    'bound' | 'appendix' | 'hover', see :func:`sigma_value`), ``decay``,
+    ``radius`` (1/s, a number or 6 per-axis values x, y, z, roll, pitch, yaw;
+    'auto' = :func:`default_regions`; None = not imposed), ``damping``
+    (minimum damping ratio ζ, 'auto' or None), ``kmax`` (bound on max |K_ij|,
+    see :func:`resolve_regions`), ``structure`` ('axis' | 'loop' | 'full'),
+    ``loop_rate`` (Hz, for the sampled-loop check and the 'auto' radius cap),
+    ``tau_rotor`` (s, rotor time constant; default the model's, see
+    :func:`margin_requirement`), ``delay_steps`` (samples of computation
+    delay, ≥ 0).
+
+    The margins of the sampled loop with the rotor lag and the delay
+    (:func:`aerman.margins.loop_margins`, each loop broken at the plant input
+    of its axis) must meet :func:`margin_requirement`.  With ``radius='auto'``
+    the discs of the axes that miss are narrowed and the design repeated (at
+    most MARGIN_ITERATIONS designs, no disc below MIN_RADIUS_SCALE of its
+    rotor-limit value; docs/synthesis.md#margins); a request that cannot be
+    met raises :class:`MarginsError` (a :class:`SynthesisError`) naming the
+    axes and their margins.
+    """
+    t0 = time.perf_counter()
+    if not (isinstance(loop_rate, (int, float)) and math.isfinite(loop_rate) and loop_rate > 0):
+        raise SynthesisError(f"loop_rate: must be a positive rate in Hz, got {loop_rate!r}")
+    structure_groups(structure)  # validates
+    if lam is not None and not _is_positive(lam):
+        raise SynthesisError(f"lam: λ must be a positive number or None (search), got {lam!r}")
+    if isinstance(delay_steps, bool) or not isinstance(delay_steps, int) or delay_steps < 0:
+        raise SynthesisError(f"delay_steps: must be an integer ≥ 0, got {delay_steps!r}")
+    req = margin_requirement(model, tau_rotor)
+    sig, sig_source = sigma_value(model, sigma)
+    dt = 1.0 / float(loop_rate)
+    sysm = eq30_matrices(sig)
+    searchable = isinstance(radius, str)
+    scale = [1.0] * len(AXES)
+    last = ""
+    for it in range(MARGIN_ITERATIONS):
+        regions, auto = resolve_regions(
+            model, structure, decay, radius, damping, kmax, loop_rate, scale
+        )
+        try:
+            g = _design(model, sig, sig_source, sigma, lam, structure, loop_rate, regions, auto, t0)
+        except SynthesisError as e:
+            if it == 0:
+                raise
+            raise MarginsError(
+                f"margins: cannot meet them: {last}; narrowing the discs to {scale} of "
+                f"their rotor-limit values leaves no certified design: {e}",
+                axes=[a for a, s in zip(AXES, scale, strict=True) if s < 1.0],
+            ) from None
+        mg: Margins | None
+        try:
+            mg = loop_margins(sysm.A, sysm.B, g.K, dt, req.tau_rotor, delay_steps)
+            bad = list(mg.missing(req.phase_deg, req.delay_s))
+        except MarginsError as e:
+            mg, bad = None, list(e.axes)
+        if not bad and mg is not None:
+            g.margins = mg
+            g.margin_requirement = req
+            if it:
+                g.constraints["radius_scale"] = list(scale)
+            g.constraints["margin_designs"] = it + 1
+            g.solve_time = time.perf_counter() - t0
+            return g
+        last = (
+            f"at tau_rotor = {1e3 * req.tau_rotor:g} ms ({req.source}), {delay_steps} step(s) "
+            f"of delay at dt = {1e3 * dt:g} ms: " + _missing_text(mg, bad, req)
+        )
+        if not searchable:
+            raise MarginsError(
+                f"margins: the design misses them {last}; the given radius is kept as "
+                "given (radius='auto' lets the synthesis narrow the discs)",
+                axes=bad,
+            )
+        T = (delay_steps + 0.5) * dt
+        if "roll" in bad or "pitch" in bad:  # x, y, z follow them (LOOP_SEPARATION)
+            bad = [a for a in bad if a not in ("x", "y", "z")]
+        for name in bad:
+            i = AXES.index(name)
+            f = SHRINK_RANGE[0] if mg is None else _shrink(mg[name], req, T)
+            scale[i] *= f
+        floor = [a for a, s in zip(AXES, scale, strict=True) if s < MIN_RADIUS_SCALE]
+        if floor:
+            raise MarginsError(
+                f"margins: cannot meet them {last}: {', '.join(floor)} would need a disc "
+                f"below {MIN_RADIUS_SCALE:g} of its rotor-limit radius",
+                axes=bad,
+            )
+    raise MarginsError(
+        f"margins: not met after {MARGIN_ITERATIONS} designs {last}",
+        axes=bad,
     )
