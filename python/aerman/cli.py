@@ -132,6 +132,8 @@ def cmd_synth(args: argparse.Namespace) -> int:
             kmax=args.kmax,
             structure=args.structure,
             loop_rate=args.loop_rate,
+            tau_rotor=args.tau,
+            delay_steps=args.delay_steps,
         )
         g.save(args.output)
         if args.header:
@@ -173,6 +175,20 @@ def cmd_synth(args: argparse.Namespace) -> int:
         for (idx, inp), name in zip(structure_groups("axis"), AXES, strict=True):
             kp, kd = g.K[inp[0], idx[0]], g.K[inp[0], idx[1]]
             print(f"  {name:<6}    k_p {kp:12.6g}   k_d {kd:12.6g}")
+    mg, req = g.margins, g.margin_requirement
+    if mg is not None and req is not None:
+        if "radius_scale" in c:
+            print(f"narrowed    disc x {_fmt(np.array(c['radius_scale']))}  (margin search)")
+        print(
+            f"margins     rotor lag tau = {1e3 * mg.tau_rotor:g} ms ({req.source}), "
+            f"{mg.delay_steps} step(s) of delay, ZOH at {1e3 * mg.dt:g} ms; each loop broken "
+            "at the plant input of its axis, the other loops closed"
+        )
+        print(
+            f"            required: phase >= {req.phase_deg:g} deg, delay >= "
+            f"{1e3 * req.delay_s:g} ms (met, certified)"
+        )
+        print("\n".join("  " + row for row in mg.table().splitlines()))
     print(f"solve time  {g.solve_time:.3f} s")
     written = [args.output] + [x for x in (args.header, args.rust) if x]
     print(f"wrote       {', '.join(str(w) for w in written)}")
@@ -347,6 +363,19 @@ def build_parser() -> argparse.ArgumentParser:
         type=float,
         default=1000.0,
         help="controller rate in Hz for the sampled-loop check (default 1000)",
+    )
+    syn.add_argument(
+        "--tau",
+        type=float,
+        default=None,
+        help="rotor time constant in s the margins are required at (default: the model's "
+        "rotors.time_constant; 0 = ideal rotors, designed for a nominal 30 ms)",
+    )
+    syn.add_argument(
+        "--delay-steps",
+        type=int,
+        default=1,
+        help="computation delay in control steps (default 1)",
     )
     syn.add_argument("--header", help="also write a C header with AERMAN_K[6][12]")
     syn.add_argument("--rust", help="also write a Rust const block with K: [[f64; 12]; 6]")
