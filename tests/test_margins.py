@@ -26,7 +26,8 @@ Paper = tuple[aerman.Model, Gains]
 ROOT = Path(__file__).resolve().parents[1]
 PAPER = ROOT / "examples" / "paper_hexarm.toml"
 
-# Default design of the paper platform (docs/synthesis.md), per axis (k_p, k_d) > 0.
+# The lag-unaware design the synthesis made before it required margins (roll and
+# x axes, (k_p, k_d) > 0): fixed gains for the closed-form and boundary tests.
 ROLL = (564.313, 41.071)
 X_AXIS = (22.652, 6.767)
 
@@ -307,51 +308,54 @@ def test_gain_margin_is_the_stability_boundary(tau: float) -> None:
 
 
 def test_default_design_delay_boundary(paper: Paper) -> None:
-    """The whole 6-axis loop at 1 kHz: pitch has the smallest delay margin at 30 ms."""
+    """The whole 6-axis loop at 1 kHz: pitch has the smallest delay margin at
+    30 ms (21.74 ms), roll the next (21.91 ms)."""
     model, gains = paper
     mg = design_margins(model, gains, tau_rotor=0.03)
     dm = min(a.delay_margin for a in mg.axes)
     assert mg["pitch"].delay_margin == dm
     design_margins(model, gains, 0.03, delay_steps=1 + math.floor(0.9 * dm / 1e-3))
+    design_margins(model, gains, 0.03, delay_steps=1 + 21)  # just below both
     with pytest.raises(MarginsError) as e:
         design_margins(model, gains, 0.03, delay_steps=1 + math.ceil(1.1 * dm / 1e-3))
-    assert set(e.value.axes) == {"pitch", "roll"}  # 11 ms extra: past roll's 10.93 ms too
+    assert set(e.value.axes) == {"pitch", "roll"}
     with pytest.raises(MarginsError) as e:
-        design_margins(model, gains, 0.03, delay_steps=1 + 10)  # between the two margins
-    assert e.value.axes == ("pitch",)
+        design_margins(model, gains, 0.03, delay_steps=1 + 22)  # past both 21.74 and 21.91 ms
+    assert set(e.value.axes) == {"pitch", "roll"}
 
 
 # ---------------------------------------------------------------------------
 # (4) the default design of the paper platform (docs/margins.md)
 # ---------------------------------------------------------------------------
-# measured: tau -> axis -> (GM, PM deg, delay margin ms)
+# measured: tau -> axis -> (GM, PM deg, delay margin ms).  The model has no
+# time constant, so the design is made for a nominal 30 ms with PM ≥ 30°.
 MEASURED = {
     0.02: {
-        "x": (93.05, 56.53, 134.13),
-        "z": (89.73, 57.33, 132.15),
-        "roll": (11.79, 30.33, 14.80),
-        "pitch": (10.63, 28.30, 13.06),
-        "yaw": (78.10, 54.74, 110.74),
+        "x": (126.0, 58.82, 184.87),
+        "z": (126.0, 58.82, 184.87),
+        "roll": (19.30, 40.31, 26.55),
+        "pitch": (19.19, 40.19, 26.37),
+        "yaw": (78.10, 54.74, 110.75),
     },
     0.03: {
-        "x": (89.29, 52.36, 125.57),
-        "z": (86.18, 53.05, 123.69),
-        "roll": (9.448, 20.13, 10.93),
-        "pitch": (8.29, 18.07, 9.32),
-        "yaw": (74.37, 49.92, 102.44),
+        "x": (122.1, 55.62, 175.93),
+        "z": (122.1, 55.62, 175.93),
+        "roll": (16.96, 30.66, 21.91),
+        "pitch": (16.85, 30.53, 21.74),
+        "yaw": (74.38, 49.92, 102.44),
     },
     0.05: {
-        "x": (82.31, 44.59, 110.19),
-        "z": (79.60, 45.12, 108.61),
-        "roll": (4.853, 7.18, 4.60),
-        "pitch": (3.689, 5.19, 3.17),
-        "yaw": (67.37, 41.15, 87.77),
+        "x": (115.0, 49.47, 159.42),
+        "z": (115.0, 49.47, 159.42),
+        "roll": (12.40, 17.64, 14.52),
+        "pitch": (12.29, 17.51, 14.36),
+        "yaw": (67.38, 41.15, 87.77),
     },
 }
 MISSING = {
     0.02: ("roll", "pitch"),
     0.03: ("roll", "pitch"),
-    0.05: ("x", "y", "roll", "pitch", "yaw"),
+    0.05: ("roll", "pitch", "yaw"),
 }
 
 
@@ -367,10 +371,10 @@ def test_default_design_margins(paper: Paper, tau: float) -> None:
         assert a.phase_margin == pytest.approx(pm, abs=0.05)
         assert 1e3 * a.delay_margin == pytest.approx(dm, rel=2e-3)
     assert mg["x"].phase_margin == pytest.approx(mg["y"].phase_margin, rel=1e-9)
-    # finding, not a failure: the current design misses 45° / 10 ms with lag
+    # the default design keeps 30° at 30 ms, not 45° (that needs the model's τ)
     assert mg.missing() == MISSING[tau]
     assert not mg.meets()
-    assert mg.meets(phase_deg=0.0, delay_s=0.0)
+    assert mg.meets(phase_deg=17.0, delay_s=0.010)
     assert mg.require(phase_deg=0.0, delay_s=0.0) is mg
     with pytest.raises(MarginsError, match="pitch: phase margin") as e:
         mg.require()
@@ -382,10 +386,11 @@ def test_default_design_ideal_rotors_and_slow_rotors(paper: Paper) -> None:
     mg = design_margins(model, gains)  # the model has no time constant: ideal rotors
     assert mg.tau_rotor == 0.0
     assert mg.meets()
-    assert min(a.phase_margin for a in mg.axes) == pytest.approx(64.80, abs=0.05)  # yaw
-    assert min(a.delay_margin for a in mg.axes) == pytest.approx(25.73e-3, rel=2e-3)  # pitch
+    assert min(a.phase_margin for a in mg.axes) == pytest.approx(64.79, abs=0.05)  # yaw
+    assert min(a.delay_margin for a in mg.axes) == pytest.approx(40.94e-3, rel=2e-3)  # pitch
+    design_margins(model, gains, tau_rotor=0.08)  # stable up to 100.15 ms
     with pytest.raises(MarginsError, match="roll, pitch") as e:
-        design_margins(model, gains, tau_rotor=0.08)
+        design_margins(model, gains, tau_rotor=0.12)
     assert e.value.axes == ("roll", "pitch")
     assert isinstance(e.value, aerman.SynthesisError)
 

@@ -210,18 +210,19 @@ def test_default_design_is_certified(default_gains, paper_model):
 
 
 def test_lambda_search_finds_the_minimum(default_gains, paper_model):
-    """γ(λ) has an interior minimum for the default design, and the search
-    lands on it: 0.05 decade (five times the search tolerance) on either side
-    the LMI still solves (a failed solve fails the test) and γ is larger, by
-    6.8 % below and 4.4 % above as measured; asserted ≥ 2 % (half the smaller
-    measured rise).  0.3 decade below the LMI is infeasible: the minimum lies
-    close to the feasibility edge, which is why the step matters."""
+    """γ(λ) has an interior minimum for the default design (its regions as
+    narrowed by the margin search), and the search lands on it: 0.05 decade
+    (five times the search tolerance) on either side the LMI still solves (a
+    failed solve fails the test) and γ is larger, by 5.4 % below and 5.4 %
+    above as measured; asserted ≥ 2 %.  0.3 decade below the solver no longer
+    reports Solved (AlmostSolved here): the minimum lies close to the
+    feasibility edge, which is why the step matters."""
     g = default_gains
-    reg, _ = syn.resolve_regions(paper_model)
+    reg, _ = syn.resolve_regions(paper_model, scale=g.constraints["radius_scale"])
     for lam in (g.lam * 10**-0.05, g.lam * 10**0.05):
         other = syn.solve_lmi(g.sigma, lam, "axis", reg).gamma
         assert other >= g.gamma * 1.02, (lam, other, g.gamma)
-    with pytest.raises(syn.SynthesisError, match="Infeasible"):
+    with pytest.raises(syn.SynthesisError, match="Infeasible|AlmostSolved"):
         syn.solve_lmi(g.sigma, g.lam * 10**-0.3, "axis", reg)
 
 
