@@ -139,6 +139,60 @@ def test_load_refuses_a_reordered_state_list(default_gains, tmp_path):
         load_gains(p)
 
 
+def test_margins_round_trip_exactly(default_gains, paper_model, tmp_path):
+    """[certificate.margins] is written and read back: load_gains computes the
+    margins again from K and they equal the stored ones, bit for bit."""
+    g = default_gains
+    text = g.to_toml()
+    assert "[certificate.margins]" in text
+    assert 'break = "plant input, per axis, other loops closed"' in text
+    back = load_gains(g.save(tmp_path / "g.toml"), paper_model)
+    assert back.margins == g.margins and back.margins is not None
+    assert back.margin_requirement == g.margin_requirement
+    assert back.margins.tau_rotor == 0.03 and back.margins.meets(30.0, 0.010)
+
+
+def _margin_line(text, key):
+    line = next(ln for ln in text.splitlines() if ln.startswith(f"{key} = "))
+    return line, [float(v) for v in line.split("= ", 1)[1].strip("[]").split(", ")]
+
+
+@pytest.mark.parametrize(("key", "index"), [("phase_margin_deg", 3), ("delay_margin", 4)])
+def test_load_refuses_an_edited_margin(default_gains, tmp_path, key, index):
+    """A stored margin changed by 1e-6 (relative; the check is 1e-9): refused
+    naming the field and the axis index."""
+
+    def edit(text):
+        line, vals = _margin_line(text, key)
+        vals[index] *= 1 + 1e-6
+        return text.replace(line, f"{key} = [" + ", ".join(repr(v) for v in vals) + "]")
+
+    p = _edited(tmp_path, default_gains, edit)
+    with pytest.raises(GainsFileError, match=rf"certificate\.margins\.{key}\[{index}\].*edited"):
+        load_gains(p)
+
+
+def test_load_refuses_a_weakened_margin_requirement(default_gains, tmp_path):
+    """The required phase margin lowered from 30° to 20°: not the rule, refused."""
+    p = _edited(
+        tmp_path,
+        default_gains,
+        lambda t: t.replace("required_phase_margin_deg = 30.0", "required_phase_margin_deg = 20.0"),
+    )
+    with pytest.raises(GainsFileError, match=r"certificate\.margins.*not the rule"):
+        load_gains(p)
+
+
+def test_load_refuses_a_file_without_margins(default_gains, tmp_path):
+    """A version-1 file (no [certificate.margins]) is refused: re-synthesise."""
+    p = _edited(tmp_path, default_gains, lambda t: t.replace("version = 2", "version = 1", 1))
+    with pytest.raises(GainsFileError, match="version"):
+        load_gains(p)
+    p = _edited(tmp_path, default_gains, lambda t: t.split("# Margins of the sampled loop")[0])
+    with pytest.raises(GainsFileError, match="certificate"):
+        load_gains(p)
+
+
 # ---- exports --------------------------------------------------------------
 def _numbers(rows_text, opener, closer):
     rows = re.findall(re.escape(opener) + r"([^\[\]{}]*)" + re.escape(closer), rows_text)

@@ -420,3 +420,84 @@ def test_refuses_bad_inputs(kw: dict[str, Any], msg: str) -> None:
         loop_margins(*siso(*X_AXIS), **args)
     with pytest.raises(MarginsError, match="shapes"):
         loop_margins(np.eye(2), np.ones((3, 1)), np.ones((1, 2)), 1e-3)
+
+
+# ---------------------------------------------------------------------------
+# (5) the margins in the certificate of aerman.synthesize
+# ---------------------------------------------------------------------------
+SLOW = ROOT / "examples" / "paper_hexarm_50ms.toml"
+
+
+@pytest.fixture(scope="module")
+def slow() -> Paper:
+    model = aerman.load_model(SLOW)
+    return model, aerman.synthesize(model)
+
+
+def _certificate_agrees_with_scipy(gains: Gains) -> None:
+    mg = gains.margins
+    assert mg is not None
+    for (kp, kd), am in zip(eq30_axis_gains(gains.K), mg.axes, strict=True):
+        ref = dfreqresp_margins(scipy_siso_loop(kp, kd, mg.tau_rotor, mg.dt, mg.delay_steps), mg.dt)
+        # 1 % is the issue's requirement (measured ~1e-9, as for the sweeps above)
+        assert am.phase_margin == pytest.approx(ref["pm"], rel=0.01)
+        assert am.crossover == pytest.approx(ref["wc"], rel=0.01)
+        assert am.delay_margin == pytest.approx(ref["dm"], rel=0.01)
+        assert am.gain_margin == pytest.approx(ref["gm"], rel=0.01)
+
+
+def test_certificate_margins_of_the_default_design(paper: Paper) -> None:
+    """No time constant in the model: the certificate holds the margins at a
+    nominal 30 ms, ≥ 30° and ≥ 10 ms (roll 30.66°, pitch 30.53° measured),
+    and agrees with the scipy.signal sweep."""
+    _, gains = paper
+    mg, req = gains.margins, gains.margin_requirement
+    assert mg is not None and req is not None
+    assert (mg.tau_rotor, mg.delay_steps, mg.dt) == (0.03, 1, 1e-3)
+    assert (req.phase_deg, req.delay_s) == (30.0, 0.010) and req.source.startswith("nominal")
+    assert mg.meets(30.0, 0.010)
+    assert min(a.phase_margin for a in mg.axes) == pytest.approx(30.53, abs=0.05)
+    _certificate_agrees_with_scipy(gains)
+
+
+def test_certificate_margins_with_50ms_rotors(slow: Paper) -> None:
+    """τ = 50 ms in the model: every axis ≥ 45° and ≥ 10 ms at 50 ms (the
+    search narrows roll, pitch and yaw; measured min 45.2°), and the figures
+    agree with the scipy.signal sweep."""
+    model, gains = slow
+    mg = gains.margins
+    assert mg is not None and mg.tau_rotor == 0.05 == model.rotors.time_constant
+    assert mg.meets(45.0, 0.010)
+    assert 45.0 <= min(a.phase_margin for a in mg.axes) < 47.0  # the search stops near 45°
+    scale = gains.constraints["radius_scale"]
+    assert all(s < 0.9 for s in scale[3:]), scale  # roll, pitch, yaw narrowed
+    _certificate_agrees_with_scipy(gains)
+
+
+def test_synthesize_takes_tau_rotor_and_delay_steps(paper: Paper) -> None:
+    """tau_rotor overrides the model's; delay_steps enters the loop."""
+    model, _ = paper
+    g = aerman.synthesize(model, tau_rotor=0.02, delay_steps=2)
+    assert g.margins is not None and g.margins.delay_steps == 2
+    assert g.margins.tau_rotor == 0.02 and g.margins.meets(45.0, 0.010)
+    with pytest.raises(aerman.SynthesisError, match="delay_steps"):
+        aerman.synthesize(model, delay_steps=-1)
+    with pytest.raises(aerman.SynthesisError, match="tau_rotor"):
+        aerman.synthesize(model, tau_rotor=-0.01)
+
+
+def test_unmeetable_requests_are_refused_naming_the_axis(paper: Paper, slow: Paper) -> None:
+    """τ = 0.5 s on the paper platform: no certified design keeps the margins
+    (roll and pitch are unstable until narrowed past what Theorem II can
+    certify).  A forced bandwidth (the rotor-limit discs given explicitly)
+    with 50 ms rotors: refused naming roll and pitch with their margins."""
+    model, _ = paper
+    with pytest.raises(MarginsError, match="roll") as e:
+        aerman.synthesize(model, tau_rotor=0.5)
+    assert "roll" in e.value.axes and "pitch" in e.value.axes
+    slow_model, _ = slow
+    wide = [4.76, 4.76, 4.93, 31.18, 33.50, 5.62]  # the auto discs of the paper platform
+    with pytest.raises(MarginsError, match=r"roll: phase margin \d+\.\d+°") as e:
+        aerman.synthesize(slow_model, radius=wide)
+    assert {"roll", "pitch"} <= set(e.value.axes)
+    assert isinstance(e.value, aerman.SynthesisError)

@@ -432,3 +432,23 @@ def test_kinematics_argument_errors(paper_model, method):
         with pytest.raises(ValueError) as e:
             f(bad)
         _assert_names(e, "q")
+
+
+def test_optional_rotor_dynamics_fields(tmp_path):
+    """rotors.time_constant (s, default 0 = ideal rotors) and rotors.slew_rate
+    (rad/s², default None = unlimited) are read; the paper file has neither.
+    A non-number is refused naming the field (the physical ranges are the
+    core's)."""
+    ref = aerman.load_model(PAPER_MODEL)
+    assert ref.rotors.time_constant == 0.0 and ref.rotors.slew_rate is None
+    data = copy.deepcopy(PAPER)
+    data["rotors"].update(time_constant=0.05, slew_rate=2.0e4)
+    path = tmp_path / "slow.toml"
+    path.write_text(tomli_w.dumps(data), encoding="utf-8")
+    m = aerman.load_model(path)
+    assert m.rotors.time_constant == 0.05 and m.rotors.slew_rate == 2.0e4
+    assert m.sha256 != ref.sha256
+    for key in ("time_constant", "slew_rate"):
+        bad = copy.deepcopy(PAPER)
+        bad["rotors"][key] = "fast"
+        _refused(tmp_path, tomli_w.dumps(bad), f"rotors.{key}")
