@@ -222,7 +222,7 @@ def test_lambda_search_finds_the_minimum(default_gains, paper_model):
     for lam in (g.lam * 10**-0.05, g.lam * 10**0.05):
         other = syn.solve_lmi(g.sigma, lam, "axis", reg).gamma
         assert other >= g.gamma * 1.02, (lam, other, g.gamma)
-    with pytest.raises(syn.SynthesisError, match="Infeasible|AlmostSolved"):
+    with pytest.raises(syn.SynthesisError, match=r"Infeasible|AlmostSolved"):
         syn.solve_lmi(g.sigma, g.lam * 10**-0.3, "axis", reg)
 
 
