@@ -482,3 +482,22 @@ def test_cli_synth_reports_bad_options(tmp_path, capsys):
     assert rc == 2
     assert "region is empty" in capsys.readouterr().err
     assert not (tmp_path / "g.toml").exists()
+
+
+def test_cli_synth_prints_the_margins(tmp_path, capsys):
+    """`aerman synth` prints the margins table, the rotor lag and the delay it
+    was computed for and where each loop is broken; a time constant that
+    cannot be met exits with status 2 naming the axis."""
+    from aerman.cli import main
+
+    out = tmp_path / "g.toml"
+    assert main(["synth", str(PAPER_MODEL), "-o", str(out), "--tau", "0.05"]) == 0
+    text = capsys.readouterr().out
+    assert "rotor lag tau = 50 ms (given tau_rotor), 1 step(s) of delay" in text
+    assert "broken at the plant input of its axis, the other loops closed" in text
+    assert "required: phase >= 45 deg, delay >= 10 ms" in text
+    assert "| roll |" in text and "delay margin (ms)" in text
+    rc = main(["synth", str(PAPER_MODEL), "-o", str(tmp_path / "h.toml"), "--tau", "0.5"])
+    assert rc == 2
+    assert "roll" in capsys.readouterr().err
+    assert not (tmp_path / "h.toml").exists()

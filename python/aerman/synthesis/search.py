@@ -327,8 +327,9 @@ def synthesize(
             if it == 0:
                 raise
             raise MarginsError(
-                f"margins: cannot meet them: {last}; narrowing the discs to {scale} of "
-                f"their rotor-limit values leaves no certified design: {e}",
+                f"margins: cannot meet them: {last}; narrowing the discs ("
+                + ", ".join(f"{a} × {s:.3g}" for a, s in zip(AXES, scale, strict=True) if s < 1)
+                + f") leaves no certified design: {e}",
                 axes=[a for a, s in zip(AXES, scale, strict=True) if s < 1.0],
             ) from None
         mg: Margins | None
