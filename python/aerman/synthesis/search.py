@@ -318,10 +318,10 @@ def synthesize(
     scale = [1.0] * len(AXES)
     last = ""
     for it in range(MARGIN_ITERATIONS):
-        regions, auto = resolve_regions(
-            model, structure, decay, radius, damping, kmax, loop_rate, scale
-        )
-        try:
+        try:  # a narrowed disc may also empty a region given explicitly (decay=...)
+            regions, auto = resolve_regions(
+                model, structure, decay, radius, damping, kmax, loop_rate, scale
+            )
             g = _design(model, sig, sig_source, sigma, lam, structure, loop_rate, regions, auto, t0)
         except SynthesisError as e:
             if it == 0:
