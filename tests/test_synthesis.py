@@ -210,18 +210,19 @@ def test_default_design_is_certified(default_gains, paper_model):
 
 
 def test_lambda_search_finds_the_minimum(default_gains, paper_model):
-    """γ(λ) has an interior minimum for the default design, and the search
-    lands on it: 0.05 decade (five times the search tolerance) on either side
-    the LMI still solves (a failed solve fails the test) and γ is larger, by
-    6.8 % below and 4.4 % above as measured; asserted ≥ 2 % (half the smaller
-    measured rise).  0.3 decade below the LMI is infeasible: the minimum lies
-    close to the feasibility edge, which is why the step matters."""
+    """γ(λ) has an interior minimum for the default design (its regions as
+    narrowed by the margin search), and the search lands on it: 0.05 decade
+    (five times the search tolerance) on either side the LMI still solves (a
+    failed solve fails the test) and γ is larger, by 5.4 % below and 5.4 %
+    above as measured; asserted ≥ 2 %.  0.3 decade below the solver no longer
+    reports Solved (AlmostSolved here): the minimum lies close to the
+    feasibility edge, which is why the step matters."""
     g = default_gains
-    reg, _ = syn.resolve_regions(paper_model)
+    reg, _ = syn.resolve_regions(paper_model, scale=g.constraints["radius_scale"])
     for lam in (g.lam * 10**-0.05, g.lam * 10**0.05):
         other = syn.solve_lmi(g.sigma, lam, "axis", reg).gamma
         assert other >= g.gamma * 1.02, (lam, other, g.gamma)
-    with pytest.raises(syn.SynthesisError, match="Infeasible"):
+    with pytest.raises(syn.SynthesisError, match=r"Infeasible|AlmostSolved"):
         syn.solve_lmi(g.sigma, g.lam * 10**-0.3, "axis", reg)
 
 
@@ -481,3 +482,22 @@ def test_cli_synth_reports_bad_options(tmp_path, capsys):
     assert rc == 2
     assert "region is empty" in capsys.readouterr().err
     assert not (tmp_path / "g.toml").exists()
+
+
+def test_cli_synth_prints_the_margins(tmp_path, capsys):
+    """`aerman synth` prints the margins table, the rotor lag and the delay it
+    was computed for and where each loop is broken; a time constant that
+    cannot be met exits with status 2 naming the axis."""
+    from aerman.cli import main
+
+    out = tmp_path / "g.toml"
+    assert main(["synth", str(PAPER_MODEL), "-o", str(out), "--tau", "0.05"]) == 0
+    text = capsys.readouterr().out
+    assert "rotor lag tau = 50 ms (given tau_rotor), 1 step(s) of delay" in text
+    assert "broken at the plant input of its axis, the other loops closed" in text
+    assert "required: phase >= 45 deg, delay >= 10 ms" in text
+    assert "| roll |" in text and "delay margin (ms)" in text
+    rc = main(["synth", str(PAPER_MODEL), "-o", str(tmp_path / "h.toml"), "--tau", "0.5"])
+    assert rc == 2
+    assert "roll" in capsys.readouterr().err
+    assert not (tmp_path / "h.toml").exists()

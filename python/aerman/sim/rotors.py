@@ -113,14 +113,10 @@ def check_dynamics(dyn: RotorDynamics) -> RotorDynamics:
 
 
 def rotor_dynamics(model: Any) -> RotorDynamics:
-    """The rotor lag of ``model``: ``rotors.time_constant`` (s, absent = 0) and
-    ``rotors.slew_rate`` (rad/s², absent or None = unlimited), checked.
-
-    The one place that reads these optional model-file fields."""
+    """The rotor lag of ``model``: ``rotors.time_constant`` (s, 0 = ideal) and
+    ``rotors.slew_rate`` (rad/s², None = unlimited), checked."""
     r = model.rotors
-    return check_dynamics(
-        RotorDynamics(getattr(r, "time_constant", 0.0), getattr(r, "slew_rate", None))
-    )
+    return check_dynamics(RotorDynamics(r.time_constant, r.slew_rate))
 
 
 def lag_step(
