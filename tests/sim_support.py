@@ -3,9 +3,7 @@ mass matrix, random platforms, and placing a MuJoCo model at a state."""
 
 from __future__ import annotations
 
-import copy
 import math
-from types import SimpleNamespace
 
 import mujoco
 import numpy as np
@@ -146,11 +144,12 @@ def _place(m, d, model, pos, euler, q):
 def lagged_model(
     model: aerman.Model, time_constant: float, slew_rate: float | None = None
 ) -> aerman.Model:
-    """A copy of ``model`` whose ``rotors`` carry ``time_constant`` (s) and
-    ``slew_rate`` (rad/s², None = unlimited), as a model file with those
-    optional fields gives them."""
-    out = copy.copy(model)
-    out.rotors = SimpleNamespace(
-        **{**vars(model.rotors), "time_constant": time_constant, "slew_rate": slew_rate}
-    )
-    return out
+    """``model`` loaded again with ``rotors.time_constant`` (s) and
+    ``rotors.slew_rate`` (rad/s², None = unlimited) set, as a model file with
+    those optional fields gives them."""
+    data = model.to_dict()
+    data["rotors"]["time_constant"] = time_constant
+    data["rotors"].pop("slew_rate", None)
+    if slew_rate is not None:
+        data["rotors"]["slew_rate"] = slew_rate
+    return aerman.Model(data, source=f"{model.source} with {time_constant:g} s rotors")

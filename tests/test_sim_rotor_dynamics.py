@@ -4,7 +4,6 @@ linear rotor drag (docs/plant.md#rotor-drag)."""
 from __future__ import annotations
 
 import math
-from types import SimpleNamespace
 from typing import Any
 
 import numpy as np
@@ -159,7 +158,7 @@ def test_plant_takes_the_lag_from_its_truth_model(paper_model: Model) -> None:
     w0, cmd, w = _step_response(m, None, n=5)
     assert w[0] == pytest.approx(cmd + (w0 - cmd) * math.exp(-1e-3 / 0.04), abs=1e-9)
     with pytest.raises(ValueError, match="time_constant"):
-        rotor_dynamics(SimpleNamespace(rotors=SimpleNamespace(time_constant=-0.01)))
+        Plant(paper_model, rotors=RotorDynamics(-0.01))
     with pytest.raises(ValueError, match="slew_rate"):
         Plant(paper_model, rotors=RotorDynamics(0.01, 0.0))
 
@@ -167,13 +166,10 @@ def test_plant_takes_the_lag_from_its_truth_model(paper_model: Model) -> None:
 def test_model_file_fields_reach_the_plant_and_survive_perturb(paper_model: Model) -> None:
     """A model built by the loader with ``rotors.time_constant`` and
     ``rotors.slew_rate`` gives the plant that lag, and perturb keeps it
-    (skipped while the loader does not know the optional fields)."""
+    and the rest of the rotor table."""
     data = paper_model.to_dict()
     data["rotors"].update(time_constant=0.05, slew_rate=4.0e4)
-    try:
-        m = aerman.Model(data)
-    except aerman.ModelError:
-        pytest.skip("the model loader has no rotors.time_constant / rotors.slew_rate yet")
+    m = aerman.Model(data)
     assert rotor_dynamics(m) == (0.05, 4.0e4)
     assert Plant(m).rotor_dynamics == (0.05, 4.0e4)
     assert rotor_dynamics(aerman.sim.perturb(m, 2)) == (0.05, 4.0e4)
