@@ -2,7 +2,7 @@
 //!
 //! ```text
 //! step_loop [--arm paper|seven] [--stage step|kinematics_inertia|kin_inertia_disturbance]
-//!           [--steps N] [--batches B]
+//!           [--steps N] [--batches B] [--integral on|off] [--time-constant S]
 //! step_loop --arm seven --print-model      # the arm's model in the TOML schema
 //! step_loop --arm paper --print-sequence   # the 1000 measurements, one per line
 //! ```
@@ -15,11 +15,14 @@
 //! cycled) are built before the loop, so under `valgrind --tool=callgrind`
 //! the difference of the instruction counts of two runs with different `N`
 //! (and `--batches 1`) is the cost of the calls alone: `benches/compare.py`
-//! does that.
+//! does that. The controller has the default options (integral action on)
+//! unless `--integral off` (eq32 as printed: the checksum of the loop before
+//! integral action); `--time-constant S` gives the model rotors with that
+//! time constant (s, default 0 = ideal). Both are stated in the output line.
 
-use aerman_benches::{controller, sequence, setpoint, Arm};
+use aerman_benches::{pd_gains, sequence, setpoint, Arm};
 use aerman_core::arm::ArmKinematics;
-use aerman_core::control::Controller;
+use aerman_core::control::{Controller, ControllerConfig};
 use aerman_core::disturbance::{BodyMotion, Disturbance, TauForm};
 use aerman_core::estimator::Measurement;
 use aerman_core::inertia::InertiaParams;
@@ -54,6 +57,8 @@ struct Args {
     batches: usize,
     print_model: bool,
     print_sequence: bool,
+    integral: bool,
+    time_constant: f64,
 }
 
 /// The timed loop of the whole step: `steps` calls, cycling through `seq`.
@@ -106,6 +111,22 @@ fn run_model(model: &Model, seq: &[Measurement], steps: usize, disturbance: bool
     sum
 }
 
+/// `m` with its rotors' time constant set to `tc` (s), validated.
+fn with_time_constant(m: &Model, tc: f64) -> Result<Model, aerman_core::ModelError> {
+    let rotors = aerman_core::RotorParams {
+        time_constant: tc,
+        ..*m.rotors()
+    };
+    Model::new(
+        m.gravity(),
+        *m.uav(),
+        rotors,
+        *m.base_position_b(),
+        *m.base_rotation_b(),
+        m.links(),
+    )
+}
+
 fn parse_args() -> Result<Args, String> {
     let mut a = Args {
         arm: Arm::Paper,
@@ -114,6 +135,8 @@ fn parse_args() -> Result<Args, String> {
         batches: 21,
         print_model: false,
         print_sequence: false,
+        integral: true,
+        time_constant: 0.0,
     };
     let mut args = std::env::args().skip(1);
     while let Some(flag) = args.next() {
@@ -151,12 +174,26 @@ fn parse_args() -> Result<Args, String> {
                     .filter(|b| *b > 0)
                     .ok_or(format!("--batches: not a positive count: {v:?}"))?;
             }
+            "--integral" => {
+                a.integral = match value("--integral")?.as_str() {
+                    "on" => true,
+                    "off" => false,
+                    v => return Err(format!("--integral: {v:?} is neither on nor off")),
+                }
+            }
+            "--time-constant" => {
+                let v = value("--time-constant")?;
+                a.time_constant = v
+                    .parse()
+                    .map_err(|_| format!("--time-constant: not a number: {v:?}"))?;
+            }
             "--print-model" => a.print_model = true,
             "--print-sequence" => a.print_sequence = true,
             other => {
                 return Err(format!(
                     "unknown argument {other:?} \
-                     (--arm, --stage, --steps, --batches, --print-model, --print-sequence)"
+                     (--arm, --stage, --steps, --batches, --integral, --time-constant, \
+                     --print-model, --print-sequence)"
                 ))
             }
         }
@@ -176,7 +213,7 @@ fn model_toml(name: &str, m: &Model) -> String {
     let mut s = format!(
         "name = \"{name}\"\ngravity = {:?}\n[uav]\nmass = {:?}\ninertia = {}\n[rotors]\n\
          arm_length = {:?}\nthrust_coeff = {:?}\ntorque_coeff = {:?}\nmin_speed = {:?}\n\
-         max_speed = {:?}\n[arm]\nbase_position = {}\nbase_rotation = {}\n",
+         max_speed = {:?}\n{}[arm]\nbase_position = {}\nbase_rotation = {}\n",
         m.gravity(),
         m.uav().mass,
         m3(&m.uav().inertia_b),
@@ -185,6 +222,11 @@ fn model_toml(name: &str, m: &Model) -> String {
         r.torque_coeff,
         r.min_speed,
         r.max_speed,
+        if r.time_constant > 0.0 {
+            format!("time_constant = {:?}\n", r.time_constant)
+        } else {
+            String::new()
+        },
         v3(m.base_position_b()),
         m3(m.base_rotation_b()),
     );
@@ -212,7 +254,11 @@ fn main() -> ExitCode {
             return ExitCode::from(2);
         }
     };
-    let model = match a.arm.model() {
+    let model = match a
+        .arm
+        .model()
+        .and_then(|m| with_time_constant(&m, a.time_constant))
+    {
         Ok(m) => m,
         Err(e) => {
             eprintln!("step_loop: model refused: {e:?}");
@@ -223,7 +269,15 @@ fn main() -> ExitCode {
         print!("{}", model_toml(a.arm.name(), &model));
         return ExitCode::SUCCESS;
     }
-    let mut c = match controller(&model) {
+    let cfg = ControllerConfig {
+        integral_gain: if a.integral {
+            ControllerConfig::default().integral_gain
+        } else {
+            0.0
+        },
+        ..ControllerConfig::default()
+    };
+    let mut c = match Controller::new(&model, &pd_gains(), cfg) {
         Ok(c) => c,
         Err(e) => {
             eprintln!("step_loop: controller refused: {e:?}");
@@ -269,7 +323,7 @@ fn main() -> ExitCode {
     let min = per_call.first().copied().unwrap_or(f64::NAN);
     println!(
         "arm={} n_links={} stage={} steps={} batches={} ns_per_call_median={:.1} \
-         ns_per_call_min={:.1} controller_bytes={} checksum={:?}",
+         ns_per_call_min={:.1} controller_bytes={} integral={} time_constant={:?} checksum={:?}",
         a.arm.name(),
         model.n_links(),
         a.stage.name(),
@@ -278,6 +332,8 @@ fn main() -> ExitCode {
         median,
         min,
         core::mem::size_of::<Controller>(),
+        if a.integral { "on" } else { "off" },
+        a.time_constant,
         checksum
     );
     ExitCode::SUCCESS

@@ -35,6 +35,10 @@ pub enum Field {
     LinkCom,
     /// A link's inertia `I_j^{cj}`, kg m².
     LinkInertia,
+    /// Rotor speed time constant, s (≥ 0).
+    RotorTimeConstant,
+    /// Rotor slew-rate limit, rad/s² (> 0, +∞ = none).
+    RotorSlewRate,
 }
 
 /// What is wrong with a parameter or an input.
@@ -194,6 +198,10 @@ pub enum ConfigOption {
     NoiseBiasAngular,
     /// `noise.bias_linear`.
     NoiseBiasLinear,
+    /// `integral_gain`.
+    IntegralGain,
+    /// `integral_limit`, m/s² (rad/s² for yaw).
+    IntegralLimit,
 }
 
 /// A refused option of a controller or an estimator.

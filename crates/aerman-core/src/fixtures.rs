@@ -19,7 +19,7 @@ pub fn paper_uav() -> UavParams {
 }
 
 /// The paper's rotors: `d = 0.45` m, `c_T = 1.2e-5` N/(rad/s)²,
-/// `c_τ = 2e-7` N m/(rad/s)², 150-1050 rad/s.
+/// `c_τ = 2e-7` N m/(rad/s)², 150-1050 rad/s, ideal (no lag, no slew limit).
 pub fn paper_rotors() -> RotorParams {
     RotorParams {
         arm_length: 0.45,
@@ -27,6 +27,8 @@ pub fn paper_rotors() -> RotorParams {
         torque_coeff: 2.0e-7,
         min_speed: 150.0,
         max_speed: 1050.0,
+        time_constant: 0.0,
+        slew_rate: Real::INFINITY,
     }
 }
 

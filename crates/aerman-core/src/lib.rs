@@ -37,6 +37,7 @@ pub mod inertia;
 pub mod kalman;
 pub mod model;
 pub mod rotation;
+pub mod rotor;
 pub mod validate;
 
 pub use error::{ConfigError, ConfigOption, ErrorKind, Field, Input, InputError, ModelError};
@@ -84,6 +85,10 @@ pub mod math {
         } else {
             0.5 * (lo + hi)
         }
+    }
+    /// `e^x`.
+    pub fn exp(x: Real) -> Real {
+        <Real as ComplexField>::exp(x)
     }
     /// `atan2(y, x)`.
     pub fn atan2(y: Real, x: Real) -> Real {

@@ -61,6 +61,12 @@ pub struct RotorParams {
     pub min_speed: Real,
     /// rad/s.
     pub max_speed: Real,
+    /// Time constant `τ_m` of each rotor's first-order speed lag, s, ≥ 0;
+    /// 0 = ideal rotors (the speed is the command). [`crate::rotor`].
+    pub time_constant: Real,
+    /// Largest rate of change of a rotor's speed, rad/s², > 0;
+    /// `Real::INFINITY` = no limit. [`crate::rotor`].
+    pub slew_rate: Real,
 }
 
 /// Validated platform parameters. Build with [`Model::new`].
@@ -146,6 +152,28 @@ impl Model {
         positive(rotors.max_speed, Field::RotorMaxSpeed, None)?;
         if rotors.min_speed >= rotors.max_speed {
             return Err(ModelError::new(Field::RotorMaxSpeed, ErrorKind::BadRange));
+        }
+        if !rotors.time_constant.is_finite() {
+            return Err(ModelError::new(
+                Field::RotorTimeConstant,
+                ErrorKind::NonFinite,
+            ));
+        }
+        if rotors.time_constant < 0.0 {
+            return Err(ModelError::new(
+                Field::RotorTimeConstant,
+                ErrorKind::NotPositive,
+            ));
+        }
+        // +inf is "no limit"; NaN and −inf are refused.
+        if rotors.slew_rate.is_nan() || rotors.slew_rate == Real::NEG_INFINITY {
+            return Err(ModelError::new(Field::RotorSlewRate, ErrorKind::NonFinite));
+        }
+        if rotors.slew_rate <= 0.0 {
+            return Err(ModelError::new(
+                Field::RotorSlewRate,
+                ErrorKind::NotPositive,
+            ));
         }
         if !all_finite(base_position_b.as_slice()) {
             return Err(ModelError::new(
@@ -314,6 +342,46 @@ mod tests {
         assert_eq!(
             err,
             Err(ModelError::new(Field::ArmLinks, ErrorKind::BadCount))
+        );
+    }
+
+    #[test]
+    fn rotor_dynamics_fields() {
+        let m = paper();
+        let build = |tc: Real, slew: Real| {
+            let r = RotorParams {
+                time_constant: tc,
+                slew_rate: slew,
+                ..*m.rotors()
+            };
+            Model::new(
+                9.81,
+                *m.uav(),
+                r,
+                *m.base_position_b(),
+                *m.base_rotation_b(),
+                m.links(),
+            )
+            .map(|_| ())
+        };
+        assert_eq!(build(0.0, Real::INFINITY), Ok(()));
+        assert_eq!(build(0.05, 2.0e4), Ok(()));
+        let e = |f, k| Err(ModelError::new(f, k));
+        assert_eq!(
+            build(-1e-3, Real::INFINITY),
+            e(Field::RotorTimeConstant, ErrorKind::NotPositive)
+        );
+        assert_eq!(
+            build(Real::NAN, Real::INFINITY),
+            e(Field::RotorTimeConstant, ErrorKind::NonFinite)
+        );
+        assert_eq!(
+            build(0.0, 0.0),
+            e(Field::RotorSlewRate, ErrorKind::NotPositive)
+        );
+        assert_eq!(
+            build(0.0, Real::NAN),
+            e(Field::RotorSlewRate, ErrorKind::NonFinite)
         );
     }
 }

@@ -6,7 +6,11 @@
 //!   its rate fed forward analytically and its acceleration;
 //! - [`attitude`]: `ν2 = K₂ x + Φ̈_d` and the feedback-linearising torque
 //!   of eq28 with `−τ̂_dis`;
-//! - eq22 allocation ([`crate::allocation`]).
+//! - eq22 allocation ([`crate::allocation`]);
+//! - [`integral`]: integral action on `x, y, z, ψ` with anti-windup (beyond
+//!   the paper; on by default, `integral_gain = 0` gives eq32 as printed);
+//! - the rotor model [`crate::rotor`]: the speeds delivered are predicted
+//!   from the commands and fed to the estimator when none are measured.
 //!
 //! This module is over 400 lines because it holds what a caller of the
 //! controller sees, each type documented field by field (the options and
@@ -19,6 +23,7 @@
 //! help define), the rows for `ν2` with the current one.
 
 pub mod attitude;
+pub mod integral;
 pub mod position;
 pub mod reference;
 
@@ -32,9 +37,11 @@ use crate::error::{ConfigError, ConfigOption, ErrorKind, InputError};
 use crate::estimator::{DisturbanceEstimator, Estimate, EstimatorNoise, Measurement};
 use crate::model::Model;
 use crate::rotation::EulerTrig;
+use crate::rotor::RotorLag;
 use crate::validate::validate_dt;
 use crate::{Mat3, Real, Vec3};
 use attitude::attitude_error;
+use integral::{Integral, StepLimits};
 use nalgebra::{SMatrix, SVector};
 use position::PositionLoop;
 use reference::{AttitudeReference, ReferenceInput};
@@ -138,20 +145,32 @@ pub struct ControllerConfig {
     /// Time constant of the filtered differences (Φ̈_d, dF̂/dt), s.
     pub derivative_tau: Real,
     /// Known measurement latency, in steps (≤ [`MAX_DELAY_STEPS`]): the
-    /// estimator's model is then fed the rotor command that was acting when
-    /// the measurement was taken, not the latest one.
+    /// estimator's model is then fed the rotor speeds predicted for the
+    /// step the measurement was taken in, not the latest ones.
     pub delay_steps: u32,
     /// Time constant of the low-pass on `v̇_b` used for `Φ̇_d`, s: `v̇` of O
     /// responds at once to the torque (through `ω̇ × r_oc`), so an unfiltered
     /// feed-forward closes a one-step loop through the attitude reference.
     pub accel_tau: Real,
+    /// Integral action on `x, y, z, ψ` ([`integral`]), relative to each
+    /// axis' PD gains of `K`: `k_I = integral_gain · k_p k_d` (1/s³), in
+    /// [0, 1) (1 is the Routh bound of eq30's double integrator). 0 = no
+    /// integral (eq32 as printed). Default 0.2: for the default design of
+    /// the paper platform the slowest pole moves from −3.4 to −2.1 /s and
+    /// the phase margin of a position axis from 66° to 62°.
+    pub integral_gain: Real,
+    /// Largest integral contribution per axis, m/s² for `x, y, z` (NED),
+    /// rad/s² for `ψ`, ≥ 0 (0 = no integral). Default 2.0 (0.2 g: a 20 %
+    /// thrust error).
+    pub integral_limit: Real,
 }
 
 impl ControllerConfig {
     /// Check every option once; the error names the option. `max_tilt` in
     /// (0, 1.5) rad, `max_position_error` > 0, `derivative_tau` and
     /// `accel_tau` ≥ 0, `delay_steps` ≤ [`MAX_DELAY_STEPS`], `dt` in (0, 1]
-    /// s and every noise figure > 0; all finite.
+    /// s, `integral_gain` in [0, 1), `integral_limit` ≥ 0 and every noise
+    /// figure > 0; all finite.
     pub fn validate(&self) -> Result<(), ConfigError> {
         let bad = |option, kind| Err(ConfigError::new(option, kind));
         validate_dt(self.dt)?;
@@ -181,6 +200,17 @@ impl ControllerConfig {
         if self.delay_steps as usize > MAX_DELAY_STEPS {
             return bad(ConfigOption::DelaySteps, ErrorKind::BadRange);
         }
+        for (option, v, hi) in [
+            (ConfigOption::IntegralGain, self.integral_gain, 1.0),
+            (ConfigOption::IntegralLimit, self.integral_limit, Real::MAX),
+        ] {
+            if !v.is_finite() {
+                return bad(option, ErrorKind::NonFinite);
+            }
+            if !(0.0..hi).contains(&v) {
+                return bad(option, ErrorKind::BadRange);
+            }
+        }
         self.noise.validate()
     }
 }
@@ -198,6 +228,8 @@ impl Default for ControllerConfig {
             max_position_error: 1.0,
             derivative_tau: 0.05,
             accel_tau: 0.02,
+            integral_gain: 0.2,
+            integral_limit: 2.0,
         }
     }
 }
@@ -207,6 +239,13 @@ impl Default for ControllerConfig {
 pub struct ControlOutput {
     /// Rotor speeds, rad/s, eq22 order, within `[min_speed, max_speed]`.
     pub rotor_speeds: [Real; N_ROTORS],
+    /// The speeds the rotor model ([`crate::rotor`]) predicts delivered
+    /// over this step for this command, rad/s, eq22 order (the command
+    /// itself for ideal rotors).
+    pub delivered_speeds: [Real; N_ROTORS],
+    /// The integral contributions `(a_x, a_y, a_z, a_ψ)` used in this step,
+    /// m/s² (NED, in `ν1`) and rad/s² (in `ν2`); zero without integral.
+    pub integral: [Real; 4],
     /// What happened ([`ControlStatus`] bits).
     pub status: ControlStatus,
     /// The refused input, when `INPUT_REJECTED` is set.
@@ -258,7 +297,13 @@ pub struct Controller {
     hover_speeds: [Real; N_ROTORS],
     position: PositionLoop,
     reference: AttitudeReference,
-    /// Past commands, newest at `history_head`; `history_len` valid entries.
+    integral: Integral,
+    rotor_lag: RotorLag,
+    /// Predicted delivered speeds of the last step (the hover speeds
+    /// before the first, as a plant starting in hover).
+    delivered: [Real; N_ROTORS],
+    /// Past predicted delivered speeds, newest at `history_head`;
+    /// `history_len` valid entries.
     history: [[Real; N_ROTORS]; MAX_DELAY_STEPS + 1],
     history_head: usize,
     history_len: usize,
@@ -317,6 +362,9 @@ impl Controller {
             hover_speeds,
             position: PositionLoop::new(ms, model.gravity(), cfg.max_tilt, cfg.max_position_error),
             reference: AttitudeReference::new(ms, cfg.dt, cfg.derivative_tau, cfg.accel_tau),
+            integral: Integral::new(k, cfg.integral_gain, cfg.integral_limit, cfg.dt),
+            rotor_lag: RotorLag::new(model.rotors(), cfg.dt),
+            delivered: hover_speeds,
             history: [[0.0; N_ROTORS]; MAX_DELAY_STEPS + 1],
             history_head: 0,
             history_len: 0,
@@ -324,10 +372,13 @@ impl Controller {
         })
     }
 
-    /// Forget all state (estimator, references, last command).
+    /// Forget all state (estimator, references, integral, rotor speeds,
+    /// last command).
     pub fn reset(&mut self) {
         self.estimator.reset();
         self.history_len = 0;
+        self.delivered = self.hover_speeds;
+        self.integral.reset();
         self.reference.reset();
         self.last = ControlOutput::default();
     }
@@ -361,14 +412,16 @@ impl Controller {
             ..ControlOutput::default()
         };
         out.status.set(status);
-        self.remember(self.hover_speeds);
+        out.delivered_speeds = self.remember(self.hover_speeds);
+        out.integral = self.integral.state();
         self.last = out;
         out
     }
 
     /// One estimate-and-control step. `meas.rotor_speeds` may be `None`:
-    /// the controller then uses its own last command. Never panics; a bad
-    /// input gives the safe hover command and `INPUT_REJECTED`.
+    /// the controller then uses the speeds its rotor model predicts from
+    /// its own commands (for the step `delay_steps` back). Never panics; a
+    /// bad input gives the safe hover command and `INPUT_REJECTED`.
     pub fn step(&mut self, meas: &Measurement, sp: &Setpoint) -> ControlOutput {
         if let Err(e) = sp.check() {
             return self.safe(ControlStatus::INPUT_REJECTED, Some(e));
@@ -389,7 +442,7 @@ impl Controller {
             Ok(t) => (t, trig.euler_rate_matrix_inv()),
             Err(e) => return self.safe(ControlStatus::GIMBAL_LOCK, Some(e)),
         };
-        let out = self.law(&m, sp, &est, &trig, &t_mat, &t_inv);
+        let mut out = self.law(&m, sp, &est, &trig, &t_mat, &t_inv);
         let finite = out.rotor_speeds.iter().all(|v| v.is_finite())
             && crate::validate::all_finite(out.x.as_slice())
             && out.thrust.is_finite();
@@ -397,13 +450,14 @@ impl Controller {
             self.reset();
             return self.safe(ControlStatus::NUMERIC_FAULT, None);
         }
-        self.remember(out.rotor_speeds);
+        out.delivered_speeds = self.remember(out.rotor_speeds);
         self.last = out;
         out
     }
 
-    /// The command acting `delay_steps` steps before the latest one (the
-    /// one the measurement saw), or the latest if the history is shorter.
+    /// The predicted speeds delivered `delay_steps` steps before the latest
+    /// step (the ones the measurement saw), or the latest if the history is
+    /// shorter.
     fn command_at_measurement(&self) -> Option<[Real; N_ROTORS]> {
         if self.history_len == 0 {
             return None;
@@ -413,12 +467,17 @@ impl Controller {
         self.history.get(idx).copied()
     }
 
-    fn remember(&mut self, speeds: [Real; N_ROTORS]) {
+    /// Pass the command through the rotor model and keep the delivered
+    /// speeds it predicts (returned).
+    fn remember(&mut self, command: [Real; N_ROTORS]) -> [Real; N_ROTORS] {
+        let speeds = self.rotor_lag.step(&self.delivered, &command);
+        self.delivered = speeds;
         self.history_head = (self.history_head + 1) % (MAX_DELAY_STEPS + 1);
         if let Some(slot) = self.history.get_mut(self.history_head) {
             *slot = speeds;
         }
         self.history_len = (self.history_len + 1).min(MAX_DELAY_STEPS + 1);
+        speeds
     }
 
     /// `(F̂, τ̂)` used in eq24 and eq28 (`ControllerConfig::compensate`,
@@ -461,7 +520,12 @@ impl Controller {
         let e_rate_prev = euler_rate - prev.rate;
         let e_att_prev = attitude_error(&m.euler, &prev.euler);
         let x_prev = error_state(&e_p, &e_v, &e_att_prev, &e_rate_prev);
-        let nu1 = position::nu1(&self.k, &x_prev, &sp.accel_n);
+        let (a_int, a_int_yaw) = self.integral.contribution();
+        let integral = self.integral.state();
+        let mut nu1 = position::nu1(&self.k, &x_prev, &sp.accel_n);
+        if self.integral.on() {
+            nu1 += a_int;
+        }
         let demand = self.position.force(&f_hat, &nu1);
         let mut status = demand.status;
         if est.skipped.any() {
@@ -482,7 +546,10 @@ impl Controller {
         // Attitude loop with the current reference.
         let e_att = attitude_error(&m.euler, &desired.euler);
         let x = error_state(&e_p, &e_v, &e_att, &(euler_rate - desired.rate));
-        let nu2 = attitude::nu2(&self.k, &x, &desired.accel);
+        let mut nu2 = attitude::nu2(&self.k, &x, &desired.accel);
+        if self.integral.on() {
+            nu2.z += a_int_yaw;
+        }
         let t_dot = trig
             .euler_rate_matrix_dot(&euler_rate)
             .unwrap_or(Mat3::zeros());
@@ -494,8 +561,16 @@ impl Controller {
             status.set(ControlStatus::SATURATED);
         }
         self.reference.finish(desired, nu2);
+        let limits = StepLimits {
+            status,
+            f: demand.f,
+            saturation,
+        };
+        self.integral.update(&e_p, e_att.z, &limits);
         ControlOutput {
             rotor_speeds: speeds.into(),
+            delivered_speeds: speeds.into(),
+            integral,
             status,
             error: None,
             nu1,
