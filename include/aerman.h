@@ -195,6 +195,14 @@ typedef enum {
    * A link's inertia `I_j^{cj}`, kg m².
    */
   AERMAN_FIELD_LINK_INERTIA,
+  /**
+   * Rotor speed time constant, s (≥ 0).
+   */
+  AERMAN_FIELD_ROTOR_TIME_CONSTANT,
+  /**
+   * Rotor slew-rate limit, rad/s² (> 0, +∞ = none).
+   */
+  AERMAN_FIELD_ROTOR_SLEW_RATE,
 } AermanField;
 
 /**
@@ -352,6 +360,14 @@ typedef enum {
    * `noise.bias_linear`.
    */
   AERMAN_CONFIG_OPTION_NOISE_BIAS_LINEAR,
+  /**
+   * `integral_gain`.
+   */
+  AERMAN_CONFIG_OPTION_INTEGRAL_GAIN,
+  /**
+   * `integral_limit`, m/s² (rad/s² for yaw).
+   */
+  AERMAN_CONFIG_OPTION_INTEGRAL_LIMIT,
 } AermanConfigOption;
 
 /**
@@ -514,6 +530,17 @@ typedef struct {
    * approached at a bounded speed instead of overshooting).
    */
   double max_position_error;
+  /**
+   * Integral action on x, y, z and yaw, as a fraction of each axis'
+   * `k_p k_d` of the gain, in [0, 1); 0 = none (the paper's eq32: what a
+   * struct zeroed by hand gets; `aerman_config_default` gives 0.2).
+   */
+  double integral_gain;
+  /**
+   * Largest integral contribution per axis, m/s² (x, y, z) and rad/s²
+   * (yaw), ≥ 0; 0 = no integral. Default 2.0.
+   */
+  double integral_limit;
 } AermanConfig;
 
 /**
@@ -604,6 +631,16 @@ typedef struct {
    * Links; entries past `n_links` are ignored.
    */
   AermanLink links[AERMAN_MAX_LINKS];
+  /**
+   * Time constant of each rotor's first-order speed lag, s, ≥ 0;
+   * 0 = ideal rotors (the speed is the command).
+   */
+  double rotor_time_constant;
+  /**
+   * Largest rate of change of a rotor's speed, rad/s², > 0; 0 = no limit
+   * (so a zero-initialised struct means ideal rotors).
+   */
+  double rotor_slew_rate;
 } AermanModelParams;
 
 /**
@@ -823,6 +860,16 @@ typedef struct {
   uint32_t status;
   int32_t error_input;
   int32_t error_kind;
+  /**
+   * Rotor speeds the rotor model predicts delivered over the step, rad/s
+   * (the command itself for ideal rotors).
+   */
+  double delivered_speeds[AERMAN_N_ROTORS];
+  /**
+   * Integral contributions used in the step: x, y, z in m/s² (NED, in
+   * ν1), yaw in rad/s² (in ν2).
+   */
+  double integral[4];
 } AermanDiagnostics;
 
 /**

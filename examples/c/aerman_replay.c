@@ -101,7 +101,7 @@ int main(int argc, char **argv)
         return 2;
     }
     expect("aerman-sequence");
-    if (count() != 1)
+    if (count() != 2)
         fail("unsupported format version");
 
     AermanModelParams model;
@@ -115,6 +115,8 @@ int main(int argc, char **argv)
     model.rotor_torque_coeff = num();
     model.rotor_min_speed = num();
     model.rotor_max_speed = num();
+    model.rotor_time_constant = num();
+    model.rotor_slew_rate = num(); /* 0 = no limit */
     nums(model.base_position, 3);
     nums(model.base_rotation, 9);
     model.n_links = count();
@@ -158,6 +160,8 @@ int main(int argc, char **argv)
     config.noise.jerk_joint = num();
     config.noise.bias_angular = num();
     config.noise.bias_linear = num();
+    config.integral_gain = num();
+    config.integral_limit = num();
 
     AermanError err;
     AermanCode code = aerman_controller_init(&controller, &model, &gains, &config, &err);

@@ -11,12 +11,14 @@ as such (C99 ``scanf`` reads them).
 
 File format (whitespace-separated tokens; matrices row-major)::
 
-    aerman-sequence 1
+    aerman-sequence 2
     model  gravity uav_mass uav_inertia[9] arm_length thrust_coeff torque_coeff
-           min_speed max_speed base_position[3] base_rotation[9] n_links
+           min_speed max_speed time_constant slew_rate base_position[3]
+           base_rotation[9] n_links                      (slew_rate 0 = no limit)
     link   a alpha d theta_offset mass com[3] inertia[9]          (n_links lines)
     gains  K[72]
     config dt compensate exact reject_unmodelled max_tilt noise[13] (noise in NOISE order)
+           integral_gain integral_limit
     steps  N
     step   position[3] velocity[3] euler[3] body_rate[3] q[n] qd[n]
            has_qdd qdd[n] has_specific_force specific_force[3]
@@ -103,6 +105,8 @@ class Recording:
     max_tilt: float
     noise: dict
     steps: list[Step]
+    integral_gain: float = 0.2
+    integral_limit: float = 2.0
 
     def controller(self):
         """The Python controller that the C program must reproduce."""
@@ -116,6 +120,8 @@ class Recording:
             exact=self.exact,
             reject_unmodelled=self.reject_unmodelled,
             max_tilt=self.max_tilt,
+            integral_gain=self.integral_gain,
+            integral_limit=self.integral_limit,
             **self.noise,
         )
 
@@ -214,7 +220,7 @@ def write(rec: Recording, path: str | Path) -> Path:
     m = rec.model
     r = m.rotors
     lines = [
-        "aerman-sequence 1",
+        "aerman-sequence 2",
         " ".join(
             [
                 "model",
@@ -226,6 +232,8 @@ def write(rec: Recording, path: str | Path) -> Path:
                 _f(r.torque_coeff),
                 _f(r.min_speed),
                 _f(r.max_speed),
+                _f(m.core.time_constant),
+                _f(m.core.slew_rate or 0.0),
                 _fs(m.base_position),
                 _fs(m.base_rotation),
                 str(m.n_links),
@@ -258,6 +266,8 @@ def write(rec: Recording, path: str | Path) -> Path:
                 str(int(rec.reject_unmodelled)),
                 _f(rec.max_tilt),
                 _fs([rec.noise[k] for k in NOISE]),
+                _f(rec.integral_gain),
+                _f(rec.integral_limit),
             ]
         )
     )

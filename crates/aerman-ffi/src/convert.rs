@@ -98,6 +98,13 @@ pub fn model_from_params(p: &AermanModelParams) -> Result<Model, AermanError> {
             torque_coeff: p.rotor_torque_coeff,
             min_speed: p.rotor_min_speed,
             max_speed: p.rotor_max_speed,
+            time_constant: p.rotor_time_constant,
+            // The C convention: 0 = no limit (the core's +∞).
+            slew_rate: if p.rotor_slew_rate == 0.0 {
+                f64::INFINITY
+            } else {
+                p.rotor_slew_rate
+            },
         },
         v3(&p.base_position),
         m3(&p.base_rotation),
@@ -120,6 +127,8 @@ pub fn default_config() -> AermanConfig {
         reject_unmodelled: u32::from(c.reject_unmodelled),
         delay_steps: c.delay_steps,
         max_position_error: c.max_position_error,
+        integral_gain: c.integral_gain,
+        integral_limit: c.integral_limit,
     }
 }
 
@@ -146,6 +155,8 @@ pub fn controller_from_params(
         reject_unmodelled: c.reject_unmodelled != 0,
         delay_steps: c.delay_steps,
         max_position_error: c.max_position_error,
+        integral_gain: c.integral_gain,
+        integral_limit: c.integral_limit,
     };
     Controller::new(&model, &GainMatrix::from_row_slice(&g.k), cfg).map_err(config_error)
 }
@@ -241,5 +252,7 @@ pub fn diagnostics(c: &Controller) -> AermanDiagnostics {
         status: head.status,
         error_input: head.error_input,
         error_kind: head.error_kind,
+        delivered_speeds: o.delivered_speeds,
+        integral: o.integral,
     }
 }

@@ -144,6 +144,12 @@ pub struct AermanModelParams {
     pub n_links: u32,
     /// Links; entries past `n_links` are ignored.
     pub links: [AermanLink; AERMAN_MAX_LINKS],
+    /// Time constant of each rotor's first-order speed lag, s, ≥ 0;
+    /// 0 = ideal rotors (the speed is the command).
+    pub rotor_time_constant: f64,
+    /// Largest rate of change of a rotor's speed, rad/s², > 0; 0 = no limit
+    /// (so a zero-initialised struct means ideal rotors).
+    pub rotor_slew_rate: f64,
 }
 
 /// State-feedback gain of eq32, row-major 6×12: rows (ν1 x,y,z, ν2 φ,θ,ψ),
@@ -185,6 +191,13 @@ pub struct AermanConfig {
     /// Largest position error fed to the gain, m, > 0 (a far setpoint is
     /// approached at a bounded speed instead of overshooting).
     pub max_position_error: f64,
+    /// Integral action on x, y, z and yaw, as a fraction of each axis'
+    /// `k_p k_d` of the gain, in [0, 1); 0 = none (the paper's eq32: what a
+    /// struct zeroed by hand gets; `aerman_config_default` gives 0.2).
+    pub integral_gain: f64,
+    /// Largest integral contribution per axis, m/s² (x, y, z) and rad/s²
+    /// (yaw), ≥ 0; 0 = no integral. Default 2.0.
+    pub integral_limit: f64,
 }
 
 /// What the vehicle measures at one instant.
@@ -282,6 +295,12 @@ pub struct AermanDiagnostics {
     pub status: u32,
     pub error_input: i32,
     pub error_kind: i32,
+    /// Rotor speeds the rotor model predicts delivered over the step, rad/s
+    /// (the command itself for ideal rotors).
+    pub delivered_speeds: [f64; AERMAN_N_ROTORS],
+    /// Integral contributions used in the step: x, y, z in m/s² (NED, in
+    /// ν1), yaw in rad/s² (in ν2).
+    pub integral: [f64; 4],
 }
 
 /// Opaque controller state, allocated by the caller (static, stack or

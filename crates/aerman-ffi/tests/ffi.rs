@@ -77,6 +77,8 @@ fn ffi_step_equals_core_step() {
             assert_eq!(d.tau_dis_hat, a3(&want.tau_dis_hat_b));
             assert_eq!(d.x, want.x);
             assert_eq!(d.saturation, want.saturation);
+            assert_eq!(d.delivered_speeds, want.delivered_speeds);
+            assert_eq!(d.integral, want.integral);
             assert_eq!((d.status, d.error_input), (got.status, got.error_input));
         }
     }
@@ -397,6 +399,8 @@ fn defaults_and_sizes() {
     assert_eq!(c.delay_steps, d.delay_steps);
     assert_eq!(c.max_position_error, d.max_position_error);
     assert_eq!(c.noise, d.noise);
+    assert_eq!(c.integral_gain, d.integral_gain);
+    assert_eq!(c.integral_limit, d.integral_limit);
     assert_eq!(
         c.exact != 0,
         d.form == aerman_core::disturbance::TauForm::Exact
@@ -414,5 +418,75 @@ fn defaults_and_sizes() {
     assert_eq!(
         std::mem::align_of::<AermanController>(),
         AERMAN_CONTROLLER_ALIGN
+    );
+}
+
+/// The appended rotor fields: zero means ideal rotors without a slew limit
+/// (the core's `+∞`), a lagged model flies as the core's, and the core's
+/// refusals are named. The appended integral options: zero means no
+/// integral (eq32 as printed), an out-of-range gain is refused.
+#[test]
+fn rotor_dynamics_and_integral_fields() {
+    let model = paper_model().unwrap();
+    let p0 = params(&model);
+    assert_eq!((p0.rotor_time_constant, p0.rotor_slew_rate), (0.0, 0.0));
+    let g0 = gains(&pd_gains());
+    let c0 = c_default_config();
+    let rotors = aerman_core::RotorParams {
+        time_constant: 0.04,
+        slew_rate: 3.0e4,
+        ..*model.rotors()
+    };
+    let lagged = aerman_core::Model::new(
+        model.gravity(),
+        *model.uav(),
+        rotors,
+        *model.base_position_b(),
+        *model.base_rotation_b(),
+        model.links(),
+    )
+    .unwrap();
+    let mut core = controller(&lagged).unwrap();
+    let mut st = init(&lagged);
+    let csp = common::setpoint(&setpoint());
+    for k in 0..200 {
+        let m = measurement(&lagged, k);
+        let want = core.step(&m, &setpoint());
+        let (_, got) = step(&mut st, &common::measurement(&m, 2), &csp);
+        assert_eq!(got.rotor_speeds, want.rotor_speeds, "step {k}");
+    }
+    let refused = |p: &AermanModelParams| {
+        let (code, err, _) = try_init(p, &g0, &c0);
+        assert_eq!(code, AermanCode::InvalidModel);
+        (err.field, err.kind)
+    };
+    let mut p = p0;
+    p.rotor_slew_rate = -1.0;
+    assert_eq!(
+        refused(&p),
+        (Field::RotorSlewRate as i32, ErrorKind::NotPositive as i32)
+    );
+    let mut p = p0;
+    p.rotor_time_constant = -0.01;
+    assert_eq!(
+        refused(&p),
+        (
+            Field::RotorTimeConstant as i32,
+            ErrorKind::NotPositive as i32
+        )
+    );
+    let mut c = c0;
+    c.integral_gain = 0.0;
+    c.integral_limit = 0.0;
+    assert_eq!(try_init(&p0, &g0, &c).0, AermanCode::Ok);
+    c.integral_gain = 1.0;
+    let (code, err, _) = try_init(&p0, &g0, &c);
+    assert_eq!(code, AermanCode::InvalidConfig);
+    assert_eq!(
+        (err.option, err.kind),
+        (
+            ConfigOption::IntegralGain as i32,
+            ErrorKind::BadRange as i32
+        )
     );
 }

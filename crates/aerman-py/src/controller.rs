@@ -41,7 +41,7 @@ impl PyController {
     #[new]
     #[pyo3(signature = (model, gains, dt=0.001, compensate=true, exact=true, max_tilt=0.6,
         derivative_tau=0.05, accel_tau=0.02, reject_unmodelled=false, delay_steps=0,
-        max_position_error=1.0, **noise))]
+        max_position_error=1.0, integral=true, integral_gain=0.2, integral_limit=2.0, **noise))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         model: &Bound<'_, PyAny>,
@@ -55,6 +55,9 @@ impl PyController {
         reject_unmodelled: bool,
         delay_steps: u32,
         max_position_error: f64,
+        integral: bool,
+        integral_gain: f64,
+        integral_limit: f64,
         noise: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
         let m = core_model(model)?;
@@ -84,6 +87,8 @@ impl PyController {
             max_position_error,
             derivative_tau,
             accel_tau,
+            integral_gain: if integral { integral_gain } else { 0.0 },
+            integral_limit,
         };
         let inner = Controller::new(&m, &k, cfg).map_err(err_config)?;
         Ok(Self { inner, last: None })

@@ -219,6 +219,8 @@ pub fn option_name(o: ConfigOption) -> &'static str {
         ConfigOption::NoiseJerkJoint => "noise.jerk_joint",
         ConfigOption::NoiseBiasAngular => "noise.bias_angular",
         ConfigOption::NoiseBiasLinear => "noise.bias_linear",
+        ConfigOption::IntegralGain => "integral_gain",
+        ConfigOption::IntegralLimit => "integral_limit",
     }
 }
 
@@ -233,6 +235,10 @@ pub fn err_config(e: ConfigError) -> PyErr {
         (ConfigOption::DerivativeTau | ConfigOption::AccelTau, ErrorKind::BadRange) => {
             "must be a non-negative number of seconds"
         }
+        (ConfigOption::IntegralGain, ErrorKind::BadRange) => {
+            "must be in [0, 1) (a fraction of k_p k_d per axis)"
+        }
+        (ConfigOption::IntegralLimit, ErrorKind::BadRange) => "must be non-negative",
         (_, k) => kind_text(k),
     };
     PyValueError::new_err(format!("{}: {}", option_name(e.option), text))
@@ -257,9 +263,20 @@ pub fn field_path(e: &CoreModelError) -> String {
         Field::LinkMass => link("mass"),
         Field::LinkCom => link("com"),
         Field::LinkInertia => link("inertia"),
+        Field::RotorTimeConstant => "rotors.time_constant".into(),
+        Field::RotorSlewRate => "rotors.slew_rate".into(),
     }
 }
 
 pub fn err_model(e: CoreModelError) -> PyErr {
-    super::ModelError::new_err(format!("{}: {}", field_path(&e), kind_text(e.kind)))
+    let text = match (e.field, e.kind) {
+        (Field::RotorTimeConstant, ErrorKind::NotPositive) => {
+            "must be non-negative (0 = ideal rotors)"
+        }
+        (Field::RotorSlewRate, ErrorKind::NonFinite) => {
+            "must be a positive number (None = no limit)"
+        }
+        (_, k) => kind_text(k),
+    };
+    super::ModelError::new_err(format!("{}: {}", field_path(&e), text))
 }

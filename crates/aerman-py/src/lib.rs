@@ -124,7 +124,8 @@ impl PyModel {
     /// Build from arrays; `aerman.load_model` is the usual way in.
     #[new]
     #[pyo3(signature = (*, gravity, uav_mass, uav_inertia, arm_length, thrust_coeff, torque_coeff,
-        min_speed, max_speed, base_position, base_rotation, dh, link_mass, link_com, link_inertia))]
+        min_speed, max_speed, base_position, base_rotation, dh, link_mass, link_com, link_inertia,
+        time_constant=0.0, slew_rate=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         gravity: f64,
@@ -141,6 +142,8 @@ impl PyModel {
         link_mass: &Bound<'_, PyAny>,
         link_com: &Bound<'_, PyAny>,
         link_inertia: &Bound<'_, PyAny>,
+        time_constant: f64,
+        slew_rate: Option<f64>,
     ) -> PyResult<Self> {
         let dh = convert::array_arg("dh", dh)?;
         let shape = dh.shape().to_vec();
@@ -184,6 +187,8 @@ impl PyModel {
             torque_coeff,
             min_speed,
             max_speed,
+            time_constant,
+            slew_rate: slew_rate.unwrap_or(f64::INFINITY),
         };
         let inner = core::Model::new(
             gravity,
@@ -221,6 +226,17 @@ impl PyModel {
     #[getter]
     fn gravity(&self) -> f64 {
         self.inner.gravity()
+    }
+    /// Rotor speed time constant, s (0 = ideal rotors).
+    #[getter]
+    fn time_constant(&self) -> f64 {
+        self.inner.rotors().time_constant
+    }
+    /// Rotor slew-rate limit, rad/s², or None without a limit.
+    #[getter]
+    fn slew_rate(&self) -> Option<f64> {
+        let s = self.inner.rotors().slew_rate;
+        s.is_finite().then_some(s)
     }
 
     /// eq15-eq17 at joint state (q, qd[, qdd]).

@@ -106,6 +106,19 @@ impl PyStepInfo {
     fn rotor_speeds<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         PyArray1::from_slice(py, &self.out.rotor_speeds)
     }
+    /// Rotor speeds the rotor model predicts delivered over this step,
+    /// (6,) rad/s, eq22 order (the command itself for ideal rotors).
+    #[getter]
+    fn delivered_speeds<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_slice(py, &self.out.delivered_speeds)
+    }
+    /// Integral contributions used in this step, (4,): x, y, z in m/s²
+    /// (NED, added to `nu1`) and yaw in rad/s² (added to `nu2`); zeros
+    /// without integral action.
+    #[getter]
+    fn integral<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_slice(py, &self.out.integral)
+    }
     /// `F̂_dis` as estimated, (3,) N, NED.
     #[getter(F_dis_hat)]
     fn f_dis_hat<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {

@@ -59,6 +59,12 @@ pub fn params(m: &Model) -> AermanModelParams {
         base_rotation: a9(m.base_rotation_b()),
         n_links: m.n_links() as u32,
         links,
+        rotor_time_constant: r.time_constant,
+        rotor_slew_rate: if r.slew_rate.is_finite() {
+            r.slew_rate
+        } else {
+            0.0
+        },
     }
 }
 
