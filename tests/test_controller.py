@@ -14,6 +14,9 @@ Checked against numpy written here from the equations
 * eq32 with the set point's feed-forward: ``ν1 = K₁ x + p̈_d`` (x built in
   numpy from the measurement and the previous step's Φ_d, Φ̇_d), the velocity
   and yaw-rate set points in ``x``, the yaw acceleration in Φ̈_d.
+* the rotor model (docs/derivations.md#lag): the delivered speeds the
+  controller predicts (``StepInfo.delivered_speeds``) equal a numpy lag with
+  slew limit of the recorded commands.
 
 The typed result is tested in test_step_info.py, refused input in
 test_controller_input.py.
@@ -361,7 +364,10 @@ def test_setpoint_feed_forward_enters_eq32(model, s, v_d, a_d, yaw_rate, yaw_acc
     ν1 = K₁ x' + p̈_d, where x' is built in numpy from the measurement and the
     previous step's Φ_d and Φ̇_d (at the first step (0, 0, ψ_d) and 0), its
     position error scaled down to max_position_error (1 m) when longer, to
-    1e-9 of |ν1|; ν2 = K₂ x + Φ̈_d to 1e-9."""
+    1e-9 of |ν1|; ν2 = K₂ x + Φ̈_d to 1e-9; each plus the integral action
+    (on by default): `StepInfo.integral` starts at zero and, in a step with
+    no limit active, moves by −k_I e dt with k_I = 0.2 k_p k_d per axis
+    (e = (e_p, e_ψ)), to 1e-12."""
     k = pd_gains()
     c = aerman.Controller(model, k)
     ff = dict(
@@ -371,6 +377,8 @@ def test_setpoint_feed_forward_enters_eq32(model, s, v_d, a_d, yaw_rate, yaw_acc
         setpoint_yaw_acceleration=yaw_acc,
     )
     prev_d, prev_rate_d = np.array([0.0, 0.0, s["setpoint_yaw"]]), np.zeros(3)
+    k_i = 0.2 * np.array([4.0 * 4.0] * 3 + [60.0 * 15.0])  # pd_gains' k_p k_d
+    integral = np.zeros(4)
     for step in range(4):
         kw = dict(s)
         kw["position"] = s["position"] + 1e-3 * step * s["velocity"]
@@ -394,8 +402,110 @@ def test_setpoint_feed_forward_enters_eq32(model, s, v_d, a_d, yaw_rate, yaw_acc
                 rate - prev_rate_d,
             ]
         )
-        nu1 = k[0:3] @ x_prev + a_d
+        np.testing.assert_allclose(last.integral, integral, rtol=0, atol=1e-12)
+        nu1 = k[0:3] @ x_prev + a_d + integral[:3]
         np.testing.assert_allclose(last.nu1, nu1, atol=1e-9 * (1.0 + np.abs(nu1).max()))
-        nu2 = k[3:6] @ last.x + last.euler_accel_d
+        nu2 = k[3:6] @ last.x + last.euler_accel_d + np.array([0.0, 0.0, integral[3]])
         np.testing.assert_allclose(last.nu2, nu2, atol=1e-9 * (1.0 + np.abs(nu2).max()))
+        if last.tilt_limited or last.thrust_floor or last.saturated:
+            break  # conditional integration: checked in the core's tests
+        e = np.append(e_p, last.x[8])
+        integral = np.clip(integral - k_i * e * 1e-3, -2.0, 2.0)
         prev_d, prev_rate_d = last.euler_d, last.euler_rate_d
+
+
+def _lagged(model, time_constant: float, slew_rate: float | None) -> aerman._core.Model:
+    """``model`` with rotors of the given time constant (s) and slew limit (rad/s²)."""
+    r = model.rotors
+    return aerman._core.Model(
+        gravity=model.gravity,
+        uav_mass=model.mass_uav,
+        uav_inertia=model.uav_inertia,
+        arm_length=r.arm_length,
+        thrust_coeff=r.thrust_coeff,
+        torque_coeff=r.torque_coeff,
+        min_speed=r.min_speed,
+        max_speed=r.max_speed,
+        base_position=model.base_position,
+        base_rotation=model.base_rotation,
+        dh=model.dh_table,
+        link_mass=np.array([lk.mass for lk in model.links]),
+        link_com=np.array([lk.com for lk in model.links]),
+        link_inertia=np.array([lk.inertia for lk in model.links]),
+        time_constant=time_constant,
+        slew_rate=slew_rate,
+    )
+
+
+def _numpy_rotor_lag(commands, start, dt: float, time_constant: float, slew_rate: float | None):
+    """The plant's rotor model per control step, as defined: exact first-order
+    lag toward the held command, ω' = ω_c + (ω − ω_c) e^(−dt/τ) (τ = 0: ω_c),
+    then the slew limit |ω⁺ − ω| ≤ s dt; ω⁺ is what acts over the step."""
+    w = np.array(start, float)
+    decay = math.exp(-dt / time_constant) if time_constant > 0 else 0.0
+    step = math.inf if slew_rate is None else slew_rate * dt
+    out = []
+    for c in commands:
+        target = c + (w - c) * decay
+        w = w + np.clip(target - w, -step, step)
+        out.append(w.copy())
+    return np.array(out)
+
+
+@pytest.mark.parametrize("time_constant,slew_rate", [(0.05, None), (0.03, 4000.0), (0.0, None)])
+def test_predicted_rotor_speeds_follow_the_lag_model(model, time_constant, slew_rate):
+    """Over a recorded flight of 600 steps (a set point jump that drives
+    rotors to their limits at step 200, one refused measurement at step 300,
+    whose safe hover command passes through the rotors too, and measured
+    rotor speeds on every 7th step, which do not reset the prediction),
+    ``StepInfo.delivered_speeds`` equals the numpy lag of the commands from
+    the hover speeds (the plant's start) to 1e-12 relative; ideal rotors
+    deliver the command bit for bit; ``reset`` starts again from hover."""
+    core = _lagged(model, time_constant, slew_rate)
+    assert core.time_constant == time_constant and core.slew_rate == slew_rate
+    c = aerman.Controller(core, pd_gains())
+    hover = c.hover_speeds
+    rng = np.random.default_rng(4)
+    for _ in range(2):  # the second pass after reset()
+        commands, predicted = [], []
+        for k in range(600):
+            sp = np.zeros(3) if k < 200 else np.array([2.0, -1.0, -0.5])
+            velocity = 0.01 * rng.standard_normal(3)
+            if k == 300:
+                velocity[0] = math.nan
+            w = c.step(
+                1e-3 * rng.standard_normal(3),
+                velocity,
+                0.01 * rng.standard_normal(3),
+                0.01 * rng.standard_normal(3),
+                [0.0, -1.5],
+                [0.0, 0.0],
+                sp,
+                0.0,
+                specific_force=[0.0, 0.0, -9.81],
+                rotor_speeds=hover + 10.0 if k % 7 == 3 else None,
+            )
+            assert c.last is not None
+            assert c.last.input_rejected == (k == 300)
+            commands.append(w)
+            predicted.append(c.last.delivered_speeds)
+        commands_a = np.array(commands)
+        assert (commands_a == model.rotors.max_speed).any(), "no rotor at a limit"
+        want = _numpy_rotor_lag(commands_a, hover, 1e-3, time_constant, slew_rate)
+        if time_constant == 0.0 and slew_rate is None:
+            np.testing.assert_array_equal(np.array(predicted), commands_a)
+        else:
+            np.testing.assert_allclose(np.array(predicted), want, rtol=1e-12, atol=0)
+            assert np.abs(want - commands_a).max() > 50.0, "the lag did not show"
+        c.reset()
+
+
+def test_rotor_fields_are_checked(model):
+    """A negative time constant and a non-positive slew rate are refused by
+    the core and named by their model-file path."""
+    with pytest.raises(aerman.ModelError, match=r"rotors\.time_constant: must be non-negative"):
+        _lagged(model, -0.01, None)
+    with pytest.raises(aerman.ModelError, match=r"rotors\.slew_rate: must be positive"):
+        _lagged(model, 0.0, 0.0)
+    with pytest.raises(aerman.ModelError, match=r"rotors\.slew_rate: must be a positive number"):
+        _lagged(model, 0.0, math.nan)
