@@ -51,6 +51,8 @@ def test_last_is_typed_step_info(model):
     assert isinstance(last, aerman.StepInfo)
     for name, shape in [
         ("rotor_speeds", (6,)),
+        ("delivered_speeds", (6,)),
+        ("integral", (4,)),
         ("F_dis_hat", (3,)),
         ("tau_dis_hat", (3,)),
         ("F_unmodelled", (3,)),
@@ -81,6 +83,9 @@ def test_last_is_typed_step_info(model):
     assert (last.status, last.status_flags) == (c.status, c.status_flags)
     assert last.error is None
     np.testing.assert_array_equal(last.F_unmodelled, 0.0)  # reject_unmodelled is off
+    # ideal rotors deliver the command; the first step's integral is zero
+    np.testing.assert_array_equal(last.delivered_speeds, last.rotor_speeds)
+    np.testing.assert_array_equal(last.integral, 0.0)
 
 
 def test_step_info_is_a_snapshot(model):

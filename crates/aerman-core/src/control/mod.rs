@@ -13,9 +13,10 @@
 //!   from the commands and fed to the estimator when none are measured.
 //!
 //! This module is over 400 lines because it holds what a caller of the
-//! controller sees, each type documented field by field (the options and
-//! their one validation, the set point, the status bits, the output), and
-//! the composition; the arithmetic of the loops is in the submodules.
+//! controller sees, each type documented field by field (the set point,
+//! the status bits, the output), and the composition; the options and
+//! their one validation are in `config.rs`, the arithmetic of the loops in
+//! the submodules.
 //!
 //! State `x = (e_p, e_v, e_Φ, e_Φ̇)` (eq30, `docs/derivations.md#eq30`),
 //! `e = actual − desired`, NED and Euler rates. The rows of `K` for `ν1` are
@@ -23,22 +24,22 @@
 //! help define), the rows for `ν2` with the current one.
 
 pub mod attitude;
+mod config;
 pub mod integral;
 pub mod position;
 pub mod reference;
 
 pub use attitude::wrap_pi;
+pub use config::ControllerConfig;
 pub use reference::thrust_attitude;
 
 use crate::allocation::{Allocator, Saturation, Wrench, N_ROTORS};
-use crate::disturbance::TauForm;
 use crate::dynamics::spatial_inertia;
 use crate::error::{ConfigError, ConfigOption, ErrorKind, InputError};
-use crate::estimator::{DisturbanceEstimator, Estimate, EstimatorNoise, Measurement};
+use crate::estimator::{DisturbanceEstimator, Estimate, Measurement};
 use crate::model::Model;
 use crate::rotation::EulerTrig;
 use crate::rotor::RotorLag;
-use crate::validate::validate_dt;
 use crate::{Mat3, Real, Vec3};
 use attitude::attitude_error;
 use integral::{Integral, StepLimits};
@@ -116,123 +117,6 @@ pub struct Setpoint {
 
 /// Longest measurement delay the controller can account for, steps.
 pub const MAX_DELAY_STEPS: usize = 32;
-
-/// Controller options, validated by [`Controller::new`].
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ControllerConfig {
-    /// Loop step, s.
-    pub dt: Real,
-    /// Use `F̂_dis` in eq24 and `−τ̂_dis` in eq28.
-    pub compensate: bool,
-    /// With `compensate`, also cancel the wrench the model does not explain
-    /// (the estimator's bias states: payload, a weak rotor, wind), a
-    /// disturbance observer beyond the paper: `[F_u; τ_u] = M_O [Rᵀ b_v; b_ω]`
-    /// with `M_O` the system's spatial inertia about O (Σ_B), `F_u` then
-    /// rotated to NED.
-    pub reject_unmodelled: bool,
-    /// eq21 or the exact form for `τ̂_dis`.
-    pub form: TauForm,
-    /// Estimator noise model.
-    pub noise: EstimatorNoise,
-    /// Largest desired tilt, rad.
-    pub max_tilt: Real,
-    /// Largest position error fed to `K`, m (the error vector is scaled
-    /// down to this norm). A linear outer loop behind a tilt limit overshoots
-    /// a far set point (a 15 m step overshot by 10 m in MuJoCo); with the
-    /// error bounded, the approach speed is bounded by about
-    /// `k_p e_max / k_d` and the vehicle can brake within the tilt limit.
-    pub max_position_error: Real,
-    /// Time constant of the filtered differences (Φ̈_d, dF̂/dt), s.
-    pub derivative_tau: Real,
-    /// Known measurement latency, in steps (≤ [`MAX_DELAY_STEPS`]): the
-    /// estimator's model is then fed the rotor speeds predicted for the
-    /// step the measurement was taken in, not the latest ones.
-    pub delay_steps: u32,
-    /// Time constant of the low-pass on `v̇_b` used for `Φ̇_d`, s: `v̇` of O
-    /// responds at once to the torque (through `ω̇ × r_oc`), so an unfiltered
-    /// feed-forward closes a one-step loop through the attitude reference.
-    pub accel_tau: Real,
-    /// Integral action on `x, y, z, ψ` ([`integral`]), relative to each
-    /// axis' PD gains of `K`: `k_I = integral_gain · k_p k_d` (1/s³), in
-    /// [0, 1) (1 is the Routh bound of eq30's double integrator). 0 = no
-    /// integral (eq32 as printed). Default 0.2: for the default design of
-    /// the paper platform the slowest pole moves from −3.4 to −2.0 /s and
-    /// the phase margin of a position axis from 66° to 62°.
-    pub integral_gain: Real,
-    /// Largest integral contribution per axis, m/s² for `x, y, z` (NED),
-    /// rad/s² for `ψ`, ≥ 0 (0 = no integral). Default 2.0 (0.2 g: a 20 %
-    /// thrust error).
-    pub integral_limit: Real,
-}
-
-impl ControllerConfig {
-    /// Check every option once; the error names the option. `max_tilt` in
-    /// (0, 1.5) rad, `max_position_error` > 0, `derivative_tau` and
-    /// `accel_tau` ≥ 0, `delay_steps` ≤ [`MAX_DELAY_STEPS`], `dt` in (0, 1]
-    /// s, `integral_gain` in [0, 1), `integral_limit` ≥ 0 and every noise
-    /// figure > 0; all finite.
-    pub fn validate(&self) -> Result<(), ConfigError> {
-        let bad = |option, kind| Err(ConfigError::new(option, kind));
-        validate_dt(self.dt)?;
-        if !self.max_tilt.is_finite() {
-            return bad(ConfigOption::MaxTilt, ErrorKind::NonFinite);
-        }
-        if !(self.max_tilt > 0.0 && self.max_tilt < 1.5) {
-            return bad(ConfigOption::MaxTilt, ErrorKind::BadRange);
-        }
-        if !self.max_position_error.is_finite() {
-            return bad(ConfigOption::MaxPositionError, ErrorKind::NonFinite);
-        }
-        if self.max_position_error <= 0.0 {
-            return bad(ConfigOption::MaxPositionError, ErrorKind::NotPositive);
-        }
-        for (option, tau) in [
-            (ConfigOption::DerivativeTau, self.derivative_tau),
-            (ConfigOption::AccelTau, self.accel_tau),
-        ] {
-            if !tau.is_finite() {
-                return bad(option, ErrorKind::NonFinite);
-            }
-            if tau < 0.0 {
-                return bad(option, ErrorKind::BadRange);
-            }
-        }
-        if self.delay_steps as usize > MAX_DELAY_STEPS {
-            return bad(ConfigOption::DelaySteps, ErrorKind::BadRange);
-        }
-        for (option, v, hi) in [
-            (ConfigOption::IntegralGain, self.integral_gain, 1.0),
-            (ConfigOption::IntegralLimit, self.integral_limit, Real::MAX),
-        ] {
-            if !v.is_finite() {
-                return bad(option, ErrorKind::NonFinite);
-            }
-            if !(0.0..hi).contains(&v) {
-                return bad(option, ErrorKind::BadRange);
-            }
-        }
-        self.noise.validate()
-    }
-}
-
-impl Default for ControllerConfig {
-    fn default() -> Self {
-        Self {
-            dt: 1e-3,
-            compensate: true,
-            reject_unmodelled: false,
-            delay_steps: 0,
-            form: TauForm::Paper,
-            noise: EstimatorNoise::default(),
-            max_tilt: 0.6,
-            max_position_error: 1.0,
-            derivative_tau: 0.05,
-            accel_tau: 0.02,
-            integral_gain: 0.2,
-            integral_limit: 2.0,
-        }
-    }
-}
 
 /// Everything one step produced; each term's contribution is kept.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
