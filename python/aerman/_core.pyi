@@ -281,7 +281,8 @@ class StepInfo:
 
 @final
 class Controller:
-    """The hierarchical controller with disturbance compensation."""
+    """The hierarchical controller with disturbance compensation and (by
+    default) integral action; ``integral=False`` is the paper's eq32."""
 
     def __new__(
         cls,

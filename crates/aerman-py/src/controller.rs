@@ -28,7 +28,12 @@ fn vec3_or_zero(name: &str, obj: Option<&Bound<'_, PyAny>>) -> PyResult<Vec3> {
     obj.map_or(Ok(Vec3::zeros()), |o| vec3_arg(name, o))
 }
 
-/// The hierarchical controller of the paper with disturbance compensation.
+/// The hierarchical controller of the paper with disturbance compensation
+/// and, beyond the paper and on by default, integral action on x, y, z and
+/// yaw (`integral_gain`: a fraction of each axis' k_p k_d, in [0, 1);
+/// `integral_limit`: m/s², rad/s² for yaw; `integral=False` is eq32 as
+/// printed). With rotors of a time constant in the model, the estimator is
+/// fed the rotor speeds the lag predicts unless `rotor_speeds` are given.
 /// Options are checked by the core; a refused one is named in the error.
 #[pyclass(name = "Controller", module = "aerman._core")]
 pub struct PyController {
