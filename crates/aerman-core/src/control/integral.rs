@@ -18,7 +18,10 @@
 //! floor or thrust saturation (`z`, by the sign of the deficit), the tilt
 //! limit (`x, y`, when the step grows the limited horizontal force), a
 //! roll/pitch saturation (`x, y`, when `|a_i|` would grow) and yaw
-//! saturation (`ψ`, by the sign of the deficit).
+//! saturation (`ψ`, by the sign of the deficit). While the position error
+//! is bounded (`max_position_error`: a far set point, approached at a
+//! bounded speed) `x, y, z` do not integrate at all: that error is a
+//! transient, not an offset.
 
 use super::{ControlStatus, GainMatrix};
 use crate::allocation::Saturation;
@@ -33,6 +36,8 @@ pub(crate) struct StepLimits {
     pub f: Vec3,
     /// What allocation did not deliver (demanded − delivered).
     pub saturation: Saturation,
+    /// `e_p` was scaled down to `max_position_error`.
+    pub position_bounded: bool,
 }
 
 /// The integrator of `(x, y, z, ψ)`.
@@ -114,6 +119,7 @@ impl Integral {
             let da = -g * ei;
             // The force demand changes by −m_s da (eq24).
             let frozen = match i {
+                0..=2 if lim.position_bounded => true,
                 0 | 1 => {
                     let fi = if i == 0 { lim.f.x } else { lim.f.y };
                     (tilt && -da * fi > 0.0) || (roll_pitch && math::abs(*a + da) > math::abs(*a))
@@ -148,6 +154,7 @@ mod tests {
             status: ControlStatus::default(),
             f: Vec3::new(0.0, 0.0, 49.0),
             saturation: Saturation::default(),
+            position_bounded: false,
         }
     }
 
@@ -207,5 +214,13 @@ mod tests {
         lim.saturation.yaw = 0.1;
         it.update(&Vec3::zeros(), -0.1, &lim);
         assert_eq!(it.state()[3], 0.0);
+        // A bounded position error: no position axis integrates, yaw does.
+        it.reset();
+        let mut lim = free();
+        lim.position_bounded = true;
+        it.update(&Vec3::new(0.5, -0.5, 0.5), 0.1, &lim);
+        let s = it.state();
+        assert_eq!(&s[..3], &[0.0; 3]);
+        assert!(s[3] < 0.0);
     }
 }

@@ -396,7 +396,7 @@ impl Controller {
         let ((f_hat, tau_hat), (f_unmodelled_n, tau_unmodelled_b)) = self.compensation(est, trig);
         let omega = m.omega_b;
         let euler_rate = t_mat * omega;
-        let (e_p, e_v) =
+        let (e_p, e_v, e_p_bounded) =
             self.position
                 .errors(&m.position_n, &m.velocity_n, &sp.position_n, &sp.velocity_n);
         // Outer loop with the previous attitude reference.
@@ -449,6 +449,7 @@ impl Controller {
             status,
             f: demand.f,
             saturation,
+            position_bounded: e_p_bounded,
         };
         self.integral.update(&e_p, e_att.z, &limits);
         ControlOutput {

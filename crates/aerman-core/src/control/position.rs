@@ -45,15 +45,17 @@ impl PositionLoop {
         }
     }
 
-    /// `(e_p, e_v)` of eq30, NED, m and m/s; `e_p` scaled down to
-    /// `max_position_error` (`ControllerConfig::max_position_error`).
-    pub fn errors(&self, p_n: &Vec3, v_n: &Vec3, p_d: &Vec3, v_d: &Vec3) -> (Vec3, Vec3) {
+    /// `(e_p, e_v)` of eq30, NED, m and m/s, `e_p` scaled down to
+    /// `max_position_error` (`ControllerConfig::max_position_error`), and
+    /// whether it was.
+    pub fn errors(&self, p_n: &Vec3, v_n: &Vec3, p_d: &Vec3, v_d: &Vec3) -> (Vec3, Vec3, bool) {
         let mut e_p = p_n - p_d;
         let e_norm = e_p.norm();
-        if e_norm > self.max_position_error {
+        let bounded = e_norm > self.max_position_error;
+        if bounded {
             e_p *= self.max_position_error / e_norm;
         }
-        (e_p, v_n - v_d)
+        (e_p, v_n - v_d, bounded)
     }
 
     /// eq24 with `f_z` raised to `0.1 m_s g` at least and the horizontal
@@ -105,12 +107,13 @@ mod tests {
         assert!(d.status.has(ControlStatus::THRUST_FLOOR));
         assert!(d.status.has(ControlStatus::TILT_LIMITED));
         assert!((d.f.x.abs() / d.f.z - math::sin_cos(0.5).0 / math::sin_cos(0.5).1).abs() < 1e-12);
-        let (e_p, _) = pl.errors(
+        let (e_p, _, bounded) = pl.errors(
             &Vec3::new(10.0, 0.0, 0.0),
             &Vec3::zeros(),
             &Vec3::zeros(),
             &Vec3::zeros(),
         );
         assert!((e_p.norm() - 1.0).abs() < 1e-15);
+        assert!(bounded);
     }
 }
