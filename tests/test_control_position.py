@@ -203,6 +203,7 @@ def test_nu_equals_k_x_plus_feedforward(
         compensate=compensate,
         max_position_error=max_position_error,
         derivative_tau=tau,
+        integral=False,  # eq32 exactly: the integral action has its own tests
     )
     sp = _setpoint(rng, yaw_d)
     euler_d_prev = np.array([0.0, 0.0, yaw_d])
@@ -288,7 +289,7 @@ def test_nu1_at_a_steady_state_is_k_x() -> None:
     k = _gain(rng)
     k[:3, 3:6] = 0.0
     k[:3, 9:12] = 0.0
-    ctrl = aerman.Controller(model, k, compensate=False)
+    ctrl = aerman.Controller(model, k, compensate=False, integral=False)
     yaw = 0.5
     sp = {
         "position": np.zeros(3),

@@ -100,6 +100,8 @@ class Model:
         link_inertia: _ArrayLike,
         placement_rotation: _ArrayLike | None = None,
         placement_translation: _ArrayLike | None = None,
+        time_constant: float = 0.0,
+        slew_rate: float | None = None,
     ) -> Self: ...
     @property
     def n_links(self) -> int: ...
@@ -111,6 +113,10 @@ class Model:
     def mass_total(self) -> float: ...
     @property
     def gravity(self) -> float: ...
+    @property
+    def time_constant(self) -> float: ...
+    @property
+    def slew_rate(self) -> float | None: ...
     def inertia_params(
         self, q: _ArrayLike, qd: _ArrayLike, qdd: _ArrayLike | None = None
     ) -> InertiaParams: ...
@@ -221,6 +227,10 @@ class StepInfo:
     @property
     def rotor_speeds(self) -> _Vec: ...
     @property
+    def delivered_speeds(self) -> _Vec: ...
+    @property
+    def integral(self) -> _Vec: ...
+    @property
     def F_dis_hat(self) -> _Vec: ...
     @property
     def tau_dis_hat(self) -> _Vec: ...
@@ -273,7 +283,8 @@ class StepInfo:
 
 @final
 class Controller:
-    """The hierarchical controller with disturbance compensation."""
+    """The hierarchical controller with disturbance compensation and (by
+    default) integral action; ``integral=False`` is the paper's eq32."""
 
     def __new__(
         cls,
@@ -288,6 +299,9 @@ class Controller:
         reject_unmodelled: bool = False,
         delay_steps: int = 0,
         max_position_error: float = 1.0,
+        integral: bool = True,
+        integral_gain: float = 0.2,
+        integral_limit: float = 2.0,
         **noise: float,
     ) -> Self: ...
     def step(

@@ -201,6 +201,8 @@ class Model:
                 torque_coeff=self.rotors.torque_coeff,
                 min_speed=self.rotors.min_speed,
                 max_speed=self.rotors.max_speed,
+                time_constant=self.rotors.time_constant,
+                slew_rate=self.rotors.slew_rate,
                 base_position=self.base_position,
                 base_rotation=self.base_rotation,
                 dh=self.dh_table,

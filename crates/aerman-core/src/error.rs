@@ -39,6 +39,10 @@ pub enum Field {
     LinkPlacementRotation,
     /// The translation of a link's placement, m.
     LinkPlacementTranslation,
+    /// Rotor speed time constant, s (≥ 0).
+    RotorTimeConstant,
+    /// Rotor slew-rate limit, rad/s² (> 0, +∞ = none).
+    RotorSlewRate,
 }
 
 /// What is wrong with a parameter or an input.
@@ -198,6 +202,10 @@ pub enum ConfigOption {
     NoiseBiasAngular,
     /// `noise.bias_linear`.
     NoiseBiasLinear,
+    /// `integral_gain`.
+    IntegralGain,
+    /// `integral_limit`, m/s² (rad/s² for yaw).
+    IntegralLimit,
 }
 
 /// A refused option of a controller or an estimator.

@@ -28,7 +28,12 @@ fn vec3_or_zero(name: &str, obj: Option<&Bound<'_, PyAny>>) -> PyResult<Vec3> {
     obj.map_or(Ok(Vec3::zeros()), |o| vec3_arg(name, o))
 }
 
-/// The hierarchical controller of the paper with disturbance compensation.
+/// The hierarchical controller of the paper with disturbance compensation
+/// and, beyond the paper and on by default, integral action on x, y, z and
+/// yaw (`integral_gain`: a fraction of each axis' k_p k_d, in [0, 1);
+/// `integral_limit`: m/s², rad/s² for yaw; `integral=False` is eq32 as
+/// printed). With rotors of a time constant in the model, the estimator is
+/// fed the rotor speeds the lag predicts unless `rotor_speeds` are given.
 /// Options are checked by the core; a refused one is named in the error.
 #[pyclass(name = "Controller", module = "aerman._core")]
 pub struct PyController {
@@ -41,7 +46,7 @@ impl PyController {
     #[new]
     #[pyo3(signature = (model, gains, dt=0.001, compensate=true, exact=true, max_tilt=0.6,
         derivative_tau=0.05, accel_tau=0.02, reject_unmodelled=false, delay_steps=0,
-        max_position_error=1.0, **noise))]
+        max_position_error=1.0, integral=true, integral_gain=0.2, integral_limit=2.0, **noise))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         model: &Bound<'_, PyAny>,
@@ -55,6 +60,9 @@ impl PyController {
         reject_unmodelled: bool,
         delay_steps: u32,
         max_position_error: f64,
+        integral: bool,
+        integral_gain: f64,
+        integral_limit: f64,
         noise: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
         let m = core_model(model)?;
@@ -84,6 +92,8 @@ impl PyController {
             max_position_error,
             derivative_tau,
             accel_tau,
+            integral_gain: if integral { integral_gain } else { 0.0 },
+            integral_limit,
         };
         let inner = Controller::new(&m, &k, cfg).map_err(err_config)?;
         Ok(Self { inner, last: None })

@@ -219,6 +219,8 @@ pub fn option_name(o: ConfigOption) -> &'static str {
         ConfigOption::NoiseJerkJoint => "noise.jerk_joint",
         ConfigOption::NoiseBiasAngular => "noise.bias_angular",
         ConfigOption::NoiseBiasLinear => "noise.bias_linear",
+        ConfigOption::IntegralGain => "integral_gain",
+        ConfigOption::IntegralLimit => "integral_limit",
     }
 }
 
@@ -233,6 +235,10 @@ pub fn err_config(e: ConfigError) -> PyErr {
         (ConfigOption::DerivativeTau | ConfigOption::AccelTau, ErrorKind::BadRange) => {
             "must be a non-negative number of seconds"
         }
+        (ConfigOption::IntegralGain, ErrorKind::BadRange) => {
+            "must be in [0, 1) (a fraction of k_p k_d per axis)"
+        }
+        (ConfigOption::IntegralLimit, ErrorKind::BadRange) => "must be non-negative",
         (_, k) => kind_text(k),
     };
     PyValueError::new_err(format!("{}: {}", option_name(e.option), text))
@@ -259,6 +265,8 @@ pub fn field_path(e: &CoreModelError) -> String {
         Field::LinkInertia => link("inertia"),
         Field::LinkPlacementRotation => link("placement.rotation"),
         Field::LinkPlacementTranslation => link("placement.translation"),
+        Field::RotorTimeConstant => "rotors.time_constant".into(),
+        Field::RotorSlewRate => "rotors.slew_rate".into(),
     }
 }
 
@@ -267,6 +275,12 @@ pub fn err_model(e: CoreModelError) -> PyErr {
         (Field::LinkMass, ErrorKind::NotPositive) => {
             "must not be negative, and positive for a link with inertia (a massless link \
              has a zero inertia)"
+        }
+        (Field::RotorTimeConstant, ErrorKind::NotPositive) => {
+            "must be non-negative (0 = ideal rotors)"
+        }
+        (Field::RotorSlewRate, ErrorKind::NonFinite) => {
+            "must be a positive number (None = no limit)"
         }
         (_, k) => kind_text(k),
     };

@@ -6,12 +6,17 @@
 //!   its rate fed forward analytically and its acceleration;
 //! - [`attitude`]: `ν2 = K₂ x + Φ̈_d` and the feedback-linearising torque
 //!   of eq28 with `−τ̂_dis`;
-//! - eq22 allocation ([`crate::allocation`]).
+//! - eq22 allocation ([`crate::allocation`]);
+//! - [`integral`]: integral action on `x, y, z, ψ` with anti-windup (beyond
+//!   the paper; on by default, `integral_gain = 0` gives eq32 as printed);
+//! - the rotor model [`crate::rotor`]: the speeds delivered are predicted
+//!   from the commands and fed to the estimator when none are measured.
 //!
 //! This module is over 400 lines because it holds what a caller of the
-//! controller sees, each type documented field by field (the options and
-//! their one validation, the set point, the status bits, the output), and
-//! the composition; the arithmetic of the loops is in the submodules.
+//! controller sees, each type documented field by field (the set point,
+//! the status bits, the output), and the composition; the options and
+//! their one validation are in `config.rs`, the arithmetic of the loops in
+//! the submodules.
 //!
 //! State `x = (e_p, e_v, e_Φ, e_Φ̇)` (eq30, `docs/derivations.md#eq30`),
 //! `e = actual − desired`, NED and Euler rates. The rows of `K` for `ν1` are
@@ -19,22 +24,25 @@
 //! help define), the rows for `ν2` with the current one.
 
 pub mod attitude;
+mod config;
+pub mod integral;
 pub mod position;
 pub mod reference;
 
 pub use attitude::wrap_pi;
+pub use config::ControllerConfig;
 pub use reference::thrust_attitude;
 
 use crate::allocation::{Allocator, Saturation, Wrench, N_ROTORS};
-use crate::disturbance::TauForm;
 use crate::dynamics::spatial_inertia;
 use crate::error::{ConfigError, ConfigOption, ErrorKind, InputError};
-use crate::estimator::{DisturbanceEstimator, Estimate, EstimatorNoise, Measurement};
+use crate::estimator::{DisturbanceEstimator, Estimate, Measurement};
 use crate::model::Model;
 use crate::rotation::EulerTrig;
-use crate::validate::validate_dt;
+use crate::rotor::RotorLag;
 use crate::{Mat3, Real, Vec3};
 use attitude::attitude_error;
+use integral::{Integral, StepLimits};
 use nalgebra::{SMatrix, SVector};
 use position::PositionLoop;
 use reference::{AttitudeReference, ReferenceInput};
@@ -110,103 +118,18 @@ pub struct Setpoint {
 /// Longest measurement delay the controller can account for, steps.
 pub const MAX_DELAY_STEPS: usize = 32;
 
-/// Controller options, validated by [`Controller::new`].
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ControllerConfig {
-    /// Loop step, s.
-    pub dt: Real,
-    /// Use `F̂_dis` in eq24 and `−τ̂_dis` in eq28.
-    pub compensate: bool,
-    /// With `compensate`, also cancel the wrench the model does not explain
-    /// (the estimator's bias states: payload, a weak rotor, wind), a
-    /// disturbance observer beyond the paper: `[F_u; τ_u] = M_O [Rᵀ b_v; b_ω]`
-    /// with `M_O` the system's spatial inertia about O (Σ_B), `F_u` then
-    /// rotated to NED.
-    pub reject_unmodelled: bool,
-    /// eq21 or the exact form for `τ̂_dis`.
-    pub form: TauForm,
-    /// Estimator noise model.
-    pub noise: EstimatorNoise,
-    /// Largest desired tilt, rad.
-    pub max_tilt: Real,
-    /// Largest position error fed to `K`, m (the error vector is scaled
-    /// down to this norm). A linear outer loop behind a tilt limit overshoots
-    /// a far set point (a 15 m step overshot by 10 m in MuJoCo); with the
-    /// error bounded, the approach speed is bounded by about
-    /// `k_p e_max / k_d` and the vehicle can brake within the tilt limit.
-    pub max_position_error: Real,
-    /// Time constant of the filtered differences (Φ̈_d, dF̂/dt), s.
-    pub derivative_tau: Real,
-    /// Known measurement latency, in steps (≤ [`MAX_DELAY_STEPS`]): the
-    /// estimator's model is then fed the rotor command that was acting when
-    /// the measurement was taken, not the latest one.
-    pub delay_steps: u32,
-    /// Time constant of the low-pass on `v̇_b` used for `Φ̇_d`, s: `v̇` of O
-    /// responds at once to the torque (through `ω̇ × r_oc`), so an unfiltered
-    /// feed-forward closes a one-step loop through the attitude reference.
-    pub accel_tau: Real,
-}
-
-impl ControllerConfig {
-    /// Check every option once; the error names the option. `max_tilt` in
-    /// (0, 1.5) rad, `max_position_error` > 0, `derivative_tau` and
-    /// `accel_tau` ≥ 0, `delay_steps` ≤ [`MAX_DELAY_STEPS`], `dt` in (0, 1]
-    /// s and every noise figure > 0; all finite.
-    pub fn validate(&self) -> Result<(), ConfigError> {
-        let bad = |option, kind| Err(ConfigError::new(option, kind));
-        validate_dt(self.dt)?;
-        if !self.max_tilt.is_finite() {
-            return bad(ConfigOption::MaxTilt, ErrorKind::NonFinite);
-        }
-        if !(self.max_tilt > 0.0 && self.max_tilt < 1.5) {
-            return bad(ConfigOption::MaxTilt, ErrorKind::BadRange);
-        }
-        if !self.max_position_error.is_finite() {
-            return bad(ConfigOption::MaxPositionError, ErrorKind::NonFinite);
-        }
-        if self.max_position_error <= 0.0 {
-            return bad(ConfigOption::MaxPositionError, ErrorKind::NotPositive);
-        }
-        for (option, tau) in [
-            (ConfigOption::DerivativeTau, self.derivative_tau),
-            (ConfigOption::AccelTau, self.accel_tau),
-        ] {
-            if !tau.is_finite() {
-                return bad(option, ErrorKind::NonFinite);
-            }
-            if tau < 0.0 {
-                return bad(option, ErrorKind::BadRange);
-            }
-        }
-        if self.delay_steps as usize > MAX_DELAY_STEPS {
-            return bad(ConfigOption::DelaySteps, ErrorKind::BadRange);
-        }
-        self.noise.validate()
-    }
-}
-
-impl Default for ControllerConfig {
-    fn default() -> Self {
-        Self {
-            dt: 1e-3,
-            compensate: true,
-            reject_unmodelled: false,
-            delay_steps: 0,
-            form: TauForm::Paper,
-            noise: EstimatorNoise::default(),
-            max_tilt: 0.6,
-            max_position_error: 1.0,
-            derivative_tau: 0.05,
-            accel_tau: 0.02,
-        }
-    }
-}
-
 /// Everything one step produced; each term's contribution is kept.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct ControlOutput {
     /// Rotor speeds, rad/s, eq22 order, within `[min_speed, max_speed]`.
     pub rotor_speeds: [Real; N_ROTORS],
+    /// The speeds the rotor model ([`crate::rotor`]) predicts delivered
+    /// over this step for this command, rad/s, eq22 order (the command
+    /// itself for ideal rotors).
+    pub delivered_speeds: [Real; N_ROTORS],
+    /// The integral contributions `(a_x, a_y, a_z, a_ψ)` used in this step,
+    /// m/s² (NED, in `ν1`) and rad/s² (in `ν2`); zero without integral.
+    pub integral: [Real; 4],
     /// What happened ([`ControlStatus`] bits).
     pub status: ControlStatus,
     /// The refused input, when `INPUT_REJECTED` is set.
@@ -250,15 +173,21 @@ pub struct ControlOutput {
 /// Estimator + outer loop + attitude loop + allocation, in fixed memory.
 #[derive(Debug, Clone, Copy)]
 pub struct Controller {
-    model: Model,
     k: GainMatrix,
     cfg: ControllerConfig,
+    /// Holds the one copy of the model ([`Controller::model`] reads it here).
     estimator: DisturbanceEstimator,
     allocator: Allocator,
     hover_speeds: [Real; N_ROTORS],
     position: PositionLoop,
     reference: AttitudeReference,
-    /// Past commands, newest at `history_head`; `history_len` valid entries.
+    integral: Integral,
+    rotor_lag: RotorLag,
+    /// Predicted delivered speeds of the last step (the hover speeds
+    /// before the first, as a plant starting in hover).
+    delivered: [Real; N_ROTORS],
+    /// Past predicted delivered speeds, newest at `history_head`;
+    /// `history_len` valid entries.
     history: [[Real; N_ROTORS]; MAX_DELAY_STEPS + 1],
     history_head: usize,
     history_len: usize,
@@ -309,7 +238,6 @@ impl Controller {
         let hover_speeds: [Real; N_ROTORS] = hover.into();
         let ms = model.mass_total();
         Ok(Self {
-            model: *model,
             k: *k,
             cfg,
             estimator,
@@ -317,6 +245,9 @@ impl Controller {
             hover_speeds,
             position: PositionLoop::new(ms, model.gravity(), cfg.max_tilt, cfg.max_position_error),
             reference: AttitudeReference::new(ms, cfg.dt, cfg.derivative_tau, cfg.accel_tau),
+            integral: Integral::new(k, cfg.integral_gain, cfg.integral_limit, cfg.dt),
+            rotor_lag: RotorLag::new(model.rotors(), cfg.dt),
+            delivered: hover_speeds,
             history: [[0.0; N_ROTORS]; MAX_DELAY_STEPS + 1],
             history_head: 0,
             history_len: 0,
@@ -324,17 +255,20 @@ impl Controller {
         })
     }
 
-    /// Forget all state (estimator, references, last command).
+    /// Forget all state (estimator, references, integral, rotor speeds,
+    /// last command).
     pub fn reset(&mut self) {
         self.estimator.reset();
         self.history_len = 0;
+        self.delivered = self.hover_speeds;
+        self.integral.reset();
         self.reference.reset();
         self.last = ControlOutput::default();
     }
 
     /// The platform.
     pub fn model(&self) -> &Model {
-        &self.model
+        self.estimator.model()
     }
     /// The gain `K` of eq32.
     pub fn gains(&self) -> &GainMatrix {
@@ -357,18 +291,20 @@ impl Controller {
         let mut out = ControlOutput {
             rotor_speeds: self.hover_speeds,
             error,
-            thrust: self.model.mass_total() * self.model.gravity(),
+            thrust: self.estimator.model().mass_total() * self.estimator.model().gravity(),
             ..ControlOutput::default()
         };
         out.status.set(status);
-        self.remember(self.hover_speeds);
+        out.delivered_speeds = self.remember(self.hover_speeds);
+        out.integral = self.integral.state();
         self.last = out;
         out
     }
 
     /// One estimate-and-control step. `meas.rotor_speeds` may be `None`:
-    /// the controller then uses its own last command. Never panics; a bad
-    /// input gives the safe hover command and `INPUT_REJECTED`.
+    /// the controller then uses the speeds its rotor model predicts from
+    /// its own commands (for the step `delay_steps` back). Never panics; a
+    /// bad input gives the safe hover command and `INPUT_REJECTED`.
     pub fn step(&mut self, meas: &Measurement, sp: &Setpoint) -> ControlOutput {
         if let Err(e) = sp.check() {
             return self.safe(ControlStatus::INPUT_REJECTED, Some(e));
@@ -377,7 +313,7 @@ impl Controller {
         if m.rotor_speeds.is_none() {
             m.rotor_speeds = self.command_at_measurement();
         }
-        if let Err(e) = m.check(self.model.n_links()) {
+        if let Err(e) = m.check(self.estimator.model().n_links()) {
             return self.safe(ControlStatus::INPUT_REJECTED, Some(e));
         }
         let trig = EulerTrig::new(&m.euler);
@@ -389,7 +325,7 @@ impl Controller {
             Ok(t) => (t, trig.euler_rate_matrix_inv()),
             Err(e) => return self.safe(ControlStatus::GIMBAL_LOCK, Some(e)),
         };
-        let out = self.law(&m, sp, &est, &trig, &t_mat, &t_inv);
+        let mut out = self.law(&m, sp, &est, &trig, &t_mat, &t_inv);
         let finite = out.rotor_speeds.iter().all(|v| v.is_finite())
             && crate::validate::all_finite(out.x.as_slice())
             && out.thrust.is_finite();
@@ -397,13 +333,14 @@ impl Controller {
             self.reset();
             return self.safe(ControlStatus::NUMERIC_FAULT, None);
         }
-        self.remember(out.rotor_speeds);
+        out.delivered_speeds = self.remember(out.rotor_speeds);
         self.last = out;
         out
     }
 
-    /// The command acting `delay_steps` steps before the latest one (the
-    /// one the measurement saw), or the latest if the history is shorter.
+    /// The predicted speeds delivered `delay_steps` steps before the latest
+    /// step (the ones the measurement saw), or the latest if the history is
+    /// shorter.
     fn command_at_measurement(&self) -> Option<[Real; N_ROTORS]> {
         if self.history_len == 0 {
             return None;
@@ -413,19 +350,24 @@ impl Controller {
         self.history.get(idx).copied()
     }
 
-    fn remember(&mut self, speeds: [Real; N_ROTORS]) {
+    /// Pass the command through the rotor model and keep the delivered
+    /// speeds it predicts (returned).
+    fn remember(&mut self, command: [Real; N_ROTORS]) -> [Real; N_ROTORS] {
+        let speeds = self.rotor_lag.step(&self.delivered, &command);
+        self.delivered = speeds;
         self.history_head = (self.history_head + 1) % (MAX_DELAY_STEPS + 1);
         if let Some(slot) = self.history.get_mut(self.history_head) {
             *slot = speeds;
         }
         self.history_len = (self.history_len + 1).min(MAX_DELAY_STEPS + 1);
+        speeds
     }
 
     /// `(F̂, τ̂)` used in eq24 and eq28 (`ControllerConfig::compensate`,
     /// `reject_unmodelled`) and the unmodelled wrench `(F_u, τ_u)`.
     fn compensation(&self, est: &Estimate, trig: &EulerTrig) -> ((Vec3, Vec3), (Vec3, Vec3)) {
         let (f_u, tau_u) = if self.cfg.reject_unmodelled {
-            unmodelled_wrench(&self.model, est, trig)
+            unmodelled_wrench(self.estimator.model(), est, trig)
         } else {
             (Vec3::zeros(), Vec3::zeros())
         };
@@ -453,7 +395,7 @@ impl Controller {
         let ((f_hat, tau_hat), (f_unmodelled_n, tau_unmodelled_b)) = self.compensation(est, trig);
         let omega = m.omega_b;
         let euler_rate = t_mat * omega;
-        let (e_p, e_v) =
+        let (e_p, e_v, e_p_bounded) =
             self.position
                 .errors(&m.position_n, &m.velocity_n, &sp.position_n, &sp.velocity_n);
         // Outer loop with the previous attitude reference.
@@ -461,7 +403,12 @@ impl Controller {
         let e_rate_prev = euler_rate - prev.rate;
         let e_att_prev = attitude_error(&m.euler, &prev.euler);
         let x_prev = error_state(&e_p, &e_v, &e_att_prev, &e_rate_prev);
-        let nu1 = position::nu1(&self.k, &x_prev, &sp.accel_n);
+        let (a_int, a_int_yaw) = self.integral.contribution();
+        let integral = self.integral.state();
+        let mut nu1 = position::nu1(&self.k, &x_prev, &sp.accel_n);
+        if self.integral.on() {
+            nu1 += a_int;
+        }
         let demand = self.position.force(&f_hat, &nu1);
         let mut status = demand.status;
         if est.skipped.any() {
@@ -482,11 +429,14 @@ impl Controller {
         // Attitude loop with the current reference.
         let e_att = attitude_error(&m.euler, &desired.euler);
         let x = error_state(&e_p, &e_v, &e_att, &(euler_rate - desired.rate));
-        let nu2 = attitude::nu2(&self.k, &x, &desired.accel);
+        let mut nu2 = attitude::nu2(&self.k, &x, &desired.accel);
+        if self.integral.on() {
+            nu2.z += a_int_yaw;
+        }
         let t_dot = trig
             .euler_rate_matrix_dot(&euler_rate)
             .unwrap_or(Mat3::zeros());
-        let ib = &self.model.uav().inertia_b;
+        let ib = &self.estimator.model().uav().inertia_b;
         let tq = attitude::torque(ib, t_inv, &t_dot, &omega, &nu2, &tau_hat);
         let torque_b = tq.total_b;
         let (speeds, saturation) = self.allocator.allocate(&Wrench { thrust, torque_b });
@@ -494,8 +444,17 @@ impl Controller {
             status.set(ControlStatus::SATURATED);
         }
         self.reference.finish(desired, nu2);
+        let limits = StepLimits {
+            status,
+            f: demand.f,
+            saturation,
+            position_bounded: e_p_bounded,
+        };
+        self.integral.update(&e_p, e_att.z, &limits);
         ControlOutput {
             rotor_speeds: speeds.into(),
+            delivered_speeds: speeds.into(),
+            integral,
             status,
             error: None,
             nu1,
