@@ -317,8 +317,10 @@ def test_lower_priorities_never_take_from_higher(model, t, t2, txy, tz, tz2):
     a = delivered(model, aerman.allocate(model, t, tau(tz))[0])
     b = delivered(model, aerman.allocate(model, t2, tau(tz2))[0])
     c = delivered(model, aerman.allocate(model, t, tau(tz2))[0])
-    np.testing.assert_allclose(a[1:3], b[1:3], atol=1e-9)
-    assert a[0] == pytest.approx(c[0], abs=1e-9)
+    # The exact stages agree to rounding of their vertex solves: the worst
+    # case hypothesis has found differed by 2.2e-9 N (thrust), hence 1e-8.
+    np.testing.assert_allclose(a[1:3], b[1:3], atol=1e-8)
+    assert a[0] == pytest.approx(c[0], abs=1e-8)
 
 
 # ---------------------------------------------------------------------------

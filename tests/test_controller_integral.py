@@ -49,22 +49,22 @@ def pid_closed_loop(k: np.ndarray, ratio: float) -> np.ndarray:
 def test_default_integral_keeps_the_default_design_stable(design: tuple[Any, Any]) -> None:
     """With the default K of the paper platform and the default
     integral_gain (0.2), every pole of the PID loop is in the left half
-    plane with real part below −1.5 /s (measured: −2.04, the position
-    axes); the sampled loop (zero-order hold at 1 kHz) is inside the unit
-    circle. The documented bound holds too: at 0.95 stable, at 1.05 not
-    (Routh: k_I < k_p k_d for each axis)."""
+    plane with real part below −1.5 /s (measured: −1.57, the position
+    axes, with the lag-aware default design); the sampled loop (zero-order
+    hold at 1 kHz) is inside the unit circle. The documented bound holds
+    too: at 0.95 stable, at 1.05 not (Routh: k_I < k_p k_d for each axis)."""
     _, gains = design
     k = np.asarray(gains.K)
     ev = np.linalg.eigvals(pid_closed_loop(k, 0.2))
     assert ev.real.max() < -1.5, ev
-    assert ev.real.max() == pytest.approx(-2.04, abs=0.05)
+    assert ev.real.max() == pytest.approx(-1.57, abs=0.05)
     from scipy.linalg import expm
 
     assert np.abs(np.linalg.eigvals(expm(pid_closed_loop(k, 0.2) * DT))).max() < 1.0
     assert np.linalg.eigvals(pid_closed_loop(k, 0.95)).real.max() < 0.0
     assert np.linalg.eigvals(pid_closed_loop(k, 1.05)).real.max() > 0.0
-    # The paper's form: the PD poles alone (slowest −3.38 /s).
-    assert np.linalg.eigvals(pid_closed_loop(k, 0.0)[:12, :12]).real.max() < -3.0
+    # The paper's form: the PD poles alone (slowest −2.54 /s with the lag-aware design).
+    assert np.linalg.eigvals(pid_closed_loop(k, 0.0)[:12, :12]).real.max() < -2.3
 
 
 def _truth_with_thrust_scale(scale: float) -> aerman.Model:

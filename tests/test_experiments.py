@@ -118,10 +118,12 @@ def gains(paper_model):
 #: (0.072, 0.023), (0.071, 0.023); exact (0.034, 0.022), (0.038, 0.022); period 2
 #: eq21 (0.121, 0.046), (0.117, 0.049); exact (0.044, 0.034), (0.048, 0.035).
 HOVER_RATIO_MAX = {
-    (1, "eq21"): (0.15, 0.05),
-    (1, "exact"): (0.08, 0.045),
-    (2, "eq21"): (0.25, 0.10),
-    (2, "exact"): (0.10, 0.07),
+    # measured (6 s runs, lag-aware default design, integral action on in
+    # every variant): the larger of perfect and noisy sensing, x then y
+    (1, "eq21"): (0.18, 0.33),  # measured 0.090, 0.166
+    (1, "exact"): (0.05, 0.32),  # measured 0.025, 0.161
+    (2, "eq21"): (0.32, 0.08),  # measured 0.162, 0.040
+    (2, "exact"): (0.063, 0.025),  # measured 0.031, 0.012
 }
 
 
@@ -163,19 +165,20 @@ def test_hover_compensation_halves_the_xy_error(paper_model, gains, period, nois
         assert s["mean_abs_y"] <= y_max * off["mean_abs_y"], (v, s, off)
         assert s["saturation_s"] == 0.0
     ex, pa = runs["exact"].stats, runs["eq21"].stats
-    # exact / eq21 on mean|e_x| + mean|e_y|: measured 0.67 (perfect) and 0.72 (noisy)
-    # in period 1, 0.52 and 0.54 in period 2
-    beat = 0.85 if period == 1 else 0.7
+    # exact / eq21 on mean|e_x| + mean|e_y|: measured 0.448 (perfect and noisy)
+    # in period 1, 0.243 and 0.238 in period 2
+    beat = 0.7 if period == 1 else 0.45
     assert ex["mean_abs_x"] + ex["mean_abs_y"] < beat * (pa["mean_abs_x"] + pa["mean_abs_y"])
     assert off["saturation_s"] == 0.0
 
 
 def test_recovers_from_saturation_without_windup(paper_model, gains):
     """A set point 15 m away saturates the outer loop (tilt limit) and the
-    rotors; the controller has no integrators, so once the demand is feasible
-    again it settles on the set point without a wound-up overshoot. Measured:
-    7.4e-5 m from the set point after 12 s, overshoot 0.169 m; asserted at
-    2e-4 m and 0.35 m (about 2x)."""
+    rotors; the integral action stops while the position error is bounded or
+    the tilt limited, so once the demand is feasible again it settles on the set
+    point without a wound-up overshoot. Measured (lag-aware default design,
+    integral on): 3.3e-3 m from the set point after 12 s, overshoot 0.197 m;
+    asserted at 7e-3 m and 0.35 m (about 2x)."""
     import aerman
     from aerman.sim import Plant
 
@@ -204,5 +207,5 @@ def test_recovers_from_saturation_without_windup(paper_model, gains):
         xs.append(s.truth.position[0])
     xs = np.array(xs)
     assert "tilt_limited" in flags
-    assert np.linalg.norm(s.truth.position - target) < 2e-4
+    assert np.linalg.norm(s.truth.position - target) < 7e-3
     assert xs.max() - target[0] < 0.35  # bounded overshoot, no windup
