@@ -1,0 +1,3 @@
+"""Placeholder."""
+def replay(*a, **k):  # type: ignore
+    raise NotImplementedError

@@ -1,0 +1,3 @@
+"""Placeholder."""
+def report(*a, **k):  # type: ignore
+    raise NotImplementedError
