@@ -5,27 +5,36 @@ controllers to compare, a scenario and the uncertain parameters with their
 laws; :func:`run_campaign` flies every (sample, controller) run on local
 processes or on Ray into a Parquet dataset; :func:`report` summarises it and
 :func:`replay` re-flies one run. Reference: ``docs/campaigns.md``.
+
+Names are imported on first use, so that the command line can register the
+``campaign`` commands without importing pyarrow or MuJoCo.
 """
 
-from .replay import replay
-from .report import report
-from .runner import Summary, run_campaign
-from .sampling import perturbed_model, sample_seed, sample_values
-from .spec import CampaignSpec, SpecError, read_spec, spec_from_dict
-from .storage import CampaignDirError, read_runs
+from __future__ import annotations
 
-__all__ = [
-    "CampaignDirError",
-    "CampaignSpec",
-    "SpecError",
-    "Summary",
-    "perturbed_model",
-    "read_runs",
-    "read_spec",
-    "replay",
-    "report",
-    "run_campaign",
-    "sample_seed",
-    "sample_values",
-    "spec_from_dict",
-]
+import importlib
+from typing import Any
+
+_LAZY = {
+    "CampaignDirError": "storage",
+    "CampaignSpec": "spec",
+    "SpecError": "spec",
+    "Summary": "runner",
+    "perturbed_model": "sampling",
+    "read_runs": "storage",
+    "read_spec": "spec",
+    "replay": "replay",
+    "report": "report",
+    "run_campaign": "runner",
+    "sample_seed": "sampling",
+    "sample_values": "sampling",
+    "spec_from_dict": "spec",
+}
+
+__all__ = sorted(_LAZY)
+
+
+def __getattr__(name: str) -> Any:
+    if name in _LAZY:
+        return getattr(importlib.import_module(f".{_LAZY[name]}", __name__), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
