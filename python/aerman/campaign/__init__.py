@@ -3,8 +3,8 @@
 A campaign spec (TOML, :func:`read_spec`) names the nominal model, the
 controllers to compare, a scenario and the uncertain parameters with their
 laws; :func:`run_campaign` flies every (sample, controller) run on local
-processes or on Ray into a Parquet dataset; :func:`report` summarises it and
-:func:`replay` re-flies one run. Reference: ``docs/campaigns.md``.
+processes or on Ray into a Parquet dataset; :func:`write_report` summarises it and
+:func:`replay_run` re-flies one run. Reference: ``docs/campaigns.md``.
 
 Names are imported on first use, so that the command line can register the
 ``campaign`` commands without importing pyarrow or MuJoCo.
@@ -23,8 +23,8 @@ _LAZY = {
     "perturbed_model": "sampling",
     "read_runs": "storage",
     "read_spec": "spec",
-    "replay": "replay",
-    "report": "report",
+    "replay_run": "replay",
+    "write_report": "report",
     "run_campaign": "runner",
     "sample_seed": "sampling",
     "sample_values": "sampling",

@@ -70,11 +70,11 @@ def cmd_campaign_run(args: argparse.Namespace) -> int:
 
 
 def cmd_campaign_report(args: argparse.Namespace) -> int:
-    from .report import report
+    from .report import write_report
     from .storage import CampaignDirError
 
     try:
-        path = report(args.dir, figures=not args.no_figures)
+        path = write_report(args.dir, figures=not args.no_figures)
     except CampaignDirError as e:
         return _fail(e)
     print(f"report -> {path}")
@@ -82,12 +82,12 @@ def cmd_campaign_report(args: argparse.Namespace) -> int:
 
 
 def cmd_campaign_replay(args: argparse.Namespace) -> int:
-    from .replay import replay
+    from .replay import replay_run
     from .spec import SpecError
     from .storage import CampaignDirError
 
     try:
-        res = replay(args.dir, args.sample, args.controller, figures=not args.no_figures)
+        res = replay_run(args.dir, args.sample, args.controller, figures=not args.no_figures)
     except (SpecError, CampaignDirError, ValueError) as e:
         return _fail(e)
     for r in res:

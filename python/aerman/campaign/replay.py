@@ -74,7 +74,7 @@ def _figure(path: Path, series: Series, title: str) -> None:
     plt.close(fig)
 
 
-def replay(out: str | Path, sample: int, controller: str | None = None,
+def replay_run(out: str | Path, sample: int, controller: str | None = None,
            figures: bool = True) -> list[Replay]:
     """Re-fly ``sample`` with ``controller`` (default: every controller of the spec);
     writes ``DIR/replay/sNNNNNNN-NAME.csv`` (and ``.png``)."""

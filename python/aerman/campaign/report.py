@@ -174,7 +174,7 @@ def _save(fig: Any, path: Path) -> None:
     os.replace(tmp, path)
 
 
-def report(out: str | Path, figures: bool = True) -> Path:
+def write_report(out: str | Path, figures: bool = True) -> Path:
     """Write ``DIR/report.md`` (and the figures); returns its path."""
     out = Path(out)
     spec = storage.load_spec(out)

@@ -200,7 +200,13 @@ def _run_ray(spec: CampaignSpec, K: np.ndarray, tasks: list[tuple[int, str]],
         while running:
             done, running = ray.wait(running, num_returns=1)
             for ref in done:
-                yield ray.get(ref)
+                try:
+                    row = ray.get(ref)
+                except Exception as e:  # execute() never raises: Ray itself failed
+                    raise RuntimeError(
+                        f"a Ray task failed outside the flight (is aerman installed on the "
+                        f"cluster's nodes?): {e}") from e
+                yield row
                 nxt = next(it, None)
                 if nxt is not None:
                     running.append(remote.remote(spec_ref, k_ref, *nxt))
