@@ -146,9 +146,26 @@ def _run_local(spec: CampaignSpec, K: np.ndarray, tasks: list[tuple[int, str]],
             pool.shutdown(wait=True, cancel_futures=True)
 
 
+LOOPBACK_ENV = "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER"
+
+
+def _is_loopback(address: str) -> bool:
+    host = address.removeprefix("ray://").rsplit(":", 1)[0].strip("[]")
+    return host in ("127.0.0.1", "localhost", "::1")
+
+
 def _ray_init(address: str, workers: int | None) -> Callable[[], None]:
-    """Connect to (or, for ``auto`` without a cluster, start) Ray; returns the cleanup."""
-    os.environ.setdefault("RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER", "0")  # before ray is imported
+    """Connect to (or, for ``auto`` without a cluster, start) Ray; returns the cleanup.
+
+    For ``auto`` and a loopback address this process's node must be on
+    127.0.0.1 too: ``RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER=0``, which Ray reads
+    when it is imported (without it Ray maps 127.0.0.1 to the external address).
+    """
+    if address == "auto" or _is_loopback(address):
+        if "ray" in sys.modules and os.environ.get(LOOPBACK_ENV) != "0":
+            raise RuntimeError(f"ray was imported before {LOOPBACK_ENV}=0 was set: set it in "
+                               "the environment to keep a local cluster on 127.0.0.1")
+        os.environ[LOOPBACK_ENV] = "0"
     import ray
 
     renv = {"env_vars": dict(BLAS_ENV)}
