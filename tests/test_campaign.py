@@ -46,15 +46,28 @@ def base_spec(**over: object) -> dict:
         "samples": 3,
         "duration": 0.6,
         "dt": 0.002,
-        "scenario": {"arm": "period1", "payload": {"mass": 0.0, "time": 0.3},
-                     "sensors": {"noise": 1.0}},
+        "scenario": {
+            "arm": "period1",
+            "payload": {"mass": 0.0, "time": 0.3},
+            "sensors": {"noise": 1.0},
+        },
         "controllers": [{"name": "off", "compensate": "off"}, {"name": "exact"}],
         "parameters": {
             "payload.mass": {"dist": "uniform", "low": 0.0, "high": 0.4},
-            "uav.mass": {"dist": "normal", "mean": 1.0, "std": 0.03, "low": 0.92,
-                         "high": 1.08, "mode": "scale"},
-            "arm.links[0].com[2]": {"dist": "uniform", "low": -0.01, "high": 0.01,
-                                    "mode": "offset"},
+            "uav.mass": {
+                "dist": "normal",
+                "mean": 1.0,
+                "std": 0.03,
+                "low": 0.92,
+                "high": 1.08,
+                "mode": "scale",
+            },
+            "arm.links[0].com[2]": {
+                "dist": "uniform",
+                "low": -0.01,
+                "high": 0.01,
+                "mode": "offset",
+            },
             "sensors.latency_steps": {"dist": "choice", "values": [0, 1, 2]},
         },
     }
@@ -84,8 +97,9 @@ def gains_file(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 @pytest.fixture(scope="module")
 def spec_path(tmp_path_factory: pytest.TempPathFactory, gains_file: Path) -> Path:
-    return write_spec(tmp_path_factory.mktemp("spec") / "spec.toml",
-                      base_spec(gains=str(gains_file)))
+    return write_spec(
+        tmp_path_factory.mktemp("spec") / "spec.toml", base_spec(gains=str(gains_file))
+    )
 
 
 @pytest.fixture(scope="module")
@@ -103,31 +117,50 @@ def _params(**p: dict) -> dict:
     return {"parameters": p}
 
 
-@pytest.mark.parametrize(("over", "field"), [
-    ({"sampels": 3}, "sampels: unknown key"),
-    ({"samples": 0}, "samples: must be >= 1"),
-    (_params(**{"uav.mass": {"dist": "uniform", "low": 5.0, "high": 4.0}}),
-     'parameters."uav.mass".low: low (5) must be less than high (4)'),
-    (_params(**{"uav.mass": {"dist": "uniform", "low": 4.0, "high": 5.0, "sd": 1}}),
-     'parameters."uav.mass".sd: unknown key'),
-    (_params(**{"arm.links[5].mass": {"dist": "uniform", "low": 0.1, "high": 0.2}}),
-     'parameters."arm.links[5].mass": not a scenario key'),
-    (_params(**{"uav.weight": {"dist": "uniform", "low": 0.1, "high": 0.2}}),
-     "uav.weight does not exist"),
-    (_params(**{"rotors.time_constant": {"dist": "uniform", "low": 0.01, "high": 0.02}}),
-     "rotors.time_constant does not exist"),
-    (_params(**{"uav.mass": {"dist": "lognormal", "low": 1, "high": 2}}),
-     'parameters."uav.mass".dist: expected one of'),
-    (_params(**{"uav.inertia": {"dist": "uniform", "low": 0.9, "high": 1.1}}),
-     'parameters."uav.inertia".mode: a path to an array can only be scaled'),
-    (_params(**{"sensors.latency_steps": {"dist": "uniform", "low": 0.0, "high": 2.0}}),
-     "sensors.latency_steps is an integer"),
-    ({"controllers": [{"name": "a", "compensate": "eq22"}]}, "controllers[0].compensate"),
-    ({"controllers": [{"name": "a"}, {"name": "a"}]}, "controllers[1].name: duplicate"),
-    ({"controllers": [{"name": "px4", "kind": "baseline"}]}, "controllers[0].kind"),
-    ({"scenario": {"arm": "period1", "wind": 3}}, "scenario.wind: unknown key"),
-    ({"model": "no_such_model.toml"}, "model: cannot read"),
-])
+@pytest.mark.parametrize(
+    ("over", "field"),
+    [
+        ({"sampels": 3}, "sampels: unknown key"),
+        ({"samples": 0}, "samples: must be >= 1"),
+        (
+            _params(**{"uav.mass": {"dist": "uniform", "low": 5.0, "high": 4.0}}),
+            'parameters."uav.mass".low: low (5) must be less than high (4)',
+        ),
+        (
+            _params(**{"uav.mass": {"dist": "uniform", "low": 4.0, "high": 5.0, "sd": 1}}),
+            'parameters."uav.mass".sd: unknown key',
+        ),
+        (
+            _params(**{"arm.links[5].mass": {"dist": "uniform", "low": 0.1, "high": 0.2}}),
+            'parameters."arm.links[5].mass": not a scenario key',
+        ),
+        (
+            _params(**{"uav.weight": {"dist": "uniform", "low": 0.1, "high": 0.2}}),
+            "uav.weight does not exist",
+        ),
+        (
+            _params(**{"rotors.time_constant": {"dist": "uniform", "low": 0.01, "high": 0.02}}),
+            "rotors.time_constant does not exist",
+        ),
+        (
+            _params(**{"uav.mass": {"dist": "lognormal", "low": 1, "high": 2}}),
+            'parameters."uav.mass".dist: expected one of',
+        ),
+        (
+            _params(**{"uav.inertia": {"dist": "uniform", "low": 0.9, "high": 1.1}}),
+            'parameters."uav.inertia".mode: a path to an array can only be scaled',
+        ),
+        (
+            _params(**{"sensors.latency_steps": {"dist": "uniform", "low": 0.0, "high": 2.0}}),
+            "sensors.latency_steps is an integer",
+        ),
+        ({"controllers": [{"name": "a", "compensate": "eq22"}]}, "controllers[0].compensate"),
+        ({"controllers": [{"name": "a"}, {"name": "a"}]}, "controllers[1].name: duplicate"),
+        ({"controllers": [{"name": "px4", "kind": "baseline"}]}, "controllers[0].kind"),
+        ({"scenario": {"arm": "period1", "wind": 3}}, "scenario.wind: unknown key"),
+        ({"model": "no_such_model.toml"}, "model: cannot read"),
+    ],
+)
 def test_bad_spec_is_refused_by_name(tmp_path: Path, over: dict, field: str) -> None:
     data = base_spec()
     if "parameters" in over:
@@ -149,8 +182,9 @@ def test_model_path_is_relative_to_the_spec(tmp_path: Path) -> None:
 
 def test_seed_depends_on_physics_and_index_only() -> None:
     ref = spec_from_dict(base_spec())
-    fewer = spec_from_dict(base_spec(samples=100, controllers=[{"name": "eq21",
-                                                                 "compensate": "eq21"}]))
+    fewer = spec_from_dict(
+        base_spec(samples=100, controllers=[{"name": "eq21", "compensate": "eq21"}])
+    )
     other = spec_from_dict(base_spec(duration=0.8))
     assert ref.seed_hash == fewer.seed_hash and ref.spec_hash != fewer.spec_hash
     assert other.seed_hash != ref.seed_hash
@@ -161,10 +195,15 @@ def test_seed_depends_on_physics_and_index_only() -> None:
 
 
 def test_distributions_stay_in_bounds() -> None:
-    spec = spec_from_dict(base_spec(parameters={
-        "uav.mass": {"dist": "normal", "mean": 4.2, "std": 1.0, "low": 4.0, "high": 4.3},
-        "sensors.latency_steps": {"dist": "integer", "low": 0, "high": 3},
-        "sensors.noise": {"dist": "choice", "values": [0.0, 2.0]}}))
+    spec = spec_from_dict(
+        base_spec(
+            parameters={
+                "uav.mass": {"dist": "normal", "mean": 4.2, "std": 1.0, "low": 4.0, "high": 4.3},
+                "sensors.latency_steps": {"dist": "integer", "low": 0, "high": 3},
+                "sensors.noise": {"dist": "choice", "values": [0.0, 2.0]},
+            }
+        )
+    )
     vals = [sample_values(spec, i)[1] for i in range(400)]
     m = np.array([v["uav.mass"] for v in vals])
     assert m.min() >= 4.0 and m.max() <= 4.3
@@ -173,17 +212,28 @@ def test_distributions_stay_in_bounds() -> None:
 
 
 def test_perturbed_model_goes_through_the_loader() -> None:
-    spec = spec_from_dict(base_spec(parameters={
-        "uav.mass": {"dist": "uniform", "low": 1.1, "high": 1.2, "mode": "scale"},
-        "arm.links[1].com[0]": {"dist": "uniform", "low": 0.01, "high": 0.02, "mode": "offset"},
-        "uav.inertia": {"dist": "uniform", "low": 1.5, "high": 1.6, "mode": "scale"}}))
+    spec = spec_from_dict(
+        base_spec(
+            parameters={
+                "uav.mass": {"dist": "uniform", "low": 1.1, "high": 1.2, "mode": "scale"},
+                "arm.links[1].com[0]": {
+                    "dist": "uniform",
+                    "low": 0.01,
+                    "high": 0.02,
+                    "mode": "offset",
+                },
+                "uav.inertia": {"dist": "uniform", "low": 1.5, "high": 1.6, "mode": "scale"},
+            }
+        )
+    )
     _, v = sample_values(spec, 0)
     m = perturbed_model(spec, v)
     assert m.mass_uav == pytest.approx(4.2 * v["uav.mass"], rel=1e-15)
     assert m.links[1].com[0] == pytest.approx(-0.10 + v["arm.links[1].com[0]"], rel=1e-15)
     assert m.uav_inertia[2, 2] == pytest.approx(0.16 * v["uav.inertia"], rel=1e-15)
-    bad = spec_from_dict(base_spec(parameters={
-        "arm.links[0].mass": {"dist": "uniform", "low": -1.0, "high": -0.5}}))
+    bad = spec_from_dict(
+        base_spec(parameters={"arm.links[0].mass": {"dist": "uniform", "low": -1.0, "high": -0.5}})
+    )
     with pytest.raises(ModelError, match=r"arm.links\[0\].mass"):
         perturbed_model(bad, sample_values(bad, 0)[1])
     # in a campaign the refusal is recorded as the run's error
@@ -193,8 +243,11 @@ def test_perturbed_model_goes_through_the_loader() -> None:
 
 
 def test_settle_time_definition() -> None:
-    spec = spec_from_dict(base_spec(scenario={"setpoint": {"step_time": 0.2, "step_x": 0.3}},
-                                    metrics={"settle_band": 0.05}))
+    spec = spec_from_dict(
+        base_spec(
+            scenario={"setpoint": {"step_time": 0.2, "step_x": 0.3}}, metrics={"settle_band": 0.05}
+        )
+    )
     t = np.arange(300) * 0.002
     d = np.where(t < 0.2, 0.01, 0.3 * np.exp(-(t - 0.2) / 0.05))
     e = np.column_stack([d, 0 * t, 0 * t])
@@ -204,15 +257,17 @@ def test_settle_time_definition() -> None:
     assert m["settle_s"] == pytest.approx(first_in - 0.2, abs=1e-12)
     assert m["max_e_p"] == pytest.approx(0.3)
     assert m["saturation_s"] == pytest.approx(np.sum(t > 0.5) * 0.002)
-    assert math.isnan(metrics(spec, spec.scenario, "lost", Series(t, e, 0 * t, t < 0,
-                                                                  0 * e))["settle_s"])
+    assert math.isnan(
+        metrics(spec, spec.scenario, "lost", Series(t, e, 0 * t, t < 0, 0 * e))["settle_s"]
+    )
 
 
 # ---------------------------------------------------------------------------
 # running
 # ---------------------------------------------------------------------------
-def test_one_and_two_workers_give_identical_rows(one_worker: Path, spec_path: Path,
-                                                 tmp_path: Path) -> None:
+def test_one_and_two_workers_give_identical_rows(
+    one_worker: Path, spec_path: Path, tmp_path: Path
+) -> None:
     out = tmp_path / "w2"
     run_campaign(read_spec(spec_path), out, workers=2, progress=False)
     a, b = read_runs(one_worker), read_runs(out)
@@ -231,8 +286,9 @@ def test_one_and_two_workers_give_identical_rows(one_worker: Path, spec_path: Pa
         assert ex["mean_e_y"] < off["mean_e_y"]
 
 
-def test_resume_after_limit_gives_the_same_dataset(one_worker: Path, spec_path: Path,
-                                                   tmp_path: Path) -> None:
+def test_resume_after_limit_gives_the_same_dataset(
+    one_worker: Path, spec_path: Path, tmp_path: Path
+) -> None:
     out = tmp_path / "r"
     spec = read_spec(spec_path)
     s1 = run_campaign(spec, out, workers=1, limit=1, progress=False)
@@ -243,21 +299,35 @@ def test_resume_after_limit_gives_the_same_dataset(one_worker: Path, spec_path: 
     assert s3.done == 0
     t = read_runs(out)
     assert stable(t).equals(stable(read_runs(one_worker)))
-    keys = list(zip(t.column("sample").to_pylist(), t.column("controller").to_pylist()))
+    keys = list(
+        zip(t.column("sample").to_pylist(), t.column("controller").to_pylist(), strict=True)
+    )
     assert sorted(keys) == sorted(task_list(spec)) and len(set(keys)) == len(keys)
 
 
-def test_resume_after_kill_gives_the_same_dataset(one_worker: Path, tmp_path: Path,
-                                                  gains_file: Path) -> None:
+def test_resume_after_kill_gives_the_same_dataset(
+    one_worker: Path, tmp_path: Path, gains_file: Path
+) -> None:
     # a longer campaign (2 s flights, 8 runs), killed with SIGKILL after its first run
     data = base_spec(gains=str(gains_file), samples=4, duration=2.0)
     spec_file = write_spec(tmp_path / "k.toml", data)
     out = tmp_path / "k"
     env = dict(os.environ, PYTHONPATH=str(PYTHON_DIR))
-    cmd = [sys.executable, "-m", "aerman.campaign", "run", str(spec_file), "-o", str(out),
-           "--workers", "1", "--no-progress"]
-    proc = subprocess.Popen(cmd, env=env, start_new_session=True, stdout=subprocess.DEVNULL,
-                            stderr=subprocess.PIPE)
+    cmd = [
+        sys.executable,
+        "-m",
+        "aerman.campaign",
+        "run",
+        str(spec_file),
+        "-o",
+        str(out),
+        "--workers",
+        "1",
+        "--no-progress",
+    ]
+    proc = subprocess.Popen(
+        cmd, env=env, start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE
+    )
     try:
         deadline = time.monotonic() + 120
         while time.monotonic() < deadline and proc.poll() is None:
@@ -278,21 +348,29 @@ def test_resume_after_kill_gives_the_same_dataset(one_worker: Path, tmp_path: Pa
     assert not list((out / "runs").glob(".*"))  # no half-written file left behind
 
 
-def test_changed_spec_is_refused_unless_new(one_worker: Path, tmp_path: Path,
-                                            gains_file: Path) -> None:
-    changed = read_spec(write_spec(tmp_path / "c.toml",
-                                   base_spec(gains=str(gains_file), duration=0.5)))
-    with pytest.raises(CampaignDirError, match="another spec.*--new"):
+def test_changed_spec_is_refused_unless_new(
+    one_worker: Path, tmp_path: Path, gains_file: Path
+) -> None:
+    changed = read_spec(
+        write_spec(tmp_path / "c.toml", base_spec(gains=str(gains_file), duration=0.5))
+    )
+    with pytest.raises(CampaignDirError, match=r"another spec.*--new"):
         run_campaign(changed, one_worker, workers=1, progress=False)
     out = tmp_path / "c"
-    run_campaign(read_spec(write_spec(tmp_path / "d.toml", base_spec(gains=str(gains_file)))),
-                 out, workers=1, limit=1, progress=False)
+    run_campaign(
+        read_spec(write_spec(tmp_path / "d.toml", base_spec(gains=str(gains_file)))),
+        out,
+        workers=1,
+        limit=1,
+        progress=False,
+    )
     s = run_campaign(changed, out, workers=1, limit=1, new=True, progress=False)
     assert s.skipped == 0 and read_runs(out).num_rows == 2
 
 
-def test_a_task_that_raises_is_recorded(tmp_path: Path, spec_path: Path,
-                                        monkeypatch: pytest.MonkeyPatch) -> None:
+def test_a_task_that_raises_is_recorded(
+    tmp_path: Path, spec_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
     monkeypatch.setenv(FAIL_ENV, "1")  # the workers inherit it: sample 1 raises
     out = tmp_path / "f"
     s = run_campaign(read_spec(spec_path), out, workers=2, progress=False)
@@ -306,13 +384,19 @@ def test_a_task_that_raises_is_recorded(tmp_path: Path, spec_path: Path,
 
 def test_a_lost_vehicle_is_recorded(tmp_path: Path, gains_file: Path) -> None:
     # a thrust coefficient 45 % short: the vehicle sinks out of the 0.5 m radius
-    data = base_spec(gains=str(gains_file), samples=1, duration=1.5,
-                     controllers=[{"name": "off", "compensate": "off"}],
-                     parameters={"rotors.thrust_coeff": {"dist": "uniform", "low": 0.55,
-                                                         "high": 0.56, "mode": "scale"}})
+    data = base_spec(
+        gains=str(gains_file),
+        samples=1,
+        duration=1.5,
+        controllers=[{"name": "off", "compensate": "off"}],
+        parameters={
+            "rotors.thrust_coeff": {"dist": "uniform", "low": 0.55, "high": 0.56, "mode": "scale"}
+        },
+    )
     out = tmp_path / "l"
-    s = run_campaign(read_spec(write_spec(tmp_path / "l.toml", data)), out, workers=1,
-                     progress=False)
+    s = run_campaign(
+        read_spec(write_spec(tmp_path / "l.toml", data)), out, workers=1, progress=False
+    )
     (row,) = read_runs(out).to_pylist()
     assert s.lost == 1 and row["status"] == "lost" and row["survived"] is False
     assert row["max_e_p"] >= 0.5 and row["flown_s"] < 1.5 and ">= 0.5 m" in row["error"]
@@ -324,8 +408,13 @@ def test_a_lost_vehicle_is_recorded(tmp_path: Path, gains_file: Path) -> None:
 def test_report(one_worker: Path) -> None:
     path = write_report(one_worker)
     text = path.read_text()
-    for part in ("Survival", "max_e_p", "Paired comparison against `off`", "Spearman",
-                 "Worst 10 runs"):
+    for part in (
+        "Survival",
+        "max_e_p",
+        "Paired comparison against `off`",
+        "Spearman",
+        "Worst 10 runs",
+    ):
         assert part in text
     assert (one_worker / "cdf_max_e_p.png").stat().st_size > 1000
     res = summarise(one_worker)

@@ -22,11 +22,10 @@ import pytest
 
 # read by Ray when it is imported: keep this client's node on loopback too
 os.environ["RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER"] = "0"
-import ray  # noqa: E402, F401  (a missing Ray fails here)
+import ray  # noqa: F401  (a missing Ray fails here)
 
-from aerman.campaign import read_runs, read_spec, run_campaign  # noqa: E402
-
-from test_campaign import PYTHON_DIR, base_spec, stable, write_spec  # noqa: E402
+from aerman.campaign import read_runs, read_spec, run_campaign
+from test_campaign import PYTHON_DIR, base_spec, stable, write_spec
 
 RAY = str(Path(sys.executable).with_name("ray"))
 
@@ -60,14 +59,27 @@ def ray_cluster(tmp_path_factory: pytest.TempPathFactory) -> Iterator[str]:
     # the cluster's workers import aerman from the same place as this test
     cenv = dict(os.environ, PYTHONPATH=str(PYTHON_DIR))
     try:
-        subprocess.run([RAY, "start", "--head", "--node-ip-address=127.0.0.1",
-                        f"--port={port}", "--num-cpus=2", "--include-dashboard=false",
-                        "--disable-usage-stats"], env=cenv, check=True, capture_output=True,
-                       timeout=180)
+        subprocess.run(
+            [
+                RAY,
+                "start",
+                "--head",
+                "--node-ip-address=127.0.0.1",
+                f"--port={port}",
+                "--num-cpus=2",
+                "--include-dashboard=false",
+                "--disable-usage-stats",
+            ],
+            env=cenv,
+            check=True,
+            capture_output=True,
+            timeout=180,
+        )
         yield f"127.0.0.1:{port}"
     finally:
-        subprocess.run([RAY, "stop", "--force"], env=cenv, check=False, capture_output=True,
-                       timeout=120)
+        subprocess.run(
+            [RAY, "stop", "--force"], env=cenv, check=False, capture_output=True, timeout=120
+        )
         for k, v in saved.items():
             if v is None:
                 os.environ.pop(k, None)

@@ -25,14 +25,25 @@ def add_campaign_commands(subparsers: Any) -> None:
     run = sub.add_parser("run", help="fly every (sample, controller) run of a spec into DIR")
     run.add_argument("spec", help="campaign spec TOML (docs/campaigns.md)")
     run.add_argument("-o", "--out", required=True, metavar="DIR", help="results directory")
-    run.add_argument("--workers", type=_positive_int, metavar="N",
-                     help="local worker processes (default: CPU count); with --ray: CPUs of "
-                          "a cluster started here")
-    run.add_argument("--ray", metavar="auto|ADDRESS",
-                     help="run on Ray: 'auto' joins a running cluster or starts one on "
-                          "loopback; ADDRESS (HOST:PORT or ray://HOST:PORT) joins that one")
-    run.add_argument("--limit", type=_positive_int, metavar="K",
-                     help="only the first K samples (each with every controller)")
+    run.add_argument(
+        "--workers",
+        type=_positive_int,
+        metavar="N",
+        help="local worker processes (default: CPU count); with --ray: CPUs of "
+        "a cluster started here",
+    )
+    run.add_argument(
+        "--ray",
+        metavar="auto|ADDRESS",
+        help="run on Ray: 'auto' joins a running cluster or starts one on "
+        "loopback; ADDRESS (HOST:PORT or ray://HOST:PORT) joins that one",
+    )
+    run.add_argument(
+        "--limit",
+        type=_positive_int,
+        metavar="K",
+        help="only the first K samples (each with every controller)",
+    )
     run.add_argument("--new", action="store_true", help="start DIR afresh (drops its runs)")
     run.add_argument("--no-progress", action="store_true", help="no progress bar")
     run.set_defaults(func=cmd_campaign_run)
@@ -60,12 +71,21 @@ def cmd_campaign_run(args: argparse.Namespace) -> int:
 
     try:
         spec = read_spec(args.spec)
-        s = run_campaign(spec, args.out, workers=args.workers, ray_address=args.ray,
-                         limit=args.limit, new=args.new, progress=not args.no_progress)
+        s = run_campaign(
+            spec,
+            args.out,
+            workers=args.workers,
+            ray_address=args.ray,
+            limit=args.limit,
+            new=args.new,
+            progress=not args.no_progress,
+        )
     except (SpecError, CampaignDirError) as e:
         return _fail(e)
-    print(f"{s.done} runs flown, {s.skipped} already stored, {s.lost} lost, {s.errors} errors "
-          f"({s.total} in the campaign), {s.wall_s:.1f} s -> {args.out}")
+    print(
+        f"{s.done} runs flown, {s.skipped} already stored, {s.lost} lost, {s.errors} errors "
+        f"({s.total} in the campaign), {s.wall_s:.1f} s -> {args.out}"
+    )
     return 0
 
 
@@ -91,8 +111,13 @@ def cmd_campaign_replay(args: argparse.Namespace) -> int:
     except (SpecError, CampaignDirError, ValueError) as e:
         return _fail(e)
     for r in res:
-        same = {None: "not stored", True: "equal to the stored run",
-                False: "DIFFERENT from the stored run"}[r.matches]
-        print(f"sample {r.sample} {r.controller}: {r.status}, max|e_p| = "
-              f"{r.metrics['max_e_p']:.4g} m ({same}) -> {r.csv}")
+        same = {
+            None: "not stored",
+            True: "equal to the stored run",
+            False: "DIFFERENT from the stored run",
+        }[r.matches]
+        print(
+            f"sample {r.sample} {r.controller}: {r.status}, max|e_p| = "
+            f"{r.metrics['max_e_p']:.4g} m ({same}) -> {r.csv}"
+        )
     return 0 if all(r.matches is not False for r in res) else 1

@@ -22,11 +22,27 @@ from .spec import CampaignSpec, ControllerSpec, Scenario
 #: Sensor noise at level 1 (standard deviations): motion capture 1 mm and
 #: 1 mrad, gyro 5e-3 rad/s, accelerometer 0.05 m/s², encoders 5e-4 rad and
 #: 0.01 rad/s (the hover experiment's noise option), velocity 0.01 m/s.
-NOISE_LEVEL_1 = {"position": 1e-3, "attitude": 1e-3, "velocity": 0.01, "gyro": 5e-3,
-                 "accelerometer": 0.05, "encoder": 5e-4, "joint_rate": 0.01}
+NOISE_LEVEL_1 = {
+    "position": 1e-3,
+    "attitude": 1e-3,
+    "velocity": 0.01,
+    "gyro": 5e-3,
+    "accelerometer": 0.05,
+    "encoder": 5e-4,
+    "joint_rate": 0.01,
+}
 
-METRICS = ("survived", "max_e_p", "mean_e_x", "mean_e_y", "mean_e_z", "mean_e_yaw",
-           "saturation_s", "settle_s", "flown_s")
+METRICS = (
+    "survived",
+    "max_e_p",
+    "mean_e_x",
+    "mean_e_y",
+    "mean_e_z",
+    "mean_e_yaw",
+    "saturation_s",
+    "settle_s",
+    "flown_s",
+)
 
 
 @dataclass
@@ -89,7 +105,7 @@ def tip_position(model: Model, q: np.ndarray) -> np.ndarray:
     """Origin of the last DH frame in Σ_B, m (standard DH after ``^B T_0``)."""
     rot = np.array(model.base_rotation, float)
     pos = np.array(model.base_position, float)
-    for lk, qj in zip(model.links, q):
+    for lk, qj in zip(model.links, q, strict=True):
         th = float(qj) + lk.theta_offset
         ct, st, ca, sa = math.cos(th), math.sin(th), math.cos(lk.alpha), math.sin(lk.alpha)
         pos = pos + rot @ np.array([lk.a * ct, lk.a * st, lk.d])
@@ -105,21 +121,32 @@ def _sensor_noise(level: float) -> Any:
     return SensorNoise(**{k: v * level for k, v in NOISE_LEVEL_1.items()})
 
 
-def _estimator_noise(level: float) -> dict[str, float]:
+def _estimator_noise(level: float) -> dict[str, Any]:
     if level <= 0.0:
         return {}
     n = {k: v * level for k, v in NOISE_LEVEL_1.items()}
-    return {"gyro": max(n["gyro"], 1e-4), "accel": max(n["accelerometer"], 1e-3),
-            "position": max(n["position"], 1e-4), "velocity": max(n["velocity"], 1e-3),
-            "encoder": max(n["encoder"], 1e-5), "joint_rate": max(n["joint_rate"], 1e-4)}
+    return {
+        "gyro": max(n["gyro"], 1e-4),
+        "accel": max(n["accelerometer"], 1e-3),
+        "position": max(n["position"], 1e-4),
+        "velocity": max(n["velocity"], 1e-3),
+        "encoder": max(n["encoder"], 1e-5),
+        "joint_rate": max(n["joint_rate"], 1e-4),
+    }
 
 
 def _wrap(a: np.ndarray) -> np.ndarray:
     return np.asarray((a + np.pi) % (2 * np.pi) - np.pi)
 
 
-def fly(spec: CampaignSpec, controller: ControllerSpec, values: dict[str, float], seed: int,
-        K: np.ndarray, nominal: Model | None = None) -> tuple[str, str, Series]:
+def fly(
+    spec: CampaignSpec,
+    controller: ControllerSpec,
+    values: dict[str, float],
+    seed: int,
+    K: np.ndarray,
+    nominal: Model | None = None,
+) -> tuple[str, str, Series]:
     """Fly one run; returns ``(status, error text, series)``.
 
     ``status`` is ``ok`` (flown to the end, airborne throughout) or ``lost``
@@ -141,14 +168,20 @@ def fly(spec: CampaignSpec, controller: ControllerSpec, values: dict[str, float]
     plant = Plant(plant_model, dt=dt, noise=noise, seed=nseed)
     state = plant.reset(reference=traj)
     comp = controller.compensate
-    ctrl = _core.Controller(nominal, K, dt=dt, compensate=comp != "off", exact=comp == "exact",
-                            **controller.options, **_estimator_noise(sc.noise))
+    ctrl = _core.Controller(
+        nominal,
+        K,
+        dt=dt,
+        compensate=comp != "off",
+        exact=comp == "exact",
+        **controller.options,
+        **_estimator_noise(sc.noise),
+    )
     n = round(spec.duration / dt)
     sp0 = np.array(sc.setpoint, float)
     sp1 = sp0 + np.array(sc.step, float)
     step_k = round(sc.step_time / dt) if sc.step_time >= 0.0 else n + 1
-    pick_k = round(sc.payload_time / dt) if sc.payload_mass > 0.0 and sc.payload_time > 0 \
-        else n + 1
+    pick_k = round(sc.payload_time / dt) if sc.payload_mass > 0.0 and sc.payload_time > 0 else n + 1
     weight = np.array([0.0, 0.0, sc.payload_mass * plant_model.gravity])
     t = np.empty(n)
     e_p = np.empty((n, 3))
@@ -163,8 +196,18 @@ def fly(spec: CampaignSpec, controller: ControllerSpec, values: dict[str, float]
         queue.append(state)
         s = queue.pop(0)
         sp = sp1 if k >= step_k else sp0
-        w = ctrl.step(s.position, s.velocity, s.euler, s.body_rate, s.q, s.qd, sp, 0.0,
-                      qdd=s.qdd_ref, specific_force=s.specific_force)
+        w = ctrl.step(
+            s.position,
+            s.velocity,
+            s.euler,
+            s.body_rate,
+            s.q,
+            s.qd,
+            sp,
+            0.0,
+            qdd=s.qdd_ref,
+            specific_force=s.specific_force,
+        )
         last = ctrl.last
         truth = state.truth
         t[k] = state.t
@@ -175,8 +218,11 @@ def fly(spec: CampaignSpec, controller: ControllerSpec, values: dict[str, float]
         dist = float(np.linalg.norm(e_p[k]))
         if not math.isfinite(dist) or dist >= radius:
             status = "lost"
-            error = ("non-finite state" if not math.isfinite(dist)
-                     else f"|e_p| = {dist:.3g} m >= {radius:g} m at t = {t[k]:.3f} s")
+            error = (
+                "non-finite state"
+                if not math.isfinite(dist)
+                else f"|e_p| = {dist:.3g} m >= {radius:g} m at t = {t[k]:.3f} s"
+            )
             if spec.metrics.stop_on_loss or not math.isfinite(dist):
                 k_end = k + 1
                 break
@@ -205,7 +251,8 @@ def metrics(spec: CampaignSpec, sc: Scenario, status: str, series: Series) -> di
         "mean_e_x": float(ae[:, 0].mean()),
         "mean_e_y": float(ae[:, 1].mean()),
         "mean_e_z": float(ae[:, 2].mean()),
-        "mean_e_yaw": float(np.abs(series.e_yaw[keep & fin]).mean()) if (keep & fin).any()
+        "mean_e_yaw": float(np.abs(series.e_yaw[keep & fin]).mean())
+        if (keep & fin).any()
         else math.nan,
         "saturation_s": float(series.saturated.sum() * spec.dt),
         "flown_s": float(len(t) * spec.dt),

@@ -42,8 +42,9 @@ def _same(a: Any, b: Any) -> bool:
 
 def write_series(path: Path, series: Series) -> None:
     """Time series CSV: t, e_x e_y e_z (NED, m), e_yaw (rad), saturated, set point."""
-    data = np.column_stack([series.t, series.e_p, series.e_yaw, series.saturated.astype(float),
-                            series.setpoint])
+    data = np.column_stack(
+        [series.t, series.e_p, series.e_yaw, series.saturated.astype(float), series.setpoint]
+    )
     head = "t,e_x,e_y,e_z,e_yaw,saturated,sp_x,sp_y,sp_z"
     tmp = path.with_name(f".{path.name}.tmp")
     np.savetxt(tmp, data, delimiter=",", header=head, comments="", fmt="%.17g")
@@ -74,16 +75,16 @@ def _figure(path: Path, series: Series, title: str) -> None:
     plt.close(fig)
 
 
-def replay_run(out: str | Path, sample: int, controller: str | None = None,
-           figures: bool = True) -> list[Replay]:
+def replay_run(
+    out: str | Path, sample: int, controller: str | None = None, figures: bool = True
+) -> list[Replay]:
     """Re-fly ``sample`` with ``controller`` (default: every controller of the spec);
     writes ``DIR/replay/sNNNNNNN-NAME.csv`` (and ``.png``)."""
     out = Path(out)
     spec = storage.load_spec(out)
     if not 0 <= sample < spec.samples:
         raise ValueError(f"sample: {sample} is not in 0..{spec.samples - 1}")
-    names = [spec.controller(controller).name] if controller else [c.name for c in
-                                                                    spec.controllers]
+    names = [spec.controller(controller).name] if controller else [c.name for c in spec.controllers]
     K = campaign_gains(spec, out)
     stored_rows: dict[str, dict[str, Any]] = {}
     if storage.finished(out):

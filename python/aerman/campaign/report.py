@@ -76,10 +76,12 @@ def summarise(out: Path, spec: CampaignSpec | None = None) -> dict[str, Any]:
     for name in names:
         sel = c["controller"] == name
         flown = sel & (c["status"] != "error")
-        row: dict[str, Any] = {"runs": int(sel.sum()), "errors": int((sel & ~flown).sum()),
-                               "lost": int((sel & (c["status"] == "lost")).sum()),
-                               "survival": float(c["survived"][sel].mean()) if sel.any()
-                               else math.nan}
+        row: dict[str, Any] = {
+            "runs": int(sel.sum()),
+            "errors": int((sel & ~flown).sum()),
+            "lost": int((sel & (c["status"] == "lost")).sum()),
+            "survival": float(c["survived"][sel].mean()) if sel.any() else math.nan,
+        }
         for m in TABLE_METRICS:
             v = c[m][flown]
             v = v[np.isfinite(v)]
@@ -89,31 +91,46 @@ def summarise(out: Path, spec: CampaignSpec | None = None) -> dict[str, Any]:
         res["controllers"][name] = row
         res["spearman"][name] = {
             (m, p.name): spearman(c[storage.param_column(p.name)][flown], c[m][flown])
-            for m in TABLE_METRICS for p in spec.parameters}
+            for m in TABLE_METRICS
+            for p in spec.parameters
+        }
     ref = names[0]
-    by_key = {(int(s), str(k)): i for i, (s, k) in enumerate(zip(c["sample"], c["controller"]))}
+    by_key = {
+        (int(s), str(k)): i
+        for i, (s, k) in enumerate(zip(c["sample"], c["controller"], strict=True))
+    }
     for name in names[1:]:
-        pairs = [(by_key[(s, name)], by_key[(s, ref)]) for (s, k) in by_key
-                 if k == name and (s, ref) in by_key]
+        pairs = [
+            (by_key[(s, name)], by_key[(s, ref)])
+            for (s, k) in by_key
+            if k == name and (s, ref) in by_key
+        ]
         ratios: dict[str, dict[str, float]] = {}
         for m in RATIO_METRICS:
             a = np.array([c[m][i] for i, _ in pairs])
             b = np.array([c[m][j] for _, j in pairs])
             ok = np.isfinite(a) & np.isfinite(b) & (b > 0)
             r = a[ok] / b[ok]
-            ratios[m] = {"pairs": int(ok.sum()),
-                         "p10": float(np.quantile(r, 0.1)) if len(r) else math.nan,
-                         "p50": float(np.quantile(r, 0.5)) if len(r) else math.nan,
-                         "p90": float(np.quantile(r, 0.9)) if len(r) else math.nan,
-                         "better": float((r < 1.0).mean()) if len(r) else math.nan}
+            ratios[m] = {
+                "pairs": int(ok.sum()),
+                "p10": float(np.quantile(r, 0.1)) if len(r) else math.nan,
+                "p50": float(np.quantile(r, 0.5)) if len(r) else math.nan,
+                "p90": float(np.quantile(r, 0.9)) if len(r) else math.nan,
+                "better": float((r < 1.0).mean()) if len(r) else math.nan,
+            }
         res["ratios"][name] = ratios
     order = np.argsort(-np.where(np.isfinite(c["max_e_p"]), c["max_e_p"], np.inf), kind="stable")
-    res["worst"] = [{"sample": int(c["sample"][i]), "controller": str(c["controller"][i]),
-                     "status": str(c["status"][i]), "max_e_p": float(c["max_e_p"][i]),
-                     "error": str(c["error"][i]),
-                     **{p.name: float(c[storage.param_column(p.name)][i])
-                        for p in spec.parameters}}
-                    for i in order[:WORST]]
+    res["worst"] = [
+        {
+            "sample": int(c["sample"][i]),
+            "controller": str(c["controller"][i]),
+            "status": str(c["status"][i]),
+            "max_e_p": float(c["max_e_p"][i]),
+            "error": str(c["error"][i]),
+            **{p.name: float(c[storage.param_column(p.name)][i]) for p in spec.parameters},
+        }
+        for i in order[:WORST]
+    ]
     res["reference"] = ref
     res["columns"] = c
     return res
@@ -149,11 +166,12 @@ def _figures(out: Path, spec: CampaignSpec, res: dict[str, Any]) -> list[str]:
         cols = min(n, 3)
         rows = math.ceil(n / cols)
         fig, axes = plt.subplots(rows, cols, figsize=(4.2 * cols, 3.2 * rows), squeeze=False)
-        for a, p in zip(axes.flat, spec.parameters):
+        for a, p in zip(axes.flat, spec.parameters, strict=False):
             for k in spec.controllers:
                 sel = c["controller"] == k.name
-                a.plot(c[storage.param_column(p.name)][sel], c["max_e_p"][sel], ".", ms=3,
-                       label=k.name)
+                a.plot(
+                    c[storage.param_column(p.name)][sel], c["max_e_p"][sel], ".", ms=3, label=k.name
+                )
             a.set_xlabel(p.name)
             a.set_ylabel("max |e_p| (m)")
             a.set_yscale("log")
@@ -181,43 +199,70 @@ def write_report(out: str | Path, figures: bool = True) -> Path:
     res = summarise(out, spec)
     names = [k.name for k in spec.controllers]
     total = sum(r["runs"] for r in res["controllers"].values())
-    md = [f"# Campaign {spec.name}\n",
-          f"{total} runs stored of {spec.samples * len(names)} "
-          f"({spec.samples} samples x {len(names)} controllers), {spec.duration:g} s flights "
-          f"at {1 / spec.dt:g} Hz. Spec hash `{spec.spec_hash[:16]}`.\n",
-          "## Survival and metric quantiles\n",
-          f"Survival: airborne with |p − p_d| < {spec.metrics.loss_radius:g} m throughout. "
-          f"Quantiles over the runs that did not raise; statistics from t = "
-          f"{spec.metrics.skip:g} s; settle band {spec.metrics.settle_band:g} m.\n"]
+    md = [
+        f"# Campaign {spec.name}\n",
+        f"{total} runs stored of {spec.samples * len(names)} "
+        f"({spec.samples} samples x {len(names)} controllers), {spec.duration:g} s flights "
+        f"at {1 / spec.dt:g} Hz. Spec hash `{spec.spec_hash[:16]}`.\n",
+        "## Survival and metric quantiles\n",
+        f"Survival: airborne with |p − p_d| < {spec.metrics.loss_radius:g} m throughout. "
+        f"Quantiles over the runs that did not raise; statistics from t = "
+        f"{spec.metrics.skip:g} s; settle band {spec.metrics.settle_band:g} m.\n",
+    ]
     header = ["controller", "runs", "survival", "lost", "errors"]
-    rows = [[n, r["runs"], r["survival"], r["lost"], r["errors"]]
-            for n, r in res["controllers"].items()]
+    rows = [
+        [n, r["runs"], r["survival"], r["lost"], r["errors"]] for n, r in res["controllers"].items()
+    ]
     md.append(_table(header, rows))
     for m in TABLE_METRICS:
         header = ["controller", *[f"p{round(q * 100)}" for q in QUANTILES], "max"]
-        rows = [[n, *[r[f"{m}_p{round(q * 100)}"] for q in QUANTILES], r[f"{m}_max"]]
-                for n, r in res["controllers"].items()]
+        rows = [
+            [n, *[r[f"{m}_p{round(q * 100)}"] for q in QUANTILES], r[f"{m}_max"]]
+            for n, r in res["controllers"].items()
+        ]
         md.append(f"\n**{m}**\n\n" + _table(header, rows))
     if res["ratios"]:
         md.append(f"\n## Paired comparison against `{res['reference']}` (same samples)\n")
-        md.append("Ratio = metric of the controller / metric of the reference on one sample; "
-                  "`better` = fraction of samples with ratio < 1.\n")
+        md.append(
+            "Ratio = metric of the controller / metric of the reference on one sample; "
+            "`better` = fraction of samples with ratio < 1.\n"
+        )
         header = ["controller", "metric", "pairs", "p10", "p50", "p90", "better"]
-        rows = [[n, m, v["pairs"], v["p10"], v["p50"], v["p90"], v["better"]]
-                for n, rs in res["ratios"].items() for m, v in rs.items()]
+        rows = [
+            [n, m, v["pairs"], v["p10"], v["p50"], v["p90"], v["better"]]
+            for n, rs in res["ratios"].items()
+            for m, v in rs.items()
+        ]
         md.append(_table(header, rows))
     if spec.parameters:
         md.append("\n## Sensitivity (Spearman rank correlation with each parameter)\n")
         for n in names:
             header = ["metric", *[f"`{p.name}`" for p in spec.parameters]]
-            rows = [[m, *[res["spearman"][n][(m, p.name)] for p in spec.parameters]]
-                    for m in TABLE_METRICS]
+            rows = [
+                [m, *[res["spearman"][n][(m, p.name)] for p in spec.parameters]]
+                for m in TABLE_METRICS
+            ]
             md.append(f"\n**{n}**\n\n" + _table(header, rows))
     md.append(f"\n## Worst {WORST} runs by max |e_p|\n")
-    header = ["sample", "controller", "status", "max_e_p", *[p.name for p in spec.parameters],
-              "error"]
-    rows = [[w["sample"], w["controller"], w["status"], w["max_e_p"],
-             *[w[p.name] for p in spec.parameters], w["error"][:80]] for w in res["worst"]]
+    header = [
+        "sample",
+        "controller",
+        "status",
+        "max_e_p",
+        *[p.name for p in spec.parameters],
+        "error",
+    ]
+    rows = [
+        [
+            w["sample"],
+            w["controller"],
+            w["status"],
+            w["max_e_p"],
+            *[w[p.name] for p in spec.parameters],
+            w["error"][:80],
+        ]
+        for w in res["worst"]
+    ]
     md.append(_table(header, rows))
     md.append("\nReplay one: `aerman campaign replay DIR SAMPLE --controller NAME`.\n")
     if figures and total:

@@ -12,6 +12,7 @@ is stored with status ``error`` and its message, and the campaign goes on.
 from __future__ import annotations
 
 import contextlib
+import importlib
 import multiprocessing
 import os
 import secrets
@@ -34,8 +35,14 @@ from .flight import METRICS, effective_scenario, fly, metrics
 from .sampling import sample_values
 from .spec import CampaignSpec
 
-BLAS_ENV = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1",
-            "BLIS_NUM_THREADS": "1", "VECLIB_MAXIMUM_THREADS": "1", "NUMEXPR_NUM_THREADS": "1"}
+BLAS_ENV = {
+    "OMP_NUM_THREADS": "1",
+    "OPENBLAS_NUM_THREADS": "1",
+    "MKL_NUM_THREADS": "1",
+    "BLIS_NUM_THREADS": "1",
+    "VECLIB_MAXIMUM_THREADS": "1",
+    "NUMEXPR_NUM_THREADS": "1",
+}
 
 #: Test hook: a run of this sample index raises inside the worker (``AERMAN_CAMPAIGN_FAIL``).
 FAIL_ENV = "AERMAN_CAMPAIGN_FAIL"
@@ -78,18 +85,21 @@ def execute(spec: CampaignSpec, K: np.ndarray, index: int, controller: str) -> d
         status = "error"
         error = "".join(traceback.format_exception_only(type(e), e)).strip()
         row.update({m: (False if m == "survived" else float("nan")) for m in METRICS})
-    row.update(status=status, error=error, wall_s=time.perf_counter() - t0,
-               host=socket.gethostname(), worker=f"pid{os.getpid()}")
+    row.update(
+        status=status,
+        error=error,
+        wall_s=time.perf_counter() - t0,
+        host=socket.gethostname(),
+        worker=f"pid{os.getpid()}",
+    )
     return row
 
 
 def _pin_blas() -> None:
     for k, v in BLAS_ENV.items():
         os.environ[k] = v
-    with contextlib.suppress(ImportError):
-        from threadpoolctl import threadpool_limits
-
-        threadpool_limits(1)
+    with contextlib.suppress(ImportError):  # optional: pins BLAS already loaded, too
+        importlib.import_module("threadpoolctl").threadpool_limits(1)
 
 
 _WORKER: dict[str, Any] = {}
@@ -121,13 +131,15 @@ def _env(extra: dict[str, str]) -> Iterator[None]:
 # ---------------------------------------------------------------------------
 # executors: each yields finished rows
 # ---------------------------------------------------------------------------
-def _run_local(spec: CampaignSpec, K: np.ndarray, tasks: list[tuple[int, str]],
-               workers: int) -> Iterator[dict[str, Any]]:
+def _run_local(
+    spec: CampaignSpec, K: np.ndarray, tasks: list[tuple[int, str]], workers: int
+) -> Iterator[dict[str, Any]]:
     ctx = multiprocessing.get_context("spawn")
     window = 4 * workers
     with _env(BLAS_ENV):
-        pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx,
-                                   initializer=_init_worker, initargs=(spec, K))
+        pool = ProcessPoolExecutor(
+            max_workers=workers, mp_context=ctx, initializer=_init_worker, initargs=(spec, K)
+        )
         try:
             it = iter(tasks)
             running: set[Future[dict[str, Any]]] = set()
@@ -163,8 +175,10 @@ def _ray_init(address: str, workers: int | None) -> Callable[[], None]:
     """
     if address == "auto" or _is_loopback(address):
         if "ray" in sys.modules and os.environ.get(LOOPBACK_ENV) != "0":
-            raise RuntimeError(f"ray was imported before {LOOPBACK_ENV}=0 was set: set it in "
-                               "the environment to keep a local cluster on 127.0.0.1")
+            raise RuntimeError(
+                f"ray was imported before {LOOPBACK_ENV}=0 was set: set it in "
+                "the environment to keep a local cluster on 127.0.0.1"
+            )
         os.environ[LOOPBACK_ENV] = "0"
     import ray
 
@@ -186,8 +200,13 @@ def _ray_init(address: str, workers: int | None) -> Callable[[], None]:
         tok.chmod(0o600)
         extra["RAY_AUTH_TOKEN_PATH"] = str(tok)
     os.environ.update(extra)
-    ray.init(num_cpus=workers or os.cpu_count() or 1, include_dashboard=False,
-             _node_ip_address="127.0.0.1", runtime_env=renv, log_to_driver=False)
+    ray.init(
+        num_cpus=workers or os.cpu_count() or 1,
+        include_dashboard=False,
+        _node_ip_address="127.0.0.1",
+        runtime_env=renv,
+        log_to_driver=False,
+    )
 
     def cleanup() -> None:
         ray.shutdown()
@@ -198,8 +217,13 @@ def _ray_init(address: str, workers: int | None) -> Callable[[], None]:
     return cleanup
 
 
-def _run_ray(spec: CampaignSpec, K: np.ndarray, tasks: list[tuple[int, str]],
-             address: str, workers: int | None) -> Iterator[dict[str, Any]]:
+def _run_ray(
+    spec: CampaignSpec,
+    K: np.ndarray,
+    tasks: list[tuple[int, str]],
+    address: str,
+    workers: int | None,
+) -> Iterator[dict[str, Any]]:
     cleanup = _ray_init(address, workers)
     import ray
 
@@ -222,7 +246,8 @@ def _run_ray(spec: CampaignSpec, K: np.ndarray, tasks: list[tuple[int, str]],
                 except Exception as e:  # execute() never raises: Ray itself failed
                     raise RuntimeError(
                         f"a Ray task failed outside the flight (is aerman installed on the "
-                        f"cluster's nodes?): {e}") from e
+                        f"cluster's nodes?): {e}"
+                    ) from e
                 yield row
                 nxt = next(it, None)
                 if nxt is not None:
@@ -264,9 +289,15 @@ def task_list(spec: CampaignSpec, limit: int | None = None) -> list[tuple[int, s
     return [(i, c.name) for i in range(n) for c in spec.controllers]
 
 
-def run_campaign(spec: CampaignSpec, out: str | Path, workers: int | None = None,
-                 ray_address: str | None = None, limit: int | None = None, new: bool = False,
-                 progress: bool = True) -> Summary:
+def run_campaign(
+    spec: CampaignSpec,
+    out: str | Path,
+    workers: int | None = None,
+    ray_address: str | None = None,
+    limit: int | None = None,
+    new: bool = False,
+    progress: bool = True,
+) -> Summary:
     """Fly the campaign into ``out``, skipping runs already stored there."""
     from tqdm import tqdm
 
@@ -280,12 +311,23 @@ def run_campaign(spec: CampaignSpec, out: str | Path, workers: int | None = None
     nworkers = workers if workers is not None else max(1, min(os.cpu_count() or 1, len(tasks)))
     lost = errors = 0
     tty = sys.stderr.isatty()
-    bar = tqdm(total=len(every), initial=len(every) - len(tasks), desc=f"campaign {spec.name}",
-               unit="run", file=sys.stderr, disable=not progress, dynamic_ncols=tty,
-               mininterval=0.5 if tty else 10.0, ascii=not tty)
+    bar = tqdm(
+        total=len(every),
+        initial=len(every) - len(tasks),
+        desc=f"campaign {spec.name}",
+        unit="run",
+        file=sys.stderr,
+        disable=not progress,
+        dynamic_ncols=tty,
+        mininterval=0.5 if tty else 10.0,
+        ascii=not tty,
+    )
     if tasks:
-        rows = (_run_ray(spec, K, tasks, ray_address, workers) if ray_address
-                else _run_local(spec, K, tasks, nworkers))
+        rows = (
+            _run_ray(spec, K, tasks, ray_address, workers)
+            if ray_address
+            else _run_local(spec, K, tasks, nworkers)
+        )
         try:
             for row in rows:
                 storage.write_run(out, spec, row)
@@ -297,5 +339,6 @@ def run_campaign(spec: CampaignSpec, out: str | Path, workers: int | None = None
             bar.close()
     else:
         bar.close()
-    return Summary(len(every), len(every) - len(tasks), len(tasks), lost, errors,
-                   time.perf_counter() - t0)
+    return Summary(
+        len(every), len(every) - len(tasks), len(tasks), lost, errors, time.perf_counter() - t0
+    )

@@ -53,8 +53,9 @@ def draw(p: Parameter, rng: np.random.Generator) -> float:
         x = float(rng.normal(p.mean, p.std))
         if p.low <= x <= p.high:
             return x
-    raise RuntimeError(f"parameters.{p.name}: no draw inside [low, high] "
-                       f"after {MAX_REJECTIONS} tries")
+    raise RuntimeError(
+        f"parameters.{p.name}: no draw inside [low, high] after {MAX_REJECTIONS} tries"
+    )
 
 
 def sample_values(spec: CampaignSpec, index: int) -> tuple[int, dict[str, float]]:
@@ -81,7 +82,7 @@ def perturbed_model_dict(spec: CampaignSpec, values: dict[str, float]) -> dict[s
         if p.target != "model":
             continue
         toks = parse_path(p.name)
-        parent = lookup(data, _unparse(toks[:-1])) if len(toks) > 1 else data
+        parent: Any = lookup(data, _unparse(toks[:-1])) if len(toks) > 1 else data
         last = toks[-1]
         parent[last] = _apply(parent[last], p.mode, values[p.name])
     return data
@@ -89,8 +90,7 @@ def perturbed_model_dict(spec: CampaignSpec, values: dict[str, float]) -> dict[s
 
 def perturbed_model(spec: CampaignSpec, values: dict[str, float]) -> Model:
     """The plant's model of one sample, built (and validated) by the normal loader."""
-    return Model(perturbed_model_dict(spec, values),
-                 source=f"{spec.model_path} (perturbed)")
+    return Model(perturbed_model_dict(spec, values), source=f"{spec.model_path} (perturbed)")
 
 
 def _unparse(toks: list[str | int]) -> str:

@@ -9,6 +9,9 @@ with one spec refuses another. :attr:`CampaignSpec.seed_hash` leaves out the
 controller list, ``samples`` and ``metrics`` (which change neither the
 sampled values nor the flights), so a sample's seed depends on the spec's
 physics and the sample's index alone.
+
+The module is long (about 500 lines) because it is the whole schema: every
+field's check sits next to the message that names it.
 """
 
 from __future__ import annotations
@@ -24,7 +27,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from ..model import Model, ModelError, load_model
+from ..model import Model, ModelError
 
 #: Arm motions of the scenario (``aerman.trajectories``): the hover
 #: experiment's period 1 / period 2, both in sequence, or the joints held.
@@ -48,15 +51,33 @@ SCENARIO_KEYS: dict[str, str] = {
     "setpoint.step_z": "number",
 }
 
-_TOP = {"model", "samples", "duration", "dt", "gains", "scenario", "metrics",
-        "controllers", "parameters", "name"}
+_TOP = {
+    "model",
+    "samples",
+    "duration",
+    "dt",
+    "gains",
+    "scenario",
+    "metrics",
+    "controllers",
+    "parameters",
+    "name",
+}
 _SCENARIO = {"arm", "setpoint", "payload", "sensors"}
 _SETPOINT = {"position", "step_time", "step_x", "step_y", "step_z"}
 _PAYLOAD = {"mass", "time"}
 _SENSORS = {"noise", "latency_steps", "seed"}
 _METRICS = {"skip", "settle_band", "loss_radius", "stop_on_loss"}
-_CONTROLLER = {"name", "kind", "compensate", "reject_unmodelled", "max_tilt",
-               "derivative_tau", "accel_tau", "max_position_error"}
+_CONTROLLER = {
+    "name",
+    "kind",
+    "compensate",
+    "reject_unmodelled",
+    "max_tilt",
+    "derivative_tau",
+    "accel_tau",
+    "max_position_error",
+}
 _DIST_KEYS = {
     "uniform": {"dist", "low", "high", "mode"},
     "normal": {"dist", "mean", "std", "low", "high", "mode"},
@@ -153,8 +174,9 @@ class CampaignSpec:
         raise SpecError(f"{self.source}: controllers: no controller named {name!r}")
 
     def nominal_model(self) -> Model:
-        return Model(copy.deepcopy(self.model_toml), source=str(self.model_path),
-                     sha256=self.model_sha256)
+        return Model(
+            copy.deepcopy(self.model_toml), source=str(self.model_path), sha256=self.model_sha256
+        )
 
 
 class _Reader:
@@ -172,8 +194,9 @@ class _Reader:
                 raise self.fail(_join(fld, k), f"unknown key (allowed: {', '.join(sorted(keys))})")
         return value
 
-    def number(self, value: Any, fld: str, *, positive: bool = False,
-               nonneg: bool = False) -> float:
+    def number(
+        self, value: Any, fld: str, *, positive: bool = False, nonneg: bool = False
+    ) -> float:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise self.fail(fld, f"expected a number, got {type(value).__name__}")
         x = float(value)
@@ -255,7 +278,9 @@ def _numbers_only(v: Any) -> bool:
 
 
 def _normal_mass(mean: float, std: float, low: float, high: float) -> float:
-    cdf = lambda x: 0.5 * (1.0 + math.erf((x - mean) / (std * math.sqrt(2.0))))  # noqa: E731
+    def cdf(x: float) -> float:
+        return 0.5 * (1.0 + math.erf((x - mean) / (std * math.sqrt(2.0))))
+
     return cdf(high) - cdf(low)
 
 
@@ -263,8 +288,7 @@ def _parameter(rd: _Reader, name: str, raw: Any, model_toml: dict[str, Any]) -> 
     fld = _join("parameters", name)
     if not isinstance(raw, Mapping):
         raise rd.fail(fld, f"expected a table, got {type(raw).__name__}")
-    dist = rd.string(raw.get("dist"), _join(fld, "dist"), DISTRIBUTIONS) if "dist" in raw \
-        else None
+    dist = rd.string(raw.get("dist"), _join(fld, "dist"), DISTRIBUTIONS) if "dist" in raw else None
     if dist is None:
         raise rd.fail(_join(fld, "dist"), f"missing required field ({', '.join(DISTRIBUTIONS)})")
     rd.table(raw, fld, _DIST_KEYS[dist])
@@ -281,13 +305,15 @@ def _parameter(rd: _Reader, name: str, raw: Any, model_toml: dict[str, Any]) -> 
             nominal = lookup(model_toml, name)
         except (ValueError, KeyError) as e:
             keys = ", ".join(sorted(SCENARIO_KEYS))
-            raise rd.fail(fld, f"not a scenario key ({keys}) nor a path in the model file: "
-                               f"{e.args[0]}") from None
+            raise rd.fail(
+                fld, f"not a scenario key ({keys}) nor a path in the model file: {e.args[0]}"
+            ) from None
         if not _numbers_only(nominal):
             raise rd.fail(fld, "the model-file path does not hold a number or an array of numbers")
         if not isinstance(nominal, (int, float)) and mode != "scale":
-            raise rd.fail(_join(fld, "mode"),
-                          "a path to an array can only be scaled (mode = \"scale\")")
+            raise rd.fail(
+                _join(fld, "mode"), 'a path to an array can only be scaled (mode = "scale")'
+            )
         integer = False
     if dist == "integer":
         integer = True
@@ -321,8 +347,11 @@ def _parameter(rd: _Reader, name: str, raw: Any, model_toml: dict[str, Any]) -> 
         mean = rd.number(raw["mean"], _join(fld, "mean"))
         std = rd.number(raw["std"], _join(fld, "std"), positive=True)
         if _normal_mass(mean, std, low, high) < 1e-3:
-            raise rd.fail(fld, "less than 0.1 % of the normal law lies in [low, high]: "
-                               "the rejection sampler would not end")
+            raise rd.fail(
+                fld,
+                "less than 0.1 % of the normal law lies in [low, high]: "
+                "the rejection sampler would not end",
+            )
         return Parameter(name, target, dist, mode, low, high, mean, std, integer=integer)
     return Parameter(name, target, dist, mode, low, high, integer=integer)
 
@@ -348,8 +377,7 @@ def _controllers(rd: _Reader, raw: Any) -> tuple[ControllerSpec, ...]:
         comp = rd.string(c.get("compensate", "exact"), f"{f}.compensate", COMPENSATE)
         opts: dict[str, Any] = {}
         if "reject_unmodelled" in c:
-            opts["reject_unmodelled"] = rd.boolean(c["reject_unmodelled"],
-                                                   f"{f}.reject_unmodelled")
+            opts["reject_unmodelled"] = rd.boolean(c["reject_unmodelled"], f"{f}.reject_unmodelled")
         for k in ("max_tilt", "derivative_tau", "accel_tau", "max_position_error"):
             if k in c:
                 opts[k] = rd.number(c[k], f"{f}.{k}", positive=True)
@@ -363,8 +391,7 @@ def _scenario(rd: _Reader, raw: Any, duration: float) -> Scenario:
     sp = rd.table(s.get("setpoint", {}), "scenario.setpoint", _SETPOINT)
     pos = rd.vector3(sp.get("position", [0.0, 0.0, 0.0]), "scenario.setpoint.position")
     step_time = rd.number(sp.get("step_time", -1.0), "scenario.setpoint.step_time")
-    step = tuple(rd.number(sp.get(f"step_{a}", 0.0), f"scenario.setpoint.step_{a}")
-                 for a in "xyz")
+    step = tuple(rd.number(sp.get(f"step_{a}", 0.0), f"scenario.setpoint.step_{a}") for a in "xyz")
     if step_time >= duration:
         raise rd.fail("scenario.setpoint.step_time", f"must be before the end ({duration:g} s)")
     pl = rd.table(s.get("payload", {}), "scenario.payload", _PAYLOAD)
@@ -397,8 +424,9 @@ def read_spec(path: str | Path) -> CampaignSpec:
     return spec_from_dict(data, source=str(p), base_dir=p.resolve().parent)
 
 
-def spec_from_dict(data: Mapping[str, Any], source: str = "<dict>",
-                   base_dir: Path | None = None) -> CampaignSpec:
+def spec_from_dict(
+    data: Mapping[str, Any], source: str = "<dict>", base_dir: Path | None = None
+) -> CampaignSpec:
     """Validate a parsed spec; relative paths are taken from ``base_dir``."""
     rd = _Reader(source)
     base = base_dir if base_dir is not None else Path.cwd()
@@ -433,8 +461,10 @@ def spec_from_dict(data: Mapping[str, Any], source: str = "<dict>",
     scenario = _scenario(rd, top.get("scenario", {}), duration)
     n_links = len(model_toml.get("arm", {}).get("links", []))
     if scenario.arm != "hold" and n_links != 2:
-        raise rd.fail("scenario.arm", f"{scenario.arm!r} moves two joints; the model has "
-                                      f"{n_links} (use \"hold\")")
+        raise rd.fail(
+            "scenario.arm",
+            f'{scenario.arm!r} moves two joints; the model has {n_links} (use "hold")',
+        )
     m = rd.table(top.get("metrics", {}), "metrics", _METRICS)
     metrics = Metrics(
         skip=rd.number(m.get("skip", 0.0), "metrics.skip", nonneg=True),
@@ -451,18 +481,30 @@ def spec_from_dict(data: Mapping[str, Any], source: str = "<dict>",
     params = tuple(_parameter(rd, k, v, model_toml) for k, v in sorted(praw.items()))
     plain = json.loads(json.dumps(dict(data)))  # TOML -> JSON-able (no dates expected)
     model_sha = hashlib.sha256(raw_model).hexdigest()
-    physics = {k: v for k, v in plain.items() if k not in ("controllers", "samples", "metrics",
-                                                           "name")}
+    physics = {
+        k: v for k, v in plain.items() if k not in ("controllers", "samples", "metrics", "name")
+    }
     physics["model"] = model_sha
     if "gains" in physics:
         assert gains_path is not None
         physics["gains"] = hashlib.sha256(gains_path.read_bytes()).hexdigest()
     everything = dict(plain, model=model_sha, gains=physics.get("gains"))
     return CampaignSpec(
-        source=source, base_dir=base, name=name, model_path=mp, model_toml=model_toml,
-        model_sha256=model_sha, samples=samples, duration=duration, dt=dt,
-        gains_path=gains_path, scenario=scenario, metrics=metrics, controllers=controllers,
-        parameters=params, raw=plain,
+        source=source,
+        base_dir=base,
+        name=name,
+        model_path=mp,
+        model_toml=model_toml,
+        model_sha256=model_sha,
+        samples=samples,
+        duration=duration,
+        dt=dt,
+        gains_path=gains_path,
+        scenario=scenario,
+        metrics=metrics,
+        controllers=controllers,
+        parameters=params,
+        raw=plain,
         spec_hash=hashlib.sha256(_canonical(everything).encode()).hexdigest(),
         seed_hash=hashlib.sha256(_canonical(physics).encode()).hexdigest(),
     )

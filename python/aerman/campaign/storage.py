@@ -21,8 +21,8 @@ import shutil
 from pathlib import Path
 from typing import Any
 
-import pyarrow as pa
-import pyarrow.parquet as pq
+import pyarrow as pa  # type: ignore[import-untyped]
+import pyarrow.parquet as pq  # type: ignore[import-untyped]
 
 from .flight import METRICS
 from .spec import CampaignSpec, read_spec, spec_from_dict
@@ -43,13 +43,20 @@ def param_column(name: str) -> str:
 
 
 def schema(spec: CampaignSpec) -> pa.Schema:
-    fields = [pa.field("sample", pa.int64()), pa.field("controller", pa.string()),
-              pa.field("seed", pa.int64())]
+    fields = [
+        pa.field("sample", pa.int64()),
+        pa.field("controller", pa.string()),
+        pa.field("seed", pa.int64()),
+    ]
     fields += [pa.field(param_column(p.name), pa.float64()) for p in spec.parameters]
     fields += [pa.field(m, pa.bool_() if m == "survived" else pa.float64()) for m in METRICS]
-    fields += [pa.field("status", pa.string()), pa.field("error", pa.string()),
-               pa.field("wall_s", pa.float64()), pa.field("host", pa.string()),
-               pa.field("worker", pa.string())]
+    fields += [
+        pa.field("status", pa.string()),
+        pa.field("error", pa.string()),
+        pa.field("wall_s", pa.float64()),
+        pa.field("host", pa.string()),
+        pa.field("worker", pa.string()),
+    ]
     return pa.schema(fields, metadata={"spec_hash": spec.spec_hash})
 
 
@@ -60,7 +67,7 @@ def run_name(sample: int, controller: str) -> str:
 def parse_run_name(name: str) -> tuple[int, str] | None:
     if not (name.startswith("s") and name.endswith(".parquet")) or "-" not in name:
         return None
-    idx, ctrl = name[1:-len(".parquet")].split("-", 1)
+    idx, ctrl = name[1 : -len(".parquet")].split("-", 1)
     return (int(idx), ctrl) if idx.isdigit() else None
 
 
@@ -86,7 +93,8 @@ def prepare(out: Path, spec: CampaignSpec, new: bool) -> bool:
         if info.get("spec_hash") != spec.spec_hash:
             raise CampaignDirError(
                 f"{out}: made with another spec (hash {str(info.get('spec_hash'))[:12]}..., "
-                f"this one {spec.spec_hash[:12]}...); use --new to start it afresh")
+                f"this one {spec.spec_hash[:12]}...); use --new to start it afresh"
+            )
         return True
     if out.exists() and not meta.exists() and any(out.iterdir()) and not new:
         raise CampaignDirError(f"{out}: not empty and not a campaign directory; use --new")
@@ -101,9 +109,14 @@ def prepare(out: Path, spec: CampaignSpec, new: bool) -> bool:
         shutil.copyfile(spec.gains_path, out / "gains.toml")
         raw["gains"] = "gains.toml"
     _write_atomic(out / "spec.json", json.dumps(raw, indent=1, sort_keys=True).encode())
-    info = {"format": FORMAT, "version": VERSION, "name": spec.name,
-            "spec_hash": spec.spec_hash, "seed_hash": spec.seed_hash,
-            "source": spec.source}
+    info = {
+        "format": FORMAT,
+        "version": VERSION,
+        "name": spec.name,
+        "spec_hash": spec.spec_hash,
+        "seed_hash": spec.seed_hash,
+        "source": spec.source,
+    }
     _write_atomic(meta, json.dumps(info, indent=1).encode())
     return False
 
@@ -133,8 +146,10 @@ def write_run(out: Path, spec: CampaignSpec, row: dict[str, Any]) -> None:
     table = pa.Table.from_pylist([row], schema=schema(spec))
     sink = pa.BufferOutputStream()
     pq.write_table(table, sink)
-    _write_atomic(out / RUNS / run_name(int(row["sample"]), str(row["controller"])),
-                  sink.getvalue().to_pybytes())
+    _write_atomic(
+        out / RUNS / run_name(int(row["sample"]), str(row["controller"])),
+        sink.getvalue().to_pybytes(),
+    )
 
 
 def read_runs(out: Path, spec: CampaignSpec | None = None) -> pa.Table:
@@ -147,5 +162,14 @@ def read_runs(out: Path, spec: CampaignSpec | None = None) -> pa.Table:
     return table.sort_by([("sample", "ascending"), ("controller", "ascending")])
 
 
-__all__ = ["CampaignDirError", "finished", "load_spec", "param_column", "prepare",
-           "read_runs", "read_spec", "schema", "write_run"]
+__all__ = [
+    "CampaignDirError",
+    "finished",
+    "load_spec",
+    "param_column",
+    "prepare",
+    "read_runs",
+    "read_spec",
+    "schema",
+    "write_run",
+]
