@@ -11,6 +11,7 @@ is stored with status ``error`` and its message, and the campaign goes on.
 
 from __future__ import annotations
 
+import atexit
 import contextlib
 import importlib
 import multiprocessing
@@ -192,13 +193,9 @@ def _ray_init(address: str, workers: int | None) -> Callable[[], None]:
     except ConnectionError:
         pass
     # no cluster running: a private one on loopback with a fresh token
-    tmp = Path(tempfile.mkdtemp(prefix="aerman-ray-"))
     extra: dict[str, str] = {}
     if "RAY_AUTH_TOKEN" not in os.environ and "RAY_AUTH_TOKEN_PATH" not in os.environ:
-        tok = tmp / "token"
-        tok.write_text(secrets.token_hex(32))
-        tok.chmod(0o600)
-        extra["RAY_AUTH_TOKEN_PATH"] = str(tok)
+        extra["RAY_AUTH_TOKEN_PATH"] = str(_token_file())
     os.environ.update(extra)
     ray.init(
         num_cpus=workers or os.cpu_count() or 1,
@@ -212,9 +209,24 @@ def _ray_init(address: str, workers: int | None) -> Callable[[], None]:
         ray.shutdown()
         for k in extra:
             os.environ.pop(k, None)
-        shutil.rmtree(tmp, ignore_errors=True)
 
     return cleanup
+
+
+_TOKEN: list[Path] = []
+
+
+def _token_file() -> Path:
+    """A random token in a private file, one per process (Ray caches the token it
+    read first, so a second cluster started by this process must use the same)."""
+    if not _TOKEN:
+        tmp = Path(tempfile.mkdtemp(prefix="aerman-ray-"))
+        atexit.register(shutil.rmtree, tmp, True)
+        tok = tmp / "token"
+        tok.write_text(secrets.token_hex(32))
+        tok.chmod(0o600)
+        _TOKEN.append(tok)
+    return _TOKEN[0]
 
 
 def _run_ray(
