@@ -437,3 +437,26 @@ def test_replay_reproduces_the_stored_run(one_worker: Path) -> None:
     assert np.linalg.norm(ts[:, 1:4], axis=1).max() == r.stored["max_e_p"]
     with pytest.raises(ValueError, match="sample"):
         replay_run(one_worker, 3)
+
+
+def test_command_line(one_worker: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    import argparse
+
+    from aerman.campaign.cli import add_campaign_commands
+
+    parser = argparse.ArgumentParser(prog="aerman")
+    add_campaign_commands(parser.add_subparsers(dest="command", required=True))
+
+    def main(*argv: str) -> int:
+        args = parser.parse_args(["campaign", *argv])
+        return int(args.func(args))
+
+    bad = write_spec(tmp_path / "bad.toml", base_spec(samples=0))
+    assert main("run", str(bad), "-o", str(tmp_path / "x")) == 2
+    assert "samples: must be >= 1" in capsys.readouterr().err
+    assert not (tmp_path / "x").exists()
+    assert main("report", str(one_worker), "--no-figures") == 0
+    assert main("replay", str(one_worker), "0", "--controller", "off", "--no-figures") == 0
+    assert "equal to the stored run" in capsys.readouterr().out
+    with pytest.raises(SystemExit):
+        main("run", str(bad), "-o", "x", "--workers", "0")
