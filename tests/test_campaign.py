@@ -380,6 +380,13 @@ def test_a_task_that_raises_is_recorded(
     assert [r["sample"] for r in bad] == [1, 1]
     assert all("injected failure of sample 1" in r["error"] for r in bad)
     assert all(r["status"] == "ok" for r in rows if r["sample"] != 1)
+    res = summarise(out)  # the report counts them and leaves them out of the quantiles
+    assert res["controllers"]["exact"]["errors"] == 1
+    assert res["controllers"]["exact"]["survival"] == pytest.approx(2 / 3)
+    ok = [r["max_e_p"] for r in rows if r["controller"] == "exact" and r["status"] == "ok"]
+    assert res["controllers"]["exact"]["max_e_p_max"] == max(ok)
+    assert res["ratios"]["exact"]["max_e_p"]["pairs"] == 2
+    assert "injected failure" in write_report(out, figures=False).read_text()
 
 
 def test_a_lost_vehicle_is_recorded(tmp_path: Path, gains_file: Path) -> None:

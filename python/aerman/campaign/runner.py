@@ -25,6 +25,7 @@ import time
 import traceback
 from collections.abc import Callable, Iterator
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -151,7 +152,14 @@ def _run_local(
             while running:
                 done, running = wait(running, return_when=FIRST_COMPLETED)
                 for f in done:
-                    yield f.result()
+                    try:
+                        row = f.result()
+                    except BrokenProcessPool as e:  # execute() never raises: a worker died
+                        raise RuntimeError(
+                            "a worker process died (a crash in the plant, or out of memory?); "
+                            "the runs stored so far are kept, run again to resume"
+                        ) from e
+                    yield row
                     nxt = next(it, None)
                     if nxt is not None:
                         running.add(pool.submit(_local_task, *nxt))
