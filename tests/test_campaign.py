@@ -467,3 +467,11 @@ def test_command_line(one_worker: Path, tmp_path: Path, capsys: pytest.CaptureFi
     assert "equal to the stored run" in capsys.readouterr().out
     with pytest.raises(SystemExit):
         main("run", str(bad), "-o", "x", "--workers", "0")
+
+
+@pytest.mark.parametrize("name", ["campaign_payload.toml", "campaign_reality.toml"])
+def test_example_specs_are_valid(name: str) -> None:
+    spec = read_spec(ROOT / "examples" / name)
+    assert spec.samples * len(spec.controllers) >= 300 and spec.parameters
+    _, values = sample_values(spec, 0)
+    perturbed_model(spec, values)  # the core accepts the first sample
