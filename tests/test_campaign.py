@@ -475,3 +475,27 @@ def test_example_specs_are_valid(name: str) -> None:
     assert spec.samples * len(spec.controllers) >= 300 and spec.parameters
     _, values = sample_values(spec, 0)
     perturbed_model(spec, values)  # the core accepts the first sample
+
+
+def test_payload_pickup_and_latency_reach_the_plant(gains_file: Path) -> None:
+    from aerman import load_gains
+
+    K = np.array(load_gains(gains_file).K)
+
+    def run(**scenario: object) -> dict:
+        sc = {"arm": "period1", **scenario}
+        spec = spec_from_dict(base_spec(samples=1, duration=1.0, scenario=sc, parameters={}))
+        row = execute(spec, K, 0, "off")
+        assert row["status"] == "ok", row["error"]
+        return row
+
+    none = run()
+    picked = run(payload={"mass": 0.4, "time": 0.5})
+    carried = run(payload={"mass": 0.4, "time": 0.0})
+    late = run(sensors={"latency_steps": 3})
+    # 0.4 kg on a 5 kg vehicle sags it: measured mean |e_z| 18x the payload-free
+    # flight when picked up at 0.5 s and 60x when carried from the start (threshold 5x)
+    assert picked["mean_e_z"] > 5 * none["mean_e_z"]
+    assert carried["mean_e_z"] > 2 * picked["mean_e_z"]  # measured 3.4x: heavier for longer
+    assert carried["mean_e_z"] != picked["mean_e_z"]
+    assert late["max_e_p"] != none["max_e_p"]
