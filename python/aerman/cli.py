@@ -308,6 +308,9 @@ def build_parser() -> argparse.ArgumentParser:
         description="Aerial-manipulator model, disturbance estimator and controller.",
     )
     sub = p.add_subparsers(dest="command", required=True)
+    from .campaign.cli import add_campaign_commands
+
+    add_campaign_commands(sub)
     info = sub.add_parser("info", help="mass properties and variable inertia parameters at a pose")
     info.add_argument("model", nargs="?", default=DEFAULT_MODEL, help="model TOML file")
     info.add_argument("--q", type=float, nargs="+", help="joint angles, rad")
