@@ -86,6 +86,21 @@ def stable(table: pa.Table) -> pa.Table:
     return table.drop_columns(VOLATILE)
 
 
+def same_rows(a: pa.Table, b: pa.Table) -> bool:
+    """Every column but the volatile ones equal, NaN equal to NaN (a metric such
+    as ``settle_s`` is NaN for a run that never settled)."""
+    a, b = stable(a), stable(b)
+    if a.schema != b.schema or a.num_rows != b.num_rows:
+        return False
+    for name in a.column_names:
+        x, y = a.column(name).to_pylist(), b.column(name).to_pylist()
+        for u, v in zip(x, y, strict=True):
+            both_nan = isinstance(u, float) and isinstance(v, float) and u != u and v != v
+            if u != v and not both_nan:
+                return False
+    return True
+
+
 @pytest.fixture(scope="module")
 def gains_file(tmp_path_factory: pytest.TempPathFactory) -> Path:
     from aerman import load_model, synthesize
@@ -271,7 +286,7 @@ def test_one_and_two_workers_give_identical_rows(
     out = tmp_path / "w2"
     run_campaign(read_spec(spec_path), out, workers=2, progress=False)
     a, b = read_runs(one_worker), read_runs(out)
-    assert a.num_rows == 6 and stable(a).equals(stable(b))
+    assert a.num_rows == 6 and same_rows(a, b)
     assert set(a.column("status").to_pylist()) == {"ok"}
     assert len(set(b.column("worker").to_pylist())) == 2
     # paired: one seed and one draw per sample, shared by its controllers
@@ -298,7 +313,7 @@ def test_resume_after_limit_gives_the_same_dataset(
     s3 = run_campaign(spec, out, workers=2, progress=False)
     assert s3.done == 0
     t = read_runs(out)
-    assert stable(t).equals(stable(read_runs(one_worker)))
+    assert same_rows(t, read_runs(one_worker))
     keys = list(
         zip(t.column("sample").to_pylist(), t.column("controller").to_pylist(), strict=True)
     )
@@ -344,7 +359,7 @@ def test_resume_after_kill_gives_the_same_dataset(
     assert s.skipped == stored and s.done == 8 - stored
     ref = tmp_path / "k_ref"
     run_campaign(read_spec(spec_file), ref, workers=2, progress=False)
-    assert stable(read_runs(out)).equals(stable(read_runs(ref)))
+    assert same_rows(read_runs(out), read_runs(ref))
     assert not list((out / "runs").glob(".*"))  # no half-written file left behind
 
 

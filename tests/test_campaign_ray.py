@@ -25,7 +25,7 @@ os.environ["RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER"] = "0"
 import ray  # noqa: F401  (a missing Ray fails here)
 
 from aerman.campaign import read_runs, read_spec, run_campaign
-from test_campaign import PYTHON_DIR, base_spec, stable, write_spec
+from test_campaign import PYTHON_DIR, base_spec, same_rows, write_spec
 
 RAY = str(Path(sys.executable).with_name("ray"))
 
@@ -99,7 +99,7 @@ def test_ray_cluster_gives_the_local_rows(ray_cluster: str, tmp_path: Path) -> N
     s = run_campaign(spec, on_ray, ray_address=ray_cluster, progress=False)
     assert (s.done, s.errors) == (6, 0)
     a, b = read_runs(local), read_runs(on_ray)
-    assert stable(a).equals(stable(b))
+    assert same_rows(a, b)
     assert all("@" in w for w in b.column("worker").to_pylist())  # ran in Ray workers
     # every socket of the cluster listens on loopback only
     lines = _listeners()

@@ -214,7 +214,7 @@ def fly(
         e_p[k] = truth.position - sp
         e_yaw[k] = truth.euler[2]
         sps[k] = sp
-        sat[k] = bool(last is not None and int(last["status"]) & 1) or bool(truth.saturated)
+        sat[k] = bool(last is not None and last.saturated) or bool(truth.saturated)
         dist = float(np.linalg.norm(e_p[k]))
         if not math.isfinite(dist) or dist >= radius:
             status = "lost"
