@@ -1,5 +1,6 @@
 """Monte Carlo campaigns: spec validation, seeds, determinism over workers,
-resume, failures recorded, report and replay (short flights: 0.6 s at 500 Hz)."""
+resume, failures recorded, report and replay (short flights: 0.6 s at 500 Hz).
+Over 400 lines: the fixtures share one small campaign across the tests."""
 
 from __future__ import annotations
 

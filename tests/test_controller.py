@@ -1,4 +1,6 @@
 """The hierarchical controller's law (``aerman.Controller``) and ``aerman.thrust_attitude``.
+Over 400 lines: the law is checked term by term (eq24, eq28, feed-forward)
+against numpy; refused input and the typed result have their own files.
 
 Checked against numpy written here from the equations
 (docs/derivations.md#eq24, #eq28, #feedforward), not from the Rust code:

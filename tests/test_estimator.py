@@ -1,4 +1,6 @@
 """The disturbance estimator (``aerman.DisturbanceEstimator``).
+Over 400 lines: the filter is checked against the textbook reference, on
+signals with known derivatives and on long runs; refused input is apart.
 
 * Against a textbook Kalman filter written from the equations
   (``kalman_reference.py``: the same white-jerk chains and measurements, but

@@ -1,4 +1,6 @@
 """Margins of the sampled loop with rotor lag and computation delay (aerman.margins).
+Over 400 lines: each margin (gain, phase, delay) is checked against an
+independent sweep, a closed form and the stability boundary.
 
 Every reference here is computed by code independent of aerman.margins:
 scipy.signal (cont2discrete, dlti, dfreqresp) on a fine grid, closed forms,

@@ -1,4 +1,5 @@
 """Model files: every bad file is refused naming the file and the field.
+Over 400 lines: one short case per field rule of the schema.
 
 Each case writes a temporary TOML file derived from examples/paper_hexarm.toml
 (by editing its data with tomli_w, or its text where the fault is in the TOML

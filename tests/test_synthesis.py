@@ -1,6 +1,7 @@
 """Gain synthesis (Theorem II, eq30/eq31), the package aerman.synthesis: the
 plant and authority, the conic build, the certificate, the λ search, and
 `aerman synth`.  The gains file and its exports: tests/test_gains.py.
+Over 400 lines: the synthesis package is tested as one pipeline, stage by stage.
 
 Run alone: ``pytest tests/test_synthesis.py`` (about 10 s).  The cvxpy
 comparison runs when cvxpy is installed (test extra).

@@ -1,4 +1,8 @@
-"""The ``aerman`` command line."""
+"""The ``aerman`` command line.
+
+Over 400 lines: one parser and one thin handler per subcommand, each calling
+the package; the campaign commands live in ``aerman.campaign.cli``.
+"""
 
 from __future__ import annotations
 

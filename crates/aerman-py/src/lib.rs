@@ -1,5 +1,8 @@
 //! Thin pyo3 bindings of `aerman-core`: float64 numpy in and out, shapes
 //! checked here and named in the error, core errors mapped to Python ones.
+//! Over 400 lines: the `Model` class (constructor, its array arguments and
+//! every model query) lives here whole; the controller, estimator, step
+//! result and allocation functions have their own modules.
 
 // Every index below follows a shape check of the same array.
 #![allow(clippy::indexing_slicing)]
