@@ -323,9 +323,11 @@ class Baseline:
         xy_max = math.sqrt(xy_max_sq) if xy_max_sq > 0.0 else 0.0
         if xy_norm > xy_max:
             thr[:2] *= xy_max / xy_norm
-        # horizontal tracking anti-windup (Rundqwist): integrate the unsaturated part
-        acc_xy_lim = thr[:2] * (g / t_hover)
-        vel_err[:2] -= (2.0 / self._kp_vel[0]) * (acc_sp[:2] - acc_xy_lim)
+        # horizontal tracking anti-windup (Rundqwist), only while the produced
+        # acceleration falls short of the demand (PX4 main)
+        acc_xy_produced = thr[:2] * (g / t_hover)
+        if float(acc_sp[:2] @ acc_sp[:2]) > float(acc_xy_produced @ acc_xy_produced):
+            vel_err[:2] -= (2.0 / self._kp_vel[0]) * (acc_sp[:2] - acc_xy_produced)
         self._vel_int += vel_err * self._ki_vel * dt
         self._vel_int[2] = min(abs(self._vel_int[2]), g) * math.copysign(1.0, self._vel_int[2])
 
@@ -371,7 +373,10 @@ class Baseline:
         cos_t = float(body_z[2])
         angle = min(math.acos(max(-1.0, min(1.0, cos_t))), self._tilt)
         rej = body_z - cos_t * _E3
-        if float(rej @ rej) < np.finfo(np.float32).eps:
+        # PX4 tests |rej|² < FLT_EPSILON in float32, where acos cannot resolve tilts
+        # that small anyway; in float64 that threshold (3.5e-4 rad) would snap small
+        # tilts onto +x and make a limit cycle, so only exactly parallel vectors count.
+        if float(rej @ rej) < np.finfo(np.float64).tiny:
             rej = np.array([1.0, 0.0, 0.0])
         body_z = math.cos(angle) * _E3 + math.sin(angle) * rej / np.linalg.norm(rej)
         collective = acc_sp[2] * (t_hover / g) - t_hover

@@ -1,0 +1,159 @@
+"""The hover experiment flown by the baseline, and its gain search (docs/baseline.md).
+
+:func:`fly_hover` builds the plant and the arm's motion as the hover
+experiment does (``aerman.experiments.hover``: MuJoCo at 1 kHz, period 1 or
+2 of ``aerman.trajectories``) and flies :class:`Baseline` in place of
+``aerman.Controller``. The cost is the one aerman is judged by: mean
+``|e_x| + |e_y|`` after the first ``SETTLE`` s. :func:`search_gains` is a
+small grid over one scale factor per loop.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from .cascade import Baseline
+from .gains import BaselineGains, Vec
+
+DT = 0.001  # s, the hover experiment's control period
+SETTLE = 2.0  # s skipped before statistics, as the hover experiment
+LOST = 0.5  # m: |p − p_d| beyond this anywhere is a lost vehicle (not airborne)
+
+
+@dataclass(frozen=True)
+class HoverResult:
+    """One flight: truth position error (NED, m) and yaw per step, and its statistics."""
+
+    period: int
+    t: Vec
+    error: Vec  # (n, 3) p − p_d, truth, NED
+    yaw: Vec
+    saturated: Vec  # bool per step: the allocator could not deliver the demand
+    airborne: bool  # |p − p_d| < LOST throughout and the flight completed
+    mean_abs: Vec  # mean |e_x|, |e_y|, |e_z| after SETTLE, m
+    mean_abs_yaw: float  # rad
+    max_abs_position: float  # max |e_p| after SETTLE, m
+    saturation_s: float
+
+    @property
+    def cost(self) -> float:
+        """Mean ``|e_x| + |e_y|`` (m) after ``SETTLE``; infinite if not airborne."""
+        return float(self.mean_abs[0] + self.mean_abs[1]) if self.airborne else math.inf
+
+
+def fly_hover(model: Any, gains: BaselineGains | None = None, period: int = 1,
+              duration: float = 10.0, noise: Any = None, seed: int = 0,
+              plant_model: Any = None, latency_steps: int = 0,
+              setpoint: Sequence[float] = (0.0, 0.0, 0.0),
+              plant_options: dict[str, Any] | None = None) -> HoverResult:
+    """Fly the hover experiment's ``period`` (1 or 2) for ``duration`` s with the baseline.
+
+    ``plant_model`` (default ``model``) is what MuJoCo simulates, ``noise`` an
+    ``aerman.sim.SensorNoise``, ``latency_steps`` delays every measurement,
+    ``plant_options`` go to ``aerman.sim.Plant`` unchanged.
+    """
+    from .. import trajectories as tr
+    from ..sim import Plant
+
+    if period not in (1, 2):
+        raise ValueError(f"period: must be 1 or 2, got {period!r}")
+    if isinstance(latency_steps, bool) or not isinstance(latency_steps, int) or latency_steps < 0:
+        raise ValueError(f"latency_steps: must be an integer >= 0, got {latency_steps!r}")
+    traj = (tr.hover_period1 if period == 1 else tr.hover_period2)(duration=duration)
+    plant = Plant(plant_model if plant_model is not None else model, dt=DT, noise=noise,
+                  seed=seed, **(plant_options or {}))
+    state = plant.reset(reference=traj)
+    ctrl = Baseline(model, gains, dt=DT)
+    sp = np.asarray(setpoint, dtype=float)
+    n = int(round(traj.duration / DT))
+    t = np.empty(n)
+    err = np.empty((n, 3))
+    yaw = np.empty(n)
+    sat = np.zeros(n, dtype=bool)
+    queue = [state] * latency_steps  # the measurement at step k is the state of step k - latency
+    k_done = n
+    for k in range(n):
+        queue.append(state)
+        s = queue.pop(0)
+        w = ctrl.step(s.position, s.velocity, s.euler, s.body_rate, sp, 0.0)
+        last = ctrl.last
+        assert last is not None
+        t[k] = state.t
+        err[k] = state.truth.position - sp
+        yaw[k] = state.truth.euler[2]
+        report = last.saturation
+        sat[k] = bool(report["thrust"] != 0.0 or report["yaw"] != 0.0
+                      or np.any(np.asarray(report["roll_pitch"]) != 0.0))
+        if float(np.linalg.norm(err[k])) > LOST:
+            k_done = k + 1
+            break
+        state = plant.step(w)
+        if not np.all(np.isfinite(state.truth.position)):
+            k_done = k + 1
+            break
+    t, err, yaw, sat = t[:k_done], err[:k_done], yaw[:k_done], sat[:k_done]
+    airborne = k_done == n and bool(np.all(np.linalg.norm(err, axis=1) < LOST))
+    keep = t >= SETTLE
+    if not keep.any():
+        keep = np.ones_like(t, dtype=bool)
+    a = np.abs(err[keep])
+    yaw_err = np.abs((yaw[keep] + math.pi) % (2.0 * math.pi) - math.pi)
+    return HoverResult(period=period, t=t, error=err, yaw=yaw, saturated=sat, airborne=airborne,
+                       mean_abs=a.mean(axis=0), mean_abs_yaw=float(yaw_err.mean()),
+                       max_abs_position=float(np.linalg.norm(err[keep], axis=1).max()),
+                       saturation_s=float(sat.sum() * DT))
+
+
+@dataclass(frozen=True)
+class Candidate:
+    """One grid point of :func:`search_gains`: the loop scale factors and the costs."""
+
+    scales: tuple[float, float, float, float]  # position, velocity, attitude, rate
+    costs: tuple[float, ...]  # per period, m
+    cost: float  # the mean over periods, m
+    seconds: float  # wall time of its flights
+
+
+def search_gains(model: Any, grid: Sequence[Sequence[float]] | None = None,
+                 base: BaselineGains | None = None, periods: Sequence[int] = (1,),
+                 duration: float = 10.0, progress: bool = False,
+                 **fly: Any) -> tuple[BaselineGains, list[Candidate]]:
+    """Grid search over one scale factor per loop (position, velocity, attitude, rate).
+
+    ``grid`` lists the factors tried for each loop (default: a small grid
+    around PX4's defaults, docs/baseline.md); every combination is flown for
+    ``duration`` s in each of ``periods`` and scored by the mean hover cost.
+    Returns the best gains and every candidate, best first; ``fly`` goes to
+    :func:`fly_hover`.
+    """
+    base = base if base is not None else BaselineGains.px4_defaults(model)
+    grid = grid if grid is not None else DEFAULT_GRID
+    if len(grid) != 4:
+        raise ValueError(f"grid: expected 4 lists of factors (position, velocity, attitude, "
+                         f"rate), got {len(grid)}")
+    out: list[Candidate] = []
+    for combo in itertools.product(*grid):
+        sc = (float(combo[0]), float(combo[1]), float(combo[2]), float(combo[3]))
+        gains = base.scaled(*sc)
+        t0 = time.perf_counter()
+        costs = tuple(fly_hover(model, gains, period=p, duration=duration, **fly).cost
+                      for p in periods)
+        cand = Candidate(sc, costs, float(np.mean(costs)), time.perf_counter() - t0)
+        out.append(cand)
+        if progress:
+            print(f"scales {sc}: cost {cand.cost * 1e3:.3f} mm ({cand.seconds:.1f} s)",
+                  flush=True)
+    out.sort(key=lambda c: c.cost)
+    return base.scaled(*out[0].scales), out
+
+
+# Factors per loop (position, velocity, attitude, rate) of the default search.
+DEFAULT_GRID: tuple[tuple[float, ...], ...] = ((1.0, 2.0, 4.0), (1.0, 2.0, 4.0), (1.0, 2.0),
+                                                (1.0, 2.0))

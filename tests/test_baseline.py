@@ -1,0 +1,309 @@
+"""The PX4-style baseline (aerman.baseline): equilibrium, signs, integral action,
+anti-windup and refused inputs, on a rigid body written here with numpy."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import aerman
+from aerman import _core
+from aerman.baseline import Baseline, BaselineGains, authority, full_thrust, unit_torque
+
+DT = 0.001
+ZERO = np.zeros(3)
+
+
+@pytest.fixture(scope="module")
+def model(paper_model):
+    return paper_model
+
+
+# ---- a 6-DoF rigid body with the model's m_s and I_b --------------------------------
+def _expm_so3(w: np.ndarray) -> np.ndarray:
+    th = float(np.linalg.norm(w))
+    k = np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
+    if th < 1e-12:
+        return np.eye(3) + k
+    return np.eye(3) + math.sin(th) / th * k + (1.0 - math.cos(th)) / th**2 * (k @ k)
+
+
+def _euler(r: np.ndarray) -> np.ndarray:
+    return np.array([math.atan2(r[2, 1], r[2, 2]), -math.asin(r[2, 0]),
+                     math.atan2(r[1, 0], r[0, 0])])
+
+
+def fly_rigid(model, ctrl, seconds, force=lambda t: ZERO, torque=lambda t: ZERO,
+              setpoint=(0.0, 0.0, 0.0), record=None):
+    """Semi-implicit Euler at DT: m v̇ = m g e3 − F R e3 + f_ext (NED), I ω̇ = τ − ω×Iω + τ_ext (Σ_B).
+    The rotor wrench is eq22 of the commanded speeds (``_core.rotor_wrench``)."""
+    m, g = model.mass_total, model.gravity
+    inertia = np.array(model.uav_inertia)
+    inv = np.linalg.inv(inertia)
+    p, v, w = np.zeros(3), np.zeros(3), np.zeros(3)
+    r = np.eye(3)
+    for k in range(int(round(seconds / DT))):
+        t = k * DT
+        speeds = ctrl.step(p, v, _euler(r), w, setpoint)
+        f_t, tau = _core.rotor_wrench(model, speeds)
+        acc = g * np.array([0.0, 0.0, 1.0]) - f_t * r[:, 2] / m + force(t) / m
+        wdot = inv @ (tau - np.cross(w, inertia @ w) + torque(t))
+        v = v + acc * DT
+        p = p + v * DT
+        w = w + wdot * DT
+        r = r @ _expm_so3(w * DT)
+        if record is not None:
+            record(t, p, ctrl)
+    return p, v, r, w
+
+
+# ---- equilibrium and conversion ------------------------------------------------------
+def test_hover_equilibrium_is_weight_and_no_torque(model):
+    c = Baseline(model)
+    speeds = c.step(ZERO, ZERO, ZERO, ZERO, ZERO)
+    last = c.last
+    w = model.mass_total * model.gravity
+    assert abs(last.thrust - w) <= 1e-9 * w
+    assert np.abs(last.torque).max() <= 1e-9
+    thrust, torque = _core.rotor_wrench(model, speeds)
+    assert abs(thrust - w) <= 1e-9 * w and np.abs(torque).max() <= 1e-9
+    # a second step at rest changes nothing (integrators and filters stay at zero)
+    c.step(ZERO, ZERO, ZERO, ZERO, ZERO)
+    assert abs(c.last.thrust - w) <= 1e-9 * w and np.abs(c.last.torque).max() <= 1e-9
+
+
+def test_unit_torque_is_the_hexrotor_full_scale(model):
+    """PX4's normalised mixer on the eq22 hex: a unit roll/pitch command swings the
+    rotors at |y| = d (or the matching x) across their full thrust range, so
+    τ = 3 T_max d; a unit yaw command gives 6 c_τ ω_max²."""
+    r = model.rotors
+    t_max = r.thrust_coeff * r.max_speed**2
+    expect = [3 * t_max * r.arm_length, 3 * t_max * r.arm_length,
+              6 * r.torque_coeff * r.max_speed**2]
+    np.testing.assert_allclose(unit_torque(model), expect, rtol=1e-12)
+    np.testing.assert_allclose(authority(model), np.array(expect) / np.diag(model.uav_inertia),
+                               rtol=1e-12)
+    g = BaselineGains.px4_defaults(model)
+    assert g.MC_ROLLRATE_P == pytest.approx(0.15 * expect[0] / model.uav_inertia[0][0])
+    assert g.MC_YR_INT_LIM == pytest.approx(0.3 * expect[2] / model.uav_inertia[2][2])
+    assert g.MPC_XY_VEL_P_ACC == 1.8  # already physical in PX4
+    assert g.MPC_THR_HOVER * full_thrust(model) == pytest.approx(
+        model.mass_total * model.gravity, rel=1e-12)
+
+
+# ---- signs ------------------------------------------------------------------------------
+def _thrust_dir(c: Baseline) -> np.ndarray:
+    return -_core.rotation_zyx(c.last.euler_sp)[:, 2]
+
+
+@pytest.mark.parametrize("axis", [0, 1])
+def test_horizontal_error_tilts_the_thrust_back(model, axis):
+    """+x (+y) position error: −x (−y) acceleration set point, and the attitude set
+    point tilts the thrust −R e3 towards −x (−y): pitch up (roll left)."""
+    c = Baseline(model)
+    p = np.zeros(3)
+    p[axis] = 0.2
+    c.step(p, ZERO, ZERO, ZERO, ZERO)
+    assert c.last.acc_sp[axis] < 0.0 and abs(c.last.acc_sp[1 - axis]) < 1e-12
+    assert _thrust_dir(c)[axis] < -1e-3
+    if axis == 0:
+        assert c.last.euler_sp[1] > 0.0  # pitch up
+    else:
+        assert c.last.euler_sp[0] < 0.0  # roll left
+    # and the thrust keeps hover's vertical part
+    assert c.last.thrust * (-_thrust_dir(c)[2]) == pytest.approx(
+        model.mass_total * model.gravity, rel=1e-9)
+
+
+def test_vertical_error_changes_thrust(model):
+    c = Baseline(model)
+    w = model.mass_total * model.gravity
+    c.step([0.0, 0.0, 0.2], ZERO, ZERO, ZERO, ZERO)  # 0.2 m below the set point (NED)
+    assert c.last.acc_sp[2] < 0.0 and c.last.thrust > w
+    c.reset()
+    c.step([0.0, 0.0, -0.2], ZERO, ZERO, ZERO, ZERO)
+    assert c.last.acc_sp[2] > 0.0 and c.last.thrust < w
+
+
+@pytest.mark.parametrize("axis", [0, 1, 2])
+def test_attitude_error_gives_restoring_torque(model, axis):
+    """A positive roll (pitch, yaw) error gives a negative torque on that axis only."""
+    c = Baseline(model)
+    e = np.zeros(3)
+    e[axis] = 0.1
+    c.step(ZERO, ZERO, e, ZERO, ZERO)
+    tau = c.last.torque
+    assert tau[axis] < 0.0
+    others = [i for i in range(3) if i != axis]
+    assert np.abs(tau[others]).max() <= 1e-6 * abs(tau[axis])
+
+
+def test_yaw_rate_set_point_follows_px4_yaw_weight(model):
+    """Yaw error e alone: PX4 rotates by w e (w = MC_YAW_WEIGHT) with gain MC_YAW_P / w,
+    so the rate set point is −MC_YAW_P · 2 sin(w e / 2) / w."""
+    g = BaselineGains.px4_defaults(model)
+    c = Baseline(model, g)
+    c.step(ZERO, ZERO, [0.0, 0.0, 0.1], ZERO, ZERO)
+    w = g.MC_YAW_WEIGHT
+    expect = -g.MC_YAW_P * 2.0 * math.sin(w * 0.1 / 2.0) / w
+    assert c.last.rate_sp[2] == pytest.approx(expect, rel=1e-9)
+    assert np.abs(c.last.rate_sp[:2]).max() < 1e-12
+
+
+# ---- integral action ---------------------------------------------------------------------
+def test_integrators_remove_constant_force_and_torque(model):
+    """5 % of the weight pushing down and a constant torque (N m, Σ_B) on all axes:
+    after 10 s the position error is below 2 mm. Position and velocity gains are
+    PX4's defaults × 2 (measured 0.35 mm; bound also 0.7 mm = 2x): with the
+    defaults themselves the slowest vertical mode (time constant ~2.2 s) still
+    leaves 1.95 mm at 10 s. The P-only loops would leave 60 mm (next test)."""
+    w = model.mass_total * model.gravity
+    force = np.array([0.0, 0.0, 0.05 * w])
+    torque = np.array([0.05, -0.04, 0.02])
+    c = Baseline(model, BaselineGains.px4_defaults(model).scaled(position=2.0, velocity=2.0))
+    p, v, r, _ = fly_rigid(model, c, 10.0, force=lambda t: force, torque=lambda t: torque)
+    assert np.linalg.norm(p) < 2e-3, p
+    assert np.linalg.norm(p) < 0.7e-3, p
+    assert np.linalg.norm(v) < 1e-3
+    ints = c.last.integrators
+    # the vertical velocity integrator carries the 5 % (0.05 g of acceleration)
+    assert ints.velocity[2] == pytest.approx(-0.05 * model.gravity, rel=0.05)
+    # the rate integrators carry the torque (τ = I_b u)
+    np.testing.assert_allclose(np.array(model.uav_inertia) @ ints.rate, -torque, rtol=0.05,
+                               atol=2e-3)
+
+
+def test_without_integrators_the_force_leaves_an_offset(model):
+    """The same flight with both integrators at zero gain keeps an offset: the
+    test above is not passing by the P terms alone."""
+    g = BaselineGains.px4_defaults(model, MPC_Z_VEL_I_ACC=0.0, MPC_XY_VEL_I_ACC=0.0)
+    w = model.mass_total * model.gravity
+    c = Baseline(model, g)
+    p, *_ = fly_rigid(model, c, 10.0, force=lambda t: np.array([0.0, 0.0, 0.05 * w]))
+    # offset = 0.05 g / (MPC_Z_P · MPC_Z_VEL_P_ACC) = 0.12 m
+    assert p[2] == pytest.approx(0.05 * model.gravity / (1.0 * 4.0), rel=0.02)
+
+
+# ---- anti-windup ----------------------------------------------------------------------
+def test_thrust_saturation_does_not_wind_up(model):
+    """2 s of a downward push the rotors cannot carry (1.8 × weight in all, above
+    the full thrust), then released. Measured: thrust at MPC_THR_MAX for 2.7 s,
+    6.5 m pushed down; the vertical integrator peaks at 0.94 m/s² (limit g), the
+    rate integrators stay within theirs, the climb back (at MPC_Z_VEL_MAX_UP)
+    does not overshoot (bound 5 cm) and 9 s after the release 27 mm are left
+    (bound 6 cm)."""
+    w = model.mass_total * model.gravity
+    assert 1.8 * w > full_thrust(model)
+    g = BaselineGains.px4_defaults(model)
+    lim_rate = np.array([g.MC_RR_INT_LIM, g.MC_PR_INT_LIM, g.MC_YR_INT_LIM])
+    c = Baseline(model, g)
+    f_max = g.MPC_THR_MAX * full_thrust(model)
+    seen = {"vz": 0.0, "rate": 0.0, "sat": 0, "low": 0.0, "high": 0.0}
+
+    def record(t, p, ctrl):
+        ints = ctrl.last.integrators
+        seen["vz"] = max(seen["vz"], abs(ints.velocity[2]))
+        seen["rate"] = max(seen["rate"], float(np.max(np.abs(ints.rate) / lim_rate)))
+        seen["sat"] += int(ctrl.last.thrust >= f_max * (1.0 - 1e-9))  # MPC_THR_MAX reached
+        if t > 1.0:
+            seen["low"] = max(seen["low"], p[2])
+        if t > 3.0:
+            seen["high"] = max(seen["high"], -p[2])
+
+    push = np.array([0.0, 0.0, 0.8 * w])
+    p, v, *_ = fly_rigid(model, c, 12.0, force=lambda t: push if 1.0 <= t < 3.0 else ZERO,
+                         record=record)
+    assert seen["sat"] > 1500  # the thrust really was saturated most of the 2 s
+    assert seen["low"] > 0.5  # and the vehicle was pushed down
+    assert seen["vz"] <= model.gravity * (1 + 1e-12)
+    assert seen["rate"] <= 1.0 + 1e-12
+    assert seen["high"] < 0.05, seen
+    assert np.linalg.norm(p) < 0.06
+
+
+def test_rate_integrator_stops_on_allocation_saturation(model):
+    """Hold a 0.6 rad roll error with the vehicle clamped (rate zero): the roll
+    torque demand exceeds what the rotors can give; once the allocator reports
+    it, the roll integrator stops growing and stays inside MC_RR_INT_LIM."""
+    g = BaselineGains.px4_defaults(model)
+    c = Baseline(model, g)
+    ints, sats = [], []
+    for _ in range(2000):
+        c.step(ZERO, ZERO, [-0.6, 0.0, 0.0], ZERO, ZERO)
+        ints.append(c.last.integrators.rate[0])
+        sats.append(c.last.saturation["roll_pitch"][0])
+    ints_a, sats_a = np.array(ints), np.array(sats)
+    assert sats_a[-1] > 0.0  # positive roll torque not delivered
+    first = int(np.argmax(sats_a > 0.0))
+    assert first < 1000
+    assert np.all(np.abs(ints_a) <= g.MC_RR_INT_LIM * (1 + 1e-12))
+    # after the first saturated step, the integrator does not grow any further
+    assert ints_a[-1] <= ints_a[first + 1] + 1e-12
+
+
+# ---- refused input ------------------------------------------------------------------------
+@pytest.mark.parametrize("arg", ["position", "velocity", "euler", "body_rate",
+                                 "setpoint_position"])
+@pytest.mark.parametrize("bad", [[np.nan, 0.0, 0.0], [0.0, 0.0], [[0.0, 0.0, 0.0]], "xyz"])
+def test_bad_vector_raises_naming_argument(model, arg, bad):
+    c = Baseline(model)
+    kw = dict(position=ZERO, velocity=ZERO, euler=ZERO, body_rate=ZERO, setpoint_position=ZERO)
+    kw[arg] = bad
+    with pytest.raises(ValueError, match=arg):
+        c.step(**kw)
+
+
+@pytest.mark.parametrize("arg", ["setpoint_yaw", "setpoint_yawspeed"])
+@pytest.mark.parametrize("bad", [math.nan, math.inf, "a", None])
+def test_bad_scalar_raises_naming_argument(model, arg, bad):
+    c = Baseline(model)
+    with pytest.raises(ValueError, match=arg):
+        c.step(ZERO, ZERO, ZERO, ZERO, ZERO, **{arg: bad})
+
+
+@pytest.mark.parametrize("arg", ["setpoint_velocity", "setpoint_acceleration"])
+def test_bad_feed_forward_raises_naming_argument(model, arg):
+    c = Baseline(model)
+    with pytest.raises(ValueError, match=arg):
+        c.step(ZERO, ZERO, ZERO, ZERO, ZERO, **{arg: [0.0, np.inf, 0.0]})
+
+
+@pytest.mark.parametrize("field, value", [("MPC_XY_P", math.nan), ("MC_ROLLRATE_P", -1.0),
+                                          ("MPC_THR_HOVER", 1.2), ("MC_YAW_WEIGHT", 0.0),
+                                          ("MPC_TILTMAX_AIR", 95.0)])
+def test_bad_gain_raises_naming_field(model, field, value):
+    with pytest.raises(ValueError, match=field):
+        BaselineGains.px4_defaults(model, **{field: value})
+
+
+def test_bad_dt_and_gains_refused(model):
+    with pytest.raises(ValueError, match="dt"):
+        Baseline(model, dt=0.0)
+    with pytest.raises(ValueError, match="gains"):
+        Baseline(model, gains={"MPC_XY_P": 1.0})  # type: ignore[arg-type]
+
+
+def test_joint_measurements_are_ignored(model):
+    a, b = Baseline(model), Baseline(model)
+    wa = a.step([0.01, 0.0, 0.0], ZERO, ZERO, ZERO, ZERO)
+    wb = b.step([0.01, 0.0, 0.0], ZERO, ZERO, ZERO, ZERO, q=[0.3, -0.5], qd=[1.0, 0.5])
+    np.testing.assert_array_equal(wa, wb)
+
+
+def test_reset_restores_the_first_step(model):
+    c = Baseline(model)
+    w0 = c.step([0.05, -0.02, 0.01], [0.1, 0.0, 0.0], [0.02, 0.0, 0.1], [0.1, 0.0, 0.0], ZERO)
+    for _ in range(50):
+        c.step([0.05, -0.02, 0.01], [0.1, 0.0, 0.0], [0.02, 0.0, 0.1], [0.1, 0.0, 0.0], ZERO)
+    c.reset()
+    w1 = c.step([0.05, -0.02, 0.01], [0.1, 0.0, 0.0], [0.02, 0.0, 0.1], [0.1, 0.0, 0.0], ZERO)
+    np.testing.assert_array_equal(w0, w1)
+
+
+def test_is_importable_from_the_package():
+    import aerman.baseline as b
+
+    assert b.Baseline is Baseline
+    assert aerman.load_model is not None
