@@ -31,12 +31,20 @@ def _expm_so3(w: np.ndarray) -> np.ndarray:
 
 
 def _euler(r: np.ndarray) -> np.ndarray:
-    return np.array([math.atan2(r[2, 1], r[2, 2]), -math.asin(r[2, 0]),
-                     math.atan2(r[1, 0], r[0, 0])])
+    return np.array(
+        [math.atan2(r[2, 1], r[2, 2]), -math.asin(r[2, 0]), math.atan2(r[1, 0], r[0, 0])]
+    )
 
 
-def fly_rigid(model, ctrl, seconds, force=lambda t: ZERO, torque=lambda t: ZERO,
-              setpoint=(0.0, 0.0, 0.0), record=None):
+def fly_rigid(
+    model,
+    ctrl,
+    seconds,
+    force=lambda t: ZERO,
+    torque=lambda t: ZERO,
+    setpoint=(0.0, 0.0, 0.0),
+    record=None,
+):
     """Semi-implicit Euler at DT: m v̇ = m g e3 − F R e3 + f_ext (NED), I ω̇ = τ − ω×Iω + τ_ext (Σ_B).
     The rotor wrench is eq22 of the commanded speeds (``_core.rotor_wrench``)."""
     m, g = model.mass_total, model.gravity
@@ -44,7 +52,7 @@ def fly_rigid(model, ctrl, seconds, force=lambda t: ZERO, torque=lambda t: ZERO,
     inv = np.linalg.inv(inertia)
     p, v, w = np.zeros(3), np.zeros(3), np.zeros(3)
     r = np.eye(3)
-    for k in range(int(round(seconds / DT))):
+    for k in range(round(seconds / DT)):
         t = k * DT
         speeds = ctrl.step(p, v, _euler(r), w, setpoint)
         f_t, tau = _core.rotor_wrench(model, speeds)
@@ -80,17 +88,22 @@ def test_unit_torque_is_the_hexrotor_full_scale(model):
     τ = 3 T_max d; a unit yaw command gives 6 c_τ ω_max²."""
     r = model.rotors
     t_max = r.thrust_coeff * r.max_speed**2
-    expect = [3 * t_max * r.arm_length, 3 * t_max * r.arm_length,
-              6 * r.torque_coeff * r.max_speed**2]
+    expect = [
+        3 * t_max * r.arm_length,
+        3 * t_max * r.arm_length,
+        6 * r.torque_coeff * r.max_speed**2,
+    ]
     np.testing.assert_allclose(unit_torque(model), expect, rtol=1e-12)
-    np.testing.assert_allclose(authority(model), np.array(expect) / np.diag(model.uav_inertia),
-                               rtol=1e-12)
+    np.testing.assert_allclose(
+        authority(model), np.array(expect) / np.diag(model.uav_inertia), rtol=1e-12
+    )
     g = BaselineGains.px4_defaults(model)
     assert g.MC_ROLLRATE_P == pytest.approx(0.15 * expect[0] / model.uav_inertia[0][0])
     assert g.MC_YR_INT_LIM == pytest.approx(0.3 * expect[2] / model.uav_inertia[2][2])
     assert g.MPC_XY_VEL_P_ACC == 1.8  # already physical in PX4
     assert g.MPC_THR_HOVER * full_thrust(model) == pytest.approx(
-        model.mass_total * model.gravity, rel=1e-12)
+        model.mass_total * model.gravity, rel=1e-12
+    )
 
 
 # ---- signs ------------------------------------------------------------------------------
@@ -114,7 +127,8 @@ def test_horizontal_error_tilts_the_thrust_back(model, axis):
         assert c.last.euler_sp[0] < 0.0  # roll left
     # and the thrust keeps hover's vertical part
     assert c.last.thrust * (-_thrust_dir(c)[2]) == pytest.approx(
-        model.mass_total * model.gravity, rel=1e-9)
+        model.mass_total * model.gravity, rel=1e-9
+    )
 
 
 def test_vertical_error_changes_thrust(model):
@@ -163,7 +177,7 @@ def test_integrators_remove_constant_force_and_torque(model):
     force = np.array([0.0, 0.0, 0.05 * w])
     torque = np.array([0.05, -0.04, 0.02])
     c = Baseline(model, BaselineGains.px4_defaults(model).scaled(position=2.0, velocity=2.0))
-    p, v, r, _ = fly_rigid(model, c, 10.0, force=lambda t: force, torque=lambda t: torque)
+    p, v, _r, _ = fly_rigid(model, c, 10.0, force=lambda t: force, torque=lambda t: torque)
     assert np.linalg.norm(p) < 2e-3, p
     assert np.linalg.norm(p) < 0.7e-3, p
     assert np.linalg.norm(v) < 1e-3
@@ -171,8 +185,9 @@ def test_integrators_remove_constant_force_and_torque(model):
     # the vertical velocity integrator carries the 5 % (0.05 g of acceleration)
     assert ints.velocity[2] == pytest.approx(-0.05 * model.gravity, rel=0.05)
     # the rate integrators carry the torque (τ = I_b u)
-    np.testing.assert_allclose(np.array(model.uav_inertia) @ ints.rate, -torque, rtol=0.05,
-                               atol=2e-3)
+    np.testing.assert_allclose(
+        np.array(model.uav_inertia) @ ints.rate, -torque, rtol=0.05, atol=2e-3
+    )
 
 
 def test_without_integrators_the_force_leaves_an_offset(model):
@@ -213,8 +228,9 @@ def test_thrust_saturation_does_not_wind_up(model):
             seen["high"] = max(seen["high"], -p[2])
 
     push = np.array([0.0, 0.0, 0.8 * w])
-    p, v, *_ = fly_rigid(model, c, 12.0, force=lambda t: push if 1.0 <= t < 3.0 else ZERO,
-                         record=record)
+    p, _v, *_ = fly_rigid(
+        model, c, 12.0, force=lambda t: push if 1.0 <= t < 3.0 else ZERO, record=record
+    )
     assert seen["sat"] > 1500  # the thrust really was saturated most of the 2 s
     assert seen["low"] > 0.5  # and the vehicle was pushed down
     assert seen["vz"] <= model.gravity * (1 + 1e-12)
@@ -244,8 +260,7 @@ def test_rate_integrator_stops_on_allocation_saturation(model):
 
 
 # ---- refused input ------------------------------------------------------------------------
-@pytest.mark.parametrize("arg", ["position", "velocity", "euler", "body_rate",
-                                 "setpoint_position"])
+@pytest.mark.parametrize("arg", ["position", "velocity", "euler", "body_rate", "setpoint_position"])
 @pytest.mark.parametrize("bad", [[np.nan, 0.0, 0.0], [0.0, 0.0], [[0.0, 0.0, 0.0]], "xyz"])
 def test_bad_vector_raises_naming_argument(model, arg, bad):
     c = Baseline(model)
@@ -270,9 +285,16 @@ def test_bad_feed_forward_raises_naming_argument(model, arg):
         c.step(ZERO, ZERO, ZERO, ZERO, ZERO, **{arg: [0.0, np.inf, 0.0]})
 
 
-@pytest.mark.parametrize("field, value", [("MPC_XY_P", math.nan), ("MC_ROLLRATE_P", -1.0),
-                                          ("MPC_THR_HOVER", 1.2), ("MC_YAW_WEIGHT", 0.0),
-                                          ("MPC_TILTMAX_AIR", 95.0)])
+@pytest.mark.parametrize(
+    "field, value",
+    [
+        ("MPC_XY_P", math.nan),
+        ("MC_ROLLRATE_P", -1.0),
+        ("MPC_THR_HOVER", 1.2),
+        ("MC_YAW_WEIGHT", 0.0),
+        ("MPC_TILTMAX_AIR", 95.0),
+    ],
+)
 def test_bad_gain_raises_naming_field(model, field, value):
     with pytest.raises(ValueError, match=field):
         BaselineGains.px4_defaults(model, **{field: value})

@@ -23,6 +23,17 @@ import numpy as np
 import numpy.typing as npt
 
 from .. import _core
+from ._math import (
+    LowPass2p,
+    alpha,
+    constrain_xy,
+    euler_of,
+    quat_between,
+    quat_dcm_z,
+    quat_from_dcm,
+    quat_inv,
+    quat_mul,
+)
 from .gains import BaselineGains, Vec, full_thrust
 
 ArrayLike = npt.ArrayLike
@@ -86,124 +97,6 @@ def _scalar(name: str, value: Any) -> float:
     return x
 
 
-# ---- quaternions (w, x, y, z), Hamilton, body -> NED ------------------------
-def quat_mul(p: Vec, q: Vec) -> Vec:
-    """Hamilton product ``p ⊗ q``."""
-    pw, px, py, pz = p
-    qw, qx, qy, qz = q
-    return np.array([pw * qw - px * qx - py * qy - pz * qz,
-                     pw * qx + px * qw + py * qz - pz * qy,
-                     pw * qy - px * qz + py * qw + pz * qx,
-                     pw * qz + px * qy - py * qx + pz * qw])
-
-
-def quat_inv(q: Vec) -> Vec:
-    """Inverse of a unit quaternion."""
-    return np.array([q[0], -q[1], -q[2], -q[3]])
-
-
-def quat_from_dcm(r: Vec) -> Vec:
-    """Unit quaternion of a rotation matrix (Shepperd's method, ``w ≥ 0``)."""
-    tr = float(r[0, 0] + r[1, 1] + r[2, 2])
-    if tr > 0.0:
-        s = math.sqrt(tr + 1.0) * 2.0
-        q = np.array([0.25 * s, (r[2, 1] - r[1, 2]) / s, (r[0, 2] - r[2, 0]) / s,
-                      (r[1, 0] - r[0, 1]) / s])
-    elif r[0, 0] > r[1, 1] and r[0, 0] > r[2, 2]:
-        s = math.sqrt(1.0 + r[0, 0] - r[1, 1] - r[2, 2]) * 2.0
-        q = np.array([(r[2, 1] - r[1, 2]) / s, 0.25 * s, (r[0, 1] + r[1, 0]) / s,
-                      (r[0, 2] + r[2, 0]) / s])
-    elif r[1, 1] > r[2, 2]:
-        s = math.sqrt(1.0 + r[1, 1] - r[0, 0] - r[2, 2]) * 2.0
-        q = np.array([(r[0, 2] - r[2, 0]) / s, (r[0, 1] + r[1, 0]) / s, 0.25 * s,
-                      (r[1, 2] + r[2, 1]) / s])
-    else:
-        s = math.sqrt(1.0 + r[2, 2] - r[0, 0] - r[1, 1]) * 2.0
-        q = np.array([(r[1, 0] - r[0, 1]) / s, (r[0, 2] + r[2, 0]) / s,
-                      (r[1, 2] + r[2, 1]) / s, 0.25 * s])
-    q /= np.linalg.norm(q)
-    return q if q[0] >= 0.0 else -q
-
-
-def quat_between(src: Vec, dst: Vec) -> Vec:
-    """Shortest rotation taking unit vector ``src`` to ``dst`` (PX4's ``Quatf(src, dst)``)."""
-    cr = np.cross(src, dst)
-    dt = float(src @ dst)
-    if float(np.linalg.norm(cr)) < 1e-5 and dt < 0.0:
-        a = np.abs(src)
-        axis = np.zeros(3)
-        axis[int(np.argmin(a))] = 1.0
-        q = np.concatenate([[0.0], np.cross(src, axis)])
-    else:
-        q = np.concatenate([[dt + math.sqrt(float(src @ src) * float(dst @ dst))], cr])
-    out: Vec = q / np.linalg.norm(q)
-    return out
-
-
-def euler_of(r: Vec) -> Vec:
-    """Z-Y-X Euler angles (roll, pitch, yaw) of ``R = Rz Ry Rx``."""
-    return np.array([math.atan2(r[2, 1], r[2, 2]), -math.asin(max(-1.0, min(1.0, r[2, 0]))),
-                     math.atan2(r[1, 0], r[0, 0])])
-
-
-# ---- filters as PX4 runs them ----------------------------------------------
-class _LowPass2p:
-    """PX4's LowPassFilter2p: 2nd-order Butterworth, bilinear with pre-warping; off at fc <= 0."""
-
-    def __init__(self, fs: float, fc: float):
-        self.on = fc > 0.0
-        if not self.on:
-            return
-        if fc >= 0.5 * fs:
-            raise ValueError(f"IMU_GYRO_CUTOFF: {fc} Hz is at or above the Nyquist frequency")
-        ohm = math.tan(math.pi * fc / fs)
-        c = 1.0 + 2.0 * math.cos(math.pi / 4.0) * ohm + ohm * ohm
-        self.b0 = ohm * ohm / c
-        self.b1 = 2.0 * self.b0
-        self.b2 = self.b0
-        self.a1 = 2.0 * (ohm * ohm - 1.0) / c
-        self.a2 = (1.0 - 2.0 * math.cos(math.pi / 4.0) * ohm + ohm * ohm) / c
-        self.d1 = np.zeros(3)
-        self.d2 = np.zeros(3)
-
-    def reset(self, x: Vec) -> Vec:
-        if self.on:
-            self.d1 = x / (self.b0 + self.b1 + self.b2)
-            self.d2 = self.d1.copy()
-        return x.copy()
-
-    def __call__(self, x: Vec) -> Vec:
-        if not self.on:
-            return x.copy()
-        d0 = x - self.d1 * self.a1 - self.d2 * self.a2
-        y: Vec = d0 * self.b0 + self.d1 * self.b1 + self.d2 * self.b2
-        self.d2, self.d1 = self.d1, d0
-        return y
-
-
-def _alpha(dt: float, fc: float) -> float:
-    """PX4's AlphaFilter (first order): ``y += α (x − y)``, ``α = dt / (dt + 1/(2π fc))``."""
-    return 1.0 if fc <= 0.0 else dt / (dt + 1.0 / (2.0 * math.pi * fc))
-
-
-def constrain_xy(v0: Vec, v1: Vec, vmax: float) -> Vec:
-    """PX4's ``ControlMath::constrainXY``: ``v0 + v1`` limited to ``vmax``, ``v0`` first."""
-    s = v0 + v1
-    if float(np.linalg.norm(s)) <= vmax:
-        return s
-    n0 = float(np.linalg.norm(v0))
-    if n0 >= vmax or float(np.linalg.norm(v1 - v0)) < 1e-3:
-        return v0 / n0 * vmax if n0 > 0.0 else np.zeros(2)
-    n1 = float(np.linalg.norm(v1))
-    if n0 < 1e-3:
-        return v1 / n1 * vmax
-    u1 = v1 / n1
-    m = float(u1 @ v0)
-    c = float(v0 @ v0) - vmax * vmax
-    out: Vec = v0 + u1 * (-m + math.sqrt(m * m - c))
-    return out
-
-
 class Baseline:
     """PX4-style cascade flying ``model`` through aerman's allocation.
 
@@ -220,7 +113,9 @@ class Baseline:
         if gains is not None and not isinstance(gains, BaselineGains):
             raise ValueError(f"gains: expected BaselineGains or None, got {type(gains).__name__}")
         self.model = model
-        self.gains: BaselineGains = gains if gains is not None else BaselineGains.px4_defaults(model)
+        self.gains: BaselineGains = (
+            gains if gains is not None else BaselineGains.px4_defaults(model)
+        )
         self.dt = dt
         g = self.gains
         self._g = float(model.gravity)
@@ -241,10 +136,10 @@ class Baseline:
         self._kd_rate = np.array([g.MC_ROLLRATE_D, g.MC_PITCHRATE_D, g.MC_YAWRATE_D])
         self._kff_rate = np.array([g.MC_ROLLRATE_FF, g.MC_PITCHRATE_FF, g.MC_YAWRATE_FF])
         self._lim_rate_int = np.array([g.MC_RR_INT_LIM, g.MC_PR_INT_LIM, g.MC_YR_INT_LIM])
-        self._a_veld = _alpha(dt, g.MPC_VELD_LP)
-        self._a_dgyro = _alpha(dt, g.IMU_DGYRO_CUTOFF)
-        self._a_yaw = _alpha(dt, g.MC_YAW_TQ_CUTOFF)
-        self._gyro_lpf = _LowPass2p(1.0 / dt, g.IMU_GYRO_CUTOFF)
+        self._a_veld = alpha(dt, g.MPC_VELD_LP)
+        self._a_dgyro = alpha(dt, g.IMU_DGYRO_CUTOFF)
+        self._a_yaw = alpha(dt, g.MC_YAW_TQ_CUTOFF)
+        self._gyro_lpf = LowPass2p(1.0 / dt, g.IMU_GYRO_CUTOFF)
         self.last: BaselineStep | None = None
         self.reset()
 
@@ -266,11 +161,20 @@ class Baseline:
         """``MPC_THR_HOVER · F_full`` (N): ``m_s g`` with the default gains."""
         return self.gains.MPC_THR_HOVER * self._f_full
 
-    def step(self, position: ArrayLike, velocity: ArrayLike, euler: ArrayLike,
-             body_rate: ArrayLike, setpoint_position: ArrayLike, setpoint_yaw: float = 0.0,
-             setpoint_velocity: ArrayLike | None = None,
-             setpoint_acceleration: ArrayLike | None = None, setpoint_yawspeed: float = 0.0,
-             q: ArrayLike | None = None, qd: ArrayLike | None = None) -> Vec:
+    def step(
+        self,
+        position: ArrayLike,
+        velocity: ArrayLike,
+        euler: ArrayLike,
+        body_rate: ArrayLike,
+        setpoint_position: ArrayLike,
+        setpoint_yaw: float = 0.0,
+        setpoint_velocity: ArrayLike | None = None,
+        setpoint_acceleration: ArrayLike | None = None,
+        setpoint_yawspeed: float = 0.0,
+        q: ArrayLike | None = None,
+        qd: ArrayLike | None = None,
+    ) -> Vec:
         """Rotor speeds (6,) rad/s from the measurements aerman's controller takes.
 
         ``position``, ``velocity`` NED (m, m/s); ``euler`` Z-Y-X (rad);
@@ -286,10 +190,16 @@ class Baseline:
         p_sp = _vec3("setpoint_position", setpoint_position)
         yaw_sp = _scalar("setpoint_yaw", setpoint_yaw)
         yawspeed_sp = _scalar("setpoint_yawspeed", setpoint_yawspeed)
-        v_ff = np.zeros(3) if setpoint_velocity is None else _vec3("setpoint_velocity",
-                                                                   setpoint_velocity)
-        a_ff = np.zeros(3) if setpoint_acceleration is None else _vec3(
-            "setpoint_acceleration", setpoint_acceleration)
+        v_ff = (
+            np.zeros(3)
+            if setpoint_velocity is None
+            else _vec3("setpoint_velocity", setpoint_velocity)
+        )
+        a_ff = (
+            np.zeros(3)
+            if setpoint_acceleration is None
+            else _vec3("setpoint_acceleration", setpoint_acceleration)
+        )
         dt, g, gn = self.dt, self._g, self.gains
 
         # sensors: velocity derivative (MPC_VELD_LP), gyro low-pass, D-term input
@@ -344,8 +254,12 @@ class Baseline:
 
         # PID rate (RateControl::update), output an angular acceleration (rad/s²)
         rate_err = rate_sp - rate
-        u = (self._kp_rate * rate_err + self._rate_int - self._kd_rate * self._ang_acc
-             + self._kff_rate * rate_sp)
+        u = (
+            self._kp_rate * rate_err
+            + self._rate_int
+            - self._kd_rate * self._ang_acc
+            + self._kff_rate * rate_sp
+        )
         self._update_rate_integral(rate_err)
         self._yaw_tq += self._a_yaw * (u[2] - self._yaw_tq)  # MC_YAW_TQ_CUTOFF
         u[2] = self._yaw_tq
@@ -357,10 +271,18 @@ class Baseline:
         self._sat_pos = deficit > 0.0
         self._sat_neg = deficit < 0.0
         self.last = BaselineStep(
-            thrust=thrust, torque=torque, vel_sp=vel_sp, acc_sp=acc_sp, thr_sp=thr,
-            att_sp=q_sp, euler_sp=euler_of(r_sp), rate_sp=rate_sp, saturation=sat,
+            thrust=thrust,
+            torque=torque,
+            vel_sp=vel_sp,
+            acc_sp=acc_sp,
+            thr_sp=thr,
+            att_sp=q_sp,
+            euler_sp=euler_of(r_sp),
+            rate_sp=rate_sp,
+            saturation=sat,
             integrators=Integrators(self._vel_int.copy(), self._rate_int.copy()),
-            rotor_speeds=speeds)
+            rotor_speeds=speeds,
+        )
         return speeds
 
     # ---- the stages ----------------------------------------------------------
@@ -401,7 +323,7 @@ class Baseline:
     def _attitude_control(self, q: Vec, r: Vec, qd: Vec, yawspeed_sp: float) -> Vec:
         """Rate set point (Σ_B, rad/s): reduced attitude first, yaw weighted by MC_YAW_WEIGHT."""
         e_z = r[:, 2]
-        e_z_d = _quat_dcm_z(qd)
+        e_z_d = quat_dcm_z(qd)
         qd_red = quat_between(e_z, e_z_d)
         if abs(qd_red[1]) > 1.0 - 1e-5 or abs(qd_red[2]) > 1.0 - 1e-5:
             qd_red = qd
@@ -412,8 +334,17 @@ class Baseline:
             q_mix = -q_mix
         w0 = max(-1.0, min(1.0, float(q_mix[0])))
         w3 = max(-1.0, min(1.0, float(q_mix[3])))
-        qd_w = quat_mul(qd_red, np.array([math.cos(self._yaw_w * math.acos(w0)), 0.0, 0.0,
-                                          math.sin(self._yaw_w * math.asin(w3))]))
+        qd_w = quat_mul(
+            qd_red,
+            np.array(
+                [
+                    math.cos(self._yaw_w * math.acos(w0)),
+                    0.0,
+                    0.0,
+                    math.sin(self._yaw_w * math.asin(w3)),
+                ]
+            ),
+        )
         qe = quat_mul(quat_inv(q), qd_w)
         if qe[0] < 0.0:
             qe = -qe
@@ -429,9 +360,3 @@ class Baseline:
         i_factor = np.maximum(0.0, 1.0 - (e / math.radians(400.0)) ** 2)
         new = self._rate_int + i_factor * self._ki_rate * e * self.dt
         self._rate_int = np.clip(new, -self._lim_rate_int, self._lim_rate_int)
-
-
-def _quat_dcm_z(q: Vec) -> Vec:
-    """Third column of the rotation matrix of unit quaternion ``q``."""
-    w, x, y, z = q
-    return np.array([2.0 * (w * y + x * z), 2.0 * (y * z - w * x), w * w - x * x - y * y + z * z])

@@ -46,18 +46,38 @@ PX4_RATE_DEFAULTS: dict[str, float] = {
     "MC_YAWRATE_FF": 0.0,
     "MC_YR_INT_LIM": 0.3,
 }
-_RATE_AXIS = {"MC_ROLLRATE": 0, "MC_RR": 0, "MC_PITCHRATE": 1, "MC_PR": 1, "MC_YAWRATE": 2,
-              "MC_YR": 2}
+_RATE_AXIS = {
+    "MC_ROLLRATE": 0,
+    "MC_RR": 0,
+    "MC_PITCHRATE": 1,
+    "MC_PR": 1,
+    "MC_YAWRATE": 2,
+    "MC_YR": 2,
+}
 
 # Which fields each loop-scale factor of :meth:`BaselineGains.scaled` multiplies.
 LOOPS: dict[str, tuple[str, ...]] = {
     "position": ("MPC_XY_P", "MPC_Z_P"),
-    "velocity": ("MPC_XY_VEL_P_ACC", "MPC_XY_VEL_I_ACC", "MPC_XY_VEL_D_ACC",
-                 "MPC_Z_VEL_P_ACC", "MPC_Z_VEL_I_ACC", "MPC_Z_VEL_D_ACC"),
+    "velocity": (
+        "MPC_XY_VEL_P_ACC",
+        "MPC_XY_VEL_I_ACC",
+        "MPC_XY_VEL_D_ACC",
+        "MPC_Z_VEL_P_ACC",
+        "MPC_Z_VEL_I_ACC",
+        "MPC_Z_VEL_D_ACC",
+    ),
     "attitude": ("MC_ROLL_P", "MC_PITCH_P", "MC_YAW_P"),
-    "rate": ("MC_ROLLRATE_P", "MC_ROLLRATE_I", "MC_ROLLRATE_D",
-             "MC_PITCHRATE_P", "MC_PITCHRATE_I", "MC_PITCHRATE_D",
-             "MC_YAWRATE_P", "MC_YAWRATE_I", "MC_YAWRATE_D"),
+    "rate": (
+        "MC_ROLLRATE_P",
+        "MC_ROLLRATE_I",
+        "MC_ROLLRATE_D",
+        "MC_PITCHRATE_P",
+        "MC_PITCHRATE_I",
+        "MC_PITCHRATE_D",
+        "MC_YAWRATE_P",
+        "MC_YAWRATE_I",
+        "MC_YAWRATE_D",
+    ),
 }
 
 
@@ -80,8 +100,9 @@ def unit_torque(model: Any) -> Vec:
     layout = _core.rotor_layout(model)  # (6, 3): x, y, spin sign
     t_max = float(r.thrust_coeff) * float(r.max_speed) ** 2
     q_max = float(r.torque_coeff) * float(r.max_speed) ** 2
-    b = np.vstack([-t_max * layout[:, 1], t_max * layout[:, 0], q_max * layout[:, 2],
-                   np.full(6, t_max)])
+    b = np.vstack(
+        [-t_max * layout[:, 1], t_max * layout[:, 0], q_max * layout[:, 2], np.full(6, t_max)]
+    )
     mix = np.linalg.pinv(b)
     n = b.shape[1]
     s_rp = math.sqrt(max(float(mix[:, 0] @ mix[:, 0]), float(mix[:, 1] @ mix[:, 1])) / (n / 2.0))
@@ -158,15 +179,21 @@ class BaselineGains:
                 raise ValueError(f"{f.name}: must be a finite number, got {v!r}")
             if v < 0.0:
                 raise ValueError(f"{f.name}: must be >= 0, got {v!r}")
-        positive = ("MPC_XY_VEL_P_ACC", "MPC_THR_HOVER", "MPC_THR_MAX", "MPC_TILTMAX_AIR",
-                    "MC_YAW_WEIGHT")
+        positive = (
+            "MPC_XY_VEL_P_ACC",
+            "MPC_THR_HOVER",
+            "MPC_THR_MAX",
+            "MPC_TILTMAX_AIR",
+            "MC_YAW_WEIGHT",
+        )
         for name in positive:
             if not getattr(self, name) > 0.0:
                 raise ValueError(f"{name}: must be > 0, got {getattr(self, name)!r}")
         if self.MPC_THR_MAX > 1.0 or self.MPC_THR_HOVER >= self.MPC_THR_MAX:
             raise ValueError(
                 f"MPC_THR_HOVER: must be below MPC_THR_MAX <= 1 (got {self.MPC_THR_HOVER!r}, "
-                f"{self.MPC_THR_MAX!r}): the vehicle cannot hover")
+                f"{self.MPC_THR_MAX!r}): the vehicle cannot hover"
+            )
         if self.MPC_THR_MIN >= self.MPC_THR_HOVER:
             raise ValueError(f"MPC_THR_MIN: must be below MPC_THR_HOVER, got {self.MPC_THR_MIN!r}")
         if self.MPC_TILTMAX_AIR >= 90.0:
@@ -191,12 +218,17 @@ class BaselineGains:
         g = cls(MPC_THR_HOVER=hover, **rate)
         return dataclasses.replace(g, **overrides) if overrides else g
 
-    def scaled(self, position: float = 1.0, velocity: float = 1.0, attitude: float = 1.0,
-               rate: float = 1.0) -> BaselineGains:
+    def scaled(
+        self, position: float = 1.0, velocity: float = 1.0, attitude: float = 1.0, rate: float = 1.0
+    ) -> BaselineGains:
         """A copy with each loop's gains (:data:`LOOPS`) multiplied by its factor."""
         changes: dict[str, float] = {}
-        for loop, k in (("position", position), ("velocity", velocity),
-                        ("attitude", attitude), ("rate", rate)):
+        for loop, k in (
+            ("position", position),
+            ("velocity", velocity),
+            ("attitude", attitude),
+            ("rate", rate),
+        ):
             if not (math.isfinite(k) and k > 0.0):
                 raise ValueError(f"{loop}: scale factor must be positive and finite, got {k!r}")
             for name in LOOPS[loop]:

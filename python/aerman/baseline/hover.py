@@ -48,11 +48,18 @@ class HoverResult:
         return float(self.mean_abs[0] + self.mean_abs[1]) if self.airborne else math.inf
 
 
-def fly_hover(model: Any, gains: BaselineGains | None = None, period: int = 1,
-              duration: float = 10.0, noise: Any = None, seed: int = 0,
-              plant_model: Any = None, latency_steps: int = 0,
-              setpoint: Sequence[float] = (0.0, 0.0, 0.0),
-              plant_options: dict[str, Any] | None = None) -> HoverResult:
+def fly_hover(
+    model: Any,
+    gains: BaselineGains | None = None,
+    period: int = 1,
+    duration: float = 10.0,
+    noise: Any = None,
+    seed: int = 0,
+    plant_model: Any = None,
+    latency_steps: int = 0,
+    setpoint: Sequence[float] = (0.0, 0.0, 0.0),
+    plant_options: dict[str, Any] | None = None,
+) -> HoverResult:
     """Fly the hover experiment's ``period`` (1 or 2) for ``duration`` s with the baseline.
 
     ``plant_model`` (default ``model``) is what MuJoCo simulates, ``noise`` an
@@ -67,12 +74,17 @@ def fly_hover(model: Any, gains: BaselineGains | None = None, period: int = 1,
     if isinstance(latency_steps, bool) or not isinstance(latency_steps, int) or latency_steps < 0:
         raise ValueError(f"latency_steps: must be an integer >= 0, got {latency_steps!r}")
     traj = (tr.hover_period1 if period == 1 else tr.hover_period2)(duration=duration)
-    plant = Plant(plant_model if plant_model is not None else model, dt=DT, noise=noise,
-                  seed=seed, **(plant_options or {}))
+    plant = Plant(
+        plant_model if plant_model is not None else model,
+        dt=DT,
+        noise=noise,
+        seed=seed,
+        **(plant_options or {}),
+    )
     state = plant.reset(reference=traj)
     ctrl = Baseline(model, gains, dt=DT)
     sp = np.asarray(setpoint, dtype=float)
-    n = int(round(traj.duration / DT))
+    n = round(traj.duration / DT)
     t = np.empty(n)
     err = np.empty((n, 3))
     yaw = np.empty(n)
@@ -89,8 +101,11 @@ def fly_hover(model: Any, gains: BaselineGains | None = None, period: int = 1,
         err[k] = state.truth.position - sp
         yaw[k] = state.truth.euler[2]
         report = last.saturation
-        sat[k] = bool(report["thrust"] != 0.0 or report["yaw"] != 0.0
-                      or np.any(np.asarray(report["roll_pitch"]) != 0.0))
+        sat[k] = bool(
+            report["thrust"] != 0.0
+            or report["yaw"] != 0.0
+            or np.any(np.asarray(report["roll_pitch"]) != 0.0)
+        )
         if float(np.linalg.norm(err[k])) > LOST:
             k_done = k + 1
             break
@@ -105,10 +120,18 @@ def fly_hover(model: Any, gains: BaselineGains | None = None, period: int = 1,
         keep = np.ones_like(t, dtype=bool)
     a = np.abs(err[keep])
     yaw_err = np.abs((yaw[keep] + math.pi) % (2.0 * math.pi) - math.pi)
-    return HoverResult(period=period, t=t, error=err, yaw=yaw, saturated=sat, airborne=airborne,
-                       mean_abs=a.mean(axis=0), mean_abs_yaw=float(yaw_err.mean()),
-                       max_abs_position=float(np.linalg.norm(err[keep], axis=1).max()),
-                       saturation_s=float(sat.sum() * DT))
+    return HoverResult(
+        period=period,
+        t=t,
+        error=err,
+        yaw=yaw,
+        saturated=sat,
+        airborne=airborne,
+        mean_abs=a.mean(axis=0),
+        mean_abs_yaw=float(yaw_err.mean()),
+        max_abs_position=float(np.linalg.norm(err[keep], axis=1).max()),
+        saturation_s=float(sat.sum() * DT),
+    )
 
 
 @dataclass(frozen=True)
@@ -121,10 +144,15 @@ class Candidate:
     seconds: float  # wall time of its flights
 
 
-def search_gains(model: Any, grid: Sequence[Sequence[float]] | None = None,
-                 base: BaselineGains | None = None, periods: Sequence[int] = (1,),
-                 duration: float = 10.0, progress: bool = False,
-                 **fly: Any) -> tuple[BaselineGains, list[Candidate]]:
+def search_gains(
+    model: Any,
+    grid: Sequence[Sequence[float]] | None = None,
+    base: BaselineGains | None = None,
+    periods: Sequence[int] = (1,),
+    duration: float = 10.0,
+    progress: bool = False,
+    **fly: Any,
+) -> tuple[BaselineGains, list[Candidate]]:
     """Grid search over one scale factor per loop (position, velocity, attitude, rate).
 
     ``grid`` lists the factors tried for each loop (default: a small grid
@@ -136,24 +164,30 @@ def search_gains(model: Any, grid: Sequence[Sequence[float]] | None = None,
     base = base if base is not None else BaselineGains.px4_defaults(model)
     grid = grid if grid is not None else DEFAULT_GRID
     if len(grid) != 4:
-        raise ValueError(f"grid: expected 4 lists of factors (position, velocity, attitude, "
-                         f"rate), got {len(grid)}")
+        raise ValueError(
+            f"grid: expected 4 lists of factors (position, velocity, attitude, "
+            f"rate), got {len(grid)}"
+        )
     out: list[Candidate] = []
     for combo in itertools.product(*grid):
         sc = (float(combo[0]), float(combo[1]), float(combo[2]), float(combo[3]))
         gains = base.scaled(*sc)
         t0 = time.perf_counter()
-        costs = tuple(fly_hover(model, gains, period=p, duration=duration, **fly).cost
-                      for p in periods)
+        costs = tuple(
+            fly_hover(model, gains, period=p, duration=duration, **fly).cost for p in periods
+        )
         cand = Candidate(sc, costs, float(np.mean(costs)), time.perf_counter() - t0)
         out.append(cand)
         if progress:
-            print(f"scales {sc}: cost {cand.cost * 1e3:.3f} mm ({cand.seconds:.1f} s)",
-                  flush=True)
+            print(f"scales {sc}: cost {cand.cost * 1e3:.3f} mm ({cand.seconds:.1f} s)", flush=True)
     out.sort(key=lambda c: c.cost)
     return base.scaled(*out[0].scales), out
 
 
 # Factors per loop (position, velocity, attitude, rate) of the default search.
-DEFAULT_GRID: tuple[tuple[float, ...], ...] = ((1.0, 2.0, 4.0), (1.0, 2.0, 4.0), (1.0, 2.0),
-                                                (1.0, 2.0))
+DEFAULT_GRID: tuple[tuple[float, ...], ...] = (
+    (1.0, 2.0, 4.0),
+    (1.0, 2.0, 4.0),
+    (1.0, 2.0),
+    (1.0, 2.0),
+)
