@@ -74,10 +74,8 @@ LOOPS: dict[str, tuple[str, ...]] = {
         "MC_PITCHRATE_P",
         "MC_PITCHRATE_I",
         "MC_PITCHRATE_D",
-        "MC_YAWRATE_P",
-        "MC_YAWRATE_I",
-        "MC_YAWRATE_D",
     ),
+    "yaw_rate": ("MC_YAWRATE_P", "MC_YAWRATE_I", "MC_YAWRATE_D"),
 }
 
 
@@ -219,15 +217,22 @@ class BaselineGains:
         return dataclasses.replace(g, **overrides) if overrides else g
 
     def scaled(
-        self, position: float = 1.0, velocity: float = 1.0, attitude: float = 1.0, rate: float = 1.0
+        self,
+        position: float = 1.0,
+        velocity: float = 1.0,
+        attitude: float = 1.0,
+        rate: float = 1.0,
+        yaw_rate: float = 1.0,
     ) -> BaselineGains:
-        """A copy with each loop's gains (:data:`LOOPS`) multiplied by its factor."""
+        """A copy with each loop's gains (:data:`LOOPS`) multiplied by its factor
+        (``rate``: roll and pitch rate P, I, D; ``yaw_rate``: yaw rate P, I, D)."""
         changes: dict[str, float] = {}
         for loop, k in (
             ("position", position),
             ("velocity", velocity),
             ("attitude", attitude),
             ("rate", rate),
+            ("yaw_rate", yaw_rate),
         ):
             if not (math.isfinite(k) and k > 0.0):
                 raise ValueError(f"{loop}: scale factor must be positive and finite, got {k!r}")

@@ -136,58 +136,92 @@ def fly_hover(
 
 @dataclass(frozen=True)
 class Candidate:
-    """One grid point of :func:`search_gains`: the loop scale factors and the costs."""
+    """One grid point of :func:`search_gains`: the loop scale factors, the
+    worst phase and delay margins over x, y, z and the hover costs."""
 
     scales: tuple[float, float, float, float]  # position, velocity, attitude, rate
-    costs: tuple[float, ...]  # per period, m
-    cost: float  # the mean over periods, m
+    phase_deg: float
+    delay_s: float
+    costs: tuple[float, ...]  # per period, m (empty if the margins refused it)
+    cost: float  # mean over periods, m (inf if refused or lost)
     seconds: float  # wall time of its flights
+
+
+# The yaw loop is not in the cost; PX4's yaw defaults converted to this vehicle
+# keep a 19° phase margin (docs/baseline.md), so the search starts from this retune.
+YAW_RETUNE: dict[str, float] = {"MC_YAW_P": 1.4, "MC_YAW_TQ_CUTOFF": 0.0}
+YAW_RATE_SCALE = 4.0
+
+# Factors per loop (position, velocity, attitude, rate) of the default search.
+DEFAULT_GRID: tuple[tuple[float, ...], ...] = (
+    (1.0, 2.0, 4.0, 8.0),
+    (1.0, 2.0, 4.0, 8.0),
+    (1.0, 2.0, 4.0),
+    (1.0, 2.0, 4.0),
+)
+
+
+def search_base(model: Any) -> BaselineGains:
+    """PX4's defaults (converted) with the yaw retune the search starts from."""
+    g = BaselineGains.px4_defaults(model, **YAW_RETUNE)
+    return g.scaled(yaw_rate=YAW_RATE_SCALE)
 
 
 def search_gains(
     model: Any,
     grid: Sequence[Sequence[float]] | None = None,
     base: BaselineGains | None = None,
-    periods: Sequence[int] = (1,),
+    periods: Sequence[int] = (1, 2),
     duration: float = 10.0,
+    min_phase_deg: float = 45.0,
+    min_delay_s: float = 0.010,
+    time_constant: float = 0.0,
+    delay_steps: int = 1,
     progress: bool = False,
     **fly: Any,
 ) -> tuple[BaselineGains, list[Candidate]]:
     """Grid search over one scale factor per loop (position, velocity, attitude, rate).
 
-    ``grid`` lists the factors tried for each loop (default: a small grid
-    around PX4's defaults, docs/baseline.md); every combination is flown for
-    ``duration`` s in each of ``periods`` and scored by the mean hover cost.
-    Returns the best gains and every candidate, best first; ``fly`` goes to
-    :func:`fly_hover`.
+    Every combination of ``grid`` (default :data:`DEFAULT_GRID`) applied to
+    ``base`` (default :func:`search_base`) is first checked by
+    :func:`aerman.baseline.margins.margins` with the rotor ``time_constant``
+    and ``delay_steps``: x, y and z must keep ``min_phase_deg`` and
+    ``min_delay_s``, else it is refused unflown. The rest fly ``duration`` s
+    of each of ``periods`` (:func:`fly_hover`, which gets ``fly``) and are
+    scored by the mean cost. Returns the best gains and every candidate, best
+    first.
     """
-    base = base if base is not None else BaselineGains.px4_defaults(model)
+    from .margins import margins
+
+    base = base if base is not None else search_base(model)
     grid = grid if grid is not None else DEFAULT_GRID
     if len(grid) != 4:
         raise ValueError(
-            f"grid: expected 4 lists of factors (position, velocity, attitude, "
-            f"rate), got {len(grid)}"
+            f"grid: expected 4 lists of factors (position, velocity, attitude, rate), "
+            f"got {len(grid)}"
         )
     out: list[Candidate] = []
     for combo in itertools.product(*grid):
         sc = (float(combo[0]), float(combo[1]), float(combo[2]), float(combo[3]))
         gains = base.scaled(*sc)
+        m = margins(gains, DT, float(model.gravity), time_constant, delay_steps)
+        pm = min(m[a].phase_deg for a in ("x", "y", "z"))
+        dm = min(m[a].delay_s for a in ("x", "y", "z"))
         t0 = time.perf_counter()
-        costs = tuple(
-            fly_hover(model, gains, period=p, duration=duration, **fly).cost for p in periods
-        )
-        cand = Candidate(sc, costs, float(np.mean(costs)), time.perf_counter() - t0)
+        costs: tuple[float, ...] = ()
+        if pm >= min_phase_deg and dm >= min_delay_s:
+            costs = tuple(
+                fly_hover(model, gains, period=p, duration=duration, **fly).cost for p in periods
+            )
+        cost = float(np.mean(costs)) if costs else math.inf
+        cand = Candidate(sc, pm, dm, costs, cost, time.perf_counter() - t0)
         out.append(cand)
         if progress:
-            print(f"scales {sc}: cost {cand.cost * 1e3:.3f} mm ({cand.seconds:.1f} s)", flush=True)
+            what = f"cost {cost * 1e3:.3f} mm" if costs else "refused by the margins"
+            print(
+                f"scales {sc}: PM {pm:.1f} deg, DM {dm * 1e3:.1f} ms, {what} "
+                f"({cand.seconds:.1f} s)",
+                flush=True,
+            )
     out.sort(key=lambda c: c.cost)
     return base.scaled(*out[0].scales), out
-
-
-# Factors per loop (position, velocity, attitude, rate) of the default search.
-DEFAULT_GRID: tuple[tuple[float, ...], ...] = (
-    (1.0, 2.0, 4.0),
-    (1.0, 2.0, 4.0),
-    (1.0, 2.0),
-    (1.0, 2.0),
-)
