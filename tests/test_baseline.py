@@ -329,3 +329,64 @@ def test_is_importable_from_the_package():
 
     assert b.Baseline is Baseline
     assert aerman.load_model is not None
+
+
+# ---- margins -----------------------------------------------------------------------------
+def test_loop_gain_matches_scipy_for_the_vertical_pd_loop(model):
+    """The z loop with the velocity I and D off and no filters is
+    ``L = (K_v K_p P_pos + K_v P_vel) z^-d`` with the ZOH of 1/s², 1/s written here
+    as polynomials and evaluated by ``scipy.signal.dlti`` (independent code)."""
+    from scipy import signal
+
+    from aerman.baseline.margins import loop_gain
+
+    g = BaselineGains.px4_defaults(model, MPC_Z_VEL_I_ACC=0.0, MPC_VELD_LP=0.0)
+    kp, kv, d = g.MPC_Z_P, g.MPC_Z_VEL_P_ACC, 1
+    omega = np.logspace(-2, math.log10(math.pi / DT * 0.99), 300)
+    # P_pos = T² (z + 1) / (2 (z − 1)²), P_vel = T / (z − 1); times z^-1 for the delay
+    num = np.polyadd(kv * kp * DT**2 / 2 * np.array([1.0, 1.0]), kv * DT * np.array([1.0, -1.0]))
+    den = np.polymul([1.0, -2.0, 1.0], [1.0, 0.0])
+    _, h = signal.dlti(num, den, dt=DT).freqresp(w=omega * DT)
+    ours = loop_gain(g, "z", omega, DT, model.gravity, 0.0, d)
+    # round-off near the double pole at z = 1 is ~5e-7 relative at 0.01 rad/s
+    np.testing.assert_allclose(ours, h, rtol=1e-5)
+
+
+def _fly_delayed(model, gains, delay, seconds=4.0):
+    """Rigid body with every measurement ``delay`` steps old, started with a roll
+    rate of 0.05 rad/s: the ratio of |roll rate| peaks, last second / first."""
+    mass, grav = model.mass_total, model.gravity
+    inertia = np.array(model.uav_inertia)
+    inv = np.linalg.inv(inertia)
+    c = Baseline(model, gains)
+    p, v, w, r = np.zeros(3), np.zeros(3), np.array([0.05, 0.0, 0.0]), np.eye(3)
+    hist, early, late = [], 0.0, 0.0
+    n = round(seconds / DT)
+    for k in range(n):
+        hist.append((p.copy(), v.copy(), _euler(r), w.copy()))
+        speeds = c.step(*hist[max(0, k - delay)], ZERO)
+        f_t, tau = _core.rotor_wrench(model, speeds)
+        v = v + (grav * np.array([0.0, 0.0, 1.0]) - f_t * r[:, 2] / mass) * DT
+        p = p + v * DT
+        w = w + inv @ (tau - np.cross(w, inertia @ w)) * DT
+        r = r @ _expm_so3(w * DT)
+        if abs(w[0]) > 50.0:
+            return math.inf
+        if k < 1000:
+            early = max(early, abs(w[0]))
+        if k >= n - 1000:
+            late = max(late, abs(w[0]))
+    return late / early
+
+
+def test_delay_margin_holds_in_the_time_domain(model):
+    """The x/y delay margin of the linear analysis (no computation delay, as this
+    rigid body) predicts the nonlinear loop: 0.9 × the margin of measurement
+    delay decays (measured ratio 0.003), 1.1 × grows (measured 7)."""
+    from aerman.baseline.margins import margins
+
+    g = BaselineGains.px4_defaults(model)
+    dm = margins(g, DT, model.gravity, 0.0, 0)["y"].delay_s
+    assert 0.03 < dm < 0.08  # PX4 defaults on this vehicle: ~53 ms
+    assert _fly_delayed(model, g, round(0.9 * dm / DT)) < 0.1
+    assert _fly_delayed(model, g, round(1.1 * dm / DT)) > 2.0

@@ -18,7 +18,6 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from scipy.signal import cont2discrete
 
 from .gains import BaselineGains, Vec
 
@@ -41,6 +40,8 @@ class Margins:
 def _plant(dt: float, tau: float, n_int: int, out_gain: Vec) -> tuple[Vec, Vec, Vec]:
     """ZOH discretisation of ``u → lag → n_int integrators``; outputs the integrator
     states from the last (position) to the first (rate), each times ``out_gain``."""
+    from scipy.signal import cont2discrete  # scipy is imported on first use
+
     lag = tau > 0.0
     n = n_int + int(lag)
     a = np.zeros((n, n))

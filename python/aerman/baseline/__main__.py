@@ -1,0 +1,79 @@
+"""``python -m aerman.baseline [--model M] [--duration S] [--search] [--quick]``
+
+Flies the hover experiment's periods 1 and 2 with the baseline at PX4's
+converted defaults, prints their margins and costs, and with ``--search``
+runs the margin-constrained grid search (docs/baseline.md) and flies its
+best gains. ``--quick``: a 2 × 2 × 1 × 1 grid and 5 s flights.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+from .gains import BaselineGains
+from .hover import fly_hover, search_gains
+from .margins import margins
+
+_DEFAULT_MODEL = Path(__file__).resolve().parents[3] / "examples" / "paper_hexarm.toml"
+
+
+def _report(label: str, model: object, gains: BaselineGains, duration: float, tau: float) -> None:
+    m = margins(gains, time_constant=tau)
+    print(f"{label}: margins (1 step of delay, rotor lag {tau * 1e3:g} ms)")
+    for axis, v in m.items():
+        print(
+            f"  {axis:>3}: GM {v.gain_db:6.1f} dB  PM {v.phase_deg:6.1f} deg  "
+            f"DM {v.delay_s * 1e3:7.1f} ms  at {v.crossover:7.2f} rad/s"
+        )
+    for period in (1, 2):
+        r = fly_hover(model, gains, period=period, duration=duration)
+        print(
+            f"  period {period}: mean |e_x| {r.mean_abs[0] * 1e3:.2f} mm, "
+            f"|e_y| {r.mean_abs[1] * 1e3:.2f} mm, |e_z| {r.mean_abs[2] * 1e3:.2f} mm, "
+            f"max |e_p| {r.max_abs_position * 1e3:.1f} mm, cost {r.cost * 1e3:.2f} mm, "
+            f"airborne {r.airborne}"
+        )
+
+
+def main(argv: list[str] | None = None) -> int:
+    from .. import load_model
+
+    ap = argparse.ArgumentParser(prog="python -m aerman.baseline", description=__doc__)
+    ap.add_argument("--model", default=str(_DEFAULT_MODEL))
+    ap.add_argument("--duration", type=float, default=10.0, help="s per flight")
+    ap.add_argument(
+        "--time-constant",
+        type=float,
+        default=0.0,
+        help="rotor lag (s) the margins are computed with",
+    )
+    ap.add_argument("--search", action="store_true")
+    ap.add_argument("--quick", action="store_true")
+    a = ap.parse_args(argv)
+    model = load_model(a.model)
+    duration = 5.0 if a.quick else a.duration
+    _report(
+        "PX4 defaults (converted)",
+        model,
+        BaselineGains.px4_defaults(model),
+        duration,
+        a.time_constant,
+    )
+    if a.search:
+        grid = ((1.0, 2.0), (1.0, 2.0), (1.0,), (1.0,)) if a.quick else None
+        t0 = time.perf_counter()
+        best, cands = search_gains(
+            model, grid=grid, duration=duration, time_constant=a.time_constant, progress=True
+        )
+        print(
+            f"search: {len(cands)} candidates, {time.perf_counter() - t0:.0f} s; "
+            f"best scales {cands[0].scales}, cost {cands[0].cost * 1e3:.2f} mm"
+        )
+        _report("searched", model, best, duration, a.time_constant)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
