@@ -4,47 +4,73 @@ anti-windup and refused inputs, on a rigid body written here with numpy."""
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
+from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 import pytest
 
 import aerman
 from aerman import _core
-from aerman.baseline import Baseline, BaselineGains, authority, full_thrust, unit_torque
+from aerman.baseline import (
+    Baseline,
+    BaselineGains,
+    BaselineStep,
+    authority,
+    full_thrust,
+    unit_torque,
+)
+
+Arr = npt.NDArray[np.float64]
+Force = Callable[[float], Arr]
 
 DT = 0.001
 ZERO = np.zeros(3)
 
 
 @pytest.fixture(scope="module")
-def model(paper_model):
+def model(paper_model: Any) -> Any:
     return paper_model
 
 
 # ---- a 6-DoF rigid body with the model's m_s and I_b --------------------------------
-def _expm_so3(w: np.ndarray) -> np.ndarray:
+def _expm_so3(w: Arr) -> Arr:
     th = float(np.linalg.norm(w))
     k = np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
     if th < 1e-12:
-        return np.eye(3) + k
-    return np.eye(3) + math.sin(th) / th * k + (1.0 - math.cos(th)) / th**2 * (k @ k)
+        out: Arr = np.eye(3) + k
+        return out
+    rot: Arr = np.eye(3) + math.sin(th) / th * k + (1.0 - math.cos(th)) / th**2 * (k @ k)
+    return rot
 
 
-def _euler(r: np.ndarray) -> np.ndarray:
-    return np.array(
+def _euler(r: Arr) -> Arr:
+    out: Arr = np.array(
         [math.atan2(r[2, 1], r[2, 2]), -math.asin(r[2, 0]), math.atan2(r[1, 0], r[0, 0])]
     )
+    return out
+
+
+def _none(t: float) -> Arr:
+    return ZERO
+
+
+def last(c: Baseline) -> BaselineStep:
+    """The step record (there is one after any step)."""
+    assert c.last is not None
+    return c.last
 
 
 def fly_rigid(
-    model,
-    ctrl,
-    seconds,
-    force=lambda t: ZERO,
-    torque=lambda t: ZERO,
-    setpoint=(0.0, 0.0, 0.0),
-    record=None,
-):
+    model: Any,
+    ctrl: Baseline,
+    seconds: float,
+    force: Force = _none,
+    torque: Force = _none,
+    setpoint: tuple[float, float, float] = (0.0, 0.0, 0.0),
+    record: Callable[[float, Arr, Baseline], None] | None = None,
+) -> tuple[Arr, Arr, Arr, Arr]:
     """Semi-implicit Euler at DT: m v̇ = m g e3 − F R e3 + f_ext (NED), I ω̇ = τ − ω×Iω + τ_ext (Σ_B).
     The rotor wrench is eq22 of the commanded speeds (``_core.rotor_wrench``)."""
     m, g = model.mass_total, model.gravity
@@ -68,21 +94,21 @@ def fly_rigid(
 
 
 # ---- equilibrium and conversion ------------------------------------------------------
-def test_hover_equilibrium_is_weight_and_no_torque(model):
+def test_hover_equilibrium_is_weight_and_no_torque(model: Any) -> None:
     c = Baseline(model)
     speeds = c.step(ZERO, ZERO, ZERO, ZERO, ZERO)
-    last = c.last
+    first = last(c)
     w = model.mass_total * model.gravity
-    assert abs(last.thrust - w) <= 1e-9 * w
-    assert np.abs(last.torque).max() <= 1e-9
+    assert abs(first.thrust - w) <= 1e-9 * w
+    assert np.abs(first.torque).max() <= 1e-9
     thrust, torque = _core.rotor_wrench(model, speeds)
     assert abs(thrust - w) <= 1e-9 * w and np.abs(torque).max() <= 1e-9
     # a second step at rest changes nothing (integrators and filters stay at zero)
     c.step(ZERO, ZERO, ZERO, ZERO, ZERO)
-    assert abs(c.last.thrust - w) <= 1e-9 * w and np.abs(c.last.torque).max() <= 1e-9
+    assert abs(last(c).thrust - w) <= 1e-9 * w and np.abs(last(c).torque).max() <= 1e-9
 
 
-def test_unit_torque_is_the_hexrotor_full_scale(model):
+def test_unit_torque_is_the_hexrotor_full_scale(model: Any) -> None:
     """PX4's normalised mixer on the eq22 hex: a unit roll/pitch command swings the
     rotors at |y| = d (or the matching x) across their full thrust range, so
     τ = 3 T_max d; a unit yaw command gives 6 c_τ ω_max²."""
@@ -107,54 +133,55 @@ def test_unit_torque_is_the_hexrotor_full_scale(model):
 
 
 # ---- signs ------------------------------------------------------------------------------
-def _thrust_dir(c: Baseline) -> np.ndarray:
-    return -_core.rotation_zyx(c.last.euler_sp)[:, 2]
+def _thrust_dir(c: Baseline) -> Arr:
+    out: Arr = -_core.rotation_zyx(last(c).euler_sp)[:, 2]
+    return out
 
 
 @pytest.mark.parametrize("axis", [0, 1])
-def test_horizontal_error_tilts_the_thrust_back(model, axis):
+def test_horizontal_error_tilts_the_thrust_back(model: Any, axis: Any) -> None:
     """+x (+y) position error: −x (−y) acceleration set point, and the attitude set
     point tilts the thrust −R e3 towards −x (−y): pitch up (roll left)."""
     c = Baseline(model)
     p = np.zeros(3)
     p[axis] = 0.2
     c.step(p, ZERO, ZERO, ZERO, ZERO)
-    assert c.last.acc_sp[axis] < 0.0 and abs(c.last.acc_sp[1 - axis]) < 1e-12
+    assert last(c).acc_sp[axis] < 0.0 and abs(last(c).acc_sp[1 - axis]) < 1e-12
     assert _thrust_dir(c)[axis] < -1e-3
     if axis == 0:
-        assert c.last.euler_sp[1] > 0.0  # pitch up
+        assert last(c).euler_sp[1] > 0.0  # pitch up
     else:
-        assert c.last.euler_sp[0] < 0.0  # roll left
+        assert last(c).euler_sp[0] < 0.0  # roll left
     # and the thrust keeps hover's vertical part
-    assert c.last.thrust * (-_thrust_dir(c)[2]) == pytest.approx(
+    assert last(c).thrust * (-_thrust_dir(c)[2]) == pytest.approx(
         model.mass_total * model.gravity, rel=1e-9
     )
 
 
-def test_vertical_error_changes_thrust(model):
+def test_vertical_error_changes_thrust(model: Any) -> None:
     c = Baseline(model)
     w = model.mass_total * model.gravity
     c.step([0.0, 0.0, 0.2], ZERO, ZERO, ZERO, ZERO)  # 0.2 m below the set point (NED)
-    assert c.last.acc_sp[2] < 0.0 and c.last.thrust > w
+    assert last(c).acc_sp[2] < 0.0 and last(c).thrust > w
     c.reset()
     c.step([0.0, 0.0, -0.2], ZERO, ZERO, ZERO, ZERO)
-    assert c.last.acc_sp[2] > 0.0 and c.last.thrust < w
+    assert last(c).acc_sp[2] > 0.0 and last(c).thrust < w
 
 
 @pytest.mark.parametrize("axis", [0, 1, 2])
-def test_attitude_error_gives_restoring_torque(model, axis):
+def test_attitude_error_gives_restoring_torque(model: Any, axis: Any) -> None:
     """A positive roll (pitch, yaw) error gives a negative torque on that axis only."""
     c = Baseline(model)
     e = np.zeros(3)
     e[axis] = 0.1
     c.step(ZERO, ZERO, e, ZERO, ZERO)
-    tau = c.last.torque
+    tau = last(c).torque
     assert tau[axis] < 0.0
     others = [i for i in range(3) if i != axis]
     assert np.abs(tau[others]).max() <= 1e-6 * abs(tau[axis])
 
 
-def test_yaw_rate_set_point_follows_px4_yaw_weight(model):
+def test_yaw_rate_set_point_follows_px4_yaw_weight(model: Any) -> None:
     """Yaw error e alone: PX4 rotates by w e (w = MC_YAW_WEIGHT) with gain MC_YAW_P / w,
     so the rate set point is −MC_YAW_P · 2 sin(w e / 2) / w."""
     g = BaselineGains.px4_defaults(model)
@@ -162,12 +189,12 @@ def test_yaw_rate_set_point_follows_px4_yaw_weight(model):
     c.step(ZERO, ZERO, [0.0, 0.0, 0.1], ZERO, ZERO)
     w = g.MC_YAW_WEIGHT
     expect = -g.MC_YAW_P * 2.0 * math.sin(w * 0.1 / 2.0) / w
-    assert c.last.rate_sp[2] == pytest.approx(expect, rel=1e-9)
-    assert np.abs(c.last.rate_sp[:2]).max() < 1e-12
+    assert last(c).rate_sp[2] == pytest.approx(expect, rel=1e-9)
+    assert np.abs(last(c).rate_sp[:2]).max() < 1e-12
 
 
 # ---- integral action ---------------------------------------------------------------------
-def test_integrators_remove_constant_force_and_torque(model):
+def test_integrators_remove_constant_force_and_torque(model: Any) -> None:
     """5 % of the weight pushing down and a constant torque (N m, Σ_B) on all axes:
     after 10 s the position error is below 2 mm. Position and velocity gains are
     PX4's defaults × 2 (measured 0.35 mm; bound also 0.7 mm = 2x): with the
@@ -181,7 +208,7 @@ def test_integrators_remove_constant_force_and_torque(model):
     assert np.linalg.norm(p) < 2e-3, p
     assert np.linalg.norm(p) < 0.7e-3, p
     assert np.linalg.norm(v) < 1e-3
-    ints = c.last.integrators
+    ints = last(c).integrators
     # the vertical velocity integrator carries the 5 % (0.05 g of acceleration)
     assert ints.velocity[2] == pytest.approx(-0.05 * model.gravity, rel=0.05)
     # the rate integrators carry the torque (τ = I_b u)
@@ -190,7 +217,7 @@ def test_integrators_remove_constant_force_and_torque(model):
     )
 
 
-def test_without_integrators_the_force_leaves_an_offset(model):
+def test_without_integrators_the_force_leaves_an_offset(model: Any) -> None:
     """The same flight with both integrators at zero gain keeps an offset: the
     test above is not passing by the P terms alone."""
     g = BaselineGains.px4_defaults(model, MPC_Z_VEL_I_ACC=0.0, MPC_XY_VEL_I_ACC=0.0)
@@ -202,7 +229,7 @@ def test_without_integrators_the_force_leaves_an_offset(model):
 
 
 # ---- anti-windup ----------------------------------------------------------------------
-def test_thrust_saturation_does_not_wind_up(model):
+def test_thrust_saturation_does_not_wind_up(model: Any) -> None:
     """2 s of a downward push the rotors cannot carry (1.8 × weight in all, above
     the full thrust), then released. Measured: thrust at MPC_THR_MAX for 2.7 s,
     6.5 m pushed down; the vertical integrator peaks at 0.94 m/s² (limit g), the
@@ -217,11 +244,11 @@ def test_thrust_saturation_does_not_wind_up(model):
     f_max = g.MPC_THR_MAX * full_thrust(model)
     seen = {"vz": 0.0, "rate": 0.0, "sat": 0, "low": 0.0, "high": 0.0}
 
-    def record(t, p, ctrl):
-        ints = ctrl.last.integrators
+    def record(t: float, p: Arr, ctrl: Baseline) -> None:
+        ints = last(ctrl).integrators
         seen["vz"] = max(seen["vz"], abs(ints.velocity[2]))
         seen["rate"] = max(seen["rate"], float(np.max(np.abs(ints.rate) / lim_rate)))
-        seen["sat"] += int(ctrl.last.thrust >= f_max * (1.0 - 1e-9))  # MPC_THR_MAX reached
+        seen["sat"] += int(last(ctrl).thrust >= f_max * (1.0 - 1e-9))  # MPC_THR_MAX reached
         if t > 1.0:
             seen["low"] = max(seen["low"], p[2])
         if t > 3.0:
@@ -239,7 +266,7 @@ def test_thrust_saturation_does_not_wind_up(model):
     assert np.linalg.norm(p) < 0.06
 
 
-def test_rate_integrator_stops_on_allocation_saturation(model):
+def test_rate_integrator_stops_on_allocation_saturation(model: Any) -> None:
     """Hold a 0.6 rad roll error with the vehicle clamped (rate zero): the roll
     torque demand exceeds what the rotors can give; once the allocator reports
     it, the roll integrator stops growing and stays inside MC_RR_INT_LIM."""
@@ -248,8 +275,8 @@ def test_rate_integrator_stops_on_allocation_saturation(model):
     ints, sats = [], []
     for _ in range(2000):
         c.step(ZERO, ZERO, [-0.6, 0.0, 0.0], ZERO, ZERO)
-        ints.append(c.last.integrators.rate[0])
-        sats.append(c.last.saturation["roll_pitch"][0])
+        ints.append(last(c).integrators.rate[0])
+        sats.append(last(c).saturation["roll_pitch"][0])
     ints_a, sats_a = np.array(ints), np.array(sats)
     assert sats_a[-1] > 0.0  # positive roll torque not delivered
     first = int(np.argmax(sats_a > 0.0))
@@ -262,9 +289,11 @@ def test_rate_integrator_stops_on_allocation_saturation(model):
 # ---- refused input ------------------------------------------------------------------------
 @pytest.mark.parametrize("arg", ["position", "velocity", "euler", "body_rate", "setpoint_position"])
 @pytest.mark.parametrize("bad", [[np.nan, 0.0, 0.0], [0.0, 0.0], [[0.0, 0.0, 0.0]], "xyz"])
-def test_bad_vector_raises_naming_argument(model, arg, bad):
+def test_bad_vector_raises_naming_argument(model: Any, arg: Any, bad: Any) -> None:
     c = Baseline(model)
-    kw = dict(position=ZERO, velocity=ZERO, euler=ZERO, body_rate=ZERO, setpoint_position=ZERO)
+    kw: dict[str, Any] = dict(
+        position=ZERO, velocity=ZERO, euler=ZERO, body_rate=ZERO, setpoint_position=ZERO
+    )
     kw[arg] = bad
     with pytest.raises(ValueError, match=arg):
         c.step(**kw)
@@ -272,17 +301,19 @@ def test_bad_vector_raises_naming_argument(model, arg, bad):
 
 @pytest.mark.parametrize("arg", ["setpoint_yaw", "setpoint_yawspeed"])
 @pytest.mark.parametrize("bad", [math.nan, math.inf, "a", None])
-def test_bad_scalar_raises_naming_argument(model, arg, bad):
+def test_bad_scalar_raises_naming_argument(model: Any, arg: Any, bad: Any) -> None:
     c = Baseline(model)
     with pytest.raises(ValueError, match=arg):
-        c.step(ZERO, ZERO, ZERO, ZERO, ZERO, **{arg: bad})
+        kw: dict[str, Any] = {arg: bad}
+        c.step(ZERO, ZERO, ZERO, ZERO, ZERO, **kw)
 
 
 @pytest.mark.parametrize("arg", ["setpoint_velocity", "setpoint_acceleration"])
-def test_bad_feed_forward_raises_naming_argument(model, arg):
+def test_bad_feed_forward_raises_naming_argument(model: Any, arg: Any) -> None:
     c = Baseline(model)
     with pytest.raises(ValueError, match=arg):
-        c.step(ZERO, ZERO, ZERO, ZERO, ZERO, **{arg: [0.0, np.inf, 0.0]})
+        kw: dict[str, Any] = {arg: [0.0, np.inf, 0.0]}
+        c.step(ZERO, ZERO, ZERO, ZERO, ZERO, **kw)
 
 
 @pytest.mark.parametrize(
@@ -295,26 +326,26 @@ def test_bad_feed_forward_raises_naming_argument(model, arg):
         ("MPC_TILTMAX_AIR", 95.0),
     ],
 )
-def test_bad_gain_raises_naming_field(model, field, value):
+def test_bad_gain_raises_naming_field(model: Any, field: Any, value: Any) -> None:
     with pytest.raises(ValueError, match=field):
         BaselineGains.px4_defaults(model, **{field: value})
 
 
-def test_bad_dt_and_gains_refused(model):
+def test_bad_dt_and_gains_refused(model: Any) -> None:
     with pytest.raises(ValueError, match="dt"):
         Baseline(model, dt=0.0)
     with pytest.raises(ValueError, match="gains"):
         Baseline(model, gains={"MPC_XY_P": 1.0})  # type: ignore[arg-type]
 
 
-def test_joint_measurements_are_ignored(model):
+def test_joint_measurements_are_ignored(model: Any) -> None:
     a, b = Baseline(model), Baseline(model)
     wa = a.step([0.01, 0.0, 0.0], ZERO, ZERO, ZERO, ZERO)
     wb = b.step([0.01, 0.0, 0.0], ZERO, ZERO, ZERO, ZERO, q=[0.3, -0.5], qd=[1.0, 0.5])
     np.testing.assert_array_equal(wa, wb)
 
 
-def test_reset_restores_the_first_step(model):
+def test_reset_restores_the_first_step(model: Any) -> None:
     c = Baseline(model)
     w0 = c.step([0.05, -0.02, 0.01], [0.1, 0.0, 0.0], [0.02, 0.0, 0.1], [0.1, 0.0, 0.0], ZERO)
     for _ in range(50):
@@ -324,7 +355,7 @@ def test_reset_restores_the_first_step(model):
     np.testing.assert_array_equal(w0, w1)
 
 
-def test_is_importable_from_the_package():
+def test_is_importable_from_the_package() -> None:
     import aerman.baseline as b
 
     assert b.Baseline is Baseline
@@ -332,7 +363,7 @@ def test_is_importable_from_the_package():
 
 
 # ---- margins -----------------------------------------------------------------------------
-def test_loop_gain_matches_scipy_for_the_vertical_pd_loop(model):
+def test_loop_gain_matches_scipy_for_the_vertical_pd_loop(model: Any) -> None:
     """The z loop with the velocity I and D off and no filters is
     ``L = (K_v K_p P_pos + K_v P_vel) z^-d`` with the ZOH of 1/s², 1/s written here
     as polynomials and evaluated by ``scipy.signal.dlti`` (independent code)."""
@@ -352,7 +383,7 @@ def test_loop_gain_matches_scipy_for_the_vertical_pd_loop(model):
     np.testing.assert_allclose(ours, h, rtol=1e-5)
 
 
-def _fly_delayed(model, gains, delay, seconds=4.0):
+def _fly_delayed(model: Any, gains: BaselineGains, delay: int, seconds: float = 4.0) -> float:
     """Rigid body with every measurement ``delay`` steps old, started with a roll
     rate of 0.05 rad/s: the ratio of |roll rate| peaks, last second / first."""
     mass, grav = model.mass_total, model.gravity
@@ -364,7 +395,8 @@ def _fly_delayed(model, gains, delay, seconds=4.0):
     n = round(seconds / DT)
     for k in range(n):
         hist.append((p.copy(), v.copy(), _euler(r), w.copy()))
-        speeds = c.step(*hist[max(0, k - delay)], ZERO)
+        meas = hist[max(0, k - delay)]
+        speeds = c.step(meas[0], meas[1], meas[2], meas[3], ZERO)
         f_t, tau = _core.rotor_wrench(model, speeds)
         v = v + (grav * np.array([0.0, 0.0, 1.0]) - f_t * r[:, 2] / mass) * DT
         p = p + v * DT
@@ -379,7 +411,7 @@ def _fly_delayed(model, gains, delay, seconds=4.0):
     return late / early
 
 
-def test_delay_margin_holds_in_the_time_domain(model):
+def test_delay_margin_holds_in_the_time_domain(model: Any) -> None:
     """The x/y delay margin of the linear analysis (no computation delay, as this
     rigid body) predicts the nonlinear loop: 0.9 × the margin of measurement
     delay decays (measured ratio 0.003), 1.1 × grows (measured 7)."""
