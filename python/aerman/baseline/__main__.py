@@ -1,4 +1,5 @@
-"""``python -m aerman.baseline [--model M] [--duration S] [--search] [--quick]``
+"""``python -m aerman.baseline [--model M] [--duration S] [--time-constant T] [--search
+[--grid default|refined|lag]] [--quick]``
 
 Flies the hover experiment's periods 1 and 2 with the baseline at PX4's
 converted defaults, prints their margins and costs, and with ``--search``
@@ -13,7 +14,7 @@ import time
 from pathlib import Path
 
 from .gains import BaselineGains
-from .hover import fly_hover, search_gains
+from .hover import DEFAULT_GRID, LAG_GRID, REFINED_GRID, fly_hover, search_gains
 from .margins import margins
 
 _DEFAULT_MODEL = Path(__file__).resolve().parents[3] / "examples" / "paper_hexarm.toml"
@@ -50,6 +51,12 @@ def main(argv: list[str] | None = None) -> int:
         help="rotor lag (s) the margins are computed with",
     )
     ap.add_argument("--search", action="store_true")
+    ap.add_argument(
+        "--grid",
+        choices=("default", "refined", "lag"),
+        default="default",
+        help="which grid of docs/baseline.md (lag: use with --time-constant 0.05)",
+    )
     ap.add_argument("--quick", action="store_true")
     a = ap.parse_args(argv)
     model = load_model(a.model)
@@ -62,7 +69,8 @@ def main(argv: list[str] | None = None) -> int:
         a.time_constant,
     )
     if a.search:
-        grid = ((1.0, 2.0), (1.0, 2.0), (1.0,), (1.0,)) if a.quick else None
+        grids = {"default": DEFAULT_GRID, "refined": REFINED_GRID, "lag": LAG_GRID}
+        grid = ((1.0, 2.0), (1.0, 2.0), (1.0,), (1.0,)) if a.quick else grids[a.grid]
         t0 = time.perf_counter()
         best, cands = search_gains(
             model, grid=grid, duration=duration, time_constant=a.time_constant, progress=True

@@ -152,12 +152,26 @@ class Candidate:
 YAW_RETUNE: dict[str, float] = {"MC_YAW_P": 1.4, "MC_YAW_TQ_CUTOFF": 0.0}
 YAW_RATE_SCALE = 4.0
 
-# Factors per loop (position, velocity, attitude, rate) of the default search.
+# Factors per loop (position, velocity, attitude, rate) of the searches in
+# docs/baseline.md: the first round, its refinement around the best corner,
+# and the round held to the margins at 50 ms rotors.
 DEFAULT_GRID: tuple[tuple[float, ...], ...] = (
     (1.0, 2.0, 4.0, 8.0),
     (1.0, 2.0, 4.0, 8.0),
     (1.0, 2.0, 4.0),
+    (1.0, 2.0),
+)
+REFINED_GRID: tuple[tuple[float, ...], ...] = (
+    (4.0, 8.0, 16.0),
+    (8.0, 16.0, 32.0),
+    (4.0, 8.0),
+    (1.0, 2.0, 3.0),
+)
+LAG_GRID: tuple[tuple[float, ...], ...] = (
+    (1.0, 2.0),
     (1.0, 2.0, 4.0),
+    (0.5, 1.0, 2.0),
+    (0.5, 1.0, 2.0),
 )
 
 
