@@ -422,3 +422,33 @@ def test_delay_margin_holds_in_the_time_domain(model: Any) -> None:
     assert 0.03 < dm < 0.08  # PX4 defaults on this vehicle: ~53 ms
     assert _fly_delayed(model, g, round(0.9 * dm / DT)) < 0.1
     assert _fly_delayed(model, g, round(1.1 * dm / DT)) > 2.0
+
+
+# ---- the hover flight and the search -------------------------------------------------------
+def test_fly_hover_flies_the_mujoco_plant(model: Any) -> None:
+    """3 s of period 1 in MuJoCo at PX4's defaults: airborne, statistics after the
+    first 2 s; the arm's motion moves the vehicle by centimetres (PX4's defaults
+    give 30 mm mean |e_x| over 10 s, docs/baseline.md), not by nothing."""
+    from aerman.baseline import fly_hover
+
+    r = fly_hover(model, period=1, duration=3.0)
+    assert r.airborne and r.t.shape == (3000,)
+    assert 1e-3 < r.cost < 0.3
+    assert r.cost == pytest.approx(float(r.mean_abs[0] + r.mean_abs[1]))
+    with pytest.raises(ValueError, match="period"):
+        fly_hover(model, period=3)
+
+
+def test_search_refuses_candidates_below_the_margins_unflown(model: Any) -> None:
+    """Rate gains × 3 on the search start leave 7 ms of delay margin (< 10 ms):
+    refused without a flight and never chosen; × 1 (52 ms) is flown and chosen."""
+    from aerman.baseline import search_base, search_gains
+
+    best, cands = search_gains(model, grid=((1.0,), (1.0,), (1.0,), (1.0, 3.0)), duration=2.5)
+    assert [c.scales[3] for c in cands] == [1.0, 3.0]
+    flown, refused = cands
+    assert len(flown.costs) == 2 and math.isfinite(flown.cost) and flown.delay_s > 0.04
+    assert refused.costs == () and refused.cost == math.inf and refused.delay_s < 0.010
+    assert best == search_base(model)
+    with pytest.raises(ValueError, match="no candidate"):
+        search_gains(model, grid=((1.0,), (1.0,), (1.0,), (3.0,)))

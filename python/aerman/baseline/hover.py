@@ -203,7 +203,7 @@ def search_gains(
     ``min_delay_s``, else it is refused unflown. The rest fly ``duration`` s
     of each of ``periods`` (:func:`fly_hover`, which gets ``fly``) and are
     scored by the mean cost. Returns the best gains and every candidate, best
-    first.
+    first; ``ValueError`` if none kept the margins and stayed airborne.
     """
     from .margins import margins
 
@@ -238,4 +238,6 @@ def search_gains(
                 flush=True,
             )
     out.sort(key=lambda c: c.cost)
+    if not math.isfinite(out[0].cost):
+        raise ValueError("grid: no candidate kept the margins and stayed airborne")
     return base.scaled(*out[0].scales), out
