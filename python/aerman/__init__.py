@@ -23,11 +23,14 @@ from ._core import (
 from .model import Link, Model, ModelError, Rotors, load_model
 
 if TYPE_CHECKING:
+    from .baseline import Baseline, BaselineGains
     from .gains import Gains, GainsFileError, load_gains
     from .synthesis import SynthesisError, synthesize
 
 __all__ = [
     "MAX_LINKS",
+    "Baseline",
+    "BaselineGains",
     "Controller",
     "DisturbanceEstimator",
     "Estimate",
@@ -52,6 +55,8 @@ __all__ = [
 
 # Gain synthesis (Clarabel, scipy) is imported on first use, not with the package.
 _LAZY = {
+    "Baseline": "baseline",
+    "BaselineGains": "baseline",
     "synthesize": "synthesis",
     "SynthesisError": "synthesis",
     "Gains": "gains",
