@@ -16,6 +16,7 @@ total mass (through ``MPC_THR_HOVER``) and ``I_b``, nothing of the arm.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -68,7 +69,7 @@ class BaselineStep:
     att_sp: Vec
     euler_sp: Vec
     rate_sp: Vec
-    saturation: dict[str, Any]
+    saturation: Mapping[str, Any]
     integrators: Integrators
     rotor_speeds: Vec
 

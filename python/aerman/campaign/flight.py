@@ -118,7 +118,16 @@ def _sensor_noise(level: float) -> Any:
         return None
     from ..sim import SensorNoise
 
-    return SensorNoise(**{k: v * level for k, v in NOISE_LEVEL_1.items()})
+    n = {k: v * level for k, v in NOISE_LEVEL_1.items()}
+    return SensorNoise(
+        position=n["position"],
+        attitude=n["attitude"],
+        velocity=n["velocity"],
+        gyro=n["gyro"],
+        accelerometer=n["accelerometer"],
+        encoder=n["encoder"],
+        joint_rate=n["joint_rate"],
+    )
 
 
 def _estimator_noise(level: float) -> dict[str, Any]:
