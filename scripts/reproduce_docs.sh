@@ -2,13 +2,18 @@
 # Re-measures every figure quoted in docs/: runs the full-length experiments
 # and copies their tables and figures to docs/results/. About 5 minutes on
 # a 2-core machine. Needs the package installed with its sim extras.
+# (The closed-loop tables of docs/plant.md come from
+# docs/results/plant_tables.py, the campaigns of docs/campaigns.md from the
+# commands quoted there.)
+# AERMAN may be a command with arguments, e.g.
+#   AERMAN="python -m aerman.cli" bash scripts/reproduce_docs.sh
 set -euo pipefail
 cd "$(dirname "$0")/.."
-AERMAN=${AERMAN:-aerman}
+read -r -a AERMAN_CMD <<< "${AERMAN:-aerman}"
 OUT=${OUT:-out/docs}
 RES=docs/results
 mkdir -p "$RES"
-run() { echo "== aerman $*"; "$AERMAN" "$@" --no-progress; }
+run() { echo "== aerman $*"; "${AERMAN_CMD[@]}" "$@" --no-progress; }
 run experiment disturbance --out "$OUT/disturbance"
 run experiment disturbance --noise --out "$OUT/disturbance_noisy"
 run experiment hover --out "$OUT/hover"
