@@ -114,9 +114,7 @@ def gains(paper_model):
 
 
 #: (period, variant) -> largest mean|e_x|, mean|e_y| with / without compensation,
-#: about 2x the measured (x, y) ratios (perfect, noisy sensing): period 1 eq21
-#: (0.072, 0.023), (0.071, 0.023); exact (0.034, 0.022), (0.038, 0.022); period 2
-#: eq21 (0.121, 0.046), (0.117, 0.049); exact (0.044, 0.034), (0.048, 0.035).
+#: about 2x the measured (x, y) ratios (values in the comments below).
 HOVER_RATIO_MAX = {
     # measured (6 s runs, lag-aware default design, integral action on in
     # every variant): the larger of perfect and noisy sensing, x then y

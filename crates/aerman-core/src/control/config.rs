@@ -47,8 +47,8 @@ pub struct ControllerConfig {
     /// axis' PD gains of `K`: `k_I = integral_gain · k_p k_d` (1/s³), in
     /// [0, 1) (1 is the Routh bound of eq30's double integrator). 0 = no
     /// integral (eq32 as printed). Default 0.2: for the default design of
-    /// the paper platform the slowest pole moves from −3.4 to −2.0 /s and
-    /// the phase margin of a position axis from 66° to 62°.
+    /// the paper platform the slowest pole of a position axis moves from
+    /// −2.54 to −1.57 /s (docs/derivations.md#integral).
     pub integral_gain: Real,
     /// Largest integral contribution per axis, m/s² for `x, y, z` (NED),
     /// rad/s² for `ψ`, ≥ 0 (0 = no integral). Default 2.0 (0.2 g: a 20 %
