@@ -250,6 +250,14 @@ def cmd_experiment(args: argparse.Namespace) -> int:
                 f"{r[7]:7.3f} {r[8]:7.3f} {r[9]:7.3f}"
             )
         print(f"wrote {out / 'faults.md'}, {out / 'faults.csv'}")
+    elif args.which == "reality":
+        from .experiments import reality
+
+        header, rows = reality.run(
+            model, out, quick=args.quick, duration=args.duration, progress=progress
+        )
+        print(reality.summary(header, rows))
+        print(f"wrote {out / 'reality.md'}, {out / 'reality.csv'}, {out / 'reality_tau.png'}")
     else:
         from .experiments import hover
 
@@ -343,9 +351,10 @@ def build_parser() -> argparse.ArgumentParser:
     exp = sub.add_parser("experiment", help="the paper's experiments in MuJoCo")
     exp.add_argument(
         "which",
-        choices=["hover", "disturbance", "faults"],
+        choices=["hover", "disturbance", "faults", "reality"],
         help="hover: control experiment (Fig. 9-12); disturbance: Table 1, Fig. 5; "
-        "faults: the hover experiment under faults (docs/robustness.md)",
+        "faults: the hover experiment under faults (docs/robustness.md); "
+        "reality: the hover experiment in the realistic plant (docs/reality.md)",
     )
     exp.add_argument("--model", default=DEFAULT_MODEL, help="model TOML file")
     exp.add_argument("--out", default="out", help="output folder (default: out)")
@@ -355,7 +364,12 @@ def build_parser() -> argparse.ArgumentParser:
         type=float,
         default=None,
         help="seconds per run (default: 50 disturbance, 30 per hover period, "
-        "15 per period for faults)",
+        "15 per period for faults, 30 per period for reality, 8 with --quick)",
+    )
+    exp.add_argument(
+        "--quick",
+        action="store_true",
+        help="reality: 8 s flights and a reduced sweep (a few minutes)",
     )
     exp.add_argument("--no-progress", action="store_true", help="no progress bar")
     exp.set_defaults(func=cmd_experiment)

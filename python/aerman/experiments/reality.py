@@ -66,7 +66,10 @@ def cases(quick: bool = False) -> list[Case]:
     d = DEFAULT
     taus = (0.0, 0.02, 0.08) if quick else (0.0, 0.02, 0.04, 0.06, 0.08)
     out = [d]
-    out += [replace(d, name=f"tau {t * 1e3:g} ms", factor="rotor", tau_truth=t, tau_model=t) for t in taus]
+    out += [
+        replace(d, name=f"tau {t * 1e3:g} ms", factor="rotor", tau_truth=t, tau_model=t)
+        for t in taus
+    ]
     out.append(replace(d, name="truth 80 ms, model 50 ms", factor="rotor", tau_truth=0.08))
     draws: list[tuple[float, int]] = [(0.0, 0), (0.2, 1)]
     if not quick:
@@ -107,7 +110,7 @@ def sensors(case: Case) -> Any:
     return SensorNoise.realistic(dt=DT, bias=case.bias)
 
 
-def estimator_noise(noise: Any) -> dict[str, float]:
+def estimator_noise(noise: Any) -> dict[str, Any]:
     """Estimator noise for ``noise``; encoder quantisation counts as uniform
     noise of standard deviation ``Δ / √12``."""
     from .hover import estimator_noise as hover_noise
@@ -261,8 +264,7 @@ def rows(results: Sequence[tuple[Job, dict[str, Any]]]) -> list[list[Any]]:
     """One row per case × period × controller; "xy vs …" is mean |e_x| + |e_y|
     divided by the same of "off" / "baseline" in the same case and period."""
     xy = {
-        (j.case.name, j.period, j.controller): s["mean_abs_x"] + s["mean_abs_y"]
-        for j, s in results
+        (j.case.name, j.period, j.controller): s["mean_abs_x"] + s["mean_abs_y"] for j, s in results
     }
     out = []
     for j, s in results:
@@ -319,9 +321,7 @@ def figure(results: Sequence[tuple[Job, dict[str, Any]]], path: Path) -> None:
             y = [q[1] for q in pts]
             ax.plot(x, y, "-", color=colors[name], lw=1, label=name)
             for xi, yi, ok in pts:
-                ax.plot(
-                    xi, yi, "o", color=colors[name], mfc=colors[name] if ok else "none", ms=5
-                )
+                ax.plot(xi, yi, "o", color=colors[name], mfc=colors[name] if ok else "none", ms=5)
         ax.set_yscale("log")
         ax.set_xlabel("rotor time constant τ (ms), model = truth")
         ax.set_ylabel("mean |e_x| + |e_y| (m)")
@@ -411,6 +411,24 @@ def run(
     )
     figure(done, out / "reality_tau.png")
     return HEADER, table
+
+
+def summary(header: Sequence[str], table: Sequence[Sequence[Any]]) -> str:
+    """A short plain-text summary of the table (one line per row)."""
+    col = {h: i for i, h in enumerate(header)}
+    lines = [
+        f"{'case':<26} {'p':>1} {'controller':<9} {'air':<4} {'max|e_p|':>9} "
+        f"{'late max':>9} {'mean|ex|':>9} {'mean|ey|':>9} {'mean|ez|':>9} {'sat(s)':>7}"
+    ]
+    for r in table:
+        lines.append(
+            f"{r[col['case']]!s:<26} {r[col['period']]!s:>1} {r[col['controller']]!s:<9} "
+            f"{r[col['airborne']]!s:<4} {r[col['max|e_p| (m)']]:9.4f} "
+            f"{r[col['max|e_p| after 5 s (m)']]:9.4f} {r[col['mean|e_x| (m)']]:9.2e} "
+            f"{r[col['mean|e_y| (m)']]:9.2e} {r[col['mean|e_z| (m)']]:9.2e} "
+            f"{r[col['saturation (s)']]:7.3f}"
+        )
+    return "\n".join(lines)
 
 
 def case_dict(case: Case) -> dict[str, Any]:
