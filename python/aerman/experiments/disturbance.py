@@ -39,9 +39,12 @@ def simulate(
     seed: int = 0,
     progress: bool = True,
     label: str = "simulate",
+    plant_model: Any = None,
 ) -> FlightLog:
-    """Fly ``traj`` in MuJoCo under the hover PID; return the flight log."""
-    plant = Plant(model, dt=DT, noise=noise, seed=seed)
+    """Fly ``traj`` in MuJoCo under the hover PID; return the flight log.
+    ``plant_model`` (default ``model``) is what MuJoCo simulates; the hover
+    PID keeps ``model``."""
+    plant = Plant(model if plant_model is None else plant_model, dt=DT, noise=noise, seed=seed)
     state = plant.reset(reference=traj)
     hold = HoverController(model, dt=DT)
     n = round(traj.duration / DT) + 1
@@ -103,6 +106,12 @@ def write_log(path: Path, log: FlightLog) -> None:
     )
     write_csv_atomic(path, log_header(n), data)
 
+
+#: Parameter-error rows: the truth plant is ``perturb(model, seed, **DRAW_SIZES)``
+#: (±10 % on masses, inertias and rotor coefficients, ±5 mm on CoMs) for each seed,
+#: while the estimator keeps the nominal model.
+DRAW_SEEDS = (1, 2, 3)
+DRAW_SIZES = {"mass": 0.1, "com": 0.005, "inertia": 0.1, "rotor": 0.1}
 
 #: Estimator variants: name -> (exact form, use planner q̈, use rotor speeds).
 #: The shipped configuration is "exact" / "eq21" (all inputs); the others show
@@ -202,8 +211,13 @@ def run(
     fast_duration: float = 30.0,
     noise: bool = False,
     progress: bool = True,
+    draws: tuple[int, ...] = DRAW_SEEDS,
 ) -> list[list[Any]]:
-    """Run experiment 1 (and the fast multisine), write log, Table 1 and Fig. 5."""
+    """Run experiment 1 (and the fast multisine), write log, Table 1 and Fig. 5;
+    then experiment 1 again in a perturbed plant per seed of ``draws``
+    (:data:`DRAW_SIZES`; rows after the others, the estimator on the nominal model)."""
+    from ..sim import perturb
+
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     sensors = NOISE() if noise else None
@@ -218,6 +232,17 @@ def run(
         fast = tr.random_multisine(duration=fast_duration, n_joints=model.n_links, seed=1)
         flog = simulate(model, fast, sensors, progress=progress, label=f"fast multisine ({tag})")
         cases.append(evaluate(f"multisine-{tag}", model, flog))
+    for seed in draws:
+        truth = perturb(model, seed, **DRAW_SIZES)
+        dlog = simulate(
+            model,
+            traj,
+            sensors,
+            progress=progress,
+            label=f"experiment 1, draw {seed}",
+            plant_model=truth,
+        )
+        cases.append(evaluate(f"experiment1-{tag}-draw{seed}", model, dlog))
     rows = [r for c in cases for r in table_rows(c)]
     header = ["case", "form", "quantity", "axis", "MAPD_pct", "masked_MAPD_pct", "NRMSE"]
     write_table(
@@ -229,7 +254,9 @@ def run(
             "MAPD as the paper defines it; masked MAPD skips samples with |measured| "
             "< 10 % of the axis RMS; NRMSE = rms(error)/rms(measured); the first "
             f"{SKIP} s are skipped. Paper (hardware, eq21): MAPD 9.92 % (X), "
-            "6.59 % (Y), 11.97 % (Z)."
+            "6.59 % (Y), 11.97 % (Z). Rows '-drawN': the plant is "
+            "aerman.sim.perturb(model, N, mass=0.1, com=0.005, inertia=0.1, rotor=0.1), "
+            "the estimator keeps the nominal model."
         ),
     )
     figure5(cases[0], out / "fig5_tau_dis.png")

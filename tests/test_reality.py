@@ -1,0 +1,96 @@
+"""The realistic-plant experiment (docs/reality.md): short flights of its cases
+and the table of a tiny run."""
+
+from __future__ import annotations
+
+import csv
+from dataclasses import replace
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+import aerman
+from aerman import Model
+from aerman.experiments import reality as R
+
+SHORT = 3.0  # s per flight
+
+
+@pytest.fixture(scope="module")
+def gains50(paper_model: Model) -> Any:
+    """aerman's gains for the paper's model with 50 ms rotors."""
+    return aerman.synthesize(R.nominal_model(paper_model, 0.05)).K
+
+
+def _fly(paper_model: Model, K: Any, case: R.Case, controller: str) -> dict[str, Any]:
+    return R.fly(R.Job(case, controller, 1, SHORT, paper_model.to_dict(), K))
+
+
+def test_exact_stays_airborne_without_parameter_error(paper_model: Model, gains50: Any) -> None:
+    """50 ms rotors (model = truth), 5 ms latency the controller is not told about,
+    biased realistic sensors, rotor drag, no parameter error, exact compensation:
+    airborne for 3 s (period 1); measured max |e_p| MAXP, asserted < 2×."""
+    case = replace(R.DEFAULT, size=0.0)
+    s = _fly(paper_model, gains50, case, "exact")
+    assert s["airborne"], s
+    assert s["max_abs_position"] < 2 * MAXP
+
+
+@pytest.mark.xfail(strict=True, reason="measured: lost (see docs/reality.md)")
+def test_exact_stays_airborne_in_the_default_case(paper_model: Model, gains50: Any) -> None:
+    """The default case (the ±10 % draw 1 as the truth, whose thrust coefficient
+    is 6 % low): the issue's target is airborne; measured lost after 1.8 s
+    through z. Strict: this fails once the controller survives it, so the docs
+    get updated."""
+    s = _fly(paper_model, gains50, R.DEFAULT, "exact")
+    assert s["airborne"], s
+
+
+def test_tiny_run_writes_the_documented_table(tmp_path: Path, paper_model: Model) -> None:
+    """One case, 2.5 s per period, both workers: every controller and period has
+    a row with the documented columns, the CSV matches, the figure exists."""
+    case = replace(R.DEFAULT, name="tiny", size=0.0, latency_steps=0)
+    header, rows = R.run(
+        paper_model, tmp_path, duration=2.5, case_list=[case], progress=False, workers=2
+    )
+    assert header == R.HEADER
+    for col in (
+        "max|e_p| (m)",
+        "max|e_p| after 5 s (m)",
+        "mean|e_x| (m)",
+        "mean|e_y| (m)",
+        "mean|e_z| (m)",
+        "mean|e_yaw| (rad)",
+        "saturation (s)",
+        "airborne",
+    ):
+        assert col in header
+    assert sorted((r[8], r[9]) for r in rows) == sorted(
+        (p, c) for p in (1, 2) for c in R.CONTROLLERS
+    )
+    with open(tmp_path / "reality.csv", newline="") as f:
+        table = list(csv.reader(f))
+    assert table[0] == R.HEADER
+    assert len(table) == 1 + len(rows)
+    assert (tmp_path / "reality.md").read_text().count("\n| tiny |") == len(rows)
+    assert (tmp_path / "reality_tau.png").stat().st_size > 0
+
+
+def test_cases_sweep_one_factor_at_a_time() -> None:
+    """Every case differs from the default in the field its factor names only."""
+    fields = {
+        "rotor": {"tau_truth", "tau_model"},
+        "parameters": {"size", "seed"},
+        "latency": {"latency_steps"},
+        "bias": {"bias"},
+    }
+    full = R.cases()
+    assert len(full) == 16 and len(R.cases(quick=True)) < len(full)
+    for c in full[1:]:
+        diff = {
+            k
+            for k in ("tau_truth", "tau_model", "size", "seed", "latency_steps", "bias")
+            if getattr(c, k) != getattr(R.DEFAULT, k)
+        }
+        assert diff and diff <= fields[c.factor], c
