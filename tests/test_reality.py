@@ -30,11 +30,12 @@ def _fly(paper_model: Model, K: Any, case: R.Case, controller: str) -> dict[str,
 def test_exact_stays_airborne_without_parameter_error(paper_model: Model, gains50: Any) -> None:
     """50 ms rotors (model = truth), 5 ms latency the controller is not told about,
     biased realistic sensors, rotor drag, no parameter error, exact compensation:
-    airborne for 3 s (period 1); measured max |e_p| MAXP, asserted < 2×."""
+    airborne for 3 s (period 1); measured max |e_p| 0.147 m,
+    asserted < 0.3 m (2×)."""
     case = replace(R.DEFAULT, size=0.0)
     s = _fly(paper_model, gains50, case, "exact")
     assert s["airborne"], s
-    assert s["max_abs_position"] < 2 * MAXP
+    assert s["max_abs_position"] < 0.3
 
 
 @pytest.mark.xfail(strict=True, reason="measured: lost (see docs/reality.md)")
