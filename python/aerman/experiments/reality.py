@@ -8,6 +8,8 @@ vehicle (:func:`aerman.sim.perturb`), measurement latency the controller is
 not told about, biased sensors (``SensorNoise.realistic``) and rotor drag.
 One factor at a time is swept around a default case (:func:`cases`). Flights
 run on two worker processes; the table and the figure are written atomically.
+Over 400 lines because the cases, the two flight loops (aerman, baseline),
+the table and the figure are one experiment's definition, read together.
 """
 
 from __future__ import annotations
@@ -18,7 +20,7 @@ import os
 from collections.abc import Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from contextlib import contextmanager
-from dataclasses import asdict, dataclass, replace
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -429,8 +431,3 @@ def summary(header: Sequence[str], table: Sequence[Sequence[Any]]) -> str:
             f"{r[col['saturation (s)']]:7.3f}"
         )
     return "\n".join(lines)
-
-
-def case_dict(case: Case) -> dict[str, Any]:
-    """A case as a plain dict (for logs and tests)."""
-    return asdict(case)
