@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Re-measures every figure quoted in docs/: runs the full-length experiments
 # and copies their tables and figures to docs/results/. About 5 minutes on
-# a 2-core machine. Needs the package installed with its sim extras.
+# a 2-core machine, plus about 12 for the reality experiment. Needs the package installed with its sim extras.
 # (The closed-loop tables of docs/plant.md come from
 # docs/results/plant_tables.py, the campaigns of docs/campaigns.md from the
 # commands quoted there.)
@@ -32,4 +32,6 @@ done
 cp "$OUT/hover_noisy/hover_noisy.md" "$OUT/hover_noisy/hover_noisy.csv" "$RES/"
 cp "$OUT/hover_noisy/fig9_position_error.png" "$RES/fig9_position_error_noisy.png"
 cp "$OUT/faults/faults.md" "$OUT/faults/faults.csv" "$RES/"
+run experiment reality --out "$OUT/reality"
+cp "$OUT/reality/reality.md" "$OUT/reality/reality.csv" "$OUT/reality/reality_tau.png" "$RES/"
 echo "docs/results updated"
