@@ -144,6 +144,55 @@ def _estimator_noise(level: float) -> dict[str, Any]:
     }
 
 
+#: The baseline's gain sets as scale factors (position, velocity, attitude,
+#: rate) of ``aerman.baseline.search_base`` (docs/baseline.md, gain search):
+#: ``tuned`` is the best set with sensor noise in the lag-free plant, ``lag``
+#: the best set held to the margins with 50 ms rotors.
+BASELINE_SCALES = {"tuned": (16.0, 16.0, 8.0, 1.0), "lag": (1.0, 4.0, 2.0, 0.5)}
+
+
+def baseline_gains(nominal: Model, choice: str) -> Any:
+    """The baseline's gains for the nominal model: ``px4`` (PX4's defaults,
+    converted), ``tuned``, ``lag``, or ``auto`` = ``lag`` if the nominal model
+    gives a rotor time constant (``rotors.time_constant`` > 0), else ``tuned``."""
+    from ..baseline import BaselineGains, search_base
+
+    if choice == "px4":
+        return BaselineGains.px4_defaults(nominal)
+    if choice == "auto":
+        choice = "lag" if nominal.rotors.time_constant > 0.0 else "tuned"
+    pos, vel, att, rate = BASELINE_SCALES[choice]
+    return search_base(nominal).scaled(position=pos, velocity=vel, attitude=att, rate=rate)
+
+
+class _BaselineAdapter:
+    """``aerman.Baseline`` behind the call of ``_core.Controller.step``."""
+
+    def __init__(self, nominal: Model, choice: str, dt: float) -> None:
+        from ..baseline import Baseline
+
+        self._ctrl = Baseline(nominal, baseline_gains(nominal, choice), dt=dt)
+        self.saturated = False
+
+    def step(
+        self,
+        position: np.ndarray,
+        velocity: np.ndarray,
+        euler: np.ndarray,
+        body_rate: np.ndarray,
+        q: np.ndarray,
+        qd: np.ndarray,
+        setpoint: np.ndarray,
+        yaw: float,
+        **_: Any,
+    ) -> np.ndarray:
+        w = self._ctrl.step(position, velocity, euler, body_rate, setpoint, yaw, q=q, qd=qd)
+        last = self._ctrl.last
+        sat = last.saturation if last is not None else {}
+        self.saturated = bool(int(sat.get("rotors_at_limit", 0)) > 0)
+        return np.asarray(w)
+
+
 def _wrap(a: np.ndarray) -> np.ndarray:
     return np.asarray((a + np.pi) % (2 * np.pi) - np.pi)
 
@@ -177,14 +226,23 @@ def fly(
     plant = Plant(plant_model, dt=dt, noise=noise, seed=nseed)
     state = plant.reset(reference=traj)
     comp = controller.compensate
-    ctrl = _core.Controller(
-        nominal,
-        K,
-        dt=dt,
-        compensate=comp != "off",
-        exact=comp == "exact",
-        **controller.options,
-        **_estimator_noise(sc.noise),
+    baseline = (
+        _BaselineAdapter(nominal, str(controller.options["gains"]), dt)
+        if controller.kind == "baseline"
+        else None
+    )
+    ctrl: Any = (
+        baseline
+        if baseline is not None
+        else _core.Controller(
+            nominal,
+            K,
+            dt=dt,
+            compensate=comp != "off",
+            exact=comp == "exact",
+            **controller.options,
+            **_estimator_noise(sc.noise),
+        )
     )
     n = round(spec.duration / dt)
     sp0 = np.array(sc.setpoint, float)
@@ -217,13 +275,17 @@ def fly(
             qdd=s.qdd_ref,
             specific_force=s.specific_force,
         )
-        last = ctrl.last
+        if baseline is not None:
+            ctrl_sat = baseline.saturated
+        else:
+            last = ctrl.last
+            ctrl_sat = bool(last is not None and last.saturated)
         truth = state.truth
         t[k] = state.t
         e_p[k] = truth.position - sp
         e_yaw[k] = truth.euler[2]
         sps[k] = sp
-        sat[k] = bool(last is not None and last.saturated) or bool(truth.saturated)
+        sat[k] = ctrl_sat or bool(truth.saturated)
         dist = float(np.linalg.norm(e_p[k]))
         if not math.isfinite(dist) or dist >= radius:
             status = "lost"

@@ -32,8 +32,20 @@ from ..model import Model, ModelError
 #: Arm motions of the scenario (``aerman.trajectories``): the hover
 #: experiment's period 1 / period 2, both in sequence, or the joints held.
 ARM_MOTIONS = ("period1", "period2", "hover", "hold")
-#: Controller kinds; ``baseline`` is reserved for the PX4-style baseline.
-CONTROLLER_KINDS = ("aerman",)
+#: Controller kinds: aerman's controller, or the PX4-style cascade
+#: ``aerman.Baseline`` (docs/baseline.md).
+CONTROLLER_KINDS = ("aerman", "baseline")
+#: The baseline's gain sets (docs/campaigns.md#controllers): ``auto`` picks
+#: ``lag`` when the nominal model gives a rotor time constant, else ``tuned``.
+BASELINE_GAINS = ("auto", "tuned", "lag", "px4")
+_AERMAN_ONLY = (
+    "compensate",
+    "reject_unmodelled",
+    "max_tilt",
+    "derivative_tau",
+    "accel_tau",
+    "max_position_error",
+)
 COMPENSATE = ("off", "eq21", "exact")
 DISTRIBUTIONS = ("uniform", "normal", "choice", "integer")
 MODES = ("absolute", "scale", "offset")
@@ -71,6 +83,7 @@ _METRICS = {"skip", "settle_band", "loss_radius", "stop_on_loss"}
 _CONTROLLER = {
     "name",
     "kind",
+    "gains",
     "compensate",
     "reject_unmodelled",
     "max_tilt",
@@ -94,7 +107,8 @@ class SpecError(ValueError):
 
 @dataclass(frozen=True)
 class ControllerSpec:
-    """One controller to compare: aerman's with compensation off / eq21 / exact."""
+    """One controller to compare: aerman's with compensation off / eq21 / exact,
+    or the baseline (``kind = "baseline"``, ``options = {"gains": set}``)."""
 
     name: str
     kind: str = "aerman"
@@ -370,10 +384,16 @@ def _controllers(rd: _Reader, raw: Any) -> tuple[ControllerSpec, ...]:
             raise rd.fail(f"{f}.name", "use letters, digits and _ . + - only")
         if any(o.name == name for o in out):
             raise rd.fail(f"{f}.name", f"duplicate controller name {name!r}")
-        kind = c.get("kind", "aerman")
+        kind = rd.string(c.get("kind", "aerman"), f"{f}.kind", CONTROLLER_KINDS)
         if kind == "baseline":
-            raise rd.fail(f"{f}.kind", "the PX4-style baseline is not available yet")
-        kind = rd.string(kind, f"{f}.kind", CONTROLLER_KINDS)
+            for k in _AERMAN_ONLY:
+                if k in c:
+                    raise rd.fail(f"{f}.{k}", "an option of aerman's controller, not the baseline's")
+            gains = rd.string(c.get("gains", "auto"), f"{f}.gains", BASELINE_GAINS)
+            out.append(ControllerSpec(name, kind, "off", {"gains": gains}))
+            continue
+        if "gains" in c:
+            raise rd.fail(f"{f}.gains", "only the baseline takes a gain set (kind = \"baseline\")")
         comp = rd.string(c.get("compensate", "exact"), f"{f}.compensate", COMPENSATE)
         opts: dict[str, Any] = {}
         if "reject_unmodelled" in c:
