@@ -102,5 +102,5 @@ def test_rotor_time_constant_reaches_the_plant() -> None:
 def test_rotor_time_constant_is_refused_without_the_field(tmp_path: Path) -> None:
     # paper_hexarm.toml gives no time constant: the path does not exist there
     bad = spec(parameters={"rotors.time_constant": {"dist": "uniform", "low": 0.02, "high": 0.06}})
-    with pytest.raises(SpecError, match="rotors.time_constant"):
+    with pytest.raises(SpecError, match=r"rotors\.time_constant"):
         spec_from_dict(bad)

@@ -388,12 +388,12 @@ def _controllers(rd: _Reader, raw: Any) -> tuple[ControllerSpec, ...]:
         if kind == "baseline":
             for k in _AERMAN_ONLY:
                 if k in c:
-                    raise rd.fail(f"{f}.{k}", "an option of aerman's controller, not the baseline's")
+                    raise rd.fail(f"{f}.{k}", "an option of aerman's controller only")
             gains = rd.string(c.get("gains", "auto"), f"{f}.gains", BASELINE_GAINS)
             out.append(ControllerSpec(name, kind, "off", {"gains": gains}))
             continue
         if "gains" in c:
-            raise rd.fail(f"{f}.gains", "only the baseline takes a gain set (kind = \"baseline\")")
+            raise rd.fail(f"{f}.gains", 'only the baseline takes a gain set (kind = "baseline")')
         comp = rd.string(c.get("compensate", "exact"), f"{f}.compensate", COMPENSATE)
         opts: dict[str, Any] = {}
         if "reject_unmodelled" in c:
