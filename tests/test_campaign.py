@@ -172,7 +172,7 @@ def _params(**p: dict) -> dict:
         ),
         ({"controllers": [{"name": "a", "compensate": "eq22"}]}, "controllers[0].compensate"),
         ({"controllers": [{"name": "a"}, {"name": "a"}]}, "controllers[1].name: duplicate"),
-        ({"controllers": [{"name": "px4", "kind": "baseline"}]}, "controllers[0].kind"),
+        ({"controllers": [{"name": "x", "kind": "lqr"}]}, "controllers[0].kind"),
         ({"scenario": {"arm": "period1", "wind": 3}}, "scenario.wind: unknown key"),
         ({"model": "no_such_model.toml"}, "model: cannot read"),
     ],
