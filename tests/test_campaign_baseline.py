@@ -4,9 +4,10 @@ constant as an uncertain parameter (short flights: 0.6 s at 500 Hz)."""
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import numpy as np
-import pyarrow as pa
+import pyarrow as pa  # type: ignore[import-untyped]
 import pytest
 
 from aerman.campaign import SpecError, read_runs, run_campaign, sample_values, spec_from_dict
@@ -20,8 +21,8 @@ MODEL_50MS = ROOT / "examples" / "paper_hexarm_50ms.toml"
 VOLATILE = ["wall_s", "host", "worker"]
 
 
-def spec(**over: object) -> dict:
-    d: dict = {
+def spec(**over: object) -> dict[str, Any]:
+    d: dict[str, Any] = {
         "name": "b",
         "model": str(MODEL),
         "samples": 2,
@@ -76,7 +77,7 @@ def test_baseline_gain_set_follows_the_rotor_time_constant() -> None:
         ({"name": "p", "gains": "tuned"}, "controllers[0].gains"),
     ],
 )
-def test_bad_baseline_spec_is_refused_by_name(controller: dict, field: str) -> None:
+def test_bad_baseline_spec_is_refused_by_name(controller: dict[str, str], field: str) -> None:
     with pytest.raises(SpecError, match=field.replace("[", r"\[").replace("]", r"\]")):
         spec_from_dict(spec(controllers=[controller]))
 
