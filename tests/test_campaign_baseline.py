@@ -105,3 +105,15 @@ def test_rotor_time_constant_is_refused_without_the_field(tmp_path: Path) -> Non
     bad = spec(parameters={"rotors.time_constant": {"dist": "uniform", "low": 0.02, "high": 0.06}})
     with pytest.raises(SpecError, match=r"rotors\.time_constant"):
         spec_from_dict(bad)
+
+
+def test_example_specs_fly_the_baseline_and_the_bench_spec_is_valid() -> None:
+    from aerman.campaign import read_spec
+
+    payload = read_spec(ROOT / "examples" / "campaign_payload.toml")
+    reality = read_spec(ROOT / "examples" / "campaign_reality.toml")
+    for s in (payload, reality):
+        assert any(c.kind == "baseline" for c in s.controllers)
+    assert any(p.name == "rotors.time_constant" for p in reality.parameters)
+    bench = read_spec(ROOT / "examples" / "campaign_bench.toml")
+    assert bench.samples * len(bench.controllers) == 80
