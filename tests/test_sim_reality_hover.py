@@ -45,18 +45,7 @@ def _hover(
     ctrl = aerman.Controller(model, K, dt=DT, compensate=True, exact=True, **kw)
     worst = 0.0
     for _ in range(round(duration / DT)):
-        w = ctrl.step(
-            s.position,
-            s.velocity,
-            s.euler,
-            s.body_rate,
-            s.q,
-            s.qd,
-            np.zeros(3),
-            0.0,
-            qdd=s.qdd_ref,
-            specific_force=s.specific_force,
-        )
+        w = ctrl.step(**s.controller_inputs(), setpoint_position=np.zeros(3), setpoint_yaw=0.0)
         s = plant.step(w)
         e = float(np.linalg.norm(s.truth.position))
         if not np.isfinite(e) or e > 0.5:

@@ -29,18 +29,7 @@ def fly(plant, compensate, noise, duration=10.0):
     ctrl = aerman.Controller(m, K, dt=1e-3, compensate=compensate, exact=True, **kw)
     worst, ex = 0.0, []
     for _ in range(round(duration / 1e-3)):
-        w = ctrl.step(
-            s.position,
-            s.velocity,
-            s.euler,
-            s.body_rate,
-            s.q,
-            s.qd,
-            np.zeros(3),
-            0.0,
-            qdd=s.qdd_ref,
-            specific_force=s.specific_force,
-        )
+        w = ctrl.step(**s.controller_inputs(), setpoint_position=np.zeros(3), setpoint_yaw=0.0)
         s = plant.step(w)
         p = s.truth.position
         e = float(np.linalg.norm(p))

@@ -182,11 +182,13 @@ class _BaselineAdapter:
         body_rate: np.ndarray,
         q: np.ndarray,
         qd: np.ndarray,
-        setpoint: np.ndarray,
-        yaw: float,
+        setpoint_position: np.ndarray,
+        setpoint_yaw: float,
         **_: Any,
     ) -> np.ndarray:
-        w = self._ctrl.step(position, velocity, euler, body_rate, setpoint, yaw, q=q, qd=qd)
+        w = self._ctrl.step(
+            position, velocity, euler, body_rate, setpoint_position, setpoint_yaw, q=q, qd=qd
+        )
         last = self._ctrl.last
         sat = last.saturation if last is not None else {}
         self.saturated = bool(int(sat.get("rotors_at_limit", 0)) > 0)
@@ -263,18 +265,7 @@ def fly(
         queue.append(state)
         s = queue.pop(0)
         sp = sp1 if k >= step_k else sp0
-        w = ctrl.step(
-            s.position,
-            s.velocity,
-            s.euler,
-            s.body_rate,
-            s.q,
-            s.qd,
-            sp,
-            0.0,
-            qdd=s.qdd_ref,
-            specific_force=s.specific_force,
-        )
+        w = ctrl.step(**s.controller_inputs(), setpoint_position=sp, setpoint_yaw=0.0)
         if baseline is not None:
             ctrl_sat = baseline.saturated
         else:

@@ -113,18 +113,7 @@ def fly(
     bar = progress_bar(n, f"period {period}, {variant}", progress)
     for k in range(n):
         s = delay(state)
-        w = ctrl.step(
-            s.position,
-            s.velocity,
-            s.euler,
-            s.body_rate,
-            s.q,
-            s.qd,
-            sp,
-            0.0,
-            qdd=s.qdd_ref,
-            specific_force=s.specific_force,
-        )
+        w = ctrl.step(**s.controller_inputs(), setpoint_position=sp, setpoint_yaw=0.0)
         last = ctrl.last
         assert last is not None  # set by every step
         t[k] = state.t

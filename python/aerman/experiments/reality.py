@@ -189,18 +189,7 @@ def fly(job: Job) -> dict[str, Any]:
     k_done = n
     for k in range(n):
         s = delay(state)
-        w = ctrl.step(
-            s.position,
-            s.velocity,
-            s.euler,
-            s.body_rate,
-            s.q,
-            s.qd,
-            sp,
-            0.0,
-            qdd=s.qdd_ref,
-            specific_force=s.specific_force,
-        )
+        w = ctrl.step(**s.controller_inputs(), setpoint_position=sp, setpoint_yaw=0.0)
         last = ctrl.last
         assert last is not None  # set by every step
         t[k], err[k], yaw[k] = state.t, state.truth.position, state.truth.euler[2]

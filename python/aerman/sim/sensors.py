@@ -16,7 +16,7 @@ from __future__ import annotations
 import math
 from collections import deque
 from dataclasses import dataclass, field
-from typing import Generic, TypeVar
+from typing import Generic, TypedDict, TypeVar
 
 import numpy as np
 
@@ -221,6 +221,19 @@ class Truth:
     drag_force: FloatArray = field(default_factory=lambda: np.zeros(3))  # rotor drag at O, NED, N
 
 
+class ControllerInputs(TypedDict):
+    """The measurement keyword arguments of ``aerman.Controller.step``."""
+
+    position: FloatArray
+    velocity: FloatArray
+    euler: FloatArray
+    body_rate: FloatArray
+    q: FloatArray
+    qd: FloatArray
+    qdd: FloatArray
+    specific_force: FloatArray
+
+
 @dataclass(frozen=True)
 class PlantState:
     """What the vehicle measures (noisy if the plant has :class:`SensorNoise`),
@@ -246,6 +259,21 @@ class PlantState:
     qdd_ref: FloatArray
     truth: Truth = field(repr=False)
     rotor_speeds: FloatArray | None = None
+
+    def controller_inputs(self) -> ControllerInputs:
+        """The measurements as the keyword arguments of ``aerman.Controller.step``
+        (``qdd`` is the arm planner's reference): one mapping from what the
+        plant measures to what the controller takes, for every flight loop."""
+        return {
+            "position": self.position,
+            "velocity": self.velocity,
+            "euler": self.euler,
+            "body_rate": self.body_rate,
+            "q": self.q,
+            "qd": self.qd,
+            "qdd": self.qdd_ref,
+            "specific_force": self.specific_force,
+        }
 
     def log_row(self) -> FloatArray:
         """One row in the column order of ``aerman.logio.log_header(n)`` (all groups):
