@@ -106,3 +106,50 @@ fn saturated_command_is_continuous() {
         assert!(jump < 1e-3 + 1e5 * eps, "eps {eps}: jump {jump} rad/s");
     }
 }
+
+/// The allocation of 20,000 fuzzed demands (saturated and not) on the
+/// paper hexarotor, hashed bit for bit: the geometry refactor left every
+/// output of the eq22 layout unchanged (hash recorded before it).
+#[test]
+fn eq22_outputs_bit_identical() {
+    let a = Allocator::new(paper().rotors());
+    let mut state = 0x2545_F491_4F6C_DD1D_u64;
+    let mut next = || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        (state >> 11) as Real / (1u64 << 53) as Real
+    };
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    let mut mix = |x: Real| {
+        h ^= x.to_bits() as u64;
+        h = h.wrapping_mul(0x0100_0000_01b3);
+    };
+    let mut n_sat = 0;
+    for i in 0..20_000 {
+        let s = [0.1, 1.0, 3.0, 10.0][i % 4];
+        let demand = Wrench {
+            thrust: 49.05 + (2.0 * next() - 1.0) * 10.0 * s,
+            torque_b: Vec3::new(
+                (2.0 * next() - 1.0) * s,
+                (2.0 * next() - 1.0) * s,
+                (2.0 * next() - 1.0) * 0.3 * s,
+            ),
+        };
+        let (w, sat) = a.allocate(&demand);
+        if sat.any() {
+            n_sat += 1;
+        }
+        for v in w.iter().take(6) {
+            mix(*v);
+        }
+        mix(sat.thrust);
+        mix(sat.yaw);
+        mix(sat.roll_pitch_b[0]);
+        mix(sat.roll_pitch_b[1]);
+        mix(sat.rotors_at_limit as Real);
+    }
+    assert!(n_sat > 5000, "{n_sat}");
+    assert_eq!(h, EQ22_HASH, "hash {h:#x}, {n_sat} saturated");
+}
+const EQ22_HASH: u64 = 0x2d0d_d5cb_783d_b3ab;
