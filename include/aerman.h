@@ -27,9 +27,10 @@
 #define AERMAN_MAX_LINKS 7
 
 /**
- * Number of rotors (eq22 order).
+ * Largest number of rotors (the size of the rotor arrays; a model uses
+ * its rotor count of them, the rest are zero).
  */
-#define AERMAN_N_ROTORS 6
+#define AERMAN_MAX_ROTORS 8
 
 /**
  * Largest `AermanConfig.delay_steps`.
@@ -40,7 +41,7 @@
  * Size in bytes of an `AermanController` (checked at compile time to hold
  * the Rust state).
  */
-#define AERMAN_CONTROLLER_SIZE 12288
+#define AERMAN_CONTROLLER_SIZE 16384
 
 /**
  * Required alignment in bytes of an `AermanController`.
@@ -211,6 +212,22 @@ typedef enum {
    * Rotor slew-rate limit, rad/s² (> 0, +∞ = none).
    */
   AERMAN_FIELD_ROTOR_SLEW_RATE,
+  /**
+   * The number of rotors of a geometry (4..=`MAX_ROTORS`).
+   */
+  AERMAN_FIELD_ROTOR_COUNT,
+  /**
+   * A rotor's position in Σ_B, m (`link` = the rotor index).
+   */
+  AERMAN_FIELD_ROTOR_POSITION,
+  /**
+   * A rotor's thrust axis in Σ_B, unit (`link` = the rotor index).
+   */
+  AERMAN_FIELD_ROTOR_AXIS,
+  /**
+   * A rotor's spin, ±1 (`link` = the rotor index).
+   */
+  AERMAN_FIELD_ROTOR_SPIN,
 } AermanField;
 
 /**
@@ -404,7 +421,7 @@ typedef enum {
    */
   AERMAN_ERROR_KIND_NOT_ROTATION,
   /**
-   * Count outside `1..=MAX_LINKS`.
+   * Count outside `1..=MAX_LINKS` (links) or `4..=MAX_ROTORS` (rotors).
    */
   AERMAN_ERROR_KIND_BAD_COUNT,
   /**
@@ -421,6 +438,10 @@ typedef enum {
    * Pitch at ±π/2, where T(Φ) is singular.
    */
   AERMAN_ERROR_KIND_GIMBAL_LOCK,
+  /**
+   * Must be a unit vector (a rotor axis) or ±1 (a spin).
+   */
+  AERMAN_ERROR_KIND_NOT_UNIT,
 } AermanErrorKind;
 
 /**
@@ -603,7 +624,34 @@ typedef struct {
 } AermanLink;
 
 /**
- * The platform: UAV, hex-rotor (eq22 layout) and arm. Validated by
+ * One rotor of a general geometry (`AermanModelParams.rotor_count` > 0).
+ */
+typedef struct {
+  /**
+   * Hub position in the body frame (FRD), m.
+   */
+  double position[3];
+  /**
+   * Unit thrust direction in the body frame; all zero = `[0, 0, -1]`.
+   */
+  double axis[3];
+  /**
+   * +1 or -1, the sign of the reaction torque (eq22's s_i); 0 = +1.
+   */
+  double spin;
+  /**
+   * This rotor's `c_T`, N/(rad/s)²; 0 = `rotor_thrust_coeff`.
+   */
+  double thrust_coeff;
+  /**
+   * This rotor's `c_tau`, N m/(rad/s)²; 0 = `rotor_torque_coeff`.
+   */
+  double torque_coeff;
+} AermanRotor;
+
+/**
+ * The platform: UAV, rotors (eq22 hexarotor or a general geometry) and
+ * arm. Validated by
  * `aerman_controller_init` / `aerman_model_check`.
  */
 typedef struct {
@@ -665,6 +713,15 @@ typedef struct {
    * (so a zero-initialised struct means ideal rotors).
    */
   double rotor_slew_rate;
+  /**
+   * Number of rotors of a general geometry, 4..=`AERMAN_MAX_ROTORS`, in
+   * `rotors`; 0 = the eq22 hexarotor of `rotor_arm_length`.
+   */
+  uint32_t rotor_count;
+  /**
+   * The rotors; entries past `rotor_count` are ignored.
+   */
+  AermanRotor rotors[AERMAN_MAX_ROTORS];
 } AermanModelParams;
 
 /**
@@ -751,7 +808,7 @@ typedef struct {
    * Rotor speeds acting over the last step, rad/s; used if
    * `has_rotor_speeds`, else the controller's own last command.
    */
-  double rotor_speeds[AERMAN_N_ROTORS];
+  double rotor_speeds[AERMAN_MAX_ROTORS];
   /**
    * Number of joints filled in; must equal the model's `n_links`.
    */
@@ -790,9 +847,14 @@ typedef struct {
  */
 typedef struct {
   /**
-   * Rotor speeds, rad/s, eq22 order, within [min_speed, max_speed].
+   * Rotor speeds, rad/s, rotor order, within [min_speed, max_speed] (a
+   * failed rotor at min_speed); entries past `rotor_count` are 0.
    */
-  double rotor_speeds[AERMAN_N_ROTORS];
+  double rotor_speeds[AERMAN_MAX_ROTORS];
+  /**
+   * The model's number of rotors.
+   */
+  uint32_t rotor_count;
   /**
    * `AERMAN_STATUS_*` bits (0 = nominal).
    */
@@ -835,11 +897,23 @@ typedef struct {
  * Everything the last step produced (all zero before the first step).
  */
 typedef struct {
-  double rotor_speeds[AERMAN_N_ROTORS];
+  double rotor_speeds[AERMAN_MAX_ROTORS];
   /**
    * The safe hover command, rad/s.
    */
-  double hover_speeds[AERMAN_N_ROTORS];
+  double hover_speeds[AERMAN_MAX_ROTORS];
+  /**
+   * The model's number of rotors.
+   */
+  uint32_t rotor_count;
+  /**
+   * Bit i set: rotor i healthy (`aerman_controller_set_rotor_health`).
+   */
+  uint32_t rotor_health;
+  /**
+   * `AERMAN_LOST_*` bits: the axes lost at hover with that health.
+   */
+  uint32_t lost_axes;
   /**
    * Outer-loop virtual input ν1, m/s², NED.
    */
@@ -888,7 +962,7 @@ typedef struct {
    * Rotor speeds the rotor model predicts delivered over the step, rad/s
    * (the command itself for ideal rotors).
    */
-  double delivered_speeds[AERMAN_N_ROTORS];
+  double delivered_speeds[AERMAN_MAX_ROTORS];
   /**
    * Integral contributions used in the step: x, y, z in m/s² (NED, in
    * ν1), yaw in rad/s² (in ν2).
@@ -937,6 +1011,11 @@ typedef uint32_t AermanStatus;
  * command was computed as usual.
  */
 #define AERMAN_STATUS_ESTIMATOR_SKIPPED (1 << 7)
+/**
+ * The healthy rotors cannot deliver roll, pitch and hover thrust
+ * ([`Controller::set_rotor_health`]); the output is the safe command.
+ */
+#define AERMAN_STATUS_CONTROL_LOST (1 << 8)
 
 #ifdef __cplusplus
 extern "C" {
@@ -1012,6 +1091,22 @@ AermanCode aerman_controller_diagnostics(const AermanController *ctrl, AermanDia
  * As for `aerman_controller_step`.
  */
 AermanCode aerman_controller_reset(AermanController *ctrl);
+
+/**
+ * Mark failed rotors: bit i of `healthy` set = rotor i healthy (bits past
+ * the rotor count ignored; `0xFFFFFFFF` = all healthy). Allocation and the
+ * estimator drop failed rotors (commanded at min_speed), the hover command
+ * is recomputed, and `lost_axes` (optional, may be NULL) receives the
+ * `AERMAN_LOST_*` bits of the axes lost at hover. When roll, pitch or
+ * thrust is lost, every step returns `AERMAN_CODE_SAFE_COMMAND` with
+ * `AERMAN_STATUS_CONTROL_LOST`.
+ *
+ * # Safety
+ * As for `aerman_controller_step`; `lost_axes` NULL or writable.
+ */
+AermanCode aerman_controller_set_rotor_health(AermanController *ctrl,
+                                              uint32_t healthy,
+                                              uint32_t *lost_axes);
 
 #ifdef __cplusplus
 }  // extern "C"

@@ -145,7 +145,7 @@ fn stages(c: &mut Criterion) {
                 b.iter(|| {
                     let m = it.next().copied().unwrap_or_else(|| measurement(&model, 0));
                     let mut m = m;
-                    m.rotor_speeds = Some([820.0; 6]);
+                    m.rotor_speeds = Some([820.0; 8]);
                     black_box(est.update(black_box(&m)).is_ok())
                 })
             });

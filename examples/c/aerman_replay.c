@@ -193,7 +193,7 @@ int main(int argc, char **argv)
         m.has_specific_force = count();
         nums(m.specific_force, 3);
         m.has_rotor_speeds = count();
-        nums(m.rotor_speeds, AERMAN_N_ROTORS);
+        nums(m.rotor_speeds, 6); /* format 2: the eq22 hexarotor */
         m.n_joints = n;
         nums(sp.position, 3);
         sp.yaw = num();
@@ -211,7 +211,7 @@ int main(int argc, char **argv)
         }
         printf("%d %" PRIu32 " %d %d", (int)code, out.status, (int)out.error_input,
                (int)out.error_kind);
-        for (int i = 0; i < AERMAN_N_ROTORS; i++)
+        for (int i = 0; i < (int)out.rotor_count; i++)
             printf(" %.17g", out.rotor_speeds[i]);
         printf(" %.17g %.17g %.17g %.17g\n", d.thrust, d.torque[0], d.torque[1],
                d.torque[2]);

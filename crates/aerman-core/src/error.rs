@@ -43,6 +43,14 @@ pub enum Field {
     RotorTimeConstant,
     /// Rotor slew-rate limit, rad/s² (> 0, +∞ = none).
     RotorSlewRate,
+    /// The number of rotors of a geometry (4..=`MAX_ROTORS`).
+    RotorCount,
+    /// A rotor's position in Σ_B, m (`link` = the rotor index).
+    RotorPosition,
+    /// A rotor's thrust axis in Σ_B, unit (`link` = the rotor index).
+    RotorAxis,
+    /// A rotor's spin, ±1 (`link` = the rotor index).
+    RotorSpin,
 }
 
 /// What is wrong with a parameter or an input.
@@ -60,7 +68,7 @@ pub enum ErrorKind {
     NotPositiveDefinite,
     /// Matrix must be a proper rotation (orthonormal, det +1).
     NotRotation,
-    /// Count outside `1..=MAX_LINKS`.
+    /// Count outside `1..=MAX_LINKS` (links) or `4..=MAX_ROTORS` (rotors).
     BadCount,
     /// Slice length does not match the model.
     WrongLength,
@@ -70,9 +78,12 @@ pub enum ErrorKind {
     BadRange,
     /// Pitch at ±π/2, where T(Φ) is singular.
     GimbalLock,
+    /// Must be a unit vector (a rotor axis) or ±1 (a spin).
+    NotUnit,
 }
 
-/// A refused model parameter; `link` is the 0-based link index or -1.
+/// A refused model parameter; `link` is the 0-based link index (the rotor
+/// index for a rotor's field) or -1.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct ModelError {

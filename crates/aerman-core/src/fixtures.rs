@@ -29,6 +29,7 @@ pub fn paper_rotors() -> RotorParams {
         max_speed: 1050.0,
         time_constant: 0.0,
         slew_rate: Real::INFINITY,
+        geometry: None,
     }
 }
 

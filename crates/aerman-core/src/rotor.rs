@@ -14,7 +14,7 @@
 //! carries no rotor speeds, and feeds the prediction (not the command) to
 //! the estimator's model.
 
-use crate::allocation::N_ROTORS;
+use crate::allocation::MAX_ROTORS as N_ROTORS;
 use crate::model::RotorParams;
 use crate::{math, Real};
 
@@ -53,7 +53,7 @@ impl RotorLag {
         self.decay
     }
 
-    /// The speeds delivered over the step (rad/s, eq22 order) from the
+    /// The speeds delivered over the step (rad/s, rotor order) from the
     /// speeds `speeds` delivered over the previous one and the command.
     pub fn step(&self, speeds: &[Real; N_ROTORS], command: &[Real; N_ROTORS]) -> [Real; N_ROTORS] {
         if self.is_ideal() {
@@ -77,7 +77,7 @@ mod tests {
     fn ideal_rotors_deliver_the_command() {
         let lag = RotorLag::new(&paper_rotors(), 1e-3);
         assert!(lag.is_ideal());
-        let c = [400.0, 500.0, 600.0, 700.0, 800.0, 900.0];
+        let c = [400.0, 500.0, 600.0, 700.0, 800.0, 900.0, 0.0, 0.0];
         assert_eq!(lag.step(&[0.0; N_ROTORS], &c), c);
     }
 

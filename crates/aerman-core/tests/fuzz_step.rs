@@ -9,6 +9,7 @@
 // Test code: the library's no-panic lints do not apply to the harness.
 #![allow(clippy::expect_used, clippy::indexing_slicing, clippy::panic)]
 
+use aerman_core::allocation::MAX_ROTORS;
 use aerman_core::control::{ControlStatus, Controller, ControllerConfig, GainMatrix, Setpoint};
 use aerman_core::disturbance::TauForm;
 use aerman_core::estimator::{DisturbanceEstimator, EstimatorNoise, Measurement};
@@ -128,7 +129,7 @@ fn measurement(rng: &mut Rng) -> Measurement {
         qd[j] = rng.float(3.0);
         qdd[j] = rng.float(20.0);
     }
-    let mut rotor = [0.0; 6];
+    let mut rotor = [0.0; MAX_ROTORS];
     for w in rotor.iter_mut() {
         *w = rng.float(1200.0).abs();
     }
@@ -177,7 +178,7 @@ fn controller_step_never_panics_and_stays_within_limits() {
                     ..Setpoint::default()
                 };
                 let out = c.step(&meas, &sp);
-                for w in out.rotor_speeds {
+                for w in out.rotor_speeds.into_iter().take(r.count()) {
                     assert!(
                         w.is_finite() && w >= r.min_speed && w <= r.max_speed,
                         "step {i}: rotor speed {w} for {meas:?}"

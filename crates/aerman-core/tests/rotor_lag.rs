@@ -10,7 +10,7 @@
 // Test code: the library's no-panic lints do not apply to the harness.
 #![allow(clippy::expect_used, clippy::indexing_slicing, clippy::panic)]
 
-use aerman_core::allocation::{Allocator, RotorVec};
+use aerman_core::allocation::{Allocator, RotorVec, MAX_ROTORS};
 use aerman_core::arm::ArmKinematics;
 use aerman_core::control::{Controller, ControllerConfig, GainMatrix, Setpoint};
 use aerman_core::estimator::{model_accelerations, Measurement};
@@ -65,12 +65,12 @@ struct Plant {
     alloc: Allocator,
     ip: InertiaParams,
     decay: Real,
-    speeds: [Real; 6],
+    speeds: [Real; MAX_ROTORS],
     x: State,
 }
 
 impl Plant {
-    fn new(model: &Model, time_constant: Real, hover: [Real; 6]) -> Self {
+    fn new(model: &Model, time_constant: Real, hover: [Real; MAX_ROTORS]) -> Self {
         let mut kin = ArmKinematics::default();
         kin.update(model, &Q, &[0.0; 2], Some(&[0.0; 2]))
             .expect("kinematics");
@@ -117,7 +117,7 @@ impl Plant {
 
     /// One control step: the rotors move toward the command, then the body
     /// is integrated (semi-implicit Euler, 10 substeps).
-    fn step(&mut self, command: &[Real; 6]) {
+    fn step(&mut self, command: &[Real; MAX_ROTORS]) {
         for (w, c) in self.speeds.iter_mut().zip(command) {
             *w = self.decay * *w + (1.0 - self.decay) * c;
         }
@@ -136,7 +136,7 @@ impl Plant {
         self.accelerations();
     }
 
-    fn measurement(&self, x: &State, telemetry: Option<[Real; 6]>) -> Measurement {
+    fn measurement(&self, x: &State, telemetry: Option<[Real; MAX_ROTORS]>) -> Measurement {
         let rot = EulerTrig::new(&x.euler).rotation();
         let g = Vec3::new(0.0, 0.0, self.model.gravity());
         let mut q = [0.0; MAX_LINKS];
@@ -170,7 +170,7 @@ fn max_unmodelled_force(model_tc: Real, plant_tc: Real, delay: usize, telemetry:
     let mut c = Controller::new(&model, &pd_gains(), cfg).expect("controller");
     let mut plant = Plant::new(&model, plant_tc, *c.hover_speeds());
     // Past states and the rotor speeds acting on them, newest last.
-    let mut past: Vec<(State, [Real; 6])> = vec![(plant.x, plant.speeds)];
+    let mut past: Vec<(State, [Real; MAX_ROTORS])> = vec![(plant.x, plant.speeds)];
     let mut worst: Real = 0.0;
     for k in 0..2000 {
         let t = k as Real * DT;

@@ -161,3 +161,28 @@ pub unsafe extern "C" fn aerman_controller_reset(ctrl: *mut AermanController) ->
     // SAFETY: `ctrl` is checked by `state_mut` and unaliased by the contract.
     code_of(unsafe { state_mut(ctrl) }.map(|st| st.controller.reset()))
 }
+
+/// Mark failed rotors: bit i of `healthy` set = rotor i healthy (bits past
+/// the rotor count ignored; `0xFFFFFFFF` = all healthy). Allocation and the
+/// estimator drop failed rotors (commanded at min_speed), the hover command
+/// is recomputed, and `lost_axes` (optional, may be NULL) receives the
+/// `AERMAN_LOST_*` bits of the axes lost at hover. When roll, pitch or
+/// thrust is lost, every step returns `AERMAN_CODE_SAFE_COMMAND` with
+/// `AERMAN_STATUS_CONTROL_LOST`.
+///
+/// # Safety
+/// As for `aerman_controller_step`; `lost_axes` NULL or writable.
+#[no_mangle]
+pub unsafe extern "C" fn aerman_controller_set_rotor_health(
+    ctrl: *mut AermanController,
+    healthy: u32,
+    lost_axes: *mut u32,
+) -> AermanCode {
+    take!(check_optional_out(lost_axes));
+    // SAFETY: `ctrl` is checked by `state_mut` and unaliased by the contract.
+    let st = take!(unsafe { state_mut(ctrl) });
+    let lost = st.controller.set_rotor_health(healthy);
+    // SAFETY: `lost_axes` passed `check_optional_out`.
+    unsafe { write_optional_out(lost_axes, lost) };
+    AermanCode::Ok
+}

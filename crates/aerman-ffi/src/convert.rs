@@ -10,6 +10,7 @@ use crate::types::*;
 use aerman_core::control::{ControlOutput, Controller, ControllerConfig, GainMatrix, Setpoint};
 use aerman_core::disturbance::TauForm;
 use aerman_core::estimator::Measurement;
+use aerman_core::model::{Rotor, RotorGeometry};
 use aerman_core::{
     ConfigError, LinkParams, Mat3, Model, ModelError, Placement, RotorParams, UavParams, Vec3,
     MAX_LINKS,
@@ -110,6 +111,7 @@ pub fn model_from_params(p: &AermanModelParams) -> Result<Model, AermanError> {
             } else {
                 p.rotor_slew_rate
             },
+            geometry: rotor_geometry(p),
         },
         v3(&p.base_position),
         m3(&p.base_rotation),
@@ -191,13 +193,41 @@ fn setpoint(s: &AermanSetpoint) -> Setpoint {
     }
 }
 
-fn output(o: &ControlOutput) -> AermanOutput {
+/// The core's geometry of `rotor_count` rotors (None for 0, the eq22
+/// hexarotor); the C zero conventions of `AermanRotor` resolved. The
+/// core checks the count and every rotor.
+fn rotor_geometry(p: &AermanModelParams) -> Option<RotorGeometry> {
+    if p.rotor_count == 0 {
+        return None;
+    }
+    let mut g = RotorGeometry::from_slice(&[]);
+    for (dst, src) in g.rotors.iter_mut().zip(p.rotors.iter()) {
+        let axis = if src.axis == [0.0; 3] {
+            [0.0, 0.0, -1.0]
+        } else {
+            src.axis
+        };
+        let coeff = |c: f64| (c != 0.0).then_some(c);
+        *dst = Rotor {
+            position_b: v3(&src.position),
+            axis_b: v3(&axis),
+            spin: if src.spin == 0.0 { 1.0 } else { src.spin },
+            thrust_coeff: coeff(src.thrust_coeff),
+            torque_coeff: coeff(src.torque_coeff),
+        };
+    }
+    g.count = p.rotor_count as usize;
+    Some(g)
+}
+
+fn output(o: &ControlOutput, count: usize) -> AermanOutput {
     let (error_input, error_kind) = match o.error {
         Some(e) => (e.input as i32, e.kind as i32),
         None => (AERMAN_INPUT_NONE, AERMAN_ERROR_KIND_NONE),
     };
     AermanOutput {
         rotor_speeds: o.rotor_speeds,
+        rotor_count: count as u32,
         status: o.status.0,
         error_input,
         error_kind,
@@ -216,6 +246,7 @@ pub fn step_controller(
     if m.n_joints as usize != c.model().n_links() {
         let out = AermanOutput {
             rotor_speeds: *c.hover_speeds(),
+            rotor_count: c.model().rotors().count() as u32,
             status: ControlStatus::INPUT_REJECTED,
             error_input: AERMAN_INPUT_N_JOINTS,
             error_kind: ErrorKind::WrongLength as i32,
@@ -223,23 +254,28 @@ pub fn step_controller(
         return (out, AermanCode::SafeCommand);
     }
     let o = c.step(&measurement(m), &setpoint(s));
-    let safe =
-        ControlStatus::INPUT_REJECTED | ControlStatus::GIMBAL_LOCK | ControlStatus::NUMERIC_FAULT;
+    let safe = ControlStatus::INPUT_REJECTED
+        | ControlStatus::GIMBAL_LOCK
+        | ControlStatus::NUMERIC_FAULT
+        | ControlStatus::CONTROL_LOST;
     let code = if o.status.0 & safe != 0 {
         AermanCode::SafeCommand
     } else {
         AermanCode::Ok
     };
-    (output(&o), code)
+    (output(&o, c.model().rotors().count()), code)
 }
 
 /// The diagnostics of a core controller's last step.
 pub fn diagnostics(c: &Controller) -> AermanDiagnostics {
     let o = c.last();
-    let head = output(o);
+    let head = output(o, c.model().rotors().count());
     AermanDiagnostics {
         rotor_speeds: o.rotor_speeds,
         hover_speeds: *c.hover_speeds(),
+        rotor_count: head.rotor_count,
+        rotor_health: c.rotor_health(),
+        lost_axes: c.lost_axes(),
         nu1: a3(&o.nu1),
         nu2: a3(&o.nu2),
         euler_d: a3(&o.euler_d),

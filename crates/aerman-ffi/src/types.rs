@@ -18,13 +18,22 @@ pub use aerman_core::{ConfigOption, ErrorKind, Field, Input};
 
 /// Largest number of arm links (the size of the joint arrays).
 pub const AERMAN_MAX_LINKS: usize = 7;
-/// Number of rotors (eq22 order).
-pub const AERMAN_N_ROTORS: usize = 6;
+/// Largest number of rotors (the size of the rotor arrays; a model uses
+/// its rotor count of them, the rest are zero).
+pub const AERMAN_MAX_ROTORS: usize = 8;
+/// `lost_axes` bit: roll torque cannot be delivered.
+pub const AERMAN_LOST_ROLL: u32 = aerman_core::allocation::lost::ROLL;
+/// `lost_axes` bit: pitch torque cannot be delivered.
+pub const AERMAN_LOST_PITCH: u32 = aerman_core::allocation::lost::PITCH;
+/// `lost_axes` bit: hover thrust cannot be delivered.
+pub const AERMAN_LOST_THRUST: u32 = aerman_core::allocation::lost::THRUST;
+/// `lost_axes` bit: yaw torque cannot be delivered.
+pub const AERMAN_LOST_YAW: u32 = aerman_core::allocation::lost::YAW;
 /// Largest `AermanConfig.delay_steps`.
 pub const AERMAN_MAX_DELAY_STEPS: usize = 32;
 /// Size in bytes of an `AermanController` (checked at compile time to hold
 /// the Rust state).
-pub const AERMAN_CONTROLLER_SIZE: usize = 12288;
+pub const AERMAN_CONTROLLER_SIZE: usize = 16384;
 /// Required alignment in bytes of an `AermanController`.
 pub const AERMAN_CONTROLLER_ALIGN: usize = 8;
 /// `AermanController` is this many 64-bit words (hence 8-byte aligned).
@@ -44,7 +53,7 @@ pub const AERMAN_ERROR_KIND_NONE: i32 = 0;
 
 const _: () = {
     assert!(AERMAN_MAX_LINKS == aerman_core::MAX_LINKS);
-    assert!(AERMAN_N_ROTORS == aerman_core::allocation::N_ROTORS);
+    assert!(AERMAN_MAX_ROTORS == aerman_core::allocation::MAX_ROTORS);
     assert!(AERMAN_MAX_DELAY_STEPS == MAX_DELAY_STEPS);
     assert!(size_of::<State>() <= AERMAN_CONTROLLER_SIZE);
     assert!(align_of::<State>() <= AERMAN_CONTROLLER_ALIGN);
@@ -125,7 +134,24 @@ pub struct AermanLink {
     pub placement_translation: [f64; 3],
 }
 
-/// The platform: UAV, hex-rotor (eq22 layout) and arm. Validated by
+/// One rotor of a general geometry (`AermanModelParams.rotor_count` > 0).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct AermanRotor {
+    /// Hub position in the body frame (FRD), m.
+    pub position: [f64; 3],
+    /// Unit thrust direction in the body frame; all zero = `[0, 0, -1]`.
+    pub axis: [f64; 3],
+    /// +1 or -1, the sign of the reaction torque (eq22's s_i); 0 = +1.
+    pub spin: f64,
+    /// This rotor's `c_T`, N/(rad/s)²; 0 = `rotor_thrust_coeff`.
+    pub thrust_coeff: f64,
+    /// This rotor's `c_tau`, N m/(rad/s)²; 0 = `rotor_torque_coeff`.
+    pub torque_coeff: f64,
+}
+
+/// The platform: UAV, rotors (eq22 hexarotor or a general geometry) and
+/// arm. Validated by
 /// `aerman_controller_init` / `aerman_model_check`.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -160,6 +186,11 @@ pub struct AermanModelParams {
     /// Largest rate of change of a rotor's speed, rad/s², > 0; 0 = no limit
     /// (so a zero-initialised struct means ideal rotors).
     pub rotor_slew_rate: f64,
+    /// Number of rotors of a general geometry, 4..=`AERMAN_MAX_ROTORS`, in
+    /// `rotors`; 0 = the eq22 hexarotor of `rotor_arm_length`.
+    pub rotor_count: u32,
+    /// The rotors; entries past `rotor_count` are ignored.
+    pub rotors: [AermanRotor; AERMAN_MAX_ROTORS],
 }
 
 /// State-feedback gain of eq32, row-major 6×12: rows (ν1 x,y,z, ν2 φ,θ,ψ),
@@ -232,7 +263,7 @@ pub struct AermanMeasurement {
     pub specific_force: [f64; 3],
     /// Rotor speeds acting over the last step, rad/s; used if
     /// `has_rotor_speeds`, else the controller's own last command.
-    pub rotor_speeds: [f64; AERMAN_N_ROTORS],
+    pub rotor_speeds: [f64; AERMAN_MAX_ROTORS],
     /// Number of joints filled in; must equal the model's `n_links`.
     pub n_joints: u32,
     pub has_qdd: u32,
@@ -260,8 +291,11 @@ pub struct AermanSetpoint {
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AermanOutput {
-    /// Rotor speeds, rad/s, eq22 order, within [min_speed, max_speed].
-    pub rotor_speeds: [f64; AERMAN_N_ROTORS],
+    /// Rotor speeds, rad/s, rotor order, within [min_speed, max_speed] (a
+    /// failed rotor at min_speed); entries past `rotor_count` are 0.
+    pub rotor_speeds: [f64; AERMAN_MAX_ROTORS],
+    /// The model's number of rotors.
+    pub rotor_count: u32,
     /// `AERMAN_STATUS_*` bits (0 = nominal).
     pub status: u32,
     /// The refused input (an `AermanInput`, or `AERMAN_INPUT_N_JOINTS`) when
@@ -276,9 +310,15 @@ pub struct AermanOutput {
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AermanDiagnostics {
-    pub rotor_speeds: [f64; AERMAN_N_ROTORS],
+    pub rotor_speeds: [f64; AERMAN_MAX_ROTORS],
     /// The safe hover command, rad/s.
-    pub hover_speeds: [f64; AERMAN_N_ROTORS],
+    pub hover_speeds: [f64; AERMAN_MAX_ROTORS],
+    /// The model's number of rotors.
+    pub rotor_count: u32,
+    /// Bit i set: rotor i healthy (`aerman_controller_set_rotor_health`).
+    pub rotor_health: u32,
+    /// `AERMAN_LOST_*` bits: the axes lost at hover with that health.
+    pub lost_axes: u32,
     /// Outer-loop virtual input ν1, m/s², NED.
     pub nu1: [f64; 3],
     /// Attitude virtual input ν2, rad/s².
@@ -307,7 +347,7 @@ pub struct AermanDiagnostics {
     pub error_kind: i32,
     /// Rotor speeds the rotor model predicts delivered over the step, rad/s
     /// (the command itself for ideal rotors).
-    pub delivered_speeds: [f64; AERMAN_N_ROTORS],
+    pub delivered_speeds: [f64; AERMAN_MAX_ROTORS],
     /// Integral contributions used in the step: x, y, z in m/s² (NED, in
     /// ν1), yaw in rad/s² (in ν2).
     pub integral: [f64; 4],

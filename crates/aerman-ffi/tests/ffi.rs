@@ -68,7 +68,7 @@ fn ffi_step_equals_core_step() {
         for k in 0..500 {
             let mut m = measurement(&model, k);
             if k % 7 == 3 {
-                m.rotor_speeds = Some([700.0 + k as f64 * 0.1; 6]);
+                m.rotor_speeds = Some([700.0 + k as f64 * 0.1; 8]);
             }
             if k % 11 == 5 {
                 m.qdd = Some([0.3; 7]);
@@ -155,7 +155,7 @@ fn bad_inputs_give_the_safe_command() {
 
     let mut m = good;
     m.has_rotor_speeds = 1;
-    m.rotor_speeds = [-1.0; 6];
+    m.rotor_speeds = [-1.0; 8];
     let (code, out) = step(&mut st, &m, &csp);
     assert_eq!(code, AermanCode::SafeCommand);
     assert_eq!(

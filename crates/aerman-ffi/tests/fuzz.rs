@@ -96,7 +96,7 @@ fn c_step_survives_arbitrary_input() {
             AermanCode::SafeCommand => safe += 1,
             other => panic!("step {k}: {other:?}"),
         }
-        for w in out.rotor_speeds {
+        for w in out.rotor_speeds.into_iter().take(out.rotor_count as usize) {
             assert!(
                 w.is_finite() && w >= r.min_speed && w <= r.max_speed,
                 "step {k}: rotor speed {w}"

@@ -85,7 +85,8 @@ fn steps_allocate_nothing() {
     let sp = common::setpoint(&setpoint());
     let mut states = [common::zeroed_state(), common::zeroed_state()];
     let mut out = AermanOutput {
-        rotor_speeds: [0.0; 6],
+        rotor_speeds: [0.0; 8],
+        rotor_count: 0,
         status: 0,
         error_input: AERMAN_INPUT_NONE,
         error_kind: AERMAN_ERROR_KIND_NONE,

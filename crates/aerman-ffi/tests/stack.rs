@@ -108,7 +108,7 @@ fn one_step_fits_the_stack_budget() {
                     let mut m = common::measurement(&measurement(&model, k), n);
                     if k % 2 == 1 {
                         m.has_rotor_speeds = 1;
-                        m.rotor_speeds = [800.0; 6];
+                        m.rotor_speeds = [800.0; 8];
                     }
                     let sp = if k >= 20 { far } else { near };
                     let mut out = std::mem::MaybeUninit::<AermanOutput>::uninit();

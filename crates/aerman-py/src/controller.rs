@@ -24,6 +24,15 @@ fn gain_matrix(gains: &Bound<'_, PyAny>) -> PyResult<GainMatrix> {
 }
 
 /// An optional 3-vector argument; absent means zero.
+/// The names of [`aerman_core::allocation::lost`] bits.
+pub fn lost_names(bits: u32) -> Vec<&'static str> {
+    aerman_core::allocation::lost::NAMES
+        .iter()
+        .filter(|(b, _)| bits & b != 0)
+        .map(|(_, n)| *n)
+        .collect()
+}
+
 fn vec3_or_zero(name: &str, obj: Option<&Bound<'_, PyAny>>) -> PyResult<Vec3> {
     obj.map_or(Ok(Vec3::zeros()), |o| vec3_arg(name, o))
 }
@@ -129,8 +138,10 @@ impl PyController {
         setpoint_yaw_acceleration: f64,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let n = self.inner.model().n_links();
+        let nr = self.inner.model().rotors().count();
         let m = measurement(
             n,
+            nr,
             position,
             velocity,
             euler,
@@ -151,7 +162,46 @@ impl PyController {
         };
         let out = self.inner.step(&m, &sp);
         self.last = Some(out);
-        Ok(PyArray1::from_slice(py, &out.rotor_speeds))
+        Ok(PyArray1::from_slice(
+            py,
+            out.rotor_speeds.get(..nr).unwrap_or(&[]),
+        ))
+    }
+
+    /// Mark failed rotors: one bool per rotor, True = healthy. Allocation
+    /// and the estimator drop the failed ones (commanded at min_speed), the
+    /// hover command is recomputed; returns the names of the axes lost at
+    /// hover ("roll", "pitch", "thrust", "yaw"). When roll, pitch or
+    /// thrust is lost every step reports `control_lost` with the safe
+    /// command.
+    fn set_rotor_health(&mut self, healthy: Vec<bool>) -> PyResult<Vec<&'static str>> {
+        let nr = self.inner.model().rotors().count();
+        if healthy.len() != nr {
+            return Err(PyValueError::new_err(format!(
+                "healthy: expected {nr} bools (one per rotor), got {}",
+                healthy.len()
+            )));
+        }
+        let mask = healthy
+            .iter()
+            .enumerate()
+            .fold(0u32, |m, (i, h)| if *h { m | (1 << i) } else { m });
+        Ok(lost_names(self.inner.set_rotor_health(mask)))
+    }
+
+    /// One bool per rotor, True = healthy.
+    #[getter]
+    fn rotor_health(&self) -> Vec<bool> {
+        let h = self.inner.rotor_health();
+        (0..self.inner.model().rotors().count())
+            .map(|i| (h >> i) & 1 == 1)
+            .collect()
+    }
+
+    /// Names of the axes lost at hover with the current rotor health.
+    #[getter]
+    fn lost_axes(&self) -> Vec<&'static str> {
+        lost_names(self.inner.lost_axes())
     }
 
     /// Forget all state.
@@ -172,10 +222,11 @@ impl PyController {
         status_names(self.status())
     }
 
-    /// The safe hover command, rad/s.
+    /// The safe hover command, rad/s, one per rotor.
     #[getter]
     fn hover_speeds<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        PyArray1::from_slice(py, self.inner.hover_speeds())
+        let nr = self.inner.model().rotors().count();
+        PyArray1::from_slice(py, self.inner.hover_speeds().get(..nr).unwrap_or(&[]))
     }
 
     /// The gain matrix in use, (6, 12).
@@ -198,6 +249,7 @@ impl PyController {
     /// Everything the last step produced (None before the first step).
     #[getter]
     fn last(&self) -> Option<PyStepInfo> {
-        self.last.map(PyStepInfo::new)
+        let nr = self.inner.model().rotors().count();
+        self.last.map(|o| PyStepInfo::new(o, nr))
     }
 }

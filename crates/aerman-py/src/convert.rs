@@ -179,6 +179,7 @@ pub fn kind_text(k: ErrorKind) -> &'static str {
         ErrorKind::WrongLength => "has the wrong length for the model",
         ErrorKind::BadRange => "must be greater than the lower limit",
         ErrorKind::GimbalLock => "pitch is at +-pi/2, where T(Phi) is singular",
+        ErrorKind::NotUnit => "must be a unit vector (axis) or +1/-1 (spin)",
     }
 }
 
@@ -247,11 +248,14 @@ pub fn err_config(e: ConfigError) -> PyErr {
 /// The model-file path of a field (as in the TOML schema).
 pub fn field_path(e: &CoreModelError) -> String {
     let link = |leaf: &str| format!("arm.links[{}].{leaf}", e.link);
+    let rotor = |leaf: &str| format!("rotors.rotor[{}].{leaf}", e.link);
     match e.field {
         Field::Gravity => "gravity".into(),
         Field::UavMass => "uav.mass".into(),
         Field::UavInertia => "uav.inertia".into(),
         Field::RotorArmLength => "rotors.arm_length".into(),
+        Field::RotorThrustCoeff if e.link >= 0 => rotor("thrust_coeff"),
+        Field::RotorTorqueCoeff if e.link >= 0 => rotor("torque_coeff"),
         Field::RotorThrustCoeff => "rotors.thrust_coeff".into(),
         Field::RotorTorqueCoeff => "rotors.torque_coeff".into(),
         Field::RotorMinSpeed => "rotors.min_speed".into(),
@@ -267,6 +271,10 @@ pub fn field_path(e: &CoreModelError) -> String {
         Field::LinkPlacementTranslation => link("placement.translation"),
         Field::RotorTimeConstant => "rotors.time_constant".into(),
         Field::RotorSlewRate => "rotors.slew_rate".into(),
+        Field::RotorCount => "rotors.rotor".into(),
+        Field::RotorPosition => rotor("position"),
+        Field::RotorAxis => rotor("axis"),
+        Field::RotorSpin => rotor("spin"),
     }
 }
 
@@ -279,6 +287,7 @@ pub fn err_model(e: CoreModelError) -> PyErr {
         (Field::RotorTimeConstant, ErrorKind::NotPositive) => {
             "must be non-negative (0 = ideal rotors)"
         }
+        (Field::RotorCount, _) => "must hold between 4 and MAX_ROTORS rotors",
         (Field::RotorSlewRate, ErrorKind::NonFinite) => {
             "must be a positive number (None = no limit)"
         }

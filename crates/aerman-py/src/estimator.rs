@@ -2,6 +2,7 @@
 
 use crate::convert::{err_config, err_input, to_np_vec3, vec3_arg, ArrayArg, JointArg};
 use crate::{core_model, Vec3Pair};
+use aerman_core::allocation::MAX_ROTORS;
 use aerman_core::disturbance::TauForm;
 use aerman_core::estimator::{DisturbanceEstimator, Estimate, EstimatorNoise, Measurement};
 use aerman_core::{Real, MAX_LINKS};
@@ -82,6 +83,7 @@ fn joint_fixed(name: &str, obj: &Bound<'_, PyAny>, n: usize) -> PyResult<[Real; 
 #[allow(clippy::too_many_arguments)]
 pub fn measurement(
     n: usize,
+    n_rotors: usize,
     position: &Bound<'_, PyAny>,
     velocity: &Bound<'_, PyAny>,
     euler: &Bound<'_, PyAny>,
@@ -94,10 +96,11 @@ pub fn measurement(
 ) -> PyResult<Measurement> {
     let rotor_speeds = match rotor_speeds {
         Some(obj) => {
-            let mut w = [0.0; 6];
-            if !crate::convert::copy_f64_vector(obj, &mut w) {
+            let mut w = [0.0; MAX_ROTORS];
+            let head = w.get_mut(..n_rotors).unwrap_or(&mut []);
+            if !crate::convert::copy_f64_vector(obj, head) {
                 let a: ArrayArg<'_> = crate::convert::array_arg("rotor_speeds", obj)?;
-                crate::convert::check_shape("rotor_speeds", &a, &[6])?;
+                crate::convert::check_shape("rotor_speeds", &a, &[n_rotors])?;
                 for (d, s) in w.iter_mut().zip(a.as_array().iter()) {
                     *d = *s;
                 }
@@ -251,6 +254,7 @@ impl PyDisturbanceEstimator {
         let n = self.inner.model().n_links();
         let m = measurement(
             n,
+            self.inner.model().rotors().count(),
             position,
             velocity,
             euler,

@@ -131,7 +131,9 @@ impl PyModel {
     #[new]
     #[pyo3(signature = (*, gravity, uav_mass, uav_inertia, arm_length, thrust_coeff, torque_coeff,
         min_speed, max_speed, base_position, base_rotation, dh, link_mass, link_com, link_inertia,
-        placement_rotation=None, placement_translation=None, time_constant=0.0, slew_rate=None))]
+        placement_rotation=None, placement_translation=None, time_constant=0.0, slew_rate=None,
+        rotor_position=None, rotor_axis=None, rotor_spin=None, rotor_thrust_coeff=None,
+        rotor_torque_coeff=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         gravity: f64,
@@ -152,6 +154,11 @@ impl PyModel {
         placement_translation: Option<&Bound<'_, PyAny>>,
         time_constant: f64,
         slew_rate: Option<f64>,
+        rotor_position: Option<&Bound<'_, PyAny>>,
+        rotor_axis: Option<&Bound<'_, PyAny>>,
+        rotor_spin: Option<&Bound<'_, PyAny>>,
+        rotor_thrust_coeff: Option<&Bound<'_, PyAny>>,
+        rotor_torque_coeff: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
         let dh = convert::array_arg("dh", dh)?;
         let shape = dh.shape().to_vec();
@@ -218,6 +225,13 @@ impl PyModel {
             max_speed,
             time_constant,
             slew_rate: slew_rate.unwrap_or(f64::INFINITY),
+            geometry: allocation::geometry_args(
+                rotor_position,
+                rotor_axis,
+                rotor_spin,
+                rotor_thrust_coeff,
+                rotor_torque_coeff,
+            )?,
         };
         let inner = core::Model::new(
             gravity,
@@ -407,6 +421,9 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(allocation::allocate, m)?)?;
     m.add_function(wrap_pyfunction!(allocation::thrust_attitude, m)?)?;
     m.add_function(wrap_pyfunction!(allocation::rotor_layout, m)?)?;
+    m.add_function(wrap_pyfunction!(allocation::rotor_geometry, m)?)?;
+    m.add_function(wrap_pyfunction!(allocation::effectiveness, m)?)?;
+    m.add("MAX_ROTORS", aerman_core::allocation::MAX_ROTORS)?;
     m.add_function(wrap_pyfunction!(allocation::rotation_zyx, m)?)?;
     Ok(())
 }

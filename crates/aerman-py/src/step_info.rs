@@ -88,11 +88,12 @@ impl PyTorqueTerms {
 #[pyclass(name = "StepInfo", module = "aerman._core", frozen)]
 pub struct PyStepInfo {
     out: ControlOutput,
+    n_rotors: usize,
 }
 
 impl PyStepInfo {
-    pub fn new(out: ControlOutput) -> Self {
-        Self { out }
+    pub fn new(out: ControlOutput, n_rotors: usize) -> Self {
+        Self { out, n_rotors }
     }
     fn has(&self, bit: u32) -> bool {
         self.out.status.has(bit)
@@ -101,16 +102,25 @@ impl PyStepInfo {
 
 #[pymethods]
 impl PyStepInfo {
-    /// Rotor speeds commanded, (6,) rad/s, eq22 order.
+    /// Rotor speeds commanded, (n_rotors,) rad/s, rotor order.
     #[getter]
     fn rotor_speeds<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        PyArray1::from_slice(py, &self.out.rotor_speeds)
+        PyArray1::from_slice(
+            py,
+            self.out.rotor_speeds.get(..self.n_rotors).unwrap_or(&[]),
+        )
     }
     /// Rotor speeds the rotor model predicts delivered over this step,
-    /// (6,) rad/s, eq22 order (the command itself for ideal rotors).
+    /// (n_rotors,) rad/s, rotor order (the command itself for ideal rotors).
     #[getter]
     fn delivered_speeds<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        PyArray1::from_slice(py, &self.out.delivered_speeds)
+        PyArray1::from_slice(
+            py,
+            self.out
+                .delivered_speeds
+                .get(..self.n_rotors)
+                .unwrap_or(&[]),
+        )
     }
     /// Integral contributions used in this step, (4,): x, y, z in m/s²
     /// (NED, added to `nu1`) and yaw in rad/s² (added to `nu2`); zeros

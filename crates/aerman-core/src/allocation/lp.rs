@@ -1,25 +1,30 @@
 //! The exact solvers of the saturated allocation: the null space of the
-//! eq22 mix and the range of a linear functional over the box of squared
+//! effectiveness matrix and the range of a linear functional over the box of squared
 //! speeds cut by equalities, by enumerating the basic solutions (no
 //! iteration, no tolerance on convergence).
 
-use super::{RotorVec, N_ROTORS};
+use super::{dot, RotorVec, MAX_ROTORS};
 use crate::{math, Real};
 use nalgebra::{SMatrix, SVector};
 
-/// Two orthonormal vectors orthogonal to the rows of `mix`: Gram-Schmidt of
-/// the unit vectors against the orthonormalised rows, keeping the two with
-/// the largest residuals.
-pub(super) fn null_space(mix: &SMatrix<Real, 4, N_ROTORS>) -> SMatrix<Real, N_ROTORS, 2> {
-    let mut basis: [RotorVec; N_ROTORS] = [RotorVec::zeros(); N_ROTORS];
+/// An orthonormal basis of the null space of `mix` over the healthy
+/// rotors (bit i of `health`), at most 4 vectors, and their number:
+/// Gram-Schmidt of the healthy rotors' unit vectors against the
+/// orthonormalised rows, taking them in order of their residuals.
+pub(super) fn null_space(
+    mix: &SMatrix<Real, 4, MAX_ROTORS>,
+    health: u32,
+) -> (SMatrix<Real, MAX_ROTORS, 4>, usize) {
+    let norm = |v: &RotorVec| math::sqrt(dot(v, v));
+    let mut basis: [RotorVec; MAX_ROTORS] = [RotorVec::zeros(); MAX_ROTORS];
     let mut nb = 0usize;
-    let push = |v: RotorVec, basis: &mut [RotorVec; N_ROTORS], nb: &mut usize| {
+    let push = |v: RotorVec, basis: &mut [RotorVec; MAX_ROTORS], nb: &mut usize| {
         let mut w = v;
         for b in basis.iter().take(*nb) {
-            w -= b * b.dot(&w);
+            w -= b * dot(b, &w);
         }
-        let n = w.norm();
-        if n > 1e-9 * v.norm().max(Real::MIN_POSITIVE) {
+        let n = norm(&w);
+        if n > 1e-9 * norm(&v).max(Real::MIN_POSITIVE) {
             if let Some(slot) = basis.get_mut(*nb) {
                 *slot = w / n;
                 *nb += 1;
@@ -33,10 +38,15 @@ pub(super) fn null_space(mix: &SMatrix<Real, 4, N_ROTORS>) -> SMatrix<Real, N_RO
         push(row.transpose(), &mut basis, &mut nb);
     }
     let rows = nb;
-    let mut out = SMatrix::<Real, N_ROTORS, 2>::zeros();
+    let healthy = |i: usize| (health >> i) & 1 == 1;
+    let wanted = (0..MAX_ROTORS)
+        .filter(|i| healthy(*i))
+        .count()
+        .saturating_sub(rows);
+    let mut out = SMatrix::<Real, MAX_ROTORS, 4>::zeros();
     let mut found = 0usize;
-    // Try the unit vectors in order of their residual after the rows.
-    let mut order: [(Real, usize); N_ROTORS] = [(0.0, 0); N_ROTORS];
+    // Try the healthy unit vectors in order of their residual after the rows.
+    let mut order: [(Real, usize); MAX_ROTORS] = [(0.0, 0); MAX_ROTORS];
     for (i, o) in order.iter_mut().enumerate() {
         let mut e = RotorVec::zeros();
         if let Some(v) = e.get_mut(i) {
@@ -44,13 +54,13 @@ pub(super) fn null_space(mix: &SMatrix<Real, 4, N_ROTORS>) -> SMatrix<Real, N_RO
         }
         let mut w = e;
         for b in basis.iter().take(rows) {
-            w -= b * b.dot(&w);
+            w -= b * dot(b, &w);
         }
-        *o = (w.norm(), i);
+        *o = (if healthy(i) { norm(&w) } else { -1.0 }, i);
     }
     order.sort_unstable_by(|a, b| b.0.total_cmp(&a.0));
-    for &(_, i) in order.iter() {
-        if found == 2 {
+    for &(r, i) in order.iter() {
+        if found == wanted.min(4) || r < 0.0 {
             break;
         }
         let mut e = RotorVec::zeros();
@@ -65,7 +75,7 @@ pub(super) fn null_space(mix: &SMatrix<Real, 4, N_ROTORS>) -> SMatrix<Real, N_RO
             found += 1;
         }
     }
-    out
+    (out, found)
 }
 
 /// Smallest and largest value of a linear functional over a polytope, with
@@ -79,13 +89,13 @@ pub(super) struct LpRange {
 }
 
 /// `lp_range_K(a, b, c, lo, hi)`: the range of `c·u` over
-/// `{u : a u = b, lo ≤ u ≤ hi}` (`a` is K×6), by enumerating basic solutions:
+/// `{u : a u = b, lo ≤ u ≤ hi}` (`a` is K×`MAX_ROTORS`), by enumerating basic solutions:
 /// K free variables solved from the equalities, the others at a bound.
 /// `None` when the set is empty.
 macro_rules! lp_range_impl {
     ($name:ident, $k:literal) => {
         pub(super) fn $name(
-            a: &SMatrix<Real, $k, N_ROTORS>,
+            a: &SMatrix<Real, $k, MAX_ROTORS>,
             b: &SVector<Real, $k>,
             c: &RotorVec,
             lo: Real,
@@ -93,14 +103,14 @@ macro_rules! lp_range_impl {
         ) -> Option<LpRange> {
             let tol = 1e-9 * (hi.abs() + 1.0);
             let mut best: Option<LpRange> = None;
-            for free_mask in 0u32..(1 << N_ROTORS) {
+            for free_mask in 0u32..(1 << MAX_ROTORS) {
                 if free_mask.count_ones() != $k {
                     continue;
                 }
                 let mut free = [0usize; $k];
-                let mut bound = [0usize; N_ROTORS];
+                let mut bound = [0usize; MAX_ROTORS];
                 let (mut nf, mut nb) = (0usize, 0usize);
-                for j in 0..N_ROTORS {
+                for j in 0..MAX_ROTORS {
                     let slot = if (free_mask >> j) & 1 == 1 {
                         nf += 1;
                         free.get_mut(nf - 1)
@@ -140,7 +150,7 @@ macro_rules! lp_range_impl {
                             *x = math::clamp(*v, lo, hi);
                         }
                     }
-                    let val = c.dot(&u);
+                    let val = dot(c, &u);
                     best = Some(match best {
                         None => LpRange {
                             min: val,

@@ -1,9 +1,14 @@
-//! Hex-rotor allocation (eq22): rotor speeds ↔ thrust and body torque,
-//! with rotor limits and a fixed desaturation order.
+//! Rotor allocation (eq22 generalised to any geometry): rotor speeds ↔
+//! thrust and body torque, with rotor limits, failed rotors and a fixed
+//! desaturation order.
 //!
-//! Layout read from eq22 (`docs/derivations.md#eq22`): rotor i at `(x_i, y_i)` in Σ_B, thrust
-//! `f_i = c_T ω_i²` along `−z_B`, yaw torque `s_i c_τ ω_i²`, so
-//! `F_t = Σ f_i`, `τx = −Σ y_i f_i`, `τy = Σ x_i f_i`, `τz = Σ s_i c_τ ω_i²`.
+//! Rotor i at `p_i` (Σ_B, m) with unit thrust axis `a_i`, spin `s_i` and
+//! coefficients `c_T,i`, `c_τ,i` gives the force `c_T,i ω_i² a_i` and the
+//! torque `c_T,i ω_i² p_i × a_i − s_i c_τ,i ω_i² a_i` about O
+//! (`docs/platforms.md#rotors`); `F_t` is the thrust along `−z_B`. For the
+//! eq22 hexarotor (`a_i = −z_B`, `docs/derivations.md#eq22`) this is
+//! `F_t = Σ f_i`, `τx = −Σ y_i f_i`, `τy = Σ x_i f_i`, `τz = Σ s_i c_τ ω_i²`,
+//! with the layout
 //!
 //! | rotor | x | y | s |
 //! |---|---|---|---|
@@ -19,31 +24,46 @@
 //! 1. roll and pitch torque: the demanded vector if any rotor setting gives
 //!    it, else the largest fraction of it in the same direction;
 //! 2. thrust: the feasible value nearest the demand, given 1;
-//! 3. yaw torque (last: a hex-rotor's yaw authority is small): the feasible
-//!    value nearest the demand, given 1 and 2.
+//! 3. yaw torque (last: a multirotor's yaw authority is small): the
+//!    feasible value nearest the demand, given 1 and 2.
 //!
 //! The common case costs one minimum-norm solution: when it fits the limits
 //! it delivers everything and is returned. Otherwise each stage is a small
-//! linear program over the six squared speeds, solved exactly by enumerating
-//! the vertices of the box cut by the stage's equalities (at most 240
-//! k×k solves, k ≤ 3; no iteration, no tolerance on convergence).
+//! linear program over the squared speeds, solved exactly by enumerating
+//! the vertices of the box cut by the stage's equalities (k×k solves,
+//! k ≤ 3; no tolerance on convergence).
+//!
+//! Failed rotors ([`Allocator::with_health`]) have a zero column: they are
+//! commanded `min_speed` and never counted. An axis whose effectiveness row
+//! does not rise the rank over the healthy rotors is lost ([`lost`]); then
+//! no matrix is inverted and only the linear programs run.
+//!
+//! This module is over 400 lines because it holds the geometry, the fast
+//! path and the prioritised stages; the solvers are in `lp.rs`, the rank
+//! test and the general minimum-norm stage in `lost.rs`.
 
+pub mod lost;
 mod lp;
 
 use crate::math;
-use crate::model::RotorParams;
+use crate::model::{Rotor, RotorParams};
 use crate::{Real, Vec3};
 use lp::{lp_range_1, lp_range_2, lp_range_3, null_space};
 use nalgebra::{SMatrix, SVector};
 
-/// Number of rotors.
-pub const N_ROTORS: usize = 6;
-/// Rotor speeds (rad/s) or squared speeds, eq22 order.
-pub type RotorVec = SVector<Real, N_ROTORS>;
+/// Largest number of rotors a model holds (compile time; the fixed size of
+/// every rotor array).
+pub const MAX_ROTORS: usize = 8;
+/// The length of the rotor arrays, [`MAX_ROTORS`] (the model's count is
+/// [`RotorParams::count`]; slots past it are zero).
+pub const N_ROTORS: usize = MAX_ROTORS;
+/// Rotor speeds (rad/s) or squared speeds, rotor order; slots past the
+/// model's count are zero.
+pub type RotorVec = SVector<Real, MAX_ROTORS>;
 
 const S3: Real = 0.866_025_403_784_438_6; // √3/2
 /// `(x_i/d, y_i/d, s_i)` per rotor.
-const LAYOUT: [(Real, Real, Real); N_ROTORS] = [
+const LAYOUT: [(Real, Real, Real); 6] = [
     (0.0, 1.0, -1.0),
     (0.0, -1.0, 1.0),
     (S3, -0.5, -1.0),
@@ -54,9 +74,49 @@ const LAYOUT: [(Real, Real, Real); N_ROTORS] = [
 
 /// eq22 layout for rotor distance `d` (m): per rotor `[x_i, y_i, s_i]`,
 /// position in Σ_B (m) and the sign of its reaction (yaw) torque. The one
-/// source of the layout: the allocator, the bindings and the simulator use it.
-pub fn rotor_layout(d: Real) -> [[Real; 3]; N_ROTORS] {
+/// source of the layout: `RotorParams::resolved` builds the default
+/// geometry from it.
+pub fn rotor_layout(d: Real) -> [[Real; 3]; 6] {
     LAYOUT.map(|(x, y, s)| [x * d, y * d, s])
+}
+
+/// Sequential dot product (the order of a plain loop, for every length).
+pub(crate) fn dot(a: &RotorVec, b: &RotorVec) -> Real {
+    a.iter().zip(b.iter()).fold(0.0, |s, (x, y)| s + x * y)
+}
+
+/// One rotor's effectiveness column `[F_t; τ]` per squared speed
+/// (module docs): thrust along `−z_B` (N), torque about O (N m, Σ_B).
+pub fn effectiveness_column(r: &Rotor, thrust_coeff: Real, torque_coeff: Real) -> [Real; 4] {
+    let (p, a) = (&r.position_b, &r.axis_b);
+    let pxa = [
+        p.y * a.z - p.z * a.y,
+        p.z * a.x - p.x * a.z,
+        p.x * a.y - p.y * a.x,
+    ];
+    let k = r.spin * torque_coeff;
+    [
+        -a.z * thrust_coeff,
+        thrust_coeff * pxa[0] - k * a.x,
+        thrust_coeff * pxa[1] - k * a.y,
+        thrust_coeff * pxa[2] - k * a.z,
+    ]
+}
+
+/// The effectiveness matrix of all rotors (columns past the count zero)
+/// and the count.
+pub fn effectiveness(r: &RotorParams) -> (SMatrix<Real, 4, MAX_ROTORS>, usize) {
+    let g = r.resolved();
+    let mut mix = SMatrix::<Real, 4, MAX_ROTORS>::zeros();
+    for (rotor, mut c) in g.as_slice().iter().zip(mix.column_iter_mut()) {
+        let col = effectiveness_column(
+            rotor,
+            rotor.thrust_coeff.unwrap_or(r.thrust_coeff),
+            rotor.torque_coeff.unwrap_or(r.torque_coeff),
+        );
+        c.copy_from(&nalgebra::Vector4::from(col));
+    }
+    (mix, g.count)
 }
 
 /// A thrust and body-torque pair: `F_t` (N, along −z_B), `τ` (N m, Σ_B).
@@ -89,49 +149,159 @@ impl Saturation {
     }
 }
 
-/// eq22 and its constrained inverse for one rotor set.
+/// The effectiveness of one rotor set and its constrained inverse.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Allocator {
-    /// eq22: `[F_t; τ] = M ω²`.
-    mix: SMatrix<Real, 4, N_ROTORS>,
-    /// Minimum-norm right inverse `Mᵀ (M Mᵀ)⁻¹` (from a Cholesky solve).
-    pinv: SMatrix<Real, N_ROTORS, 4>,
-    /// Orthonormal basis of the null space of `M` (6 − 4 = 2 columns).
-    null: SMatrix<Real, N_ROTORS, 2>,
+    /// `[F_t; τ] = M ω²` over the healthy rotors (failed and unused
+    /// columns zero).
+    mix: SMatrix<Real, 4, MAX_ROTORS>,
+    /// The geometry's matrix, every rotor (for [`Allocator::with_health`]).
+    full: SMatrix<Real, 4, MAX_ROTORS>,
+    /// Minimum-norm right inverse `Mᵀ (M Mᵀ)⁻¹` (from a Cholesky solve);
+    /// zero when an axis is lost.
+    pinv: SMatrix<Real, MAX_ROTORS, 4>,
+    /// Orthonormal basis of the null space of `M` over the healthy rotors
+    /// (`null_dim` columns: healthy count − 4).
+    null: SMatrix<Real, MAX_ROTORS, 4>,
+    null_dim: usize,
+    count: usize,
+    /// Bit i set: rotor i is healthy (only bits below `count`).
+    health: u32,
+    /// The axes lost over the healthy rotors ([`lost`] bits).
+    lost: u32,
+    /// The thrust column of `pinv` is uniform (eq22 and every symmetric
+    /// layout): the fast path shifts all rotors equally.
+    uniform: bool,
     u_min: Real,
     u_max: Real,
 }
 
 impl Allocator {
-    /// Build from validated rotor parameters.
+    /// Build from validated rotor parameters, every rotor healthy.
     pub fn new(r: &RotorParams) -> Self {
-        let d = r.arm_length;
-        let mut mix = SMatrix::<Real, 4, N_ROTORS>::zeros();
-        for ((x, y, s), mut c) in LAYOUT.iter().zip(mix.column_iter_mut()) {
-            c.copy_from(&nalgebra::Vector4::new(
-                r.thrust_coeff,
-                -y * d * r.thrust_coeff,
-                x * d * r.thrust_coeff,
-                s * r.torque_coeff,
-            ));
-        }
-        let mmt = mix * mix.transpose();
-        // M Mᵀ is diagonal and positive for this layout with positive
-        // coefficients (validated by Model::new), so Cholesky succeeds.
-        let pinv = match mmt.cholesky() {
-            Some(ch) => ch.solve(&mix).transpose(),
-            None => SMatrix::zeros(),
+        let (full, count) = effectiveness(r);
+        let all = if count >= 32 {
+            u32::MAX
+        } else {
+            (1u32 << count) - 1
         };
-        Self {
-            mix,
-            pinv,
-            null: null_space(&mix),
-            u_min: r.min_speed * r.min_speed,
-            u_max: r.max_speed * r.max_speed,
-        }
+        Self::build(
+            full,
+            count,
+            all,
+            r.min_speed * r.min_speed,
+            r.max_speed * r.max_speed,
+        )
     }
 
-    /// eq22: the wrench of the given rotor speeds (rad/s).
+    /// The same rotors with rotor i failed where bit i of `healthy` is clear
+    /// (bits at or past the count are ignored).
+    pub fn with_health(&self, healthy: u32) -> Self {
+        let all = if self.count >= 32 {
+            u32::MAX
+        } else {
+            (1u32 << self.count) - 1
+        };
+        Self::build(self.full, self.count, healthy & all, self.u_min, self.u_max)
+    }
+
+    fn build(
+        full: SMatrix<Real, 4, MAX_ROTORS>,
+        count: usize,
+        health: u32,
+        u_min: Real,
+        u_max: Real,
+    ) -> Self {
+        let mut mix = full;
+        for (i, mut c) in mix.column_iter_mut().enumerate() {
+            if (health >> i) & 1 == 0 {
+                c.fill(0.0);
+            }
+        }
+        let lost = lost::structural(&full, &mix);
+        let mmt = mix * mix.transpose();
+        // M Mᵀ is positive definite when no axis is lost (the rank test of
+        // `lost`), so Cholesky succeeds; otherwise nothing is inverted.
+        let pinv = match (lost, mmt.cholesky()) {
+            (0, Some(ch)) => ch.solve(&mix).transpose(),
+            _ => SMatrix::zeros(),
+        };
+        let (null, null_dim) = null_space(&mix, health);
+        let mut a = Self {
+            mix,
+            full,
+            pinv,
+            null,
+            null_dim,
+            count,
+            health,
+            lost,
+            uniform: false,
+            u_min,
+            u_max,
+        };
+        if lost == 0 {
+            let t = a.pinv.column(0).into_owned();
+            let mean = a.mean_active(&t);
+            let uniform = a.active().all(|i| {
+                t.get(i)
+                    .is_some_and(|v| (v - mean).abs() <= 1e-9 * mean.abs())
+            });
+            a.uniform = uniform;
+        }
+        a
+    }
+
+    /// The healthy rotors' indices.
+    fn active(&self) -> impl Iterator<Item = usize> + '_ {
+        (0..self.count).filter(move |i| (self.health >> i) & 1 == 1)
+    }
+    fn mean_active(&self, v: &RotorVec) -> Real {
+        let (sum, n) = self.active().fold((0.0, 0usize), |(s, n), i| {
+            (s + v.get(i).copied().unwrap_or(0.0), n + 1)
+        });
+        sum / (n.max(1) as Real)
+    }
+    fn min_max_active(&self, v: &RotorVec) -> (Real, Real) {
+        self.active()
+            .filter_map(|i| v.get(i).copied())
+            .fold((Real::INFINITY, Real::NEG_INFINITY), |(lo, hi), x| {
+                (lo.min(x), hi.max(x))
+            })
+    }
+    /// Squared speeds → speeds: failed rotors at `min_speed`, unused slots 0.
+    fn speeds(&self, u: &RotorVec) -> RotorVec {
+        RotorVec::from_fn(|i, _| {
+            if i >= self.count {
+                0.0
+            } else if (self.health >> i) & 1 == 0 {
+                math::sqrt(self.u_min)
+            } else {
+                math::sqrt(u.get(i).copied().unwrap_or(self.u_min))
+            }
+        })
+    }
+
+    /// Number of rotors.
+    pub fn count(&self) -> usize {
+        self.count
+    }
+    /// Bit i set: rotor i is healthy.
+    pub fn health(&self) -> u32 {
+        self.health
+    }
+    /// The axes that no setting of the healthy rotors can move
+    /// independently of the higher priorities ([`lost`] bits; rank test).
+    pub fn lost_axes(&self) -> u32 {
+        self.lost
+    }
+    /// The effectiveness matrix over the healthy rotors (columns past the
+    /// count and of failed rotors zero), rows `F_t, τx, τy, τz`.
+    pub fn matrix(&self) -> &SMatrix<Real, 4, MAX_ROTORS> {
+        &self.mix
+    }
+
+    /// The wrench of the given rotor speeds (rad/s) over the healthy rotors.
     pub fn wrench(&self, speeds: &RotorVec) -> Wrench {
         let u = speeds.component_mul(speeds);
         let w = self.mix * u;
@@ -141,9 +311,40 @@ impl Allocator {
         }
     }
 
+    /// The axes lost at hover with thrust `weight` (N): the rank test's
+    /// ([`Allocator::lost_axes`]), and [`lost::THRUST`] when no setting
+    /// gives `weight` with zero roll and pitch torque, [`lost::YAW`] when
+    /// none gives it with zero yaw torque too (exact linear programs).
+    pub fn hover_lost(&self, weight: Real) -> u32 {
+        let mut lost = self.lost;
+        if lost & (lost::ROLL | lost::PITCH) != 0 {
+            return lost | lost::THRUST | lost::YAW;
+        }
+        let (lo, hi) = (self.u_min, self.u_max);
+        let row = |k: usize| -> RotorVec { self.mix.row(k).transpose() };
+        let a2 =
+            SMatrix::<Real, 2, MAX_ROTORS>::from_rows(&[row(1).transpose(), row(2).transpose()]);
+        let thrust_ok = lp_range_2(&a2, &nalgebra::Vector2::zeros(), &row(0), lo, hi)
+            .is_some_and(|r| r.min <= weight && weight <= r.max);
+        if !thrust_ok {
+            return lost | lost::THRUST | lost::YAW;
+        }
+        let a3 = SMatrix::<Real, 3, MAX_ROTORS>::from_rows(&[
+            row(1).transpose(),
+            row(2).transpose(),
+            row(0).transpose(),
+        ]);
+        let yaw_ok = lp_range_3(&a3, &Vec3::new(0.0, 0.0, weight), &row(3), lo, hi)
+            .is_some_and(|r| r.min <= 0.0 && 0.0 <= r.max);
+        if !yaw_ok {
+            lost |= lost::YAW;
+        }
+        lost
+    }
+
     /// Largest thrust the rotors can give, N.
     pub fn max_thrust(&self) -> Real {
-        self.mix.row(0).sum() * self.u_max
+        self.mix.row(0).iter().fold(0.0, |s, v| s + v) * self.u_max
     }
 
     /// Rotor speeds (rad/s) for a demanded wrench within the rotor limits,
@@ -151,18 +352,38 @@ impl Allocator {
     /// Non-finite demands give all rotors at `min_speed` and full deficits.
     pub fn allocate(&self, demand: &Wrench) -> (RotorVec, Saturation) {
         let finite = demand.thrust.is_finite() && demand.torque_b.iter().all(|v| v.is_finite());
+        let floor = RotorVec::repeat(self.u_min);
         if !finite {
-            let u = RotorVec::repeat(self.u_min);
-            return (u.map(math::sqrt), self.deficit(demand, &u));
+            return (self.speeds(&floor), self.deficit(demand, &floor));
         }
-        let (w, sat) = self.allocate_fast(demand);
+        let (w, sat) = if self.lost != 0 {
+            (self.speeds(&floor), self.deficit(demand, &floor))
+        } else if self.uniform {
+            self.allocate_fast(demand)
+        } else {
+            self.allocate_pinv(demand)
+        };
         if !sat.any() {
             return (w, sat);
         }
         match self.allocate_exact(demand) {
-            Some(u) => (u.map(math::sqrt), self.deficit(demand, &u)),
+            Some(u) => (self.speeds(&u), self.deficit(demand, &u)),
             None => (w, sat),
         }
+    }
+
+    /// The minimum-norm solution clamped to the limits (layouts whose
+    /// thrust column is not uniform); exact whenever it reports no
+    /// saturation.
+    fn allocate_pinv(&self, demand: &Wrench) -> (RotorVec, Saturation) {
+        let b = nalgebra::Vector4::new(
+            demand.thrust,
+            demand.torque_b.x,
+            demand.torque_b.y,
+            demand.torque_b.z,
+        );
+        let u = (self.pinv * b).map(|v| math::clamp(v, self.u_min, self.u_max));
+        (self.speeds(&u), self.deficit(demand, &u))
     }
 
     /// Minimum-norm allocation with a uniform thrust shift and a yaw scale;
@@ -173,14 +394,16 @@ impl Allocator {
         let mut rp = col(1) * demand.torque_b.x + col(2) * demand.torque_b.y;
         let thrust_dir = col(0);
         // 1. roll/pitch: fit the spread into the range.
-        let spread = rp.max() - rp.min();
+        let (rp_min, rp_max) = self.min_max_active(&rp);
+        let spread = rp_max - rp_min;
         if spread > hi - lo {
             rp *= (hi - lo) / spread;
         }
         // 2. thrust: uniform offset, nearest feasible to the demand. The
-        // thrust column of the right inverse is uniform for this layout.
-        let per_rotor = thrust_dir.mean() * demand.thrust;
-        let c = math::clamp(per_rotor, lo - rp.min(), hi - rp.max());
+        // thrust column of the right inverse is uniform (`uniform`).
+        let per_rotor = self.mean_active(&thrust_dir) * demand.thrust;
+        let (rp_min, rp_max) = self.min_max_active(&rp);
+        let c = math::clamp(per_rotor, lo - rp_min, hi - rp_max);
         let mut u = rp.add_scalar(c);
         // 3. yaw: largest fraction that fits.
         let yaw = col(3) * demand.torque_b.z;
@@ -195,7 +418,7 @@ impl Allocator {
         u += yaw * alpha;
         // Round-off guard: keep strictly inside the limits.
         u = u.map(|v| math::clamp(v, lo, hi));
-        (u.map(math::sqrt), self.deficit(demand, &u))
+        (self.speeds(&u), self.deficit(demand, &u))
     }
 
     /// The three prioritised stages as exact linear programs (module docs).
@@ -210,7 +433,7 @@ impl Allocator {
             let (ux, uy) = (d.x / dn, d.y / dn);
             let along = r_roll * ux + r_pitch * uy;
             let across = r_roll * (-uy) + r_pitch * ux;
-            let a1 = SMatrix::<Real, 1, N_ROTORS>::from_rows(&[across.transpose()]);
+            let a1 = SMatrix::<Real, 1, MAX_ROTORS>::from_rows(&[across.transpose()]);
             let r1 = lp_range_1(&a1, &nalgebra::Vector1::new(0.0), &along, lo, hi)?;
             d * (r1.max / dn).min(1.0)
         } else {
@@ -218,11 +441,11 @@ impl Allocator {
         };
         // 2. thrust nearest the demand.
         let a2 =
-            SMatrix::<Real, 2, N_ROTORS>::from_rows(&[r_roll.transpose(), r_pitch.transpose()]);
+            SMatrix::<Real, 2, MAX_ROTORS>::from_rows(&[r_roll.transpose(), r_pitch.transpose()]);
         let r2 = lp_range_2(&a2, &target, &r_thrust, lo, hi)?;
         let thrust = math::clamp(demand.thrust, r2.min, r2.max);
         // 3. yaw nearest the demand: a convex combination of the two extremes.
-        let a3 = SMatrix::<Real, 3, N_ROTORS>::from_rows(&[
+        let a3 = SMatrix::<Real, 3, MAX_ROTORS>::from_rows(&[
             r_roll.transpose(),
             r_pitch.transpose(),
             r_thrust.transpose(),
@@ -243,12 +466,25 @@ impl Allocator {
             };
             r3.u_min + (r3.u_max - r3.u_min) * s
         };
-        let u = self.min_norm_feasible(&b4).unwrap_or(fallback);
+        let best = match (self.lost, self.null_dim) {
+            (0, 2) => self.min_norm_feasible(&b4),
+            (0, _) => lost::min_norm_feasible(
+                &(self.pinv * b4),
+                &self.null,
+                self.null_dim,
+                self.health,
+                lo,
+                hi,
+            ),
+            _ => None,
+        };
+        let u = best.unwrap_or(fallback);
         Some(u.map(|v| math::clamp(v, lo, hi)))
     }
 
-    /// `argmin ‖u‖` over `{u : M u = b, lo ≤ u ≤ hi}`. With `u = u_p + N z`
-    /// (`u_p` the minimum-norm solution, `N` the null-space basis),
+    /// `argmin ‖u‖` over `{u : M u = b, lo ≤ u ≤ hi}` for a two-dimensional
+    /// null space (six healthy rotors). With `u = u_p + N z` (`u_p` the
+    /// minimum-norm solution, `N` the null-space basis),
     /// `‖u‖² = ‖u_p‖² + ‖z‖²`, so this is the point of a polygon in the
     /// plane nearest the origin: the origin itself, the foot of the
     /// perpendicular on one of the 12 edge lines, or a vertex of two.
@@ -256,9 +492,9 @@ impl Allocator {
         let (lo, hi) = (self.u_min, self.u_max);
         let tol = 1e-9 * (hi.abs() + 1.0);
         let up = self.pinv * b;
-        let n = &self.null;
+        let n = &self.null.fixed_columns::<2>(0).into_owned();
         // Lines a·z = c: for rotor i, N_i z = hi − u_p,i and N_i z = lo − u_p,i.
-        let mut lines = [(nalgebra::Vector2::<Real>::zeros(), 0.0); 2 * N_ROTORS];
+        let mut lines = [(nalgebra::Vector2::<Real>::zeros(), 0.0); 2 * MAX_ROTORS];
         for (i, (l, u)) in lines.chunks_mut(2).zip(up.iter()).enumerate() {
             let a = n.row(i).transpose();
             if let [upper, lower] = l {
@@ -266,9 +502,12 @@ impl Allocator {
                 *lower = (a, lo - u);
             }
         }
+        let health = self.health;
         let feasible = |z: &nalgebra::Vector2<Real>| {
             let u = up + n * z;
-            u.iter().all(|v| *v >= lo - tol && *v <= hi + tol)
+            u.iter()
+                .enumerate()
+                .all(|(i, v)| (health >> i) & 1 == 0 || (*v >= lo - tol && *v <= hi + tol))
         };
         let mut best: Option<nalgebra::Vector2<Real>> = None;
         let mut consider = |z: nalgebra::Vector2<Real>| {
@@ -304,8 +543,9 @@ impl Allocator {
         let got = self.mix * u;
         let tol = 1e-9 * (1.0 + demand.thrust.abs());
         let clean = |x: Real| if x.abs() <= tol { 0.0 } else { x };
-        let at_limit = u
-            .iter()
+        let at_limit = self
+            .active()
+            .filter_map(|i| u.get(i))
             .filter(|v| **v <= self.u_min * (1.0 + 1e-12) || **v >= self.u_max * (1.0 - 1e-12))
             .count();
         Saturation {

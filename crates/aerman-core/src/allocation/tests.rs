@@ -31,7 +31,7 @@ fn yaw_gives_way_first() {
     assert!((got.torque_b.y - 0.5).abs() < 1e-9);
     assert!((got.thrust - 49.05).abs() < 1e-9);
     assert!(sat.yaw > 0.0 && got.torque_b.z > 0.0);
-    for v in w.iter() {
+    for v in w.iter().take(6) {
         assert!(*v >= m.rotors().min_speed - 1e-9 && *v <= m.rotors().max_speed + 1e-9);
     }
 }
@@ -62,7 +62,7 @@ fn fuzzed_demands_never_panic() {
             torque_b: Vec3::new(pick(), pick(), pick()),
         };
         let (w, sat) = a.allocate(&demand);
-        for v in w.iter() {
+        for v in w.iter().take(6) {
             assert!(
                 *v >= r.min_speed - 1e-9 && *v <= r.max_speed + 1e-9,
                 "{demand:?} -> {w}"
@@ -111,7 +111,11 @@ fn saturated_command_is_continuous() {
 /// paper hexarotor, hashed bit for bit: the geometry refactor left every
 /// output of the eq22 layout unchanged (hash recorded before it).
 #[test]
+#[allow(clippy::unnecessary_cast)] // `to_bits` is u32 for an f32 `Real`
 fn eq22_outputs_bit_identical() {
+    if core::mem::size_of::<Real>() != 8 {
+        return; // the hash is of the f64 build
+    }
     let a = Allocator::new(paper().rotors());
     let mut state = 0x2545_F491_4F6C_DD1D_u64;
     let mut next = || {

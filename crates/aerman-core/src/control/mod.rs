@@ -33,7 +33,7 @@ pub use attitude::wrap_pi;
 pub use config::ControllerConfig;
 pub use reference::thrust_attitude;
 
-use crate::allocation::{Allocator, Saturation, Wrench, N_ROTORS};
+use crate::allocation::{lost, Allocator, Saturation, Wrench, MAX_ROTORS};
 use crate::dynamics::spatial_inertia;
 use crate::error::{ConfigError, ConfigOption, ErrorKind, InputError};
 use crate::estimator::{DisturbanceEstimator, Estimate, Measurement};
@@ -76,9 +76,12 @@ impl ControlStatus {
     /// The estimator skipped a filter update (`Estimate::skipped`); the
     /// command was computed as usual.
     pub const ESTIMATOR_SKIPPED: u32 = 1 << 7;
+    /// The healthy rotors cannot deliver roll, pitch and hover thrust
+    /// ([`Controller::set_rotor_health`]); the output is the safe command.
+    pub const CONTROL_LOST: u32 = 1 << 8;
     /// Every bit with its name, in bit order: the one list the front ends
     /// report flags by.
-    pub const NAMES: [(u32, &'static str); 8] = [
+    pub const NAMES: [(u32, &'static str); 9] = [
         (Self::SATURATED, "saturated"),
         (Self::THRUST_FLOOR, "thrust_floor"),
         (Self::TILT_LIMITED, "tilt_limited"),
@@ -87,6 +90,7 @@ impl ControlStatus {
         (Self::GIMBAL_LOCK, "gimbal_lock"),
         (Self::NUMERIC_FAULT, "numeric_fault"),
         (Self::ESTIMATOR_SKIPPED, "estimator_skipped"),
+        (Self::CONTROL_LOST, "control_lost"),
     ];
 
     /// True when `bit` is set.
@@ -121,12 +125,13 @@ pub const MAX_DELAY_STEPS: usize = 32;
 /// Everything one step produced; each term's contribution is kept.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct ControlOutput {
-    /// Rotor speeds, rad/s, eq22 order, within `[min_speed, max_speed]`.
-    pub rotor_speeds: [Real; N_ROTORS],
+    /// Rotor speeds, rad/s, rotor order, within `[min_speed, max_speed]`
+    /// (a failed rotor at `min_speed`; slots past the count 0).
+    pub rotor_speeds: [Real; MAX_ROTORS],
     /// The speeds the rotor model ([`crate::rotor`]) predicts delivered
     /// over this step for this command, rad/s, eq22 order (the command
     /// itself for ideal rotors).
-    pub delivered_speeds: [Real; N_ROTORS],
+    pub delivered_speeds: [Real; MAX_ROTORS],
     /// The integral contributions `(a_x, a_y, a_z, a_ψ)` used in this step,
     /// m/s² (NED, in `ν1`) and rad/s² (in `ν2`); zero without integral.
     pub integral: [Real; 4],
@@ -178,20 +183,23 @@ pub struct Controller {
     /// Holds the one copy of the model ([`Controller::model`] reads it here).
     estimator: DisturbanceEstimator,
     allocator: Allocator,
-    hover_speeds: [Real; N_ROTORS],
+    hover_speeds: [Real; MAX_ROTORS],
     position: PositionLoop,
     reference: AttitudeReference,
     integral: Integral,
     rotor_lag: RotorLag,
     /// Predicted delivered speeds of the last step (the hover speeds
     /// before the first, as a plant starting in hover).
-    delivered: [Real; N_ROTORS],
+    delivered: [Real; MAX_ROTORS],
     /// Past predicted delivered speeds, newest at `history_head`;
     /// `history_len` valid entries.
-    history: [[Real; N_ROTORS]; MAX_DELAY_STEPS + 1],
+    history: [[Real; MAX_ROTORS]; MAX_DELAY_STEPS + 1],
     history_head: usize,
     history_len: usize,
     last: ControlOutput,
+    /// The axes lost at hover with the current rotor health
+    /// ([`Allocator::hover_lost`] bits).
+    lost: u32,
 }
 
 /// The 12-state error `x = (e_p, e_v, e_Φ, e_Φ̇)` of eq30.
@@ -235,7 +243,7 @@ impl Controller {
             thrust: model.mass_total() * model.gravity(),
             torque_b: Vec3::zeros(),
         });
-        let hover_speeds: [Real; N_ROTORS] = hover.into();
+        let hover_speeds: [Real; MAX_ROTORS] = hover.into();
         let ms = model.mass_total();
         Ok(Self {
             k: *k,
@@ -248,11 +256,42 @@ impl Controller {
             integral: Integral::new(k, cfg.integral_gain, cfg.integral_limit, cfg.dt),
             rotor_lag: RotorLag::new(model.rotors(), cfg.dt),
             delivered: hover_speeds,
-            history: [[0.0; N_ROTORS]; MAX_DELAY_STEPS + 1],
+            history: [[0.0; MAX_ROTORS]; MAX_DELAY_STEPS + 1],
             history_head: 0,
             history_len: 0,
             last: ControlOutput::default(),
+            lost: 0,
         })
+    }
+
+    /// Rotor i has failed where bit i of `healthy` is clear (bits past the
+    /// rotor count ignored; all set = every rotor healthy): allocation and
+    /// the estimator's rotor model drop it, the hover command is
+    /// recomputed, and the axes lost at hover are returned ([`lost`] bits,
+    /// [`Controller::lost_axes`]). When roll, pitch or thrust is lost every
+    /// step reports [`ControlStatus::CONTROL_LOST`] with the safe command.
+    pub fn set_rotor_health(&mut self, healthy: u32) -> u32 {
+        let model = *self.estimator.model();
+        self.allocator = Allocator::new(model.rotors()).with_health(healthy);
+        self.estimator.set_rotor_health(healthy);
+        let weight = model.mass_total() * model.gravity();
+        let (hover, _) = self.allocator.allocate(&Wrench {
+            thrust: weight,
+            torque_b: Vec3::zeros(),
+        });
+        self.hover_speeds = hover.into();
+        self.lost = self.allocator.hover_lost(weight);
+        self.lost
+    }
+
+    /// The axes lost at hover with the current rotor health ([`lost`] bits).
+    pub fn lost_axes(&self) -> u32 {
+        self.lost
+    }
+
+    /// Bit i set: rotor i is healthy.
+    pub fn rotor_health(&self) -> u32 {
+        self.allocator.health()
     }
 
     /// Forget all state (estimator, references, integral, rotor speeds,
@@ -283,7 +322,7 @@ impl Controller {
         &self.last
     }
     /// The safe command: hover thrust, zero torque.
-    pub fn hover_speeds(&self) -> &[Real; N_ROTORS] {
+    pub fn hover_speeds(&self) -> &[Real; MAX_ROTORS] {
         &self.hover_speeds
     }
 
@@ -306,6 +345,9 @@ impl Controller {
     /// its own commands (for the step `delay_steps` back). Never panics; a
     /// bad input gives the safe hover command and `INPUT_REJECTED`.
     pub fn step(&mut self, meas: &Measurement, sp: &Setpoint) -> ControlOutput {
+        if self.lost & (lost::ROLL | lost::PITCH | lost::THRUST) != 0 {
+            return self.safe(ControlStatus::CONTROL_LOST, None);
+        }
         if let Err(e) = sp.check() {
             return self.safe(ControlStatus::INPUT_REJECTED, Some(e));
         }
@@ -341,7 +383,7 @@ impl Controller {
     /// The predicted speeds delivered `delay_steps` steps before the latest
     /// step (the ones the measurement saw), or the latest if the history is
     /// shorter.
-    fn command_at_measurement(&self) -> Option<[Real; N_ROTORS]> {
+    fn command_at_measurement(&self) -> Option<[Real; MAX_ROTORS]> {
         if self.history_len == 0 {
             return None;
         }
@@ -352,7 +394,7 @@ impl Controller {
 
     /// Pass the command through the rotor model and keep the delivered
     /// speeds it predicts (returned).
-    fn remember(&mut self, command: [Real; N_ROTORS]) -> [Real; N_ROTORS] {
+    fn remember(&mut self, command: [Real; MAX_ROTORS]) -> [Real; MAX_ROTORS] {
         let speeds = self.rotor_lag.step(&self.delivered, &command);
         self.delivered = speeds;
         self.history_head = (self.history_head + 1) % (MAX_DELAY_STEPS + 1);

@@ -31,7 +31,7 @@ fn bad_input_gives_safe_output_and_status() {
     meas.euler.y = core::f64::consts::FRAC_PI_2;
     let out = c.step(&meas, &Setpoint::default());
     assert!(out.status.has(ControlStatus::GIMBAL_LOCK));
-    for w in out.rotor_speeds {
+    for w in out.rotor_speeds.into_iter().take(m.rotors().count()) {
         assert!(w >= m.rotors().min_speed && w <= m.rotors().max_speed);
     }
 }

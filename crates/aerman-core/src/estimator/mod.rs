@@ -17,7 +17,7 @@
 //! steps, kept in one function so that its order can be read; the noise
 //! model is in `noise.rs`, the rigid-body model in [`crate::dynamics`].
 
-use crate::allocation::{Allocator, RotorVec};
+use crate::allocation::{Allocator, RotorVec, MAX_ROTORS};
 use crate::arm::ArmKinematics;
 use crate::disturbance::{BodyMotion, Disturbance, TauForm};
 use crate::error::{ConfigError, ErrorKind, Input, InputError};
@@ -56,8 +56,9 @@ pub struct Measurement {
     pub qdd: Option<JointVec>,
     /// Accelerometer `f_b = Rᵀ(v̇_n − g e3)`, m/s², Σ_B.
     pub specific_force_b: Option<Vec3>,
-    /// Rotor speeds acting over the last step, rad/s, eq22 order.
-    pub rotor_speeds: Option<[Real; 6]>,
+    /// Rotor speeds acting over the last step, rad/s, rotor order; slots
+    /// past the model's rotor count are ignored.
+    pub rotor_speeds: Option<[Real; MAX_ROTORS]>,
 }
 
 /// The scalar filter updates a step skipped ([`crate::kalman::KalmanFault`]:
@@ -207,6 +208,11 @@ impl DisturbanceEstimator {
     /// The platform.
     pub fn model(&self) -> &Model {
         &self.model
+    }
+    /// Rotor i produces nothing where bit i of `healthy` is clear: the
+    /// model's wrench of the measured speeds leaves it out.
+    pub fn set_rotor_health(&mut self, healthy: u32) {
+        self.allocator = self.allocator.with_health(healthy);
     }
     /// The loop step, s.
     pub fn dt(&self) -> Real {
@@ -431,7 +437,7 @@ mod tests {
             qd: [0.0; MAX_LINKS],
             qdd: None,
             specific_force_b: Some(Vec3::new(0.0, 0.0, -9.81)),
-            rotor_speeds: Some([600.0; 6]),
+            rotor_speeds: Some([600.0; MAX_ROTORS]),
         };
         assert_eq!(
             est.update(&meas).unwrap().skipped,

@@ -71,6 +71,8 @@ pub fn params(m: &Model) -> AermanModelParams {
         } else {
             0.0
         },
+        rotor_count: 0,
+        rotors: [AermanRotor::default(); AERMAN_MAX_ROTORS],
     }
 }
 
@@ -94,7 +96,7 @@ pub fn measurement(m: &Measurement, n: usize) -> AermanMeasurement {
         qd: m.qd,
         qdd: m.qdd.unwrap_or([0.0; AERMAN_MAX_LINKS]),
         specific_force: m.specific_force_b.map(|f| a3(&f)).unwrap_or([0.0; 3]),
-        rotor_speeds: m.rotor_speeds.unwrap_or([0.0; AERMAN_N_ROTORS]),
+        rotor_speeds: m.rotor_speeds.unwrap_or([0.0; AERMAN_MAX_ROTORS]),
         n_joints: n as u32,
         has_qdd: m.qdd.is_some() as u32,
         has_specific_force: m.specific_force_b.is_some() as u32,

@@ -1,0 +1,156 @@
+//! Lost axes and the general minimum-norm stage of the allocation.
+//!
+//! **Rank test** (`docs/platforms.md#health`): each row of the
+//! effectiveness matrix (`F_t, τx, τy, τz`) is divided by its norm over
+//! all rotors of the geometry, then restricted to the healthy rotors and
+//! orthogonalised in priority order (roll, pitch, thrust, yaw) against the
+//! rows kept before it. An axis is lost when the norm of its residual is
+//! below [`RANK_TOL`]: no setting of the healthy rotors moves it
+//! independently of the axes of higher priority (a healthy row has norm 1).
+//! Nothing is then inverted.
+
+use super::{dot, RotorVec, MAX_ROTORS};
+use crate::{math, Real};
+use nalgebra::{SMatrix, SVector};
+
+/// Roll torque `τx` cannot be delivered.
+pub const ROLL: u32 = 1;
+/// Pitch torque `τy` cannot be delivered.
+pub const PITCH: u32 = 1 << 1;
+/// Thrust `F_t` cannot be delivered.
+pub const THRUST: u32 = 1 << 2;
+/// Yaw torque `τz` cannot be delivered.
+pub const YAW: u32 = 1 << 3;
+/// Every bit with its name, in bit order.
+pub const NAMES: [(u32, &str); 4] = [
+    (ROLL, "roll"),
+    (PITCH, "pitch"),
+    (THRUST, "thrust"),
+    (YAW, "yaw"),
+];
+/// Smallest residual norm of a normalised effectiveness row (module docs):
+/// an effectiveness matrix with a condition number above ~1/RANK_TOL in
+/// the normalised rows counts as rank deficient.
+pub const RANK_TOL: Real = 1e-3;
+
+/// The axes lost by the rank test (module docs) for the healthy matrix
+/// `mix` of the geometry `full`.
+pub(super) fn structural(
+    full: &SMatrix<Real, 4, MAX_ROTORS>,
+    mix: &SMatrix<Real, 4, MAX_ROTORS>,
+) -> u32 {
+    // (row of M, bit) in priority order.
+    let order = [(1usize, ROLL), (2, PITCH), (0, THRUST), (3, YAW)];
+    let mut kept: [RotorVec; 4] = [RotorVec::zeros(); 4];
+    let mut nk = 0usize;
+    let mut lost = 0u32;
+    for (row, bit) in order {
+        let f: RotorVec = full.row(row).transpose();
+        let scale = math::sqrt(dot(&f, &f));
+        let mut w: RotorVec = mix.row(row).transpose();
+        if scale > 0.0 {
+            w /= scale;
+        }
+        for b in kept.iter().take(nk) {
+            w -= b * dot(b, &w);
+        }
+        let n = math::sqrt(dot(&w, &w));
+        if n.is_nan() || n < RANK_TOL {
+            lost |= bit;
+            continue;
+        }
+        if let Some(slot) = kept.get_mut(nk) {
+            *slot = w / n;
+            nk += 1;
+        }
+    }
+    lost
+}
+
+/// `argmin ‖u‖` over `{u = u_p + N z, lo ≤ u_i ≤ hi for the healthy i}`
+/// for a null space of any dimension `k ≤ 4` (`N` its first `k` columns):
+/// the point nearest the origin of a polytope in `z`, which is the
+/// projection of the origin on the affine hull of its active constraints.
+/// Every set of at most `k` of the `2 × healthy` constraint planes is
+/// tried; the feasible projection of least norm is the minimiser.
+pub(super) fn min_norm_feasible(
+    up: &RotorVec,
+    null: &SMatrix<Real, MAX_ROTORS, 4>,
+    k: usize,
+    health: u32,
+    lo: Real,
+    hi: Real,
+) -> Option<RotorVec> {
+    let tol = 1e-9 * (hi.abs() + 1.0);
+    // Planes a·z = c (a the rotor's null-space row; c = bound − u_p,i).
+    let mut planes = [(SVector::<Real, 4>::zeros(), 0.0); 2 * MAX_ROTORS];
+    let mut np = 0usize;
+    for i in 0..MAX_ROTORS {
+        if (health >> i) & 1 == 0 {
+            continue;
+        }
+        let mut a: SVector<Real, 4> = null.row(i).transpose();
+        for (j, v) in a.iter_mut().enumerate() {
+            if j >= k {
+                *v = 0.0;
+            }
+        }
+        let u = up.get(i).copied().unwrap_or(0.0);
+        for c in [hi - u, lo - u] {
+            if let Some(p) = planes.get_mut(np) {
+                *p = (a, c);
+                np += 1;
+            }
+        }
+    }
+    let feasible = |z: &SVector<Real, 4>| {
+        let u = up + null * z;
+        u.iter()
+            .enumerate()
+            .all(|(i, v)| (health >> i) & 1 == 0 || (*v >= lo - tol && *v <= hi + tol))
+    };
+    let mut best: Option<SVector<Real, 4>> = None;
+    for mask in 0u32..(1u32 << np) {
+        let m = mask.count_ones() as usize;
+        if m > k {
+            continue;
+        }
+        // z = Aᵀ λ with (A Aᵀ) λ = c, padded to 4×4 by the identity.
+        let mut g = SMatrix::<Real, 4, 4>::identity();
+        let mut c = SVector::<Real, 4>::zeros();
+        let mut rows = [SVector::<Real, 4>::zeros(); 4];
+        let mut r = 0usize;
+        for (p, (a, ci)) in planes.iter().take(np).enumerate() {
+            if (mask >> p) & 1 == 1 {
+                if let (Some(row), Some(cv)) = (rows.get_mut(r), c.get_mut(r)) {
+                    *row = *a;
+                    *cv = *ci;
+                }
+                r += 1;
+            }
+        }
+        for (i, ri) in rows.iter().take(m).enumerate() {
+            for (j, rj) in rows.iter().take(m).enumerate() {
+                if let Some(x) = g.get_mut((i, j)) {
+                    *x = ri.dot(rj);
+                }
+            }
+        }
+        let Some(ch) = g.cholesky() else {
+            continue;
+        };
+        let lambda = ch.solve(&c);
+        let z = rows
+            .iter()
+            .zip(lambda.iter())
+            .take(m)
+            .fold(SVector::<Real, 4>::zeros(), |acc, (a, l)| acc + a * *l);
+        if z.iter().all(|v| v.is_finite())
+            && feasible(&z)
+            && best.is_none_or(|b| z.norm_squared() < b.norm_squared())
+        {
+            best = Some(z);
+        }
+    }
+    best.map(|z| up + null * z)
+}
