@@ -2,6 +2,7 @@
 
 use super::*;
 use crate::fixtures::paper_model as paper;
+use crate::model::Model;
 
 #[test]
 fn reproduces_feasible_wrench() {
@@ -157,3 +158,200 @@ fn eq22_outputs_bit_identical() {
     assert_eq!(h, EQ22_HASH, "hash {h:#x}, {n_sat} saturated");
 }
 const EQ22_HASH: u64 = 0x2d0d_d5cb_783d_b3ab;
+
+use crate::model::{Rotor, RotorGeometry};
+
+/// `n` vertical rotors on a circle of radius `r`, the first at angle
+/// `a0`, spins alternating (+ first).
+fn ring(n: usize, r: Real, a0: Real) -> RotorParams {
+    let mut rotors = [Rotor::empty(); MAX_ROTORS];
+    for (i, rot) in rotors.iter_mut().enumerate().take(n) {
+        let a = a0 + 2.0 * core::f64::consts::PI as Real * i as Real / n as Real;
+        let (s, c) = math::sin_cos(a);
+        rot.position_b = Vec3::new(r * c, r * s, 0.0);
+        rot.spin = if i % 2 == 0 { 1.0 } else { -1.0 };
+    }
+    RotorParams {
+        geometry: Some(RotorGeometry::from_slice(&rotors[..n])),
+        ..*paper().rotors()
+    }
+}
+
+fn check_exact(a: &Allocator, demand: &Wrench) {
+    let (w, sat) = a.allocate(demand);
+    let got = a.wrench(&w);
+    assert!(!sat.any(), "{sat:?}");
+    assert!((got.thrust - demand.thrust).abs() < 1e-9 * demand.thrust);
+    assert!((got.torque_b - demand.torque_b).norm() < 1e-9);
+}
+
+#[test]
+fn any_geometry_reproduces_feasible_wrenches() {
+    let quarter = core::f64::consts::FRAC_PI_4 as Real;
+    for (n, a0) in [(4, quarter), (6, 0.0), (8, 0.0), (5, 0.3)] {
+        let r = ring(n, 0.3, a0);
+        let a = Allocator::new(&r);
+        assert_eq!(a.count(), n);
+        assert_eq!(a.lost_axes(), 0, "{n} rotors");
+        check_exact(
+            &a,
+            &Wrench {
+                thrust: 30.0,
+                torque_b: Vec3::new(0.4, -0.3, 0.05),
+            },
+        );
+        // Unused slots are zero, every rotor within limits under saturation.
+        let (w, sat) = a.allocate(&Wrench {
+            thrust: 80.0,
+            torque_b: Vec3::new(5.0, 2.0, 1.0),
+        });
+        assert!(sat.any());
+        for (i, v) in w.iter().enumerate() {
+            if i < n {
+                assert!(*v >= r.min_speed - 1e-9 && *v <= r.max_speed + 1e-9);
+            } else {
+                assert_eq!(*v, 0.0);
+            }
+        }
+    }
+}
+
+/// A tilted rotor adds lateral force: the thrust row is `−a_z c_T` and
+/// the torque `c_T p × a − s c_τ a` (module docs).
+#[test]
+fn tilted_rotor_column() {
+    let r = Rotor {
+        position_b: Vec3::new(0.2, 0.1, -0.05),
+        axis_b: Vec3::new(0.6, 0.0, -0.8),
+        spin: -1.0,
+        thrust_coeff: None,
+        torque_coeff: None,
+    };
+    let c = effectiveness_column(&r, 2.0, 0.1);
+    let f = r.axis_b * 2.0;
+    let tau = r.position_b.cross(&f) + r.axis_b * 0.1;
+    assert!((c[0] - 1.6).abs() < 1e-15);
+    assert!((Vec3::new(c[1], c[2], c[3]) - tau).norm() < 1e-15);
+}
+
+/// Rotor 1 of the eq22 hexarotor failed: every axis keeps its rank, the
+/// failed rotor is commanded min_speed and gives nothing; a quadrotor
+/// losing a rotor loses hover thrust (with a positive min_speed), yaw too.
+#[test]
+fn failed_rotors() {
+    let m = paper();
+    let a = Allocator::new(m.rotors()).with_health(0b11_1110);
+    assert_eq!(a.lost_axes(), 0);
+    let (w, _) = a.allocate(&Wrench {
+        thrust: 30.0,
+        torque_b: Vec3::new(0.1, 0.1, 0.0),
+    });
+    assert_eq!(w[0], m.rotors().min_speed);
+    let demand = Wrench {
+        thrust: 30.0,
+        torque_b: Vec3::new(0.2, -0.1, 0.0),
+    };
+    let (w, sat) = a.allocate(&demand);
+    let got = a.wrench(&w);
+    assert!(
+        sat.thrust == 0.0 && sat.roll_pitch_b == [0.0, 0.0],
+        "{sat:?}"
+    );
+    assert!((got.thrust - 30.0).abs() < 1e-9);
+    let quad = ring(4, 0.3, core::f64::consts::FRAC_PI_4 as Real);
+    let q = Allocator::new(&quad);
+    assert_eq!(q.hover_lost(30.0), 0);
+    let q1 = q.with_health(0b1110);
+    assert_eq!(q1.lost_axes(), lost::YAW);
+    assert_ne!(q1.hover_lost(30.0) & lost::THRUST, 0);
+    let (w, _) = q1.allocate(&Wrench {
+        thrust: 30.0,
+        torque_b: Vec3::zeros(),
+    });
+    assert!(w
+        .iter()
+        .take(4)
+        .all(|v| v.is_finite() && *v >= quad.min_speed - 1e-9 && *v <= quad.max_speed + 1e-9));
+    // Two opposite rotors of a quadrotor: roll or pitch lost by rank.
+    assert_ne!(
+        q.with_health(0b1010).lost_axes() & (lost::ROLL | lost::PITCH),
+        0
+    );
+}
+
+#[test]
+fn geometry_is_validated_with_the_rotor_index() {
+    use crate::error::{ErrorKind, Field, ModelError};
+    let m = paper();
+    let build = |r: RotorParams| {
+        Model::new(
+            9.81,
+            *m.uav(),
+            r,
+            *m.base_position_b(),
+            *m.base_rotation_b(),
+            m.links(),
+        )
+        .map(|_| ())
+    };
+    let ok = ring(8, 0.4, 0.0);
+    assert_eq!(build(ok), Ok(()));
+    let mut g = ok.geometry.unwrap();
+    g.count = 3;
+    let e = build(RotorParams {
+        geometry: Some(g),
+        ..ok
+    });
+    assert_eq!(
+        e,
+        Err(ModelError::new(Field::RotorCount, ErrorKind::BadCount))
+    );
+    let mut g = ok.geometry.unwrap();
+    g.rotors[2].axis_b = Vec3::new(0.0, 0.0, -2.0);
+    let e = build(RotorParams {
+        geometry: Some(g),
+        ..ok
+    });
+    assert_eq!(
+        e,
+        Err(ModelError::link(Field::RotorAxis, ErrorKind::NotUnit, 2))
+    );
+    let mut g = ok.geometry.unwrap();
+    g.rotors[5].spin = 0.5;
+    let e = build(RotorParams {
+        geometry: Some(g),
+        ..ok
+    });
+    assert_eq!(
+        e,
+        Err(ModelError::link(Field::RotorSpin, ErrorKind::NotUnit, 5))
+    );
+    let mut g = ok.geometry.unwrap();
+    g.rotors[7].thrust_coeff = Some(-1.0);
+    let e = build(RotorParams {
+        geometry: Some(g),
+        ..ok
+    });
+    assert_eq!(
+        e,
+        Err(ModelError::link(
+            Field::RotorThrustCoeff,
+            ErrorKind::NotPositive,
+            7
+        ))
+    );
+    let mut g = ok.geometry.unwrap();
+    g.rotors[1].position_b.x = Real::NAN;
+    let e = build(RotorParams {
+        geometry: Some(g),
+        ..ok
+    });
+    assert_eq!(
+        e,
+        Err(ModelError::link(
+            Field::RotorPosition,
+            ErrorKind::NonFinite,
+            1
+        ))
+    );
+}

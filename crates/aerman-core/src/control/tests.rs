@@ -132,3 +132,31 @@ fn nu_is_k_x_plus_feed_forward() {
     assert!((thrust_vector - f).norm() < 1e-12, "{thrust_vector} vs {f}");
     assert_eq!(out.euler_d.z, sp.yaw);
 }
+
+/// Rotor health: the paper hexarotor without rotor 1 keeps every axis by
+/// rank and commands it at min_speed; without rotors 1 and 2 (opposite)
+/// the yaw row is the roll row's multiple (yaw lost, still flying);
+/// without rotors 1, 2 and 3 hover needs a rotor below min_speed:
+/// `control_lost` and the safe command every step; all healthy again
+/// restores the nominal step.
+#[test]
+fn rotor_health_and_control_lost() {
+    let m = paper();
+    let mut c = Controller::new(&m, &GainMatrix::zeros(), ControllerConfig::default()).unwrap();
+    let lost = c.set_rotor_health(!1);
+    assert_eq!(lost & (lost::ROLL | lost::PITCH | lost::THRUST), 0);
+    let out = c.step(&hover_measurement(), &Setpoint::default());
+    assert!(!out.status.has(ControlStatus::CONTROL_LOST));
+    assert_eq!(out.rotor_speeds[0], m.rotors().min_speed);
+    assert_eq!(c.set_rotor_health(!0b11), lost::YAW);
+    let out = c.step(&hover_measurement(), &Setpoint::default());
+    assert!(!out.status.has(ControlStatus::CONTROL_LOST));
+    let lost = c.set_rotor_health(!0b111);
+    assert_ne!(lost & lost::THRUST, 0);
+    let out = c.step(&hover_measurement(), &Setpoint::default());
+    assert!(out.status.has(ControlStatus::CONTROL_LOST));
+    assert_eq!(out.rotor_speeds, *c.hover_speeds());
+    assert_eq!(c.set_rotor_health(u32::MAX), c.lost_axes());
+    let out = c.step(&hover_measurement(), &Setpoint::default());
+    assert!(!out.status.has(ControlStatus::CONTROL_LOST));
+}
