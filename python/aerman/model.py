@@ -15,6 +15,7 @@ the field (``arm.links[1].mass``).
 from __future__ import annotations
 
 import hashlib
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -42,7 +43,8 @@ _TOP_KEYS = {
 _URDF_KEYS = {"file": True, "base_link": False}
 _UAV_KEYS = {"mass": True, "inertia": True}
 _ROTOR_KEYS = {
-    "arm_length": True,
+    "arm_length": False,
+    "rotor": False,
     "thrust_coeff": True,
     "torque_coeff": True,
     "min_speed": True,
@@ -50,8 +52,69 @@ _ROTOR_KEYS = {
     "time_constant": False,
     "slew_rate": False,
 }
-#: The eq22 parameters among the rotor keys (the core's constructor takes them).
-_ROTOR_EQ22 = ("arm_length", "thrust_coeff", "torque_coeff", "min_speed", "max_speed")
+#: The shared parameters among the rotor keys (the core's constructor takes them).
+_ROTOR_SHARED = ("thrust_coeff", "torque_coeff", "min_speed", "max_speed")
+_ROTOR_ENTRY_KEYS = {
+    "position": True,
+    "axis": False,
+    "spin": True,
+    "thrust_coeff": False,
+    "torque_coeff": False,
+}
+#: Largest number of rotors the core holds (fixed-size arrays).
+MAX_ROTORS: int = _core.MAX_ROTORS
+
+
+@dataclass(frozen=True)
+class Rotor:
+    """One ``[[rotors.rotor]]`` entry (docs/platforms.md#rotors): hub position
+    (Σ_B, m), unit thrust direction (Σ_B), spin ±1 (the sign of the reaction
+    torque as eq22's s_i), and optional own coefficients (None = shared)."""
+
+    position: tuple[float, float, float]
+    spin: float
+    axis: tuple[float, float, float] = (0.0, 0.0, -1.0)
+    thrust_coeff: float | None = None
+    torque_coeff: float | None = None
+
+    def table(self) -> dict[str, Any]:
+        """The entry's ``[[rotors.rotor]]`` table."""
+        out: dict[str, Any] = {
+            "position": list(self.position),
+            "axis": list(self.axis),
+            "spin": self.spin,
+        }
+        for k in ("thrust_coeff", "torque_coeff"):
+            v = getattr(self, k)
+            if v is not None:
+                out[k] = v
+        return out
+
+
+def _rotor_entry(c: Reader, raw: Any, i: int) -> Rotor:
+    f = f"rotors.rotor[{i}]"
+    e = c.table(raw, f, _ROTOR_ENTRY_KEYS)
+    pos = c.vector(e["position"], f"{f}.position", 3)
+    axis = c.vector(e.get("axis", [0.0, 0.0, -1.0]), f"{f}.axis", 3)
+    spin = c.number(e["spin"], f"{f}.spin")
+    if spin not in (1.0, -1.0):
+        raise c.fail(f"{f}.spin", f"must be +1 or -1, got {e['spin']!r}")
+    norm = math.sqrt(sum(v * v for v in axis))
+    if abs(norm - 1.0) > 1e-6:
+        raise c.fail(f"{f}.axis", f"must be a unit vector, got norm {norm:.6g}")
+    coeff = {
+        k: c.number(e[k], f"{f}.{k}", positive=True)
+        for k in ("thrust_coeff", "torque_coeff")
+        if k in e
+    }
+    return Rotor(
+        position=(float(pos[0]), float(pos[1]), float(pos[2])),
+        spin=spin,
+        axis=(float(axis[0]), float(axis[1]), float(axis[2])),
+        **coeff,
+    )
+
+
 _ARM_KEYS = {"base_position": False, "base_rotation": False, "links": True}
 _LINK_KEYS = {"dh": False, "placement": False, "mass": True, "com": True, "inertia": True}
 _PLACEMENT_KEYS = {"rotation": True, "translation": True}
@@ -60,8 +123,11 @@ _DH_KEYS = {"a": True, "alpha": True, "d": True, "theta_offset": False}
 
 @dataclass(frozen=True)
 class Rotors:
-    """eq22 hex-rotor parameters (layout: docs/derivations.md#eq22): arm length
-    (m), thrust and torque coefficients (N s², N m s²), rotor speed range (rad/s).
+    """Rotor parameters: the eq22 hexarotor of ``arm_length`` (m; layout:
+    docs/derivations.md#eq22) or the ``rotor`` entries (4 to MAX_ROTORS, one
+    :class:`Rotor` each, docs/platforms.md#rotors); thrust and torque
+    coefficients (N s², N m s²) shared by every rotor without its own, rotor
+    speed range (rad/s).
 
     Optional rotor dynamics (docs/margins.md#lag): ``time_constant`` (s), the
     first-order lag of each rotor's speed, 0 = ideal rotors; ``slew_rate``
@@ -69,13 +135,27 @@ class Rotors:
     unlimited.  Their physical ranges are checked by the core.
     """
 
-    arm_length: float
+    arm_length: float | None
     thrust_coeff: float
     torque_coeff: float
     min_speed: float
     max_speed: float
     time_constant: float = 0.0
     slew_rate: float | None = None
+    rotor: tuple[Rotor, ...] = ()
+
+    def table(self) -> dict[str, Any]:
+        """The ``[rotors]`` table of a model file."""
+        out: dict[str, Any] = {}
+        if self.arm_length is not None:
+            out["arm_length"] = self.arm_length
+        for k in (*_ROTOR_SHARED, "time_constant", "slew_rate"):
+            v = getattr(self, k)
+            if v is not None:
+                out[k] = v
+        if self.rotor:
+            out["rotor"] = [r.table() for r in self.rotor]
+        return out
 
 
 @dataclass(frozen=True)
@@ -147,14 +227,7 @@ class Model:
         uav = c.table(top["uav"], "uav", _UAV_KEYS)
         self.mass_uav: float = c.number(uav["mass"], "uav.mass")
         self.uav_inertia: Mat = c.matrix(uav["inertia"], "uav.inertia", (3, 3))
-        r = c.table(top["rotors"], "rotors", _ROTOR_KEYS)
-        self.rotors = Rotors(
-            **{k: c.number(r[k], f"rotors.{k}") for k in _ROTOR_EQ22},
-            time_constant=c.number(r.get("time_constant", 0.0), "rotors.time_constant"),
-            slew_rate=(
-                None if "slew_rate" not in r else c.number(r["slew_rate"], "rotors.slew_rate")
-            ),
-        )
+        self.rotors = _rotors(c, top["rotors"])
         arm = c.table(top["arm"], "arm", _ARM_KEYS)
         # The core holds at most MAX_LINKS links (fixed-size arrays): a bound of the schema.
         links = c.array(
@@ -196,7 +269,7 @@ class Model:
                 gravity=self.gravity,
                 uav_mass=self.mass_uav,
                 uav_inertia=self.uav_inertia,
-                arm_length=self.rotors.arm_length,
+                arm_length=self.rotors.arm_length or 0.0,
                 thrust_coeff=self.rotors.thrust_coeff,
                 torque_coeff=self.rotors.torque_coeff,
                 min_speed=self.rotors.min_speed,
@@ -210,6 +283,7 @@ class Model:
                 link_com=np.array([lk.com for lk in self.links]),
                 link_inertia=np.array([lk.inertia for lk in self.links]),
                 **place,
+                **_rotor_args(self.rotors),
             )
         except ModelError as e:  # the physical checks: the core names the field
             raise ModelError(f"{source}: {e}") from None
@@ -225,6 +299,23 @@ class Model:
     @property
     def n_links(self) -> int:
         return len(self.links)
+
+    @property
+    def n_rotors(self) -> int:
+        """Number of rotors (6 for the eq22 hexarotor)."""
+        return len(self.rotors.rotor) if self.rotors.rotor else 6
+
+    @property
+    def max_thrust(self) -> float:
+        """Thrust along −z_B of every rotor at ``max_speed`` (N): ``n c_T ω_max²``
+        when the rotors share ``c_T`` and are vertical, else the sum."""
+        r = self.rotors
+        tilted = any(abs(e.axis[2] + 1.0) > 0.0 for e in r.rotor)
+        own = any(e.thrust_coeff is not None for e in r.rotor)
+        if not (tilted or own):
+            return float(self.n_rotors) * float(r.thrust_coeff) * float(r.max_speed) ** 2
+        m = np.asarray(_core.effectiveness(self), dtype=float)
+        return float(m[0].sum()) * float(r.max_speed) ** 2
 
     @property
     def mass_arm(self) -> float:
@@ -243,7 +334,7 @@ class Model:
             "name": self.name,
             "gravity": self.gravity,
             "uav": {"mass": self.mass_uav, "inertia": self.uav_inertia.tolist()},
-            "rotors": {k: v for k, v in vars(self.rotors).items() if v is not None},
+            "rotors": self.rotors.table(),
             "arm": self.arm_table(),
         }
 
@@ -361,6 +452,51 @@ def _from_urdf(c: Reader, top: Mapping[str, Any], source: str) -> tuple[dict[str
     d = platform.to_model_dict()
     out = {k: v for k, v in top.items() if k != "urdf"}
     return out | {"uav": d["uav"], "arm": d["arm"]}, path
+
+
+def _rotors(c: Reader, raw: Any) -> Rotors:
+    """The ``[rotors]`` table: ``arm_length`` (eq22) or ``[[rotors.rotor]]``."""
+    r = c.table(raw, "rotors", _ROTOR_KEYS)
+    if ("arm_length" in r) == ("rotor" in r):
+        raise c.fail(
+            "rotors",
+            "give arm_length (the eq22 hexarotor) or [[rotors.rotor]] entries, exactly one",
+        )
+    entries: tuple[Rotor, ...] = ()
+    if "rotor" in r:
+        raw_entries = c.array(
+            r["rotor"],
+            "rotors.rotor",
+            min_len=4,
+            max_len=MAX_ROTORS,
+            what="tables [[rotors.rotor]]",
+        )
+        entries = tuple(_rotor_entry(c, e, i) for i, e in enumerate(raw_entries))
+    return Rotors(
+        arm_length=c.number(r["arm_length"], "rotors.arm_length") if "arm_length" in r else None,
+        **{k: c.number(r[k], f"rotors.{k}") for k in _ROTOR_SHARED},
+        time_constant=c.number(r.get("time_constant", 0.0), "rotors.time_constant"),
+        slew_rate=(None if "slew_rate" not in r else c.number(r["slew_rate"], "rotors.slew_rate")),
+        rotor=entries,
+    )
+
+
+def _rotor_args(r: Rotors) -> dict[str, Any]:
+    """The per-rotor arrays of ``_core.Model`` (none for eq22); a rotor without
+    its own coefficient gets the shared one."""
+    if not r.rotor:
+        return {}
+    return {
+        "rotor_position": np.array([e.position for e in r.rotor], dtype=float),
+        "rotor_axis": np.array([e.axis for e in r.rotor], dtype=float),
+        "rotor_spin": np.array([e.spin for e in r.rotor], dtype=float),
+        "rotor_thrust_coeff": np.array(
+            [r.thrust_coeff if e.thrust_coeff is None else e.thrust_coeff for e in r.rotor]
+        ),
+        "rotor_torque_coeff": np.array(
+            [r.torque_coeff if e.torque_coeff is None else e.torque_coeff for e in r.rotor]
+        ),
+    }
 
 
 def _flatten(d: Any, prefix: str = "") -> list[tuple[str, str]]:

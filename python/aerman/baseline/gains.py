@@ -80,9 +80,8 @@ LOOPS: dict[str, tuple[str, ...]] = {
 
 
 def full_thrust(model: Any) -> float:
-    """``F_full``: thrust of all six rotors at ``max_speed`` (N) = PX4's collective thrust 1."""
-    r = model.rotors
-    return 6.0 * float(r.thrust_coeff) * float(r.max_speed) ** 2
+    """``F_full``: thrust of every rotor at ``max_speed`` (N) = PX4's collective thrust 1."""
+    return float(model.max_thrust)
 
 
 def unit_torque(model: Any) -> Vec:
@@ -95,12 +94,16 @@ def unit_torque(model: Any) -> Vec:
     by its largest entry; a unit command then gives ``1 / scale``.
     """
     r = model.rotors
-    layout = _core.rotor_layout(model)  # (6, 3): x, y, spin sign
-    t_max = float(r.thrust_coeff) * float(r.max_speed) ** 2
-    q_max = float(r.torque_coeff) * float(r.max_speed) ** 2
-    b = np.vstack(
-        [-t_max * layout[:, 1], t_max * layout[:, 0], q_max * layout[:, 2], np.full(6, t_max)]
-    )
+    if not r.rotor:  # eq22's closed form (bit for bit as before)
+        layout = _core.rotor_layout(model)  # (6, 3): x, y, spin sign
+        t_max = float(r.thrust_coeff) * float(r.max_speed) ** 2
+        q_max = float(r.torque_coeff) * float(r.max_speed) ** 2
+        b = np.vstack(
+            [-t_max * layout[:, 1], t_max * layout[:, 0], q_max * layout[:, 2], np.full(6, t_max)]
+        )
+    else:  # PX4's effectiveness per unit command: the core's matrix times ω_max²
+        m = np.asarray(_core.effectiveness(model), dtype=float) * float(r.max_speed) ** 2
+        b = np.vstack([m[1], m[2], m[3], m[0]])
     mix = np.linalg.pinv(b)
     n = b.shape[1]
     s_rp = math.sqrt(max(float(mix[:, 0] @ mix[:, 0]), float(mix[:, 1] @ mix[:, 1])) / (n / 2.0))

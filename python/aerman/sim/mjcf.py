@@ -28,12 +28,14 @@ Bodies
         (``pos = p_j + R_j c_j``, ``I = R_j I_j R_jᵀ``).
 
 Actuators
-    ``rotor1 .. rotor6``
-        Site actuators at the rotor positions of eq22
-        (:func:`aerman._core.rotor_layout`), gear ``(0, 0, −1, 0, 0, s_i c_τ/c_T)``
-        in Σ_B orientation; ``ctrl = c_T ω_i²`` (the rotor's thrust, N) gives a
-        force along −z_B at the rotor and the yaw torque ``s_i c_τ ω_i²``.
-        Summed about O this is eq22 exactly.
+    ``rotor1 .. rotorn``
+        One site actuator per rotor at its hub (:func:`aerman._core.rotor_geometry`:
+        eq22's layout or the rotor entries, docs/platforms.md#rotors), site axes
+        = Σ_B, gear ``(a_i, −s_i (c_τ,i/c_T,i) a_i)`` for the thrust axis ``a_i``
+        (for ``a_i = −z_B``: ``(0, 0, −1, 0, 0, s_i c_τ/c_T)``); ``ctrl = c_T,i ω_i²``
+        (the rotor's thrust, N) gives the force ``c_T,i ω_i² a_i`` at the hub and
+        the reaction torque ``−s_i c_τ,i ω_i² a_i``.  Summed about O this is the
+        core's effectiveness matrix exactly.
     ``motor1 .. motorn``
         Joint torque motors (gear 1, unlimited), driven by the plant's
         computed-torque servo.
@@ -103,9 +105,14 @@ def build_spec(model: Any, timestep: float = 0.001, integrator: str = "euler") -
     key = str(integrator).lower()
     if key not in INTEGRATORS:
         raise ValueError(f"integrator: {integrator!r} is not one of {', '.join(INTEGRATORS)}")
-    rot = model.rotors
-    d = float(rot.arm_length)
-    layout = np.asarray(_core.rotor_layout(model), dtype=float)  # (6, 3): x, y (m), spin
+    geo = _core.rotor_geometry(model)
+    hubs = np.asarray(geo["position"], dtype=float)  # (n, 3), m, Σ_B
+    axes = np.asarray(geo["axis"], dtype=float)  # (n, 3), unit, Σ_B
+    spins = np.asarray(geo["spin"], dtype=float)
+    ratios = np.asarray(geo["torque_coeff"], dtype=float) / np.asarray(
+        geo["thrust_coeff"], dtype=float
+    )
+    d = float(np.max(np.linalg.norm(hubs[:, :2], axis=1)))  # largest hub radius, m (visuals)
     reach = d + sum(abs(lk.a) + abs(lk.d) for lk in model.links)
     reach += float(np.abs(model.base_position).max())
 
@@ -140,8 +147,7 @@ def build_spec(model: Any, timestep: float = 0.001, integrator: str = "euler") -
         size=[0.2 * d, 0.02 * d, 0.0],
         rgba=_GREY,
     )
-    for i, (x, y, _s) in enumerate(layout, start=1):
-        p = np.array([x, y, 0.0])
+    for i, p in enumerate(hubs, start=1):
         uav.add_site(name=f"rotor{i}", pos=p)
         uav.add_geom(
             name=f"boom{i}",
@@ -197,13 +203,15 @@ def build_spec(model: Any, timestep: float = 0.001, integrator: str = "euler") -
         frame_p, frame_r = p, r
         parent = body
 
-    ratio = rot.torque_coeff / rot.thrust_coeff
-    for i, (_x, _y, s) in enumerate(layout, start=1):
+    for i, (a, s, ratio) in enumerate(zip(axes, spins, ratios, strict=True), start=1):
+        tq = -s * ratio * a
+        if a[0] == 0.0 and a[1] == 0.0 and a[2] == -1.0:
+            tq = np.array([0.0, 0.0, s * ratio])  # eq22's gear, bit for bit
         spec.add_actuator(
             name=f"rotor{i}",
             target=f"rotor{i}",
             trntype=mujoco.mjtTrn.mjTRN_SITE,
-            gear=[0.0, 0.0, -1.0, 0.0, 0.0, s * ratio],
+            gear=[*a.tolist(), *tq.tolist()],
         )
     for j in range(1, model.n_links + 1):
         spec.add_actuator(

@@ -51,7 +51,14 @@ from ._checks import FloatArray, cross, vec
 from .frames import euler_zyx, quaternion, rotation_zyx
 from .mjcf import build_spec
 from .reference import JointReference, Reference, Triple, evaluate
-from .rotors import RotorDynamics, allocation_matrix, check_dynamics, hover_rotor_speeds, lag_step
+from .rotors import (
+    RotorDynamics,
+    allocation_matrix,
+    check_dynamics,
+    hover_rotor_speeds,
+    lag_step,
+    thrust_coeffs,
+)
 from .rotors import rotor_dynamics as model_rotor_dynamics
 from .sensing import Sensors
 from .sensors import PlantState, SensorNoise, Truth
@@ -151,7 +158,10 @@ class Plant:
         self._motor = np.array(
             [ident(obj.mjOBJ_ACTUATOR, f"motor{j}") for j in range(1, self.n + 1)]
         )
-        self._rotor = np.array([ident(obj.mjOBJ_ACTUATOR, f"rotor{i}") for i in range(1, 7)])
+        self._nr = len(allocation_matrix(model)[0])  # number of rotors
+        self._rotor = np.array(
+            [ident(obj.mjOBJ_ACTUATOR, f"rotor{i}") for i in range(1, self._nr + 1)]
+        )
 
         def adr(name: str) -> int:
             return int(m.sensor_adr[ident(obj.mjOBJ_SENSOR, name)])
@@ -164,7 +174,8 @@ class Plant:
         self._sol = np.zeros_like(self._rhs)
         self._alloc = allocation_matrix(model)
         self._gear_yaw = m.actuator_gear[self._rotor, 5].copy()
-        self._thrust_scale = np.ones(6)
+        self._thrust_scale = np.ones(self._nr)
+        self._ct = thrust_coeffs(model)
         self._last_ref: Triple | None = None
         self._I_b = np.array(model.uav_inertia, dtype=float)
         self._p0 = np.array(model.base_position, dtype=float)
@@ -245,7 +256,7 @@ class Plant:
         """Scale each rotor's thrust coefficient (a fault: e.g. ``[0.7, 1, 1, 1, 1, 1]``)
         while its drag torque ``c_τ ω²`` stays as modelled. The truth's rotor
         wrench (``thrust``, ``torque``, hence ``tau_dis``, ``F_dis``) follows."""
-        sc = vec(scale, 6, "scale")
+        sc = vec(scale, self._nr, "scale")
         if np.any(sc <= 0.0):
             raise ValueError(
                 f"scale: every rotor's factor must be a positive finite number, got {sc}"
@@ -343,7 +354,7 @@ class Plant:
 
     def _command_speeds(self, rotor_speeds: Any) -> FloatArray:
         """The checked command, clipped (``clip_rotors``); sets the saturation flag."""
-        w = vec(rotor_speeds, 6, "rotor_speeds")
+        w = vec(rotor_speeds, self._nr, "rotor_speeds")
         r = self.model.rotors
         self._saturated = bool(np.any(w < r.min_speed) or np.any(w > r.max_speed))
         if self.clip_rotors:
@@ -353,7 +364,7 @@ class Plant:
 
     def _apply(self, w: FloatArray) -> None:
         """Rotor thrusts ``c_T ω²`` (per rotor, N) of the speeds ``w`` into MuJoCo."""
-        self.mj_data.ctrl[self._rotor] = self._thrust_scale * self.model.rotors.thrust_coeff * w * w
+        self.mj_data.ctrl[self._rotor] = self._thrust_scale * self._ct * w * w
 
     def _compute(self, t: float, sensors: bool = False, reuse: bool = False) -> FloatArray:
         """Forward dynamics at the current state with the servo solved at time ``t``;

@@ -1,7 +1,8 @@
-"""eq22 in the simulator: rotor speeds ↔ (F_t, τ), the layout from the core.
+"""The rotors in the simulator: rotor speeds ↔ (F_t, τ), the geometry from the core.
 
-The rotor geometry is :func:`aerman._core.rotor_layout` (docs/derivations.md#eq22);
-nothing here re-types it.  :func:`allocate` is the hover PID's own allocator
+The rotor geometry is the core's (:func:`aerman._core.effectiveness`,
+:func:`aerman._core.rotor_geometry`; eq22's hexarotor, docs/derivations.md#eq22,
+or the rotor entries, docs/platforms.md#rotors); nothing here re-types it.  :func:`allocate` is the hover PID's own allocator
 (minimum-norm inverse, yaw scaled down first), separate from the project's
 ``aerman.allocate``.  :func:`rotor_dynamics` and :func:`lag_step` are the
 plant's rotor lag (docs/plant.md#rotor-dynamics).
@@ -19,13 +20,14 @@ from ._checks import FloatArray, vec
 
 
 def allocation_matrix(model: Any) -> FloatArray:
-    """eq22's 4×6 matrix ``A``: ``(F_t, τx, τy, τz) = A (ω_1², …, ω_6²)`` (N, N m)."""
-    r = model.rotors
-    ct, cq = r.thrust_coeff, r.torque_coeff
-    a = np.empty((4, 6))
-    for i, (x, y, s) in enumerate(np.asarray(_core.rotor_layout(model), dtype=float)):
-        a[:, i] = (ct, -ct * y, ct * x, cq * s)
-    return a
+    """The 4×n effectiveness matrix ``A``: ``(F_t, τx, τy, τz) = A (ω_1², …, ω_n²)``
+    (N, N m; the core's, eq22 for the hexarotor)."""
+    return np.asarray(_core.effectiveness(model), dtype=float)
+
+
+def thrust_coeffs(model: Any) -> FloatArray:
+    """Each rotor's ``c_T`` (N/(rad/s)², (n,)): the force ``c_T ω²`` along its axis."""
+    return np.asarray(_core.rotor_geometry(model)["thrust_coeff"], dtype=float)
 
 
 #: eq22: ``rotor_wrench(model, speeds) -> (F_t, τ)``, thrust (N, along −z_B) and
@@ -48,10 +50,15 @@ def _pinv(model: Any) -> FloatArray:
 
 
 def hover_rotor_speeds(model: Any) -> FloatArray:
-    """Equal rotor speeds whose thrust carries ``m_s g`` (rad/s, (6,))."""
+    """Rotor speeds whose thrust carries ``m_s g`` with zero torque (rad/s, (n,)):
+    equal speeds for the eq22 hexarotor, the core's allocation for a general
+    geometry."""
     r = model.rotors
-    w = math.sqrt(model.mass_total * model.gravity / (6.0 * r.thrust_coeff))
-    return np.full(6, w)
+    if not getattr(r, "rotor", ()):
+        w = math.sqrt(model.mass_total * model.gravity / (6.0 * r.thrust_coeff))
+        return np.full(6, w)
+    speeds, _ = _core.allocate(model, model.mass_total * model.gravity, np.zeros(3))
+    return np.asarray(speeds, dtype=float)
 
 
 def allocate(model: Any, thrust: float, torque: Any) -> tuple[FloatArray, bool]:

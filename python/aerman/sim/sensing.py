@@ -93,7 +93,7 @@ class Sensors:
         if n.rotor_speed_telemetry:
             speeds = truth.rotor_speeds.copy()
             if n.rotor_speed > 0.0:
-                speeds = speeds + n.rotor_speed * rng.standard_normal(6)
+                speeds = speeds + n.rotor_speed * rng.standard_normal(len(speeds))
         if self._d_mocap is None:  # first measurement of the run: it fills the delays
             self._d_mocap = Delay(n.mocap_latency, held)
             self._d_att = Delay(n.attitude_latency or 0, s0.euler)

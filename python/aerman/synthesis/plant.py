@@ -79,13 +79,25 @@ def eq30_matrices(sigma: float) -> Eq30:
 
 
 def rotor_allocation(model: Model) -> Mat:
-    """(4, 6) map from rotor thrusts f_i (N) to (F_t, τx, τy, τz) (N, N m, Σ_B):
-    τx = −Σ y_i f_i, τy = Σ x_i f_i, τz = Σ s_i (c_τ/c_T) f_i, with the eq22
-    layout (x_i, y_i, s_i) of the core (docs/derivations.md#eq22)."""
+    """(4, n) map from rotor thrusts f_i (N) to (F_t, τx, τy, τz) (N, N m, Σ_B):
+    the core's effectiveness matrix with each column divided by its rotor's
+    c_T (docs/platforms.md#rotors). For the eq22 hexarotor (layout
+    (x_i, y_i, s_i) of the core, docs/derivations.md#eq22) τx = −Σ y_i f_i,
+    τy = Σ x_i f_i, τz = Σ s_i (c_τ/c_T) f_i."""
     r = model.rotors
-    layout = _core.rotor_layout(model.core)
-    x, y, s = layout[:, 0], layout[:, 1], layout[:, 2]
-    return np.vstack([np.ones(6), -y, x, s * r.torque_coeff / r.thrust_coeff])
+    if not r.rotor:
+        layout = _core.rotor_layout(model.core)
+        x, y, s = layout[:, 0], layout[:, 1], layout[:, 2]
+        return np.vstack([np.ones(6), -y, x, s * r.torque_coeff / r.thrust_coeff])
+    ct = np.asarray(_core.rotor_geometry(model.core)["thrust_coeff"], dtype=float)
+    return np.asarray(_core.effectiveness(model.core), dtype=float) / ct
+
+
+def rotor_thrust_range(model: Model) -> tuple[Mat, Mat]:
+    """Each rotor's thrust range (N, (n,) each): ``c_T,i ω_min²``, ``c_T,i ω_max²``."""
+    r = model.rotors
+    ct = np.asarray(_core.rotor_geometry(model.core)["thrust_coeff"], dtype=float)
+    return ct * r.min_speed**2, ct * r.max_speed**2
 
 
 def actuator_authority(model: Model) -> dict[str, float]:
@@ -99,18 +111,25 @@ def actuator_authority(model: Model) -> dict[str, float]:
     x, y: g tan(tilt) with the tilt limited by TILT_MAX and by the thrust
     needed to hold altitude when tilted (m/s²).
     """
-    r = model.rotors
-    f_min = r.thrust_coeff * r.min_speed**2
-    f_max = r.thrust_coeff * r.max_speed**2
     m_s = model.mass_total
     g = model.gravity
     weight = m_s * g
-    if not (6 * f_min < weight < 6 * f_max):
+    M = rotor_allocation(model)
+    lo, hi = rotor_thrust_range(model)
+    r = model.rotors
+    if not r.rotor:  # eq22: the closed forms (bit for bit as before)
+        f_min = r.thrust_coeff * r.min_speed**2
+        f_max = r.thrust_coeff * r.max_speed**2
+        t_min, t_max = 6 * f_min, 6 * f_max
+        bounds = [(f_min, f_max)] * 6
+    else:
+        t_min, t_max = float(M[0] @ lo), float(M[0] @ hi)
+        bounds = list(zip(lo.tolist(), hi.tolist(), strict=True))
+    if not (t_min < weight < t_max):
         raise SynthesisError(
             f"model {model.name!r}: cannot hover: weight {weight:.4g} N outside the rotor "
-            f"thrust range [{6 * f_min:.4g}, {6 * f_max:.4g}] N"
+            f"thrust range [{t_min:.4g}, {t_max:.4g}] N"
         )
-    M = rotor_allocation(model)
     inertia = np.diag(model.uav_inertia)
     out: dict[str, float] = {}
     for k, axis in ((1, "roll"), (2, "pitch"), (3, "yaw")):
@@ -118,19 +137,17 @@ def actuator_authority(model: Model) -> dict[str, float]:
         b_eq = np.array([weight, 0.0, 0.0])
         best = math.inf
         for sign in (1.0, -1.0):
-            res = linprog(
-                -sign * M[k], A_eq=a_eq, b_eq=b_eq, bounds=[(f_min, f_max)] * 6, method="highs"
-            )
+            res = linprog(-sign * M[k], A_eq=a_eq, b_eq=b_eq, bounds=bounds, method="highs")
             if res.status != 0:
                 raise SynthesisError(
                     f"model {model.name!r}: {axis} authority LP failed: {res.message}"
                 )
             best = min(best, sign * float(M[k] @ res.x))
         out[axis] = float(best / inertia[k - 1])
-    up = (6 * f_max - weight) / m_s
-    down = (weight - 6 * f_min) / m_s
+    up = (t_max - weight) / m_s
+    down = (weight - t_min) / m_s
     out["z"] = min(up, down)
-    tilt = min(TILT_MAX, math.acos(weight / (6 * f_max)))
+    tilt = min(TILT_MAX, math.acos(weight / t_max))
     out["x"] = out["y"] = g * math.tan(tilt)
     return {a: out[a] for a in AXES}
 
@@ -173,8 +190,7 @@ def sigma_value(model: Model, kind: str | float = "bound") -> tuple[float, str]:
     ``"hover"``: k1 sampled over tilts ≤ TILT_MAX, at hover thrust
     (σ = k1 g); not a bound.  A number is used as given.
     """
-    r = model.rotors
-    k2 = 6.0 * r.thrust_coeff * r.max_speed**2
+    k2 = model.max_thrust
     m_s = model.mass_total
     if isinstance(kind, (int, float)) and not isinstance(kind, bool):
         s = float(kind)
@@ -182,9 +198,15 @@ def sigma_value(model: Model, kind: str | float = "bound") -> tuple[float, str]:
             raise SynthesisError(f"sigma must be finite and ≥ 0, got {kind!r}")
         return s, "given"
     if kind == "bound":
-        return K1_BOUND * k2 / m_s, f"sqrt(3) * k2 / m_s, k2 = 6 c_T w_max^2 = {k2!r} N"
+        return (
+            K1_BOUND * k2 / m_s,
+            f"sqrt(3) * k2 / m_s, k2 = {model.n_rotors} c_T w_max^2 = {k2!r} N",
+        )
     if kind == "appendix":
-        return K1_APPENDIX * k2 / m_s, f"sqrt(13) * k2 / m_s, k2 = 6 c_T w_max^2 = {k2!r} N"
+        return (
+            K1_APPENDIX * k2 / m_s,
+            f"sqrt(13) * k2 / m_s, k2 = {model.n_rotors} c_T w_max^2 = {k2!r} N",
+        )
     if kind == "hover":
         k1 = _tilt_limited_k1()
         return k1 * model.gravity, f"sampled k1 = {k1!r} (tilt <= 30 deg) at hover thrust"
