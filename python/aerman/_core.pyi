@@ -32,10 +32,19 @@ class _Deficit(TypedDict):
     thrust: float
     yaw: float
     rotors_at_limit: int
+    lost_axes: list[str]
+
+class _RotorGeometry(TypedDict):
+    position: _Vec
+    axis: _Vec
+    spin: _Vec
+    thrust_coeff: _Vec
+    torque_coeff: _Vec
 
 __all__ = [
     "INPUT_LIMIT",
     "MAX_LINKS",
+    "MAX_ROTORS",
     "Controller",
     "DisturbanceEstimator",
     "Estimate",
@@ -46,13 +55,16 @@ __all__ = [
     "StepInfo",
     "TorqueTerms",
     "allocate",
+    "effectiveness",
     "rotation_zyx",
+    "rotor_geometry",
     "rotor_layout",
     "rotor_wrench",
     "thrust_attitude",
 ]
 
 MAX_LINKS: Final[int]
+MAX_ROTORS: Final[int]
 INPUT_LIMIT: Final[float]
 
 class ModelError(Exception):
@@ -102,6 +114,11 @@ class Model:
         placement_translation: _ArrayLike | None = None,
         time_constant: float = 0.0,
         slew_rate: float | None = None,
+        rotor_position: _ArrayLike | None = None,
+        rotor_axis: _ArrayLike | None = None,
+        rotor_spin: _ArrayLike | None = None,
+        rotor_thrust_coeff: _ArrayLike | None = None,
+        rotor_torque_coeff: _ArrayLike | None = None,
     ) -> Self: ...
     @property
     def n_links(self) -> int: ...
@@ -330,13 +347,22 @@ class Controller:
     def status_flags(self) -> list[str]: ...
     @property
     def hover_speeds(self) -> _Vec: ...
+    def set_rotor_health(self, healthy: list[bool]) -> list[str]: ...
+    @property
+    def rotor_health(self) -> list[bool]: ...
+    @property
+    def lost_axes(self) -> list[str]: ...
     @property
     def K(self) -> _Vec: ...
     @property
     def last(self) -> StepInfo | None: ...
 
 def rotor_wrench(model: _ModelArg, rotor_speeds: _ArrayLike) -> tuple[float, _Vec]: ...
-def allocate(model: _ModelArg, thrust: float, torque: _ArrayLike) -> tuple[_Vec, _Deficit]: ...
+def allocate(
+    model: _ModelArg, thrust: float, torque: _ArrayLike, healthy: list[bool] | None = None
+) -> tuple[_Vec, _Deficit]: ...
+def effectiveness(model: _ModelArg, healthy: list[bool] | None = None) -> _Vec: ...
+def rotor_geometry(model: _ModelArg) -> _RotorGeometry: ...
 def thrust_attitude(f: _ArrayLike, yaw: float) -> tuple[float, float, float]: ...
 def rotor_layout(model: _ModelArg) -> _Vec: ...
 def rotation_zyx(euler: _ArrayLike) -> _Vec: ...

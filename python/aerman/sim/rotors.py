@@ -2,10 +2,11 @@
 
 The rotor geometry is the core's (:func:`aerman._core.effectiveness`,
 :func:`aerman._core.rotor_geometry`; eq22's hexarotor, docs/derivations.md#eq22,
-or the rotor entries, docs/platforms.md#rotors); nothing here re-types it.  :func:`allocate` is the hover PID's own allocator
-(minimum-norm inverse, yaw scaled down first), separate from the project's
-``aerman.allocate``.  :func:`rotor_dynamics` and :func:`lag_step` are the
-plant's rotor lag (docs/plant.md#rotor-dynamics).
+or the rotor entries, docs/platforms.md#rotors); nothing here re-types it.
+:func:`allocate` is the hover PID's own allocator (minimum-norm inverse, yaw
+scaled down first), separate from the project's ``aerman.allocate``.
+:func:`rotor_dynamics` and :func:`lag_step` are the plant's rotor lag
+(docs/plant.md#rotor-dynamics).
 """
 
 from __future__ import annotations

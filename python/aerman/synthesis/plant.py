@@ -90,7 +90,8 @@ def rotor_allocation(model: Model) -> Mat:
         x, y, s = layout[:, 0], layout[:, 1], layout[:, 2]
         return np.vstack([np.ones(6), -y, x, s * r.torque_coeff / r.thrust_coeff])
     ct = np.asarray(_core.rotor_geometry(model.core)["thrust_coeff"], dtype=float)
-    return np.asarray(_core.effectiveness(model.core), dtype=float) / ct
+    out: Mat = np.asarray(_core.effectiveness(model.core), dtype=float) / ct
+    return out
 
 
 def rotor_thrust_range(model: Model) -> tuple[Mat, Mat]:
