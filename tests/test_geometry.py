@@ -20,7 +20,7 @@ import pytest
 from scipy.optimize import linprog
 
 import aerman
-from aerman import _core
+from aerman import _core, px4
 from aerman.sim import Plant
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -333,3 +333,66 @@ def test_cli_synth_and_hover_run(name: str, tmp_path: Path) -> None:
     )
     assert r.returncode == 0, r.stderr
     assert (tmp_path / "h" / "hover.csv").exists()
+
+
+@pytest.mark.parametrize("name", SHIPPED)
+def test_px4_params_export_is_px4s_effectiveness(name: str) -> None:
+    """The exported CA_ROTOR* parameters put through PX4's formula
+    (ActuatorEffectivenessRotors: thrust ``CT a``, moment
+    ``CT p × a − CT KM a``) give the core's matrix times ω_max² (rows
+    −F_z, M); reading them back gives the same rotors (1e-14 relative)."""
+    m = _model(name)
+    params = px4.parse_params(px4.to_params(m))
+    n = int(params["CA_ROTOR_COUNT"])
+    assert n == m.n_rotors
+    eff = np.empty((4, n))
+    for i in range(n):
+        v = {
+            f: params[f"CA_ROTOR{i}_{f}"] for f in ("PX", "PY", "PZ", "AX", "AY", "AZ", "CT", "KM")
+        }
+        p = np.array([v["PX"], v["PY"], v["PZ"]])
+        a = np.array([v["AX"], v["AY"], v["AZ"]])
+        a /= np.linalg.norm(a)
+        thrust = v["CT"] * a
+        moment = v["CT"] * np.cross(p, a) - v["CT"] * v["KM"] * a
+        eff[:, i] = (-thrust[2], *moment)
+    ours = np.asarray(_core.effectiveness(m)) * m.rotors.max_speed**2
+    np.testing.assert_allclose(eff, ours, rtol=0, atol=1e-14 * np.abs(ours).max())
+    r = m.rotors
+    table = px4.from_params(params, r.max_speed, r.min_speed)
+    d = m.to_dict()
+    d["rotors"] = table
+    back = aerman.Model(d)
+    np.testing.assert_allclose(
+        _core.effectiveness(back),
+        _core.effectiveness(m),
+        rtol=0,
+        atol=1e-14 * np.abs(ours).max() / r.max_speed**2,
+    )
+
+
+def test_px4_params_cli_round_trip(tmp_path: Path) -> None:
+    """``aerman px4-params MODEL -o F`` then ``--read F`` gives a [rotors]
+    table that loads; bad files are refused naming the parameter."""
+    py = [sys.executable, "-m", "aerman.cli", "px4-params"]
+    out = tmp_path / "o.params"
+    r0 = subprocess.run([*py, str(ROOT / "examples" / "octorotor_arm.toml"), "-o", str(out)])
+    assert r0.returncode == 0
+    r = subprocess.run(
+        [*py, "--read", str(out), "--max-speed", "1050", "--min-speed", "150"],
+        capture_output=True,
+        text=True,
+    )
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.count("[[rotors.rotor]]") == 8
+    bad = tmp_path / "bad.params"
+    bad.write_text(out.read_text().replace("CA_ROTOR3_KM", "CA_ROTOR3_XX"))
+    r = subprocess.run(
+        [*py, "--read", str(bad), "--max-speed", "1050"], capture_output=True, text=True
+    )
+    assert r.returncode == 2 and "CA_ROTOR3_KM: missing" in r.stderr
+    # QGroundControl's format and nsh's `param set` lines read alike.
+    nsh = "\n".join(
+        f"param set {name} {value}" for name, value in px4.parse_params(out.read_text()).items()
+    )
+    assert px4.parse_params(nsh) == px4.parse_params(out.read_text())

@@ -314,6 +314,34 @@ def cmd_import_urdf(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_px4_params(args: argparse.Namespace) -> int:
+    """PX4's CA_ROTOR* parameters of a model, or a [rotors] table from them."""
+    from . import px4
+    from .logio import write_text_atomic
+    from .model import ModelError, load_model
+
+    try:
+        if args.read is not None:
+            if args.model is not None or args.max_speed is None:
+                raise ValueError("--read takes no MODEL and needs --max-speed (rad/s)")
+            src = Path(args.read)
+            params = px4.parse_params(src.read_text(), str(src))
+            table = px4.from_params(params, args.max_speed, args.min_speed, str(src))
+            text = px4.rotors_toml(table, str(src))
+        else:
+            if args.model is None:
+                raise ValueError("give MODEL.toml, or --read FILE.params")
+            text = px4.to_params(load_model(args.model))
+    except (ModelError, ValueError, OSError) as e:
+        print(f"aerman: error: {e}", file=sys.stderr)
+        return 2
+    if args.output is None:
+        sys.stdout.write(text)
+    else:
+        write_text_atomic(Path(args.output), text)
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="aerman",
@@ -438,6 +466,17 @@ def build_parser() -> argparse.ArgumentParser:
     imp.add_argument("--rotors", help="TOML file with a [rotors] table to copy in")
     imp.add_argument("--base-link", help="the UAV's base link (default: the URDF root)")
     imp.set_defaults(func=cmd_import_urdf)
+    px = sub.add_parser(
+        "px4-params", help="PX4's CA_ROTOR* parameters of a model, or a [rotors] table from them"
+    )
+    px.add_argument("model", nargs="?", help="model TOML file (docs/platforms.md#px4)")
+    px.add_argument("--read", metavar="FILE.params", help="a PX4 parameter file to read")
+    px.add_argument("--max-speed", type=float, help="with --read: rotor max_speed, rad/s")
+    px.add_argument(
+        "--min-speed", type=float, default=0.0, help="with --read: min_speed, rad/s (default 0)"
+    )
+    px.add_argument("-o", "--output", help="write here instead of printing")
+    px.set_defaults(func=cmd_px4_params)
     return p
 
 
