@@ -302,7 +302,7 @@ def test_binding_takes_both_placement_arrays_or_neither():
         "gravity": m.gravity,
         "uav_mass": m.mass_uav,
         "uav_inertia": m.uav_inertia,
-        **vars(m.rotors),
+        **{k: v for k, v in vars(m.rotors).items() if k != "rotor"},
         "base_position": np.zeros(3),
         "base_rotation": np.eye(3),
         "dh": np.zeros((2, 4)),
