@@ -206,6 +206,30 @@ pub enum ConfigOption {
     IntegralGain,
     /// `integral_limit`, m/s² (rad/s² for yaw).
     IntegralLimit,
+    /// `payload.window`, s (payload estimator).
+    PayloadWindow,
+    /// `payload.force_noise`, N.
+    PayloadForceNoise,
+    /// `payload.moment_noise`, N m.
+    PayloadMomentNoise,
+    /// `payload.rate_tau`, s.
+    PayloadRateTau,
+    /// `payload.mass_std`, kg.
+    PayloadMassStd,
+    /// `payload.com_std`, m.
+    PayloadComStd,
+    /// `payload.hold_time`, s.
+    PayloadHoldTime,
+    /// `link`: the payload's link, 1-based.
+    PayloadLink,
+    /// `payload.mass_rate`, kg/s.
+    PayloadMassRate,
+    /// `payload.moment_rate`, kg m/s.
+    PayloadMomentRate,
+    /// `payload.max_mass_fraction` (of the vehicle's mass).
+    PayloadMaxMassFraction,
+    /// `payload.max_radius`, m.
+    PayloadMaxRadius,
 }
 
 /// A refused option of a controller or an estimator.

@@ -36,6 +36,7 @@ pub mod fixtures;
 pub mod inertia;
 pub mod kalman;
 pub mod model;
+pub mod payload;
 pub mod rotation;
 pub mod rotor;
 pub mod validate;

@@ -343,6 +343,102 @@ impl Model {
     pub fn mass_total(&self) -> Real {
         self.uav.mass + self.mass_arm
     }
+
+    /// The 0-based index of the 1-based `link` (as in `q1..qn`; `None` is
+    /// the last link), refused as [`Field::ArmLinks`] / `BadRange` outside
+    /// `1..=n_links`.
+    pub fn link_index(&self, link: Option<usize>) -> Result<usize, ModelError> {
+        match link {
+            None => Ok(self.n_links.saturating_sub(1)),
+            Some(l) if l >= 1 && l <= self.n_links => Ok(l - 1),
+            Some(_) => Err(ModelError::new(Field::ArmLinks, ErrorKind::BadRange)),
+        }
+    }
+
+    /// The model with a point mass `mass` (kg, ≥ 0) at `com` (m, in Σ_j:
+    /// the frame of link `j`'s `com_j`) folded into link `link` (1-based,
+    /// `None` = the last): mass `m_j + m_p`, CoM
+    /// `(m_j c_j + m_p c_p)/(m_j + m_p)`, inertia about the new CoM by the
+    /// parallel-axis theorem (`docs/derivations.md#payload`). Validated as
+    /// [`Model::new`] validates a file (a payload on a massless link is a
+    /// zero inertia and refused as `LinkInertia`). `mass = 0` returns the
+    /// model unchanged. Refused: a negative or non-finite mass
+    /// ([`Field::LinkMass`]), a non-finite `com` ([`Field::LinkCom`]).
+    pub fn with_payload(
+        &self,
+        mass: Real,
+        com: &Vec3,
+        link: Option<usize>,
+    ) -> Result<Self, ModelError> {
+        let j = self.link_index(link)?;
+        let mut links = self.links;
+        let slot = links
+            .get_mut(j)
+            .ok_or(ModelError::new(Field::ArmLinks, ErrorKind::BadRange))?;
+        *slot = payload_link(slot, mass, com, j)?;
+        if mass == 0.0 {
+            return Ok(*self);
+        }
+        Self::new(
+            self.gravity,
+            self.uav,
+            self.rotors,
+            self.base_position_b,
+            self.base_rotation_b,
+            links.get(..self.n_links).unwrap_or(&[]),
+        )
+    }
+
+    /// Replace link `j` (0-based) by parameters already validated (by
+    /// [`Model::with_payload`] on a model with the same other links); the
+    /// arm mass is summed again in link order, as [`Model::new`] does.
+    pub(crate) fn replace_link(&mut self, j: usize, params: &LinkParams) {
+        if let Some(slot) = self.links.get_mut(j).filter(|_| j < self.n_links) {
+            *slot = *params;
+        }
+        let mut mass_arm = 0.0;
+        for l in self.links() {
+            mass_arm += l.mass;
+        }
+        self.mass_arm = mass_arm;
+    }
+}
+
+/// `d` gives the point-mass inertia `m (|d|² 1 − d dᵀ)` per unit mass.
+fn point_inertia(d: &Vec3) -> Mat3 {
+    Mat3::identity() * d.norm_squared() - d * d.transpose()
+}
+
+/// Link `l` with the point mass `mass` at `com` (Σ_j) folded in
+/// (`docs/derivations.md#payload`); `j` (0-based) names the link in errors.
+pub(crate) fn payload_link(
+    l: &LinkParams,
+    mass: Real,
+    com: &Vec3,
+    j: usize,
+) -> Result<LinkParams, ModelError> {
+    if !mass.is_finite() {
+        return Err(ModelError::link(Field::LinkMass, ErrorKind::NonFinite, j));
+    }
+    if mass < 0.0 {
+        return Err(ModelError::link(Field::LinkMass, ErrorKind::NotPositive, j));
+    }
+    if !all_finite(com.as_slice()) {
+        return Err(ModelError::link(Field::LinkCom, ErrorKind::NonFinite, j));
+    }
+    if mass == 0.0 {
+        return Ok(*l);
+    }
+    let total = l.mass + mass;
+    let c = (l.com_j * l.mass + com * mass) / total;
+    let inertia =
+        l.inertia_j + point_inertia(&(l.com_j - c)) * l.mass + point_inertia(&(com - c)) * mass;
+    Ok(LinkParams {
+        mass: total,
+        com_j: c,
+        inertia_j: (inertia + inertia.transpose()) * 0.5,
+        ..*l
+    })
 }
 
 #[cfg(test)]

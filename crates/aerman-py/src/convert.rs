@@ -221,6 +221,18 @@ pub fn option_name(o: ConfigOption) -> &'static str {
         ConfigOption::NoiseBiasLinear => "noise.bias_linear",
         ConfigOption::IntegralGain => "integral_gain",
         ConfigOption::IntegralLimit => "integral_limit",
+        ConfigOption::PayloadWindow => "payload.window",
+        ConfigOption::PayloadForceNoise => "payload.force_noise",
+        ConfigOption::PayloadMomentNoise => "payload.moment_noise",
+        ConfigOption::PayloadRateTau => "payload.rate_tau",
+        ConfigOption::PayloadMassStd => "payload.mass_std",
+        ConfigOption::PayloadComStd => "payload.com_std",
+        ConfigOption::PayloadHoldTime => "payload.hold_time",
+        ConfigOption::PayloadLink => "link",
+        ConfigOption::PayloadMassRate => "payload.mass_rate",
+        ConfigOption::PayloadMomentRate => "payload.moment_rate",
+        ConfigOption::PayloadMaxMassFraction => "payload.max_mass_fraction",
+        ConfigOption::PayloadMaxRadius => "payload.max_radius",
     }
 }
 
@@ -239,6 +251,9 @@ pub fn err_config(e: ConfigError) -> PyErr {
             "must be in [0, 1) (a fraction of k_p k_d per axis)"
         }
         (ConfigOption::IntegralLimit, ErrorKind::BadRange) => "must be non-negative",
+        (ConfigOption::PayloadLink, ErrorKind::BadRange) => {
+            "must be a link number in 1..=n_links (None = the last)"
+        }
         (_, k) => kind_text(k),
     };
     PyValueError::new_err(format!("{}: {}", option_name(e.option), text))

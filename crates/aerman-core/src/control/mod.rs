@@ -35,9 +35,10 @@ pub use reference::thrust_attitude;
 
 use crate::allocation::{Allocator, Saturation, Wrench, N_ROTORS};
 use crate::dynamics::spatial_inertia;
-use crate::error::{ConfigError, ConfigOption, ErrorKind, InputError};
+use crate::error::{ConfigError, ConfigOption, ErrorKind, InputError, ModelError};
 use crate::estimator::{DisturbanceEstimator, Estimate, Measurement};
-use crate::model::Model;
+use crate::model::{LinkParams, Model};
+use crate::payload::Theta;
 use crate::rotation::EulerTrig;
 use crate::rotor::RotorLag;
 use crate::{Mat3, Real, Vec3};
@@ -192,6 +193,20 @@ pub struct Controller {
     history_head: usize,
     history_len: usize,
     last: ControlOutput,
+    /// The payload in use ([`Controller::set_payload`]): the holding link
+    /// (0-based) with its nominal parameters, `None` for the nominal model.
+    payload_nominal: Option<(usize, LinkParams)>,
+    /// `θ = (m_p, m_p c_p)` of that payload (kg, kg m, Σ_j); zero without.
+    payload_theta: Theta,
+}
+
+/// The hover command of `model`: thrust `m_s g`, zero torque.
+fn hover_speeds(allocator: &Allocator, model: &Model) -> [Real; N_ROTORS] {
+    let (hover, _) = allocator.allocate(&Wrench {
+        thrust: model.mass_total() * model.gravity(),
+        torque_b: Vec3::zeros(),
+    });
+    hover.into()
 }
 
 /// The 12-state error `x = (e_p, e_v, e_Φ, e_Φ̇)` of eq30.
@@ -231,11 +246,7 @@ impl Controller {
         cfg.validate()?;
         let estimator = DisturbanceEstimator::new(model, cfg.dt, cfg.form, cfg.noise)?;
         let allocator = Allocator::new(model.rotors());
-        let (hover, _) = allocator.allocate(&Wrench {
-            thrust: model.mass_total() * model.gravity(),
-            torque_b: Vec3::zeros(),
-        });
-        let hover_speeds: [Real; N_ROTORS] = hover.into();
+        let hover_speeds = hover_speeds(&allocator, model);
         let ms = model.mass_total();
         Ok(Self {
             k: *k,
@@ -252,7 +263,60 @@ impl Controller {
             history_head: 0,
             history_len: 0,
             last: ControlOutput::default(),
+            payload_nominal: None,
+            payload_theta: Theta::zeros(),
         })
+    }
+
+    /// Fly with a point mass `mass` (kg, ≥ 0) at `com` (m, in Σ_j: the
+    /// frame of link `link`'s `com_j`; `link` 1-based, `None` = the last)
+    /// held by the arm: from the next step on the controller uses exactly
+    /// `nominal.with_payload(mass, com, link)`, `nominal` the model it was
+    /// built with ([`Model::with_payload`]; its estimator, the system mass
+    /// of the outer loop and the reference, the hover command). Replaces
+    /// any previous payload; `mass = 0` returns to the nominal model. The
+    /// filters keep their state; no allocation. On error nothing changes.
+    pub fn set_payload(
+        &mut self,
+        mass: Real,
+        com: &Vec3,
+        link: Option<usize>,
+    ) -> Result<(), ModelError> {
+        let nominal = self.nominal_model();
+        let j = nominal.link_index(link)?;
+        let heavy = nominal.with_payload(mass, com, Some(j + 1))?;
+        self.estimator.set_model(&heavy);
+        let ms = heavy.mass_total();
+        self.position.set_mass(ms);
+        self.reference.set_mass(ms);
+        self.hover_speeds = hover_speeds(&self.allocator, &heavy);
+        if mass == 0.0 {
+            self.payload_nominal = None;
+            self.payload_theta = Theta::zeros();
+        } else {
+            self.payload_nominal = nominal.links().get(j).map(|l| (j, *l));
+            self.payload_theta = Theta::new(mass, mass * com.x, mass * com.y, mass * com.z);
+        }
+        Ok(())
+    }
+
+    /// The model the controller was built with (without the payload of
+    /// [`Controller::set_payload`]).
+    pub fn nominal_model(&self) -> Model {
+        let mut m = *self.estimator.model();
+        if let Some((j, l)) = &self.payload_nominal {
+            m.replace_link(*j, l);
+        }
+        m
+    }
+
+    /// The payload in use: `(m_p kg, c_p m in Σ_j, link 1-based)`, `None`
+    /// for the nominal model.
+    pub fn payload(&self) -> Option<(Real, Vec3, usize)> {
+        let (j, _) = self.payload_nominal?;
+        let t = &self.payload_theta;
+        let m = t.x;
+        Some((m, Vec3::new(t.y, t.z, t.w) / m, j + 1))
     }
 
     /// Forget all state (estimator, references, integral, rotor speeds,

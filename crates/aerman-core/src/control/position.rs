@@ -45,6 +45,11 @@ impl PositionLoop {
         }
     }
 
+    /// A new system mass `m_s` (kg): a payload (`Controller::set_payload`).
+    pub fn set_mass(&mut self, mass: Real) {
+        self.mass = mass;
+    }
+
     /// `(e_p, e_v)` of eq30, NED, m and m/s, `e_p` scaled down to
     /// `max_position_error` (`ControllerConfig::max_position_error`), and
     /// whether it was.

@@ -113,6 +113,11 @@ impl AttitudeReference {
         }
     }
 
+    /// A new system mass `m_s` (kg): a payload (`Controller::set_payload`).
+    pub fn set_mass(&mut self, mass: Real) {
+        self.mass = mass;
+    }
+
     /// Forget the past steps.
     pub fn reset(&mut self) {
         self.v_dot.reset(None);

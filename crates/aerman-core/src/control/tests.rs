@@ -132,3 +132,31 @@ fn nu_is_k_x_plus_feed_forward() {
     assert!((thrust_vector - f).norm() < 1e-12, "{thrust_vector} vs {f}");
     assert_eq!(out.euler_d.z, sp.yaw);
 }
+
+/// `set_payload` makes the controller's model exactly the nominal model
+/// with the payload (bit for bit), replaces a previous payload, and
+/// `mass = 0` gives the nominal model back; a refused payload changes
+/// nothing.
+#[test]
+fn set_payload_uses_the_with_payload_model() {
+    let m = paper();
+    let mut c = Controller::new(&m, &GainMatrix::zeros(), ControllerConfig::default()).unwrap();
+    let com = Vec3::new(0.04, -0.02, 0.01);
+    c.set_payload(0.3, &com, None).unwrap();
+    assert_eq!(*c.model(), m.with_payload(0.3, &com, None).unwrap());
+    assert_eq!(c.nominal_model(), m);
+    assert_eq!(c.payload().map(|p| (p.0, p.2)), Some((0.3, 2)));
+    let hover = *c.hover_speeds();
+    let c2 = Vec3::new(0.05, 0.0, 0.0);
+    c.set_payload(0.1, &c2, Some(1)).unwrap();
+    assert_eq!(*c.model(), m.with_payload(0.1, &c2, Some(1)).unwrap());
+    assert!(c.set_payload(-1.0, &c2, None).is_err());
+    assert!(c.set_payload(0.1, &c2, Some(3)).is_err());
+    assert_eq!(*c.model(), m.with_payload(0.1, &c2, Some(1)).unwrap());
+    c.set_payload(0.0, &c2, None).unwrap();
+    assert_eq!(*c.model(), m);
+    assert!(c.payload().is_none());
+    // The hover command carries the payload's weight.
+    let w = Allocator::new(m.rotors()).wrench(&hover.into());
+    assert!((w.thrust - (m.mass_total() + 0.3) * m.gravity()).abs() < 1e-9);
+}

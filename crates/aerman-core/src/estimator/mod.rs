@@ -204,6 +204,13 @@ impl DisturbanceEstimator {
         self.initialised = false;
     }
 
+    /// Use `model` from the next update on, the filters keeping their state:
+    /// the same platform with other link inertias (a payload folded in by
+    /// `Model::with_payload`; the caller keeps the rotors and the arm).
+    pub(crate) fn set_model(&mut self, model: &Model) {
+        self.model = *model;
+    }
+
     /// The platform.
     pub fn model(&self) -> &Model {
         &self.model

@@ -1,0 +1,497 @@
+//! Online payload identification (`docs/derivations.md#payload`): the mass
+//! `m_p` and CoM `c_p` (in Σ_j, the frame of the holding link's `com_j`)
+//! of a point mass held by link `j`, from the rotor wrench the model does
+//! not explain. The wrench residual is linear in `θ = (m_p, m_p c_p)`
+//! given the kinematics ([`regressor`]); `θ` is estimated by a Kalman
+//! filter of a constant with exponential forgetting (a recursive least
+//! squares), six scalar Joseph-form updates per step (force in Σ_B, then
+//! the moment about O), the covariance bounded by its prior.
+//!
+//! - [`PayloadFilter`]: `θ`, its covariance and the convergence clock; no
+//!   model (the controller runs it on its own model).
+//! - [`PayloadEstimator`]: a model, the filter and the filtered differences
+//!   that give `ω̇_b` and `q̈` from the measurements.
+//!
+//! Over 400 lines with its options, their validation and the estimate
+//! type documented field by field; the physics is in `regressor.rs`, the
+//! tests in `tests.rs`.
+
+pub mod regressor;
+
+use crate::allocation::{Allocator, RotorVec};
+use crate::arm::ArmKinematics;
+use crate::error::{ConfigError, ConfigOption, ErrorKind, InputError};
+use crate::estimator::{joints, JointVec, Measurement};
+use crate::filter::FilteredRate;
+use crate::inertia::InertiaParams;
+use crate::model::Model;
+use crate::rotation::EulerTrig;
+use crate::validate::{all_finite, validate_dt};
+use crate::{math, Mat3, Real, Vec3, MAX_LINKS};
+use nalgebra::{SMatrix, SVector};
+pub use regressor::{predicted_wrench, LinkMotion, Regressor, Theta};
+
+/// 4×4 covariance over `θ = (m_p, m_p c_p)`: kg², kg² m, kg² m².
+pub type Mat4 = SMatrix<Real, 4, 4>;
+
+/// Prior standard deviation of `m_p`, kg (the covariance never exceeds the
+/// prior's trace: the forgetting cannot wind it up).
+pub const PRIOR_MASS_STD: Real = 1.0;
+/// Prior standard deviation of each component of `m_p c_p`, kg m.
+pub const PRIOR_MOMENT_STD: Real = 0.1;
+/// Below this mass estimate (kg) the CoM is not reported (zero) and not
+/// part of the convergence criterion: `c = s/m` has no meaning there.
+pub const COM_MASS_FLOOR: Real = 0.01;
+
+/// Options of the payload estimator, validated by
+/// [`PayloadConfig::validate`].
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PayloadConfig {
+    /// Forgetting time constant, s, > 0: per step the information is
+    /// multiplied by `λ = exp(−dt/window)`.
+    pub window: Real,
+    /// Standard deviation of a force row (N) per sample, > 0.
+    pub force_noise: Real,
+    /// Standard deviation of a moment row (N m) per sample, > 0.
+    pub moment_noise: Real,
+    /// Use the moment equation (gravity moment observes the CoM's
+    /// horizontal projection at hover); `false` = force rows only.
+    pub use_moment: bool,
+    /// Time constant of the filtered differences giving `ω̇_b` and `q̈`
+    /// ([`PayloadEstimator`] only), s, ≥ 0 (0 = backward differences).
+    pub rate_tau: Real,
+    /// Convergence: `σ(m_p)` at most this, kg, > 0.
+    pub mass_std: Real,
+    /// Convergence: every `σ(c_p)` component at most this, m, > 0.
+    pub com_std: Real,
+    /// Convergence: both criteria held for this long, s, ≥ 0.
+    pub hold_time: Real,
+}
+
+impl Default for PayloadConfig {
+    /// Window 5 s, force 0.5 N, moment 0.05 N m, moment rows on, backward
+    /// differences, converged at σ(m) ≤ 5 g and σ(c) ≤ 5 mm held 0.5 s.
+    fn default() -> Self {
+        Self {
+            window: 5.0,
+            force_noise: 0.5,
+            moment_noise: 0.05,
+            use_moment: true,
+            rate_tau: 0.0,
+            mass_std: 0.005,
+            com_std: 0.005,
+            hold_time: 0.5,
+        }
+    }
+}
+
+impl PayloadConfig {
+    /// Every option finite; `window`, the noises, `mass_std`, `com_std` > 0;
+    /// `rate_tau`, `hold_time` ≥ 0.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        for (option, v, strict) in [
+            (ConfigOption::PayloadWindow, self.window, true),
+            (ConfigOption::PayloadForceNoise, self.force_noise, true),
+            (ConfigOption::PayloadMomentNoise, self.moment_noise, true),
+            (ConfigOption::PayloadRateTau, self.rate_tau, false),
+            (ConfigOption::PayloadMassStd, self.mass_std, true),
+            (ConfigOption::PayloadComStd, self.com_std, true),
+            (ConfigOption::PayloadHoldTime, self.hold_time, false),
+        ] {
+            if !v.is_finite() {
+                return Err(ConfigError::new(option, ErrorKind::NonFinite));
+            }
+            if v < 0.0 || (strict && v == 0.0) {
+                return Err(ConfigError::new(option, ErrorKind::NotPositive));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Status bits of one payload update (0 = applied).
+#[repr(transparent)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct PayloadStatus(pub u32);
+
+impl PayloadStatus {
+    /// The update was applied.
+    pub const OK: u32 = 0;
+    /// An input was refused (`PayloadEstimate::error` names it); the
+    /// estimate is unchanged.
+    pub const INPUT_REJECTED: u32 = 1;
+    /// Pitch at ±π/2; the estimate is unchanged.
+    pub const GIMBAL_LOCK: u32 = 1 << 1;
+    /// A non-finite regressor, residual or innovation variance; the
+    /// estimate is unchanged.
+    pub const NUMERIC_FAULT: u32 = 1 << 2;
+    /// No specific force; the estimate is unchanged.
+    pub const NO_SPECIFIC_FORCE: u32 = 1 << 3;
+    /// No rotor speeds given yet; the estimate is unchanged.
+    pub const NO_ROTOR_SPEEDS: u32 = 1 << 4;
+    /// The first update only primes the differences; unchanged.
+    pub const PRIMING: u32 = 1 << 5;
+    /// Every bit with its name, in bit order.
+    pub const NAMES: [(u32, &'static str); 6] = [
+        (Self::INPUT_REJECTED, "input_rejected"),
+        (Self::GIMBAL_LOCK, "gimbal_lock"),
+        (Self::NUMERIC_FAULT, "numeric_fault"),
+        (Self::NO_SPECIFIC_FORCE, "no_specific_force"),
+        (Self::NO_ROTOR_SPEEDS, "no_rotor_speeds"),
+        (Self::PRIMING, "priming"),
+    ];
+    /// True when `bit` is set.
+    pub fn has(&self, bit: u32) -> bool {
+        self.0 & bit != 0
+    }
+    /// True when the update was applied.
+    pub fn applied(&self) -> bool {
+        self.0 == Self::OK
+    }
+}
+
+/// The payload estimate after one update.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PayloadEstimate {
+    /// `m_p`, kg.
+    pub mass: Real,
+    /// `c_p`, m, in Σ_j (the holding link's `com_j` frame); zero while
+    /// `mass <` [`COM_MASS_FLOOR`].
+    pub com: Vec3,
+    /// `θ = (m_p, m_p c_p)`: kg, kg m.
+    pub theta: Theta,
+    /// Covariance of `θ`.
+    pub covariance: Mat4,
+    /// `σ(m_p)`, kg.
+    pub mass_std: Real,
+    /// `σ(c_p)` per component (first order in `θ`), m; zero while
+    /// `mass <` [`COM_MASS_FLOOR`].
+    pub com_std: Vec3,
+    /// `σ(m_p) ≤ mass_std` and (below [`COM_MASS_FLOOR`] or every
+    /// `σ(c_p) ≤ com_std`), held for `hold_time`.
+    pub converged: bool,
+    /// Time the criterion has held, s.
+    pub converged_for: Real,
+    /// What happened ([`PayloadStatus`] bits).
+    pub status: PayloadStatus,
+    /// The refused input, with `INPUT_REJECTED` or `GIMBAL_LOCK`.
+    pub error: Option<InputError>,
+}
+
+/// What one update uses, all at one instant (Σ_B unless said).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PayloadInputs<'a> {
+    /// `^I R_B`.
+    pub rot_nb: Mat3,
+    /// `ω_b`, rad/s.
+    pub omega_b: Vec3,
+    /// `ω̇_b`, rad/s².
+    pub omega_dot_b: Vec3,
+    /// Accelerometer `f_b = Rᵀ(v̇_n − g e3)` at O, m/s².
+    pub specific_force_b: Vec3,
+    /// Joint angles, rates, accelerations (model length): rad, rad/s, rad/s².
+    pub q: &'a [Real],
+    /// See `q`.
+    pub qd: &'a [Real],
+    /// See `q`.
+    pub qdd: &'a [Real],
+    /// Rotor speeds acting, rad/s, eq22 order.
+    pub rotor_speeds: [Real; 6],
+}
+
+/// `θ`, its covariance and the convergence clock.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PayloadFilter {
+    cfg: PayloadConfig,
+    link: usize,
+    dt: Real,
+    lambda: Real,
+    theta: Theta,
+    p: Mat4,
+    held: Real,
+}
+
+fn prior() -> Mat4 {
+    let (a, b) = (
+        PRIOR_MASS_STD * PRIOR_MASS_STD,
+        PRIOR_MOMENT_STD * PRIOR_MOMENT_STD,
+    );
+    Mat4::from_diagonal(&SVector::<Real, 4>::new(a, b, b, b))
+}
+
+impl PayloadFilter {
+    /// For link `link` (1-based, `None` = last) of `model`, step `dt` (s).
+    pub fn new(
+        model: &Model,
+        dt: Real,
+        link: Option<usize>,
+        cfg: PayloadConfig,
+    ) -> Result<Self, ConfigError> {
+        validate_dt(dt)?;
+        cfg.validate()?;
+        let link = model
+            .link_index(link)
+            .map_err(|_| ConfigError::new(ConfigOption::PayloadLink, ErrorKind::BadRange))?;
+        Ok(Self {
+            cfg,
+            link,
+            dt,
+            lambda: math::exp(-dt / cfg.window),
+            theta: Theta::zeros(),
+            p: prior(),
+            held: 0.0,
+        })
+    }
+
+    /// Back to the prior: no payload, prior covariance.
+    pub fn reset(&mut self) {
+        self.theta = Theta::zeros();
+        self.p = prior();
+        self.held = 0.0;
+    }
+    /// The holding link, 0-based.
+    pub fn link(&self) -> usize {
+        self.link
+    }
+    /// The options.
+    pub fn config(&self) -> &PayloadConfig {
+        &self.cfg
+    }
+    /// `θ`.
+    pub fn theta(&self) -> &Theta {
+        &self.theta
+    }
+
+    /// The current estimate with `status` and `error`.
+    pub fn estimate(&self, status: PayloadStatus, error: Option<InputError>) -> PayloadEstimate {
+        let m = self.theta.x;
+        let s = Vec3::new(self.theta.y, self.theta.z, self.theta.w);
+        let mass_std = math::sqrt(self.p.m11.max(0.0));
+        let (com, com_std) = if m >= COM_MASS_FLOOR {
+            // c = s/m: ∂c/∂θ = [−s/m², 1/m].
+            let mut jac = SMatrix::<Real, 3, 4>::zeros();
+            jac.fixed_view_mut::<3, 1>(0, 0).copy_from(&(-s / (m * m)));
+            jac.fixed_view_mut::<3, 3>(0, 1)
+                .copy_from(&(Mat3::identity() / m));
+            let cov = jac * self.p * jac.transpose();
+            let std = Vec3::new(cov.m11, cov.m22, cov.m33).map(|v| math::sqrt(v.max(0.0)));
+            (s / m, std)
+        } else {
+            (Vec3::zeros(), Vec3::zeros())
+        };
+        PayloadEstimate {
+            mass: m,
+            com,
+            theta: self.theta,
+            covariance: self.p,
+            mass_std,
+            com_std,
+            converged: self.held >= self.cfg.hold_time && self.criterion(mass_std, &com_std),
+            converged_for: self.held,
+            status,
+            error,
+        }
+    }
+
+    fn criterion(&self, mass_std: Real, com_std: &Vec3) -> bool {
+        mass_std <= self.cfg.mass_std && com_std.iter().all(|v| *v <= self.cfg.com_std)
+    }
+
+    /// One update from the residual of `model` (a model that already holds
+    /// the payload `applied` on the same link, zero for the nominal one:
+    /// the residual is then shifted by `Φ θ_a`). A bad value leaves the
+    /// filter unchanged and is reported.
+    pub fn update(
+        &mut self,
+        model: &Model,
+        kin: &mut ArmKinematics,
+        applied: &Theta,
+        allocator: &Allocator,
+        inp: &PayloadInputs<'_>,
+    ) -> PayloadEstimate {
+        let fault = |s: &Self| s.estimate(PayloadStatus(PayloadStatus::NUMERIC_FAULT), None);
+        if let Err(e) = kin.update(model, inp.q, inp.qd, Some(inp.qdd)) {
+            return self.estimate(PayloadStatus(PayloadStatus::INPUT_REJECTED), Some(e));
+        }
+        let ip = InertiaParams::from_kinematics(model, kin);
+        let (w, wd, f) = (&inp.omega_b, &inp.omega_dot_b, &inp.specific_force_b);
+        let Some(lm) = LinkMotion::new(model, kin, self.link, w, wd, f) else {
+            return fault(self);
+        };
+        let (f_pred, t_pred) = predicted_wrench(model, &ip, &inp.rot_nb, w, wd, f);
+        let wr = allocator.wrench(&RotorVec::from(inp.rotor_speeds));
+        let phi = lm.regressor();
+        // Residual against the nominal model: measured − model + Φ θ_a (+ the
+        // quadratic moment of θ_a), minus the quadratic moment of the prior θ.
+        let shift = phi * applied;
+        let mut y = SVector::<Real, 6>::zeros();
+        let yf = Vec3::new(0.0, 0.0, -wr.thrust) - f_pred;
+        let floor = COM_MASS_FLOOR * 1e-3;
+        let yt = wr.torque_b - t_pred + lm.moment_quadratic(applied, floor)
+            - lm.moment_quadratic(&self.theta, floor);
+        y.fixed_rows_mut::<3>(0).copy_from(&yf);
+        y.fixed_rows_mut::<3>(3).copy_from(&yt);
+        y += shift;
+        if !all_finite(y.as_slice()) || !all_finite(phi.as_slice()) {
+            return fault(self);
+        }
+        let rows = if self.cfg.use_moment { 6 } else { 3 };
+        let (rf, rt) = (
+            self.cfg.force_noise * self.cfg.force_noise,
+            self.cfg.moment_noise * self.cfg.moment_noise,
+        );
+        // Forgetting, bounded by the prior's trace.
+        let mut p = self.p / self.lambda;
+        let cap = prior().trace();
+        let tr = p.trace();
+        if tr > cap {
+            p *= cap / tr;
+        }
+        let mut theta = self.theta;
+        for i in 0..rows {
+            let h = phi.row(i).transpose().into_owned();
+            let r = if i < 3 { rf } else { rt };
+            let ph = p * h;
+            let s = h.dot(&ph) + r;
+            if !(s.is_finite() && s > 0.0) {
+                return fault(self);
+            }
+            let k = ph / s;
+            let innov = y.get(i).copied().unwrap_or(0.0) - h.dot(&theta);
+            theta += k * innov;
+            let a = Mat4::identity() - k * h.transpose();
+            p = a * p * a.transpose() + k * k.transpose() * r;
+            p = (p + p.transpose()) * 0.5;
+        }
+        if !all_finite(theta.as_slice()) || !all_finite(p.as_slice()) {
+            return fault(self);
+        }
+        self.theta = theta;
+        self.p = p;
+        let est = self.estimate(PayloadStatus::default(), None);
+        if self.criterion(est.mass_std, &est.com_std) {
+            self.held += self.dt;
+        } else {
+            self.held = 0.0;
+        }
+        self.estimate(PayloadStatus::default(), None)
+    }
+}
+
+/// A payload estimator on its own: the filter, a model (the nominal one)
+/// and filtered differences for `ω̇_b` and `q̈`.
+#[derive(Debug, Clone, Copy)]
+pub struct PayloadEstimator {
+    model: Model,
+    allocator: Allocator,
+    filter: PayloadFilter,
+    omega_rate: FilteredRate<Vec3>,
+    qd_rate: FilteredRate<SVector<Real, MAX_LINKS>>,
+    rotor_speeds: Option<[Real; 6]>,
+    primed: bool,
+}
+
+impl PayloadEstimator {
+    /// For `model` (nominal: without the payload), step `dt` (s), link
+    /// `link` (1-based, `None` = last) and options.
+    pub fn new(
+        model: &Model,
+        dt: Real,
+        link: Option<usize>,
+        cfg: PayloadConfig,
+    ) -> Result<Self, ConfigError> {
+        let filter = PayloadFilter::new(model, dt, link, cfg)?;
+        Ok(Self {
+            model: *model,
+            allocator: Allocator::new(model.rotors()),
+            filter,
+            omega_rate: FilteredRate::new(cfg.rate_tau, dt, Vec3::zeros()),
+            qd_rate: FilteredRate::new(cfg.rate_tau, dt, SVector::zeros()),
+            rotor_speeds: None,
+            primed: false,
+        })
+    }
+
+    /// The filter (θ, covariance, options).
+    pub fn filter(&self) -> &PayloadFilter {
+        &self.filter
+    }
+    /// The nominal model.
+    pub fn model(&self) -> &Model {
+        &self.model
+    }
+    /// Back to the prior; the differences start afresh.
+    pub fn reset(&mut self) {
+        self.filter.reset();
+        self.omega_rate.reset();
+        self.qd_rate.reset();
+        self.rotor_speeds = None;
+        self.primed = false;
+    }
+
+    /// One update. `meas.specific_force_b` is required; without
+    /// `meas.rotor_speeds` the last ones given are used; without `meas.qdd`
+    /// `q̈` is the filtered difference of `q̇`, and `ω̇_b` always is that of
+    /// `ω_b`. A refused input, a pitch of ±π/2 or a numeric fault leaves
+    /// the estimate unchanged (and the differences unprimed for that
+    /// sample) and is reported in the status.
+    pub fn update(&mut self, meas: &Measurement) -> PayloadEstimate {
+        let n = self.model.n_links();
+        let flag =
+            |s: &Self, bit: u32, e: Option<InputError>| s.filter.estimate(PayloadStatus(bit), e);
+        if let Err(e) = meas.check(n) {
+            return flag(self, PayloadStatus::INPUT_REJECTED, Some(e));
+        }
+        let trig = EulerTrig::new(&meas.euler);
+        if let Err(e) = trig.euler_rate_matrix() {
+            return flag(self, PayloadStatus::GIMBAL_LOCK, Some(e));
+        }
+        let Some(f) = meas.specific_force_b else {
+            return flag(self, PayloadStatus::NO_SPECIFIC_FORCE, None);
+        };
+        if meas.rotor_speeds.is_some() {
+            self.rotor_speeds = meas.rotor_speeds;
+        }
+        let wd = self.omega_rate.update(meas.omega_b);
+        let qd_vec = SVector::<Real, MAX_LINKS>::from(meas.qd);
+        let qdd_diff: JointVec = self.qd_rate.update(qd_vec).into();
+        if !self.primed {
+            self.primed = true;
+            return flag(self, PayloadStatus::PRIMING, None);
+        }
+        let Some(speeds) = self.rotor_speeds else {
+            return flag(self, PayloadStatus::NO_ROTOR_SPEEDS, None);
+        };
+        let qdd = meas.qdd.unwrap_or(qdd_diff);
+        let inp = PayloadInputs {
+            rot_nb: trig.rotation(),
+            omega_b: meas.omega_b,
+            omega_dot_b: wd,
+            specific_force_b: f,
+            q: joints(&meas.q, n),
+            qd: joints(&meas.qd, n),
+            qdd: joints(&qdd, n),
+            rotor_speeds: speeds,
+        };
+        let mut kin = ArmKinematics::default();
+        let est = self.filter.update(
+            &self.model,
+            &mut kin,
+            &Theta::zeros(),
+            &self.allocator,
+            &inp,
+        );
+        if est.status.has(PayloadStatus::NUMERIC_FAULT) {
+            return est;
+        }
+        if !all_finite(est.theta.as_slice()) {
+            self.filter.reset();
+            return flag(self, PayloadStatus::NUMERIC_FAULT, None);
+        }
+        est
+    }
+}
+
+#[cfg(test)]
+mod tests;
