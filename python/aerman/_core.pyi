@@ -42,6 +42,8 @@ __all__ = [
     "InertiaParams",
     "Model",
     "ModelError",
+    "PayloadEstimate",
+    "PayloadEstimator",
     "Saturation",
     "StepInfo",
     "TorqueTerms",
@@ -133,6 +135,8 @@ class Model:
         v_dot: _ArrayLike,
         exact: bool = True,
     ) -> tuple[_Vec, _Vec]: ...
+    def with_payload(self, mass: float, com: _ArrayLike, link: int | None = None) -> Model: ...
+    def link_inertia(self, link: int) -> tuple[float, _Vec, _Vec]: ...
 
 #: A model: the package's ``aerman.Model`` (from ``load_model``) or the core one.
 _ModelArg = Model | _PackageModel
@@ -334,6 +338,80 @@ class Controller:
     def K(self) -> _Vec: ...
     @property
     def last(self) -> StepInfo | None: ...
+    def set_payload(self, mass: float, com: _ArrayLike, link: int | None = None) -> None: ...
+    @property
+    def payload(self) -> tuple[float, _Vec, int] | None: ...
+    @property
+    def model(self) -> Model: ...
+    @property
+    def nominal_model(self) -> Model: ...
+
+@final
+class PayloadEstimate:
+    """One update of a ``PayloadEstimator``: mass (kg), CoM (3,) m in the
+    link's ``com`` frame, covariance (4, 4) over (m, m c)."""
+
+    @property
+    def mass(self) -> float: ...
+    @property
+    def com(self) -> _Vec: ...
+    @property
+    def theta(self) -> _Vec: ...
+    @property
+    def covariance(self) -> _Vec: ...
+    @property
+    def mass_std(self) -> float: ...
+    @property
+    def com_std(self) -> _Vec: ...
+    @property
+    def converged(self) -> bool: ...
+    @property
+    def converged_for(self) -> float: ...
+    @property
+    def status(self) -> int: ...
+    @property
+    def status_flags(self) -> list[str]: ...
+    @property
+    def applied(self) -> bool: ...
+    @property
+    def error(self) -> str | None: ...
+
+@final
+class PayloadEstimator:
+    """Online identification of a payload's mass and CoM (docs/derivations.md#payload)."""
+
+    def __new__(
+        cls,
+        model: _ModelArg,
+        dt: float = 0.001,
+        link: int | None = None,
+        *,
+        window: float = 5.0,
+        force_noise: float = 0.5,
+        moment_noise: float = 0.05,
+        use_moment: bool = True,
+        rate_tau: float = 0.0,
+        mass_std: float = 0.005,
+        com_std: float = 0.005,
+        hold_time: float = 0.5,
+    ) -> Self: ...
+    def update(
+        self,
+        position: _ArrayLike,
+        velocity: _ArrayLike,
+        euler: _ArrayLike,
+        body_rate: _ArrayLike,
+        q: _ArrayLike,
+        qd: _ArrayLike,
+        specific_force: _ArrayLike,
+        rotor_speeds: _ArrayLike | None = None,
+        qdd: _ArrayLike | None = None,
+    ) -> PayloadEstimate: ...
+    def reset(self) -> None: ...
+    @property
+    def link(self) -> int: ...
+    @property
+    def estimate(self) -> PayloadEstimate: ...
 
 def rotor_wrench(model: _ModelArg, rotor_speeds: _ArrayLike) -> tuple[float, _Vec]: ...
 def allocate(model: _ModelArg, thrust: float, torque: _ArrayLike) -> tuple[_Vec, _Deficit]: ...

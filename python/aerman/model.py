@@ -247,6 +247,18 @@ class Model:
             "arm": self.arm_table(),
         }
 
+    def with_payload(self, mass: float, com: npt.ArrayLike, link: int | None = None) -> Model:
+        """This model with a point mass ``mass`` (kg) at ``com`` (m, (3,), in the
+        frame of link ``link``'s ``com``) folded into that link (1-based, None =
+        the last): new mass, CoM and parallel-axis inertia, computed by the core
+        (docs/derivations.md#payload) and loaded again like a model file."""
+        heavy = self.core.with_payload(mass, com, link)
+        j = (self.n_links if link is None else link) - 1
+        m, c, inertia = heavy.link_inertia(j + 1)
+        data = self.to_dict()
+        data["arm"]["links"][j].update(mass=m, com=c.tolist(), inertia=inertia.tolist())
+        return Model(data, source=f"{self.source} (payload {mass:g} kg on link {j + 1})")
+
     def arm_table(self) -> dict[str, Any]:
         """The ``[arm]`` table of a model file with these links (base fields only
         for an arm of DH rows)."""

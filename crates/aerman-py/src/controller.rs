@@ -154,6 +154,43 @@ impl PyController {
         Ok(PyArray1::from_slice(py, &out.rotor_speeds))
     }
 
+    /// Fly with a point mass `mass` (kg) at `com` (m, in the frame of link
+    /// `link`'s `com`; 1-based, None = the last): from the next step the
+    /// controller uses exactly `model.with_payload(mass, com, link)` of the
+    /// model it was built with; `mass=0` returns to it.
+    #[pyo3(signature = (mass, com, link=None))]
+    fn set_payload(
+        &mut self,
+        mass: f64,
+        com: &Bound<'_, PyAny>,
+        link: Option<i64>,
+    ) -> PyResult<()> {
+        let c = vec3_arg("com", com)?;
+        self.inner
+            .set_payload(mass, &c, crate::payload::link_arg(link)?)
+            .map_err(crate::convert::err_model)
+    }
+
+    /// The payload in use, `(mass kg, com (3,) m, link 1-based)`, or None.
+    #[getter]
+    fn payload<'py>(&self, py: Python<'py>) -> Option<(f64, Bound<'py, PyArray1<f64>>, usize)> {
+        self.inner
+            .payload()
+            .map(|(m, c, l)| (m, crate::convert::to_np_vec3(py, &c), l))
+    }
+
+    /// The model in use (with the payload), an `aerman._core.Model`.
+    #[getter]
+    fn model(&self) -> crate::PyModel {
+        crate::payload::py_model(*self.inner.model())
+    }
+
+    /// The model the controller was built with (without the payload).
+    #[getter]
+    fn nominal_model(&self) -> crate::PyModel {
+        crate::payload::py_model(self.inner.nominal_model())
+    }
+
     /// Forget all state.
     fn reset(&mut self) {
         self.inner.reset();

@@ -22,6 +22,7 @@ mod allocation;
 mod controller;
 mod convert;
 mod estimator;
+mod payload;
 mod step_info;
 use convert::{err_input, err_model, mat3_arg, to_np_mat3, to_np_vec3, vec3_arg, JointArg};
 
@@ -365,6 +366,25 @@ impl PyModel {
         Ok((to_np_vec3(py, &d.f_dis_n), to_np_vec3(py, &d.tau_dis_b)))
     }
 
+    /// The model with a point mass `mass` (kg) at `com` (m, in the frame of
+    /// the link's `com`) folded into link `link` (1-based, None = the last):
+    /// docs/derivations.md#payload.
+    #[pyo3(signature = (mass, com, link=None))]
+    fn with_payload(
+        &self,
+        mass: f64,
+        com: &Bound<'_, PyAny>,
+        link: Option<i64>,
+    ) -> PyResult<PyModel> {
+        payload::with_payload(&self.inner, mass, com, link).map(payload::py_model)
+    }
+
+    /// `(mass kg, com (3,) m, inertia (3, 3) kg m²)` of link `link` (1-based),
+    /// in its own frame as in the model file.
+    fn link_inertia<'py>(&self, py: Python<'py>, link: i64) -> PyResult<payload::LinkInertia<'py>> {
+        payload::link_inertia(py, &self.inner, link)
+    }
+
     fn __repr__(&self) -> String {
         format!(
             "Model(n_links={}, mass_total={:.4} kg)",
@@ -403,6 +423,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<step_info::PyStepInfo>()?;
     m.add_class::<step_info::PySaturation>()?;
     m.add_class::<step_info::PyTorqueTerms>()?;
+    m.add_class::<payload::PyPayloadEstimator>()?;
+    m.add_class::<payload::PyPayloadEstimate>()?;
     m.add_function(wrap_pyfunction!(allocation::rotor_wrench, m)?)?;
     m.add_function(wrap_pyfunction!(allocation::allocate, m)?)?;
     m.add_function(wrap_pyfunction!(allocation::thrust_attitude, m)?)?;
