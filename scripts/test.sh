@@ -15,10 +15,12 @@ step "Rust: format, lints, unit tests"
 cargo fmt --all -- --check
 cargo clippy --workspace --all-targets -- -D warnings
 cargo test --workspace
-step "Rust: aerman-core builds as no_std on its own (and for a Cortex-M4F where that target is installed)"
+step "Rust: aerman-core (f64) and its twin aerman-core-f32 build as no_std on their own (and for a Cortex-M4F where that target is installed)"
 cargo build -p aerman-core --release
+cargo build -p aerman-core-f32 --release
 if rustup target list --installed 2>/dev/null | grep -qx thumbv7em-none-eabihf; then
   cargo build -p aerman-core --release --target thumbv7em-none-eabihf
+  cargo build -p aerman-core-f32 --release --target thumbv7em-none-eabihf
 else
   echo "thumbv7em-none-eabihf not installed: skipped (rustup target add thumbv7em-none-eabihf)"
 fi

@@ -3,9 +3,9 @@
 //! 7-link arm on the same UAV, and the conversion of a DH arm to placements.
 
 use crate::error::ModelError;
+use crate::math::consts::FRAC_PI_2;
 use crate::model::{LinkParams, Model, Placement, RotorParams, UavParams};
 use crate::{math, Mat3, Real, Vec3, MAX_LINKS};
-use core::f64::consts::FRAC_PI_2;
 
 /// `g`, m/s².
 pub const GRAVITY: Real = 9.81;

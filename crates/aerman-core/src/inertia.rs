@@ -69,8 +69,9 @@ impl InertiaParams {
 mod tests {
     use super::*;
     use crate::fixtures::paper_model as paper;
+    use crate::Real;
 
-    fn at(t: f64) -> InertiaParams {
+    fn at(t: Real) -> InertiaParams {
         let m = paper();
         let mut k = ArmKinematics::default();
         let q = [0.4 * (1.3 * t).sin(), -1.0 + 0.5 * (2.0 * t).cos()];

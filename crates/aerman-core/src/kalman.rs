@@ -225,7 +225,7 @@ mod tests {
         let dt = 1e-3;
         let mut f = AxisFilter::new(dt, 1e4, [1.0, 1.0, 1.0]);
         let w = 2.0;
-        let mut err = 0.0_f64;
+        let mut err: Real = 0.0;
         for k in 0..5000 {
             let t = k as Real * dt;
             f.predict();

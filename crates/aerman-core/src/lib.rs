@@ -43,8 +43,15 @@ pub mod validate;
 pub use error::{ConfigError, ConfigOption, ErrorKind, Field, Input, InputError, ModelError};
 pub use model::{LinkParams, Model, Placement, RotorParams, UavParams};
 
-/// The float type of the core.
+/// The float type of the core: `f64` here; `f32` in the twin package
+/// `aerman-core-f32`, compiled from this same source with its feature `f32`
+/// (a feature of this package would be unified across a workspace build and
+/// turn every dependant, the Python extension too, single precision).
+#[cfg(not(feature = "f32"))]
 pub type Real = f64;
+/// The float type of the core: `f32` (the twin package `aerman-core-f32`).
+#[cfg(feature = "f32")]
+pub type Real = f32;
 /// Largest number of arm links a [`Model`] can hold.
 pub const MAX_LINKS: usize = 7;
 
@@ -59,6 +66,13 @@ pub type Mat3 = nalgebra::Matrix3<Real>;
 pub mod math {
     use crate::Real;
     use nalgebra::{ComplexField, RealField};
+
+    /// Constants (`PI`, `FRAC_PI_2`, ...) of type [`Real`].
+    #[cfg(feature = "f32")]
+    pub use core::f32::consts;
+    /// Constants (`PI`, `FRAC_PI_2`, ...) of type [`Real`].
+    #[cfg(not(feature = "f32"))]
+    pub use core::f64::consts;
 
     /// `(sin x, cos x)`.
     pub fn sin_cos(x: Real) -> (Real, Real) {
@@ -76,7 +90,7 @@ pub mod math {
     pub fn asin(x: Real) -> Real {
         <Real as ComplexField>::asin(x)
     }
-    /// `x` limited to `[lo, hi]` without ever panicking (`f64::clamp`
+    /// `x` limited to `[lo, hi]` without ever panicking (`Real::clamp`
     /// panics when `lo > hi` or a bound is NaN): if the bounds cross, their
     /// midpoint; a NaN `x` stays NaN for the caller to catch.
     pub fn clamp(x: Real, lo: Real, hi: Real) -> Real {

@@ -176,7 +176,7 @@ mod tests {
 
     #[test]
     fn gimbal_lock_is_an_error() {
-        let e = Vec3::new(0.1, core::f64::consts::FRAC_PI_2, 0.0);
+        let e = Vec3::new(0.1, crate::math::consts::FRAC_PI_2, 0.0);
         let tr = EulerTrig::new(&e);
         assert_eq!(
             tr.euler_rate_matrix(),

@@ -41,6 +41,8 @@ pub const N_ROTORS: usize = 6;
 /// Rotor speeds (rad/s) or squared speeds, eq22 order.
 pub type RotorVec = SVector<Real, N_ROTORS>;
 
+// The f64 digits; the f32 build rounds them.
+#[allow(clippy::excessive_precision)]
 const S3: Real = 0.866_025_403_784_438_6; // √3/2
 /// `(x_i/d, y_i/d, s_i)` per rotor.
 const LAYOUT: [(Real, Real, Real); N_ROTORS] = [

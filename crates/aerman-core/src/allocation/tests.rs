@@ -51,7 +51,17 @@ fn fuzzed_demands_never_panic() {
         state ^= state << 17;
         (state >> 11) as Real / (1u64 << 53) as Real
     };
-    let scales = [0.0, 1e-300, 1e-3, 1.0, 10.0, 100.0, 1e6, 1e300];
+    // Extremes of the scalar's range: about 1e-300 and 1e300 in f64.
+    let scales = [
+        0.0,
+        Real::MIN_POSITIVE * 1e8,
+        1e-3,
+        1.0,
+        10.0,
+        100.0,
+        1e6,
+        Real::MAX * 1e-8,
+    ];
     for i in 0..20_000 {
         let mut pick = || {
             let s = scales[(next() * scales.len() as Real) as usize % scales.len()];
@@ -88,6 +98,8 @@ fn fuzzed_demands_never_panic() {
 /// optimal vertex (which flipped between 172 and 1036 rad/s for a 1e-13
 /// change of the demand).
 #[test]
+// A recorded f64 demand; the f32 build rounds its digits.
+#[allow(clippy::excessive_precision)]
 fn saturated_command_is_continuous() {
     let a = Allocator::new(paper().rotors());
     let base = Wrench {

@@ -9,11 +9,11 @@ use nalgebra::SVector;
 
 /// Wrap an angle (rad) to (−π, π].
 pub fn wrap_pi(a: Real) -> Real {
-    let two_pi = 2.0 * core::f64::consts::PI;
+    let two_pi = 2.0 * crate::math::consts::PI;
     let mut x = a % two_pi;
-    if x > core::f64::consts::PI {
+    if x > crate::math::consts::PI {
         x -= two_pi;
-    } else if x <= -core::f64::consts::PI {
+    } else if x <= -crate::math::consts::PI {
         x += two_pi;
     }
     x
@@ -71,7 +71,7 @@ mod tests {
 
     #[test]
     fn wraps_to_half_open_interval() {
-        let pi = core::f64::consts::PI;
+        let pi = crate::math::consts::PI;
         assert_eq!(wrap_pi(pi), pi);
         assert_eq!(wrap_pi(-pi), pi);
         assert!((wrap_pi(3.0 * pi / 2.0) + pi / 2.0).abs() < 1e-12);

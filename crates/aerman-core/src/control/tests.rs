@@ -28,7 +28,7 @@ fn bad_input_gives_safe_output_and_status() {
     assert!(out.status.has(ControlStatus::INPUT_REJECTED));
     assert_eq!(out.rotor_speeds, *c.hover_speeds());
     meas.velocity_n.x = 0.0;
-    meas.euler.y = core::f64::consts::FRAC_PI_2;
+    meas.euler.y = crate::math::consts::FRAC_PI_2;
     let out = c.step(&meas, &Setpoint::default());
     assert!(out.status.has(ControlStatus::GIMBAL_LOCK));
     for w in out.rotor_speeds {

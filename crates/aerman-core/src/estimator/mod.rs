@@ -408,7 +408,7 @@ mod tests {
             Some(InputError::new(Input::BodyRate, ErrorKind::NonFinite))
         );
         meas.omega_b.y = 0.0;
-        meas.q[1] = 1e300;
+        meas.q[1] = 1e30;
         assert_eq!(
             est.update(&meas).err(),
             Some(InputError::new(Input::Q, ErrorKind::BadRange))
