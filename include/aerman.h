@@ -20,6 +20,10 @@
 
 #include <stddef.h>
 #include <stdint.h>
+/**
+ * The float type of the core and of every real number in this ABI.
+ */
+typedef double AermanReal;
 
 /**
  * Largest number of arm links (the size of the joint arrays).
@@ -422,11 +426,6 @@ typedef enum {
    */
   AERMAN_ERROR_KIND_GIMBAL_LOCK,
 } AermanErrorKind;
-
-/**
- * The float type of the core.
- */
-typedef double AermanReal;
 
 /**
  * Noise model: measurement standard deviations per sample and the
