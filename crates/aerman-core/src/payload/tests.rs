@@ -248,7 +248,7 @@ fn bad_updates_leave_the_estimate_unchanged() {
     );
     assert_eq!((e.theta, e.covariance), (before.theta, before.covariance));
     let mut bad = data[499];
-    bad.euler.y = core::f64::consts::FRAC_PI_2 as Real;
+    bad.euler.y = crate::math::consts::FRAC_PI_2;
     let e = est.update(&bad);
     assert!(e.status.has(PayloadStatus::GIMBAL_LOCK));
     assert_eq!((e.theta, e.covariance), (before.theta, before.covariance));
