@@ -26,6 +26,12 @@
 typedef double AermanReal;
 
 /**
+ * Size in bytes of an `AermanController` (checked at compile time to hold
+ * the Rust state).
+ */
+#define AERMAN_CONTROLLER_SIZE 12288
+
+/**
  * Largest number of arm links (the size of the joint arrays).
  */
 #define AERMAN_MAX_LINKS 7
@@ -39,12 +45,6 @@ typedef double AermanReal;
  * Largest `AermanConfig.delay_steps`.
  */
 #define AERMAN_MAX_DELAY_STEPS 32
-
-/**
- * Size in bytes of an `AermanController` (checked at compile time to hold
- * the Rust state).
- */
-#define AERMAN_CONTROLLER_SIZE 12288
 
 /**
  * Required alignment in bytes of an `AermanController`.
@@ -494,7 +494,7 @@ typedef struct {
   /**
    * Loop step, s, in (0, 1].
    */
-  double dt;
+  AermanReal dt;
   /**
    * Nonzero: compensate the estimated disturbance (eq24, eq28).
    */
@@ -511,17 +511,17 @@ typedef struct {
   /**
    * Largest desired tilt, rad, in (0, 1.5).
    */
-  double max_tilt;
+  AermanReal max_tilt;
   /**
    * Time constant of the filtered differences (desired attitude
    * acceleration, rate of F̂_dis), s, ≥ 0.
    */
-  double derivative_tau;
+  AermanReal derivative_tau;
   /**
    * Time constant of the low-pass on the estimated acceleration fed
    * forward into the desired attitude rate, s, ≥ 0.
    */
-  double accel_tau;
+  AermanReal accel_tau;
   /**
    * Nonzero: also cancel the estimator's unmodelled wrench (bias states,
    * a disturbance observer) along with F̂_dis, τ̂_dis (needs `compensate`).
@@ -536,18 +536,18 @@ typedef struct {
    * Largest position error fed to the gain, m, > 0 (a far setpoint is
    * approached at a bounded speed instead of overshooting).
    */
-  double max_position_error;
+  AermanReal max_position_error;
   /**
    * Integral action on x, y, z and yaw, as a fraction of each axis'
    * `k_p k_d` of the gain, in [0, 1); 0 = none (the paper's eq32: what a
    * struct zeroed by hand gets; `aerman_config_default` gives 0.2).
    */
-  double integral_gain;
+  AermanReal integral_gain;
   /**
    * Largest integral contribution per axis, m/s² (x, y, z) and rad/s²
    * (yaw), ≥ 0; 0 = no integral. Default 2.0.
    */
-  double integral_limit;
+  AermanReal integral_limit;
 } AermanConfig;
 
 /**
@@ -562,31 +562,31 @@ typedef struct {
   /**
    * DH `a`, m.
    */
-  double a;
+  AermanReal a;
   /**
    * DH `alpha`, rad.
    */
-  double alpha;
+  AermanReal alpha;
   /**
    * DH `d`, m.
    */
-  double d;
+  AermanReal d;
   /**
    * Offset added to the joint angle, rad.
    */
-  double theta_offset;
+  AermanReal theta_offset;
   /**
    * Mass, kg, ≥ 0 (a massless link has a zero inertia).
    */
-  double mass;
+  AermanReal mass;
   /**
    * CoM in the link frame, m.
    */
-  double com[3];
+  AermanReal com[3];
   /**
    * Inertia about the CoM in the link frame, kg m², row-major.
    */
-  double inertia[9];
+  AermanReal inertia[9];
   /**
    * Nonzero: `placement_rotation` and `placement_translation` are used.
    */
@@ -594,11 +594,11 @@ typedef struct {
   /**
    * Rotation of the placement in the previous link's frame, row-major.
    */
-  double placement_rotation[9];
+  AermanReal placement_rotation[9];
   /**
    * Translation of the placement in the previous link's frame, m.
    */
-  double placement_translation[3];
+  AermanReal placement_translation[3];
 } AermanLink;
 
 /**
@@ -609,43 +609,43 @@ typedef struct {
   /**
    * `g`, m/s² (NED, +z down).
    */
-  double gravity;
+  AermanReal gravity;
   /**
    * UAV mass `m_b`, kg.
    */
-  double uav_mass;
+  AermanReal uav_mass;
   /**
    * UAV inertia about its CoM in the body frame, kg m², row-major.
    */
-  double uav_inertia[9];
+  AermanReal uav_inertia[9];
   /**
    * Rotor distance `d` from the centre, m.
    */
-  double rotor_arm_length;
+  AermanReal rotor_arm_length;
   /**
    * `c_T`, N/(rad/s)².
    */
-  double rotor_thrust_coeff;
+  AermanReal rotor_thrust_coeff;
   /**
    * `c_tau`, N m/(rad/s)².
    */
-  double rotor_torque_coeff;
+  AermanReal rotor_torque_coeff;
   /**
    * rad/s.
    */
-  double rotor_min_speed;
+  AermanReal rotor_min_speed;
   /**
    * rad/s.
    */
-  double rotor_max_speed;
+  AermanReal rotor_max_speed;
   /**
    * Origin of the arm's base frame in the body frame, m.
    */
-  double base_position[3];
+  AermanReal base_position[3];
   /**
    * Orientation of the arm's base frame in the body frame, row-major.
    */
-  double base_rotation[9];
+  AermanReal base_rotation[9];
   /**
    * Number of links used, `1..=AERMAN_MAX_LINKS`.
    */
@@ -658,12 +658,12 @@ typedef struct {
    * Time constant of each rotor's first-order speed lag, s, ≥ 0;
    * 0 = ideal rotors (the speed is the command).
    */
-  double rotor_time_constant;
+  AermanReal rotor_time_constant;
   /**
    * Largest rate of change of a rotor's speed, rad/s², > 0; 0 = no limit
    * (so a zero-initialised struct means ideal rotors).
    */
-  double rotor_slew_rate;
+  AermanReal rotor_slew_rate;
 } AermanModelParams;
 
 /**
@@ -707,7 +707,7 @@ typedef struct {
  * columns (e_p, e_v, e_Φ, e_Φ̇), each x,y,z / φ,θ,ψ.
  */
 typedef struct {
-  double k[72];
+  AermanReal k[72];
 } AermanGains;
 
 /**
@@ -717,40 +717,40 @@ typedef struct {
   /**
    * NED position of the UAV's CoM, m.
    */
-  double position[3];
+  AermanReal position[3];
   /**
    * NED velocity, m/s.
    */
-  double velocity[3];
+  AermanReal velocity[3];
   /**
    * Euler angles (roll, pitch, yaw), rad.
    */
-  double euler[3];
+  AermanReal euler[3];
   /**
    * Gyro, body frame, rad/s.
    */
-  double body_rate[3];
+  AermanReal body_rate[3];
   /**
    * Joint angles, rad (first `n_joints` used).
    */
-  double q[AERMAN_MAX_LINKS];
+  AermanReal q[AERMAN_MAX_LINKS];
   /**
    * Joint rates, rad/s.
    */
-  double qd[AERMAN_MAX_LINKS];
+  AermanReal qd[AERMAN_MAX_LINKS];
   /**
    * Known joint accelerations (planner), rad/s²; used if `has_qdd`.
    */
-  double qdd[AERMAN_MAX_LINKS];
+  AermanReal qdd[AERMAN_MAX_LINKS];
   /**
    * Accelerometer specific force, body frame, m/s²; used if `has_specific_force`.
    */
-  double specific_force[3];
+  AermanReal specific_force[3];
   /**
    * Rotor speeds acting over the last step, rad/s; used if
    * `has_rotor_speeds`, else the controller's own last command.
    */
-  double rotor_speeds[AERMAN_N_ROTORS];
+  AermanReal rotor_speeds[AERMAN_N_ROTORS];
   /**
    * Number of joints filled in; must equal the model's `n_links`.
    */
@@ -767,21 +767,21 @@ typedef struct {
   /**
    * NED position, m.
    */
-  double position[3];
+  AermanReal position[3];
   /**
    * NED velocity, m/s.
    */
-  double velocity[3];
+  AermanReal velocity[3];
   /**
    * NED acceleration, m/s².
    */
-  double accel[3];
+  AermanReal accel[3];
   /**
    * Yaw, rad; its rate (rad/s) and acceleration (rad/s²).
    */
-  double yaw;
-  double yaw_rate;
-  double yaw_accel;
+  AermanReal yaw;
+  AermanReal yaw_rate;
+  AermanReal yaw_accel;
 } AermanSetpoint;
 
 /**
@@ -791,7 +791,7 @@ typedef struct {
   /**
    * Rotor speeds, rad/s, eq22 order, within [min_speed, max_speed].
    */
-  double rotor_speeds[AERMAN_N_ROTORS];
+  AermanReal rotor_speeds[AERMAN_N_ROTORS];
   /**
    * `AERMAN_STATUS_*` bits (0 = nominal).
    */
@@ -834,41 +834,41 @@ typedef struct {
  * Everything the last step produced (all zero before the first step).
  */
 typedef struct {
-  double rotor_speeds[AERMAN_N_ROTORS];
+  AermanReal rotor_speeds[AERMAN_N_ROTORS];
   /**
    * The safe hover command, rad/s.
    */
-  double hover_speeds[AERMAN_N_ROTORS];
+  AermanReal hover_speeds[AERMAN_N_ROTORS];
   /**
    * Outer-loop virtual input ν1, m/s², NED.
    */
-  double nu1[3];
+  AermanReal nu1[3];
   /**
    * Attitude virtual input ν2, rad/s².
    */
-  double nu2[3];
+  AermanReal nu2[3];
   /**
    * Desired attitude, its rate and acceleration.
    */
-  double euler_d[3];
-  double euler_rate_d[3];
-  double euler_accel_d[3];
+  AermanReal euler_d[3];
+  AermanReal euler_rate_d[3];
+  AermanReal euler_accel_d[3];
   /**
    * Demanded thrust, N.
    */
-  double thrust;
+  AermanReal thrust;
   /**
    * Demanded body torque, N m, and its eq28 terms.
    */
-  double torque[3];
-  double torque_linearising[3];
-  double torque_gyro[3];
-  double torque_compensation[3];
+  AermanReal torque[3];
+  AermanReal torque_linearising[3];
+  AermanReal torque_gyro[3];
+  AermanReal torque_compensation[3];
   /**
    * Estimated F_dis (NED, N) and τ_dis (body, N m).
    */
-  double f_dis_hat[3];
-  double tau_dis_hat[3];
+  AermanReal f_dis_hat[3];
+  AermanReal tau_dis_hat[3];
   /**
    * What allocation did not deliver (the core's `Saturation`).
    */
@@ -876,7 +876,7 @@ typedef struct {
   /**
    * The 12-state error (e_p, e_v, e_Φ, e_Φ̇).
    */
-  double x[12];
+  AermanReal x[12];
   /**
    * As in `AermanOutput`.
    */
@@ -887,12 +887,12 @@ typedef struct {
    * Rotor speeds the rotor model predicts delivered over the step, rad/s
    * (the command itself for ideal rotors).
    */
-  double delivered_speeds[AERMAN_N_ROTORS];
+  AermanReal delivered_speeds[AERMAN_N_ROTORS];
   /**
    * Integral contributions used in the step: x, y, z in m/s² (NED, in
    * ν1), yaw in rad/s² (in ν2).
    */
-  double integral[4];
+  AermanReal integral[4];
 } AermanDiagnostics;
 
 /**

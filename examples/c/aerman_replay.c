@@ -13,13 +13,21 @@
  * (N m, from the diagnostics) as %.17g, which
  * reads back to the same double. The controller state is a static object:
  * no heap is used by the controller (this program's stdio aside).
+ *
+ * Compiled with -DAERMAN_F32 against include/aerman_f32.h and the library
+ * of `cargo build --release -p aerman-ffi --features f32`, every real is a
+ * float: the numbers read are rounded to float once, on input.
  */
 #include <inttypes.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
+#ifdef AERMAN_F32
+#include "aerman_f32.h"
+#else
 #include "aerman.h"
+#endif
 
 _Static_assert(sizeof(AermanController) == AERMAN_CONTROLLER_SIZE,
                "AermanController size");
@@ -49,16 +57,16 @@ static void expect(const char *word)
     }
 }
 
-static double num(void)
+static AermanReal num(void)
 {
     double x;
     token_no++;
     if (fscanf(in, "%lf", &x) != 1)
         fail("expected a number");
-    return x;
+    return (AermanReal)x;
 }
 
-static void nums(double *dst, size_t n)
+static void nums(AermanReal *dst, size_t n)
 {
     for (size_t i = 0; i < n; i++)
         dst[i] = num();

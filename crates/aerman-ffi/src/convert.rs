@@ -11,22 +11,22 @@ use aerman_core::control::{ControlOutput, Controller, ControllerConfig, GainMatr
 use aerman_core::disturbance::TauForm;
 use aerman_core::estimator::Measurement;
 use aerman_core::{
-    ConfigError, LinkParams, Mat3, Model, ModelError, Placement, RotorParams, UavParams, Vec3,
-    MAX_LINKS,
+    ConfigError, LinkParams, Mat3, Model, ModelError, Placement, Real, RotorParams, UavParams,
+    Vec3, MAX_LINKS,
 };
 
-fn v3(a: &[f64; 3]) -> Vec3 {
+fn v3(a: &[Real; 3]) -> Vec3 {
     let [x, y, z] = *a;
     Vec3::new(x, y, z)
 }
 
 /// Row-major 3×3.
-fn m3(a: &[f64; 9]) -> Mat3 {
+fn m3(a: &[Real; 9]) -> Mat3 {
     let [a00, a01, a02, a10, a11, a12, a20, a21, a22] = *a;
     Mat3::new(a00, a01, a02, a10, a11, a12, a20, a21, a22)
 }
 
-fn a3(v: &Vec3) -> [f64; 3] {
+fn a3(v: &Vec3) -> [Real; 3] {
     [v.x, v.y, v.z]
 }
 
@@ -106,7 +106,7 @@ pub fn model_from_params(p: &AermanModelParams) -> Result<Model, AermanError> {
             time_constant: p.rotor_time_constant,
             // The C convention: 0 = no limit (the core's +∞).
             slew_rate: if p.rotor_slew_rate == 0.0 {
-                f64::INFINITY
+                Real::INFINITY
             } else {
                 p.rotor_slew_rate
             },

@@ -36,6 +36,12 @@
 #[cfg(panic = "unwind")]
 extern crate std;
 
+// The scalar: with the feature `f32` the name `aerman_core` is the twin
+// package aerman-core-f32 (the same source with `Real = f32`), so every
+// `aerman_core::` path below, and `Real`, follow it.
+#[cfg(feature = "f32")]
+extern crate aerman_core_f32 as aerman_core;
+
 /// The value of a `Result<T, AermanCode>`, or return its code.
 macro_rules! take {
     ($e:expr) => {

@@ -1,7 +1,8 @@
 //! The `#[repr(C)]` types of the C ABI.
 //!
 //! Inputs ([`AermanModelParams`], [`AermanGains`], [`AermanConfig`],
-//! [`AermanMeasurement`], [`AermanSetpoint`]) hold only `double` and
+//! [`AermanMeasurement`], [`AermanSetpoint`]) hold only `AermanReal` (`double`; `float` with the
+//! feature `f32`) and
 //! `uint32_t`, so every bit pattern is a valid input; flags are `uint32_t`
 //! (0 = false, anything else = true). Outputs report errors with the core's
 //! own enums ([`Field`], [`Input`], [`ConfigOption`], [`ErrorKind`], named
@@ -9,6 +10,9 @@
 //! (the core's values start at 1).
 
 use aerman_core::control::{Controller, MAX_DELAY_STEPS};
+/// The scalar of every real number in this ABI (`AermanReal` in C): `f64`,
+/// or `f32` with the feature `f32`.
+pub use aerman_core::Real;
 use core::mem::{align_of, size_of};
 
 pub use aerman_core::allocation::Saturation;
@@ -23,8 +27,14 @@ pub const AERMAN_N_ROTORS: usize = 6;
 /// Largest `AermanConfig.delay_steps`.
 pub const AERMAN_MAX_DELAY_STEPS: usize = 32;
 /// Size in bytes of an `AermanController` (checked at compile time to hold
-/// the Rust state).
+/// the Rust state). (The headers write it from `cbindgen.toml`: it differs
+/// between the f64 and the f32 build.)
+#[cfg(not(feature = "f32"))]
 pub const AERMAN_CONTROLLER_SIZE: usize = 12288;
+/// Size in bytes of an `AermanController` in the f32 build (checked at
+/// compile time to hold the Rust state).
+#[cfg(feature = "f32")]
+pub const AERMAN_CONTROLLER_SIZE: usize = 8192;
 /// Required alignment in bytes of an `AermanController`.
 pub const AERMAN_CONTROLLER_ALIGN: usize = 8;
 /// `AermanController` is this many 64-bit words (hence 8-byte aligned).
@@ -104,25 +114,25 @@ pub struct AermanError {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AermanLink {
     /// DH `a`, m.
-    pub a: f64,
+    pub a: Real,
     /// DH `alpha`, rad.
-    pub alpha: f64,
+    pub alpha: Real,
     /// DH `d`, m.
-    pub d: f64,
+    pub d: Real,
     /// Offset added to the joint angle, rad.
-    pub theta_offset: f64,
+    pub theta_offset: Real,
     /// Mass, kg, ≥ 0 (a massless link has a zero inertia).
-    pub mass: f64,
+    pub mass: Real,
     /// CoM in the link frame, m.
-    pub com: [f64; 3],
+    pub com: [Real; 3],
     /// Inertia about the CoM in the link frame, kg m², row-major.
-    pub inertia: [f64; 9],
+    pub inertia: [Real; 9],
     /// Nonzero: `placement_rotation` and `placement_translation` are used.
     pub has_placement: u32,
     /// Rotation of the placement in the previous link's frame, row-major.
-    pub placement_rotation: [f64; 9],
+    pub placement_rotation: [Real; 9],
     /// Translation of the placement in the previous link's frame, m.
-    pub placement_translation: [f64; 3],
+    pub placement_translation: [Real; 3],
 }
 
 /// The platform: UAV, hex-rotor (eq22 layout) and arm. Validated by
@@ -131,35 +141,35 @@ pub struct AermanLink {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AermanModelParams {
     /// `g`, m/s² (NED, +z down).
-    pub gravity: f64,
+    pub gravity: Real,
     /// UAV mass `m_b`, kg.
-    pub uav_mass: f64,
+    pub uav_mass: Real,
     /// UAV inertia about its CoM in the body frame, kg m², row-major.
-    pub uav_inertia: [f64; 9],
+    pub uav_inertia: [Real; 9],
     /// Rotor distance `d` from the centre, m.
-    pub rotor_arm_length: f64,
+    pub rotor_arm_length: Real,
     /// `c_T`, N/(rad/s)².
-    pub rotor_thrust_coeff: f64,
+    pub rotor_thrust_coeff: Real,
     /// `c_tau`, N m/(rad/s)².
-    pub rotor_torque_coeff: f64,
+    pub rotor_torque_coeff: Real,
     /// rad/s.
-    pub rotor_min_speed: f64,
+    pub rotor_min_speed: Real,
     /// rad/s.
-    pub rotor_max_speed: f64,
+    pub rotor_max_speed: Real,
     /// Origin of the arm's base frame in the body frame, m.
-    pub base_position: [f64; 3],
+    pub base_position: [Real; 3],
     /// Orientation of the arm's base frame in the body frame, row-major.
-    pub base_rotation: [f64; 9],
+    pub base_rotation: [Real; 9],
     /// Number of links used, `1..=AERMAN_MAX_LINKS`.
     pub n_links: u32,
     /// Links; entries past `n_links` are ignored.
     pub links: [AermanLink; AERMAN_MAX_LINKS],
     /// Time constant of each rotor's first-order speed lag, s, ≥ 0;
     /// 0 = ideal rotors (the speed is the command).
-    pub rotor_time_constant: f64,
+    pub rotor_time_constant: Real,
     /// Largest rate of change of a rotor's speed, rad/s², > 0; 0 = no limit
     /// (so a zero-initialised struct means ideal rotors).
-    pub rotor_slew_rate: f64,
+    pub rotor_slew_rate: Real,
 }
 
 /// State-feedback gain of eq32, row-major 6×12: rows (ν1 x,y,z, ν2 φ,θ,ψ),
@@ -167,7 +177,7 @@ pub struct AermanModelParams {
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AermanGains {
-    pub k: [f64; 72],
+    pub k: [Real; 72],
 }
 
 /// Controller options; `aerman_config_default` fills the defaults. The
@@ -176,7 +186,7 @@ pub struct AermanGains {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AermanConfig {
     /// Loop step, s, in (0, 1].
-    pub dt: f64,
+    pub dt: Real,
     /// Nonzero: compensate the estimated disturbance (eq24, eq28).
     pub compensate: u32,
     /// Nonzero: exact arm momentum for τ̂_dis; zero: eq21 as in the paper.
@@ -185,13 +195,13 @@ pub struct AermanConfig {
     /// figure positive and finite.
     pub noise: EstimatorNoise,
     /// Largest desired tilt, rad, in (0, 1.5).
-    pub max_tilt: f64,
+    pub max_tilt: Real,
     /// Time constant of the filtered differences (desired attitude
     /// acceleration, rate of F̂_dis), s, ≥ 0.
-    pub derivative_tau: f64,
+    pub derivative_tau: Real,
     /// Time constant of the low-pass on the estimated acceleration fed
     /// forward into the desired attitude rate, s, ≥ 0.
-    pub accel_tau: f64,
+    pub accel_tau: Real,
     /// Nonzero: also cancel the estimator's unmodelled wrench (bias states,
     /// a disturbance observer) along with F̂_dis, τ̂_dis (needs `compensate`).
     pub reject_unmodelled: u32,
@@ -200,14 +210,14 @@ pub struct AermanConfig {
     pub delay_steps: u32,
     /// Largest position error fed to the gain, m, > 0 (a far setpoint is
     /// approached at a bounded speed instead of overshooting).
-    pub max_position_error: f64,
+    pub max_position_error: Real,
     /// Integral action on x, y, z and yaw, as a fraction of each axis'
     /// `k_p k_d` of the gain, in [0, 1); 0 = none (the paper's eq32: what a
     /// struct zeroed by hand gets; `aerman_config_default` gives 0.2).
-    pub integral_gain: f64,
+    pub integral_gain: Real,
     /// Largest integral contribution per axis, m/s² (x, y, z) and rad/s²
     /// (yaw), ≥ 0; 0 = no integral. Default 2.0.
-    pub integral_limit: f64,
+    pub integral_limit: Real,
 }
 
 /// What the vehicle measures at one instant.
@@ -215,24 +225,24 @@ pub struct AermanConfig {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AermanMeasurement {
     /// NED position of the UAV's CoM, m.
-    pub position: [f64; 3],
+    pub position: [Real; 3],
     /// NED velocity, m/s.
-    pub velocity: [f64; 3],
+    pub velocity: [Real; 3],
     /// Euler angles (roll, pitch, yaw), rad.
-    pub euler: [f64; 3],
+    pub euler: [Real; 3],
     /// Gyro, body frame, rad/s.
-    pub body_rate: [f64; 3],
+    pub body_rate: [Real; 3],
     /// Joint angles, rad (first `n_joints` used).
-    pub q: [f64; AERMAN_MAX_LINKS],
+    pub q: [Real; AERMAN_MAX_LINKS],
     /// Joint rates, rad/s.
-    pub qd: [f64; AERMAN_MAX_LINKS],
+    pub qd: [Real; AERMAN_MAX_LINKS],
     /// Known joint accelerations (planner), rad/s²; used if `has_qdd`.
-    pub qdd: [f64; AERMAN_MAX_LINKS],
+    pub qdd: [Real; AERMAN_MAX_LINKS],
     /// Accelerometer specific force, body frame, m/s²; used if `has_specific_force`.
-    pub specific_force: [f64; 3],
+    pub specific_force: [Real; 3],
     /// Rotor speeds acting over the last step, rad/s; used if
     /// `has_rotor_speeds`, else the controller's own last command.
-    pub rotor_speeds: [f64; AERMAN_N_ROTORS],
+    pub rotor_speeds: [Real; AERMAN_N_ROTORS],
     /// Number of joints filled in; must equal the model's `n_links`.
     pub n_joints: u32,
     pub has_qdd: u32,
@@ -245,15 +255,15 @@ pub struct AermanMeasurement {
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct AermanSetpoint {
     /// NED position, m.
-    pub position: [f64; 3],
+    pub position: [Real; 3],
     /// NED velocity, m/s.
-    pub velocity: [f64; 3],
+    pub velocity: [Real; 3],
     /// NED acceleration, m/s².
-    pub accel: [f64; 3],
+    pub accel: [Real; 3],
     /// Yaw, rad; its rate (rad/s) and acceleration (rad/s²).
-    pub yaw: f64,
-    pub yaw_rate: f64,
-    pub yaw_accel: f64,
+    pub yaw: Real,
+    pub yaw_rate: Real,
+    pub yaw_accel: Real,
 }
 
 /// The command of one step.
@@ -261,7 +271,7 @@ pub struct AermanSetpoint {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AermanOutput {
     /// Rotor speeds, rad/s, eq22 order, within [min_speed, max_speed].
-    pub rotor_speeds: [f64; AERMAN_N_ROTORS],
+    pub rotor_speeds: [Real; AERMAN_N_ROTORS],
     /// `AERMAN_STATUS_*` bits (0 = nominal).
     pub status: u32,
     /// The refused input (an `AermanInput`, or `AERMAN_INPUT_N_JOINTS`) when
@@ -276,41 +286,41 @@ pub struct AermanOutput {
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AermanDiagnostics {
-    pub rotor_speeds: [f64; AERMAN_N_ROTORS],
+    pub rotor_speeds: [Real; AERMAN_N_ROTORS],
     /// The safe hover command, rad/s.
-    pub hover_speeds: [f64; AERMAN_N_ROTORS],
+    pub hover_speeds: [Real; AERMAN_N_ROTORS],
     /// Outer-loop virtual input ν1, m/s², NED.
-    pub nu1: [f64; 3],
+    pub nu1: [Real; 3],
     /// Attitude virtual input ν2, rad/s².
-    pub nu2: [f64; 3],
+    pub nu2: [Real; 3],
     /// Desired attitude, its rate and acceleration.
-    pub euler_d: [f64; 3],
-    pub euler_rate_d: [f64; 3],
-    pub euler_accel_d: [f64; 3],
+    pub euler_d: [Real; 3],
+    pub euler_rate_d: [Real; 3],
+    pub euler_accel_d: [Real; 3],
     /// Demanded thrust, N.
-    pub thrust: f64,
+    pub thrust: Real,
     /// Demanded body torque, N m, and its eq28 terms.
-    pub torque: [f64; 3],
-    pub torque_linearising: [f64; 3],
-    pub torque_gyro: [f64; 3],
-    pub torque_compensation: [f64; 3],
+    pub torque: [Real; 3],
+    pub torque_linearising: [Real; 3],
+    pub torque_gyro: [Real; 3],
+    pub torque_compensation: [Real; 3],
     /// Estimated F_dis (NED, N) and τ_dis (body, N m).
-    pub f_dis_hat: [f64; 3],
-    pub tau_dis_hat: [f64; 3],
+    pub f_dis_hat: [Real; 3],
+    pub tau_dis_hat: [Real; 3],
     /// What allocation did not deliver (the core's `Saturation`).
     pub saturation: Saturation,
     /// The 12-state error (e_p, e_v, e_Φ, e_Φ̇).
-    pub x: [f64; 12],
+    pub x: [Real; 12],
     /// As in `AermanOutput`.
     pub status: u32,
     pub error_input: i32,
     pub error_kind: i32,
     /// Rotor speeds the rotor model predicts delivered over the step, rad/s
     /// (the command itself for ideal rotors).
-    pub delivered_speeds: [f64; AERMAN_N_ROTORS],
+    pub delivered_speeds: [Real; AERMAN_N_ROTORS],
     /// Integral contributions used in the step: x, y, z in m/s² (NED, in
     /// ν1), yaw in rad/s² (in ν2).
-    pub integral: [f64; 4],
+    pub integral: [Real; 4],
 }
 
 /// Opaque controller state, allocated by the caller (static, stack or

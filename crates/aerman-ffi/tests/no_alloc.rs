@@ -69,8 +69,8 @@ fn steps_allocate_nothing() {
                 .map(|k| {
                     let mut c = common::measurement(&measurement(m, k), m.n_links());
                     match k % 250 {
-                        17 => c.euler[0] = f64::NAN,
-                        42 => c.euler[1] = std::f64::consts::FRAC_PI_2,
+                        17 => c.euler[0] = Real::NAN,
+                        42 => c.euler[1] = common::r(std::f64::consts::FRAC_PI_2),
                         99 => c.n_joints += 1,
                         _ => {}
                     }

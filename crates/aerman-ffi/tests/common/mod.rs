@@ -8,16 +8,28 @@ use aerman_core::estimator::Measurement;
 use aerman_core::{Mat3, Model, Vec3};
 use aerman_ffi::*;
 
-pub fn a3(v: &Vec3) -> [f64; 3] {
-    [v.x, v.y, v.z]
+/// An f64 of the fixtures in the ABI's scalar (`f32` with the feature
+/// `f32`: rounded to nearest).
+#[allow(clippy::unnecessary_cast)]
+pub fn r(x: f64) -> Real {
+    x as Real
+}
+
+/// An f64 array in the ABI's scalar.
+pub fn rs<const N: usize>(a: &[f64; N]) -> [Real; N] {
+    a.map(r)
+}
+
+pub fn a3(v: &Vec3) -> [Real; 3] {
+    [r(v.x), r(v.y), r(v.z)]
 }
 
 /// Row-major.
-pub fn a9(m: &Mat3) -> [f64; 9] {
+pub fn a9(m: &Mat3) -> [Real; 9] {
     let mut out = [0.0; 9];
-    for r in 0..3 {
+    for i in 0..3 {
         for c in 0..3 {
-            out[3 * r + c] = m[(r, c)];
+            out[3 * i + c] = r(m[(i, c)]);
         }
     }
     out
@@ -39,11 +51,11 @@ pub fn params(m: &Model) -> AermanModelParams {
     let mut links = [empty; AERMAN_MAX_LINKS];
     for (dst, l) in links.iter_mut().zip(m.links()) {
         *dst = AermanLink {
-            a: l.a,
-            alpha: l.alpha,
-            d: l.d,
-            theta_offset: l.theta_offset,
-            mass: l.mass,
+            a: r(l.a),
+            alpha: r(l.alpha),
+            d: r(l.d),
+            theta_offset: r(l.theta_offset),
+            mass: r(l.mass),
             com: a3(&l.com_j),
             inertia: a9(&l.inertia_j),
             has_placement: u32::from(l.placement.is_some()),
@@ -51,23 +63,23 @@ pub fn params(m: &Model) -> AermanModelParams {
             placement_translation: l.placement.map_or([0.0; 3], |p| a3(&p.translation)),
         };
     }
-    let r = m.rotors();
+    let ro = m.rotors();
     AermanModelParams {
-        gravity: m.gravity(),
-        uav_mass: m.uav().mass,
+        gravity: r(m.gravity()),
+        uav_mass: r(m.uav().mass),
         uav_inertia: a9(&m.uav().inertia_b),
-        rotor_arm_length: r.arm_length,
-        rotor_thrust_coeff: r.thrust_coeff,
-        rotor_torque_coeff: r.torque_coeff,
-        rotor_min_speed: r.min_speed,
-        rotor_max_speed: r.max_speed,
+        rotor_arm_length: r(ro.arm_length),
+        rotor_thrust_coeff: r(ro.thrust_coeff),
+        rotor_torque_coeff: r(ro.torque_coeff),
+        rotor_min_speed: r(ro.min_speed),
+        rotor_max_speed: r(ro.max_speed),
         base_position: a3(m.base_position_b()),
         base_rotation: a9(m.base_rotation_b()),
         n_links: m.n_links() as u32,
         links,
-        rotor_time_constant: r.time_constant,
-        rotor_slew_rate: if r.slew_rate.is_finite() {
-            r.slew_rate
+        rotor_time_constant: r(ro.time_constant),
+        rotor_slew_rate: if ro.slew_rate.is_finite() {
+            r(ro.slew_rate)
         } else {
             0.0
         },
@@ -76,9 +88,9 @@ pub fn params(m: &Model) -> AermanModelParams {
 
 pub fn gains(k: &GainMatrix) -> AermanGains {
     let mut g = AermanGains { k: [0.0; 72] };
-    for r in 0..6 {
+    for i in 0..6 {
         for c in 0..12 {
-            g.k[12 * r + c] = k[(r, c)];
+            g.k[12 * i + c] = r(k[(i, c)]);
         }
     }
     g
@@ -90,11 +102,11 @@ pub fn measurement(m: &Measurement, n: usize) -> AermanMeasurement {
         velocity: a3(&m.velocity_n),
         euler: a3(&m.euler),
         body_rate: a3(&m.omega_b),
-        q: m.q,
-        qd: m.qd,
-        qdd: m.qdd.unwrap_or([0.0; AERMAN_MAX_LINKS]),
+        q: rs(&m.q),
+        qd: rs(&m.qd),
+        qdd: rs(&m.qdd.unwrap_or([0.0; AERMAN_MAX_LINKS])),
         specific_force: m.specific_force_b.map(|f| a3(&f)).unwrap_or([0.0; 3]),
-        rotor_speeds: m.rotor_speeds.unwrap_or([0.0; AERMAN_N_ROTORS]),
+        rotor_speeds: rs(&m.rotor_speeds.unwrap_or([0.0; AERMAN_N_ROTORS])),
         n_joints: n as u32,
         has_qdd: m.qdd.is_some() as u32,
         has_specific_force: m.specific_force_b.is_some() as u32,
@@ -107,9 +119,9 @@ pub fn setpoint(s: &Setpoint) -> AermanSetpoint {
         position: a3(&s.position_n),
         velocity: a3(&s.velocity_n),
         accel: a3(&s.accel_n),
-        yaw: s.yaw,
-        yaw_rate: s.yaw_rate,
-        yaw_accel: s.yaw_accel,
+        yaw: r(s.yaw),
+        yaw_rate: r(s.yaw_rate),
+        yaw_accel: r(s.yaw_accel),
     }
 }
 
