@@ -61,6 +61,28 @@ pub type Vec3 = nalgebra::Vector3<Real>;
 /// 3x3 matrix.
 pub type Mat3 = nalgebra::Matrix3<Real>;
 
+/// Tolerances of the core relative to the precision of [`Real`]: each is
+/// its f64 value in the f64 build (so f64 results are unchanged) and a
+/// multiple of `Real::EPSILON` for the same role in the f32 build.
+pub mod tol {
+    use crate::Real;
+
+    /// Relative residual under which a solve, a bound or a deficit counts
+    /// as met (f64: 1e-9, about 4.5e6 ε; f32: 1024 ε ≈ 1.2e-4).
+    pub const RESIDUAL: Real = if cfg!(feature = "f32") {
+        1024.0 * Real::EPSILON
+    } else {
+        1e-9
+    };
+    /// Relative band of a near-singular determinant, a rotor at its limit
+    /// and the inertia's triangle inequality (f64: 1e-12; f32: 8 ε ≈ 9.5e-7).
+    pub const TIGHT: Real = if cfg!(feature = "f32") {
+        8.0 * Real::EPSILON
+    } else {
+        1e-12
+    };
+}
+
 /// Scalar math that works in `no_std` (through nalgebra's `libm` feature),
 /// called by path so that std's inherent methods never shadow it.
 pub mod math {
@@ -74,9 +96,28 @@ pub mod math {
     #[cfg(not(feature = "f32"))]
     pub use core::f64::consts;
 
-    /// `(sin x, cos x)`.
+    /// `(sin x, cos x)`. In the f32 build `x` is first wrapped to
+    /// (−π, π] when outside it, so single-precision trigonometry only sees
+    /// small arguments. (libm reduces any argument exactly, so the wrap
+    /// changes only last bits; the f64 build skips it and keeps its results.)
     pub fn sin_cos(x: Real) -> (Real, Real) {
+        let x = if cfg!(feature = "f32") && abs(x) > consts::PI {
+            wrap_pi(x)
+        } else {
+            x
+        };
         <Real as ComplexField>::sin_cos(x)
+    }
+    /// An angle (rad) wrapped to (−π, π]; exactly `a` inside that interval.
+    pub fn wrap_pi(a: Real) -> Real {
+        let two_pi = 2.0 * consts::PI;
+        let mut x = a % two_pi;
+        if x > consts::PI {
+            x -= two_pi;
+        } else if x <= -consts::PI {
+            x += two_pi;
+        }
+        x
     }
     /// `√x`.
     pub fn sqrt(x: Real) -> Real {

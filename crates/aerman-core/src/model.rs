@@ -113,7 +113,7 @@ fn check_inertia(i: &Mat3, field: Field, link: Option<usize>) -> Result<(), Mode
         return Err(mk(ErrorKind::NonFinite));
     }
     let scale = i.amax().max(Real::MIN_POSITIVE);
-    if (i - i.transpose()).amax() > 1e-9 * scale {
+    if (i - i.transpose()).amax() > crate::tol::RESIDUAL * scale {
         return Err(mk(ErrorKind::NotSymmetric));
     }
     let sym = (i + i.transpose()) * 0.5;
@@ -123,13 +123,13 @@ fn check_inertia(i: &Mat3, field: Field, link: Option<usize>) -> Result<(), Mode
         lo = lo.min(*v);
         hi = hi.max(*v);
     }
-    if lo.is_nan() || lo <= 0.0 || sym.trace() < 2.0 * hi * (1.0 - 1e-12) {
+    if lo.is_nan() || lo <= 0.0 || sym.trace() < 2.0 * hi * (1.0 - crate::tol::TIGHT) {
         return Err(mk(ErrorKind::NotPositiveDefinite));
     }
     Ok(())
 }
 
-/// Finite, orthonormal (to 1e-9) with determinant +1.
+/// Finite, orthonormal (to `tol::RESIDUAL`, 1e-9 in f64) with determinant +1.
 fn check_rotation(r: &Mat3, field: Field, link: Option<usize>) -> Result<(), ModelError> {
     let mk = |kind| match link {
         Some(j) => ModelError::link(field, kind, j),
@@ -139,7 +139,7 @@ fn check_rotation(r: &Mat3, field: Field, link: Option<usize>) -> Result<(), Mod
         return Err(mk(ErrorKind::NonFinite));
     }
     let orth = (r.transpose() * r - Mat3::identity()).amax();
-    if orth > 1e-9 || r.determinant() < 0.0 {
+    if orth > crate::tol::RESIDUAL || r.determinant() < 0.0 {
         return Err(mk(ErrorKind::NotRotation));
     }
     Ok(())

@@ -19,7 +19,7 @@ pub(super) fn null_space(mix: &SMatrix<Real, 4, N_ROTORS>) -> SMatrix<Real, N_RO
             w -= b * b.dot(&w);
         }
         let n = w.norm();
-        if n > 1e-9 * v.norm().max(Real::MIN_POSITIVE) {
+        if n > crate::tol::RESIDUAL * v.norm().max(Real::MIN_POSITIVE) {
             if let Some(slot) = basis.get_mut(*nb) {
                 *slot = w / n;
                 *nb += 1;
@@ -91,7 +91,7 @@ macro_rules! lp_range_impl {
             lo: Real,
             hi: Real,
         ) -> Option<LpRange> {
-            let tol = 1e-9 * (hi.abs() + 1.0);
+            let tol = crate::tol::RESIDUAL * (hi.abs() + 1.0);
             let mut best: Option<LpRange> = None;
             for free_mask in 0u32..(1 << N_ROTORS) {
                 if free_mask.count_ones() != $k {

@@ -256,7 +256,7 @@ impl Allocator {
     /// perpendicular on one of the 12 edge lines, or a vertex of two.
     fn min_norm_feasible(&self, b: &nalgebra::Vector4<Real>) -> Option<RotorVec> {
         let (lo, hi) = (self.u_min, self.u_max);
-        let tol = 1e-9 * (hi.abs() + 1.0);
+        let tol = crate::tol::RESIDUAL * (hi.abs() + 1.0);
         let up = self.pinv * b;
         let n = &self.null;
         // Lines a·z = c: for rotor i, N_i z = hi − u_p,i and N_i z = lo − u_p,i.
@@ -291,7 +291,7 @@ impl Allocator {
         for (k, (a1, c1)) in lines.iter().enumerate() {
             for (a2, c2) in lines.iter().skip(k + 1) {
                 let det = a1.x * a2.y - a1.y * a2.x;
-                if det.abs() > 1e-12 * (a1.norm() * a2.norm()).max(Real::MIN_POSITIVE) {
+                if det.abs() > crate::tol::TIGHT * (a1.norm() * a2.norm()).max(Real::MIN_POSITIVE) {
                     consider(nalgebra::Vector2::new(
                         (c1 * a2.y - c2 * a1.y) / det,
                         (a1.x * c2 - a2.x * c1) / det,
@@ -304,11 +304,14 @@ impl Allocator {
 
     fn deficit(&self, demand: &Wrench, u: &RotorVec) -> Saturation {
         let got = self.mix * u;
-        let tol = 1e-9 * (1.0 + demand.thrust.abs());
+        let tol = crate::tol::RESIDUAL * (1.0 + demand.thrust.abs());
         let clean = |x: Real| if x.abs() <= tol { 0.0 } else { x };
         let at_limit = u
             .iter()
-            .filter(|v| **v <= self.u_min * (1.0 + 1e-12) || **v >= self.u_max * (1.0 - 1e-12))
+            .filter(|v| {
+                **v <= self.u_min * (1.0 + crate::tol::TIGHT)
+                    || **v >= self.u_max * (1.0 - crate::tol::TIGHT)
+            })
             .count();
         Saturation {
             roll_pitch_b: [

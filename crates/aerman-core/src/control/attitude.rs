@@ -9,14 +9,7 @@ use nalgebra::SVector;
 
 /// Wrap an angle (rad) to (−π, π].
 pub fn wrap_pi(a: Real) -> Real {
-    let two_pi = 2.0 * crate::math::consts::PI;
-    let mut x = a % two_pi;
-    if x > crate::math::consts::PI {
-        x -= two_pi;
-    } else if x <= -crate::math::consts::PI {
-        x += two_pi;
-    }
-    x
+    crate::math::wrap_pi(a)
 }
 
 /// `e_Φ = Φ − Φ_d` (rad), the yaw error wrapped to (−π, π].
