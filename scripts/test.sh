@@ -28,6 +28,11 @@ step "Rust: API docs of the core (missing_docs denied, warnings are errors)"
 RUSTDOCFLAGS="-D warnings" cargo doc -p aerman-core --no-deps
 step "Rust: stack budget of one optimised step (release, panic = abort)"
 cargo test --release -p aerman-ffi --test stack
+step "Rust: the f32 C ABI (aerman-ffi --features f32, include/aerman_f32.h): lints, tests, stack, release library (own target dir)"
+cargo clippy -p aerman-ffi --features f32 --all-targets -- -D warnings
+cargo test -p aerman-ffi --features f32
+cargo test --release -p aerman-ffi --features f32 --target-dir target/f32 --test stack
+cargo build --release -p aerman-ffi --features f32 --target-dir target/f32
 
 step "Python: environment ($VENV)"
 if [ ! -x "$VENV/bin/python" ]; then
