@@ -2,7 +2,7 @@
 //! lines: every test drives the same init/step/diagnostics cycle through the
 //! shared helpers of `common`, and splitting it would split that cycle.
 // Bit-for-bit against the f64 core and f64 fuzz values: the f64 ABI only
-// (the f32 build is compared in tests/f32_replay.rs).
+// (the f32 core is compared with the f64 one in tests/f32_replay.rs).
 #![cfg(not(feature = "f32"))]
 #![allow(unsafe_code)]
 

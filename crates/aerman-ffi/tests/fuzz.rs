@@ -6,7 +6,7 @@
 //! Bounded in CI (20 000 steps); the long run is
 //! `AERMAN_FUZZ_STEPS=1000000 cargo test --release -p aerman-ffi --test fuzz`.
 // Bit-for-bit against the f64 core and f64 fuzz values: the f64 ABI only
-// (the f32 build is compared in tests/f32_replay.rs).
+// (the f32 core is compared with the f64 one in tests/f32_replay.rs).
 #![cfg(not(feature = "f32"))]
 #![allow(unsafe_code)]
 // Test code: the library's no-panic lints do not apply to the harness.
