@@ -20,6 +20,16 @@
 
 #include <stddef.h>
 #include <stdint.h>
+/**
+ * The float type of the core and of every real number in this ABI.
+ */
+typedef double AermanReal;
+
+/**
+ * Size in bytes of an `AermanController` (checked at compile time to hold
+ * the Rust state).
+ */
+#define AERMAN_CONTROLLER_SIZE 16384
 
 /**
  * Largest number of arm links (the size of the joint arrays).
@@ -36,12 +46,6 @@
  * Largest `AermanConfig.delay_steps`.
  */
 #define AERMAN_MAX_DELAY_STEPS 32
-
-/**
- * Size in bytes of an `AermanController` (checked at compile time to hold
- * the Rust state).
- */
-#define AERMAN_CONTROLLER_SIZE 16384
 
 /**
  * Required alignment in bytes of an `AermanController`.
@@ -393,6 +397,54 @@ typedef enum {
    * `integral_limit`, m/s² (rad/s² for yaw).
    */
   AERMAN_CONFIG_OPTION_INTEGRAL_LIMIT,
+  /**
+   * `payload.window`, s (payload estimator).
+   */
+  AERMAN_CONFIG_OPTION_PAYLOAD_WINDOW,
+  /**
+   * `payload.force_noise`, N.
+   */
+  AERMAN_CONFIG_OPTION_PAYLOAD_FORCE_NOISE,
+  /**
+   * `payload.moment_noise`, N m.
+   */
+  AERMAN_CONFIG_OPTION_PAYLOAD_MOMENT_NOISE,
+  /**
+   * `payload.rate_tau`, s.
+   */
+  AERMAN_CONFIG_OPTION_PAYLOAD_RATE_TAU,
+  /**
+   * `payload.mass_std`, kg.
+   */
+  AERMAN_CONFIG_OPTION_PAYLOAD_MASS_STD,
+  /**
+   * `payload.com_std`, m.
+   */
+  AERMAN_CONFIG_OPTION_PAYLOAD_COM_STD,
+  /**
+   * `payload.hold_time`, s.
+   */
+  AERMAN_CONFIG_OPTION_PAYLOAD_HOLD_TIME,
+  /**
+   * `link`: the payload's link, 1-based.
+   */
+  AERMAN_CONFIG_OPTION_PAYLOAD_LINK,
+  /**
+   * `payload.mass_rate`, kg/s.
+   */
+  AERMAN_CONFIG_OPTION_PAYLOAD_MASS_RATE,
+  /**
+   * `payload.moment_rate`, kg m/s.
+   */
+  AERMAN_CONFIG_OPTION_PAYLOAD_MOMENT_RATE,
+  /**
+   * `payload.max_mass_fraction` (of the vehicle's mass).
+   */
+  AERMAN_CONFIG_OPTION_PAYLOAD_MAX_MASS_FRACTION,
+  /**
+   * `payload.max_radius`, m.
+   */
+  AERMAN_CONFIG_OPTION_PAYLOAD_MAX_RADIUS,
 } AermanConfigOption;
 
 /**
@@ -443,11 +495,6 @@ typedef enum {
    */
   AERMAN_ERROR_KIND_NOT_UNIT,
 } AermanErrorKind;
-
-/**
- * The float type of the core.
- */
-typedef double AermanReal;
 
 /**
  * Noise model: measurement standard deviations per sample and the
@@ -516,7 +563,7 @@ typedef struct {
   /**
    * Loop step, s, in (0, 1].
    */
-  double dt;
+  AermanReal dt;
   /**
    * Nonzero: compensate the estimated disturbance (eq24, eq28).
    */
@@ -533,17 +580,17 @@ typedef struct {
   /**
    * Largest desired tilt, rad, in (0, 1.5).
    */
-  double max_tilt;
+  AermanReal max_tilt;
   /**
    * Time constant of the filtered differences (desired attitude
    * acceleration, rate of F̂_dis), s, ≥ 0.
    */
-  double derivative_tau;
+  AermanReal derivative_tau;
   /**
    * Time constant of the low-pass on the estimated acceleration fed
    * forward into the desired attitude rate, s, ≥ 0.
    */
-  double accel_tau;
+  AermanReal accel_tau;
   /**
    * Nonzero: also cancel the estimator's unmodelled wrench (bias states,
    * a disturbance observer) along with F̂_dis, τ̂_dis (needs `compensate`).
@@ -558,18 +605,18 @@ typedef struct {
    * Largest position error fed to the gain, m, > 0 (a far setpoint is
    * approached at a bounded speed instead of overshooting).
    */
-  double max_position_error;
+  AermanReal max_position_error;
   /**
    * Integral action on x, y, z and yaw, as a fraction of each axis'
    * `k_p k_d` of the gain, in [0, 1); 0 = none (the paper's eq32: what a
    * struct zeroed by hand gets; `aerman_config_default` gives 0.2).
    */
-  double integral_gain;
+  AermanReal integral_gain;
   /**
    * Largest integral contribution per axis, m/s² (x, y, z) and rad/s²
    * (yaw), ≥ 0; 0 = no integral. Default 2.0.
    */
-  double integral_limit;
+  AermanReal integral_limit;
 } AermanConfig;
 
 /**
@@ -584,31 +631,31 @@ typedef struct {
   /**
    * DH `a`, m.
    */
-  double a;
+  AermanReal a;
   /**
    * DH `alpha`, rad.
    */
-  double alpha;
+  AermanReal alpha;
   /**
    * DH `d`, m.
    */
-  double d;
+  AermanReal d;
   /**
    * Offset added to the joint angle, rad.
    */
-  double theta_offset;
+  AermanReal theta_offset;
   /**
    * Mass, kg, ≥ 0 (a massless link has a zero inertia).
    */
-  double mass;
+  AermanReal mass;
   /**
    * CoM in the link frame, m.
    */
-  double com[3];
+  AermanReal com[3];
   /**
    * Inertia about the CoM in the link frame, kg m², row-major.
    */
-  double inertia[9];
+  AermanReal inertia[9];
   /**
    * Nonzero: `placement_rotation` and `placement_translation` are used.
    */
@@ -616,11 +663,11 @@ typedef struct {
   /**
    * Rotation of the placement in the previous link's frame, row-major.
    */
-  double placement_rotation[9];
+  AermanReal placement_rotation[9];
   /**
    * Translation of the placement in the previous link's frame, m.
    */
-  double placement_translation[3];
+  AermanReal placement_translation[3];
 } AermanLink;
 
 /**
@@ -630,23 +677,23 @@ typedef struct {
   /**
    * Hub position in the body frame (FRD), m.
    */
-  double position[3];
+  AermanReal position[3];
   /**
    * Unit thrust direction in the body frame; all zero = `[0, 0, -1]`.
    */
-  double axis[3];
+  AermanReal axis[3];
   /**
    * +1 or -1, the sign of the reaction torque (eq22's s_i); 0 = +1.
    */
-  double spin;
+  AermanReal spin;
   /**
    * This rotor's `c_T`, N/(rad/s)²; 0 = `rotor_thrust_coeff`.
    */
-  double thrust_coeff;
+  AermanReal thrust_coeff;
   /**
    * This rotor's `c_tau`, N m/(rad/s)²; 0 = `rotor_torque_coeff`.
    */
-  double torque_coeff;
+  AermanReal torque_coeff;
 } AermanRotor;
 
 /**
@@ -658,43 +705,43 @@ typedef struct {
   /**
    * `g`, m/s² (NED, +z down).
    */
-  double gravity;
+  AermanReal gravity;
   /**
    * UAV mass `m_b`, kg.
    */
-  double uav_mass;
+  AermanReal uav_mass;
   /**
    * UAV inertia about its CoM in the body frame, kg m², row-major.
    */
-  double uav_inertia[9];
+  AermanReal uav_inertia[9];
   /**
    * Rotor distance `d` from the centre, m.
    */
-  double rotor_arm_length;
+  AermanReal rotor_arm_length;
   /**
    * `c_T`, N/(rad/s)².
    */
-  double rotor_thrust_coeff;
+  AermanReal rotor_thrust_coeff;
   /**
    * `c_tau`, N m/(rad/s)².
    */
-  double rotor_torque_coeff;
+  AermanReal rotor_torque_coeff;
   /**
    * rad/s.
    */
-  double rotor_min_speed;
+  AermanReal rotor_min_speed;
   /**
    * rad/s.
    */
-  double rotor_max_speed;
+  AermanReal rotor_max_speed;
   /**
    * Origin of the arm's base frame in the body frame, m.
    */
-  double base_position[3];
+  AermanReal base_position[3];
   /**
    * Orientation of the arm's base frame in the body frame, row-major.
    */
-  double base_rotation[9];
+  AermanReal base_rotation[9];
   /**
    * Number of links used, `1..=AERMAN_MAX_LINKS`.
    */
@@ -707,12 +754,12 @@ typedef struct {
    * Time constant of each rotor's first-order speed lag, s, ≥ 0;
    * 0 = ideal rotors (the speed is the command).
    */
-  double rotor_time_constant;
+  AermanReal rotor_time_constant;
   /**
    * Largest rate of change of a rotor's speed, rad/s², > 0; 0 = no limit
    * (so a zero-initialised struct means ideal rotors).
    */
-  double rotor_slew_rate;
+  AermanReal rotor_slew_rate;
   /**
    * Number of rotors of a general geometry, 4..=`AERMAN_MAX_ROTORS`, in
    * `rotors`; 0 = the eq22 hexarotor of `rotor_arm_length`.
@@ -765,7 +812,7 @@ typedef struct {
  * columns (e_p, e_v, e_Φ, e_Φ̇), each x,y,z / φ,θ,ψ.
  */
 typedef struct {
-  double k[72];
+  AermanReal k[72];
 } AermanGains;
 
 /**
@@ -775,40 +822,40 @@ typedef struct {
   /**
    * NED position of the UAV's CoM, m.
    */
-  double position[3];
+  AermanReal position[3];
   /**
    * NED velocity, m/s.
    */
-  double velocity[3];
+  AermanReal velocity[3];
   /**
    * Euler angles (roll, pitch, yaw), rad.
    */
-  double euler[3];
+  AermanReal euler[3];
   /**
    * Gyro, body frame, rad/s.
    */
-  double body_rate[3];
+  AermanReal body_rate[3];
   /**
    * Joint angles, rad (first `n_joints` used).
    */
-  double q[AERMAN_MAX_LINKS];
+  AermanReal q[AERMAN_MAX_LINKS];
   /**
    * Joint rates, rad/s.
    */
-  double qd[AERMAN_MAX_LINKS];
+  AermanReal qd[AERMAN_MAX_LINKS];
   /**
    * Known joint accelerations (planner), rad/s²; used if `has_qdd`.
    */
-  double qdd[AERMAN_MAX_LINKS];
+  AermanReal qdd[AERMAN_MAX_LINKS];
   /**
    * Accelerometer specific force, body frame, m/s²; used if `has_specific_force`.
    */
-  double specific_force[3];
+  AermanReal specific_force[3];
   /**
    * Rotor speeds acting over the last step, rad/s; used if
    * `has_rotor_speeds`, else the controller's own last command.
    */
-  double rotor_speeds[AERMAN_MAX_ROTORS];
+  AermanReal rotor_speeds[AERMAN_MAX_ROTORS];
   /**
    * Number of joints filled in; must equal the model's `n_links`.
    */
@@ -825,21 +872,21 @@ typedef struct {
   /**
    * NED position, m.
    */
-  double position[3];
+  AermanReal position[3];
   /**
    * NED velocity, m/s.
    */
-  double velocity[3];
+  AermanReal velocity[3];
   /**
    * NED acceleration, m/s².
    */
-  double accel[3];
+  AermanReal accel[3];
   /**
    * Yaw, rad; its rate (rad/s) and acceleration (rad/s²).
    */
-  double yaw;
-  double yaw_rate;
-  double yaw_accel;
+  AermanReal yaw;
+  AermanReal yaw_rate;
+  AermanReal yaw_accel;
 } AermanSetpoint;
 
 /**
@@ -850,7 +897,7 @@ typedef struct {
    * Rotor speeds, rad/s, rotor order, within [min_speed, max_speed] (a
    * failed rotor at min_speed); entries past `rotor_count` are 0.
    */
-  double rotor_speeds[AERMAN_MAX_ROTORS];
+  AermanReal rotor_speeds[AERMAN_MAX_ROTORS];
   /**
    * The model's number of rotors.
    */
@@ -897,11 +944,11 @@ typedef struct {
  * Everything the last step produced (all zero before the first step).
  */
 typedef struct {
-  double rotor_speeds[AERMAN_MAX_ROTORS];
+  AermanReal rotor_speeds[AERMAN_MAX_ROTORS];
   /**
    * The safe hover command, rad/s.
    */
-  double hover_speeds[AERMAN_MAX_ROTORS];
+  AermanReal hover_speeds[AERMAN_MAX_ROTORS];
   /**
    * The model's number of rotors.
    */
@@ -917,33 +964,33 @@ typedef struct {
   /**
    * Outer-loop virtual input ν1, m/s², NED.
    */
-  double nu1[3];
+  AermanReal nu1[3];
   /**
    * Attitude virtual input ν2, rad/s².
    */
-  double nu2[3];
+  AermanReal nu2[3];
   /**
    * Desired attitude, its rate and acceleration.
    */
-  double euler_d[3];
-  double euler_rate_d[3];
-  double euler_accel_d[3];
+  AermanReal euler_d[3];
+  AermanReal euler_rate_d[3];
+  AermanReal euler_accel_d[3];
   /**
    * Demanded thrust, N.
    */
-  double thrust;
+  AermanReal thrust;
   /**
    * Demanded body torque, N m, and its eq28 terms.
    */
-  double torque[3];
-  double torque_linearising[3];
-  double torque_gyro[3];
-  double torque_compensation[3];
+  AermanReal torque[3];
+  AermanReal torque_linearising[3];
+  AermanReal torque_gyro[3];
+  AermanReal torque_compensation[3];
   /**
    * Estimated F_dis (NED, N) and τ_dis (body, N m).
    */
-  double f_dis_hat[3];
-  double tau_dis_hat[3];
+  AermanReal f_dis_hat[3];
+  AermanReal tau_dis_hat[3];
   /**
    * What allocation did not deliver (the core's `Saturation`).
    */
@@ -951,7 +998,7 @@ typedef struct {
   /**
    * The 12-state error (e_p, e_v, e_Φ, e_Φ̇).
    */
-  double x[12];
+  AermanReal x[12];
   /**
    * As in `AermanOutput`.
    */
@@ -962,12 +1009,12 @@ typedef struct {
    * Rotor speeds the rotor model predicts delivered over the step, rad/s
    * (the command itself for ideal rotors).
    */
-  double delivered_speeds[AERMAN_MAX_ROTORS];
+  AermanReal delivered_speeds[AERMAN_MAX_ROTORS];
   /**
    * Integral contributions used in the step: x, y, z in m/s² (NED, in
    * ν1), yaw in rad/s² (in ν2).
    */
-  double integral[4];
+  AermanReal integral[4];
 } AermanDiagnostics;
 
 /**

@@ -81,7 +81,7 @@ pub(super) fn min_norm_feasible(
     lo: Real,
     hi: Real,
 ) -> Option<RotorVec> {
-    let tol = 1e-9 * (hi.abs() + 1.0);
+    let tol = crate::tol::RESIDUAL * (hi.abs() + 1.0);
     // Planes a·z = c (a the rotor's null-space row; c = bound − u_p,i).
     let mut planes = [(SVector::<Real, 4>::zeros(), 0.0); 2 * MAX_ROTORS];
     let mut np = 0usize;

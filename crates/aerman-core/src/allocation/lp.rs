@@ -24,7 +24,7 @@ pub(super) fn null_space(
             w -= b * dot(b, &w);
         }
         let n = norm(&w);
-        if n > 1e-9 * norm(&v).max(Real::MIN_POSITIVE) {
+        if n > crate::tol::RESIDUAL * norm(&v).max(Real::MIN_POSITIVE) {
             if let Some(slot) = basis.get_mut(*nb) {
                 *slot = w / n;
                 *nb += 1;
@@ -101,7 +101,7 @@ macro_rules! lp_range_impl {
             lo: Real,
             hi: Real,
         ) -> Option<LpRange> {
-            let tol = 1e-9 * (hi.abs() + 1.0);
+            let tol = crate::tol::RESIDUAL * (hi.abs() + 1.0);
             let mut best: Option<LpRange> = None;
             for free_mask in 0u32..(1 << MAX_ROTORS) {
                 if free_mask.count_ones() != $k {

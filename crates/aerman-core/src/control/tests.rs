@@ -28,7 +28,7 @@ fn bad_input_gives_safe_output_and_status() {
     assert!(out.status.has(ControlStatus::INPUT_REJECTED));
     assert_eq!(out.rotor_speeds, *c.hover_speeds());
     meas.velocity_n.x = 0.0;
-    meas.euler.y = core::f64::consts::FRAC_PI_2;
+    meas.euler.y = crate::math::consts::FRAC_PI_2;
     let out = c.step(&meas, &Setpoint::default());
     assert!(out.status.has(ControlStatus::GIMBAL_LOCK));
     for w in out.rotor_speeds.into_iter().take(m.rotors().count()) {
@@ -159,4 +159,32 @@ fn rotor_health_and_control_lost() {
     assert_eq!(c.set_rotor_health(u32::MAX), c.lost_axes());
     let out = c.step(&hover_measurement(), &Setpoint::default());
     assert!(!out.status.has(ControlStatus::CONTROL_LOST));
+}
+
+/// `set_payload` makes the controller's model exactly the nominal model
+/// with the payload (bit for bit), replaces a previous payload, and
+/// `mass = 0` gives the nominal model back; a refused payload changes
+/// nothing.
+#[test]
+fn set_payload_uses_the_with_payload_model() {
+    let m = paper();
+    let mut c = Controller::new(&m, &GainMatrix::zeros(), ControllerConfig::default()).unwrap();
+    let com = Vec3::new(0.04, -0.02, 0.01);
+    c.set_payload(0.3, &com, None).unwrap();
+    assert_eq!(*c.model(), m.with_payload(0.3, &com, None).unwrap());
+    assert_eq!(c.nominal_model(), m);
+    assert_eq!(c.payload().map(|p| (p.0, p.2)), Some((0.3, 2)));
+    let hover = *c.hover_speeds();
+    let c2 = Vec3::new(0.05, 0.0, 0.0);
+    c.set_payload(0.1, &c2, Some(1)).unwrap();
+    assert_eq!(*c.model(), m.with_payload(0.1, &c2, Some(1)).unwrap());
+    assert!(c.set_payload(-1.0, &c2, None).is_err());
+    assert!(c.set_payload(0.1, &c2, Some(3)).is_err());
+    assert_eq!(*c.model(), m.with_payload(0.1, &c2, Some(1)).unwrap());
+    c.set_payload(0.0, &c2, None).unwrap();
+    assert_eq!(*c.model(), m);
+    assert!(c.payload().is_none());
+    // The hover command carries the payload's weight.
+    let w = Allocator::new(m.rotors()).wrench(&hover.into());
+    assert!((w.thrust - (m.mass_total() + 0.3) * m.gravity()).abs() < 1e-9);
 }

@@ -205,6 +205,13 @@ impl DisturbanceEstimator {
         self.initialised = false;
     }
 
+    /// Use `model` from the next update on, the filters keeping their state:
+    /// the same platform with other link inertias (a payload folded in by
+    /// `Model::with_payload`; the caller keeps the rotors and the arm).
+    pub(crate) fn set_model(&mut self, model: &Model) {
+        self.model = *model;
+    }
+
     /// The platform.
     pub fn model(&self) -> &Model {
         &self.model
@@ -414,7 +421,7 @@ mod tests {
             Some(InputError::new(Input::BodyRate, ErrorKind::NonFinite))
         );
         meas.omega_b.y = 0.0;
-        meas.q[1] = 1e300;
+        meas.q[1] = 1e30;
         assert_eq!(
             est.update(&meas).err(),
             Some(InputError::new(Input::Q, ErrorKind::BadRange))
