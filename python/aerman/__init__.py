@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING
 
 from ._core import (
     MAX_LINKS,
+    MAX_ROTORS,
     Controller,
     DisturbanceEstimator,
     Estimate,
@@ -22,7 +23,7 @@ from ._core import (
     rotor_wrench,
     thrust_attitude,
 )
-from .model import Link, Model, ModelError, Rotors, load_model
+from .model import Link, Model, ModelError, Rotor, Rotors, load_model
 
 if TYPE_CHECKING:
     from .baseline import Baseline, BaselineGains
@@ -31,6 +32,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "MAX_LINKS",
+    "MAX_ROTORS",
     "Baseline",
     "BaselineGains",
     "Controller",
@@ -44,6 +46,7 @@ __all__ = [
     "ModelError",
     "PayloadEstimate",
     "PayloadEstimator",
+    "Rotor",
     "Rotors",
     "Saturation",
     "StepInfo",
