@@ -24,7 +24,7 @@ from aerman import _core, px4
 from aerman.sim import Plant
 
 ROOT = Path(__file__).resolve().parent.parent
-SHIPPED = ["paper_hexarm.toml", "quad_arm.toml", "octorotor_arm.toml"]
+SHIPPED = ["paper_hexarm.toml", "quad_arm.toml", "octorotor_arm.toml", "borinot.toml"]
 DT = 0.001
 QUICK = ["--duration", "3", "--no-progress"]
 
@@ -153,9 +153,9 @@ def test_single_rotor_failures_report_the_lost_axes(name: str) -> None:
         report[i] = sat["lost_axes"]
         eff = np.asarray(_core.effectiveness(m, healthy=healthy))
         assert np.all(eff[:, i] == 0.0)
-    # The shipped geometries: the hexarotor and the octorotor keep thrust and
-    # roll/pitch with any one rotor out (the hexarotor loses yaw at hover), the
-    # quadrotor loses hover thrust.
+    # The shipped geometries: the hexarotors (paper, Borinot) and the
+    # octorotor keep thrust and roll/pitch with any one rotor out (the
+    # hexarotors lose yaw at hover), the quadrotor loses hover thrust.
     if m.n_rotors == 4:
         assert all("thrust" in v for v in report.values())
     else:
@@ -317,7 +317,7 @@ def test_to_dict_round_trip(name: str) -> None:
     assert again.n_rotors == m.n_rotors
 
 
-@pytest.mark.parametrize("name", ["quad_arm.toml", "octorotor_arm.toml"])
+@pytest.mark.parametrize("name", ["quad_arm.toml", "octorotor_arm.toml", "borinot.toml"])
 def test_cli_synth_and_hover_run(name: str, tmp_path: Path) -> None:
     """``aerman synth`` and a short ``aerman experiment hover`` on the example."""
     model = str(ROOT / "examples" / name)
