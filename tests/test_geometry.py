@@ -396,3 +396,40 @@ def test_px4_params_cli_round_trip(tmp_path: Path) -> None:
         f"param set {name} {value}" for name, value in px4.parse_params(out.read_text()).items()
     )
     assert px4.parse_params(nsh) == px4.parse_params(out.read_text())
+
+
+def test_mujoco_actuators_are_the_core_geometry() -> None:
+    """Eight tilted rotors off the plane of O with their own coefficients: the
+    MuJoCo plant's actuator force on the free base is ``Σ c_T,i ω_i² a_i`` and
+    its torque about O the core's ``τ`` (1e-12 relative; measured round-off)."""
+    import mujoco
+
+    from aerman.sim import build_model
+
+    d = _model("octorotor_arm.toml").to_dict()
+    rng = np.random.default_rng(3)
+    for e in d["rotors"]["rotor"]:
+        a = np.array([0.0, 0.0, -1.0]) + 0.3 * rng.standard_normal(3)
+        e["axis"] = (a / np.linalg.norm(a)).tolist()
+        e["position"][2] = 0.05 * rng.standard_normal()
+        e["thrust_coeff"] = 1.2e-5 * (1 + 0.1 * rng.standard_normal())
+        e["torque_coeff"] = 2e-7 * (1 + 0.1 * rng.standard_normal())
+    m = aerman.Model(d)
+    mj = build_model(m)
+    data = mujoco.MjData(mj)
+    w = rng.uniform(300, 900, m.n_rotors)
+    g = _core.rotor_geometry(m)
+    ct = np.asarray(g["thrust_coeff"])
+    ids = [
+        mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_ACTUATOR, f"rotor{i + 1}")
+        for i in range(m.n_rotors)
+    ]
+    data.ctrl[ids] = ct * w * w
+    mujoco.mj_forward(mj, data)
+    force, torque = data.qfrc_actuator[:3], data.qfrc_actuator[3:6]
+    want_f = (ct * w * w) @ np.asarray(g["axis"])
+    thrust, tau = _core.rotor_wrench(m, w)
+    np.testing.assert_allclose(force, want_f, rtol=1e-12, atol=1e-12)
+    assert -force[2] == pytest.approx(thrust, rel=1e-12)
+    np.testing.assert_allclose(torque, tau, rtol=1e-12, atol=1e-12)
+    assert np.linalg.norm(force[:2]) > 1.0  # the tilt gives a lateral force
