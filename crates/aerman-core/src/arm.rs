@@ -184,11 +184,11 @@ mod tests {
         let mut k = ArmKinematics::default();
         k.update(&m, &[0.0, 0.0], &[0.0, 0.0], None).unwrap();
         // Joint 1 axis is the base z = B x (forward), base at (0,0,0.1).
-        assert!((k.axis_b[0] - Vec3::new(1.0, 0.0, 0.0)).norm() < 1e-15);
+        assert!((k.axis_b[0] - Vec3::new(1.0, 0.0, 0.0)).norm() < crate::tol::scaled(1e-15));
         // Link 1 (a = 0.15 along base x = B z) ends 0.25 below O.
-        assert!((k.origin_b[0] - Vec3::new(0.0, 0.0, 0.25)).norm() < 1e-15);
-        assert!((k.origin_b[1] - Vec3::new(0.0, 0.0, 0.5)).norm() < 1e-15);
-        assert!((k.p_c_b[1] - Vec3::new(0.0, 0.0, 0.4)).norm() < 1e-15);
+        assert!((k.origin_b[0] - Vec3::new(0.0, 0.0, 0.25)).norm() < crate::tol::scaled(1e-15));
+        assert!((k.origin_b[1] - Vec3::new(0.0, 0.0, 0.5)).norm() < crate::tol::scaled(1e-15));
+        assert!((k.p_c_b[1] - Vec3::new(0.0, 0.0, 0.4)).norm() < crate::tol::scaled(1e-15));
     }
 
     #[test]
@@ -203,8 +203,8 @@ mod tests {
             qdf[0] = qd[0];
             qdf[1] = qd[1];
             let tw = jac * qdf;
-            assert!((tw.fixed_rows::<3>(0) - k.v_c_b[j]).norm() < 1e-14);
-            assert!((tw.fixed_rows::<3>(3) - k.omega_b[j]).norm() < 1e-14);
+            assert!((tw.fixed_rows::<3>(0) - k.v_c_b[j]).norm() < crate::tol::scaled(1e-14));
+            assert!((tw.fixed_rows::<3>(3) - k.omega_b[j]).norm() < crate::tol::scaled(1e-14));
         }
     }
 
@@ -257,8 +257,11 @@ mod tests {
             a.update(&dh, q, qd, Some(qdd)).unwrap();
             b.update(&gen, q, qd, Some(qdd)).unwrap();
             // Measured ≤ 3e-16; 1e-14 is the margin for other platforms' rounding.
-            let close =
-                |x: &[Vec3], y: &[Vec3]| x.iter().zip(y).all(|(u, v)| (u - v).norm() < 1e-14);
+            let close = |x: &[Vec3], y: &[Vec3]| {
+                x.iter()
+                    .zip(y)
+                    .all(|(u, v)| (u - v).norm() < crate::tol::scaled(1e-14))
+            };
             assert!(close(&a.p_c_b, &b.p_c_b));
             assert!(close(&a.v_c_b, &b.v_c_b));
             assert!(close(&a.a_c_b, &b.a_c_b));
@@ -267,8 +270,8 @@ mod tests {
             assert!(close(&a.axis_b, &b.axis_b));
             assert!(close(&a.axis_point_b, &b.axis_point_b));
             for j in 0..n {
-                assert!((a.inertia_b[j] - b.inertia_b[j]).norm() < 1e-17);
-                assert!((a.com_jacobian(j) - b.com_jacobian(j)).norm() < 1e-14);
+                assert!((a.inertia_b[j] - b.inertia_b[j]).norm() < crate::tol::scaled(1e-17));
+                assert!((a.com_jacobian(j) - b.com_jacobian(j)).norm() < crate::tol::scaled(1e-14));
             }
         }
     }
@@ -298,16 +301,16 @@ mod tests {
             ..LinkParams::empty()
         };
         let m = placed(&[l1, l2]);
-        assert!((m.mass_arm() - 0.5).abs() < 1e-15);
+        assert!((m.mass_arm() - 0.5).abs() < crate::tol::scaled(1e-15));
         let mut k = ArmKinematics::default();
         k.update(&m, &[0.0, 0.0], &[1.0, 0.0], None).unwrap();
         // The joint axis is Σ_B's −y (rotation x by +π/2 maps z to −y).
-        assert!((k.axis_b[0] - Vec3::new(0.0, -1.0, 0.0)).norm() < 1e-15);
-        assert!((k.axis_point_b[0] - Vec3::new(0.0, 0.0, 0.2)).norm() < 1e-15);
-        assert!((k.p_c_b[0] - Vec3::new(0.15, 0.0, 0.2)).norm() < 1e-15);
-        assert!((k.axis_point_b[1] - Vec3::new(0.3, 0.0, 0.2)).norm() < 1e-15);
+        assert!((k.axis_b[0] - Vec3::new(0.0, -1.0, 0.0)).norm() < crate::tol::scaled(1e-15));
+        assert!((k.axis_point_b[0] - Vec3::new(0.0, 0.0, 0.2)).norm() < crate::tol::scaled(1e-15));
+        assert!((k.p_c_b[0] - Vec3::new(0.15, 0.0, 0.2)).norm() < crate::tol::scaled(1e-15));
+        assert!((k.axis_point_b[1] - Vec3::new(0.3, 0.0, 0.2)).norm() < crate::tol::scaled(1e-15));
         // ω = −y: the point 0.15 m along x moves along +z.
-        assert!((k.v_c_b[0] - Vec3::new(0.0, 0.0, 0.15)).norm() < 1e-15);
-        assert!((k.v_c_b[1] - Vec3::new(0.0, 0.0, 0.35)).norm() < 1e-15);
+        assert!((k.v_c_b[0] - Vec3::new(0.0, 0.0, 0.15)).norm() < crate::tol::scaled(1e-15));
+        assert!((k.v_c_b[1] - Vec3::new(0.0, 0.0, 0.35)).norm() < crate::tol::scaled(1e-15));
     }
 }

@@ -90,7 +90,7 @@ mod tests {
         let res_lin = vd * ms + rot * Vec3::new(0.0, 0.0, thrust)
             - Vec3::new(0.0, 0.0, ms * m.gravity())
             - d.f_dis_n;
-        assert!(res_rot.norm() < 1e-12, "{res_rot}");
-        assert!(res_lin.norm() < 1e-12, "{res_lin}");
+        assert!(res_rot.norm() < crate::tol::scaled(1e-12), "{res_rot}");
+        assert!(res_lin.norm() < crate::tol::scaled(1e-12), "{res_lin}");
     }
 }

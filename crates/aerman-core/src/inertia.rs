@@ -86,10 +86,13 @@ mod tests {
         let (t, h) = (0.37, 1e-5);
         let (p, c, mn) = (at(t + h), at(t), at(t - h));
         let d = |a: Vec3, b: Vec3| (a - b) / (2.0 * h);
-        assert!((d(p.r_oc_b, mn.r_oc_b) - c.r_oc_dot_b).norm() < 1e-9);
-        assert!((d(p.r_oc_dot_b, mn.r_oc_dot_b) - c.r_oc_ddot_b).norm() < 1e-9);
-        assert!(((p.i_man_b - mn.i_man_b) / (2.0 * h) - c.i_man_dot_b).norm() < 1e-9);
-        assert!((d(p.l_man_b, mn.l_man_b) - c.l_man_dot_b).norm() < 1e-9);
-        assert!((c.i_man_b - c.i_man_b.transpose()).norm() < 1e-15);
+        assert!((d(p.r_oc_b, mn.r_oc_b) - c.r_oc_dot_b).norm() < crate::tol::scaled(1e-9));
+        assert!((d(p.r_oc_dot_b, mn.r_oc_dot_b) - c.r_oc_ddot_b).norm() < crate::tol::scaled(1e-9));
+        assert!(
+            ((p.i_man_b - mn.i_man_b) / (2.0 * h) - c.i_man_dot_b).norm()
+                < crate::tol::scaled(1e-9)
+        );
+        assert!((d(p.l_man_b, mn.l_man_b) - c.l_man_dot_b).norm() < crate::tol::scaled(1e-9));
+        assert!((c.i_man_b - c.i_man_b.transpose()).norm() < crate::tol::scaled(1e-15));
     }
 }

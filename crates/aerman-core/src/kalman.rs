@@ -238,7 +238,9 @@ mod tests {
         assert!(err < 0.05, "max accel error {err}");
         let sym = (f.p - f.p.transpose()).norm();
         assert!(sym == 0.0);
-        assert!(f.p.symmetric_eigenvalues().min() > 0.0);
+        // Positive definite: Cholesky succeeds (P's condition number, ~5e10,
+        // is beyond what an f32 eigenvalue solver resolves).
+        assert!(f.p.cholesky().is_some());
     }
 
     #[test]

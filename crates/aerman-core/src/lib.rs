@@ -81,6 +81,17 @@ pub mod tol {
     } else {
         1e-12
     };
+
+    /// A test tolerance written for f64, as the same number of units in the
+    /// last place of [`Real`] (× 2²⁹ = f32 ε / f64 ε in the f32 build).
+    #[cfg(test)]
+    pub(crate) fn scaled(t64: Real) -> Real {
+        if cfg!(feature = "f32") {
+            t64 * 536_870_912.0
+        } else {
+            t64
+        }
+    }
 }
 
 /// Scalar math that works in `no_std` (through nalgebra's `libm` feature),

@@ -149,17 +149,23 @@ mod tests {
         let e = Vec3::new(0.3, -0.7, 2.1);
         let r = rotation_zyx(&e);
         let expect = rz(e.z) * ry(e.y) * rx(e.x);
-        assert!((r - expect).norm() < 1e-14);
-        assert!((r.transpose() * r - Mat3::identity()).norm() < 1e-14);
+        assert!((r - expect).norm() < crate::tol::scaled(1e-14));
+        assert!((r.transpose() * r - Mat3::identity()).norm() < crate::tol::scaled(1e-14));
     }
 
     #[test]
+    #[cfg_attr(
+        feature = "f32",
+        ignore = "central differences with an f64 step: no significant digits in f32"
+    )]
     fn t_inverse_and_derivative() {
         let e = Vec3::new(0.4, 0.5, -1.0);
         let ed = Vec3::new(0.7, -1.3, 0.2);
         let tr = EulerTrig::new(&e);
         let t = tr.euler_rate_matrix().unwrap_or_else(|_| Mat3::zeros());
-        assert!((t * tr.euler_rate_matrix_inv() - Mat3::identity()).norm() < 1e-13);
+        assert!(
+            (t * tr.euler_rate_matrix_inv() - Mat3::identity()).norm() < crate::tol::scaled(1e-13)
+        );
         let h = 1e-6;
         let tp = EulerTrig::new(&(e + ed * h))
             .euler_rate_matrix()

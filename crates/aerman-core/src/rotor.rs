@@ -98,7 +98,11 @@ mod tests {
             w = lag.step(&w, &[wc; N_ROTORS]);
         }
         let want = wc + (w0 - wc) * math::exp(-30.0 * dt / 0.05);
-        assert!((w[0] - want).abs() < 1e-9, "{} vs {want}", w[0]);
+        assert!(
+            (w[0] - want).abs() < crate::tol::scaled(1e-9),
+            "{} vs {want}",
+            w[0]
+        );
         let slewed = RotorLag::new(
             &RotorParams {
                 slew_rate: 2000.0,
@@ -109,7 +113,7 @@ mod tests {
         // The lag alone would move 500 (1 − e^{−0.02}) ≈ 9.9 rad/s; the
         // limit allows 2 rad/s.
         let w1 = slewed.step(&[w0; N_ROTORS], &[wc; N_ROTORS]);
-        assert!((w1[0] - (w0 + 2.0)).abs() < 1e-12);
+        assert!((w1[0] - (w0 + 2.0)).abs() < crate::tol::scaled(1e-12));
         let w2 = slewed.step(&[w0; N_ROTORS], &[w0 - 1.0; N_ROTORS]);
         assert!(w2[0] < w0 && w2[0] > w0 - 1.0);
     }

@@ -12,8 +12,8 @@ fn reproduces_feasible_wrench() {
     };
     let (w, sat) = a.allocate(&demand);
     let got = a.wrench(&w);
-    assert!((got.thrust - demand.thrust).abs() < 1e-9);
-    assert!((got.torque_b - demand.torque_b).norm() < 1e-9);
+    assert!((got.thrust - demand.thrust).abs() < crate::tol::scaled(1e-9));
+    assert!((got.torque_b - demand.torque_b).norm() < crate::tol::scaled(1e-9));
     assert!(!sat.any());
 }
 
@@ -27,12 +27,15 @@ fn yaw_gives_way_first() {
     };
     let (w, sat) = a.allocate(&demand);
     let got = a.wrench(&w);
-    assert!((got.torque_b.x - 1.0).abs() < 1e-9);
-    assert!((got.torque_b.y - 0.5).abs() < 1e-9);
-    assert!((got.thrust - 49.05).abs() < 1e-9);
+    assert!((got.torque_b.x - 1.0).abs() < crate::tol::scaled(1e-9));
+    assert!((got.torque_b.y - 0.5).abs() < crate::tol::scaled(1e-9));
+    assert!((got.thrust - 49.05).abs() < crate::tol::scaled(1e-9));
     assert!(sat.yaw > 0.0 && got.torque_b.z > 0.0);
     for v in w.iter() {
-        assert!(*v >= m.rotors().min_speed - 1e-9 && *v <= m.rotors().max_speed + 1e-9);
+        assert!(
+            *v >= m.rotors().min_speed - crate::tol::scaled(1e-9)
+                && *v <= m.rotors().max_speed + crate::tol::scaled(1e-9)
+        );
     }
 }
 
@@ -74,7 +77,8 @@ fn fuzzed_demands_never_panic() {
         let (w, sat) = a.allocate(&demand);
         for v in w.iter() {
             assert!(
-                *v >= r.min_speed - 1e-9 && *v <= r.max_speed + 1e-9,
+                *v >= r.min_speed - crate::tol::scaled(1e-9)
+                    && *v <= r.max_speed + crate::tol::scaled(1e-9),
                 "{demand:?} -> {w}"
             );
         }

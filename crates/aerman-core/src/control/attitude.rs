@@ -67,9 +67,9 @@ mod tests {
         let pi = crate::math::consts::PI;
         assert_eq!(wrap_pi(pi), pi);
         assert_eq!(wrap_pi(-pi), pi);
-        assert!((wrap_pi(3.0 * pi / 2.0) + pi / 2.0).abs() < 1e-12);
+        assert!((wrap_pi(3.0 * pi / 2.0) + pi / 2.0).abs() < crate::tol::scaled(1e-12));
         let e = attitude_error(&Vec3::new(0.1, 0.0, 3.0), &Vec3::new(0.0, 0.0, -3.0));
-        assert!((e.z - (6.0 - 2.0 * pi)).abs() < 1e-12);
+        assert!((e.z - (6.0 - 2.0 * pi)).abs() < crate::tol::scaled(1e-12));
     }
 
     #[test]
@@ -84,7 +84,7 @@ mod tests {
             &Vec3::new(1.0, 2.0, 3.0),
             &Vec3::new(0.01, 0.0, -0.02),
         );
-        assert!((t.linearising_b - Vec3::new(0.09, 0.18, 0.48)).norm() < 1e-15);
+        assert!((t.linearising_b - Vec3::new(0.09, 0.18, 0.48)).norm() < crate::tol::scaled(1e-15));
         assert_eq!(t.compensation_b, Vec3::new(-0.01, 0.0, 0.02));
         assert_eq!(t.total_b, t.linearising_b + t.gyro_b + t.compensation_b);
     }

@@ -170,9 +170,9 @@ mod tests {
         }
         let want = |kp: Real, kd: Real, e: Real| -0.2 * kp * kd * e * dt * 10.0;
         let s = it.state();
-        assert!((s[0] - want(20.0, 5.0, 0.01)).abs() < 1e-15);
-        assert!((s[2] - want(20.0, 5.0, 0.03)).abs() < 1e-15);
-        assert!((s[3] - want(300.0, 30.0, 0.1)).abs() < 1e-14);
+        assert!((s[0] - want(20.0, 5.0, 0.01)).abs() < crate::tol::scaled(1e-15));
+        assert!((s[2] - want(20.0, 5.0, 0.03)).abs() < crate::tol::scaled(1e-15));
+        assert!((s[3] - want(300.0, 30.0, 0.1)).abs() < crate::tol::scaled(1e-14));
         for _ in 0..100_000 {
             it.update(&Vec3::new(1.0, 1.0, 1.0), 1.0, &free());
         }

@@ -185,11 +185,15 @@ mod tests {
             let (ft, phi, theta, clamped) = thrust_attitude(&f, yaw);
             assert!(!clamped);
             let r = EulerTrig::new(&Vec3::new(phi, theta, yaw)).rotation();
-            assert!((r * Vec3::new(0.0, 0.0, ft) - f).norm() < 1e-12);
+            assert!((r * Vec3::new(0.0, 0.0, ft) - f).norm() < crate::tol::scaled(1e-12));
         }
     }
 
     #[test]
+    #[cfg_attr(
+        feature = "f32",
+        ignore = "central differences with an f64 step: no significant digits in f32"
+    )]
     fn attitude_rate_matches_finite_difference() {
         let f = Vec3::new(3.0, -7.0, 45.0);
         let fd = Vec3::new(10.0, 4.0, -3.0);

@@ -46,8 +46,8 @@ fn level_hover_demands_weight() {
     let mut c = Controller::new(&m, &GainMatrix::zeros(), cfg).unwrap();
     let out = c.step(&hover_measurement(), &Setpoint::default());
     assert_eq!(out.status, ControlStatus::default());
-    assert!((out.thrust - m.mass_total() * m.gravity()).abs() < 1e-9);
-    assert!(out.torque_b.norm() < 1e-12);
+    assert!((out.thrust - m.mass_total() * m.gravity()).abs() < crate::tol::scaled(1e-9));
+    assert!(out.torque_b.norm() < crate::tol::scaled(1e-12));
 }
 
 /// `T(Φ)` of `Φ̇ = T ω_b` (Z-Y-X), written out here from its definition.
@@ -123,12 +123,25 @@ fn nu_is_k_x_plus_feed_forward() {
             nu2[r] += k[(3 + r, j)] * x[j];
         }
     }
-    assert!((out.nu1 - nu1).norm() < 1e-14, "{} vs {}", out.nu1, nu1);
-    assert!((out.nu2 - nu2).norm() < 1e-13, "{} vs {}", out.nu2, nu2);
+    assert!(
+        (out.nu1 - nu1).norm() < crate::tol::scaled(1e-14),
+        "{} vs {}",
+        out.nu1,
+        nu1
+    );
+    assert!(
+        (out.nu2 - nu2).norm() < crate::tol::scaled(1e-13),
+        "{} vs {}",
+        out.nu2,
+        nu2
+    );
     assert_eq!(out.euler_accel_d, Vec3::new(0.0, 0.0, sp.yaw_accel));
     let ms = m.mass_total();
     let f = Vec3::new(0.0, 0.0, ms * m.gravity()) - nu1 * ms;
     let thrust_vector = rotation_zyx(&out.euler_d) * Vec3::new(0.0, 0.0, out.thrust);
-    assert!((thrust_vector - f).norm() < 1e-12, "{thrust_vector} vs {f}");
+    assert!(
+        (thrust_vector - f).norm() < crate::tol::scaled(1e-12),
+        "{thrust_vector} vs {f}"
+    );
     assert_eq!(out.euler_d.z, sp.yaw);
 }
