@@ -21,6 +21,7 @@ cargo build -p aerman-core-f32 --release
 if rustup target list --installed 2>/dev/null | grep -qx thumbv7em-none-eabihf; then
   cargo build -p aerman-core --release --target thumbv7em-none-eabihf
   cargo build -p aerman-core-f32 --release --target thumbv7em-none-eabihf
+  cargo build -p aerman-ffi --features f32 --release --target thumbv7em-none-eabihf --target-dir target/f32
 else
   echo "thumbv7em-none-eabihf not installed: skipped (rustup target add thumbv7em-none-eabihf)"
 fi
