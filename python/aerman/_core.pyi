@@ -306,6 +306,9 @@ class Controller:
         integral: bool = True,
         integral_gain: float = 0.2,
         integral_limit: float = 2.0,
+        identify_payload: bool = False,
+        payload_link: int | None = None,
+        payload: dict[str, float | bool] | None = None,
         **noise: float,
     ) -> Self: ...
     def step(
@@ -341,6 +344,8 @@ class Controller:
     def set_payload(self, mass: float, com: _ArrayLike, link: int | None = None) -> None: ...
     @property
     def payload(self) -> tuple[float, _Vec, int] | None: ...
+    @property
+    def payload_estimate(self) -> PayloadEstimate: ...
     @property
     def model(self) -> Model: ...
     @property
@@ -386,7 +391,7 @@ class PayloadEstimator:
         dt: float = 0.001,
         link: int | None = None,
         *,
-        window: float = 5.0,
+        window: float = 2.0,
         force_noise: float = 0.5,
         moment_noise: float = 0.05,
         use_moment: bool = True,

@@ -230,6 +230,8 @@ pub enum ConfigOption {
     PayloadMaxMassFraction,
     /// `payload.max_radius`, m.
     PayloadMaxRadius,
+    /// `payload.min_mass`, kg.
+    PayloadMinMass,
 }
 
 /// A refused option of a controller or an estimator.

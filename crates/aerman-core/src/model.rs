@@ -371,22 +371,29 @@ impl Model {
         link: Option<usize>,
     ) -> Result<Self, ModelError> {
         let j = self.link_index(link)?;
-        let mut links = self.links;
-        let slot = links
-            .get_mut(j)
+        let mut m = *self;
+        m.fold_payload(j, mass, com)?;
+        Ok(m)
+    }
+
+    /// [`Model::with_payload`] in place on link `j` (0-based), the link
+    /// checked as [`Model::new`] checks it (the other links are unchanged);
+    /// on error `self` is unchanged.
+    pub(crate) fn fold_payload(
+        &mut self,
+        j: usize,
+        mass: Real,
+        com: &Vec3,
+    ) -> Result<(), ModelError> {
+        let l = self
+            .links()
+            .get(j)
+            .copied()
             .ok_or(ModelError::new(Field::ArmLinks, ErrorKind::BadRange))?;
-        *slot = payload_link(slot, mass, com, j)?;
-        if mass == 0.0 {
-            return Ok(*self);
-        }
-        Self::new(
-            self.gravity,
-            self.uav,
-            self.rotors,
-            self.base_position_b,
-            self.base_rotation_b,
-            links.get(..self.n_links).unwrap_or(&[]),
-        )
+        let folded = payload_link(&l, mass, com, j)?;
+        check_link(&folded, j)?;
+        self.replace_link(j, &folded);
+        Ok(())
     }
 
     /// Replace link `j` (0-based) by parameters already validated (by

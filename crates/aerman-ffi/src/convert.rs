@@ -162,6 +162,7 @@ pub fn controller_from_params(
         max_position_error: c.max_position_error,
         integral_gain: c.integral_gain,
         integral_limit: c.integral_limit,
+        ..ControllerConfig::default()
     };
     Controller::new(&model, &GainMatrix::from_row_slice(&g.k), cfg).map_err(config_error)
 }

@@ -46,7 +46,8 @@ impl PyController {
     #[new]
     #[pyo3(signature = (model, gains, dt=0.001, compensate=true, exact=true, max_tilt=0.6,
         derivative_tau=0.05, accel_tau=0.02, reject_unmodelled=false, delay_steps=0,
-        max_position_error=1.0, integral=true, integral_gain=0.2, integral_limit=2.0, **noise))]
+        max_position_error=1.0, integral=true, integral_gain=0.2, integral_limit=2.0,
+        identify_payload=false, payload_link=None, payload=None, **noise))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         model: &Bound<'_, PyAny>,
@@ -63,6 +64,9 @@ impl PyController {
         integral: bool,
         integral_gain: f64,
         integral_limit: f64,
+        identify_payload: bool,
+        payload_link: Option<i64>,
+        payload: Option<&Bound<'_, PyDict>>,
         noise: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
         let m = core_model(model)?;
@@ -94,6 +98,10 @@ impl PyController {
             accel_tau,
             integral_gain: if integral { integral_gain } else { 0.0 },
             integral_limit,
+            identify_payload,
+            payload_link: crate::payload::link_number(payload_link)?,
+            payload: crate::payload::options_from_dict(payload)?.0,
+            payload_limits: crate::payload::options_from_dict(payload)?.1,
         };
         let inner = Controller::new(&m, &k, cfg).map_err(err_config)?;
         Ok(Self { inner, last: None })
@@ -177,6 +185,13 @@ impl PyController {
         self.inner
             .payload()
             .map(|(m, c, l)| (m, crate::convert::to_np_vec3(py, &c), l))
+    }
+
+    /// The payload estimator's estimate now (`identify_payload`; the prior
+    /// without it), relative to the nominal model.
+    #[getter]
+    fn payload_estimate(&self) -> crate::payload::PyPayloadEstimate {
+        crate::payload::PyPayloadEstimate::new(self.inner.payload_estimate())
     }
 
     /// The model in use (with the payload), an `aerman._core.Model`.

@@ -233,6 +233,7 @@ pub fn option_name(o: ConfigOption) -> &'static str {
         ConfigOption::PayloadMomentRate => "payload.moment_rate",
         ConfigOption::PayloadMaxMassFraction => "payload.max_mass_fraction",
         ConfigOption::PayloadMaxRadius => "payload.max_radius",
+        ConfigOption::PayloadMinMass => "payload.min_mass",
     }
 }
 

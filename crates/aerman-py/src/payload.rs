@@ -5,11 +5,14 @@
 use crate::convert::{err_config, err_model, input_message, to_np_mat3, to_np_vec3, vec3_arg};
 use crate::estimator::measurement;
 use crate::{core_model, PyModel};
-use aerman_core::payload::{PayloadConfig, PayloadEstimate, PayloadEstimator, PayloadStatus};
+use aerman_core::payload::{
+    PayloadConfig, PayloadEstimate, PayloadEstimator, PayloadLimits, PayloadStatus,
+};
 use aerman_core::{Model, Vec3};
 use numpy::{PyArray1, PyArray2, PyArrayMethods};
-use pyo3::exceptions::PyValueError;
+use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
+use pyo3::types::PyDict;
 
 /// Names of the bits set in `status`, in bit order (the core's list).
 pub fn payload_status_names(status: u32) -> Vec<&'static str> {
@@ -32,6 +35,62 @@ pub fn link_arg(link: Option<i64>) -> PyResult<Option<usize>> {
     }
 }
 
+/// `Controller(payload_link=...)`: 1-based, None = the last (0 in the core).
+pub fn link_number(link: Option<i64>) -> PyResult<u32> {
+    match link_arg(link)? {
+        None => Ok(0),
+        Some(l) => u32::try_from(l).map_err(|_| {
+            PyValueError::new_err("payload_link: must be a link number in 1..=n_links")
+        }),
+    }
+}
+
+/// The payload estimator's and the controller's payload options from a
+/// dict by name (`Controller(payload={...})`); values checked by the core.
+pub fn options_from_dict(
+    d: Option<&Bound<'_, PyDict>>,
+) -> PyResult<(PayloadConfig, PayloadLimits)> {
+    let (mut c, mut l) = (PayloadConfig::default(), PayloadLimits::default());
+    let Some(d) = d else {
+        return Ok((c, l));
+    };
+    for (k, v) in d.iter() {
+        let key: String = k.extract()?;
+        if key == "use_moment" {
+            c.use_moment = v
+                .extract()
+                .map_err(|_| PyTypeError::new_err("payload.use_moment: expected a bool"))?;
+            continue;
+        }
+        let val: f64 = v
+            .extract()
+            .map_err(|_| PyTypeError::new_err(format!("payload.{key}: expected a number")))?;
+        let slot = match key.as_str() {
+            "window" => &mut c.window,
+            "force_noise" => &mut c.force_noise,
+            "moment_noise" => &mut c.moment_noise,
+            "rate_tau" => &mut c.rate_tau,
+            "mass_std" => &mut c.mass_std,
+            "com_std" => &mut c.com_std,
+            "hold_time" => &mut c.hold_time,
+            "mass_rate" => &mut l.mass_rate,
+            "moment_rate" => &mut l.moment_rate,
+            "max_mass_fraction" => &mut l.max_mass_fraction,
+            "max_radius" => &mut l.max_radius,
+            "min_mass" => &mut l.min_mass,
+            other => {
+                return Err(PyTypeError::new_err(format!(
+                    "unknown payload option {other:?} (known: window, force_noise, \
+                     moment_noise, use_moment, rate_tau, mass_std, com_std, hold_time, \
+                     mass_rate, moment_rate, max_mass_fraction, max_radius, min_mass)"
+                )))
+            }
+        };
+        *slot = val;
+    }
+    Ok((c, l))
+}
+
 /// `Model.with_payload` on the core model (the one source of the rule).
 pub fn with_payload(
     model: &Model,
@@ -49,6 +108,13 @@ pub fn with_payload(
 #[pyclass(name = "PayloadEstimate", module = "aerman._core", frozen)]
 pub struct PyPayloadEstimate {
     inner: PayloadEstimate,
+}
+
+impl PyPayloadEstimate {
+    /// Wrap a core estimate.
+    pub fn new(inner: PayloadEstimate) -> Self {
+        Self { inner }
+    }
 }
 
 #[pymethods]
@@ -150,7 +216,7 @@ pub struct PyPayloadEstimator {
 #[pymethods]
 impl PyPayloadEstimator {
     #[new]
-    #[pyo3(signature = (model, dt=0.001, link=None, *, window=5.0, force_noise=0.5,
+    #[pyo3(signature = (model, dt=0.001, link=None, *, window=2.0, force_noise=0.5,
         moment_noise=0.05, use_moment=true, rate_tau=0.0, mass_std=0.005, com_std=0.005,
         hold_time=0.5))]
     #[allow(clippy::too_many_arguments)]

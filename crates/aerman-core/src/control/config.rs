@@ -5,6 +5,7 @@ use super::MAX_DELAY_STEPS;
 use crate::disturbance::TauForm;
 use crate::error::{ConfigError, ConfigOption, ErrorKind};
 use crate::estimator::EstimatorNoise;
+use crate::payload::{PayloadConfig, PayloadLimits};
 use crate::validate::validate_dt;
 use crate::Real;
 
@@ -54,14 +55,27 @@ pub struct ControllerConfig {
     /// rad/s² for `ψ`, ≥ 0 (0 = no integral). Default 2.0 (0.2 g: a 20 %
     /// thrust error).
     pub integral_limit: Real,
+    /// Identify a payload inside the step ([`crate::payload`],
+    /// `docs/derivations.md#payload`; needs the specific force) and fly
+    /// with its converged estimates, applied within `payload_limits`.
+    /// Default off (the step is then what it was without it).
+    pub identify_payload: bool,
+    /// The link holding the payload, 1-based; 0 = the last.
+    pub payload_link: u32,
+    /// The payload estimator's options.
+    pub payload: PayloadConfig,
+    /// Rates and bounds of applying its estimates.
+    pub payload_limits: PayloadLimits,
 }
 
 impl ControllerConfig {
     /// Check every option once; the error names the option. `max_tilt` in
     /// (0, 1.5) rad, `max_position_error` > 0, `derivative_tau` and
     /// `accel_tau` ≥ 0, `delay_steps` ≤ [`MAX_DELAY_STEPS`], `dt` in (0, 1]
-    /// s, `integral_gain` in [0, 1), `integral_limit` ≥ 0 and every noise
-    /// figure > 0; all finite.
+    /// s, `integral_gain` in [0, 1), `integral_limit` ≥ 0, every noise
+    /// figure > 0, the payload options as [`PayloadConfig::validate`] and
+    /// [`PayloadLimits::validate`] (`payload_link` by `Controller::new`);
+    /// all finite.
     pub fn validate(&self) -> Result<(), ConfigError> {
         let bad = |option, kind| Err(ConfigError::new(option, kind));
         validate_dt(self.dt)?;
@@ -102,6 +116,8 @@ impl ControllerConfig {
                 return bad(option, ErrorKind::BadRange);
             }
         }
+        self.payload.validate()?;
+        self.payload_limits.validate()?;
         self.noise.validate()
     }
 }
@@ -121,6 +137,10 @@ impl Default for ControllerConfig {
             accel_tau: 0.02,
             integral_gain: 0.2,
             integral_limit: 2.0,
+            identify_payload: false,
+            payload_link: 0,
+            payload: PayloadConfig::default(),
+            payload_limits: PayloadLimits::default(),
         }
     }
 }

@@ -34,14 +34,17 @@ pub use config::ControllerConfig;
 pub use reference::thrust_attitude;
 
 use crate::allocation::{Allocator, Saturation, Wrench, N_ROTORS};
+use crate::arm::ArmKinematics;
 use crate::dynamics::spatial_inertia;
 use crate::error::{ConfigError, ConfigOption, ErrorKind, InputError, ModelError};
+use crate::estimator::joints;
 use crate::estimator::{DisturbanceEstimator, Estimate, Measurement};
 use crate::model::{LinkParams, Model};
-use crate::payload::Theta;
+use crate::payload::COM_MASS_FLOOR;
+use crate::payload::{PayloadEstimate, PayloadFilter, PayloadInputs, PayloadStatus, Theta};
 use crate::rotation::EulerTrig;
 use crate::rotor::RotorLag;
-use crate::{Mat3, Real, Vec3};
+use crate::{math, Mat3, Real, Vec3};
 use attitude::attitude_error;
 use integral::{Integral, StepLimits};
 use nalgebra::{SMatrix, SVector};
@@ -77,9 +80,13 @@ impl ControlStatus {
     /// The estimator skipped a filter update (`Estimate::skipped`); the
     /// command was computed as usual.
     pub const ESTIMATOR_SKIPPED: u32 = 1 << 7;
+    /// A converged payload estimate outside the physical bounds
+    /// (`ControllerConfig::payload_limits`) was refused; the payload in use
+    /// is unchanged (`identify_payload`).
+    pub const PAYLOAD_REJECTED: u32 = 1 << 8;
     /// Every bit with its name, in bit order: the one list the front ends
     /// report flags by.
-    pub const NAMES: [(u32, &'static str); 8] = [
+    pub const NAMES: [(u32, &'static str); 9] = [
         (Self::SATURATED, "saturated"),
         (Self::THRUST_FLOOR, "thrust_floor"),
         (Self::TILT_LIMITED, "tilt_limited"),
@@ -88,6 +95,7 @@ impl ControlStatus {
         (Self::GIMBAL_LOCK, "gimbal_lock"),
         (Self::NUMERIC_FAULT, "numeric_fault"),
         (Self::ESTIMATOR_SKIPPED, "estimator_skipped"),
+        (Self::PAYLOAD_REJECTED, "payload_rejected"),
     ];
 
     /// True when `bit` is set.
@@ -198,6 +206,8 @@ pub struct Controller {
     payload_nominal: Option<(usize, LinkParams)>,
     /// `θ = (m_p, m_p c_p)` of that payload (kg, kg m, Σ_j); zero without.
     payload_theta: Theta,
+    /// The payload estimator of `identify_payload` (kept, unused, without).
+    payload: PayloadFilter,
 }
 
 /// The hover command of `model`: thrust `m_s g`, zero torque.
@@ -245,6 +255,8 @@ impl Controller {
         }
         cfg.validate()?;
         let estimator = DisturbanceEstimator::new(model, cfg.dt, cfg.form, cfg.noise)?;
+        let link = (cfg.payload_link > 0).then_some(cfg.payload_link as usize);
+        let payload = PayloadFilter::new(model, cfg.dt, link, cfg.payload)?;
         let allocator = Allocator::new(model.rotors());
         let hover_speeds = hover_speeds(&allocator, model);
         let ms = model.mass_total();
@@ -265,6 +277,7 @@ impl Controller {
             last: ControlOutput::default(),
             payload_nominal: None,
             payload_theta: Theta::zeros(),
+            payload,
         })
     }
 
@@ -282,22 +295,121 @@ impl Controller {
         com: &Vec3,
         link: Option<usize>,
     ) -> Result<(), ModelError> {
-        let nominal = self.nominal_model();
-        let j = nominal.link_index(link)?;
-        let heavy = nominal.with_payload(mass, com, Some(j + 1))?;
-        self.estimator.set_model(&heavy);
-        let ms = heavy.mass_total();
+        let j = self.estimator.model().link_index(link)?;
+        let theta = Theta::new(mass, mass * com.x, mass * com.y, mass * com.z);
+        self.apply_payload(j, mass, com, &theta)
+    }
+
+    /// The nominal model with `mass` at `com` on link `j` (0-based), `theta`
+    /// recorded as the payload in use; one model copy on the stack.
+    fn apply_payload(
+        &mut self,
+        j: usize,
+        mass: Real,
+        com: &Vec3,
+        theta: &Theta,
+    ) -> Result<(), ModelError> {
+        let mut m = *self.estimator.model();
+        if let Some((k, l)) = &self.payload_nominal {
+            m.replace_link(*k, l);
+        }
+        let nominal_link = m.links().get(j).copied();
+        m.fold_payload(j, mass, com)?;
+        self.estimator.set_model(&m);
+        let ms = m.mass_total();
         self.position.set_mass(ms);
         self.reference.set_mass(ms);
-        self.hover_speeds = hover_speeds(&self.allocator, &heavy);
+        self.hover_speeds = hover_speeds(&self.allocator, &m);
         if mass == 0.0 {
             self.payload_nominal = None;
             self.payload_theta = Theta::zeros();
         } else {
-            self.payload_nominal = nominal.links().get(j).map(|l| (j, *l));
-            self.payload_theta = Theta::new(mass, mass * com.x, mass * com.y, mass * com.z);
+            self.payload_nominal = nominal_link.map(|l| (j, l));
+            self.payload_theta = *theta;
         }
         Ok(())
+    }
+
+    /// The payload estimator's estimate now (`identify_payload`; the prior
+    /// without it): `(m_p, m_p c_p)` relative to the nominal model.
+    pub fn payload_estimate(&self) -> PayloadEstimate {
+        self.payload.estimate(PayloadStatus::default(), None)
+    }
+
+    /// `identify_payload`: one estimator update from this step's
+    /// measurement and estimate, then the applied payload one rate-limited
+    /// step toward a converged estimate inside the bounds
+    /// (`docs/derivations.md#payload`); `PAYLOAD_REJECTED` otherwise. Runs
+    /// before the control law, which then uses the model it left. Not
+    /// inlined: its kinematics and model copy stay off the step's frame.
+    #[inline(never)]
+    fn identify(
+        &mut self,
+        m: &Measurement,
+        est: &Estimate,
+        trig: &EulerTrig,
+        status: &mut ControlStatus,
+    ) {
+        let (Some(f), Some(speeds)) = (m.specific_force_b, m.rotor_speeds) else {
+            return;
+        };
+        let n = self.estimator.model().n_links();
+        let inp = PayloadInputs {
+            rot_nb: trig.rotation(),
+            omega_b: m.omega_b,
+            omega_dot_b: est.omega_dot_b,
+            specific_force_b: f,
+            q: joints(&m.q, n),
+            qd: joints(&m.qd, n),
+            qdd: joints(&est.qdd, n),
+            rotor_speeds: speeds,
+        };
+        let mut kin = ArmKinematics::default();
+        let model = self.estimator.model();
+        let e = self
+            .payload
+            .update(model, &mut kin, &self.payload_theta, &self.allocator, &inp);
+        if !e.status.applied() || !e.converged {
+            return;
+        }
+        let lim = self.cfg.payload_limits;
+        let nominal_ms = model.mass_total() - self.payload_theta.x;
+        let far = e.mass >= COM_MASS_FLOOR && e.com.norm() > lim.max_radius;
+        if e.mass < -self.cfg.payload.mass_std || e.mass > lim.max_mass_fraction * nominal_ms || far
+        {
+            status.set(ControlStatus::PAYLOAD_REJECTED);
+            return;
+        }
+        let target = if e.mass >= lim.min_mass.max(COM_MASS_FLOOR) {
+            e.theta
+        } else {
+            Theta::zeros()
+        };
+        let d = target - self.payload_theta;
+        let (dm, ds) = (math::abs(d.x), d.fixed_rows::<3>(1).amax());
+        if dm == 0.0 && ds == 0.0 {
+            return;
+        }
+        let dt = self.cfg.dt;
+        let mut a: Real = 1.0;
+        if dm > lim.mass_rate * dt {
+            a = a.min(lim.mass_rate * dt / dm);
+        }
+        if ds > lim.moment_rate * dt {
+            a = a.min(lim.moment_rate * dt / ds);
+        }
+        let theta = self.payload_theta + d * a;
+        let (mass, com) = if theta.x > 0.0 {
+            (theta.x, theta.fixed_rows::<3>(1) / theta.x)
+        } else {
+            (0.0, Vec3::zeros())
+        };
+        if self
+            .apply_payload(self.payload.link(), mass, &com, &theta)
+            .is_err()
+        {
+            status.set(ControlStatus::PAYLOAD_REJECTED);
+        }
     }
 
     /// The model the controller was built with (without the payload of
@@ -320,9 +432,10 @@ impl Controller {
     }
 
     /// Forget all state (estimator, references, integral, rotor speeds,
-    /// last command).
+    /// last command, the payload estimator's; the payload in use stays).
     pub fn reset(&mut self) {
         self.estimator.reset();
+        self.payload.reset();
         self.history_len = 0;
         self.delivered = self.hover_speeds;
         self.integral.reset();
@@ -389,7 +502,12 @@ impl Controller {
             Ok(t) => (t, trig.euler_rate_matrix_inv()),
             Err(e) => return self.safe(ControlStatus::GIMBAL_LOCK, Some(e)),
         };
+        let mut payload_status = ControlStatus::default();
+        if self.cfg.identify_payload {
+            self.identify(&m, &est, &trig, &mut payload_status);
+        }
         let mut out = self.law(&m, sp, &est, &trig, &t_mat, &t_inv);
+        out.status.0 |= payload_status.0;
         let finite = out.rotor_speeds.iter().all(|v| v.is_finite())
             && crate::validate::all_finite(out.x.as_slice())
             && out.thrust.is_finite();

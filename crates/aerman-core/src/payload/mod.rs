@@ -70,11 +70,11 @@ pub struct PayloadConfig {
 }
 
 impl Default for PayloadConfig {
-    /// Window 5 s, force 0.5 N, moment 0.05 N m, moment rows on, backward
+    /// Window 2 s, force 0.5 N, moment 0.05 N m, moment rows on, backward
     /// differences, converged at σ(m) ≤ 5 g and σ(c) ≤ 5 mm held 0.5 s.
     fn default() -> Self {
         Self {
-            window: 5.0,
+            window: 2.0,
             force_noise: 0.5,
             moment_noise: 0.05,
             use_moment: true,
@@ -103,6 +103,77 @@ impl PayloadConfig {
                 return Err(ConfigError::new(option, ErrorKind::NonFinite));
             }
             if v < 0.0 || (strict && v == 0.0) {
+                return Err(ConfigError::new(option, ErrorKind::NotPositive));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// How the controller applies converged estimates
+/// (`ControllerConfig::identify_payload`): the applied `θ` moves toward the
+/// estimate along a straight line in `θ` (so the CoM of a new payload is
+/// the estimate's from the start) at most `mass_rate` in `m_p` and
+/// `moment_rate` in each component of `m_p c_p`; an estimate outside the
+/// bounds is refused (`ControlStatus::PAYLOAD_REJECTED`).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PayloadLimits {
+    /// Largest rate of change of the applied `m_p`, kg/s, > 0.
+    pub mass_rate: Real,
+    /// Largest rate of change of each component of the applied
+    /// `m_p c_p`, kg m/s, > 0.
+    pub moment_rate: Real,
+    /// Largest `m_p` accepted, as a fraction of the nominal `m_s`, > 0.
+    pub max_mass_fraction: Real,
+    /// Largest `|c_p|` accepted (distance from the link frame's origin), m,
+    /// positive. A mass below `−mass_std` (significantly negative) is
+    /// refused too.
+    pub max_radius: Real,
+    /// Dead band, kg, ≥ 0: an accepted estimate below it is applied as no
+    /// payload (the nominal model), so that the estimator's error with no
+    /// payload never reaches the model.
+    pub min_mass: Real,
+}
+
+impl Default for PayloadLimits {
+    /// 0.2 kg/s, 0.02 kg m/s, half the vehicle's mass, 0.5 m, 0.02 kg.
+    fn default() -> Self {
+        Self {
+            mass_rate: 0.2,
+            moment_rate: 0.02,
+            max_mass_fraction: 0.5,
+            max_radius: 0.5,
+            min_mass: 0.02,
+        }
+    }
+}
+
+impl PayloadLimits {
+    /// Every limit finite and > 0 (`min_mass` ≥ 0).
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        if !self.min_mass.is_finite() {
+            return Err(ConfigError::new(
+                ConfigOption::PayloadMinMass,
+                ErrorKind::NonFinite,
+            ));
+        }
+        if self.min_mass < 0.0 {
+            return Err(ConfigError::new(
+                ConfigOption::PayloadMinMass,
+                ErrorKind::NotPositive,
+            ));
+        }
+        for (option, v) in [
+            (ConfigOption::PayloadMassRate, self.mass_rate),
+            (ConfigOption::PayloadMomentRate, self.moment_rate),
+            (ConfigOption::PayloadMaxMassFraction, self.max_mass_fraction),
+            (ConfigOption::PayloadMaxRadius, self.max_radius),
+        ] {
+            if !v.is_finite() {
+                return Err(ConfigError::new(option, ErrorKind::NonFinite));
+            }
+            if v <= 0.0 {
                 return Err(ConfigError::new(option, ErrorKind::NotPositive));
             }
         }
