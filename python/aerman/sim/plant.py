@@ -271,6 +271,24 @@ class Plant:
         self._ext_torque = vec(torque, 3, "torque")
         self._has_ext = bool(self._ext_force.any() or self._ext_torque.any())
 
+    def grasp(self, mass: float, com: Any, link: int | None = None) -> None:
+        """The arm closes on a payload: from the next :meth:`step` on, link
+        ``link`` (1-based, default the last) carries a point mass ``mass`` (kg)
+        at ``com`` (m, in the frame of the link's ``com``, Σ_j), folded in by
+        the parallel-axis theorem (:mod:`.grasp`, docs/grasp.md#plant).
+        :attr:`model` becomes the folded model (the truth's ``m_s``, ``m_man``
+        follow); :meth:`state` keeps the instant before (the left limit).
+        :meth:`reset` keeps the payload."""
+        from .grasp import fold_payload, link_index, set_link_inertial
+
+        j = link_index(self.model, link)
+        folded = fold_payload(self.model, mass, com, j)
+        set_link_inertial(self.mj_model, folded, j)
+        self.model = folded
+        self._ms = float(folded.mass_total)
+        self._mman = float(folded.mass_arm)
+        self._last_ref = None  # the next step evaluates its first instant anew
+
     # ---- stepping ----------------------------------------------------------
     @property
     def t(self) -> float:
