@@ -250,6 +250,30 @@ def cmd_experiment(args: argparse.Namespace) -> int:
                 f"{r[7]:7.3f} {r[8]:7.3f} {r[9]:7.3f}"
             )
         print(f"wrote {out / 'faults.md'}, {out / 'faults.csv'}")
+    elif args.which == "grasp":
+        from .experiments import grasp
+
+        table, targets, figs = grasp.run(
+            model,
+            out,
+            quick=args.quick,
+            duration=args.duration,
+            realistic=args.realistic,
+            progress=progress,
+        )
+        print(grasp.summary(table))
+        stem = "grasp_realistic" if args.realistic else "grasp"
+        for r in targets:
+            print(
+                f"targets {r[0]:g} kg: mass {r[1]:.2f} %, CoM {r[2]:.2f} mm, "
+                f"xy/oracle {r[3]:.3f}, xy/nominal {r[4]:.3f}: "
+                + ("met" if r[5] == "yes" else "NOT met")
+            )
+        print(
+            f"wrote {out / (stem + '.md')}, {out / (stem + '.csv')}, "
+            f"{out / (stem + '_targets.md')}, {out / (stem + '_estimate.csv')}, "
+            + ", ".join(str(f) for f in figs)
+        )
     elif args.which == "reality":
         from .experiments import reality
 
@@ -351,10 +375,11 @@ def build_parser() -> argparse.ArgumentParser:
     exp = sub.add_parser("experiment", help="the paper's experiments in MuJoCo")
     exp.add_argument(
         "which",
-        choices=["hover", "disturbance", "faults", "reality"],
+        choices=["hover", "disturbance", "faults", "reality", "grasp"],
         help="hover: control experiment (Fig. 9-12); disturbance: Table 1, Fig. 5; "
         "faults: the hover experiment under faults (docs/robustness.md); "
-        "reality: the hover experiment in the realistic plant (docs/reality.md)",
+        "reality: the hover experiment in the realistic plant (docs/reality.md); "
+        "grasp: an unknown payload grasped in flight (docs/grasp.md)",
     )
     exp.add_argument("--model", default=DEFAULT_MODEL, help="model TOML file")
     exp.add_argument("--out", default="out", help="output folder (default: out)")
@@ -364,12 +389,18 @@ def build_parser() -> argparse.ArgumentParser:
         type=float,
         default=None,
         help="seconds per run (default: 50 disturbance, 30 per hover period, "
-        "15 per period for faults, 30 per period for reality, 8 with --quick)",
+        "15 per period for faults, 30 per period for reality, 8 with --quick; "
+        "grasp: 30 per flight, 20 with --quick)",
     )
     exp.add_argument(
         "--quick",
         action="store_true",
-        help="reality: 8 s flights and a reduced sweep (a few minutes)",
+        help="reality: 8 s flights and a reduced sweep (a few minutes); grasp: 20 s flights",
+    )
+    exp.add_argument(
+        "--realistic",
+        action="store_true",
+        help="grasp: fly the realistic plant of docs/reality.md (its default case)",
     )
     exp.add_argument("--no-progress", action="store_true", help="no progress bar")
     exp.set_defaults(func=cmd_experiment)

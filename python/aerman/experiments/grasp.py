@@ -1,0 +1,511 @@
+"""Grasping an unknown payload in flight (docs/grasp.md).
+
+Hover at the origin with the arm still at q = 0; at ``T_GRASP`` = 5 s the
+arm closes on a payload the controller's model does not have (the plant's
+last link changes mass, CoM and inertia in one step, :meth:`Plant.grasp`),
+then the arm moves as in period 2 of the hover experiment, blended in from
+rest over 1 s.  One flight per payload and controller:
+
+(a) ``off``: compensation off; (b) ``nominal``: compensation with the model
+file's links; (c) ``identify``: compensation with online payload
+identification (``identify_payload=True``); (d) ``oracle``: compensation
+with the true payload from the grasp on (``Controller.set_payload``); and,
+to show what the issue contrasts, ``nominal+dob``: (b) with the
+disturbance observer's bias states (``reject_unmodelled=True``), which lump
+the payload into a bias.  All keep the controller's defaults for integral
+action.  Sensors: the hover experiment's noise profile, or with
+``realistic`` the default case of docs/reality.md (its builders are
+reused).  Flights run on two worker processes; every output is written
+atomically.  Over 400 lines because the flight loop, the statistics, the
+targets, the figures and the outputs are one experiment's definition, read
+together.
+"""
+
+from __future__ import annotations
+
+import math
+import multiprocessing
+from collections.abc import Sequence
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .. import trajectories as tr
+from ..logio import write_csv_atomic
+from .common import progress as progress_bar
+from .common import pyplot, save_figure, write_table
+
+DT = 0.001  # s, control period
+T_GRASP = 5.0  # s, the arm closes on the payload
+IDENTIFY_BY = 10.0  # s after the grasp: the identification targets are checked then
+NOISE_SEED = 1
+#: (mass kg, CoM m in the last link's Σ_j) of the experiment.
+PAYLOADS: tuple[tuple[float, tuple[float, float, float]], ...] = (
+    (0.1, (0.05, 0.0, 0.0)),
+    (0.2, (0.03, 0.02, 0.0)),
+    (0.3, (0.04, -0.02, 0.01)),
+)
+#: name -> (compensate, identify_payload, oracle, reject_unmodelled)
+CONTROLLERS: dict[str, tuple[bool, bool, bool, bool]] = {
+    "off": (False, False, False, False),
+    "nominal": (True, False, False, False),
+    "identify": (True, True, False, False),
+    "oracle": (True, False, True, False),
+    "nominal+dob": (True, False, False, True),
+}
+#: Targets (docs/grasp.md#targets).
+MASS_TOL = 0.10  # relative
+COM_TOL = 0.01  # m
+VS_ORACLE = 1.5
+VS_NOMINAL = 0.6
+
+
+def trajectory(duration: float, t_grasp: float = T_GRASP) -> tr.JointTrajectory:
+    """q = 0 until ``t_grasp``, then period 2 of the hover experiment
+    (q1 = (π/4) sin(2π(t − t_g)/3), q2 = (π/3) sin(π(t − t_g))) blended in over 1 s."""
+    q1 = tr.Blend(tr.Constant(0.0), tr.Sine(0.0, math.pi / 4, 3.0, t0=t_grasp), t_grasp, 1.0)
+    q2 = tr.Blend(tr.Constant(0.0), tr.Sine(0.0, math.pi / 3, 2.0, t0=t_grasp), t_grasp, 1.0)
+    return tr.JointTrajectory(
+        [q1, q2],
+        duration,
+        "grasp",
+        f"q = 0 until {t_grasp:g} s, then hover period 2 blended in over 1 s; {duration:g} s",
+    )
+
+
+@dataclass(frozen=True)
+class Job:
+    """One flight, picklable for a worker process."""
+
+    payload: int  # index into PAYLOADS
+    controller: str
+    duration: float
+    realistic: bool
+    base: dict[str, Any]  # the base model's tables
+    K: Any
+
+
+@dataclass
+class Flight:
+    """One flight's time series (after the run) and statistics."""
+
+    job: Job
+    t: Any  # (N,) s
+    error: Any  # (N, 3) truth position error, NED, m
+    tau_residual: Any  # (N, 3) truth τ_dis − τ̂ used (Σ_B, N m)
+    mass_hat: Any  # (N,) kg (NaN without identification)
+    com_hat: Any  # (N, 3) m, Σ_j
+    converged: Any  # (N,) bool
+    stats: dict[str, Any]
+
+
+def _plant_and_controller(job: Job) -> tuple[Any, Any, Any, int]:
+    """(plant, controller, the controller's noise kwargs, latency steps) of ``job``."""
+    from .. import _core
+    from ..model import Model
+    from ..sim import Plant
+    from .hover import NOISE, estimator_noise
+
+    base = Model(job.base)
+    comp, ident, _oracle, dob = CONTROLLERS[job.controller]
+    if job.realistic:
+        from . import reality
+
+        case = reality.DEFAULT
+        nominal = reality.nominal_model(base, case.tau_model)
+        truth = reality.truth_model(base, case)
+        noise = reality.sensors(case)
+        kw = reality.estimator_noise(noise)
+        plant = Plant(truth, dt=DT, noise=noise, seed=NOISE_SEED, rotor_drag=reality.ROTOR_DRAG)
+        latency = case.latency_steps
+    else:
+        nominal = base
+        noise = NOISE()
+        kw = estimator_noise(noise)
+        plant = Plant(base, dt=DT, noise=noise, seed=NOISE_SEED)
+        latency = 0
+    opts: dict[str, Any] = {"compensate": comp, "exact": True, "reject_unmodelled": dob}
+    if ident:
+        opts["identify_payload"] = True
+    ctrl = _core.Controller(nominal, job.K, dt=DT, **opts, **kw)
+    return plant, ctrl, kw, latency
+
+
+def payload_estimate(ctrl: Any) -> tuple[float, Any, bool] | None:
+    """The controller's current payload estimate (mass kg, CoM m, converged), if any."""
+    est = getattr(ctrl, "payload_estimate", None)
+    if est is None:
+        return None
+    return float(est.mass), np.asarray(est.com, dtype=float), bool(est.converged)
+
+
+def fly(job: Job) -> Flight:
+    """Fly one job (stops when the vehicle leaves a 1 m box or goes non-finite)."""
+    from ..sim import Delay, PlantState
+
+    mass, com = PAYLOADS[job.payload]
+    plant, ctrl, _kw, latency = _plant_and_controller(job)
+    oracle = CONTROLLERS[job.controller][2]
+    state = plant.reset(reference=trajectory(job.duration))
+    n = round(job.duration / DT)
+    t, err, res = np.empty(n), np.empty((n, 3)), np.empty((n, 3))
+    m_hat, c_hat = np.full(n, np.nan), np.full((n, 3), np.nan)
+    conv, sat, rej = np.zeros(n, bool), np.zeros(n, bool), np.zeros(n, bool)
+    delay = Delay[PlantState](latency, state)
+    sp = np.zeros(3)
+    grasped = False
+    k_done = n
+    for k in range(n):
+        if not grasped and state.t >= T_GRASP - 0.5 * DT:
+            plant.grasp(mass, com)
+            if oracle:
+                ctrl.set_payload(mass, com)
+            grasped = True
+        s = delay(state)
+        w = ctrl.step(**s.controller_inputs(), setpoint_position=sp, setpoint_yaw=0.0)
+        last = ctrl.last
+        assert last is not None  # set by every step
+        t[k], err[k] = state.t, state.truth.position - sp
+        res[k] = state.truth.tau_dis - last.tau_dis_hat
+        sat[k] = last.saturated or state.truth.saturated
+        rej[k] = "payload_rejected" in last.status_flags
+        pe = payload_estimate(ctrl)
+        if pe is not None:
+            m_hat[k], c_hat[k], conv[k] = pe
+        if not np.all(np.isfinite(err[k])) or float(np.linalg.norm(err[k])) >= 1.0:
+            k_done = k + 1
+            break
+        state = plant.step(w)
+    sl = slice(0, k_done)
+    f = Flight(job, t[sl], err[sl], res[sl], m_hat[sl], c_hat[sl], conv[sl], {})
+    f.stats = statistics(f, sat[sl], rej[sl])
+    return f
+
+
+def statistics(f: Flight, sat: Any, rejected: Any) -> dict[str, Any]:
+    """Errors after the grasp and in the window after ``IDENTIFY_BY``; the
+    estimate's errors at ``T_GRASP + IDENTIFY_BY``; convergence time."""
+    mass, com = PAYLOADS[f.job.payload]
+    t = f.t
+    n_full = round(f.job.duration / DT)
+    after = t >= T_GRASP
+    window = t >= T_GRASP + IDENTIFY_BY
+    norm = np.linalg.norm(f.error, axis=1)
+    a = np.abs(f.error[window]) if window.any() else np.full((1, 3), np.nan)
+    out: dict[str, Any] = {
+        "airborne": bool(len(t) == n_full),
+        "max_abs_position": float(norm[after].max()) if after.any() else math.nan,
+        "mean_abs_x": float(a[:, 0].mean()),
+        "mean_abs_y": float(a[:, 1].mean()),
+        "mean_abs_z": float(a[:, 2].mean()),
+        "tau_residual_rms": float(np.sqrt(np.mean(f.tau_residual[window] ** 2)))
+        if window.any()
+        else math.nan,
+        "saturation_s": float(np.sum(sat) * DT),
+        "rejected_steps": int(np.sum(rejected)),
+        "mass_error": math.nan,
+        "com_error": math.nan,
+        "converged_after_s": math.nan,
+    }
+    at = np.nonzero(t >= T_GRASP + IDENTIFY_BY - 0.5 * DT)[0]
+    if at.size and np.isfinite(f.mass_hat[at[0]]):
+        i = int(at[0])
+        out["mass_error"] = abs(float(f.mass_hat[i]) - mass) / mass
+        out["com_error"] = float(np.linalg.norm(f.com_hat[i] - np.array(com)))
+    conv = f.converged & after
+    if conv.any():
+        # the first time after the grasp from which the estimate stays converged
+        off = np.nonzero(after & ~f.converged)[0]
+        start = int(off[-1]) + 1 if off.size else int(np.nonzero(after)[0][0])
+        if start < len(t):
+            out["converged_after_s"] = float(t[start] - T_GRASP)
+    return out
+
+
+HEADER = [
+    "payload (kg)",
+    "controller",
+    "airborne",
+    "max|e_p| after grasp (m)",
+    "mean|e_x| (m)",
+    "mean|e_y| (m)",
+    "mean|e_z| (m)",
+    "xy vs nominal",
+    "xy vs oracle",
+    "rms τ residual (N m)",
+    "mass error (%)",
+    "CoM error (mm)",
+    "converged after (s)",
+    "saturation (s)",
+    "rejected steps",
+]
+TARGET_HEADER = [
+    "payload (kg)",
+    "mass error (%)",
+    "CoM error (mm)",
+    "identify xy / oracle xy",
+    "identify xy / nominal xy",
+    "targets met",
+]
+
+
+def _xy(s: dict[str, Any]) -> float:
+    return float(s["mean_abs_x"] + s["mean_abs_y"])
+
+
+def rows(flights: Sequence[Flight]) -> tuple[list[list[Any]], list[list[Any]]]:
+    """The table (one row per payload × controller) and the targets (one per payload).
+    "xy" is mean |e_x| + mean |e_y| over the window from ``IDENTIFY_BY`` s after the grasp."""
+    by = {(f.job.payload, f.job.controller): f.stats for f in flights}
+    table, targets = [], []
+    for f in flights:
+        s, p = f.stats, f.job.payload
+        nom, ora = by.get((p, "nominal")), by.get((p, "oracle"))
+        table.append(
+            [
+                PAYLOADS[p][0],
+                f.job.controller,
+                "yes" if s["airborne"] else "no",
+                s["max_abs_position"],
+                s["mean_abs_x"],
+                s["mean_abs_y"],
+                s["mean_abs_z"],
+                _xy(s) / _xy(nom) if nom else math.nan,
+                _xy(s) / _xy(ora) if ora else math.nan,
+                s["tau_residual_rms"],
+                100.0 * s["mass_error"],
+                1e3 * s["com_error"],
+                s["converged_after_s"],
+                s["saturation_s"],
+                s["rejected_steps"],
+            ]
+        )
+    for p in sorted({f.job.payload for f in flights}):
+        ide, nom, ora = by.get((p, "identify")), by.get((p, "nominal")), by.get((p, "oracle"))
+        if ide is None or nom is None or ora is None:
+            continue
+        r_o, r_n = _xy(ide) / _xy(ora), _xy(ide) / _xy(nom)
+        met = (
+            ide["mass_error"] <= MASS_TOL
+            and ide["com_error"] <= COM_TOL
+            and r_o <= VS_ORACLE
+            and r_n <= VS_NOMINAL
+        )
+        targets.append(
+            [
+                PAYLOADS[p][0],
+                100.0 * ide["mass_error"],
+                1e3 * ide["com_error"],
+                r_o,
+                r_n,
+                "yes" if met else "no",
+            ]
+        )
+    return table, targets
+
+
+COLORS = {"off": "C3", "nominal": "C1", "identify": "C0", "oracle": "C2", "nominal+dob": "C4"}
+
+
+def figures(flights: Sequence[Flight], out: Path, stem: str, tag: str) -> list[Path]:
+    """``stem_estimate.png`` (mass and CoM error of (c) against time),
+    ``stem_position.png`` (|e_xy| per controller and payload) and
+    ``stem_tau.png`` (torque residual: bias states versus identified model)."""
+    plt = pyplot()
+    paths = [out / f"{stem}_{k}.png" for k in ("estimate", "position", "tau")]
+    fig, axes = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    for f in (f for f in flights if f.job.controller == "identify"):
+        mass, com = PAYLOADS[f.job.payload]
+        dt = f.t - T_GRASP
+        keep = dt >= 0
+        lab = f"{mass:g} kg"
+        axes[0].plot(dt[keep], 100 * np.abs(f.mass_hat[keep] - mass) / mass, lw=0.9, label=lab)
+        c_err = 1e3 * np.linalg.norm(f.com_hat[keep] - np.array(com), axis=1)
+        axes[1].plot(dt[keep], c_err, lw=0.9, label=lab)
+    axes[0].axhline(100 * MASS_TOL, color="k", ls="--", lw=0.8)
+    axes[1].axhline(1e3 * COM_TOL, color="k", ls="--", lw=0.8)
+    for ax in axes:
+        ax.axvline(IDENTIFY_BY, color="k", ls=":", lw=0.8)
+        ax.set_yscale("log")
+        ax.grid(alpha=0.3)
+    axes[0].set_ylabel("|m̂ − m| / m (%)")
+    axes[1].set_ylabel("|ĉ − c| (mm)")
+    axes[1].set_xlabel("time after the grasp (s)")
+    axes[0].legend(fontsize=8)
+    fig.suptitle(f"Payload identification (c) ({tag})")
+    fig.tight_layout()
+    save_figure(fig, paths[0])
+    plt.close(fig)
+    payloads = sorted({f.job.payload for f in flights})
+    fig, axes = plt.subplots(1, len(payloads), figsize=(5 * len(payloads), 4), squeeze=False)
+    for ax, p in zip(axes[0], payloads, strict=True):
+        for f in (f for f in flights if f.job.payload == p):
+            exy = np.hypot(f.error[:, 0], f.error[:, 1])
+            ax.plot(f.t, exy, lw=0.7, color=COLORS[f.job.controller], label=f.job.controller)
+        ax.axvline(T_GRASP, color="k", ls=":", lw=0.8)
+        ax.set_title(f"payload {PAYLOADS[p][0]:g} kg")
+        ax.set_xlabel("t (s)")
+        ax.set_ylabel("|e_xy| (m)")
+        ax.set_yscale("log")
+        ax.grid(alpha=0.3)
+    axes[0][0].legend(fontsize=8)
+    fig.suptitle(f"Horizontal position error, grasp at {T_GRASP:g} s ({tag})")
+    fig.tight_layout()
+    save_figure(fig, paths[1])
+    plt.close(fig)
+    heavy = max(payloads)
+    fig, ax = plt.subplots(1, 1, figsize=(9, 4))
+    for f in flights:
+        if f.job.payload != heavy or f.job.controller == "off":
+            continue
+        keep = (f.t >= T_GRASP + IDENTIFY_BY) & (f.t <= T_GRASP + IDENTIFY_BY + 6.0)
+        ax.plot(
+            f.t[keep],
+            f.tau_residual[keep, 1],
+            lw=0.8,
+            color=COLORS[f.job.controller],
+            label=f.job.controller,
+        )
+    ax.set_xlabel("t (s)")
+    ax.set_ylabel("τ_dis,y − τ̂_y (N m)")
+    ax.set_title(
+        f"Torque the compensation misses, payload {PAYLOADS[heavy][0]:g} kg, arm moving ({tag})"
+    )
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    save_figure(fig, paths[2])
+    plt.close(fig)
+    return paths
+
+
+def write_estimates(flights: Sequence[Flight], path: Path, every: int = 10) -> None:
+    """The estimate of (c) over time, every ``every`` steps: t, true mass, m̂, ĉ, converged."""
+    parts = []
+    for f in flights:
+        if f.job.controller != "identify":
+            continue
+        mass, com = PAYLOADS[f.job.payload]
+        i = slice(None, None, every)
+        n = len(f.t[i])
+        parts.append(
+            np.column_stack(
+                [
+                    f.t[i],
+                    np.full(n, mass),
+                    np.tile(com, (n, 1)),
+                    f.mass_hat[i],
+                    f.com_hat[i],
+                    f.converged[i].astype(float),
+                ]
+            )
+        )
+    if parts:
+        header = ["t", "mass", "cx", "cy", "cz", "mass_hat", "cx_hat", "cy_hat", "cz_hat"]
+        write_csv_atomic(path, [*header, "converged"], np.vstack(parts))
+
+
+def gains_for(base: Any, realistic: bool) -> Any:
+    """The synthesised gain of the controller's model (the reality default's with ``realistic``)."""
+    from ..synthesis import synthesize
+
+    if realistic:
+        from . import reality
+
+        return synthesize(reality.nominal_model(base, reality.DEFAULT.tau_model)).K
+    return synthesize(base).K
+
+
+def run(
+    base: Any,
+    out: Path,
+    quick: bool = False,
+    duration: float | None = None,
+    realistic: bool = False,
+    workers: int = 2,
+    progress: bool = True,
+    payloads: Sequence[int] | None = None,
+    controllers: Sequence[str] | None = None,
+) -> tuple[list[list[Any]], list[list[Any]], list[Path]]:
+    """Fly every payload × controller; write ``grasp[_realistic].md``/``.csv``,
+    ``…_targets.md``/``.csv``, ``…_estimate.csv`` and the figures in ``out``.
+    ``duration`` per flight, default 30 s (20 s with ``quick``), at least
+    ``T_GRASP + IDENTIFY_BY + 2`` s."""
+    from .reality import _one_blas_thread
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    dur = float(duration if duration is not None else (20.0 if quick else 30.0))
+    if not dur >= T_GRASP + IDENTIFY_BY + 2.0:
+        raise ValueError(f"duration: must be >= {T_GRASP + IDENTIFY_BY + 2.0:g} s, got {dur:g}")
+    K = gains_for(base, realistic)
+    data = base.to_dict()
+    names = list(controllers if controllers is not None else CONTROLLERS)
+    idx = list(payloads if payloads is not None else range(len(PAYLOADS)))
+    jobs = [Job(p, c, dur, realistic, data, K) for p in idx for c in names]
+    bar = progress_bar(len(jobs), "grasp flights", progress)
+    flights: list[Flight] = []
+    if workers <= 1:
+        for j in jobs:
+            flights.append(fly(j))
+            bar.update(1)
+    else:
+        ctx = multiprocessing.get_context("spawn")
+        with _one_blas_thread(), ProcessPoolExecutor(workers, mp_context=ctx) as pool:
+            for f in pool.map(fly, jobs):
+                flights.append(f)
+                bar.update(1)
+    bar.close()
+    stem = "grasp_realistic" if realistic else "grasp"
+    tag = "realistic plant" if realistic else "hover-experiment noise"
+    table, targets = rows(flights)
+    plant = (
+        "the realistic plant of docs/reality.md (default case: perturbed truth, 50 ms rotors, "
+        "5 ms latency, SensorNoise.realistic(), rotor drag)"
+        if realistic
+        else "the model file's plant with SensorNoise.hover_experiment()"
+    )
+    write_table(
+        out / stem,
+        HEADER,
+        table,
+        title=f"Grasp at {T_GRASP:g} s, {dur:g} s flights ({tag})",
+        note=(
+            f"Plant: {plant}. Means over the window from {IDENTIFY_BY:g} s after the grasp "
+            f"to the end; 'xy' = mean|e_x| + mean|e_y|; max|e_p| from the grasp on. Mass "
+            f"and CoM errors of the identified payload at {IDENTIFY_BY:g} s after the grasp; "
+            "'converged after': time after the grasp from which the estimate stays flagged "
+            "converged. 'rms τ residual': truth τ_dis − the compensation's τ̂ in the window."
+        ),
+    )
+    write_table(
+        out / f"{stem}_targets",
+        TARGET_HEADER,
+        targets,
+        title=f"Identification targets ({tag})",
+        note=(
+            f"Mass within {100 * MASS_TOL:g} % and CoM within {1e3 * COM_TOL:g} mm at "
+            f"{IDENTIFY_BY:g} s after the grasp; identify xy <= {VS_ORACLE:g} x oracle and "
+            f"<= {VS_NOMINAL:g} x nominal."
+        ),
+    )
+    write_estimates(flights, out / f"{stem}_estimate.csv")
+    paths = figures(flights, out, stem, tag)
+    return table, targets, paths
+
+
+def summary(table: Sequence[Sequence[Any]]) -> str:
+    """A plain-text summary (one line per flight)."""
+    lines = [
+        f"{'kg':>4} {'controller':<12} {'air':<4} {'max|e_p|':>9} {'mean|ex|':>9} "
+        f"{'mean|ey|':>9} {'xy/nom':>7} {'xy/ora':>7} {'m err%':>7} {'c err mm':>8}"
+    ]
+    for r in table:
+        lines.append(
+            f"{r[0]:4.1f} {r[1]!s:<12} {r[2]!s:<4} {r[3]:9.4f} {r[4]:9.2e} {r[5]:9.2e} "
+            f"{r[7]:7.3f} {r[8]:7.3f} {r[10]:7.2f} {r[11]:8.2f}"
+        )
+    return "\n".join(lines)
