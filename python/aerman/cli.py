@@ -90,6 +90,26 @@ def cmd_estimate(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_identify(args: argparse.Namespace) -> int:
+    from .identify import replay, report, write_identification
+    from .logio import LogError, read_log
+    from .model import ModelError, load_model
+
+    try:
+        model = load_model(args.model)
+        log = read_log(args.log, model.n_links)
+        ident = replay(model, log, link=args.link)
+    except (ModelError, LogError, ValueError) as e:
+        print(f"aerman: error: {e}", file=sys.stderr)
+        return 2
+    if args.output:
+        write_identification(args.output, ident)
+    dest = f" -> {args.output}" if args.output else ""
+    print(f"identified over {len(ident.t)} rows at dt = {log.dt:g} s, link {ident.link}{dest}")
+    print(report(ident))
+    return 0
+
+
 def _synth_values(name: str, values: Sequence[str] | None) -> str | float | list[float] | None:
     """'auto' / 'none' / one number / six numbers (x y z roll pitch yaw)."""
     if values is None:
@@ -372,6 +392,18 @@ def build_parser() -> argparse.ArgumentParser:
         help="the paper's eq21 approximation of the arm momentum instead of the exact form",
     )
     est.set_defaults(func=cmd_estimate)
+    idn = sub.add_parser(
+        "identify", help="replay a flight log through the payload estimator (docs/grasp.md)"
+    )
+    idn.add_argument("model", help="model TOML file")
+    idn.add_argument("log", help="flight log CSV (the estimate format; ax ay az required)")
+    idn.add_argument(
+        "--link", type=int, default=None, help="1-based link holding the payload (default: last)"
+    )
+    idn.add_argument(
+        "-o", "--output", default=None, help="CSV of the estimate over time (t, mass, CoM, stds)"
+    )
+    idn.set_defaults(func=cmd_identify)
     exp = sub.add_parser("experiment", help="the paper's experiments in MuJoCo")
     exp.add_argument(
         "which",

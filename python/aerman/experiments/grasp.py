@@ -63,6 +63,11 @@ VS_ORACLE = 1.5
 VS_NOMINAL = 0.6
 
 
+def payload_of(p: int | None) -> tuple[float, tuple[float, float, float]]:
+    """(mass kg, CoM m) of payload index ``p``; None: no payload."""
+    return payload_of(p)
+
+
 def trajectory(duration: float, t_grasp: float = T_GRASP) -> tr.JointTrajectory:
     """q = 0 until ``t_grasp``, then period 2 of the hover experiment
     (q1 = (π/4) sin(2π(t − t_g)/3), q2 = (π/3) sin(π(t − t_g))) blended in over 1 s."""
@@ -80,12 +85,14 @@ def trajectory(duration: float, t_grasp: float = T_GRASP) -> tr.JointTrajectory:
 class Job:
     """One flight, picklable for a worker process."""
 
-    payload: int  # index into PAYLOADS
+    payload: int | None  # index into PAYLOADS; None: no grasp
     controller: str
     duration: float
     realistic: bool
     base: dict[str, Any]  # the base model's tables
     K: Any
+    t_grasp: float = T_GRASP  # s
+    identify_by: float = IDENTIFY_BY  # s after the grasp: targets checked, window starts
 
 
 @dataclass
@@ -146,20 +153,20 @@ def fly(job: Job) -> Flight:
     """Fly one job (stops when the vehicle leaves a 1 m box or goes non-finite)."""
     from ..sim import Delay, PlantState
 
-    mass, com = PAYLOADS[job.payload]
+    mass, com = payload_of(job.payload)
     plant, ctrl, _kw, latency = _plant_and_controller(job)
     oracle = CONTROLLERS[job.controller][2]
-    state = plant.reset(reference=trajectory(job.duration))
+    state = plant.reset(reference=trajectory(job.duration, job.t_grasp))
     n = round(job.duration / DT)
     t, err, res = np.empty(n), np.empty((n, 3)), np.empty((n, 3))
     m_hat, c_hat = np.full(n, np.nan), np.full((n, 3), np.nan)
     conv, sat, rej = np.zeros(n, bool), np.zeros(n, bool), np.zeros(n, bool)
     delay = Delay[PlantState](latency, state)
     sp = np.zeros(3)
-    grasped = False
+    grasped = job.payload is None
     k_done = n
     for k in range(n):
-        if not grasped and state.t >= T_GRASP - 0.5 * DT:
+        if not grasped and state.t >= job.t_grasp - 0.5 * DT:
             plant.grasp(mass, com)
             if oracle:
                 ctrl.set_payload(mass, com)
@@ -186,13 +193,16 @@ def fly(job: Job) -> Flight:
 
 
 def statistics(f: Flight, sat: Any, rejected: Any) -> dict[str, Any]:
-    """Errors after the grasp and in the window after ``IDENTIFY_BY``; the
-    estimate's errors at ``T_GRASP + IDENTIFY_BY``; convergence time."""
-    mass, com = PAYLOADS[f.job.payload]
+    """Errors after the grasp and in the window from ``identify_by`` s after it;
+    the estimate's errors at that time; convergence time (no payload: mass 0
+    and the CoM error left out)."""
+    p = f.job.payload
+    mass, com = payload_of(p)
     t = f.t
+    tg = f.job.t_grasp
     n_full = round(f.job.duration / DT)
-    after = t >= T_GRASP
-    window = t >= T_GRASP + IDENTIFY_BY
+    after = t >= tg
+    window = t >= tg + f.job.identify_by
     norm = np.linalg.norm(f.error, axis=1)
     a = np.abs(f.error[window]) if window.any() else np.full((1, 3), np.nan)
     out: dict[str, Any] = {
@@ -210,18 +220,21 @@ def statistics(f: Flight, sat: Any, rejected: Any) -> dict[str, Any]:
         "com_error": math.nan,
         "converged_after_s": math.nan,
     }
-    at = np.nonzero(t >= T_GRASP + IDENTIFY_BY - 0.5 * DT)[0]
+    at = np.nonzero(t >= tg + f.job.identify_by - 0.5 * DT)[0]
     if at.size and np.isfinite(f.mass_hat[at[0]]):
         i = int(at[0])
-        out["mass_error"] = abs(float(f.mass_hat[i]) - mass) / mass
-        out["com_error"] = float(np.linalg.norm(f.com_hat[i] - np.array(com)))
+        if p is None:
+            out["mass_error"] = abs(float(f.mass_hat[i]))  # kg: the truth is 0
+        else:
+            out["mass_error"] = abs(float(f.mass_hat[i]) - mass) / mass
+            out["com_error"] = float(np.linalg.norm(f.com_hat[i] - np.array(com)))
     conv = f.converged & after
     if conv.any():
         # the first time after the grasp from which the estimate stays converged
         off = np.nonzero(after & ~f.converged)[0]
         start = int(off[-1]) + 1 if off.size else int(np.nonzero(after)[0][0])
         if start < len(t):
-            out["converged_after_s"] = float(t[start] - T_GRASP)
+            out["converged_after_s"] = float(t[start] - tg)
     return out
 
 
@@ -266,7 +279,7 @@ def rows(flights: Sequence[Flight]) -> tuple[list[list[Any]], list[list[Any]]]:
         nom, ora = by.get((p, "nominal")), by.get((p, "oracle"))
         table.append(
             [
-                PAYLOADS[p][0],
+                payload_of(p)[0],
                 f.job.controller,
                 "yes" if s["airborne"] else "no",
                 s["max_abs_position"],
@@ -296,7 +309,7 @@ def rows(flights: Sequence[Flight]) -> tuple[list[list[Any]], list[list[Any]]]:
         )
         targets.append(
             [
-                PAYLOADS[p][0],
+                payload_of(p)[0],
                 100.0 * ide["mass_error"],
                 1e3 * ide["com_error"],
                 r_o,
@@ -318,7 +331,7 @@ def figures(flights: Sequence[Flight], out: Path, stem: str, tag: str) -> list[P
     paths = [out / f"{stem}_{k}.png" for k in ("estimate", "position", "tau")]
     fig, axes = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
     for f in (f for f in flights if f.job.controller == "identify"):
-        mass, com = PAYLOADS[f.job.payload]
+        mass, com = payload_of(f.job.payload)
         dt = f.t - T_GRASP
         keep = dt >= 0
         lab = f"{mass:g} kg"
@@ -346,7 +359,7 @@ def figures(flights: Sequence[Flight], out: Path, stem: str, tag: str) -> list[P
             exy = np.hypot(f.error[:, 0], f.error[:, 1])
             ax.plot(f.t, exy, lw=0.7, color=COLORS[f.job.controller], label=f.job.controller)
         ax.axvline(T_GRASP, color="k", ls=":", lw=0.8)
-        ax.set_title(f"payload {PAYLOADS[p][0]:g} kg")
+        ax.set_title(f"payload {payload_of(p)[0]:g} kg")
         ax.set_xlabel("t (s)")
         ax.set_ylabel("|e_xy| (m)")
         ax.set_yscale("log")
@@ -372,7 +385,7 @@ def figures(flights: Sequence[Flight], out: Path, stem: str, tag: str) -> list[P
     ax.set_xlabel("t (s)")
     ax.set_ylabel("τ_dis,y − τ̂_y (N m)")
     ax.set_title(
-        f"Torque the compensation misses, payload {PAYLOADS[heavy][0]:g} kg, arm moving ({tag})"
+        f"Torque the compensation misses, payload {payload_of(heavy)[0]:g} kg, arm moving ({tag})"
     )
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
@@ -388,7 +401,7 @@ def write_estimates(flights: Sequence[Flight], path: Path, every: int = 10) -> N
     for f in flights:
         if f.job.controller != "identify":
             continue
-        mass, com = PAYLOADS[f.job.payload]
+        mass, com = payload_of(f.job.payload)
         i = slice(None, None, every)
         n = len(f.t[i])
         parts.append(

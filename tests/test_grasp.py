@@ -1,0 +1,135 @@
+"""``aerman identify`` and the grasp experiment (docs/grasp.md), short versions.
+
+- A log from the MuJoCo plant holding a known payload (no noise), written in
+  the ``aerman estimate`` format, is identified by ``aerman identify`` to 2 %
+  in mass and 2 mm in CoM.
+- A log without ``ax ay az`` is refused, naming the column and the file.
+- With no payload, identification on keeps the mean x/y error within 1.05 ×
+  the same flight with it off.
+- A short grasp flight: identification (c) beats the nominal model (b).
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+
+import numpy as np
+import pytest
+
+import aerman
+from aerman import _core
+from aerman.cli import main
+from aerman.experiments import grasp
+from aerman.identify import standard_deviations
+from aerman.logio import log_header, write_csv_atomic
+from aerman.sim import Plant
+from conftest import PAPER_MODEL
+
+needs_api = pytest.mark.skipif(
+    not hasattr(_core, "PayloadEstimator"), reason="the payload API is not built yet"
+)
+MASS, COM = grasp.PAYLOADS[2]  # 0.3 kg at (0.04, −0.02, 0.01) m
+
+
+@pytest.fixture(scope="module")
+def gains():
+    return grasp.gains_for(aerman.load_model(PAPER_MODEL), realistic=False)
+
+
+def _synthetic_log(path, model, K, duration=8.0, with_accel=True):
+    """Fly the plant holding the payload from t = 0 (no noise), the arm in period-2
+    motion from 0.5 s, the nominal controller; write the log in the estimate format."""
+    plant = Plant(model)
+    plant.grasp(MASS, COM)
+    traj = grasp.trajectory(duration, t_grasp=0.5)
+    state = plant.reset(position=(0.0, 0.0, -1.0), reference=traj)
+    ctrl = _core.Controller(model, K, dt=grasp.DT)
+    sp = np.array([0.0, 0.0, -1.0])
+    rows = []
+    for _ in range(round(duration / grasp.DT)):
+        rows.append(state.log_row())
+        w = ctrl.step(**state.controller_inputs(), setpoint_position=sp, setpoint_yaw=0.0)
+        state = plant.step(w)
+    header = log_header(model.n_links)
+    data = np.array(rows)
+    if not with_accel:
+        keep = [i for i, h in enumerate(header) if h not in ("ax", "ay", "az")]
+        header, data = [header[i] for i in keep], data[:, keep]
+    write_csv_atomic(path, header, data)
+    return path
+
+
+@needs_api
+def test_identify_recovers_a_known_payload_from_a_clean_log(tmp_path, gains, capsys):
+    """8 s clean log, payload 0.3 kg at (0.04, −0.02, 0.01) m: mass within 2 %,
+    CoM within 2 mm (the issue's test), OUT.csv one row per input row."""
+    model = aerman.load_model(PAPER_MODEL)
+    log = _synthetic_log(tmp_path / "log.csv", model, gains)
+    out = tmp_path / "ident.csv"
+    assert main(["identify", str(PAPER_MODEL), str(log), "-o", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "mass" in text and "com" in text and "converged" in text
+    with open(out, newline="") as fh:
+        r = list(csv.DictReader(fh))
+    assert len(r) == round(8.0 / grasp.DT)
+    last = r[-1]
+    m = float(last["mass"])
+    c = np.array([float(last[k]) for k in ("cx", "cy", "cz")])
+    assert abs(m - MASS) / MASS < 0.02, m
+    assert float(np.linalg.norm(c - np.array(COM))) < 2e-3, c
+    assert float(last["converged"]) == 1.0
+    assert 0.0 < float(last["mass_std"]) < 0.02
+
+
+def test_identify_refuses_a_log_without_the_accelerometer(tmp_path, gains, capsys):
+    model = aerman.load_model(PAPER_MODEL)
+    log = _synthetic_log(tmp_path / "noacc.csv", model, gains, duration=0.05, with_accel=False)
+    out = tmp_path / "ident.csv"
+    assert main(["identify", str(PAPER_MODEL), str(log), "-o", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "'ax'" in err and "noacc.csv" in err
+    assert not out.exists()
+
+
+def test_standard_deviations_match_a_sampled_propagation():
+    """σ_c of the first-order propagation (docs/grasp.md#std) against the sample
+    spread of c = h/m over draws of (m, h) ~ N(θ, P) with small P (to 3 %)."""
+    rng = np.random.default_rng(0)
+    theta = np.array([0.3, 0.3 * 0.04, -0.3 * 0.02, 0.3 * 0.01])
+    a = rng.standard_normal((4, 4)) * 1e-3
+    p = a @ a.T
+    s_m, s_c = standard_deviations(theta[0], theta[1:] / theta[0], p)
+    draws = rng.multivariate_normal(theta, p, 200_000)
+    c = draws[:, 1:] / draws[:, :1]
+    assert s_m == pytest.approx(math.sqrt(p[0, 0]), rel=1e-12)
+    np.testing.assert_allclose(s_c, c.std(axis=0), rtol=0.03)
+    assert np.all(np.isinf(standard_deviations(0.0, np.zeros(3), p)[1]))
+
+
+@needs_api
+def test_identification_on_does_not_hurt_without_a_payload(gains):
+    """No payload, 8 s of period-2 motion from 1 s: identification on gives a mean
+    x/y error within 1.05 × the same flight with it off; the mass estimate stays
+    within 0.01 kg of zero."""
+    base = aerman.load_model(PAPER_MODEL).to_dict()
+    kw = dict(duration=8.0, realistic=False, base=base, K=gains, t_grasp=1.0, identify_by=2.0)
+    on = grasp.fly(grasp.Job(None, "identify", **kw)).stats
+    off = grasp.fly(grasp.Job(None, "nominal", **kw)).stats
+    assert on["airborne"] and off["airborne"]
+    xy_on = on["mean_abs_x"] + on["mean_abs_y"]
+    xy_off = off["mean_abs_x"] + off["mean_abs_y"]
+    assert xy_on <= 1.05 * xy_off, (xy_on, xy_off)
+    assert on["mass_error"] < 0.01  # kg: |m̂ − 0| at 2 s after the (empty) grasp
+
+
+@needs_api
+def test_identification_beats_the_nominal_model_after_a_grasp(gains):
+    """0.3 kg grasped at 1 s, arm moving, hover-experiment noise, 12 s: the mean
+    x/y error from 6 s after the grasp is below 0.6 × the nominal model's."""
+    base = aerman.load_model(PAPER_MODEL).to_dict()
+    kw = dict(duration=12.0, realistic=False, base=base, K=gains, t_grasp=1.0, identify_by=6.0)
+    ide = grasp.fly(grasp.Job(2, "identify", **kw)).stats
+    nom = grasp.fly(grasp.Job(2, "nominal", **kw)).stats
+    ratio = (ide["mean_abs_x"] + ide["mean_abs_y"]) / (nom["mean_abs_x"] + nom["mean_abs_y"])
+    assert ratio < 0.6, ratio
