@@ -10,10 +10,10 @@ rest over 1 s.  One flight per payload and controller:
 file's links; (c) ``identify``: compensation with online payload
 identification (``identify_payload=True``); (d) ``oracle``: compensation
 with the true payload from the grasp on (``Controller.set_payload``); and,
-to show what the issue contrasts, ``nominal+dob``: (b) with the
-disturbance observer's bias states (``reject_unmodelled=True``), which lump
-the payload into a bias.  All keep the controller's defaults for integral
-action.  Sensors: the hover experiment's noise profile, or with
+to show the difference, ``nominal+dob``: (b) with the disturbance
+observer's bias states (``reject_unmodelled=True``), which lump the payload
+into a bias, and the same observer added to (c) and (d).  All keep the
+controller's defaults for integral action.  Sensors: the hover experiment's noise profile, or with
 ``realistic`` the default case of docs/reality.md (its builders are
 reused).  Flights run on two worker processes; every output is written
 atomically.  Over 400 lines because the flight loop, the statistics, the
@@ -42,6 +42,7 @@ DT = 0.001  # s, control period
 T_GRASP = 5.0  # s, the arm closes on the payload
 IDENTIFY_BY = 10.0  # s after the grasp: the identification targets are checked then
 NOISE_SEED = 1
+LOST = 0.5  # m: |p − p_d| beyond this is a lost vehicle (as docs/reality.md)
 #: (mass kg, CoM m in the last link's Σ_j) of the experiment.
 PAYLOADS: tuple[tuple[float, tuple[float, float, float]], ...] = (
     (0.1, (0.05, 0.0, 0.0)),
@@ -55,6 +56,8 @@ CONTROLLERS: dict[str, tuple[bool, bool, bool, bool]] = {
     "identify": (True, True, False, False),
     "oracle": (True, False, True, False),
     "nominal+dob": (True, False, False, True),
+    "identify+dob": (True, True, False, True),
+    "oracle+dob": (True, False, True, True),
 }
 #: Targets (docs/grasp.md#targets).
 MASS_TOL = 0.10  # relative
@@ -65,7 +68,7 @@ VS_NOMINAL = 0.6
 
 def payload_of(p: int | None) -> tuple[float, tuple[float, float, float]]:
     """(mass kg, CoM m) of payload index ``p``; None: no payload."""
-    return payload_of(p)
+    return PAYLOADS[p] if p is not None else (0.0, (0.0, 0.0, 0.0))
 
 
 def trajectory(duration: float, t_grasp: float = T_GRASP) -> tr.JointTrajectory:
@@ -150,7 +153,7 @@ def payload_estimate(ctrl: Any) -> tuple[float, Any, bool] | None:
 
 
 def fly(job: Job) -> Flight:
-    """Fly one job (stops when the vehicle leaves a 1 m box or goes non-finite)."""
+    """Fly one job (stops once ``|p − p_d| >= LOST`` or the state is not finite)."""
     from ..sim import Delay, PlantState
 
     mass, com = payload_of(job.payload)
@@ -182,7 +185,7 @@ def fly(job: Job) -> Flight:
         pe = payload_estimate(ctrl)
         if pe is not None:
             m_hat[k], c_hat[k], conv[k] = pe
-        if not np.all(np.isfinite(err[k])) or float(np.linalg.norm(err[k])) >= 1.0:
+        if not np.all(np.isfinite(err[k])) or float(np.linalg.norm(err[k])) >= LOST:
             k_done = k + 1
             break
         state = plant.step(w)
@@ -207,6 +210,7 @@ def statistics(f: Flight, sat: Any, rejected: Any) -> dict[str, Any]:
     a = np.abs(f.error[window]) if window.any() else np.full((1, 3), np.nan)
     out: dict[str, Any] = {
         "airborne": bool(len(t) == n_full),
+        "lost_at_s": math.nan if len(t) == n_full else float(t[-1]),
         "max_abs_position": float(norm[after].max()) if after.any() else math.nan,
         "mean_abs_x": float(a[:, 0].mean()),
         "mean_abs_y": float(a[:, 1].mean()),
@@ -242,6 +246,7 @@ HEADER = [
     "payload (kg)",
     "controller",
     "airborne",
+    "lost at (s)",
     "max|e_p| after grasp (m)",
     "mean|e_x| (m)",
     "mean|e_y| (m)",
@@ -282,6 +287,7 @@ def rows(flights: Sequence[Flight]) -> tuple[list[list[Any]], list[list[Any]]]:
                 payload_of(p)[0],
                 f.job.controller,
                 "yes" if s["airborne"] else "no",
+                s["lost_at_s"],
                 s["max_abs_position"],
                 s["mean_abs_x"],
                 s["mean_abs_y"],
@@ -296,7 +302,7 @@ def rows(flights: Sequence[Flight]) -> tuple[list[list[Any]], list[list[Any]]]:
                 s["rejected_steps"],
             ]
         )
-    for p in sorted({f.job.payload for f in flights}):
+    for p in sorted({f.job.payload for f in flights if f.job.payload is not None}):
         ide, nom, ora = by.get((p, "identify")), by.get((p, "nominal")), by.get((p, "oracle"))
         if ide is None or nom is None or ora is None:
             continue
@@ -320,7 +326,15 @@ def rows(flights: Sequence[Flight]) -> tuple[list[list[Any]], list[list[Any]]]:
     return table, targets
 
 
-COLORS = {"off": "C3", "nominal": "C1", "identify": "C0", "oracle": "C2", "nominal+dob": "C4"}
+COLORS = {
+    "off": "C3",
+    "nominal": "C1",
+    "identify": "C0",
+    "oracle": "C2",
+    "nominal+dob": "C4",
+    "identify+dob": "C9",
+    "oracle+dob": "C8",
+}
 
 
 def figures(flights: Sequence[Flight], out: Path, stem: str, tag: str) -> list[Path]:
@@ -352,7 +366,7 @@ def figures(flights: Sequence[Flight], out: Path, stem: str, tag: str) -> list[P
     fig.tight_layout()
     save_figure(fig, paths[0])
     plt.close(fig)
-    payloads = sorted({f.job.payload for f in flights})
+    payloads = sorted({f.job.payload for f in flights if f.job.payload is not None})
     fig, axes = plt.subplots(1, len(payloads), figsize=(5 * len(payloads), 4), squeeze=False)
     for ax, p in zip(axes[0], payloads, strict=True):
         for f in (f for f in flights if f.job.payload == p):
@@ -513,12 +527,12 @@ def run(
 def summary(table: Sequence[Sequence[Any]]) -> str:
     """A plain-text summary (one line per flight)."""
     lines = [
-        f"{'kg':>4} {'controller':<12} {'air':<4} {'max|e_p|':>9} {'mean|ex|':>9} "
+        f"{'kg':>4} {'controller':<12} {'air':<4} {'lost':>6} {'max|e_p|':>9} {'mean|ex|':>9} "
         f"{'mean|ey|':>9} {'xy/nom':>7} {'xy/ora':>7} {'m err%':>7} {'c err mm':>8}"
     ]
     for r in table:
         lines.append(
-            f"{r[0]:4.1f} {r[1]!s:<12} {r[2]!s:<4} {r[3]:9.4f} {r[4]:9.2e} {r[5]:9.2e} "
-            f"{r[7]:7.3f} {r[8]:7.3f} {r[10]:7.2f} {r[11]:8.2f}"
+            f"{r[0]:4.1f} {r[1]!s:<12} {r[2]!s:<4} {r[3]:6.2f} {r[4]:9.4f} {r[5]:9.2e} "
+            f"{r[6]:9.2e} {r[8]:7.3f} {r[9]:7.3f} {r[11]:7.2f} {r[12]:8.2f}"
         )
     return "\n".join(lines)
