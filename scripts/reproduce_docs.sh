@@ -34,4 +34,7 @@ cp "$OUT/hover_noisy/fig9_position_error.png" "$RES/fig9_position_error_noisy.pn
 cp "$OUT/faults/faults.md" "$OUT/faults/faults.csv" "$RES/"
 run experiment reality --out "$OUT/reality"
 cp "$OUT/reality/reality.md" "$OUT/reality/reality.csv" "$OUT/reality/reality_tau.png" "$RES/"
+run experiment grasp --out "$OUT/grasp"
+run experiment grasp --realistic --out "$OUT/grasp"
+cp "$OUT"/grasp/grasp*.md "$OUT"/grasp/grasp*.csv "$OUT"/grasp/grasp*.png "$RES/"
 echo "docs/results updated"

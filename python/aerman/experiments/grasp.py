@@ -215,8 +215,10 @@ def statistics(f: Flight, sat: Any, rejected: Any) -> dict[str, Any]:
         "mean_abs_x": float(a[:, 0].mean()),
         "mean_abs_y": float(a[:, 1].mean()),
         "mean_abs_z": float(a[:, 2].mean()),
+        # τ̂ with the observer also holds the bias states' equivalent wrench (about the
+        # system, not the arm's torque on the UAV): not comparable, left out
         "tau_residual_rms": float(np.sqrt(np.mean(f.tau_residual[window] ** 2)))
-        if window.any()
+        if window.any() and not CONTROLLERS[f.job.controller][3]
         else math.nan,
         "saturation_s": float(np.sum(sat) * DT),
         "rejected_steps": int(np.sum(rejected)),
@@ -384,25 +386,29 @@ def figures(flights: Sequence[Flight], out: Path, stem: str, tag: str) -> list[P
     save_figure(fig, paths[1])
     plt.close(fig)
     heavy = max(payloads)
-    fig, ax = plt.subplots(1, 1, figsize=(9, 4))
+    fig, axes = plt.subplots(3, 1, figsize=(9, 8), sharex=True)
+    t0 = T_GRASP + IDENTIFY_BY
     for f in flights:
         if f.job.payload != heavy or f.job.controller == "off":
             continue
-        keep = (f.t >= T_GRASP + IDENTIFY_BY) & (f.t <= T_GRASP + IDENTIFY_BY + 6.0)
-        ax.plot(
-            f.t[keep],
-            f.tau_residual[keep, 1],
-            lw=0.8,
-            color=COLORS[f.job.controller],
-            label=f.job.controller,
-        )
-    ax.set_xlabel("t (s)")
-    ax.set_ylabel("τ_dis,y − τ̂_y (N m)")
-    ax.set_title(
-        f"Torque the compensation misses, payload {payload_of(heavy)[0]:g} kg, arm moving ({tag})"
+        keep = (f.t >= t0) & (f.t <= t0 + 6.0)
+        style = {"lw": 0.8, "color": COLORS[f.job.controller], "label": f.job.controller}
+        axes[0].plot(f.t[keep], 1e3 * f.error[keep, 0], **style)
+        axes[1].plot(f.t[keep], 1e3 * f.error[keep, 1], **style)
+        if not CONTROLLERS[f.job.controller][3]:  # τ̂ of the model only (see statistics)
+            axes[2].plot(f.t[keep], f.tau_residual[keep, 1], **style)
+    axes[0].set_ylabel("e_x (mm)")
+    axes[1].set_ylabel("e_y (mm)")
+    axes[2].set_ylabel("τ_dis,y − τ̂_y (N m)")
+    axes[2].set_xlabel("t (s)")
+    for ax in axes:
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=8, ncol=3)
+    axes[2].legend(fontsize=8, ncol=3)
+    fig.suptitle(
+        f"Payload {payload_of(heavy)[0]:g} kg, arm moving: position error and the "
+        f"torque the model misses ({tag})"
     )
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
     fig.tight_layout()
     save_figure(fig, paths[2])
     plt.close(fig)
