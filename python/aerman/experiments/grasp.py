@@ -328,6 +328,35 @@ def rows(flights: Sequence[Flight]) -> tuple[list[list[Any]], list[list[Any]]]:
     return table, targets
 
 
+#: Times after the grasp (s) of the estimate-error table.
+ERROR_TIMES = (1.0, 2.0, 5.0, 10.0, 20.0)
+
+
+def estimate_errors(flights: Sequence[Flight]) -> tuple[list[str], list[list[Any]]]:
+    """Mass error (%) and CoM error (mm) of every identifying flight at
+    :data:`ERROR_TIMES` after the grasp (NaN past the flight's end)."""
+    header = ["payload (kg)", "controller"]
+    header += [f"mass err at {x:g} s (%)" for x in ERROR_TIMES]
+    header += [f"CoM err at {x:g} s (mm)" for x in ERROR_TIMES]
+    out = []
+    for f in flights:
+        if not CONTROLLERS[f.job.controller][1] or f.job.payload is None:
+            continue
+        mass, com = payload_of(f.job.payload)
+        m_err, c_err = [], []
+        for x in ERROR_TIMES:
+            i = np.nonzero(f.t >= f.job.t_grasp + x - 0.5 * DT)[0]
+            if i.size == 0:
+                m_err.append(math.nan)
+                c_err.append(math.nan)
+                continue
+            k = int(i[0])
+            m_err.append(100.0 * abs(float(f.mass_hat[k]) - mass) / mass)
+            c_err.append(1e3 * float(np.linalg.norm(f.com_hat[k] - np.array(com))))
+        out.append([mass, f.job.controller, *m_err, *c_err])
+    return header, out
+
+
 COLORS = {
     "off": "C3",
     "nominal": "C1",
@@ -524,6 +553,14 @@ def run(
             f"{IDENTIFY_BY:g} s after the grasp; identify xy <= {VS_ORACLE:g} x oracle and "
             f"<= {VS_NOMINAL:g} x nominal."
         ),
+    )
+    e_head, e_rows = estimate_errors(flights)
+    write_table(
+        out / f"{stem}_estimate_error",
+        e_head,
+        e_rows,
+        title=f"Payload estimate error against time after the grasp ({tag})",
+        note="Relative mass error and CoM distance of the controller's payload estimate.",
     )
     write_estimates(flights, out / f"{stem}_estimate.csv")
     paths = figures(flights, out, stem, tag)
