@@ -21,8 +21,7 @@ import aerman
 from aerman import _core
 from aerman.cli import main
 from aerman.experiments import grasp
-from aerman.identify import standard_deviations
-from aerman.logio import log_header, write_csv_atomic
+from aerman.logio import log_header, read_log, write_csv_atomic
 from aerman.sim import Plant
 from conftest import PAPER_MODEL
 
@@ -37,7 +36,7 @@ def gains():
     return grasp.gains_for(aerman.load_model(PAPER_MODEL), realistic=False)
 
 
-def _synthetic_log(path, model, K, duration=8.0, with_accel=True):
+def _synthetic_log(path, model, K, duration=8.0, drop=()):
     """Fly the plant holding the payload from t = 0 (no noise), the arm in period-2
     motion from 0.5 s, the nominal controller; write the log in the estimate format."""
     plant = Plant(model)
@@ -53,8 +52,8 @@ def _synthetic_log(path, model, K, duration=8.0, with_accel=True):
         state = plant.step(w)
     header = log_header(model.n_links)
     data = np.array(rows)
-    if not with_accel:
-        keep = [i for i, h in enumerate(header) if h not in ("ax", "ay", "az")]
+    if drop:
+        keep = [i for i, h in enumerate(header) if h not in drop]
         header, data = [header[i] for i in keep], data[:, keep]
     write_csv_atomic(path, header, data)
     return path
@@ -80,31 +79,50 @@ def test_identify_recovers_a_known_payload_from_a_clean_log(tmp_path, gains, cap
     assert float(np.linalg.norm(c - np.array(COM))) < 2e-3, c
     assert float(last["converged"]) == 1.0
     assert 0.0 < float(last["mass_std"]) < 0.02
+    # the printed/written stds are the first-order propagation from the covariance
+    est = _core.PayloadEstimator(model, dt=grasp.DT)
+    lg = read_log(log, model.n_links)
+    for i in range(len(lg.t)):
+        e = est.update(
+            lg.position[i],
+            lg.velocity[i],
+            lg.euler[i],
+            lg.body_rate[i],
+            lg.q[i],
+            lg.qd[i],
+            lg.specific_force[i],
+            lg.rotor_speeds[i],
+            lg.qdd[i],
+        )
+    s_m, s_c = _first_order_std(e)
+    assert float(last["mass_std"]) == pytest.approx(s_m, rel=1e-9)
+    np.testing.assert_allclose(
+        [float(last[k]) for k in ("cx_std", "cy_std", "cz_std")], s_c, rtol=1e-9
+    )
 
 
-def test_identify_refuses_a_log_without_the_accelerometer(tmp_path, gains, capsys):
+@pytest.mark.parametrize(
+    ("drop", "column"),
+    [(("ax", "ay", "az"), "'ax'"), (tuple(f"w{i}" for i in range(1, 7)), "'w1'")],
+)
+def test_identify_refuses_a_log_without_accelerometer_or_rotor_speeds(
+    tmp_path, gains, capsys, drop, column
+):
     model = aerman.load_model(PAPER_MODEL)
-    log = _synthetic_log(tmp_path / "noacc.csv", model, gains, duration=0.05, with_accel=False)
+    log = _synthetic_log(tmp_path / "partial.csv", model, gains, duration=0.05, drop=drop)
     out = tmp_path / "ident.csv"
     assert main(["identify", str(PAPER_MODEL), str(log), "-o", str(out)]) == 2
     err = capsys.readouterr().err
-    assert "'ax'" in err and "noacc.csv" in err
+    assert column in err and "partial.csv" in err
     assert not out.exists()
 
 
-def test_standard_deviations_match_a_sampled_propagation():
-    """σ_c of the first-order propagation (docs/grasp.md#std) against the sample
-    spread of c = h/m over draws of (m, h) ~ N(θ, P) with small P (to 3 %)."""
-    rng = np.random.default_rng(0)
-    theta = np.array([0.3, 0.3 * 0.04, -0.3 * 0.02, 0.3 * 0.01])
-    a = rng.standard_normal((4, 4)) * 1e-3
-    p = a @ a.T
-    s_m, s_c = standard_deviations(theta[0], theta[1:] / theta[0], p)
-    draws = rng.multivariate_normal(theta, p, 200_000)
-    c = draws[:, 1:] / draws[:, :1]
-    assert s_m == pytest.approx(math.sqrt(p[0, 0]), rel=1e-12)
-    np.testing.assert_allclose(s_c, c.std(axis=0), rtol=0.03)
-    assert np.all(np.isinf(standard_deviations(0.0, np.zeros(3), p)[1]))
+def _first_order_std(e):
+    """σ_m and σ_c by hand from the covariance over (m, m c): J = [−c/m, 1/m]."""
+    p = np.asarray(e.covariance).reshape(4, 4)
+    m, c = e.mass, np.asarray(e.com)
+    jac = np.hstack([-c[:, None] / m, np.eye(3) / m])
+    return math.sqrt(p[0, 0]), np.sqrt(np.diag(jac @ p @ jac.T))
 
 
 @needs_api

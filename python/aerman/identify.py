@@ -1,23 +1,23 @@
 """Replay a flight log through the payload estimator (``aerman identify``).
 
 The log is in the ``aerman estimate`` format (:mod:`aerman.logio`); the
-accelerometer's specific force ``ax ay az`` is required here.  Every row
-goes through one :class:`aerman.PayloadEstimator` at the log's rate.
+accelerometer's specific force ``ax ay az`` and the rotor speeds
+``w1..w6`` are required here (the estimator explains the rotor wrench it
+measures).  Every row goes through one :class:`aerman.PayloadEstimator` at
+the log's rate.
 
-Standard deviations (docs/grasp.md#std): the estimator's covariance ``P`` is
-over ``θ = (m, h)`` with ``h = m c`` (kg, kg m).  The mass's standard
-deviation is ``√P₀₀``; the CoM ``c = h / m`` is propagated to first order,
-``J = ∂c/∂θ = [−c/m, 1/m]`` (3×4), ``Σ_c = J P Jᵀ``, and its standard
-deviations are ``√diag Σ_c`` (m, in the frame of the link's ``com``).  With
-``m <= 0`` the CoM has no meaning and its standard deviation is infinite.
+Standard deviations (docs/grasp.md#std) are the estimator's: over
+``θ = (m, h)``, ``h = m c``, ``σ_m = √P₀₀`` and the CoM's by first-order
+propagation of ``c = h / m``, ``J = [−c/m, 1/m]``, ``Σ_c = J P Jᵀ`` (m, in the
+frame of the link's ``com``; zero while the mass estimate is below the
+estimator's floor, where the CoM is not reported).
 """
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 import numpy.typing as npt
@@ -45,19 +45,6 @@ OUT_HEADER = [
 ]
 
 
-def standard_deviations(mass: float, com: Any, covariance: Any) -> tuple[float, FloatArray]:
-    """``(σ_m, σ_c)`` from the 4×4 covariance over ``(m, m c)`` (module docstring)."""
-    p = np.asarray(covariance, dtype=float).reshape(4, 4)
-    s_m = math.sqrt(max(float(p[0, 0]), 0.0))
-    if not mass > 0.0:
-        return s_m, np.full(3, math.inf)
-    c = np.asarray(com, dtype=float).reshape(3)
-    jac = np.hstack([-c[:, None] / mass, np.eye(3) / mass])
-    cov_c = jac @ p @ jac.T
-    s_c: FloatArray = np.sqrt(np.maximum(np.diag(cov_c), 0.0))
-    return s_m, s_c
-
-
 @dataclass(frozen=True)
 class Identification:
     """The estimate after every row of a log: time (s), mass (kg), CoM (m, in the
@@ -82,45 +69,51 @@ class Identification:
         return float(self.t[k])
 
 
-def require_specific_force(log: FlightLog) -> FloatArray:
-    """The log's ``ax ay az`` columns, or a :class:`LogError` naming the file and column."""
+def required_columns(log: FlightLog) -> tuple[FloatArray, FloatArray]:
+    """The log's ``ax ay az`` and ``w1..w6`` columns, or a :class:`LogError`
+    naming the file and the first missing column."""
     if log.specific_force is None:
         raise LogError(
             f"{log.path}: missing column 'ax' (aerman identify needs the accelerometer's "
             "specific force: columns ax ay az, Σ_B, m/s²)"
         )
-    return log.specific_force
+    if log.rotor_speeds is None:
+        raise LogError(
+            f"{log.path}: missing column 'w1' (aerman identify needs the rotor speeds: "
+            "columns w1..w6, rad/s)"
+        )
+    return log.specific_force, log.rotor_speeds
 
 
-def replay(model: Model, log: FlightLog, link: int | None = None, **noise: float) -> Identification:
+def replay(
+    model: Model, log: FlightLog, link: int | None = None, **options: float | bool
+) -> Identification:
     """Run every row of ``log`` through a fresh :class:`aerman.PayloadEstimator`
-    at the log's rate (``link`` 1-based, default the last; ``noise``: the
-    estimator's noise options)."""
-    sf = require_specific_force(log)
-    est = _core.PayloadEstimator(model, dt=log.dt, link=link, **noise)
+    at the log's rate (``link`` 1-based, default the last; ``options``: the
+    estimator's keyword options)."""
+    sf, rs = required_columns(log)
+    est = _core.PayloadEstimator(model, dt=log.dt, link=link, **options)
     n = len(log.t)
     mass, mass_std = np.empty(n), np.empty(n)
     com, com_std = np.empty((n, 3)), np.empty((n, 3))
     conv = np.zeros(n, dtype=bool)
-    qdd, rs = log.qdd, log.rotor_speeds
+    qdd = log.qdd
     for i in range(n):
         e = est.update(
-            position=log.position[i],
-            velocity=log.velocity[i],
-            euler=log.euler[i],
-            body_rate=log.body_rate[i],
-            q=log.q[i],
-            qd=log.qd[i],
-            specific_force=sf[i],
-            rotor_speeds=rs[i] if rs is not None else None,
-            qdd=qdd[i] if qdd is not None else None,
+            log.position[i],
+            log.velocity[i],
+            log.euler[i],
+            log.body_rate[i],
+            log.q[i],
+            log.qd[i],
+            sf[i],
+            rs[i],
+            qdd[i] if qdd is not None else None,
         )
-        mass[i] = float(e.mass)
-        com[i] = np.asarray(e.com, dtype=float)
-        mass_std[i], com_std[i] = standard_deviations(mass[i], com[i], e.covariance)
-        conv[i] = bool(e.converged)
-    j = model.n_links if link is None else int(link)
-    return Identification(j, log.t.copy(), mass, com, mass_std, com_std, conv)
+        mass[i], mass_std[i] = e.mass, e.mass_std
+        com[i], com_std[i] = e.com, e.com_std
+        conv[i] = e.converged
+    return Identification(int(est.link), log.t.copy(), mass, com, mass_std, com_std, conv)
 
 
 def write_identification(path: str | Path, ident: Identification) -> None:
@@ -154,11 +147,12 @@ def report(ident: Identification) -> str:
         if at is not None
         else "converged   no (not converged at the end of the log)"
     )
+    com = (
+        f"com         {vec(ident.com[-1])} m ± {vec(ident.com_std[-1])} m "
+        f"(1 std, in the frame of link {ident.link}'s com)"
+        if np.any(ident.com_std[-1] > 0.0)
+        else "com         not reported (the mass estimate is below the estimator's floor)"
+    )
     return "\n".join(
-        [
-            f"mass        {ident.mass[-1]:.6f} kg ± {ident.mass_std[-1]:.6f} kg (1 std)",
-            f"com         {vec(ident.com[-1])} m ± {vec(ident.com_std[-1])} m "
-            f"(1 std, in the frame of link {ident.link}'s com)",
-            when,
-        ]
+        [f"mass        {ident.mass[-1]:.6f} kg ± {ident.mass_std[-1]:.6f} kg (1 std)", com, when]
     )
