@@ -62,7 +62,8 @@ def _synthetic_log(path, model, K, duration=8.0, drop=()):
 @needs_api
 def test_identify_recovers_a_known_payload_from_a_clean_log(tmp_path, gains, capsys):
     """8 s clean log, payload 0.3 kg at (0.04, −0.02, 0.01) m: mass within 2 %,
-    CoM within 2 mm (the issue's test), OUT.csv one row per input row."""
+    CoM within 2 mm (the issue's test; measured 0.04 %, 0.32 mm), converged,
+    OUT.csv one row per input row."""
     model = aerman.load_model(PAPER_MODEL)
     log = _synthetic_log(tmp_path / "log.csv", model, gains)
     out = tmp_path / "ident.csv"
@@ -75,8 +76,9 @@ def test_identify_recovers_a_known_payload_from_a_clean_log(tmp_path, gains, cap
     last = r[-1]
     m = float(last["mass"])
     c = np.array([float(last[k]) for k in ("cx", "cy", "cz")])
-    assert abs(m - MASS) / MASS < 0.02, m
-    assert float(np.linalg.norm(c - np.array(COM))) < 2e-3, c
+    # the issue's 2 % / 2 mm; measured 0.04 % and 0.32 mm, so also 0.2 % / 1 mm (~3-5x margin)
+    assert abs(m - MASS) / MASS < 0.002, m
+    assert float(np.linalg.norm(c - np.array(COM))) < 1e-3, c
     assert float(last["converged"]) == 1.0
     assert 0.0 < float(last["mass_std"]) < 0.02
     # the printed/written stds are the first-order propagation from the covariance

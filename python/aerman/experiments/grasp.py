@@ -145,11 +145,11 @@ def _plant_and_controller(job: Job) -> tuple[Any, Any, Any, int]:
 
 
 def payload_estimate(ctrl: Any) -> tuple[float, Any, bool] | None:
-    """The controller's current payload estimate (mass kg, CoM m, converged), if any."""
+    """The controller's payload estimate (mass kg, CoM m, converged), if it has one."""
     est = getattr(ctrl, "payload_estimate", None)
-    if est is None:
-        return None
-    return float(est.mass), np.asarray(est.com, dtype=float), bool(est.converged)
+    if est is not None:
+        return float(est.mass), np.asarray(est.com, dtype=float), bool(est.converged)
+    return None
 
 
 def fly(job: Job) -> Flight:
