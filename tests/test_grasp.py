@@ -130,8 +130,8 @@ def _first_order_std(e):
 @needs_api
 def test_identification_on_does_not_hurt_without_a_payload(gains):
     """No payload, 8 s of period-2 motion from 1 s: identification on gives a mean
-    x/y error within 1.05 × the same flight with it off; the mass estimate stays
-    within 0.01 kg of zero."""
+    x/y error within 1.05 × the same flight with it off (measured 1.018); the
+    mass estimate 2 s after the empty "grasp" within 0.01 kg of zero (measured 0.003)."""
     base = aerman.load_model(PAPER_MODEL).to_dict()
     kw = dict(duration=8.0, realistic=False, base=base, K=gains, t_grasp=1.0, identify_by=2.0)
     on = grasp.fly(grasp.Job(None, "identify", **kw)).stats
@@ -146,10 +146,11 @@ def test_identification_on_does_not_hurt_without_a_payload(gains):
 @needs_api
 def test_identification_beats_the_nominal_model_after_a_grasp(gains):
     """0.3 kg grasped at 1 s, arm moving, hover-experiment noise, 12 s: the mean
-    x/y error from 6 s after the grasp is below 0.6 × the nominal model's."""
+    x/y error from 6 s after the grasp over the nominal model's, measured 0.093,
+    below 0.2 (about 2x; the experiment's target is 0.6)."""
     base = aerman.load_model(PAPER_MODEL).to_dict()
     kw = dict(duration=12.0, realistic=False, base=base, K=gains, t_grasp=1.0, identify_by=6.0)
     ide = grasp.fly(grasp.Job(2, "identify", **kw)).stats
     nom = grasp.fly(grasp.Job(2, "nominal", **kw)).stats
     ratio = (ide["mean_abs_x"] + ide["mean_abs_y"]) / (nom["mean_abs_x"] + nom["mean_abs_y"])
-    assert ratio < 0.6, ratio
+    assert ratio < 0.2, ratio

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import numpy.typing as npt
@@ -85,9 +85,7 @@ def required_columns(log: FlightLog) -> tuple[FloatArray, FloatArray]:
     return log.specific_force, log.rotor_speeds
 
 
-def replay(
-    model: Model, log: FlightLog, link: int | None = None, **options: float | bool
-) -> Identification:
+def replay(model: Model, log: FlightLog, link: int | None = None, **options: Any) -> Identification:
     """Run every row of ``log`` through a fresh :class:`aerman.PayloadEstimator`
     at the log's rate (``link`` 1-based, default the last; ``options``: the
     estimator's keyword options)."""

@@ -16,9 +16,9 @@ into a bias, and the same observer added to (c) and (d).  All keep the
 controller's defaults for integral action.  Sensors: the hover experiment's noise profile, or with
 ``realistic`` the default case of docs/reality.md (its builders are
 reused).  Flights run on two worker processes; every output is written
-atomically.  Over 400 lines because the flight loop, the statistics, the
-targets, the figures and the outputs are one experiment's definition, read
-together.
+atomically.  Over 400 lines because the flight loop, the host identification loop, the
+statistics, the targets and the outputs are one experiment's definition,
+read together; the figures are in :mod:`.grasp_figures`.
 """
 
 from __future__ import annotations
@@ -36,7 +36,7 @@ import numpy as np
 from .. import trajectories as tr
 from ..logio import write_csv_atomic
 from .common import progress as progress_bar
-from .common import pyplot, save_figure, write_table
+from .common import write_table
 
 DT = 0.001  # s, control period
 T_GRASP = 5.0  # s, the arm closes on the payload
@@ -59,6 +59,9 @@ CONTROLLERS: dict[str, tuple[bool, bool, bool, bool]] = {
     "identify+dob": (True, True, False, True),
     "oracle+dob": (True, False, True, True),
 }
+#: The host loop's estimator options (docs/grasp.md#host): ω̇ and q̈ from 20 ms
+#: filtered differences (s), force and moment row noises (N, N m).
+HOST_RATE_TAU, HOST_FORCE_NOISE, HOST_MOMENT_NOISE = 0.02, 1.0, 0.5
 #: Targets (docs/grasp.md#targets).
 MASS_TOL = 0.10  # relative
 COM_TOL = 0.01  # m
@@ -112,8 +115,8 @@ class Flight:
     stats: dict[str, Any]
 
 
-def _plant_and_controller(job: Job) -> tuple[Any, Any, Any, int]:
-    """(plant, controller, the controller's noise kwargs, latency steps) of ``job``."""
+def _plant_and_controller(job: Job) -> tuple[Any, Any, HostIdentifier | None, int]:
+    """(plant, controller, the host identification loop or None, latency steps) of ``job``."""
     from .. import _core
     from ..model import Model
     from ..sim import Plant
@@ -138,15 +141,53 @@ def _plant_and_controller(job: Job) -> tuple[Any, Any, Any, int]:
         plant = Plant(base, dt=DT, noise=noise, seed=NOISE_SEED)
         latency = 0
     opts: dict[str, Any] = {"compensate": comp, "exact": True, "reject_unmodelled": dob}
+    host = None
     if ident:
-        opts["identify_payload"] = True
-    ctrl = _core.Controller(nominal, job.K, dt=DT, **opts, **kw)
-    return plant, ctrl, kw, latency
+        try:
+            ctrl = _core.Controller(nominal, job.K, dt=DT, identify_payload=True, **opts, **kw)
+            return plant, ctrl, host, latency
+        except TypeError:  # a build without the controller's option: the host loop
+            est = _core.PayloadEstimator(
+                nominal,
+                dt=DT,
+                rate_tau=HOST_RATE_TAU,
+                force_noise=HOST_FORCE_NOISE,
+                moment_noise=HOST_MOMENT_NOISE,
+            )
+            host = HostIdentifier(est)
+    return plant, _core.Controller(nominal, job.K, dt=DT, **opts, **kw), host, latency
 
 
-def payload_estimate(ctrl: Any) -> tuple[float, Any, bool] | None:
-    """The controller's payload estimate (mass kg, CoM m, converged), if it has one."""
-    est = getattr(ctrl, "payload_estimate", None)
+class HostIdentifier:
+    """(c) without ``identify_payload``: a :class:`aerman.PayloadEstimator` (options
+    ``HOST_*``) beside the controller, fed the same measurements and the
+    controller's predicted delivered rotor speeds, restarted when the gripper closes
+    (an event the vehicle knows) and whenever its mass leaves [−0.5, 2] kg; every
+    ``APPLY_EVERY`` steps a converged estimate with mass in [0, 2] kg and
+    |c| <= 0.5 m is applied by ``Controller.set_payload`` (docs/grasp.md#host)."""
+
+    APPLY_EVERY = 10
+
+    def __init__(self, est: Any):
+        self.est, self.k, self.last, self.resets = est, 0, None, 0
+
+    def __call__(self, ctrl: Any, inputs: Any, speeds: Any) -> bool:
+        """One update; True when the estimate was refused (and the estimator restarted)."""
+        self.last = e = self.est.update(**inputs, rotor_speeds=speeds)
+        self.k += 1
+        if not -0.5 <= e.mass <= 2.0:
+            self.est.reset()
+            self.resets += 1
+            return True
+        ok = e.mass >= 0.0 and float(np.linalg.norm(e.com)) <= 0.5
+        if e.converged and ok and self.k % self.APPLY_EVERY == 0:
+            ctrl.set_payload(e.mass, e.com)
+        return False
+
+
+def payload_estimate(ctrl: Any, host: HostIdentifier | None) -> tuple[float, Any, bool] | None:
+    """The controller's (or the host loop's) payload estimate (mass kg, CoM m, converged)."""
+    est = host.last if host is not None else getattr(ctrl, "payload_estimate", None)
     if est is not None:
         return float(est.mass), np.asarray(est.com, dtype=float), bool(est.converged)
     return None
@@ -157,7 +198,7 @@ def fly(job: Job) -> Flight:
     from ..sim import Delay, PlantState
 
     mass, com = payload_of(job.payload)
-    plant, ctrl, _kw, latency = _plant_and_controller(job)
+    plant, ctrl, host, latency = _plant_and_controller(job)
     oracle = CONTROLLERS[job.controller][2]
     state = plant.reset(reference=trajectory(job.duration, job.t_grasp))
     n = round(job.duration / DT)
@@ -173,16 +214,20 @@ def fly(job: Job) -> Flight:
             plant.grasp(mass, com)
             if oracle:
                 ctrl.set_payload(mass, com)
+            if host is not None:
+                host.est.reset()
             grasped = True
         s = delay(state)
+        if host is not None and ctrl.last is not None:
+            rej[k] = host(ctrl, s.controller_inputs(), ctrl.last.delivered_speeds)
         w = ctrl.step(**s.controller_inputs(), setpoint_position=sp, setpoint_yaw=0.0)
         last = ctrl.last
         assert last is not None  # set by every step
         t[k], err[k] = state.t, state.truth.position - sp
         res[k] = state.truth.tau_dis - last.tau_dis_hat
         sat[k] = last.saturated or state.truth.saturated
-        rej[k] = "payload_rejected" in last.status_flags
-        pe = payload_estimate(ctrl)
+        rej[k] |= "payload_rejected" in last.status_flags
+        pe = payload_estimate(ctrl, host)
         if pe is not None:
             m_hat[k], c_hat[k], conv[k] = pe
         if not np.all(np.isfinite(err[k])) or float(np.linalg.norm(err[k])) >= LOST:
@@ -357,93 +402,6 @@ def estimate_errors(flights: Sequence[Flight]) -> tuple[list[str], list[list[Any
     return header, out
 
 
-COLORS = {
-    "off": "C3",
-    "nominal": "C1",
-    "identify": "C0",
-    "oracle": "C2",
-    "nominal+dob": "C4",
-    "identify+dob": "C9",
-    "oracle+dob": "C8",
-}
-
-
-def figures(flights: Sequence[Flight], out: Path, stem: str, tag: str) -> list[Path]:
-    """``stem_estimate.png`` (mass and CoM error of (c) against time),
-    ``stem_position.png`` (|e_xy| per controller and payload) and
-    ``stem_tau.png`` (torque residual: bias states versus identified model)."""
-    plt = pyplot()
-    paths = [out / f"{stem}_{k}.png" for k in ("estimate", "position", "tau")]
-    fig, axes = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
-    for f in (f for f in flights if f.job.controller == "identify"):
-        mass, com = payload_of(f.job.payload)
-        dt = f.t - T_GRASP
-        keep = dt >= 0
-        lab = f"{mass:g} kg"
-        axes[0].plot(dt[keep], 100 * np.abs(f.mass_hat[keep] - mass) / mass, lw=0.9, label=lab)
-        c_err = 1e3 * np.linalg.norm(f.com_hat[keep] - np.array(com), axis=1)
-        axes[1].plot(dt[keep], c_err, lw=0.9, label=lab)
-    axes[0].axhline(100 * MASS_TOL, color="k", ls="--", lw=0.8)
-    axes[1].axhline(1e3 * COM_TOL, color="k", ls="--", lw=0.8)
-    for ax in axes:
-        ax.axvline(IDENTIFY_BY, color="k", ls=":", lw=0.8)
-        ax.set_yscale("log")
-        ax.grid(alpha=0.3)
-    axes[0].set_ylabel("|m̂ − m| / m (%)")
-    axes[1].set_ylabel("|ĉ − c| (mm)")
-    axes[1].set_xlabel("time after the grasp (s)")
-    axes[0].legend(fontsize=8)
-    fig.suptitle(f"Payload identification (c) ({tag})")
-    fig.tight_layout()
-    save_figure(fig, paths[0])
-    plt.close(fig)
-    payloads = sorted({f.job.payload for f in flights if f.job.payload is not None})
-    fig, axes = plt.subplots(1, len(payloads), figsize=(5 * len(payloads), 4), squeeze=False)
-    for ax, p in zip(axes[0], payloads, strict=True):
-        for f in (f for f in flights if f.job.payload == p):
-            exy = np.hypot(f.error[:, 0], f.error[:, 1])
-            ax.plot(f.t, exy, lw=0.7, color=COLORS[f.job.controller], label=f.job.controller)
-        ax.axvline(T_GRASP, color="k", ls=":", lw=0.8)
-        ax.set_title(f"payload {payload_of(p)[0]:g} kg")
-        ax.set_xlabel("t (s)")
-        ax.set_ylabel("|e_xy| (m)")
-        ax.set_yscale("log")
-        ax.grid(alpha=0.3)
-    axes[0][0].legend(fontsize=8)
-    fig.suptitle(f"Horizontal position error, grasp at {T_GRASP:g} s ({tag})")
-    fig.tight_layout()
-    save_figure(fig, paths[1])
-    plt.close(fig)
-    heavy = max(payloads)
-    fig, axes = plt.subplots(3, 1, figsize=(9, 8), sharex=True)
-    t0 = T_GRASP + IDENTIFY_BY
-    for f in flights:
-        if f.job.payload != heavy or f.job.controller == "off":
-            continue
-        keep = (f.t >= t0) & (f.t <= t0 + 6.0)
-        style = {"lw": 0.8, "color": COLORS[f.job.controller], "label": f.job.controller}
-        axes[0].plot(f.t[keep], 1e3 * f.error[keep, 0], **style)
-        axes[1].plot(f.t[keep], 1e3 * f.error[keep, 1], **style)
-        if not CONTROLLERS[f.job.controller][3]:  # τ̂ of the model only (see statistics)
-            axes[2].plot(f.t[keep], f.tau_residual[keep, 1], **style)
-    axes[0].set_ylabel("e_x (mm)")
-    axes[1].set_ylabel("e_y (mm)")
-    axes[2].set_ylabel("τ_dis,y − τ̂_y (N m)")
-    axes[2].set_xlabel("t (s)")
-    for ax in axes:
-        ax.grid(alpha=0.3)
-    axes[0].legend(fontsize=8, ncol=3)
-    axes[2].legend(fontsize=8, ncol=3)
-    fig.suptitle(
-        f"Payload {payload_of(heavy)[0]:g} kg, arm moving: position error and the "
-        f"torque the model misses ({tag})"
-    )
-    fig.tight_layout()
-    save_figure(fig, paths[2])
-    plt.close(fig)
-    return paths
-
-
 def write_estimates(flights: Sequence[Flight], path: Path, every: int = 10) -> None:
     """The estimate of (c) over time, every ``every`` steps: t, true mass, m̂, ĉ, converged."""
     parts = []
@@ -563,6 +521,8 @@ def run(
         note="Relative mass error and CoM distance of the controller's payload estimate.",
     )
     write_estimates(flights, out / f"{stem}_estimate.csv")
+    from .grasp_figures import figures
+
     paths = figures(flights, out, stem, tag)
     return table, targets, paths
 
