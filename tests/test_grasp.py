@@ -25,9 +25,6 @@ from aerman.logio import log_header, read_log, write_csv_atomic
 from aerman.sim import Plant
 from conftest import PAPER_MODEL
 
-needs_api = pytest.mark.skipif(
-    not hasattr(_core, "PayloadEstimator"), reason="the payload API is not built yet"
-)
 MASS, COM = grasp.PAYLOADS[2]  # 0.3 kg at (0.04, −0.02, 0.01) m
 
 
@@ -59,7 +56,6 @@ def _synthetic_log(path, model, K, duration=8.0, drop=()):
     return path
 
 
-@needs_api
 def test_identify_recovers_a_known_payload_from_a_clean_log(tmp_path, gains, capsys):
     """8 s clean log, payload 0.3 kg at (0.04, −0.02, 0.01) m: mass within 2 %,
     CoM within 2 mm (the issue's test; measured 0.04 %, 0.32 mm), converged,
@@ -127,7 +123,6 @@ def _first_order_std(e):
     return math.sqrt(p[0, 0]), np.sqrt(np.diag(jac @ p @ jac.T))
 
 
-@needs_api
 def test_identification_on_does_not_hurt_without_a_payload(gains):
     """No payload, 8 s of period-2 motion from 1 s: identification on gives a mean
     x/y error within 1.05 × the same flight with it off (measured 1.018); the
@@ -143,7 +138,6 @@ def test_identification_on_does_not_hurt_without_a_payload(gains):
     assert on["mass_error"] < 0.01  # kg: |m̂ − 0| at 2 s after the (empty) grasp
 
 
-@needs_api
 def test_identification_beats_the_nominal_model_after_a_grasp(gains):
     """0.3 kg grasped at 1 s, arm moving, hover-experiment noise, 12 s: the mean
     x/y error from 6 s after the grasp over the nominal model's, measured 0.093,
