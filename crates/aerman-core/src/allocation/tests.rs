@@ -197,8 +197,8 @@ fn check_exact(a: &Allocator, demand: &Wrench) {
     let (w, sat) = a.allocate(demand);
     let got = a.wrench(&w);
     assert!(!sat.any(), "{sat:?}");
-    assert!((got.thrust - demand.thrust).abs() < 1e-9 * demand.thrust);
-    assert!((got.torque_b - demand.torque_b).norm() < 1e-9);
+    assert!((got.thrust - demand.thrust).abs() < crate::tol::scaled(1e-9) * demand.thrust);
+    assert!((got.torque_b - demand.torque_b).norm() < crate::tol::scaled(1e-9));
 }
 
 #[test]
