@@ -464,15 +464,21 @@ def test_certificate_margins_of_the_default_design(paper: Paper) -> None:
 
 def test_certificate_margins_with_50ms_rotors(slow: Paper) -> None:
     """τ = 50 ms in the model: every axis ≥ 45° and ≥ 10 ms at 50 ms (the
-    search narrows roll, pitch and yaw; measured min 45.2°), and the figures
+    search narrows roll and pitch, then x and y through the attitude loop;
+    measured min 45.2°, x and y 45.8° / 45.2° through it), and the figures
     agree with the scipy.signal sweep."""
+    from aerman.synthesis.cascade import cascade_margins
+
     model, gains = slow
     mg = gains.margins
     assert mg is not None and mg.tau_rotor == 0.05 == model.rotors.time_constant
     assert mg.meets(45.0, 0.010)
     assert 45.0 <= min(a.phase_margin for a in mg.axes) < 47.0  # the search stops near 45°
     scale = gains.constraints["radius_scale"]
-    assert all(s < 0.9 for s in scale[3:]), scale  # roll, pitch, yaw narrowed
+    assert all(s < 0.9 for s in scale[3:5]) and all(s < 0.9 for s in scale[:2]), scale
+    assert gains.constraints["damping"] == 0.95  # the lagged rules (docs/synthesis.md#lagged)
+    casc = cascade_margins(gains.K, 0.05, 1e-3)
+    assert all(45.0 <= m.phase_margin < 47.0 and m.delay_margin >= 0.010 for m in casc.values())
     _certificate_agrees_with_scipy(gains)
 
 

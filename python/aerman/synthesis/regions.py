@@ -42,6 +42,12 @@ SAMPLES_PER_RAD = 30.0
 #: Default minimum damping ratio of every closed-loop pole (no resonant
 #: peak for a damped double integrator at ζ ≥ 1/√2).
 DAMPING = 1.0 / math.sqrt(2.0)
+#: Minimum damping ratio of the design for a model that gives its rotor time
+#: constant: more PD lead at crossover (``atan(k_d ω_c / k_p)``) buys a
+#: stiffer attitude loop at the same phase margin behind the lag, and a
+#: better damped attitude loop in the path of x and y
+#: (docs/synthesis.md#lagged).
+LAGGED_DAMPING = 0.95
 #: Default decay rate of each axis (x, y, z, roll, pitch, yaw) as a fraction
 #: of its disc radius: roll and pitch are kept in a narrower band so the
 #: inner loop is definitely faster than the outer one.
@@ -151,6 +157,7 @@ def default_regions(
     loop_rate: float = 1000.0,
     radius_cap: float = math.inf,
     scale: Sequence[float] | None = None,
+    lagged: bool = False,
 ) -> dict[str, Any]:
     """Per-axis pole regions of the default design, from the rotor limits.
 
@@ -169,6 +176,12 @@ def default_regions(
     from the roll and pitch decay: the margin search of
     :func:`aerman.synthesize` narrows the axes that miss their margins
     with it (docs/synthesis.md#margins).
+
+    ``lagged`` (the model gives its rotor time constant): no position disc
+    is capped by the roll and pitch decay (z is not driven through the
+    attitude; x and y are narrowed by the margin search through the attitude
+    loop instead, :mod:`.cascade`), and the damping is LAGGED_DAMPING
+    (docs/synthesis.md#lagged).
     """
     auth = actuator_authority(model)
     cap = min(2.0 * math.pi * loop_rate / SAMPLES_PER_RAD, radius_cap)
@@ -178,14 +191,14 @@ def default_regions(
         radius[a] = sc[a] * min(math.sqrt(auth[a] / E_REF_ATTITUDE), cap)
     frac = dict(zip(AXES, DECAY_FRACTIONS, strict=True))
     inner_decay = min(frac[a] * radius[a] for a in ("roll", "pitch"))
-    outer_cap = inner_decay / LOOP_SEPARATION
+    outer_cap = math.inf if lagged else inner_decay / LOOP_SEPARATION
     for a in ("x", "y", "z"):
         radius[a] = sc[a] * min(math.sqrt(auth[a] / E_REF_POSITION), cap, outer_cap)
     r = [radius[a] for a in AXES]
     return {
         "radius": r,
         "decay": [f * v for f, v in zip(DECAY_FRACTIONS, r, strict=True)],
-        "damping": DAMPING,
+        "damping": LAGGED_DAMPING if lagged else DAMPING,
         "authority": [auth[a] for a in AXES],
     }
 
@@ -207,6 +220,7 @@ def resolve_regions(
     kmax: float | None = None,
     loop_rate: float = 1000.0,
     scale: Sequence[float] | None = None,
+    lagged: bool = False,
 ) -> tuple[Regions, dict[str, Any]]:
     """Turn the options of :func:`synthesize` into :class:`Regions`.
 
@@ -217,7 +231,8 @@ def resolve_regions(
     structures use the LMI bound ‖K‖₂ ≤ kmax (conservative).  An 'auto' decay
     is DECAY_FRACTIONS times the radius of the block the axis belongs to (the
     strictest radius of the block's axes).  ``scale`` narrows the 'auto'
-    discs (:func:`default_regions`).  Returns the regions and the 'auto'
+    discs and ``lagged`` selects the rules for a model with a rotor time
+    constant (:func:`default_regions`).  Returns the regions and the 'auto'
     design (empty if nothing was 'auto').
     """
     groups = structure_groups(structure)
@@ -234,7 +249,7 @@ def resolve_regions(
     rcap = math.inf
     if kmax is not None and structure == "axis":
         rcap = min(math.sqrt(kmax), kmax / 2.0)
-    auto = default_regions(model, loop_rate, rcap, scale)
+    auto = default_regions(model, loop_rate, rcap, scale, lagged)
     rad: list[float] | None
     if isinstance(radius, str):
         rad = auto["radius"]

@@ -18,13 +18,14 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from .cascade import CASCADE, CascadeMargin, cascade_margins, cascade_scale
 from .certificate import certify
 from .errors import SynthesisError
 from .lmi import LMISolution, solve_lmi
 from .margins import AxisMargins, Margins, MarginsError, loop_margins
 from .plant import AXES, eq30_matrices, sigma_value
 from .regions import Regions, resolve_regions, structure_groups
-from .requirement import MarginRequirement, margin_requirement
+from .requirement import NOMINAL, MarginRequirement, margin_requirement
 from .result import Gains
 
 if TYPE_CHECKING:
@@ -40,7 +41,7 @@ MAX_CERTIFY_TRIES = 3
 #: MIN_RADIUS_SCALE of its rotor-limit radius is refused; each step narrows a
 #: missing axis by a factor in SHRINK_RANGE, aiming MARGIN_HEADROOM_DEG (deg)
 #: and MARGIN_HEADROOM_DELAY (relative) above the requirement.
-MARGIN_ITERATIONS = 8
+MARGIN_ITERATIONS = 12
 MIN_RADIUS_SCALE = 0.05
 SHRINK_RANGE = (0.5, 0.97)
 MARGIN_HEADROOM_DEG = 0.5
@@ -315,12 +316,16 @@ def synthesize(
     dt = 1.0 / float(loop_rate)
     sysm = eq30_matrices(sig)
     searchable = isinstance(radius, str)
+    # A model that gives its rotor time constant gets the lagged rules
+    # (docs/synthesis.md#lagged): x and y are also held to the requirement
+    # through the attitude loop (.cascade), instead of LOOP_SEPARATION.
+    lagged = not req.source.startswith(NOMINAL)
     scale = [1.0] * len(AXES)
     last = ""
     for it in range(MARGIN_ITERATIONS):
         try:  # a narrowed disc may also empty a region given explicitly (decay=...)
             regions, auto = resolve_regions(
-                model, structure, decay, radius, damping, kmax, loop_rate, scale
+                model, structure, decay, radius, damping, kmax, loop_rate, scale, lagged
             )
             g = _design(model, sig, sig_source, sigma, lam, structure, loop_rate, regions, auto, t0)
         except SynthesisError as e:
@@ -338,7 +343,14 @@ def synthesize(
             bad = list(mg.missing(req.phase_deg, req.delay_s))
         except MarginsError as e:
             mg, bad = None, list(e.axes)
-        if not bad and mg is not None:
+        casc: dict[str, CascadeMargin] = {}
+        if lagged and searchable and mg is not None:
+            casc = {
+                a: m
+                for a, m in cascade_margins(g.K, req.tau_rotor, dt, delay_steps).items()
+                if not m.meets(req.phase_deg, req.delay_s)
+            }
+        if not bad and not casc and mg is not None:
             g.margins = mg
             g.margin_requirement = req
             if it:
@@ -350,6 +362,12 @@ def synthesize(
             f"at tau_rotor = {1e3 * req.tau_rotor:g} ms ({req.source}), {delay_steps} step(s) "
             f"of delay at dt = {1e3 * dt:g} ms: " + _missing_text(mg, bad, req)
         )
+        if casc:
+            last += "; through the attitude loop: " + "; ".join(
+                f"{a}: phase margin {m.phase_margin:.2f}°, delay margin "
+                f"{1e3 * m.delay_margin:.2f} ms"
+                for a, m in casc.items()
+            )
         if not searchable:
             raise MarginsError(
                 f"margins: the design misses them {last}; the given radius is kept as "
@@ -359,10 +377,24 @@ def synthesize(
         T = (delay_steps + 0.5) * dt
         if "roll" in bad or "pitch" in bad:  # x, y, z follow them (LOOP_SEPARATION)
             bad = [a for a in bad if a not in ("x", "y", "z")]
-        for name in bad:
-            i = AXES.index(name)
-            f = SHRINK_RANGE[0] if mg is None else _shrink(mg[name], req, T)
-            scale[i] *= f
+            casc = {}
+        factor = {a: SHRINK_RANGE[0] if mg is None else _shrink(mg[a], req, T) for a in bad}
+        for name in casc:
+            r, cp, cv, ra, cap, cav = CASCADE[name]
+            f = cascade_scale(
+                (-g.K[r, cp], -g.K[r, cv]),
+                (-g.K[ra, cap], -g.K[ra, cav]),
+                req.tau_rotor,
+                dt,
+                delay_steps,
+                req.phase_deg + MARGIN_HEADROOM_DEG,
+                req.delay_s * (1.0 + MARGIN_HEADROOM_DELAY),
+                hi=SHRINK_RANGE[1],
+            )
+            factor[name] = min(f, factor.get(name, 1.0))
+        bad = list(factor)
+        for name, f in factor.items():
+            scale[AXES.index(name)] *= f
         floor = [a for a, s in zip(AXES, scale, strict=True) if s < MIN_RADIUS_SCALE]
         if floor:
             raise MarginsError(
