@@ -30,22 +30,23 @@ def _fly(paper_model: Model, K: Any, case: R.Case, controller: str) -> dict[str,
 def test_exact_stays_airborne_without_parameter_error(paper_model: Model, gains50: Any) -> None:
     """50 ms rotors (model = truth), 5 ms latency the controller is not told about,
     biased realistic sensors, rotor drag, no parameter error, exact compensation:
-    airborne for 3 s (period 1); measured max |e_p| 0.147 m,
-    asserted < 0.3 m (2×)."""
+    airborne for 3 s (period 1); measured max |e_p| 42.2 mm,
+    asserted < 85 mm (2×)."""
     case = replace(R.DEFAULT, size=0.0)
     s = _fly(paper_model, gains50, case, "exact")
     assert s["airborne"], s
-    assert s["max_abs_position"] < 0.3
+    assert s["max_abs_position"] < 0.085
 
 
-@pytest.mark.xfail(strict=True, reason="measured: lost (see docs/reality.md)")
 def test_exact_stays_airborne_in_the_default_case(paper_model: Model, gains50: Any) -> None:
     """The default case (the ±10 % draw 1 as the truth, whose thrust coefficient
-    is 6 % low): the issue's target is airborne; measured lost after 1.8 s
-    through z. Strict: this fails once the controller survives it, so the docs
-    get updated."""
+    is 6 % low), 3 s of period 1: exact airborne, measured max |e_p| 84.5 mm
+    (the first second's transient), asserted < 0.17 m (2×); off airborne too,
+    measured 0.43 m (close to the 0.5 m bound: asserted airborne only)."""
     s = _fly(paper_model, gains50, R.DEFAULT, "exact")
     assert s["airborne"], s
+    assert s["max_abs_position"] < 0.17
+    assert _fly(paper_model, gains50, R.DEFAULT, "off")["airborne"]
 
 
 def test_tiny_run_writes_the_documented_table(tmp_path: Path, paper_model: Model) -> None:
