@@ -4,6 +4,7 @@ and the table of a tiny run."""
 from __future__ import annotations
 
 import csv
+import math
 from dataclasses import replace
 from pathlib import Path
 from typing import Any
@@ -96,3 +97,41 @@ def test_cases_sweep_one_factor_at_a_time() -> None:
             if getattr(c, k) != getattr(R.DEFAULT, k)
         }
         assert diff and diff <= fields[c.factor], c
+
+
+def _clean_flight(
+    paper_model: Model,
+    K: Any,
+    monkeypatch: pytest.MonkeyPatch,
+    latency_steps: int,
+    controller: str,
+    duration: float,
+) -> dict[str, Any]:
+    """50 ms rotors, model = truth, perfect sensors, no drag, ``latency_steps``
+    of extra delay on every measurement (not told to the controller)."""
+    from aerman.sim import SensorNoise
+
+    monkeypatch.setattr(R, "sensors", lambda case: SensorNoise())
+    monkeypatch.setattr(R, "ROTOR_DRAG", 0.0)
+    case = replace(R.DEFAULT, size=0.0, bias=False, latency_steps=latency_steps)
+    return R.fly(R.Job(case, controller, 1, duration, paper_model.to_dict(), K))
+
+
+def test_whole_controller_delay_margin(paper_model: Model, monkeypatch: pytest.MonkeyPatch) -> None:
+    """The certificate's delay margin of the 50 ms design (roll, 72.6 ms) is
+    not the whole controller's in MuJoCo (docs/reality.md#delay-margin):
+    with ⌈1.1 ×⌉ of it (80 ms) off and exact are lost (measured at 1.4 s /
+    1.8 s; asserted lost within 4 s), and so they are at ⌊0.9 ×⌋ (65 ms:
+    2.1 s / 1.8 s). Off keeps flying with 35 ms (measured 10 s airborne, max
+    |e_p| 0.38 m; asserted airborne for 6 s)."""
+    g = aerman.synthesize(R.nominal_model(paper_model, 0.05))
+    assert g.margins is not None
+    dm = min(a.delay_margin for a in g.margins.axes)
+    assert dm == pytest.approx(0.0726, rel=0.01)
+    for factor in (0.9, 1.1):
+        steps = math.floor(factor * dm / R.DT) if factor < 1 else math.ceil(factor * dm / R.DT)
+        for controller in ("off", "exact"):
+            s = _clean_flight(paper_model, g.K, monkeypatch, steps, controller, 4.0)
+            assert not s["airborne"], (factor, controller, s)
+    s = _clean_flight(paper_model, g.K, monkeypatch, 35, "off", 6.0)
+    assert s["airborne"], s
