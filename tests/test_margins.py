@@ -509,3 +509,30 @@ def test_unmeetable_requests_are_refused_naming_the_axis(paper: Paper, slow: Pap
         aerman.synthesize(slow_model, radius=wide)
     assert {"roll", "pitch"} <= set(e.value.axes)
     assert isinstance(e.value, aerman.SynthesisError)
+
+
+def test_cascade_margin_agrees_with_scipy_and_the_closed_form() -> None:
+    """synthesis.cascade against independent code. (1) No delay (dt = 1 µs,
+    d = 0): L(s) = (k_d s + k_p)(k_d,a s + k_p,a) / (s² (τ s³ + s² + k_d,a s
+    + k_p,a)) by scipy.signal.freqs; phase margin and crossover agree to 1 %
+    (measured 6e-6). (2) A very stiff attitude loop with ideal rotors: the
+    textbook PD margin of a double integrator, ω_c² = (k_d² + √(k_d⁴ +
+    4k_p²))/2, PM = atan(k_d ω_c / k_p), to 0.5 % (measured 2e-5)."""
+    from aerman.synthesis.cascade import cascade_margin
+
+    kp, kd, ka, kda, tau = 8.0, 4.0, 35.0, 13.7, 0.05
+    m = cascade_margin((kp, kd), (ka, kda), tau, 1e-6, 0)
+    num = np.polymul([kd, kp], [kda, ka])
+    den = np.polymul([1.0, 0.0, 0.0], [tau, 1.0, kda, ka])
+    w = np.logspace(-1, 2, 400_000)
+    _, h = ss.freqs(num, den, worN=w)
+    i = int(np.nonzero(np.diff(np.sign(np.abs(h) - 1.0)))[0][0])
+    wc = w[i]
+    pm = 180.0 + math.degrees(float(np.unwrap(np.angle(h))[i]))
+    pm = (pm + 180.0) % 360.0 - 180.0
+    assert m.crossover == pytest.approx(wc, rel=0.01)
+    assert m.phase_margin == pytest.approx(pm, rel=0.01)
+    stiff = cascade_margin((kp, kd), (1e6, 2e3), 0.0, 1e-6, 0)
+    wc2 = math.sqrt((kd**2 + math.sqrt(kd**4 + 4 * kp**2)) / 2)
+    assert stiff.crossover == pytest.approx(wc2, rel=0.005)
+    assert stiff.phase_margin == pytest.approx(math.degrees(math.atan(kd * wc2 / kp)), rel=0.005)

@@ -7,6 +7,8 @@ and the margins of the sampled loop with rotor lag and computation delay
 (:func:`aerman.synthesis.margins.loop_margins`) checked against
 :func:`margin_requirement` before a :class:`Gains` is returned; the axes that
 miss are narrowed and the design repeated (docs/synthesis.md#margins).
+Over 400 lines because the λ search, one certified design and the margin
+search that repeats it are one procedure, read together.
 """
 
 from __future__ import annotations
