@@ -380,6 +380,54 @@ typedef enum {
    * `integral_limit`, m/s² (rad/s² for yaw).
    */
   AERMAN_CONFIG_OPTION_INTEGRAL_LIMIT,
+  /**
+   * `payload.window`, s (payload estimator).
+   */
+  AERMAN_CONFIG_OPTION_PAYLOAD_WINDOW,
+  /**
+   * `payload.force_noise`, N.
+   */
+  AERMAN_CONFIG_OPTION_PAYLOAD_FORCE_NOISE,
+  /**
+   * `payload.moment_noise`, N m.
+   */
+  AERMAN_CONFIG_OPTION_PAYLOAD_MOMENT_NOISE,
+  /**
+   * `payload.rate_tau`, s.
+   */
+  AERMAN_CONFIG_OPTION_PAYLOAD_RATE_TAU,
+  /**
+   * `payload.mass_std`, kg.
+   */
+  AERMAN_CONFIG_OPTION_PAYLOAD_MASS_STD,
+  /**
+   * `payload.com_std`, m.
+   */
+  AERMAN_CONFIG_OPTION_PAYLOAD_COM_STD,
+  /**
+   * `payload.hold_time`, s.
+   */
+  AERMAN_CONFIG_OPTION_PAYLOAD_HOLD_TIME,
+  /**
+   * `link`: the payload's link, 1-based.
+   */
+  AERMAN_CONFIG_OPTION_PAYLOAD_LINK,
+  /**
+   * `payload.mass_rate`, kg/s.
+   */
+  AERMAN_CONFIG_OPTION_PAYLOAD_MASS_RATE,
+  /**
+   * `payload.moment_rate`, kg m/s.
+   */
+  AERMAN_CONFIG_OPTION_PAYLOAD_MOMENT_RATE,
+  /**
+   * `payload.max_mass_fraction` (of the vehicle's mass).
+   */
+  AERMAN_CONFIG_OPTION_PAYLOAD_MAX_MASS_FRACTION,
+  /**
+   * `payload.max_radius`, m.
+   */
+  AERMAN_CONFIG_OPTION_PAYLOAD_MAX_RADIUS,
 } AermanConfigOption;
 
 /**

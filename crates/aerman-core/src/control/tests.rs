@@ -171,5 +171,5 @@ fn set_payload_uses_the_with_payload_model() {
     assert!(c.payload().is_none());
     // The hover command carries the payload's weight.
     let w = Allocator::new(m.rotors()).wrench(&hover.into());
-    assert!((w.thrust - (m.mass_total() + 0.3) * m.gravity()).abs() < 1e-9);
+    assert!((w.thrust - (m.mass_total() + 0.3) * m.gravity()).abs() < crate::tol::scaled(1e-9));
 }

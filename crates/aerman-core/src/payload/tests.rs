@@ -86,8 +86,10 @@ fn with_payload_folds_a_point_mass() {
     let com = Vec3::new(0.05, 0.0, 0.0);
     let h = m.with_payload(0.3, &com, None).unwrap();
     let (l0, l1) = (m.links()[1], h.links()[1]);
-    assert!((h.mass_total() - m.mass_total() - 0.3).abs() < 1e-14);
-    assert!((l1.com_j * l1.mass - l0.com_j * l0.mass - com * 0.3).norm() < 1e-14);
+    assert!((h.mass_total() - m.mass_total() - 0.3).abs() < crate::tol::scaled(1e-14));
+    assert!(
+        (l1.com_j * l1.mass - l0.com_j * l0.mass - com * 0.3).norm() < crate::tol::scaled(1e-14)
+    );
     assert_eq!(h.links()[0], m.links()[0]);
     assert_eq!(m.with_payload(0.0, &com, Some(2)).unwrap(), m);
     let e = |f, k, j| Err(crate::ModelError::link(f, k, j));
