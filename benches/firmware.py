@@ -1,6 +1,7 @@
 """Code size and memory of the C ABI (crates/aerman-ffi) for firmware, f64 and
-f32 side by side, on the x86_64 host as a proxy (no Cortex-M target is built
-here; the sizes on a Thumb-2 target will differ).
+f32 side by side: on the x86_64 host as a proxy and, where the Rust target
+``thumbv7em-none-eabihf`` (Cortex-M4F/M7) is installed, the code size of a
+real Cortex-M build (size only: no chip runs it here).
 
     python benches/firmware.py
 
@@ -22,7 +23,12 @@ library is built in its own target directory
   caller-allocated ``AERMAN_CONTROLLER_SIZE``) from
   ``cargo test -p aerman-ffi --test sizes``;
 * the peak stack of one step from ``cargo test --release -p aerman-ffi --test
-  stack`` (stack painting, x86_64, opt-level 3 only).
+  stack`` (stack painting, x86_64, opt-level 3 only);
+* with ``thumbv7em-none-eabihf`` installed (``rustup target add``), the step
+  ``.text`` of the Cortex-M build: the library linked by the toolchain's
+  ``rust-lld`` with ``--gc-sections`` and ``aerman_controller_step`` as the
+  entry point (libc's ``memcpy``/``fmodf`` left unresolved, so not counted),
+  measured with ``llvm-size`` or ``size``.
 
 ``measure()`` returns the rows for ``benches/compare.py``; run as a script it
 prints them as a table.
@@ -65,17 +71,53 @@ def _run(cmd: list[str], env: dict[str, str] | None = None) -> str:
     return r.stdout + r.stderr
 
 
+THUMB = "thumbv7em-none-eabihf"
+
+
 def _features(scalar: str) -> list[str]:
     return ["--features", "f32"] if scalar == "f32" else []
 
 
-def build(scalar: str, opt: str) -> Path:
-    """The release static library of ``scalar`` at ``opt-level = opt``."""
+def build(scalar: str, opt: str, triple: str | None = None) -> Path:
+    """The release static library of ``scalar`` at ``opt-level = opt`` (for
+    the host, or for ``triple``)."""
     target = ROOT / "target" / f"size-{opt}-{scalar}"
     env = dict(os.environ, CARGO_PROFILE_RELEASE_OPT_LEVEL=opt)
     cmd = ["cargo", "build", "--release", "-p", "aerman-ffi", *_features(scalar)]
-    _run([*cmd, "--target-dir", str(target)], env=env)
-    return target / "release" / "libaerman_ffi.a"
+    cross = ["--target", triple] if triple else []
+    _run([*cmd, *cross, "--target-dir", str(target)], env=env)
+    return target / (triple or "") / "release" / "libaerman_ffi.a"
+
+
+def _rust_lld() -> Path | None:
+    """The linker shipped with the active Rust toolchain, if any."""
+    sysroot = _run(["rustc", "--print", "sysroot"]).strip()
+    found = sorted(Path(sysroot).glob("lib/rustlib/*/bin/rust-lld"))
+    return found[0] if found else None
+
+
+def thumb_available() -> bool:
+    """``thumbv7em-none-eabihf`` is installed and ``rust-lld`` exists."""
+    if shutil.which("rustup") is None or _rust_lld() is None:
+        return False
+    return THUMB in _run(["rustup", "target", "list", "--installed"]).split()
+
+
+def thumb_step_text(lib: Path) -> int:
+    """``.text`` bytes reachable from ``aerman_controller_step`` in a
+    Cortex-M library (rust-lld, ``--gc-sections``, the step as entry)."""
+    lld = _rust_lld()
+    assert lld is not None
+    with tempfile.TemporaryDirectory() as tmp:
+        elf = Path(tmp) / "step.elf"
+        entry = "aerman_controller_step"
+        flags = ["-flavor", "gnu", "--gc-sections", "-e", entry, "-u", entry]
+        _run([str(lld), *flags, "--unresolved-symbols=ignore-all", "-o", str(elf), str(lib)])
+        size = shutil.which("llvm-size") or "size"
+        out = _run([size, "-A", str(elf)])
+    m = re.search(r"^\.text\s+(\d+)", out, flags=re.MULTILINE)
+    assert m is not None, out
+    return int(m.group(1))
 
 
 def library_text(lib: Path) -> int:
@@ -185,6 +227,18 @@ def measure() -> list[Row]:
                 None,
             )
         )
+    if thumb_available():
+        for opt in OPT_LEVELS:
+            thumb = {s: thumb_step_text(build(s, opt, THUMB)) for s in SCALARS}
+            rows.append(
+                Row(
+                    f"step .text, opt-level {opt} ({THUMB}, Cortex-M build)",
+                    "≤ 48 KiB in f32",
+                    _kib(thumb["f64"]),
+                    _kib(thumb["f32"]),
+                    thumb["f32"] <= STEP_BUDGET,
+                )
+            )
     state = {s: state_bytes(s) for s in SCALARS}
     rows.append(
         Row(
