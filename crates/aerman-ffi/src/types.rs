@@ -22,15 +22,24 @@ pub use aerman_core::{ConfigOption, ErrorKind, Field, Input};
 
 /// Largest number of arm links (the size of the joint arrays).
 pub const AERMAN_MAX_LINKS: usize = 7;
-/// Number of rotors (eq22 order).
-pub const AERMAN_N_ROTORS: usize = 6;
+/// Largest number of rotors (the size of the rotor arrays; a model uses
+/// its rotor count of them, the rest are zero).
+pub const AERMAN_MAX_ROTORS: usize = 8;
+/// `lost_axes` bit: roll torque cannot be delivered.
+pub const AERMAN_LOST_ROLL: u32 = aerman_core::allocation::lost::ROLL;
+/// `lost_axes` bit: pitch torque cannot be delivered.
+pub const AERMAN_LOST_PITCH: u32 = aerman_core::allocation::lost::PITCH;
+/// `lost_axes` bit: hover thrust cannot be delivered.
+pub const AERMAN_LOST_THRUST: u32 = aerman_core::allocation::lost::THRUST;
+/// `lost_axes` bit: yaw torque cannot be delivered.
+pub const AERMAN_LOST_YAW: u32 = aerman_core::allocation::lost::YAW;
 /// Largest `AermanConfig.delay_steps`.
 pub const AERMAN_MAX_DELAY_STEPS: usize = 32;
 /// Size in bytes of an `AermanController` (checked at compile time to hold
 /// the Rust state). (The headers write it from `cbindgen.toml`: it differs
 /// between the f64 and the f32 build.)
 #[cfg(not(feature = "f32"))]
-pub const AERMAN_CONTROLLER_SIZE: usize = 12288;
+pub const AERMAN_CONTROLLER_SIZE: usize = 16384;
 /// Size in bytes of an `AermanController` in the f32 build (checked at
 /// compile time to hold the Rust state).
 #[cfg(feature = "f32")]
@@ -54,7 +63,7 @@ pub const AERMAN_ERROR_KIND_NONE: i32 = 0;
 
 const _: () = {
     assert!(AERMAN_MAX_LINKS == aerman_core::MAX_LINKS);
-    assert!(AERMAN_N_ROTORS == aerman_core::allocation::N_ROTORS);
+    assert!(AERMAN_MAX_ROTORS == aerman_core::allocation::MAX_ROTORS);
     assert!(AERMAN_MAX_DELAY_STEPS == MAX_DELAY_STEPS);
     assert!(size_of::<State>() <= AERMAN_CONTROLLER_SIZE);
     assert!(align_of::<State>() <= AERMAN_CONTROLLER_ALIGN);
@@ -135,7 +144,24 @@ pub struct AermanLink {
     pub placement_translation: [Real; 3],
 }
 
-/// The platform: UAV, hex-rotor (eq22 layout) and arm. Validated by
+/// One rotor of a general geometry (`AermanModelParams.rotor_count` > 0).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct AermanRotor {
+    /// Hub position in the body frame (FRD), m.
+    pub position: [Real; 3],
+    /// Unit thrust direction in the body frame; all zero = `[0, 0, -1]`.
+    pub axis: [Real; 3],
+    /// +1 or -1, the sign of the reaction torque (eq22's s_i); 0 = +1.
+    pub spin: Real,
+    /// This rotor's `c_T`, N/(rad/s)²; 0 = `rotor_thrust_coeff`.
+    pub thrust_coeff: Real,
+    /// This rotor's `c_tau`, N m/(rad/s)²; 0 = `rotor_torque_coeff`.
+    pub torque_coeff: Real,
+}
+
+/// The platform: UAV, rotors (eq22 hexarotor or a general geometry) and
+/// arm. Validated by
 /// `aerman_controller_init` / `aerman_model_check`.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -170,6 +196,11 @@ pub struct AermanModelParams {
     /// Largest rate of change of a rotor's speed, rad/s², > 0; 0 = no limit
     /// (so a zero-initialised struct means ideal rotors).
     pub rotor_slew_rate: Real,
+    /// Number of rotors of a general geometry, 4..=`AERMAN_MAX_ROTORS`, in
+    /// `rotors`; 0 = the eq22 hexarotor of `rotor_arm_length`.
+    pub rotor_count: u32,
+    /// The rotors; entries past `rotor_count` are ignored.
+    pub rotors: [AermanRotor; AERMAN_MAX_ROTORS],
 }
 
 /// State-feedback gain of eq32, row-major 6×12: rows (ν1 x,y,z, ν2 φ,θ,ψ),
@@ -242,7 +273,7 @@ pub struct AermanMeasurement {
     pub specific_force: [Real; 3],
     /// Rotor speeds acting over the last step, rad/s; used if
     /// `has_rotor_speeds`, else the controller's own last command.
-    pub rotor_speeds: [Real; AERMAN_N_ROTORS],
+    pub rotor_speeds: [Real; AERMAN_MAX_ROTORS],
     /// Number of joints filled in; must equal the model's `n_links`.
     pub n_joints: u32,
     pub has_qdd: u32,
@@ -270,8 +301,11 @@ pub struct AermanSetpoint {
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AermanOutput {
-    /// Rotor speeds, rad/s, eq22 order, within [min_speed, max_speed].
-    pub rotor_speeds: [Real; AERMAN_N_ROTORS],
+    /// Rotor speeds, rad/s, rotor order, within [min_speed, max_speed] (a
+    /// failed rotor at min_speed); entries past `rotor_count` are 0.
+    pub rotor_speeds: [Real; AERMAN_MAX_ROTORS],
+    /// The model's number of rotors.
+    pub rotor_count: u32,
     /// `AERMAN_STATUS_*` bits (0 = nominal).
     pub status: u32,
     /// The refused input (an `AermanInput`, or `AERMAN_INPUT_N_JOINTS`) when
@@ -286,9 +320,15 @@ pub struct AermanOutput {
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AermanDiagnostics {
-    pub rotor_speeds: [Real; AERMAN_N_ROTORS],
+    pub rotor_speeds: [Real; AERMAN_MAX_ROTORS],
     /// The safe hover command, rad/s.
-    pub hover_speeds: [Real; AERMAN_N_ROTORS],
+    pub hover_speeds: [Real; AERMAN_MAX_ROTORS],
+    /// The model's number of rotors.
+    pub rotor_count: u32,
+    /// Bit i set: rotor i healthy (`aerman_controller_set_rotor_health`).
+    pub rotor_health: u32,
+    /// `AERMAN_LOST_*` bits: the axes lost at hover with that health.
+    pub lost_axes: u32,
     /// Outer-loop virtual input ν1, m/s², NED.
     pub nu1: [Real; 3],
     /// Attitude virtual input ν2, rad/s².
@@ -317,7 +357,7 @@ pub struct AermanDiagnostics {
     pub error_kind: i32,
     /// Rotor speeds the rotor model predicts delivered over the step, rad/s
     /// (the command itself for ideal rotors).
-    pub delivered_speeds: [Real; AERMAN_N_ROTORS],
+    pub delivered_speeds: [Real; AERMAN_MAX_ROTORS],
     /// Integral contributions used in the step: x, y, z in m/s² (NED, in
     /// ν1), yaw in rad/s² (in ν2).
     pub integral: [Real; 4],

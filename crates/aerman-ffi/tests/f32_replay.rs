@@ -72,7 +72,7 @@ fn f32_core_follows_f64_core() {
             m.qdd = Some([0.3; 7]);
         }
         if step % 3 == 1 {
-            m.rotor_speeds = Some([640.0 + (step % 50) as f64; 6]);
+            m.rotor_speeds = Some([640.0 + (step % 50) as f64; 8]);
         }
         if step % 17 == 3 {
             m.specific_force_b = None;

@@ -18,7 +18,7 @@
 use std::path::{Path, PathBuf};
 
 /// `AERMAN_CONTROLLER_SIZE` of the f64 and of the f32 build.
-const SIZE_F64: usize = 12288;
+const SIZE_F64: usize = 16384;
 const SIZE_F32: usize = 8192;
 
 const TYPEDEF_F64: &str = "typedef double AermanReal;";
