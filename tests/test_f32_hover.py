@@ -177,6 +177,10 @@ class CController:
             assert hasattr(c.noise, k), k
             setattr(c.noise, k, v)
         self.n = m.n_links
+        # The paper's hexarotor (rotor_count 0 = the eq22 layout): 6 of the
+        # AERMAN_MAX_ROTORS entries are used.
+        self.n_rotors = 6
+        assert getattr(m, "n_rotors", 6) == 6, "only the eq22 hexarotor is mapped here"
         self.state = t["AermanController"]()
         err = t["AermanError"]()
         code = lib.aerman_controller_init(
@@ -216,7 +220,7 @@ class CController:
             m.specific_force[:] = np.asarray(specific_force, float).tolist()
         if rotor_speeds is not None:
             m.has_rotor_speeds = 1
-            m.rotor_speeds[:] = np.asarray(rotor_speeds, float).tolist()
+            m.rotor_speeds[: self.n_rotors] = np.asarray(rotor_speeds, float).tolist()
         sp = t["AermanSetpoint"]()
         sp.position[:] = np.asarray(setpoint_position, float).tolist()
         sp.yaw = setpoint_yaw
@@ -236,7 +240,7 @@ class CController:
             tau_dis_hat=np.array(d.tau_dis_hat[:]),
             status=int(out.status),
         )
-        return np.array(out.rotor_speeds[:])
+        return np.array(out.rotor_speeds[: self.n_rotors])
 
 
 def controller_factory(scalar: str) -> Any:
