@@ -26,6 +26,51 @@
 typedef double AermanReal;
 
 /**
+ * Payload update status bits (the core's `PayloadStatus`).
+ */
+#define AERMAN_PAYLOAD_STATUS_OK PayloadStatus_OK
+
+/**
+ * An input was refused (`error_input`); the estimate is unchanged.
+ */
+#define AERMAN_PAYLOAD_STATUS_INPUT_REJECTED PayloadStatus_INPUT_REJECTED
+
+/**
+ * Pitch at ±π/2; unchanged.
+ */
+#define AERMAN_PAYLOAD_STATUS_GIMBAL_LOCK PayloadStatus_GIMBAL_LOCK
+
+/**
+ * A non-finite regressor, residual or innovation; unchanged.
+ */
+#define AERMAN_PAYLOAD_STATUS_NUMERIC_FAULT PayloadStatus_NUMERIC_FAULT
+
+/**
+ * No specific force (`has_specific_force` zero); unchanged.
+ */
+#define AERMAN_PAYLOAD_STATUS_NO_SPECIFIC_FORCE PayloadStatus_NO_SPECIFIC_FORCE
+
+/**
+ * No rotor speeds given yet; unchanged.
+ */
+#define AERMAN_PAYLOAD_STATUS_NO_ROTOR_SPEEDS PayloadStatus_NO_ROTOR_SPEEDS
+
+/**
+ * The first update only primes the differences; unchanged.
+ */
+#define AERMAN_PAYLOAD_STATUS_PRIMING PayloadStatus_PRIMING
+
+/**
+ * Size in bytes of an `AermanPayloadEstimator`.
+ */
+#define AERMAN_PAYLOAD_ESTIMATOR_SIZE 4096
+
+/**
+ * `AermanPayloadEstimator` is this many 64-bit words (8-byte aligned).
+ */
+#define AERMAN_PAYLOAD_ESTIMATOR_WORDS (AERMAN_PAYLOAD_ESTIMATOR_SIZE / 8)
+
+/**
  * Largest number of arm links (the size of the joint arrays).
  */
 #define AERMAN_MAX_LINKS 7
@@ -380,6 +425,58 @@ typedef enum {
    * `integral_limit`, m/s² (rad/s² for yaw).
    */
   AERMAN_CONFIG_OPTION_INTEGRAL_LIMIT,
+  /**
+   * `payload.window`, s (payload estimator).
+   */
+  AERMAN_CONFIG_OPTION_PAYLOAD_WINDOW,
+  /**
+   * `payload.force_noise`, N.
+   */
+  AERMAN_CONFIG_OPTION_PAYLOAD_FORCE_NOISE,
+  /**
+   * `payload.moment_noise`, N m.
+   */
+  AERMAN_CONFIG_OPTION_PAYLOAD_MOMENT_NOISE,
+  /**
+   * `payload.rate_tau`, s.
+   */
+  AERMAN_CONFIG_OPTION_PAYLOAD_RATE_TAU,
+  /**
+   * `payload.mass_std`, kg.
+   */
+  AERMAN_CONFIG_OPTION_PAYLOAD_MASS_STD,
+  /**
+   * `payload.com_std`, m.
+   */
+  AERMAN_CONFIG_OPTION_PAYLOAD_COM_STD,
+  /**
+   * `payload.hold_time`, s.
+   */
+  AERMAN_CONFIG_OPTION_PAYLOAD_HOLD_TIME,
+  /**
+   * `link`: the payload's link, 1-based.
+   */
+  AERMAN_CONFIG_OPTION_PAYLOAD_LINK,
+  /**
+   * `payload.mass_rate`, kg/s.
+   */
+  AERMAN_CONFIG_OPTION_PAYLOAD_MASS_RATE,
+  /**
+   * `payload.moment_rate`, kg m/s.
+   */
+  AERMAN_CONFIG_OPTION_PAYLOAD_MOMENT_RATE,
+  /**
+   * `payload.max_mass_fraction` (of the vehicle's mass).
+   */
+  AERMAN_CONFIG_OPTION_PAYLOAD_MAX_MASS_FRACTION,
+  /**
+   * `payload.max_radius`, m.
+   */
+  AERMAN_CONFIG_OPTION_PAYLOAD_MAX_RADIUS,
+  /**
+   * `payload.min_mass`, kg.
+   */
+  AERMAN_CONFIG_OPTION_PAYLOAD_MIN_MASS,
 } AermanConfigOption;
 
 /**
@@ -487,6 +584,71 @@ typedef struct {
 } AermanNoise;
 
 /**
+ * Options of the payload estimator and of applying its estimates (the
+ * core's `PayloadConfig` and `PayloadLimits`; docs/derivations.md#payload).
+ * `aerman_payload_config_default` fills the defaults.
+ */
+typedef struct {
+  /**
+   * Forgetting time constant, s, > 0.
+   */
+  double window;
+  /**
+   * Standard deviation of a force row, N, > 0.
+   */
+  double force_noise;
+  /**
+   * Standard deviation of a moment row, N m, > 0.
+   */
+  double moment_noise;
+  /**
+   * Time constant of the differenced ω̇ and q̈ (stand-alone estimator), s, ≥ 0.
+   */
+  double rate_tau;
+  /**
+   * Convergence: σ(m) at most this, kg, > 0.
+   */
+  double mass_std;
+  /**
+   * Convergence: every σ(c) component at most this, m, > 0.
+   */
+  double com_std;
+  /**
+   * Convergence: held this long, s, ≥ 0.
+   */
+  double hold_time;
+  /**
+   * Largest rate of change of the applied mass, kg/s, > 0 (controller).
+   */
+  double mass_rate;
+  /**
+   * Largest rate of change of each component of the applied m c, kg m/s, > 0.
+   */
+  double moment_rate;
+  /**
+   * Largest mass accepted, fraction of the nominal vehicle mass, > 0.
+   */
+  double max_mass_fraction;
+  /**
+   * Largest CoM distance from the link frame's origin accepted, m, > 0.
+   */
+  double max_radius;
+  /**
+   * Dead band: accepted estimates below it are applied as no payload, kg, ≥ 0.
+   */
+  double min_mass;
+  /**
+   * Nonzero: use the moment equation too (the CoM's horizontal
+   * projection at hover); zero: force only.
+   */
+  uint32_t use_moment;
+  /**
+   * Unused, keep zero (explicit padding).
+   */
+  uint32_t reserved;
+} AermanPayloadConfig;
+
+/**
  * Controller options; `aerman_config_default` fills the defaults. The
  * core checks them (ranges as documented at each field).
  */
@@ -548,6 +710,21 @@ typedef struct {
    * (yaw), ≥ 0; 0 = no integral. Default 2.0.
    */
   double integral_limit;
+  /**
+   * Nonzero: identify a payload inside the step (needs the specific
+   * force) and fly with its converged estimates
+   * (docs/derivations.md#payload); zero (default): as before.
+   */
+  uint32_t identify_payload;
+  /**
+   * The link holding the payload, 1-based; 0 = the last.
+   */
+  uint32_t payload_link;
+  /**
+   * Options of the estimator and of applying its estimates; read only
+   * with `identify_payload`.
+   */
+  AermanPayloadConfig payload;
 } AermanConfig;
 
 /**
@@ -896,6 +1073,121 @@ typedef struct {
 } AermanDiagnostics;
 
 /**
+ * The payload a controller flies with.
+ */
+typedef struct {
+  /**
+   * Mass, kg (0 = the nominal model).
+   */
+  double mass;
+  /**
+   * CoM in the frame of the link's `com`, m.
+   */
+  double com[3];
+  /**
+   * The holding link, 1-based; 0 = no payload.
+   */
+  uint32_t link;
+} AermanPayload;
+
+/**
+ * A payload estimate (`PayloadEstimate` of the core): θ = (m, m c).
+ */
+typedef struct {
+  /**
+   * Mass, kg.
+   */
+  double mass;
+  /**
+   * CoM in the frame of the link's `com`, m (zero below 0.01 kg).
+   */
+  double com[3];
+  /**
+   * θ = (m, m c): kg, kg m.
+   */
+  double theta[4];
+  /**
+   * Covariance of θ, row-major 4×4.
+   */
+  double covariance[16];
+  /**
+   * σ(m), kg.
+   */
+  double mass_std;
+  /**
+   * σ(c) per component, m.
+   */
+  double com_std[3];
+  /**
+   * How long the convergence criterion has held, s.
+   */
+  double converged_for;
+  /**
+   * Nonzero: converged (σ(m), σ(c) below their thresholds for `hold_time`).
+   */
+  uint32_t converged;
+  /**
+   * `AERMAN_PAYLOAD_STATUS_*` bits (0 = the update was applied).
+   */
+  uint32_t status;
+  /**
+   * The refused input (an `AermanInput`, or `AERMAN_INPUT_N_JOINTS`), else
+   * `AERMAN_INPUT_NONE`.
+   */
+  int32_t error_input;
+  /**
+   * What is wrong with it, or `AERMAN_ERROR_KIND_NONE`.
+   */
+  int32_t error_kind;
+} AermanPayloadEstimate;
+
+/**
+ * Opaque stand-alone payload estimator, allocated by the caller, written
+ * only by `aerman_payload_estimator_init`; holds no pointers.
+ */
+typedef struct {
+  /**
+   * Opaque: never read or write these words directly.
+   */
+  uint64_t words[AERMAN_PAYLOAD_ESTIMATOR_WORDS];
+} AermanPayloadEstimator;
+
+/**
+ * Status bits of one payload update (0 = applied).
+ */
+typedef uint32_t PayloadStatus;
+/**
+ * The update was applied.
+ */
+#define PAYLOAD_STATUS_OK 0
+/**
+ * An input was refused (`PayloadEstimate::error` names it); the
+ * estimate is unchanged.
+ */
+#define PAYLOAD_STATUS_INPUT_REJECTED 1
+/**
+ * Pitch at ±π/2; the estimate is unchanged.
+ */
+#define PAYLOAD_STATUS_GIMBAL_LOCK (1 << 1)
+/**
+ * A non-finite regressor, residual or innovation variance; the
+ * estimate is unchanged.
+ */
+#define PAYLOAD_STATUS_NUMERIC_FAULT (1 << 2)
+/**
+ * No specific force; the estimate is unchanged.
+ */
+#define PAYLOAD_STATUS_NO_SPECIFIC_FORCE (1 << 3)
+/**
+ * No rotor speeds given yet; the estimate is unchanged.
+ */
+#define PAYLOAD_STATUS_NO_ROTOR_SPEEDS (1 << 4)
+/**
+ * The first update only primes the differences; unchanged.
+ */
+#define PAYLOAD_STATUS_PRIMING (1 << 5)
+
+/**
  * Status bits of one control step (0 = nominal).
  */
 typedef uint32_t AermanStatus;
@@ -936,6 +1228,12 @@ typedef uint32_t AermanStatus;
  * command was computed as usual.
  */
 #define AERMAN_STATUS_ESTIMATOR_SKIPPED (1 << 7)
+/**
+ * A converged payload estimate outside the physical bounds
+ * (`ControllerConfig::payload_limits`) was refused; the payload in use
+ * is unchanged (`identify_payload`).
+ */
+#define AERMAN_STATUS_PAYLOAD_REJECTED (1 << 8)
 
 #ifdef __cplusplus
 extern "C" {
@@ -1011,6 +1309,92 @@ AermanCode aerman_controller_diagnostics(const AermanController *ctrl, AermanDia
  * As for `aerman_controller_step`.
  */
 AermanCode aerman_controller_reset(AermanController *ctrl);
+
+/**
+ * Fill `out` with the core's default payload options (window 2 s, force
+ * 0.5 N, moment 0.05 N m, moment rows on, converged at σ(m) ≤ 5 g and
+ * σ(c) ≤ 5 mm for 0.5 s; applied at ≤ 0.2 kg/s and 0.02 kg m/s, up to half
+ * the vehicle's mass and 0.5 m, dead band 0.02 kg).
+ *
+ * # Safety
+ * `out` must be NULL or point to writable memory for an `AermanPayloadConfig`.
+ */
+AermanCode aerman_payload_config_default(AermanPayloadConfig *out);
+
+/**
+ * Fly with a point mass `mass` (kg) at `com` (m, in the frame of link
+ * `link`'s `com`; `link` 1-based, 0 = the last): from the next step the
+ * controller uses exactly its nominal model with that payload folded in
+ * (`mass` 0 = the nominal model). `AERMAN_CODE_INVALID_MODEL` with `error`
+ * filled when refused (a negative or non-finite mass, a non-finite CoM, a
+ * link out of range); nothing changes then.
+ *
+ * # Safety
+ * `ctrl` as for `aerman_controller_step`; `com` must be NULL or point to 3
+ * readable doubles; `error` must be NULL or writable.
+ */
+AermanCode aerman_controller_set_payload(AermanController *ctrl,
+                                         double mass,
+                                         const double (*com)[3],
+                                         uint32_t link,
+                                         AermanError *error);
+
+/**
+ * The payload the controller flies with (`link` 0 = none).
+ *
+ * # Safety
+ * `ctrl` as for `aerman_controller_diagnostics`; `out` NULL or writable.
+ */
+AermanCode aerman_controller_payload(const AermanController *ctrl, AermanPayload *out);
+
+/**
+ * The controller's payload estimate now (`identify_payload`; the prior
+ * without it), relative to its nominal model.
+ *
+ * # Safety
+ * As for `aerman_controller_payload`.
+ */
+AermanCode aerman_controller_payload_estimate(const AermanController *ctrl,
+                                              AermanPayloadEstimate *out);
+
+/**
+ * Validate the model, `dt` (s), `link` (1-based, 0 = the last) and the
+ * options and initialise `est` (nominal model: without the payload). On
+ * failure `est` is marked uninitialised and `error` says what was refused.
+ *
+ * # Safety
+ * `est` must be NULL or point to `AERMAN_PAYLOAD_ESTIMATOR_SIZE` writable
+ * bytes, 8-byte aligned; `model`, `config` NULL or readable; `error` NULL
+ * or writable.
+ */
+AermanCode aerman_payload_estimator_init(AermanPayloadEstimator *est,
+                                         const AermanModelParams *model,
+                                         double dt,
+                                         uint32_t link,
+                                         const AermanPayloadConfig *config,
+                                         AermanError *error);
+
+/**
+ * One update from a measurement (`has_specific_force` required; without
+ * `has_rotor_speeds` the last ones given are used; without `has_qdd` q̈ is
+ * differenced). `out` is always written; a bad update leaves the estimate
+ * unchanged and says why in `out.status`.
+ *
+ * # Safety
+ * `est` as at `aerman_payload_estimator_init`, not used concurrently;
+ * `meas` NULL or readable; `out` NULL or writable.
+ */
+AermanCode aerman_payload_estimator_update(AermanPayloadEstimator *est,
+                                           const AermanMeasurement *meas,
+                                           AermanPayloadEstimate *out);
+
+/**
+ * Back to the prior (no payload).
+ *
+ * # Safety
+ * As for `aerman_payload_estimator_update`.
+ */
+AermanCode aerman_payload_estimator_reset(AermanPayloadEstimator *est);
 
 #ifdef __cplusplus
 }  // extern "C"

@@ -390,8 +390,7 @@ impl Model {
             .get(j)
             .copied()
             .ok_or(ModelError::new(Field::ArmLinks, ErrorKind::BadRange))?;
-        let folded = payload_link(&l, mass, com, j)?;
-        check_link(&folded, j)?;
+        let folded = folded_link(&l, mass, com, j)?;
         self.replace_link(j, &folded);
         Ok(())
     }
@@ -414,6 +413,18 @@ impl Model {
 /// `d` gives the point-mass inertia `m (|d|² 1 − d dᵀ)` per unit mass.
 fn point_inertia(d: &Vec3) -> Mat3 {
     Mat3::identity() * d.norm_squared() - d * d.transpose()
+}
+
+/// [`payload_link`], checked as [`Model::new`] checks a link.
+pub(crate) fn folded_link(
+    l: &LinkParams,
+    mass: Real,
+    com: &Vec3,
+    j: usize,
+) -> Result<LinkParams, ModelError> {
+    let folded = payload_link(l, mass, com, j)?;
+    check_link(&folded, j)?;
+    Ok(folded)
 }
 
 /// Link `l` with the point mass `mass` at `com` (Σ_j) folded in

@@ -39,7 +39,7 @@ pub(crate) const NO_ERROR: AermanError = AermanError {
 };
 
 /// A core model error in C: the field, its link and the kind.
-fn model_error(e: ModelError) -> AermanError {
+pub(crate) fn model_error(e: ModelError) -> AermanError {
     AermanError {
         field: e.field as i32,
         link: e.link,
@@ -134,6 +134,9 @@ pub fn default_config() -> AermanConfig {
         max_position_error: c.max_position_error,
         integral_gain: c.integral_gain,
         integral_limit: c.integral_limit,
+        identify_payload: u32::from(c.identify_payload),
+        payload_link: c.payload_link,
+        payload: crate::payload::default_payload_config(),
     }
 }
 
@@ -164,10 +167,24 @@ pub fn controller_from_params(
         integral_limit: c.integral_limit,
         ..ControllerConfig::default()
     };
+    // The payload options count only with `identify_payload` (a config
+    // zeroed by hand, identification off, builds as before them).
+    let cfg = if c.identify_payload != 0 {
+        let (payload, payload_limits) = crate::payload::payload_options(&c.payload);
+        ControllerConfig {
+            identify_payload: true,
+            payload_link: c.payload_link,
+            payload,
+            payload_limits,
+            ..cfg
+        }
+    } else {
+        cfg
+    };
     Controller::new(&model, &GainMatrix::from_row_slice(&g.k), cfg).map_err(config_error)
 }
 
-fn measurement(m: &AermanMeasurement) -> Measurement {
+pub(crate) fn measurement(m: &AermanMeasurement) -> Measurement {
     Measurement {
         position_n: v3(&m.position),
         velocity_n: v3(&m.velocity),

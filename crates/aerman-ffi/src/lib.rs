@@ -49,12 +49,14 @@ macro_rules! take {
 mod abi;
 mod checks;
 mod convert;
+mod payload;
 mod types;
 
 pub use abi::*;
 pub use convert::{
     controller_from_params, default_config, diagnostics, model_from_params, step_controller,
 };
+pub use payload::*;
 pub use types::*;
 
 /// Size in bytes of the Rust state inside an [`AermanController`].

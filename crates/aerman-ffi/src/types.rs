@@ -208,6 +208,15 @@ pub struct AermanConfig {
     /// Largest integral contribution per axis, m/s² (x, y, z) and rad/s²
     /// (yaw), ≥ 0; 0 = no integral. Default 2.0.
     pub integral_limit: f64,
+    /// Nonzero: identify a payload inside the step (needs the specific
+    /// force) and fly with its converged estimates
+    /// (docs/derivations.md#payload); zero (default): as before.
+    pub identify_payload: u32,
+    /// The link holding the payload, 1-based; 0 = the last.
+    pub payload_link: u32,
+    /// Options of the estimator and of applying its estimates; read only
+    /// with `identify_payload`.
+    pub payload: crate::payload::AermanPayloadConfig,
 }
 
 /// What the vehicle measures at one instant.

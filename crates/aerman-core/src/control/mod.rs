@@ -36,10 +36,11 @@ pub use reference::thrust_attitude;
 use crate::allocation::{Allocator, Saturation, Wrench, N_ROTORS};
 use crate::arm::ArmKinematics;
 use crate::dynamics::spatial_inertia;
+use crate::error::Field;
 use crate::error::{ConfigError, ConfigOption, ErrorKind, InputError, ModelError};
 use crate::estimator::joints;
 use crate::estimator::{DisturbanceEstimator, Estimate, Measurement};
-use crate::model::{LinkParams, Model};
+use crate::model::{folded_link, LinkParams, Model};
 use crate::payload::COM_MASS_FLOOR;
 use crate::payload::{PayloadEstimate, PayloadFilter, PayloadInputs, PayloadStatus, Theta};
 use crate::rotation::EulerTrig;
@@ -301,7 +302,8 @@ impl Controller {
     }
 
     /// The nominal model with `mass` at `com` on link `j` (0-based), `theta`
-    /// recorded as the payload in use; one model copy on the stack.
+    /// recorded as the payload in use; in place (no model copy), the
+    /// result equal to `nominal.with_payload` bit for bit.
     fn apply_payload(
         &mut self,
         j: usize,
@@ -309,22 +311,31 @@ impl Controller {
         com: &Vec3,
         theta: &Theta,
     ) -> Result<(), ModelError> {
-        let mut m = *self.estimator.model();
-        if let Some((k, l)) = &self.payload_nominal {
+        let previous = self.payload_nominal;
+        let m = self.estimator.model_mut();
+        let nominal_link = match previous {
+            Some((k, l)) if k == j => l,
+            _ => m
+                .links()
+                .get(j)
+                .copied()
+                .ok_or(ModelError::new(Field::ArmLinks, ErrorKind::BadRange))?,
+        };
+        let folded = folded_link(&nominal_link, mass, com, j)?;
+        if let Some((k, l)) = &previous {
             m.replace_link(*k, l);
         }
-        let nominal_link = m.links().get(j).copied();
-        m.fold_payload(j, mass, com)?;
-        self.estimator.set_model(&m);
+        m.replace_link(j, &folded);
         let ms = m.mass_total();
+        let hover = hover_speeds(&self.allocator, m);
         self.position.set_mass(ms);
         self.reference.set_mass(ms);
-        self.hover_speeds = hover_speeds(&self.allocator, &m);
+        self.hover_speeds = hover;
         if mass == 0.0 {
             self.payload_nominal = None;
             self.payload_theta = Theta::zeros();
         } else {
-            self.payload_nominal = nominal_link.map(|l| (j, l));
+            self.payload_nominal = Some((j, nominal_link));
             self.payload_theta = *theta;
         }
         Ok(())

@@ -204,11 +204,12 @@ impl DisturbanceEstimator {
         self.initialised = false;
     }
 
-    /// Use `model` from the next update on, the filters keeping their state:
-    /// the same platform with other link inertias (a payload folded in by
-    /// `Model::with_payload`; the caller keeps the rotors and the arm).
-    pub(crate) fn set_model(&mut self, model: &Model) {
-        self.model = *model;
+    /// The model, to change in place from the next update on, the filters
+    /// keeping their state: the same platform with other link inertias (a
+    /// payload folded in, `Controller::set_payload`; the caller keeps the
+    /// rotors and the joints).
+    pub(crate) fn model_mut(&mut self) -> &mut Model {
+        &mut self.model
     }
 
     /// The platform.
