@@ -16,7 +16,10 @@
 //! type documented field by field; the physics is in `regressor.rs`, the
 //! tests in `tests.rs`.
 
+mod fold;
 pub mod regressor;
+
+pub(crate) use fold::folded_link;
 
 use crate::allocation::{Allocator, RotorVec};
 use crate::arm::ArmKinematics;
