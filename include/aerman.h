@@ -26,6 +26,12 @@
 typedef double AermanReal;
 
 /**
+ * Size in bytes of an `AermanController` (checked at compile time to hold
+ * the Rust state).
+ */
+#define AERMAN_CONTROLLER_SIZE 16384
+
+/**
  * Payload update status bits (the core's `PayloadStatus`).
  */
 #define AERMAN_PAYLOAD_STATUS_OK PayloadStatus_OK
@@ -63,7 +69,7 @@ typedef double AermanReal;
 /**
  * Size in bytes of an `AermanPayloadEstimator`.
  */
-#define AERMAN_PAYLOAD_ESTIMATOR_SIZE 4096
+#define AERMAN_PAYLOAD_ESTIMATOR_SIZE 6144
 
 /**
  * `AermanPayloadEstimator` is this many 64-bit words (8-byte aligned).
@@ -76,20 +82,15 @@ typedef double AermanReal;
 #define AERMAN_MAX_LINKS 7
 
 /**
- * Number of rotors (eq22 order).
+ * Largest number of rotors (the size of the rotor arrays; a model uses
+ * its rotor count of them, the rest are zero).
  */
-#define AERMAN_N_ROTORS 6
+#define AERMAN_MAX_ROTORS 8
 
 /**
  * Largest `AermanConfig.delay_steps`.
  */
 #define AERMAN_MAX_DELAY_STEPS 32
-
-/**
- * Size in bytes of an `AermanController` (checked at compile time to hold
- * the Rust state).
- */
-#define AERMAN_CONTROLLER_SIZE 12288
 
 /**
  * Required alignment in bytes of an `AermanController`.
@@ -260,6 +261,22 @@ typedef enum {
    * Rotor slew-rate limit, rad/s² (> 0, +∞ = none).
    */
   AERMAN_FIELD_ROTOR_SLEW_RATE,
+  /**
+   * The number of rotors of a geometry (4..=`MAX_ROTORS`).
+   */
+  AERMAN_FIELD_ROTOR_COUNT,
+  /**
+   * A rotor's position in Σ_B, m (`link` = the rotor index).
+   */
+  AERMAN_FIELD_ROTOR_POSITION,
+  /**
+   * A rotor's thrust axis in Σ_B, unit (`link` = the rotor index).
+   */
+  AERMAN_FIELD_ROTOR_AXIS,
+  /**
+   * A rotor's spin, ±1 (`link` = the rotor index).
+   */
+  AERMAN_FIELD_ROTOR_SPIN,
 } AermanField;
 
 /**
@@ -505,7 +522,7 @@ typedef enum {
    */
   AERMAN_ERROR_KIND_NOT_ROTATION,
   /**
-   * Count outside `1..=MAX_LINKS`.
+   * Count outside `1..=MAX_LINKS` (links) or `4..=MAX_ROTORS` (rotors).
    */
   AERMAN_ERROR_KIND_BAD_COUNT,
   /**
@@ -522,6 +539,10 @@ typedef enum {
    * Pitch at ±π/2, where T(Φ) is singular.
    */
   AERMAN_ERROR_KIND_GIMBAL_LOCK,
+  /**
+   * Must be a unit vector (a rotor axis) or ±1 (a spin).
+   */
+  AERMAN_ERROR_KIND_NOT_UNIT,
 } AermanErrorKind;
 
 /**
@@ -592,51 +613,51 @@ typedef struct {
   /**
    * Forgetting time constant, s, > 0.
    */
-  double window;
+  AermanReal window;
   /**
    * Standard deviation of a force row, N, > 0.
    */
-  double force_noise;
+  AermanReal force_noise;
   /**
    * Standard deviation of a moment row, N m, > 0.
    */
-  double moment_noise;
+  AermanReal moment_noise;
   /**
    * Time constant of the differenced ω̇ and q̈ (stand-alone estimator), s, ≥ 0.
    */
-  double rate_tau;
+  AermanReal rate_tau;
   /**
    * Convergence: σ(m) at most this, kg, > 0.
    */
-  double mass_std;
+  AermanReal mass_std;
   /**
    * Convergence: every σ(c) component at most this, m, > 0.
    */
-  double com_std;
+  AermanReal com_std;
   /**
    * Convergence: held this long, s, ≥ 0.
    */
-  double hold_time;
+  AermanReal hold_time;
   /**
    * Largest rate of change of the applied mass, kg/s, > 0 (controller).
    */
-  double mass_rate;
+  AermanReal mass_rate;
   /**
    * Largest rate of change of each component of the applied m c, kg m/s, > 0.
    */
-  double moment_rate;
+  AermanReal moment_rate;
   /**
    * Largest mass accepted, fraction of the nominal vehicle mass, > 0.
    */
-  double max_mass_fraction;
+  AermanReal max_mass_fraction;
   /**
    * Largest CoM distance from the link frame's origin accepted, m, > 0.
    */
-  double max_radius;
+  AermanReal max_radius;
   /**
    * Dead band: accepted estimates below it are applied as no payload, kg, ≥ 0.
    */
-  double min_mass;
+  AermanReal min_mass;
   /**
    * Nonzero: use the moment equation too (the CoM's horizontal
    * projection at hover); zero: force only.
@@ -656,7 +677,7 @@ typedef struct {
   /**
    * Loop step, s, in (0, 1].
    */
-  double dt;
+  AermanReal dt;
   /**
    * Nonzero: compensate the estimated disturbance (eq24, eq28).
    */
@@ -673,17 +694,17 @@ typedef struct {
   /**
    * Largest desired tilt, rad, in (0, 1.5).
    */
-  double max_tilt;
+  AermanReal max_tilt;
   /**
    * Time constant of the filtered differences (desired attitude
    * acceleration, rate of F̂_dis), s, ≥ 0.
    */
-  double derivative_tau;
+  AermanReal derivative_tau;
   /**
    * Time constant of the low-pass on the estimated acceleration fed
    * forward into the desired attitude rate, s, ≥ 0.
    */
-  double accel_tau;
+  AermanReal accel_tau;
   /**
    * Nonzero: also cancel the estimator's unmodelled wrench (bias states,
    * a disturbance observer) along with F̂_dis, τ̂_dis (needs `compensate`).
@@ -698,18 +719,18 @@ typedef struct {
    * Largest position error fed to the gain, m, > 0 (a far setpoint is
    * approached at a bounded speed instead of overshooting).
    */
-  double max_position_error;
+  AermanReal max_position_error;
   /**
    * Integral action on x, y, z and yaw, as a fraction of each axis'
    * `k_p k_d` of the gain, in [0, 1); 0 = none (the paper's eq32: what a
    * struct zeroed by hand gets; `aerman_config_default` gives 0.2).
    */
-  double integral_gain;
+  AermanReal integral_gain;
   /**
    * Largest integral contribution per axis, m/s² (x, y, z) and rad/s²
    * (yaw), ≥ 0; 0 = no integral. Default 2.0.
    */
-  double integral_limit;
+  AermanReal integral_limit;
   /**
    * Nonzero: identify a payload inside the step (needs the specific
    * force) and fly with its converged estimates
@@ -739,31 +760,31 @@ typedef struct {
   /**
    * DH `a`, m.
    */
-  double a;
+  AermanReal a;
   /**
    * DH `alpha`, rad.
    */
-  double alpha;
+  AermanReal alpha;
   /**
    * DH `d`, m.
    */
-  double d;
+  AermanReal d;
   /**
    * Offset added to the joint angle, rad.
    */
-  double theta_offset;
+  AermanReal theta_offset;
   /**
    * Mass, kg, ≥ 0 (a massless link has a zero inertia).
    */
-  double mass;
+  AermanReal mass;
   /**
    * CoM in the link frame, m.
    */
-  double com[3];
+  AermanReal com[3];
   /**
    * Inertia about the CoM in the link frame, kg m², row-major.
    */
-  double inertia[9];
+  AermanReal inertia[9];
   /**
    * Nonzero: `placement_rotation` and `placement_translation` are used.
    */
@@ -771,58 +792,85 @@ typedef struct {
   /**
    * Rotation of the placement in the previous link's frame, row-major.
    */
-  double placement_rotation[9];
+  AermanReal placement_rotation[9];
   /**
    * Translation of the placement in the previous link's frame, m.
    */
-  double placement_translation[3];
+  AermanReal placement_translation[3];
 } AermanLink;
 
 /**
- * The platform: UAV, hex-rotor (eq22 layout) and arm. Validated by
+ * One rotor of a general geometry (`AermanModelParams.rotor_count` > 0).
+ */
+typedef struct {
+  /**
+   * Hub position in the body frame (FRD), m.
+   */
+  AermanReal position[3];
+  /**
+   * Unit thrust direction in the body frame; all zero = `[0, 0, -1]`.
+   */
+  AermanReal axis[3];
+  /**
+   * +1 or -1, the sign of the reaction torque (eq22's s_i); 0 = +1.
+   */
+  AermanReal spin;
+  /**
+   * This rotor's `c_T`, N/(rad/s)²; 0 = `rotor_thrust_coeff`.
+   */
+  AermanReal thrust_coeff;
+  /**
+   * This rotor's `c_tau`, N m/(rad/s)²; 0 = `rotor_torque_coeff`.
+   */
+  AermanReal torque_coeff;
+} AermanRotor;
+
+/**
+ * The platform: UAV, rotors (eq22 hexarotor or a general geometry) and
+ * arm. Validated by
  * `aerman_controller_init` / `aerman_model_check`.
  */
 typedef struct {
   /**
    * `g`, m/s² (NED, +z down).
    */
-  double gravity;
+  AermanReal gravity;
   /**
    * UAV mass `m_b`, kg.
    */
-  double uav_mass;
+  AermanReal uav_mass;
   /**
    * UAV inertia about its CoM in the body frame, kg m², row-major.
    */
-  double uav_inertia[9];
+  AermanReal uav_inertia[9];
   /**
    * Rotor distance `d` from the centre, m.
    */
-  double rotor_arm_length;
+  AermanReal rotor_arm_length;
   /**
    * `c_T`, N/(rad/s)².
    */
-  double rotor_thrust_coeff;
+  AermanReal rotor_thrust_coeff;
   /**
    * `c_tau`, N m/(rad/s)².
    */
-  double rotor_torque_coeff;
+  AermanReal rotor_torque_coeff;
   /**
    * rad/s.
    */
-  double rotor_min_speed;
+  AermanReal rotor_min_speed;
   /**
    * rad/s.
    */
-  double rotor_max_speed;
+  AermanReal rotor_max_speed;
   /**
    * Origin of the arm's base frame in the body frame, m.
    */
-  double base_position[3];
+  AermanReal base_position[3];
   /**
    * Orientation of the arm's base frame in the body frame, row-major.
    */
-  double base_rotation[9];
+  AermanReal base_rotation[9];
   /**
    * Number of links used, `1..=AERMAN_MAX_LINKS`.
    */
@@ -835,12 +883,21 @@ typedef struct {
    * Time constant of each rotor's first-order speed lag, s, ≥ 0;
    * 0 = ideal rotors (the speed is the command).
    */
-  double rotor_time_constant;
+  AermanReal rotor_time_constant;
   /**
    * Largest rate of change of a rotor's speed, rad/s², > 0; 0 = no limit
    * (so a zero-initialised struct means ideal rotors).
    */
-  double rotor_slew_rate;
+  AermanReal rotor_slew_rate;
+  /**
+   * Number of rotors of a general geometry, 4..=`AERMAN_MAX_ROTORS`, in
+   * `rotors`; 0 = the eq22 hexarotor of `rotor_arm_length`.
+   */
+  uint32_t rotor_count;
+  /**
+   * The rotors; entries past `rotor_count` are ignored.
+   */
+  AermanRotor rotors[AERMAN_MAX_ROTORS];
 } AermanModelParams;
 
 /**
@@ -884,7 +941,7 @@ typedef struct {
  * columns (e_p, e_v, e_Φ, e_Φ̇), each x,y,z / φ,θ,ψ.
  */
 typedef struct {
-  double k[72];
+  AermanReal k[72];
 } AermanGains;
 
 /**
@@ -894,40 +951,40 @@ typedef struct {
   /**
    * NED position of the UAV's CoM, m.
    */
-  double position[3];
+  AermanReal position[3];
   /**
    * NED velocity, m/s.
    */
-  double velocity[3];
+  AermanReal velocity[3];
   /**
    * Euler angles (roll, pitch, yaw), rad.
    */
-  double euler[3];
+  AermanReal euler[3];
   /**
    * Gyro, body frame, rad/s.
    */
-  double body_rate[3];
+  AermanReal body_rate[3];
   /**
    * Joint angles, rad (first `n_joints` used).
    */
-  double q[AERMAN_MAX_LINKS];
+  AermanReal q[AERMAN_MAX_LINKS];
   /**
    * Joint rates, rad/s.
    */
-  double qd[AERMAN_MAX_LINKS];
+  AermanReal qd[AERMAN_MAX_LINKS];
   /**
    * Known joint accelerations (planner), rad/s²; used if `has_qdd`.
    */
-  double qdd[AERMAN_MAX_LINKS];
+  AermanReal qdd[AERMAN_MAX_LINKS];
   /**
    * Accelerometer specific force, body frame, m/s²; used if `has_specific_force`.
    */
-  double specific_force[3];
+  AermanReal specific_force[3];
   /**
    * Rotor speeds acting over the last step, rad/s; used if
    * `has_rotor_speeds`, else the controller's own last command.
    */
-  double rotor_speeds[AERMAN_N_ROTORS];
+  AermanReal rotor_speeds[AERMAN_MAX_ROTORS];
   /**
    * Number of joints filled in; must equal the model's `n_links`.
    */
@@ -944,21 +1001,21 @@ typedef struct {
   /**
    * NED position, m.
    */
-  double position[3];
+  AermanReal position[3];
   /**
    * NED velocity, m/s.
    */
-  double velocity[3];
+  AermanReal velocity[3];
   /**
    * NED acceleration, m/s².
    */
-  double accel[3];
+  AermanReal accel[3];
   /**
    * Yaw, rad; its rate (rad/s) and acceleration (rad/s²).
    */
-  double yaw;
-  double yaw_rate;
-  double yaw_accel;
+  AermanReal yaw;
+  AermanReal yaw_rate;
+  AermanReal yaw_accel;
 } AermanSetpoint;
 
 /**
@@ -966,9 +1023,14 @@ typedef struct {
  */
 typedef struct {
   /**
-   * Rotor speeds, rad/s, eq22 order, within [min_speed, max_speed].
+   * Rotor speeds, rad/s, rotor order, within [min_speed, max_speed] (a
+   * failed rotor at min_speed); entries past `rotor_count` are 0.
    */
-  double rotor_speeds[AERMAN_N_ROTORS];
+  AermanReal rotor_speeds[AERMAN_MAX_ROTORS];
+  /**
+   * The model's number of rotors.
+   */
+  uint32_t rotor_count;
   /**
    * `AERMAN_STATUS_*` bits (0 = nominal).
    */
@@ -1011,41 +1073,53 @@ typedef struct {
  * Everything the last step produced (all zero before the first step).
  */
 typedef struct {
-  double rotor_speeds[AERMAN_N_ROTORS];
+  AermanReal rotor_speeds[AERMAN_MAX_ROTORS];
   /**
    * The safe hover command, rad/s.
    */
-  double hover_speeds[AERMAN_N_ROTORS];
+  AermanReal hover_speeds[AERMAN_MAX_ROTORS];
+  /**
+   * The model's number of rotors.
+   */
+  uint32_t rotor_count;
+  /**
+   * Bit i set: rotor i healthy (`aerman_controller_set_rotor_health`).
+   */
+  uint32_t rotor_health;
+  /**
+   * `AERMAN_LOST_*` bits: the axes lost at hover with that health.
+   */
+  uint32_t lost_axes;
   /**
    * Outer-loop virtual input ν1, m/s², NED.
    */
-  double nu1[3];
+  AermanReal nu1[3];
   /**
    * Attitude virtual input ν2, rad/s².
    */
-  double nu2[3];
+  AermanReal nu2[3];
   /**
    * Desired attitude, its rate and acceleration.
    */
-  double euler_d[3];
-  double euler_rate_d[3];
-  double euler_accel_d[3];
+  AermanReal euler_d[3];
+  AermanReal euler_rate_d[3];
+  AermanReal euler_accel_d[3];
   /**
    * Demanded thrust, N.
    */
-  double thrust;
+  AermanReal thrust;
   /**
    * Demanded body torque, N m, and its eq28 terms.
    */
-  double torque[3];
-  double torque_linearising[3];
-  double torque_gyro[3];
-  double torque_compensation[3];
+  AermanReal torque[3];
+  AermanReal torque_linearising[3];
+  AermanReal torque_gyro[3];
+  AermanReal torque_compensation[3];
   /**
    * Estimated F_dis (NED, N) and τ_dis (body, N m).
    */
-  double f_dis_hat[3];
-  double tau_dis_hat[3];
+  AermanReal f_dis_hat[3];
+  AermanReal tau_dis_hat[3];
   /**
    * What allocation did not deliver (the core's `Saturation`).
    */
@@ -1053,7 +1127,7 @@ typedef struct {
   /**
    * The 12-state error (e_p, e_v, e_Φ, e_Φ̇).
    */
-  double x[12];
+  AermanReal x[12];
   /**
    * As in `AermanOutput`.
    */
@@ -1064,12 +1138,12 @@ typedef struct {
    * Rotor speeds the rotor model predicts delivered over the step, rad/s
    * (the command itself for ideal rotors).
    */
-  double delivered_speeds[AERMAN_N_ROTORS];
+  AermanReal delivered_speeds[AERMAN_MAX_ROTORS];
   /**
    * Integral contributions used in the step: x, y, z in m/s² (NED, in
    * ν1), yaw in rad/s² (in ν2).
    */
-  double integral[4];
+  AermanReal integral[4];
 } AermanDiagnostics;
 
 /**
@@ -1079,11 +1153,11 @@ typedef struct {
   /**
    * Mass, kg (0 = the nominal model).
    */
-  double mass;
+  AermanReal mass;
   /**
    * CoM in the frame of the link's `com`, m.
    */
-  double com[3];
+  AermanReal com[3];
   /**
    * The holding link, 1-based; 0 = no payload.
    */
@@ -1097,31 +1171,31 @@ typedef struct {
   /**
    * Mass, kg.
    */
-  double mass;
+  AermanReal mass;
   /**
    * CoM in the frame of the link's `com`, m (zero below 0.01 kg).
    */
-  double com[3];
+  AermanReal com[3];
   /**
    * θ = (m, m c): kg, kg m.
    */
-  double theta[4];
+  AermanReal theta[4];
   /**
    * Covariance of θ, row-major 4×4.
    */
-  double covariance[16];
+  AermanReal covariance[16];
   /**
    * σ(m), kg.
    */
-  double mass_std;
+  AermanReal mass_std;
   /**
    * σ(c) per component, m.
    */
-  double com_std[3];
+  AermanReal com_std[3];
   /**
    * How long the convergence criterion has held, s.
    */
-  double converged_for;
+  AermanReal converged_for;
   /**
    * Nonzero: converged (σ(m), σ(c) below their thresholds for `hold_time`).
    */
@@ -1229,11 +1303,16 @@ typedef uint32_t AermanStatus;
  */
 #define AERMAN_STATUS_ESTIMATOR_SKIPPED (1 << 7)
 /**
+ * The healthy rotors cannot deliver roll, pitch and hover thrust
+ * ([`Controller::set_rotor_health`]); the output is the safe command.
+ */
+#define AERMAN_STATUS_CONTROL_LOST (1 << 8)
+/**
  * A converged payload estimate outside the physical bounds
  * (`ControllerConfig::payload_limits`) was refused; the payload in use
  * is unchanged (`identify_payload`).
  */
-#define AERMAN_STATUS_PAYLOAD_REJECTED (1 << 8)
+#define AERMAN_STATUS_PAYLOAD_REJECTED (1 << 9)
 
 #ifdef __cplusplus
 extern "C" {
@@ -1311,6 +1390,22 @@ AermanCode aerman_controller_diagnostics(const AermanController *ctrl, AermanDia
 AermanCode aerman_controller_reset(AermanController *ctrl);
 
 /**
+ * Mark failed rotors: bit i of `healthy` set = rotor i healthy (bits past
+ * the rotor count ignored; `0xFFFFFFFF` = all healthy). Allocation and the
+ * estimator drop failed rotors (commanded at min_speed), the hover command
+ * is recomputed, and `lost_axes` (optional, may be NULL) receives the
+ * `AERMAN_LOST_*` bits of the axes lost at hover. When roll, pitch or
+ * thrust is lost, every step returns `AERMAN_CODE_SAFE_COMMAND` with
+ * `AERMAN_STATUS_CONTROL_LOST`.
+ *
+ * # Safety
+ * As for `aerman_controller_step`; `lost_axes` NULL or writable.
+ */
+AermanCode aerman_controller_set_rotor_health(AermanController *ctrl,
+                                              uint32_t healthy,
+                                              uint32_t *lost_axes);
+
+/**
  * Fill `out` with the core's default payload options (window 2 s, force
  * 0.5 N, moment 0.05 N m, moment rows on, converged at σ(m) ≤ 5 g and
  * σ(c) ≤ 5 mm for 0.5 s; applied at ≤ 0.2 kg/s and 0.02 kg m/s, up to half
@@ -1334,8 +1429,8 @@ AermanCode aerman_payload_config_default(AermanPayloadConfig *out);
  * readable doubles; `error` must be NULL or writable.
  */
 AermanCode aerman_controller_set_payload(AermanController *ctrl,
-                                         double mass,
-                                         const double (*com)[3],
+                                         AermanReal mass,
+                                         const AermanReal (*com)[3],
                                          uint32_t link,
                                          AermanError *error);
 
@@ -1369,7 +1464,7 @@ AermanCode aerman_controller_payload_estimate(const AermanController *ctrl,
  */
 AermanCode aerman_payload_estimator_init(AermanPayloadEstimator *est,
                                          const AermanModelParams *model,
-                                         double dt,
+                                         AermanReal dt,
                                          uint32_t link,
                                          const AermanPayloadConfig *config,
                                          AermanError *error);

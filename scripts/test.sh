@@ -21,6 +21,7 @@ cargo build -p aerman-core-f32 --release
 if rustup target list --installed 2>/dev/null | grep -qx thumbv7em-none-eabihf; then
   cargo build -p aerman-core --release --target thumbv7em-none-eabihf
   cargo build -p aerman-core-f32 --release --target thumbv7em-none-eabihf
+  cargo build -p aerman-ffi --features f32 --release --target thumbv7em-none-eabihf --target-dir target/f32
 else
   echo "thumbv7em-none-eabihf not installed: skipped (rustup target add thumbv7em-none-eabihf)"
 fi
@@ -28,6 +29,11 @@ step "Rust: API docs of the core (missing_docs denied, warnings are errors)"
 RUSTDOCFLAGS="-D warnings" cargo doc -p aerman-core --no-deps
 step "Rust: stack budget of one optimised step (release, panic = abort)"
 cargo test --release -p aerman-ffi --test stack
+step "Rust: the f32 C ABI (aerman-ffi --features f32, include/aerman_f32.h): lints, tests, stack, release library (own target dir)"
+cargo clippy -p aerman-ffi --features f32 --all-targets -- -D warnings
+cargo test -p aerman-ffi --features f32
+cargo test --release -p aerman-ffi --features f32 --target-dir target/f32 --test stack
+cargo build --release -p aerman-ffi --features f32 --target-dir target/f32
 
 step "Python: environment ($VENV)"
 if [ ! -x "$VENV/bin/python" ]; then

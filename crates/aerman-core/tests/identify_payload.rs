@@ -7,7 +7,7 @@
 // Test code: the library's no-panic lints do not apply to the harness.
 #![allow(clippy::expect_used, clippy::indexing_slicing, clippy::panic)]
 
-use aerman_core::allocation::{Allocator, RotorVec};
+use aerman_core::allocation::{Allocator, RotorVec, MAX_ROTORS};
 use aerman_core::arm::ArmKinematics;
 use aerman_core::control::{ControlStatus, Controller, ControllerConfig, GainMatrix, Setpoint};
 use aerman_core::estimator::{model_accelerations, Measurement};
@@ -44,7 +44,7 @@ fn arm(t: Real) -> ([Real; 2], [Real; 2], [Real; 2]) {
 struct Plant {
     model: Model,
     alloc: Allocator,
-    speeds: [Real; 6],
+    speeds: [Real; MAX_ROTORS],
     t: Real,
     p: Vec3,
     v: Vec3,
@@ -67,7 +67,7 @@ impl Plant {
     }
 
     /// Ideal rotors at the command, then 10 semi-implicit Euler substeps.
-    fn step(&mut self, command: &[Real; 6]) {
+    fn step(&mut self, command: &[Real; MAX_ROTORS]) {
         self.speeds = *command;
         let h = DT / 10.0;
         for _ in 0..10 {
@@ -210,7 +210,7 @@ fn an_estimate_beyond_the_bounds_is_refused_and_flagged() {
     assert!(f.controller.payload().map_or(0.0, |p| p.0) <= 0.1);
     assert!(f.rejected > 1000, "rejected {} steps", f.rejected);
     assert_eq!(
-        ControlStatus::NAMES[8],
+        ControlStatus::NAMES[9],
         (ControlStatus::PAYLOAD_REJECTED, "payload_rejected")
     );
 }

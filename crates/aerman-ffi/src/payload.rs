@@ -21,29 +21,29 @@ use core::ptr;
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AermanPayloadConfig {
     /// Forgetting time constant, s, > 0.
-    pub window: f64,
+    pub window: Real,
     /// Standard deviation of a force row, N, > 0.
-    pub force_noise: f64,
+    pub force_noise: Real,
     /// Standard deviation of a moment row, N m, > 0.
-    pub moment_noise: f64,
+    pub moment_noise: Real,
     /// Time constant of the differenced ω̇ and q̈ (stand-alone estimator), s, ≥ 0.
-    pub rate_tau: f64,
+    pub rate_tau: Real,
     /// Convergence: σ(m) at most this, kg, > 0.
-    pub mass_std: f64,
+    pub mass_std: Real,
     /// Convergence: every σ(c) component at most this, m, > 0.
-    pub com_std: f64,
+    pub com_std: Real,
     /// Convergence: held this long, s, ≥ 0.
-    pub hold_time: f64,
+    pub hold_time: Real,
     /// Largest rate of change of the applied mass, kg/s, > 0 (controller).
-    pub mass_rate: f64,
+    pub mass_rate: Real,
     /// Largest rate of change of each component of the applied m c, kg m/s, > 0.
-    pub moment_rate: f64,
+    pub moment_rate: Real,
     /// Largest mass accepted, fraction of the nominal vehicle mass, > 0.
-    pub max_mass_fraction: f64,
+    pub max_mass_fraction: Real,
     /// Largest CoM distance from the link frame's origin accepted, m, > 0.
-    pub max_radius: f64,
+    pub max_radius: Real,
     /// Dead band: accepted estimates below it are applied as no payload, kg, ≥ 0.
-    pub min_mass: f64,
+    pub min_mass: Real,
     /// Nonzero: use the moment equation too (the CoM's horizontal
     /// projection at hover); zero: force only.
     pub use_moment: u32,
@@ -100,19 +100,19 @@ pub(crate) fn default_payload_config() -> AermanPayloadConfig {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AermanPayloadEstimate {
     /// Mass, kg.
-    pub mass: f64,
+    pub mass: Real,
     /// CoM in the frame of the link's `com`, m (zero below 0.01 kg).
-    pub com: [f64; 3],
+    pub com: [Real; 3],
     /// θ = (m, m c): kg, kg m.
-    pub theta: [f64; 4],
+    pub theta: [Real; 4],
     /// Covariance of θ, row-major 4×4.
-    pub covariance: [f64; 16],
+    pub covariance: [Real; 16],
     /// σ(m), kg.
-    pub mass_std: f64,
+    pub mass_std: Real,
     /// σ(c) per component, m.
-    pub com_std: [f64; 3],
+    pub com_std: [Real; 3],
     /// How long the convergence criterion has held, s.
-    pub converged_for: f64,
+    pub converged_for: Real,
     /// Nonzero: converged (σ(m), σ(c) below their thresholds for `hold_time`).
     pub converged: u32,
     /// `AERMAN_PAYLOAD_STATUS_*` bits (0 = the update was applied).
@@ -170,15 +170,15 @@ fn estimate_out(e: &PayloadEstimate) -> AermanPayloadEstimate {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AermanPayload {
     /// Mass, kg (0 = the nominal model).
-    pub mass: f64,
+    pub mass: Real,
     /// CoM in the frame of the link's `com`, m.
-    pub com: [f64; 3],
+    pub com: [Real; 3],
     /// The holding link, 1-based; 0 = no payload.
     pub link: u32,
 }
 
 /// Size in bytes of an `AermanPayloadEstimator`.
-pub const AERMAN_PAYLOAD_ESTIMATOR_SIZE: usize = 4096;
+pub const AERMAN_PAYLOAD_ESTIMATOR_SIZE: usize = 6144;
 /// `AermanPayloadEstimator` is this many 64-bit words (8-byte aligned).
 pub const AERMAN_PAYLOAD_ESTIMATOR_WORDS: usize = AERMAN_PAYLOAD_ESTIMATOR_SIZE / 8;
 
@@ -265,8 +265,8 @@ pub unsafe extern "C" fn aerman_payload_config_default(
 #[no_mangle]
 pub unsafe extern "C" fn aerman_controller_set_payload(
     ctrl: *mut AermanController,
-    mass: f64,
-    com: *const [f64; 3],
+    mass: Real,
+    com: *const [Real; 3],
     link: u32,
     error: *mut AermanError,
 ) -> AermanCode {
@@ -348,7 +348,7 @@ pub unsafe extern "C" fn aerman_controller_payload_estimate(
 pub unsafe extern "C" fn aerman_payload_estimator_init(
     est: *mut AermanPayloadEstimator,
     model: *const AermanModelParams,
-    dt: f64,
+    dt: Real,
     link: u32,
     config: *const AermanPayloadConfig,
     error: *mut AermanError,

@@ -69,8 +69,8 @@ fn steps_allocate_nothing() {
                 .map(|k| {
                     let mut c = common::measurement(&measurement(m, k), m.n_links());
                     match k % 250 {
-                        17 => c.euler[0] = f64::NAN,
-                        42 => c.euler[1] = std::f64::consts::FRAC_PI_2,
+                        17 => c.euler[0] = Real::NAN,
+                        42 => c.euler[1] = common::r(std::f64::consts::FRAC_PI_2),
                         99 => c.n_joints += 1,
                         _ => {}
                     }
@@ -85,7 +85,8 @@ fn steps_allocate_nothing() {
     let sp = common::setpoint(&setpoint());
     let mut states = [common::zeroed_state(), common::zeroed_state()];
     let mut out = AermanOutput {
-        rotor_speeds: [0.0; 6],
+        rotor_speeds: [0.0; 8],
+        rotor_count: 0,
         status: 0,
         error_input: AERMAN_INPUT_NONE,
         error_kind: AERMAN_ERROR_KIND_NONE,

@@ -146,7 +146,7 @@ fn the_standalone_estimator_equals_the_core() {
     let mut core = PayloadEstimator::new(&model, 1e-3, None, PayloadConfig::default()).unwrap();
     for k in 0..300 {
         let mut m = measurement(&model, k);
-        m.rotor_speeds = Some([620.0 + k as f64 * 0.01; 6]);
+        m.rotor_speeds = Some([620.0 + k as f64 * 0.01; aerman_core::allocation::MAX_ROTORS]);
         let cm = common::measurement(&m, 2);
         // SAFETY: valid pointers; `out` written on OK (asserted).
         let e = unsafe {

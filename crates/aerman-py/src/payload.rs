@@ -276,6 +276,7 @@ impl PyPayloadEstimator {
         let n = self.inner.model().n_links();
         let m = measurement(
             n,
+            self.inner.model().rotors().count(),
             position,
             velocity,
             euler,

@@ -58,11 +58,13 @@ impl Controller {
             m.replace_link(*k, l);
         }
         m.replace_link(j, &folded);
-        let ms = m.mass_total();
+        let (ms, g) = (m.mass_total(), m.gravity());
         let hover = hover_speeds(&self.allocator, m);
         self.position.set_mass(ms);
         self.reference.set_mass(ms);
         self.hover_speeds = hover;
+        // The axes lost at hover depend on the weight the rotors carry.
+        self.lost = self.allocator.hover_lost(ms * g);
         if mass == 0.0 {
             self.payload_nominal = None;
             self.payload_theta = Theta::zeros();

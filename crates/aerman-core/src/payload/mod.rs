@@ -21,7 +21,7 @@ pub mod regressor;
 
 pub(crate) use fold::folded_link;
 
-use crate::allocation::{Allocator, RotorVec};
+use crate::allocation::{Allocator, RotorVec, MAX_ROTORS};
 use crate::arm::ArmKinematics;
 use crate::error::{ConfigError, ConfigOption, ErrorKind, InputError};
 use crate::estimator::{joints, JointVec, Measurement};
@@ -271,7 +271,7 @@ pub struct PayloadInputs<'a> {
     /// See `q`.
     pub qdd: &'a [Real],
     /// Rotor speeds acting, rad/s, eq22 order.
-    pub rotor_speeds: [Real; 6],
+    pub rotor_speeds: [Real; MAX_ROTORS],
 }
 
 /// `θ`, its covariance and the convergence clock.
@@ -462,7 +462,7 @@ pub struct PayloadEstimator {
     filter: PayloadFilter,
     omega_rate: FilteredRate<Vec3>,
     qd_rate: FilteredRate<SVector<Real, MAX_LINKS>>,
-    rotor_speeds: Option<[Real; 6]>,
+    rotor_speeds: Option<[Real; MAX_ROTORS]>,
     primed: bool,
 }
 
