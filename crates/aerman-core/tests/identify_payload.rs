@@ -163,7 +163,7 @@ fn fly_with(truth: &Model, cfg: ControllerConfig, seconds: Real, tail: Real) -> 
 }
 
 /// The payload of the grasp experiment's heaviest case, identified in the
-/// loop within 2 % and 2 mm after 12 s (measured: 1e-5 kg, 1.3e-4 m), and
+/// loop within 2 % and 2 mm after 12 s (measured: 1e-5 kg, 1.2e-4 m), and
 /// the mean horizontal error over the last 4 s at most 0.3 × that with the
 /// nominal model (measured 5.1 mm against 31.4 mm, 0.16 ×).
 #[test]
