@@ -174,3 +174,51 @@ def test_bad_update_leaves_the_estimate_unchanged(paper_model: Model) -> None:
         np.testing.assert_array_equal(bad.theta, good.theta)
         np.testing.assert_array_equal(bad.covariance, good.covariance)
     np.testing.assert_array_equal(est.estimate.theta, good.theta)
+
+
+def test_controller_identifies_the_payload_of_a_synthetic_flight(paper_model: Model) -> None:
+    """``identify_payload=True`` on the measurements of an exact flight of the
+    model with the payload (the commands are not fed back): the controller
+    applies the identified payload. Measured: 0.1 % and 1.6 mm (its ω̇ is the
+    disturbance estimator's, not differenced); bars 2 % and 3 mm."""
+    mass, com = 0.3, np.array([0.04, -0.02, 0.01])
+    data = flight(paper_model.with_payload(mass, com), 6000)
+    ctrl = aerman.Controller(paper_model, np.zeros((6, 12)), identify_payload=True)
+    for d in data:
+        ctrl.step(
+            d["position"],
+            d["velocity"],
+            d["euler"],
+            d["body_rate"],
+            d["q"],
+            d["qd"],
+            np.zeros(3),
+            0.3,
+            qdd=d["qdd"],
+            specific_force=d["specific_force"],
+            rotor_speeds=d["rotor_speeds"],
+        )
+        assert "payload_rejected" not in ctrl.status_flags
+    assert ctrl.payload is not None
+    m, c, link = ctrl.payload
+    e = ctrl.payload_estimate
+    assert link == paper_model.n_links and e.converged
+    assert abs(m - mass) < 0.02 * mass
+    assert np.linalg.norm(c - com) < 3e-3
+
+
+def test_controller_payload_options(paper_model: Model) -> None:
+    gains = np.zeros((6, 12))
+    aerman.Controller(
+        paper_model, gains, identify_payload=True, payload={"window": 3.0, "use_moment": False}
+    )
+    with pytest.raises(ValueError, match=r"payload\.mass_rate"):
+        aerman.Controller(paper_model, gains, payload={"mass_rate": 0.0})
+    with pytest.raises(TypeError, match="unknown payload option"):
+        aerman.Controller(paper_model, gains, payload={"bogus": 1.0})
+    with pytest.raises(ValueError, match="link"):
+        aerman.Controller(paper_model, gains, identify_payload=True, payload_link=3)
+    with pytest.raises(ValueError, match="link"):
+        aerman.Controller(paper_model, gains, payload_link=0)
+    with pytest.raises(aerman.ModelError, match="mass"):
+        aerman.Controller(paper_model, gains).set_payload(float("nan"), [0, 0, 0])
