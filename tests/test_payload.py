@@ -222,3 +222,45 @@ def test_controller_payload_options(paper_model: Model) -> None:
         aerman.Controller(paper_model, gains, payload_link=0)
     with pytest.raises(aerman.ModelError, match="mass"):
         aerman.Controller(paper_model, gains).set_payload(float("nan"), [0, 0, 0])
+
+
+def test_with_payload_adds_a_point_mass_wrench(paper_model: Model) -> None:
+    """Independent of the core's regressor: the rotor wrench of the
+    ``with_payload`` model minus the nominal one equals that of a point mass
+    ``m_p`` at ``r_p(t)``, ``ΔF = m_p (f + A(r_p))``, ``ΔM = r_p × ΔF`` with
+    ``A(r) = ω×(ω×r) + ω̇×r + 2ω×ṙ + r̈`` (docs/derivations.md#payload), its
+    path ``r_p(q(t))`` read from a model whose link CoM is the payload's and
+    differentiated by central differences. Measured ≤ 2e-9 relative (the
+    differences' error); bar 1e-8."""
+    mass, com = 0.25, np.array([0.03, -0.04, 0.02])
+    heavy = paper_model.with_payload(mass, com)
+    data = copy.deepcopy(paper_model.to_dict())
+    data["arm"]["links"][-1]["com"] = com.tolist()
+    marker = Model(data)  # its last link's CoM is the payload's point
+    n = paper_model.n_links
+    rng = np.random.default_rng(11)
+    ib = paper_model.uav_inertia
+
+    def wrench(m: Model, q: Mat, qd: Mat, qdd: Mat, e: Mat, w: Mat, wd: Mat, f: Mat) -> Mat:
+        rot = aerman._core.rotation_zyx(e)
+        v_dot = rot @ f + np.array([0.0, 0.0, m.gravity])
+        f_dis, tau_dis = m.disturbance(q, qd, qdd, e, w, wd, v_dot)
+        return np.concatenate(
+            [m.mass_total * f - rot.T @ f_dis, ib @ wd + np.cross(w, ib @ w) - tau_dis]
+        )
+
+    for _ in range(5):
+        q0, a, om = rng.uniform(-1, 1, n), rng.uniform(-1, 1, n), rng.uniform(0.5, 2, n)
+        t, h = 0.3, 1e-4
+        q = q0 + a * np.sin(om * t)
+        qd = a * om * np.cos(om * t)
+        qdd = -a * om * om * np.sin(om * t)
+        r = [marker.link_coms(q0 + a * np.sin(om * s))[-1] for s in (t - h, t, t + h)]
+        rp, rd, rdd = r[1], (r[2] - r[0]) / (2 * h), (r[2] - 2 * r[1] + r[0]) / h**2
+        e, w, wd = rng.uniform(-0.5, 0.5, 3), rng.uniform(-2, 2, 3), rng.uniform(-5, 5, 3)
+        f = rng.uniform(-3, 3, 3) + np.array([0.0, 0.0, -9.81])
+        acc = np.cross(w, np.cross(w, rp)) + np.cross(wd, rp) + 2 * np.cross(w, rd) + rdd
+        d_force = mass * (f + acc)
+        want = np.concatenate([d_force, np.cross(rp, d_force)])
+        got = wrench(heavy, q, qd, qdd, e, w, wd, f) - wrench(paper_model, q, qd, qdd, e, w, wd, f)
+        assert np.linalg.norm(got - want) < 1e-8 * np.linalg.norm(want)
