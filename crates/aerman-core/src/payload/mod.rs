@@ -46,6 +46,10 @@ pub const PRIOR_MOMENT_STD: Real = 0.1;
 /// part of the convergence criterion: `c = s/m` has no meaning there.
 pub const COM_MASS_FLOOR: Real = 0.01;
 
+/// Largest CoM distance (m) at which the quadratic moment term is evaluated
+/// at the estimate (`regressor::LinkMotion::moment_quadratic`).
+pub const PSEUDO_MAX_RADIUS: Real = 1.0;
+
 /// Options of the payload estimator, validated by
 /// [`PayloadConfig::validate`].
 #[repr(C)]
@@ -401,9 +405,12 @@ impl PayloadFilter {
         let shift = phi * applied;
         let mut y = SVector::<Real, 6>::zeros();
         let yf = Vec3::new(0.0, 0.0, -wr.thrust) - f_pred;
-        let floor = COM_MASS_FLOOR * 1e-3;
-        let yt = wr.torque_b - t_pred + lm.moment_quadratic(applied, floor)
-            - lm.moment_quadratic(&self.theta, floor);
+        // The pseudo-linear term at the estimate: only for a mass whose CoM
+        // is reported, the CoM within PSEUDO_MAX_RADIUS (with a small or
+        // wrong mass, s/m is noise and the term would feed it back).
+        let (floor, radius) = (COM_MASS_FLOOR, PSEUDO_MAX_RADIUS);
+        let yt = wr.torque_b - t_pred + lm.moment_quadratic(applied, floor, radius)
+            - lm.moment_quadratic(&self.theta, floor, radius);
         y.fixed_rows_mut::<3>(0).copy_from(&yf);
         y.fixed_rows_mut::<3>(3).copy_from(&yt);
         y += shift;

@@ -85,15 +85,22 @@ impl LinkMotion {
         phi
     }
 
-    /// The quadratic part of `ΔM_b`: `(R_j s) × (M R_j s) / m_p` with
-    /// `s = m_p c_p`, N m; zero for `m_p ≤ mass_floor` (kg).
-    pub fn moment_quadratic(&self, theta: &Theta, mass_floor: Real) -> Vec3 {
+    /// The quadratic part of `ΔM_b`: `m_p u × (M u)`, `u = R_j c_p`,
+    /// `c_p = s/m_p` (`= (R_j s) × (M R_j s) / m_p`), N m; zero for
+    /// `m_p ≤ mass_floor` (kg), `c_p` scaled down to `max_radius` (m) at
+    /// most (a small, uncertain mass makes `s/m_p` meaningless).
+    pub fn moment_quadratic(&self, theta: &Theta, mass_floor: Real, max_radius: Real) -> Vec3 {
         let m = theta.x;
         if m.is_nan() || m <= mass_floor {
             return Vec3::zeros();
         }
-        let u = self.rot * Vec3::new(theta.y, theta.z, theta.w);
-        u.cross(&(self.m * u)) / m
+        let mut c = Vec3::new(theta.y, theta.z, theta.w) / m;
+        let r = c.norm();
+        if r > max_radius {
+            c *= max_radius / r;
+        }
+        let u = self.rot * c;
+        u.cross(&(self.m * u)) * m
     }
 }
 

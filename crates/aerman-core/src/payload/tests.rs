@@ -70,7 +70,10 @@ fn regressor_equals_the_with_payload_model() {
                 let theta = Theta::new(mass, mass * com.x, mass * com.y, mass * com.z);
                 let pred = lm.regressor() * theta;
                 let df = f1 - f0 - pred.fixed_rows::<3>(0);
-                let dt = t1 - t0 - pred.fixed_rows::<3>(3) - lm.moment_quadratic(&theta, 0.0);
+                let dt = t1
+                    - t0
+                    - pred.fixed_rows::<3>(3)
+                    - lm.moment_quadratic(&theta, 0.0, Real::INFINITY);
                 let scale = f0.norm() + t0.norm();
                 let tol = 64.0 * Real::EPSILON * scale;
                 assert!(df.norm() < tol, "force {df} link {link}");
@@ -292,4 +295,40 @@ fn options_are_validated() {
             ErrorKind::BadRange
         ))
     );
+}
+
+/// Noisy sensors (gyro 3 mrad/s, accelerometer 0.05 m/s², uniform white)
+/// and no payload: with `rate_tau` 0.02 s the mass stays within 0.04 kg
+/// (the prior's first second) and 1 g after 2 s (measured 0.038 kg and
+/// 0.96 g; bars 0.08 kg and 5 g). Backward differences (`rate_tau` 0) of
+/// such a gyro give `ω̇` noise of ~4 rad/s² and a mass off by 0.6 kg
+/// (measured): noisy rates need `rate_tau`. The quadratic moment term at a
+/// small noisy mass once fed `s/m` back and diverged to 1e107 kg; it is
+/// left out below `COM_MASS_FLOOR`.
+#[test]
+fn noisy_data_without_a_payload_stays_bounded() {
+    let m = paper_model();
+    let mut data = flight(&m, 1e-3, 6000, true, true);
+    let mut g = Lcg(5);
+    for d in data.iter_mut() {
+        d.omega_b += g.vec(0.003 * 1.7);
+        if let Some(f) = d.specific_force_b.as_mut() {
+            *f += g.vec(0.05 * 1.7);
+        }
+    }
+    let cfg = PayloadConfig {
+        rate_tau: 0.02,
+        ..PayloadConfig::default()
+    };
+    let mut est = PayloadEstimator::new(&m, 1e-3, None, cfg).unwrap();
+    let (mut worst, mut late): (Real, Real) = (0.0, 0.0);
+    for (k, d) in data.iter().enumerate() {
+        let e = est.update(d);
+        assert!(e.theta.iter().all(|v| v.is_finite()));
+        worst = worst.max(e.mass.abs());
+        if k > 2000 {
+            late = late.max(e.mass.abs());
+        }
+    }
+    assert!(worst < 0.08 && late < 5e-3, "{worst} {late}");
 }
