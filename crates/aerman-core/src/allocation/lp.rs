@@ -1,11 +1,33 @@
-//! The exact solvers of the saturated allocation: the null space of the
-//! eq22 mix and the range of a linear functional over the box of squared
-//! speeds cut by equalities, by enumerating the basic solutions (no
-//! iteration, no tolerance on convergence).
+//! The solvers of the saturated allocation: the null space of the eq22 mix
+//! and the range of a linear functional over the box of squared speeds cut
+//! by k ≤ 3 equalities, by a bounded-variable simplex with a fixed step
+//! budget ([`MAX_LP_STEPS`]).
+//!
+//! Worst case: at most [`MAX_LP_STEPS`] pivots or bound flips per range
+//! (phase 1, maximum and minimum together), each `O(k (6 + k))`; the
+//! saturated allocation does three ranges, so its cost is bounded by a
+//! constant whatever the demand. Tolerance: the simplex stops at a vertex
+//! whose reduced costs are within `LP_TOL` (`1024 ε` of the scaled
+//! problem, ε = `Real::EPSILON`) of optimal, so the value is the exact
+//! optimum up to rounding; `tests/test_allocation.py` checks it against
+//! `scipy.optimize.linprog` within `1e-7` relative (HiGHS' own tolerance).
 
 use super::{RotorVec, N_ROTORS};
 use crate::{math, Real};
 use nalgebra::{SMatrix, SVector};
+
+/// Step budget (pivots plus bound flips) of one range computation: phase 1
+/// (a feasible vertex), the maximum, then the minimum from there. The
+/// largest count seen over 90,000 adversarial problems of the tests
+/// (`allocation::lp` tests: stage rows and random rows, degenerate and
+/// infeasible right-hand sides) is 25; the budget keeps 15 spare. When it is spent the range is marked `capped`: its
+/// points are the best feasible vertices found so far (still within the
+/// limits and meeting the equalities), or `None` when phase 1 found none.
+pub const MAX_LP_STEPS: u32 = 40;
+
+/// Pivot, feasibility and optimality tolerance on the scaled problem
+/// (variables in [0, 1], rows of unit largest coefficient).
+const LP_TOL: Real = 1024.0 * Real::EPSILON;
 
 /// Two orthonormal vectors orthogonal to the rows of `mix`: Gram-Schmidt of
 /// the unit vectors against the orthonormalised rows, keeping the two with
@@ -76,96 +98,300 @@ pub(super) struct LpRange {
     pub(super) u_min: RotorVec,
     pub(super) max: Real,
     pub(super) u_max: RotorVec,
+    /// Simplex steps taken (pivots and bound flips; read by the tests).
+    #[cfg_attr(not(test), allow(dead_code))]
+    pub(super) steps: u32,
+    /// The step budget ran out: `min`/`max` are the best found, not optimal.
+    pub(super) capped: bool,
+}
+
+/// Columns of the tableau: the six variables and up to three artificials.
+const NV: usize = N_ROTORS + 3;
+
+/// Bounded-variable simplex tableau `B⁻¹ [A | I]` of `{A y = r, 0 ≤ y ≤ 1}`
+/// (`y` the squared speeds scaled to the box), `K` ≤ 3 rows.
+struct Tableau<const K: usize> {
+    t: [[Real; NV]; K],
+    xb: [Real; K],
+    basis: [usize; K],
+    basic: [bool; NV],
+    upper: [bool; NV],
+    /// Upper bound of the artificials: unbounded in phase 1, 0 after.
+    art_hi: Real,
+}
+
+/// Outcome of one simplex phase.
+#[derive(PartialEq)]
+enum Phase {
+    Optimal,
+    Capped,
+}
+
+impl<const K: usize> Tableau<K> {
+    fn bounds(&self, v: usize) -> (Real, Real) {
+        if v < N_ROTORS {
+            (0.0, 1.0)
+        } else {
+            (0.0, self.art_hi)
+        }
+    }
+
+    /// Value of variable `v`.
+    fn value(&self, v: usize) -> Real {
+        if let Some(i) = self.basis.iter().position(|&b| b == v) {
+            self.xb.get(i).copied().unwrap_or(0.0)
+        } else if self.upper.get(v).copied().unwrap_or(false) {
+            self.bounds(v).1
+        } else {
+            0.0
+        }
+    }
+
+    /// Maximise `cost · y` from the current basic feasible solution, with at
+    /// most `budget − *steps` more steps. Artificials never re-enter.
+    fn maximise(&mut self, cost: &[Real; NV], steps: &mut u32, budget: u32) -> Phase {
+        let cmax = cost.iter().fold(0.0, |m: Real, c| m.max(math::abs(*c)));
+        let dtol = LP_TOL * cmax.max(1.0);
+        let mut bland = false;
+        loop {
+            // Pricing: Dantzig (largest improvement rate), Bland's smallest
+            // index after a degenerate step (no cycling).
+            let mut enter: Option<(usize, Real)> = None;
+            let mut best = dtol;
+            for j in 0..N_ROTORS {
+                if self.basic.get(j).copied().unwrap_or(true) {
+                    continue;
+                }
+                let mut d = cost.get(j).copied().unwrap_or(0.0);
+                for (row, &bv) in self.t.iter().zip(self.basis.iter()) {
+                    d -= cost.get(bv).copied().unwrap_or(0.0) * row.get(j).copied().unwrap_or(0.0);
+                }
+                let up = self.upper.get(j).copied().unwrap_or(false);
+                let rate = if up { -d } else { d };
+                if rate > best {
+                    enter = Some((j, if up { -1.0 } else { 1.0 }));
+                    if bland {
+                        break;
+                    }
+                    best = rate;
+                }
+            }
+            let Some((j, dir)) = enter else {
+                return Phase::Optimal;
+            };
+            if *steps >= budget {
+                return Phase::Capped;
+            }
+            *steps += 1;
+            // Ratio test: the entering variable's own range, or the first
+            // basic variable to reach a bound.
+            let mut step: Real = 1.0;
+            let mut leave: Option<(usize, bool)> = None;
+            for (i, (row, (&x, &bv))) in self
+                .t
+                .iter()
+                .zip(self.xb.iter().zip(self.basis.iter()))
+                .enumerate()
+            {
+                let alpha = dir * row.get(j).copied().unwrap_or(0.0);
+                let (lb, ub) = self.bounds(bv);
+                let (lim, to_upper) = if alpha > LP_TOL {
+                    ((x - lb) / alpha, false)
+                } else if alpha < -LP_TOL && ub.is_finite() {
+                    ((ub - x) / -alpha, true)
+                } else {
+                    continue;
+                };
+                let lim = lim.max(0.0);
+                if lim < step {
+                    step = lim;
+                    leave = Some((i, to_upper));
+                }
+            }
+            bland = step <= LP_TOL;
+            for (row, x) in self.t.iter().zip(self.xb.iter_mut()) {
+                *x -= dir * row.get(j).copied().unwrap_or(0.0) * step;
+            }
+            let was_upper = self.upper.get(j).copied().unwrap_or(false);
+            let Some((r, to_upper)) = leave else {
+                if let Some(u) = self.upper.get_mut(j) {
+                    *u = !was_upper;
+                }
+                continue;
+            };
+            let entering = if was_upper { 1.0 } else { 0.0 } + dir * step;
+            let old = self.basis.get(r).copied().unwrap_or(0);
+            if let Some(b) = self.basic.get_mut(old) {
+                *b = false;
+            }
+            if let Some(u) = self.upper.get_mut(old) {
+                *u = to_upper;
+            }
+            if let Some(b) = self.basic.get_mut(j) {
+                *b = true;
+            }
+            if let Some(b) = self.basis.get_mut(r) {
+                *b = j;
+            }
+            if let Some(x) = self.xb.get_mut(r) {
+                *x = entering;
+            }
+            let Some(prow) = self.t.get(r).copied() else {
+                return Phase::Capped;
+            };
+            let p = prow.get(j).copied().unwrap_or(1.0);
+            let prow = prow.map(|v| v / p);
+            for (i, row) in self.t.iter_mut().enumerate() {
+                if i == r {
+                    *row = prow;
+                } else {
+                    let f = row.get(j).copied().unwrap_or(0.0);
+                    if f != 0.0 {
+                        for (v, pv) in row.iter_mut().zip(prow.iter()) {
+                            *v -= f * pv;
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    /// The squared speeds of the current vertex.
+    fn point(&self, lo: Real, span: Real, hi: Real) -> RotorVec {
+        RotorVec::from_fn(|j, _| math::clamp(lo + span * self.value(j), lo, hi))
+    }
+}
+
+/// The range of `c·u` over `{u : a u = b, lo ≤ u ≤ hi}` (`a` is K×6, K ≤ 3)
+/// within `budget` simplex steps; `None` when the set is empty (or phase 1
+/// ran out of steps before finding a point).
+fn lp_range<const K: usize>(
+    a: &SMatrix<Real, K, N_ROTORS>,
+    b: &SVector<Real, K>,
+    c: &RotorVec,
+    lo: Real,
+    hi: Real,
+    budget: u32,
+) -> Option<LpRange> {
+    let span = (hi - lo).max(0.0);
+    // Scaled rows: Σ_j a_rj span y_j = b_r − lo Σ_j a_rj, divided by the
+    // row's largest coefficient.
+    let mut tab = Tableau::<K> {
+        t: [[0.0; NV]; K],
+        xb: [0.0; K],
+        basis: [0; K],
+        basic: [false; NV],
+        upper: [false; NV],
+        art_hi: Real::INFINITY,
+    };
+    for (r, ((row, x), bv)) in tab
+        .t
+        .iter_mut()
+        .zip(tab.xb.iter_mut())
+        .zip(tab.basis.iter_mut())
+        .enumerate()
+    {
+        let ar = a.row(r);
+        let scale = ar
+            .iter()
+            .fold(0.0, |m: Real, v| m.max(math::abs(*v * span)));
+        let scale = if scale > 0.0 { scale } else { 1.0 };
+        let rhs = (b.get(r).copied().unwrap_or(0.0) - lo * ar.sum()) / scale;
+        // Artificial column r: sign of the residual, so it starts at |rhs| ≥ 0.
+        let sign = if rhs < 0.0 { -1.0 } else { 1.0 };
+        for (v, aj) in row.iter_mut().zip(ar.iter()) {
+            *v = sign * aj * span / scale;
+        }
+        if let Some(v) = row.get_mut(N_ROTORS + r) {
+            *v = 1.0;
+        }
+        *x = sign * rhs;
+        *bv = N_ROTORS + r;
+    }
+    for &bv in tab.basis.iter() {
+        if let Some(v) = tab.basic.get_mut(bv) {
+            *v = true;
+        }
+    }
+    // Artificial columns beyond K are never used: mark them basic so the
+    // pricing skips them.
+    for v in tab.basic.iter_mut().skip(N_ROTORS + K) {
+        *v = true;
+    }
+    let mut steps = 0u32;
+    // Phase 1: maximise −Σ artificials.
+    let mut cost = [0.0; NV];
+    for v in cost.iter_mut().skip(N_ROTORS).take(K) {
+        *v = -1.0;
+    }
+    let p1 = tab.maximise(&cost, &mut steps, budget);
+    let infeas: Real = tab
+        .xb
+        .iter()
+        .zip(tab.basis.iter())
+        .filter(|(_, &bv)| bv >= N_ROTORS)
+        .map(|(x, _)| *x)
+        .sum();
+    if p1 == Phase::Capped || infeas > LP_TOL * (1.0 + K as Real) {
+        return None;
+    }
+    tab.art_hi = 0.0;
+    let mut cost = [0.0; NV];
+    for (v, cj) in cost.iter_mut().zip(c.iter()) {
+        *v = cj * span;
+    }
+    let p_max = tab.maximise(&cost, &mut steps, budget);
+    let u_max = tab.point(lo, span, hi);
+    for v in cost.iter_mut() {
+        *v = -*v;
+    }
+    let p_min = tab.maximise(&cost, &mut steps, budget);
+    let u_min = tab.point(lo, span, hi);
+    Some(LpRange {
+        min: c.dot(&u_min),
+        u_min,
+        max: c.dot(&u_max),
+        u_max,
+        steps,
+        capped: p_max == Phase::Capped || p_min == Phase::Capped,
+    })
 }
 
 /// `lp_range_K(a, b, c, lo, hi)`: the range of `c·u` over
-/// `{u : a u = b, lo ≤ u ≤ hi}` (`a` is K×6), by enumerating basic solutions:
-/// K free variables solved from the equalities, the others at a bound.
-/// `None` when the set is empty.
-macro_rules! lp_range_impl {
-    ($name:ident, $k:literal) => {
-        pub(super) fn $name(
-            a: &SMatrix<Real, $k, N_ROTORS>,
-            b: &SVector<Real, $k>,
-            c: &RotorVec,
-            lo: Real,
-            hi: Real,
-        ) -> Option<LpRange> {
-            let tol = 1e-9 * (hi.abs() + 1.0);
-            let mut best: Option<LpRange> = None;
-            for free_mask in 0u32..(1 << N_ROTORS) {
-                if free_mask.count_ones() != $k {
-                    continue;
-                }
-                let mut free = [0usize; $k];
-                let mut bound = [0usize; N_ROTORS];
-                let (mut nf, mut nb) = (0usize, 0usize);
-                for j in 0..N_ROTORS {
-                    let slot = if (free_mask >> j) & 1 == 1 {
-                        nf += 1;
-                        free.get_mut(nf - 1)
-                    } else {
-                        nb += 1;
-                        bound.get_mut(nb - 1)
-                    };
-                    if let Some(s) = slot {
-                        *s = j;
-                    }
-                }
-                let af = SMatrix::<Real, $k, $k>::from_fn(|r, cc| {
-                    free.get(cc)
-                        .and_then(|&j| a.get((r, j)).copied())
-                        .unwrap_or(0.0)
-                });
-                let lu = af.lu();
-                if !lu.is_invertible() {
-                    continue;
-                }
-                for bound_mask in 0u32..(1 << nb) {
-                    let mut u = RotorVec::zeros();
-                    for (bi, &j) in bound.iter().take(nb).enumerate() {
-                        if let Some(x) = u.get_mut(j) {
-                            *x = if (bound_mask >> bi) & 1 == 1 { hi } else { lo };
-                        }
-                    }
-                    let Some(uf) = lu.solve(&(b - a * u)) else {
-                        continue;
-                    };
-                    let inside = uf.iter().all(|v| *v >= lo - tol && *v <= hi + tol);
-                    if !inside {
-                        continue;
-                    }
-                    for (v, &j) in uf.iter().zip(free.iter()) {
-                        if let Some(x) = u.get_mut(j) {
-                            *x = math::clamp(*v, lo, hi);
-                        }
-                    }
-                    let val = c.dot(&u);
-                    best = Some(match best {
-                        None => LpRange {
-                            min: val,
-                            u_min: u,
-                            max: val,
-                            u_max: u,
-                        },
-                        Some(mut r) => {
-                            if val < r.min {
-                                r.min = val;
-                                r.u_min = u;
-                            }
-                            if val > r.max {
-                                r.max = val;
-                                r.u_max = u;
-                            }
-                            r
-                        }
-                    });
-                }
-            }
-            best
-        }
-    };
+/// `{u : a u = b, lo ≤ u ≤ hi}` (`a` is K×6) within [`MAX_LP_STEPS`]
+/// simplex steps. `None` when the set is empty.
+pub(super) fn lp_range_1(
+    a: &SMatrix<Real, 1, N_ROTORS>,
+    b: &SVector<Real, 1>,
+    c: &RotorVec,
+    lo: Real,
+    hi: Real,
+) -> Option<LpRange> {
+    lp_range(a, b, c, lo, hi, MAX_LP_STEPS)
 }
-lp_range_impl!(lp_range_1, 1);
-lp_range_impl!(lp_range_2, 2);
-lp_range_impl!(lp_range_3, 3);
+
+/// As [`lp_range_1`] with two equalities.
+pub(super) fn lp_range_2(
+    a: &SMatrix<Real, 2, N_ROTORS>,
+    b: &SVector<Real, 2>,
+    c: &RotorVec,
+    lo: Real,
+    hi: Real,
+) -> Option<LpRange> {
+    lp_range(a, b, c, lo, hi, MAX_LP_STEPS)
+}
+
+/// As [`lp_range_1`] with three equalities.
+pub(super) fn lp_range_3(
+    a: &SMatrix<Real, 3, N_ROTORS>,
+    b: &SVector<Real, 3>,
+    c: &RotorVec,
+    lo: Real,
+    hi: Real,
+) -> Option<LpRange> {
+    lp_range(a, b, c, lo, hi, MAX_LP_STEPS)
+}
+
+#[cfg(test)]
+#[path = "lp_tests.rs"]
+mod tests;

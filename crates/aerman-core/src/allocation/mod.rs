@@ -24,9 +24,10 @@
 //!
 //! The common case costs one minimum-norm solution: when it fits the limits
 //! it delivers everything and is returned. Otherwise each stage is a small
-//! linear program over the six squared speeds, solved exactly by enumerating
-//! the vertices of the box cut by the stage's equalities (at most 240
-//! k×k solves, k ≤ 3; no iteration, no tolerance on convergence).
+//! linear program over the six squared speeds (k ≤ 3 equalities), solved by
+//! a bounded-variable simplex with a fixed step budget (`lp::MAX_LP_STEPS`
+//! per range; `Saturation::capped` when it ran out), then the least-norm
+//! point of the last stage's set (at most 79 candidate points).
 
 mod lp;
 
@@ -80,6 +81,9 @@ pub struct Saturation {
     pub yaw: Real,
     /// Number of rotors at a limit.
     pub rotors_at_limit: u32,
+    /// The exact solver spent its step budget (`lp::MAX_LP_STEPS`): the
+    /// speeds are the best feasible found, not the prioritised optimum.
+    pub capped: bool,
 }
 
 impl Saturation {
@@ -160,7 +164,11 @@ impl Allocator {
             return (w, sat);
         }
         match self.allocate_exact(demand) {
-            Some(u) => (u.map(math::sqrt), self.deficit(demand, &u)),
+            Some((u, capped)) => {
+                let mut sat = self.deficit(demand, &u);
+                sat.capped = capped;
+                (u.map(math::sqrt), sat)
+            }
             None => (w, sat),
         }
     }
@@ -199,19 +207,22 @@ impl Allocator {
     }
 
     /// The three prioritised stages as exact linear programs (module docs).
-    fn allocate_exact(&self, demand: &Wrench) -> Option<RotorVec> {
+    /// Also whether a stage's step budget ran out.
+    fn allocate_exact(&self, demand: &Wrench) -> Option<(RotorVec, bool)> {
         let (lo, hi) = (self.u_min, self.u_max);
         let row = |k: usize| -> RotorVec { self.mix.row(k).transpose() };
         let (r_roll, r_pitch, r_thrust, r_yaw) = (row(1), row(2), row(0), row(3));
         let d = nalgebra::Vector2::new(demand.torque_b.x, demand.torque_b.y);
         let dn = d.norm();
         // 1. roll/pitch: largest fraction of d along its own direction.
+        let mut r1_capped = false;
         let target = if dn > 0.0 {
             let (ux, uy) = (d.x / dn, d.y / dn);
             let along = r_roll * ux + r_pitch * uy;
             let across = r_roll * (-uy) + r_pitch * ux;
             let a1 = SMatrix::<Real, 1, N_ROTORS>::from_rows(&[across.transpose()]);
             let r1 = lp_range_1(&a1, &nalgebra::Vector1::new(0.0), &along, lo, hi)?;
+            r1_capped = r1.capped;
             d * (r1.max / dn).min(1.0)
         } else {
             nalgebra::Vector2::zeros()
@@ -244,7 +255,8 @@ impl Allocator {
             r3.u_min + (r3.u_max - r3.u_min) * s
         };
         let u = self.min_norm_feasible(&b4).unwrap_or(fallback);
-        Some(u.map(|v| math::clamp(v, lo, hi)))
+        let capped = r2.capped || r3.capped || r1_capped;
+        Some((u.map(|v| math::clamp(v, lo, hi)), capped))
     }
 
     /// `argmin ‖u‖` over `{u : M u = b, lo ≤ u ≤ hi}`. With `u = u_p + N z`
@@ -316,6 +328,7 @@ impl Allocator {
             thrust: clean(demand.thrust - got.x),
             yaw: clean(demand.torque_b.z - got.w),
             rotors_at_limit: at_limit as u32,
+            capped: false,
         }
     }
 }
