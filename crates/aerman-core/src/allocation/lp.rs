@@ -9,8 +9,9 @@
 //! constant whatever the demand. Tolerance: the simplex stops at a vertex
 //! whose reduced costs are within `LP_TOL` (`1024 ε` of the scaled
 //! problem, ε = `Real::EPSILON`) of optimal, so the value is the exact
-//! optimum up to rounding; `tests/test_allocation.py` checks it against
-//! `scipy.optimize.linprog` within `1e-7` relative (HiGHS' own tolerance).
+//! optimum up to rounding; `tests/test_allocation.py` checks the delivered
+//! wrench against the prioritised optimum of `scipy.optimize.linprog`
+//! within `1e-12` of each axis' full scale in f64 (measured 1.1e-15).
 
 use super::{RotorVec, N_ROTORS};
 use crate::{math, Real};
