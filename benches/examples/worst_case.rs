@@ -143,7 +143,11 @@ fn fuzzed(model: &Model, n: usize, seed: u64) -> Vec<(Measurement, Setpoint)> {
 
 /// Per-step time (ns), minimum over `passes` runs of the whole sequence on
 /// a fresh controller; and the number of saturated steps.
-fn time_steps(fresh: &Controller, seq: &[(Measurement, Setpoint)], passes: usize) -> (Vec<f64>, usize) {
+fn time_steps(
+    fresh: &Controller,
+    seq: &[(Measurement, Setpoint)],
+    passes: usize,
+) -> (Vec<f64>, usize) {
     let mut overhead = f64::INFINITY;
     for _ in 0..1000 {
         let t0 = Instant::now();
@@ -172,11 +176,16 @@ fn time_steps(fresh: &Controller, seq: &[(Measurement, Setpoint)], passes: usize
 fn summary(t: &[f64]) -> (f64, f64, f64, usize) {
     let mut s = t.to_vec();
     s.sort_by(f64::total_cmp);
-    let at = |p: f64| s.get(((s.len() as f64 - 1.0) * p).round() as usize).copied().unwrap_or(f64::NAN);
-    let (imax, max) = t
-        .iter()
-        .enumerate()
-        .fold((0, f64::NEG_INFINITY), |a, (i, v)| if *v > a.1 { (i, *v) } else { a });
+    let at = |p: f64| {
+        s.get(((s.len() as f64 - 1.0) * p).round() as usize)
+            .copied()
+            .unwrap_or(f64::NAN)
+    };
+    let (imax, max) =
+        t.iter().enumerate().fold(
+            (0, f64::NEG_INFINITY),
+            |a, (i, v)| if *v > a.1 { (i, *v) } else { a },
+        );
     (at(0.5), at(0.99), max, imax)
 }
 
@@ -204,11 +213,21 @@ fn parse_args() -> Result<Args, String> {
                 let v = value("--arm")?;
                 a.arm = Arm::parse(&v).ok_or(format!("--arm: unknown arm {v:?}"))?;
             }
-            "--steps" => a.steps = value("--steps")?.parse().map_err(|e| format!("--steps: {e}"))?,
-            "--passes" => {
-                a.passes = value("--passes")?.parse().map_err(|e| format!("--passes: {e}"))?
+            "--steps" => {
+                a.steps = value("--steps")?
+                    .parse()
+                    .map_err(|e| format!("--steps: {e}"))?
             }
-            "--seed" => a.seed = value("--seed")?.parse().map_err(|e| format!("--seed: {e}"))?,
+            "--passes" => {
+                a.passes = value("--passes")?
+                    .parse()
+                    .map_err(|e| format!("--passes: {e}"))?
+            }
+            "--seed" => {
+                a.seed = value("--seed")?
+                    .parse()
+                    .map_err(|e| format!("--seed: {e}"))?
+            }
             "--only" => a.only = Some(value("--only")?),
             other => {
                 return Err(format!(
@@ -248,8 +267,10 @@ fn main() -> ExitCode {
     };
     let seq = fuzzed(&model, a.steps, a.seed);
     let sp = setpoint();
-    let nominal: Vec<(Measurement, Setpoint)> =
-        sequence(&nominal_model, 1000).into_iter().map(|m| (m, sp)).collect();
+    let nominal: Vec<(Measurement, Setpoint)> = sequence(&nominal_model, 1000)
+        .into_iter()
+        .map(|m| (m, sp))
+        .collect();
     if let Some(only) = &a.only {
         let (mut c, run): (Controller, &[(Measurement, Setpoint)]) = match only.as_str() {
             "nominal" => (fresh_nominal, &nominal),
@@ -272,10 +293,15 @@ fn main() -> ExitCode {
     let (t_nom, _) = time_steps(&fresh_nominal, &nominal, a.passes);
     let (p50, p99, max, imax) = summary(&t_fuzz);
     let (n50, n99, nmax, nimax) = summary(&t_nom);
-    let quarter = ["setpoint_steps", "extreme_attitude", "joint_range", "rotor_failure"]
-        .get((4 * imax) / a.steps.max(1))
-        .copied()
-        .unwrap_or("?");
+    let quarter = [
+        "setpoint_steps",
+        "extreme_attitude",
+        "joint_range",
+        "rotor_failure",
+    ]
+    .get((4 * imax) / a.steps.max(1))
+    .copied()
+    .unwrap_or("?");
     println!(
         "arm={} steps={} passes={} seed={} saturated_steps={} fuzzed_p50_ns={p50:.1} \
          fuzzed_p99_ns={p99:.1} fuzzed_max_ns={max:.1} worst_step={imax} worst_quarter={quarter} \

@@ -21,10 +21,10 @@ use nalgebra::{SMatrix, SVector};
 /// (a feasible vertex), the maximum, then the minimum from there. The
 /// largest count seen over 90,000 adversarial problems of the tests
 /// (`allocation::lp` tests: stage rows and random rows, degenerate and
-/// infeasible right-hand sides) is 25; the budget keeps 15 spare. When it is spent the range is marked `capped`: its
+/// infeasible right-hand sides) is 20; the budget keeps 12 spare. When it is spent the range is marked `capped`: its
 /// points are the best feasible vertices found so far (still within the
 /// limits and meeting the equalities), or `None` when phase 1 found none.
-pub const MAX_LP_STEPS: u32 = 40;
+pub const MAX_LP_STEPS: u32 = 32;
 
 /// Pivot, feasibility and optimality tolerance on the scaled problem
 /// (variables in [0, 1], rows of unit largest coefficient).
@@ -153,22 +153,34 @@ impl<const K: usize> Tableau<K> {
     fn maximise(&mut self, cost: &[Real; NV], steps: &mut u32, budget: u32) -> Phase {
         let cmax = cost.iter().fold(0.0, |m: Real, c| m.max(math::abs(*c)));
         let dtol = LP_TOL * cmax.max(1.0);
+        // Reduced costs d_j = cost_j − Σ_i cost_basis(i) t_ij, updated by
+        // each pivot (a bound flip leaves them unchanged).
+        let mut d = *cost;
+        for (row, &bv) in self.t.iter().zip(self.basis.iter()) {
+            let cb = cost.get(bv).copied().unwrap_or(0.0);
+            if cb != 0.0 {
+                for (dj, tj) in d.iter_mut().zip(row.iter()) {
+                    *dj -= cb * tj;
+                }
+            }
+        }
         let mut bland = false;
         loop {
             // Pricing: Dantzig (largest improvement rate), Bland's smallest
             // index after a degenerate step (no cycling).
             let mut enter: Option<(usize, Real)> = None;
             let mut best = dtol;
-            for j in 0..N_ROTORS {
-                if self.basic.get(j).copied().unwrap_or(true) {
+            for (j, ((&dj, &basic), &up)) in d
+                .iter()
+                .zip(self.basic.iter())
+                .zip(self.upper.iter())
+                .take(N_ROTORS)
+                .enumerate()
+            {
+                if basic {
                     continue;
                 }
-                let mut d = cost.get(j).copied().unwrap_or(0.0);
-                for (row, &bv) in self.t.iter().zip(self.basis.iter()) {
-                    d -= cost.get(bv).copied().unwrap_or(0.0) * row.get(j).copied().unwrap_or(0.0);
-                }
-                let up = self.upper.get(j).copied().unwrap_or(false);
-                let rate = if up { -d } else { d };
+                let rate = if up { -dj } else { dj };
                 if rate > best {
                     enter = Some((j, if up { -1.0 } else { 1.0 }));
                     if bland {
@@ -242,6 +254,10 @@ impl<const K: usize> Tableau<K> {
             };
             let p = prow.get(j).copied().unwrap_or(1.0);
             let prow = prow.map(|v| v / p);
+            let dj = d.get(j).copied().unwrap_or(0.0);
+            for (dk, pk) in d.iter_mut().zip(prow.iter()) {
+                *dk -= dj * pk;
+            }
             for (i, row) in self.t.iter_mut().enumerate() {
                 if i == r {
                     *row = prow;
@@ -275,8 +291,9 @@ fn lp_range<const K: usize>(
     budget: u32,
 ) -> Option<LpRange> {
     let span = (hi - lo).max(0.0);
-    // Scaled rows: Σ_j a_rj span y_j = b_r − lo Σ_j a_rj, divided by the
-    // row's largest coefficient.
+    // Scaled rows: Σ_j a_rj span y_j = b_r − Σ_j a_rj lo, divided by the
+    // row's largest coefficient; the artificials take the residual of the
+    // starting vertex.
     let mut tab = Tableau::<K> {
         t: [[0.0; NV]; K],
         xb: [0.0; K],
@@ -285,6 +302,18 @@ fn lp_range<const K: usize>(
         upper: [false; NV],
         art_hi: Real::INFINITY,
     };
+    // Start every variable at the bound the maximum prefers: phase 1 then
+    // ends near the maximiser.
+    for (up, cj) in tab.upper.iter_mut().zip(c.iter()) {
+        *up = *cj > 0.0;
+    }
+    let start = RotorVec::from_fn(|j, _| {
+        if c.get(j).copied().unwrap_or(0.0) > 0.0 {
+            hi
+        } else {
+            lo
+        }
+    });
     for (r, ((row, x), bv)) in tab
         .t
         .iter_mut()
@@ -297,7 +326,7 @@ fn lp_range<const K: usize>(
             .iter()
             .fold(0.0, |m: Real, v| m.max(math::abs(*v * span)));
         let scale = if scale > 0.0 { scale } else { 1.0 };
-        let rhs = (b.get(r).copied().unwrap_or(0.0) - lo * ar.sum()) / scale;
+        let rhs = (b.get(r).copied().unwrap_or(0.0) - ar.dot(&start.transpose())) / scale;
         // Artificial column r: sign of the residual, so it starts at |rhs| ≥ 0.
         let sign = if rhs < 0.0 { -1.0 } else { 1.0 };
         for (v, aj) in row.iter_mut().zip(ar.iter()) {

@@ -196,7 +196,7 @@ macro_rules! check_k {
                 "{empty} empty of {}",
                 ps.len()
             );
-            // Margin: 10 steps spare over the largest count seen (25, K = 2).
+            // Margin: 10 steps spare over the largest count seen (20, K = 2).
             std::println!("K={} largest step count {worst}", $k);
             assert!(worst + 10 <= MAX_LP_STEPS, "largest step count {worst}");
         }

@@ -263,45 +263,59 @@ impl Allocator {
     /// (`u_p` the minimum-norm solution, `N` the null-space basis),
     /// `‖u‖² = ‖u_p‖² + ‖z‖²`, so this is the point of a polygon in the
     /// plane nearest the origin: the origin itself, the foot of the
-    /// perpendicular on one of the 12 edge lines, or a vertex of two.
+    /// perpendicular on one of the 12 edge lines, or a vertex of two. When
+    /// the origin is outside, the nearest point lies on a line whose
+    /// half-plane excludes the origin (KKT: `‖z*‖² = −Σ λ_i c_i` with
+    /// `λ ≥ 0` over the active lines), so only those lines' feet and the
+    /// vertices on them are candidates; a feasible foot on such a line is
+    /// the answer at once (the nearest point of its half-plane).
     fn min_norm_feasible(&self, b: &nalgebra::Vector4<Real>) -> Option<RotorVec> {
         let (lo, hi) = (self.u_min, self.u_max);
         let tol = 1e-9 * (hi.abs() + 1.0);
         let up = self.pinv * b;
         let n = &self.null;
-        // Lines a·z = c: for rotor i, N_i z = hi − u_p,i and N_i z = lo − u_p,i.
-        let mut lines = [(nalgebra::Vector2::<Real>::zeros(), 0.0); 2 * N_ROTORS];
+        // Lines a·z ≤ c: for rotor i, N_i z ≤ hi − u_p,i and −N_i z ≤ u_p,i − lo;
+        // with ‖a‖ and whether the origin violates it (c < 0).
+        let mut lines = [(nalgebra::Vector2::<Real>::zeros(), 0.0, 0.0); 2 * N_ROTORS];
         for (i, (l, u)) in lines.chunks_mut(2).zip(up.iter()).enumerate() {
             let a = n.row(i).transpose();
+            let na = a.norm();
             if let [upper, lower] = l {
-                *upper = (a, hi - u);
-                *lower = (a, lo - u);
+                *upper = (a, hi - u, na);
+                *lower = (-a, u - lo, na);
             }
         }
         let feasible = |z: &nalgebra::Vector2<Real>| {
             let u = up + n * z;
             u.iter().all(|v| *v >= lo - tol && *v <= hi + tol)
         };
+        if feasible(&nalgebra::Vector2::zeros()) {
+            return Some(up);
+        }
         let mut best: Option<nalgebra::Vector2<Real>> = None;
         let mut consider = |z: nalgebra::Vector2<Real>| {
             if z.iter().all(|v| v.is_finite())
-                && feasible(&z)
                 && best.is_none_or(|b| z.norm_squared() < b.norm_squared())
+                && feasible(&z)
             {
                 best = Some(z);
             }
         };
-        consider(nalgebra::Vector2::zeros());
-        for (a, c) in lines.iter() {
-            let aa = a.norm_squared();
-            if aa > 1e-24 {
-                consider(a * (c / aa));
+        for (a, c, na) in lines.iter() {
+            if *c < 0.0 && *na > 1e-12 {
+                let z = a * (c / (na * na));
+                if z.iter().all(|v| v.is_finite()) && feasible(&z) {
+                    return Some(up + n * z);
+                }
             }
         }
-        for (k, (a1, c1)) in lines.iter().enumerate() {
-            for (a2, c2) in lines.iter().skip(k + 1) {
+        for (k, (a1, c1, n1)) in lines.iter().enumerate() {
+            for (a2, c2, n2) in lines.iter().skip(k + 1) {
+                if *c1 >= 0.0 && *c2 >= 0.0 {
+                    continue;
+                }
                 let det = a1.x * a2.y - a1.y * a2.x;
-                if det.abs() > 1e-12 * (a1.norm() * a2.norm()).max(Real::MIN_POSITIVE) {
+                if det.abs() > 1e-12 * (n1 * n2).max(Real::MIN_POSITIVE) {
                     consider(nalgebra::Vector2::new(
                         (c1 * a2.y - c2 * a1.y) / det,
                         (a1.x * c2 - a2.x * c1) / det,
