@@ -4,7 +4,20 @@ Over 400 lines because every row of the one table is measured here, in one
 run, so that ratios between rows compare like with like.
 
     python benches/compare.py [--quick] [--arms paper,seven] [--no-callgrind]
-                              [--json OUT.json]
+                              [--old-tree /path/to/6128c40/worktree]
+                              [--json OUT.json] [--markdown OUT.md]
+
+The run ends with the firmware-grade targets table: every target with its
+measured value in f64 and f32 side by side and met or MISS (see
+``firmware_targets``): the nominal step as a ratio against a build of
+commit 6128c40 run alternately in the same run (``--old-tree``: a git
+worktree of that commit, ``git worktree add <dir> 6128c40``; its own
+``target/``), instructions per step, the 7-link step, the worst step of the
+fuzzed saturating sequence (``worst_case`` example) against the median, the
+worst step's instructions, the instructions per stage (``stage_costs``
+example), the Python binding's overhead, and the rows of
+``benches/firmware.py`` (f32 numerics, code size, memory) when that file
+exists.
 
 Rows (per arm: the paper's 2-link arm and a 7-link arm, both from the Rust
 fixtures of ``aerman-benches``, exported with ``step_loop --print-model``):
@@ -52,7 +65,14 @@ from typing import Any
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-STEP_LOOP = ROOT / "target" / "release" / "examples" / "step_loop"
+EXAMPLES = ROOT / "target" / "release" / "examples"
+STEP_LOOP = EXAMPLES / "step_loop"
+WORST_CASE = EXAMPLES / "worst_case"
+STAGE_COSTS = EXAMPLES / "stage_costs"
+STEP_LOOP_F32 = EXAMPLES / "step_loop_f32"
+HAS_F32 = (ROOT / "crates" / "aerman-core-f32" / "Cargo.toml").is_file()
+OLD_COMMIT = "6128c40"
+OLD_STEP_NS = 790.0  # 6128c40's nominal step on the paper arm, as quoted in the targets
 ARMS = {"paper": "paper2", "seven": "seven7"}
 
 TARGETS = {
@@ -448,6 +468,291 @@ def verdicts(results: list[dict[str, Any]]) -> list[str]:
     return out
 
 
+# ---------------------------------------------------------------------------
+# firmware-grade targets
+# ---------------------------------------------------------------------------
+def _kv(out: str) -> dict[str, str]:
+    return {k: v for k, v in re.findall(r"(\w+)=(\S+)", out)}
+
+
+def _loop(binary: Path, arm: str, steps: int, batches: int) -> float:
+    out = _run([str(binary), "--arm", arm, "--steps", str(steps), "--batches", str(batches)])
+    return float(_kv(out.stdout)["ns_per_call_median"])
+
+
+def _callgrind_ir(cmd: list[str], toggle: str | None = None) -> tuple[int, str]:
+    """Instructions collected by callgrind (with ``--toggle-collect`` when
+    given) and the output file's path (for callgrind_annotate)."""
+    out = ROOT / "target" / f"callgrind.{os.getpid()}.{abs(hash(tuple(cmd))) % 10**8}.out"
+    vg = ["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}"]
+    if toggle:
+        vg.append(f"--toggle-collect={toggle}")
+    r = subprocess.run(vg + cmd, cwd=ROOT, capture_output=True, text=True)
+    m = re.search(r"Collected\s*:\s*(\d+)", r.stderr)
+    if r.returncode != 0 or not m:
+        sys.exit(f"compare.py: callgrind failed:\n{r.stderr}")
+    return int(m.group(1)), str(out)
+
+
+def _inclusive(cg_out: str, pattern: str) -> dict[str, int]:
+    """Inclusive instruction counts of the functions matching ``pattern``
+    (``callgrind_annotate --inclusive=yes``)."""
+    r = _run(["callgrind_annotate", "--inclusive=yes", "--threshold=100", cg_out])
+    found: dict[str, int] = {}
+    for line in r.stdout.splitlines():
+        m = re.match(r"\s*([\d,]+)\s+\([^)]*\)\s+\S*?:(\S*" + pattern + r"\S*)", line)
+        if m:
+            found.setdefault(m.group(2), int(m.group(1).replace(",", "")))
+    return found
+
+
+def ir_per_step(binary: Path, arm: str, n1: int, n2: int) -> float:
+    """(Ir(n2 steps) − Ir(n1 steps)) / (n2 − n1) of a step loop binary."""
+
+    def ir(n: int) -> int:
+        cmd = [str(binary), "--arm", arm, "--steps", str(n), "--batches", "1"]
+        count, out = _callgrind_ir(cmd)
+        Path(out).unlink(missing_ok=True)
+        return count
+
+    return (ir(n2) - ir(n1)) / (n2 - n1)
+
+
+STAGES = [
+    ("kinematics_inertia", "DH kinematics + eq15-eq17"),
+    ("kalman", "Kalman filter work of the estimator"),
+    ("model_accelerations", "coupled dynamics solve"),
+    ("disturbance", "eq20/eq21"),
+    ("estimator", "whole estimator (contains the four above)"),
+    ("allocation", "allocation within the limits"),
+    ("allocation_saturated", "allocation, saturated (bounded simplex)"),
+    ("step", "whole Controller::step"),
+]
+
+
+def stage_costs(arm: str, calls: int) -> dict[str, float]:
+    """Instructions per call of each stage (``stage_costs`` example)."""
+    _, out = _callgrind_ir([str(STAGE_COSTS), "--arm", arm, "--calls", str(calls)])
+    inc = _inclusive(out, "stage_")
+    Path(out).unlink(missing_ok=True)
+    res: dict[str, float] = {}
+    for name, _ in STAGES:
+        for fn, count in inc.items():
+            if fn.endswith("::stage_" + name):
+                res[name] = count / calls
+    if {"step", "estimator", "allocation"} <= res.keys():
+        res["control_law"] = res["step"] - res["estimator"] - res["allocation"]
+    return res
+
+
+def measure_firmware(args: argparse.Namespace, results: list[dict[str, Any]]) -> dict[str, Any]:
+    """Every measurement of the firmware-grade targets, in this one run."""
+    fw: dict[str, Any] = {}
+    old = args.old_tree / "target" / "release" / "examples" / "step_loop"
+    if not old.is_file() and args.old_tree.is_dir() and not args.no_build:
+        _run(
+            [
+                "cargo",
+                "build",
+                "--release",
+                "-p",
+                "aerman-benches",
+                "--example",
+                "step_loop",
+                "--manifest-path",
+                str(args.old_tree / "Cargo.toml"),
+            ]
+        )
+    fw["old_built"] = old.is_file()
+    f32_built = HAS_F32 and STEP_LOOP_F32.is_file()
+    fw["f32_built"] = f32_built
+    steps, batches, rounds = (5000, 3, 5) if args.quick else (20000, 5, 9)
+    # Alternate the builds in one run: per round new, old, f32 on the paper
+    # arm; new and f32 on the 7-link arm.
+    keys = ["paper_new", "paper_old", "paper_f32", "seven_new", "seven_f32"]
+    runs: dict[str, list[float]] = {k: [] for k in keys}
+    for _ in range(rounds):
+        runs["paper_new"].append(_loop(STEP_LOOP, "paper", steps, batches))
+        if fw["old_built"]:
+            runs["paper_old"].append(_loop(old, "paper", steps, batches))
+        if f32_built:
+            runs["paper_f32"].append(_loop(STEP_LOOP_F32, "paper", steps, batches))
+        runs["seven_new"].append(_loop(STEP_LOOP, "seven", steps, batches))
+        if f32_built:
+            runs["seven_f32"].append(_loop(STEP_LOOP_F32, "seven", steps, batches))
+    for k, v in runs.items():
+        fw[k + "_ns"] = statistics.median(v) if v else None
+    if fw["old_built"]:
+        fw["ratio_new_old"] = statistics.median(
+            n / o for n, o in zip(runs["paper_new"], runs["paper_old"], strict=True)
+        )
+        if f32_built:
+            fw["ratio_f32_old"] = statistics.median(
+                n / o for n, o in zip(runs["paper_f32"], runs["paper_old"], strict=True)
+            )
+    wc = _kv(
+        _run([str(WORST_CASE), "--arm", "paper", "--passes", "7" if args.quick else "15"]).stdout
+    )
+    fw["worst_case"] = wc
+    if not args.no_callgrind and shutil.which("valgrind"):
+        n1, n2 = (200, 1200) if args.quick else (1000, 6000)
+        fw["ir_new"] = next(
+            (r.get("instructions_per_step") for r in results if r["arm"] == "paper2"), None
+        ) or ir_per_step(STEP_LOOP, "paper", n1, n2)
+        if f32_built:
+            fw["ir_f32"] = ir_per_step(STEP_LOOP_F32, "paper", n1, n2)
+        k = wc["worst_step"]
+        fw["ir_worst"], out = _callgrind_ir(
+            [str(WORST_CASE), "--arm", "paper", "--only", k], "*measured_step*"
+        )
+        Path(out).unlink(missing_ok=True)
+        fw["stages"] = {a: stage_costs(a, 500 if args.quick else 1000) for a in ("paper", "seven")}
+    fw["firmware_rows"] = None
+    fpath = ROOT / "benches" / "firmware.py"
+    if fpath.is_file():
+        mod = _load("aerman_benches_firmware", fpath)
+        fw["firmware_rows"] = [
+            {"name": r.name, "target": r.target, "f64": r.f64, "f32": r.f32, "ok": r.ok}
+            for r in mod.measure()
+        ]
+    return fw
+
+
+def _ok(flag: bool | None) -> str:
+    return "—" if flag is None else ("met" if flag else "MISS")
+
+
+def firmware_targets(fw: dict[str, Any], results: list[dict[str, Any]]) -> list[list[str]]:
+    """Rows [target, f64, f32, verdict] of the firmware-grade targets."""
+    nb = "not built"
+    rows: list[list[str]] = []
+    want = 500.0 / OLD_STEP_NS
+    if fw.get("ratio_new_old") is not None:
+        r64 = fw["ratio_new_old"]
+        r32 = fw.get("ratio_f32_old")
+        rows.append(
+            [
+                f"nominal step ≤ 0.5 µs, paper "
+                f"(× {OLD_COMMIT} ≤ {want:.3f}, its {OLD_STEP_NS:.0f} ns)",
+                f"{fmt_ns(fw['paper_new_ns'])} = {r64:.3f} × {fmt_ns(fw['paper_old_ns'])} "
+                f"≙ {r64 * OLD_STEP_NS:.0f} ns",
+                nb
+                if r32 is None
+                else f"{fmt_ns(fw['paper_f32_ns'])} = {r32:.3f} × ≙ {r32 * OLD_STEP_NS:.0f} ns",
+                _ok(r64 <= want) + ("" if r32 is None else f" / f32 {_ok(r32 <= want)}"),
+            ]
+        )
+    else:
+        rows.append(
+            [
+                f"nominal step ≤ 0.5 µs, paper (× {OLD_COMMIT})",
+                f"{fmt_ns(fw['paper_new_ns'])} ({OLD_COMMIT} {nb})",
+                nb,
+                "—",
+            ]
+        )
+    ir64, ir32 = fw.get("ir_new"), fw.get("ir_f32")
+    rows.append(
+        [
+            "≤ 7,000 instructions per nominal step, paper",
+            "—" if ir64 is None else f"{ir64:,.0f}",
+            nb if ir32 is None else f"{ir32:,.0f}",
+            _ok(None if ir64 is None else ir64 <= 7000)
+            + ("" if ir32 is None else f" / f32 {_ok(ir32 <= 7000)}"),
+        ]
+    )
+    s64, s32 = fw.get("seven_new_ns"), fw.get("seven_f32_ns")
+    rows.append(
+        [
+            "7-link arm step ≤ 1 µs",
+            fmt_ns(s64),
+            nb if s32 is None else fmt_ns(s32),
+            _ok(s64 <= 1000) + ("" if s32 is None else f" / f32 {_ok(s32 <= 1000)}"),
+        ]
+    )
+    wc = fw["worst_case"]
+    ratio = float(wc["worst_over_nominal_median"])
+    rows.append(
+        [
+            "worst step ≤ 5 × median (fuzzed saturating, paper, default options)",
+            f"max {fmt_ns(float(wc['fuzzed_max_ns']))} (step {wc['worst_step']}, "
+            f"{wc['worst_quarter']}) = {ratio:.2f} × {fmt_ns(float(wc['nominal_p50_ns']))}",
+            nb,
+            _ok(ratio <= 5.0),
+        ]
+    )
+    rows.append(
+        [
+            "  fuzzed p50 / p99 / max per step",
+            f"{fmt_ns(float(wc['fuzzed_p50_ns']))} / {fmt_ns(float(wc['fuzzed_p99_ns']))} / "
+            f"{fmt_ns(float(wc['fuzzed_max_ns']))} ({wc['saturated_steps']} of {wc['steps']} "
+            "saturated)",
+            nb,
+            "—",
+        ]
+    )
+    rows.append(
+        [
+            "  nominal p50 / p99 / max per step",
+            f"{fmt_ns(float(wc['nominal_p50_ns']))} / {fmt_ns(float(wc['nominal_p99_ns']))} / "
+            f"{fmt_ns(float(wc['nominal_max_ns']))}",
+            nb,
+            "—",
+        ]
+    )
+    if fw.get("ir_worst") is not None:
+        rows.append(
+            [
+                "  worst step's instructions (callgrind)",
+                f"{fw['ir_worst']:,} (step {wc['worst_step']})",
+                nb,
+                "—",
+            ]
+        )
+    for arm, st in (fw.get("stages") or {}).items():
+        for name, label in [
+            *STAGES,
+            ("control_law", "control law = step − estimator − allocation"),
+        ]:
+            if name in st:
+                rows.append(
+                    [f"  instructions per stage, {arm}: {label}", f"{st[name]:,.0f}", nb, "—"]
+                )
+    paper = next((r for r in results if r["arm"] == "paper2"), None)
+    if paper is not None:
+        ov = paper["python_step_overhead_ns"]
+        rows.append(
+            [
+                "Python Controller.step overhead ≤ 0.6 µs over the Rust step, paper",
+                f"{fmt_ns(ov)} ({fmt_ns(paper['python_step_ns'])} − "
+                f"{fmt_ns(paper['rust_step_ns'])})",
+                "n/a (the extension is f64)",
+                _ok(ov <= 600.0),
+            ]
+        )
+    if fw.get("firmware_rows") is None:
+        rows.append(["f32 numerics, code size, memory (benches/firmware.py)", nb, nb, "—"])
+    else:
+        for r in fw["firmware_rows"]:
+            rows.append(
+                [f"{r['name']} ({r['target']})", str(r["f64"]), str(r["f32"]), _ok(r["ok"])]
+            )
+    return rows
+
+
+def render(rows: list[list[str]], markdown: bool = False) -> str:
+    head = ["target", "f64", "f32", "verdict"]
+    if markdown:
+        out = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+        out += ["| " + " | ".join(c.replace("|", "\\|") for c in r) + " |" for r in rows]
+        return "\n".join(out)
+    w = [max(len(r[i]) for r in [head, *rows]) for i in range(len(head))]
+    lines = ["  ".join(c.ljust(w[i]) for i, c in enumerate(head))]
+    lines.append("-" * len(lines[0]))
+    lines += ["  ".join(c.ljust(w[i]) for i, c in enumerate(r)).rstrip() for r in rows]
+    return "\n".join(lines)
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--quick", action="store_true", help="fewer repetitions (noisier)")
@@ -457,13 +762,24 @@ def main(argv: list[str] | None = None) -> int:
         "--no-build", action="store_true", help="do not run cargo build for the step_loop example"
     )
     ap.add_argument("--json", type=Path, help="also write the figures as JSON")
+    ap.add_argument("--markdown", type=Path, help="also write the targets table as Markdown")
+    ap.add_argument(
+        "--old-tree",
+        type=Path,
+        default=ROOT.parent / "old6128",
+        help=f"a git worktree of commit {OLD_COMMIT} (its step_loop is built there)",
+    )
     args = ap.parse_args(argv)
     arms = [a.strip() for a in args.arms.split(",") if a.strip()]
     bad = [a for a in arms if a not in ARMS]
     if bad:
         ap.error(f"--arms: unknown {bad} (known: {', '.join(ARMS)})")
     if not args.no_build:
-        _run(["cargo", "build", "--release", "-p", "aerman-benches", "--example", "step_loop"])
+        examples = ["step_loop", "worst_case", "stage_costs"] + (
+            ["step_loop_f32"] if HAS_F32 else []
+        )
+        cmd = ["cargo", "build", "--release", "-p", "aerman-benches"]
+        _run(cmd + [a for e in examples for a in ("--example", e)])
     if not STEP_LOOP.is_file():
         sys.exit(
             f"compare.py: {STEP_LOOP} missing (cargo build --release -p aerman-benches "
@@ -484,8 +800,17 @@ def main(argv: list[str] | None = None) -> int:
     print()
     print("targets (docs/benchmarks.md):")
     print("\n".join(verdicts(results)))
+    fw = measure_firmware(args, results)
+    rows = firmware_targets(fw, results)
+    print()
+    print("firmware-grade targets (f64 and f32 side by side):")
+    print(render(rows))
+    if args.markdown:
+        args.markdown.write_text(render(rows, markdown=True) + "\n")
     if args.json:
-        args.json.write_text(json.dumps({"machine": info, "results": results}, indent=2))
+        args.json.write_text(
+            json.dumps({"machine": info, "results": results, "firmware": fw}, indent=2)
+        )
     return 0
 
 

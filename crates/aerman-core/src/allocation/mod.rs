@@ -39,6 +39,13 @@ use nalgebra::{SMatrix, SVector};
 
 /// Number of rotors.
 pub const N_ROTORS: usize = 6;
+/// Relative tolerance of "delivered" and "within the limits": `1e-9`, or
+/// `64 ε` where the precision is coarser (f32: 7.6e-6).
+const REL_TOL: Real = if 64.0 * Real::EPSILON > 1e-9 {
+    64.0 * Real::EPSILON
+} else {
+    1e-9
+};
 /// Rotor speeds (rad/s) or squared speeds, eq22 order.
 pub type RotorVec = SVector<Real, N_ROTORS>;
 
@@ -273,7 +280,7 @@ impl Allocator {
     /// the answer at once (the nearest point of its half-plane).
     fn min_norm_feasible(&self, b: &nalgebra::Vector4<Real>) -> Option<RotorVec> {
         let (lo, hi) = (self.u_min, self.u_max);
-        let tol = 1e-9 * (hi.abs() + 1.0);
+        let tol = REL_TOL * (hi.abs() + 1.0);
         let up = self.pinv * b;
         let n = &self.null;
         // Lines a·z ≤ c: for rotor i, N_i z ≤ hi − u_p,i and −N_i z ≤ u_p,i − lo;
@@ -330,7 +337,7 @@ impl Allocator {
 
     fn deficit(&self, demand: &Wrench, u: &RotorVec) -> Saturation {
         let got = self.mix * u;
-        let tol = 1e-9 * (1.0 + demand.thrust.abs());
+        let tol = REL_TOL * (1.0 + demand.thrust.abs());
         let clean = |x: Real| if x.abs() <= tol { 0.0 } else { x };
         let at_limit = u
             .iter()
