@@ -303,6 +303,15 @@ def measure_arm(arm: str, args: argparse.Namespace) -> dict[str, Any]:
     timed("python_vec3_call_ns", aerman.thrust_attitude, [(f, 0.1)], n_py, b_py)
     res["python_step_overhead_ns"] = res["python_step_ns"] - res["rust_step_ns"]
     res["python_step_overhead_ns_best"] = res["python_step_ns_best"] - res["rust_step_ns_best"]
+    # The binding's overhead with the two timed alternately (this machine's
+    # load changes between the rows above): median over rounds of
+    # Python step − Rust step, each a median of 3 batches.
+    diffs = []
+    for _ in range(3 if args.quick else 7):
+        rust = float(step_loop(arm, "step", n_rust, 3)["ns_per_call_median"])
+        py, _best = per_call(step, [(i,) for i in ins], n_py, 3)
+        diffs.append(py - rust)
+    res["python_step_overhead_alt_ns"] = statistics.median(diffs)
 
     each = [(i,) for i in ins]
 
@@ -667,7 +676,8 @@ def firmware_targets(fw: dict[str, Any], results: list[dict[str, Any]]) -> list[
             "7-link arm step ≤ 1 µs",
             fmt_ns(s64),
             nb if s32 is None else fmt_ns(s32),
-            _ok(s64 <= 1000) + ("" if s32 is None else f" / f32 {_ok(s32 <= 1000)}"),
+            _ok(None if s64 is None else s64 <= 1000)
+            + ("" if s32 is None else f" / f32 {_ok(s32 <= 1000)}"),
         ]
     )
     wc = fw["worst_case"]
@@ -720,12 +730,12 @@ def firmware_targets(fw: dict[str, Any], results: list[dict[str, Any]]) -> list[
                 )
     paper = next((r for r in results if r["arm"] == "paper2"), None)
     if paper is not None:
-        ov = paper["python_step_overhead_ns"]
+        ov = paper["python_step_overhead_alt_ns"]
         rows.append(
             [
                 "Python Controller.step overhead ≤ 0.6 µs over the Rust step, paper",
-                f"{fmt_ns(ov)} ({fmt_ns(paper['python_step_ns'])} − "
-                f"{fmt_ns(paper['rust_step_ns'])})",
+                f"{fmt_ns(ov)} (median of Python − Rust timed alternately; table above: "
+                f"{fmt_ns(paper['python_step_ns'])} − {fmt_ns(paper['rust_step_ns'])})",
                 "n/a (the extension is f64)",
                 _ok(ov <= 600.0),
             ]
