@@ -256,7 +256,7 @@ fn saturated_allocation_not_capped() {
             thrust: 100.0 * g.next(),
             torque_b: Vec3::new(20.0 * g.next(), 20.0 * g.next(), 5.0 * g.next()),
         };
-        let (_, sat) = al.allocate(&demand);
-        assert!(!sat.capped);
+        let (_, _, capped) = al.allocate_bounded(&demand);
+        assert!(!capped);
     }
 }

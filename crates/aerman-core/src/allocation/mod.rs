@@ -26,7 +26,7 @@
 //! it delivers everything and is returned. Otherwise each stage is a small
 //! linear program over the six squared speeds (k ≤ 3 equalities), solved by
 //! a bounded-variable simplex with a fixed step budget (`lp::MAX_LP_STEPS`
-//! per range; `Saturation::capped` when it ran out), then the least-norm
+//! per range; `Allocator::allocate_bounded` says when it ran out), then the least-norm
 //! point of the last stage's set (at most 79 candidate points).
 
 mod lp;
@@ -90,9 +90,6 @@ pub struct Saturation {
     pub yaw: Real,
     /// Number of rotors at a limit.
     pub rotors_at_limit: u32,
-    /// The exact solver spent its step budget (`lp::MAX_LP_STEPS`): the
-    /// speeds are the best feasible found, not the prioritised optimum.
-    pub capped: bool,
 }
 
 impl Saturation {
@@ -163,22 +160,26 @@ impl Allocator {
     /// with the documented priorities, and what was not delivered.
     /// Non-finite demands give all rotors at `min_speed` and full deficits.
     pub fn allocate(&self, demand: &Wrench) -> (RotorVec, Saturation) {
+        let (w, sat, _) = self.allocate_bounded(demand);
+        (w, sat)
+    }
+
+    /// [`Self::allocate`], and whether the exact solver spent its step
+    /// budget (`lp::MAX_LP_STEPS` per stage): then the speeds are the best
+    /// feasible point it reached, not the prioritised optimum.
+    pub fn allocate_bounded(&self, demand: &Wrench) -> (RotorVec, Saturation, bool) {
         let finite = demand.thrust.is_finite() && demand.torque_b.iter().all(|v| v.is_finite());
         if !finite {
             let u = RotorVec::repeat(self.u_min);
-            return (u.map(math::sqrt), self.deficit(demand, &u));
+            return (u.map(math::sqrt), self.deficit(demand, &u), false);
         }
         let (w, sat) = self.allocate_fast(demand);
         if !sat.any() {
-            return (w, sat);
+            return (w, sat, false);
         }
         match self.allocate_exact(demand) {
-            Some((u, capped)) => {
-                let mut sat = self.deficit(demand, &u);
-                sat.capped = capped;
-                (u.map(math::sqrt), sat)
-            }
-            None => (w, sat),
+            Some((u, capped)) => (u.map(math::sqrt), self.deficit(demand, &u), capped),
+            None => (w, sat, false),
         }
     }
 
@@ -351,7 +352,6 @@ impl Allocator {
             thrust: clean(demand.thrust - got.x),
             yaw: clean(demand.torque_b.z - got.w),
             rotors_at_limit: at_limit as u32,
-            capped: false,
         }
     }
 }
