@@ -304,14 +304,14 @@ def measure_arm(arm: str, args: argparse.Namespace) -> dict[str, Any]:
     res["python_step_overhead_ns"] = res["python_step_ns"] - res["rust_step_ns"]
     res["python_step_overhead_ns_best"] = res["python_step_ns_best"] - res["rust_step_ns_best"]
     # The binding's overhead with the two timed alternately (this machine's
-    # load changes between the rows above): median over rounds of
-    # Python step − Rust step, each a median of 3 batches.
-    diffs = []
+    # load changes between the rows above): the best batch of Python steps
+    # over all rounds minus the best batch of the Rust loop over all rounds.
+    py_best, rust_best = [], []
     for _ in range(3 if args.quick else 7):
-        rust = float(step_loop(arm, "step", n_rust, 3)["ns_per_call_median"])
-        py, _best = per_call(step, [(i,) for i in ins], n_py, 3)
-        diffs.append(py - rust)
-    res["python_step_overhead_alt_ns"] = statistics.median(diffs)
+        rust_best.append(float(step_loop(arm, "step", n_rust, 3)["ns_per_call_min"]))
+        py_best.append(per_call(step, [(i,) for i in ins], n_py, 3)[1])
+    res["python_step_overhead_alt_ns"] = min(py_best) - min(rust_best)
+    res["python_step_alt_ns"], res["rust_step_alt_ns"] = min(py_best), min(rust_best)
 
     each = [(i,) for i in ins]
 
@@ -485,8 +485,9 @@ def _kv(out: str) -> dict[str, str]:
 
 
 def _loop(binary: Path, arm: str, steps: int, batches: int) -> float:
+    """ns per step of the best batch (the least disturbed by other load)."""
     out = _run([str(binary), "--arm", arm, "--steps", str(steps), "--batches", str(batches)])
-    return float(_kv(out.stdout)["ns_per_call_median"])
+    return float(_kv(out.stdout)["ns_per_call_min"])
 
 
 def _callgrind_ir(cmd: list[str], toggle: str | None = None) -> tuple[int, str]:
@@ -577,7 +578,8 @@ def measure_firmware(args: argparse.Namespace, results: list[dict[str, Any]]) ->
     fw["f32_built"] = f32_built
     steps, batches, rounds = (5000, 3, 5) if args.quick else (20000, 5, 9)
     # Alternate the builds in one run: per round new, old, f32 on the paper
-    # arm; new and f32 on the 7-link arm.
+    # arm; new and f32 on the 7-link arm. Each figure is the best of its
+    # batches; the ratio is the median over rounds of the per-round ratios.
     keys = ["paper_new", "paper_old", "paper_f32", "seven_new", "seven_f32"]
     runs: dict[str, list[float]] = {k: [] for k in keys}
     for _ in range(rounds):
@@ -734,8 +736,8 @@ def firmware_targets(fw: dict[str, Any], results: list[dict[str, Any]]) -> list[
         rows.append(
             [
                 "Python Controller.step overhead ≤ 0.6 µs over the Rust step, paper",
-                f"{fmt_ns(ov)} (median of Python − Rust timed alternately; table above: "
-                f"{fmt_ns(paper['python_step_ns'])} − {fmt_ns(paper['rust_step_ns'])})",
+                f"{fmt_ns(ov)} (best batches, timed alternately: "
+                f"{fmt_ns(paper['python_step_alt_ns'])} − {fmt_ns(paper['rust_step_alt_ns'])})",
                 "n/a (the extension is f64)",
                 _ok(ov <= 600.0),
             ]
