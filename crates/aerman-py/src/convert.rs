@@ -45,22 +45,25 @@ fn fmt_shape(s: &[usize]) -> String {
 }
 
 /// Fast path: a 1-D float64 numpy array of length `n`, copied into `out`.
-/// Returns false (and leaves `out` alone) for anything else, which then goes
-/// through the general array-like conversion.
+/// Returns false for anything else (then `out` may be partly written; the
+/// callers overwrite it through the general array-like conversion). Reads
+/// element by element (`get_owned`, any strides) instead of through a
+/// read-only borrow: numpy's borrow tracking costs more than copying the
+/// at most 7 numbers.
 pub fn copy_f64_vector(obj: &Bound<'_, PyAny>, out: &mut [f64]) -> bool {
     let Ok(arr) = obj.cast::<PyArray1<f64>>() else {
         return false;
     };
-    let Ok(ro) = arr.try_readonly() else {
+    if arr.len() != out.len() {
         return false;
-    };
-    match ro.as_slice() {
-        Ok(s) if s.len() == out.len() => {
-            out.copy_from_slice(s);
-            true
-        }
-        _ => false,
     }
+    for (i, o) in out.iter_mut().enumerate() {
+        match arr.get_owned([i]) {
+            Some(v) => *o = v,
+            None => return false,
+        }
+    }
+    true
 }
 
 pub fn vec3_arg(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<Vec3> {
