@@ -70,6 +70,7 @@ STEP_LOOP = EXAMPLES / "step_loop"
 WORST_CASE = EXAMPLES / "worst_case"
 STAGE_COSTS = EXAMPLES / "stage_costs"
 STEP_LOOP_F32 = EXAMPLES / "step_loop_f32"
+WORST_CASE_F32 = EXAMPLES / "worst_case_f32"
 HAS_F32 = (ROOT / "crates" / "aerman-core-f32" / "Cargo.toml").is_file()
 OLD_COMMIT = "6128c40"
 OLD_STEP_NS = 790.0  # 6128c40's nominal step on the paper arm, as quoted in the targets
@@ -630,6 +631,14 @@ def measure_firmware(args: argparse.Namespace, results: list[dict[str, Any]]) ->
         _run([str(WORST_CASE), "--arm", "paper", "--passes", "7" if args.quick else "15"]).stdout
     )
     fw["worst_case"] = wc
+    wc32: dict[str, str] | None = None
+    if HAS_F32 and WORST_CASE_F32.is_file():
+        wc32 = _kv(
+            _run(
+                [str(WORST_CASE_F32), "--arm", "paper", "--passes", "7" if args.quick else "15"]
+            ).stdout
+        )
+    fw["worst_case_f32"] = wc32
     if not args.no_callgrind and shutil.which("valgrind"):
         n1, n2 = (200, 1200) if args.quick else (1000, 6000)
         fw["ir_new"] = next(
@@ -642,6 +651,12 @@ def measure_firmware(args: argparse.Namespace, results: list[dict[str, Any]]) ->
             [str(WORST_CASE), "--arm", "paper", "--only", k], "*measured_step*"
         )
         Path(out).unlink(missing_ok=True)
+        if wc32 is not None:
+            fw["ir_worst_f32"], out = _callgrind_ir(
+                [str(WORST_CASE_F32), "--arm", "paper", "--only", wc32["worst_step"]],
+                "*measured_step*",
+            )
+            Path(out).unlink(missing_ok=True)
         fw["stages"] = {a: stage_costs(a, 500 if args.quick else 1000) for a in ("paper", "seven")}
     fw["firmware_rows"] = None
     fpath = ROOT / "benches" / "firmware.py"
@@ -708,41 +723,47 @@ def firmware_targets(fw: dict[str, Any], results: list[dict[str, Any]]) -> list[
         ]
     )
     wc = fw["worst_case"]
+    wc32 = fw.get("worst_case_f32")
+
+    def worst(w: dict[str, str]) -> str:
+        return (
+            f"max {fmt_ns(float(w['fuzzed_max_ns']))} (step {w['worst_step']}, "
+            f"{w['worst_quarter']}) = {float(w['worst_over_nominal_median']):.2f} × "
+            f"{fmt_ns(float(w['nominal_p50_ns']))}"
+        )
+
+    def pcts(w: dict[str, str], kind: str) -> str:
+        out = " / ".join(fmt_ns(float(w[f"{kind}_{p}_ns"])) for p in ("p50", "p99", "max"))
+        if kind == "fuzzed":
+            out += f" ({w['saturated_steps']} of {w['steps']} saturated)"
+        return out
+
     ratio = float(wc["worst_over_nominal_median"])
+    r32 = None if wc32 is None else float(wc32["worst_over_nominal_median"])
     rows.append(
         [
             "worst step ≤ 5 × median (fuzzed saturating, paper, default options)",
-            f"max {fmt_ns(float(wc['fuzzed_max_ns']))} (step {wc['worst_step']}, "
-            f"{wc['worst_quarter']}) = {ratio:.2f} × {fmt_ns(float(wc['nominal_p50_ns']))}",
-            nb,
-            _ok(ratio <= 5.0),
+            worst(wc),
+            nb if wc32 is None else worst(wc32),
+            _ok(ratio <= 5.0) + ("" if r32 is None else f" / f32 {_ok(r32 <= 5.0)}"),
         ]
     )
-    rows.append(
-        [
-            "  fuzzed p50 / p99 / max per step",
-            f"{fmt_ns(float(wc['fuzzed_p50_ns']))} / {fmt_ns(float(wc['fuzzed_p99_ns']))} / "
-            f"{fmt_ns(float(wc['fuzzed_max_ns']))} ({wc['saturated_steps']} of {wc['steps']} "
-            "saturated)",
-            nb,
-            "—",
-        ]
-    )
-    rows.append(
-        [
-            "  nominal p50 / p99 / max per step",
-            f"{fmt_ns(float(wc['nominal_p50_ns']))} / {fmt_ns(float(wc['nominal_p99_ns']))} / "
-            f"{fmt_ns(float(wc['nominal_max_ns']))}",
-            nb,
-            "—",
-        ]
-    )
+    for kind in ("fuzzed", "nominal"):
+        rows.append(
+            [
+                f"  {kind} p50 / p99 / max per step",
+                pcts(wc, kind),
+                nb if wc32 is None else pcts(wc32, kind),
+                "—",
+            ]
+        )
     if fw.get("ir_worst") is not None:
+        i32 = fw.get("ir_worst_f32")
         rows.append(
             [
                 "  worst step's instructions (callgrind)",
                 f"{fw['ir_worst']:,} (step {wc['worst_step']})",
-                nb,
+                nb if i32 is None or wc32 is None else f"{i32:,} (step {wc32['worst_step']})",
                 "—",
             ]
         )
