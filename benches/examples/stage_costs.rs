@@ -18,7 +18,7 @@
 //! eq28 attitude) is not public alone: it is `step − estimator − allocation`.
 
 use aerman_benches::{controller, sequence, setpoint, Arm};
-use aerman_core::allocation::{Allocator, Wrench};
+use aerman_core::allocation::{Allocator, Wrench, MAX_ROTORS};
 use aerman_core::arm::ArmKinematics;
 use aerman_core::control::Controller;
 use aerman_core::disturbance::{BodyMotion, Disturbance, TauForm};
@@ -108,12 +108,12 @@ fn stage_estimator(est: &mut DisturbanceEstimator, m: &Measurement) -> bool {
 
 #[inline(never)]
 fn stage_allocation(a: &Allocator, w: &Wrench) -> f64 {
-    a.allocate(black_box(w)).0.x
+    a.allocate(black_box(w)).0.iter().sum()
 }
 
 #[inline(never)]
 fn stage_allocation_saturated(a: &Allocator, w: &Wrench) -> f64 {
-    a.allocate(black_box(w)).0.y
+    a.allocate(black_box(w)).0.iter().sum::<f64>() + 1.0
 }
 
 #[inline(never)]
@@ -218,7 +218,7 @@ fn main() -> ExitCode {
         sum += stage_model_accelerations(&model, &ip, &rot, &w);
         sum += stage_disturbance(&model, &ip, &motion);
         let mut me = m;
-        me.rotor_speeds = Some([820.0; 6]);
+        me.rotor_speeds = Some([820.0; MAX_ROTORS]);
         sum += f64::from(u8::from(stage_estimator(&mut est, &me)));
         sum += stage_allocation(&alloc, &easy);
         sum += stage_allocation_saturated(&alloc, &hard);

@@ -1,6 +1,7 @@
 //! The body of the `worst_case` examples, in the scalar of the core the
 //! including file names as `super::ac` (`aerman_core` or `aerman_core_f32`).
 
+use super::ac::allocation::MAX_ROTORS;
 use super::ac::control::{ControlOutput, Controller, ControllerConfig, GainMatrix, Setpoint};
 use super::ac::estimator::Measurement;
 use super::ac::{fixtures, Model, Real, RotorParams, Vec3, MAX_LINKS};
@@ -132,7 +133,7 @@ fn fuzzed(model: &Model, n: usize, seed: u64) -> Vec<(Measurement, Setpoint)> {
             n3(&mut g, 1.0)
         };
         let rotor_speeds = (quarter == 3).then(|| {
-            let mut w = [r.max_speed; 6];
+            let mut w = [r.max_speed; MAX_ROTORS];
             w[0] = r.min_speed;
             w
         });

@@ -14,7 +14,7 @@
 //! carries no rotor speeds, and feeds the prediction (not the command) to
 //! the estimator's model.
 
-use crate::allocation::N_ROTORS;
+use crate::allocation::MAX_ROTORS as N_ROTORS;
 use crate::model::RotorParams;
 use crate::{math, Real};
 
@@ -53,7 +53,7 @@ impl RotorLag {
         self.decay
     }
 
-    /// The speeds delivered over the step (rad/s, eq22 order) from the
+    /// The speeds delivered over the step (rad/s, rotor order) from the
     /// speeds `speeds` delivered over the previous one and the command.
     pub fn step(&self, speeds: &[Real; N_ROTORS], command: &[Real; N_ROTORS]) -> [Real; N_ROTORS] {
         if self.is_ideal() {
@@ -77,7 +77,7 @@ mod tests {
     fn ideal_rotors_deliver_the_command() {
         let lag = RotorLag::new(&paper_rotors(), 1e-3);
         assert!(lag.is_ideal());
-        let c = [400.0, 500.0, 600.0, 700.0, 800.0, 900.0];
+        let c = [400.0, 500.0, 600.0, 700.0, 800.0, 900.0, 0.0, 0.0];
         assert_eq!(lag.step(&[0.0; N_ROTORS], &c), c);
     }
 
@@ -98,7 +98,11 @@ mod tests {
             w = lag.step(&w, &[wc; N_ROTORS]);
         }
         let want = wc + (w0 - wc) * math::exp(-30.0 * dt / 0.05);
-        assert!((w[0] - want).abs() < 1e-9, "{} vs {want}", w[0]);
+        assert!(
+            (w[0] - want).abs() < crate::tol::scaled(1e-9),
+            "{} vs {want}",
+            w[0]
+        );
         let slewed = RotorLag::new(
             &RotorParams {
                 slew_rate: 2000.0,
@@ -109,7 +113,7 @@ mod tests {
         // The lag alone would move 500 (1 − e^{−0.02}) ≈ 9.9 rad/s; the
         // limit allows 2 rad/s.
         let w1 = slewed.step(&[w0; N_ROTORS], &[wc; N_ROTORS]);
-        assert!((w1[0] - (w0 + 2.0)).abs() < 1e-12);
+        assert!((w1[0] - (w0 + 2.0)).abs() < crate::tol::scaled(1e-12));
         let w2 = slewed.step(&[w0; N_ROTORS], &[w0 - 1.0; N_ROTORS]);
         assert!(w2[0] < w0 && w2[0] > w0 - 1.0);
     }

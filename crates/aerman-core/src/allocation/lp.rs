@@ -1,10 +1,11 @@
-//! The solvers of the saturated allocation: the null space of the eq22 mix
-//! and the range of a linear functional over the box of squared speeds cut
+//! The solvers of the saturated allocation: the null space of the
+//! effectiveness matrix and the range of a linear functional over the box of squared speeds cut
 //! by k ≤ 3 equalities, by a bounded-variable simplex with a fixed step
 //! budget ([`MAX_LP_STEPS`]).
 //!
 //! Worst case: at most [`MAX_LP_STEPS`] pivots or bound flips per range
-//! (phase 1, maximum and minimum together), each `O(k (6 + k))`; the
+//! (phase 1, maximum and minimum together), each `O(k (n + k))` for n ≤
+//! `MAX_ROTORS` rotors; the
 //! saturated allocation does three ranges, so its cost is bounded by a
 //! constant whatever the demand. Tolerance: the simplex stops at a vertex
 //! whose reduced costs are within `LP_TOL` (`1024 ε` of the scaled
@@ -13,7 +14,7 @@
 //! wrench against the prioritised optimum of `scipy.optimize.linprog`
 //! within `1e-12` of each axis' full scale in f64 (measured 1.1e-15).
 
-use super::{RotorVec, N_ROTORS};
+use super::{dot, RotorVec, MAX_ROTORS};
 use crate::{math, Real};
 use nalgebra::{SMatrix, SVector};
 
@@ -21,28 +22,34 @@ use nalgebra::{SMatrix, SVector};
 /// (a feasible vertex), the maximum, then the minimum from there. The
 /// largest count seen over 90,000 adversarial problems of the tests
 /// (`allocation::lp` tests: stage rows and random rows, degenerate and
-/// infeasible right-hand sides) is 20; the budget keeps 12 spare. When it is spent the range is marked `capped`: its
+/// infeasible right-hand sides, 8 variables) is 23; the budget keeps 17
+/// spare. When it is spent the range is marked `capped`: its
 /// points are the best feasible vertices found so far (still within the
 /// limits and meeting the equalities), or `None` when phase 1 found none.
-pub const MAX_LP_STEPS: u32 = 32;
+pub const MAX_LP_STEPS: u32 = 40;
 
 /// Pivot, feasibility and optimality tolerance on the scaled problem
 /// (variables in [0, 1], rows of unit largest coefficient).
 const LP_TOL: Real = 1024.0 * Real::EPSILON;
 
-/// Two orthonormal vectors orthogonal to the rows of `mix`: Gram-Schmidt of
-/// the unit vectors against the orthonormalised rows, keeping the two with
-/// the largest residuals.
-pub(super) fn null_space(mix: &SMatrix<Real, 4, N_ROTORS>) -> SMatrix<Real, N_ROTORS, 2> {
-    let mut basis: [RotorVec; N_ROTORS] = [RotorVec::zeros(); N_ROTORS];
+/// An orthonormal basis of the null space of `mix` over the healthy
+/// rotors (bit i of `health`), at most 4 vectors, and their number:
+/// Gram-Schmidt of the healthy rotors' unit vectors against the
+/// orthonormalised rows, taking them in order of their residuals.
+pub(super) fn null_space(
+    mix: &SMatrix<Real, 4, MAX_ROTORS>,
+    health: u32,
+) -> (SMatrix<Real, MAX_ROTORS, 4>, usize) {
+    let norm = |v: &RotorVec| math::sqrt(dot(v, v));
+    let mut basis: [RotorVec; MAX_ROTORS] = [RotorVec::zeros(); MAX_ROTORS];
     let mut nb = 0usize;
-    let push = |v: RotorVec, basis: &mut [RotorVec; N_ROTORS], nb: &mut usize| {
+    let push = |v: RotorVec, basis: &mut [RotorVec; MAX_ROTORS], nb: &mut usize| {
         let mut w = v;
         for b in basis.iter().take(*nb) {
-            w -= b * b.dot(&w);
+            w -= b * dot(b, &w);
         }
-        let n = w.norm();
-        if n > 1e-9 * v.norm().max(Real::MIN_POSITIVE) {
+        let n = norm(&w);
+        if n > crate::tol::RESIDUAL * norm(&v).max(Real::MIN_POSITIVE) {
             if let Some(slot) = basis.get_mut(*nb) {
                 *slot = w / n;
                 *nb += 1;
@@ -56,10 +63,15 @@ pub(super) fn null_space(mix: &SMatrix<Real, 4, N_ROTORS>) -> SMatrix<Real, N_RO
         push(row.transpose(), &mut basis, &mut nb);
     }
     let rows = nb;
-    let mut out = SMatrix::<Real, N_ROTORS, 2>::zeros();
+    let healthy = |i: usize| (health >> i) & 1 == 1;
+    let wanted = (0..MAX_ROTORS)
+        .filter(|i| healthy(*i))
+        .count()
+        .saturating_sub(rows);
+    let mut out = SMatrix::<Real, MAX_ROTORS, 4>::zeros();
     let mut found = 0usize;
-    // Try the unit vectors in order of their residual after the rows.
-    let mut order: [(Real, usize); N_ROTORS] = [(0.0, 0); N_ROTORS];
+    // Try the healthy unit vectors in order of their residual after the rows.
+    let mut order: [(Real, usize); MAX_ROTORS] = [(0.0, 0); MAX_ROTORS];
     for (i, o) in order.iter_mut().enumerate() {
         let mut e = RotorVec::zeros();
         if let Some(v) = e.get_mut(i) {
@@ -67,13 +79,13 @@ pub(super) fn null_space(mix: &SMatrix<Real, 4, N_ROTORS>) -> SMatrix<Real, N_RO
         }
         let mut w = e;
         for b in basis.iter().take(rows) {
-            w -= b * b.dot(&w);
+            w -= b * dot(b, &w);
         }
-        *o = (w.norm(), i);
+        *o = (if healthy(i) { norm(&w) } else { -1.0 }, i);
     }
     order.sort_unstable_by(|a, b| b.0.total_cmp(&a.0));
-    for &(_, i) in order.iter() {
-        if found == 2 {
+    for &(r, i) in order.iter() {
+        if found == wanted.min(4) || r < 0.0 {
             break;
         }
         let mut e = RotorVec::zeros();
@@ -88,7 +100,7 @@ pub(super) fn null_space(mix: &SMatrix<Real, 4, N_ROTORS>) -> SMatrix<Real, N_RO
             found += 1;
         }
     }
-    out
+    (out, found)
 }
 
 /// Smallest and largest value of a linear functional over a polytope, with
@@ -106,8 +118,8 @@ pub(super) struct LpRange {
     pub(super) capped: bool,
 }
 
-/// Columns of the tableau: the six variables and up to three artificials.
-const NV: usize = N_ROTORS + 3;
+/// Columns of the tableau: the rotor variables and up to three artificials.
+const NV: usize = MAX_ROTORS + 3;
 
 /// Bounded-variable simplex tableau `B⁻¹ [A | I]` of `{A y = r, 0 ≤ y ≤ 1}`
 /// (`y` the squared speeds scaled to the box), `K` ≤ 3 rows.
@@ -130,7 +142,7 @@ enum Phase {
 
 impl<const K: usize> Tableau<K> {
     fn bounds(&self, v: usize) -> (Real, Real) {
-        if v < N_ROTORS {
+        if v < MAX_ROTORS {
             (0.0, 1.0)
         } else {
             (0.0, self.art_hi)
@@ -174,7 +186,7 @@ impl<const K: usize> Tableau<K> {
                 .iter()
                 .zip(self.basic.iter())
                 .zip(self.upper.iter())
-                .take(N_ROTORS)
+                .take(MAX_ROTORS)
                 .enumerate()
             {
                 if basic {
@@ -279,11 +291,11 @@ impl<const K: usize> Tableau<K> {
     }
 }
 
-/// The range of `c·u` over `{u : a u = b, lo ≤ u ≤ hi}` (`a` is K×6, K ≤ 3)
+/// The range of `c·u` over `{u : a u = b, lo ≤ u ≤ hi}` (`a` is K×`MAX_ROTORS`, K ≤ 3)
 /// within `budget` simplex steps; `None` when the set is empty (or phase 1
 /// ran out of steps before finding a point).
 fn lp_range<const K: usize>(
-    a: &SMatrix<Real, K, N_ROTORS>,
+    a: &SMatrix<Real, K, MAX_ROTORS>,
     b: &SVector<Real, K>,
     c: &RotorVec,
     lo: Real,
@@ -326,17 +338,19 @@ fn lp_range<const K: usize>(
             .iter()
             .fold(0.0, |m: Real, v| m.max(math::abs(*v * span)));
         let scale = if scale > 0.0 { scale } else { 1.0 };
-        let rhs = (b.get(r).copied().unwrap_or(0.0) - ar.dot(&start.transpose())) / scale;
+        let rhs = (b.get(r).copied().unwrap_or(0.0)
+            - ar.iter().zip(start.iter()).fold(0.0, |s, (a, x)| s + a * x))
+            / scale;
         // Artificial column r: sign of the residual, so it starts at |rhs| ≥ 0.
         let sign = if rhs < 0.0 { -1.0 } else { 1.0 };
         for (v, aj) in row.iter_mut().zip(ar.iter()) {
             *v = sign * aj * span / scale;
         }
-        if let Some(v) = row.get_mut(N_ROTORS + r) {
+        if let Some(v) = row.get_mut(MAX_ROTORS + r) {
             *v = 1.0;
         }
         *x = sign * rhs;
-        *bv = N_ROTORS + r;
+        *bv = MAX_ROTORS + r;
     }
     for &bv in tab.basis.iter() {
         if let Some(v) = tab.basic.get_mut(bv) {
@@ -345,13 +359,13 @@ fn lp_range<const K: usize>(
     }
     // Artificial columns beyond K are never used: mark them basic so the
     // pricing skips them.
-    for v in tab.basic.iter_mut().skip(N_ROTORS + K) {
+    for v in tab.basic.iter_mut().skip(MAX_ROTORS + K) {
         *v = true;
     }
     let mut steps = 0u32;
     // Phase 1: maximise −Σ artificials.
     let mut cost = [0.0; NV];
-    for v in cost.iter_mut().skip(N_ROTORS).take(K) {
+    for v in cost.iter_mut().skip(MAX_ROTORS).take(K) {
         *v = -1.0;
     }
     let p1 = tab.maximise(&cost, &mut steps, budget);
@@ -359,7 +373,7 @@ fn lp_range<const K: usize>(
         .xb
         .iter()
         .zip(tab.basis.iter())
-        .filter(|(_, &bv)| bv >= N_ROTORS)
+        .filter(|(_, &bv)| bv >= MAX_ROTORS)
         .map(|(x, _)| *x)
         .sum();
     if p1 == Phase::Capped || infeas > LP_TOL * (1.0 + K as Real) {
@@ -378,9 +392,9 @@ fn lp_range<const K: usize>(
     let p_min = tab.maximise(&cost, &mut steps, budget);
     let u_min = tab.point(lo, span, hi);
     Some(LpRange {
-        min: c.dot(&u_min),
+        min: dot(c, &u_min),
         u_min,
-        max: c.dot(&u_max),
+        max: dot(c, &u_max),
         u_max,
         steps,
         capped: p_max == Phase::Capped || p_min == Phase::Capped,
@@ -388,10 +402,10 @@ fn lp_range<const K: usize>(
 }
 
 /// `lp_range_K(a, b, c, lo, hi)`: the range of `c·u` over
-/// `{u : a u = b, lo ≤ u ≤ hi}` (`a` is K×6) within [`MAX_LP_STEPS`]
+/// `{u : a u = b, lo ≤ u ≤ hi}` (`a` is K×`MAX_ROTORS`) within [`MAX_LP_STEPS`]
 /// simplex steps. `None` when the set is empty.
 pub(super) fn lp_range_1(
-    a: &SMatrix<Real, 1, N_ROTORS>,
+    a: &SMatrix<Real, 1, MAX_ROTORS>,
     b: &SVector<Real, 1>,
     c: &RotorVec,
     lo: Real,
@@ -402,7 +416,7 @@ pub(super) fn lp_range_1(
 
 /// As [`lp_range_1`] with two equalities.
 pub(super) fn lp_range_2(
-    a: &SMatrix<Real, 2, N_ROTORS>,
+    a: &SMatrix<Real, 2, MAX_ROTORS>,
     b: &SVector<Real, 2>,
     c: &RotorVec,
     lo: Real,
@@ -413,7 +427,7 @@ pub(super) fn lp_range_2(
 
 /// As [`lp_range_1`] with three equalities.
 pub(super) fn lp_range_3(
-    a: &SMatrix<Real, 3, N_ROTORS>,
+    a: &SMatrix<Real, 3, MAX_ROTORS>,
     b: &SVector<Real, 3>,
     c: &RotorVec,
     lo: Real,

@@ -21,7 +21,7 @@ use crate::Vec3;
 macro_rules! enum_impl {
     ($name:ident, $k:literal) => {
         fn $name(
-            a: &SMatrix<Real, $k, N_ROTORS>,
+            a: &SMatrix<Real, $k, MAX_ROTORS>,
             b: &SVector<Real, $k>,
             c: &RotorVec,
             lo: Real,
@@ -29,14 +29,14 @@ macro_rules! enum_impl {
         ) -> Option<(Real, Real)> {
             let tol = 1e-9 * (hi.abs() + 1.0);
             let mut best: Option<(Real, Real)> = None;
-            for free_mask in 0u32..(1 << N_ROTORS) {
+            for free_mask in 0u32..(1 << MAX_ROTORS) {
                 if free_mask.count_ones() != $k {
                     continue;
                 }
                 let mut free = [0usize; $k];
-                let mut bound = [0usize; N_ROTORS];
+                let mut bound = [0usize; MAX_ROTORS];
                 let (mut nf, mut nb) = (0usize, 0usize);
-                for j in 0..N_ROTORS {
+                for j in 0..MAX_ROTORS {
                     let slot = if (free_mask >> j) & 1 == 1 {
                         nf += 1;
                         free.get_mut(nf - 1)
@@ -105,7 +105,7 @@ impl Lcg {
 
 /// One problem: equalities, rhs, functional.
 struct Problem<const K: usize> {
-    a: SMatrix<Real, K, N_ROTORS>,
+    a: SMatrix<Real, K, MAX_ROTORS>,
     b: SVector<Real, K>,
     c: RotorVec,
 }
@@ -127,13 +127,13 @@ fn problems<const K: usize>(n: usize, seed: u64) -> (Vec<Problem<K>>, Real, Real
             let th = g.next() * 3.2;
             let (s, c) = (th.sin(), th.cos());
             let (r0, r1, r2) = (al.mix.row(1), al.mix.row(2), al.mix.row(0));
-            SMatrix::<Real, K, N_ROTORS>::from_fn(|r, j| match r {
+            SMatrix::<Real, K, MAX_ROTORS>::from_fn(|r, j| match r {
                 0 => c * r0[j] - s * r1[j],
                 1 => s * r0[j] + c * r1[j],
                 _ => r2[j],
             })
         } else {
-            SMatrix::<Real, K, N_ROTORS>::from_fn(|_, _| g.next())
+            SMatrix::<Real, K, MAX_ROTORS>::from_fn(|_, _| g.next())
         };
         let u = match k % 5 {
             0 => RotorVec::from_fn(|_, _| if g.next() > 0.0 { hi } else { lo }),
@@ -196,9 +196,9 @@ macro_rules! check_k {
                 "{empty} empty of {}",
                 ps.len()
             );
-            // Margin: 10 steps spare over the largest count seen (20, K = 2).
+            // Margin: at least 8 steps spare over the largest count seen (23, K = 3).
             std::println!("K={} largest step count {worst}", $k);
-            assert!(worst + 10 <= MAX_LP_STEPS, "largest step count {worst}");
+            assert!(worst + 8 <= MAX_LP_STEPS, "largest step count {worst}");
         }
     };
 }

@@ -31,7 +31,7 @@ fn bad_input_gives_safe_output_and_status() {
     meas.euler.y = crate::math::consts::FRAC_PI_2;
     let out = c.step(&meas, &Setpoint::default());
     assert!(out.status.has(ControlStatus::GIMBAL_LOCK));
-    for w in out.rotor_speeds {
+    for w in out.rotor_speeds.into_iter().take(m.rotors().count()) {
         assert!(w >= m.rotors().min_speed && w <= m.rotors().max_speed);
     }
 }
@@ -46,8 +46,8 @@ fn level_hover_demands_weight() {
     let mut c = Controller::new(&m, &GainMatrix::zeros(), cfg).unwrap();
     let out = c.step(&hover_measurement(), &Setpoint::default());
     assert_eq!(out.status, ControlStatus::default());
-    assert!((out.thrust - m.mass_total() * m.gravity()).abs() < 1e-9);
-    assert!(out.torque_b.norm() < 1e-12);
+    assert!((out.thrust - m.mass_total() * m.gravity()).abs() < crate::tol::scaled(1e-9));
+    assert!(out.torque_b.norm() < crate::tol::scaled(1e-12));
 }
 
 /// `T(Φ)` of `Φ̇ = T ω_b` (Z-Y-X), written out here from its definition.
@@ -123,12 +123,81 @@ fn nu_is_k_x_plus_feed_forward() {
             nu2[r] += k[(3 + r, j)] * x[j];
         }
     }
-    assert!((out.nu1 - nu1).norm() < 1e-14, "{} vs {}", out.nu1, nu1);
-    assert!((out.nu2 - nu2).norm() < 1e-13, "{} vs {}", out.nu2, nu2);
+    assert!(
+        (out.nu1 - nu1).norm() < crate::tol::scaled(1e-14),
+        "{} vs {}",
+        out.nu1,
+        nu1
+    );
+    assert!(
+        (out.nu2 - nu2).norm() < crate::tol::scaled(1e-13),
+        "{} vs {}",
+        out.nu2,
+        nu2
+    );
     assert_eq!(out.euler_accel_d, Vec3::new(0.0, 0.0, sp.yaw_accel));
     let ms = m.mass_total();
     let f = Vec3::new(0.0, 0.0, ms * m.gravity()) - nu1 * ms;
     let thrust_vector = rotation_zyx(&out.euler_d) * Vec3::new(0.0, 0.0, out.thrust);
-    assert!((thrust_vector - f).norm() < 1e-12, "{thrust_vector} vs {f}");
+    assert!(
+        (thrust_vector - f).norm() < crate::tol::scaled(1e-12),
+        "{thrust_vector} vs {f}"
+    );
     assert_eq!(out.euler_d.z, sp.yaw);
+}
+
+/// Rotor health: the paper hexarotor without rotor 1 keeps every axis by
+/// rank and commands it at min_speed; without rotors 1 and 2 (opposite)
+/// the yaw row is the roll row's multiple (yaw lost, still flying);
+/// without rotors 1, 2 and 3 hover needs a rotor below min_speed:
+/// `control_lost` and the safe command every step; all healthy again
+/// restores the nominal step.
+#[test]
+fn rotor_health_and_control_lost() {
+    let m = paper();
+    let mut c = Controller::new(&m, &GainMatrix::zeros(), ControllerConfig::default()).unwrap();
+    let lost = c.set_rotor_health(!1);
+    assert_eq!(lost & (lost::ROLL | lost::PITCH | lost::THRUST), 0);
+    let out = c.step(&hover_measurement(), &Setpoint::default());
+    assert!(!out.status.has(ControlStatus::CONTROL_LOST));
+    assert_eq!(out.rotor_speeds[0], m.rotors().min_speed);
+    assert_eq!(c.set_rotor_health(!0b11), lost::YAW);
+    let out = c.step(&hover_measurement(), &Setpoint::default());
+    assert!(!out.status.has(ControlStatus::CONTROL_LOST));
+    let lost = c.set_rotor_health(!0b111);
+    assert_ne!(lost & lost::THRUST, 0);
+    let out = c.step(&hover_measurement(), &Setpoint::default());
+    assert!(out.status.has(ControlStatus::CONTROL_LOST));
+    assert_eq!(out.rotor_speeds, *c.hover_speeds());
+    assert_eq!(c.set_rotor_health(u32::MAX), c.lost_axes());
+    let out = c.step(&hover_measurement(), &Setpoint::default());
+    assert!(!out.status.has(ControlStatus::CONTROL_LOST));
+}
+
+/// `set_payload` makes the controller's model exactly the nominal model
+/// with the payload (bit for bit), replaces a previous payload, and
+/// `mass = 0` gives the nominal model back; a refused payload changes
+/// nothing.
+#[test]
+fn set_payload_uses_the_with_payload_model() {
+    let m = paper();
+    let mut c = Controller::new(&m, &GainMatrix::zeros(), ControllerConfig::default()).unwrap();
+    let com = Vec3::new(0.04, -0.02, 0.01);
+    c.set_payload(0.3, &com, None).unwrap();
+    assert_eq!(*c.model(), m.with_payload(0.3, &com, None).unwrap());
+    assert_eq!(c.nominal_model(), m);
+    assert_eq!(c.payload().map(|p| (p.0, p.2)), Some((0.3, 2)));
+    let hover = *c.hover_speeds();
+    let c2 = Vec3::new(0.05, 0.0, 0.0);
+    c.set_payload(0.1, &c2, Some(1)).unwrap();
+    assert_eq!(*c.model(), m.with_payload(0.1, &c2, Some(1)).unwrap());
+    assert!(c.set_payload(-1.0, &c2, None).is_err());
+    assert!(c.set_payload(0.1, &c2, Some(3)).is_err());
+    assert_eq!(*c.model(), m.with_payload(0.1, &c2, Some(1)).unwrap());
+    c.set_payload(0.0, &c2, None).unwrap();
+    assert_eq!(*c.model(), m);
+    assert!(c.payload().is_none());
+    // The hover command carries the payload's weight.
+    let w = Allocator::new(m.rotors()).wrench(&hover.into());
+    assert!((w.thrust - (m.mass_total() + 0.3) * m.gravity()).abs() < 1e-9);
 }
