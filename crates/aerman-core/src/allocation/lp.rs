@@ -131,6 +131,10 @@ struct Tableau<const K: usize> {
     upper: [bool; NV],
     /// Upper bound of the artificials: unbounded in phase 1, 0 after.
     art_hi: Real,
+    /// Columns the row operations update: all in phase 1; in phase 2 only
+    /// up to the last rotor with a nonzero column or cost (the artificial
+    /// and the unused rotors' columns are never read again).
+    width: usize,
 }
 
 /// Outcome of one simplex phase.
@@ -167,11 +171,12 @@ impl<const K: usize> Tableau<K> {
         let dtol = LP_TOL * cmax.max(1.0);
         // Reduced costs d_j = cost_j − Σ_i cost_basis(i) t_ij, updated by
         // each pivot (a bound flip leaves them unchanged).
+        let w = self.width;
         let mut d = *cost;
         for (row, &bv) in self.t.iter().zip(self.basis.iter()) {
             let cb = cost.get(bv).copied().unwrap_or(0.0);
             if cb != 0.0 {
-                for (dj, tj) in d.iter_mut().zip(row.iter()) {
+                for (dj, tj) in d.iter_mut().zip(row.iter()).take(w) {
                     *dj -= cb * tj;
                 }
             }
@@ -186,7 +191,7 @@ impl<const K: usize> Tableau<K> {
                 .iter()
                 .zip(self.basic.iter())
                 .zip(self.upper.iter())
-                .take(MAX_ROTORS)
+                .take(MAX_ROTORS.min(w))
                 .enumerate()
             {
                 if basic {
@@ -265,9 +270,12 @@ impl<const K: usize> Tableau<K> {
                 return Phase::Capped;
             };
             let p = prow.get(j).copied().unwrap_or(1.0);
-            let prow = prow.map(|v| v / p);
+            let mut prow = prow;
+            for v in prow.iter_mut().take(w) {
+                *v /= p;
+            }
             let dj = d.get(j).copied().unwrap_or(0.0);
-            for (dk, pk) in d.iter_mut().zip(prow.iter()) {
+            for (dk, pk) in d.iter_mut().zip(prow.iter()).take(w) {
                 *dk -= dj * pk;
             }
             for (i, row) in self.t.iter_mut().enumerate() {
@@ -276,7 +284,7 @@ impl<const K: usize> Tableau<K> {
                 } else {
                     let f = row.get(j).copied().unwrap_or(0.0);
                     if f != 0.0 {
-                        for (v, pv) in row.iter_mut().zip(prow.iter()) {
+                        for (v, pv) in row.iter_mut().zip(prow.iter()).take(w) {
                             *v -= f * pv;
                         }
                     }
@@ -313,6 +321,7 @@ fn lp_range<const K: usize>(
         basic: [false; NV],
         upper: [false; NV],
         art_hi: Real::INFINITY,
+        width: NV,
     };
     // Start every variable at the bound the maximum prefers: phase 1 then
     // ends near the maximiser.
@@ -380,6 +389,10 @@ fn lp_range<const K: usize>(
         return None;
     }
     tab.art_hi = 0.0;
+    tab.width = (0..MAX_ROTORS)
+        .rev()
+        .find(|&j| c.get(j).is_some_and(|v| *v != 0.0) || a.column(j).iter().any(|v| *v != 0.0))
+        .map_or(0, |j| j + 1);
     let mut cost = [0.0; NV];
     for (v, cj) in cost.iter_mut().zip(c.iter()) {
         *v = cj * span;
