@@ -29,9 +29,10 @@
 //!
 //! The common case costs one minimum-norm solution: when it fits the limits
 //! it delivers everything and is returned. Otherwise each stage is a small
-//! linear program over the squared speeds, solved exactly by enumerating
-//! the vertices of the box cut by the stage's equalities (k×k solves,
-//! k ≤ 3; no tolerance on convergence).
+//! linear program over the squared speeds (k ≤ 3 equalities), solved by a
+//! bounded-variable simplex with a fixed step budget (`lp::MAX_LP_STEPS`
+//! per range; [`Allocator::allocate_bounded`] says when it ran out), then
+//! the least-norm point of the last stage's set.
 //!
 //! Failed rotors ([`Allocator::with_health`]) have a zero column: they are
 //! commanded `min_speed` and never counted. An axis whose effectiveness row
@@ -353,10 +354,18 @@ impl Allocator {
     /// with the documented priorities, and what was not delivered.
     /// Non-finite demands give all rotors at `min_speed` and full deficits.
     pub fn allocate(&self, demand: &Wrench) -> (RotorVec, Saturation) {
+        let (w, sat, _) = self.allocate_bounded(demand);
+        (w, sat)
+    }
+
+    /// [`Self::allocate`], and whether the exact solver spent its step
+    /// budget (`lp::MAX_LP_STEPS` per stage): then the speeds are the best
+    /// feasible point it reached, not the prioritised optimum.
+    pub fn allocate_bounded(&self, demand: &Wrench) -> (RotorVec, Saturation, bool) {
         let finite = demand.thrust.is_finite() && demand.torque_b.iter().all(|v| v.is_finite());
         let floor = RotorVec::repeat(self.u_min);
         if !finite {
-            return (self.speeds(&floor), self.deficit(demand, &floor));
+            return (self.speeds(&floor), self.deficit(demand, &floor), false);
         }
         let (w, sat) = if self.lost != 0 {
             (self.speeds(&floor), self.deficit(demand, &floor))
@@ -366,11 +375,11 @@ impl Allocator {
             self.allocate_pinv(demand)
         };
         if !sat.any() {
-            return (w, sat);
+            return (w, sat, false);
         }
         match self.allocate_exact(demand) {
-            Some(u) => (self.speeds(&u), self.deficit(demand, &u)),
-            None => (w, sat),
+            Some((u, capped)) => (self.speeds(&u), self.deficit(demand, &u), capped),
+            None => (w, sat, false),
         }
     }
 
@@ -423,20 +432,23 @@ impl Allocator {
         (self.speeds(&u), self.deficit(demand, &u))
     }
 
-    /// The three prioritised stages as exact linear programs (module docs).
-    fn allocate_exact(&self, demand: &Wrench) -> Option<RotorVec> {
+    /// The three prioritised stages as exact linear programs (module docs);
+    /// also whether a stage's step budget ran out.
+    fn allocate_exact(&self, demand: &Wrench) -> Option<(RotorVec, bool)> {
         let (lo, hi) = (self.u_min, self.u_max);
         let row = |k: usize| -> RotorVec { self.mix.row(k).transpose() };
         let (r_roll, r_pitch, r_thrust, r_yaw) = (row(1), row(2), row(0), row(3));
         let d = nalgebra::Vector2::new(demand.torque_b.x, demand.torque_b.y);
         let dn = d.norm();
         // 1. roll/pitch: largest fraction of d along its own direction.
+        let mut r1_capped = false;
         let target = if dn > 0.0 {
             let (ux, uy) = (d.x / dn, d.y / dn);
             let along = r_roll * ux + r_pitch * uy;
             let across = r_roll * (-uy) + r_pitch * ux;
             let a1 = SMatrix::<Real, 1, MAX_ROTORS>::from_rows(&[across.transpose()]);
             let r1 = lp_range_1(&a1, &nalgebra::Vector1::new(0.0), &along, lo, hi)?;
+            r1_capped = r1.capped;
             d * (r1.max / dn).min(1.0)
         } else {
             nalgebra::Vector2::zeros()
@@ -481,7 +493,8 @@ impl Allocator {
             _ => None,
         };
         let u = best.unwrap_or(fallback);
-        Some(u.map(|v| math::clamp(v, lo, hi)))
+        let capped = r1_capped || r2.capped || r3.capped;
+        Some((u.map(|v| math::clamp(v, lo, hi)), capped))
     }
 
     /// `argmin ‖u‖` over `{u : M u = b, lo ≤ u ≤ hi}` for a two-dimensional
@@ -489,48 +502,65 @@ impl Allocator {
     /// minimum-norm solution, `N` the null-space basis),
     /// `‖u‖² = ‖u_p‖² + ‖z‖²`, so this is the point of a polygon in the
     /// plane nearest the origin: the origin itself, the foot of the
-    /// perpendicular on one of the 12 edge lines, or a vertex of two.
+    /// perpendicular on one of the 12 edge lines, or a vertex of two. When
+    /// the origin is outside, the nearest point lies on a line whose
+    /// half-plane excludes the origin (KKT: `‖z*‖² = −Σ λ_i c_i` with
+    /// `λ ≥ 0` over the active lines `a_i·z ≤ c_i`), so only those lines'
+    /// feet and the vertices on them are candidates; a feasible foot on such
+    /// a line is the answer at once (the nearest point of its half-plane).
     fn min_norm_feasible(&self, b: &nalgebra::Vector4<Real>) -> Option<RotorVec> {
         let (lo, hi) = (self.u_min, self.u_max);
         let tol = crate::tol::RESIDUAL * (hi.abs() + 1.0);
         let up = self.pinv * b;
         let n = &self.null.fixed_columns::<2>(0).into_owned();
-        // Lines a·z = c: for rotor i, N_i z = hi − u_p,i and N_i z = lo − u_p,i.
-        let mut lines = [(nalgebra::Vector2::<Real>::zeros(), 0.0); 2 * MAX_ROTORS];
+        let health = self.health;
+        let healthy = |i: usize| (health >> i) & 1 == 1;
+        // Half-planes a·z ≤ c of the healthy rotors: N_i z ≤ hi − u_p,i and
+        // −N_i z ≤ u_p,i − lo; with ‖a‖ (c < 0: the origin is outside).
+        let mut lines = [(nalgebra::Vector2::<Real>::zeros(), 0.0, 0.0); 2 * MAX_ROTORS];
         for (i, (l, u)) in lines.chunks_mut(2).zip(up.iter()).enumerate() {
             let a = n.row(i).transpose();
+            let na = a.norm();
             if let [upper, lower] = l {
-                *upper = (a, hi - u);
-                *lower = (a, lo - u);
+                if healthy(i) {
+                    *upper = (a, hi - u, na);
+                    *lower = (-a, u - lo, na);
+                }
             }
         }
-        let health = self.health;
         let feasible = |z: &nalgebra::Vector2<Real>| {
             let u = up + n * z;
             u.iter()
                 .enumerate()
-                .all(|(i, v)| (health >> i) & 1 == 0 || (*v >= lo - tol && *v <= hi + tol))
+                .all(|(i, v)| !healthy(i) || (*v >= lo - tol && *v <= hi + tol))
         };
+        if feasible(&nalgebra::Vector2::zeros()) {
+            return Some(up);
+        }
+        for (a, c, na) in lines.iter() {
+            if *c < 0.0 && *na > 1e-12 {
+                let z = a * (c / (na * na));
+                if z.iter().all(|v| v.is_finite()) && feasible(&z) {
+                    return Some(up + n * z);
+                }
+            }
+        }
         let mut best: Option<nalgebra::Vector2<Real>> = None;
         let mut consider = |z: nalgebra::Vector2<Real>| {
             if z.iter().all(|v| v.is_finite())
-                && feasible(&z)
                 && best.is_none_or(|b| z.norm_squared() < b.norm_squared())
+                && feasible(&z)
             {
                 best = Some(z);
             }
         };
-        consider(nalgebra::Vector2::zeros());
-        for (a, c) in lines.iter() {
-            let aa = a.norm_squared();
-            if aa > 1e-24 {
-                consider(a * (c / aa));
-            }
-        }
-        for (k, (a1, c1)) in lines.iter().enumerate() {
-            for (a2, c2) in lines.iter().skip(k + 1) {
+        for (k, (a1, c1, n1)) in lines.iter().enumerate() {
+            for (a2, c2, n2) in lines.iter().skip(k + 1) {
+                if *c1 >= 0.0 && *c2 >= 0.0 {
+                    continue;
+                }
                 let det = a1.x * a2.y - a1.y * a2.x;
-                if det.abs() > crate::tol::TIGHT * (a1.norm() * a2.norm()).max(Real::MIN_POSITIVE) {
+                if det.abs() > crate::tol::TIGHT * (n1 * n2).max(Real::MIN_POSITIVE) {
                     consider(nalgebra::Vector2::new(
                         (c1 * a2.y - c2 * a1.y) / det,
                         (a1.x * c2 - a2.x * c1) / det,
