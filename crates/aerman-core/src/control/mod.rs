@@ -87,9 +87,13 @@ impl ControlStatus {
     /// (`ControllerConfig::payload_limits`) was refused; the payload in use
     /// is unchanged (`identify_payload`).
     pub const PAYLOAD_REJECTED: u32 = 1 << 9;
+    /// The saturated allocation spent its fixed step budget
+    /// (`allocation::lp::MAX_LP_STEPS` per range) and commands the best
+    /// feasible rotor speeds it reached; never seen on the tested problems.
+    pub const ALLOCATION_CAPPED: u32 = 1 << 10;
     /// Every bit with its name, in bit order: the one list the front ends
     /// report flags by.
-    pub const NAMES: [(u32, &'static str); 10] = [
+    pub const NAMES: [(u32, &'static str); 11] = [
         (Self::SATURATED, "saturated"),
         (Self::THRUST_FLOOR, "thrust_floor"),
         (Self::TILT_LIMITED, "tilt_limited"),
@@ -100,6 +104,7 @@ impl ControlStatus {
         (Self::ESTIMATOR_SKIPPED, "estimator_skipped"),
         (Self::CONTROL_LOST, "control_lost"),
         (Self::PAYLOAD_REJECTED, "payload_rejected"),
+        (Self::ALLOCATION_CAPPED, "allocation_capped"),
     ];
 
     /// True when `bit` is set.
@@ -510,9 +515,14 @@ impl Controller {
         let ib = &self.estimator.model().uav().inertia_b;
         let tq = attitude::torque(ib, t_inv, &t_dot, &omega, &nu2, &tau_hat);
         let torque_b = tq.total_b;
-        let (speeds, saturation) = self.allocator.allocate(&Wrench { thrust, torque_b });
+        let (speeds, saturation, capped) = self
+            .allocator
+            .allocate_bounded(&Wrench { thrust, torque_b });
         if saturation.any() {
             status.set(ControlStatus::SATURATED);
+        }
+        if capped {
+            status.set(ControlStatus::ALLOCATION_CAPPED);
         }
         self.reference.finish(desired, nu2);
         let limits = StepLimits {
