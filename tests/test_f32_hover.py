@@ -216,7 +216,8 @@ class CController:
             m.specific_force[:] = np.asarray(specific_force, float).tolist()
         if rotor_speeds is not None:
             m.has_rotor_speeds = 1
-            m.rotor_speeds[:] = np.asarray(rotor_speeds, float).tolist()
+            rs = np.asarray(rotor_speeds, float).tolist()
+            m.rotor_speeds[: len(rs)] = rs
         sp = t["AermanSetpoint"]()
         sp.position[:] = np.asarray(setpoint_position, float).tolist()
         sp.yaw = setpoint_yaw
@@ -236,7 +237,7 @@ class CController:
             tau_dis_hat=np.array(d.tau_dis_hat[:]),
             status=int(out.status),
         )
-        return np.array(out.rotor_speeds[:])
+        return np.array(out.rotor_speeds[: out.rotor_count])
 
 
 def controller_factory(scalar: str) -> Any:
