@@ -433,3 +433,23 @@ def test_mujoco_actuators_are_the_core_geometry() -> None:
     assert -force[2] == pytest.approx(thrust, rel=1e-12)
     np.testing.assert_allclose(torque, tau, rtol=1e-12, atol=1e-12)
     assert np.linalg.norm(force[:2]) > 1.0  # the tilt gives a lateral force
+
+
+def test_import_urdf_copies_rotor_entries(tmp_path: Path) -> None:
+    """``aerman import-urdf --rotors`` with a ``[[rotors.rotor]]`` table writes a
+    model with the same rotors as ``examples/borinot.toml`` (exactly)."""
+    text = (ROOT / "examples" / "borinot.toml").read_text()
+    rotors = tmp_path / "rotors.toml"
+    rotors.write_text(text[text.index("[rotors]") :])
+    out = tmp_path / "bor.toml"
+    urdf = str(ROOT / "examples" / "borinot_flying_arm_2.urdf")
+    cmd = [sys.executable, "-m", "aerman.cli", "import-urdf", urdf, "-o", str(out)]
+    r = subprocess.run(
+        [*cmd, "--rotors", str(rotors)],
+        capture_output=True,
+        text=True,
+    )
+    assert r.returncode == 0, r.stderr
+    a, b = aerman.load_model(out), _model("borinot.toml")
+    assert a.n_rotors == 6
+    np.testing.assert_array_equal(_core.effectiveness(a), _core.effectiveness(b))
