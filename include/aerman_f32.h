@@ -446,6 +446,10 @@ typedef enum {
    * `payload.max_radius`, m.
    */
   AERMAN_CONFIG_OPTION_PAYLOAD_MAX_RADIUS,
+  /**
+   * `payload.min_mass`, kg.
+   */
+  AERMAN_CONFIG_OPTION_PAYLOAD_MIN_MASS,
 } AermanConfigOption;
 
 /**
@@ -1064,6 +1068,12 @@ typedef uint32_t AermanStatus;
  * ([`Controller::set_rotor_health`]); the output is the safe command.
  */
 #define AERMAN_STATUS_CONTROL_LOST (1 << 8)
+/**
+ * A converged payload estimate outside the physical bounds
+ * (`ControllerConfig::payload_limits`) was refused; the payload in use
+ * is unchanged (`identify_payload`).
+ */
+#define AERMAN_STATUS_PAYLOAD_REJECTED (1 << 9)
 
 #ifdef __cplusplus
 extern "C" {
