@@ -443,9 +443,11 @@ impl Controller {
     /// Rotor i has failed where bit i of `healthy` is clear (bits past the
     /// rotor count ignored; all set = every rotor healthy): allocation and
     /// the estimator's rotor model drop it, the hover command is
-    /// recomputed, and the axes lost at hover are returned ([`lost`] bits,
-    /// [`Controller::lost_axes`]). When roll, pitch or thrust is lost every
-    /// step reports [`ControlStatus::CONTROL_LOST`] with the safe command.
+    /// recomputed, and the axes lost at hover (at the weight of the model in
+    /// use now) are returned ([`lost`] bits, [`Controller::lost_axes`]).
+    /// When roll, pitch or thrust is lost every step reports
+    /// [`ControlStatus::CONTROL_LOST`] with the safe command. Kept by
+    /// [`Controller::reset`].
     pub fn set_rotor_health(&mut self, healthy: u32) -> u32 {
         let model = *self.estimator.model();
         self.allocator = Allocator::new(model.rotors()).with_health(healthy);
