@@ -76,7 +76,7 @@ def cmd_estimate(args: argparse.Namespace) -> int:
 
     try:
         model = load_model(args.model)
-        log = read_log(args.log, model.n_links)
+        log = read_log(args.log, model.n_links, model.n_rotors)
     except (ModelError, LogError) as e:
         print(f"aerman: error: {e}", file=sys.stderr)
         return 2
@@ -97,7 +97,7 @@ def cmd_identify(args: argparse.Namespace) -> int:
 
     try:
         model = load_model(args.model)
-        log = read_log(args.log, model.n_links)
+        log = read_log(args.log, model.n_links, model.n_rotors)
         ident = replay(model, log, link=args.link)
     except (ModelError, LogError, ValueError) as e:
         print(f"aerman: error: {e}", file=sys.stderr)

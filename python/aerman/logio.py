@@ -5,9 +5,9 @@ A log has a header row and, in any order (extra columns are ignored):
 ``t``; ``x y z`` and ``vx vy vz`` (NED, m, m/s); ``roll pitch yaw`` (rad);
 ``wx wy wz`` (body rates, Σ_B, rad/s); ``q1..qn`` and ``qd1..qdn`` for exactly
 the model's n joints; optional ``qdd1..qddn``, ``ax ay az`` (accelerometer
-specific force, Σ_B, m/s²), ``w1..w6`` (rotor speeds, rad/s), and a measured
-disturbance ``tau_x tau_y tau_z`` (Σ_B, about O, N m) and ``F_x F_y F_z``
-(NED, N).
+specific force, Σ_B, m/s²), ``w1..wN`` (rotor speeds, rad/s, one per rotor
+of the model), and a measured disturbance ``tau_x tau_y tau_z`` (Σ_B, about
+O, N m) and ``F_x F_y F_z`` (NED, N).
 """
 
 from __future__ import annotations
@@ -39,10 +39,20 @@ GROUPS = {
     "F_measured": ["F_x", "F_y", "F_z"],
 }
 _JOINT = re.compile(r"^(q|qd|qdd)(\d+)$")
+_ROTOR = re.compile(r"^w(\d+)$")
+
+
+def groups(n_rotors: int = 6) -> dict[str, list[str]]:
+    """The optional column groups for a model with ``n_rotors`` rotors
+    (``w1..wN``; :data:`GROUPS` is the hexarotor's)."""
+    g = dict(GROUPS)
+    g["rotor_speeds"] = [f"w{i}" for i in range(1, n_rotors + 1)]
+    return g
+
+
 #: The estimator refuses any input with |x| above this (the core's limit); the
 #: reader refuses it first, naming the line.
 INPUT_LIMIT = _core.INPUT_LIMIT
-_NONNEG = set(GROUPS["rotor_speeds"])
 
 
 @dataclass
@@ -68,9 +78,12 @@ class FlightLog:
         return float(np.median(np.diff(self.t)))
 
 
-def read_log(path: str | Path, n_joints: int) -> FlightLog:
-    """Read and validate a log for a model with ``n_joints`` joints."""
+def read_log(path: str | Path, n_joints: int, n_rotors: int = 6) -> FlightLog:
+    """Read and validate a log for a model with ``n_joints`` joints and
+    ``n_rotors`` rotors (columns ``w1..wN`` when rotor speeds are logged)."""
     p = str(path)
+    gs = groups(n_rotors)
+    nonneg = set(gs["rotor_speeds"])
     try:
         fh = open(p, newline="", encoding="utf-8")
     except OSError as e:
@@ -113,8 +126,16 @@ def read_log(path: str | Path, n_joints: int) -> FlightLog:
                     f"{p}: wrong joint count: the model has {n_joints} joints, "
                     f"columns {kind}1..{kind}{n_joints} expected ({'; '.join(what)})"
                 )
+        extra_w = sorted(
+            int(m.group(1)) for h in header if (m := _ROTOR.match(h)) and int(m.group(1)) > n_rotors
+        )
+        if extra_w:
+            raise LogError(
+                f"{p}: unexpected column 'w{extra_w[0]}': the model has {n_rotors} rotors "
+                f"(columns w1..w{n_rotors})"
+            )
         present = {}
-        for group, cols in GROUPS.items():
+        for group, cols in gs.items():
             have = [c for c in cols if c in seen]
             if have and len(have) != len(cols):
                 miss = [c for c in cols if c not in seen]
@@ -128,7 +149,7 @@ def read_log(path: str | Path, n_joints: int) -> FlightLog:
         has_qdd = "qdd1" in seen
         if has_qdd:
             wanted += [f"qdd{j}" for j in range(1, n_joints + 1)]
-        for group, cols in GROUPS.items():
+        for group, cols in gs.items():
             if present[group]:
                 wanted += cols
         cols_idx = [seen[c] for c in wanted]
@@ -160,7 +181,7 @@ def read_log(path: str | Path, n_joints: int) -> FlightLog:
                             f"{p}: line {line}: column {name!r}: {s} is out of range "
                             f"(|x| <= {INPUT_LIMIT:g})"
                         )
-                    if v < 0.0 and name in _NONNEG:
+                    if v < 0.0 and name in nonneg:
                         raise LogError(
                             f"{p}: line {line}: column {name!r}: a rotor speed cannot be "
                             f"negative ({s})"
@@ -207,10 +228,10 @@ def read_log(path: str | Path, n_joints: int) -> FlightLog:
         q=stack([f"q{j}" for j in range(1, n + 1)]),
         qd=stack([f"qd{j}" for j in range(1, n + 1)]),
         qdd=stack([f"qdd{j}" for j in range(1, n + 1)]) if has_qdd else None,
-        specific_force=stack(GROUPS["specific_force"]) if present["specific_force"] else None,
-        rotor_speeds=stack(GROUPS["rotor_speeds"]) if present["rotor_speeds"] else None,
-        tau_measured=stack(GROUPS["tau_measured"]) if present["tau_measured"] else None,
-        F_measured=stack(GROUPS["F_measured"]) if present["F_measured"] else None,
+        specific_force=stack(gs["specific_force"]) if present["specific_force"] else None,
+        rotor_speeds=stack(gs["rotor_speeds"]) if present["rotor_speeds"] else None,
+        tau_measured=stack(gs["tau_measured"]) if present["tau_measured"] else None,
+        F_measured=stack(gs["F_measured"]) if present["F_measured"] else None,
     )
 
 
@@ -275,6 +296,7 @@ def log_header(
     specific_force: bool = True,
     rotor_speeds: bool = True,
     measured: bool = True,
+    n_rotors: int = 6,
 ) -> list[str]:
     """The column names of a log written by aerman's experiments."""
     h = list(REQUIRED)
@@ -285,7 +307,7 @@ def log_header(
     if specific_force:
         h += GROUPS["specific_force"]
     if rotor_speeds:
-        h += GROUPS["rotor_speeds"]
+        h += groups(n_rotors)["rotor_speeds"]
     if measured:
         h += GROUPS["tau_measured"] + GROUPS["F_measured"]
     return h
