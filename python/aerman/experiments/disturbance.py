@@ -53,7 +53,7 @@ def simulate(
     q = np.empty((n, nj))
     qd = np.empty((n, nj))
     qdd = np.empty((n, nj))
-    rotors = np.empty((n, 6))
+    rotors = np.empty((n, model.n_rotors))
     t = np.empty(n)
     bar = progress_bar(n, label, progress)
     for k in range(n):
@@ -104,7 +104,8 @@ def write_log(path: Path, log: FlightLog) -> None:
             column(log.F_measured, "measured F_dis"),
         ]
     )
-    write_csv_atomic(path, log_header(n), data)
+    n_rotors = column(log.rotor_speeds, "rotor speeds").shape[1]
+    write_csv_atomic(path, log_header(n, n_rotors=n_rotors), data)
 
 
 #: Parameter-error rows: the truth plant is ``perturb(model, seed, **DRAW_SIZES)``
