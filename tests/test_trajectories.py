@@ -230,3 +230,29 @@ def test_bad_arguments_are_named():
         Sine(0.0, 1.0, 0.0)
     with pytest.raises(ValueError, match="t"):
         experiment1()(float("nan"))
+
+
+# --- the hover experiment's arm motion on arms with other joint counts ---
+
+
+@pytest.mark.parametrize("make", [hover_period1, hover_period2])
+@pytest.mark.parametrize("n", [1, 3, 5, 7])
+def test_hover_periods_on_other_arms(make, n):
+    """Joints 1 and 2 move as the paper's, joints past the second are held at
+    0 rad; a one-joint arm moves its joint as the paper's q2."""
+    t = np.linspace(0.0, 4.0, 401)
+    two = make(duration=4.0)(t)
+    other = make(duration=4.0, n_joints=n)(t)
+    assert make(duration=4.0, n_joints=n).n_joints == n
+    for a, b in zip(two, other, strict=True):
+        if n == 1:
+            np.testing.assert_array_equal(b[..., 0], a[..., 1])
+        else:
+            np.testing.assert_array_equal(b[..., :2], a)
+            np.testing.assert_array_equal(b[..., 2:], 0.0)
+
+
+@pytest.mark.parametrize("bad", [0, -1, 2.0, True])
+def test_hover_period_joint_count_is_checked(bad):
+    with pytest.raises(ValueError, match="n_joints: must be a positive integer"):
+        hover_period1(n_joints=bad)

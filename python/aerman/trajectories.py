@@ -269,27 +269,48 @@ def experiment1(
     )
 
 
-def hover_period1(duration: float = 20.0, ramp: float = 1.0) -> JointTrajectory:
-    """Hover period 1: q1 held at π/3, q2 = (π/3) sin(πt) (blended in from 0 over ``ramp``)."""
+def _joints(name: str, n_joints: int) -> int:
+    if isinstance(n_joints, bool) or not isinstance(n_joints, int) or n_joints < 1:
+        raise ValueError(f"{name}: must be a positive integer, got {n_joints!r}")
+    return n_joints
+
+
+def _hover_arm(
+    q1: Profile, q2: Profile, n_joints: int, duration: float, name: str, what: str
+) -> JointTrajectory:
+    """The hover experiment's two joint motions on an arm of ``n_joints``:
+    joints 1 and 2 as the paper; a one-joint arm moves its joint as the
+    paper's q2 (the swinging joint); joints 3..n are held at 0 rad."""
+    n = _joints("n_joints", n_joints)
+    if n == 1:
+        return JointTrajectory([q2], duration, name, what.split("; ", 1)[1].replace("q2", "q1"))
+    held = [Constant(0.0) for _ in range(n - 2)]
+    extra = f"; q3..q{n} = 0" if n > 2 else ""
+    return JointTrajectory([q1, q2, *held], duration, name, what + extra)
+
+
+def hover_period1(duration: float = 20.0, ramp: float = 1.0, n_joints: int = 2) -> JointTrajectory:
+    """Hover period 1: q1 held at π/3, q2 = (π/3) sin(πt) (blended in from 0 over ``ramp``).
+
+    Other arms (``n_joints``): joints past the second held at 0 rad; a
+    one-joint arm swings q1 = (π/3) sin(πt)."""
     duration = _positive("duration", duration)
     q1 = Constant(math.pi / 3)
     q2 = _ramped(Sine(0.0, math.pi / 3, 2.0), 0.0, ramp)
-    return JointTrajectory(
-        [q1, q2], duration, "hover_period1", f"q1 = π/3; q2 = (π/3) sin(πt); {duration:g} s"
-    )
+    what = f"q1 = π/3; q2 = (π/3) sin(πt); {duration:g} s"
+    return _hover_arm(q1, q2, n_joints, duration, "hover_period1", what)
 
 
-def hover_period2(duration: float = 20.0, ramp: float = 1.0) -> JointTrajectory:
-    """Hover period 2 alone: q1 = (π/4) sin(2πt/3), q2 = (π/3) sin(πt), both blended in from 0."""
+def hover_period2(duration: float = 20.0, ramp: float = 1.0, n_joints: int = 2) -> JointTrajectory:
+    """Hover period 2 alone: q1 = (π/4) sin(2πt/3), q2 = (π/3) sin(πt), both blended in from 0.
+
+    Other arms (``n_joints``): joints past the second held at 0 rad; a
+    one-joint arm swings q1 = (π/3) sin(πt) (its period 1 and 2 are alike)."""
     duration = _positive("duration", duration)
     q1 = _ramped(Sine(0.0, math.pi / 4, 3.0), 0.0, ramp)
     q2 = _ramped(Sine(0.0, math.pi / 3, 2.0), 0.0, ramp)
-    return JointTrajectory(
-        [q1, q2],
-        duration,
-        "hover_period2",
-        f"q1 = (π/4) sin(2πt/3); q2 = (π/3) sin(πt); {duration:g} s",
-    )
+    what = f"q1 = (π/4) sin(2πt/3); q2 = (π/3) sin(πt); {duration:g} s"
+    return _hover_arm(q1, q2, n_joints, duration, "hover_period2", what)
 
 
 def hover_experiment(

@@ -257,7 +257,7 @@ def run(
     tag = "noisy sensors" if noise else "perfect sensing"
     runs = []
     for period, make in ((1, tr.hover_period1), (2, tr.hover_period2)):
-        traj = make(duration=duration)
+        traj = make(duration=duration, n_joints=model.n_links)
         for variant, comp, exact in VARIANTS:
             runs.append(
                 fly(model, gains.K, traj, period, variant, comp, exact, sensors, progress=progress)
