@@ -44,6 +44,9 @@ pub struct ArmKinematics {
     pub alpha_b: [Vec3; MAX_LINKS],
     /// `^B R_j I_j ^B R_jᵀ`: link inertia about its CoM in Σ_B, kg m².
     pub inertia_b: [Mat3; MAX_LINKS],
+    /// `(α, sin α, cos α)` of each link's last update: `α` is a constant of
+    /// the model, so its `sin_cos` is recomputed only when it changes.
+    alpha_sc: [[Real; 3]; MAX_LINKS],
 }
 
 impl Default for ArmKinematics {
@@ -60,6 +63,7 @@ impl Default for ArmKinematics {
             omega_b: [Vec3::zeros(); MAX_LINKS],
             alpha_b: [Vec3::zeros(); MAX_LINKS],
             inertia_b: [Mat3::zeros(); MAX_LINKS],
+            alpha_sc: [[0.0, 0.0, 1.0]; MAX_LINKS],
         }
     }
 }
@@ -107,7 +111,16 @@ impl ArmKinematics {
             let w_new = w + z * qdj;
             let wd_new = wd + z * qddj + w.cross(&z) * qdj;
             let (st, ct) = math::sin_cos(qj + link.theta_offset);
-            let (sa, ca) = math::sin_cos(link.alpha);
+            let (sa, ca) = match self.alpha_sc.get_mut(j) {
+                Some(c) if c[0].to_bits() == link.alpha.to_bits() => (c[1], c[2]),
+                cache => {
+                    let (sa, ca) = math::sin_cos(link.alpha);
+                    if let Some(c) = cache {
+                        *c = [link.alpha, sa, ca];
+                    }
+                    (sa, ca)
+                }
+            };
             // Rz(θ) Rx(α)
             let local = Mat3::new(ct, -st * ca, st * sa, st, ct * ca, -ct * sa, 0.0, sa, ca);
             let delta = rot * Vec3::new(link.a * ct, link.a * st, link.d);
