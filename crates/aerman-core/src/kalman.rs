@@ -118,14 +118,20 @@ impl<const N: usize, const M: usize> ChainBank<N, M> {
     /// super-diagonals of states 0-2 (row and column operations, not two
     /// N×N products); `P` is re-symmetrised, so it stays exactly symmetric.
     pub fn predict(&mut self) {
+        self.predict_axes(M);
+    }
+
+    /// [`ChainBank::predict`] of the covariance and of the first `n` axes'
+    /// states only (the others, unused, keep their old values).
+    pub fn predict_axes(&mut self, n: usize) {
         let (Some(&t), Some(&h)) = (self.f.get((0, 1)), self.f.get((0, 2))) else {
-            for x in self.x.iter_mut() {
+            for x in self.x.iter_mut().take(n) {
                 *x = self.f * *x;
             }
             self.p = self.f * self.p * self.f.transpose() + self.q;
             return;
         };
-        for x in self.x.iter_mut() {
+        for x in self.x.iter_mut().take(n) {
             let (x1, x2) = (x.get(1).copied(), x.get(2).copied());
             if let (Some(x1), Some(x2)) = (x1, x2) {
                 if let Some(x0) = x.get_mut(0) {

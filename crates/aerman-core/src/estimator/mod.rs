@@ -273,7 +273,8 @@ impl DisturbanceEstimator {
         }
         self.rate.predict();
         self.pos.predict();
-        self.joint.predict();
+        // Axes past the arm's links are never read.
+        self.joint.predict_axes(n);
         let mut skipped = SkippedUpdates::default();
         let (rg, ra) = (nz.gyro * nz.gyro, nz.accel * nz.accel);
         let r = self.rate.update(0, m.omega_b.as_slice(), rg);
