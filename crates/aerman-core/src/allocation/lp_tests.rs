@@ -18,6 +18,10 @@ use crate::Vec3;
 
 /// The exhaustive oracle: every basic solution (K free variables solved
 /// from the equalities, the others at a bound).
+/// The oracle's box tolerance on a vertex, relative to the bound: 1e-9 in
+/// f64; 1e-5 in f32 (a vertex solved in f32 misses the box by rounding).
+const ORACLE_TOL: Real = if cfg!(feature = "f32") { 1e-5 } else { 1e-9 };
+
 macro_rules! enum_impl {
     ($name:ident, $k:literal) => {
         fn $name(
@@ -27,7 +31,7 @@ macro_rules! enum_impl {
             lo: Real,
             hi: Real,
         ) -> Option<(Real, Real)> {
-            let tol = 1e-9 * (hi.abs() + 1.0);
+            let tol = ORACLE_TOL * (hi.abs() + 1.0);
             let mut best: Option<(Real, Real)> = None;
             for free_mask in 0u32..(1 << MAX_ROTORS) {
                 if free_mask.count_ones() != $k {
@@ -153,9 +157,15 @@ fn problems<const K: usize>(n: usize, seed: u64) -> (Vec<Problem<K>>, Real, Real
     (out, lo, hi)
 }
 
+/// Agreement asked of the simplex, relative to the problem's scale: 1e-9
+/// in f64; 1e-3 in f32, where the problems and the enumeration oracle are
+/// in the build's own precision and the worst-conditioned vertex of the
+/// 2-equality set differs by a few 1e-4 (−1,938,418 against −1,939,068).
+const TOL: Real = if cfg!(feature = "f32") { 1e-3 } else { 1e-9 };
+
 macro_rules! check_k {
     ($name:ident, $k:literal, $oracle:ident) => {
-        /// Same range as the enumeration within `1e-9` of the functional's
+        /// Same range as the enumeration within `TOL` of the functional's
         /// scale (the oracle clamps its vertices: both are exact up to
         /// rounding); never capped; the largest step count is recorded.
         #[test]
@@ -172,18 +182,18 @@ macro_rules! check_k {
                     (Some((mn, mx)), Some(r)) => {
                         assert!(!r.capped, "problem {i}: capped after {} steps", r.steps);
                         assert!(
-                            (r.min - mn).abs() <= 1e-9 * scale,
+                            (r.min - mn).abs() <= TOL * scale,
                             "{i}: min {} vs {mn}",
                             r.min
                         );
                         assert!(
-                            (r.max - mx).abs() <= 1e-9 * scale,
+                            (r.max - mx).abs() <= TOL * scale,
                             "{i}: max {} vs {mx}",
                             r.max
                         );
                         for u in [r.u_min, r.u_max] {
                             let res = (p.a * u - p.b).norm();
-                            assert!(res <= 1e-9 * (p.a.norm() * hi), "{i}: residual {res}");
+                            assert!(res <= TOL * (p.a.norm() * hi), "{i}: residual {res}");
                         }
                         worst = worst.max(r.steps);
                     }
@@ -234,11 +244,11 @@ fn spent_budget_gives_feasible_points() {
         );
         capped += 1;
         for u in [r.u_min, r.u_max] {
-            assert!((p.a * u - p.b).norm() <= 1e-9 * p.a.norm() * hi);
+            assert!((p.a * u - p.b).norm() <= TOL * p.a.norm() * hi);
             assert!(u.iter().all(|v| *v >= lo && *v <= hi));
         }
         let scale = p.c.iter().map(|v| v.abs()).sum::<Real>() * hi;
-        assert!(r.max <= full.max + 1e-9 * scale && r.min >= full.min - 1e-9 * scale);
+        assert!(r.max <= full.max + TOL * scale && r.min >= full.min - TOL * scale);
     }
     assert!(capped > 0);
     let again = lp_range(&p.a, &p.b, &p.c, lo, hi, full.steps).unwrap();
