@@ -39,6 +39,8 @@ pub mod model;
 pub mod payload;
 pub mod rotation;
 pub mod rotor;
+#[cfg(feature = "f32")]
+mod sincos;
 pub mod validate;
 
 pub use error::{ConfigError, ConfigOption, ErrorKind, Field, Input, InputError, ModelError};
@@ -118,6 +120,9 @@ pub mod math {
         } else {
             x
         };
+        #[cfg(feature = "f32")]
+        return crate::sincos::sincos(x);
+        #[cfg(not(feature = "f32"))]
         <Real as ComplexField>::sin_cos(x)
     }
     /// An angle (rad) wrapped to (−π, π]; exactly `a` inside that interval.
