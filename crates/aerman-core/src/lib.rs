@@ -128,6 +128,9 @@ pub mod math {
     /// An angle (rad) wrapped to (−π, π]; exactly `a` inside that interval.
     pub fn wrap_pi(a: Real) -> Real {
         let two_pi = 2.0 * consts::PI;
+        #[cfg(feature = "f32")]
+        let mut x = crate::sincos::fmod(a, two_pi);
+        #[cfg(not(feature = "f32"))]
         let mut x = a % two_pi;
         if x > consts::PI {
             x -= two_pi;

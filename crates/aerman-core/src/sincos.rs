@@ -6,6 +6,9 @@
 //! (`rem_pio2f`, `rem_pio2_large`: about 3 KiB on a Cortex-M) is never
 //! run; calling this instead keeps it out of the firmware image.
 //! Outside |x| ≤ 5π/4 (only NaN reaches here) the result is `(x − x, x − x)`.
+//! [`fmod`] is the remainder `%` of f32 by shift and subtract (musl's
+//! `fmodf`): exact like every `fmod`, so equal to `%`, without the 64-bit
+//! division routines (about 1.3 KiB) that compiler-builtins' `fmodf` links.
 
 // The kernels are the double-precision polynomials of libm's f32 sine and
 // cosine: the wider type is the algorithm, not the crate's scalar.
@@ -72,6 +75,79 @@ pub(crate) fn sincos(x: f32) -> (f32, f32) {
     (nan, nan)
 }
 
+/// `x % y` (exact; sign of `x`), in 32-bit integers only.
+#[allow(clippy::eq_op)] // NaN for NaN, ±∞ or y = 0, as libm
+pub(crate) fn fmod(x: f32, y: f32) -> f32 {
+    let mut ux = x.to_bits();
+    let mut uy = y.to_bits();
+    let mut ex = ((ux >> 23) & 0xff) as i32;
+    let mut ey = ((uy >> 23) & 0xff) as i32;
+    let sx = ux & 0x8000_0000;
+    if uy << 1 == 0 || y.is_nan() || ex == 0xff {
+        return (x * y) / (x * y);
+    }
+    if ux << 1 <= uy << 1 {
+        if ux << 1 == uy << 1 {
+            return 0.0 * x;
+        }
+        return x;
+    }
+    // Normalise the significands (subnormals: shift to the implicit bit).
+    if ex == 0 {
+        let mut i = ux << 9;
+        while i >> 31 == 0 {
+            ex -= 1;
+            i <<= 1;
+        }
+        ux <<= (1 - ex) as u32;
+    } else {
+        ux &= u32::MAX >> 9;
+        ux |= 1 << 23;
+    }
+    if ey == 0 {
+        let mut i = uy << 9;
+        while i >> 31 == 0 {
+            ey -= 1;
+            i <<= 1;
+        }
+        uy <<= (1 - ey) as u32;
+    } else {
+        uy &= u32::MAX >> 9;
+        uy |= 1 << 23;
+    }
+    // x mod y
+    while ex > ey {
+        let i = ux.wrapping_sub(uy);
+        if i >> 31 == 0 {
+            if i == 0 {
+                return 0.0 * x;
+            }
+            ux = i;
+        }
+        ux <<= 1;
+        ex -= 1;
+    }
+    let i = ux.wrapping_sub(uy);
+    if i >> 31 == 0 {
+        if i == 0 {
+            return 0.0 * x;
+        }
+        ux = i;
+    }
+    while ux >> 23 == 0 {
+        ux <<= 1;
+        ex -= 1;
+    }
+    // Scale the result back.
+    if ex > 0 {
+        ux -= 1 << 23;
+        ux |= (ex as u32) << 23;
+    } else {
+        ux >>= (1 - ex) as u32;
+    }
+    f32::from_bits(ux | sx)
+}
+
 #[cfg(test)]
 mod tests {
     use nalgebra::ComplexField;
@@ -95,6 +171,43 @@ mod tests {
             let x = f32::from_bits(bits);
             assert!(same(x) && same(-x), "{x}");
             bits += 61;
+        }
+    }
+
+    /// Bit for bit `%` on 2π and on pseudo-random pairs of every magnitude
+    /// (subnormals, zeros, infinities, NaN included).
+    #[test]
+    fn fmod_equals_rem() {
+        let same = |x: f32, y: f32| {
+            let (r, r0) = (super::fmod(x, y), x % y);
+            r.to_bits() == r0.to_bits() || (r.is_nan() && r0.is_nan())
+        };
+        let two_pi = 2.0 * core::f32::consts::PI;
+        let mut state = 0x2545_f491_u32;
+        let mut next = || {
+            state ^= state << 13;
+            state ^= state >> 17;
+            state ^= state << 5;
+            state
+        };
+        for _ in 0..2_000_000 {
+            let (x, y) = (f32::from_bits(next()), f32::from_bits(next()));
+            assert!(same(x, y) && same(x, two_pi) && same(y, two_pi), "{x} {y}");
+        }
+        let special = [
+            0.0,
+            -0.0,
+            1e-45,
+            1.0,
+            two_pi,
+            -two_pi,
+            f32::INFINITY,
+            f32::NAN,
+        ];
+        for x in special {
+            for y in special {
+                assert!(same(x, y), "{x} {y}");
+            }
         }
     }
 }
