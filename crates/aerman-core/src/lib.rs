@@ -39,6 +39,8 @@ pub mod model;
 pub mod payload;
 pub mod rotation;
 pub mod rotor;
+#[cfg(feature = "f32")]
+mod sincos;
 pub mod validate;
 
 pub use error::{ConfigError, ConfigOption, ErrorKind, Field, Input, InputError, ModelError};
@@ -118,11 +120,17 @@ pub mod math {
         } else {
             x
         };
+        #[cfg(feature = "f32")]
+        return crate::sincos::sincos(x);
+        #[cfg(not(feature = "f32"))]
         <Real as ComplexField>::sin_cos(x)
     }
     /// An angle (rad) wrapped to (−π, π]; exactly `a` inside that interval.
     pub fn wrap_pi(a: Real) -> Real {
         let two_pi = 2.0 * consts::PI;
+        #[cfg(feature = "f32")]
+        let mut x = crate::sincos::fmod(a, two_pi);
+        #[cfg(not(feature = "f32"))]
         let mut x = a % two_pi;
         if x > consts::PI {
             x -= two_pi;
