@@ -54,14 +54,16 @@ CONTROLLERS: dict[str, tuple[bool, bool, bool, bool]] = {
     "off": (False, False, False, False),
     "nominal": (True, False, False, False),
     "identify": (True, True, False, False),
+    "identify-host": (True, True, False, False),
     "oracle": (True, False, True, False),
     "nominal+dob": (True, False, False, True),
-    "identify+dob": (True, True, False, True),
     "oracle+dob": (True, False, True, True),
 }
-#: The host loop's estimator options (docs/grasp.md#host): ω̇ and q̈ from 20 ms
-#: filtered differences (s), force and moment row noises (N, N m).
-HOST_RATE_TAU, HOST_FORCE_NOISE, HOST_MOMENT_NOISE = 0.02, 1.0, 0.5
+#: The host loop's estimator options (docs/grasp.md#host): forgetting window (s),
+#: ω̇ and q̈ from 20 ms filtered differences (s), force and moment row noises (N, N m).
+HOST_WINDOW, HOST_RATE_TAU, HOST_FORCE_NOISE, HOST_MOMENT_NOISE = 5.0, 0.02, 1.0, 0.5
+#: Identification by the host loop (:class:`HostIdentifier`) instead of the controller's own.
+HOST = frozenset({"identify-host"})
 #: Targets (docs/grasp.md#targets).
 MASS_TOL = 0.10  # relative
 COM_TOL = 0.01  # m
@@ -142,29 +144,30 @@ def _plant_and_controller(job: Job) -> tuple[Any, Any, HostIdentifier | None, in
         latency = 0
     opts: dict[str, Any] = {"compensate": comp, "exact": True, "reject_unmodelled": dob}
     host = None
+    if ident and job.controller not in HOST:
+        ctrl = _core.Controller(nominal, job.K, dt=DT, identify_payload=True, **opts, **kw)
+        return plant, ctrl, host, latency
     if ident:
-        try:
-            ctrl = _core.Controller(nominal, job.K, dt=DT, identify_payload=True, **opts, **kw)
-            return plant, ctrl, host, latency
-        except TypeError:  # a build without the controller's option: the host loop
-            est = _core.PayloadEstimator(
-                nominal,
-                dt=DT,
-                rate_tau=HOST_RATE_TAU,
-                force_noise=HOST_FORCE_NOISE,
-                moment_noise=HOST_MOMENT_NOISE,
-            )
-            host = HostIdentifier(est)
+        est = _core.PayloadEstimator(
+            nominal,
+            dt=DT,
+            window=HOST_WINDOW,
+            rate_tau=HOST_RATE_TAU,
+            force_noise=HOST_FORCE_NOISE,
+            moment_noise=HOST_MOMENT_NOISE,
+        )
+        host = HostIdentifier(est)
     return plant, _core.Controller(nominal, job.K, dt=DT, **opts, **kw), host, latency
 
 
 class HostIdentifier:
-    """(c) without ``identify_payload``: a :class:`aerman.PayloadEstimator` (options
-    ``HOST_*``) beside the controller, fed the same measurements and the
-    controller's predicted delivered rotor speeds, restarted when the gripper closes
-    (an event the vehicle knows) and whenever its mass leaves [−0.5, 2] kg; every
-    ``APPLY_EVERY`` steps a converged estimate with mass in [0, 2] kg and
-    |c| <= 0.5 m is applied by ``Controller.set_payload`` (docs/grasp.md#host)."""
+    """(c) in the flight loop instead of ``identify_payload``: a
+    :class:`aerman.PayloadEstimator` (options ``HOST_*``) beside the controller,
+    fed the same measurements and the controller's predicted delivered rotor
+    speeds, restarted when the gripper closes (an event the vehicle knows) and
+    whenever its mass leaves [−0.5, 2] kg; every ``APPLY_EVERY`` steps a
+    converged estimate with mass in [0, 2] kg and |c| <= 0.5 m is applied by
+    ``Controller.set_payload`` (docs/grasp.md#host)."""
 
     APPLY_EVERY = 10
 
@@ -227,7 +230,7 @@ def fly(job: Job) -> Flight:
         res[k] = state.truth.tau_dis - last.tau_dis_hat
         sat[k] = last.saturated or state.truth.saturated
         rej[k] |= "payload_rejected" in last.status_flags
-        pe = payload_estimate(ctrl, host)
+        pe = payload_estimate(ctrl, host) if CONTROLLERS[job.controller][1] else None
         if pe is not None:
             m_hat[k], c_hat[k], conv[k] = pe
         if not np.all(np.isfinite(err[k])) or float(np.linalg.norm(err[k])) >= LOST:
@@ -309,10 +312,11 @@ HEADER = [
 ]
 TARGET_HEADER = [
     "payload (kg)",
+    "identification",
     "mass error (%)",
     "CoM error (mm)",
-    "identify xy / oracle xy",
-    "identify xy / nominal xy",
+    "xy / oracle xy",
+    "xy / nominal xy",
     "targets met",
 ]
 
@@ -350,26 +354,29 @@ def rows(flights: Sequence[Flight]) -> tuple[list[list[Any]], list[list[Any]]]:
             ]
         )
     for p in sorted({f.job.payload for f in flights if f.job.payload is not None}):
-        ide, nom, ora = by.get((p, "identify")), by.get((p, "nominal")), by.get((p, "oracle"))
-        if ide is None or nom is None or ora is None:
-            continue
-        r_o, r_n = _xy(ide) / _xy(ora), _xy(ide) / _xy(nom)
-        met = (
-            ide["mass_error"] <= MASS_TOL
-            and ide["com_error"] <= COM_TOL
-            and r_o <= VS_ORACLE
-            and r_n <= VS_NOMINAL
-        )
-        targets.append(
-            [
-                payload_of(p)[0],
-                100.0 * ide["mass_error"],
-                1e3 * ide["com_error"],
-                r_o,
-                r_n,
-                "yes" if met else "no",
-            ]
-        )
+        nom, ora = by.get((p, "nominal")), by.get((p, "oracle"))
+        for name in ("identify", "identify-host"):
+            ide = by.get((p, name))
+            if ide is None or nom is None or ora is None:
+                continue
+            r_o, r_n = _xy(ide) / _xy(ora), _xy(ide) / _xy(nom)
+            met = (
+                ide["mass_error"] <= MASS_TOL
+                and ide["com_error"] <= COM_TOL
+                and r_o <= VS_ORACLE
+                and r_n <= VS_NOMINAL
+            )
+            targets.append(
+                [
+                    payload_of(p)[0],
+                    name,
+                    100.0 * ide["mass_error"],
+                    1e3 * ide["com_error"],
+                    r_o,
+                    r_n,
+                    "yes" if met else "no",
+                ]
+            )
     return table, targets
 
 
@@ -406,7 +413,7 @@ def write_estimates(flights: Sequence[Flight], path: Path, every: int = 10) -> N
     """The estimate of (c) over time, every ``every`` steps: t, true mass, m̂, ĉ, converged."""
     parts = []
     for f in flights:
-        if f.job.controller != "identify":
+        if f.job.controller not in ("identify", "identify-host"):
             continue
         mass, com = payload_of(f.job.payload)
         i = slice(None, None, every)

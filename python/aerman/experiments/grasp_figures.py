@@ -20,7 +20,7 @@ COLORS = {
     "identify": "C0",
     "oracle": "C2",
     "nominal+dob": "C4",
-    "identify+dob": "C9",
+    "identify-host": "C9",
     "oracle+dob": "C8",
 }
 
@@ -32,19 +32,22 @@ def figures(flights: Sequence[Flight], out: Path, stem: str, tag: str) -> list[P
     plt = pyplot()
     paths = [out / f"{stem}_{k}.png" for k in ("estimate", "position", "tau")]
     fig, axes = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
-    for f in (f for f in flights if f.job.controller == "identify"):
+    for f in (f for f in flights if f.job.controller in ("identify", "identify-host")):
         mass, com = payload_of(f.job.payload)
         dt = f.t - T_GRASP
         keep = dt >= 0
-        lab = f"{mass:g} kg"
-        axes[0].plot(dt[keep], 100 * np.abs(f.mass_hat[keep] - mass) / mass, lw=0.9, label=lab)
+        lab = f"{mass:g} kg, {f.job.controller}"
+        ls = "--" if f.job.controller == "identify" else "-"
+        m_err = 100 * np.abs(f.mass_hat[keep] - mass) / mass
+        axes[0].plot(dt[keep], m_err, lw=0.9, ls=ls, label=lab)
         c_err = 1e3 * np.linalg.norm(f.com_hat[keep] - np.array(com), axis=1)
-        axes[1].plot(dt[keep], c_err, lw=0.9, label=lab)
+        axes[1].plot(dt[keep], c_err, lw=0.9, ls=ls, label=lab)
     axes[0].axhline(100 * MASS_TOL, color="k", ls="--", lw=0.8)
     axes[1].axhline(1e3 * COM_TOL, color="k", ls="--", lw=0.8)
     for ax in axes:
         ax.axvline(IDENTIFY_BY, color="k", ls=":", lw=0.8)
         ax.set_yscale("log")
+        ax.set_ylim(1e-2, 1e4)  # a diverged estimate is drawn at the top
         ax.grid(alpha=0.3)
     axes[0].set_ylabel("|m̂ − m| / m (%)")
     axes[1].set_ylabel("|ĉ − c| (mm)")
