@@ -285,7 +285,7 @@ def cmd_experiment(args: argparse.Namespace) -> int:
         stem = "grasp_realistic" if args.realistic else "grasp"
         for r in targets:
             print(
-                f"targets {r[0]:g} kg, {r[1]}: mass {r[2]:.2f} %, CoM {r[3]:.2f} mm, "
+                f"targets {r[0]:g} kg, {r[1]}: mass {r[2]:.3g} %, CoM {r[3]:.3g} mm, "
                 f"xy/oracle {r[4]:.3f}, xy/nominal {r[5]:.3f}: "
                 + ("met" if r[6] == "yes" else "NOT met")
             )

@@ -62,6 +62,8 @@ CONTROLLERS: dict[str, tuple[bool, bool, bool, bool]] = {
 #: The host loop's estimator options (docs/grasp.md#host): forgetting window (s),
 #: ω̇ and q̈ from 20 ms filtered differences (s), force and moment row noises (N, N m).
 HOST_WINDOW, HOST_RATE_TAU, HOST_FORCE_NOISE, HOST_MOMENT_NOISE = 5.0, 0.02, 1.0, 0.5
+#: The host loop's convergence criterion: σ(m) <= 10 g and σ(c) <= 2 cm per component.
+HOST_MASS_STD, HOST_COM_STD = 0.01, 0.02
 #: Identification by the host loop (:class:`HostIdentifier`) instead of the controller's own.
 HOST = frozenset({"identify-host"})
 #: Targets (docs/grasp.md#targets).
@@ -155,6 +157,8 @@ def _plant_and_controller(job: Job) -> tuple[Any, Any, HostIdentifier | None, in
             rate_tau=HOST_RATE_TAU,
             force_noise=HOST_FORCE_NOISE,
             moment_noise=HOST_MOMENT_NOISE,
+            mass_std=HOST_MASS_STD,
+            com_std=HOST_COM_STD,
         )
         host = HostIdentifier(est)
     return plant, _core.Controller(nominal, job.K, dt=DT, **opts, **kw), host, latency
@@ -537,12 +541,12 @@ def run(
 def summary(table: Sequence[Sequence[Any]]) -> str:
     """A plain-text summary (one line per flight)."""
     lines = [
-        f"{'kg':>4} {'controller':<12} {'air':<4} {'lost':>6} {'max|e_p|':>9} {'mean|ex|':>9} "
+        f"{'kg':>4} {'controller':<13} {'air':<4} {'lost':>6} {'max|e_p|':>9} {'mean|ex|':>9} "
         f"{'mean|ey|':>9} {'xy/nom':>7} {'xy/ora':>7} {'m err%':>7} {'c err mm':>8}"
     ]
     for r in table:
         lines.append(
-            f"{r[0]:4.1f} {r[1]!s:<12} {r[2]!s:<4} {r[3]:6.2f} {r[4]:9.4f} {r[5]:9.2e} "
-            f"{r[6]:9.2e} {r[8]:7.3f} {r[9]:7.3f} {r[11]:7.2f} {r[12]:8.2f}"
+            f"{r[0]:4.1f} {r[1]!s:<13} {r[2]!s:<4} {r[3]:6.2f} {r[4]:9.4f} {r[5]:9.2e} "
+            f"{r[6]:9.2e} {r[8]:7.3f} {r[9]:7.3f} {r[11]:7.3g} {r[12]:8.3g}"
         )
     return "\n".join(lines)
