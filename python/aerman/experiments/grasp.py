@@ -58,6 +58,7 @@ CONTROLLERS: dict[str, tuple[bool, bool, bool, bool]] = {
     "oracle": (True, False, True, False),
     "nominal+dob": (True, False, False, True),
     "oracle+dob": (True, False, True, True),
+    "identify-host+dob": (True, True, False, True),
 }
 #: The host loop's estimator options (docs/grasp.md#host): forgetting window (s),
 #: ω̇ and q̈ from 20 ms filtered differences (s), force and moment row noises (N, N m).
@@ -65,7 +66,7 @@ HOST_WINDOW, HOST_RATE_TAU, HOST_FORCE_NOISE, HOST_MOMENT_NOISE = 5.0, 0.02, 1.0
 #: The host loop's convergence criterion: σ(m) <= 10 g and σ(c) <= 2 cm per component.
 HOST_MASS_STD, HOST_COM_STD = 0.01, 0.02
 #: Identification by the host loop (:class:`HostIdentifier`) instead of the controller's own.
-HOST = frozenset({"identify-host"})
+HOST = frozenset({"identify-host", "identify-host+dob"})
 #: Targets (docs/grasp.md#targets).
 MASS_TOL = 0.10  # relative
 COM_TOL = 0.01  # m
@@ -359,7 +360,7 @@ def rows(flights: Sequence[Flight]) -> tuple[list[list[Any]], list[list[Any]]]:
         )
     for p in sorted({f.job.payload for f in flights if f.job.payload is not None}):
         nom, ora = by.get((p, "nominal")), by.get((p, "oracle"))
-        for name in ("identify", "identify-host"):
+        for name in ("identify", "identify-host", "identify-host+dob"):
             ide = by.get((p, name))
             if ide is None or nom is None or ora is None:
                 continue
@@ -417,7 +418,7 @@ def write_estimates(flights: Sequence[Flight], path: Path, every: int = 10) -> N
     """The estimate of (c) over time, every ``every`` steps: t, true mass, m̂, ĉ, converged."""
     parts = []
     for f in flights:
-        if f.job.controller not in ("identify", "identify-host"):
+        if not CONTROLLERS[f.job.controller][1]:
             continue
         mass, com = payload_of(f.job.payload)
         i = slice(None, None, every)

@@ -21,6 +21,7 @@ COLORS = {
     "oracle": "C2",
     "nominal+dob": "C4",
     "identify-host": "C9",
+    "identify-host+dob": "C5",
     "oracle+dob": "C8",
 }
 
@@ -32,7 +33,7 @@ def figures(flights: Sequence[Flight], out: Path, stem: str, tag: str) -> list[P
     plt = pyplot()
     paths = [out / f"{stem}_{k}.png" for k in ("estimate", "position", "tau")]
     fig, axes = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
-    for f in (f for f in flights if f.job.controller in ("identify", "identify-host")):
+    for f in (f for f in flights if CONTROLLERS[f.job.controller][1]):
         mass, com = payload_of(f.job.payload)
         dt = f.t - T_GRASP
         keep = dt >= 0
