@@ -36,5 +36,7 @@ run experiment reality --out "$OUT/reality"
 cp "$OUT/reality/reality.md" "$OUT/reality/reality.csv" "$OUT/reality/reality_tau.png" "$RES/"
 run experiment grasp --out "$OUT/grasp"
 run experiment grasp --realistic --out "$OUT/grasp"
-cp "$OUT"/grasp/grasp*.md "$OUT"/grasp/grasp*.csv "$OUT"/grasp/grasp*.png "$RES/"
+for f in "$OUT"/grasp/grasp*; do  # not the estimate time series (*_estimate.csv, MBs)
+  case "$f" in *_estimate.csv) ;; *) cp "$f" "$RES/" ;; esac
+done
 echo "docs/results updated"
