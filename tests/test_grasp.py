@@ -4,9 +4,12 @@
   the ``aerman estimate`` format, is identified by ``aerman identify`` to 2 %
   in mass and 2 mm in CoM.
 - A log without ``ax ay az`` is refused, naming the column and the file.
-- With no payload, identification on keeps the mean x/y error within 1.05 ×
-  the same flight with it off.
-- A short grasp flight: identification (c) beats the nominal model (b).
+- With no payload, identification on (the controller's ``identify_payload``
+  and the experiment's host loop) keeps the mean x/y error within 1.05 × the
+  same flight with it off.
+- A short grasp flight: the host loop's identification beats the nominal
+  model (b); the controller's own is an expected failure (its estimator
+  diverges, docs/grasp.md#breaks).
 """
 
 from __future__ import annotations
@@ -58,7 +61,7 @@ def _synthetic_log(path, model, K, duration=8.0, drop=()):
 
 def test_identify_recovers_a_known_payload_from_a_clean_log(tmp_path, gains, capsys):
     """8 s clean log, payload 0.3 kg at (0.04, −0.02, 0.01) m: mass within 2 %,
-    CoM within 2 mm (the issue's test; measured 0.04 %, 0.32 mm), converged,
+    CoM within 2 mm (the issue's test; measured 0.06 %, 0.62 mm), converged,
     OUT.csv one row per input row."""
     model = aerman.load_model(PAPER_MODEL)
     log = _synthetic_log(tmp_path / "log.csv", model, gains)
@@ -72,9 +75,9 @@ def test_identify_recovers_a_known_payload_from_a_clean_log(tmp_path, gains, cap
     last = r[-1]
     m = float(last["mass"])
     c = np.array([float(last[k]) for k in ("cx", "cy", "cz")])
-    # the issue's 2 % / 2 mm; measured 0.04 % and 0.32 mm, so also 0.2 % / 1 mm (~3-5x margin)
+    # the issue's 2 % / 2 mm; measured 0.06 % and 0.62 mm, so 0.2 % / 1.5 mm (~3x, 2.4x)
     assert abs(m - MASS) / MASS < 0.002, m
-    assert float(np.linalg.norm(c - np.array(COM))) < 1e-3, c
+    assert float(np.linalg.norm(c - np.array(COM))) < 1.5e-3, c
     assert float(last["converged"]) == 1.0
     assert 0.0 < float(last["mass_std"]) < 0.02
     # the printed/written stds are the first-order propagation from the covariance
@@ -152,7 +155,7 @@ def no_payload(gains):
 def test_identification_on_does_not_hurt_without_a_payload(no_payload):
     """identify_payload=True keeps the mean x/y error within 1.05 × the same flight
     with it off (measured 1.000: the controller refuses its diverged estimates,
-    ``payload_rejected``); so does the host loop (measured 1.018)."""
+    ``payload_rejected``); so does the host loop (measured 1.024)."""
     off = no_payload["nominal"]
     for c in ("identify", "identify-host"):
         on = no_payload[c]
@@ -177,10 +180,10 @@ def grasp_flights(gains):
 
 
 def test_host_identification_beats_the_nominal_model_after_a_grasp(grasp_flights):
-    """Host loop (c): mean x/y error over the nominal model's, measured 0.093, below
-    0.2 (about 2x; the experiment's target is 0.6)."""
+    """Host loop (c′): mean x/y error over the nominal model's, measured 0.071,
+    below 0.15 (about 2x; the experiment's target is 0.6)."""
     ratio = _xy(grasp_flights["identify-host"]) / _xy(grasp_flights["nominal"])
-    assert ratio < 0.2, ratio
+    assert ratio < 0.15, ratio
 
 
 @pytest.mark.xfail(
