@@ -174,3 +174,93 @@ def test_bad_update_leaves_the_estimate_unchanged(paper_model: Model) -> None:
         np.testing.assert_array_equal(bad.theta, good.theta)
         np.testing.assert_array_equal(bad.covariance, good.covariance)
     np.testing.assert_array_equal(est.estimate.theta, good.theta)
+
+
+def test_controller_identifies_the_payload_of_a_synthetic_flight(paper_model: Model) -> None:
+    """``identify_payload=True`` on the measurements of an exact flight of the
+    model with the payload (the commands are not fed back): the controller
+    applies the identified payload. Measured: 0.1 % and 1.6 mm (its ω̇ is the
+    disturbance estimator's, not differenced); bars 2 % and 3 mm."""
+    mass, com = 0.3, np.array([0.04, -0.02, 0.01])
+    data = flight(paper_model.with_payload(mass, com), 6000)
+    ctrl = aerman.Controller(paper_model, np.zeros((6, 12)), identify_payload=True)
+    for d in data:
+        ctrl.step(
+            d["position"],
+            d["velocity"],
+            d["euler"],
+            d["body_rate"],
+            d["q"],
+            d["qd"],
+            np.zeros(3),
+            0.3,
+            qdd=d["qdd"],
+            specific_force=d["specific_force"],
+            rotor_speeds=d["rotor_speeds"],
+        )
+        assert "payload_rejected" not in ctrl.status_flags
+    assert ctrl.payload is not None
+    m, c, link = ctrl.payload
+    e = ctrl.payload_estimate
+    assert link == paper_model.n_links and e.converged
+    assert abs(m - mass) < 0.02 * mass
+    assert np.linalg.norm(c - com) < 3e-3
+
+
+def test_controller_payload_options(paper_model: Model) -> None:
+    gains = np.zeros((6, 12))
+    aerman.Controller(
+        paper_model, gains, identify_payload=True, payload={"window": 3.0, "use_moment": False}
+    )
+    with pytest.raises(ValueError, match=r"payload\.mass_rate"):
+        aerman.Controller(paper_model, gains, payload={"mass_rate": 0.0})
+    with pytest.raises(TypeError, match="unknown payload option"):
+        aerman.Controller(paper_model, gains, payload={"bogus": 1.0})
+    with pytest.raises(ValueError, match="link"):
+        aerman.Controller(paper_model, gains, identify_payload=True, payload_link=3)
+    with pytest.raises(ValueError, match="link"):
+        aerman.Controller(paper_model, gains, payload_link=0)
+    with pytest.raises(aerman.ModelError, match="mass"):
+        aerman.Controller(paper_model, gains).set_payload(float("nan"), [0, 0, 0])
+
+
+def test_with_payload_adds_a_point_mass_wrench(paper_model: Model) -> None:
+    """Independent of the core's regressor: the rotor wrench of the
+    ``with_payload`` model minus the nominal one equals that of a point mass
+    ``m_p`` at ``r_p(t)``, ``ΔF = m_p (f + A(r_p))``, ``ΔM = r_p × ΔF`` with
+    ``A(r) = ω×(ω×r) + ω̇×r + 2ω×ṙ + r̈`` (docs/derivations.md#payload), its
+    path ``r_p(q(t))`` read from a model whose link CoM is the payload's and
+    differentiated by central differences. Measured ≤ 2e-9 relative (the
+    differences' error); bar 1e-8."""
+    mass, com = 0.25, np.array([0.03, -0.04, 0.02])
+    heavy = paper_model.with_payload(mass, com)
+    data = copy.deepcopy(paper_model.to_dict())
+    data["arm"]["links"][-1]["com"] = com.tolist()
+    marker = Model(data)  # its last link's CoM is the payload's point
+    n = paper_model.n_links
+    rng = np.random.default_rng(11)
+    ib = paper_model.uav_inertia
+
+    def wrench(m: Model, q: Mat, qd: Mat, qdd: Mat, e: Mat, w: Mat, wd: Mat, f: Mat) -> Mat:
+        rot = aerman._core.rotation_zyx(e)
+        v_dot = rot @ f + np.array([0.0, 0.0, m.gravity])
+        f_dis, tau_dis = m.disturbance(q, qd, qdd, e, w, wd, v_dot)
+        return np.concatenate(
+            [m.mass_total * f - rot.T @ f_dis, ib @ wd + np.cross(w, ib @ w) - tau_dis]
+        )
+
+    for _ in range(5):
+        q0, a, om = rng.uniform(-1, 1, n), rng.uniform(-1, 1, n), rng.uniform(0.5, 2, n)
+        t, h = 0.3, 1e-4
+        q = q0 + a * np.sin(om * t)
+        qd = a * om * np.cos(om * t)
+        qdd = -a * om * om * np.sin(om * t)
+        r = [marker.link_coms(q0 + a * np.sin(om * s))[-1] for s in (t - h, t, t + h)]
+        rp, rd, rdd = r[1], (r[2] - r[0]) / (2 * h), (r[2] - 2 * r[1] + r[0]) / h**2
+        e, w, wd = rng.uniform(-0.5, 0.5, 3), rng.uniform(-2, 2, 3), rng.uniform(-5, 5, 3)
+        f = rng.uniform(-3, 3, 3) + np.array([0.0, 0.0, -9.81])
+        acc = np.cross(w, np.cross(w, rp)) + np.cross(wd, rp) + 2 * np.cross(w, rd) + rdd
+        d_force = mass * (f + acc)
+        want = np.concatenate([d_force, np.cross(rp, d_force)])
+        got = wrench(heavy, q, qd, qdd, e, w, wd, f) - wrench(paper_model, q, qd, qdd, e, w, wd, f)
+        assert np.linalg.norm(got - want) < 1e-8 * np.linalg.norm(want)

@@ -126,7 +126,11 @@ fn saturated_command_is_continuous() {
 
 /// The allocation of 20,000 fuzzed demands (saturated and not) on the
 /// paper hexarotor, hashed bit for bit: the geometry refactor left every
-/// output of the eq22 layout unchanged (hash recorded before it).
+/// output of the eq22 layout unchanged (hash recorded before it). Re-recorded
+/// for the bounded simplex of the saturated path (`lp.rs`), whose optima
+/// differ from the vertex enumeration's by rounding only: on these 20,000
+/// demands speeds within 7.8e-12 rad/s, deficits within 5.7e-14 N / N m,
+/// the same rotors at a limit.
 #[test]
 #[allow(clippy::unnecessary_cast)] // `to_bits` is u32 for an f32 `Real`
 fn eq22_outputs_bit_identical() {
@@ -173,7 +177,7 @@ fn eq22_outputs_bit_identical() {
     assert!(n_sat > 5000, "{n_sat}");
     assert_eq!(h, EQ22_HASH, "hash {h:#x}, {n_sat} saturated");
 }
-const EQ22_HASH: u64 = 0x2d0d_d5cb_783d_b3ab;
+const EQ22_HASH: u64 = 0x3a11_9ebd_4483_0ac2;
 
 use crate::model::{Rotor, RotorGeometry};
 
@@ -197,8 +201,8 @@ fn check_exact(a: &Allocator, demand: &Wrench) {
     let (w, sat) = a.allocate(demand);
     let got = a.wrench(&w);
     assert!(!sat.any(), "{sat:?}");
-    assert!((got.thrust - demand.thrust).abs() < 1e-9 * demand.thrust);
-    assert!((got.torque_b - demand.torque_b).norm() < 1e-9);
+    assert!((got.thrust - demand.thrust).abs() < crate::tol::scaled(1e-9) * demand.thrust);
+    assert!((got.torque_b - demand.torque_b).norm() < crate::tol::scaled(1e-9));
 }
 
 #[test]
