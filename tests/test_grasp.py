@@ -7,9 +7,8 @@
 - With no payload, identification on (the controller's ``identify_payload``
   and the experiment's host loop) keeps the mean x/y error within 1.05 × the
   same flight with it off.
-- A short grasp flight: the host loop's identification beats the nominal
-  model (b); the controller's own is an expected failure (its estimator
-  diverges, docs/grasp.md#breaks).
+- A short grasp flight: identification, the controller's own (c) and the
+  host loop's (c′), beats the nominal model (b).
 """
 
 from __future__ import annotations
@@ -154,8 +153,7 @@ def no_payload(gains):
 
 def test_identification_on_does_not_hurt_without_a_payload(no_payload):
     """identify_payload=True keeps the mean x/y error within 1.05 × the same flight
-    with it off (measured 1.000: the controller refuses its diverged estimates,
-    ``payload_rejected``); so does the host loop (measured 1.024)."""
+    with it off (measured 1.000); so does the host loop (measured 1.024)."""
     off = no_payload["nominal"]
     for c in ("identify", "identify-host"):
         on = no_payload[c]
@@ -163,10 +161,11 @@ def test_identification_on_does_not_hurt_without_a_payload(no_payload):
         assert _xy(on) <= 1.05 * _xy(off), (c, _xy(on), _xy(off))
 
 
-def test_host_mass_estimate_stays_near_zero_without_a_payload(no_payload):
-    """The host loop's mass estimate 2 s after the empty "grasp": within 0.01 kg of
-    zero (measured 0.003)."""
-    assert no_payload["identify-host"]["mass_error"] < 0.01
+def test_mass_estimate_stays_near_zero_without_a_payload(no_payload):
+    """The mass estimate 2 s after the empty "grasp": within 0.01 kg of zero
+    (measured 0.004 for the controller's, 0.003 for the host loop's)."""
+    for c in ("identify", "identify-host"):
+        assert no_payload[c]["mass_error"] < 0.01, c
 
 
 @pytest.fixture(scope="module")
@@ -186,11 +185,8 @@ def test_host_identification_beats_the_nominal_model_after_a_grasp(grasp_flights
     assert ratio < 0.15, ratio
 
 
-@pytest.mark.xfail(
-    strict=False,
-    reason="the controller's estimator diverges after a grasp and its estimates are "
-    "refused (docs/grasp.md#breaks)",
-)
 def test_controller_identification_beats_the_nominal_model_after_a_grasp(grasp_flights):
+    """(c), ``identify_payload=True``: measured 0.066 of the nominal model's mean x/y
+    error, below 0.15 (about 2x; the experiment's target is 0.6)."""
     ratio = _xy(grasp_flights["identify"]) / _xy(grasp_flights["nominal"])
-    assert ratio < 0.6, ratio
+    assert ratio < 0.15, ratio
