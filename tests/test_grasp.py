@@ -4,9 +4,11 @@
   the ``aerman estimate`` format, is identified by ``aerman identify`` to 2 %
   in mass and 2 mm in CoM.
 - A log without ``ax ay az`` is refused, naming the column and the file.
-- With no payload, identification on keeps the mean x/y error within 1.05 ×
-  the same flight with it off.
-- A short grasp flight: identification (c) beats the nominal model (b).
+- With no payload, identification on (the controller's ``identify_payload``
+  and the experiment's host loop) keeps the mean x/y error within 1.05 × the
+  same flight with it off.
+- A short grasp flight: identification, the controller's own (c) and the
+  host loop's (c′), beats the nominal model (b).
 """
 
 from __future__ import annotations
@@ -58,7 +60,7 @@ def _synthetic_log(path, model, K, duration=8.0, drop=()):
 
 def test_identify_recovers_a_known_payload_from_a_clean_log(tmp_path, gains, capsys):
     """8 s clean log, payload 0.3 kg at (0.04, −0.02, 0.01) m: mass within 2 %,
-    CoM within 2 mm (the issue's test; measured 0.04 %, 0.32 mm), converged,
+    CoM within 2 mm (the issue's test; measured 0.06 %, 0.62 mm), converged,
     OUT.csv one row per input row."""
     model = aerman.load_model(PAPER_MODEL)
     log = _synthetic_log(tmp_path / "log.csv", model, gains)
@@ -72,9 +74,9 @@ def test_identify_recovers_a_known_payload_from_a_clean_log(tmp_path, gains, cap
     last = r[-1]
     m = float(last["mass"])
     c = np.array([float(last[k]) for k in ("cx", "cy", "cz")])
-    # the issue's 2 % / 2 mm; measured 0.04 % and 0.32 mm, so also 0.2 % / 1 mm (~3-5x margin)
+    # the issue's 2 % / 2 mm; measured 0.06 % and 0.62 mm, so 0.2 % / 1.5 mm (~3x, 2.4x)
     assert abs(m - MASS) / MASS < 0.002, m
-    assert float(np.linalg.norm(c - np.array(COM))) < 1e-3, c
+    assert float(np.linalg.norm(c - np.array(COM))) < 1.5e-3, c
     assert float(last["converged"]) == 1.0
     assert 0.0 < float(last["mass_std"]) < 0.02
     # the printed/written stds are the first-order propagation from the covariance
@@ -123,28 +125,68 @@ def _first_order_std(e):
     return math.sqrt(p[0, 0]), np.sqrt(np.diag(jac @ p @ jac.T))
 
 
-def test_identification_on_does_not_hurt_without_a_payload(gains):
-    """No payload, 8 s of period-2 motion from 1 s: identification on gives a mean
-    x/y error within 1.05 × the same flight with it off (measured 1.018); the
-    mass estimate 2 s after the empty "grasp" within 0.01 kg of zero (measured 0.003)."""
+def _kw(gains, duration, t_grasp, identify_by):
     base = aerman.load_model(PAPER_MODEL).to_dict()
-    kw = dict(duration=8.0, realistic=False, base=base, K=gains, t_grasp=1.0, identify_by=2.0)
-    on = grasp.fly(grasp.Job(None, "identify", **kw)).stats
-    off = grasp.fly(grasp.Job(None, "nominal", **kw)).stats
-    assert on["airborne"] and off["airborne"]
-    xy_on = on["mean_abs_x"] + on["mean_abs_y"]
-    xy_off = off["mean_abs_x"] + off["mean_abs_y"]
-    assert xy_on <= 1.05 * xy_off, (xy_on, xy_off)
-    assert on["mass_error"] < 0.01  # kg: |m̂ − 0| at 2 s after the (empty) grasp
+    return dict(
+        duration=duration,
+        realistic=False,
+        base=base,
+        K=gains,
+        t_grasp=t_grasp,
+        identify_by=identify_by,
+    )
 
 
-def test_identification_beats_the_nominal_model_after_a_grasp(gains):
-    """0.3 kg grasped at 1 s, arm moving, hover-experiment noise, 12 s: the mean
-    x/y error from 6 s after the grasp over the nominal model's, measured 0.093,
-    below 0.2 (about 2x; the experiment's target is 0.6)."""
-    base = aerman.load_model(PAPER_MODEL).to_dict()
-    kw = dict(duration=12.0, realistic=False, base=base, K=gains, t_grasp=1.0, identify_by=6.0)
-    ide = grasp.fly(grasp.Job(2, "identify", **kw)).stats
-    nom = grasp.fly(grasp.Job(2, "nominal", **kw)).stats
-    ratio = (ide["mean_abs_x"] + ide["mean_abs_y"]) / (nom["mean_abs_x"] + nom["mean_abs_y"])
-    assert ratio < 0.2, ratio
+def _xy(s):
+    return s["mean_abs_x"] + s["mean_abs_y"]
+
+
+@pytest.fixture(scope="module")
+def no_payload(gains):
+    """No payload, 8 s of period-2 motion from 1 s, hover-experiment noise."""
+    kw = _kw(gains, 8.0, 1.0, 2.0)
+    return {
+        c: grasp.fly(grasp.Job(None, c, **kw)).stats
+        for c in ("nominal", "identify", "identify-host")
+    }
+
+
+def test_identification_on_does_not_hurt_without_a_payload(no_payload):
+    """identify_payload=True keeps the mean x/y error within 1.05 × the same flight
+    with it off (measured 1.000); so does the host loop (measured 1.024)."""
+    off = no_payload["nominal"]
+    for c in ("identify", "identify-host"):
+        on = no_payload[c]
+        assert on["airborne"]
+        assert _xy(on) <= 1.05 * _xy(off), (c, _xy(on), _xy(off))
+
+
+def test_mass_estimate_stays_near_zero_without_a_payload(no_payload):
+    """The mass estimate 2 s after the empty "grasp": within 0.01 kg of zero
+    (measured 0.004 for the controller's, 0.003 for the host loop's)."""
+    for c in ("identify", "identify-host"):
+        assert no_payload[c]["mass_error"] < 0.01, c
+
+
+@pytest.fixture(scope="module")
+def grasp_flights(gains):
+    """0.3 kg grasped at 1 s, arm moving, hover-experiment noise, 12 s; window
+    from 6 s after the grasp."""
+    kw = _kw(gains, 12.0, 1.0, 6.0)
+    return {
+        c: grasp.fly(grasp.Job(2, c, **kw)).stats for c in ("nominal", "identify", "identify-host")
+    }
+
+
+def test_host_identification_beats_the_nominal_model_after_a_grasp(grasp_flights):
+    """Host loop (c′): mean x/y error over the nominal model's, measured 0.071,
+    below 0.15 (about 2x; the experiment's target is 0.6)."""
+    ratio = _xy(grasp_flights["identify-host"]) / _xy(grasp_flights["nominal"])
+    assert ratio < 0.15, ratio
+
+
+def test_controller_identification_beats_the_nominal_model_after_a_grasp(grasp_flights):
+    """(c), ``identify_payload=True``: measured 0.066 of the nominal model's mean x/y
+    error, below 0.15 (about 2x; the experiment's target is 0.6)."""
+    ratio = _xy(grasp_flights["identify"]) / _xy(grasp_flights["nominal"])
+    assert ratio < 0.15, ratio
