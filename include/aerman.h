@@ -20,6 +20,16 @@
 
 #include <stddef.h>
 #include <stdint.h>
+/**
+ * The float type of the core and of every real number in this ABI.
+ */
+typedef double AermanReal;
+
+/**
+ * Size in bytes of an `AermanController` (checked at compile time to hold
+ * the Rust state).
+ */
+#define AERMAN_CONTROLLER_SIZE 16384
 
 /**
  * Largest number of arm links (the size of the joint arrays).
@@ -27,20 +37,15 @@
 #define AERMAN_MAX_LINKS 7
 
 /**
- * Number of rotors (eq22 order).
+ * Largest number of rotors (the size of the rotor arrays; a model uses
+ * its rotor count of them, the rest are zero).
  */
-#define AERMAN_N_ROTORS 6
+#define AERMAN_MAX_ROTORS 8
 
 /**
  * Largest `AermanConfig.delay_steps`.
  */
 #define AERMAN_MAX_DELAY_STEPS 32
-
-/**
- * Size in bytes of an `AermanController` (checked at compile time to hold
- * the Rust state).
- */
-#define AERMAN_CONTROLLER_SIZE 12288
 
 /**
  * Required alignment in bytes of an `AermanController`.
@@ -211,6 +216,22 @@ typedef enum {
    * Rotor slew-rate limit, rad/s² (> 0, +∞ = none).
    */
   AERMAN_FIELD_ROTOR_SLEW_RATE,
+  /**
+   * The number of rotors of a geometry (4..=`MAX_ROTORS`).
+   */
+  AERMAN_FIELD_ROTOR_COUNT,
+  /**
+   * A rotor's position in Σ_B, m (`link` = the rotor index).
+   */
+  AERMAN_FIELD_ROTOR_POSITION,
+  /**
+   * A rotor's thrust axis in Σ_B, unit (`link` = the rotor index).
+   */
+  AERMAN_FIELD_ROTOR_AXIS,
+  /**
+   * A rotor's spin, ±1 (`link` = the rotor index).
+   */
+  AERMAN_FIELD_ROTOR_SPIN,
 } AermanField;
 
 /**
@@ -376,6 +397,54 @@ typedef enum {
    * `integral_limit`, m/s² (rad/s² for yaw).
    */
   AERMAN_CONFIG_OPTION_INTEGRAL_LIMIT,
+  /**
+   * `payload.window`, s (payload estimator).
+   */
+  AERMAN_CONFIG_OPTION_PAYLOAD_WINDOW,
+  /**
+   * `payload.force_noise`, N.
+   */
+  AERMAN_CONFIG_OPTION_PAYLOAD_FORCE_NOISE,
+  /**
+   * `payload.moment_noise`, N m.
+   */
+  AERMAN_CONFIG_OPTION_PAYLOAD_MOMENT_NOISE,
+  /**
+   * `payload.rate_tau`, s.
+   */
+  AERMAN_CONFIG_OPTION_PAYLOAD_RATE_TAU,
+  /**
+   * `payload.mass_std`, kg.
+   */
+  AERMAN_CONFIG_OPTION_PAYLOAD_MASS_STD,
+  /**
+   * `payload.com_std`, m.
+   */
+  AERMAN_CONFIG_OPTION_PAYLOAD_COM_STD,
+  /**
+   * `payload.hold_time`, s.
+   */
+  AERMAN_CONFIG_OPTION_PAYLOAD_HOLD_TIME,
+  /**
+   * `link`: the payload's link, 1-based.
+   */
+  AERMAN_CONFIG_OPTION_PAYLOAD_LINK,
+  /**
+   * `payload.mass_rate`, kg/s.
+   */
+  AERMAN_CONFIG_OPTION_PAYLOAD_MASS_RATE,
+  /**
+   * `payload.moment_rate`, kg m/s.
+   */
+  AERMAN_CONFIG_OPTION_PAYLOAD_MOMENT_RATE,
+  /**
+   * `payload.max_mass_fraction` (of the vehicle's mass).
+   */
+  AERMAN_CONFIG_OPTION_PAYLOAD_MAX_MASS_FRACTION,
+  /**
+   * `payload.max_radius`, m.
+   */
+  AERMAN_CONFIG_OPTION_PAYLOAD_MAX_RADIUS,
 } AermanConfigOption;
 
 /**
@@ -404,7 +473,7 @@ typedef enum {
    */
   AERMAN_ERROR_KIND_NOT_ROTATION,
   /**
-   * Count outside `1..=MAX_LINKS`.
+   * Count outside `1..=MAX_LINKS` (links) or `4..=MAX_ROTORS` (rotors).
    */
   AERMAN_ERROR_KIND_BAD_COUNT,
   /**
@@ -421,12 +490,11 @@ typedef enum {
    * Pitch at ±π/2, where T(Φ) is singular.
    */
   AERMAN_ERROR_KIND_GIMBAL_LOCK,
+  /**
+   * Must be a unit vector (a rotor axis) or ±1 (a spin).
+   */
+  AERMAN_ERROR_KIND_NOT_UNIT,
 } AermanErrorKind;
-
-/**
- * The float type of the core.
- */
-typedef double AermanReal;
 
 /**
  * Noise model: measurement standard deviations per sample and the
@@ -495,7 +563,7 @@ typedef struct {
   /**
    * Loop step, s, in (0, 1].
    */
-  double dt;
+  AermanReal dt;
   /**
    * Nonzero: compensate the estimated disturbance (eq24, eq28).
    */
@@ -512,17 +580,17 @@ typedef struct {
   /**
    * Largest desired tilt, rad, in (0, 1.5).
    */
-  double max_tilt;
+  AermanReal max_tilt;
   /**
    * Time constant of the filtered differences (desired attitude
    * acceleration, rate of F̂_dis), s, ≥ 0.
    */
-  double derivative_tau;
+  AermanReal derivative_tau;
   /**
    * Time constant of the low-pass on the estimated acceleration fed
    * forward into the desired attitude rate, s, ≥ 0.
    */
-  double accel_tau;
+  AermanReal accel_tau;
   /**
    * Nonzero: also cancel the estimator's unmodelled wrench (bias states,
    * a disturbance observer) along with F̂_dis, τ̂_dis (needs `compensate`).
@@ -537,18 +605,18 @@ typedef struct {
    * Largest position error fed to the gain, m, > 0 (a far setpoint is
    * approached at a bounded speed instead of overshooting).
    */
-  double max_position_error;
+  AermanReal max_position_error;
   /**
    * Integral action on x, y, z and yaw, as a fraction of each axis'
    * `k_p k_d` of the gain, in [0, 1); 0 = none (the paper's eq32: what a
    * struct zeroed by hand gets; `aerman_config_default` gives 0.2).
    */
-  double integral_gain;
+  AermanReal integral_gain;
   /**
    * Largest integral contribution per axis, m/s² (x, y, z) and rad/s²
    * (yaw), ≥ 0; 0 = no integral. Default 2.0.
    */
-  double integral_limit;
+  AermanReal integral_limit;
 } AermanConfig;
 
 /**
@@ -563,31 +631,31 @@ typedef struct {
   /**
    * DH `a`, m.
    */
-  double a;
+  AermanReal a;
   /**
    * DH `alpha`, rad.
    */
-  double alpha;
+  AermanReal alpha;
   /**
    * DH `d`, m.
    */
-  double d;
+  AermanReal d;
   /**
    * Offset added to the joint angle, rad.
    */
-  double theta_offset;
+  AermanReal theta_offset;
   /**
    * Mass, kg, ≥ 0 (a massless link has a zero inertia).
    */
-  double mass;
+  AermanReal mass;
   /**
    * CoM in the link frame, m.
    */
-  double com[3];
+  AermanReal com[3];
   /**
    * Inertia about the CoM in the link frame, kg m², row-major.
    */
-  double inertia[9];
+  AermanReal inertia[9];
   /**
    * Nonzero: `placement_rotation` and `placement_translation` are used.
    */
@@ -595,58 +663,85 @@ typedef struct {
   /**
    * Rotation of the placement in the previous link's frame, row-major.
    */
-  double placement_rotation[9];
+  AermanReal placement_rotation[9];
   /**
    * Translation of the placement in the previous link's frame, m.
    */
-  double placement_translation[3];
+  AermanReal placement_translation[3];
 } AermanLink;
 
 /**
- * The platform: UAV, hex-rotor (eq22 layout) and arm. Validated by
+ * One rotor of a general geometry (`AermanModelParams.rotor_count` > 0).
+ */
+typedef struct {
+  /**
+   * Hub position in the body frame (FRD), m.
+   */
+  AermanReal position[3];
+  /**
+   * Unit thrust direction in the body frame; all zero = `[0, 0, -1]`.
+   */
+  AermanReal axis[3];
+  /**
+   * +1 or -1, the sign of the reaction torque (eq22's s_i); 0 = +1.
+   */
+  AermanReal spin;
+  /**
+   * This rotor's `c_T`, N/(rad/s)²; 0 = `rotor_thrust_coeff`.
+   */
+  AermanReal thrust_coeff;
+  /**
+   * This rotor's `c_tau`, N m/(rad/s)²; 0 = `rotor_torque_coeff`.
+   */
+  AermanReal torque_coeff;
+} AermanRotor;
+
+/**
+ * The platform: UAV, rotors (eq22 hexarotor or a general geometry) and
+ * arm. Validated by
  * `aerman_controller_init` / `aerman_model_check`.
  */
 typedef struct {
   /**
    * `g`, m/s² (NED, +z down).
    */
-  double gravity;
+  AermanReal gravity;
   /**
    * UAV mass `m_b`, kg.
    */
-  double uav_mass;
+  AermanReal uav_mass;
   /**
    * UAV inertia about its CoM in the body frame, kg m², row-major.
    */
-  double uav_inertia[9];
+  AermanReal uav_inertia[9];
   /**
    * Rotor distance `d` from the centre, m.
    */
-  double rotor_arm_length;
+  AermanReal rotor_arm_length;
   /**
    * `c_T`, N/(rad/s)².
    */
-  double rotor_thrust_coeff;
+  AermanReal rotor_thrust_coeff;
   /**
    * `c_tau`, N m/(rad/s)².
    */
-  double rotor_torque_coeff;
+  AermanReal rotor_torque_coeff;
   /**
    * rad/s.
    */
-  double rotor_min_speed;
+  AermanReal rotor_min_speed;
   /**
    * rad/s.
    */
-  double rotor_max_speed;
+  AermanReal rotor_max_speed;
   /**
    * Origin of the arm's base frame in the body frame, m.
    */
-  double base_position[3];
+  AermanReal base_position[3];
   /**
    * Orientation of the arm's base frame in the body frame, row-major.
    */
-  double base_rotation[9];
+  AermanReal base_rotation[9];
   /**
    * Number of links used, `1..=AERMAN_MAX_LINKS`.
    */
@@ -659,12 +754,21 @@ typedef struct {
    * Time constant of each rotor's first-order speed lag, s, ≥ 0;
    * 0 = ideal rotors (the speed is the command).
    */
-  double rotor_time_constant;
+  AermanReal rotor_time_constant;
   /**
    * Largest rate of change of a rotor's speed, rad/s², > 0; 0 = no limit
    * (so a zero-initialised struct means ideal rotors).
    */
-  double rotor_slew_rate;
+  AermanReal rotor_slew_rate;
+  /**
+   * Number of rotors of a general geometry, 4..=`AERMAN_MAX_ROTORS`, in
+   * `rotors`; 0 = the eq22 hexarotor of `rotor_arm_length`.
+   */
+  uint32_t rotor_count;
+  /**
+   * The rotors; entries past `rotor_count` are ignored.
+   */
+  AermanRotor rotors[AERMAN_MAX_ROTORS];
 } AermanModelParams;
 
 /**
@@ -708,7 +812,7 @@ typedef struct {
  * columns (e_p, e_v, e_Φ, e_Φ̇), each x,y,z / φ,θ,ψ.
  */
 typedef struct {
-  double k[72];
+  AermanReal k[72];
 } AermanGains;
 
 /**
@@ -718,40 +822,40 @@ typedef struct {
   /**
    * NED position of the UAV's CoM, m.
    */
-  double position[3];
+  AermanReal position[3];
   /**
    * NED velocity, m/s.
    */
-  double velocity[3];
+  AermanReal velocity[3];
   /**
    * Euler angles (roll, pitch, yaw), rad.
    */
-  double euler[3];
+  AermanReal euler[3];
   /**
    * Gyro, body frame, rad/s.
    */
-  double body_rate[3];
+  AermanReal body_rate[3];
   /**
    * Joint angles, rad (first `n_joints` used).
    */
-  double q[AERMAN_MAX_LINKS];
+  AermanReal q[AERMAN_MAX_LINKS];
   /**
    * Joint rates, rad/s.
    */
-  double qd[AERMAN_MAX_LINKS];
+  AermanReal qd[AERMAN_MAX_LINKS];
   /**
    * Known joint accelerations (planner), rad/s²; used if `has_qdd`.
    */
-  double qdd[AERMAN_MAX_LINKS];
+  AermanReal qdd[AERMAN_MAX_LINKS];
   /**
    * Accelerometer specific force, body frame, m/s²; used if `has_specific_force`.
    */
-  double specific_force[3];
+  AermanReal specific_force[3];
   /**
    * Rotor speeds acting over the last step, rad/s; used if
    * `has_rotor_speeds`, else the controller's own last command.
    */
-  double rotor_speeds[AERMAN_N_ROTORS];
+  AermanReal rotor_speeds[AERMAN_MAX_ROTORS];
   /**
    * Number of joints filled in; must equal the model's `n_links`.
    */
@@ -768,21 +872,21 @@ typedef struct {
   /**
    * NED position, m.
    */
-  double position[3];
+  AermanReal position[3];
   /**
    * NED velocity, m/s.
    */
-  double velocity[3];
+  AermanReal velocity[3];
   /**
    * NED acceleration, m/s².
    */
-  double accel[3];
+  AermanReal accel[3];
   /**
    * Yaw, rad; its rate (rad/s) and acceleration (rad/s²).
    */
-  double yaw;
-  double yaw_rate;
-  double yaw_accel;
+  AermanReal yaw;
+  AermanReal yaw_rate;
+  AermanReal yaw_accel;
 } AermanSetpoint;
 
 /**
@@ -790,9 +894,14 @@ typedef struct {
  */
 typedef struct {
   /**
-   * Rotor speeds, rad/s, eq22 order, within [min_speed, max_speed].
+   * Rotor speeds, rad/s, rotor order, within [min_speed, max_speed] (a
+   * failed rotor at min_speed); entries past `rotor_count` are 0.
    */
-  double rotor_speeds[AERMAN_N_ROTORS];
+  AermanReal rotor_speeds[AERMAN_MAX_ROTORS];
+  /**
+   * The model's number of rotors.
+   */
+  uint32_t rotor_count;
   /**
    * `AERMAN_STATUS_*` bits (0 = nominal).
    */
@@ -835,41 +944,53 @@ typedef struct {
  * Everything the last step produced (all zero before the first step).
  */
 typedef struct {
-  double rotor_speeds[AERMAN_N_ROTORS];
+  AermanReal rotor_speeds[AERMAN_MAX_ROTORS];
   /**
    * The safe hover command, rad/s.
    */
-  double hover_speeds[AERMAN_N_ROTORS];
+  AermanReal hover_speeds[AERMAN_MAX_ROTORS];
+  /**
+   * The model's number of rotors.
+   */
+  uint32_t rotor_count;
+  /**
+   * Bit i set: rotor i healthy (`aerman_controller_set_rotor_health`).
+   */
+  uint32_t rotor_health;
+  /**
+   * `AERMAN_LOST_*` bits: the axes lost at hover with that health.
+   */
+  uint32_t lost_axes;
   /**
    * Outer-loop virtual input ν1, m/s², NED.
    */
-  double nu1[3];
+  AermanReal nu1[3];
   /**
    * Attitude virtual input ν2, rad/s².
    */
-  double nu2[3];
+  AermanReal nu2[3];
   /**
    * Desired attitude, its rate and acceleration.
    */
-  double euler_d[3];
-  double euler_rate_d[3];
-  double euler_accel_d[3];
+  AermanReal euler_d[3];
+  AermanReal euler_rate_d[3];
+  AermanReal euler_accel_d[3];
   /**
    * Demanded thrust, N.
    */
-  double thrust;
+  AermanReal thrust;
   /**
    * Demanded body torque, N m, and its eq28 terms.
    */
-  double torque[3];
-  double torque_linearising[3];
-  double torque_gyro[3];
-  double torque_compensation[3];
+  AermanReal torque[3];
+  AermanReal torque_linearising[3];
+  AermanReal torque_gyro[3];
+  AermanReal torque_compensation[3];
   /**
    * Estimated F_dis (NED, N) and τ_dis (body, N m).
    */
-  double f_dis_hat[3];
-  double tau_dis_hat[3];
+  AermanReal f_dis_hat[3];
+  AermanReal tau_dis_hat[3];
   /**
    * What allocation did not deliver (the core's `Saturation`).
    */
@@ -877,7 +998,7 @@ typedef struct {
   /**
    * The 12-state error (e_p, e_v, e_Φ, e_Φ̇).
    */
-  double x[12];
+  AermanReal x[12];
   /**
    * As in `AermanOutput`.
    */
@@ -888,12 +1009,12 @@ typedef struct {
    * Rotor speeds the rotor model predicts delivered over the step, rad/s
    * (the command itself for ideal rotors).
    */
-  double delivered_speeds[AERMAN_N_ROTORS];
+  AermanReal delivered_speeds[AERMAN_MAX_ROTORS];
   /**
    * Integral contributions used in the step: x, y, z in m/s² (NED, in
    * ν1), yaw in rad/s² (in ν2).
    */
-  double integral[4];
+  AermanReal integral[4];
 } AermanDiagnostics;
 
 /**
@@ -937,6 +1058,11 @@ typedef uint32_t AermanStatus;
  * command was computed as usual.
  */
 #define AERMAN_STATUS_ESTIMATOR_SKIPPED (1 << 7)
+/**
+ * The healthy rotors cannot deliver roll, pitch and hover thrust
+ * ([`Controller::set_rotor_health`]); the output is the safe command.
+ */
+#define AERMAN_STATUS_CONTROL_LOST (1 << 8)
 
 #ifdef __cplusplus
 extern "C" {
@@ -1012,6 +1138,22 @@ AermanCode aerman_controller_diagnostics(const AermanController *ctrl, AermanDia
  * As for `aerman_controller_step`.
  */
 AermanCode aerman_controller_reset(AermanController *ctrl);
+
+/**
+ * Mark failed rotors: bit i of `healthy` set = rotor i healthy (bits past
+ * the rotor count ignored; `0xFFFFFFFF` = all healthy). Allocation and the
+ * estimator drop failed rotors (commanded at min_speed), the hover command
+ * is recomputed, and `lost_axes` (optional, may be NULL) receives the
+ * `AERMAN_LOST_*` bits of the axes lost at hover. When roll, pitch or
+ * thrust is lost, every step returns `AERMAN_CODE_SAFE_COMMAND` with
+ * `AERMAN_STATUS_CONTROL_LOST`.
+ *
+ * # Safety
+ * As for `aerman_controller_step`; `lost_axes` NULL or writable.
+ */
+AermanCode aerman_controller_set_rotor_health(AermanController *ctrl,
+                                              uint32_t healthy,
+                                              uint32_t *lost_axes);
 
 #ifdef __cplusplus
 }  // extern "C"

@@ -32,27 +32,41 @@ class _Deficit(TypedDict):
     thrust: float
     yaw: float
     rotors_at_limit: int
+    lost_axes: list[str]
+
+class _RotorGeometry(TypedDict):
+    position: _Vec
+    axis: _Vec
+    spin: _Vec
+    thrust_coeff: _Vec
+    torque_coeff: _Vec
 
 __all__ = [
     "INPUT_LIMIT",
     "MAX_LINKS",
+    "MAX_ROTORS",
     "Controller",
     "DisturbanceEstimator",
     "Estimate",
     "InertiaParams",
     "Model",
     "ModelError",
+    "PayloadEstimate",
+    "PayloadEstimator",
     "Saturation",
     "StepInfo",
     "TorqueTerms",
     "allocate",
+    "effectiveness",
     "rotation_zyx",
+    "rotor_geometry",
     "rotor_layout",
     "rotor_wrench",
     "thrust_attitude",
 ]
 
 MAX_LINKS: Final[int]
+MAX_ROTORS: Final[int]
 INPUT_LIMIT: Final[float]
 
 class ModelError(Exception):
@@ -102,6 +116,11 @@ class Model:
         placement_translation: _ArrayLike | None = None,
         time_constant: float = 0.0,
         slew_rate: float | None = None,
+        rotor_position: _ArrayLike | None = None,
+        rotor_axis: _ArrayLike | None = None,
+        rotor_spin: _ArrayLike | None = None,
+        rotor_thrust_coeff: _ArrayLike | None = None,
+        rotor_torque_coeff: _ArrayLike | None = None,
     ) -> Self: ...
     @property
     def n_links(self) -> int: ...
@@ -133,6 +152,8 @@ class Model:
         v_dot: _ArrayLike,
         exact: bool = True,
     ) -> tuple[_Vec, _Vec]: ...
+    def with_payload(self, mass: float, com: _ArrayLike, link: int | None = None) -> Model: ...
+    def link_inertia(self, link: int) -> tuple[float, _Vec, _Vec]: ...
 
 #: A model: the package's ``aerman.Model`` (from ``load_model``) or the core one.
 _ModelArg = Model | _PackageModel
@@ -302,6 +323,9 @@ class Controller:
         integral: bool = True,
         integral_gain: float = 0.2,
         integral_limit: float = 2.0,
+        identify_payload: bool = False,
+        payload_link: int | None = None,
+        payload: dict[str, float | bool] | None = None,
         **noise: float,
     ) -> Self: ...
     def step(
@@ -330,13 +354,98 @@ class Controller:
     def status_flags(self) -> list[str]: ...
     @property
     def hover_speeds(self) -> _Vec: ...
+    def set_rotor_health(self, healthy: list[bool]) -> list[str]: ...
+    @property
+    def rotor_health(self) -> list[bool]: ...
+    @property
+    def lost_axes(self) -> list[str]: ...
     @property
     def K(self) -> _Vec: ...
     @property
     def last(self) -> StepInfo | None: ...
+    def set_payload(self, mass: float, com: _ArrayLike, link: int | None = None) -> None: ...
+    @property
+    def payload(self) -> tuple[float, _Vec, int] | None: ...
+    @property
+    def payload_estimate(self) -> PayloadEstimate: ...
+    @property
+    def model(self) -> Model: ...
+    @property
+    def nominal_model(self) -> Model: ...
+
+@final
+class PayloadEstimate:
+    """One update of a ``PayloadEstimator``: mass (kg), CoM (3,) m in the
+    link's ``com`` frame, covariance (4, 4) over (m, m c)."""
+
+    @property
+    def mass(self) -> float: ...
+    @property
+    def com(self) -> _Vec: ...
+    @property
+    def theta(self) -> _Vec: ...
+    @property
+    def covariance(self) -> _Vec: ...
+    @property
+    def mass_std(self) -> float: ...
+    @property
+    def com_std(self) -> _Vec: ...
+    @property
+    def converged(self) -> bool: ...
+    @property
+    def converged_for(self) -> float: ...
+    @property
+    def status(self) -> int: ...
+    @property
+    def status_flags(self) -> list[str]: ...
+    @property
+    def applied(self) -> bool: ...
+    @property
+    def error(self) -> str | None: ...
+
+@final
+class PayloadEstimator:
+    """Online identification of a payload's mass and CoM (docs/derivations.md#payload)."""
+
+    def __new__(
+        cls,
+        model: _ModelArg,
+        dt: float = 0.001,
+        link: int | None = None,
+        *,
+        window: float = 2.0,
+        force_noise: float = 0.5,
+        moment_noise: float = 0.05,
+        use_moment: bool = True,
+        rate_tau: float = 0.0,
+        mass_std: float = 0.005,
+        com_std: float = 0.005,
+        hold_time: float = 0.5,
+    ) -> Self: ...
+    def update(
+        self,
+        position: _ArrayLike,
+        velocity: _ArrayLike,
+        euler: _ArrayLike,
+        body_rate: _ArrayLike,
+        q: _ArrayLike,
+        qd: _ArrayLike,
+        specific_force: _ArrayLike,
+        rotor_speeds: _ArrayLike | None = None,
+        qdd: _ArrayLike | None = None,
+    ) -> PayloadEstimate: ...
+    def reset(self) -> None: ...
+    @property
+    def link(self) -> int: ...
+    @property
+    def estimate(self) -> PayloadEstimate: ...
 
 def rotor_wrench(model: _ModelArg, rotor_speeds: _ArrayLike) -> tuple[float, _Vec]: ...
-def allocate(model: _ModelArg, thrust: float, torque: _ArrayLike) -> tuple[_Vec, _Deficit]: ...
+def allocate(
+    model: _ModelArg, thrust: float, torque: _ArrayLike, healthy: list[bool] | None = None
+) -> tuple[_Vec, _Deficit]: ...
+def effectiveness(model: _ModelArg, healthy: list[bool] | None = None) -> _Vec: ...
+def rotor_geometry(model: _ModelArg) -> _RotorGeometry: ...
 def thrust_attitude(f: _ArrayLike, yaw: float) -> tuple[float, float, float]: ...
 def rotor_layout(model: _ModelArg) -> _Vec: ...
 def rotation_zyx(euler: _ArrayLike) -> _Vec: ...

@@ -43,6 +43,14 @@ pub enum Field {
     RotorTimeConstant,
     /// Rotor slew-rate limit, rad/s² (> 0, +∞ = none).
     RotorSlewRate,
+    /// The number of rotors of a geometry (4..=`MAX_ROTORS`).
+    RotorCount,
+    /// A rotor's position in Σ_B, m (`link` = the rotor index).
+    RotorPosition,
+    /// A rotor's thrust axis in Σ_B, unit (`link` = the rotor index).
+    RotorAxis,
+    /// A rotor's spin, ±1 (`link` = the rotor index).
+    RotorSpin,
 }
 
 /// What is wrong with a parameter or an input.
@@ -60,7 +68,7 @@ pub enum ErrorKind {
     NotPositiveDefinite,
     /// Matrix must be a proper rotation (orthonormal, det +1).
     NotRotation,
-    /// Count outside `1..=MAX_LINKS`.
+    /// Count outside `1..=MAX_LINKS` (links) or `4..=MAX_ROTORS` (rotors).
     BadCount,
     /// Slice length does not match the model.
     WrongLength,
@@ -70,9 +78,12 @@ pub enum ErrorKind {
     BadRange,
     /// Pitch at ±π/2, where T(Φ) is singular.
     GimbalLock,
+    /// Must be a unit vector (a rotor axis) or ±1 (a spin).
+    NotUnit,
 }
 
-/// A refused model parameter; `link` is the 0-based link index or -1.
+/// A refused model parameter; `link` is the 0-based link index (the rotor
+/// index for a rotor's field) or -1.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct ModelError {
@@ -206,6 +217,32 @@ pub enum ConfigOption {
     IntegralGain,
     /// `integral_limit`, m/s² (rad/s² for yaw).
     IntegralLimit,
+    /// `payload.window`, s (payload estimator).
+    PayloadWindow,
+    /// `payload.force_noise`, N.
+    PayloadForceNoise,
+    /// `payload.moment_noise`, N m.
+    PayloadMomentNoise,
+    /// `payload.rate_tau`, s.
+    PayloadRateTau,
+    /// `payload.mass_std`, kg.
+    PayloadMassStd,
+    /// `payload.com_std`, m.
+    PayloadComStd,
+    /// `payload.hold_time`, s.
+    PayloadHoldTime,
+    /// `link`: the payload's link, 1-based.
+    PayloadLink,
+    /// `payload.mass_rate`, kg/s.
+    PayloadMassRate,
+    /// `payload.moment_rate`, kg m/s.
+    PayloadMomentRate,
+    /// `payload.max_mass_fraction` (of the vehicle's mass).
+    PayloadMaxMassFraction,
+    /// `payload.max_radius`, m.
+    PayloadMaxRadius,
+    /// `payload.min_mass`, kg.
+    PayloadMinMass,
 }
 
 /// A refused option of a controller or an estimator.

@@ -225,7 +225,7 @@ mod tests {
         let dt = 1e-3;
         let mut f = AxisFilter::new(dt, 1e4, [1.0, 1.0, 1.0]);
         let w = 2.0;
-        let mut err = 0.0_f64;
+        let mut err: Real = 0.0;
         for k in 0..5000 {
             let t = k as Real * dt;
             f.predict();
@@ -238,7 +238,9 @@ mod tests {
         assert!(err < 0.05, "max accel error {err}");
         let sym = (f.p - f.p.transpose()).norm();
         assert!(sym == 0.0);
-        assert!(f.p.symmetric_eigenvalues().min() > 0.0);
+        // Positive definite: Cholesky succeeds (P's condition number, ~5e10,
+        // is beyond what an f32 eigenvalue solver resolves).
+        assert!(f.p.cholesky().is_some());
     }
 
     #[test]

@@ -24,6 +24,15 @@ fn gain_matrix(gains: &Bound<'_, PyAny>) -> PyResult<GainMatrix> {
 }
 
 /// An optional 3-vector argument; absent means zero.
+/// The names of [`aerman_core::allocation::lost`] bits.
+pub fn lost_names(bits: u32) -> Vec<&'static str> {
+    aerman_core::allocation::lost::NAMES
+        .iter()
+        .filter(|(b, _)| bits & b != 0)
+        .map(|(_, n)| *n)
+        .collect()
+}
+
 fn vec3_or_zero(name: &str, obj: Option<&Bound<'_, PyAny>>) -> PyResult<Vec3> {
     obj.map_or(Ok(Vec3::zeros()), |o| vec3_arg(name, o))
 }
@@ -46,7 +55,8 @@ impl PyController {
     #[new]
     #[pyo3(signature = (model, gains, dt=0.001, compensate=true, exact=true, max_tilt=0.6,
         derivative_tau=0.05, accel_tau=0.02, reject_unmodelled=false, delay_steps=0,
-        max_position_error=1.0, integral=true, integral_gain=0.2, integral_limit=2.0, **noise))]
+        max_position_error=1.0, integral=true, integral_gain=0.2, integral_limit=2.0,
+        identify_payload=false, payload_link=None, payload=None, **noise))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         model: &Bound<'_, PyAny>,
@@ -63,6 +73,9 @@ impl PyController {
         integral: bool,
         integral_gain: f64,
         integral_limit: f64,
+        identify_payload: bool,
+        payload_link: Option<i64>,
+        payload: Option<&Bound<'_, PyDict>>,
         noise: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
         let m = core_model(model)?;
@@ -94,6 +107,10 @@ impl PyController {
             accel_tau,
             integral_gain: if integral { integral_gain } else { 0.0 },
             integral_limit,
+            identify_payload,
+            payload_link: crate::payload::link_number(payload_link)?,
+            payload: crate::payload::options_from_dict(payload)?.0,
+            payload_limits: crate::payload::options_from_dict(payload)?.1,
         };
         let inner = Controller::new(&m, &k, cfg).map_err(err_config)?;
         Ok(Self { inner, last: None })
@@ -129,8 +146,10 @@ impl PyController {
         setpoint_yaw_acceleration: f64,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let n = self.inner.model().n_links();
+        let nr = self.inner.model().rotors().count();
         let m = measurement(
             n,
+            nr,
             position,
             velocity,
             euler,
@@ -151,7 +170,90 @@ impl PyController {
         };
         let out = self.inner.step(&m, &sp);
         self.last = Some(out);
-        Ok(PyArray1::from_slice(py, &out.rotor_speeds))
+        Ok(PyArray1::from_slice(
+            py,
+            out.rotor_speeds.get(..nr).unwrap_or(&[]),
+        ))
+    }
+
+    /// Mark failed rotors: one bool per rotor, True = healthy. Allocation
+    /// and the estimator drop the failed ones (commanded at min_speed), the
+    /// hover command is recomputed; returns the names of the axes lost at
+    /// hover ("roll", "pitch", "thrust", "yaw"). When roll, pitch or
+    /// thrust is lost every step reports `control_lost` with the safe
+    /// command.
+    fn set_rotor_health(&mut self, healthy: Vec<bool>) -> PyResult<Vec<&'static str>> {
+        let nr = self.inner.model().rotors().count();
+        if healthy.len() != nr {
+            return Err(PyValueError::new_err(format!(
+                "healthy: expected {nr} bools (one per rotor), got {}",
+                healthy.len()
+            )));
+        }
+        let mask = healthy
+            .iter()
+            .enumerate()
+            .fold(0u32, |m, (i, h)| if *h { m | (1 << i) } else { m });
+        Ok(lost_names(self.inner.set_rotor_health(mask)))
+    }
+
+    /// One bool per rotor, True = healthy.
+    #[getter]
+    fn rotor_health(&self) -> Vec<bool> {
+        let h = self.inner.rotor_health();
+        (0..self.inner.model().rotors().count())
+            .map(|i| (h >> i) & 1 == 1)
+            .collect()
+    }
+
+    /// Names of the axes lost at hover with the current rotor health.
+    #[getter]
+    fn lost_axes(&self) -> Vec<&'static str> {
+        lost_names(self.inner.lost_axes())
+    }
+
+    /// Fly with a point mass `mass` (kg) at `com` (m, in the frame of link
+    /// `link`'s `com`; 1-based, None = the last): from the next step the
+    /// controller uses exactly `model.with_payload(mass, com, link)` of the
+    /// model it was built with; `mass=0` returns to it.
+    #[pyo3(signature = (mass, com, link=None))]
+    fn set_payload(
+        &mut self,
+        mass: f64,
+        com: &Bound<'_, PyAny>,
+        link: Option<i64>,
+    ) -> PyResult<()> {
+        let c = vec3_arg("com", com)?;
+        self.inner
+            .set_payload(mass, &c, crate::payload::link_arg(link)?)
+            .map_err(crate::convert::err_model)
+    }
+
+    /// The payload in use, `(mass kg, com (3,) m, link 1-based)`, or None.
+    #[getter]
+    fn payload<'py>(&self, py: Python<'py>) -> Option<(f64, Bound<'py, PyArray1<f64>>, usize)> {
+        self.inner
+            .payload()
+            .map(|(m, c, l)| (m, crate::convert::to_np_vec3(py, &c), l))
+    }
+
+    /// The payload estimator's estimate now (`identify_payload`; the prior
+    /// without it), relative to the nominal model.
+    #[getter]
+    fn payload_estimate(&self) -> crate::payload::PyPayloadEstimate {
+        crate::payload::PyPayloadEstimate::new(self.inner.payload_estimate())
+    }
+
+    /// The model in use (with the payload), an `aerman._core.Model`.
+    #[getter]
+    fn model(&self) -> crate::PyModel {
+        crate::payload::py_model(*self.inner.model())
+    }
+
+    /// The model the controller was built with (without the payload).
+    #[getter]
+    fn nominal_model(&self) -> crate::PyModel {
+        crate::payload::py_model(self.inner.nominal_model())
     }
 
     /// Forget all state.
@@ -172,10 +274,11 @@ impl PyController {
         status_names(self.status())
     }
 
-    /// The safe hover command, rad/s.
+    /// The safe hover command, rad/s, one per rotor.
     #[getter]
     fn hover_speeds<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        PyArray1::from_slice(py, self.inner.hover_speeds())
+        let nr = self.inner.model().rotors().count();
+        PyArray1::from_slice(py, self.inner.hover_speeds().get(..nr).unwrap_or(&[]))
     }
 
     /// The gain matrix in use, (6, 12).
@@ -198,6 +301,7 @@ impl PyController {
     /// Everything the last step produced (None before the first step).
     #[getter]
     fn last(&self) -> Option<PyStepInfo> {
-        self.last.map(PyStepInfo::new)
+        let nr = self.inner.model().rotors().count();
+        self.last.map(|o| PyStepInfo::new(o, nr))
     }
 }

@@ -22,6 +22,7 @@ mod allocation;
 mod controller;
 mod convert;
 mod estimator;
+mod payload;
 mod step_info;
 use convert::{err_input, err_model, mat3_arg, to_np_mat3, to_np_vec3, vec3_arg, JointArg};
 
@@ -131,7 +132,9 @@ impl PyModel {
     #[new]
     #[pyo3(signature = (*, gravity, uav_mass, uav_inertia, arm_length, thrust_coeff, torque_coeff,
         min_speed, max_speed, base_position, base_rotation, dh, link_mass, link_com, link_inertia,
-        placement_rotation=None, placement_translation=None, time_constant=0.0, slew_rate=None))]
+        placement_rotation=None, placement_translation=None, time_constant=0.0, slew_rate=None,
+        rotor_position=None, rotor_axis=None, rotor_spin=None, rotor_thrust_coeff=None,
+        rotor_torque_coeff=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         gravity: f64,
@@ -152,6 +155,11 @@ impl PyModel {
         placement_translation: Option<&Bound<'_, PyAny>>,
         time_constant: f64,
         slew_rate: Option<f64>,
+        rotor_position: Option<&Bound<'_, PyAny>>,
+        rotor_axis: Option<&Bound<'_, PyAny>>,
+        rotor_spin: Option<&Bound<'_, PyAny>>,
+        rotor_thrust_coeff: Option<&Bound<'_, PyAny>>,
+        rotor_torque_coeff: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
         let dh = convert::array_arg("dh", dh)?;
         let shape = dh.shape().to_vec();
@@ -218,6 +226,13 @@ impl PyModel {
             max_speed,
             time_constant,
             slew_rate: slew_rate.unwrap_or(f64::INFINITY),
+            geometry: allocation::geometry_args(
+                rotor_position,
+                rotor_axis,
+                rotor_spin,
+                rotor_thrust_coeff,
+                rotor_torque_coeff,
+            )?,
         };
         let inner = core::Model::new(
             gravity,
@@ -365,6 +380,25 @@ impl PyModel {
         Ok((to_np_vec3(py, &d.f_dis_n), to_np_vec3(py, &d.tau_dis_b)))
     }
 
+    /// The model with a point mass `mass` (kg) at `com` (m, in the frame of
+    /// the link's `com`) folded into link `link` (1-based, None = the last):
+    /// docs/derivations.md#payload.
+    #[pyo3(signature = (mass, com, link=None))]
+    fn with_payload(
+        &self,
+        mass: f64,
+        com: &Bound<'_, PyAny>,
+        link: Option<i64>,
+    ) -> PyResult<PyModel> {
+        payload::with_payload(&self.inner, mass, com, link).map(payload::py_model)
+    }
+
+    /// `(mass kg, com (3,) m, inertia (3, 3) kg m²)` of link `link` (1-based),
+    /// in its own frame as in the model file.
+    fn link_inertia<'py>(&self, py: Python<'py>, link: i64) -> PyResult<payload::LinkInertia<'py>> {
+        payload::link_inertia(py, &self.inner, link)
+    }
+
     fn __repr__(&self) -> String {
         format!(
             "Model(n_links={}, mass_total={:.4} kg)",
@@ -403,10 +437,15 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<step_info::PyStepInfo>()?;
     m.add_class::<step_info::PySaturation>()?;
     m.add_class::<step_info::PyTorqueTerms>()?;
+    m.add_class::<payload::PyPayloadEstimator>()?;
+    m.add_class::<payload::PyPayloadEstimate>()?;
     m.add_function(wrap_pyfunction!(allocation::rotor_wrench, m)?)?;
     m.add_function(wrap_pyfunction!(allocation::allocate, m)?)?;
     m.add_function(wrap_pyfunction!(allocation::thrust_attitude, m)?)?;
     m.add_function(wrap_pyfunction!(allocation::rotor_layout, m)?)?;
+    m.add_function(wrap_pyfunction!(allocation::rotor_geometry, m)?)?;
+    m.add_function(wrap_pyfunction!(allocation::effectiveness, m)?)?;
+    m.add("MAX_ROTORS", aerman_core::allocation::MAX_ROTORS)?;
     m.add_function(wrap_pyfunction!(allocation::rotation_zyx, m)?)?;
     Ok(())
 }

@@ -33,14 +33,18 @@ pub use attitude::wrap_pi;
 pub use config::ControllerConfig;
 pub use reference::thrust_attitude;
 
-use crate::allocation::{Allocator, Saturation, Wrench, N_ROTORS};
+use crate::allocation::{lost, Allocator, Saturation, Wrench, MAX_ROTORS};
+use crate::arm::ArmKinematics;
 use crate::dynamics::spatial_inertia;
-use crate::error::{ConfigError, ConfigOption, ErrorKind, InputError};
+use crate::error::{ConfigError, ConfigOption, ErrorKind, InputError, ModelError};
+use crate::estimator::joints;
 use crate::estimator::{DisturbanceEstimator, Estimate, Measurement};
-use crate::model::Model;
+use crate::model::{LinkParams, Model};
+use crate::payload::COM_MASS_FLOOR;
+use crate::payload::{PayloadEstimate, PayloadFilter, PayloadInputs, PayloadStatus, Theta};
 use crate::rotation::EulerTrig;
 use crate::rotor::RotorLag;
-use crate::{Mat3, Real, Vec3};
+use crate::{math, Mat3, Real, Vec3};
 use attitude::attitude_error;
 use integral::{Integral, StepLimits};
 use nalgebra::{SMatrix, SVector};
@@ -76,9 +80,16 @@ impl ControlStatus {
     /// The estimator skipped a filter update (`Estimate::skipped`); the
     /// command was computed as usual.
     pub const ESTIMATOR_SKIPPED: u32 = 1 << 7;
+    /// The healthy rotors cannot deliver roll, pitch and hover thrust
+    /// ([`Controller::set_rotor_health`]); the output is the safe command.
+    pub const CONTROL_LOST: u32 = 1 << 8;
+    /// A converged payload estimate outside the physical bounds
+    /// (`ControllerConfig::payload_limits`) was refused; the payload in use
+    /// is unchanged (`identify_payload`).
+    pub const PAYLOAD_REJECTED: u32 = 1 << 9;
     /// Every bit with its name, in bit order: the one list the front ends
     /// report flags by.
-    pub const NAMES: [(u32, &'static str); 8] = [
+    pub const NAMES: [(u32, &'static str); 10] = [
         (Self::SATURATED, "saturated"),
         (Self::THRUST_FLOOR, "thrust_floor"),
         (Self::TILT_LIMITED, "tilt_limited"),
@@ -87,6 +98,8 @@ impl ControlStatus {
         (Self::GIMBAL_LOCK, "gimbal_lock"),
         (Self::NUMERIC_FAULT, "numeric_fault"),
         (Self::ESTIMATOR_SKIPPED, "estimator_skipped"),
+        (Self::CONTROL_LOST, "control_lost"),
+        (Self::PAYLOAD_REJECTED, "payload_rejected"),
     ];
 
     /// True when `bit` is set.
@@ -121,12 +134,13 @@ pub const MAX_DELAY_STEPS: usize = 32;
 /// Everything one step produced; each term's contribution is kept.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct ControlOutput {
-    /// Rotor speeds, rad/s, eq22 order, within `[min_speed, max_speed]`.
-    pub rotor_speeds: [Real; N_ROTORS],
+    /// Rotor speeds, rad/s, rotor order, within `[min_speed, max_speed]`
+    /// (a failed rotor at `min_speed`; slots past the count 0).
+    pub rotor_speeds: [Real; MAX_ROTORS],
     /// The speeds the rotor model ([`crate::rotor`]) predicts delivered
     /// over this step for this command, rad/s, eq22 order (the command
     /// itself for ideal rotors).
-    pub delivered_speeds: [Real; N_ROTORS],
+    pub delivered_speeds: [Real; MAX_ROTORS],
     /// The integral contributions `(a_x, a_y, a_z, a_ψ)` used in this step,
     /// m/s² (NED, in `ν1`) and rad/s² (in `ν2`); zero without integral.
     pub integral: [Real; 4],
@@ -178,20 +192,39 @@ pub struct Controller {
     /// Holds the one copy of the model ([`Controller::model`] reads it here).
     estimator: DisturbanceEstimator,
     allocator: Allocator,
-    hover_speeds: [Real; N_ROTORS],
+    hover_speeds: [Real; MAX_ROTORS],
     position: PositionLoop,
     reference: AttitudeReference,
     integral: Integral,
     rotor_lag: RotorLag,
     /// Predicted delivered speeds of the last step (the hover speeds
     /// before the first, as a plant starting in hover).
-    delivered: [Real; N_ROTORS],
+    delivered: [Real; MAX_ROTORS],
     /// Past predicted delivered speeds, newest at `history_head`;
     /// `history_len` valid entries.
-    history: [[Real; N_ROTORS]; MAX_DELAY_STEPS + 1],
+    history: [[Real; MAX_ROTORS]; MAX_DELAY_STEPS + 1],
     history_head: usize,
     history_len: usize,
     last: ControlOutput,
+    /// The axes lost at hover with the current rotor health
+    /// ([`Allocator::hover_lost`] bits).
+    lost: u32,
+    /// The payload in use ([`Controller::set_payload`]): the holding link
+    /// (0-based) with its nominal parameters, `None` for the nominal model.
+    payload_nominal: Option<(usize, LinkParams)>,
+    /// `θ = (m_p, m_p c_p)` of that payload (kg, kg m, Σ_j); zero without.
+    payload_theta: Theta,
+    /// The payload estimator of `identify_payload` (kept, unused, without).
+    payload: PayloadFilter,
+}
+
+/// The hover command of `model`: thrust `m_s g`, zero torque.
+fn hover_speeds(allocator: &Allocator, model: &Model) -> [Real; MAX_ROTORS] {
+    let (hover, _) = allocator.allocate(&Wrench {
+        thrust: model.mass_total() * model.gravity(),
+        torque_b: Vec3::zeros(),
+    });
+    hover.into()
 }
 
 /// The 12-state error `x = (e_p, e_v, e_Φ, e_Φ̇)` of eq30.
@@ -230,12 +263,10 @@ impl Controller {
         }
         cfg.validate()?;
         let estimator = DisturbanceEstimator::new(model, cfg.dt, cfg.form, cfg.noise)?;
+        let link = (cfg.payload_link > 0).then_some(cfg.payload_link as usize);
+        let payload = PayloadFilter::new(model, cfg.dt, link, cfg.payload)?;
         let allocator = Allocator::new(model.rotors());
-        let (hover, _) = allocator.allocate(&Wrench {
-            thrust: model.mass_total() * model.gravity(),
-            torque_b: Vec3::zeros(),
-        });
-        let hover_speeds: [Real; N_ROTORS] = hover.into();
+        let hover_speeds = hover_speeds(&allocator, model);
         let ms = model.mass_total();
         Ok(Self {
             k: *k,
@@ -248,17 +279,199 @@ impl Controller {
             integral: Integral::new(k, cfg.integral_gain, cfg.integral_limit, cfg.dt),
             rotor_lag: RotorLag::new(model.rotors(), cfg.dt),
             delivered: hover_speeds,
-            history: [[0.0; N_ROTORS]; MAX_DELAY_STEPS + 1],
+            history: [[0.0; MAX_ROTORS]; MAX_DELAY_STEPS + 1],
             history_head: 0,
             history_len: 0,
             last: ControlOutput::default(),
+            lost: 0,
+            payload_nominal: None,
+            payload_theta: Theta::zeros(),
+            payload,
         })
     }
 
+    /// Fly with a point mass `mass` (kg, ≥ 0) at `com` (m, in Σ_j: the
+    /// frame of link `link`'s `com_j`; `link` 1-based, `None` = the last)
+    /// held by the arm: from the next step on the controller uses exactly
+    /// `nominal.with_payload(mass, com, link)`, `nominal` the model it was
+    /// built with ([`Model::with_payload`]; its estimator, the system mass
+    /// of the outer loop and the reference, the hover command). Replaces
+    /// any previous payload; `mass = 0` returns to the nominal model. The
+    /// filters keep their state; no allocation. On error nothing changes.
+    pub fn set_payload(
+        &mut self,
+        mass: Real,
+        com: &Vec3,
+        link: Option<usize>,
+    ) -> Result<(), ModelError> {
+        let j = self.estimator.model().link_index(link)?;
+        let theta = Theta::new(mass, mass * com.x, mass * com.y, mass * com.z);
+        self.apply_payload(j, mass, com, &theta)
+    }
+
+    /// The nominal model with `mass` at `com` on link `j` (0-based), `theta`
+    /// recorded as the payload in use; one model copy on the stack.
+    fn apply_payload(
+        &mut self,
+        j: usize,
+        mass: Real,
+        com: &Vec3,
+        theta: &Theta,
+    ) -> Result<(), ModelError> {
+        let mut m = *self.estimator.model();
+        if let Some((k, l)) = &self.payload_nominal {
+            m.replace_link(*k, l);
+        }
+        let nominal_link = m.links().get(j).copied();
+        m.fold_payload(j, mass, com)?;
+        self.estimator.set_model(&m);
+        let ms = m.mass_total();
+        self.position.set_mass(ms);
+        self.reference.set_mass(ms);
+        self.hover_speeds = hover_speeds(&self.allocator, &m);
+        if mass == 0.0 {
+            self.payload_nominal = None;
+            self.payload_theta = Theta::zeros();
+        } else {
+            self.payload_nominal = nominal_link.map(|l| (j, l));
+            self.payload_theta = *theta;
+        }
+        Ok(())
+    }
+
+    /// The payload estimator's estimate now (`identify_payload`; the prior
+    /// without it): `(m_p, m_p c_p)` relative to the nominal model.
+    pub fn payload_estimate(&self) -> PayloadEstimate {
+        self.payload.estimate(PayloadStatus::default(), None)
+    }
+
+    /// `identify_payload`: one estimator update from this step's
+    /// measurement and estimate, then the applied payload one rate-limited
+    /// step toward a converged estimate inside the bounds
+    /// (`docs/derivations.md#payload`); `PAYLOAD_REJECTED` otherwise. Runs
+    /// before the control law, which then uses the model it left. Not
+    /// inlined: its kinematics and model copy stay off the step's frame.
+    #[inline(never)]
+    fn identify(
+        &mut self,
+        m: &Measurement,
+        est: &Estimate,
+        trig: &EulerTrig,
+        status: &mut ControlStatus,
+    ) {
+        let (Some(f), Some(speeds)) = (m.specific_force_b, m.rotor_speeds) else {
+            return;
+        };
+        let n = self.estimator.model().n_links();
+        let inp = PayloadInputs {
+            rot_nb: trig.rotation(),
+            omega_b: m.omega_b,
+            omega_dot_b: est.omega_dot_b,
+            specific_force_b: f,
+            q: joints(&m.q, n),
+            qd: joints(&m.qd, n),
+            qdd: joints(&est.qdd, n),
+            rotor_speeds: speeds,
+        };
+        let mut kin = ArmKinematics::default();
+        let model = self.estimator.model();
+        let e = self
+            .payload
+            .update(model, &mut kin, &self.payload_theta, &self.allocator, &inp);
+        if !e.status.applied() || !e.converged {
+            return;
+        }
+        let lim = self.cfg.payload_limits;
+        let nominal_ms = model.mass_total() - self.payload_theta.x;
+        let far = e.mass >= COM_MASS_FLOOR && e.com.norm() > lim.max_radius;
+        if e.mass < -self.cfg.payload.mass_std || e.mass > lim.max_mass_fraction * nominal_ms || far
+        {
+            status.set(ControlStatus::PAYLOAD_REJECTED);
+            return;
+        }
+        let target = if e.mass >= lim.min_mass.max(COM_MASS_FLOOR) {
+            e.theta
+        } else {
+            Theta::zeros()
+        };
+        let d = target - self.payload_theta;
+        let (dm, ds) = (math::abs(d.x), d.fixed_rows::<3>(1).amax());
+        if dm == 0.0 && ds == 0.0 {
+            return;
+        }
+        let dt = self.cfg.dt;
+        let mut a: Real = 1.0;
+        if dm > lim.mass_rate * dt {
+            a = a.min(lim.mass_rate * dt / dm);
+        }
+        if ds > lim.moment_rate * dt {
+            a = a.min(lim.moment_rate * dt / ds);
+        }
+        let theta = self.payload_theta + d * a;
+        let (mass, com) = if theta.x > 0.0 {
+            (theta.x, theta.fixed_rows::<3>(1) / theta.x)
+        } else {
+            (0.0, Vec3::zeros())
+        };
+        if self
+            .apply_payload(self.payload.link(), mass, &com, &theta)
+            .is_err()
+        {
+            status.set(ControlStatus::PAYLOAD_REJECTED);
+        }
+    }
+
+    /// The model the controller was built with (without the payload of
+    /// [`Controller::set_payload`]).
+    pub fn nominal_model(&self) -> Model {
+        let mut m = *self.estimator.model();
+        if let Some((j, l)) = &self.payload_nominal {
+            m.replace_link(*j, l);
+        }
+        m
+    }
+
+    /// The payload in use: `(m_p kg, c_p m in Σ_j, link 1-based)`, `None`
+    /// for the nominal model.
+    pub fn payload(&self) -> Option<(Real, Vec3, usize)> {
+        let (j, _) = self.payload_nominal?;
+        let t = &self.payload_theta;
+        let m = t.x;
+        Some((m, Vec3::new(t.y, t.z, t.w) / m, j + 1))
+    }
+
+    /// Rotor i has failed where bit i of `healthy` is clear (bits past the
+    /// rotor count ignored; all set = every rotor healthy): allocation and
+    /// the estimator's rotor model drop it, the hover command is
+    /// recomputed, and the axes lost at hover are returned ([`lost`] bits,
+    /// [`Controller::lost_axes`]). When roll, pitch or thrust is lost every
+    /// step reports [`ControlStatus::CONTROL_LOST`] with the safe command.
+    pub fn set_rotor_health(&mut self, healthy: u32) -> u32 {
+        let model = *self.estimator.model();
+        self.allocator = Allocator::new(model.rotors()).with_health(healthy);
+        self.estimator.set_rotor_health(healthy);
+        self.hover_speeds = hover_speeds(&self.allocator, &model);
+        self.lost = self
+            .allocator
+            .hover_lost(model.mass_total() * model.gravity());
+        self.lost
+    }
+
+    /// The axes lost at hover with the current rotor health ([`lost`] bits).
+    pub fn lost_axes(&self) -> u32 {
+        self.lost
+    }
+
+    /// Bit i set: rotor i is healthy.
+    pub fn rotor_health(&self) -> u32 {
+        self.allocator.health()
+    }
+
     /// Forget all state (estimator, references, integral, rotor speeds,
-    /// last command).
+    /// last command, the payload estimator's; the payload in use stays).
     pub fn reset(&mut self) {
         self.estimator.reset();
+        self.payload.reset();
         self.history_len = 0;
         self.delivered = self.hover_speeds;
         self.integral.reset();
@@ -283,7 +496,7 @@ impl Controller {
         &self.last
     }
     /// The safe command: hover thrust, zero torque.
-    pub fn hover_speeds(&self) -> &[Real; N_ROTORS] {
+    pub fn hover_speeds(&self) -> &[Real; MAX_ROTORS] {
         &self.hover_speeds
     }
 
@@ -306,6 +519,9 @@ impl Controller {
     /// its own commands (for the step `delay_steps` back). Never panics; a
     /// bad input gives the safe hover command and `INPUT_REJECTED`.
     pub fn step(&mut self, meas: &Measurement, sp: &Setpoint) -> ControlOutput {
+        if self.lost & (lost::ROLL | lost::PITCH | lost::THRUST) != 0 {
+            return self.safe(ControlStatus::CONTROL_LOST, None);
+        }
         if let Err(e) = sp.check() {
             return self.safe(ControlStatus::INPUT_REJECTED, Some(e));
         }
@@ -325,7 +541,12 @@ impl Controller {
             Ok(t) => (t, trig.euler_rate_matrix_inv()),
             Err(e) => return self.safe(ControlStatus::GIMBAL_LOCK, Some(e)),
         };
+        let mut payload_status = ControlStatus::default();
+        if self.cfg.identify_payload {
+            self.identify(&m, &est, &trig, &mut payload_status);
+        }
         let mut out = self.law(&m, sp, &est, &trig, &t_mat, &t_inv);
+        out.status.0 |= payload_status.0;
         let finite = out.rotor_speeds.iter().all(|v| v.is_finite())
             && crate::validate::all_finite(out.x.as_slice())
             && out.thrust.is_finite();
@@ -341,7 +562,7 @@ impl Controller {
     /// The predicted speeds delivered `delay_steps` steps before the latest
     /// step (the ones the measurement saw), or the latest if the history is
     /// shorter.
-    fn command_at_measurement(&self) -> Option<[Real; N_ROTORS]> {
+    fn command_at_measurement(&self) -> Option<[Real; MAX_ROTORS]> {
         if self.history_len == 0 {
             return None;
         }
@@ -352,7 +573,7 @@ impl Controller {
 
     /// Pass the command through the rotor model and keep the delivered
     /// speeds it predicts (returned).
-    fn remember(&mut self, command: [Real; N_ROTORS]) -> [Real; N_ROTORS] {
+    fn remember(&mut self, command: [Real; MAX_ROTORS]) -> [Real; MAX_ROTORS] {
         let speeds = self.rotor_lag.step(&self.delivered, &command);
         self.delivered = speeds;
         self.history_head = (self.history_head + 1) % (MAX_DELAY_STEPS + 1);
