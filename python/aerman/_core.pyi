@@ -305,25 +305,26 @@ class StepInfo:
 @final
 class Controller:
     """The hierarchical controller with disturbance compensation and (by
-    default) integral action; ``integral=False`` is the paper's eq32."""
+    default) integral action; ``integral=False`` is the paper's eq32. An
+    option left out (``None``) takes the core's default (see ``options``)."""
 
     def __new__(
         cls,
         model: _ModelArg,
         gains: _GainsArg,
-        dt: float = 0.001,
-        compensate: bool = True,
+        dt: float | None = None,
+        compensate: bool | None = None,
         exact: bool = True,
-        max_tilt: float = 0.6,
-        derivative_tau: float = 0.05,
-        accel_tau: float = 0.02,
-        reject_unmodelled: bool = False,
-        delay_steps: int = 0,
-        max_position_error: float = 1.0,
+        max_tilt: float | None = None,
+        derivative_tau: float | None = None,
+        accel_tau: float | None = None,
+        reject_unmodelled: bool | None = None,
+        delay_steps: int | None = None,
+        max_position_error: float | None = None,
         integral: bool = True,
-        integral_gain: float = 0.2,
-        integral_limit: float = 2.0,
-        identify_payload: bool = False,
+        integral_gain: float | None = None,
+        integral_limit: float | None = None,
+        identify_payload: bool | None = None,
         payload_link: int | None = None,
         payload: dict[str, float | bool] | None = None,
         **noise: float,
@@ -354,6 +355,9 @@ class Controller:
     def status_flags(self) -> list[str]: ...
     @property
     def hover_speeds(self) -> _Vec: ...
+    @property
+    def options(self) -> dict[str, float | bool | int]:
+        """The scalar options in force; left out means the core's default."""
     def set_rotor_health(self, healthy: list[bool]) -> list[str]: ...
     @property
     def rotor_health(self) -> list[bool]: ...

@@ -53,27 +53,27 @@ pub struct PyController {
 #[pymethods]
 impl PyController {
     #[new]
-    #[pyo3(signature = (model, gains, dt=0.001, compensate=true, exact=true, max_tilt=0.6,
-        derivative_tau=0.05, accel_tau=0.02, reject_unmodelled=false, delay_steps=0,
-        max_position_error=1.0, integral=true, integral_gain=0.2, integral_limit=2.0,
-        identify_payload=false, payload_link=None, payload=None, **noise))]
+    #[pyo3(signature = (model, gains, dt=None, compensate=None, exact=true, max_tilt=None,
+        derivative_tau=None, accel_tau=None, reject_unmodelled=None, delay_steps=None,
+        max_position_error=None, integral=true, integral_gain=None, integral_limit=None,
+        identify_payload=None, payload_link=None, payload=None, **noise))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         model: &Bound<'_, PyAny>,
         gains: &Bound<'_, PyAny>,
-        dt: f64,
-        compensate: bool,
+        dt: Option<f64>,
+        compensate: Option<bool>,
         exact: bool,
-        max_tilt: f64,
-        derivative_tau: f64,
-        accel_tau: f64,
-        reject_unmodelled: bool,
-        delay_steps: u32,
-        max_position_error: f64,
+        max_tilt: Option<f64>,
+        derivative_tau: Option<f64>,
+        accel_tau: Option<f64>,
+        reject_unmodelled: Option<bool>,
+        delay_steps: Option<u32>,
+        max_position_error: Option<f64>,
         integral: bool,
-        integral_gain: f64,
-        integral_limit: f64,
-        identify_payload: bool,
+        integral_gain: Option<f64>,
+        integral_limit: Option<f64>,
+        identify_payload: Option<bool>,
         payload_link: Option<i64>,
         payload: Option<&Bound<'_, PyDict>>,
         noise: Option<&Bound<'_, PyDict>>,
@@ -90,24 +90,30 @@ impl PyController {
             }
         }
         let k = gain_matrix(gains)?;
+        // Every option left out takes the core's default: one source.
+        let d = ControllerConfig::default();
         let cfg = ControllerConfig {
-            dt,
-            compensate,
-            reject_unmodelled,
-            delay_steps,
+            dt: dt.unwrap_or(d.dt),
+            compensate: compensate.unwrap_or(d.compensate),
+            reject_unmodelled: reject_unmodelled.unwrap_or(d.reject_unmodelled),
+            delay_steps: delay_steps.unwrap_or(d.delay_steps),
             form: if exact {
                 TauForm::Exact
             } else {
                 TauForm::Paper
             },
             noise: noise_from_kwargs(noise)?,
-            max_tilt,
-            max_position_error,
-            derivative_tau,
-            accel_tau,
-            integral_gain: if integral { integral_gain } else { 0.0 },
-            integral_limit,
-            identify_payload,
+            max_tilt: max_tilt.unwrap_or(d.max_tilt),
+            max_position_error: max_position_error.unwrap_or(d.max_position_error),
+            derivative_tau: derivative_tau.unwrap_or(d.derivative_tau),
+            accel_tau: accel_tau.unwrap_or(d.accel_tau),
+            integral_gain: if integral {
+                integral_gain.unwrap_or(d.integral_gain)
+            } else {
+                0.0
+            },
+            integral_limit: integral_limit.unwrap_or(d.integral_limit),
+            identify_payload: identify_payload.unwrap_or(d.identify_payload),
             payload_link: crate::payload::link_number(payload_link)?,
             payload: crate::payload::options_from_dict(payload)?.0,
             payload_limits: crate::payload::options_from_dict(payload)?.1,
@@ -282,6 +288,29 @@ impl PyController {
     }
 
     /// The gain matrix in use, (6, 12).
+    /// The scalar options in force (the core's defaults where not given):
+    /// dt (s), compensate, exact, max_tilt (rad), derivative_tau and
+    /// accel_tau (s), reject_unmodelled, delay_steps, max_position_error (m),
+    /// integral_gain, integral_limit (m/s²), identify_payload.
+    #[getter]
+    fn options<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let c = self.inner.config();
+        let o = PyDict::new(py);
+        o.set_item("dt", c.dt)?;
+        o.set_item("compensate", c.compensate)?;
+        o.set_item("exact", matches!(c.form, TauForm::Exact))?;
+        o.set_item("max_tilt", c.max_tilt)?;
+        o.set_item("derivative_tau", c.derivative_tau)?;
+        o.set_item("accel_tau", c.accel_tau)?;
+        o.set_item("reject_unmodelled", c.reject_unmodelled)?;
+        o.set_item("delay_steps", c.delay_steps)?;
+        o.set_item("max_position_error", c.max_position_error)?;
+        o.set_item("integral_gain", c.integral_gain)?;
+        o.set_item("integral_limit", c.integral_limit)?;
+        o.set_item("identify_payload", c.identify_payload)?;
+        Ok(o)
+    }
+
     #[getter(K)]
     fn k<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
         let k = self.inner.gains();

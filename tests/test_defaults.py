@@ -1,0 +1,63 @@
+"""The Python binding's option defaults are the core's (one source)."""
+
+from __future__ import annotations
+
+from functools import cache
+from pathlib import Path
+from typing import Any
+
+import aerman
+from aerman import _core
+
+PAPER = Path(__file__).resolve().parents[1] / "examples" / "paper_hexarm.toml"
+
+# ControllerConfig::default() in crates/aerman-core/src/control/config.rs;
+# the binding passes None for every option left out and fills it from there.
+CORE_DEFAULTS = {
+    "dt": 0.001,
+    "compensate": True,
+    "max_tilt": 0.6,
+    "derivative_tau": 0.05,
+    "accel_tau": 0.02,
+    "reject_unmodelled": False,
+    "delay_steps": 0,
+    "max_position_error": 1.0,
+    "integral_gain": 0.2,
+    "integral_limit": 2.0,
+    "identify_payload": False,
+}
+
+
+@cache
+def _design() -> tuple[aerman.Model, Any]:
+    model = aerman.load_model(PAPER)
+    return model, aerman.synthesize(model)
+
+
+def _controller(**kw: Any) -> _core.Controller:
+    model, gains = _design()
+    return _core.Controller(model, gains, **kw)
+
+
+def test_left_out_options_are_the_core_defaults() -> None:
+    opts = _controller().options
+    for name, value in CORE_DEFAULTS.items():
+        assert opts[name] == value, name
+    # the binding's own choice: exact τ̂_dis (the core's default is eq21)
+    assert opts["exact"] is True
+
+
+def test_given_options_override_and_integral_false_zeroes_the_gain() -> None:
+    opts = _controller(integral_gain=0.3, integral_limit=1.0, dt=0.002).options
+    assert (opts["integral_gain"], opts["integral_limit"], opts["dt"]) == (0.3, 1.0, 0.002)
+    assert _controller(integral=False).options["integral_gain"] == 0.0
+
+
+def test_defaults_fly_as_the_explicit_values() -> None:
+    a, b = _controller(), _controller(**CORE_DEFAULTS)
+    z3, zq = [0.0] * 3, [0.0] * 2  # the paper arm has two joints
+    sp = [0.1, -0.05, 0.02]
+    for _ in range(20):
+        ua = a.step(z3, z3, z3, z3, zq, zq, sp, 0.1)
+        ub = b.step(z3, z3, z3, z3, zq, zq, sp, 0.1)
+        assert list(ua) == list(ub)
