@@ -25,6 +25,7 @@ CORE_DEFAULTS = {
     "integral_gain": 0.2,
     "integral_limit": 2.0,
     "identify_payload": False,
+    "compensate_angular_acceleration": True,
 }
 
 
@@ -61,3 +62,24 @@ def test_defaults_fly_as_the_explicit_values() -> None:
         ua = a.step(z3, z3, z3, z3, zq, zq, sp, 0.1)
         ub = b.step(z3, z3, z3, z3, zq, zq, sp, 0.1)
         assert list(ua) == list(ub)
+
+
+def test_without_angular_acceleration_the_lag_mismatch_flies(monkeypatch: Any) -> None:
+    """80 ms rotors, model 50 ms, eq21, period 1 (docs/reality.md#tried):
+    with the ω̇_b terms compensated (the default) the flight is lost at
+    5.35 s; without them it is airborne (max after 5 s 21.8 mm over 30 s)."""
+    from functools import partial
+
+    from aerman.experiments import reality as R
+
+    base = aerman.load_model(PAPER)
+    case = next(c for c in R.cases() if c.name == "truth 80 ms, model 50 ms")
+    k = aerman.synthesize(R.nominal_model(base, case.tau_model)).K
+    job = R.Job(case, "eq21", 1, 6.5, base.to_dict(), k)
+    assert not R.fly(job)["airborne"]  # lost at 5.35 s with the default
+    orig = _core.Controller
+    monkeypatch.setattr(_core, "Controller", partial(orig, compensate_angular_acceleration=False))
+    r = R.fly(job)
+    assert r["airborne"]
+    # 21.8 mm after 5 s in the 30 s flight; bound about 2x
+    assert r["max_abs_position_after_5s"] < 0.05

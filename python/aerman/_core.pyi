@@ -327,6 +327,7 @@ class Controller:
         identify_payload: bool | None = None,
         payload_link: int | None = None,
         payload: dict[str, float | bool] | None = None,
+        compensate_angular_acceleration: bool | None = None,
         **noise: float,
     ) -> Self: ...
     def step(

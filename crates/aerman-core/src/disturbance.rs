@@ -48,6 +48,11 @@ pub struct Disturbance {
     pub tau_gravity_b: Vec3,
     /// `-ω_b × L_man − L̇_man` (with `L_man` per [`TauForm`]), N m, Σ_B.
     pub tau_momentum_b: Vec3,
+    /// The part of `f_dis_n` proportional to the UAV's angular
+    /// acceleration, `-m_s R (ω̇_b × r_oc)`, N, Σ_I (NED); its torque
+    /// counterpart is `tau_inertial_b`
+    /// (`ControllerConfig::compensate_angular_acceleration`).
+    pub f_angular_accel_n: Vec3,
 }
 
 /// The terms of eq20 and eq21 (exact form) that depend on the arm's motion
@@ -118,6 +123,7 @@ impl Disturbance {
             tau_inertia_rate_b,
             tau_gravity_b,
             tau_momentum_b,
+            f_angular_accel_n: m.rot_nb * m.omega_dot_b.cross(&r) * (-ms),
         }
     }
 }

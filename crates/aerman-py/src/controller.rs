@@ -56,7 +56,8 @@ impl PyController {
     #[pyo3(signature = (model, gains, dt=None, compensate=None, exact=true, max_tilt=None,
         derivative_tau=None, accel_tau=None, reject_unmodelled=None, delay_steps=None,
         max_position_error=None, integral=true, integral_gain=None, integral_limit=None,
-        identify_payload=None, payload_link=None, payload=None, **noise))]
+        identify_payload=None, payload_link=None, payload=None, compensate_angular_acceleration=None,
+        **noise))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         model: &Bound<'_, PyAny>,
@@ -76,6 +77,7 @@ impl PyController {
         identify_payload: Option<bool>,
         payload_link: Option<i64>,
         payload: Option<&Bound<'_, PyDict>>,
+        compensate_angular_acceleration: Option<bool>,
         noise: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
         let m = core_model(model)?;
@@ -102,6 +104,8 @@ impl PyController {
             } else {
                 TauForm::Paper
             },
+            compensate_angular_acceleration: compensate_angular_acceleration
+                .unwrap_or(d.compensate_angular_acceleration),
             noise: noise_from_kwargs(noise)?,
             max_tilt: max_tilt.unwrap_or(d.max_tilt),
             max_position_error: max_position_error.unwrap_or(d.max_position_error),
@@ -308,6 +312,10 @@ impl PyController {
         o.set_item("integral_gain", c.integral_gain)?;
         o.set_item("integral_limit", c.integral_limit)?;
         o.set_item("identify_payload", c.identify_payload)?;
+        o.set_item(
+            "compensate_angular_acceleration",
+            c.compensate_angular_acceleration,
+        )?;
         Ok(o)
     }
 

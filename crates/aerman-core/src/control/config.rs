@@ -24,6 +24,13 @@ pub struct ControllerConfig {
     pub reject_unmodelled: bool,
     /// eq21 or the exact form for `τ̂_dis`.
     pub form: TauForm,
+    /// With `compensate`, also cancel the terms of `F̂_dis`, `τ̂_dis` in the
+    /// UAV's estimated angular acceleration, `-m_s R (ω̇_b × r_oc)` and
+    /// `-I_man ω̇_b` (eq20, eq21; default true, as the paper). False leaves
+    /// them to the attitude loop: with lagged rotors and latency the
+    /// estimate of `ω̇_b` is late, and cancelling it closes a loop that
+    /// oscillates near the roll/pitch crossover (docs/reality.md#tried).
+    pub compensate_angular_acceleration: bool,
     /// Estimator noise model.
     pub noise: EstimatorNoise,
     /// Largest desired tilt, rad.
@@ -130,6 +137,7 @@ impl Default for ControllerConfig {
             reject_unmodelled: false,
             delay_steps: 0,
             form: TauForm::Paper,
+            compensate_angular_acceleration: true,
             noise: EstimatorNoise::default(),
             max_tilt: 0.6,
             max_position_error: 1.0,

@@ -593,9 +593,17 @@ impl Controller {
             (Vec3::zeros(), Vec3::zeros())
         };
         let d = &est.disturbance;
+        let (f_d, tau_d) = if self.cfg.compensate_angular_acceleration {
+            (d.f_dis_n, d.tau_dis_b)
+        } else {
+            (
+                d.f_dis_n - d.f_angular_accel_n,
+                d.tau_dis_b - d.tau_inertial_b,
+            )
+        };
         let hat = match (self.cfg.compensate, self.cfg.reject_unmodelled) {
-            (true, false) => (d.f_dis_n, d.tau_dis_b),
-            (true, true) => (d.f_dis_n + f_u, d.tau_dis_b + tau_u),
+            (true, false) => (f_d, tau_d),
+            (true, true) => (f_d + f_u, tau_d + tau_u),
             (false, _) => (Vec3::zeros(), Vec3::zeros()),
         };
         (hat, (f_u, tau_u))
