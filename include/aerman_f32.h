@@ -747,6 +747,12 @@ typedef struct {
    * with `identify_payload`.
    */
   AermanPayloadConfig payload;
+  /**
+   * Nonzero: do not cancel the `ω̇_b` terms of the compensation (the
+   * core's `compensate_angular_acceleration = false`,
+   * docs/reality.md#tried); zero (default): cancel them, as the paper.
+   */
+  uint32_t skip_angular_acceleration;
 } AermanConfig;
 
 /**

@@ -139,6 +139,7 @@ pub fn default_config() -> AermanConfig {
         identify_payload: u32::from(c.identify_payload),
         payload_link: c.payload_link,
         payload: crate::payload::default_payload_config(),
+        skip_angular_acceleration: u32::from(!c.compensate_angular_acceleration),
     }
 }
 
@@ -167,6 +168,7 @@ pub fn controller_from_params(
         max_position_error: c.max_position_error,
         integral_gain: c.integral_gain,
         integral_limit: c.integral_limit,
+        compensate_angular_acceleration: c.skip_angular_acceleration == 0,
         ..ControllerConfig::default()
     };
     // The payload options count only with `identify_payload` (a config

@@ -258,6 +258,10 @@ pub struct AermanConfig {
     /// Options of the estimator and of applying its estimates; read only
     /// with `identify_payload`.
     pub payload: crate::payload::AermanPayloadConfig,
+    /// Nonzero: do not cancel the `ω̇_b` terms of the compensation (the
+    /// core's `compensate_angular_acceleration = false`,
+    /// docs/reality.md#tried); zero (default): cancel them, as the paper.
+    pub skip_angular_acceleration: u32,
 }
 
 /// What the vehicle measures at one instant.

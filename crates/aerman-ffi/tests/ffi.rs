@@ -531,3 +531,33 @@ fn rotor_dynamics_and_integral_fields() {
         )
     );
 }
+
+/// `skip_angular_acceleration` is the core's
+/// `compensate_angular_acceleration = false`: the C step equals that core
+/// controller bit for bit and differs from the default one.
+#[test]
+fn skip_angular_acceleration_maps_to_the_core_option() {
+    use aerman_core::control::{Controller, ControllerConfig};
+    let model = paper_model().unwrap();
+    let mut c = c_default_config();
+    assert_eq!(c.skip_angular_acceleration, 0);
+    c.skip_angular_acceleration = 1;
+    let (code, _, mut st) = try_init(&params(&model), &gains(&pd_gains()), &c);
+    assert_eq!(code, AermanCode::Ok);
+    let cfg = ControllerConfig {
+        compensate_angular_acceleration: false,
+        ..ControllerConfig::default()
+    };
+    let mut core = Controller::new(&model, &pd_gains(), cfg).unwrap();
+    let mut paper = Controller::new(&model, &pd_gains(), ControllerConfig::default()).unwrap();
+    let csp = common::setpoint(&setpoint());
+    let mut differs = false;
+    for k in 0..200 {
+        let m = measurement(&model, k);
+        let want = core.step(&m, &setpoint());
+        differs |= paper.step(&m, &setpoint()).rotor_speeds != want.rotor_speeds;
+        let (_, got) = step(&mut st, &common::measurement(&m, 2), &csp);
+        assert_eq!(got.rotor_speeds, want.rotor_speeds, "step {k}");
+    }
+    assert!(differs);
+}

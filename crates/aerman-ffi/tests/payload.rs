@@ -1,6 +1,8 @@
 //! Payload identification through the C ABI equals the core's, bit for bit:
 //! `aerman_controller_set_payload`, `identify_payload` in `AermanConfig`,
 //! and the stand-alone `AermanPayloadEstimator`; refusals are reported.
+//! (f64 build: it compares with the f64 core.)
+#![cfg(not(feature = "f32"))]
 #![allow(unsafe_code, clippy::indexing_slicing, clippy::unwrap_used)]
 
 mod common;
