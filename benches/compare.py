@@ -778,13 +778,16 @@ def firmware_targets(fw: dict[str, Any], results: list[dict[str, Any]]) -> list[
                 )
     paper = next((r for r in results if r["arm"] == "paper2"), None)
     if paper is not None:
-        py, rust = paper["python_step_per_call_ns"], float(wc["nominal_p50_ns"])
+        # Both from the comparison table's timings: the same inputs, batch
+        # means, medians over batches, in this run (a per-call minimum from
+        # Python against the Rust example's median is not like for like).
+        py, rust = float(paper["python_step_ns"]), float(paper["rust_step_ns"])
         ov = py - rust
         rows.append(
             [
                 "Python Controller.step overhead ≤ 0.6 µs over the Rust step, paper",
-                f"{fmt_ns(ov)} ({fmt_ns(py)} − {fmt_ns(rust)}: per-call minima, median "
-                "over the inputs)",
+                f"{fmt_ns(ov)} ({fmt_ns(py)} − {fmt_ns(rust)}: the same inputs, median of "
+                "batch means)",
                 "n/a (the extension is f64)",
                 _ok(ov <= 600.0),
             ]
