@@ -2,9 +2,9 @@
 
 The log is in the ``aerman estimate`` format (:mod:`aerman.logio`); the
 accelerometer's specific force ``ax ay az`` and the rotor speeds
-``w1..w6`` are required here (the estimator explains the rotor wrench it
-measures).  Every row goes through one :class:`aerman.PayloadEstimator` at
-the log's rate.
+``w1..wN`` (one per rotor of the model) are required here (the estimator
+explains the rotor wrench it measures).  Every row goes through one
+:class:`aerman.PayloadEstimator` at the log's rate.
 
 Standard deviations (docs/grasp.md#std) are the estimator's: over
 ``θ = (m, h)``, ``h = m c``, ``σ_m = √P₀₀`` and the CoM's by first-order
@@ -70,7 +70,7 @@ class Identification:
 
 
 def required_columns(log: FlightLog) -> tuple[FloatArray, FloatArray]:
-    """The log's ``ax ay az`` and ``w1..w6`` columns, or a :class:`LogError`
+    """The log's ``ax ay az`` and ``w1..wN`` columns, or a :class:`LogError`
     naming the file and the first missing column."""
     if log.specific_force is None:
         raise LogError(
@@ -80,7 +80,7 @@ def required_columns(log: FlightLog) -> tuple[FloatArray, FloatArray]:
     if log.rotor_speeds is None:
         raise LogError(
             f"{log.path}: missing column 'w1' (aerman identify needs the rotor speeds: "
-            "columns w1..w6, rad/s)"
+            "columns w1..wN, one per rotor, rad/s)"
         )
     return log.specific_force, log.rotor_speeds
 
