@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import ctypes
 import re
-import shutil
 import subprocess
 import sys
 from dataclasses import dataclass
@@ -28,6 +27,9 @@ from typing import Any
 
 import numpy as np
 import pytest
+
+from ffi_support import need as _need
+from ffi_support import run as _run
 
 ROOT = Path(__file__).resolve().parents[1]
 OUT = ROOT / "target" / "c"
@@ -43,17 +45,6 @@ BUILDS: dict[str, tuple[list[str], Path, Path]] = {
 SHORT = 4.0  # s per shortened flight (statistics after hover.SETTLE = 2 s)
 SATURATED = 1  # AERMAN_STATUS_SATURATED
 CODE_OK, CODE_SAFE = 0, 7
-
-
-def _need(*tools: str) -> None:
-    for t in tools:
-        if shutil.which(t) is None:
-            pytest.skip(f"{t} not found on PATH")
-
-
-def _run(cmd: list[str]) -> None:
-    r = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
-    assert r.returncode == 0, f"{' '.join(cmd)} failed:\n{r.stdout}\n{r.stderr}"
 
 
 def build(scalar: str) -> Path:

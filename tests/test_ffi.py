@@ -11,46 +11,24 @@ missing tool, where one is absent). The release library is built here with
 
 from __future__ import annotations
 
-import importlib.util
 import platform
 import re
-import shutil
 import subprocess
 import sys
 from pathlib import Path
-from types import ModuleType
-from typing import Any
 
 import numpy as np
 import pytest
+
+from ffi_support import exporter as _exporter
+from ffi_support import need as _need
+from ffi_support import run as _run
 
 ROOT = Path(__file__).resolve().parents[1]
 LIB = ROOT / "target" / "release" / "libaerman_ffi.a"
 REPLAY = ROOT / "target" / "c" / "aerman_replay"
 SAFE_BITS = (1 << 4) | (1 << 5) | (1 << 6)  # input rejected, gimbal lock, numeric fault
 CODE_OK, CODE_SAFE = 0, 7
-
-
-def _need(*tools: str) -> None:
-    for t in tools:
-        if shutil.which(t) is None:
-            pytest.skip(f"{t} not found on PATH")
-
-
-def _run(cmd: list[str], **kw: Any) -> subprocess.CompletedProcess[str]:
-    r = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, **kw)
-    assert r.returncode == 0, f"{' '.join(cmd)} failed:\n{r.stdout}\n{r.stderr}"
-    return r
-
-
-def _exporter() -> ModuleType:
-    path = ROOT / "examples" / "c" / "export_sequence.py"
-    spec = importlib.util.spec_from_file_location("aerman_export_sequence", path)
-    assert spec is not None and spec.loader is not None
-    mod = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = mod
-    spec.loader.exec_module(mod)
-    return mod
 
 
 @pytest.fixture(scope="module")

@@ -11,42 +11,19 @@ one (target/release) stays.
 
 from __future__ import annotations
 
-import importlib.util
-import shutil
 import subprocess
-import sys
 from pathlib import Path
-from types import ModuleType
-from typing import Any
 
 import numpy as np
 import pytest
 
+from ffi_support import exporter as _exporter
+from ffi_support import need as _need
+from ffi_support import run as _run
+
 ROOT = Path(__file__).resolve().parents[1]
 REPLAY = {"f64": ROOT / "target/c/aerman_replay", "f32": ROOT / "target/c/aerman_replay_f32"}
 SATURATED = 1  # AERMAN_STATUS_SATURATED
-
-
-def _need(*tools: str) -> None:
-    for t in tools:
-        if shutil.which(t) is None:
-            pytest.skip(f"{t} not found on PATH")
-
-
-def _run(cmd: list[str], **kw: Any) -> subprocess.CompletedProcess[str]:
-    r = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, **kw)
-    assert r.returncode == 0, f"{' '.join(cmd)} failed:\n{r.stdout}\n{r.stderr}"
-    return r
-
-
-def _exporter() -> ModuleType:
-    path = ROOT / "examples" / "c" / "export_sequence.py"
-    spec = importlib.util.spec_from_file_location("aerman_export_sequence", path)
-    assert spec is not None and spec.loader is not None
-    mod = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = mod
-    spec.loader.exec_module(mod)
-    return mod
 
 
 @pytest.fixture(scope="module")
