@@ -64,10 +64,22 @@ def test_defaults_fly_as_the_explicit_values() -> None:
         assert list(ua) == list(ub)
 
 
-def test_without_angular_acceleration_the_lag_mismatch_flies(monkeypatch: Any) -> None:
+def test_with_lagged_rotors_the_default_leaves_out_the_angular_acceleration() -> None:
+    """ControllerConfig::for_model: the ω̇_b terms are compensated only when
+    the model's rotors do not lag (the paper's model keeps them, above)."""
+    from aerman.experiments import reality as R
+
+    lagged = R.nominal_model(aerman.load_model(PAPER), 0.05)
+    ctrl = _core.Controller(lagged, aerman.synthesize(lagged))
+    assert ctrl.options["compensate_angular_acceleration"] is False
+    assert _controller().options["compensate_angular_acceleration"] is True
+
+
+def test_the_lag_mismatch_flies_by_default(monkeypatch: Any) -> None:
     """80 ms rotors, model 50 ms, eq21, period 1 (docs/reality.md#tried):
-    with the ω̇_b terms compensated (the default) the flight is lost at
-    5.35 s; without them it is airborne (max after 5 s 21.8 mm over 30 s)."""
+    with the ω̇_b terms compensated (the paper's form, asked for) the flight
+    is lost at 5.35 s; by default (the model lags: without them) it is
+    airborne (max after 5 s 21.8 mm over 30 s)."""
     from functools import partial
 
     from aerman.experiments import reality as R
@@ -76,10 +88,10 @@ def test_without_angular_acceleration_the_lag_mismatch_flies(monkeypatch: Any) -
     case = next(c for c in R.cases() if c.name == "truth 80 ms, model 50 ms")
     k = aerman.synthesize(R.nominal_model(base, case.tau_model)).K
     job = R.Job(case, "eq21", 1, 6.5, base.to_dict(), k)
-    assert not R.fly(job)["airborne"]  # lost at 5.35 s with the default
-    orig = _core.Controller
-    monkeypatch.setattr(_core, "Controller", partial(orig, compensate_angular_acceleration=False))
     r = R.fly(job)
     assert r["airborne"]
     # 21.8 mm after 5 s in the 30 s flight; bound about 2x
     assert r["max_abs_position_after_5s"] < 0.05
+    orig = _core.Controller
+    monkeypatch.setattr(_core, "Controller", partial(orig, compensate_angular_acceleration=True))
+    assert not R.fly(job)["airborne"]  # lost at 5.35 s

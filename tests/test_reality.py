@@ -9,6 +9,7 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pytest
 
 import aerman
@@ -117,21 +118,68 @@ def _clean_flight(
     return R.fly(R.Job(case, controller, 1, duration, paper_model.to_dict(), K))
 
 
+def _still_arm(model: Model, K: Any, latency_steps: int, **options: Any) -> tuple[float, float]:
+    """The small-signal test of a delay margin: the same clean plant, the arm
+    held still at q = 0 (balanced), the vehicle released 20 mrad off in roll
+    and pitch, 10 s. Returns the largest |roll| over 0.5-2.5 s and over the
+    last 2 s (rad; inf if lost)."""
+    from aerman import _core
+    from aerman import trajectories as tr
+    from aerman.sim import Delay, Plant, PlantState, SensorNoise
+
+    dur = 10.0
+    traj = tr.JointTrajectory([tr.Constant(0.0)] * model.n_links, dur)
+    plant = Plant(model, dt=R.DT, noise=SensorNoise(), seed=1, rotor_drag=0.0)
+    state = plant.reset(euler=(0.02, 0.02, 0.0), reference=traj)
+    ctrl = _core.Controller(model, K, dt=R.DT, **options)
+    delay = Delay[PlantState](latency_steps, state)
+    n = round(dur / R.DT)
+    roll = np.empty(n)
+    for k in range(n):
+        w = ctrl.step(
+            **delay(state).controller_inputs(), setpoint_position=np.zeros(3), setpoint_yaw=0.0
+        )
+        roll[k] = abs(state.truth.euler[0])
+        if float(np.linalg.norm(state.truth.position)) >= R.LOST:
+            return float(roll[500:2500].max()), math.inf
+        state = plant.step(w)
+    return float(roll[500:2500].max()), float(roll[-2000:].max())
+
+
 def test_whole_controller_delay_margin(paper_model: Model, monkeypatch: pytest.MonkeyPatch) -> None:
-    """The certificate's delay margin of the 50 ms design (roll, 72.6 ms) is
-    not the whole controller's in MuJoCo (docs/reality.md#delay-margin):
-    with ⌈1.1 ×⌉ of it (80 ms) off and exact are lost (measured at 1.4 s /
-    1.8 s; asserted lost within 4 s), and so they are at ⌊0.9 ×⌋ (65 ms:
-    2.1 s / 1.8 s). Off keeps flying with 35 ms (measured 10 s airborne, max
-    |e_p| 0.38 m; asserted airborne for 6 s)."""
-    g = aerman.synthesize(R.nominal_model(paper_model, 0.05))
+    """docs/reality.md#delay-margin. The certificate's eq30 loop gives roll
+    72.6 ms for the 50 ms design; the whole controller is lost well below it
+    (off, still arm, 65 ms = ⌊0.9 ×⌋: lost at 5.8 s). The tilt loop with the
+    horizontal loop, the arm and the reference filters closed
+    (``whole_loop_margins``) gives 45.8 ms, and that is the whole
+    controller's: with the arm still, released 20 mrad off, compensation off,
+    ⌊0.9 ×⌋ = 41 ms decays (max |roll| 25.6 mrad over 0.5-2.5 s, 2.1 mrad
+    over the last 2 s; asserted below half) and ⌈1.1 ×⌉ = 51 ms grows
+    (33.0 → 85.1 mrad). The default (exact, without the ω̇_b terms, the model
+    lagging) decays at 41 ms (25.8 → 0.6 mrad) and flies the moving-arm hover
+    with it (max |e_p| 31.9 mm, asserted < 64 mm); the paper's ω̇_b terms
+    grow already at 10 ms (52 → 643 mrad)."""
+    from aerman import _core
+    from aerman.synthesis.wholeloop import whole_loop_margins
+
+    model = R.nominal_model(paper_model, 0.05)
+    g = aerman.synthesize(model)
     assert g.margins is not None
-    dm = min(a.delay_margin for a in g.margins.axes)
-    assert dm == pytest.approx(0.0726, rel=0.01)
-    for factor in (0.9, 1.1):
-        steps = math.floor(factor * dm / R.DT) if factor < 1 else math.ceil(factor * dm / R.DT)
-        for controller in ("off", "exact"):
-            s = _clean_flight(paper_model, g.K, monkeypatch, steps, controller, 4.0)
-            assert not s["airborne"], (factor, controller, s)
-    s = _clean_flight(paper_model, g.K, monkeypatch, 35, "off", 6.0)
-    assert s["airborne"], s
+    assert min(a.delay_margin for a in g.margins.axes) == pytest.approx(0.0726, rel=0.01)
+    first, last = _still_arm(model, g.K, 65, compensate=False)
+    assert last == math.inf, (first, last)
+    opts = _core.Controller(model, g).options  # the core's filter time constants
+    dm = whole_loop_margins(model, g.K, opts["derivative_tau"], opts["accel_tau"])
+    d = min(a.delay_margin for a in dm.axes)
+    assert d == pytest.approx(0.0458, rel=0.01)
+    stable, unstable = math.floor(0.9 * d / R.DT), math.ceil(1.1 * d / R.DT)
+    first, last = _still_arm(model, g.K, stable, compensate=False)
+    assert last < 0.5 * first, (first, last)
+    first, last = _still_arm(model, g.K, unstable, compensate=False)
+    assert last > first, (first, last)
+    first, last = _still_arm(model, g.K, stable)
+    assert last < 0.5 * first, (first, last)
+    first, last = _still_arm(model, g.K, 10, compensate_angular_acceleration=True)
+    assert last > first, (first, last)
+    s = _clean_flight(paper_model, g.K, monkeypatch, stable, "exact", 10.0)
+    assert s["airborne"] and s["max_abs_position"] < 0.064, s

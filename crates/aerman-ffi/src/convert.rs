@@ -139,7 +139,8 @@ pub fn default_config() -> AermanConfig {
         identify_payload: u32::from(c.identify_payload),
         payload_link: c.payload_link,
         payload: crate::payload::default_payload_config(),
-        skip_angular_acceleration: u32::from(!c.compensate_angular_acceleration),
+        // 0 = the model's default, decided at init (`ControllerConfig::for_model`).
+        skip_angular_acceleration: 0,
     }
 }
 
@@ -168,8 +169,14 @@ pub fn controller_from_params(
         max_position_error: c.max_position_error,
         integral_gain: c.integral_gain,
         integral_limit: c.integral_limit,
-        compensate_angular_acceleration: c.skip_angular_acceleration == 0,
-        ..ControllerConfig::default()
+        // 0: the model's default (`ControllerConfig::for_model`), 2: the
+        // paper's terms whatever the rotors, any other: skip them.
+        compensate_angular_acceleration: match c.skip_angular_acceleration {
+            0 => ControllerConfig::for_model(&model).compensate_angular_acceleration,
+            2 => true,
+            _ => false,
+        },
+        ..ControllerConfig::for_model(&model)
     };
     // The payload options count only with `identify_payload` (a config
     // zeroed by hand, identification off, builds as before them).

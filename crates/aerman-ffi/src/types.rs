@@ -258,9 +258,11 @@ pub struct AermanConfig {
     /// Options of the estimator and of applying its estimates; read only
     /// with `identify_payload`.
     pub payload: crate::payload::AermanPayloadConfig,
-    /// Nonzero: do not cancel the `ω̇_b` terms of the compensation (the
-    /// core's `compensate_angular_acceleration = false`,
-    /// docs/reality.md#tried); zero (default): cancel them, as the paper.
+    /// The `ω̇_b` terms of the compensation (the core's
+    /// `compensate_angular_acceleration`, docs/reality.md#tried): 0
+    /// (default) = the model's default (`ControllerConfig::for_model`:
+    /// cancelled, as the paper, unless the rotors lag), 2 = cancelled
+    /// always, any other value = not cancelled.
     pub skip_angular_acceleration: u32,
 }
 

@@ -487,7 +487,11 @@ fn rotor_dynamics_and_integral_fields() {
         model.links(),
     )
     .unwrap();
-    let mut core = controller(&lagged).unwrap();
+    // The C default (0) is the core's default for the model: a lagged one
+    // leaves out the ω̇_b terms (`ControllerConfig::for_model`).
+    let cfg = aerman_core::control::ControllerConfig::for_model(&lagged);
+    assert!(!cfg.compensate_angular_acceleration);
+    let mut core = aerman_core::control::Controller::new(&lagged, &pd_gains(), cfg).unwrap();
     let mut st = init(&lagged);
     let csp = common::setpoint(&setpoint());
     for k in 0..200 {

@@ -92,8 +92,9 @@ impl PyController {
             }
         }
         let k = gain_matrix(gains)?;
-        // Every option left out takes the core's default: one source.
-        let d = ControllerConfig::default();
+        // Every option left out takes the core's default for this model
+        // (`ControllerConfig::for_model`): one source.
+        let d = ControllerConfig::for_model(&m);
         let cfg = ControllerConfig {
             dt: dt.unwrap_or(d.dt),
             compensate: compensate.unwrap_or(d.compensate),

@@ -5,6 +5,7 @@ use super::MAX_DELAY_STEPS;
 use crate::disturbance::TauForm;
 use crate::error::{ConfigError, ConfigOption, ErrorKind};
 use crate::estimator::EstimatorNoise;
+use crate::model::Model;
 use crate::payload::{PayloadConfig, PayloadLimits};
 use crate::validate::validate_dt;
 use crate::Real;
@@ -26,10 +27,11 @@ pub struct ControllerConfig {
     pub form: TauForm,
     /// With `compensate`, also cancel the terms of `F̂_dis`, `τ̂_dis` in the
     /// UAV's estimated angular acceleration, `-m_s R (ω̇_b × r_oc)` and
-    /// `-I_man ω̇_b` (eq20, eq21; default true, as the paper). False leaves
-    /// them to the attitude loop: with lagged rotors and latency the
-    /// estimate of `ω̇_b` is late, and cancelling it closes a loop that
-    /// oscillates near the roll/pitch crossover (docs/reality.md#tried).
+    /// `-I_man ω̇_b` (eq20, eq21). False leaves them to the attitude loop:
+    /// with lagged rotors and latency the estimate of `ω̇_b` is late, and
+    /// cancelling it closes a loop that oscillates near the roll/pitch
+    /// crossover (docs/reality.md#tried). [`Self::default`] says true (the
+    /// paper); [`Self::for_model`] follows the model's rotors.
     pub compensate_angular_acceleration: bool,
     /// Estimator noise model.
     pub noise: EstimatorNoise,
@@ -76,6 +78,18 @@ pub struct ControllerConfig {
 }
 
 impl ControllerConfig {
+    /// The defaults for `model`, the one rule every front end uses: as
+    /// [`Self::default`], but `compensate_angular_acceleration` only when
+    /// the rotors do not lag (`rotors.time_constant == 0`, the paper's
+    /// plant). With a lag the late `ω̇_b` estimate is left to the attitude
+    /// loop (docs/reality.md#tried).
+    pub fn for_model(model: &Model) -> Self {
+        Self {
+            compensate_angular_acceleration: model.rotors().time_constant <= 0.0,
+            ..Self::default()
+        }
+    }
+
     /// Check every option once; the error names the option. `max_tilt` in
     /// (0, 1.5) rad, `max_position_error` > 0, `derivative_tau` and
     /// `accel_tau` ≥ 0, `delay_steps` ≤ [`MAX_DELAY_STEPS`], `dt` in (0, 1]
@@ -150,5 +164,39 @@ impl Default for ControllerConfig {
             payload: PayloadConfig::default(),
             payload_limits: PayloadLimits::default(),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::ControllerConfig;
+    use crate::fixtures::paper_model;
+    use crate::{Model, RotorParams};
+
+    fn lagged(time_constant: crate::Real) -> Option<Model> {
+        let m = paper_model();
+        let rotors = RotorParams {
+            time_constant,
+            ..*m.rotors()
+        };
+        let (base_p, base_r) = (*m.base_position_b(), *m.base_rotation_b());
+        Model::new(m.gravity(), *m.uav(), rotors, base_p, base_r, m.links()).ok()
+    }
+
+    #[test]
+    fn the_model_default_drops_the_angular_acceleration_terms_only_with_lag() {
+        // τ = 0: the paper's defaults, field for field.
+        assert_eq!(
+            ControllerConfig::for_model(&paper_model()),
+            ControllerConfig::default()
+        );
+        let with_lag = lagged(0.05).map(|m| ControllerConfig::for_model(&m));
+        assert_eq!(
+            with_lag,
+            Some(ControllerConfig {
+                compensate_angular_acceleration: false,
+                ..ControllerConfig::default()
+            })
+        );
     }
 }

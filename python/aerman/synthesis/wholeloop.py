@@ -1,0 +1,147 @@
+"""Margins of roll and pitch with the horizontal loop, the arm and the reference filters closed.
+
+The certificate's margins (:mod:`.margins`) are those of eq30: six
+decoupled double integrators, each driven by its own ν.  The vehicle has no
+horizontal actuator: x and y are realised by tilting, and with compensation
+off (or without the ``ω̇_b`` terms, ``compensate_angular_acceleration =
+False``) the arm's inertia is not cancelled.  Here each tilt loop is closed
+the way the core runs it, linearised at hover with the arm still at ``q``
+(docs/reality.md#delay-margin):
+
+- plant about O (Σ_B, small angles, roll; pitch is the same loop with
+  ``x → −x``): ``φ̈ = b u`` with ``b = I_b / I_C`` (the core's
+  feedback linearisation multiplies ν2 by the UAV's ``I_b`` only; ``I_C`` is
+  the whole vehicle's inertia about its centre of mass), ``ÿ_O = g φ + h φ̈``
+  (O sits ``h = r_oc,z`` above that centre: the lever of the tilt);
+- the controller: ``ν1 = k_p y + k_d ẏ`` (K's rows of x, y), the desired
+  tilt ``φ_d = ν1 / g`` (eq24), its rate from ``ν̇1 = k_p ẏ + k_d v̇`` with
+  ``v̇`` the estimated acceleration through the low-pass ``accel_tau``, its
+  acceleration by the filtered difference ``derivative_tau`` (the core's
+  ``ReferenceFilters``), and ``u = k_a (φ − φ_d) + k_da (φ̇ − φ̇_d) + φ̈_d``;
+- the rotor lag, the hold and the computation delay of
+  :func:`.margins.loop_margins`, the loop broken at the roll (pitch) torque
+  input, which is also the only input of that lateral axis: its delay
+  margin is the delay of every measurement of the axis the loop tolerates.
+
+Measured against MuJoCo with the arm still (docs/reality.md#delay-margin)
+it predicts where the whole controller loses; the integral action, the
+estimator's prediction of the rotor speeds and its fusion are left out (no
+measured effect on the threshold there).
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .margins import Margins, loop_margins
+
+if TYPE_CHECKING:
+    from ..model import Model
+
+FloatArray = NDArray[np.float64]
+
+#: Tilt axis → (row of ν1, its position and velocity columns, the attitude
+#: row and its angle and rate columns, inertia index, sign of the lateral axis).
+TILT = {"roll": (1, 1, 4, 3, 6, 9, 0, 1.0), "pitch": (0, 0, 3, 4, 7, 10, 1, -1.0)}
+
+
+def tilt_loop(
+    pd: tuple[float, float],
+    attitude: tuple[float, float],
+    gravity: float,
+    lever: float,
+    authority: float,
+    derivative_tau: float,
+    accel_tau: float,
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """``(A, B, K)`` of one tilt loop (module docs) for :func:`loop_margins`:
+    states ``(y, ẏ, φ, φ̇, v̇ filtered, φ̇_d filtered)``, input the torque's
+    angular acceleration ν (rad/s²), ``u = K ξ``.  ``pd``, ``attitude``: the
+    (k_p, k_d) of K (negative, eq30 sign); ``lever`` h (m), ``authority`` b,
+    the time constants in s (> 0)."""
+    kp, kd = pd
+    ka, kda = attitude
+    g, h, b, td, ta = gravity, lever, authority, derivative_tau, accel_tau
+    A = np.zeros((6, 6))
+    B = np.zeros((6, 1))
+    A[0, 1] = 1.0
+    A[1, 2] = g
+    B[1, 0] = h * b
+    A[2, 3] = 1.0
+    B[3, 0] = b
+    # the estimated acceleration ÿ_O = g φ + h b u through the low-pass
+    A[4, 2] = g / ta
+    A[4, 4] = -1.0 / ta
+    B[4, 0] = h * b / ta
+    rate_d = np.array([0.0, kp, 0.0, 0.0, kd, 0.0]) / g  # φ̇_d
+    angle_d = np.array([kp, kd, 0.0, 0.0, 0.0, 0.0]) / g  # φ_d
+    e = np.eye(6)
+    A[5] = rate_d / td
+    A[5, 5] -= 1.0 / td
+    accel_d = (rate_d - e[5]) / td  # φ̈_d, the filtered difference
+    K = ka * (e[2] - angle_d) + kda * (e[3] - rate_d) + accel_d
+    return A, B, K[None, :]
+
+
+def tilt_parameters(model: Model, q: Any = None) -> dict[str, tuple[float, float]]:
+    """``(lever h, authority b)`` of roll and pitch at the arm pose ``q``
+    (rad; default 0): h the distance of O above the centre of mass along
+    z_b (m), b = I_b / I_C about that axis."""
+    n = model.n_links
+    qv = np.zeros(n) if q is None else np.asarray(q, dtype=float)
+    ip = model.inertia_params(qv, np.zeros(n))
+    r = np.asarray(ip.r_oc, dtype=float)
+    i_o = np.asarray(model.uav_inertia, dtype=float) + np.asarray(ip.I_man, dtype=float)
+    i_b = np.asarray(model.uav_inertia, dtype=float)
+    m = model.mass_total
+    out = {}
+    for name, (*_, k, _sign) in TILT.items():
+        i_c = i_o[k, k] - m * (float(r @ r) - r[k] ** 2)
+        out[name] = (float(r[2]), float(i_b[k, k] / i_c))
+    return out
+
+
+def whole_loop_margins(
+    model: Model,
+    K: Any,
+    derivative_tau: float,
+    accel_tau: float,
+    tau_rotor: float | None = None,
+    dt: float = 1e-3,
+    delay_steps: int = 1,
+    q: Any = None,
+) -> Margins:
+    """Margins of roll and pitch (module docs) for the gain ``K`` (6×12) on
+    ``model`` at arm pose ``q``; ``tau_rotor`` defaults to the model's
+    ``rotors.time_constant``.  Raises :class:`.margins.MarginsError` if a
+    loop is unstable."""
+    if tau_rotor is None:
+        tau_rotor = model.rotors.time_constant
+    Kf = np.asarray(K, dtype=float)
+    par = tilt_parameters(model, q)
+    axes = []
+    spectral = 0.0
+    for name, (r, cp, cv, ra, ca, cav, _k, _sign) in TILT.items():
+        h, b = par[name]
+        A, B, Kl = tilt_loop(
+            (float(Kf[r, cp]), float(Kf[r, cv])),
+            (float(Kf[ra, ca]), float(Kf[ra, cav])),
+            model.gravity,
+            h,
+            b,
+            derivative_tau,
+            accel_tau,
+        )
+        mg = loop_margins(A, B, Kl, dt, tau_rotor, delay_steps, names=[name])
+        axes.append(mg.axes[0])
+        spectral = max(spectral, mg.spectral_radius)
+    return Margins(
+        axes=tuple(axes),
+        dt=float(dt),
+        tau_rotor=float(tau_rotor),
+        delay_steps=delay_steps,
+        spectral_radius=spectral,
+    )

@@ -1,0 +1,137 @@
+"""Margins of the tilt loops with the horizontal loop, the arm and the
+reference filters closed (aerman.synthesis.wholeloop): agreement with an
+independent scipy.signal sweep, and the controller part of the linear loop
+against the core controller's own frequency response."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+import scipy.signal as ss
+
+import aerman
+from aerman import _core
+from aerman.experiments import reality as R
+from aerman.synthesis.wholeloop import TILT, tilt_loop, tilt_parameters, whole_loop_margins
+
+PAPER = Path(__file__).resolve().parents[1] / "examples" / "paper_hexarm.toml"
+DT = 1e-3
+
+
+@pytest.fixture(scope="module")
+def lagged() -> tuple[Any, Any, dict[str, Any]]:
+    model = R.nominal_model(aerman.load_model(PAPER), 0.05)
+    gains = aerman.synthesize(model)
+    return model, gains, _core.Controller(model, gains).options
+
+
+def _scipy_margins(A: Any, B: Any, K: Any, tau: float) -> dict[str, float]:
+    """The loop with the lag, ZOH (scipy cont2discrete) and one sample of
+    delay, swept here on a fine grid; crossings by linear interpolation."""
+    n = A.shape[0]
+    Ac = np.block([[A, B], [np.zeros((1, n)), -np.ones((1, 1)) / tau]])
+    Bc = np.vstack([np.zeros((n, 1)), np.ones((1, 1)) / tau])
+    Cc = np.hstack([K, np.zeros((1, 1))])
+    Ad, Bd, Cd, *_ = ss.cont2discrete((Ac, Bc, Cc, np.zeros((1, 1))), DT, method="zoh")
+    w = np.logspace(-1, math.log10(math.pi / DT * (1 - 1e-7)), 200_000)
+    z = np.exp(1j * w * DT)
+    H = np.concatenate(
+        [
+            -(Cd @ np.linalg.solve(zc[:, None, None] * np.eye(n + 1) - Ad, Bd))[:, 0, 0] / zc
+            for zc in np.array_split(z, 50)
+        ]
+    )
+    lm = np.log(np.abs(H))
+    ks = np.flatnonzero(np.sign(lm[:-1]) != np.sign(lm[1:]))
+    pms, dms = [], []
+    for k in ks:
+        t = lm[k] / (lm[k] - lm[k + 1])
+        wc = w[k] + t * (w[k + 1] - w[k])
+        Hc = H[k] + t * (H[k + 1] - H[k])
+        pm = math.degrees(float(np.angle(-Hc)))
+        pms.append(pm)
+        dms.append(math.radians(pm % 360.0) / wc)
+    return {"pm": pms[int(np.argmin(np.abs(pms)))], "dm": min(dms)}
+
+
+def test_whole_loop_margins_agree_with_scipy_signal_sweep(lagged: Any) -> None:
+    """The 50 ms design: phase and delay margins of roll and pitch agree to 1 %
+    with the sweep built here (measured PM 22.0°, delay margin 45.8 ms)."""
+    model, gains, opts = lagged
+    mg = whole_loop_margins(model, gains.K, opts["derivative_tau"], opts["accel_tau"])
+    K = np.asarray(gains.K)
+    par = tilt_parameters(model)
+    for name, (r, cp, cv, ra, ca, cav, *_) in TILT.items():
+        A, B, Kl = tilt_loop(
+            (K[r, cp], K[r, cv]),
+            (K[ra, ca], K[ra, cav]),
+            model.gravity,
+            *par[name],
+            opts["derivative_tau"],
+            opts["accel_tau"],
+        )
+        ref = _scipy_margins(A, B, Kl, 0.05)
+        assert mg[name].phase_margin == pytest.approx(ref["pm"], rel=0.01)
+        assert mg[name].delay_margin == pytest.approx(ref["dm"], rel=0.01)
+    assert mg["roll"].delay_margin == pytest.approx(0.0458, rel=0.01)
+
+
+def _core_response(model: Any, gains: Any, w: float, lever: float) -> complex:
+    """ν2_roll / φ of the core controller (compensation off) for a rocking
+    φ = A sin ωt of the still vehicle, its O moving as ÿ_O = g φ + h φ̈."""
+    ctrl = _core.Controller(model, gains, dt=DT, compensate=False)
+    g, amp = model.gravity, 1e-3
+    n0, n1 = 2000, round(4 * 2 * math.pi / w / DT)
+    t = np.arange(n0 + n1) * DT
+    rows = []
+    for k, tk in enumerate(t):
+        s, c = math.sin(w * tk), math.cos(w * tk)
+        y_amp = -(g - lever * w * w) * amp / w**2
+        f_y = -lever * amp * w * w * s  # the accelerometer at O: h φ̈
+        ctrl.step(
+            [0, y_amp * s, 0],
+            [0, y_amp * w * c, 0],
+            [amp * s, 0, 0],
+            [amp * w * c, 0, 0],
+            [0, 0],
+            [0, 0],
+            [0, 0, 0],
+            0.0,
+            specific_force=[0, f_y, -g],
+        )
+        if k >= n0:
+            last = ctrl.last
+            assert last is not None
+            rows.append(last.nu2[0])
+    tt = t[n0:]
+    basis = np.stack([np.sin(w * tt), np.cos(w * tt), np.ones_like(tt)], 1)
+    coef = np.linalg.lstsq(basis, np.array(rows), rcond=None)[0]
+    return complex(coef[0], coef[1]) / amp
+
+
+def test_the_linear_controller_is_the_core_controller(lagged: Any) -> None:
+    """At 8 and 12 rad/s (about the tilt crossover), the core's ν2 for the
+    rocking motion equals the linear loop's controller, u = K ξ with its
+    filters in steady state, to 2 % in magnitude and 2° in phase (measured:
+    0.16 % / 0.06° at 8 rad/s, 0.09 % / 0.03° at 12; the core's filters are
+    discrete, the model's continuous)."""
+    model, gains, opts = lagged
+    K = np.asarray(gains.K)
+    h, _b = tilt_parameters(model)["roll"]
+    g, td, ta = model.gravity, opts["derivative_tau"], opts["accel_tau"]
+    kp, kd, ka, kda = K[1, 1], K[1, 4], K[3, 6], K[3, 9]
+    for w in (8.0, 12.0):
+        s = 1j * w
+        phi = 1.0  # complex amplitude
+        y = (g - h * w * w) * phi / s**2
+        acc = (g + h * s * s) * phi
+        rate_d = (kp * s * y + kd * acc / (ta * s + 1)) / g
+        want = ka * (phi - (kp * y + kd * s * y) / g) + kda * (s * phi - rate_d)
+        want += s * rate_d / (td * s + 1)
+        got = _core_response(model, gains, w, h)
+        assert abs(got) == pytest.approx(abs(want), rel=0.02)
+        assert math.degrees(abs(np.angle(got / want))) < 2.0
