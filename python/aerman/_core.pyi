@@ -306,7 +306,9 @@ class StepInfo:
 class Controller:
     """The hierarchical controller with disturbance compensation and (by
     default) integral action; ``integral=False`` is the paper's eq32. An
-    option left out (``None``) takes the core's default (see ``options``)."""
+    option left out (``None``) takes the core's default for the model (see
+    ``options``; with lagged rotors ``compensate_angular_acceleration`` is
+    False)."""
 
     def __new__(
         cls,

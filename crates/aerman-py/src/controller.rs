@@ -43,6 +43,9 @@ fn vec3_or_zero(name: &str, obj: Option<&Bound<'_, PyAny>>) -> PyResult<Vec3> {
 /// `integral_limit`: m/s², rad/s² for yaw; `integral=False` is eq32 as
 /// printed). With rotors of a time constant in the model, the estimator is
 /// fed the rotor speeds the lag predicts unless `rotor_speeds` are given.
+/// Options left out take the core's defaults for the model
+/// (`ControllerConfig::for_model`: with lagged rotors,
+/// `compensate_angular_acceleration` is false; docs/reality.md#default).
 /// Options are checked by the core; a refused one is named in the error.
 #[pyclass(name = "Controller", module = "aerman._core")]
 pub struct PyController {

@@ -17,6 +17,8 @@ The package is split by concept, each module importing only those above it:
 - :mod:`.margins`: gain, phase and delay margins of the sampled loop with
   rotor lag and computation delay (public home :mod:`aerman.margins`), and
   :mod:`.requirement`: what they must meet;
+- :mod:`.wholeloop`: the roll and pitch margins with the horizontal loop,
+  the arm and the reference filters closed (reported, not required);
 - :mod:`.result`: the certified :class:`Gains`, its file and firmware exports;
 - :mod:`.search`: the λ search and :func:`synthesize`.
 
@@ -89,6 +91,7 @@ from .search import (
     search_lambda,
     synthesize,
 )
+from .wholeloop import tilt_loop, whole_loop_margins
 
 __all__ = [
     "AXES",
@@ -150,5 +153,7 @@ __all__ = [
     "solve_lmi",
     "structure_groups",
     "synthesize",
+    "tilt_loop",
+    "whole_loop_margins",
     "zoh",
 ]

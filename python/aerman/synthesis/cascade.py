@@ -11,10 +11,14 @@ axis closed in the path (continuous frequency response, small angles):
 
 with the PD gains of K (``k = −K[i, ·]``), the rotor lag τ (s), ``d``
 steps of computation delay and half a sample of hold at ``dt`` (s).  The
-feed-forward of the desired attitude's acceleration (``Φ̈_d``) is left
-out, which only removes phase lead: conservative.  This is a design rule of
-the margin search (:func:`aerman.synthesize` with a rotor time constant),
-not a certificate check.
+desired attitude's rate and acceleration (``Φ̇_d``, ``Φ̈_d``, through the
+core's filters) and the arm (its uncancelled inertia, the lever of O over
+the centre of mass) are left out; that is **not** conservative: for the
+50 ms design this loop keeps 45.2° / 115 ms while the tilt loop with them
+closed (:mod:`.wholeloop`) has 22.0° / 45.8 ms, the delay margin MuJoCo
+measures (docs/synthesis.md#whole-loop).  This is a design rule of the
+margin search (:func:`aerman.synthesize` with a rotor time constant), not
+a certificate check.
 """
 
 from __future__ import annotations
