@@ -500,6 +500,20 @@ fn rotor_dynamics_and_integral_fields() {
         let (_, got) = step(&mut st, &common::measurement(&m, 2), &csp);
         assert_eq!(got.rotor_speeds, want.rotor_speeds, "step {k}");
     }
+    // 2: the paper's ω̇_b terms whatever the rotors.
+    let mut c2 = c0;
+    c2.skip_angular_acceleration = 2;
+    let (code, _, mut st2) = try_init(&params(&lagged), &g0, &c2);
+    assert_eq!(code, AermanCode::Ok);
+    let paper_cfg = aerman_core::control::ControllerConfig::default();
+    assert!(paper_cfg.compensate_angular_acceleration);
+    let mut paper = aerman_core::control::Controller::new(&lagged, &pd_gains(), paper_cfg).unwrap();
+    for k in 0..200 {
+        let m = measurement(&lagged, k);
+        let want = paper.step(&m, &setpoint());
+        let (_, got) = step(&mut st2, &common::measurement(&m, 2), &csp);
+        assert_eq!(got.rotor_speeds, want.rotor_speeds, "step {k}");
+    }
     let refused = |p: &AermanModelParams| {
         let (code, err, _) = try_init(p, &g0, &c0);
         assert_eq!(code, AermanCode::InvalidModel);
