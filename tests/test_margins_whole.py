@@ -16,7 +16,13 @@ import scipy.signal as ss
 import aerman
 from aerman import _core
 from aerman.experiments import reality as R
-from aerman.synthesis.wholeloop import TILT, tilt_loop, tilt_parameters, whole_loop_margins
+from aerman.synthesis.wholeloop import (
+    TILT,
+    controller_whole_loop,
+    tilt_loop,
+    tilt_parameters,
+    whole_loop_margins,
+)
 
 PAPER = Path(__file__).resolve().parents[1] / "examples" / "paper_hexarm.toml"
 DT = 1e-3
@@ -78,6 +84,8 @@ def test_whole_loop_margins_agree_with_scipy_signal_sweep(lagged: Any) -> None:
         assert mg[name].phase_margin == pytest.approx(ref["pm"], rel=0.01)
         assert mg[name].delay_margin == pytest.approx(ref["dm"], rel=0.01)
     assert mg["roll"].delay_margin == pytest.approx(0.0458, rel=0.01)
+    # what `aerman synth` prints: the same loop with the controller's defaults
+    assert controller_whole_loop(model, gains.K) == mg
 
 
 def _core_response(model: Any, gains: Any, w: float, lever: float) -> complex:

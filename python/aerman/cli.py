@@ -213,6 +213,20 @@ def cmd_synth(args: argparse.Namespace) -> int:
             f"{1e3 * req.delay_s:g} ms (met, certified)"
         )
         print("\n".join("  " + row for row in mg.table().splitlines()))
+        # reality: the tilt loops with the horizontal loop, the arm and the
+        # reference filters closed (reported, not required)
+        from .synthesis.margins import MarginsError
+        from .synthesis.wholeloop import controller_whole_loop
+
+        print(
+            "whole tilt loop (x, y through the attitude, the arm at q = 0, the reference "
+            "filters; reported, not required: docs/synthesis.md#whole-loop)"
+        )
+        try:
+            wl = controller_whole_loop(model, g.K, mg.tau_rotor, mg.dt, mg.delay_steps)
+            print("\n".join("  " + row for row in wl.table().splitlines()))
+        except MarginsError as e:
+            print(f"  {e}")
     print(f"solve time  {g.solve_time:.3f} s")
     written = [args.output] + [x for x in (args.header, args.rust) if x]
     print(f"wrote       {', '.join(str(w) for w in written)}")

@@ -145,3 +145,27 @@ def whole_loop_margins(
         delay_steps=delay_steps,
         spectral_radius=spectral,
     )
+
+
+def controller_whole_loop(
+    model: Model,
+    K: Any,
+    tau_rotor: float | None = None,
+    dt: float = 1e-3,
+    delay_steps: int = 1,
+) -> Margins:
+    """:func:`whole_loop_margins` with the core controller's default
+    ``derivative_tau`` and ``accel_tau`` (read from a controller built with
+    every option left out: one source)."""
+    from .. import _core
+
+    opts = _core.Controller(model, np.asarray(K, dtype=float)).options
+    return whole_loop_margins(
+        model,
+        K,
+        float(opts["derivative_tau"]),
+        float(opts["accel_tau"]),
+        tau_rotor,
+        dt,
+        delay_steps,
+    )
