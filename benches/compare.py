@@ -838,7 +838,7 @@ def main(argv: list[str] | None = None) -> int:
         ap.error(f"--arms: unknown {bad} (known: {', '.join(ARMS)})")
     if not args.no_build:
         examples = ["step_loop", "worst_case", "stage_costs"] + (
-            ["step_loop_f32"] if HAS_F32 else []
+            ["step_loop_f32", "worst_case_f32"] if HAS_F32 else []
         )
         cmd = ["cargo", "build", "--release", "-p", "aerman-benches"]
         _run(cmd + [a for e in examples for a in ("--example", e)])
