@@ -14,6 +14,26 @@
 //! Joseph form's own arithmetic in O(N²) rather than two N×N products (the
 //! expanded `P − k pᵀ − p kᵀ + s k kᵀ` is the same algebra but cancels
 //! badly when a precise measurement shrinks a large variance).
+//!
+//! The covariance recursion does not depend on the data: with `F`, `Q` and
+//! the step's sequence of rows `(h, r)` fixed it converges, and in floating
+//! point it reaches a fixed point exactly (the estimator's chains at 1 ms:
+//! after 850-1650 steps in f64, 690 in f32). A bank whose posterior `P` after
+//! a step equals, bit for bit, the one of the step before is *frozen*: from
+//! then on the covariance work is skipped and the step's gains, kept from
+//! that step, are reused for the state updates — exactly the arithmetic the
+//! unfrozen filter would do (the same prior and rows give the same gains),
+//! so the results are bit-identical. Any other row or variance, a missing
+//! or extra update, a fault, [`ChainBank::reset`] or
+//! [`ChainBank::set_covariance`] thaws it first (its `P` recomputed from the
+//! fixed point by the same arithmetic), and it freezes again only on a new
+//! exact fixed point. A sensor at a lower rate makes the pattern periodic:
+//! such a bank is never frozen. Steps are recorded (a copy of `P` and of
+//! the gains) only once the slowest variance, `P[N−1, N−1]`, came out of a
+//! step unchanged, so that the converging filter pays little for the check.
+//!
+//! Over 400 lines: the frozen bookkeeping stays next to the covariance
+//! updates it replays (one arithmetic for both paths); tests in `tests.rs`.
 
 use crate::Real;
 use nalgebra::{SMatrix, SVector};
@@ -51,20 +71,55 @@ fn chain3(dt: Real, jerk_psd: Real) -> (SMatrix<Real, 3, 3>, SMatrix<Real, 3, 3>
     (f, q)
 }
 
+/// Most scalar updates of one step that a frozen bank replays (the
+/// estimator's position chain has four); a step with more is never frozen.
+pub const MAX_STEP_UPDATES: usize = 4;
+
+/// One scalar update of a step: the measured state `idx` (`idx == N`: the
+/// row `h`) and the variance `r`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Row<const N: usize> {
+    idx: usize,
+    h: SVector<Real, N>,
+    r: Real,
+}
+
+/// Equal bit for bit (not `==`: `-0.0 == 0.0`, `NaN != NaN`).
+fn bits_eq(a: &[Real], b: &[Real]) -> bool {
+    a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
+}
+
 /// `M` axes that share one `N`-state chain model and, measured alike at
 /// every step, one covariance: the three body rates, the three NED axes, the
 /// joints. Each axis keeps its own state; the gain and the covariance
 /// update are computed once for all of them, which is exact (the axes'
-/// covariances would evolve identically) and `M` times cheaper.
+/// covariances would evolve identically) and `M` times cheaper. A step is
+/// one [`ChainBank::predict`] and the updates after it; see the module
+/// documentation for the frozen covariance.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ChainBank<const N: usize, const M: usize> {
     /// State estimate of each axis.
     pub x: [SVector<Real, N>; M],
-    /// The shared covariance.
-    pub p: SMatrix<Real, N, N>,
+    /// The shared covariance; while frozen, the fixed point (the posterior
+    /// of every complete step).
+    p: SMatrix<Real, N, N>,
     f: SMatrix<Real, N, N>,
     q: SMatrix<Real, N, N>,
     p0: SMatrix<Real, N, N>,
+    /// The posterior of the step before this one.
+    p_start: SMatrix<Real, N, N>,
+    /// This step's applied updates and their gains (while frozen: the
+    /// pattern of every step).
+    rows: [Row<N>; MAX_STEP_UPDATES],
+    gains: [SVector<Real, N>; MAX_STEP_UPDATES],
+    n_rows: usize,
+    /// This step is fully recorded in `rows` and `p_start` is valid.
+    recorded: bool,
+    /// `P[N−1, N−1]` at the start of the last step.
+    watch: Real,
+    frozen: bool,
+    /// While frozen: the updates of this step applied so far.
+    at: usize,
 }
 
 impl<const M: usize> ChainBank<3, M> {
@@ -73,13 +128,7 @@ impl<const M: usize> ChainBank<3, M> {
     pub fn new(dt: Real, jerk_psd: Real, p0_diag: [Real; 3]) -> Self {
         let (f, q) = chain3(dt, jerk_psd);
         let p0 = SMatrix::<Real, 3, 3>::from_diagonal(&SVector::<Real, 3>::from(p0_diag));
-        Self {
-            x: [SVector::zeros(); M],
-            p: p0,
-            f,
-            q,
-            p0,
-        }
+        Self::from_parts(f, q, p0)
     }
 }
 
@@ -96,27 +145,121 @@ impl<const M: usize> ChainBank<4, M> {
             *v = bias_psd * dt;
         }
         let p0 = SMatrix::<Real, 4, 4>::from_diagonal(&SVector::<Real, 4>::from(p0_diag));
+        Self::from_parts(f, q, p0)
+    }
+}
+
+impl<const N: usize, const M: usize> ChainBank<N, M> {
+    fn from_parts(f: SMatrix<Real, N, N>, q: SMatrix<Real, N, N>, p0: SMatrix<Real, N, N>) -> Self {
         Self {
             x: [SVector::zeros(); M],
             p: p0,
             f,
             q,
             p0,
+            p_start: p0,
+            rows: [Row {
+                idx: 0,
+                h: SVector::zeros(),
+                r: 0.0,
+            }; MAX_STEP_UPDATES],
+            gains: [SVector::zeros(); MAX_STEP_UPDATES],
+            n_rows: 0,
+            recorded: false,
+            watch: 0.0,
+            frozen: false,
+            at: 0,
         }
     }
-}
 
-impl<const N: usize, const M: usize> ChainBank<N, M> {
-    /// Back to the initial covariance with states `x0`.
+    /// Back to the initial covariance with states `x0` (and not frozen).
     pub fn reset(&mut self, x0: [SVector<Real, N>; M]) {
         self.x = x0;
         self.p = self.p0;
+        self.thaw_to(self.p0);
+    }
+
+    /// The covariance now (recomputed from the fixed point in the middle of
+    /// a frozen step).
+    pub fn covariance(&self) -> SMatrix<Real, N, N> {
+        if self.frozen && self.at != self.n_rows {
+            self.replay(self.at)
+        } else {
+            self.p
+        }
+    }
+
+    /// Replace the covariance (thaws a frozen bank).
+    pub fn set_covariance(&mut self, p: SMatrix<Real, N, N>) {
+        self.thaw_to(p);
+    }
+
+    /// True while the covariance is frozen at its fixed point.
+    pub fn is_frozen(&self) -> bool {
+        self.frozen
+    }
+
+    /// `P ← p`, not frozen, this step not freezable.
+    fn thaw_to(&mut self, p: SMatrix<Real, N, N>) {
+        self.p = p;
+        self.frozen = false;
+        self.recorded = false;
+        self.n_rows = 0;
+        self.at = 0;
+    }
+
+    /// The covariance of a frozen bank after the prediction and the first
+    /// `upto` updates of the step: the unfrozen arithmetic on the fixed point.
+    fn replay(&self, upto: usize) -> SMatrix<Real, N, N> {
+        let mut p = self.p;
+        predict_cov(&self.f, &self.q, &mut p);
+        for row in self.rows.iter().take(upto) {
+            // These updates succeeded on this same matrix before.
+            let _ = update_cov(&mut p, row);
+        }
+        p
+    }
+
+    /// Leave the frozen state in the middle of a step: `P` becomes the
+    /// covariance after the updates applied so far, which stay recorded.
+    fn thaw(&mut self) {
+        self.p = self.replay(self.at);
+        self.frozen = false;
+        self.n_rows = self.at;
+    }
+
+    /// Close the last step and open a new one: freeze when the last step
+    /// was recorded and its posterior equals the one before, bit for bit.
+    fn begin_step(&mut self) {
+        if self.frozen {
+            if self.at == self.n_rows {
+                self.at = 0;
+                return;
+            }
+            // Fewer updates than the pattern: the step ends here.
+            self.thaw();
+        }
+        if self.recorded && bits_eq(self.p.as_slice(), self.p_start.as_slice()) {
+            self.frozen = true;
+            self.at = 0;
+            return;
+        }
+        // Record only near convergence: when the last diagonal entry (the
+        // slowest state) came out of the last step unchanged.
+        let last = self.p.get((N - 1, N - 1)).copied().unwrap_or(0.0);
+        self.recorded = last.to_bits() == self.watch.to_bits();
+        self.watch = last;
+        if self.recorded {
+            self.p_start = self.p;
+        }
+        self.n_rows = 0;
     }
 
     /// Time update `x ← F x`, `P ← F P Fᵀ + Q`, using the chain's shape:
     /// `F` is the identity plus `T` and `T²/2` on the first two
     /// super-diagonals of states 0-2 (row and column operations, not two
     /// N×N products); `P` is re-symmetrised, so it stays exactly symmetric.
+    /// Starts a step.
     pub fn predict(&mut self) {
         self.predict_axes(M);
     }
@@ -124,11 +267,14 @@ impl<const N: usize, const M: usize> ChainBank<N, M> {
     /// [`ChainBank::predict`] of the covariance and of the first `n` axes'
     /// states only (the others, unused, keep their old values).
     pub fn predict_axes(&mut self, n: usize) {
+        self.begin_step();
         let (Some(&t), Some(&h)) = (self.f.get((0, 1)), self.f.get((0, 2))) else {
             for x in self.x.iter_mut().take(n) {
                 *x = self.f * *x;
             }
-            self.p = self.f * self.p * self.f.transpose() + self.q;
+            if !self.frozen {
+                predict_cov(&self.f, &self.q, &mut self.p);
+            }
             return;
         };
         for x in self.x.iter_mut().take(n) {
@@ -142,21 +288,76 @@ impl<const N: usize, const M: usize> ChainBank<N, M> {
                 }
             }
         }
-        // rows: P ← F P
-        let r1 = self.p.row(1).clone_owned();
-        let r2 = self.p.row(2).clone_owned();
-        let mut row0 = self.p.row_mut(0);
-        row0 += r1 * t + r2 * h;
-        let mut row1 = self.p.row_mut(1);
-        row1 += r2 * t;
-        // columns: P ← P Fᵀ
-        let c1 = self.p.column(1).clone_owned();
-        let c2 = self.p.column(2).clone_owned();
-        self.p.column_mut(0).axpy(t, &c1, 1.0);
-        self.p.column_mut(0).axpy(h, &c2, 1.0);
-        self.p.column_mut(1).axpy(t, &c2, 1.0);
-        self.p += self.q;
-        self.p = (self.p + self.p.transpose()) * 0.5;
+        if !self.frozen {
+            predict_cov(&self.f, &self.q, &mut self.p);
+        }
+    }
+
+    /// One scalar update, the measured state `idx` (`idx == N`: the row
+    /// `h`) with variance `r`, of the first `z.len()` axes: the frozen gain
+    /// when it is this step's next update of the pattern, else the
+    /// covariance update.
+    #[inline(always)]
+    fn apply(
+        &mut self,
+        idx: usize,
+        h: &SVector<Real, N>,
+        r: Real,
+        z: &[Real],
+    ) -> Result<(), KalmanFault> {
+        if self.frozen {
+            if let (Some(row), Some(k)) = (self.rows.get(self.at), self.gains.get(self.at)) {
+                if row.idx == idx
+                    && row.r.to_bits() == r.to_bits()
+                    && (idx < N || bits_eq(row.h.as_slice(), h.as_slice()))
+                {
+                    let k = *k;
+                    self.at += 1;
+                    state_update(&mut self.x, idx, h, &k, z);
+                    return Ok(());
+                }
+            }
+        }
+        self.apply_cov(idx, h, r, z)
+    }
+
+    /// [`ChainBank::apply`] off the frozen pattern: thaw, update the
+    /// covariance and the states, record the update.
+    #[inline(never)]
+    fn apply_cov(
+        &mut self,
+        idx: usize,
+        h: &SVector<Real, N>,
+        r: Real,
+        z: &[Real],
+    ) -> Result<(), KalmanFault> {
+        if self.frozen {
+            self.thaw();
+        }
+        let k = if idx < N {
+            cov_state(&mut self.p, idx, r)?
+        } else {
+            cov_row(&mut self.p, h, r)?
+        };
+        state_update(&mut self.x, idx, h, &k, z);
+        if self.recorded {
+            match (
+                self.rows.get_mut(self.n_rows),
+                self.gains.get_mut(self.n_rows),
+            ) {
+                (Some(rw), Some(g)) => {
+                    rw.idx = idx;
+                    rw.r = r;
+                    if idx >= N {
+                        rw.h = *h;
+                    }
+                    *g = k;
+                    self.n_rows += 1;
+                }
+                _ => self.recorded = false,
+            }
+        }
+        Ok(())
     }
 
     /// Joseph-form update of every axis with its scalar measurement
@@ -169,29 +370,7 @@ impl<const N: usize, const M: usize> ChainBank<N, M> {
         z: &[Real],
         r: Real,
     ) -> Result<(), KalmanFault> {
-        let ph = self.p * h;
-        let s = h.dot(&ph) + r;
-        if s.is_nan() || s <= 0.0 || s.is_infinite() {
-            return Err(KalmanFault::InnovationVariance);
-        }
-        let k = ph / s;
-        for (x, zm) in self.x.iter_mut().zip(z.iter()) {
-            let innov = zm - h.dot(x);
-            *x += k * innov;
-        }
-        // B = (I − k hᵀ) P = P − k (P h)ᵀ (P symmetric)
-        let mut b = self.p - k * ph.transpose();
-        // P⁺ = B (I − h kᵀ) + r k kᵀ
-        let bh = b * h;
-        b -= bh * k.transpose();
-        self.joseph_finish(b, &k, r);
-        Ok(())
-    }
-
-    /// `P ← B + r k kᵀ`, re-symmetrised.
-    fn joseph_finish(&mut self, b: SMatrix<Real, N, N>, k: &SVector<Real, N>, r: Real) {
-        let p = b + k * k.transpose() * r;
-        self.p = (p + p.transpose()) * 0.5;
+        self.apply(N, h, r, z)
     }
 
     /// Joseph-form update of every axis with a direct measurement `z[m]` of
@@ -199,70 +378,135 @@ impl<const N: usize, const M: usize> ChainBank<N, M> {
     /// Changes nothing and returns the fault when `idx` is out of range or
     /// the innovation variance is not positive or not finite.
     pub fn update(&mut self, idx: usize, z: &[Real], r: Real) -> Result<(), KalmanFault> {
-        let Some(pii) = self.p.get((idx, idx)) else {
+        if idx >= N {
             return Err(KalmanFault::StateIndex);
-        };
-        let s = pii + r;
-        if s.is_nan() || s <= 0.0 || s.is_infinite() {
-            return Err(KalmanFault::InnovationVariance);
         }
-        let k = self.p.column(idx).into_owned() / s;
-        for (x, zm) in self.x.iter_mut().zip(z.iter()) {
+        self.apply(idx, &SVector::zeros(), r, z)
+    }
+}
+
+/// `P ← F P Fᵀ + Q`, re-symmetrised (see [`ChainBank::predict`]).
+#[inline(never)]
+fn predict_cov<const N: usize>(
+    f: &SMatrix<Real, N, N>,
+    q: &SMatrix<Real, N, N>,
+    p: &mut SMatrix<Real, N, N>,
+) {
+    let (Some(&t), Some(&h)) = (f.get((0, 1)), f.get((0, 2))) else {
+        *p = f * *p * f.transpose() + q;
+        return;
+    };
+    // rows: P ← F P
+    let r1 = p.row(1).clone_owned();
+    let r2 = p.row(2).clone_owned();
+    let mut row0 = p.row_mut(0);
+    row0 += r1 * t + r2 * h;
+    let mut row1 = p.row_mut(1);
+    row1 += r2 * t;
+    // columns: P ← P Fᵀ
+    let c1 = p.column(1).clone_owned();
+    let c2 = p.column(2).clone_owned();
+    p.column_mut(0).axpy(t, &c1, 1.0);
+    p.column_mut(0).axpy(h, &c2, 1.0);
+    p.column_mut(1).axpy(t, &c2, 1.0);
+    *p += q;
+    *p = (*p + p.transpose()) * 0.5;
+}
+
+/// `x[m] ← x[m] + k (z[m] − h x[m])` for the axes with a measurement.
+#[inline(always)]
+fn state_update<const N: usize, const M: usize>(
+    xs: &mut [SVector<Real, N>; M],
+    idx: usize,
+    h: &SVector<Real, N>,
+    k: &SVector<Real, N>,
+    z: &[Real],
+) {
+    if idx < N {
+        for (x, zm) in xs.iter_mut().zip(z.iter()) {
             if let Some(xi) = x.get(idx).copied() {
                 *x += k * (zm - xi);
             }
         }
-        // B = (I − k e_iᵀ) P = P − k P[i, :]
-        let mut b = self.p - k * self.p.row(idx);
-        // B (I − e_i kᵀ) = B − B[:, i] kᵀ
-        let bi = b.column(idx).into_owned();
-        b -= bi * k.transpose();
-        self.joseph_finish(b, &k, r);
-        Ok(())
+    } else {
+        for (x, zm) in xs.iter_mut().zip(z.iter()) {
+            let innov = zm - h.dot(x);
+            *x += k * innov;
+        }
     }
+}
+
+/// The Joseph-form covariance update of one recorded update; the gain.
+fn update_cov<const N: usize>(
+    p: &mut SMatrix<Real, N, N>,
+    row: &Row<N>,
+) -> Result<SVector<Real, N>, KalmanFault> {
+    if row.idx < N {
+        cov_state(p, row.idx, row.r)
+    } else {
+        cov_row(p, &row.h, row.r)
+    }
+}
+
+/// The Joseph-form covariance update of a direct measurement of state
+/// `idx` (variance `r`); the gain `k`, or the fault with `p` unchanged.
+#[inline(always)]
+fn cov_state<const N: usize>(
+    p: &mut SMatrix<Real, N, N>,
+    idx: usize,
+    r: Real,
+) -> Result<SVector<Real, N>, KalmanFault> {
+    let Some(pii) = p.get((idx, idx)) else {
+        return Err(KalmanFault::StateIndex);
+    };
+    let s = pii + r;
+    if s.is_nan() || s <= 0.0 || s.is_infinite() {
+        return Err(KalmanFault::InnovationVariance);
+    }
+    let k = p.column(idx).into_owned() / s;
+    // B = (I − k e_iᵀ) P = P − k P[i, :]
+    let mut b = *p - k * p.row(idx);
+    // B (I − e_i kᵀ) = B − B[:, i] kᵀ
+    let bi = b.column(idx).into_owned();
+    b -= bi * k.transpose();
+    joseph_finish(p, b, &k, r);
+    Ok(k)
+}
+
+/// The Joseph-form covariance update of the row `h` (variance `r`); the
+/// gain `k`, or the fault with `p` unchanged.
+#[inline(always)]
+fn cov_row<const N: usize>(
+    p: &mut SMatrix<Real, N, N>,
+    h: &SVector<Real, N>,
+    r: Real,
+) -> Result<SVector<Real, N>, KalmanFault> {
+    let ph = *p * h;
+    let s = h.dot(&ph) + r;
+    if s.is_nan() || s <= 0.0 || s.is_infinite() {
+        return Err(KalmanFault::InnovationVariance);
+    }
+    let k = ph / s;
+    // B = (I − k hᵀ) P = P − k (P h)ᵀ (P symmetric)
+    let mut b = *p - k * ph.transpose();
+    // P⁺ = B (I − h kᵀ) + r k kᵀ
+    let bh = b * h;
+    b -= bh * k.transpose();
+    joseph_finish(p, b, &k, r);
+    Ok(k)
+}
+
+/// `P ← B + r k kᵀ`, re-symmetrised.
+#[inline(always)]
+fn joseph_finish<const N: usize>(
+    p: &mut SMatrix<Real, N, N>,
+    b: SMatrix<Real, N, N>,
+    k: &SVector<Real, N>,
+    r: Real,
+) {
+    let s = b + k * k.transpose() * r;
+    *p = (s + s.transpose()) * 0.5;
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn tracks_a_sinusoid_and_its_derivatives() {
-        let dt = 1e-3;
-        let mut f = AxisFilter::new(dt, 1e4, [1.0, 1.0, 1.0]);
-        let w = 2.0;
-        let mut err: Real = 0.0;
-        for k in 0..5000 {
-            let t = k as Real * dt;
-            f.predict();
-            assert_eq!(f.update(0, &[(w * t).sin()], 1e-8), Ok(()));
-            assert_eq!(f.update(1, &[w * (w * t).cos()], 1e-6), Ok(()));
-            if t > 1.0 {
-                err = err.max((f.x[0][2] + w * w * (w * t).sin()).abs());
-            }
-        }
-        assert!(err < 0.05, "max accel error {err}");
-        let sym = (f.p - f.p.transpose()).norm();
-        assert!(sym == 0.0);
-        // Positive definite: Cholesky succeeds (P's condition number, ~5e10,
-        // is beyond what an f32 eigenvalue solver resolves).
-        assert!(f.p.cholesky().is_some());
-    }
-
-    #[test]
-    fn bad_update_changes_nothing() {
-        let mut f = AxisFilter::new(1e-3, 1.0, [1.0, 1.0, 1.0]);
-        let before = f;
-        assert_eq!(f.update(3, &[1.0], 1.0), Err(KalmanFault::StateIndex));
-        assert_eq!(
-            f.update(0, &[1.0], -10.0),
-            Err(KalmanFault::InnovationVariance)
-        );
-        let h = SVector::<Real, 3>::new(0.0, 1.0, 0.0);
-        assert_eq!(
-            f.update_row(&h, &[1.0], Real::NAN),
-            Err(KalmanFault::InnovationVariance)
-        );
-        assert_eq!(f, before);
-    }
-}
+mod tests;

@@ -452,7 +452,8 @@ mod tests {
             est.update(&meas).unwrap().skipped,
             SkippedUpdates::default()
         );
-        est.pos.p = SMatrix::<Real, 4, 4>::identity() * -1e6;
+        est.pos
+            .set_covariance(SMatrix::<Real, 4, 4>::identity() * -1e6);
         let skipped = est.update(&meas).unwrap().skipped;
         let pos = SkippedUpdates::POSITION
             | SkippedUpdates::VELOCITY
