@@ -390,9 +390,11 @@ impl Controller {
             return self.safe(ControlStatus::INPUT_REJECTED, Some(e));
         }
         let trig = EulerTrig::new(&m.euler);
-        let est = match self.estimator.update_checked(&m, &trig) {
+        // Borrowed, not moved out of the result: no copy of the estimate.
+        let res = self.estimator.update_checked(&m, &trig);
+        let est = match &res {
             Ok(e) => e,
-            Err(e) => return self.safe(ControlStatus::INPUT_REJECTED, Some(e)),
+            Err(e) => return self.safe(ControlStatus::INPUT_REJECTED, Some(*e)),
         };
         let (t_mat, t_inv) = match trig.euler_rate_matrix() {
             Ok(t) => (t, trig.euler_rate_matrix_inv()),
@@ -400,9 +402,9 @@ impl Controller {
         };
         let mut payload_status = ControlStatus::default();
         if self.cfg.identify_payload {
-            self.identify(&m, &est, &trig, &mut payload_status);
+            self.identify(&m, est, &trig, &mut payload_status);
         }
-        let mut out = self.law(&m, sp, &est, &trig, &t_mat, &t_inv);
+        let mut out = self.law(&m, sp, est, &trig, &t_mat, &t_inv);
         out.status.0 |= payload_status.0;
         let finite = out.rotor_speeds.iter().all(|v| v.is_finite())
             && crate::validate::all_finite(out.x.as_slice())
