@@ -462,4 +462,51 @@ mod tests {
         assert_eq!(skipped, SkippedUpdates(pos));
         assert!(!skipped.has(SkippedUpdates::GYRO));
     }
+
+    /// Once the filters' covariances are frozen at their fixed points, the
+    /// estimates are those of filters never frozen, exactly, also when a
+    /// sensor drops out for a step or the model pseudo-measurement stops.
+    #[test]
+    fn frozen_filters_give_the_unfrozen_estimates() {
+        let m = paper();
+        let nz = EstimatorNoise::default();
+        let mut a = DisturbanceEstimator::new(&m, 1e-3, TauForm::Exact, nz).unwrap();
+        let mut b = a;
+        let meas = |k: usize| {
+            let t = k as Real * 1e-3;
+            let (s, c) = crate::math::sin_cos(6.0 * t);
+            let mut q = [0.0; MAX_LINKS];
+            q[0] = 0.2 * s;
+            q[1] = -1.0 + 0.1 * c;
+            Measurement {
+                position_n: Vec3::new(0.01 * s, -0.02 * c, -1.0),
+                velocity_n: Vec3::new(0.06 * c, 0.12 * s, 0.0),
+                euler: Vec3::new(0.02 * s, -0.01 * c, 0.1),
+                omega_b: Vec3::new(0.12 * c, 0.06 * s, 0.0),
+                q,
+                qd: [1.2 * c, -0.6 * s, 0.0, 0.0, 0.0, 0.0, 0.0],
+                qdd: None,
+                specific_force_b: (k != 2500).then_some(Vec3::new(0.1 * s, 0.0, -9.81)),
+                rotor_speeds: (k != 2600).then_some([620.0; MAX_ROTORS]),
+            }
+        };
+        let frozen = |e: &DisturbanceEstimator| {
+            e.rate.is_frozen() && e.pos.is_frozen() && e.joint.is_frozen()
+        };
+        for k in 0..4500 {
+            b.rate.set_covariance(b.rate.covariance());
+            b.pos.set_covariance(b.pos.covariance());
+            b.joint.set_covariance(b.joint.covariance());
+            let (ea, eb) = (a.update(&meas(k)).unwrap(), b.update(&meas(k)).unwrap());
+            assert_eq!(ea, eb, "step {k}");
+            // Measured: all frozen 1650 steps after the start or a change.
+            if k == 2400 {
+                assert!(frozen(&a));
+            }
+            if k == 2601 {
+                assert!(!a.pos.is_frozen() && !a.rate.is_frozen());
+            }
+        }
+        assert!(frozen(&a) && !b.pos.is_frozen());
+    }
 }
