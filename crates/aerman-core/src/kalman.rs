@@ -76,11 +76,10 @@ fn chain3(dt: Real, jerk_psd: Real) -> (SMatrix<Real, 3, 3>, SMatrix<Real, 3, 3>
 pub const MAX_STEP_UPDATES: usize = 4;
 
 /// One scalar update of a step: the measured state `idx` (`idx == N`: the
-/// row `h`) and the variance `r`.
+/// step's row `h`) and the variance `r`.
 #[derive(Debug, Clone, Copy, PartialEq)]
-struct Row<const N: usize> {
-    idx: usize,
-    h: SVector<Real, N>,
+struct Row {
+    idx: u8,
     r: Real,
 }
 
@@ -110,8 +109,11 @@ pub struct ChainBank<const N: usize, const M: usize> {
     p_start: SMatrix<Real, N, N>,
     /// This step's applied updates and their gains (while frozen: the
     /// pattern of every step).
-    rows: [Row<N>; MAX_STEP_UPDATES],
+    rows: [Row; MAX_STEP_UPDATES],
     gains: [SVector<Real, N>; MAX_STEP_UPDATES],
+    /// The `h` of the recorded row updates (a step with two different rows
+    /// is not recorded).
+    row_h: SVector<Real, N>,
     n_rows: usize,
     /// This step is fully recorded in `rows` and `p_start` is valid.
     recorded: bool,
@@ -158,12 +160,9 @@ impl<const N: usize, const M: usize> ChainBank<N, M> {
             q,
             p0,
             p_start: p0,
-            rows: [Row {
-                idx: 0,
-                h: SVector::zeros(),
-                r: 0.0,
-            }; MAX_STEP_UPDATES],
+            rows: [Row { idx: 0, r: 0.0 }; MAX_STEP_UPDATES],
             gains: [SVector::zeros(); MAX_STEP_UPDATES],
+            row_h: SVector::zeros(),
             n_rows: 0,
             recorded: false,
             watch: 0.0,
@@ -215,7 +214,7 @@ impl<const N: usize, const M: usize> ChainBank<N, M> {
         predict_cov(&self.f, &self.q, &mut p);
         for row in self.rows.iter().take(upto) {
             // These updates succeeded on this same matrix before.
-            let _ = update_cov(&mut p, row);
+            let _ = update_cov(&mut p, row, &self.row_h);
         }
         p
     }
@@ -307,9 +306,9 @@ impl<const N: usize, const M: usize> ChainBank<N, M> {
     ) -> Result<(), KalmanFault> {
         if self.frozen {
             if let (Some(row), Some(k)) = (self.rows.get(self.at), self.gains.get(self.at)) {
-                if row.idx == idx
+                if usize::from(row.idx) == idx
                     && row.r.to_bits() == r.to_bits()
-                    && (idx < N || bits_eq(row.h.as_slice(), h.as_slice()))
+                    && (idx < N || bits_eq(self.row_h.as_slice(), h.as_slice()))
                 {
                     let k = *k;
                     self.at += 1;
@@ -341,23 +340,36 @@ impl<const N: usize, const M: usize> ChainBank<N, M> {
         };
         state_update(&mut self.x, idx, h, &k, z);
         if self.recorded {
-            match (
-                self.rows.get_mut(self.n_rows),
-                self.gains.get_mut(self.n_rows),
-            ) {
-                (Some(rw), Some(g)) => {
-                    rw.idx = idx;
-                    rw.r = r;
-                    if idx >= N {
-                        rw.h = *h;
-                    }
-                    *g = k;
-                    self.n_rows += 1;
-                }
-                _ => self.recorded = false,
-            }
+            self.record(idx, h, r, k);
         }
         Ok(())
+    }
+
+    /// Append an applied update to this step's record (or stop recording
+    /// the step: too many updates, or a second, different row).
+    fn record(&mut self, idx: usize, h: &SVector<Real, N>, r: Real, k: SVector<Real, N>) {
+        let n = self.n_rows;
+        if idx >= N {
+            let row_before = self.rows.iter().take(n).any(|rw| usize::from(rw.idx) >= N);
+            if !row_before {
+                self.row_h = *h;
+            } else if !bits_eq(self.row_h.as_slice(), h.as_slice()) {
+                self.recorded = false;
+                return;
+            }
+        }
+        match (
+            self.rows.get_mut(n),
+            self.gains.get_mut(n),
+            u8::try_from(idx),
+        ) {
+            (Some(rw), Some(g), Ok(idx)) => {
+                *rw = Row { idx, r };
+                *g = k;
+                self.n_rows += 1;
+            }
+            _ => self.recorded = false,
+        }
     }
 
     /// Joseph-form update of every axis with its scalar measurement
@@ -439,12 +451,14 @@ fn state_update<const N: usize, const M: usize>(
 /// The Joseph-form covariance update of one recorded update; the gain.
 fn update_cov<const N: usize>(
     p: &mut SMatrix<Real, N, N>,
-    row: &Row<N>,
+    row: &Row,
+    h: &SVector<Real, N>,
 ) -> Result<SVector<Real, N>, KalmanFault> {
-    if row.idx < N {
-        cov_state(p, row.idx, row.r)
+    let idx = usize::from(row.idx);
+    if idx < N {
+        cov_state(p, idx, row.r)
     } else {
-        cov_row(p, &row.h, row.r)
+        cov_row(p, h, row.r)
     }
 }
 

@@ -188,3 +188,23 @@ fn thaws_on_any_change_of_pattern() {
     assert!(!a.is_frozen());
     assert_same(&a, &b, k);
 }
+
+/// Two different rows in a step: never frozen (one row `h` is kept per
+/// step), and exact; the same row twice: frozen, and exact.
+#[test]
+fn steps_with_two_rows() {
+    let h1 = SVector::<Real, 4>::new(0.0, 0.0, 1.0, -1.0);
+    for h2 in [SVector::<Real, 4>::new(0.0, 1.0, 0.0, -1.0), h1] {
+        let (mut a, mut b) = (bank(), bank());
+        for k in 0..3300 {
+            b.set_covariance(b.covariance());
+            for f in [&mut a, &mut b] {
+                // Four updates: the most a frozen step holds.
+                step(f, k, NOMINAL.get(..2).unwrap_or(&[]), true);
+                assert!(f.update_row(&h2, &[0.1, 0.2, 0.3], 0.01).is_ok());
+            }
+            assert_same(&a, &b, k);
+        }
+        assert_eq!(a.is_frozen(), h2 == h1);
+    }
+}
