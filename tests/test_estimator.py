@@ -15,6 +15,8 @@ signals with known derivatives and on long runs; refused input is apart.
 * Long runs stay finite and stationary, and the Kalman gain after 10⁴ steps is
   the reference's covariance recursion's gain (the covariance stayed what a
   symmetric positive-definite Riccati recursion gives).
+* The frozen covariance (the fixed point reached, gains reused): the same
+  agreement through sensor drop-outs that thaw it.
 * Refused input: ``tests/test_estimator_input.py``.
 """
 
@@ -153,6 +155,29 @@ def test_filter_matches_numpy_reference_on_paper_platform(
         np.testing.assert_array_equal(f_hat, e.last.F_dis)
         np.testing.assert_array_equal(tau_hat, e.last.tau_dis)
         _compare(e, ref, what=f"step {k}")
+
+
+def test_frozen_filters_match_numpy_reference_through_dropouts():
+    """The core freezes a filter's covariance once it reaches its fixed point
+    (bit for bit, after about 850-1650 steps here) and reuses the gains:
+    over 2100 steps, with the accelerometer missing at step 1800 and the
+    rotor speeds at 1900 (each thaws the filters), every estimate still
+    equals the reference's (which never freezes) to 1e-9, as in the short
+    runs."""
+    model = aerman.load_model(PAPER_MODEL)
+    e = aerman.DisturbanceEstimator(model, exact=True)
+    r = RefEstimator(PAPER_DATA, dt=1e-3, exact=True, noise=e.noise)
+    rng = np.random.default_rng(7)
+    seq = random_sequence(
+        rng, model.n_links, 2100, qdd=False, specific_force=True, rotor_speeds=True
+    )
+    del seq[1800][1]["specific_force"]
+    del seq[1900][1]["rotor_speeds"]
+    for k, (args, kw) in enumerate(seq):
+        e.update(*args, **kw)
+        ref = r.update(*args, **kw)
+        if k % 50 == 0 or k >= 1600:
+            _compare(e, ref, what=f"step {k}")
 
 
 @given(
