@@ -221,6 +221,8 @@ impl<const N: usize, const M: usize> ChainBank<N, M> {
 
     /// Leave the frozen state in the middle of a step: `P` becomes the
     /// covariance after the updates applied so far, which stay recorded.
+    #[cold]
+    #[inline(never)]
     fn thaw(&mut self) {
         self.p = self.replay(self.at);
         self.frozen = false;
@@ -322,7 +324,7 @@ impl<const N: usize, const M: usize> ChainBank<N, M> {
 
     /// [`ChainBank::apply`] off the frozen pattern: thaw, update the
     /// covariance and the states, record the update.
-    #[inline(never)]
+    #[inline(always)]
     fn apply_cov(
         &mut self,
         idx: usize,
@@ -330,23 +332,50 @@ impl<const N: usize, const M: usize> ChainBank<N, M> {
         r: Real,
         z: &[Real],
     ) -> Result<(), KalmanFault> {
+        if idx < N {
+            self.apply_state_cov(idx, r, z)
+        } else {
+            self.apply_row_cov(h, r, z)
+        }
+    }
+
+    /// [`ChainBank::apply_cov`] of a direct measurement of state `idx`.
+    #[inline(never)]
+    fn apply_state_cov(&mut self, idx: usize, r: Real, z: &[Real]) -> Result<(), KalmanFault> {
         if self.frozen {
             self.thaw();
         }
-        let k = if idx < N {
-            cov_state(&mut self.p, idx, r)?
-        } else {
-            cov_row(&mut self.p, h, r)?
-        };
-        state_update(&mut self.x, idx, h, &k, z);
+        let k = cov_state(&mut self.p, idx, r)?;
+        let h = SVector::zeros();
+        state_update(&mut self.x, idx, &h, &k, z);
         if self.recorded {
-            self.record(idx, h, r, k);
+            self.record(idx, &h, r, k);
+        }
+        Ok(())
+    }
+
+    /// [`ChainBank::apply_cov`] of the row `h`.
+    #[inline(never)]
+    fn apply_row_cov(
+        &mut self,
+        h: &SVector<Real, N>,
+        r: Real,
+        z: &[Real],
+    ) -> Result<(), KalmanFault> {
+        if self.frozen {
+            self.thaw();
+        }
+        let k = cov_row(&mut self.p, h, r)?;
+        state_update(&mut self.x, N, h, &k, z);
+        if self.recorded {
+            self.record(N, h, r, k);
         }
         Ok(())
     }
 
     /// Append an applied update to this step's record (or stop recording
     /// the step: too many updates, or a second, different row).
+    #[inline(never)]
     fn record(&mut self, idx: usize, h: &SVector<Real, N>, r: Real, k: SVector<Real, N>) {
         let n = self.n_rows;
         if idx >= N {
