@@ -247,7 +247,8 @@ impl<const N: usize, const M: usize> ChainBank<N, M> {
         }
         // Record only near convergence: when the last diagonal entry (the
         // slowest state) came out of the last step unchanged.
-        let last = self.p.get((N - 1, N - 1)).copied().unwrap_or(0.0);
+        let l = N.saturating_sub(1);
+        let last = self.p.get((l, l)).copied().unwrap_or(0.0);
         self.recorded = last.to_bits() == self.watch.to_bits();
         self.watch = last;
         if self.recorded {
