@@ -185,11 +185,46 @@ impl ArmKinematics {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::error::ErrorKind;
     use crate::fixtures::paper_model as paper;
     use crate::model::LinkParams;
+
+    /// Models of every path: DH arms (diagonal inertias), placements, and a
+    /// full (rotated) link inertia.
+    pub(crate) fn exact_models() -> [Model; 4] {
+        use crate::fixtures::{dh_to_placements, paper_base_position, paper_base_rotation};
+        use crate::fixtures::{seven_link_model, seven_links};
+        let mut full = seven_links();
+        for (j, l) in full.iter_mut().enumerate() {
+            l.theta_offset = 0.3 * j as Real - 0.8;
+            let r = Mat3::new(0.6, -0.8, 0.0, 0.8, 0.6, 0.0, 0.0, 0.0, 1.0);
+            l.inertia_j = r * l.inertia_j * r.transpose();
+        }
+        let seven = seven_link_model();
+        let conv = dh_to_placements(
+            &paper_base_position(),
+            &paper_base_rotation(),
+            seven.links(),
+        );
+        [
+            paper(),
+            seven,
+            crate::fixtures::paper_platform(&full).unwrap(),
+            placed(conv.get(..seven.n_links()).unwrap()),
+        ]
+    }
+
+    /// Joint values of the bit-identity tests, sample `s`.
+    pub(crate) fn exact_joints(s: usize) -> [[Real; MAX_LINKS]; 3] {
+        let t = s as Real;
+        [
+            core::array::from_fn(|j| 0.7 * j as Real - 1.1 + 0.37 * t),
+            core::array::from_fn(|j| 0.4 - 0.3 * j as Real - 0.21 * t),
+            core::array::from_fn(|j| 1.3 * j as Real - 2.0 + 0.5 * t),
+        ]
+    }
 
     #[test]
     fn paper_arm_at_zero() {

@@ -3,8 +3,8 @@
 
 use crate::arm::ArmKinematics;
 use crate::model::Model;
-use crate::rotation::skew;
-use crate::{Mat3, Vec3};
+use crate::rotation::{columns, from_columns};
+use crate::{Mat3, Real, Vec3};
 
 /// The arm's variable inertia parameters at one instant.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -42,19 +42,41 @@ impl InertiaParams {
             .zip(kin.omega_b.iter())
             .zip(kin.alpha_b.iter())
             .zip(kin.inertia_b.iter());
-        let eye = Mat3::identity();
         for ((((((link, p), v), a), w), wd), ib) in it {
             let m = link.mass;
             sum_p += p * m;
             sum_v += v * m;
             sum_a += a * m;
-            // eq16: rotated link inertia + parallel-axis term.
-            out.i_man_b += ib + (eye * p.norm_squared() - p * p.transpose()) * m;
-            // eq17: d/dt (R I Rᵀ) = [ω]× R I Rᵀ − R I Rᵀ [ω]×.
-            let sw = skew(w);
-            let ib_dot = sw * ib - ib * sw;
-            out.i_man_dot_b +=
-                ib_dot + (eye * (2.0 * p.dot(v)) - v * p.transpose() - p * v.transpose()) * m;
+            // eq16: rotated link inertia + parallel-axis term
+            // m (|p|² 1 − p pᵀ) (exactly symmetric).
+            let s = p.norm_squared();
+            let parallel = symmetric(
+                [
+                    (s - p.x * p.x) * m,
+                    (s - p.y * p.y) * m,
+                    (s - p.z * p.z) * m,
+                ],
+                [-(p.x * p.y) * m, -(p.x * p.z) * m, -(p.y * p.z) * m],
+            );
+            out.i_man_b += ib + parallel;
+            // eq17: d/dt (R I Rᵀ) = [ω]× R I Rᵀ − R I Rᵀ [ω]×, plus
+            // m (2 p·v 1 − v pᵀ − p vᵀ) (exactly symmetric).
+            let ib_dot = skew_commutator(w, ib);
+            let t = 2.0 * p.dot(v);
+            let cross = |i: Real, j: Real, k: Real, l: Real| (-(i * j) - k * l) * m;
+            let parallel_dot = symmetric(
+                [
+                    (t - v.x * p.x - p.x * v.x) * m,
+                    (t - v.y * p.y - p.y * v.y) * m,
+                    (t - v.z * p.z - p.z * v.z) * m,
+                ],
+                [
+                    cross(v.x, p.y, p.x, v.y),
+                    cross(v.x, p.z, p.x, v.z),
+                    cross(v.y, p.z, p.y, v.z),
+                ],
+            );
+            out.i_man_dot_b += ib_dot + parallel_dot;
             out.l_man_b += p.cross(v) * m + ib * w;
             out.l_man_dot_b += p.cross(a) * m + ib_dot * w + ib * wd;
         }
@@ -65,11 +87,31 @@ impl InertiaParams {
     }
 }
 
+/// The symmetric matrix of diagonal `d` and upper triangle `u` = (12, 13, 23).
+fn symmetric(d: [Real; 3], u: [Real; 3]) -> Mat3 {
+    let ([d0, d1, d2], [u01, u02, u12]) = (d, u);
+    Mat3::new(d0, u01, u02, u01, d1, u12, u02, u12, d2)
+}
+
+/// `[ω]× A − A [ω]×` with the operations (and the bits) of
+/// `skew(ω) * a - a * skew(ω)`, less the products with the skew's zeros.
+fn skew_commutator(w: &Vec3, a: &Mat3) -> Mat3 {
+    let (x, y, z) = (w.x, w.y, w.z);
+    // Column j of [ω]× A: the rows (0, −z, y), (z, 0, −x), (−y, x, 0)
+    // times column j of A.
+    let l = |c: Vec3| Vec3::new(-z * c.y + y * c.z, z * c.x + -x * c.z, -y * c.x + x * c.y);
+    let [a0, a1, a2] = columns(a);
+    // Column j of A [ω]×: A times (0, z, −y), (−z, 0, x), (y, −x, 0).
+    let r0 = a1 * z + a2 * -y;
+    let r1 = a0 * -z + a2 * x;
+    let r2 = a0 * y + a1 * -x;
+    from_columns(&(l(a0) - r0), &(l(a1) - r1), &(l(a2) - r2))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::fixtures::paper_model as paper;
-    use crate::Real;
 
     fn at(t: Real) -> InertiaParams {
         let m = paper();
@@ -94,5 +136,48 @@ mod tests {
         );
         assert!((d(p.l_man_b, mn.l_man_b) - c.l_man_dot_b).norm() < crate::tol::scaled(1e-9));
         assert!((c.i_man_b - c.i_man_b.transpose()).norm() < crate::tol::scaled(1e-15));
+    }
+
+    /// eq15-eq17 written with nalgebra's full products, as before the
+    /// entry-wise form: the reference of the bit-identity test.
+    fn reference(model: &Model, kin: &ArmKinematics) -> InertiaParams {
+        let ms = model.mass_total();
+        let mut out = InertiaParams::default();
+        let (mut sum_p, mut sum_v, mut sum_a) = (Vec3::zeros(), Vec3::zeros(), Vec3::zeros());
+        let eye = Mat3::identity();
+        for (j, link) in model.links().iter().enumerate() {
+            let (p, v, a) = (kin.p_c_b[j], kin.v_c_b[j], kin.a_c_b[j]);
+            let (w, wd, ib) = (kin.omega_b[j], kin.alpha_b[j], kin.inertia_b[j]);
+            let m = link.mass;
+            sum_p += p * m;
+            sum_v += v * m;
+            sum_a += a * m;
+            out.i_man_b += ib + (eye * p.norm_squared() - p * p.transpose()) * m;
+            let sw = crate::rotation::skew(&w);
+            let ib_dot = sw * ib - ib * sw;
+            out.i_man_dot_b +=
+                ib_dot + (eye * (2.0 * p.dot(&v)) - v * p.transpose() - p * v.transpose()) * m;
+            out.l_man_b += p.cross(&v) * m + ib * w;
+            out.l_man_dot_b += p.cross(&a) * m + ib_dot * w + ib * wd;
+        }
+        out.r_oc_b = sum_p / ms;
+        out.r_oc_dot_b = sum_v / ms;
+        out.r_oc_ddot_b = sum_a / ms;
+        out
+    }
+
+    #[test]
+    fn entrywise_form_is_bit_identical_to_the_full_products() {
+        use crate::arm::tests::{exact_joints, exact_models};
+        for m in exact_models() {
+            let n = m.n_links();
+            for s in 0..16 {
+                let [q, qd, qdd] = exact_joints(s);
+                let mut k = ArmKinematics::default();
+                k.update(&m, &q[..n], &qd[..n], Some(&qdd[..n])).unwrap();
+                // `==` on floats: equal bits up to the sign of a zero.
+                assert_eq!(InertiaParams::from_kinematics(&m, &k), reference(&m, &k));
+            }
+        }
     }
 }

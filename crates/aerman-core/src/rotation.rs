@@ -127,6 +127,20 @@ pub fn skew(v: &Vec3) -> Mat3 {
     Mat3::new(0.0, -v.z, v.y, v.z, 0.0, -v.x, -v.y, v.x, 0.0)
 }
 
+/// The columns of `m`.
+pub(crate) fn columns(m: &Mat3) -> [Vec3; 3] {
+    [
+        Vec3::new(m.m11, m.m21, m.m31),
+        Vec3::new(m.m12, m.m22, m.m32),
+        Vec3::new(m.m13, m.m23, m.m33),
+    ]
+}
+
+/// The matrix of columns `c0`, `c1`, `c2`.
+pub(crate) fn from_columns(c0: &Vec3, c1: &Vec3, c2: &Vec3) -> Mat3 {
+    Mat3::new(c0.x, c1.x, c2.x, c0.y, c1.y, c2.y, c0.z, c1.z, c2.z)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
