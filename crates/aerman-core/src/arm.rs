@@ -8,6 +8,7 @@
 
 use crate::error::{Input, InputError};
 use crate::model::Model;
+use crate::rotation::{columns, from_columns};
 use crate::validate::check_joint_slice;
 use crate::{math, Mat3, Real, Vec3, MAX_LINKS};
 use nalgebra::SMatrix;
@@ -68,6 +69,32 @@ impl Default for ArmKinematics {
     }
 }
 
+/// `R I Rᵀ` (kg m²) for the rotation of columns `r` and a symmetric
+/// inertia `i`, exactly symmetric (the upper triangle, mirrored).
+fn rotate_inertia(r: &[Vec3; 3], i: &Mat3) -> Mat3 {
+    let [r0, r1, r2] = r;
+    let diagonal = i.m12 == 0.0
+        && i.m13 == 0.0
+        && i.m23 == 0.0
+        && i.m21 == 0.0
+        && i.m31 == 0.0
+        && i.m32 == 0.0;
+    // Columns of R I (of I's symmetric part: the model checks symmetry only
+    // to a tolerance).
+    let [a0, a1, a2] = if diagonal {
+        [r0 * i.m11, r1 * i.m22, r2 * i.m33]
+    } else {
+        columns(&(from_columns(r0, r1, r2) * ((i + i.transpose()) * 0.5)))
+    };
+    // (R I Rᵀ)_kl = Σ_m (R I)_km R_lm: rows k of the columns a_m, l of r_m.
+    let e = |k: &dyn Fn(&Vec3) -> Real, l: &dyn Fn(&Vec3) -> Real| {
+        k(&a0) * l(r0) + k(&a1) * l(r1) + k(&a2) * l(r2)
+    };
+    let (x, y, z) = (|v: &Vec3| v.x, |v: &Vec3| v.y, |v: &Vec3| v.z);
+    let (xy, xz, yz) = (e(&x, &y), e(&x, &z), e(&y, &z));
+    Mat3::new(e(&x, &x), xy, xz, xy, e(&y, &y), yz, xz, yz, e(&z, &z))
+}
+
 impl ArmKinematics {
     /// Forward kinematics of positions, velocities and accelerations.
     ///
@@ -106,7 +133,8 @@ impl ArmKinematics {
                 a_o += wd.cross(&t) + w.cross(&w.cross(&t));
                 rot *= p.rotation;
             }
-            let z = rot.column(2).into_owned();
+            // Columns of ^B R_{j-1} after the placement; z_{j-1} is the third.
+            let [r0, r1, z] = columns(&rot);
             // Joint j rotates link j about z_{j-1} through o_{j-1}.
             let w_new = w + z * qdj;
             let wd_new = wd + z * qddj + w.cross(&z) * qdj;
@@ -121,14 +149,21 @@ impl ArmKinematics {
                     (sa, ca)
                 }
             };
-            // Rz(θ) Rx(α)
-            let local = Mat3::new(ct, -st * ca, st * sa, st, ct * ca, -ct * sa, 0.0, sa, ca);
-            let delta = rot * Vec3::new(link.a * ct, link.a * st, link.d);
-            let rot_new = rot * local;
+            // ^B R_j = ^B R_{j-1} Rz(θ) Rx(α): the two elementary rotations
+            // of the columns. The DH translation ^B R_{j-1} (a cθ, a sθ, d)
+            // is a x_j + d z_{j-1}.
+            let rc0 = r0 * ct + r1 * st;
+            let u = r1 * ct - r0 * st;
+            let rc1 = u * ca + z * sa;
+            let rc2 = z * ca - u * sa;
+            let delta = rc0 * link.a + z * link.d;
             let org_new = org + delta;
-            let v_o_new = v_o + w_new.cross(&delta);
-            let a_o_new = a_o + wd_new.cross(&delta) + w_new.cross(&w_new.cross(&delta));
-            let rho = rot_new * link.com_j;
+            let w_delta = w_new.cross(&delta);
+            let v_o_new = v_o + w_delta;
+            let a_o_new = a_o + wd_new.cross(&delta) + w_new.cross(&w_delta);
+            let c = &link.com_j;
+            let rho = rc0 * c.x + rc1 * c.y + rc2 * c.z;
+            let w_rho = w_new.cross(&rho);
             let slot = |arr: &mut [Vec3; MAX_LINKS], val: Vec3| {
                 if let Some(s) = arr.get_mut(j) {
                     *s = val;
@@ -138,18 +173,19 @@ impl ArmKinematics {
             slot(&mut self.axis_point_b, org);
             slot(&mut self.origin_b, org_new);
             slot(&mut self.p_c_b, org_new + rho);
-            slot(&mut self.v_c_b, v_o_new + w_new.cross(&rho));
+            slot(&mut self.v_c_b, v_o_new + w_rho);
             slot(
                 &mut self.a_c_b,
-                a_o_new + wd_new.cross(&rho) + w_new.cross(&w_new.cross(&rho)),
+                a_o_new + wd_new.cross(&rho) + w_new.cross(&w_rho),
             );
             slot(&mut self.omega_b, w_new);
             slot(&mut self.alpha_b, wd_new);
+            let rot_new = from_columns(&rc0, &rc1, &rc2);
             if let Some(s) = self.rot_b.get_mut(j) {
                 *s = rot_new;
             }
             if let Some(s) = self.inertia_b.get_mut(j) {
-                *s = rot_new * link.inertia_j * rot_new.transpose();
+                *s = rotate_inertia(&[rc0, rc1, rc2], &link.inertia_j);
             }
             rot = rot_new;
             org = org_new;
@@ -190,6 +226,115 @@ pub(crate) mod tests {
     use crate::error::ErrorKind;
     use crate::fixtures::paper_model as paper;
     use crate::model::LinkParams;
+
+    /// The kinematics written with nalgebra's full 3×3 products: the
+    /// reference of the round-off test.
+    fn reference(model: &Model, q: &[Real], qd: &[Real], qdd: &[Real]) -> ArmKinematics {
+        let mut k = ArmKinematics {
+            n: model.n_links(),
+            ..ArmKinematics::default()
+        };
+        let mut rot = *model.base_rotation_b();
+        let mut org = *model.base_position_b();
+        let (mut w, mut wd, mut v_o, mut a_o) =
+            (Vec3::zeros(), Vec3::zeros(), Vec3::zeros(), Vec3::zeros());
+        for (j, link) in model.links().iter().enumerate() {
+            if let Some(p) = &link.placement {
+                let t = rot * p.translation;
+                org += t;
+                v_o += w.cross(&t);
+                a_o += wd.cross(&t) + w.cross(&w.cross(&t));
+                rot *= p.rotation;
+            }
+            let z = rot.column(2).into_owned();
+            let w_new = w + z * qd[j];
+            let wd_new = wd + z * qdd[j] + w.cross(&z) * qd[j];
+            let (st, ct) = math::sin_cos(q[j] + link.theta_offset);
+            let (sa, ca) = math::sin_cos(link.alpha);
+            let local = Mat3::new(ct, -st * ca, st * sa, st, ct * ca, -ct * sa, 0.0, sa, ca);
+            let delta = rot * Vec3::new(link.a * ct, link.a * st, link.d);
+            let rot_new = rot * local;
+            let org_new = org + delta;
+            let v_o_new = v_o + w_new.cross(&delta);
+            let a_o_new = a_o + wd_new.cross(&delta) + w_new.cross(&w_new.cross(&delta));
+            let rho = rot_new * link.com_j;
+            k.axis_b[j] = z;
+            k.axis_point_b[j] = org;
+            k.origin_b[j] = org_new;
+            k.p_c_b[j] = org_new + rho;
+            k.v_c_b[j] = v_o_new + w_new.cross(&rho);
+            k.a_c_b[j] = a_o_new + wd_new.cross(&rho) + w_new.cross(&w_new.cross(&rho));
+            k.omega_b[j] = w_new;
+            k.alpha_b[j] = wd_new;
+            k.rot_b[j] = rot_new;
+            k.inertia_b[j] = rot_new * link.inertia_j * rot_new.transpose();
+            k.alpha_sc[j] = [link.alpha, sa, ca];
+            (rot, org, w, wd, v_o, a_o) = (rot_new, org_new, w_new, wd_new, v_o_new, a_o_new);
+        }
+        k
+    }
+
+    /// Largest entry-wise difference of every field, relative to the field's
+    /// largest entry.
+    fn max_rel(a: &ArmKinematics, b: &ArmKinematics) -> Real {
+        let n = a.n;
+        let vec = |x: &[Vec3; MAX_LINKS], y: &[Vec3; MAX_LINKS]| {
+            let scale = x[..n]
+                .iter()
+                .map(|u| u.amax())
+                .fold(Real::MIN_POSITIVE, Real::max);
+            x[..n]
+                .iter()
+                .zip(&y[..n])
+                .map(|(u, v)| (u - v).amax() / scale)
+                .fold(0.0, Real::max)
+        };
+        let mat = |x: &[Mat3; MAX_LINKS], y: &[Mat3; MAX_LINKS]| {
+            let scale = x[..n]
+                .iter()
+                .map(|u| u.amax())
+                .fold(Real::MIN_POSITIVE, Real::max);
+            x[..n]
+                .iter()
+                .zip(&y[..n])
+                .map(|(u, v)| (u - v).amax() / scale)
+                .fold(0.0, Real::max)
+        };
+        [
+            vec(&a.origin_b, &b.origin_b),
+            vec(&a.axis_b, &b.axis_b),
+            vec(&a.axis_point_b, &b.axis_point_b),
+            vec(&a.p_c_b, &b.p_c_b),
+            vec(&a.v_c_b, &b.v_c_b),
+            vec(&a.a_c_b, &b.a_c_b),
+            vec(&a.omega_b, &b.omega_b),
+            vec(&a.alpha_b, &b.alpha_b),
+            mat(&a.rot_b, &b.rot_b),
+            mat(&a.inertia_b, &b.inertia_b),
+        ]
+        .into_iter()
+        .fold(0.0, Real::max)
+    }
+
+    #[test]
+    fn column_form_equals_the_full_products_to_round_off() {
+        let mut worst: Real = 0.0;
+        for m in exact_models() {
+            let n = m.n_links();
+            for s in 0..16 {
+                let [q, qd, qdd] = exact_joints(s);
+                let (q, qd, qdd) = (&q[..n], &qd[..n], &qdd[..n]);
+                let mut k = ArmKinematics::default();
+                k.update(&m, q, qd, Some(qdd)).unwrap();
+                worst = worst.max(max_rel(&k, &reference(&m, q, qd, qdd)));
+                // Exactly symmetric inertias (eq16, eq17 rely on it).
+                assert!(k.inertia_b.iter().all(|i| *i == i.transpose()));
+            }
+        }
+        // Measured 1.5 ulps of the field's largest entry (f32: 2.0); the
+        // margin is 2x.
+        assert!(worst < 4.0 * Real::EPSILON, "{}", worst / Real::EPSILON);
+    }
 
     /// Models of every path: DH arms (diagonal inertias), placements, and a
     /// full (rotated) link inertia.

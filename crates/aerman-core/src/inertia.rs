@@ -3,7 +3,7 @@
 
 use crate::arm::ArmKinematics;
 use crate::model::Model;
-use crate::rotation::{columns, from_columns};
+use crate::rotation::columns;
 use crate::{Mat3, Real, Vec3};
 
 /// The arm's variable inertia parameters at one instant.
@@ -42,44 +42,65 @@ impl InertiaParams {
             .zip(kin.omega_b.iter())
             .zip(kin.alpha_b.iter())
             .zip(kin.inertia_b.iter());
+        // Upper triangles (11, 22, 33, 12, 13, 23) of I_man and İ_man: both
+        // are symmetric, as every R_j I_j R_jᵀ of the kinematics is.
+        let mut i_man = [0.0; 6];
+        let mut i_man_dot = [0.0; 6];
         for ((((((link, p), v), a), w), wd), ib) in it {
             let m = link.mass;
             sum_p += p * m;
             sum_v += v * m;
             sum_a += a * m;
-            // eq16: rotated link inertia + parallel-axis term
-            // m (|p|² 1 − p pᵀ) (exactly symmetric).
+            // eq16: R I Rᵀ + m (|p|² 1 − p pᵀ).
             let s = p.norm_squared();
-            let parallel = symmetric(
-                [
-                    (s - p.x * p.x) * m,
-                    (s - p.y * p.y) * m,
-                    (s - p.z * p.z) * m,
-                ],
-                [-(p.x * p.y) * m, -(p.x * p.z) * m, -(p.y * p.z) * m],
-            );
-            out.i_man_b += ib + parallel;
-            // eq17: d/dt (R I Rᵀ) = [ω]× R I Rᵀ − R I Rᵀ [ω]×, plus
-            // m (2 p·v 1 − v pᵀ − p vᵀ) (exactly symmetric).
-            let ib_dot = skew_commutator(w, ib);
+            let [b0, b1, b2] = columns(ib);
+            let parallel = [
+                (s - p.x * p.x) * m,
+                (s - p.y * p.y) * m,
+                (s - p.z * p.z) * m,
+                -(p.x * p.y) * m,
+                -(p.x * p.z) * m,
+                -(p.y * p.z) * m,
+            ];
+            let rii = [b0.x, b1.y, b2.z, b1.x, b2.x, b2.y];
+            // eq17: d/dt (R I Rᵀ) = [ω]× R I Rᵀ − R I Rᵀ [ω]× = S + Sᵀ with
+            // S = [ω]× R I Rᵀ (R I Rᵀ symmetric), plus
+            // m (2 p·v 1 − v pᵀ − p vᵀ).
+            let (s0, s1, s2) = (w.cross(&b0), w.cross(&b1), w.cross(&b2));
             let t = 2.0 * p.dot(v);
-            let cross = |i: Real, j: Real, k: Real, l: Real| (-(i * j) - k * l) * m;
-            let parallel_dot = symmetric(
-                [
-                    (t - v.x * p.x - p.x * v.x) * m,
-                    (t - v.y * p.y - p.y * v.y) * m,
-                    (t - v.z * p.z - p.z * v.z) * m,
-                ],
-                [
-                    cross(v.x, p.y, p.x, v.y),
-                    cross(v.x, p.z, p.x, v.z),
-                    cross(v.y, p.z, p.y, v.z),
-                ],
-            );
-            out.i_man_dot_b += ib_dot + parallel_dot;
-            out.l_man_b += p.cross(v) * m + ib * w;
-            out.l_man_dot_b += p.cross(a) * m + ib_dot * w + ib * wd;
+            let parallel_dot = [
+                (t - 2.0 * p.x * v.x) * m,
+                (t - 2.0 * p.y * v.y) * m,
+                (t - 2.0 * p.z * v.z) * m,
+                -(p.x * v.y + v.x * p.y) * m,
+                -(p.x * v.z + v.x * p.z) * m,
+                -(p.y * v.z + v.y * p.z) * m,
+            ];
+            let rii_dot = [
+                2.0 * s0.x,
+                2.0 * s1.y,
+                2.0 * s2.z,
+                s1.x + s0.y,
+                s2.x + s0.z,
+                s2.y + s1.z,
+            ];
+            for (((acc, r), pa), (acc_d, (r_d, pa_d))) in
+                i_man.iter_mut().zip(rii).zip(parallel).zip(
+                    i_man_dot
+                        .iter_mut()
+                        .zip(rii_dot.into_iter().zip(parallel_dot)),
+                )
+            {
+                *acc += r + pa;
+                *acc_d += r_d + pa_d;
+            }
+            // L = Σ m p × v + R I Rᵀ ω; L̇ = Σ m p × a + ω × (R I Rᵀ ω) + R I Rᵀ ω̇.
+            let l = ib * w;
+            out.l_man_b += p.cross(v) * m + l;
+            out.l_man_dot_b += p.cross(a) * m + w.cross(&l) + ib * wd;
         }
+        out.i_man_b = symmetric(i_man);
+        out.i_man_dot_b = symmetric(i_man_dot);
         out.r_oc_b = sum_p / ms;
         out.r_oc_dot_b = sum_v / ms;
         out.r_oc_ddot_b = sum_a / ms;
@@ -87,31 +108,17 @@ impl InertiaParams {
     }
 }
 
-/// The symmetric matrix of diagonal `d` and upper triangle `u` = (12, 13, 23).
-fn symmetric(d: [Real; 3], u: [Real; 3]) -> Mat3 {
-    let ([d0, d1, d2], [u01, u02, u12]) = (d, u);
+/// The symmetric matrix of upper triangle `u` = (11, 22, 33, 12, 13, 23).
+fn symmetric(u: [Real; 6]) -> Mat3 {
+    let [d0, d1, d2, u01, u02, u12] = u;
     Mat3::new(d0, u01, u02, u01, d1, u12, u02, u12, d2)
-}
-
-/// `[ω]× A − A [ω]×` with the operations (and the bits) of
-/// `skew(ω) * a - a * skew(ω)`, less the products with the skew's zeros.
-fn skew_commutator(w: &Vec3, a: &Mat3) -> Mat3 {
-    let (x, y, z) = (w.x, w.y, w.z);
-    // Column j of [ω]× A: the rows (0, −z, y), (z, 0, −x), (−y, x, 0)
-    // times column j of A.
-    let l = |c: Vec3| Vec3::new(-z * c.y + y * c.z, z * c.x + -x * c.z, -y * c.x + x * c.y);
-    let [a0, a1, a2] = columns(a);
-    // Column j of A [ω]×: A times (0, z, −y), (−z, 0, x), (y, −x, 0).
-    let r0 = a1 * z + a2 * -y;
-    let r1 = a0 * -z + a2 * x;
-    let r2 = a0 * y + a1 * -x;
-    from_columns(&(l(a0) - r0), &(l(a1) - r1), &(l(a2) - r2))
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::fixtures::paper_model as paper;
+    use crate::Real;
 
     fn at(t: Real) -> InertiaParams {
         let m = paper();
@@ -167,17 +174,39 @@ mod tests {
     }
 
     #[test]
-    fn entrywise_form_is_bit_identical_to_the_full_products() {
+    fn symmetric_form_equals_the_full_products_to_round_off() {
         use crate::arm::tests::{exact_joints, exact_models};
+        let mut worst: Real = 0.0;
         for m in exact_models() {
             let n = m.n_links();
             for s in 0..16 {
                 let [q, qd, qdd] = exact_joints(s);
                 let mut k = ArmKinematics::default();
                 k.update(&m, &q[..n], &qd[..n], Some(&qdd[..n])).unwrap();
-                // `==` on floats: equal bits up to the sign of a zero.
-                assert_eq!(InertiaParams::from_kinematics(&m, &k), reference(&m, &k));
+                let (a, b) = (InertiaParams::from_kinematics(&m, &k), reference(&m, &k));
+                let rel = |x: &[Real], y: &[Real]| {
+                    let scale = x.iter().fold(Real::MIN_POSITIVE, |s, v| s.max(v.abs()));
+                    x.iter()
+                        .zip(y)
+                        .fold(0.0, |d: Real, (u, v)| d.max((u - v).abs() / scale))
+                };
+                worst = [
+                    rel(a.r_oc_b.as_slice(), b.r_oc_b.as_slice()),
+                    rel(a.r_oc_dot_b.as_slice(), b.r_oc_dot_b.as_slice()),
+                    rel(a.r_oc_ddot_b.as_slice(), b.r_oc_ddot_b.as_slice()),
+                    rel(a.i_man_b.as_slice(), b.i_man_b.as_slice()),
+                    rel(a.i_man_dot_b.as_slice(), b.i_man_dot_b.as_slice()),
+                    rel(a.l_man_b.as_slice(), b.l_man_b.as_slice()),
+                    rel(a.l_man_dot_b.as_slice(), b.l_man_dot_b.as_slice()),
+                ]
+                .into_iter()
+                .fold(worst, Real::max);
+                assert_eq!(a.i_man_b, a.i_man_b.transpose());
+                assert_eq!(a.i_man_dot_b, a.i_man_dot_b.transpose());
             }
         }
+        // Measured 2.3 ulps of the field's largest entry (f32: under 2);
+        // the margin is 2x.
+        assert!(worst < 5.0 * Real::EPSILON, "{}", worst / Real::EPSILON);
     }
 }
