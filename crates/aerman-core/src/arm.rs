@@ -115,40 +115,48 @@ impl ArmKinematics {
             check_joint_slice(model, Input::Qdd, a)?;
         }
         self.n = model.n_links();
-        let mut rot = *model.base_rotation_b();
+        // Columns of ^B R_{j-1}; the third is z_{j-1}.
+        let [mut r0, mut r1, mut z] = columns(model.base_rotation_b());
         let mut org = *model.base_position_b();
         let mut w = Vec3::zeros();
         let mut wd = Vec3::zeros();
         let mut v_o = Vec3::zeros();
         let mut a_o = Vec3::zeros();
-        for (j, link) in model.links().iter().enumerate() {
+        let out = self
+            .rot_b
+            .iter_mut()
+            .zip(self.inertia_b.iter_mut())
+            .zip(self.alpha_sc.iter_mut())
+            .zip(self.axis_b.iter_mut().zip(self.axis_point_b.iter_mut()))
+            .zip(self.origin_b.iter_mut().zip(self.p_c_b.iter_mut()))
+            .zip(self.v_c_b.iter_mut().zip(self.a_c_b.iter_mut()))
+            .zip(self.omega_b.iter_mut().zip(self.alpha_b.iter_mut()));
+        for (j, (link, out)) in model.links().iter().zip(out).enumerate() {
+            let (
+                (((((rot_j, inertia_j), alpha_sc), (axis, axis_point)), (origin, p_c)), (v_c, a_c)),
+                (omega, alpha),
+            ) = out;
             let qj = q.get(j).copied().unwrap_or(0.0);
             let qdj = qd.get(j).copied().unwrap_or(0.0);
             let qddj = qdd.and_then(|a| a.get(j).copied()).unwrap_or(0.0);
             if let Some(p) = &link.placement {
                 // The placement is fixed in Σ_{j-1}: it moves with ω_{j-1}.
+                let rot = from_columns(&r0, &r1, &z);
                 let t = rot * p.translation;
                 org += t;
                 v_o += w.cross(&t);
                 a_o += wd.cross(&t) + w.cross(&w.cross(&t));
-                rot *= p.rotation;
+                [r0, r1, z] = columns(&(rot * p.rotation));
             }
-            // Columns of ^B R_{j-1} after the placement; z_{j-1} is the third.
-            let [r0, r1, z] = columns(&rot);
             // Joint j rotates link j about z_{j-1} through o_{j-1}.
             let w_new = w + z * qdj;
             let wd_new = wd + z * qddj + w.cross(&z) * qdj;
             let (st, ct) = math::sin_cos(qj + link.theta_offset);
-            let (sa, ca) = match self.alpha_sc.get_mut(j) {
-                Some(c) if c[0].to_bits() == link.alpha.to_bits() => (c[1], c[2]),
-                cache => {
-                    let (sa, ca) = math::sin_cos(link.alpha);
-                    if let Some(c) = cache {
-                        *c = [link.alpha, sa, ca];
-                    }
-                    (sa, ca)
-                }
-            };
+            if alpha_sc[0].to_bits() != link.alpha.to_bits() {
+                let (sa, ca) = math::sin_cos(link.alpha);
+                *alpha_sc = [link.alpha, sa, ca];
+            }
+            let [_, sa, ca] = *alpha_sc;
             // ^B R_j = ^B R_{j-1} Rz(θ) Rx(α): the two elementary rotations
             // of the columns. The DH translation ^B R_{j-1} (a cθ, a sθ, d)
             // is a x_j + d z_{j-1}.
@@ -164,30 +172,17 @@ impl ArmKinematics {
             let c = &link.com_j;
             let rho = rc0 * c.x + rc1 * c.y + rc2 * c.z;
             let w_rho = w_new.cross(&rho);
-            let slot = |arr: &mut [Vec3; MAX_LINKS], val: Vec3| {
-                if let Some(s) = arr.get_mut(j) {
-                    *s = val;
-                }
-            };
-            slot(&mut self.axis_b, z);
-            slot(&mut self.axis_point_b, org);
-            slot(&mut self.origin_b, org_new);
-            slot(&mut self.p_c_b, org_new + rho);
-            slot(&mut self.v_c_b, v_o_new + w_rho);
-            slot(
-                &mut self.a_c_b,
-                a_o_new + wd_new.cross(&rho) + w_new.cross(&w_rho),
-            );
-            slot(&mut self.omega_b, w_new);
-            slot(&mut self.alpha_b, wd_new);
-            let rot_new = from_columns(&rc0, &rc1, &rc2);
-            if let Some(s) = self.rot_b.get_mut(j) {
-                *s = rot_new;
-            }
-            if let Some(s) = self.inertia_b.get_mut(j) {
-                *s = rotate_inertia(&[rc0, rc1, rc2], &link.inertia_j);
-            }
-            rot = rot_new;
+            *axis = z;
+            *axis_point = org;
+            *origin = org_new;
+            *p_c = org_new + rho;
+            *v_c = v_o_new + w_rho;
+            *a_c = a_o_new + wd_new.cross(&rho) + w_new.cross(&w_rho);
+            *omega = w_new;
+            *alpha = wd_new;
+            *rot_j = from_columns(&rc0, &rc1, &rc2);
+            *inertia_j = rotate_inertia(&[rc0, rc1, rc2], &link.inertia_j);
+            [r0, r1, z] = [rc0, rc1, rc2];
             org = org_new;
             w = w_new;
             wd = wd_new;
