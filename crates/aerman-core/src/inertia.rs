@@ -42,65 +42,63 @@ impl InertiaParams {
             .zip(kin.omega_b.iter())
             .zip(kin.alpha_b.iter())
             .zip(kin.inertia_b.iter());
-        // Upper triangles (11, 22, 33, 12, 13, 23) of I_man and İ_man: both
-        // are symmetric, as every R_j I_j R_jᵀ of the kinematics is.
-        let mut i_man = [0.0; 6];
-        let mut i_man_dot = [0.0; 6];
+        // Upper triangles (11, 22, 33, 12, 13, 23), both matrices being
+        // symmetric (as every R_j I_j R_jᵀ of the kinematics is), of
+        // Σ R_j I_j R_jᵀ, Σ m_j p_j p_jᵀ, their time derivatives
+        // Σ (S_j + S_jᵀ) with S_j = [ω_j]× R_j I_j R_jᵀ (eq17:
+        // [ω]× R I Rᵀ − R I Rᵀ [ω]× = S + Sᵀ) and Σ m_j (v_j p_jᵀ + p_j v_jᵀ);
+        // and the traces Σ m_j |p_j|², Σ m_j p_j·v_j.
+        let (mut rot, mut rot_dot) = ([0.0; 6], [0.0; 6]);
+        let (mut pp, mut pp_dot) = ([0.0; 6], [0.0; 6]);
+        let (mut tr, mut tr_dot): (Real, Real) = (0.0, 0.0);
         for ((((((link, p), v), a), w), wd), ib) in it {
             let m = link.mass;
-            sum_p += p * m;
-            sum_v += v * m;
-            sum_a += a * m;
-            // eq16: R I Rᵀ + m (|p|² 1 − p pᵀ).
-            let s = p.norm_squared();
+            let (mp, mv, ma) = (p * m, v * m, a * m);
+            sum_p += mp;
+            sum_v += mv;
+            sum_a += ma;
+            tr += p.dot(&mp);
+            tr_dot += p.dot(&mv);
             let [b0, b1, b2] = columns(ib);
-            let parallel = [
-                (s - p.x * p.x) * m,
-                (s - p.y * p.y) * m,
-                (s - p.z * p.z) * m,
-                -(p.x * p.y) * m,
-                -(p.x * p.z) * m,
-                -(p.y * p.z) * m,
-            ];
-            let rii = [b0.x, b1.y, b2.z, b1.x, b2.x, b2.y];
-            // eq17: d/dt (R I Rᵀ) = [ω]× R I Rᵀ − R I Rᵀ [ω]× = S + Sᵀ with
-            // S = [ω]× R I Rᵀ (R I Rᵀ symmetric), plus
-            // m (2 p·v 1 − v pᵀ − p vᵀ).
             let (s0, s1, s2) = (w.cross(&b0), w.cross(&b1), w.cross(&b2));
-            let t = 2.0 * p.dot(v);
-            let parallel_dot = [
-                (t - 2.0 * p.x * v.x) * m,
-                (t - 2.0 * p.y * v.y) * m,
-                (t - 2.0 * p.z * v.z) * m,
-                -(p.x * v.y + v.x * p.y) * m,
-                -(p.x * v.z + v.x * p.z) * m,
-                -(p.y * v.z + v.y * p.z) * m,
+            let terms = [
+                (b0.x, 2.0 * s0.x, p.x * mp.x, 2.0 * (p.x * mv.x)),
+                (b1.y, 2.0 * s1.y, p.y * mp.y, 2.0 * (p.y * mv.y)),
+                (b2.z, 2.0 * s2.z, p.z * mp.z, 2.0 * (p.z * mv.z)),
+                (b1.x, s1.x + s0.y, p.x * mp.y, p.x * mv.y + mv.x * p.y),
+                (b2.x, s2.x + s0.z, p.x * mp.z, p.x * mv.z + mv.x * p.z),
+                (b2.y, s2.y + s1.z, p.y * mp.z, p.y * mv.z + mv.y * p.z),
             ];
-            let rii_dot = [
-                2.0 * s0.x,
-                2.0 * s1.y,
-                2.0 * s2.z,
-                s1.x + s0.y,
-                s2.x + s0.z,
-                s2.y + s1.z,
-            ];
-            for (((acc, r), pa), (acc_d, (r_d, pa_d))) in
-                i_man.iter_mut().zip(rii).zip(parallel).zip(
-                    i_man_dot
-                        .iter_mut()
-                        .zip(rii_dot.into_iter().zip(parallel_dot)),
-                )
-            {
-                *acc += r + pa;
-                *acc_d += r_d + pa_d;
+            let accs = rot
+                .iter_mut()
+                .zip(rot_dot.iter_mut())
+                .zip(pp.iter_mut().zip(pp_dot.iter_mut()));
+            for (((r, rd), (q, qd)), (t_r, t_rd, t_q, t_qd)) in accs.zip(terms) {
+                *r += t_r;
+                *rd += t_rd;
+                *q += t_q;
+                *qd += t_qd;
             }
             // L = Σ m p × v + R I Rᵀ ω; L̇ = Σ m p × a + ω × (R I Rᵀ ω) + R I Rᵀ ω̇.
             let l = ib * w;
-            out.l_man_b += p.cross(v) * m + l;
-            out.l_man_dot_b += p.cross(a) * m + w.cross(&l) + ib * wd;
+            out.l_man_b += p.cross(&mv) + l;
+            out.l_man_dot_b += p.cross(&ma) + w.cross(&l) + ib * wd;
         }
-        out.i_man_b = symmetric(i_man);
-        out.i_man_dot_b = symmetric(i_man_dot);
+        // eq16: Σ R I Rᵀ + m (|p|² 1 − p pᵀ); eq17: its derivative.
+        let with_trace = |r: [Real; 6], q: [Real; 6], t: Real| {
+            let [r0, r1, r2, r3, r4, r5] = r;
+            let [q0, q1, q2, q3, q4, q5] = q;
+            symmetric([
+                r0 + (t - q0),
+                r1 + (t - q1),
+                r2 + (t - q2),
+                r3 - q3,
+                r4 - q4,
+                r5 - q5,
+            ])
+        };
+        out.i_man_b = with_trace(rot, pp, tr);
+        out.i_man_dot_b = with_trace(rot_dot, pp_dot, 2.0 * tr_dot);
         out.r_oc_b = sum_p / ms;
         out.r_oc_dot_b = sum_v / ms;
         out.r_oc_ddot_b = sum_a / ms;
@@ -205,7 +203,7 @@ mod tests {
                 assert_eq!(a.i_man_dot_b, a.i_man_dot_b.transpose());
             }
         }
-        // Measured 2.3 ulps of the field's largest entry (f32: under 2);
+        // Measured 2.2 ulps of the field's largest entry (f32: 2.3);
         // the margin is 2x.
         assert!(worst < 5.0 * Real::EPSILON, "{}", worst / Real::EPSILON);
     }
