@@ -5,6 +5,10 @@
 //! positions, velocities and accelerations, link angular velocities and
 //! accelerations, and CoM Jacobians. All results are relative to Σ_B (the
 //! UAV body is the arm's fixed base), expressed in Σ_B.
+//!
+//! Over 400 lines because of its tests: they keep a reference written with
+//! nalgebra's full 3×3 products, which the column-wise chain must match to
+//! round-off.
 
 use crate::error::{Input, InputError};
 use crate::model::Model;
@@ -43,7 +47,8 @@ pub struct ArmKinematics {
     pub omega_b: [Vec3; MAX_LINKS],
     /// `^B ω̇_j`, rad/s².
     pub alpha_b: [Vec3; MAX_LINKS],
-    /// `^B R_j I_j ^B R_jᵀ`: link inertia about its CoM in Σ_B, kg m².
+    /// `^B R_j I_j ^B R_jᵀ`: link inertia about its CoM in Σ_B, kg m²;
+    /// exactly symmetric (eq16, eq17 rely on it).
     pub inertia_b: [Mat3; MAX_LINKS],
     /// `(α, sin α, cos α)` of each link's last update: `α` is a constant of
     /// the model, so its `sin_cos` is recomputed only when it changes.

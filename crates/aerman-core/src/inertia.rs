@@ -26,7 +26,9 @@ pub struct InertiaParams {
 }
 
 impl InertiaParams {
-    /// Compute from the kinematics of the same instant.
+    /// Compute from the kinematics of the same instant. Each
+    /// `kin.inertia_b` is taken as symmetric (as [`ArmKinematics::update`]
+    /// leaves it exactly).
     pub fn from_kinematics(model: &Model, kin: &ArmKinematics) -> Self {
         let ms = model.mass_total();
         let mut out = Self::default();
