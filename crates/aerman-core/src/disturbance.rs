@@ -103,7 +103,7 @@ impl Disturbance {
         let tau_gyro_b = -t.gyro_b;
         let tau_inertia_rate_b = -t.inertia_rate_b;
         let g_n = Vec3::new(0.0, 0.0, model.gravity());
-        let tau_gravity_b = r.cross(&(m.rot_nb.transpose() * (g_n - m.v_dot_n))) * ms;
+        let tau_gravity_b = r.cross(&m.rot_nb.tr_mul(&(g_n - m.v_dot_n))) * ms;
         let tau_momentum_b = match form {
             TauForm::Paper => {
                 let k = ms * ms / model.mass_arm();
