@@ -74,22 +74,27 @@ impl Default for ArmKinematics {
     }
 }
 
+/// The columns of `R sym(I)` for a non-diagonal `I`: out of line, so that
+/// the diagonal inertias of DH arms keep the chain's registers.
+#[inline(never)]
+fn full_inertia_columns(r: &[Vec3; 3], i: &Mat3) -> [Vec3; 3] {
+    let [r0, r1, r2] = r;
+    columns(&(from_columns(r0, r1, r2) * ((i + i.transpose()) * 0.5)))
+}
+
 /// `R I Rᵀ` (kg m²) for the rotation of columns `r` and a symmetric
 /// inertia `i`, exactly symmetric (the upper triangle, mirrored).
 fn rotate_inertia(r: &[Vec3; 3], i: &Mat3) -> Mat3 {
     let [r0, r1, r2] = r;
-    let diagonal = i.m12 == 0.0
-        && i.m13 == 0.0
-        && i.m23 == 0.0
-        && i.m21 == 0.0
-        && i.m31 == 0.0
-        && i.m32 == 0.0;
+    // Every off-diagonal entry ±0: their bits, less the sign, are zero.
+    let off = i.m12.to_bits() | i.m13.to_bits() | i.m23.to_bits();
+    let diagonal = (off | i.m21.to_bits() | i.m31.to_bits() | i.m32.to_bits()) << 1 == 0;
     // Columns of R I (of I's symmetric part: the model checks symmetry only
     // to a tolerance).
     let [a0, a1, a2] = if diagonal {
         [r0 * i.m11, r1 * i.m22, r2 * i.m33]
     } else {
-        columns(&(from_columns(r0, r1, r2) * ((i + i.transpose()) * 0.5)))
+        full_inertia_columns(r, i)
     };
     // (R I Rᵀ)_kl = Σ_m (R I)_km R_lm: rows k of the columns a_m, l of r_m.
     let e = |k: &dyn Fn(&Vec3) -> Real, l: &dyn Fn(&Vec3) -> Real| {
