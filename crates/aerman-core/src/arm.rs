@@ -74,6 +74,21 @@ impl Default for ArmKinematics {
     }
 }
 
+/// Moves the frame `[x, y, z, o, v_o, a_o]` (the rotation's columns, the
+/// origin, m, its velocity, m/s, and acceleration, m/s²) by the placement
+/// `p`, fixed in that frame, which turns at `w` (rad/s) and `wd` (rad/s²).
+/// Out of line, so that DH links keep the chain's registers.
+#[inline(never)]
+fn place(frame: &mut [Vec3; 6], p: &crate::model::Placement, w: &Vec3, wd: &Vec3) {
+    let [r0, r1, r2, org, v_o, a_o] = frame;
+    let rot = from_columns(r0, r1, r2);
+    let t = rot * p.translation;
+    *org += t;
+    *v_o += w.cross(&t);
+    *a_o += wd.cross(&t) + w.cross(&w.cross(&t));
+    [*r0, *r1, *r2] = columns(&(rot * p.rotation));
+}
+
 /// The columns of `R sym(I)` for a non-diagonal `I`: out of line, so that
 /// the diagonal inertias of DH arms keep the chain's registers.
 #[inline(never)]
@@ -150,13 +165,9 @@ impl ArmKinematics {
             let qdj = qd.get(j).copied().unwrap_or(0.0);
             let qddj = qdd.and_then(|a| a.get(j).copied()).unwrap_or(0.0);
             if let Some(p) = &link.placement {
-                // The placement is fixed in Σ_{j-1}: it moves with ω_{j-1}.
-                let rot = from_columns(&r0, &r1, &z);
-                let t = rot * p.translation;
-                org += t;
-                v_o += w.cross(&t);
-                a_o += wd.cross(&t) + w.cross(&w.cross(&t));
-                [r0, r1, z] = columns(&(rot * p.rotation));
+                let mut frame = [r0, r1, z, org, v_o, a_o];
+                place(&mut frame, p, &w, &wd);
+                [r0, r1, z, org, v_o, a_o] = frame;
             }
             // Joint j rotates link j about z_{j-1} through o_{j-1}.
             let w_new = w + z * qdj;
