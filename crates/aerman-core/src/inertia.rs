@@ -3,8 +3,8 @@
 
 use crate::arm::ArmKinematics;
 use crate::model::Model;
-use crate::rotation::skew;
-use crate::{Mat3, Vec3};
+use crate::rotation::columns;
+use crate::{Mat3, Real, Vec3};
 
 /// The arm's variable inertia parameters at one instant.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -26,7 +26,9 @@ pub struct InertiaParams {
 }
 
 impl InertiaParams {
-    /// Compute from the kinematics of the same instant.
+    /// Compute from the kinematics of the same instant. Each
+    /// `kin.inertia_b` is taken as symmetric (as [`ArmKinematics::update`]
+    /// leaves it exactly).
     pub fn from_kinematics(model: &Model, kin: &ArmKinematics) -> Self {
         let ms = model.mass_total();
         let mut out = Self::default();
@@ -42,27 +44,74 @@ impl InertiaParams {
             .zip(kin.omega_b.iter())
             .zip(kin.alpha_b.iter())
             .zip(kin.inertia_b.iter());
-        let eye = Mat3::identity();
+        // Upper triangles (11, 22, 33, 12, 13, 23), both matrices being
+        // symmetric (as every R_j I_j R_jᵀ of the kinematics is), of
+        // Σ R_j I_j R_jᵀ, Σ m_j p_j p_jᵀ, their time derivatives
+        // Σ (S_j + S_jᵀ) with S_j = [ω_j]× R_j I_j R_jᵀ (eq17:
+        // [ω]× R I Rᵀ − R I Rᵀ [ω]× = S + Sᵀ) and Σ m_j (v_j p_jᵀ + p_j v_jᵀ);
+        // and the traces Σ m_j |p_j|², Σ m_j p_j·v_j.
+        let (mut rot, mut rot_dot) = ([0.0; 6], [0.0; 6]);
+        let (mut pp, mut pp_dot) = ([0.0; 6], [0.0; 6]);
+        let (mut tr, mut tr_dot): (Real, Real) = (0.0, 0.0);
         for ((((((link, p), v), a), w), wd), ib) in it {
             let m = link.mass;
-            sum_p += p * m;
-            sum_v += v * m;
-            sum_a += a * m;
-            // eq16: rotated link inertia + parallel-axis term.
-            out.i_man_b += ib + (eye * p.norm_squared() - p * p.transpose()) * m;
-            // eq17: d/dt (R I Rᵀ) = [ω]× R I Rᵀ − R I Rᵀ [ω]×.
-            let sw = skew(w);
-            let ib_dot = sw * ib - ib * sw;
-            out.i_man_dot_b +=
-                ib_dot + (eye * (2.0 * p.dot(v)) - v * p.transpose() - p * v.transpose()) * m;
-            out.l_man_b += p.cross(v) * m + ib * w;
-            out.l_man_dot_b += p.cross(a) * m + ib_dot * w + ib * wd;
+            let (mp, mv, ma) = (p * m, v * m, a * m);
+            sum_p += mp;
+            sum_v += mv;
+            sum_a += ma;
+            tr += p.dot(&mp);
+            tr_dot += p.dot(&mv);
+            let [b0, b1, b2] = columns(ib);
+            let (s0, s1, s2) = (w.cross(&b0), w.cross(&b1), w.cross(&b2));
+            let terms = [
+                (b0.x, 2.0 * s0.x, p.x * mp.x, 2.0 * (p.x * mv.x)),
+                (b1.y, 2.0 * s1.y, p.y * mp.y, 2.0 * (p.y * mv.y)),
+                (b2.z, 2.0 * s2.z, p.z * mp.z, 2.0 * (p.z * mv.z)),
+                (b1.x, s1.x + s0.y, p.x * mp.y, p.x * mv.y + mv.x * p.y),
+                (b2.x, s2.x + s0.z, p.x * mp.z, p.x * mv.z + mv.x * p.z),
+                (b2.y, s2.y + s1.z, p.y * mp.z, p.y * mv.z + mv.y * p.z),
+            ];
+            let accs = rot
+                .iter_mut()
+                .zip(rot_dot.iter_mut())
+                .zip(pp.iter_mut().zip(pp_dot.iter_mut()));
+            for (((r, rd), (q, qd)), (t_r, t_rd, t_q, t_qd)) in accs.zip(terms) {
+                *r += t_r;
+                *rd += t_rd;
+                *q += t_q;
+                *qd += t_qd;
+            }
+            // L = Σ m p × v + R I Rᵀ ω; L̇ = Σ m p × a + ω × (R I Rᵀ ω) + R I Rᵀ ω̇.
+            let l = ib * w;
+            out.l_man_b += p.cross(&mv) + l;
+            out.l_man_dot_b += p.cross(&ma) + w.cross(&l) + ib * wd;
         }
+        // eq16: Σ R I Rᵀ + m (|p|² 1 − p pᵀ); eq17: its derivative.
+        let with_trace = |r: [Real; 6], q: [Real; 6], t: Real| {
+            let [r0, r1, r2, r3, r4, r5] = r;
+            let [q0, q1, q2, q3, q4, q5] = q;
+            symmetric([
+                r0 + (t - q0),
+                r1 + (t - q1),
+                r2 + (t - q2),
+                r3 - q3,
+                r4 - q4,
+                r5 - q5,
+            ])
+        };
+        out.i_man_b = with_trace(rot, pp, tr);
+        out.i_man_dot_b = with_trace(rot_dot, pp_dot, 2.0 * tr_dot);
         out.r_oc_b = sum_p / ms;
         out.r_oc_dot_b = sum_v / ms;
         out.r_oc_ddot_b = sum_a / ms;
         out
     }
+}
+
+/// The symmetric matrix of upper triangle `u` = (11, 22, 33, 12, 13, 23).
+fn symmetric(u: [Real; 6]) -> Mat3 {
+    let [d0, d1, d2, u01, u02, u12] = u;
+    Mat3::new(d0, u01, u02, u01, d1, u12, u02, u12, d2)
 }
 
 #[cfg(test)]
@@ -94,5 +143,70 @@ mod tests {
         );
         assert!((d(p.l_man_b, mn.l_man_b) - c.l_man_dot_b).norm() < crate::tol::scaled(1e-9));
         assert!((c.i_man_b - c.i_man_b.transpose()).norm() < crate::tol::scaled(1e-15));
+    }
+
+    /// eq15-eq17 written with nalgebra's full products, as before the
+    /// entry-wise form: the reference of the bit-identity test.
+    fn reference(model: &Model, kin: &ArmKinematics) -> InertiaParams {
+        let ms = model.mass_total();
+        let mut out = InertiaParams::default();
+        let (mut sum_p, mut sum_v, mut sum_a) = (Vec3::zeros(), Vec3::zeros(), Vec3::zeros());
+        let eye = Mat3::identity();
+        for (j, link) in model.links().iter().enumerate() {
+            let (p, v, a) = (kin.p_c_b[j], kin.v_c_b[j], kin.a_c_b[j]);
+            let (w, wd, ib) = (kin.omega_b[j], kin.alpha_b[j], kin.inertia_b[j]);
+            let m = link.mass;
+            sum_p += p * m;
+            sum_v += v * m;
+            sum_a += a * m;
+            out.i_man_b += ib + (eye * p.norm_squared() - p * p.transpose()) * m;
+            let sw = crate::rotation::skew(&w);
+            let ib_dot = sw * ib - ib * sw;
+            out.i_man_dot_b +=
+                ib_dot + (eye * (2.0 * p.dot(&v)) - v * p.transpose() - p * v.transpose()) * m;
+            out.l_man_b += p.cross(&v) * m + ib * w;
+            out.l_man_dot_b += p.cross(&a) * m + ib_dot * w + ib * wd;
+        }
+        out.r_oc_b = sum_p / ms;
+        out.r_oc_dot_b = sum_v / ms;
+        out.r_oc_ddot_b = sum_a / ms;
+        out
+    }
+
+    #[test]
+    fn symmetric_form_equals_the_full_products_to_round_off() {
+        use crate::arm::tests::{exact_joints, exact_models};
+        let mut worst: Real = 0.0;
+        for m in exact_models() {
+            let n = m.n_links();
+            for s in 0..16 {
+                let [q, qd, qdd] = exact_joints(s);
+                let mut k = ArmKinematics::default();
+                k.update(&m, &q[..n], &qd[..n], Some(&qdd[..n])).unwrap();
+                let (a, b) = (InertiaParams::from_kinematics(&m, &k), reference(&m, &k));
+                let rel = |x: &[Real], y: &[Real]| {
+                    let scale = x.iter().fold(Real::MIN_POSITIVE, |s, v| s.max(v.abs()));
+                    x.iter()
+                        .zip(y)
+                        .fold(0.0, |d: Real, (u, v)| d.max((u - v).abs() / scale))
+                };
+                worst = [
+                    rel(a.r_oc_b.as_slice(), b.r_oc_b.as_slice()),
+                    rel(a.r_oc_dot_b.as_slice(), b.r_oc_dot_b.as_slice()),
+                    rel(a.r_oc_ddot_b.as_slice(), b.r_oc_ddot_b.as_slice()),
+                    rel(a.i_man_b.as_slice(), b.i_man_b.as_slice()),
+                    rel(a.i_man_dot_b.as_slice(), b.i_man_dot_b.as_slice()),
+                    rel(a.l_man_b.as_slice(), b.l_man_b.as_slice()),
+                    rel(a.l_man_dot_b.as_slice(), b.l_man_dot_b.as_slice()),
+                ]
+                .into_iter()
+                .fold(worst, Real::max);
+                assert_eq!(a.i_man_b, a.i_man_b.transpose());
+                assert_eq!(a.i_man_dot_b, a.i_man_dot_b.transpose());
+            }
+        }
+        // Measured 2.2 ulps of the field's largest entry (f32: 2.3);
+        // the margin is 2x.
+        assert!(worst < 5.0 * Real::EPSILON, "{}", worst / Real::EPSILON);
     }
 }
