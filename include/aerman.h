@@ -67,6 +67,11 @@ typedef double AermanReal;
 #define AERMAN_PAYLOAD_STATUS_PRIMING PayloadStatus_PRIMING
 
 /**
+ * The update went to the model-error baseline (`baseline_time`); unchanged.
+ */
+#define AERMAN_PAYLOAD_STATUS_BASELINE PayloadStatus_BASELINE
+
+/**
  * Size in bytes of an `AermanPayloadEstimator`.
  */
 #define AERMAN_PAYLOAD_ESTIMATOR_SIZE 6144
@@ -494,6 +499,14 @@ typedef enum {
    * `payload.min_mass`, kg.
    */
   AERMAN_CONFIG_OPTION_PAYLOAD_MIN_MASS,
+  /**
+   * `payload.regression_tau`, s.
+   */
+  AERMAN_CONFIG_OPTION_PAYLOAD_REGRESSION_TAU,
+  /**
+   * `payload.baseline_time`, s.
+   */
+  AERMAN_CONFIG_OPTION_PAYLOAD_BASELINE_TIME,
 } AermanConfigOption;
 
 /**
@@ -623,7 +636,7 @@ typedef struct {
    */
   AermanReal moment_noise;
   /**
-   * Time constant of the differenced ω̇ and q̈ (stand-alone estimator), s, ≥ 0.
+   * Time constant of the differenced ω̇ and q̈, s, ≥ 0.
    */
   AermanReal rate_tau;
   /**
@@ -667,6 +680,14 @@ typedef struct {
    * Unused, keep zero (explicit padding).
    */
   uint32_t reserved;
+  /**
+   * Filtered regression: the low-pass of residual and regressor alike, s, ≥ 0 (0 = none).
+   */
+  AermanReal regression_tau;
+  /**
+   * Model-error baseline: no payload for this long after the start, s, ≥ 0 (0 = none).
+   */
+  AermanReal baseline_time;
 } AermanPayloadConfig;
 
 /**
@@ -1266,6 +1287,11 @@ typedef uint32_t PayloadStatus;
  * The first update only primes the differences; unchanged.
  */
 #define PAYLOAD_STATUS_PRIMING (1 << 5)
+/**
+ * The update went to the model-error baseline
+ * (`PayloadConfig::baseline_time`); θ is unchanged.
+ */
+#define PAYLOAD_STATUS_BASELINE (1 << 6)
 
 /**
  * Status bits of one control step (0 = nominal).

@@ -60,7 +60,7 @@ def _synthetic_log(path, model, K, duration=8.0, drop=()):
 
 def test_identify_recovers_a_known_payload_from_a_clean_log(tmp_path, gains, capsys):
     """8 s clean log, payload 0.3 kg at (0.04, −0.02, 0.01) m: mass within 2 %,
-    CoM within 2 mm (the issue's test; measured 0.06 %, 0.62 mm), converged,
+    CoM within 2 mm (the issue's test; measured 0.05 %, 0.58 mm), converged,
     OUT.csv one row per input row."""
     model = aerman.load_model(PAPER_MODEL)
     log = _synthetic_log(tmp_path / "log.csv", model, gains)
@@ -74,7 +74,7 @@ def test_identify_recovers_a_known_payload_from_a_clean_log(tmp_path, gains, cap
     last = r[-1]
     m = float(last["mass"])
     c = np.array([float(last[k]) for k in ("cx", "cy", "cz")])
-    # the issue's 2 % / 2 mm; measured 0.06 % and 0.62 mm, so 0.2 % / 1.5 mm (~3x, 2.4x)
+    # the issue's 2 % / 2 mm; measured 0.05 % and 0.58 mm, so 0.2 % / 1.5 mm (~4x, 2.6x)
     assert abs(m - MASS) / MASS < 0.002, m
     assert float(np.linalg.norm(c - np.array(COM))) < 1.5e-3, c
     assert float(last["converged"]) == 1.0
@@ -153,7 +153,7 @@ def no_payload(gains):
 
 def test_identification_on_does_not_hurt_without_a_payload(no_payload):
     """identify_payload=True keeps the mean x/y error within 1.05 × the same flight
-    with it off (measured 1.000); so does the host loop (measured 1.024)."""
+    with it off (measured 1.000); so does the host loop (measured 1.005)."""
     off = no_payload["nominal"]
     for c in ("identify", "identify-host"):
         on = no_payload[c]
@@ -163,7 +163,7 @@ def test_identification_on_does_not_hurt_without_a_payload(no_payload):
 
 def test_mass_estimate_stays_near_zero_without_a_payload(no_payload):
     """The mass estimate 2 s after the empty "grasp": within 0.01 kg of zero
-    (measured 0.004 for the controller's, 0.003 for the host loop's)."""
+    (measured 0.0013 kg for both, the controller's and the host loop's)."""
     for c in ("identify", "identify-host"):
         assert no_payload[c]["mass_error"] < 0.01, c
 
@@ -179,14 +179,14 @@ def grasp_flights(gains):
 
 
 def test_host_identification_beats_the_nominal_model_after_a_grasp(grasp_flights):
-    """Host loop (c′): mean x/y error over the nominal model's, measured 0.071,
+    """Host loop (c′): mean x/y error over the nominal model's, measured 0.069,
     below 0.15 (about 2x; the experiment's target is 0.6)."""
     ratio = _xy(grasp_flights["identify-host"]) / _xy(grasp_flights["nominal"])
     assert ratio < 0.15, ratio
 
 
 def test_controller_identification_beats_the_nominal_model_after_a_grasp(grasp_flights):
-    """(c), ``identify_payload=True``: measured 0.066 of the nominal model's mean x/y
+    """(c), ``identify_payload=True``: measured 0.069 of the nominal model's mean x/y
     error, below 0.15 (about 2x; the experiment's target is 0.6)."""
     ratio = _xy(grasp_flights["identify"]) / _xy(grasp_flights["nominal"])
     assert ratio < 0.15, ratio

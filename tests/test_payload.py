@@ -6,6 +6,7 @@ the core's exact model."""
 from __future__ import annotations
 
 import copy
+import math
 
 import numpy as np
 import numpy.typing as npt
@@ -179,8 +180,9 @@ def test_bad_update_leaves_the_estimate_unchanged(paper_model: Model) -> None:
 def test_controller_identifies_the_payload_of_a_synthetic_flight(paper_model: Model) -> None:
     """``identify_payload=True`` on the measurements of an exact flight of the
     model with the payload (the commands are not fed back): the controller
-    applies the identified payload. Measured: 0.1 % and 1.6 mm (its ω̇ is the
-    disturbance estimator's, not differenced); bars 2 % and 3 mm."""
+    applies the identified payload. Measured: 0.004 % and 0.023 mm (ω̇ and q̈
+    differenced from the measurement, the filtered regression); the issue's bars
+    2 % and 3 mm, and tight ones 0.1 % and 0.1 mm (25x, 4x)."""
     mass, com = 0.3, np.array([0.04, -0.02, 0.01])
     data = flight(paper_model.with_payload(mass, com), 6000)
     ctrl = aerman.Controller(paper_model, np.zeros((6, 12)), identify_payload=True)
@@ -205,6 +207,8 @@ def test_controller_identifies_the_payload_of_a_synthetic_flight(paper_model: Mo
     assert link == paper_model.n_links and e.converged
     assert abs(m - mass) < 0.02 * mass
     assert np.linalg.norm(c - com) < 3e-3
+    assert abs(m - mass) < 1e-3 * mass
+    assert np.linalg.norm(c - com) < 1e-4
 
 
 def test_controller_payload_options(paper_model: Model) -> None:
@@ -214,6 +218,12 @@ def test_controller_payload_options(paper_model: Model) -> None:
     )
     with pytest.raises(ValueError, match=r"payload\.mass_rate"):
         aerman.Controller(paper_model, gains, payload={"mass_rate": 0.0})
+    for key in ("regression_tau", "baseline_time"):
+        aerman.Controller(paper_model, gains, payload={key: 0.0})
+        with pytest.raises(ValueError, match=rf"payload\.{key}"):
+            aerman.Controller(paper_model, gains, payload={key: -1.0})
+    with pytest.raises(ValueError, match=r"payload\.baseline_time"):
+        aerman.PayloadEstimator(paper_model, baseline_time=math.nan)
     with pytest.raises(TypeError, match="unknown payload option"):
         aerman.Controller(paper_model, gains, payload={"bogus": 1.0})
     with pytest.raises(ValueError, match="link"):

@@ -426,6 +426,8 @@ class PayloadEstimator:
         mass_std: float = 0.005,
         com_std: float = 0.005,
         hold_time: float = 0.5,
+        regression_tau: float = 0.05,
+        baseline_time: float = 0.0,
     ) -> Self: ...
     def update(
         self,

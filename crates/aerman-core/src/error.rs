@@ -243,6 +243,10 @@ pub enum ConfigOption {
     PayloadMaxRadius,
     /// `payload.min_mass`, kg.
     PayloadMinMass,
+    /// `payload.regression_tau`, s.
+    PayloadRegressionTau,
+    /// `payload.baseline_time`, s.
+    PayloadBaselineTime,
 }
 
 /// A refused option of a controller or an estimator.

@@ -26,7 +26,7 @@ pub struct AermanPayloadConfig {
     pub force_noise: Real,
     /// Standard deviation of a moment row, N m, > 0.
     pub moment_noise: Real,
-    /// Time constant of the differenced ω̇ and q̈ (stand-alone estimator), s, ≥ 0.
+    /// Time constant of the differenced ω̇ and q̈, s, ≥ 0.
     pub rate_tau: Real,
     /// Convergence: σ(m) at most this, kg, > 0.
     pub mass_std: Real,
@@ -49,6 +49,10 @@ pub struct AermanPayloadConfig {
     pub use_moment: u32,
     /// Unused, keep zero (explicit padding).
     pub reserved: u32,
+    /// Filtered regression: the low-pass of residual and regressor alike, s, ≥ 0 (0 = none).
+    pub regression_tau: Real,
+    /// Model-error baseline: no payload for this long after the start, s, ≥ 0 (0 = none).
+    pub baseline_time: Real,
 }
 
 /// The core's payload options from the C ones.
@@ -63,6 +67,8 @@ pub(crate) fn payload_options(c: &AermanPayloadConfig) -> (PayloadConfig, Payloa
             mass_std: c.mass_std,
             com_std: c.com_std,
             hold_time: c.hold_time,
+            regression_tau: c.regression_tau,
+            baseline_time: c.baseline_time,
         },
         PayloadLimits {
             mass_rate: c.mass_rate,
@@ -92,6 +98,8 @@ pub(crate) fn default_payload_config() -> AermanPayloadConfig {
         min_mass: l.min_mass,
         use_moment: u32::from(c.use_moment),
         reserved: 0,
+        regression_tau: c.regression_tau,
+        baseline_time: c.baseline_time,
     }
 }
 
@@ -138,6 +146,8 @@ pub const AERMAN_PAYLOAD_STATUS_NO_SPECIFIC_FORCE: u32 = PayloadStatus::NO_SPECI
 pub const AERMAN_PAYLOAD_STATUS_NO_ROTOR_SPEEDS: u32 = PayloadStatus::NO_ROTOR_SPEEDS;
 /// The first update only primes the differences; unchanged.
 pub const AERMAN_PAYLOAD_STATUS_PRIMING: u32 = PayloadStatus::PRIMING;
+/// The update went to the model-error baseline (`baseline_time`); unchanged.
+pub const AERMAN_PAYLOAD_STATUS_BASELINE: u32 = PayloadStatus::BASELINE;
 
 fn estimate_out(e: &PayloadEstimate) -> AermanPayloadEstimate {
     let (error_input, error_kind) = match e.error {

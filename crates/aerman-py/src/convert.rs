@@ -232,6 +232,8 @@ pub fn option_name(o: ConfigOption) -> &'static str {
         ConfigOption::PayloadMassStd => "payload.mass_std",
         ConfigOption::PayloadComStd => "payload.com_std",
         ConfigOption::PayloadHoldTime => "payload.hold_time",
+        ConfigOption::PayloadRegressionTau => "payload.regression_tau",
+        ConfigOption::PayloadBaselineTime => "payload.baseline_time",
         ConfigOption::PayloadLink => "link",
         ConfigOption::PayloadMassRate => "payload.mass_rate",
         ConfigOption::PayloadMomentRate => "payload.moment_rate",

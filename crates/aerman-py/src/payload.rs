@@ -73,6 +73,8 @@ pub fn options_from_dict(
             "mass_std" => &mut c.mass_std,
             "com_std" => &mut c.com_std,
             "hold_time" => &mut c.hold_time,
+            "regression_tau" => &mut c.regression_tau,
+            "baseline_time" => &mut c.baseline_time,
             "mass_rate" => &mut l.mass_rate,
             "moment_rate" => &mut l.moment_rate,
             "max_mass_fraction" => &mut l.max_mass_fraction,
@@ -82,7 +84,7 @@ pub fn options_from_dict(
                 return Err(PyTypeError::new_err(format!(
                     "unknown payload option {other:?} (known: window, force_noise, \
                      moment_noise, use_moment, rate_tau, mass_std, com_std, hold_time, \
-                     mass_rate, moment_rate, max_mass_fraction, max_radius, min_mass)"
+                     regression_tau, baseline_time, mass_rate, moment_rate, max_mass_fraction, max_radius, min_mass)"
                 )))
             }
         };
@@ -218,7 +220,7 @@ impl PyPayloadEstimator {
     #[new]
     #[pyo3(signature = (model, dt=0.001, link=None, *, window=2.0, force_noise=0.5,
         moment_noise=0.05, use_moment=true, rate_tau=0.0, mass_std=0.005, com_std=0.005,
-        hold_time=0.5))]
+        hold_time=0.5, regression_tau=0.05, baseline_time=0.0))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         model: &Bound<'_, PyAny>,
@@ -232,6 +234,8 @@ impl PyPayloadEstimator {
         mass_std: f64,
         com_std: f64,
         hold_time: f64,
+        regression_tau: f64,
+        baseline_time: f64,
     ) -> PyResult<Self> {
         let m = core_model(model)?;
         let cfg = PayloadConfig {
@@ -243,6 +247,8 @@ impl PyPayloadEstimator {
             mass_std,
             com_std,
             hold_time,
+            regression_tau,
+            baseline_time,
         };
         let link = link_arg(link).map_err(|_| {
             err_config(aerman_core::ConfigError::new(

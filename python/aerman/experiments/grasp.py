@@ -60,11 +60,18 @@ CONTROLLERS: dict[str, tuple[bool, bool, bool, bool]] = {
     "oracle+dob": (True, False, True, True),
     "identify-host+dob": (True, True, False, True),
 }
-#: The host loop's estimator options (docs/grasp.md#host): forgetting window (s),
-#: ω̇ and q̈ from 20 ms filtered differences (s), force and moment row noises (N, N m).
-HOST_WINDOW, HOST_RATE_TAU, HOST_FORCE_NOISE, HOST_MOMENT_NOISE = 5.0, 0.02, 1.0, 0.5
-#: The host loop's convergence criterion: σ(m) <= 10 g and σ(c) <= 2 cm per component.
-HOST_MASS_STD, HOST_COM_STD = 0.01, 0.02
+#: The payload estimator's options of (c) and of the host loop, the same for both
+#: (docs/grasp.md#flown): the core's defaults, with the model-error baseline over the
+#: first ``BASELINE_FRACTION`` of the hover before the grasp
+#: (docs/derivations.md#payload).
+BASELINE_FRACTION = 0.5
+
+
+def payload_options(t_grasp: float) -> dict[str, float]:
+    """The estimator's options for a grasp at ``t_grasp`` s."""
+    return {"baseline_time": BASELINE_FRACTION * t_grasp}
+
+
 #: Identification by the host loop (:class:`HostIdentifier`) instead of the controller's own.
 HOST = frozenset({"identify-host", "identify-host+dob"})
 #: Targets (docs/grasp.md#targets).
@@ -146,20 +153,25 @@ def _plant_and_controller(job: Job) -> tuple[Any, Any, HostIdentifier | None, in
         plant = Plant(base, dt=DT, noise=noise, seed=NOISE_SEED)
         latency = 0
     opts: dict[str, Any] = {"compensate": comp, "exact": True, "reject_unmodelled": dob}
+    if job.realistic:
+        # The lagged plant's default (docs/reality.md#tried): the late ω̇_b estimate is
+        # left to the attitude loop; cancelling it loses the oracle at 0.3 kg.
+        opts["compensate_angular_acceleration"] = False
     host = None
     if ident and job.controller not in HOST:
-        ctrl = _core.Controller(nominal, job.K, dt=DT, identify_payload=True, **opts, **kw)
+        ctrl = _core.Controller(
+            nominal,
+            job.K,
+            dt=DT,
+            identify_payload=True,
+            payload=payload_options(job.t_grasp),
+            **opts,
+            **kw,
+        )
         return plant, ctrl, host, latency
     if ident:
         est = _core.PayloadEstimator(
-            nominal,
-            dt=DT,
-            window=HOST_WINDOW,
-            rate_tau=HOST_RATE_TAU,
-            force_noise=HOST_FORCE_NOISE,
-            moment_noise=HOST_MOMENT_NOISE,
-            mass_std=HOST_MASS_STD,
-            com_std=HOST_COM_STD,
+            nominal, dt=DT, baseline_time=payload_options(job.t_grasp)["baseline_time"]
         )
         host = HostIdentifier(est)
     return plant, _core.Controller(nominal, job.K, dt=DT, **opts, **kw), host, latency
@@ -167,12 +179,12 @@ def _plant_and_controller(job: Job) -> tuple[Any, Any, HostIdentifier | None, in
 
 class HostIdentifier:
     """(c) in the flight loop instead of ``identify_payload``: a
-    :class:`aerman.PayloadEstimator` (options ``HOST_*``) beside the controller,
-    fed the same measurements and the controller's predicted delivered rotor
-    speeds, restarted when the gripper closes (an event the vehicle knows) and
-    whenever its mass leaves [−0.5, 2] kg; every ``APPLY_EVERY`` steps a
-    converged estimate with mass in [0, 2] kg and |c| <= 0.5 m is applied by
-    ``Controller.set_payload`` (docs/grasp.md#host)."""
+    :class:`aerman.PayloadEstimator` with the options of (c) (:func:`payload_options`)
+    beside the controller, fed the same measurements and the controller's
+    predicted delivered rotor speeds, restarted whenever its mass leaves
+    [−0.5, 2] kg; every ``APPLY_EVERY`` steps a converged estimate with mass in
+    [0, 2] kg and |c| <= 0.5 m is applied by ``Controller.set_payload``
+    (docs/grasp.md#host)."""
 
     APPLY_EVERY = 10
 
@@ -222,8 +234,6 @@ def fly(job: Job) -> Flight:
             plant.grasp(mass, com)
             if oracle:
                 ctrl.set_payload(mass, com)
-            if host is not None:
-                host.est.reset()
             grasped = True
         s = delay(state)
         if host is not None and ctrl.last is not None:

@@ -91,22 +91,28 @@ impl Controller {
     pub(super) fn identify(
         &mut self,
         m: &Measurement,
-        est: &Estimate,
+        _est: &Estimate,
         trig: &EulerTrig,
         status: &mut ControlStatus,
     ) {
         let (Some(f), Some(speeds)) = (m.specific_force_b, m.rotor_speeds) else {
             return;
         };
+        // ω̇_b and q̈ differenced from the measurement (the estimator's are
+        // smoothed, and their lag biases the regression), a known q̈ as it is.
+        let Some((wd, qdd_diff)) = self.payload.differences(&m.omega_b, &m.qd) else {
+            return;
+        };
+        let qdd = m.qdd.unwrap_or(qdd_diff);
         let n = self.estimator.model().n_links();
         let inp = PayloadInputs {
             rot_nb: trig.rotation(),
             omega_b: m.omega_b,
-            omega_dot_b: est.omega_dot_b,
+            omega_dot_b: wd,
             specific_force_b: f,
             q: joints(&m.q, n),
             qd: joints(&m.qd, n),
-            qdd: joints(&est.qdd, n),
+            qdd: joints(&qdd, n),
             rotor_speeds: speeds,
         };
         let mut kin = ArmKinematics::default();

@@ -25,7 +25,7 @@ use crate::allocation::{Allocator, RotorVec, MAX_ROTORS};
 use crate::arm::ArmKinematics;
 use crate::error::{ConfigError, ConfigOption, ErrorKind, InputError};
 use crate::estimator::{joints, JointVec, Measurement};
-use crate::filter::FilteredRate;
+use crate::filter::{FilteredRate, LowPass};
 use crate::inertia::InertiaParams;
 use crate::model::Model;
 use crate::rotation::EulerTrig;
@@ -50,6 +50,12 @@ pub const COM_MASS_FLOOR: Real = 0.01;
 /// at the estimate (`regressor::LinkMotion::moment_quadratic`).
 pub const PSEUDO_MAX_RADIUS: Real = 1.0;
 
+/// Default [`PayloadConfig::regression_tau`], s.
+pub const REGRESSION_TAU: Real = 0.05;
+
+/// Residual rows `(force N, moment N m)` in Σ_B.
+pub type Rows = SVector<Real, 6>;
+
 /// Options of the payload estimator, validated by
 /// [`PayloadConfig::validate`].
 #[repr(C)]
@@ -66,7 +72,8 @@ pub struct PayloadConfig {
     /// horizontal projection at hover); `false` = force rows only.
     pub use_moment: bool,
     /// Time constant of the filtered differences giving `ω̇_b` and `q̈`
-    /// ([`PayloadEstimator`] only), s, ≥ 0 (0 = backward differences).
+    /// (from the gyro and `q̇`; a known `q̈` is used as it is), s, ≥ 0
+    /// (0 = backward differences).
     pub rate_tau: Real,
     /// Convergence: `σ(m_p)` at most this, kg, > 0.
     pub mass_std: Real,
@@ -74,6 +81,15 @@ pub struct PayloadConfig {
     pub com_std: Real,
     /// Convergence: both criteria held for this long, s, ≥ 0.
     pub hold_time: Real,
+    /// Filtered regression, s, ≥ 0: the residual and every regressor column
+    /// go through the same first-order low-pass of this time constant before
+    /// the update (0 = the rows as they are; `docs/derivations.md#payload`).
+    pub regression_tau: Real,
+    /// Model-error baseline, s, ≥ 0 (0 = none): for this long after the
+    /// start (or a reset) there is no payload; the mean residual is then
+    /// kept as the model's error (a thrust scale and a constant wrench) and
+    /// taken off every later residual (`docs/derivations.md#payload`).
+    pub baseline_time: Real,
 }
 
 impl Default for PayloadConfig {
@@ -89,6 +105,8 @@ impl Default for PayloadConfig {
             mass_std: 0.005,
             com_std: 0.005,
             hold_time: 0.5,
+            regression_tau: REGRESSION_TAU,
+            baseline_time: 0.0,
         }
     }
 }
@@ -105,6 +123,12 @@ impl PayloadConfig {
             (ConfigOption::PayloadMassStd, self.mass_std, true),
             (ConfigOption::PayloadComStd, self.com_std, true),
             (ConfigOption::PayloadHoldTime, self.hold_time, false),
+            (
+                ConfigOption::PayloadRegressionTau,
+                self.regression_tau,
+                false,
+            ),
+            (ConfigOption::PayloadBaselineTime, self.baseline_time, false),
         ] {
             if !v.is_finite() {
                 return Err(ConfigError::new(option, ErrorKind::NonFinite));
@@ -210,14 +234,18 @@ impl PayloadStatus {
     pub const NO_ROTOR_SPEEDS: u32 = 1 << 4;
     /// The first update only primes the differences; unchanged.
     pub const PRIMING: u32 = 1 << 5;
+    /// The update went to the model-error baseline
+    /// (`PayloadConfig::baseline_time`); θ is unchanged.
+    pub const BASELINE: u32 = 1 << 6;
     /// Every bit with its name, in bit order.
-    pub const NAMES: [(u32, &'static str); 6] = [
+    pub const NAMES: [(u32, &'static str); 7] = [
         (Self::INPUT_REJECTED, "input_rejected"),
         (Self::GIMBAL_LOCK, "gimbal_lock"),
         (Self::NUMERIC_FAULT, "numeric_fault"),
         (Self::NO_SPECIFIC_FORCE, "no_specific_force"),
         (Self::NO_ROTOR_SPEEDS, "no_rotor_speeds"),
         (Self::PRIMING, "priming"),
+        (Self::BASELINE, "baseline"),
     ];
     /// True when `bit` is set.
     pub fn has(&self, bit: u32) -> bool {
@@ -278,7 +306,9 @@ pub struct PayloadInputs<'a> {
     pub rotor_speeds: [Real; MAX_ROTORS],
 }
 
-/// `θ`, its covariance and the convergence clock.
+/// `θ`, its covariance and the convergence clock; the filtered
+/// differences for `ω̇_b`, `q̈`, the filtered regression's low-passes and
+/// the model-error baseline.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PayloadFilter {
     cfg: PayloadConfig,
@@ -288,6 +318,45 @@ pub struct PayloadFilter {
     theta: Theta,
     p: Mat4,
     held: Real,
+    omega_rate: FilteredRate<Vec3>,
+    qd_rate: FilteredRate<SVector<Real, MAX_LINKS>>,
+    rows_lp: LowPass<Rows>,
+    phi_lp: LowPass<Regressor>,
+    baseline: Baseline,
+    primed: bool,
+}
+
+/// The model error seen before any payload: the mean residual `ȳ` and
+/// rotor wrench `w̄` over the baseline time, then the thrust scale
+/// `κ = ȳ_Fz / w̄_Fz` and the constant wrench `b = ȳ − κ w̄`
+/// (`docs/derivations.md#payload`).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+struct Baseline {
+    samples: u32,
+    mean_rows: Rows,
+    mean_wrench: Rows,
+    kappa: Real,
+    bias: Rows,
+}
+
+impl Baseline {
+    fn add(&mut self, y: &Rows, w: &Rows) {
+        self.samples = self.samples.saturating_add(1);
+        let n = self.samples as Real;
+        self.mean_rows += (y - self.mean_rows) / n;
+        self.mean_wrench += (w - self.mean_wrench) / n;
+        let wz = self.mean_wrench.z;
+        self.kappa = if math::abs(wz) > Real::EPSILON {
+            self.mean_rows.z / wz
+        } else {
+            0.0
+        };
+        self.bias = self.mean_rows - self.mean_wrench * self.kappa;
+    }
+    /// The model error's part of a residual whose rotor wrench is `w`.
+    fn error(&self, w: &Rows) -> Rows {
+        self.bias + w * self.kappa
+    }
 }
 
 fn prior() -> Mat4 {
@@ -319,14 +388,43 @@ impl PayloadFilter {
             theta: Theta::zeros(),
             p: prior(),
             held: 0.0,
+            omega_rate: FilteredRate::new(cfg.rate_tau, dt, Vec3::zeros()),
+            qd_rate: FilteredRate::new(cfg.rate_tau, dt, SVector::zeros()),
+            rows_lp: LowPass::new(cfg.regression_tau, dt),
+            phi_lp: LowPass::new(cfg.regression_tau, dt),
+            baseline: Baseline::default(),
+            primed: false,
         })
     }
 
-    /// Back to the prior: no payload, prior covariance.
+    /// Back to the prior: no payload, prior covariance; the differences,
+    /// the low-passes and the baseline start afresh.
     pub fn reset(&mut self) {
         self.theta = Theta::zeros();
         self.p = prior();
         self.held = 0.0;
+        self.omega_rate.reset();
+        self.qd_rate.reset();
+        self.rows_lp.reset(None);
+        self.phi_lp.reset(None);
+        self.baseline = Baseline::default();
+        self.primed = false;
+    }
+
+    /// `ω̇_b` and `q̈` (rad/s², all joint slots) by the filtered differences
+    /// of `ω_b` and `q̇` (time constant `rate_tau`); `None` at the first
+    /// call after a reset (no difference yet).
+    pub fn differences(&mut self, omega_b: &Vec3, qd: &JointVec) -> Option<(Vec3, JointVec)> {
+        let primed = self.primed;
+        self.primed = true;
+        let wd = self.omega_rate.update(*omega_b);
+        let qdd = self.qd_rate.update(SVector::<Real, MAX_LINKS>::from(*qd));
+        primed.then_some((wd, qdd.into()))
+    }
+
+    /// True while the updates go to the model-error baseline.
+    fn in_baseline(&self) -> bool {
+        (self.baseline.samples as Real) * self.dt < self.cfg.baseline_time
     }
     /// The holding link, 0-based.
     pub fn link(&self) -> usize {
@@ -414,9 +512,23 @@ impl PayloadFilter {
         y.fixed_rows_mut::<3>(0).copy_from(&yf);
         y.fixed_rows_mut::<3>(3).copy_from(&yt);
         y += shift;
-        if !all_finite(y.as_slice()) || !all_finite(phi.as_slice()) {
+        let mut w = Rows::zeros();
+        w.z = -wr.thrust;
+        w.fixed_rows_mut::<3>(3).copy_from(&wr.torque_b);
+        if !all_finite(y.as_slice()) || !all_finite(phi.as_slice()) || !all_finite(w.as_slice()) {
             return fault(self);
         }
+        if self.in_baseline() {
+            self.baseline.add(&y, &w);
+            return self.estimate(PayloadStatus(PayloadStatus::BASELINE), None);
+        }
+        if self.cfg.baseline_time > 0.0 {
+            y -= self.baseline.error(&w);
+        }
+        // The same low-pass on both sides: y = Φ θ holds for the filtered
+        // rows as well (θ constant), with the noise of both averaged.
+        let y = self.rows_lp.update(y);
+        let phi = self.phi_lp.update(phi);
         let rows = if self.cfg.use_moment { 6 } else { 3 };
         let (rf, rt) = (
             self.cfg.force_noise * self.cfg.force_noise,
@@ -467,10 +579,7 @@ pub struct PayloadEstimator {
     model: Model,
     allocator: Allocator,
     filter: PayloadFilter,
-    omega_rate: FilteredRate<Vec3>,
-    qd_rate: FilteredRate<SVector<Real, MAX_LINKS>>,
     rotor_speeds: Option<[Real; MAX_ROTORS]>,
-    primed: bool,
 }
 
 impl PayloadEstimator {
@@ -487,10 +596,7 @@ impl PayloadEstimator {
             model: *model,
             allocator: Allocator::new(model.rotors()),
             filter,
-            omega_rate: FilteredRate::new(cfg.rate_tau, dt, Vec3::zeros()),
-            qd_rate: FilteredRate::new(cfg.rate_tau, dt, SVector::zeros()),
             rotor_speeds: None,
-            primed: false,
         })
     }
 
@@ -505,10 +611,7 @@ impl PayloadEstimator {
     /// Back to the prior; the differences start afresh.
     pub fn reset(&mut self) {
         self.filter.reset();
-        self.omega_rate.reset();
-        self.qd_rate.reset();
         self.rotor_speeds = None;
-        self.primed = false;
     }
 
     /// One update. `meas.specific_force_b` is required; without
@@ -534,13 +637,9 @@ impl PayloadEstimator {
         if meas.rotor_speeds.is_some() {
             self.rotor_speeds = meas.rotor_speeds;
         }
-        let wd = self.omega_rate.update(meas.omega_b);
-        let qd_vec = SVector::<Real, MAX_LINKS>::from(meas.qd);
-        let qdd_diff: JointVec = self.qd_rate.update(qd_vec).into();
-        if !self.primed {
-            self.primed = true;
+        let Some((wd, qdd_diff)) = self.filter.differences(&meas.omega_b, &meas.qd) else {
             return flag(self, PayloadStatus::PRIMING, None);
-        }
+        };
         let Some(speeds) = self.rotor_speeds else {
             return flag(self, PayloadStatus::NO_ROTOR_SPEEDS, None);
         };

@@ -186,7 +186,7 @@ fn run(model: &Model, data: &[Measurement]) -> PayloadEstimate {
     last.unwrap()
 }
 
-/// No payload, arm moving: the mass stays at zero. Measured |m| ≤ 1.6e-5 kg
+/// No payload, arm moving: the mass stays at zero. Measured |m| ≤ 1.7e-5 kg
 /// over the flight (backward differences of ω); the bar is 0.01 kg.
 #[test]
 fn no_payload_stays_at_zero() {
@@ -197,6 +197,7 @@ fn no_payload_stays_at_zero() {
         let e = est.update(d);
         assert!(e.mass.abs() < 0.01, "{}", e.mass);
     }
+
     assert!(
         est.filter()
             .estimate(PayloadStatus::default(), None)
@@ -216,7 +217,7 @@ fn payload_converges_on_exact_data() {
     ] {
         let truth = m.with_payload(mass, &com, None).unwrap();
         let e = run(&m, &flight(&truth, 1e-3, 8000, true, known));
-        // Measured (f64): 1.1e-5 kg and 3.8e-5 m; the tight bars hold 3x that.
+        // Measured (f64): 8.2e-6 kg and 4.5e-5 m; the tight bars hold 2.5x that.
         if Real::EPSILON < 1e-10 {
             assert!((e.mass - mass).abs() < 3e-5, "mass {}", e.mass);
             assert!((e.com - com).norm() < 1.2e-4, "com {}", e.com);
@@ -298,13 +299,15 @@ fn options_are_validated() {
 }
 
 /// Noisy sensors (gyro 3 mrad/s, accelerometer 0.05 m/s², uniform white)
-/// and no payload: with `rate_tau` 0.02 s the mass stays within 0.04 kg
-/// (the prior's first second) and 1 g after 2 s (measured 0.038 kg and
-/// 0.96 g; bars 0.08 kg and 5 g). Backward differences (`rate_tau` 0) of
-/// such a gyro give `ω̇` noise of ~4 rad/s² and a mass off by 0.6 kg
-/// (measured): noisy rates need `rate_tau`. The quadratic moment term at a
-/// small noisy mass once fed `s/m` back and diverged to 1e107 kg; it is
-/// left out below `COM_MASS_FLOOR`.
+/// and no payload. Backward differences of such a gyro give `ω̇` noise of
+/// ~4 rad/s²; regressed sample by sample they put the mass 0.49 kg off at
+/// the end (measured, `regression_tau` 0; asserted > 0.2 kg). The defaults
+/// (backward differences, the filtered regression) keep it within 0.12 kg
+/// over the flight (the prior's first second) and 5.0 g after 2 s (bars
+/// 0.25 kg, 10 g); `rate_tau` 0.02 s with the filtered regression within
+/// 0.025 kg and 1.7 g (bars 0.05 kg, 3.5 g). The quadratic moment term
+/// at a small noisy mass once fed `s/m` back and diverged to 1e107 kg; it
+/// is left out below `COM_MASS_FLOOR`.
 #[test]
 fn noisy_data_without_a_payload_stays_bounded() {
     let m = paper_model();
@@ -316,19 +319,84 @@ fn noisy_data_without_a_payload_stays_bounded() {
             *f += g.vec(0.05 * 1.7);
         }
     }
-    let cfg = PayloadConfig {
-        rate_tau: 0.02,
+    // (rate_tau, bar over the flight kg, bar after 2 s kg)
+    for (rate_tau, bar, late_bar) in [(0.0, 0.25, 0.01), (0.02, 0.05, 3.5e-3)] {
+        let cfg = PayloadConfig {
+            rate_tau,
+            ..PayloadConfig::default()
+        };
+        let mut est = PayloadEstimator::new(&m, 1e-3, None, cfg).unwrap();
+        let (mut worst, mut late): (Real, Real) = (0.0, 0.0);
+        for (k, d) in data.iter().enumerate() {
+            let e = est.update(d);
+            assert!(e.theta.iter().all(|v| v.is_finite()));
+            worst = worst.max(e.mass.abs());
+            if k > 2000 {
+                late = late.max(e.mass.abs());
+            }
+        }
+        assert!(worst < bar && late < late_bar, "{rate_tau}: {worst} {late}");
+    }
+    let raw = PayloadConfig {
+        regression_tau: 0.0,
         ..PayloadConfig::default()
     };
-    let mut est = PayloadEstimator::new(&m, 1e-3, None, cfg).unwrap();
-    let (mut worst, mut late): (Real, Real) = (0.0, 0.0);
-    for (k, d) in data.iter().enumerate() {
-        let e = est.update(d);
-        assert!(e.theta.iter().all(|v| v.is_finite()));
-        worst = worst.max(e.mass.abs());
-        if k > 2000 {
-            late = late.max(e.mass.abs());
-        }
-    }
-    assert!(worst < 0.08 && late < 5e-3, "{worst} {late}");
+    let mut est = PayloadEstimator::new(&m, 1e-3, None, raw).unwrap();
+    let e = data.iter().map(|d| est.update(d)).last().unwrap();
+    assert!(e.mass.abs() > 0.2, "{}", e.mass);
+}
+
+/// `model` with its thrust and torque coefficients scaled by `scale`.
+fn with_rotor_scale(model: &Model, scale: Real) -> Model {
+    let r = model.rotors();
+    let rotors = crate::RotorParams {
+        thrust_coeff: r.thrust_coeff * scale,
+        torque_coeff: r.torque_coeff * scale,
+        ..*r
+    };
+    let (p, rot) = (*model.base_position_b(), *model.base_rotation_b());
+    Model::new(model.gravity(), *model.uav(), rotors, p, rot, model.links()).unwrap()
+}
+
+/// A truth whose rotors give 6 % less thrust than the model's, no payload
+/// for the first 3 s, then 0.2 kg grasped, the arm moving throughout. The
+/// estimator told nothing reads the thrust deficit as payload; with the
+/// model-error baseline over the first 2 s (`baseline_time`) it identifies
+/// the payload (measured, f64, 9 s after the grasp: mass 0.5 g off, CoM
+/// 1.0 mm off, what the forgetting has left of the time before the grasp;
+/// bars 2 % and 2 mm). Without the baseline the mass is 0.26 kg off
+/// (asserted > 0.1 kg).
+#[test]
+fn a_baseline_takes_a_thrust_error_off_the_payload() {
+    let m = paper_model();
+    let (mass, com) = (0.2, Vec3::new(0.03, 0.02, 0.0));
+    let weak = with_rotor_scale(&m, 0.94);
+    let before = flight(&weak, 1e-3, 12000, true, true);
+    let after = flight(
+        &weak.with_payload(mass, &com, None).unwrap(),
+        1e-3,
+        12000,
+        true,
+        true,
+    );
+    let data: Vec<Measurement> = before[..3000]
+        .iter()
+        .chain(&after[3000..])
+        .copied()
+        .collect();
+    let baseline = PayloadConfig {
+        baseline_time: 2.0,
+        ..PayloadConfig::default()
+    };
+    let mut est = PayloadEstimator::new(&m, 1e-3, None, baseline).unwrap();
+    let e = data.iter().map(|d| est.update(d)).last().unwrap();
+    assert!((e.mass - mass).abs() < 0.02 * mass, "mass {}", e.mass);
+    assert!((e.com - com).norm() < 2e-3, "com {}", e.com);
+    let plain = run(&m, &data);
+    assert!((plain.mass - mass).abs() > 0.1, "mass {}", plain.mass);
+    // During the baseline θ is held at the prior and the status says so.
+    let mut est = PayloadEstimator::new(&m, 1e-3, None, baseline).unwrap();
+    let e = data[..100].iter().map(|d| est.update(d)).last().unwrap();
+    assert!(e.status.has(PayloadStatus::BASELINE));
+    assert_eq!(e.theta, Theta::zeros());
 }
