@@ -124,6 +124,17 @@ fn fly(truth: &Model, identify: bool, seconds: Real, tail: Real) -> Flight {
 }
 
 fn fly_with(truth: &Model, cfg: ControllerConfig, seconds: Real, tail: Real) -> Flight {
+    fly_grasp(truth, (Real::INFINITY, truth), cfg, seconds, tail)
+}
+
+/// As [`fly_with`], the plant becoming `grasp.1` at `grasp.0` s.
+fn fly_grasp(
+    truth: &Model,
+    grasp: (Real, &Model),
+    cfg: ControllerConfig,
+    seconds: Real,
+    tail: Real,
+) -> Flight {
     let mut c = Controller::new(&paper_model(), &pd_gains(), cfg).expect("controller");
     let mut plant = Plant {
         model: *truth,
@@ -141,6 +152,10 @@ fn fly_with(truth: &Model, cfg: ControllerConfig, seconds: Real, tail: Real) -> 
     let from = ((seconds - tail) / DT) as usize;
     let (mut sum, mut count, mut rejected) = (0.0, 0usize, 0usize);
     for k in 0..steps {
+        if plant.t >= grasp.0 - 0.5 * DT && plant.model != *grasp.1 {
+            plant.model = *grasp.1;
+            plant.alloc = Allocator::new(grasp.1.rotors());
+        }
         let out = c.step(&plant.measurement(), &Setpoint::default());
         let bad = ControlStatus::INPUT_REJECTED
             | ControlStatus::NUMERIC_FAULT
@@ -163,9 +178,9 @@ fn fly_with(truth: &Model, cfg: ControllerConfig, seconds: Real, tail: Real) -> 
 }
 
 /// The payload of the grasp experiment's heaviest case, identified in the
-/// loop within 2 % and 2 mm after 12 s (measured: 1e-5 kg, 1.2e-4 m), and
+/// loop within 2 % and 2 mm after 12 s (measured: 1e-5 kg, 7.4e-5 m), and
 /// the mean horizontal error over the last 4 s at most 0.3 × that with the
-/// nominal model (measured 5.1 mm against 31.4 mm, 0.16 ×).
+/// nominal model (measured 5.2 mm against 31.4 mm, 0.16 ×).
 #[test]
 fn a_payload_is_identified_and_applied_in_the_loop() {
     let (mass, com) = (0.3, Vec3::new(0.04, -0.02, 0.01));
@@ -235,4 +250,46 @@ fn without_a_payload_identification_changes_nothing_that_matters() {
         on.mean_xy,
         off.mean_xy
     );
+}
+
+/// The truth's rotors give 6 % less thrust than the model's; 0.3 kg is
+/// grasped at 3 s. With the model-error baseline over the first 2 s the
+/// controller identifies the payload in the loop (measured 12 s after the
+/// grasp: 2.5e-5 kg and 0.76 mm off; bars 2 % and 2 mm); without it the
+/// estimate is 0.61 kg, the thrust deficit read as payload (asserted
+/// > 0.1 kg off).
+#[test]
+fn a_baseline_keeps_a_thrust_error_out_of_the_payload_in_the_loop() {
+    let nominal = paper_model();
+    let r = nominal.rotors();
+    let rotors = aerman_core::RotorParams {
+        thrust_coeff: r.thrust_coeff * 0.94,
+        torque_coeff: r.torque_coeff * 0.94,
+        ..*r
+    };
+    let (p, rot) = (*nominal.base_position_b(), *nominal.base_rotation_b());
+    let weak = Model::new(
+        nominal.gravity(),
+        *nominal.uav(),
+        rotors,
+        p,
+        rot,
+        nominal.links(),
+    )
+    .expect("model");
+    let (mass, com) = (0.3, Vec3::new(0.04, -0.02, 0.01));
+    let held = weak.with_payload(mass, &com, None).expect("payload");
+    let mut cfg = ControllerConfig {
+        identify_payload: true,
+        ..ControllerConfig::default()
+    };
+    cfg.payload.baseline_time = 2.0;
+    let f = fly_grasp(&weak, (3.0, &held), cfg, 15.0, 4.0);
+    let e = f.controller.payload_estimate();
+    assert!((e.mass - mass).abs() < 0.02 * mass, "mass {}", e.mass);
+    assert!((e.com - com).norm() < 2e-3, "com {:?}", e.com);
+    cfg.payload.baseline_time = 0.0;
+    let plain = fly_grasp(&weak, (3.0, &held), cfg, 15.0, 4.0);
+    let e = plain.controller.payload_estimate();
+    assert!((e.mass - mass).abs() > 0.1, "mass {}", e.mass);
 }
