@@ -13,10 +13,14 @@ with the true payload from the grasp on (``Controller.set_payload``); and,
 to show the difference, ``nominal+dob``: (b) with the disturbance
 observer's bias states (``reject_unmodelled=True``), which lump the payload
 into a bias, and the same observer added to (c) and (d).  All keep the
-controller's defaults for integral action.  Sensors: the hover experiment's noise profile, or with
-``realistic`` the default case of docs/reality.md (its builders are
-reused).  Flights run on two worker processes; every output is written
-atomically.  Over 400 lines because the flight loop, the host identification loop, the
+controller's defaults for integral action.  (c) and its host-loop twin use the
+estimator's defaults and the model-error baseline over the first half of the
+hover before the grasp (:func:`payload_options`).  Sensors: the hover
+experiment's noise profile, or with ``realistic`` the default case of
+docs/reality.md (its builders are reused; every controller there leaves the
+ω̇_b terms to the attitude loop, the lagged plant's default).  Flights run on
+two worker processes; every output is written atomically.  Over 400 lines
+because the flight loop, the host identification loop, the
 statistics, the targets and the outputs are one experiment's definition,
 read together; the figures are in :mod:`.grasp_figures`.
 """
