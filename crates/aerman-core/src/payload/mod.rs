@@ -5,19 +5,25 @@
 //! given the kinematics ([`regressor`]); `θ` is estimated by a Kalman
 //! filter of a constant with exponential forgetting (a recursive least
 //! squares), six scalar Joseph-form updates per step (force in Σ_B, then
-//! the moment about O), the covariance bounded by its prior.
+//! the moment about O), the covariance bounded by its prior; residual and
+//! regressor go through the same low-pass first (a filtered regression),
+//! and an optional baseline takes the empty hover's model error off.
 //!
-//! - [`PayloadFilter`]: `θ`, its covariance and the convergence clock; no
-//!   model (the controller runs it on its own model).
-//! - [`PayloadEstimator`]: a model, the filter and the filtered differences
-//!   that give `ω̇_b` and `q̈` from the measurements.
+//! - [`PayloadFilter`]: `θ`, its covariance, the convergence clock, the
+//!   differences that give `ω̇_b` and `q̈`, the low-passes and the baseline;
+//!   no model (the controller runs it on its own model).
+//! - [`PayloadEstimator`]: a model and the filter, on measurements.
 //!
-//! Over 400 lines with its options, their validation and the estimate
-//! type documented field by field; the physics is in `regressor.rs`, the
-//! tests in `tests.rs`.
+//! Over 400 lines with the filter's steps (forgetting, the filtered
+//! regression, the model-error baseline, the updates) and the estimate type
+//! documented field by field; the options are in `config.rs`, the physics
+//! in `regressor.rs`, the tests in `tests.rs`.
 
+mod config;
 mod fold;
 pub mod regressor;
+
+pub use config::{PayloadConfig, PayloadLimits, REGRESSION_TAU};
 
 pub(crate) use fold::folded_link;
 
@@ -25,7 +31,7 @@ use crate::allocation::{Allocator, RotorVec, MAX_ROTORS};
 use crate::arm::ArmKinematics;
 use crate::error::{ConfigError, ConfigOption, ErrorKind, InputError};
 use crate::estimator::{joints, JointVec, Measurement};
-use crate::filter::FilteredRate;
+use crate::filter::{FilteredRate, LowPass};
 use crate::inertia::InertiaParams;
 use crate::model::Model;
 use crate::rotation::EulerTrig;
@@ -50,143 +56,8 @@ pub const COM_MASS_FLOOR: Real = 0.01;
 /// at the estimate (`regressor::LinkMotion::moment_quadratic`).
 pub const PSEUDO_MAX_RADIUS: Real = 1.0;
 
-/// Options of the payload estimator, validated by
-/// [`PayloadConfig::validate`].
-#[repr(C)]
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct PayloadConfig {
-    /// Forgetting time constant, s, > 0: per step the information is
-    /// multiplied by `λ = exp(−dt/window)`.
-    pub window: Real,
-    /// Standard deviation of a force row (N) per sample, > 0.
-    pub force_noise: Real,
-    /// Standard deviation of a moment row (N m) per sample, > 0.
-    pub moment_noise: Real,
-    /// Use the moment equation (gravity moment observes the CoM's
-    /// horizontal projection at hover); `false` = force rows only.
-    pub use_moment: bool,
-    /// Time constant of the filtered differences giving `ω̇_b` and `q̈`
-    /// ([`PayloadEstimator`] only), s, ≥ 0 (0 = backward differences).
-    pub rate_tau: Real,
-    /// Convergence: `σ(m_p)` at most this, kg, > 0.
-    pub mass_std: Real,
-    /// Convergence: every `σ(c_p)` component at most this, m, > 0.
-    pub com_std: Real,
-    /// Convergence: both criteria held for this long, s, ≥ 0.
-    pub hold_time: Real,
-}
-
-impl Default for PayloadConfig {
-    /// Window 2 s, force 0.5 N, moment 0.05 N m, moment rows on, backward
-    /// differences, converged at σ(m) ≤ 5 g and σ(c) ≤ 5 mm held 0.5 s.
-    fn default() -> Self {
-        Self {
-            window: 2.0,
-            force_noise: 0.5,
-            moment_noise: 0.05,
-            use_moment: true,
-            rate_tau: 0.0,
-            mass_std: 0.005,
-            com_std: 0.005,
-            hold_time: 0.5,
-        }
-    }
-}
-
-impl PayloadConfig {
-    /// Every option finite; `window`, the noises, `mass_std`, `com_std` > 0;
-    /// `rate_tau`, `hold_time` ≥ 0.
-    pub fn validate(&self) -> Result<(), ConfigError> {
-        for (option, v, strict) in [
-            (ConfigOption::PayloadWindow, self.window, true),
-            (ConfigOption::PayloadForceNoise, self.force_noise, true),
-            (ConfigOption::PayloadMomentNoise, self.moment_noise, true),
-            (ConfigOption::PayloadRateTau, self.rate_tau, false),
-            (ConfigOption::PayloadMassStd, self.mass_std, true),
-            (ConfigOption::PayloadComStd, self.com_std, true),
-            (ConfigOption::PayloadHoldTime, self.hold_time, false),
-        ] {
-            if !v.is_finite() {
-                return Err(ConfigError::new(option, ErrorKind::NonFinite));
-            }
-            if v < 0.0 || (strict && v == 0.0) {
-                return Err(ConfigError::new(option, ErrorKind::NotPositive));
-            }
-        }
-        Ok(())
-    }
-}
-
-/// How the controller applies converged estimates
-/// (`ControllerConfig::identify_payload`): the applied `θ` moves toward the
-/// estimate along a straight line in `θ` (so the CoM of a new payload is
-/// the estimate's from the start) at most `mass_rate` in `m_p` and
-/// `moment_rate` in each component of `m_p c_p`; an estimate outside the
-/// bounds is refused (`ControlStatus::PAYLOAD_REJECTED`).
-#[repr(C)]
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct PayloadLimits {
-    /// Largest rate of change of the applied `m_p`, kg/s, > 0.
-    pub mass_rate: Real,
-    /// Largest rate of change of each component of the applied
-    /// `m_p c_p`, kg m/s, > 0.
-    pub moment_rate: Real,
-    /// Largest `m_p` accepted, as a fraction of the nominal `m_s`, > 0.
-    pub max_mass_fraction: Real,
-    /// Largest `|c_p|` accepted (distance from the link frame's origin), m,
-    /// positive. A mass below `−mass_std` (significantly negative) is
-    /// refused too.
-    pub max_radius: Real,
-    /// Dead band, kg, ≥ 0: an accepted estimate below it is applied as no
-    /// payload (the nominal model), so that the estimator's error with no
-    /// payload never reaches the model.
-    pub min_mass: Real,
-}
-
-impl Default for PayloadLimits {
-    /// 0.2 kg/s, 0.02 kg m/s, half the vehicle's mass, 0.5 m, 0.02 kg.
-    fn default() -> Self {
-        Self {
-            mass_rate: 0.2,
-            moment_rate: 0.02,
-            max_mass_fraction: 0.5,
-            max_radius: 0.5,
-            min_mass: 0.02,
-        }
-    }
-}
-
-impl PayloadLimits {
-    /// Every limit finite and > 0 (`min_mass` ≥ 0).
-    pub fn validate(&self) -> Result<(), ConfigError> {
-        if !self.min_mass.is_finite() {
-            return Err(ConfigError::new(
-                ConfigOption::PayloadMinMass,
-                ErrorKind::NonFinite,
-            ));
-        }
-        if self.min_mass < 0.0 {
-            return Err(ConfigError::new(
-                ConfigOption::PayloadMinMass,
-                ErrorKind::NotPositive,
-            ));
-        }
-        for (option, v) in [
-            (ConfigOption::PayloadMassRate, self.mass_rate),
-            (ConfigOption::PayloadMomentRate, self.moment_rate),
-            (ConfigOption::PayloadMaxMassFraction, self.max_mass_fraction),
-            (ConfigOption::PayloadMaxRadius, self.max_radius),
-        ] {
-            if !v.is_finite() {
-                return Err(ConfigError::new(option, ErrorKind::NonFinite));
-            }
-            if v <= 0.0 {
-                return Err(ConfigError::new(option, ErrorKind::NotPositive));
-            }
-        }
-        Ok(())
-    }
-}
+/// Residual rows `(force N, moment N m)` in Σ_B.
+pub type Rows = SVector<Real, 6>;
 
 /// Status bits of one payload update (0 = applied).
 #[repr(transparent)]
@@ -210,14 +81,18 @@ impl PayloadStatus {
     pub const NO_ROTOR_SPEEDS: u32 = 1 << 4;
     /// The first update only primes the differences; unchanged.
     pub const PRIMING: u32 = 1 << 5;
+    /// The update went to the model-error baseline
+    /// (`PayloadConfig::baseline_time`); θ is unchanged.
+    pub const BASELINE: u32 = 1 << 6;
     /// Every bit with its name, in bit order.
-    pub const NAMES: [(u32, &'static str); 6] = [
+    pub const NAMES: [(u32, &'static str); 7] = [
         (Self::INPUT_REJECTED, "input_rejected"),
         (Self::GIMBAL_LOCK, "gimbal_lock"),
         (Self::NUMERIC_FAULT, "numeric_fault"),
         (Self::NO_SPECIFIC_FORCE, "no_specific_force"),
         (Self::NO_ROTOR_SPEEDS, "no_rotor_speeds"),
         (Self::PRIMING, "priming"),
+        (Self::BASELINE, "baseline"),
     ];
     /// True when `bit` is set.
     pub fn has(&self, bit: u32) -> bool {
@@ -278,7 +153,9 @@ pub struct PayloadInputs<'a> {
     pub rotor_speeds: [Real; MAX_ROTORS],
 }
 
-/// `θ`, its covariance and the convergence clock.
+/// `θ`, its covariance and the convergence clock; the filtered
+/// differences for `ω̇_b`, `q̈`, the filtered regression's low-passes and
+/// the model-error baseline.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PayloadFilter {
     cfg: PayloadConfig,
@@ -288,6 +165,45 @@ pub struct PayloadFilter {
     theta: Theta,
     p: Mat4,
     held: Real,
+    omega_rate: FilteredRate<Vec3>,
+    qd_rate: FilteredRate<SVector<Real, MAX_LINKS>>,
+    rows_lp: LowPass<Rows>,
+    phi_lp: LowPass<Regressor>,
+    baseline: Baseline,
+    primed: bool,
+}
+
+/// The model error seen before any payload: the mean residual `ȳ` and
+/// rotor wrench `w̄` over the baseline time, then the thrust scale
+/// `κ = ȳ_Fz / w̄_Fz` and the constant wrench `b = ȳ − κ w̄`
+/// (`docs/derivations.md#payload`).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+struct Baseline {
+    samples: u32,
+    mean_rows: Rows,
+    mean_wrench: Rows,
+    kappa: Real,
+    bias: Rows,
+}
+
+impl Baseline {
+    fn add(&mut self, y: &Rows, w: &Rows) {
+        self.samples = self.samples.saturating_add(1);
+        let n = self.samples as Real;
+        self.mean_rows += (y - self.mean_rows) / n;
+        self.mean_wrench += (w - self.mean_wrench) / n;
+        let wz = self.mean_wrench.z;
+        self.kappa = if math::abs(wz) > Real::EPSILON {
+            self.mean_rows.z / wz
+        } else {
+            0.0
+        };
+        self.bias = self.mean_rows - self.mean_wrench * self.kappa;
+    }
+    /// The model error's part of a residual whose rotor wrench is `w`.
+    fn error(&self, w: &Rows) -> Rows {
+        self.bias + w * self.kappa
+    }
 }
 
 fn prior() -> Mat4 {
@@ -319,14 +235,43 @@ impl PayloadFilter {
             theta: Theta::zeros(),
             p: prior(),
             held: 0.0,
+            omega_rate: FilteredRate::new(cfg.rate_tau, dt, Vec3::zeros()),
+            qd_rate: FilteredRate::new(cfg.rate_tau, dt, SVector::zeros()),
+            rows_lp: LowPass::new(cfg.regression_tau, dt),
+            phi_lp: LowPass::new(cfg.regression_tau, dt),
+            baseline: Baseline::default(),
+            primed: false,
         })
     }
 
-    /// Back to the prior: no payload, prior covariance.
+    /// Back to the prior: no payload, prior covariance; the differences,
+    /// the low-passes and the baseline start afresh.
     pub fn reset(&mut self) {
         self.theta = Theta::zeros();
         self.p = prior();
         self.held = 0.0;
+        self.omega_rate.reset();
+        self.qd_rate.reset();
+        self.rows_lp.reset(None);
+        self.phi_lp.reset(None);
+        self.baseline = Baseline::default();
+        self.primed = false;
+    }
+
+    /// `ω̇_b` and `q̈` (rad/s², all joint slots) by the filtered differences
+    /// of `ω_b` and `q̇` (time constant `rate_tau`); `None` at the first
+    /// call after a reset (no difference yet).
+    pub fn differences(&mut self, omega_b: &Vec3, qd: &JointVec) -> Option<(Vec3, JointVec)> {
+        let primed = self.primed;
+        self.primed = true;
+        let wd = self.omega_rate.update(*omega_b);
+        let qdd = self.qd_rate.update(SVector::<Real, MAX_LINKS>::from(*qd));
+        primed.then_some((wd, qdd.into()))
+    }
+
+    /// True while the updates go to the model-error baseline.
+    fn in_baseline(&self) -> bool {
+        (self.baseline.samples as Real) * self.dt < self.cfg.baseline_time
     }
     /// The holding link, 0-based.
     pub fn link(&self) -> usize {
@@ -414,9 +359,23 @@ impl PayloadFilter {
         y.fixed_rows_mut::<3>(0).copy_from(&yf);
         y.fixed_rows_mut::<3>(3).copy_from(&yt);
         y += shift;
-        if !all_finite(y.as_slice()) || !all_finite(phi.as_slice()) {
+        let mut w = Rows::zeros();
+        w.z = -wr.thrust;
+        w.fixed_rows_mut::<3>(3).copy_from(&wr.torque_b);
+        if !all_finite(y.as_slice()) || !all_finite(phi.as_slice()) || !all_finite(w.as_slice()) {
             return fault(self);
         }
+        if self.in_baseline() {
+            self.baseline.add(&y, &w);
+            return self.estimate(PayloadStatus(PayloadStatus::BASELINE), None);
+        }
+        if self.cfg.baseline_time > 0.0 {
+            y -= self.baseline.error(&w);
+        }
+        // The same low-pass on both sides: y = Φ θ holds for the filtered
+        // rows as well (θ constant), with the noise of both averaged.
+        let y = self.rows_lp.update(y);
+        let phi = self.phi_lp.update(phi);
         let rows = if self.cfg.use_moment { 6 } else { 3 };
         let (rf, rt) = (
             self.cfg.force_noise * self.cfg.force_noise,
@@ -467,10 +426,7 @@ pub struct PayloadEstimator {
     model: Model,
     allocator: Allocator,
     filter: PayloadFilter,
-    omega_rate: FilteredRate<Vec3>,
-    qd_rate: FilteredRate<SVector<Real, MAX_LINKS>>,
     rotor_speeds: Option<[Real; MAX_ROTORS]>,
-    primed: bool,
 }
 
 impl PayloadEstimator {
@@ -487,10 +443,7 @@ impl PayloadEstimator {
             model: *model,
             allocator: Allocator::new(model.rotors()),
             filter,
-            omega_rate: FilteredRate::new(cfg.rate_tau, dt, Vec3::zeros()),
-            qd_rate: FilteredRate::new(cfg.rate_tau, dt, SVector::zeros()),
             rotor_speeds: None,
-            primed: false,
         })
     }
 
@@ -505,10 +458,7 @@ impl PayloadEstimator {
     /// Back to the prior; the differences start afresh.
     pub fn reset(&mut self) {
         self.filter.reset();
-        self.omega_rate.reset();
-        self.qd_rate.reset();
         self.rotor_speeds = None;
-        self.primed = false;
     }
 
     /// One update. `meas.specific_force_b` is required; without
@@ -534,13 +484,9 @@ impl PayloadEstimator {
         if meas.rotor_speeds.is_some() {
             self.rotor_speeds = meas.rotor_speeds;
         }
-        let wd = self.omega_rate.update(meas.omega_b);
-        let qd_vec = SVector::<Real, MAX_LINKS>::from(meas.qd);
-        let qdd_diff: JointVec = self.qd_rate.update(qd_vec).into();
-        if !self.primed {
-            self.primed = true;
+        let Some((wd, qdd_diff)) = self.filter.differences(&meas.omega_b, &meas.qd) else {
             return flag(self, PayloadStatus::PRIMING, None);
-        }
+        };
         let Some(speeds) = self.rotor_speeds else {
             return flag(self, PayloadStatus::NO_ROTOR_SPEEDS, None);
         };
