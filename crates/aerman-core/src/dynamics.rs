@@ -48,7 +48,7 @@ pub fn model_accelerations(
     let mut rhs = SVector::<Real, 6>::zeros();
     rhs.fixed_rows_mut::<3>(0).copy_from(&rhs1);
     rhs.fixed_rows_mut::<3>(3).copy_from(&rhs2);
-    let sol = spatial_inertia(model, ip).cholesky()?.solve(&rhs);
+    let sol = crate::cholesky::solve(&spatial_inertia(model, ip), &rhs)?;
     let a_b: Vector3<Real> = sol.fixed_rows::<3>(0).into_owned();
     let wd_b: Vector3<Real> = sol.fixed_rows::<3>(3).into_owned();
     Some((rot_nb * a_b, wd_b))

@@ -25,6 +25,7 @@
 
 pub mod allocation;
 pub mod arm;
+mod cholesky;
 pub mod control;
 pub mod disturbance;
 pub mod dynamics;

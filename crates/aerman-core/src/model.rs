@@ -3,6 +3,7 @@
 //! joints, link inertias; `docs/platforms.md#joints`). Over 400 lines: its
 //! tests refuse each parameter in turn; the checks are ~150 lines.
 
+mod principal;
 mod rotors;
 
 use crate::error::{ErrorKind, Field, ModelError};
@@ -84,9 +85,10 @@ pub struct Model {
     mass_arm: Real,
 }
 
-/// Symmetric (to a relative 1e-9) and positive definite, with the triangle
-/// inequality of principal moments (checked as `tr(I) > 2 λ_max`, sufficient
-/// and necessary for a physical inertia).
+/// Symmetric (to `tol::RESIDUAL`, 1e-9 in f64) and positive definite, with
+/// the triangle inequality of principal moments (`tr(I) ≥ 2 λ_max` to the
+/// band `tol::TIGHT`: sufficient and necessary for a physical inertia),
+/// tested in closed form (`model/principal.rs`).
 fn check_inertia(i: &Mat3, field: Field, link: Option<usize>) -> Result<(), ModelError> {
     let mk = |kind| match link {
         Some(j) => ModelError::link(field, kind, j),
@@ -99,14 +101,7 @@ fn check_inertia(i: &Mat3, field: Field, link: Option<usize>) -> Result<(), Mode
     if (i - i.transpose()).amax() > crate::tol::RESIDUAL * scale {
         return Err(mk(ErrorKind::NotSymmetric));
     }
-    let sym = (i + i.transpose()) * 0.5;
-    let eig = sym.symmetric_eigenvalues();
-    let (mut lo, mut hi) = (Real::INFINITY, Real::NEG_INFINITY);
-    for v in eig.iter() {
-        lo = lo.min(*v);
-        hi = hi.max(*v);
-    }
-    if lo.is_nan() || lo <= 0.0 || sym.trace() < 2.0 * hi * (1.0 - crate::tol::TIGHT) {
+    if !principal::physical(&((i + i.transpose()) * 0.5)) {
         return Err(mk(ErrorKind::NotPositiveDefinite));
     }
     Ok(())

@@ -136,10 +136,9 @@ pub(super) fn min_norm_feasible(
                 }
             }
         }
-        let Some(ch) = g.cholesky() else {
+        let Some(lambda) = crate::cholesky::solve(&g, &c) else {
             continue;
         };
-        let lambda = ch.solve(&c);
         let z = rows
             .iter()
             .zip(lambda.iter())

@@ -225,8 +225,8 @@ impl Allocator {
         let mmt = mix * mix.transpose();
         // M Mᵀ is positive definite when no axis is lost (the rank test of
         // `lost`), so Cholesky succeeds; otherwise nothing is inverted.
-        let pinv = match (lost, mmt.cholesky()) {
-            (0, Some(ch)) => ch.solve(&mix).transpose(),
+        let pinv = match (lost, crate::cholesky::solve(&mmt, &mix)) {
+            (0, Some(x)) => x.transpose(),
             _ => SMatrix::zeros(),
         };
         let (null, null_dim) = null_space(&mix, health);
