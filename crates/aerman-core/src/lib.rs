@@ -113,8 +113,10 @@ pub mod math {
 
     /// `(sin x, cos x)`. In the f32 build `x` is first wrapped to
     /// (−π, π] when outside it, so single-precision trigonometry only sees
-    /// small arguments. (libm reduces any argument exactly, so the wrap
-    /// changes only last bits; the f64 build skips it and keeps its results.)
+    /// small arguments, then evaluated in single precision only
+    /// (`sincos.rs`, within 1.5 ulp). (libm reduces any argument exactly, so
+    /// the wrap changes only last bits; the f64 build skips it and keeps its
+    /// results.)
     pub fn sin_cos(x: Real) -> (Real, Real) {
         let x = if cfg!(feature = "f32") && abs(x) > consts::PI {
             wrap_pi(x)
@@ -148,8 +150,11 @@ pub mod math {
     pub fn abs(x: Real) -> Real {
         <Real as ComplexField>::abs(x)
     }
-    /// `asin x`.
+    /// `asin x` (the f32 build: in single precision only, `sincos.rs`).
     pub fn asin(x: Real) -> Real {
+        #[cfg(feature = "f32")]
+        return crate::sincos::asin(x);
+        #[cfg(not(feature = "f32"))]
         <Real as ComplexField>::asin(x)
     }
     /// `x` limited to `[lo, hi]` without ever panicking (`Real::clamp`

@@ -1,78 +1,125 @@
-//! `sincosf` for arguments in [−π, π] (f32 build only), bit for bit the
-//! small-argument branches of the `libm` crate's `sincosf` (FreeBSD
-//! `s_sinf.c` / `k_sinf.c` / `k_cosf.c`: the polynomials in double
-//! precision, as libm evaluates them). [`crate::math::sin_cos`] wraps its
-//! argument to (−π, π] first, so libm's general argument reduction
-//! (`rem_pio2f`, `rem_pio2_large`: about 3 KiB on a Cortex-M) is never
-//! run; calling this instead keeps it out of the firmware image.
-//! Outside |x| ≤ 5π/4 (only NaN reaches here) the result is `(x − x, x − x)`.
+//! Single-precision `sin`/`cos` and `asin` for the f32 build, in f32
+//! arithmetic only: libm's `sincosf` and `asinf` evaluate in double
+//! precision, which a Cortex-M4F (single-precision FPU) runs as software
+//! routines (`__adddf3`, `__muldf3`, a double `sqrt`: about 3 KiB of the
+//! firmware's step). Within 1.5 ulp (sin, cos) and 1 ulp (asin) of the
+//! exact values (tests: dense sweeps against the f64 functions).
+//! - [`sincos`] for |x| ≤ 5π/4 ([`crate::math::sin_cos`] wraps its argument
+//!   to (−π, π] first, so libm's general reduction, `rem_pio2f`, is never
+//!   needed): `r = |x| − k π/2` with π/2 split in three f32 parts (Cody and
+//!   Waite; `k ≤ 2` so each `k`·part and the first difference are exact),
+//!   then Cephes' `sinf`/`cosf` minimax polynomials on |r| ≤ π/4 and the
+//!   quadrant's signs. Outside (only NaN reaches here): `(x − x, x − x)`.
+//! - [`asin`]: musl's `asinf` (`x + x R(x²)` below 0.5; above,
+//!   `π/2 − 2 asin √((1 − |x|)/2)`), its double-precision tail replaced by
+//!   fdlibm's single-precision one (`√` split in a 12-bit head and a tail,
+//!   π/2 and π/4 in a head and a tail).
+//!
 //! [`fmod`] is the remainder `%` of f32 by shift and subtract (musl's
 //! `fmodf`): exact like every `fmod`, so equal to `%`, without the 64-bit
 //! division routines (about 1.3 KiB) that compiler-builtins' `fmodf` links.
 
-// The kernels are the double-precision polynomials of libm's f32 sine and
-// cosine: the wider type is the algorithm, not the crate's scalar.
+// Constants are written with the digits of their sources.
 #![allow(clippy::excessive_precision)]
 
-const S1: f64 = -0.166666666416265235595;
-const S2: f64 = 0.0083333293858894631756;
-const S3: f64 = -0.000198393348360966317347;
-const S4: f64 = 0.0000027183114939898219064;
-const C0: f64 = -0.499999997251031003120;
-const C1: f64 = 0.0416666233237390631894;
-const C2: f64 = -0.00138867637746099294692;
-const C3: f64 = 0.0000243904487962774090654;
-/// π/2 and π rounded to double precision.
-const S1PIO2: f64 = core::f64::consts::FRAC_PI_2;
-const S2PIO2: f64 = 2.0 * S1PIO2;
+/// π/2 = `PIO2_1 + PIO2_2 + PIO2_3` (to 1e-23), each an f32.
+const PIO2_1: f32 = 1.570_796_370_506_286_6; // 0x3fc90fdb
+const PIO2_2: f32 = -4.371_138_828_673_793e-8; // 0xb33bbd2e
+const PIO2_3: f32 = -1.715_124_510_005_882e-15; // 0xa6f72ced
 
-/// sin(x) for |x| ≤ π/4 (|x| as f64).
-fn k_sinf(x: f64) -> f32 {
-    let z = x * x;
-    let w = z * z;
-    let r = S3 + z * S4;
-    let s = z * x;
-    ((x + s * (S1 + z * S2)) + s * w * r) as f32
+/// sin(r + lo) for |r| ≤ π/4 and a tail |lo| ≤ ulp(r) (Cephes `sinf`,
+/// the tail added to first order: sin(r + lo) ≈ sin r + lo).
+fn k_sin(r: f32, lo: f32) -> f32 {
+    let z = r * r;
+    let p = ((-1.951_529_589_1e-4 * z + 8.332_160_873_6e-3) * z - 1.666_665_461_1e-1) * z * r;
+    r + (p + lo)
 }
 
-/// cos(x) for |x| ≤ π/4.
-fn k_cosf(x: f64) -> f32 {
-    let z = x * x;
-    let w = z * z;
-    let r = C2 + z * C3;
-    (((1.0 + z * C0) + w * C1) + (w * z) * r) as f32
+/// cos(r + lo) for |r| ≤ π/4 (Cephes `cosf`; cos(r + lo) ≈ cos r − r lo).
+fn k_cos(r: f32, lo: f32) -> f32 {
+    let z = r * r;
+    let q =
+        (2.443_315_711_809_948e-5 * z - 1.388_731_625_493_765e-3) * z + 4.166_664_568_298_827e-2;
+    q * z * z - 0.5 * z - r * lo + 1.0
 }
 
-/// `(sin x, cos x)`, equal to `libm::sincosf(x)` for |x| ≤ 5π/4 and NaN.
+/// `(sin x, cos x)` for |x| ≤ 5π/4 and NaN (module doc).
 pub(crate) fn sincos(x: f32) -> (f32, f32) {
-    let ix = x.to_bits() & 0x7fff_ffff;
-    let sign = (x.to_bits() >> 31) != 0;
-    let xd = f64::from(x);
+    let a = x.abs();
+    let ix = a.to_bits();
+    let sign = if x.is_sign_negative() { -1.0 } else { 1.0 };
     if ix <= 0x3f49_0fda {
-        // |x| ~<= π/4; below 2⁻¹² sin x = x, cos x = 1 in f32.
+        // |x| ≤ π/4 (below 2⁻¹², sin x = x and cos x = 1 in f32).
         if ix < 0x3980_0000 {
             return (x, 1.0);
         }
-        return (k_sinf(xd), k_cosf(xd));
+        return (k_sin(x, 0.0), k_cos(x, 0.0));
     }
-    if ix <= 0x407b_53d1 {
-        // |x| ~<= 5π/4
-        if ix <= 0x4016_cbe3 {
-            // |x| ~<= 3π/4
-            if sign {
-                return (-k_cosf(xd + S1PIO2), k_sinf(xd + S1PIO2));
-            }
-            return (k_cosf(S1PIO2 - xd), k_sinf(S1PIO2 - xd));
-        }
-        if sign {
-            return (-k_sinf(xd + S2PIO2), -k_cosf(xd + S2PIO2));
-        }
-        return (-k_sinf(xd - S2PIO2), -k_cosf(xd - S2PIO2));
+    if ix > 0x407b_53d1 {
+        // |x| > 5π/4: only NaN reaches here.
+        #[allow(clippy::eq_op)]
+        let nan = x - x;
+        return (nan, nan);
     }
-    // NaN in, NaN out (as libm: x − x).
-    #[allow(clippy::eq_op)]
-    let nan = x - x;
-    (nan, nan)
+    // k = 1 up to 3π/4, else 2; r + lo = a − k π/2 in (−π/4, π/4]:
+    // `a − k PIO2_1` is exact (Sterbenz), the rounding of the next
+    // difference is recovered exactly (Fast2Sum) into the tail `lo`.
+    let k: f32 = if ix <= 0x4016_cbe3 { 1.0 } else { 2.0 };
+    let a1 = a - k * PIO2_1;
+    let r = a1 - k * PIO2_2;
+    let lo = ((a1 - r) - k * PIO2_2) - k * PIO2_3;
+    let (s, c) = (k_sin(r, lo), k_cos(r, lo));
+    if k == 1.0 {
+        (sign * c, -s)
+    } else {
+        (-sign * s, -c)
+    }
+}
+
+/// musl's `asinf` rational `R(z)`: `asin x = x + x R(x²)` for |x| ≤ 0.5.
+fn asin_r(z: f32) -> f32 {
+    let p = z * (1.666_658_669_7e-1 + z * (-4.274_342_209_1e-2 + z * -8.656_363_003_0e-3));
+    let q = 1.0 + z * -7.066_296_339_0e-1;
+    p / q
+}
+
+/// `asin x` (module doc); NaN outside [−1, 1].
+pub(crate) fn asin(x: f32) -> f32 {
+    // fdlibm's π/4 head is half of PIO2_1, whose tail is PIO2_2 (fdlibm
+    // paired it with the tail of 0x3fc90fda, 2 ulp off: 1.19e-7).
+    const PIO4_HI: f32 = 0.5 * PIO2_1; // 0x3f490fdb
+    let a = x.abs();
+    if a >= 1.0 {
+        if a == 1.0 {
+            return x * core::f32::consts::FRAC_PI_2;
+        }
+        #[allow(clippy::eq_op)]
+        return (x - x) / (x - x);
+    }
+    if a < 0.5 {
+        if a < 2.441_406_25e-4 {
+            // |x| < 2⁻¹²: asin x = x in f32.
+            return x;
+        }
+        return x + x * asin_r(x * x);
+    }
+    let t = (1.0 - a) * 0.5;
+    let s = crate::math::sqrt(t);
+    let y = if a >= 0.975 {
+        PIO2_1 - (2.0 * (s + s * asin_r(t)) - PIO2_2)
+    } else {
+        // s = w + c with w's low 12 bits cleared: w² is exact.
+        let w = f32::from_bits(s.to_bits() & 0xffff_f000);
+        let c = (t - w * w) / (s + w);
+        let p = 2.0 * s * asin_r(t) - (PIO2_2 - 2.0 * c);
+        let q = PIO4_HI - 2.0 * w;
+        PIO4_HI - (p - q)
+    };
+    if x.is_sign_negative() {
+        -y
+    } else {
+        y
+    }
 }
 
 /// `x % y` (exact; sign of `x`), in 32-bit integers only.
@@ -152,26 +199,85 @@ pub(crate) fn fmod(x: f32, y: f32) -> f32 {
 mod tests {
     use nalgebra::ComplexField;
 
-    /// Bit for bit libm's `sincosf` on every 61st f32 in [−π, π] (about
-    /// 35 million arguments, both signs), the ends, ±0 and NaN.
+    /// Units in the last place of `y` from the exact `want` (f64).
+    fn ulps(y: f32, want: f64) -> f64 {
+        let w = want as f32;
+        let ulp = f32::from_bits(w.abs().to_bits() + 1) - w.abs();
+        (f64::from(y) - want).abs() / f64::from(ulp.max(f32::MIN_POSITIVE))
+    }
+
+    /// Within 1.5 ulp of the exact sine and cosine (f64) on every 61st f32
+    /// in [−π, π] (about 35 million arguments, both signs), the ends, ±0,
+    /// subnormals and NaN (measured: 1.15 ulp at most, at 0.823; libm's
+    /// double-precision kernels reach 0.5).
     #[test]
-    fn equals_libm_on_the_wrapped_range() {
+    fn sincos_within_1_5_ulp_on_the_wrapped_range() {
         let pi = core::f32::consts::PI;
-        let same = |x: f32| {
+        let mut worst: f64 = 0.0;
+        let mut wx = 0.0f32;
+        let mut check = |x: f32| {
             let (s, c) = super::sincos(x);
-            let (s0, c0) = <f32 as ComplexField>::sin_cos(x);
-            (s.to_bits() == s0.to_bits() && c.to_bits() == c0.to_bits())
-                || (x.is_nan() && s.is_nan() && c.is_nan() && s0.is_nan())
+            let (s0, c0) = <f64 as ComplexField>::sin_cos(f64::from(x));
+            let e = ulps(s, s0).max(ulps(c, c0));
+            if e > worst {
+                worst = e;
+                wx = x;
+            }
         };
-        for x in [0.0, -0.0, pi, -pi, f32::NAN, f32::MIN_POSITIVE, 1e-40] {
-            assert!(same(x), "{x}");
+        for x in [
+            0.0,
+            -0.0,
+            pi,
+            -pi,
+            f32::MIN_POSITIVE,
+            1e-40,
+            1e-3,
+            0.75 * pi,
+            0.25 * pi,
+        ] {
+            check(x);
         }
         let mut bits = 0u32;
         while bits <= pi.to_bits() {
             let x = f32::from_bits(bits);
-            assert!(same(x) && same(-x), "{x}");
+            check(x);
+            check(-x);
             bits += 61;
         }
+        assert!(worst <= 1.5, "{worst} ulp at {wx}");
+        let (s, c) = super::sincos(f32::NAN);
+        assert!(s.is_nan() && c.is_nan());
+        assert_eq!(super::sincos(-0.0).0.to_bits(), (-0.0f32).to_bits());
+    }
+
+    /// Within 1 ulp of the exact arcsine (f64) on every 31st f32 in
+    /// [−1, 1] (about 70 million arguments), the ends and ±0; NaN outside
+    /// (measured: 0.92 ulp at most, at 0.5015).
+    #[test]
+    fn asin_within_one_ulp() {
+        let mut worst: f64 = 0.0;
+        let mut wx = 0.0f32;
+        let mut check = |x: f32| {
+            let y = super::asin(x);
+            let e = ulps(y, <f64 as ComplexField>::asin(f64::from(x)));
+            if e > worst {
+                worst = e;
+                wx = x;
+            }
+        };
+        for x in [1.0, -1.0, 0.5, -0.5, 0.975, 1e-40, 0.0] {
+            check(x);
+        }
+        let mut bits = 0u32;
+        while bits < 1.0f32.to_bits() {
+            let x = f32::from_bits(bits);
+            check(x);
+            check(-x);
+            bits += 31;
+        }
+        assert!(worst <= 1.0, "{worst} ulp at {wx}");
+        assert!(super::asin(1.5).is_nan() && super::asin(f32::NAN).is_nan());
+        assert_eq!(super::asin(-0.0).to_bits(), (-0.0f32).to_bits());
     }
 
     /// Bit for bit `%` on 2π and on pseudo-random pairs of every magnitude
