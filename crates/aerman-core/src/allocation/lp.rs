@@ -16,7 +16,7 @@
 
 use super::{dot, RotorVec, MAX_ROTORS};
 use crate::{math, Real};
-use nalgebra::{SMatrix, SVector};
+use nalgebra::SMatrix;
 
 /// Step budget (pivots plus bound flips) of one range computation: phase 1
 /// (a feasible vertex), the maximum, then the minimum from there. The
@@ -118,15 +118,21 @@ pub(super) struct LpRange {
     pub(super) capped: bool,
 }
 
+/// Most equalities of a range (roll and pitch torque, thrust).
+pub(super) const MAX_ROWS: usize = 3;
 /// Columns of the tableau: the rotor variables and up to three artificials.
-const NV: usize = MAX_ROTORS + 3;
+const NV: usize = MAX_ROTORS + MAX_ROWS;
 
 /// Bounded-variable simplex tableau `B⁻¹ [A | I]` of `{A y = r, 0 ≤ y ≤ 1}`
-/// (`y` the squared speeds scaled to the box), `K` ≤ 3 rows.
-struct Tableau<const K: usize> {
-    t: [[Real; NV]; K],
-    xb: [Real; K],
-    basis: [usize; K],
+/// (`y` the squared speeds scaled to the box), its first `k` ≤ 3 rows used.
+/// One type for every row count, not one per count: the solver is the
+/// largest code of the saturated path, and firmware links it once.
+struct Tableau {
+    t: [[Real; NV]; MAX_ROWS],
+    xb: [Real; MAX_ROWS],
+    basis: [usize; MAX_ROWS],
+    /// Rows in use; the others are never read.
+    k: usize,
     basic: [bool; NV],
     upper: [bool; NV],
     /// Upper bound of the artificials: unbounded in phase 1, 0 after.
@@ -144,7 +150,7 @@ enum Phase {
     Capped,
 }
 
-impl<const K: usize> Tableau<K> {
+impl Tableau {
     fn bounds(&self, v: usize) -> (Real, Real) {
         if v < MAX_ROTORS {
             (0.0, 1.0)
@@ -155,7 +161,7 @@ impl<const K: usize> Tableau<K> {
 
     /// Value of variable `v`.
     fn value(&self, v: usize) -> Real {
-        if let Some(i) = self.basis.iter().position(|&b| b == v) {
+        if let Some(i) = self.basis.iter().take(self.k).position(|&b| b == v) {
             self.xb.get(i).copied().unwrap_or(0.0)
         } else if self.upper.get(v).copied().unwrap_or(false) {
             self.bounds(v).1
@@ -171,9 +177,9 @@ impl<const K: usize> Tableau<K> {
         let dtol = LP_TOL * cmax.max(1.0);
         // Reduced costs d_j = cost_j − Σ_i cost_basis(i) t_ij, updated by
         // each pivot (a bound flip leaves them unchanged).
-        let w = self.width;
+        let (w, k) = (self.width, self.k);
         let mut d = *cost;
-        for (row, &bv) in self.t.iter().zip(self.basis.iter()) {
+        for (row, &bv) in self.t.iter().zip(self.basis.iter()).take(k) {
             let cb = cost.get(bv).copied().unwrap_or(0.0);
             if cb != 0.0 {
                 for (dj, tj) in d.iter_mut().zip(row.iter()).take(w) {
@@ -221,6 +227,7 @@ impl<const K: usize> Tableau<K> {
                 .t
                 .iter()
                 .zip(self.xb.iter().zip(self.basis.iter()))
+                .take(k)
                 .enumerate()
             {
                 let alpha = dir * row.get(j).copied().unwrap_or(0.0);
@@ -239,7 +246,7 @@ impl<const K: usize> Tableau<K> {
                 }
             }
             bland = step <= LP_TOL;
-            for (row, x) in self.t.iter().zip(self.xb.iter_mut()) {
+            for (row, x) in self.t.iter().zip(self.xb.iter_mut()).take(k) {
                 *x -= dir * row.get(j).copied().unwrap_or(0.0) * step;
             }
             let was_upper = self.upper.get(j).copied().unwrap_or(false);
@@ -278,7 +285,7 @@ impl<const K: usize> Tableau<K> {
             for (dk, pk) in d.iter_mut().zip(prow.iter()).take(w) {
                 *dk -= dj * pk;
             }
-            for (i, row) in self.t.iter_mut().enumerate() {
+            for (i, row) in self.t.iter_mut().take(k).enumerate() {
                 if i == r {
                     *row = prow;
                 } else {
@@ -299,25 +306,28 @@ impl<const K: usize> Tableau<K> {
     }
 }
 
-/// The range of `c·u` over `{u : a u = b, lo ≤ u ≤ hi}` (`a` is K×`MAX_ROTORS`, K ≤ 3)
-/// within `budget` simplex steps; `None` when the set is empty (or phase 1
-/// ran out of steps before finding a point).
-fn lp_range<const K: usize>(
-    a: &SMatrix<Real, K, MAX_ROTORS>,
-    b: &SVector<Real, K>,
+/// The range of `c·u` over `{u : a u = b, lo ≤ u ≤ hi}` (`a` the rows of
+/// the equalities, at most [`MAX_ROWS`]; `b` their right-hand sides) within
+/// `budget` simplex steps; `None` when the set is empty (or phase 1 ran out
+/// of steps before finding a point).
+pub(super) fn lp_range(
+    a: &[RotorVec],
+    b: &[Real],
     c: &RotorVec,
     lo: Real,
     hi: Real,
     budget: u32,
 ) -> Option<LpRange> {
+    let k = a.len().min(MAX_ROWS);
     let span = (hi - lo).max(0.0);
     // Scaled rows: Σ_j a_rj span y_j = b_r − Σ_j a_rj lo, divided by the
     // row's largest coefficient; the artificials take the residual of the
     // starting vertex.
-    let mut tab = Tableau::<K> {
-        t: [[0.0; NV]; K],
-        xb: [0.0; K],
-        basis: [0; K],
+    let mut tab = Tableau {
+        t: [[0.0; NV]; MAX_ROWS],
+        xb: [0.0; MAX_ROWS],
+        basis: [NV; MAX_ROWS],
+        k,
         basic: [false; NV],
         upper: [false; NV],
         art_hi: Real::INFINITY,
@@ -335,14 +345,14 @@ fn lp_range<const K: usize>(
             lo
         }
     });
-    for (r, ((row, x), bv)) in tab
+    for (r, (((row, x), bv), ar)) in tab
         .t
         .iter_mut()
         .zip(tab.xb.iter_mut())
         .zip(tab.basis.iter_mut())
+        .zip(a.iter())
         .enumerate()
     {
-        let ar = a.row(r);
         let scale = ar
             .iter()
             .fold(0.0, |m: Real, v| m.max(math::abs(*v * span)));
@@ -361,20 +371,20 @@ fn lp_range<const K: usize>(
         *x = sign * rhs;
         *bv = MAX_ROTORS + r;
     }
-    for &bv in tab.basis.iter() {
+    for &bv in tab.basis.iter().take(k) {
         if let Some(v) = tab.basic.get_mut(bv) {
             *v = true;
         }
     }
-    // Artificial columns beyond K are never used: mark them basic so the
+    // Artificial columns beyond k are never used: mark them basic so the
     // pricing skips them.
-    for v in tab.basic.iter_mut().skip(MAX_ROTORS + K) {
+    for v in tab.basic.iter_mut().skip(MAX_ROTORS + k) {
         *v = true;
     }
     let mut steps = 0u32;
     // Phase 1: maximise −Σ artificials.
     let mut cost = [0.0; NV];
-    for v in cost.iter_mut().skip(MAX_ROTORS).take(K) {
+    for v in cost.iter_mut().skip(MAX_ROTORS).take(k) {
         *v = -1.0;
     }
     let p1 = tab.maximise(&cost, &mut steps, budget);
@@ -382,16 +392,20 @@ fn lp_range<const K: usize>(
         .xb
         .iter()
         .zip(tab.basis.iter())
+        .take(k)
         .filter(|(_, &bv)| bv >= MAX_ROTORS)
         .map(|(x, _)| *x)
         .sum();
-    if p1 == Phase::Capped || infeas > LP_TOL * (1.0 + K as Real) {
+    if p1 == Phase::Capped || infeas > LP_TOL * (1.0 + k as Real) {
         return None;
     }
     tab.art_hi = 0.0;
     tab.width = (0..MAX_ROTORS)
         .rev()
-        .find(|&j| c.get(j).is_some_and(|v| *v != 0.0) || a.column(j).iter().any(|v| *v != 0.0))
+        .find(|&j| {
+            c.get(j).is_some_and(|v| *v != 0.0)
+                || a.iter().any(|r| r.get(j).is_some_and(|v| *v != 0.0))
+        })
         .map_or(0, |j| j + 1);
     let mut cost = [0.0; NV];
     for (v, cj) in cost.iter_mut().zip(c.iter()) {
@@ -412,41 +426,6 @@ fn lp_range<const K: usize>(
         steps,
         capped: p_max == Phase::Capped || p_min == Phase::Capped,
     })
-}
-
-/// `lp_range_K(a, b, c, lo, hi)`: the range of `c·u` over
-/// `{u : a u = b, lo ≤ u ≤ hi}` (`a` is K×`MAX_ROTORS`) within [`MAX_LP_STEPS`]
-/// simplex steps. `None` when the set is empty.
-pub(super) fn lp_range_1(
-    a: &SMatrix<Real, 1, MAX_ROTORS>,
-    b: &SVector<Real, 1>,
-    c: &RotorVec,
-    lo: Real,
-    hi: Real,
-) -> Option<LpRange> {
-    lp_range(a, b, c, lo, hi, MAX_LP_STEPS)
-}
-
-/// As [`lp_range_1`] with two equalities.
-pub(super) fn lp_range_2(
-    a: &SMatrix<Real, 2, MAX_ROTORS>,
-    b: &SVector<Real, 2>,
-    c: &RotorVec,
-    lo: Real,
-    hi: Real,
-) -> Option<LpRange> {
-    lp_range(a, b, c, lo, hi, MAX_LP_STEPS)
-}
-
-/// As [`lp_range_1`] with three equalities.
-pub(super) fn lp_range_3(
-    a: &SMatrix<Real, 3, MAX_ROTORS>,
-    b: &SVector<Real, 3>,
-    c: &RotorVec,
-    lo: Real,
-    hi: Real,
-) -> Option<LpRange> {
-    lp_range(a, b, c, lo, hi, MAX_LP_STEPS)
 }
 
 #[cfg(test)]

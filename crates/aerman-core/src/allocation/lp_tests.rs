@@ -15,6 +15,7 @@ use super::*;
 use crate::allocation::{Allocator, Wrench};
 use crate::fixtures::paper_model;
 use crate::Vec3;
+use nalgebra::SVector;
 
 /// The exhaustive oracle: every basic solution (K free variables solved
 /// from the equalities, the others at a bound).
@@ -94,6 +95,19 @@ macro_rules! enum_impl {
 enum_impl!(enum_1, 1);
 enum_impl!(enum_2, 2);
 enum_impl!(enum_3, 3);
+
+/// [`super::lp_range`] on the rows of a K×`MAX_ROTORS` matrix.
+fn lp_range<const K: usize>(
+    a: &SMatrix<Real, K, MAX_ROTORS>,
+    b: &SVector<Real, K>,
+    c: &RotorVec,
+    lo: Real,
+    hi: Real,
+    budget: u32,
+) -> Option<LpRange> {
+    let rows: Vec<RotorVec> = a.row_iter().map(|r| r.transpose()).collect();
+    super::lp_range(&rows, b.as_slice(), c, lo, hi, budget)
+}
 
 /// Deterministic uniform in [−1, 1].
 struct Lcg(u64);

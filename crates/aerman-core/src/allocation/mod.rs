@@ -49,7 +49,7 @@ mod lp;
 use crate::math;
 use crate::model::{Rotor, RotorParams};
 use crate::{Real, Vec3};
-use lp::{lp_range_1, lp_range_2, lp_range_3, null_space};
+use lp::{lp_range, null_space, MAX_LP_STEPS};
 use nalgebra::{SMatrix, SVector};
 
 /// Largest number of rotors a model holds (compile time; the fixed size of
@@ -324,25 +324,28 @@ impl Allocator {
             return lost | lost::THRUST | lost::YAW;
         }
         let (lo, hi) = (self.u_min, self.u_max);
-        let row = |k: usize| -> RotorVec { self.mix.row(k).transpose() };
-        let a2 =
-            SMatrix::<Real, 2, MAX_ROTORS>::from_rows(&[row(1).transpose(), row(2).transpose()]);
-        let thrust_ok = lp_range_2(&a2, &nalgebra::Vector2::zeros(), &row(0), lo, hi)
+        let [thrust, roll, pitch, yaw] = self.rows();
+        let thrust_ok = lp_range(&[roll, pitch], &[0.0, 0.0], &thrust, lo, hi, MAX_LP_STEPS)
             .is_some_and(|r| r.min <= weight && weight <= r.max);
         if !thrust_ok {
             return lost | lost::THRUST | lost::YAW;
         }
-        let a3 = SMatrix::<Real, 3, MAX_ROTORS>::from_rows(&[
-            row(1).transpose(),
-            row(2).transpose(),
-            row(0).transpose(),
-        ]);
-        let yaw_ok = lp_range_3(&a3, &Vec3::new(0.0, 0.0, weight), &row(3), lo, hi)
+        let a3 = [roll, pitch, thrust];
+        let yaw_ok = lp_range(&a3, &[0.0, 0.0, weight], &yaw, lo, hi, MAX_LP_STEPS)
             .is_some_and(|r| r.min <= 0.0 && 0.0 <= r.max);
         if !yaw_ok {
             lost |= lost::YAW;
         }
         lost
+    }
+
+    /// The rows `F_t, τx, τy, τz` of the effectiveness matrix.
+    fn rows(&self) -> [RotorVec; 4] {
+        let mut rows = [RotorVec::zeros(); 4];
+        for (r, m) in rows.iter_mut().zip(self.mix.row_iter()) {
+            *r = m.transpose();
+        }
+        rows
     }
 
     /// Largest thrust the rotors can give, N.
@@ -436,8 +439,7 @@ impl Allocator {
     /// also whether a stage's step budget ran out.
     fn allocate_exact(&self, demand: &Wrench) -> Option<(RotorVec, bool)> {
         let (lo, hi) = (self.u_min, self.u_max);
-        let row = |k: usize| -> RotorVec { self.mix.row(k).transpose() };
-        let (r_roll, r_pitch, r_thrust, r_yaw) = (row(1), row(2), row(0), row(3));
+        let [r_thrust, r_roll, r_pitch, r_yaw] = self.rows();
         let d = nalgebra::Vector2::new(demand.torque_b.x, demand.torque_b.y);
         let dn = d.norm();
         // 1. roll/pitch: largest fraction of d along its own direction.
@@ -446,26 +448,20 @@ impl Allocator {
             let (ux, uy) = (d.x / dn, d.y / dn);
             let along = r_roll * ux + r_pitch * uy;
             let across = r_roll * (-uy) + r_pitch * ux;
-            let a1 = SMatrix::<Real, 1, MAX_ROTORS>::from_rows(&[across.transpose()]);
-            let r1 = lp_range_1(&a1, &nalgebra::Vector1::new(0.0), &along, lo, hi)?;
+            let r1 = lp_range(&[across], &[0.0], &along, lo, hi, MAX_LP_STEPS)?;
             r1_capped = r1.capped;
             d * (r1.max / dn).min(1.0)
         } else {
             nalgebra::Vector2::zeros()
         };
         // 2. thrust nearest the demand.
-        let a2 =
-            SMatrix::<Real, 2, MAX_ROTORS>::from_rows(&[r_roll.transpose(), r_pitch.transpose()]);
-        let r2 = lp_range_2(&a2, &target, &r_thrust, lo, hi)?;
+        let a2 = [r_roll, r_pitch];
+        let r2 = lp_range(&a2, &[target.x, target.y], &r_thrust, lo, hi, MAX_LP_STEPS)?;
         let thrust = math::clamp(demand.thrust, r2.min, r2.max);
         // 3. yaw nearest the demand: a convex combination of the two extremes.
-        let a3 = SMatrix::<Real, 3, MAX_ROTORS>::from_rows(&[
-            r_roll.transpose(),
-            r_pitch.transpose(),
-            r_thrust.transpose(),
-        ]);
-        let b3 = Vec3::new(target.x, target.y, thrust);
-        let r3 = lp_range_3(&a3, &b3, &r_yaw, lo, hi)?;
+        let a3 = [r_roll, r_pitch, r_thrust];
+        let b3 = [target.x, target.y, thrust];
+        let r3 = lp_range(&a3, &b3, &r_yaw, lo, hi, MAX_LP_STEPS)?;
         let yaw = math::clamp(demand.torque_b.z, r3.min, r3.max);
         // 4. Among the settings that deliver all four, the smallest ‖ω²‖:
         // unique, so the command moves continuously with the demand (the
