@@ -141,6 +141,14 @@ pub(crate) fn check_link(l: &LinkParams, j: usize) -> Result<(), ModelError> {
     if !all_finite(&[l.a, l.alpha, l.d, l.theta_offset]) {
         return Err(ModelError::link(Field::LinkDh, ErrorKind::NonFinite, j));
     }
+    check_link_body(l, j)
+}
+
+/// The rigid-body part of [`check_link`]: `m ≥ 0`, a finite CoM, and a
+/// physical inertia for a link with mass or a zero one for a massless link
+/// (whose mass is then reported as not positive). A payload fold checks only
+/// this (it changes nothing else of a validated link).
+pub(crate) fn check_link_body(l: &LinkParams, j: usize) -> Result<(), ModelError> {
     if !l.mass.is_finite() {
         return Err(ModelError::link(Field::LinkMass, ErrorKind::NonFinite, j));
     }

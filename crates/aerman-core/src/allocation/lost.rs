@@ -103,12 +103,7 @@ pub(super) fn min_norm_feasible(
             }
         }
     }
-    let feasible = |z: &SVector<Real, 4>| {
-        let u = up + null * z;
-        u.iter()
-            .enumerate()
-            .all(|(i, v)| (health >> i) & 1 == 0 || (*v >= lo - tol && *v <= hi + tol))
-    };
+    let feasible = |z: &SVector<Real, 4>| super::in_box(&(up + null * z), health, lo, hi, tol);
     let mut best: Option<SVector<Real, 4>> = None;
     for mask in 0u32..(1u32 << np) {
         let m = mask.count_ones() as usize;

@@ -122,6 +122,16 @@ pub fn effectiveness(r: &RotorParams) -> (SMatrix<Real, 4, MAX_ROTORS>, usize) {
     (mix, g.count)
 }
 
+/// Whether every healthy rotor (bit i of `health`) of `u` is within
+/// `[lo − tol, hi + tol]`. Not inlined: the minimum-norm searches test
+/// their candidates from several places, and firmware links one copy.
+#[inline(never)]
+pub(crate) fn in_box(u: &RotorVec, health: u32, lo: Real, hi: Real, tol: Real) -> bool {
+    u.iter()
+        .enumerate()
+        .all(|(i, v)| (health >> i) & 1 == 0 || (*v >= lo - tol && *v <= hi + tol))
+}
+
 /// A thrust and body-torque pair: `F_t` (N, along −z_B), `τ` (N m, Σ_B).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Wrench {
@@ -524,12 +534,7 @@ impl Allocator {
                 }
             }
         }
-        let feasible = |z: &nalgebra::Vector2<Real>| {
-            let u = up + n * z;
-            u.iter()
-                .enumerate()
-                .all(|(i, v)| !healthy(i) || (*v >= lo - tol && *v <= hi + tol))
-        };
+        let feasible = |z: &nalgebra::Vector2<Real>| in_box(&(up + n * z), health, lo, hi, tol);
         if feasible(&nalgebra::Vector2::zeros()) {
             return Some(up);
         }

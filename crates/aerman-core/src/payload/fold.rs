@@ -3,7 +3,7 @@
 //! `Controller::set_payload`.
 
 use crate::error::{ErrorKind, Field, ModelError};
-use crate::model::{check_link, LinkParams, Model};
+use crate::model::{check_link_body, LinkParams, Model};
 use crate::validate::all_finite;
 use crate::{Mat3, Real, Vec3};
 
@@ -54,7 +54,9 @@ fn point_inertia(d: &Vec3) -> Mat3 {
     Mat3::identity() * d.norm_squared() - d * d.transpose()
 }
 
-/// [`payload_link`], checked as [`Model::new`] checks a link.
+/// [`payload_link`], checked as [`Model::new`] checks a link's mass, CoM
+/// and inertia (`l` is a validated link: its placement and DH row, which
+/// the fold leaves unchanged, passed the same checks already).
 pub(crate) fn folded_link(
     l: &LinkParams,
     mass: Real,
@@ -62,7 +64,7 @@ pub(crate) fn folded_link(
     j: usize,
 ) -> Result<LinkParams, ModelError> {
     let folded = payload_link(l, mass, com, j)?;
-    check_link(&folded, j)?;
+    check_link_body(&folded, j)?;
     Ok(folded)
 }
 
