@@ -29,7 +29,9 @@ pub(crate) fn check_finite(input: Input, x: &[Real]) -> Result<(), InputError> {
     }
 }
 
-/// Finite and within ±[`INPUT_LIMIT`].
+/// Finite and within ±[`INPUT_LIMIT`]. Not inlined: a step checks a dozen
+/// inputs, and firmware links one copy.
+#[inline(never)]
 pub(crate) fn check_input(input: Input, x: &[Real]) -> Result<(), InputError> {
     check_finite(input, x)?;
     if x.iter().any(|v| v.abs() > INPUT_LIMIT) {

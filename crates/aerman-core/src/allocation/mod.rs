@@ -524,8 +524,13 @@ impl Allocator {
         // Half-planes a·z ≤ c of the healthy rotors: N_i z ≤ hi − u_p,i and
         // −N_i z ≤ u_p,i − lo; with ‖a‖ (c < 0: the origin is outside).
         let mut lines = [(nalgebra::Vector2::<Real>::zeros(), 0.0, 0.0); 2 * MAX_ROTORS];
-        for (i, (l, u)) in lines.chunks_mut(2).zip(up.iter()).enumerate() {
-            let a = n.row(i).transpose();
+        for (i, ((l, u), row)) in lines
+            .chunks_mut(2)
+            .zip(up.iter())
+            .zip(n.row_iter())
+            .enumerate()
+        {
+            let a = row.transpose();
             let na = a.norm();
             if let [upper, lower] = l {
                 if healthy(i) {
