@@ -2,7 +2,7 @@
 //! arithmetic only: libm's `sincosf` and `asinf` evaluate in double
 //! precision, which a Cortex-M4F (single-precision FPU) runs as software
 //! routines (`__adddf3`, `__muldf3`, a double `sqrt`: about 3 KiB of the
-//! firmware's step). Within 1.5 ulp (sin, cos) and 1 ulp (asin) of the
+//! firmware's step). Within 1.5 ulp (sin, cos) and 3 ulp (asin) of the
 //! exact values (tests: dense sweeps against the f64 functions).
 //! - [`sincos`] for |x| ≤ 5π/4 ([`crate::math::sin_cos`] wraps its argument
 //!   to (−π, π] first, so libm's general reduction, `rem_pio2f`, is never
@@ -10,10 +10,10 @@
 //!   Waite; `k ≤ 2` so each `k`·part and the first difference are exact),
 //!   then Cephes' `sinf`/`cosf` minimax polynomials on |r| ≤ π/4 and the
 //!   quadrant's signs. Outside (only NaN reaches here): `(x − x, x − x)`.
-//! - [`asin`]: musl's `asinf` (`x + x R(x²)` below 0.5; above,
-//!   `π/2 − 2 asin √((1 − |x|)/2)`), its double-precision tail replaced by
-//!   fdlibm's single-precision one (`√` split in a 12-bit head and a tail,
-//!   π/2 and π/4 in a head and a tail).
+//! - [`asin`]: `atan2(x, √((1 − x)(1 + x)))` with libm's `atan2f` (single
+//!   precision already, and linked for the attitude's pitch anyway):
+//!   musl's `asinf` finishes in double precision, and a dedicated kernel
+//!   would be ~400 B more of firmware.
 //!
 //! [`fmod`] is the remainder `%` of f32 by shift and subtract (musl's
 //! `fmodf`): exact like every `fmod`, so equal to `%`, without the 64-bit
@@ -76,50 +76,11 @@ pub(crate) fn sincos(x: f32) -> (f32, f32) {
     }
 }
 
-/// musl's `asinf` rational `R(z)`: `asin x = x + x R(x²)` for |x| ≤ 0.5.
-fn asin_r(z: f32) -> f32 {
-    let p = z * (1.666_658_669_7e-1 + z * (-4.274_342_209_1e-2 + z * -8.656_363_003_0e-3));
-    let q = 1.0 + z * -7.066_296_339_0e-1;
-    p / q
-}
-
-/// `asin x` (module doc); NaN outside [−1, 1].
+/// `asin x = atan2(x, √((1 − x)(1 + x)))` (module doc; `1 − x²` without
+/// cancellation, `1 − x` being exact near ±1); NaN outside [−1, 1].
 pub(crate) fn asin(x: f32) -> f32 {
-    // fdlibm's π/4 head is half of PIO2_1, whose tail is PIO2_2 (fdlibm
-    // paired it with the tail of 0x3fc90fda, 2 ulp off: 1.19e-7).
-    const PIO4_HI: f32 = 0.5 * PIO2_1; // 0x3f490fdb
-    let a = x.abs();
-    if a >= 1.0 {
-        if a == 1.0 {
-            return x * core::f32::consts::FRAC_PI_2;
-        }
-        #[allow(clippy::eq_op)]
-        return (x - x) / (x - x);
-    }
-    if a < 0.5 {
-        if a < 2.441_406_25e-4 {
-            // |x| < 2⁻¹²: asin x = x in f32.
-            return x;
-        }
-        return x + x * asin_r(x * x);
-    }
-    let t = (1.0 - a) * 0.5;
-    let s = crate::math::sqrt(t);
-    let y = if a >= 0.975 {
-        PIO2_1 - (2.0 * (s + s * asin_r(t)) - PIO2_2)
-    } else {
-        // s = w + c with w's low 12 bits cleared: w² is exact.
-        let w = f32::from_bits(s.to_bits() & 0xffff_f000);
-        let c = (t - w * w) / (s + w);
-        let p = 2.0 * s * asin_r(t) - (PIO2_2 - 2.0 * c);
-        let q = PIO4_HI - 2.0 * w;
-        PIO4_HI - (p - q)
-    };
-    if x.is_sign_negative() {
-        -y
-    } else {
-        y
-    }
+    let cos2 = (1.0 - x) * (1.0 + x);
+    crate::math::atan2(x, crate::math::sqrt(cos2))
 }
 
 /// `x % y` (exact; sign of `x`), in 32-bit integers only.
@@ -250,11 +211,12 @@ mod tests {
         assert_eq!(super::sincos(-0.0).0.to_bits(), (-0.0f32).to_bits());
     }
 
-    /// Within 1 ulp of the exact arcsine (f64) on every 31st f32 in
+    /// Within 3 ulp of the exact arcsine (f64) on every 31st f32 in
     /// [−1, 1] (about 70 million arguments), the ends and ±0; NaN outside
-    /// (measured: 0.92 ulp at most, at 0.5015).
+    /// (measured: 2.38 ulp at most, at 0.0156: libm's `atan2f` and the
+    /// rounding of its arguments).
     #[test]
-    fn asin_within_one_ulp() {
+    fn asin_within_3_ulp() {
         let mut worst: f64 = 0.0;
         let mut wx = 0.0f32;
         let mut check = |x: f32| {
@@ -275,7 +237,7 @@ mod tests {
             check(-x);
             bits += 31;
         }
-        assert!(worst <= 1.0, "{worst} ulp at {wx}");
+        assert!(worst <= 3.0, "{worst} ulp at {wx}");
         assert!(super::asin(1.5).is_nan() && super::asin(f32::NAN).is_nan());
         assert_eq!(super::asin(-0.0).to_bits(), (-0.0f32).to_bits());
     }
