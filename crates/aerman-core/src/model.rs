@@ -98,10 +98,15 @@ fn check_inertia(i: &Mat3, field: Field, link: Option<usize>) -> Result<(), Mode
         return Err(mk(ErrorKind::NonFinite));
     }
     let scale = i.amax().max(Real::MIN_POSITIVE);
-    if (i - i.transpose()).amax() > crate::tol::RESIDUAL * scale {
+    // max |I − Iᵀ| (the diagonal's differences are zero).
+    let asym = (i.m12 - i.m21)
+        .abs()
+        .max((i.m13 - i.m31).abs())
+        .max((i.m23 - i.m32).abs());
+    if asym > crate::tol::RESIDUAL * scale {
         return Err(mk(ErrorKind::NotSymmetric));
     }
-    if !principal::physical(&((i + i.transpose()) * 0.5)) {
+    if !principal::physical(i) {
         return Err(mk(ErrorKind::NotPositiveDefinite));
     }
     Ok(())

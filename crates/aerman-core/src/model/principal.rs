@@ -21,17 +21,22 @@
 
 use crate::{Mat3, Real};
 
+/// A symmetric 3×3 matrix as its diagonal `(a11, a22, a33)` and its upper
+/// triangle `(a12, a13, a23)`.
+type Sym = ([Real; 3], [Real; 3]);
+
 /// Whether the symmetric `a` is positive definite (`strict`) or positive
 /// semidefinite (module doc).
-fn definite(a: &Mat3, strict: bool) -> bool {
+fn definite(a: &Sym, strict: bool) -> bool {
+    let ([a11, a22, a33], [a12, a13, a23]) = *a;
     // Rows/columns reordered so that the largest diagonal entry comes first:
     // (p, a1, a2) the pivot's column below it, (b11, b12, b22) the rest.
-    let (p, a1, a2, b11, b12, b22) = if a.m11 >= a.m22 && a.m11 >= a.m33 {
-        (a.m11, a.m12, a.m13, a.m22, a.m23, a.m33)
-    } else if a.m22 >= a.m33 {
-        (a.m22, a.m12, a.m23, a.m11, a.m13, a.m33)
+    let (p, a1, a2, b11, b12, b22) = if a11 >= a22 && a11 >= a33 {
+        (a11, a12, a13, a22, a23, a33)
+    } else if a22 >= a33 {
+        (a22, a12, a23, a11, a13, a33)
     } else {
-        (a.m33, a.m13, a.m23, a.m11, a.m12, a.m22)
+        (a33, a13, a23, a11, a12, a22)
     };
     if p.is_nan() || p < 0.0 || (strict && p == 0.0) {
         return false;
@@ -51,18 +56,24 @@ fn definite(a: &Mat3, strict: bool) -> bool {
     }
 }
 
-/// Whether the finite symmetric `sym` is a physical inertia: positive
-/// definite with the triangle inequality of its principal moments to the
-/// band `tol::TIGHT` (`tr ≥ 2 λ_max (1 − τ)`; module doc). Scaled by its
-/// largest entry first, so no product over- or underflows.
-pub(super) fn physical(sym: &Mat3) -> bool {
-    let scale = sym.amax().max(Real::MIN_POSITIVE);
-    let a = sym * (1.0 / scale);
+/// Whether the finite `i`, symmetrised (`(I + Iᵀ)/2`), is a physical
+/// inertia: positive definite with the triangle inequality of its principal
+/// moments to the band `tol::TIGHT` (`tr ≥ 2 λ_max (1 − τ)`; module doc).
+/// Scaled by its largest entry first, so no product over- or underflows.
+pub(super) fn physical(i: &Mat3) -> bool {
+    let avg = |a: Real, b: Real| (a + b) * 0.5;
+    let d = [avg(i.m11, i.m11), avg(i.m22, i.m22), avg(i.m33, i.m33)];
+    let o = [avg(i.m12, i.m21), avg(i.m13, i.m31), avg(i.m23, i.m32)];
+    let amax = |v: &[Real; 3]| v.iter().fold(0.0, |m: Real, x| m.max(x.abs()));
+    let scale = amax(&d).max(amax(&o)).max(Real::MIN_POSITIVE);
+    let k = 1.0 / scale;
+    let a = (d.map(|v| v * k), o.map(|v| v * k));
     if !definite(&a, true) {
         return false;
     }
-    let c = a.trace() / (2.0 * (1.0 - crate::tol::TIGHT));
-    definite(&(Mat3::identity() * c - a), false)
+    let [a11, a22, a33] = a.0;
+    let c = (a11 + a22 + a33) / (2.0 * (1.0 - crate::tol::TIGHT));
+    definite(&(a.0.map(|v| c - v), a.1.map(|v| -v)), false)
 }
 
 #[cfg(test)]
