@@ -6,21 +6,26 @@
 use crate::disturbance::MotionTerms;
 use crate::inertia::InertiaParams;
 use crate::model::Model;
-use crate::rotation::skew;
 use crate::{Mat3, Real, Vec3};
 use nalgebra::{SMatrix, SVector, Vector3};
 
-/// The whole system's spatial inertia about O in Σ_B, acting on `(a_b, ω̇_b)`.
+/// The whole system's spatial inertia about O in Σ_B, acting on `(a_b, ω̇_b)`:
+/// `[[m_s 1, −m_s [r]×], [m_s [r]×, I_b + I_man]]` with `r` the CoM offset.
 pub(crate) fn spatial_inertia(model: &Model, ip: &InertiaParams) -> SMatrix<Real, 6, 6> {
     let ms = model.mass_total();
-    let sr = skew(&ip.r_oc_b) * ms;
-    let mut m = SMatrix::<Real, 6, 6>::zeros();
-    m.fixed_view_mut::<3, 3>(0, 0)
-        .copy_from(&(Mat3::identity() * ms));
-    m.fixed_view_mut::<3, 3>(0, 3).copy_from(&(-sr));
-    m.fixed_view_mut::<3, 3>(3, 0).copy_from(&sr);
-    m.fixed_view_mut::<3, 3>(3, 3)
-        .copy_from(&(model.uav().inertia_b + ip.i_man_b));
+    let r = &ip.r_oc_b;
+    // m_s [r]× (the entries of `skew(r) * m_s`).
+    let (x, y, z) = (r.x * ms, r.y * ms, r.z * ms);
+    let j = model.uav().inertia_b + ip.i_man_b;
+    #[rustfmt::skip]
+    let m = SMatrix::<Real, 6, 6>::new(
+        ms, 0.0, 0.0, 0.0, z, -y,
+        0.0, ms, 0.0, -z, 0.0, x,
+        0.0, 0.0, ms, y, -x, 0.0,
+        0.0, -z, y, j.m11, j.m12, j.m13,
+        z, 0.0, -x, j.m21, j.m22, j.m23,
+        -y, x, 0.0, j.m31, j.m32, j.m33,
+    );
     m
 }
 
