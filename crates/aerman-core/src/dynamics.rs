@@ -43,11 +43,12 @@ pub fn model_accelerations(
     let w = omega_b;
     let r = &ip.r_oc_b;
     let t = MotionTerms::new(ip, w);
-    let g_b = rot_nb.transpose() * Vec3::new(0.0, 0.0, model.gravity());
+    let mv = crate::math::mat_vec;
+    let g_b = mv(&rot_nb.transpose(), &Vec3::new(0.0, 0.0, model.gravity()));
     let ib = model.uav().inertia_b;
     let rhs1 = Vec3::new(0.0, 0.0, -thrust) + g_b * ms
         - (t.centripetal_b + t.coriolis_b + ip.r_oc_ddot_b) * ms;
-    let rhs2 = torque_b - w.cross(&(ib * w)) - t.gyro_b - t.inertia_rate_b + r.cross(&g_b) * ms
+    let rhs2 = torque_b - w.cross(&mv(&ib, w)) - t.gyro_b - t.inertia_rate_b + r.cross(&g_b) * ms
         - t.momentum_transport_b
         - ip.l_man_dot_b;
     let mut rhs = SVector::<Real, 6>::zeros();
@@ -56,7 +57,7 @@ pub fn model_accelerations(
     let sol = crate::cholesky::solve(&spatial_inertia(model, ip), &rhs)?;
     let a_b: Vector3<Real> = sol.fixed_rows::<3>(0).into_owned();
     let wd_b: Vector3<Real> = sol.fixed_rows::<3>(3).into_owned();
-    Some((rot_nb * a_b, wd_b))
+    Some((mv(rot_nb, &a_b), wd_b))
 }
 #[cfg(test)]
 mod tests {

@@ -171,6 +171,12 @@ pub mod math {
     pub fn exp(x: Real) -> Real {
         <Real as ComplexField>::exp(x)
     }
+    /// `m v` (nalgebra's product), out of line: a step multiplies a dozen
+    /// 3×3 matrices by vectors, and firmware links one copy.
+    #[inline(never)]
+    pub(crate) fn mat_vec(m: &crate::Mat3, v: &crate::Vec3) -> crate::Vec3 {
+        m * v
+    }
     /// `atan2(y, x)`.
     pub fn atan2(y: Real, x: Real) -> Real {
         <Real as RealField>::atan2(y, x)

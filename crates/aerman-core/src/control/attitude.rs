@@ -47,8 +47,9 @@ pub(crate) fn torque(
     nu2: &Vec3,
     tau_hat: &Vec3,
 ) -> Torque {
-    let linearising_b = ib * (t_inv * (nu2 - t_dot * omega));
-    let gyro_b = omega.cross(&(ib * omega));
+    let mv = crate::math::mat_vec;
+    let linearising_b = mv(ib, &mv(t_inv, &(nu2 - mv(t_dot, omega))));
+    let gyro_b = omega.cross(&mv(ib, omega));
     let compensation_b = -tau_hat;
     Torque {
         linearising_b,

@@ -250,12 +250,15 @@ fn unmodelled_wrench(model: &Model, est: &Estimate, trig: &EulerTrig) -> (Vec3, 
     let mut acc_u = SVector::<Real, 6>::zeros();
     acc_u
         .fixed_rows_mut::<3>(0)
-        .copy_from(&(rot.transpose() * est.unmodelled_v_dot_n));
+        .copy_from(&crate::math::mat_vec(
+            &rot.transpose(),
+            &est.unmodelled_v_dot_n,
+        ));
     acc_u
         .fixed_rows_mut::<3>(3)
         .copy_from(&est.unmodelled_omega_dot_b);
     let wrench_u = spatial_inertia(model, &est.inertia) * acc_u;
-    let f: Vec3 = rot * wrench_u.fixed_rows::<3>(0).into_owned();
+    let f = crate::math::mat_vec(&rot, &wrench_u.fixed_rows::<3>(0).into_owned());
     let t: Vec3 = wrench_u.fixed_rows::<3>(3).into_owned();
     (f, t)
 }
@@ -480,7 +483,7 @@ impl Controller {
     ) -> ControlOutput {
         let ((f_hat, tau_hat), (f_unmodelled_n, tau_unmodelled_b)) = self.compensation(est, trig);
         let omega = m.omega_b;
-        let euler_rate = t_mat * omega;
+        let euler_rate = crate::math::mat_vec(t_mat, &omega);
         let (e_p, e_v, e_p_bounded) =
             self.position
                 .errors(&m.position_n, &m.velocity_n, &sp.position_n, &sp.velocity_n);
