@@ -103,7 +103,8 @@ pub(super) fn min_norm_feasible(
             }
         }
     }
-    let feasible = |z: &SVector<Real, 4>| super::in_box(&(up + null * z), health, lo, hi, tol);
+    let feasible =
+        |z: &SVector<Real, 4>| super::in_box(&super::affine(up, null, z), health, lo, hi, tol);
     let mut best: Option<SVector<Real, 4>> = None;
     for mask in 0u32..(1u32 << np) {
         let m = mask.count_ones() as usize;
@@ -146,5 +147,5 @@ pub(super) fn min_norm_feasible(
             best = Some(z);
         }
     }
-    best.map(|z| up + null * z)
+    best.map(|z| super::affine(up, null, &z))
 }

@@ -132,6 +132,17 @@ pub(crate) fn in_box(u: &RotorVec, health: u32, lo: Real, hi: Real, tol: Real) -
         .all(|(i, v)| (health >> i) & 1 == 0 || (*v >= lo - tol && *v <= hi + tol))
 }
 
+/// `u_p + N z`: a point of the set `M u = b` in null-space coordinates
+/// `z`. Out of line, as [`in_box`].
+#[inline(never)]
+pub(crate) fn affine<const C: usize>(
+    up: &RotorVec,
+    n: &SMatrix<Real, MAX_ROTORS, C>,
+    z: &SVector<Real, C>,
+) -> RotorVec {
+    up + n * z
+}
+
 /// A thrust and body-torque pair: `F_t` (N, along −z_B), `τ` (N m, Σ_B).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Wrench {
@@ -349,6 +360,13 @@ impl Allocator {
         lost
     }
 
+    /// `M⁺ b`, the minimum-norm squared speeds of the wrench `b`
+    /// (`[F_t; τ]`); out of line, as [`affine`].
+    #[inline(never)]
+    fn min_norm(&self, b: &nalgebra::Vector4<Real>) -> RotorVec {
+        self.pinv * b
+    }
+
     /// The rows `F_t, τx, τy, τz` of the effectiveness matrix.
     fn rows(&self) -> [RotorVec; 4] {
         let mut rows = [RotorVec::zeros(); 4];
@@ -406,7 +424,9 @@ impl Allocator {
             demand.torque_b.y,
             demand.torque_b.z,
         );
-        let u = (self.pinv * b).map(|v| math::clamp(v, self.u_min, self.u_max));
+        let u = self
+            .min_norm(&b)
+            .map(|v| math::clamp(v, self.u_min, self.u_max));
         (self.speeds(&u), self.deficit(demand, &u))
     }
 
@@ -489,7 +509,7 @@ impl Allocator {
         let best = match (self.lost, self.null_dim) {
             (0, 2) => self.min_norm_feasible(&b4),
             (0, _) => lost::min_norm_feasible(
-                &(self.pinv * b4),
+                &self.min_norm(&b4),
                 &self.null,
                 self.null_dim,
                 self.health,
@@ -517,7 +537,7 @@ impl Allocator {
     fn min_norm_feasible(&self, b: &nalgebra::Vector4<Real>) -> Option<RotorVec> {
         let (lo, hi) = (self.u_min, self.u_max);
         let tol = crate::tol::RESIDUAL * (hi.abs() + 1.0);
-        let up = self.pinv * b;
+        let up = self.min_norm(b);
         let n = &self.null.fixed_columns::<2>(0).into_owned();
         let health = self.health;
         let healthy = |i: usize| (health >> i) & 1 == 1;
@@ -539,7 +559,8 @@ impl Allocator {
                 }
             }
         }
-        let feasible = |z: &nalgebra::Vector2<Real>| in_box(&(up + n * z), health, lo, hi, tol);
+        let feasible =
+            |z: &nalgebra::Vector2<Real>| in_box(&affine(&up, n, z), health, lo, hi, tol);
         if feasible(&nalgebra::Vector2::zeros()) {
             return Some(up);
         }
@@ -547,7 +568,7 @@ impl Allocator {
             if *c < 0.0 && *na > 1e-12 {
                 let z = a * (c / (na * na));
                 if z.iter().all(|v| v.is_finite()) && feasible(&z) {
-                    return Some(up + n * z);
+                    return Some(affine(&up, n, &z));
                 }
             }
         }
@@ -574,7 +595,7 @@ impl Allocator {
                 }
             }
         }
-        best.map(|z| up + n * z)
+        best.map(|z| affine(&up, n, &z))
     }
 
     fn deficit(&self, demand: &Wrench, u: &RotorVec) -> Saturation {
