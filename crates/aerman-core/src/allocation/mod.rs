@@ -83,7 +83,9 @@ pub fn rotor_layout(d: Real) -> [[Real; 3]; 6] {
     LAYOUT.map(|(x, y, s)| [x * d, y * d, s])
 }
 
-/// Sequential dot product (the order of a plain loop, for every length).
+/// Sequential dot product (the order of a plain loop, for every length);
+/// out of line, as [`affine`].
+#[inline(never)]
 pub(crate) fn dot(a: &RotorVec, b: &RotorVec) -> Real {
     a.iter().zip(b.iter()).fold(0.0, |s, (x, y)| s + x * y)
 }
@@ -130,6 +132,19 @@ pub(crate) fn in_box(u: &RotorVec, health: u32, lo: Real, hi: Real, tol: Real) -
     u.iter()
         .enumerate()
         .all(|(i, v)| (health >> i) & 1 == 0 || (*v >= lo - tol && *v <= hi + tol))
+}
+
+/// The first `k` of the stage rows (the equalities of the stage after
+/// them).
+fn stage(rows: &[RotorVec; 4], k: usize) -> &[RotorVec] {
+    rows.get(..k).unwrap_or(&[])
+}
+
+/// Every entry of `u` limited to `[lo, hi]` ([`math::clamp`]); out of
+/// line, as [`affine`].
+#[inline(never)]
+fn clamp_all(u: &RotorVec, lo: Real, hi: Real) -> RotorVec {
+    u.map(|v| math::clamp(v, lo, hi))
 }
 
 /// `u_p + N z`: a point of the set `M u = b` in null-space coordinates
@@ -327,8 +342,7 @@ impl Allocator {
 
     /// The wrench of the given rotor speeds (rad/s) over the healthy rotors.
     pub fn wrench(&self, speeds: &RotorVec) -> Wrench {
-        let u = speeds.component_mul(speeds);
-        let w = self.mix * u;
+        let w = self.effect(&speeds.component_mul(speeds));
         Wrench {
             thrust: w.x,
             torque_b: Vec3::new(w.y, w.z, w.w),
@@ -345,14 +359,15 @@ impl Allocator {
             return lost | lost::THRUST | lost::YAW;
         }
         let (lo, hi) = (self.u_min, self.u_max);
-        let [thrust, roll, pitch, yaw] = self.rows();
-        let thrust_ok = lp_range(&[roll, pitch], &[0.0, 0.0], &thrust, lo, hi, MAX_LP_STEPS)
+        let rows = self.stage_rows();
+        let [_, _, thrust, yaw] = &rows;
+        let thrust_ok = lp_range(stage(&rows, 2), &[0.0, 0.0], thrust, lo, hi, MAX_LP_STEPS)
             .is_some_and(|r| r.min <= weight && weight <= r.max);
         if !thrust_ok {
             return lost | lost::THRUST | lost::YAW;
         }
-        let a3 = [roll, pitch, thrust];
-        let yaw_ok = lp_range(&a3, &[0.0, 0.0, weight], &yaw, lo, hi, MAX_LP_STEPS)
+        let a3 = stage(&rows, 3);
+        let yaw_ok = lp_range(a3, &[0.0, 0.0, weight], yaw, lo, hi, MAX_LP_STEPS)
             .is_some_and(|r| r.min <= 0.0 && 0.0 <= r.max);
         if !yaw_ok {
             lost |= lost::YAW;
@@ -367,13 +382,20 @@ impl Allocator {
         self.pinv * b
     }
 
-    /// The rows `F_t, τx, τy, τz` of the effectiveness matrix.
-    fn rows(&self) -> [RotorVec; 4] {
-        let mut rows = [RotorVec::zeros(); 4];
-        for (r, m) in rows.iter_mut().zip(self.mix.row_iter()) {
-            *r = m.transpose();
-        }
-        rows
+    /// `M u`, the wrench `[F_t; τ]` of the squared speeds `u`; out of line,
+    /// as [`affine`].
+    #[inline(never)]
+    fn effect(&self, u: &RotorVec) -> nalgebra::Vector4<Real> {
+        self.mix * u
+    }
+
+    /// The rows of the effectiveness matrix in the order of the stages:
+    /// `τx, τy, F_t, τz` (a stage's equalities are the rows before its own).
+    fn stage_rows(&self) -> [RotorVec; 4] {
+        let r = |k: usize| -> RotorVec {
+            RotorVec::from_fn(|j, _| self.mix.get((k, j)).copied().unwrap_or(0.0))
+        };
+        [r(1), r(2), r(0), r(3)]
     }
 
     /// Largest thrust the rotors can give, N.
@@ -424,9 +446,7 @@ impl Allocator {
             demand.torque_b.y,
             demand.torque_b.z,
         );
-        let u = self
-            .min_norm(&b)
-            .map(|v| math::clamp(v, self.u_min, self.u_max));
+        let u = clamp_all(&self.min_norm(&b), self.u_min, self.u_max);
         (self.speeds(&u), self.deficit(demand, &u))
     }
 
@@ -461,7 +481,7 @@ impl Allocator {
         }
         u += yaw * alpha;
         // Round-off guard: keep strictly inside the limits.
-        u = u.map(|v| math::clamp(v, lo, hi));
+        u = clamp_all(&u, lo, hi);
         (self.speeds(&u), self.deficit(demand, &u))
     }
 
@@ -469,7 +489,8 @@ impl Allocator {
     /// also whether a stage's step budget ran out.
     fn allocate_exact(&self, demand: &Wrench) -> Option<(RotorVec, bool)> {
         let (lo, hi) = (self.u_min, self.u_max);
-        let [r_thrust, r_roll, r_pitch, r_yaw] = self.rows();
+        let rows = self.stage_rows();
+        let [r_roll, r_pitch, r_thrust, r_yaw] = &rows;
         let d = nalgebra::Vector2::new(demand.torque_b.x, demand.torque_b.y);
         let dn = d.norm();
         // 1. roll/pitch: largest fraction of d along its own direction.
@@ -485,13 +506,18 @@ impl Allocator {
             nalgebra::Vector2::zeros()
         };
         // 2. thrust nearest the demand.
-        let a2 = [r_roll, r_pitch];
-        let r2 = lp_range(&a2, &[target.x, target.y], &r_thrust, lo, hi, MAX_LP_STEPS)?;
+        let r2 = lp_range(
+            stage(&rows, 2),
+            &[target.x, target.y],
+            r_thrust,
+            lo,
+            hi,
+            MAX_LP_STEPS,
+        )?;
         let thrust = math::clamp(demand.thrust, r2.min, r2.max);
         // 3. yaw nearest the demand: a convex combination of the two extremes.
-        let a3 = [r_roll, r_pitch, r_thrust];
         let b3 = [target.x, target.y, thrust];
-        let r3 = lp_range(&a3, &b3, &r_yaw, lo, hi, MAX_LP_STEPS)?;
+        let r3 = lp_range(stage(&rows, 3), &b3, r_yaw, lo, hi, MAX_LP_STEPS)?;
         let yaw = math::clamp(demand.torque_b.z, r3.min, r3.max);
         // 4. Among the settings that deliver all four, the smallest ‖ω²‖:
         // unique, so the command moves continuously with the demand (the
@@ -520,7 +546,7 @@ impl Allocator {
         };
         let u = best.unwrap_or(fallback);
         let capped = r1_capped || r2.capped || r3.capped;
-        Some((u.map(|v| math::clamp(v, lo, hi)), capped))
+        Some((clamp_all(&u, lo, hi), capped))
     }
 
     /// `argmin ‖u‖` over `{u : M u = b, lo ≤ u ≤ hi}` for a two-dimensional
@@ -599,7 +625,7 @@ impl Allocator {
     }
 
     fn deficit(&self, demand: &Wrench, u: &RotorVec) -> Saturation {
-        let got = self.mix * u;
+        let got = self.effect(u);
         let tol = crate::tol::RESIDUAL * (1.0 + demand.thrust.abs());
         let clean = |x: Real| if x.abs() <= tol { 0.0 } else { x };
         let at_limit = self
