@@ -93,7 +93,14 @@ impl PositionLoop {
 
 /// eq32's translational rows: `ν1 = K₁ x + p̈_d`, m/s², NED.
 pub(crate) fn nu1(k: &GainMatrix, x: &SVector<Real, 12>, accel_d: &Vec3) -> Vec3 {
-    k.fixed_rows::<3>(0) * x + accel_d
+    k1_times(k, x) + accel_d
+}
+
+/// `K₁ x` (the translational rows of the gains; also `ν̇1 = K₁ ẋ` of the
+/// attitude reference), out of line: firmware links one copy.
+#[inline(never)]
+pub(crate) fn k1_times(k: &GainMatrix, x: &SVector<Real, 12>) -> Vec3 {
+    k.fixed_rows::<3>(0) * x
 }
 
 #[cfg(test)]

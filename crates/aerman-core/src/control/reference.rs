@@ -157,7 +157,7 @@ impl AttitudeReference {
         xdot.fixed_rows_mut::<3>(3).copy_from(&e_vdot);
         xdot.fixed_rows_mut::<3>(6).copy_from(&inp.e_rate_prev);
         xdot.fixed_rows_mut::<3>(9).copy_from(&e_acc);
-        let nu1_dot = k.fixed_rows::<3>(0) * xdot;
+        let nu1_dot = super::position::k1_times(k, &xdot);
         let f_hat_rate = self.f_hat_rate.update(inp.f_hat);
         let f_dot = if inp.tilt_limited {
             Vec3::zeros()
