@@ -48,12 +48,9 @@ pub(crate) fn sincos(x: f32) -> (f32, f32) {
     let a = x.abs();
     let ix = a.to_bits();
     let sign = if x.is_sign_negative() { -1.0 } else { 1.0 };
-    if ix <= 0x3f49_0fda {
-        // |x| ≤ π/4 (below 2⁻¹², sin x = x and cos x = 1 in f32).
-        if ix < 0x3980_0000 {
-            return (x, 1.0);
-        }
-        return (k_sin(x, 0.0), k_cos(x, 0.0));
+    if ix < 0x3980_0000 {
+        // |x| < 2⁻¹²: sin x = x and cos x = 1 in f32.
+        return (x, 1.0);
     }
     if ix > 0x407b_53d1 {
         // |x| > 5π/4: only NaN reaches here.
@@ -61,15 +58,21 @@ pub(crate) fn sincos(x: f32) -> (f32, f32) {
         let nan = x - x;
         return (nan, nan);
     }
-    // k = 1 up to 3π/4, else 2; r + lo = a − k π/2 in (−π/4, π/4]:
-    // `a − k PIO2_1` is exact (Sterbenz), the rounding of the next
-    // difference is recovered exactly (Fast2Sum) into the tail `lo`.
-    let k: f32 = if ix <= 0x4016_cbe3 { 1.0 } else { 2.0 };
-    let a1 = a - k * PIO2_1;
-    let r = a1 - k * PIO2_2;
-    let lo = ((a1 - r) - k * PIO2_2) - k * PIO2_3;
+    // k = 0 up to π/4 (r = x), 1 up to 3π/4, else 2; r + lo = a − k π/2 in
+    // (−π/4, π/4]: `a − k PIO2_1` is exact (Sterbenz), the rounding of the
+    // next difference is recovered exactly (Fast2Sum) into the tail `lo`.
+    let (k, r, lo) = if ix <= 0x3f49_0fda {
+        (0.0, x, 0.0)
+    } else {
+        let k: f32 = if ix <= 0x4016_cbe3 { 1.0 } else { 2.0 };
+        let a1 = a - k * PIO2_1;
+        let r = a1 - k * PIO2_2;
+        (k, r, ((a1 - r) - k * PIO2_2) - k * PIO2_3)
+    };
     let (s, c) = (k_sin(r, lo), k_cos(r, lo));
-    if k == 1.0 {
+    if k == 0.0 {
+        (s, c)
+    } else if k == 1.0 {
         (sign * c, -s)
     } else {
         (-sign * s, -c)
