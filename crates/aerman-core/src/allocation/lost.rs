@@ -1,4 +1,5 @@
-//! Lost axes and the general minimum-norm stage of the allocation.
+//! Lost axes and the minimum-norm stages of the allocation (a null space
+//! of two dimensions, six healthy rotors, and the general one).
 //!
 //! **Rank test** (`docs/platforms.md#health`): each row of the
 //! effectiveness matrix (`F_t, τx, τy, τz`) is divided by its norm over
@@ -9,7 +10,7 @@
 //! independently of the axes of higher priority (a healthy row has norm 1).
 //! Nothing is then inverted.
 
-use super::{dot, RotorVec, MAX_ROTORS};
+use super::{affine, dot, in_box, Allocator, RotorVec, MAX_ROTORS};
 use crate::{math, Real};
 use nalgebra::{SMatrix, SVector};
 
@@ -67,6 +68,83 @@ pub(super) fn structural(
     lost
 }
 
+impl Allocator {
+    /// `argmin ‖u‖` over `{u : M u = b, lo ≤ u ≤ hi}` for a two-dimensional
+    /// null space (six healthy rotors). With `u = u_p + N z` (`u_p` the
+    /// minimum-norm solution, `N` the null-space basis),
+    /// `‖u‖² = ‖u_p‖² + ‖z‖²`, so this is the point of a polygon in the
+    /// plane nearest the origin: the origin itself, the foot of the
+    /// perpendicular on one of the 12 edge lines, or a vertex of two. When
+    /// the origin is outside, the nearest point lies on a line whose
+    /// half-plane excludes the origin (KKT: `‖z*‖² = −Σ λ_i c_i` with
+    /// `λ ≥ 0` over the active lines `a_i·z ≤ c_i`), so only those lines'
+    /// feet and the vertices on them are candidates; a feasible foot on such
+    /// a line is the answer at once (the nearest point of its half-plane).
+    pub(super) fn min_norm_feasible(&self, b: &nalgebra::Vector4<Real>) -> Option<RotorVec> {
+        let (lo, hi) = (self.u_min, self.u_max);
+        let tol = crate::tol::RESIDUAL * (hi.abs() + 1.0);
+        let up = self.min_norm(b);
+        let n = &self.null.fixed_columns::<2>(0).into_owned();
+        let health = self.health;
+        let healthy = |i: usize| (health >> i) & 1 == 1;
+        // Half-planes a·z ≤ c of the healthy rotors: N_i z ≤ hi − u_p,i and
+        // −N_i z ≤ u_p,i − lo; with ‖a‖ (c < 0: the origin is outside).
+        let mut lines = [(nalgebra::Vector2::<Real>::zeros(), 0.0, 0.0); 2 * MAX_ROTORS];
+        for (i, ((l, u), row)) in lines
+            .chunks_mut(2)
+            .zip(up.iter())
+            .zip(n.row_iter())
+            .enumerate()
+        {
+            let a = row.transpose();
+            let na = a.norm();
+            if let [upper, lower] = l {
+                if healthy(i) {
+                    *upper = (a, hi - u, na);
+                    *lower = (-a, u - lo, na);
+                }
+            }
+        }
+        let feasible =
+            |z: &nalgebra::Vector2<Real>| in_box(&affine(&up, n, z), health, lo, hi, tol);
+        if feasible(&nalgebra::Vector2::zeros()) {
+            return Some(up);
+        }
+        for (a, c, na) in lines.iter() {
+            if *c < 0.0 && *na > 1e-12 {
+                let z = a * (c / (na * na));
+                if z.iter().all(|v| v.is_finite()) && feasible(&z) {
+                    return Some(affine(&up, n, &z));
+                }
+            }
+        }
+        let mut best: Option<nalgebra::Vector2<Real>> = None;
+        let mut consider = |z: nalgebra::Vector2<Real>| {
+            if z.iter().all(|v| v.is_finite())
+                && best.is_none_or(|b| z.norm_squared() < b.norm_squared())
+                && feasible(&z)
+            {
+                best = Some(z);
+            }
+        };
+        for (k, (a1, c1, n1)) in lines.iter().enumerate() {
+            for (a2, c2, n2) in lines.iter().skip(k + 1) {
+                if *c1 >= 0.0 && *c2 >= 0.0 {
+                    continue;
+                }
+                let det = a1.x * a2.y - a1.y * a2.x;
+                if det.abs() > crate::tol::TIGHT * (n1 * n2).max(Real::MIN_POSITIVE) {
+                    consider(nalgebra::Vector2::new(
+                        (c1 * a2.y - c2 * a1.y) / det,
+                        (a1.x * c2 - a2.x * c1) / det,
+                    ));
+                }
+            }
+        }
+        best.map(|z| affine(&up, n, &z))
+    }
+}
+
 /// `argmin ‖u‖` over `{u = u_p + N z, lo ≤ u_i ≤ hi for the healthy i}`
 /// for a null space of any dimension `k ≤ 4` (`N` its first `k` columns):
 /// the point nearest the origin of a polytope in `z`, which is the
@@ -103,8 +181,7 @@ pub(super) fn min_norm_feasible(
             }
         }
     }
-    let feasible =
-        |z: &SVector<Real, 4>| super::in_box(&super::affine(up, null, z), health, lo, hi, tol);
+    let feasible = |z: &SVector<Real, 4>| in_box(&affine(up, null, z), health, lo, hi, tol);
     let mut best: Option<SVector<Real, 4>> = None;
     for mask in 0u32..(1u32 << np) {
         let m = mask.count_ones() as usize;
@@ -147,5 +224,5 @@ pub(super) fn min_norm_feasible(
             best = Some(z);
         }
     }
-    best.map(|z| super::affine(up, null, &z))
+    best.map(|z| affine(up, null, &z))
 }

@@ -41,7 +41,7 @@
 //!
 //! This module is over 400 lines because it holds the geometry, the fast
 //! path and the prioritised stages; the solvers are in `lp.rs`, the rank
-//! test and the general minimum-norm stage in `lost.rs`.
+//! test and the minimum-norm stages in `lost.rs`.
 
 pub mod lost;
 mod lp;
@@ -547,81 +547,6 @@ impl Allocator {
         let u = best.unwrap_or(fallback);
         let capped = r1_capped || r2.capped || r3.capped;
         Some((clamp_all(&u, lo, hi), capped))
-    }
-
-    /// `argmin ‖u‖` over `{u : M u = b, lo ≤ u ≤ hi}` for a two-dimensional
-    /// null space (six healthy rotors). With `u = u_p + N z` (`u_p` the
-    /// minimum-norm solution, `N` the null-space basis),
-    /// `‖u‖² = ‖u_p‖² + ‖z‖²`, so this is the point of a polygon in the
-    /// plane nearest the origin: the origin itself, the foot of the
-    /// perpendicular on one of the 12 edge lines, or a vertex of two. When
-    /// the origin is outside, the nearest point lies on a line whose
-    /// half-plane excludes the origin (KKT: `‖z*‖² = −Σ λ_i c_i` with
-    /// `λ ≥ 0` over the active lines `a_i·z ≤ c_i`), so only those lines'
-    /// feet and the vertices on them are candidates; a feasible foot on such
-    /// a line is the answer at once (the nearest point of its half-plane).
-    fn min_norm_feasible(&self, b: &nalgebra::Vector4<Real>) -> Option<RotorVec> {
-        let (lo, hi) = (self.u_min, self.u_max);
-        let tol = crate::tol::RESIDUAL * (hi.abs() + 1.0);
-        let up = self.min_norm(b);
-        let n = &self.null.fixed_columns::<2>(0).into_owned();
-        let health = self.health;
-        let healthy = |i: usize| (health >> i) & 1 == 1;
-        // Half-planes a·z ≤ c of the healthy rotors: N_i z ≤ hi − u_p,i and
-        // −N_i z ≤ u_p,i − lo; with ‖a‖ (c < 0: the origin is outside).
-        let mut lines = [(nalgebra::Vector2::<Real>::zeros(), 0.0, 0.0); 2 * MAX_ROTORS];
-        for (i, ((l, u), row)) in lines
-            .chunks_mut(2)
-            .zip(up.iter())
-            .zip(n.row_iter())
-            .enumerate()
-        {
-            let a = row.transpose();
-            let na = a.norm();
-            if let [upper, lower] = l {
-                if healthy(i) {
-                    *upper = (a, hi - u, na);
-                    *lower = (-a, u - lo, na);
-                }
-            }
-        }
-        let feasible =
-            |z: &nalgebra::Vector2<Real>| in_box(&affine(&up, n, z), health, lo, hi, tol);
-        if feasible(&nalgebra::Vector2::zeros()) {
-            return Some(up);
-        }
-        for (a, c, na) in lines.iter() {
-            if *c < 0.0 && *na > 1e-12 {
-                let z = a * (c / (na * na));
-                if z.iter().all(|v| v.is_finite()) && feasible(&z) {
-                    return Some(affine(&up, n, &z));
-                }
-            }
-        }
-        let mut best: Option<nalgebra::Vector2<Real>> = None;
-        let mut consider = |z: nalgebra::Vector2<Real>| {
-            if z.iter().all(|v| v.is_finite())
-                && best.is_none_or(|b| z.norm_squared() < b.norm_squared())
-                && feasible(&z)
-            {
-                best = Some(z);
-            }
-        };
-        for (k, (a1, c1, n1)) in lines.iter().enumerate() {
-            for (a2, c2, n2) in lines.iter().skip(k + 1) {
-                if *c1 >= 0.0 && *c2 >= 0.0 {
-                    continue;
-                }
-                let det = a1.x * a2.y - a1.y * a2.x;
-                if det.abs() > crate::tol::TIGHT * (n1 * n2).max(Real::MIN_POSITIVE) {
-                    consider(nalgebra::Vector2::new(
-                        (c1 * a2.y - c2 * a1.y) / det,
-                        (a1.x * c2 - a2.x * c1) / det,
-                    ));
-                }
-            }
-        }
-        best.map(|z| affine(&up, n, &z))
     }
 
     fn deficit(&self, demand: &Wrench, u: &RotorVec) -> Saturation {
