@@ -6,21 +6,26 @@
 use crate::disturbance::MotionTerms;
 use crate::inertia::InertiaParams;
 use crate::model::Model;
-use crate::rotation::skew;
 use crate::{Mat3, Real, Vec3};
 use nalgebra::{SMatrix, SVector, Vector3};
 
-/// The whole system's spatial inertia about O in Σ_B, acting on `(a_b, ω̇_b)`.
+/// The whole system's spatial inertia about O in Σ_B, acting on `(a_b, ω̇_b)`:
+/// `[[m_s 1, −m_s [r]×], [m_s [r]×, I_b + I_man]]` with `r` the CoM offset.
 pub(crate) fn spatial_inertia(model: &Model, ip: &InertiaParams) -> SMatrix<Real, 6, 6> {
     let ms = model.mass_total();
-    let sr = skew(&ip.r_oc_b) * ms;
-    let mut m = SMatrix::<Real, 6, 6>::zeros();
-    m.fixed_view_mut::<3, 3>(0, 0)
-        .copy_from(&(Mat3::identity() * ms));
-    m.fixed_view_mut::<3, 3>(0, 3).copy_from(&(-sr));
-    m.fixed_view_mut::<3, 3>(3, 0).copy_from(&sr);
-    m.fixed_view_mut::<3, 3>(3, 3)
-        .copy_from(&(model.uav().inertia_b + ip.i_man_b));
+    let r = &ip.r_oc_b;
+    // m_s [r]× (the entries of `skew(r) * m_s`).
+    let (x, y, z) = (r.x * ms, r.y * ms, r.z * ms);
+    let j = model.uav().inertia_b + ip.i_man_b;
+    #[rustfmt::skip]
+    let m = SMatrix::<Real, 6, 6>::new(
+        ms, 0.0, 0.0, 0.0, z, -y,
+        0.0, ms, 0.0, -z, 0.0, x,
+        0.0, 0.0, ms, y, -x, 0.0,
+        0.0, -z, y, j.m11, j.m12, j.m13,
+        z, 0.0, -x, j.m21, j.m22, j.m23,
+        -y, x, 0.0, j.m31, j.m32, j.m33,
+    );
     m
 }
 
@@ -38,20 +43,21 @@ pub fn model_accelerations(
     let w = omega_b;
     let r = &ip.r_oc_b;
     let t = MotionTerms::new(ip, w);
-    let g_b = rot_nb.transpose() * Vec3::new(0.0, 0.0, model.gravity());
+    let mv = crate::math::mat_vec;
+    let g_b = mv(&rot_nb.transpose(), &Vec3::new(0.0, 0.0, model.gravity()));
     let ib = model.uav().inertia_b;
     let rhs1 = Vec3::new(0.0, 0.0, -thrust) + g_b * ms
         - (t.centripetal_b + t.coriolis_b + ip.r_oc_ddot_b) * ms;
-    let rhs2 = torque_b - w.cross(&(ib * w)) - t.gyro_b - t.inertia_rate_b + r.cross(&g_b) * ms
+    let rhs2 = torque_b - w.cross(&mv(&ib, w)) - t.gyro_b - t.inertia_rate_b + r.cross(&g_b) * ms
         - t.momentum_transport_b
         - ip.l_man_dot_b;
     let mut rhs = SVector::<Real, 6>::zeros();
     rhs.fixed_rows_mut::<3>(0).copy_from(&rhs1);
     rhs.fixed_rows_mut::<3>(3).copy_from(&rhs2);
-    let sol = spatial_inertia(model, ip).cholesky()?.solve(&rhs);
+    let sol = crate::cholesky::solve(&spatial_inertia(model, ip), &rhs)?;
     let a_b: Vector3<Real> = sol.fixed_rows::<3>(0).into_owned();
     let wd_b: Vector3<Real> = sol.fixed_rows::<3>(3).into_owned();
-    Some((rot_nb * a_b, wd_b))
+    Some((mv(rot_nb, &a_b), wd_b))
 }
 #[cfg(test)]
 mod tests {

@@ -25,6 +25,7 @@
 
 pub mod allocation;
 pub mod arm;
+mod cholesky;
 pub mod control;
 pub mod disturbance;
 pub mod dynamics;
@@ -112,8 +113,10 @@ pub mod math {
 
     /// `(sin x, cos x)`. In the f32 build `x` is first wrapped to
     /// (−π, π] when outside it, so single-precision trigonometry only sees
-    /// small arguments. (libm reduces any argument exactly, so the wrap
-    /// changes only last bits; the f64 build skips it and keeps its results.)
+    /// small arguments, then evaluated in single precision only
+    /// (`sincos.rs`, within 1.5 ulp). (libm reduces any argument exactly, so
+    /// the wrap changes only last bits; the f64 build skips it and keeps its
+    /// results.)
     pub fn sin_cos(x: Real) -> (Real, Real) {
         let x = if cfg!(feature = "f32") && abs(x) > consts::PI {
             wrap_pi(x)
@@ -147,8 +150,11 @@ pub mod math {
     pub fn abs(x: Real) -> Real {
         <Real as ComplexField>::abs(x)
     }
-    /// `asin x`.
+    /// `asin x` (the f32 build: in single precision only, `sincos.rs`).
     pub fn asin(x: Real) -> Real {
+        #[cfg(feature = "f32")]
+        return crate::sincos::asin(x);
+        #[cfg(not(feature = "f32"))]
         <Real as ComplexField>::asin(x)
     }
     /// `x` limited to `[lo, hi]` without ever panicking (`Real::clamp`
@@ -164,6 +170,12 @@ pub mod math {
     /// `e^x`.
     pub fn exp(x: Real) -> Real {
         <Real as ComplexField>::exp(x)
+    }
+    /// `m v` (nalgebra's product), out of line: a step multiplies a dozen
+    /// 3×3 matrices by vectors, and firmware links one copy.
+    #[inline(never)]
+    pub(crate) fn mat_vec(m: &crate::Mat3, v: &crate::Vec3) -> crate::Vec3 {
+        m * v
     }
     /// `atan2(y, x)`.
     pub fn atan2(y: Real, x: Real) -> Real {

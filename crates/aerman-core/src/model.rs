@@ -3,6 +3,7 @@
 //! joints, link inertias; `docs/platforms.md#joints`). Over 400 lines: its
 //! tests refuse each parameter in turn; the checks are ~150 lines.
 
+mod principal;
 mod rotors;
 
 use crate::error::{ErrorKind, Field, ModelError};
@@ -84,9 +85,10 @@ pub struct Model {
     mass_arm: Real,
 }
 
-/// Symmetric (to a relative 1e-9) and positive definite, with the triangle
-/// inequality of principal moments (checked as `tr(I) > 2 λ_max`, sufficient
-/// and necessary for a physical inertia).
+/// Symmetric (to `tol::RESIDUAL`, 1e-9 in f64) and positive definite, with
+/// the triangle inequality of principal moments (`tr(I) ≥ 2 λ_max` to the
+/// band `tol::TIGHT`: sufficient and necessary for a physical inertia),
+/// tested in closed form (`model/principal.rs`).
 fn check_inertia(i: &Mat3, field: Field, link: Option<usize>) -> Result<(), ModelError> {
     let mk = |kind| match link {
         Some(j) => ModelError::link(field, kind, j),
@@ -96,17 +98,15 @@ fn check_inertia(i: &Mat3, field: Field, link: Option<usize>) -> Result<(), Mode
         return Err(mk(ErrorKind::NonFinite));
     }
     let scale = i.amax().max(Real::MIN_POSITIVE);
-    if (i - i.transpose()).amax() > crate::tol::RESIDUAL * scale {
+    // max |I − Iᵀ| (the diagonal's differences are zero).
+    let asym = (i.m12 - i.m21)
+        .abs()
+        .max((i.m13 - i.m31).abs())
+        .max((i.m23 - i.m32).abs());
+    if asym > crate::tol::RESIDUAL * scale {
         return Err(mk(ErrorKind::NotSymmetric));
     }
-    let sym = (i + i.transpose()) * 0.5;
-    let eig = sym.symmetric_eigenvalues();
-    let (mut lo, mut hi) = (Real::INFINITY, Real::NEG_INFINITY);
-    for v in eig.iter() {
-        lo = lo.min(*v);
-        hi = hi.max(*v);
-    }
-    if lo.is_nan() || lo <= 0.0 || sym.trace() < 2.0 * hi * (1.0 - crate::tol::TIGHT) {
+    if !principal::physical(i) {
         return Err(mk(ErrorKind::NotPositiveDefinite));
     }
     Ok(())
@@ -146,6 +146,14 @@ pub(crate) fn check_link(l: &LinkParams, j: usize) -> Result<(), ModelError> {
     if !all_finite(&[l.a, l.alpha, l.d, l.theta_offset]) {
         return Err(ModelError::link(Field::LinkDh, ErrorKind::NonFinite, j));
     }
+    check_link_body(l, j)
+}
+
+/// The rigid-body part of [`check_link`]: `m ≥ 0`, a finite CoM, and a
+/// physical inertia for a link with mass or a zero one for a massless link
+/// (whose mass is then reported as not positive). A payload fold checks only
+/// this (it changes nothing else of a validated link).
+pub(crate) fn check_link_body(l: &LinkParams, j: usize) -> Result<(), ModelError> {
     if !l.mass.is_finite() {
         return Err(ModelError::link(Field::LinkMass, ErrorKind::NonFinite, j));
     }

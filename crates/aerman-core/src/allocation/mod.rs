@@ -41,7 +41,7 @@
 //!
 //! This module is over 400 lines because it holds the geometry, the fast
 //! path and the prioritised stages; the solvers are in `lp.rs`, the rank
-//! test and the general minimum-norm stage in `lost.rs`.
+//! test and the minimum-norm stages in `lost.rs`.
 
 pub mod lost;
 mod lp;
@@ -49,7 +49,7 @@ mod lp;
 use crate::math;
 use crate::model::{Rotor, RotorParams};
 use crate::{Real, Vec3};
-use lp::{lp_range_1, lp_range_2, lp_range_3, null_space};
+use lp::{lp_range, null_space, MAX_LP_STEPS};
 use nalgebra::{SMatrix, SVector};
 
 /// Largest number of rotors a model holds (compile time; the fixed size of
@@ -83,7 +83,9 @@ pub fn rotor_layout(d: Real) -> [[Real; 3]; 6] {
     LAYOUT.map(|(x, y, s)| [x * d, y * d, s])
 }
 
-/// Sequential dot product (the order of a plain loop, for every length).
+/// Sequential dot product (the order of a plain loop, for every length);
+/// out of line, as [`affine`].
+#[inline(never)]
 pub(crate) fn dot(a: &RotorVec, b: &RotorVec) -> Real {
     a.iter().zip(b.iter()).fold(0.0, |s, (x, y)| s + x * y)
 }
@@ -120,6 +122,40 @@ pub fn effectiveness(r: &RotorParams) -> (SMatrix<Real, 4, MAX_ROTORS>, usize) {
         c.copy_from(&nalgebra::Vector4::from(col));
     }
     (mix, g.count)
+}
+
+/// Whether every healthy rotor (bit i of `health`) of `u` is within
+/// `[lo − tol, hi + tol]`. Not inlined: the minimum-norm searches test
+/// their candidates from several places, and firmware links one copy.
+#[inline(never)]
+pub(crate) fn in_box(u: &RotorVec, health: u32, lo: Real, hi: Real, tol: Real) -> bool {
+    u.iter()
+        .enumerate()
+        .all(|(i, v)| (health >> i) & 1 == 0 || (*v >= lo - tol && *v <= hi + tol))
+}
+
+/// The first `k` of the stage rows (the equalities of the stage after
+/// them).
+fn stage(rows: &[RotorVec; 4], k: usize) -> &[RotorVec] {
+    rows.get(..k).unwrap_or(&[])
+}
+
+/// Every entry of `u` limited to `[lo, hi]` ([`math::clamp`]); out of
+/// line, as [`affine`].
+#[inline(never)]
+fn clamp_all(u: &RotorVec, lo: Real, hi: Real) -> RotorVec {
+    u.map(|v| math::clamp(v, lo, hi))
+}
+
+/// `u_p + N z`: a point of the set `M u = b` in null-space coordinates
+/// `z`. Out of line, as [`in_box`].
+#[inline(never)]
+pub(crate) fn affine<const C: usize>(
+    up: &RotorVec,
+    n: &SMatrix<Real, MAX_ROTORS, C>,
+    z: &SVector<Real, C>,
+) -> RotorVec {
+    up + n * z
 }
 
 /// A thrust and body-torque pair: `F_t` (N, along −z_B), `τ` (N m, Σ_B).
@@ -225,8 +261,8 @@ impl Allocator {
         let mmt = mix * mix.transpose();
         // M Mᵀ is positive definite when no axis is lost (the rank test of
         // `lost`), so Cholesky succeeds; otherwise nothing is inverted.
-        let pinv = match (lost, mmt.cholesky()) {
-            (0, Some(ch)) => ch.solve(&mix).transpose(),
+        let pinv = match (lost, crate::cholesky::solve(&mmt, &mix)) {
+            (0, Some(x)) => x.transpose(),
             _ => SMatrix::zeros(),
         };
         let (null, null_dim) = null_space(&mix, health);
@@ -306,8 +342,7 @@ impl Allocator {
 
     /// The wrench of the given rotor speeds (rad/s) over the healthy rotors.
     pub fn wrench(&self, speeds: &RotorVec) -> Wrench {
-        let u = speeds.component_mul(speeds);
-        let w = self.mix * u;
+        let w = self.effect(&speeds.component_mul(speeds));
         Wrench {
             thrust: w.x,
             torque_b: Vec3::new(w.y, w.z, w.w),
@@ -324,25 +359,43 @@ impl Allocator {
             return lost | lost::THRUST | lost::YAW;
         }
         let (lo, hi) = (self.u_min, self.u_max);
-        let row = |k: usize| -> RotorVec { self.mix.row(k).transpose() };
-        let a2 =
-            SMatrix::<Real, 2, MAX_ROTORS>::from_rows(&[row(1).transpose(), row(2).transpose()]);
-        let thrust_ok = lp_range_2(&a2, &nalgebra::Vector2::zeros(), &row(0), lo, hi)
+        let rows = self.stage_rows();
+        let [_, _, thrust, yaw] = &rows;
+        let thrust_ok = lp_range(stage(&rows, 2), &[0.0, 0.0], thrust, lo, hi, MAX_LP_STEPS)
             .is_some_and(|r| r.min <= weight && weight <= r.max);
         if !thrust_ok {
             return lost | lost::THRUST | lost::YAW;
         }
-        let a3 = SMatrix::<Real, 3, MAX_ROTORS>::from_rows(&[
-            row(1).transpose(),
-            row(2).transpose(),
-            row(0).transpose(),
-        ]);
-        let yaw_ok = lp_range_3(&a3, &Vec3::new(0.0, 0.0, weight), &row(3), lo, hi)
+        let a3 = stage(&rows, 3);
+        let yaw_ok = lp_range(a3, &[0.0, 0.0, weight], yaw, lo, hi, MAX_LP_STEPS)
             .is_some_and(|r| r.min <= 0.0 && 0.0 <= r.max);
         if !yaw_ok {
             lost |= lost::YAW;
         }
         lost
+    }
+
+    /// `M⁺ b`, the minimum-norm squared speeds of the wrench `b`
+    /// (`[F_t; τ]`); out of line, as [`affine`].
+    #[inline(never)]
+    fn min_norm(&self, b: &nalgebra::Vector4<Real>) -> RotorVec {
+        self.pinv * b
+    }
+
+    /// `M u`, the wrench `[F_t; τ]` of the squared speeds `u`; out of line,
+    /// as [`affine`].
+    #[inline(never)]
+    fn effect(&self, u: &RotorVec) -> nalgebra::Vector4<Real> {
+        self.mix * u
+    }
+
+    /// The rows of the effectiveness matrix in the order of the stages:
+    /// `τx, τy, F_t, τz` (a stage's equalities are the rows before its own).
+    fn stage_rows(&self) -> [RotorVec; 4] {
+        let r = |k: usize| -> RotorVec {
+            RotorVec::from_fn(|j, _| self.mix.get((k, j)).copied().unwrap_or(0.0))
+        };
+        [r(1), r(2), r(0), r(3)]
     }
 
     /// Largest thrust the rotors can give, N.
@@ -393,7 +446,7 @@ impl Allocator {
             demand.torque_b.y,
             demand.torque_b.z,
         );
-        let u = (self.pinv * b).map(|v| math::clamp(v, self.u_min, self.u_max));
+        let u = clamp_all(&self.min_norm(&b), self.u_min, self.u_max);
         (self.speeds(&u), self.deficit(demand, &u))
     }
 
@@ -428,7 +481,7 @@ impl Allocator {
         }
         u += yaw * alpha;
         // Round-off guard: keep strictly inside the limits.
-        u = u.map(|v| math::clamp(v, lo, hi));
+        u = clamp_all(&u, lo, hi);
         (self.speeds(&u), self.deficit(demand, &u))
     }
 
@@ -436,8 +489,8 @@ impl Allocator {
     /// also whether a stage's step budget ran out.
     fn allocate_exact(&self, demand: &Wrench) -> Option<(RotorVec, bool)> {
         let (lo, hi) = (self.u_min, self.u_max);
-        let row = |k: usize| -> RotorVec { self.mix.row(k).transpose() };
-        let (r_roll, r_pitch, r_thrust, r_yaw) = (row(1), row(2), row(0), row(3));
+        let rows = self.stage_rows();
+        let [r_roll, r_pitch, r_thrust, r_yaw] = &rows;
         let d = nalgebra::Vector2::new(demand.torque_b.x, demand.torque_b.y);
         let dn = d.norm();
         // 1. roll/pitch: largest fraction of d along its own direction.
@@ -446,26 +499,25 @@ impl Allocator {
             let (ux, uy) = (d.x / dn, d.y / dn);
             let along = r_roll * ux + r_pitch * uy;
             let across = r_roll * (-uy) + r_pitch * ux;
-            let a1 = SMatrix::<Real, 1, MAX_ROTORS>::from_rows(&[across.transpose()]);
-            let r1 = lp_range_1(&a1, &nalgebra::Vector1::new(0.0), &along, lo, hi)?;
+            let r1 = lp_range(&[across], &[0.0], &along, lo, hi, MAX_LP_STEPS)?;
             r1_capped = r1.capped;
             d * (r1.max / dn).min(1.0)
         } else {
             nalgebra::Vector2::zeros()
         };
         // 2. thrust nearest the demand.
-        let a2 =
-            SMatrix::<Real, 2, MAX_ROTORS>::from_rows(&[r_roll.transpose(), r_pitch.transpose()]);
-        let r2 = lp_range_2(&a2, &target, &r_thrust, lo, hi)?;
+        let r2 = lp_range(
+            stage(&rows, 2),
+            &[target.x, target.y],
+            r_thrust,
+            lo,
+            hi,
+            MAX_LP_STEPS,
+        )?;
         let thrust = math::clamp(demand.thrust, r2.min, r2.max);
         // 3. yaw nearest the demand: a convex combination of the two extremes.
-        let a3 = SMatrix::<Real, 3, MAX_ROTORS>::from_rows(&[
-            r_roll.transpose(),
-            r_pitch.transpose(),
-            r_thrust.transpose(),
-        ]);
-        let b3 = Vec3::new(target.x, target.y, thrust);
-        let r3 = lp_range_3(&a3, &b3, &r_yaw, lo, hi)?;
+        let b3 = [target.x, target.y, thrust];
+        let r3 = lp_range(stage(&rows, 3), &b3, r_yaw, lo, hi, MAX_LP_STEPS)?;
         let yaw = math::clamp(demand.torque_b.z, r3.min, r3.max);
         // 4. Among the settings that deliver all four, the smallest ‖ω²‖:
         // unique, so the command moves continuously with the demand (the
@@ -483,7 +535,7 @@ impl Allocator {
         let best = match (self.lost, self.null_dim) {
             (0, 2) => self.min_norm_feasible(&b4),
             (0, _) => lost::min_norm_feasible(
-                &(self.pinv * b4),
+                &self.min_norm(&b4),
                 &self.null,
                 self.null_dim,
                 self.health,
@@ -494,85 +546,11 @@ impl Allocator {
         };
         let u = best.unwrap_or(fallback);
         let capped = r1_capped || r2.capped || r3.capped;
-        Some((u.map(|v| math::clamp(v, lo, hi)), capped))
-    }
-
-    /// `argmin ‖u‖` over `{u : M u = b, lo ≤ u ≤ hi}` for a two-dimensional
-    /// null space (six healthy rotors). With `u = u_p + N z` (`u_p` the
-    /// minimum-norm solution, `N` the null-space basis),
-    /// `‖u‖² = ‖u_p‖² + ‖z‖²`, so this is the point of a polygon in the
-    /// plane nearest the origin: the origin itself, the foot of the
-    /// perpendicular on one of the 12 edge lines, or a vertex of two. When
-    /// the origin is outside, the nearest point lies on a line whose
-    /// half-plane excludes the origin (KKT: `‖z*‖² = −Σ λ_i c_i` with
-    /// `λ ≥ 0` over the active lines `a_i·z ≤ c_i`), so only those lines'
-    /// feet and the vertices on them are candidates; a feasible foot on such
-    /// a line is the answer at once (the nearest point of its half-plane).
-    fn min_norm_feasible(&self, b: &nalgebra::Vector4<Real>) -> Option<RotorVec> {
-        let (lo, hi) = (self.u_min, self.u_max);
-        let tol = crate::tol::RESIDUAL * (hi.abs() + 1.0);
-        let up = self.pinv * b;
-        let n = &self.null.fixed_columns::<2>(0).into_owned();
-        let health = self.health;
-        let healthy = |i: usize| (health >> i) & 1 == 1;
-        // Half-planes a·z ≤ c of the healthy rotors: N_i z ≤ hi − u_p,i and
-        // −N_i z ≤ u_p,i − lo; with ‖a‖ (c < 0: the origin is outside).
-        let mut lines = [(nalgebra::Vector2::<Real>::zeros(), 0.0, 0.0); 2 * MAX_ROTORS];
-        for (i, (l, u)) in lines.chunks_mut(2).zip(up.iter()).enumerate() {
-            let a = n.row(i).transpose();
-            let na = a.norm();
-            if let [upper, lower] = l {
-                if healthy(i) {
-                    *upper = (a, hi - u, na);
-                    *lower = (-a, u - lo, na);
-                }
-            }
-        }
-        let feasible = |z: &nalgebra::Vector2<Real>| {
-            let u = up + n * z;
-            u.iter()
-                .enumerate()
-                .all(|(i, v)| !healthy(i) || (*v >= lo - tol && *v <= hi + tol))
-        };
-        if feasible(&nalgebra::Vector2::zeros()) {
-            return Some(up);
-        }
-        for (a, c, na) in lines.iter() {
-            if *c < 0.0 && *na > 1e-12 {
-                let z = a * (c / (na * na));
-                if z.iter().all(|v| v.is_finite()) && feasible(&z) {
-                    return Some(up + n * z);
-                }
-            }
-        }
-        let mut best: Option<nalgebra::Vector2<Real>> = None;
-        let mut consider = |z: nalgebra::Vector2<Real>| {
-            if z.iter().all(|v| v.is_finite())
-                && best.is_none_or(|b| z.norm_squared() < b.norm_squared())
-                && feasible(&z)
-            {
-                best = Some(z);
-            }
-        };
-        for (k, (a1, c1, n1)) in lines.iter().enumerate() {
-            for (a2, c2, n2) in lines.iter().skip(k + 1) {
-                if *c1 >= 0.0 && *c2 >= 0.0 {
-                    continue;
-                }
-                let det = a1.x * a2.y - a1.y * a2.x;
-                if det.abs() > crate::tol::TIGHT * (n1 * n2).max(Real::MIN_POSITIVE) {
-                    consider(nalgebra::Vector2::new(
-                        (c1 * a2.y - c2 * a1.y) / det,
-                        (a1.x * c2 - a2.x * c1) / det,
-                    ));
-                }
-            }
-        }
-        best.map(|z| up + n * z)
+        Some((clamp_all(&u, lo, hi), capped))
     }
 
     fn deficit(&self, demand: &Wrench, u: &RotorVec) -> Saturation {
-        let got = self.mix * u;
+        let got = self.effect(u);
         let tol = crate::tol::RESIDUAL * (1.0 + demand.thrust.abs());
         let clean = |x: Real| if x.abs() <= tol { 0.0 } else { x };
         let at_limit = self
