@@ -190,3 +190,22 @@ def test_controller_identification_beats_the_nominal_model_after_a_grasp(grasp_f
     error, below 0.15 (about 2x; the experiment's target is 0.6)."""
     ratio = _xy(grasp_flights["identify"]) / _xy(grasp_flights["nominal"])
     assert ratio < 0.15, ratio
+
+
+def test_identify_baseline_takes_what_is_held_at_the_start_as_model_error(tmp_path, gains, capsys):
+    """``--baseline S`` reaches the estimator: with the payload already held over
+    the first 0.4 s (arm still), that part is taken as model error, so the final
+    mass drops from the payload's to about half of it (measured 0.300 -> 0.151 kg;
+    asserted below 0.2 kg, docs/grasp.md). A negative value is refused by the
+    estimator's own check, naming the option, and nothing is written."""
+    model = aerman.load_model(PAPER_MODEL)
+    log = _synthetic_log(tmp_path / "log.csv", model, gains)
+    out = tmp_path / "ident.csv"
+    assert main(["identify", str(PAPER_MODEL), str(log), "--baseline", "0.4", "-o", str(out)]) == 0
+    with open(out, newline="") as fh:
+        last = list(csv.DictReader(fh))[-1]
+    assert float(last["mass"]) < 0.2, last["mass"]
+    bad = tmp_path / "bad.csv"
+    assert main(["identify", str(PAPER_MODEL), str(log), "--baseline", "-1", "-o", str(bad)]) == 2
+    assert "baseline_time" in capsys.readouterr().err
+    assert not bad.exists()

@@ -98,7 +98,7 @@ def cmd_identify(args: argparse.Namespace) -> int:
     try:
         model = load_model(args.model)
         log = read_log(args.log, model.n_links, model.n_rotors)
-        ident = replay(model, log, link=args.link)
+        ident = replay(model, log, link=args.link, baseline_time=args.baseline)
     except (ModelError, LogError, ValueError) as e:
         print(f"aerman: error: {e}", file=sys.stderr)
         return 2
@@ -441,6 +441,14 @@ def build_parser() -> argparse.ArgumentParser:
     idn.add_argument("log", help="flight log CSV (the estimate format; ax ay az required)")
     idn.add_argument(
         "--link", type=int, default=None, help="1-based link holding the payload (default: last)"
+    )
+    idn.add_argument(
+        "--baseline",
+        type=float,
+        default=0.0,
+        metavar="S",
+        help="seconds at the log's start flown without payload, taken as model error "
+        "(docs/grasp.md; default 0 = off)",
     )
     idn.add_argument(
         "-o", "--output", default=None, help="CSV of the estimate over time (t, mass, CoM, stds)"
