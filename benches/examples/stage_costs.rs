@@ -5,17 +5,29 @@
 //!
 //! ```text
 //! valgrind --tool=callgrind --callgrind-out-file=cg.out \
-//!     target/release/examples/stage_costs --arm paper --calls 1000
+//!     target/release/examples/stage_costs --arm paper --calls 1000 [--warmup 2000]
 //! callgrind_annotate --inclusive=yes cg.out | grep stage_
 //! ```
 //! (`benches/compare.py` does that and prints the table.) Stages: DH
 //! kinematics and eq15-eq17 (`kinematics_inertia`), the Kalman filter work of
 //! the estimator (`kalman`), the coupled dynamics solve
 //! (`model_accelerations`), eq20/eq21 (`disturbance`), the whole estimator
-//! (`estimator`, which contains the four before), allocation within the limits
-//! (`allocation`) and saturated (`allocation_saturated`), and the whole
-//! `Controller::step` (`step`); the control law (eq32 position loop, eq24,
-//! eq28 attitude) is not public alone: it is `step − estimator − allocation`.
+//! (`estimator`, which contains the four before; `estimator_transient`),
+//! allocation within the limits (`allocation`) and saturated
+//! (`allocation_saturated`), and the whole `Controller::step` (`step`;
+//! `step_transient`); the control law (eq32 position loop, eq24, eq28
+//! attitude) is not public alone: it is `step − estimator − allocation`.
+//!
+//! The stateful stages (Kalman banks, estimator, step) first run `--warmup`
+//! calls (default 2000) outside the `stage_` functions, so that their rows
+//! are the nominal step: the Kalman banks' covariances frozen at their fixed
+//! point (`aerman_core::kalman`, after 850-1650 steps). Three rows keep the
+//! cost before that visible: `kalman_unfrozen` (the same banks, thawed
+//! before every call by `set_covariance`, outside the stage: the covariance
+//! work at the fixed point), and `estimator_transient` / `step_transient`
+//! (every call on a copy, made outside the stage, of the estimator or
+//! controller after 100 steps, given step 101's measurement: filters
+//! converging, nothing frozen).
 
 use aerman_benches::{controller, sequence, setpoint, Arm};
 use aerman_core::allocation::{Allocator, Wrench, MAX_ROTORS};
@@ -48,6 +60,7 @@ fn stage_kinematics_inertia(
     ip.r_oc_b.x
 }
 
+#[derive(Clone, Copy)]
 struct Banks {
     rate: ChainBank<4, 3>,
     pos: ChainBank<4, 3>,
@@ -56,6 +69,24 @@ struct Banks {
 
 #[inline(never)]
 fn stage_kalman(b: &mut Banks, n: usize) -> f64 {
+    kalman_work(b, n)
+}
+
+#[inline(never)]
+fn stage_kalman_unfrozen(b: &mut Banks, n: usize) -> f64 {
+    kalman_work(b, n) + 1.0
+}
+
+/// Thaw the banks (their covariance unchanged).
+fn thaw(b: &mut Banks) {
+    b.rate.set_covariance(b.rate.covariance());
+    b.pos.set_covariance(b.pos.covariance());
+    b.joints.set_covariance(b.joints.covariance());
+}
+
+/// One step of the estimator's Kalman work on the banks.
+#[inline(always)]
+fn kalman_work(b: &mut Banks, n: usize) -> f64 {
     let h_rate = SVector::<f64, 4>::new(0.0, 1.0, 0.0, -1.0);
     let h_pos = SVector::<f64, 4>::new(0.0, 0.0, 1.0, -1.0);
     let z3 = [black_box(0.01); 3];
@@ -107,6 +138,11 @@ fn stage_estimator(est: &mut DisturbanceEstimator, m: &Measurement) -> bool {
 }
 
 #[inline(never)]
+fn stage_estimator_transient(est: &mut DisturbanceEstimator, m: &Measurement) -> f64 {
+    est.update(black_box(m)).map_or(0.0, |e| e.omega_dot_b.x)
+}
+
+#[inline(never)]
 fn stage_allocation(a: &Allocator, w: &Wrench) -> f64 {
     a.allocate(black_box(w)).0.iter().sum()
 }
@@ -121,9 +157,44 @@ fn stage_step(c: &mut Controller, m: &Measurement) -> f64 {
     c.step(black_box(m), &setpoint()).rotor_speeds.iter().sum()
 }
 
+#[inline(never)]
+fn stage_step_transient(c: &mut Controller, m: &Measurement) -> f64 {
+    c.step(black_box(m), &setpoint())
+        .rotor_speeds
+        .iter()
+        .sum::<f64>()
+        + 1.0
+}
+
+/// The measurement of call `k` (the sequence cycled).
+fn meas_at(seq: &[Measurement], k: usize) -> Measurement {
+    seq.get(k % seq.len().max(1))
+        .copied()
+        .unwrap_or(Measurement {
+            position_n: Vec3::zeros(),
+            velocity_n: Vec3::zeros(),
+            euler: Vec3::zeros(),
+            omega_b: Vec3::zeros(),
+            q: [0.0; MAX_LINKS],
+            qd: [0.0; MAX_LINKS],
+            qdd: None,
+            specific_force_b: None,
+            rotor_speeds: None,
+        })
+}
+
+/// `m` with the rotor speeds the estimator stages are given.
+fn with_speeds(m: &Measurement) -> Measurement {
+    Measurement {
+        rotor_speeds: Some([820.0; MAX_ROTORS]),
+        ..*m
+    }
+}
+
 fn main() -> ExitCode {
     let mut arm = Arm::Paper;
     let mut calls = 1000usize;
+    let mut warmup = 2000usize;
     let mut it = std::env::args().skip(1);
     while let Some(f) = it.next() {
         match (f.as_str(), it.next()) {
@@ -141,8 +212,15 @@ fn main() -> ExitCode {
                     return ExitCode::from(2);
                 }
             },
+            ("--warmup", Some(v)) => match v.parse() {
+                Ok(n) => warmup = n,
+                Err(e) => {
+                    eprintln!("stage_costs: --warmup: {e}");
+                    return ExitCode::from(2);
+                }
+            },
             _ => {
-                eprintln!("stage_costs: usage: [--arm paper|seven] [--calls N]");
+                eprintln!("stage_costs: usage: [--arm paper|seven] [--calls N] [--warmup W]");
                 return ExitCode::from(2);
             }
         }
@@ -200,30 +278,49 @@ fn main() -> ExitCode {
         torque_b: Vec3::new(-6.0, -3.2, 0.27),
     };
     let mut sum = 0.0;
+    // The transient copies: 100 steps in, nothing frozen yet.
+    let (mut est_early, mut ctl_early) = (est, ctl);
+    for k in 0..100 {
+        let m = meas_at(&seq, k);
+        sum += f64::from(u8::from(est_early.update(&with_speeds(&m)).is_ok()));
+        sum += ctl_early
+            .step(&m, &setpoint())
+            .rotor_speeds
+            .iter()
+            .sum::<f64>();
+    }
+    // Their next measurement (each call repeats step 101).
+    let m_early = meas_at(&seq, 100);
+    // Warm-up, outside the `stage_` functions.
+    let mut unfrozen = banks;
+    for k in 0..warmup {
+        let m = meas_at(&seq, k);
+        sum += kalman_work(&mut banks, n) + kalman_work(&mut unfrozen, n);
+        sum += f64::from(u8::from(est.update(&with_speeds(&m)).is_ok()));
+        sum += ctl.step(&m, &setpoint()).rotor_speeds.iter().sum::<f64>();
+    }
     let mut kin2 = ArmKinematics::default();
     for k in 0..calls {
-        let m = seq.get(k % seq.len()).copied().unwrap_or(Measurement {
-            position_n: Vec3::zeros(),
-            velocity_n: Vec3::zeros(),
-            euler: Vec3::zeros(),
-            omega_b: Vec3::zeros(),
-            q: [0.0; MAX_LINKS],
-            qd: [0.0; MAX_LINKS],
-            qdd: None,
-            specific_force_b: None,
-            rotor_speeds: None,
-        });
+        let m = meas_at(&seq, warmup + k);
+        let me = with_speeds(&m);
         sum += stage_kinematics_inertia(&model, &mut kin2, &q, &qd, &qdd);
         sum += stage_kalman(&mut banks, n);
+        thaw(&mut unfrozen);
+        sum += stage_kalman_unfrozen(&mut unfrozen, n);
         sum += stage_model_accelerations(&model, &ip, &rot, &w);
         sum += stage_disturbance(&model, &ip, &motion);
-        let mut me = m;
-        me.rotor_speeds = Some([820.0; MAX_ROTORS]);
         sum += f64::from(u8::from(stage_estimator(&mut est, &me)));
+        let mut e = est_early;
+        sum += stage_estimator_transient(&mut e, &with_speeds(&m_early));
         sum += stage_allocation(&alloc, &easy);
         sum += stage_allocation_saturated(&alloc, &hard);
         sum += stage_step(&mut ctl, &m);
+        let mut c = ctl_early;
+        sum += stage_step_transient(&mut c, &m_early);
     }
-    println!("arm={} calls={calls} checksum={sum:?}", arm.name());
+    println!(
+        "arm={} calls={calls} warmup={warmup} checksum={sum:?}",
+        arm.name()
+    );
     ExitCode::SUCCESS
 }

@@ -2,7 +2,8 @@
 //!
 //! ```text
 //! step_loop [--arm paper|seven] [--stage step|kinematics_inertia|kin_inertia_disturbance]
-//!           [--steps N] [--batches B] [--integral on|off] [--time-constant S]
+//!           [--steps N] [--batches B] [--warmup W] [--integral on|off]
+//!           [--time-constant S]
 //! step_loop --arm seven --print-model      # the arm's model in the TOML schema
 //! step_loop --arm paper --print-sequence   # the 1000 measurements, one per line
 //! ```
@@ -19,6 +20,15 @@
 //! unless `--integral off` (eq32 as printed: the checksum of the loop before
 //! integral action); `--time-constant S` gives the model rotors with that
 //! time constant (s, default 0 = ideal). Both are stated in the output line.
+//!
+//! `--warmup W` (default 0) first runs `W` steps of the sequence, untimed and
+//! left out of the checksum, so that the batches time the nominal step: the
+//! estimator's Kalman banks freeze at their covariance fixed point after
+//! 850-1650 steps (`aerman_core::kalman`), and a step before that costs
+//! more. With `W` a multiple of 1000 the batches see the same measurements
+//! as without it; the checksum is then that of the steps `W + 1 ..`, not
+//! the documented one of `--warmup 0` (the default, which keeps it). Under
+//! callgrind the warm-up cancels in the difference of two runs.
 
 use aerman_benches::{pd_gains, sequence, setpoint, Arm};
 use aerman_core::arm::ArmKinematics;
@@ -55,6 +65,7 @@ struct Args {
     stage: Stage,
     steps: usize,
     batches: usize,
+    warmup: usize,
     print_model: bool,
     print_sequence: bool,
     integral: bool,
@@ -133,6 +144,7 @@ fn parse_args() -> Result<Args, String> {
         stage: Stage::Step,
         steps: 100_000,
         batches: 21,
+        warmup: 0,
         print_model: false,
         print_sequence: false,
         integral: true,
@@ -174,6 +186,12 @@ fn parse_args() -> Result<Args, String> {
                     .filter(|b| *b > 0)
                     .ok_or(format!("--batches: not a positive count: {v:?}"))?;
             }
+            "--warmup" => {
+                let v = value("--warmup")?;
+                a.warmup = v
+                    .parse()
+                    .map_err(|_| format!("--warmup: not a count: {v:?}"))?;
+            }
             "--integral" => {
                 a.integral = match value("--integral")?.as_str() {
                     "on" => true,
@@ -192,8 +210,8 @@ fn parse_args() -> Result<Args, String> {
             other => {
                 return Err(format!(
                     "unknown argument {other:?} \
-                     (--arm, --stage, --steps, --batches, --integral, --time-constant, \
-                     --print-model, --print-sequence)"
+                     (--arm, --stage, --steps, --batches, --warmup, --integral, \
+                     --time-constant, --print-model, --print-sequence)"
                 ))
             }
         }
@@ -303,6 +321,10 @@ fn main() -> ExitCode {
         }
         return ExitCode::SUCCESS;
     }
+    if a.stage == Stage::Step && a.warmup > 0 {
+        // Untimed, not in the checksum: the filters reach their fixed point.
+        black_box(run_steps(&mut c, &seq, a.warmup));
+    }
     let mut per_call = Vec::with_capacity(a.batches);
     let mut checksum = 0.0;
     for _ in 0..a.batches {
@@ -323,7 +345,8 @@ fn main() -> ExitCode {
     let min = per_call.first().copied().unwrap_or(f64::NAN);
     println!(
         "arm={} n_links={} stage={} steps={} batches={} ns_per_call_median={:.1} \
-         ns_per_call_min={:.1} controller_bytes={} integral={} time_constant={:?} checksum={:?}",
+         ns_per_call_min={:.1} warmup={} controller_bytes={} integral={} time_constant={:?} \
+         checksum={:?}",
         a.arm.name(),
         model.n_links(),
         a.stage.name(),
@@ -331,6 +354,7 @@ fn main() -> ExitCode {
         a.batches,
         median,
         min,
+        a.warmup,
         core::mem::size_of::<Controller>(),
         if a.integral { "on" } else { "off" },
         a.time_constant,

@@ -4,7 +4,7 @@
 //! gains and set point and the default options (integral action on).
 //!
 //! ```text
-//! step_loop_f32 [--arm paper|seven] [--steps N] [--batches B]
+//! step_loop_f32 [--arm paper|seven] [--steps N] [--batches B] [--warmup W]
 //! ```
 //! Prints one `key=value` line as `step_loop` does (median and minimum ns
 //! per call over the batches, the controller's size, a checksum).
@@ -60,6 +60,7 @@ fn run_steps(c: &mut Controller, seq: &[Measurement], sp: &Setpoint, steps: usiz
 
 fn main() -> ExitCode {
     let (mut arm, mut steps, mut batches) = (Arm::Paper, 100_000usize, 21usize);
+    let mut warmup = 0usize;
     let mut it = std::env::args().skip(1);
     while let Some(f) = it.next() {
         let v = it.next().unwrap_or_default();
@@ -73,8 +74,12 @@ fn main() -> ExitCode {
             },
             "--steps" => steps = v.parse().unwrap_or(steps),
             "--batches" => batches = v.parse().unwrap_or(batches).max(1),
+            "--warmup" => warmup = v.parse().unwrap_or(warmup),
             _ => {
-                eprintln!("step_loop_f32: usage: [--arm paper|seven] [--steps N] [--batches B]");
+                eprintln!(
+                    "step_loop_f32: usage: [--arm paper|seven] [--steps N] [--batches B] \
+                     [--warmup W]"
+                );
                 return ExitCode::from(2);
             }
         }
@@ -100,6 +105,10 @@ fn main() -> ExitCode {
             return ExitCode::FAILURE;
         }
     };
+    if warmup > 0 {
+        // Untimed, not in the checksum (see `step_loop --warmup`).
+        black_box(run_steps(&mut c, &seq, &sp, warmup));
+    }
     let mut per_call = Vec::with_capacity(batches);
     let mut checksum = 0.0;
     for _ in 0..batches {
@@ -115,7 +124,7 @@ fn main() -> ExitCode {
     let min = per_call.first().copied().unwrap_or(f64::NAN);
     println!(
         "arm={} n_links={} stage=step scalar=f32 steps={steps} batches={batches} \
-         ns_per_call_median={median:.1} ns_per_call_min={min:.1} controller_bytes={} \
+         ns_per_call_median={median:.1} ns_per_call_min={min:.1} warmup={warmup} controller_bytes={} \
          integral=on checksum={checksum:?}",
         arm.name(),
         model.n_links(),

@@ -2,7 +2,7 @@
 //! sequence, against the nominal sequence of `step_loop`, in one process.
 //!
 //! ```text
-//! worst_case [--arm paper|seven] [--steps N] [--passes P] [--seed S]
+//! worst_case [--arm paper|seven] [--steps N] [--passes P] [--seed S] [--warmup W]
 //! worst_case_f32 ...                         # the same on aerman-core-f32
 //! worst_case --arm paper --only K            # step K through `measured_step`
 //! worst_case --arm paper --only all          # every fuzzed step through it
@@ -18,6 +18,14 @@
 //! 3. the arm at its joint range: q at ±3.1 rad, q̇ up to ±20 rad/s;
 //! 4. rotor failure: the measured rotor speeds with rotor 1 at `min_speed`,
 //!    the others at `max_speed`, with the set-point steps of quarter 1.
+//!    Its first step (`thaw_step`) also drops the accelerometer and brings
+//!    a planner's q̈: the position and joint Kalman banks, frozen at their
+//!    covariance fixed point, thaw in the middle of that step.
+//!
+//! Both controllers (fuzzed and nominal) first fly `W` steps (default 2000)
+//! of the nominal sequence, untimed: the timed steps are those of a
+//! converged controller (the Kalman banks freeze after 850-1650 steps; a
+//! step before that costs more), as a vehicle in flight runs them.
 //!
 //! Timing: each of `P` passes runs the whole sequence on a fresh controller
 //! and times every step with `Instant` (its own cost, measured as the

@@ -132,6 +132,11 @@ fn fuzzed(model: &Model, n: usize, seed: u64) -> Vec<(Measurement, Setpoint)> {
         } else {
             n3(&mut g, 1.0)
         };
+        // The first rotor-failure step also drops the accelerometer and
+        // brings a planner's q̈: on a warmed-up controller the position and
+        // joint banks, frozen at their fixed point, thaw in the middle of
+        // the step (`aerman_core::kalman`), so that cost is in the sequence.
+        let thaw = k == (3 * n) / 4;
         let rotor_speeds = (quarter == 3).then(|| {
             let mut w = [r.max_speed; MAX_ROTORS];
             w[0] = r.min_speed;
@@ -144,8 +149,8 @@ fn fuzzed(model: &Model, n: usize, seed: u64) -> Vec<(Measurement, Setpoint)> {
             omega_b,
             q,
             qd,
-            qdd: None,
-            specific_force_b: Some(Vec3::new(0.0, 0.0, -g0) + n3(&mut g, 5.0)),
+            qdd: thaw.then_some([0.0; MAX_LINKS]),
+            specific_force_b: Some(Vec3::new(0.0, 0.0, -g0) + n3(&mut g, 5.0)).filter(|_| !thaw),
             rotor_speeds,
         };
         out.push((m, sp));
@@ -206,6 +211,7 @@ struct Args {
     steps: usize,
     passes: usize,
     seed: u64,
+    warmup: usize,
     only: Option<String>,
 }
 
@@ -215,6 +221,7 @@ fn parse_args() -> Result<Args, String> {
         steps: 2000,
         passes: 15,
         seed: 13,
+        warmup: 2000,
         only: None,
     };
     let mut it = std::env::args().skip(1);
@@ -240,11 +247,16 @@ fn parse_args() -> Result<Args, String> {
                     .parse()
                     .map_err(|e| format!("--seed: {e}"))?
             }
+            "--warmup" => {
+                a.warmup = value("--warmup")?
+                    .parse()
+                    .map_err(|e| format!("--warmup: {e}"))?
+            }
             "--only" => a.only = Some(value("--only")?),
             other => {
                 return Err(format!(
-                    "unknown argument {other:?} (--arm, --steps, --passes, --seed, --only)"
-                ))
+                "unknown argument {other:?} (--arm, --steps, --passes, --seed, --warmup, --only)"
+            ))
             }
         }
     }
@@ -274,7 +286,7 @@ pub fn main(prog: &str) -> ExitCode {
         }
     };
     let cfg = ControllerConfig::default();
-    let (fresh, fresh_nominal) = match (
+    let (mut fresh, mut fresh_nominal) = match (
         Controller::new(&model, &pd_gains(), cfg),
         Controller::new(&nominal_model, &pd_gains(), cfg),
     ) {
@@ -290,6 +302,14 @@ pub fn main(prog: &str) -> ExitCode {
         .iter()
         .map(|m| (convert(m), sp))
         .collect();
+    // Both controllers first fly the nominal sequence: the timed steps are
+    // those of a converged controller, Kalman banks frozen.
+    for k in 0..a.warmup {
+        if let Some((m, sp)) = nominal.get(k % nominal.len().max(1)) {
+            black_box(plain_step(&mut fresh, m, sp));
+            black_box(plain_step(&mut fresh_nominal, m, sp));
+        }
+    }
     if let Some(only) = &a.only {
         let (mut c, run): (Controller, &[(Measurement, Setpoint)]) = match only.as_str() {
             "nominal" => (fresh_nominal, &nominal),
@@ -325,7 +345,8 @@ pub fn main(prog: &str) -> ExitCode {
     .copied()
     .unwrap_or("?");
     println!(
-        "arm={} scalar={} steps={} passes={} seed={} saturated_steps={} fuzzed_p50_ns={p50:.1} \
+        "arm={} scalar={} steps={} passes={} seed={} warmup={} thaw_step={} saturated_steps={} \
+         fuzzed_p50_ns={p50:.1} \
          fuzzed_p99_ns={p99:.1} fuzzed_max_ns={max:.1} worst_step={imax} worst_quarter={quarter} \
          nominal_p50_ns={n50:.1} nominal_p99_ns={n99:.1} nominal_max_ns={nmax:.1} \
          nominal_worst_step={nimax} worst_over_nominal_median={:.2}",
@@ -334,6 +355,8 @@ pub fn main(prog: &str) -> ExitCode {
         a.steps,
         a.passes,
         a.seed,
+        a.warmup,
+        (3 * a.steps) / 4,
         saturated,
         max / n50
     );

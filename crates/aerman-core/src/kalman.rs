@@ -307,7 +307,8 @@ impl<const N: usize, const M: usize> ChainBank<N, M> {
         r: Real,
         z: &[Real],
     ) -> Result<(), KalmanFault> {
-        if self.frozen {
+        // Past `n_rows` the record is stale (a longer pattern before).
+        if self.frozen && self.at < self.n_rows {
             if let (Some(row), Some(k)) = (self.rows.get(self.at), self.gains.get(self.at)) {
                 if usize::from(row.idx) == idx
                     && row.r.to_bits() == r.to_bits()

@@ -208,3 +208,30 @@ fn steps_with_two_rows() {
         assert_eq!(a.is_frozen(), h2 == h1);
     }
 }
+
+/// An update past the frozen pattern is not replayed from a stale record:
+/// frozen on four updates, then on the first three, a step with the fourth
+/// again thaws the bank (its old gain belongs to the other fixed point).
+#[test]
+fn an_extra_update_after_a_shorter_pattern_thaws() {
+    // Two state updates, the row, then `extra` (the planner's q̈ of a joint
+    // chain, say).
+    fn four(b: &mut ChainBank<4, 3>, k: usize, extra: bool) {
+        step(b, k, NOMINAL.get(..2).unwrap_or(&[]), true);
+        if extra {
+            let _ = b.update(2, &[data(k, 12), data(k, 13), data(k, 14)], 4e-4);
+        }
+    }
+    let (mut a, mut b) = (bank(), bank());
+    let mut k = 0;
+    for (extra, n) in [(true, 3000), (false, 3000), (true, 1)] {
+        for _ in 0..n {
+            four(&mut a, k, extra);
+            b.set_covariance(b.covariance());
+            four(&mut b, k, extra);
+            assert_same(&a, &b, k);
+            k += 1;
+        }
+        assert_eq!(a.is_frozen(), n > 1, "after {k} steps");
+    }
+}
