@@ -41,6 +41,15 @@ fixtures of ``aerman-benches``, exported with ``step_loop --print-model``):
 
 Times are medians of batch means (``time.perf_counter_ns``), in ns per call,
 on whatever else this machine is running: compare within one run.
+
+Every step figure is of the nominal (converged) step: the Rust examples run
+``--warmup 2000`` steps first (untimed, outside the callgrind difference and
+the ``stage_`` functions), the Python controller 2000 steps before it is
+timed. The estimator's Kalman banks freeze at their covariance fixed point
+after 850-1650 steps (``aerman_core::kalman``); the steps before cost more,
+and the stage rows ``kalman_unfrozen``, ``estimator_transient`` and
+``step_transient`` keep that cost visible. The 6128c40 build has no frozen
+covariance (and no ``--warmup``): its step costs the same from the start.
 """
 
 from __future__ import annotations
@@ -134,6 +143,10 @@ def machine() -> dict[str, Any]:
 # ---------------------------------------------------------------------------
 # Rust side
 # ---------------------------------------------------------------------------
+# Steps run before any measured one (the Kalman banks freeze after ≤ 1650).
+WARMUP = 2000
+
+
 def step_loop(arm: str, stage: str, steps: int, batches: int) -> dict[str, str]:
     out = _run(
         [
@@ -146,6 +159,8 @@ def step_loop(arm: str, stage: str, steps: int, batches: int) -> dict[str, str]:
             str(steps),
             "--batches",
             str(batches),
+            "--warmup",
+            str(WARMUP),
         ]
     ).stdout
     return {k: v for k, v in re.findall(r"(\w+)=(\S+)", out)}
@@ -169,6 +184,8 @@ def callgrind_instructions(arm: str, n1: int, n2: int) -> float | None:
                 str(n),
                 "--batches",
                 "1",
+                "--warmup",
+                str(WARMUP),
             ],
             cwd=ROOT,
             capture_output=True,
@@ -310,6 +327,9 @@ def measure_arm(arm: str, args: argparse.Namespace) -> dict[str, Any]:
             specific_force=i["specific_force"],
         )
 
+    for _ in range(WARMUP // len(ins) + 1):
+        for i in ins:
+            step(i)  # to the converged (frozen-covariance) step
     timed("python_step_ns", step, [(i,) for i in ins], n_py, b_py)
     lists = [({k: v.tolist() for k, v in i.items()},) for i in ins]
     timed("python_step_lists_ns", step, lists, n_py, b_py)
@@ -510,9 +530,12 @@ def _kv(out: str) -> dict[str, str]:
     return {k: v for k, v in re.findall(r"(\w+)=(\S+)", out)}
 
 
-def _loop(binary: Path, arm: str, steps: int, batches: int) -> float:
-    """ns per step of the best batch (the least disturbed by other load)."""
-    out = _run([str(binary), "--arm", arm, "--steps", str(steps), "--batches", str(batches)])
+def _loop(binary: Path, arm: str, steps: int, batches: int, warmup: bool = True) -> float:
+    """ns per step of the best batch (the least disturbed by other load),
+    after ``WARMUP`` untimed steps unless ``warmup`` is false (the 6128c40
+    build, which has no such flag and no transient)."""
+    cmd = [str(binary), "--arm", arm, "--steps", str(steps), "--batches", str(batches)]
+    out = _run(cmd + (["--warmup", str(WARMUP)] if warmup else []))
     return float(_kv(out.stdout)["ns_per_call_min"])
 
 
@@ -547,7 +570,7 @@ def ir_per_step(binary: Path, arm: str, n1: int, n2: int) -> float:
 
     def ir(n: int) -> int:
         cmd = [str(binary), "--arm", arm, "--steps", str(n), "--batches", "1"]
-        count, out = _callgrind_ir(cmd)
+        count, out = _callgrind_ir([*cmd, "--warmup", str(WARMUP)])
         Path(out).unlink(missing_ok=True)
         return count
 
@@ -563,12 +586,17 @@ STAGES = [
     ("allocation", "allocation within the limits"),
     ("allocation_saturated", "allocation, saturated (bounded simplex)"),
     ("step", "whole Controller::step"),
+    ("kalman_unfrozen", "transient: Kalman work unfrozen (covariance updated)"),
+    ("estimator_transient", "transient: whole estimator at step 101"),
+    ("step_transient", "transient: whole Controller::step at step 101"),
 ]
 
 
 def stage_costs(arm: str, calls: int) -> dict[str, float]:
-    """Instructions per call of each stage (``stage_costs`` example)."""
-    _, out = _callgrind_ir([str(STAGE_COSTS), "--arm", arm, "--calls", str(calls)])
+    """Instructions per call of each stage (``stage_costs`` example), the
+    stateful ones after ``WARMUP`` calls outside the measured functions."""
+    cmd = [str(STAGE_COSTS), "--arm", arm, "--calls", str(calls), "--warmup", str(WARMUP)]
+    _, out = _callgrind_ir(cmd)
     inc = _inclusive(out, "stage_")
     Path(out).unlink(missing_ok=True)
     res: dict[str, float] = {}
@@ -611,7 +639,7 @@ def measure_firmware(args: argparse.Namespace, results: list[dict[str, Any]]) ->
     for _ in range(rounds):
         runs["paper_new"].append(_loop(STEP_LOOP, "paper", steps, batches))
         if fw["old_built"]:
-            runs["paper_old"].append(_loop(old, "paper", steps, batches))
+            runs["paper_old"].append(_loop(old, "paper", steps, batches, warmup=False))
         if f32_built:
             runs["paper_f32"].append(_loop(STEP_LOOP_F32, "paper", steps, batches))
         runs["seven_new"].append(_loop(STEP_LOOP, "seven", steps, batches))
@@ -651,6 +679,11 @@ def measure_firmware(args: argparse.Namespace, results: list[dict[str, Any]]) ->
             [str(WORST_CASE), "--arm", "paper", "--only", k], "*measured_step*"
         )
         Path(out).unlink(missing_ok=True)
+        if "thaw_step" in wc:
+            fw["ir_thaw"], out = _callgrind_ir(
+                [str(WORST_CASE), "--arm", "paper", "--only", wc["thaw_step"]], "*measured_step*"
+            )
+            Path(out).unlink(missing_ok=True)
         if wc32 is not None:
             fw["ir_worst_f32"], out = _callgrind_ir(
                 [str(WORST_CASE_F32), "--arm", "paper", "--only", wc32["worst_step"]],
@@ -764,6 +797,15 @@ def firmware_targets(fw: dict[str, Any], results: list[dict[str, Any]]) -> list[
                 "  worst step's instructions (callgrind)",
                 f"{fw['ir_worst']:,} (step {wc['worst_step']})",
                 nb if i32 is None or wc32 is None else f"{i32:,} (step {wc32['worst_step']})",
+                "—",
+            ]
+        )
+    if fw.get("ir_thaw") is not None:
+        rows.append(
+            [
+                "  thaw step's instructions (frozen banks thaw mid-step, saturated)",
+                f"{fw['ir_thaw']:,} (step {wc['thaw_step']})",
+                "—",
                 "—",
             ]
         )
