@@ -243,6 +243,11 @@ impl<const N: usize, const M: usize> ChainBank<N, M> {
         if self.recorded && bits_eq(self.p.as_slice(), self.p_start.as_slice()) {
             self.frozen = true;
             self.at = 0;
+            // Rows past the pattern are stale (a longer step recorded
+            // before): no update matches them.
+            for row in self.rows.iter_mut().skip(self.n_rows) {
+                row.idx = u8::MAX;
+            }
             return;
         }
         // Record only near convergence: when the last diagonal entry (the
@@ -307,8 +312,7 @@ impl<const N: usize, const M: usize> ChainBank<N, M> {
         r: Real,
         z: &[Real],
     ) -> Result<(), KalmanFault> {
-        // Past `n_rows` the record is stale (a longer pattern before).
-        if self.frozen && self.at < self.n_rows {
+        if self.frozen {
             if let (Some(row), Some(k)) = (self.rows.get(self.at), self.gains.get(self.at)) {
                 if usize::from(row.idx) == idx
                     && row.r.to_bits() == r.to_bits()

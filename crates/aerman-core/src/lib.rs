@@ -127,6 +127,10 @@ pub mod math {
     }
     /// An angle (rad) wrapped to (−π, π]; exactly `a` inside that interval.
     pub fn wrap_pi(a: Real) -> Real {
+        // Already in (−π, π]: the remainder below would return `a` itself.
+        if a > -consts::PI && a <= consts::PI {
+            return a;
+        }
         let two_pi = 2.0 * consts::PI;
         #[cfg(feature = "f32")]
         let mut x = crate::sincos::fmod(a, two_pi);
