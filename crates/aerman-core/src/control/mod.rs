@@ -382,16 +382,16 @@ impl Controller {
         if let Err(e) = sp.check() {
             return self.safe(ControlStatus::INPUT_REJECTED, Some(e));
         }
-        let mut m = *meas;
-        if m.rotor_speeds.is_none() {
-            m.rotor_speeds = self.command_at_measurement();
-        }
-        if let Err(e) = m.check(self.estimator.model().n_links()) {
+        if let Err(e) = meas.check(self.estimator.model().n_links()) {
             return self.safe(ControlStatus::INPUT_REJECTED, Some(e));
         }
+        // Without measured speeds, the command that acted (finite: see
+        // below), passed on its own rather than in a copy of `meas`.
+        let speeds = meas.rotor_speeds.or_else(|| self.command_at_measurement());
+        let m = meas;
         let trig = EulerTrig::new(&m.euler);
         // Borrowed, not moved out of the result: no copy of the estimate.
-        let res = self.estimator.update_checked(&m, &trig);
+        let res = self.estimator.update_checked(m, speeds.as_ref(), &trig);
         let est = match &res {
             Ok(e) => e,
             Err(e) => return self.safe(ControlStatus::INPUT_REJECTED, Some(*e)),
@@ -402,9 +402,13 @@ impl Controller {
         };
         let mut payload_status = ControlStatus::default();
         if self.cfg.identify_payload {
-            self.identify(&m, est, &trig, &mut payload_status);
+            let filled = Measurement {
+                rotor_speeds: speeds,
+                ..*m
+            };
+            self.identify(&filled, est, &trig, &mut payload_status);
         }
-        let mut out = self.law(&m, sp, est, &trig, &t_mat, &t_inv);
+        let mut out = self.law(m, sp, est, &trig, &t_mat, &t_inv);
         out.status.0 |= payload_status.0;
         let finite = out.rotor_speeds.iter().all(|v| v.is_finite())
             && crate::validate::all_finite(out.x.as_slice())

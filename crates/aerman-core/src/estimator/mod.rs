@@ -238,15 +238,17 @@ impl DisturbanceEstimator {
     /// One filter step. A refused measurement leaves the filters as they were.
     pub fn update(&mut self, m: &Measurement) -> Result<Estimate, InputError> {
         m.check(self.model.n_links())?;
-        self.update_checked(m, &EulerTrig::new(&m.euler))
+        self.update_checked(m, m.rotor_speeds.as_ref(), &EulerTrig::new(&m.euler))
     }
 
     /// [`DisturbanceEstimator::update`] for a measurement already checked
     /// with [`Measurement::check`], reusing the caller's `sin`/`cos` of its
-    /// Euler angles.
+    /// Euler angles; `speeds` replaces `m.rotor_speeds` (the controller's
+    /// own command when the measurement has none, without a copy of `m`).
     pub(crate) fn update_checked(
         &mut self,
         m: &Measurement,
+        speeds: Option<&[Real; MAX_ROTORS]>,
         trig: &EulerTrig,
     ) -> Result<Estimate, InputError> {
         let n = self.model.n_links();
@@ -321,7 +323,7 @@ impl DisturbanceEstimator {
         // a filtered rate inside the model would close a loop through the
         // quadratic ω terms that bad data can drive to overflow.
         let mut model_acc = None;
-        if let Some(speeds) = &m.rotor_speeds {
+        if let Some(speeds) = speeds {
             let wr = self.allocator.wrench(&RotorVec::from(*speeds));
             model_acc =
                 model_accelerations(&self.model, &ip, &rot, &m.omega_b, wr.thrust, &wr.torque_b);
