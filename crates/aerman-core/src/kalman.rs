@@ -231,6 +231,7 @@ impl<const N: usize, const M: usize> ChainBank<N, M> {
 
     /// Close the last step and open a new one: freeze when the last step
     /// was recorded and its posterior equals the one before, bit for bit.
+    #[inline(always)]
     fn begin_step(&mut self) {
         if self.frozen {
             if self.at == self.n_rows {
@@ -267,12 +268,14 @@ impl<const N: usize, const M: usize> ChainBank<N, M> {
     /// super-diagonals of states 0-2 (row and column operations, not two
     /// N×N products); `P` is re-symmetrised, so it stays exactly symmetric.
     /// Starts a step.
+    #[inline(always)]
     pub fn predict(&mut self) {
         self.predict_axes(M);
     }
 
     /// [`ChainBank::predict`] of the covariance and of the first `n` axes'
     /// states only (the others, unused, keep their old values).
+    #[inline(always)]
     pub fn predict_axes(&mut self, n: usize) {
         self.begin_step();
         let (Some(&t), Some(&h)) = (self.f.get((0, 1)), self.f.get((0, 2))) else {
@@ -411,6 +414,7 @@ impl<const N: usize, const M: usize> ChainBank<N, M> {
     /// `z[m] = h x[m]` (variance `r`); axes beyond `z.len()` are left alone.
     /// Changes nothing and returns [`KalmanFault::InnovationVariance`] when
     /// the innovation variance is not positive or not finite.
+    #[inline(always)]
     pub fn update_row(
         &mut self,
         h: &SVector<Real, N>,
@@ -424,6 +428,7 @@ impl<const N: usize, const M: usize> ChainBank<N, M> {
     /// its state `idx` (variance `r`); axes beyond `z.len()` are left alone.
     /// Changes nothing and returns the fault when `idx` is out of range or
     /// the innovation variance is not positive or not finite.
+    #[inline(always)]
     pub fn update(&mut self, idx: usize, z: &[Real], r: Real) -> Result<(), KalmanFault> {
         if idx >= N {
             return Err(KalmanFault::StateIndex);
