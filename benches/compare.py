@@ -790,13 +790,20 @@ def firmware_targets(fw: dict[str, Any], results: list[dict[str, Any]]) -> list[
                 "—",
             ]
         )
+
+    def times_nominal(ir: int, nominal: float | None) -> str:
+        return "" if not nominal else f" = {ir / nominal:.2f} × the nominal step's"
+
     if fw.get("ir_worst") is not None:
         i32 = fw.get("ir_worst_f32")
         rows.append(
             [
                 "  worst step's instructions (callgrind)",
-                f"{fw['ir_worst']:,} (step {wc['worst_step']})",
-                nb if i32 is None or wc32 is None else f"{i32:,} (step {wc32['worst_step']})",
+                f"{fw['ir_worst']:,} (step {wc['worst_step']})"
+                + times_nominal(fw["ir_worst"], ir64),
+                nb
+                if i32 is None or wc32 is None
+                else f"{i32:,} (step {wc32['worst_step']})" + times_nominal(i32, ir32),
                 "—",
             ]
         )
@@ -804,7 +811,7 @@ def firmware_targets(fw: dict[str, Any], results: list[dict[str, Any]]) -> list[
         rows.append(
             [
                 "  thaw step's instructions (frozen banks thaw mid-step, saturated)",
-                f"{fw['ir_thaw']:,} (step {wc['thaw_step']})",
+                f"{fw['ir_thaw']:,} (step {wc['thaw_step']})" + times_nominal(fw["ir_thaw"], ir64),
                 "—",
                 "—",
             ]
