@@ -143,3 +143,76 @@ def test_the_linear_controller_is_the_core_controller(lagged: Any) -> None:
         got = _core_response(model, gains, w, h)
         assert abs(got) == pytest.approx(abs(want), rel=0.02)
         assert math.degrees(abs(np.angle(got / want))) < 2.0
+
+
+@pytest.fixture(scope="module")
+def rule_design(lagged: Any) -> Any:
+    """The opt-in whole-loop rule on the 50 ms model (about 30 s: 35 designs)."""
+    model, _, _ = lagged
+    return aerman.synthesize(model, rule="whole-loop")
+
+
+def test_whole_loop_rule_meets_the_bounds_by_an_independent_sweep(
+    lagged: Any, rule_design: Any
+) -> None:
+    """The rule's roll and pitch margins of the whole tilt loop, with the
+    filters it stores, agree to 1 % with the scipy.signal sweep and meet
+    45° / 10 ms (measured 45.4° / 198 ms); eq30's certificate margins still
+    meet them (measured min 53.4°, 114 ms)."""
+    model, _, _ = lagged
+    g = rule_design
+    opts = g.controller_options
+    assert opts == {"derivative_tau": 0.01, "accel_tau": 0.005}
+    K = np.asarray(g.K)
+    par = tilt_parameters(model)
+    assert g.whole_loop is not None and g.margins is not None
+    for name, (r, cp, cv, ra, ca, cav, *_) in TILT.items():
+        A, B, Kl = tilt_loop(
+            (K[r, cp], K[r, cv]),
+            (K[ra, ca], K[ra, cav]),
+            model.gravity,
+            *par[name],
+            opts["derivative_tau"],
+            opts["accel_tau"],
+        )
+        ref = _scipy_margins(A, B, Kl, 0.05)
+        assert g.whole_loop[name].phase_margin == pytest.approx(ref["pm"], rel=0.01)
+        assert g.whole_loop[name].delay_margin == pytest.approx(ref["dm"], rel=0.01)
+        assert ref["pm"] >= 45.0 and ref["dm"] >= 0.010
+    assert not g.margins.missing(45.0, 0.010)
+    assert g.whole_loop["roll"].phase_margin == pytest.approx(45.4, abs=0.5)
+    assert g.constraints["rule"] == "whole-loop"
+    # the same loop from the model: what the file's tilt parameters reproduce
+    assert whole_loop_margins(model, g.K, **opts) == g.whole_loop
+
+
+def test_whole_loop_rule_gains_file_round_trip(rule_design: Any, tmp_path: Path) -> None:
+    """The file stores the whole-loop margins under [certificate.margins]
+    and the filters in [constraints]; load_gains recomputes them and refuses
+    an edited value."""
+    path = rule_design.save(tmp_path / "g.toml")
+    text = path.read_text()
+    assert "whole_loop_phase_margin_deg = [" in text and "derivative_tau = 0.01" in text
+    back = aerman.load_gains(path)
+    assert back.whole_loop == rule_design.whole_loop
+    assert back.controller_options == rule_design.controller_options
+    pm = rule_design.whole_loop["roll"].phase_margin
+    edited = text.replace(
+        f"whole_loop_phase_margin_deg = [{pm!r}", "whole_loop_phase_margin_deg = [50.0"
+    )
+    assert edited != text
+    (tmp_path / "e.toml").write_text(edited)
+    with pytest.raises(aerman.GainsFileError, match="whole_loop_phase_margin_deg"):
+        aerman.load_gains(tmp_path / "e.toml")
+
+
+def test_whole_loop_rule_needs_a_lagged_model_and_auto_regions(lagged: Any) -> None:
+    from aerman.synthesis import SynthesisError
+
+    model, _, _ = lagged
+    with pytest.raises(SynthesisError, match="rotor time constant"):
+        aerman.synthesize(aerman.load_model(PAPER), rule="whole-loop")
+    with pytest.raises(SynthesisError, match="'auto'"):
+        aerman.synthesize(model, rule="whole-loop", damping=0.9)
+    with pytest.raises(SynthesisError, match="rule"):
+        aerman.synthesize(model, rule="nope")

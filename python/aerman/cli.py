@@ -158,6 +158,7 @@ def cmd_synth(args: argparse.Namespace) -> int:
             loop_rate=args.loop_rate,
             tau_rotor=args.tau,
             delay_steps=args.delay_steps,
+            rule="whole-loop" if args.whole_loop else "default",
         )
         g.save(args.output)
         if args.header:
@@ -227,6 +228,10 @@ def cmd_synth(args: argparse.Namespace) -> int:
             print("\n".join("  " + row for row in wl.table().splitlines()))
         except MarginsError as e:
             print(f"  {e}")
+        if g.whole_loop is not None:  # --whole-loop: required, with the filters it stores
+            opts = ", ".join(f"{k} = {v:g} s" for k, v in g.controller_options.items())
+            print(f"whole tilt loop, rule 'whole-loop' ({opts}; required, met, stored)")
+            print("\n".join("  " + row for row in g.whole_loop.table().splitlines()))
     print(f"solve time  {g.solve_time:.3f} s")
     written = [args.output] + [x for x in (args.header, args.rust) if x]
     print(f"wrote       {', '.join(str(w) for w in written)}")
@@ -531,6 +536,12 @@ def build_parser() -> argparse.ArgumentParser:
         type=int,
         default=1,
         help="computation delay in control steps (default 1)",
+    )
+    syn.add_argument(
+        "--whole-loop",
+        action="store_true",
+        help="opt-in rule for a lagged model: also meet the margins on the whole tilt loop, "
+        "with the controller filters it stores (docs/synthesis.md#whole-loop)",
     )
     syn.add_argument("--header", help="also write a C header with AERMAN_K[6][12]")
     syn.add_argument("--rust", help="also write a Rust const block with K: [[f64; 12]; 6]")

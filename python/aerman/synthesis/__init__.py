@@ -18,7 +18,8 @@ The package is split by concept, each module importing only those above it:
   rotor lag and computation delay (public home :mod:`aerman.margins`), and
   :mod:`.requirement`: what they must meet;
 - :mod:`.wholeloop`: the roll and pitch margins with the horizontal loop,
-  the arm and the reference filters closed (reported, not required);
+  the arm and the reference filters closed (reported; required only by
+  :mod:`.wholerule`, the opt-in ``synthesize(..., rule="whole-loop")``);
 - :mod:`.result`: the certified :class:`Gains`, its file and firmware exports;
 - :mod:`.search`: the λ search and :func:`synthesize`.
 

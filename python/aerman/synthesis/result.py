@@ -10,7 +10,9 @@ file that was edited into an uncertified K is refused.  The margins of the
 sampled loop with rotor lag and delay are stored under
 ``[certificate.margins]``; :func:`load_gains` computes them again from K and
 refuses a file whose stored margins differ (relative 1e-9) or miss the
-requirement.  (Over 400 lines: the file's writer and its validating reader
+requirement; a design of the opt-in whole-loop rule (:mod:`.wholerule`)
+also stores its whole tilt loop's margins there, checked again the same way.
+(Over 400 lines: the file's writer and its validating reader
 are one unit.)
 """
 
@@ -33,6 +35,9 @@ from .margins import Margins, MarginsError, loop_margins
 from .plant import AXES, INPUT_NAMES, N_INPUTS, N_STATES, STATE_NAMES, eq30_matrices
 from .regions import STRUCTURES, Regions, structure_groups
 from .requirement import MarginRequirement
+
+#: The opt-in rule's name (:data:`.wholerule.RULE`; repeated to keep the import order).
+WHOLE_RULE = "whole-loop"
 
 if TYPE_CHECKING:
     from ..model import Model
@@ -63,7 +68,9 @@ class Gains:
     Δ → y), ``solve_time`` (s), ``model_sha256``, ``model_name``,
     ``certificate`` (the measured figures of the checks), ``margins`` (the
     per-axis margins of the sampled loop with the rotor lag and the delay,
-    :class:`aerman.margins.Margins`) and the ``margin_requirement`` they meet.
+    :class:`aerman.margins.Margins`) and the ``margin_requirement`` they meet;
+    ``whole_loop``: roll and pitch margins of the whole tilt loop, set by the
+    whole-loop rule only (docs/synthesis.md#whole-loop).
     """
 
     K: Mat
@@ -81,6 +88,14 @@ class Gains:
     certificate: dict[str, Any] = field(default_factory=dict)
     margins: Margins | None = None
     margin_requirement: MarginRequirement | None = None
+    whole_loop: Margins | None = None
+
+    @property
+    def controller_options(self) -> dict[str, float]:
+        """Controller options the design needs (``Controller(model, K, **opts)``):
+        the whole-loop rule's filters, else none (the controller's defaults)."""
+        c = self.constraints
+        return {k: float(c[k]) for k in ("derivative_tau", "accel_tau") if k in c}
 
     @property
     def loop_rate(self) -> float:
@@ -166,6 +181,18 @@ class Gains:
         ]
         for key in _MARGIN_LISTS:
             lines.append(f"{key} = [" + ", ".join(_fi(v) for v in d[key]) + "]")
+        if self.whole_loop is not None:
+            wl = self.whole_loop
+            lines += [
+                "# The whole tilt loop (rule 'whole-loop', docs/synthesis.md#whole-loop):",
+                "whole_loop_axes = [" + ", ".join(_s(a.axis) for a in wl.axes) + "]",
+                "whole_loop_phase_margin_deg = ["
+                + ", ".join(_fi(a.phase_margin) for a in wl.axes)
+                + "]",
+                "whole_loop_delay_margin = ["
+                + ", ".join(_fi(a.delay_margin) for a in wl.axes)
+                + "]",
+            ]
         return [*lines, ""]
 
     def save(self, path: str | os.PathLike[str]) -> Path:
@@ -250,8 +277,10 @@ def _regions(c: dict[str, Any]) -> Regions:
 _CONSTRAINT_KEYS = (
     "structure", "sigma_source", "loop_rate", "lam_search", "lam_range", "solves", "decay",
     "radius", "damping", "kmax", "kmax_method", "authority", "radius_scale", "margin_designs",
-    "rejected",
+    "rejected", "rule", "derivative_tau", "accel_tau", "lever", "authority_ratio", "gravity",
 )  # fmt: skip
+#: Keys of the whole tilt loop in ``[certificate.margins]`` (whole-loop rule).
+_WHOLE_KEYS = ("whole_loop_axes", "whole_loop_phase_margin_deg", "whole_loop_delay_margin")
 #: Per-axis lists of ``[certificate.margins]`` (see :meth:`Margins.as_dict`).
 _MARGIN_LISTS = (
     "gain_margin", "lower_gain_margin", "phase_margin_deg", "crossover", "delay_margin",
@@ -317,7 +346,7 @@ _MARGINS = {
         "break", "tau_rotor", "tau_source", "delay_steps", "dt", "required_phase_margin_deg",
         "required_delay_margin", "spectral_radius", "axes", *_MARGIN_LISTS,
     )
-}  # fmt: skip
+} | {k: False for k in _WHOLE_KEYS}  # fmt: skip
 _MODEL = {"name": True, "sha256": True}
 _DESIGN = {k: True for k in ("gamma", "lam", "sigma", "hinf_norm", "solve_time")}
 _CONSTRAINTS = {k: k in ("structure", "loop_rate") for k in _CONSTRAINT_KEYS}
@@ -342,10 +371,48 @@ def _read_constraints(rd: Reader, con: Any) -> dict[str, Any]:
     for k in ("decay", "radius", "authority", "radius_scale"):
         if k in con:
             out[k] = rd.vector(con[k], f"constraints.{k}", 6)
-    for k in ("damping", "kmax"):
+    for k in ("damping", "kmax", "derivative_tau", "accel_tau", "lever", "gravity"):
         if k in con:
             out[k] = rd.number(con[k], f"constraints.{k}", positive=True)
+    if "rule" in con:
+        out["rule"] = rd.string(con["rule"], "constraints.rule", (WHOLE_RULE,))
+    if "authority_ratio" in con:
+        out["authority_ratio"] = rd.vector(con["authority_ratio"], "constraints.authority_ratio", 2)
     return out
+
+
+def _read_whole_loop(rd: Reader, cert: Any, g: Gains) -> Margins | None:
+    """The whole tilt loop's margins of a whole-loop rule design, computed
+    again from K and the stored tilt parameters, must equal the stored ones
+    (relative MARGINS_RTOL) and meet the requirement."""
+    from .wholerule import check_whole_loop
+
+    f = "certificate.margins"
+    mt = cert["margins"]
+    have = [k for k in _WHOLE_KEYS if k in mt]
+    if g.constraints.get("rule") != WHOLE_RULE:
+        if have:
+            raise rd.fail(f"{f}.{have[0]}", f"only a design of rule {WHOLE_RULE!r} has it")
+        return None
+    missing = [k for k in _WHOLE_KEYS if k not in mt]
+    need = ("derivative_tau", "accel_tau", "lever", "authority_ratio", "gravity")
+    missing += [f"constraints.{k}" for k in need if k not in g.constraints]
+    if missing:
+        raise rd.fail(f, f"rule {WHOLE_RULE!r}: missing {', '.join(missing)}")
+    try:
+        wl = check_whole_loop(g, f)
+    except SynthesisError as e:
+        raise rd.fail(f, str(e)) from None
+    if rd.strings(mt["whole_loop_axes"], f"{f}.whole_loop_axes") != [a.axis for a in wl.axes]:
+        raise rd.fail(f"{f}.whole_loop_axes", "expected the axes roll, pitch")
+    for key, attr in (("phase_margin_deg", "phase_margin"), ("delay_margin", "delay_margin")):
+        name = f"whole_loop_{key}"
+        vals = rd.vector(mt[name], f"{f}.{name}", len(wl.axes))
+        for i, (a, ax) in enumerate(zip(vals, wl.axes, strict=True)):
+            b = float(getattr(ax, attr))
+            if not (a == b or math.isclose(a, b, rel_tol=MARGINS_RTOL)):
+                raise rd.fail(f"{f}.{name}[{i}]", f"stored {a!r}, but the gain has {b!r}")
+    return wl
 
 
 def _number_or_inf(rd: Reader, value: Any, field: str) -> float:
@@ -451,7 +518,7 @@ def load_gains(path: str | os.PathLike[str], model: Model | None = None) -> Gain
         raise GainsFileError(f"{p}: {e}") from None
     margins, req = _read_margins(rd, top["certificate"], K, sigma, constraints["loop_rate"])
     X = np.linalg.solve(P, np.eye(N_STATES))
-    return Gains(
+    g = Gains(
         K=K,
         gamma=gamma,
         lam=lam,
@@ -468,3 +535,5 @@ def load_gains(path: str | os.PathLike[str], model: Model | None = None) -> Gain
         margins=margins,
         margin_requirement=req,
     )
+    g.whole_loop = _read_whole_loop(rd, top["certificate"], g)
+    return g

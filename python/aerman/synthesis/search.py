@@ -282,6 +282,7 @@ def synthesize(
     loop_rate: float = 1000.0,
     tau_rotor: float | None = None,
     delay_steps: int = 1,
+    rule: str = "default",
 ) -> Gains:
     """Certified gain K for eq30 (Theorem II), the practical design by default.
 
@@ -304,6 +305,11 @@ def synthesize(
     rotor-limit value; docs/synthesis.md#margins); a request that cannot be
     met raises :class:`MarginsError` (a :class:`SynthesisError`) naming the
     axes and their margins.
+
+    ``rule="whole-loop"`` (opt-in, lagged models only, every region option
+    'auto'): the grid design of :mod:`.wholerule`, which also meets the
+    requirement on the whole tilt loop with the filters it stores
+    (:attr:`Gains.controller_options`; docs/synthesis.md#whole-loop).
     """
     t0 = time.perf_counter()
     if not (isinstance(loop_rate, (int, float)) and math.isfinite(loop_rate) and loop_rate > 0):
@@ -313,10 +319,15 @@ def synthesize(
         raise SynthesisError(f"lam: λ must be a positive number or None (search), got {lam!r}")
     if isinstance(delay_steps, bool) or not isinstance(delay_steps, int) or delay_steps < 0:
         raise SynthesisError(f"delay_steps: must be an integer ≥ 0, got {delay_steps!r}")
+    if rule not in ("default", "whole-loop"):
+        raise SynthesisError(f"rule: expected 'default' or 'whole-loop', got {rule!r}")
     req = margin_requirement(model, tau_rotor)
     sig, sig_source = sigma_value(model, sigma)
     dt = 1.0 / float(loop_rate)
     sysm = eq30_matrices(sig)
+    if rule == "whole-loop":
+        return _whole_loop(model, req, sig, sig_source, sigma, lam, structure, loop_rate, kmax,
+                           (decay, radius, damping), sysm, dt, delay_steps, t0)  # fmt: skip
     searchable = isinstance(radius, str)
     # A model that gives its rotor time constant gets the lagged rules
     # (docs/synthesis.md#lagged): x and y are also held to the requirement
@@ -408,3 +419,37 @@ def synthesize(
         f"margins: not met after {MARGIN_ITERATIONS} designs {last}",
         axes=bad,
     )
+
+
+def _whole_loop(
+    model: Model,
+    req: MarginRequirement,
+    sig: float,
+    sig_source: str,
+    sigma: str | float,
+    lam: float | None,
+    structure: str,
+    loop_rate: float,
+    kmax: float | None,
+    regions_given: tuple[Any, Any, Any],
+    sysm: Any,
+    dt: float,
+    delay_steps: int,
+    t0: float,
+) -> Gains:
+    """``rule="whole-loop"``: :func:`.wholerule.whole_loop_design` with the
+    discs and damping it chooses (the region options must be 'auto')."""
+    from .wholerule import whole_loop_design
+
+    if not all(isinstance(v, str) for v in regions_given):
+        raise SynthesisError(
+            "rule 'whole-loop': decay, radius and damping must be 'auto' (the rule chooses them)"
+        )
+
+    def design(rad: list[float], damp: float) -> Gains:
+        regions, auto = resolve_regions(
+            model, structure, "auto", rad, damp, kmax, loop_rate, None, True
+        )
+        return _design(model, sig, sig_source, sigma, lam, structure, loop_rate, regions, auto, t0)
+
+    return whole_loop_design(model, req, design, sysm, dt, delay_steps)

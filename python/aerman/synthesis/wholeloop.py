@@ -120,8 +120,39 @@ def whole_loop_margins(
     loop is unstable."""
     if tau_rotor is None:
         tau_rotor = model.rotors.time_constant
-    Kf = np.asarray(K, dtype=float)
     par = tilt_parameters(model, q)
+    return _margins(K, par, model.gravity, derivative_tau, accel_tau, tau_rotor, dt, delay_steps)
+
+
+def whole_loop_from(
+    K: Any,
+    lever: float,
+    authority: tuple[float, float],
+    derivative_tau: float,
+    accel_tau: float,
+    tau_rotor: float,
+    dt: float = 1e-3,
+    delay_steps: int = 1,
+    gravity: float = 9.81,
+) -> Margins:
+    """:func:`whole_loop_margins` from the tilt parameters themselves (lever
+    h, m; ratio b of roll and of pitch; gravity m/s²): what a gains file
+    stores and :func:`aerman.load_gains` checks again."""
+    par = {"roll": (lever, authority[0]), "pitch": (lever, authority[1])}
+    return _margins(K, par, gravity, derivative_tau, accel_tau, tau_rotor, dt, delay_steps)
+
+
+def _margins(
+    K: Any,
+    par: dict[str, tuple[float, float]],
+    gravity: float,
+    derivative_tau: float,
+    accel_tau: float,
+    tau_rotor: float,
+    dt: float,
+    delay_steps: int,
+) -> Margins:
+    Kf = np.asarray(K, dtype=float)
     axes = []
     spectral = 0.0
     for name, (r, cp, cv, ra, ca, cav, _k, _sign) in TILT.items():
@@ -129,7 +160,7 @@ def whole_loop_margins(
         A, B, Kl = tilt_loop(
             (float(Kf[r, cp]), float(Kf[r, cv])),
             (float(Kf[ra, ca]), float(Kf[ra, cav])),
-            model.gravity,
+            gravity,
             h,
             b,
             derivative_tau,
