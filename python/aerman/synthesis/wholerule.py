@@ -85,10 +85,11 @@ def whole_loop_design(
                     best = (g, mg, wl, sa, sp)
                 break  # narrower x, y discs only lower the stiffness of this attitude
     if best is None:
+        closest = closest or "no certified design met the eq30 margins"
         raise MarginsError(
             f"margins: rule {RULE!r}: no design of the grid meets phase ≥ {req.phase_deg:g}° "
             f"and delay ≥ {1e3 * req.delay_s:g} ms on both eq30 and the whole tilt loop at "
-            f"tau_rotor = {1e3 * req.tau_rotor:g} ms ({closest or 'none certified'})",
+            f"tau_rotor = {1e3 * req.tau_rotor:g} ms ({closest})",
             axes=["roll", "pitch"],
         )
     g, mg, wl, sa, sp = best
