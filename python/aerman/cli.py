@@ -549,7 +549,8 @@ def build_parser() -> argparse.ArgumentParser:
         "--whole-loop",
         action="store_true",
         help="opt-in rule for a lagged model: also meet the margins on the whole tilt loop, "
-        "with the controller filters it stores (docs/synthesis.md#whole-loop)",
+        "with the controller filters it stores; its 50 ms design is lost in the realistic "
+        "hover, so it is not recommended (docs/synthesis.md#whole-loop-rule)",
     )
     syn.add_argument("--header", help="also write a C header with AERMAN_K[6][12]")
     syn.add_argument("--rust", help="also write a Rust const block with K: [[f64; 12]; 6]")
