@@ -212,11 +212,27 @@ impl<const N: usize, const M: usize> ChainBank<N, M> {
     fn replay(&self, upto: usize) -> SMatrix<Real, N, N> {
         let mut p = self.p;
         predict_cov(&self.f, &self.q, &mut p);
+        let mut p4 = pad(&p);
+        let h = pad_vec(&self.row_h);
         for row in self.rows.iter().take(upto) {
             // These updates succeeded on this same matrix before.
-            let _ = update_cov(&mut p, row, &self.row_h);
+            let _ = update_cov(&mut p4, N, row, &h);
         }
-        p
+        corner(&p4)
+    }
+
+    /// The covariance update of `row` (`h`: its row when `row.idx == N`)
+    /// by the shared kernel; the gain, or the fault with `P` unchanged.
+    #[inline(always)]
+    fn cov_update(
+        &mut self,
+        row: &Row,
+        h: &SVector<Real, N>,
+    ) -> Result<SVector<Real, N>, KalmanFault> {
+        let mut p = pad(&self.p);
+        let k = update_cov(&mut p, N, row, &pad_vec(h))?;
+        self.p = corner(&p);
+        Ok(head(&k))
     }
 
     /// Leave the frozen state in the middle of a step: `P` becomes the
@@ -346,8 +362,12 @@ impl<const N: usize, const M: usize> ChainBank<N, M> {
         if self.frozen {
             self.thaw();
         }
-        let k = cov_state(&mut self.p, idx, r)?;
+        let row = Row {
+            idx: u8::try_from(idx).map_err(|_| KalmanFault::StateIndex)?,
+            r,
+        };
         let h = SVector::zeros();
+        let k = self.cov_update(&row, &h)?;
         state_update(&mut self.x, idx, &h, &k, z);
         if self.recorded {
             self.record(idx, &h, r, k);
@@ -366,7 +386,11 @@ impl<const N: usize, const M: usize> ChainBank<N, M> {
         if self.frozen {
             self.thaw();
         }
-        let k = cov_row(&mut self.p, h, r)?;
+        let row = Row {
+            idx: u8::try_from(N).map_err(|_| KalmanFault::StateIndex)?,
+            r,
+        };
+        let k = self.cov_update(&row, h)?;
         state_update(&mut self.x, N, h, &k, z);
         if self.recorded {
             self.record(N, h, r, k);
@@ -427,8 +451,67 @@ impl<const N: usize, const M: usize> ChainBank<N, M> {
     }
 }
 
-/// `P ← F P Fᵀ + Q`, re-symmetrised (see [`ChainBank::predict`]).
+/// The largest chain: the covariance kernels below are compiled once, for
+/// a `KN × KN` covariance; a smaller bank's is padded with zeros.
+const KN: usize = 4;
+/// The kernels' covariance (`KN × KN`).
+type Cov = SMatrix<Real, KN, KN>;
+/// The kernels' vectors (gains, rows).
+type Vec4 = SVector<Real, KN>;
+
+/// `m` in the top-left corner of a zero `KN × KN` matrix. Every kernel
+/// below computes each entry of that corner from entries of the corner
+/// alone, by the same expression as at size `N`, so the corner is
+/// bit-identical to the `N × N` arithmetic (except for the row update's
+/// products `P h`, `h · P h` over the padding, exact but for the sign of a
+/// zero; the estimator's row updates are on four-state chains).
 #[inline(never)]
+fn pad<const N: usize>(m: &SMatrix<Real, N, N>) -> Cov {
+    let mut o = Cov::zeros();
+    for (c, col) in m.column_iter().enumerate() {
+        for (a, v) in col.iter().enumerate() {
+            if let Some(d) = o.get_mut((a, c)) {
+                *d = *v;
+            }
+        }
+    }
+    o
+}
+
+/// The top-left `N × N` corner of `m`.
+#[inline(never)]
+fn corner<const N: usize>(m: &Cov) -> SMatrix<Real, N, N> {
+    let mut o = SMatrix::<Real, N, N>::zeros();
+    for (c, mut col) in o.column_iter_mut().enumerate() {
+        for (a, d) in col.iter_mut().enumerate() {
+            *d = m.get((a, c)).copied().unwrap_or(0.0);
+        }
+    }
+    o
+}
+
+/// `v` padded with zeros to `KN`.
+#[inline(never)]
+fn pad_vec<const N: usize>(v: &SVector<Real, N>) -> Vec4 {
+    let mut o = Vec4::zeros();
+    for (d, x) in o.iter_mut().zip(v.iter()) {
+        *d = *x;
+    }
+    o
+}
+
+/// The first `N` entries of `v`.
+#[inline(never)]
+fn head<const N: usize>(v: &Vec4) -> SVector<Real, N> {
+    let mut o = SVector::<Real, N>::zeros();
+    for (d, x) in o.iter_mut().zip(v.iter()) {
+        *d = *x;
+    }
+    o
+}
+
+/// `P ← F P Fᵀ + Q` of a bank's covariance (see [`ChainBank::predict`]).
+#[inline(always)]
 fn predict_cov<const N: usize>(
     f: &SMatrix<Real, N, N>,
     q: &SMatrix<Real, N, N>,
@@ -438,6 +521,15 @@ fn predict_cov<const N: usize>(
         *p = f * *p * f.transpose() + q;
         return;
     };
+    let mut p4 = pad(p);
+    predict_kernel(t, h, &pad(q), &mut p4);
+    *p = corner(&p4);
+}
+
+/// `P ← F P Fᵀ + Q`, re-symmetrised, with `F` the identity plus `t` and
+/// `h = t²/2` on the first two super-diagonals of states 0-2.
+#[inline(never)]
+fn predict_kernel(t: Real, h: Real, q: &Cov, p: &mut Cov) {
     // rows: P ← F P
     let r1 = p.row(1).clone_owned();
     let r2 = p.row(2).clone_owned();
@@ -478,14 +570,12 @@ fn state_update<const N: usize, const M: usize>(
     }
 }
 
-/// The Joseph-form covariance update of one recorded update; the gain.
-fn update_cov<const N: usize>(
-    p: &mut SMatrix<Real, N, N>,
-    row: &Row,
-    h: &SVector<Real, N>,
-) -> Result<SVector<Real, N>, KalmanFault> {
+/// The Joseph-form covariance update of one recorded update of a chain of
+/// `n` states; the gain.
+#[inline(never)]
+fn update_cov(p: &mut Cov, n: usize, row: &Row, h: &Vec4) -> Result<Vec4, KalmanFault> {
     let idx = usize::from(row.idx);
-    if idx < N {
+    if idx < n {
         cov_state(p, idx, row.r)
     } else {
         cov_row(p, h, row.r)
@@ -495,11 +585,10 @@ fn update_cov<const N: usize>(
 /// The Joseph-form covariance update of a direct measurement of state
 /// `idx` (variance `r`); the gain `k`, or the fault with `p` unchanged.
 #[inline(always)]
-fn cov_state<const N: usize>(
-    p: &mut SMatrix<Real, N, N>,
-    idx: usize,
-    r: Real,
-) -> Result<SVector<Real, N>, KalmanFault> {
+fn cov_state(p: &mut Cov, idx: usize, r: Real) -> Result<Vec4, KalmanFault> {
+    if idx >= KN {
+        return Err(KalmanFault::StateIndex);
+    }
     let Some(pii) = p.get((idx, idx)) else {
         return Err(KalmanFault::StateIndex);
     };
@@ -507,11 +596,13 @@ fn cov_state<const N: usize>(
     if s.is_nan() || s <= 0.0 || s.is_infinite() {
         return Err(KalmanFault::InnovationVariance);
     }
-    let k = p.column(idx).into_owned() / s;
+    // Column and row `idx` by `from_fn`, not views (no bound to panic on).
+    let k = Vec4::from_fn(|a, _| p.get((a, idx)).copied().unwrap_or(0.0) / s);
+    let pi = Vec4::from_fn(|c, _| p.get((idx, c)).copied().unwrap_or(0.0));
     // B = (I − k e_iᵀ) P = P − k P[i, :]
-    let mut b = *p - k * p.row(idx);
+    let mut b = *p - k * pi.transpose();
     // B (I − e_i kᵀ) = B − B[:, i] kᵀ
-    let bi = b.column(idx).into_owned();
+    let bi = Vec4::from_fn(|a, _| b.get((a, idx)).copied().unwrap_or(0.0));
     b -= bi * k.transpose();
     joseph_finish(p, b, &k, r);
     Ok(k)
@@ -520,11 +611,7 @@ fn cov_state<const N: usize>(
 /// The Joseph-form covariance update of the row `h` (variance `r`); the
 /// gain `k`, or the fault with `p` unchanged.
 #[inline(always)]
-fn cov_row<const N: usize>(
-    p: &mut SMatrix<Real, N, N>,
-    h: &SVector<Real, N>,
-    r: Real,
-) -> Result<SVector<Real, N>, KalmanFault> {
+fn cov_row(p: &mut Cov, h: &Vec4, r: Real) -> Result<Vec4, KalmanFault> {
     let ph = *p * h;
     let s = h.dot(&ph) + r;
     if s.is_nan() || s <= 0.0 || s.is_infinite() {
@@ -542,12 +629,7 @@ fn cov_row<const N: usize>(
 
 /// `P ← B + r k kᵀ`, re-symmetrised.
 #[inline(always)]
-fn joseph_finish<const N: usize>(
-    p: &mut SMatrix<Real, N, N>,
-    b: SMatrix<Real, N, N>,
-    k: &SVector<Real, N>,
-    r: Real,
-) {
+fn joseph_finish(p: &mut Cov, b: Cov, k: &Vec4, r: Real) {
     let s = b + k * k.transpose() * r;
     *p = (s + s.transpose()) * 0.5;
 }
