@@ -459,55 +459,34 @@ type Cov = SMatrix<Real, KN, KN>;
 /// The kernels' vectors (gains, rows).
 type Vec4 = SVector<Real, KN>;
 
-/// `m` in the top-left corner of a zero `KN × KN` matrix. Every kernel
-/// below computes each entry of that corner from entries of the corner
-/// alone, by the same expression as at size `N`, so the corner is
-/// bit-identical to the `N × N` arithmetic (except for the row update's
-/// products `P h`, `h · P h` over the padding, exact but for the sign of a
-/// zero; the estimator's row updates are on four-state chains).
+/// `m` in the top-left corner of a zero `KN × KN` matrix. The prediction
+/// and the update of a measured state compute each entry of that corner
+/// from entries of the corner alone, by the same expression as at size
+/// `N`, so a smaller bank's covariance is bit-identical to the `N × N`
+/// arithmetic. The row update's sums `P h` and `h · P h` run over `KN`
+/// terms (another rounding order below `KN` states; the estimator's row
+/// updates are on four-state chains).
 #[inline(never)]
 fn pad<const N: usize>(m: &SMatrix<Real, N, N>) -> Cov {
-    let mut o = Cov::zeros();
-    for (c, col) in m.column_iter().enumerate() {
-        for (a, v) in col.iter().enumerate() {
-            if let Some(d) = o.get_mut((a, c)) {
-                *d = *v;
-            }
-        }
-    }
-    o
+    Cov::from_fn(|a, c| m.get((a, c)).copied().unwrap_or(0.0))
 }
 
 /// The top-left `N × N` corner of `m`.
 #[inline(never)]
 fn corner<const N: usize>(m: &Cov) -> SMatrix<Real, N, N> {
-    let mut o = SMatrix::<Real, N, N>::zeros();
-    for (c, mut col) in o.column_iter_mut().enumerate() {
-        for (a, d) in col.iter_mut().enumerate() {
-            *d = m.get((a, c)).copied().unwrap_or(0.0);
-        }
-    }
-    o
+    SMatrix::from_fn(|a, c| m.get((a, c)).copied().unwrap_or(0.0))
 }
 
 /// `v` padded with zeros to `KN`.
 #[inline(never)]
 fn pad_vec<const N: usize>(v: &SVector<Real, N>) -> Vec4 {
-    let mut o = Vec4::zeros();
-    for (d, x) in o.iter_mut().zip(v.iter()) {
-        *d = *x;
-    }
-    o
+    Vec4::from_fn(|a, _| v.get(a).copied().unwrap_or(0.0))
 }
 
 /// The first `N` entries of `v`.
 #[inline(never)]
 fn head<const N: usize>(v: &Vec4) -> SVector<Real, N> {
-    let mut o = SVector::<Real, N>::zeros();
-    for (d, x) in o.iter_mut().zip(v.iter()) {
-        *d = *x;
-    }
-    o
+    SVector::from_fn(|a, _| v.get(a).copied().unwrap_or(0.0))
 }
 
 /// `P ← F P Fᵀ + Q` of a bank's covariance (see [`ChainBank::predict`]).
@@ -593,7 +572,7 @@ fn cov_state(p: &mut Cov, idx: usize, r: Real) -> Result<Vec4, KalmanFault> {
         return Err(KalmanFault::StateIndex);
     };
     let s = pii + r;
-    if s.is_nan() || s <= 0.0 || s.is_infinite() {
+    if !(s > 0.0 && s < Real::INFINITY) {
         return Err(KalmanFault::InnovationVariance);
     }
     // Column and row `idx` by `from_fn`, not views (no bound to panic on).
@@ -614,7 +593,7 @@ fn cov_state(p: &mut Cov, idx: usize, r: Real) -> Result<Vec4, KalmanFault> {
 fn cov_row(p: &mut Cov, h: &Vec4, r: Real) -> Result<Vec4, KalmanFault> {
     let ph = *p * h;
     let s = h.dot(&ph) + r;
-    if s.is_nan() || s <= 0.0 || s.is_infinite() {
+    if !(s > 0.0 && s < Real::INFINITY) {
         return Err(KalmanFault::InnovationVariance);
     }
     let k = ph / s;

@@ -208,3 +208,79 @@ fn steps_with_two_rows() {
         assert_eq!(a.is_frozen(), h2 == h1);
     }
 }
+
+/// The `N × N` arithmetic of a three-state chain, written at its own size
+/// (what the shared four-state kernels replace): `P ← F P Fᵀ + Q` by row
+/// and column operations, then the Joseph update of a measured state.
+fn reference_predict(
+    f: &SMatrix<Real, 3, 3>,
+    q: &SMatrix<Real, 3, 3>,
+    p: &mut SMatrix<Real, 3, 3>,
+) {
+    let (t, h) = (f[(0, 1)], f[(0, 2)]);
+    let r1 = p.row(1).clone_owned();
+    let r2 = p.row(2).clone_owned();
+    let mut row0 = p.row_mut(0);
+    row0 += r1 * t + r2 * h;
+    let mut row1 = p.row_mut(1);
+    row1 += r2 * t;
+    let c1 = p.column(1).clone_owned();
+    let c2 = p.column(2).clone_owned();
+    p.column_mut(0).axpy(t, &c1, 1.0);
+    p.column_mut(0).axpy(h, &c2, 1.0);
+    p.column_mut(1).axpy(t, &c2, 1.0);
+    *p += q;
+    *p = (*p + p.transpose()) * 0.5;
+}
+
+fn reference_update(p: &mut SMatrix<Real, 3, 3>, idx: usize, r: Real) -> SVector<Real, 3> {
+    let s = p[(idx, idx)] + r;
+    let k = p.column(idx).into_owned() / s;
+    let mut b = *p - k * p.row(idx);
+    let bi = b.column(idx).into_owned();
+    b -= bi * k.transpose();
+    let s = b + k * k.transpose() * r;
+    *p = (s + s.transpose()) * 0.5;
+    k
+}
+
+/// A three-state bank (the joints' chain) runs on the four-state kernels
+/// with its covariance zero-padded: bit for bit the three-state
+/// arithmetic, covariance and states, through convergence and freezing.
+#[test]
+fn three_state_bank_is_its_own_size_arithmetic() {
+    let (dt, psd) = (1e-3, 1e4);
+    let mut bank = ChainBank::<3, 2>::new(dt, psd, [1e2, 1e2, 1e2]);
+    let (f, q) = chain3(dt, psd);
+    let mut p = SMatrix::<Real, 3, 3>::from_diagonal(&SVector::from([1e2, 1e2, 1e2]));
+    let mut x = [SVector::<Real, 3>::zeros(); 2];
+    let rs = [(0, 1e-6), (1, 1e-4), (2, 1e-2)];
+    for k in 0..3000 {
+        bank.predict();
+        for xm in x.iter_mut() {
+            *xm = SVector::<Real, 3>::new(
+                xm[0] + (f[(0, 1)] * xm[1] + f[(0, 2)] * xm[2]),
+                xm[1] + f[(0, 1)] * xm[2],
+                xm[2],
+            );
+        }
+        reference_predict(&f, &q, &mut p);
+        for (j, &(idx, r)) in rs.iter().enumerate() {
+            let z = [data(k, j), data(k, j + 3)];
+            assert!(bank.update(idx, &z, r).is_ok());
+            let g = reference_update(&mut p, idx, r);
+            for (xm, zm) in x.iter_mut().zip(z) {
+                let xi = xm[idx];
+                *xm += g * (zm - xi);
+            }
+        }
+        assert!(
+            bits_eq(bank.covariance().as_slice(), p.as_slice()),
+            "step {k}"
+        );
+        for (a, b) in bank.x.iter().zip(&x) {
+            assert!(bits_eq(a.as_slice(), b.as_slice()), "step {k}");
+        }
+    }
+    assert!(bank.is_frozen());
+}

@@ -390,7 +390,7 @@ impl PayloadFilter {
         }
         let mut theta = self.theta;
         for i in 0..rows {
-            let h = phi.row(i).transpose().into_owned();
+            let h = SVector::<Real, 4>::from_fn(|j, _| phi.get((i, j)).copied().unwrap_or(0.0));
             let r = if i < 3 { rf } else { rt };
             let ph = p * h;
             let s = h.dot(&ph) + r;
