@@ -549,59 +549,42 @@ fn state_update<const N: usize, const M: usize>(
     }
 }
 
-/// The Joseph-form covariance update of one recorded update of a chain of
-/// `n` states; the gain.
+/// The Joseph-form covariance update of one update (`row`) of a chain of
+/// `n` states: a direct measurement of state `idx < n`, else the row `h`
+/// (variance `r`); the gain `k`, or the fault with `p` unchanged. One body
+/// for both: `k = c / s` and `B = P − k vᵀ` with `c`, `v` the column and
+/// the row `idx` of `P` and `s = P[i, i] + r` (a state), or `c = v = P h`
+/// and `s = h · P h + r` (a row, `P` symmetric); then
+/// `P⁺ = B − w kᵀ + r k kᵀ` with `w = B[:, i]`, or `B h`.
 #[inline(never)]
 fn update_cov(p: &mut Cov, n: usize, row: &Row, h: &Vec4) -> Result<Vec4, KalmanFault> {
-    let idx = usize::from(row.idx);
-    if idx < n {
-        cov_state(p, idx, row.r)
-    } else {
-        cov_row(p, h, row.r)
-    }
-}
-
-/// The Joseph-form covariance update of a direct measurement of state
-/// `idx` (variance `r`); the gain `k`, or the fault with `p` unchanged.
-#[inline(always)]
-fn cov_state(p: &mut Cov, idx: usize, r: Real) -> Result<Vec4, KalmanFault> {
-    if idx >= KN {
-        return Err(KalmanFault::StateIndex);
-    }
-    let Some(pii) = p.get((idx, idx)) else {
-        return Err(KalmanFault::StateIndex);
-    };
-    let s = pii + r;
-    if !(s > 0.0 && s < Real::INFINITY) {
-        return Err(KalmanFault::InnovationVariance);
-    }
+    let (idx, r) = (usize::from(row.idx), row.r);
+    let state = idx < n;
     // Column and row `idx` by `from_fn`, not views (no bound to panic on).
-    let k = Vec4::from_fn(|a, _| p.get((a, idx)).copied().unwrap_or(0.0) / s);
-    let pi = Vec4::from_fn(|c, _| p.get((idx, c)).copied().unwrap_or(0.0));
-    // B = (I − k e_iᵀ) P = P − k P[i, :]
-    let mut b = *p - k * pi.transpose();
-    // B (I − e_i kᵀ) = B − B[:, i] kᵀ
-    let bi = Vec4::from_fn(|a, _| b.get((a, idx)).copied().unwrap_or(0.0));
-    b -= bi * k.transpose();
-    joseph_finish(p, b, &k, r);
-    Ok(k)
-}
-
-/// The Joseph-form covariance update of the row `h` (variance `r`); the
-/// gain `k`, or the fault with `p` unchanged.
-#[inline(always)]
-fn cov_row(p: &mut Cov, h: &Vec4, r: Real) -> Result<Vec4, KalmanFault> {
-    let ph = *p * h;
-    let s = h.dot(&ph) + r;
+    let (c, v, s) = if state {
+        let Some(&pii) = p.get((idx, idx)) else {
+            return Err(KalmanFault::StateIndex);
+        };
+        let c = Vec4::from_fn(|a, _| p.get((a, idx)).copied().unwrap_or(0.0));
+        let v = Vec4::from_fn(|j, _| p.get((idx, j)).copied().unwrap_or(0.0));
+        (c, v, pii + r)
+    } else {
+        let ph = *p * h;
+        (ph, ph, h.dot(&ph) + r)
+    };
     if !(s > 0.0 && s < Real::INFINITY) {
         return Err(KalmanFault::InnovationVariance);
     }
-    let k = ph / s;
-    // B = (I − k hᵀ) P = P − k (P h)ᵀ (P symmetric)
-    let mut b = *p - k * ph.transpose();
+    let k = c / s;
+    // B = (I − k hᵀ) P
+    let mut b = *p - k * v.transpose();
     // P⁺ = B (I − h kᵀ) + r k kᵀ
-    let bh = b * h;
-    b -= bh * k.transpose();
+    let w = if state {
+        Vec4::from_fn(|a, _| b.get((a, idx)).copied().unwrap_or(0.0))
+    } else {
+        b * h
+    };
+    b -= w * k.transpose();
     joseph_finish(p, b, &k, r);
     Ok(k)
 }
