@@ -340,8 +340,9 @@ impl<const N: usize, const M: usize> ChainBank<N, M> {
     }
 
     /// [`ChainBank::apply`] off the frozen pattern: thaw, update the
-    /// covariance and the states, record the update.
-    #[inline(always)]
+    /// covariance and the states, record the update (one body for a
+    /// measured state and a row).
+    #[inline(never)]
     fn apply_cov(
         &mut self,
         idx: usize,
@@ -349,16 +350,6 @@ impl<const N: usize, const M: usize> ChainBank<N, M> {
         r: Real,
         z: &[Real],
     ) -> Result<(), KalmanFault> {
-        if idx < N {
-            self.apply_state_cov(idx, r, z)
-        } else {
-            self.apply_row_cov(h, r, z)
-        }
-    }
-
-    /// [`ChainBank::apply_cov`] of a direct measurement of state `idx`.
-    #[inline(never)]
-    fn apply_state_cov(&mut self, idx: usize, r: Real, z: &[Real]) -> Result<(), KalmanFault> {
         if self.frozen {
             self.thaw();
         }
@@ -366,34 +357,10 @@ impl<const N: usize, const M: usize> ChainBank<N, M> {
             idx: u8::try_from(idx).map_err(|_| KalmanFault::StateIndex)?,
             r,
         };
-        let h = SVector::zeros();
-        let k = self.cov_update(&row, &h)?;
-        state_update(&mut self.x, idx, &h, &k, z);
-        if self.recorded {
-            self.record(idx, &h, r, k);
-        }
-        Ok(())
-    }
-
-    /// [`ChainBank::apply_cov`] of the row `h`.
-    #[inline(never)]
-    fn apply_row_cov(
-        &mut self,
-        h: &SVector<Real, N>,
-        r: Real,
-        z: &[Real],
-    ) -> Result<(), KalmanFault> {
-        if self.frozen {
-            self.thaw();
-        }
-        let row = Row {
-            idx: u8::try_from(N).map_err(|_| KalmanFault::StateIndex)?,
-            r,
-        };
         let k = self.cov_update(&row, h)?;
-        state_update(&mut self.x, N, h, &k, z);
+        state_update(&mut self.x, idx, h, &k, z);
         if self.recorded {
-            self.record(N, h, r, k);
+            self.record(idx, h, r, k);
         }
         Ok(())
     }
