@@ -457,7 +457,7 @@ fn head<const N: usize>(v: &Vec4) -> SVector<Real, N> {
 }
 
 /// `P ← F P Fᵀ + Q` of a bank's covariance (see [`ChainBank::predict`]).
-#[inline(always)]
+#[inline(never)]
 fn predict_cov<const N: usize>(
     f: &SMatrix<Real, N, N>,
     q: &SMatrix<Real, N, N>,
