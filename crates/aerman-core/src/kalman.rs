@@ -32,6 +32,10 @@
 //! the gains) only once the slowest variance, `P[N−1, N−1]`, came out of a
 //! step unchanged, so that the converging filter pays little for the check.
 //!
+//! The covariance kernels (prediction, Joseph update) are compiled once, at
+//! four states: a three-state bank's covariance is zero-padded, which keeps
+//! its arithmetic bit for bit (see `pad`) and the firmware's code small.
+//!
 //! Over 400 lines: the frozen bookkeeping stays next to the covariance
 //! updates it replays (one arithmetic for both paths); tests in `tests.rs`.
 
@@ -419,7 +423,8 @@ impl<const N: usize, const M: usize> ChainBank<N, M> {
 }
 
 /// The largest chain: the covariance kernels below are compiled once, for
-/// a `KN × KN` covariance; a smaller bank's is padded with zeros.
+/// a `KN × KN` covariance; a smaller bank's is padded with zeros (the
+/// constructors make banks of three and four states only).
 const KN: usize = 4;
 /// The kernels' covariance (`KN × KN`).
 type Cov = SMatrix<Real, KN, KN>;
