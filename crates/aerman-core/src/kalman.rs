@@ -32,6 +32,10 @@
 //! the gains) only once the slowest variance, `P[N−1, N−1]`, came out of a
 //! step unchanged, so that the converging filter pays little for the check.
 //!
+//! The covariance kernels (prediction, Joseph update) are compiled once, at
+//! four states: a three-state bank's covariance is zero-padded, which keeps
+//! its arithmetic bit for bit (see `pad`) and the firmware's code small.
+//!
 //! Over 400 lines: the frozen bookkeeping stays next to the covariance
 //! updates it replays (one arithmetic for both paths); tests in `tests.rs`.
 
@@ -212,11 +216,27 @@ impl<const N: usize, const M: usize> ChainBank<N, M> {
     fn replay(&self, upto: usize) -> SMatrix<Real, N, N> {
         let mut p = self.p;
         predict_cov(&self.f, &self.q, &mut p);
+        let mut p4 = pad(&p);
+        let h = pad_vec(&self.row_h);
         for row in self.rows.iter().take(upto) {
             // These updates succeeded on this same matrix before.
-            let _ = update_cov(&mut p, row, &self.row_h);
+            let _ = update_cov(&mut p4, N, row, &h);
         }
-        p
+        corner(&p4)
+    }
+
+    /// The covariance update of `row` (`h`: its row when `row.idx == N`)
+    /// by the shared kernel; the gain, or the fault with `P` unchanged.
+    #[inline(always)]
+    fn cov_update(
+        &mut self,
+        row: &Row,
+        h: &SVector<Real, N>,
+    ) -> Result<SVector<Real, N>, KalmanFault> {
+        let mut p = pad(&self.p);
+        let k = update_cov(&mut p, N, row, &pad_vec(h))?;
+        self.p = corner(&p);
+        Ok(head(&k))
     }
 
     /// Leave the frozen state in the middle of a step: `P` becomes the
@@ -332,8 +352,9 @@ impl<const N: usize, const M: usize> ChainBank<N, M> {
     }
 
     /// [`ChainBank::apply`] off the frozen pattern: thaw, update the
-    /// covariance and the states, record the update.
-    #[inline(always)]
+    /// covariance and the states, record the update (one body for a
+    /// measured state and a row).
+    #[inline(never)]
     fn apply_cov(
         &mut self,
         idx: usize,
@@ -341,43 +362,17 @@ impl<const N: usize, const M: usize> ChainBank<N, M> {
         r: Real,
         z: &[Real],
     ) -> Result<(), KalmanFault> {
-        if idx < N {
-            self.apply_state_cov(idx, r, z)
-        } else {
-            self.apply_row_cov(h, r, z)
-        }
-    }
-
-    /// [`ChainBank::apply_cov`] of a direct measurement of state `idx`.
-    #[inline(never)]
-    fn apply_state_cov(&mut self, idx: usize, r: Real, z: &[Real]) -> Result<(), KalmanFault> {
         if self.frozen {
             self.thaw();
         }
-        let k = cov_state(&mut self.p, idx, r)?;
-        let h = SVector::zeros();
-        state_update(&mut self.x, idx, &h, &k, z);
+        let row = Row {
+            idx: u8::try_from(idx).map_err(|_| KalmanFault::StateIndex)?,
+            r,
+        };
+        let k = self.cov_update(&row, h)?;
+        state_update(&mut self.x, idx, h, &k, z);
         if self.recorded {
-            self.record(idx, &h, r, k);
-        }
-        Ok(())
-    }
-
-    /// [`ChainBank::apply_cov`] of the row `h`.
-    #[inline(never)]
-    fn apply_row_cov(
-        &mut self,
-        h: &SVector<Real, N>,
-        r: Real,
-        z: &[Real],
-    ) -> Result<(), KalmanFault> {
-        if self.frozen {
-            self.thaw();
-        }
-        let k = cov_row(&mut self.p, h, r)?;
-        state_update(&mut self.x, N, h, &k, z);
-        if self.recorded {
-            self.record(N, h, r, k);
+            self.record(idx, h, r, k);
         }
         Ok(())
     }
@@ -437,7 +432,46 @@ impl<const N: usize, const M: usize> ChainBank<N, M> {
     }
 }
 
-/// `P ← F P Fᵀ + Q`, re-symmetrised (see [`ChainBank::predict`]).
+/// The largest chain: the covariance kernels below are compiled once, for
+/// a `KN × KN` covariance; a smaller bank's is padded with zeros (the
+/// constructors make banks of three and four states only).
+const KN: usize = 4;
+/// The kernels' covariance (`KN × KN`).
+type Cov = SMatrix<Real, KN, KN>;
+/// The kernels' vectors (gains, rows).
+type Vec4 = SVector<Real, KN>;
+
+/// `m` in the top-left corner of a zero `KN × KN` matrix. The prediction
+/// and the update of a measured state compute each entry of that corner
+/// from entries of the corner alone, by the same expression as at size
+/// `N`, so a smaller bank's covariance is bit-identical to the `N × N`
+/// arithmetic. The row update's sums `P h` and `h · P h` run over `KN`
+/// terms (another rounding order below `KN` states; the estimator's row
+/// updates are on four-state chains).
+#[inline(never)]
+fn pad<const N: usize>(m: &SMatrix<Real, N, N>) -> Cov {
+    Cov::from_fn(|a, c| m.get((a, c)).copied().unwrap_or(0.0))
+}
+
+/// The top-left `N × N` corner of `m`.
+#[inline(never)]
+fn corner<const N: usize>(m: &Cov) -> SMatrix<Real, N, N> {
+    SMatrix::from_fn(|a, c| m.get((a, c)).copied().unwrap_or(0.0))
+}
+
+/// `v` padded with zeros to `KN`.
+#[inline(never)]
+fn pad_vec<const N: usize>(v: &SVector<Real, N>) -> Vec4 {
+    Vec4::from_fn(|a, _| v.get(a).copied().unwrap_or(0.0))
+}
+
+/// The first `N` entries of `v`.
+#[inline(never)]
+fn head<const N: usize>(v: &Vec4) -> SVector<Real, N> {
+    SVector::from_fn(|a, _| v.get(a).copied().unwrap_or(0.0))
+}
+
+/// `P ← F P Fᵀ + Q` of a bank's covariance (see [`ChainBank::predict`]).
 #[inline(never)]
 fn predict_cov<const N: usize>(
     f: &SMatrix<Real, N, N>,
@@ -448,6 +482,15 @@ fn predict_cov<const N: usize>(
         *p = f * *p * f.transpose() + q;
         return;
     };
+    let mut p4 = pad(p);
+    predict_kernel(t, h, &pad(q), &mut p4);
+    *p = corner(&p4);
+}
+
+/// `P ← F P Fᵀ + Q`, re-symmetrised, with `F` the identity plus `t` and
+/// `h = t²/2` on the first two super-diagonals of states 0-2.
+#[inline(never)]
+fn predict_kernel(t: Real, h: Real, q: &Cov, p: &mut Cov) {
     // rows: P ← F P
     let r1 = p.row(1).clone_owned();
     let r2 = p.row(2).clone_owned();
@@ -488,76 +531,49 @@ fn state_update<const N: usize, const M: usize>(
     }
 }
 
-/// The Joseph-form covariance update of one recorded update; the gain.
-fn update_cov<const N: usize>(
-    p: &mut SMatrix<Real, N, N>,
-    row: &Row,
-    h: &SVector<Real, N>,
-) -> Result<SVector<Real, N>, KalmanFault> {
-    let idx = usize::from(row.idx);
-    if idx < N {
-        cov_state(p, idx, row.r)
+/// The Joseph-form covariance update of one update (`row`) of a chain of
+/// `n` states: a direct measurement of state `idx < n`, else the row `h`
+/// (variance `r`); the gain `k`, or the fault with `p` unchanged. One body
+/// for both: `k = c / s` and `B = P − k vᵀ` with `c`, `v` the column and
+/// the row `idx` of `P` and `s = P[i, i] + r` (a state), or `c = v = P h`
+/// and `s = h · P h + r` (a row, `P` symmetric); then
+/// `P⁺ = B − w kᵀ + r k kᵀ` with `w = B[:, i]`, or `B h`.
+#[inline(never)]
+fn update_cov(p: &mut Cov, n: usize, row: &Row, h: &Vec4) -> Result<Vec4, KalmanFault> {
+    let (idx, r) = (usize::from(row.idx), row.r);
+    let state = idx < n;
+    // Column and row `idx` by `from_fn`, not views (no bound to panic on).
+    let (c, v, s) = if state {
+        let Some(&pii) = p.get((idx, idx)) else {
+            return Err(KalmanFault::StateIndex);
+        };
+        let c = Vec4::from_fn(|a, _| p.get((a, idx)).copied().unwrap_or(0.0));
+        let v = Vec4::from_fn(|j, _| p.get((idx, j)).copied().unwrap_or(0.0));
+        (c, v, pii + r)
     } else {
-        cov_row(p, h, row.r)
-    }
-}
-
-/// The Joseph-form covariance update of a direct measurement of state
-/// `idx` (variance `r`); the gain `k`, or the fault with `p` unchanged.
-#[inline(always)]
-fn cov_state<const N: usize>(
-    p: &mut SMatrix<Real, N, N>,
-    idx: usize,
-    r: Real,
-) -> Result<SVector<Real, N>, KalmanFault> {
-    let Some(pii) = p.get((idx, idx)) else {
-        return Err(KalmanFault::StateIndex);
+        let ph = *p * h;
+        (ph, ph, h.dot(&ph) + r)
     };
-    let s = pii + r;
-    if s.is_nan() || s <= 0.0 || s.is_infinite() {
+    if !(s > 0.0 && s < Real::INFINITY) {
         return Err(KalmanFault::InnovationVariance);
     }
-    let k = p.column(idx).into_owned() / s;
-    // B = (I − k e_iᵀ) P = P − k P[i, :]
-    let mut b = *p - k * p.row(idx);
-    // B (I − e_i kᵀ) = B − B[:, i] kᵀ
-    let bi = b.column(idx).into_owned();
-    b -= bi * k.transpose();
-    joseph_finish(p, b, &k, r);
-    Ok(k)
-}
-
-/// The Joseph-form covariance update of the row `h` (variance `r`); the
-/// gain `k`, or the fault with `p` unchanged.
-#[inline(always)]
-fn cov_row<const N: usize>(
-    p: &mut SMatrix<Real, N, N>,
-    h: &SVector<Real, N>,
-    r: Real,
-) -> Result<SVector<Real, N>, KalmanFault> {
-    let ph = *p * h;
-    let s = h.dot(&ph) + r;
-    if s.is_nan() || s <= 0.0 || s.is_infinite() {
-        return Err(KalmanFault::InnovationVariance);
-    }
-    let k = ph / s;
-    // B = (I − k hᵀ) P = P − k (P h)ᵀ (P symmetric)
-    let mut b = *p - k * ph.transpose();
+    let k = c / s;
+    // B = (I − k hᵀ) P
+    let mut b = *p - k * v.transpose();
     // P⁺ = B (I − h kᵀ) + r k kᵀ
-    let bh = b * h;
-    b -= bh * k.transpose();
+    let w = if state {
+        Vec4::from_fn(|a, _| b.get((a, idx)).copied().unwrap_or(0.0))
+    } else {
+        b * h
+    };
+    b -= w * k.transpose();
     joseph_finish(p, b, &k, r);
     Ok(k)
 }
 
 /// `P ← B + r k kᵀ`, re-symmetrised.
 #[inline(always)]
-fn joseph_finish<const N: usize>(
-    p: &mut SMatrix<Real, N, N>,
-    b: SMatrix<Real, N, N>,
-    k: &SVector<Real, N>,
-    r: Real,
-) {
+fn joseph_finish(p: &mut Cov, b: Cov, k: &Vec4, r: Real) {
     let s = b + k * k.transpose() * r;
     *p = (s + s.transpose()) * 0.5;
 }
