@@ -151,7 +151,7 @@ impl Controller {
         }
         let theta = self.payload_theta + d * a;
         let (mass, com) = if theta.x > 0.0 {
-            (theta.x, theta.fixed_rows::<3>(1) / theta.x)
+            (theta.x, Vec3::new(theta.y, theta.z, theta.w) / theta.x)
         } else {
             (0.0, Vec3::zeros())
         };
