@@ -97,6 +97,10 @@ pub(crate) struct AttitudeReference {
     last: Option<Desired>,
     /// The previous step's `ν2`, rad/s².
     nu2_prev: Vec3,
+    /// The yaw set point (rad) whose `(sin, cos)` is `yaw_sc`: recomputed
+    /// only when the set point changes (bitwise), which it rarely does.
+    yaw: Real,
+    yaw_sc: (Real, Real),
 }
 
 impl AttitudeReference {
@@ -110,6 +114,8 @@ impl AttitudeReference {
             accel: FilteredRate::new(derivative_tau, dt, Vec3::zeros()),
             last: None,
             nu2_prev: Vec3::zeros(),
+            yaw: 0.0,
+            yaw_sc: math::sin_cos(0.0),
         }
     }
 
@@ -145,7 +151,11 @@ impl AttitudeReference {
         inp: &ReferenceInput,
     ) -> (Real, Desired, bool) {
         let prev = self.previous(sp.yaw);
-        let yaw_sc = math::sin_cos(sp.yaw);
+        if sp.yaw.to_bits() != self.yaw.to_bits() {
+            self.yaw = sp.yaw;
+            self.yaw_sc = math::sin_cos(sp.yaw);
+        }
+        let yaw_sc = self.yaw_sc;
         let (thrust, phi_d, theta_d, clamped) = thrust_attitude_sc(&inp.f, yaw_sc);
         let euler = Vec3::new(phi_d, theta_d, sp.yaw);
         // Desired-attitude rate: ḟ = dF̂/dt − m_s ν̇1, ν̇1 = K₁ ẋ (+ p⃛_d = 0).
