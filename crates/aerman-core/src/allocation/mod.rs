@@ -43,6 +43,7 @@
 //! path and the prioritised stages; the solvers are in `lp.rs`, the rank
 //! test and the minimum-norm stages in `lost.rs`.
 
+mod fast;
 pub mod lost;
 mod lp;
 
@@ -211,6 +212,8 @@ pub struct Allocator {
     /// The thrust column of `pinv` is uniform (eq22 and every symmetric
     /// layout): the fast path shifts all rotors equally.
     uniform: bool,
+    /// [`fast::fast_path_bound`] (infinite unless `uniform`).
+    exact_bound: ([Real; 4], Real),
     u_min: Real,
     u_max: Real,
 }
@@ -276,6 +279,7 @@ impl Allocator {
             health,
             lost,
             uniform: false,
+            exact_bound: ([Real::INFINITY; 4], Real::INFINITY),
             u_min,
             u_max,
         };
@@ -287,6 +291,9 @@ impl Allocator {
                     .is_some_and(|v| (v - mean).abs() <= crate::tol::RESIDUAL * mean.abs())
             });
             a.uniform = uniform;
+            if uniform {
+                a.exact_bound = fast::fast_path_bound(&a.mix, &a.pinv, mean, u_max);
+            }
         }
         a
     }
@@ -450,41 +457,6 @@ impl Allocator {
         (self.speeds(&u), self.deficit(demand, &u))
     }
 
-    /// Minimum-norm allocation with a uniform thrust shift and a yaw scale;
-    /// exact whenever it reports no saturation.
-    fn allocate_fast(&self, demand: &Wrench) -> (RotorVec, Saturation) {
-        let (lo, hi) = (self.u_min, self.u_max);
-        let col = |k: usize| self.pinv.column(k).into_owned();
-        let mut rp = col(1) * demand.torque_b.x + col(2) * demand.torque_b.y;
-        let thrust_dir = col(0);
-        // 1. roll/pitch: fit the spread into the range.
-        let (rp_min, rp_max) = self.min_max_active(&rp);
-        let spread = rp_max - rp_min;
-        if spread > hi - lo {
-            rp *= (hi - lo) / spread;
-        }
-        // 2. thrust: uniform offset, nearest feasible to the demand. The
-        // thrust column of the right inverse is uniform (`uniform`).
-        let per_rotor = self.mean_active(&thrust_dir) * demand.thrust;
-        let (rp_min, rp_max) = self.min_max_active(&rp);
-        let c = math::clamp(per_rotor, lo - rp_min, hi - rp_max);
-        let mut u = rp.add_scalar(c);
-        // 3. yaw: largest fraction that fits.
-        let yaw = col(3) * demand.torque_b.z;
-        let mut alpha: Real = 1.0;
-        for (ui, yi) in u.iter().zip(yaw.iter()) {
-            if *yi > 0.0 {
-                alpha = alpha.min(((hi - ui) / yi).max(0.0));
-            } else if *yi < 0.0 {
-                alpha = alpha.min(((lo - ui) / yi).max(0.0));
-            }
-        }
-        u += yaw * alpha;
-        // Round-off guard: keep strictly inside the limits.
-        u = clamp_all(&u, lo, hi);
-        (self.speeds(&u), self.deficit(demand, &u))
-    }
-
     /// The three prioritised stages as exact linear programs (module docs);
     /// also whether a stage's step budget ran out.
     fn allocate_exact(&self, demand: &Wrench) -> Option<(RotorVec, bool)> {
@@ -549,18 +521,27 @@ impl Allocator {
         Some((clamp_all(&u, lo, hi), capped))
     }
 
-    fn deficit(&self, demand: &Wrench, u: &RotorVec) -> Saturation {
-        let got = self.effect(u);
-        let tol = crate::tol::RESIDUAL * (1.0 + demand.thrust.abs());
-        let clean = |x: Real| if x.abs() <= tol { 0.0 } else { x };
-        let at_limit = self
-            .active()
+    /// Below it a deficit entry counts as delivered (N, N m).
+    fn deficit_tol(&self, demand: &Wrench) -> Real {
+        crate::tol::RESIDUAL * (1.0 + demand.thrust.abs())
+    }
+
+    /// Number of healthy rotors at a limit.
+    fn at_limit(&self, u: &RotorVec) -> u32 {
+        self.active()
             .filter_map(|i| u.get(i))
             .filter(|v| {
                 **v <= self.u_min * (1.0 + crate::tol::TIGHT)
                     || **v >= self.u_max * (1.0 - crate::tol::TIGHT)
             })
-            .count();
+            .count() as u32
+    }
+
+    fn deficit(&self, demand: &Wrench, u: &RotorVec) -> Saturation {
+        let got = self.effect(u);
+        let tol = self.deficit_tol(demand);
+        let clean = |x: Real| if x.abs() <= tol { 0.0 } else { x };
+        let at_limit = self.at_limit(u);
         Saturation {
             roll_pitch_b: [
                 clean(demand.torque_b.x - got.y),
@@ -568,7 +549,7 @@ impl Allocator {
             ],
             thrust: clean(demand.thrust - got.x),
             yaw: clean(demand.torque_b.z - got.w),
-            rotors_at_limit: at_limit as u32,
+            rotors_at_limit: at_limit,
         }
     }
 }

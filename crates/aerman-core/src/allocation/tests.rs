@@ -375,3 +375,57 @@ fn geometry_is_validated_with_the_rotor_index() {
         ))
     );
 }
+
+/// Whenever the fast path skips the deficit (nothing clamped or scaled,
+/// rounding bound within tolerance), the full deficit is exactly zero, and
+/// the skip is taken on nearly every unsaturated demand (measured: all
+/// 28,770 in f64, 28,770 of 28,812 in f32; asserted over 90 %).
+#[test]
+fn fast_path_skip_only_when_deficit_is_zero() {
+    let p = paper();
+    let base = Allocator::new(p.rotors());
+    let mut state = 0x2545_F491_4F6C_DD1D_u64;
+    let mut next = || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        (state >> 11) as Real / (1u64 << 53) as Real
+    };
+    let (mut skipped, mut in_box) = (0usize, 0usize);
+    for alloc in [
+        base,
+        base.with_health(0b11_1110),
+        Allocator::new(&ring(8, 0.3, 0.1)),
+    ] {
+        if !alloc.uniform || alloc.lost != 0 {
+            continue;
+        }
+        let hover = alloc.max_thrust() * 0.5;
+        let tmax = alloc.max_thrust() * 0.05;
+        for i in 0..20_000 {
+            let s = [1e-6, 0.01, 0.1, 0.3, 1.0, 3.0][i % 6];
+            let demand = Wrench {
+                thrust: hover * (1.0 + s * (2.0 * next() - 1.0)),
+                torque_b: Vec3::new(
+                    tmax * s * (2.0 * next() - 1.0),
+                    tmax * s * (2.0 * next() - 1.0),
+                    tmax * s * 0.1 * (2.0 * next() - 1.0),
+                ),
+            };
+            let (u, exact) = alloc.fast_u(&demand);
+            let full = alloc.deficit(&demand, &u);
+            if exact {
+                skipped += 1;
+                assert_eq!(clamp_all(&u, alloc.u_min, alloc.u_max), u);
+                assert!(!full.any(), "{demand:?}: {full:?}");
+            }
+            if !full.any() {
+                in_box += 1;
+            }
+        }
+    }
+    assert!(
+        skipped * 10 > in_box * 9 && in_box > 10_000,
+        "{skipped} of {in_box}"
+    );
+}
