@@ -68,9 +68,10 @@ pub fn pd_gains() -> GainMatrix {
     })
 }
 
-/// A controller with the default options and [`pd_gains`].
+/// A controller with the default options for `model`
+/// ([`ControllerConfig::for_model`]) and [`pd_gains`].
 pub fn controller(model: &Model) -> Result<Controller, ConfigError> {
-    Controller::new(model, &pd_gains(), ControllerConfig::default())
+    Controller::new(model, &pd_gains(), ControllerConfig::for_model(model))
 }
 
 /// Cheap deterministic noise in [−1, 1] (a 64-bit LCG hash of `k`).
