@@ -331,7 +331,9 @@ pub(super) fn lp_range(
         basic: [false; NV],
         upper: [false; NV],
         art_hi: Real::INFINITY,
-        width: NV,
+        // Phase 1: the rotor columns and the k artificials in use (the
+        // columns past them stay zero).
+        width: MAX_ROTORS + k,
     };
     // Start every variable at the bound the maximum prefers: phase 1 then
     // ends near the maximiser.
