@@ -159,17 +159,6 @@ impl Tableau {
         }
     }
 
-    /// Value of variable `v`.
-    fn value(&self, v: usize) -> Real {
-        if let Some(i) = self.basis.iter().take(self.k).position(|&b| b == v) {
-            self.xb.get(i).copied().unwrap_or(0.0)
-        } else if self.upper.get(v).copied().unwrap_or(false) {
-            self.bounds(v).1
-        } else {
-            0.0
-        }
-    }
-
     /// Maximise `cost · y` from the current basic feasible solution, with at
     /// most `budget − *steps` more steps. Artificials never re-enter.
     fn maximise(&mut self, cost: &[Real; NV], steps: &mut u32, budget: u32) -> Phase {
@@ -300,9 +289,25 @@ impl Tableau {
         }
     }
 
-    /// The squared speeds of the current vertex.
+    /// The squared speeds of the current vertex, every rotor column in one
+    /// pass: a basic variable's value (the first basis entry naming it),
+    /// else its upper bound when at it, else 0.
     fn point(&self, lo: Real, span: Real, hi: Real) -> RotorVec {
-        RotorVec::from_fn(|j, _| math::clamp(lo + span * self.value(j), lo, hi))
+        let mut y = [0.0; MAX_ROTORS];
+        for (v, (yj, &up)) in y.iter_mut().zip(self.upper.iter()).enumerate() {
+            if up {
+                *yj = self.bounds(v).1;
+            }
+        }
+        for (&bv, &x) in self.basis.iter().zip(self.xb.iter()).take(self.k).rev() {
+            if let Some(yj) = y.get_mut(bv) {
+                *yj = x;
+            }
+        }
+        RotorVec::from_fn(|j, _| {
+            let v = y.get(j).copied().unwrap_or(0.0);
+            math::clamp(lo + span * v, lo, hi)
+        })
     }
 }
 
