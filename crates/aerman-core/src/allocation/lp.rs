@@ -323,6 +323,32 @@ pub(super) fn lp_range(
     hi: Real,
     budget: u32,
 ) -> Option<LpRange> {
+    lp_solve(a, b, c, lo, hi, budget, true)
+}
+
+/// The maximum of [`lp_range`] alone (its minimising phase skipped: the
+/// same maximum, point and steps up to it), and whether its budget ran out.
+pub(super) fn lp_max(
+    a: &[RotorVec],
+    b: &[Real],
+    c: &RotorVec,
+    lo: Real,
+    hi: Real,
+    budget: u32,
+) -> Option<(Real, bool)> {
+    lp_solve(a, b, c, lo, hi, budget, false).map(|r| (r.max, r.capped))
+}
+
+/// [`lp_range`]; without `want_min` the range's minimum is its maximum.
+fn lp_solve(
+    a: &[RotorVec],
+    b: &[Real],
+    c: &RotorVec,
+    lo: Real,
+    hi: Real,
+    budget: u32,
+    want_min: bool,
+) -> Option<LpRange> {
     let k = a.len().min(MAX_ROWS);
     let span = (hi - lo).max(0.0);
     // Scaled rows: Σ_j a_rj span y_j = b_r − Σ_j a_rj lo, divided by the
@@ -420,6 +446,17 @@ pub(super) fn lp_range(
     }
     let p_max = tab.maximise(&cost, &mut steps, budget);
     let u_max = tab.point(lo, span, hi);
+    if !want_min {
+        let max = dot(c, &u_max);
+        return Some(LpRange {
+            min: max,
+            u_min: u_max,
+            max,
+            u_max,
+            steps,
+            capped: p_max == Phase::Capped,
+        });
+    }
     for v in cost.iter_mut() {
         *v = -*v;
     }

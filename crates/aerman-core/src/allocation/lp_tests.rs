@@ -284,3 +284,26 @@ fn saturated_allocation_not_capped() {
         assert!(!capped);
     }
 }
+
+/// `lp_max` is `lp_range`'s maximum bit for bit, on every budget (its
+/// capped flag only for the maximising phases: never set when the range's
+/// is not).
+#[test]
+fn lp_max_is_the_range_maximum() {
+    let (ps, lo, hi) = problems::<3>(500, 11);
+    let mut compared = 0;
+    for p in &ps {
+        for budget in [0, 2, 5, MAX_LP_STEPS] {
+            let r = lp_range(&p.a, &p.b, &p.c, lo, hi, budget);
+            let rows: Vec<RotorVec> = p.a.row_iter().map(|r| r.transpose()).collect();
+            let m = super::lp_max(&rows, p.b.as_slice(), &p.c, lo, hi, budget);
+            assert_eq!(r.is_some(), m.is_some());
+            if let (Some(r), Some((max, capped))) = (r, m) {
+                assert_eq!(max.to_bits(), r.max.to_bits());
+                assert!(!capped || r.capped);
+                compared += 1;
+            }
+        }
+    }
+    assert!(compared > 500, "{compared}");
+}

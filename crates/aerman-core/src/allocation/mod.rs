@@ -50,7 +50,7 @@ mod lp;
 use crate::math;
 use crate::model::{Rotor, RotorParams};
 use crate::{Real, Vec3};
-use lp::{lp_range, null_space, MAX_LP_STEPS};
+use lp::{lp_max, lp_range, null_space, MAX_LP_STEPS};
 use nalgebra::{SMatrix, SVector};
 
 /// Largest number of rotors a model holds (compile time; the fixed size of
@@ -471,9 +471,10 @@ impl Allocator {
             let (ux, uy) = (d.x / dn, d.y / dn);
             let along = r_roll * ux + r_pitch * uy;
             let across = r_roll * (-uy) + r_pitch * ux;
-            let r1 = lp_range(&[across], &[0.0], &along, lo, hi, MAX_LP_STEPS)?;
-            r1_capped = r1.capped;
-            d * (r1.max / dn).min(1.0)
+            // Only the maximum is used: its budget alone counts as capped.
+            let (r1_max, capped) = lp_max(&[across], &[0.0], &along, lo, hi, MAX_LP_STEPS)?;
+            r1_capped = capped;
+            d * (r1_max / dn).min(1.0)
         } else {
             nalgebra::Vector2::zeros()
         };
