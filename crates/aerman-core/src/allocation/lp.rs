@@ -159,17 +159,6 @@ impl Tableau {
         }
     }
 
-    /// Value of variable `v`.
-    fn value(&self, v: usize) -> Real {
-        if let Some(i) = self.basis.iter().take(self.k).position(|&b| b == v) {
-            self.xb.get(i).copied().unwrap_or(0.0)
-        } else if self.upper.get(v).copied().unwrap_or(false) {
-            self.bounds(v).1
-        } else {
-            0.0
-        }
-    }
-
     /// Maximise `cost · y` from the current basic feasible solution, with at
     /// most `budget − *steps` more steps. Artificials never re-enter.
     fn maximise(&mut self, cost: &[Real; NV], steps: &mut u32, budget: u32) -> Phase {
@@ -300,9 +289,25 @@ impl Tableau {
         }
     }
 
-    /// The squared speeds of the current vertex.
+    /// The squared speeds of the current vertex, every rotor column in one
+    /// pass: a basic variable's value (the first basis entry naming it),
+    /// else its upper bound when at it, else 0.
     fn point(&self, lo: Real, span: Real, hi: Real) -> RotorVec {
-        RotorVec::from_fn(|j, _| math::clamp(lo + span * self.value(j), lo, hi))
+        let mut y = [0.0; MAX_ROTORS];
+        for (v, (yj, &up)) in y.iter_mut().zip(self.upper.iter()).enumerate() {
+            if up {
+                *yj = self.bounds(v).1;
+            }
+        }
+        for (&bv, &x) in self.basis.iter().zip(self.xb.iter()).take(self.k).rev() {
+            if let Some(yj) = y.get_mut(bv) {
+                *yj = x;
+            }
+        }
+        RotorVec::from_fn(|j, _| {
+            let v = y.get(j).copied().unwrap_or(0.0);
+            math::clamp(lo + span * v, lo, hi)
+        })
     }
 }
 
@@ -318,6 +323,32 @@ pub(super) fn lp_range(
     hi: Real,
     budget: u32,
 ) -> Option<LpRange> {
+    lp_solve(a, b, c, lo, hi, budget, true)
+}
+
+/// The maximum of [`lp_range`] alone (its minimising phase skipped: the
+/// same maximum, point and steps up to it), and whether its budget ran out.
+pub(super) fn lp_max(
+    a: &[RotorVec],
+    b: &[Real],
+    c: &RotorVec,
+    lo: Real,
+    hi: Real,
+    budget: u32,
+) -> Option<(Real, bool)> {
+    lp_solve(a, b, c, lo, hi, budget, false).map(|r| (r.max, r.capped))
+}
+
+/// [`lp_range`]; without `want_min` the range's minimum is its maximum.
+fn lp_solve(
+    a: &[RotorVec],
+    b: &[Real],
+    c: &RotorVec,
+    lo: Real,
+    hi: Real,
+    budget: u32,
+    want_min: bool,
+) -> Option<LpRange> {
     let k = a.len().min(MAX_ROWS);
     let span = (hi - lo).max(0.0);
     // Scaled rows: Σ_j a_rj span y_j = b_r − Σ_j a_rj lo, divided by the
@@ -331,7 +362,9 @@ pub(super) fn lp_range(
         basic: [false; NV],
         upper: [false; NV],
         art_hi: Real::INFINITY,
-        width: NV,
+        // Phase 1: the rotor columns and the k artificials in use (the
+        // columns past them stay zero).
+        width: MAX_ROTORS + k,
     };
     // Start every variable at the bound the maximum prefers: phase 1 then
     // ends near the maximiser.
@@ -413,6 +446,17 @@ pub(super) fn lp_range(
     }
     let p_max = tab.maximise(&cost, &mut steps, budget);
     let u_max = tab.point(lo, span, hi);
+    if !want_min {
+        let max = dot(c, &u_max);
+        return Some(LpRange {
+            min: max,
+            u_min: u_max,
+            max,
+            u_max,
+            steps,
+            capped: p_max == Phase::Capped,
+        });
+    }
     for v in cost.iter_mut() {
         *v = -*v;
     }
