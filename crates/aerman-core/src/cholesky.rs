@@ -30,20 +30,21 @@ pub(crate) fn solve<const N: usize, const C: usize>(
 /// column `k` for `k < j`, then divided by the square root of its pivot).
 fn factor(l: &mut [Real], n: usize) -> Option<()> {
     for j in 0..n {
-        for k in 0..j {
-            let f = *l.get(j + k * n)?;
-            for i in j..n {
-                let lik = *l.get(i + k * n)?;
-                let y = l.get_mut(i + j * n)?;
+        // Columns left of `j` are final; column `j` is updated in place.
+        let (done, rest) = l.split_at_mut_checked(j * n)?;
+        let col_j = rest.get_mut(..n)?;
+        for col_k in done.chunks_exact(n) {
+            let f = *col_k.get(j)?;
+            for (y, lik) in col_j.get_mut(j..)?.iter_mut().zip(col_k.get(j..)?) {
                 *y -= f * lik;
             }
         }
-        let d = *l.get(j + j * n)?;
+        let d = *col_j.get(j)?;
         if d <= 0.0 || d.is_nan() {
             return None;
         }
         let s = math::sqrt(d);
-        for (i, y) in l.get_mut(j + j * n..(j + 1) * n)?.iter_mut().enumerate() {
+        for (i, y) in col_j.get_mut(j..)?.iter_mut().enumerate() {
             *y = if i == 0 { s } else { *y / s };
         }
     }
@@ -52,23 +53,27 @@ fn factor(l: &mut [Real], n: usize) -> Option<()> {
 
 /// `b` overwritten by `(L Lᵀ)⁻¹ b`: forward substitution with `L`, then
 /// back substitution with `Lᵀ` (each dot product summed from 0 upwards).
+/// Column `i` of `L` serves both sweeps' step `i`, so each step checks one
+/// slice, not every entry.
 fn substitute(l: &[Real], n: usize, b: &mut [Real]) -> Option<()> {
-    for i in 0..n {
-        let coeff = *b.get(i)? / *l.get(i + i * n)?;
-        *b.get_mut(i)? = coeff;
-        for r in i + 1..n {
-            let lri = *l.get(r + i * n)?;
-            let y = b.get_mut(r)?;
+    let b = b.get_mut(..n)?;
+    for (i, col) in l.chunks_exact(n).enumerate() {
+        let (head, tail) = b.split_at_mut_checked(i + 1)?;
+        let bi = head.last_mut()?;
+        let coeff = *bi / *col.get(i)?;
+        *bi = coeff;
+        for (y, lri) in tail.iter_mut().zip(col.get(i + 1..)?) {
             *y -= coeff * lri;
         }
     }
-    for i in (0..n).rev() {
+    for (i, col) in l.chunks_exact(n).enumerate().rev() {
+        let (head, tail) = b.split_at_mut_checked(i + 1)?;
         let mut dot = 0.0;
-        for k in i + 1..n {
-            dot += *l.get(k + i * n)? * *b.get(k)?;
+        for (lki, bk) in col.get(i + 1..)?.iter().zip(tail.iter()) {
+            dot += lki * bk;
         }
-        let y = b.get_mut(i)?;
-        *y = (*y - dot) / *l.get(i + i * n)?;
+        let bi = head.last_mut()?;
+        *bi = (*bi - dot) / *col.get(i)?;
     }
     Some(())
 }
