@@ -33,11 +33,13 @@ pub(crate) fn check_finite(input: Input, x: &[Real]) -> Result<(), InputError> {
 /// inputs, and firmware links one copy.
 #[inline(never)]
 pub(crate) fn check_input(input: Input, x: &[Real]) -> Result<(), InputError> {
-    check_finite(input, x)?;
-    if x.iter().any(|v| v.abs() > INPUT_LIMIT) {
-        return Err(InputError::new(input, ErrorKind::BadRange));
+    // One branch-free pass for the common case (NaN fails `<=`); the error
+    // is then named by the checks in their order.
+    if x.iter().fold(true, |a, v| a & (v.abs() <= INPUT_LIMIT)) {
+        return Ok(());
     }
-    Ok(())
+    check_finite(input, x)?;
+    Err(InputError::new(input, ErrorKind::BadRange))
 }
 
 /// A joint-space slice: the model's length and finite entries.
