@@ -171,7 +171,7 @@ impl Tableau {
         for (row, &bv) in self.t.iter().zip(self.basis.iter()).take(k) {
             let cb = cost.get(bv).copied().unwrap_or(0.0);
             if cb != 0.0 {
-                for (dj, tj) in d.iter_mut().zip(row.iter()).take(w) {
+                for (dj, tj) in d.iter_mut().zip(row.iter()) {
                     *dj -= cb * tj;
                 }
             }
@@ -267,11 +267,11 @@ impl Tableau {
             };
             let p = prow.get(j).copied().unwrap_or(1.0);
             let mut prow = prow;
-            for v in prow.iter_mut().take(w) {
+            for v in prow.iter_mut() {
                 *v /= p;
             }
             let dj = d.get(j).copied().unwrap_or(0.0);
-            for (dk, pk) in d.iter_mut().zip(prow.iter()).take(w) {
+            for (dk, pk) in d.iter_mut().zip(prow.iter()) {
                 *dk -= dj * pk;
             }
             for (i, row) in self.t.iter_mut().take(k).enumerate() {
@@ -280,7 +280,7 @@ impl Tableau {
                 } else {
                     let f = row.get(j).copied().unwrap_or(0.0);
                     if f != 0.0 {
-                        for (v, pv) in row.iter_mut().zip(prow.iter()).take(w) {
+                        for (v, pv) in row.iter_mut().zip(prow.iter()) {
                             *v -= f * pv;
                         }
                     }
