@@ -133,14 +133,13 @@ struct Tableau {
     basis: [usize; MAX_ROWS],
     /// Rows in use; the others are never read.
     k: usize,
-    basic: [bool; NV],
+    /// Pricing sign of each column: 0 when basic, −1 when nonbasic at its
+    /// upper bound, 1 at its lower bound (the rate of an entering column is
+    /// `sense_j d_j`, its direction `sense_j`).
+    sense: [Real; NV],
     upper: [bool; NV],
     /// Upper bound of the artificials: unbounded in phase 1, 0 after.
     art_hi: Real,
-    /// Columns the row operations update: all in phase 1; in phase 2 only
-    /// up to the last rotor with a nonzero column or cost (the artificial
-    /// and the unused rotors' columns are never read again).
-    width: usize,
 }
 
 /// Outcome of one simplex phase.
@@ -166,7 +165,7 @@ impl Tableau {
         let dtol = LP_TOL * cmax.max(1.0);
         // Reduced costs d_j = cost_j − Σ_i cost_basis(i) t_ij, updated by
         // each pivot (a bound flip leaves them unchanged).
-        let (w, k) = (self.width, self.k);
+        let k = self.k;
         let mut d = *cost;
         for (row, &bv) in self.t.iter().zip(self.basis.iter()).take(k) {
             let cb = cost.get(bv).copied().unwrap_or(0.0);
@@ -180,29 +179,31 @@ impl Tableau {
         loop {
             // Pricing: Dantzig (largest improvement rate), Bland's smallest
             // index after a degenerate step (no cycling).
-            let mut enter: Option<(usize, Real)> = None;
+            // A basic column's rate is ±0 and never above `dtol` > 0; so
+            // are those of the rotors with no coefficient and no cost (their
+            // tableau columns and reduced costs stay ±0).
+            let (dr, sr) = (d.split_at(MAX_ROTORS).0, self.sense.split_at(MAX_ROTORS).0);
+            let mut enter = NV;
             let mut best = dtol;
-            for (j, ((&dj, &basic), &up)) in d
-                .iter()
-                .zip(self.basic.iter())
-                .zip(self.upper.iter())
-                .take(MAX_ROTORS.min(w))
-                .enumerate()
-            {
-                if basic {
-                    continue;
-                }
-                let rate = if up { -dj } else { dj };
-                if rate > best {
-                    enter = Some((j, if up { -1.0 } else { 1.0 }));
-                    if bland {
+            if bland {
+                for (j, (&dj, &sj)) in dr.iter().zip(sr.iter()).enumerate() {
+                    if sj * dj > best {
+                        enter = j;
                         break;
                     }
-                    best = rate;
+                }
+            } else {
+                for (j, (&dj, &sj)) in dr.iter().zip(sr.iter()).enumerate() {
+                    let rate = sj * dj;
+                    if rate > best {
+                        enter = j;
+                        best = rate;
+                    }
                 }
             }
-            let Some((j, dir)) = enter else {
-                return Phase::Optimal;
+            let (j, dir) = match self.sense.get(enter) {
+                Some(&dir) => (enter, dir),
+                None => return Phase::Optimal,
             };
             if *steps >= budget {
                 return Phase::Capped;
@@ -243,18 +244,21 @@ impl Tableau {
                 if let Some(u) = self.upper.get_mut(j) {
                     *u = !was_upper;
                 }
+                if let Some(s) = self.sense.get_mut(j) {
+                    *s = -dir;
+                }
                 continue;
             };
             let entering = if was_upper { 1.0 } else { 0.0 } + dir * step;
             let old = self.basis.get(r).copied().unwrap_or(0);
-            if let Some(b) = self.basic.get_mut(old) {
-                *b = false;
+            if let Some(s) = self.sense.get_mut(old) {
+                *s = if to_upper { -1.0 } else { 1.0 };
             }
             if let Some(u) = self.upper.get_mut(old) {
                 *u = to_upper;
             }
-            if let Some(b) = self.basic.get_mut(j) {
-                *b = true;
+            if let Some(s) = self.sense.get_mut(j) {
+                *s = 0.0;
             }
             if let Some(b) = self.basis.get_mut(r) {
                 *b = j;
@@ -359,17 +363,16 @@ fn lp_solve(
         xb: [0.0; MAX_ROWS],
         basis: [NV; MAX_ROWS],
         k,
-        basic: [false; NV],
+        // Artificials are never priced.
+        sense: [0.0; NV],
         upper: [false; NV],
         art_hi: Real::INFINITY,
-        // Phase 1: the rotor columns and the k artificials in use (the
-        // columns past them stay zero).
-        width: MAX_ROTORS + k,
     };
     // Start every variable at the bound the maximum prefers: phase 1 then
     // ends near the maximiser.
-    for (up, cj) in tab.upper.iter_mut().zip(c.iter()) {
+    for ((up, s), cj) in tab.upper.iter_mut().zip(tab.sense.iter_mut()).zip(c.iter()) {
         *up = *cj > 0.0;
+        *s = if *up { -1.0 } else { 1.0 };
     }
     let start = RotorVec::from_fn(|j, _| {
         if c.get(j).copied().unwrap_or(0.0) > 0.0 {
@@ -404,16 +407,6 @@ fn lp_solve(
         *x = sign * rhs;
         *bv = MAX_ROTORS + r;
     }
-    for &bv in tab.basis.iter().take(k) {
-        if let Some(v) = tab.basic.get_mut(bv) {
-            *v = true;
-        }
-    }
-    // Artificial columns beyond k are never used: mark them basic so the
-    // pricing skips them.
-    for v in tab.basic.iter_mut().skip(MAX_ROTORS + k) {
-        *v = true;
-    }
     let mut steps = 0u32;
     // Phase 1: maximise −Σ artificials.
     let mut cost = [0.0; NV];
@@ -433,13 +426,6 @@ fn lp_solve(
         return None;
     }
     tab.art_hi = 0.0;
-    tab.width = (0..MAX_ROTORS)
-        .rev()
-        .find(|&j| {
-            c.get(j).is_some_and(|v| *v != 0.0)
-                || a.iter().any(|r| r.get(j).is_some_and(|v| *v != 0.0))
-        })
-        .map_or(0, |j| j + 1);
     let mut cost = [0.0; NV];
     for (v, cj) in cost.iter_mut().zip(c.iter()) {
         *v = cj * span;
