@@ -266,11 +266,14 @@ impl Tableau {
             if let Some(x) = self.xb.get_mut(r) {
                 *x = entering;
             }
-            let Some(prow) = self.t.get(r).copied() else {
+            // Pivot row in place, then the other rows in use against it.
+            let Some((head, tail)) = self.t.split_at_mut_checked(r) else {
+                return Phase::Capped;
+            };
+            let Some((prow, rest)) = tail.split_first_mut() else {
                 return Phase::Capped;
             };
             let p = prow.get(j).copied().unwrap_or(1.0);
-            let mut prow = prow;
             for v in prow.iter_mut() {
                 *v /= p;
             }
@@ -278,15 +281,12 @@ impl Tableau {
             for (dk, pk) in d.iter_mut().zip(prow.iter()) {
                 *dk -= dj * pk;
             }
-            for (i, row) in self.t.iter_mut().take(k).enumerate() {
-                if i == r {
-                    *row = prow;
-                } else {
-                    let f = row.get(j).copied().unwrap_or(0.0);
-                    if f != 0.0 {
-                        for (v, pv) in row.iter_mut().zip(prow.iter()) {
-                            *v -= f * pv;
-                        }
+            let below = k.saturating_sub(r + 1);
+            for row in head.iter_mut().chain(rest.iter_mut().take(below)) {
+                let f = row.get(j).copied().unwrap_or(0.0);
+                if f != 0.0 {
+                    for (v, pv) in row.iter_mut().zip(prow.iter()) {
+                        *v -= f * pv;
                     }
                 }
             }
