@@ -201,7 +201,7 @@ impl Tableau {
                     }
                 }
             }
-            let (j, dir) = match self.sense.get(enter) {
+            let (j, dir) = match sr.get(enter) {
                 Some(&dir) => (enter, dir),
                 None => return Phase::Optimal,
             };
