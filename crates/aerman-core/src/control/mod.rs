@@ -411,8 +411,11 @@ impl Controller {
             };
             self.identify(&filled, est, &trig, &mut payload_status);
         }
-        let mut out = self.law(m, sp, est, &trig, &t_mat, &t_inv);
-        out.status.0 |= payload_status.0;
+        // The law writes `last` in place: one copy of the output (the
+        // returned one), not a local copied twice.
+        self.law(m, sp, est, &trig, &t_mat, &t_inv);
+        self.last.status.0 |= payload_status.0;
+        let out = &self.last;
         let finite = out.rotor_speeds.iter().all(|v| v.is_finite())
             && crate::validate::all_finite(out.x.as_slice())
             && out.thrust.is_finite();
@@ -420,9 +423,8 @@ impl Controller {
             self.reset();
             return self.safe(ControlStatus::NUMERIC_FAULT, None);
         }
-        out.delivered_speeds = self.remember(out.rotor_speeds);
-        self.last = out;
-        out
+        self.last.delivered_speeds = self.remember(self.last.rotor_speeds);
+        self.last
     }
 
     /// The predicted speeds delivered `delay_steps` steps before the latest
@@ -477,7 +479,7 @@ impl Controller {
 
     /// The control law after the estimator: the position loop with the
     /// previous attitude reference, the new reference, the attitude loop
-    /// with it, allocation.
+    /// with it, allocation; the output is written to `last`.
     fn law(
         &mut self,
         m: &Measurement,
@@ -486,7 +488,7 @@ impl Controller {
         trig: &EulerTrig,
         t_mat: &Mat3,
         t_inv: &Mat3,
-    ) -> ControlOutput {
+    ) {
         let ((f_hat, tau_hat), (f_unmodelled_n, tau_unmodelled_b)) = self.compensation(est, trig);
         let omega = m.omega_b;
         let euler_rate = crate::math::mat_vec(t_mat, &omega);
@@ -551,7 +553,7 @@ impl Controller {
             position_bounded: e_p_bounded,
         };
         self.integral.update(&e_p, e_att.z, &limits);
-        ControlOutput {
+        self.last = ControlOutput {
             rotor_speeds: speeds.into(),
             delivered_speeds: speeds.into(),
             integral,
@@ -573,7 +575,7 @@ impl Controller {
             tau_unmodelled_b,
             saturation,
             x: x.into(),
-        }
+        };
     }
 }
 
