@@ -39,16 +39,37 @@ pub fn model_accelerations(
     thrust: Real,
     torque_b: &Vec3,
 ) -> Option<(Vec3, Vec3)> {
+    let gyro = uav_gyro_b(model, omega_b);
+    accelerations(model, ip, rot_nb, omega_b, &gyro, thrust, torque_b)
+}
+
+/// The UAV's gyroscopic torque `ω × I_b ω` at the body rate `omega_b`
+/// (rad/s), N m, Σ_B (eq28's term; the same product in the estimator's
+/// model and the control law).
+pub(crate) fn uav_gyro_b(model: &Model, omega_b: &Vec3) -> Vec3 {
+    omega_b.cross(&crate::math::mat_vec(&model.uav().inertia_b, omega_b))
+}
+
+/// [`model_accelerations`] given `gyro_b` = [`uav_gyro_b`] at `omega_b`.
+#[inline(never)]
+pub(crate) fn accelerations(
+    model: &Model,
+    ip: &InertiaParams,
+    rot_nb: &Mat3,
+    omega_b: &Vec3,
+    gyro_b: &Vec3,
+    thrust: Real,
+    torque_b: &Vec3,
+) -> Option<(Vec3, Vec3)> {
     let ms = model.mass_total();
     let w = omega_b;
     let r = &ip.r_oc_b;
     let t = MotionTerms::new(ip, w);
     let mv = crate::math::mat_vec;
     let g_b = mv(&rot_nb.transpose(), &Vec3::new(0.0, 0.0, model.gravity()));
-    let ib = model.uav().inertia_b;
     let rhs1 = Vec3::new(0.0, 0.0, -thrust) + g_b * ms
         - (t.centripetal_b + t.coriolis_b + ip.r_oc_ddot_b) * ms;
-    let rhs2 = torque_b - w.cross(&mv(&ib, w)) - t.gyro_b - t.inertia_rate_b + r.cross(&g_b) * ms
+    let rhs2 = torque_b - gyro_b - t.gyro_b - t.inertia_rate_b + r.cross(&g_b) * ms
         - t.momentum_transport_b
         - ip.l_man_dot_b;
     let mut rhs = SVector::<Real, 6>::zeros();

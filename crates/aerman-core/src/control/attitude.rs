@@ -38,18 +38,20 @@ pub(crate) struct Torque {
 }
 
 /// eq28 for the UAV inertia `ib` (kg m², Σ_B), `T⁻¹` and `Ṫ` at the
-/// measured attitude, the body rate `omega` (rad/s), `ν2` and `τ̂_dis`.
+/// measured attitude, the body rate `omega` (rad/s), its gyroscopic torque
+/// `gyro_b` = `ω × I_b ω` (N m, Σ_B), `ν2` and `τ̂_dis`.
 pub(crate) fn torque(
     ib: &Mat3,
     t_inv: &Mat3,
     t_dot: &Mat3,
     omega: &Vec3,
+    gyro_b: &Vec3,
     nu2: &Vec3,
     tau_hat: &Vec3,
 ) -> Torque {
     let mv = crate::math::mat_vec;
     let linearising_b = mv(ib, &mv(t_inv, &(nu2 - mv(t_dot, omega))));
-    let gyro_b = omega.cross(&mv(ib, omega));
+    let gyro_b = *gyro_b;
     let compensation_b = -tau_hat;
     Torque {
         linearising_b,
@@ -82,6 +84,7 @@ mod tests {
             &Mat3::identity(),
             &Mat3::zeros(),
             &w,
+            &w.cross(&(ib * w)),
             &Vec3::new(1.0, 2.0, 3.0),
             &Vec3::new(0.01, 0.0, -0.02),
         );

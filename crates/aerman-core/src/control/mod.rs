@@ -394,7 +394,11 @@ impl Controller {
         let m = meas;
         let trig = EulerTrig::new(&m.euler);
         // Borrowed, not moved out of the result: no copy of the estimate.
-        let res = self.estimator.update_checked(m, speeds.as_ref(), &trig);
+        // ω × I_b ω at the measured rate: the estimator's model and eq28.
+        let gyro_b = crate::dynamics::uav_gyro_b(self.estimator.model(), &m.omega_b);
+        let res = self
+            .estimator
+            .update_checked(m, speeds.as_ref(), &trig, Some(&gyro_b));
         let est = match &res {
             Ok(e) => e,
             Err(e) => return self.safe(ControlStatus::INPUT_REJECTED, Some(*e)),
@@ -413,7 +417,7 @@ impl Controller {
         }
         // The law writes `last` in place: one copy of the output (the
         // returned one), not a local copied twice.
-        self.law(m, sp, est, &trig, &t_mat, &t_inv);
+        self.law(m, sp, est, &trig, (&t_mat, &t_inv), &gyro_b);
         self.last.status.0 |= payload_status.0;
         let out = &self.last;
         let finite = out.rotor_speeds.iter().all(|v| v.is_finite())
@@ -486,8 +490,8 @@ impl Controller {
         sp: &Setpoint,
         est: &Estimate,
         trig: &EulerTrig,
-        t_mat: &Mat3,
-        t_inv: &Mat3,
+        (t_mat, t_inv): (&Mat3, &Mat3),
+        gyro_b: &Vec3,
     ) {
         let ((f_hat, tau_hat), (f_unmodelled_n, tau_unmodelled_b)) = self.compensation(est, trig);
         let omega = m.omega_b;
@@ -534,7 +538,7 @@ impl Controller {
             .euler_rate_matrix_dot(&euler_rate)
             .unwrap_or(Mat3::zeros());
         let ib = &self.estimator.model().uav().inertia_b;
-        let tq = attitude::torque(ib, t_inv, &t_dot, &omega, &nu2, &tau_hat);
+        let tq = attitude::torque(ib, t_inv, &t_dot, &omega, gyro_b, &nu2, &tau_hat);
         let torque_b = tq.total_b;
         let (speeds, saturation, capped) = self
             .allocator

@@ -32,6 +32,7 @@ use nalgebra::SVector;
 mod noise;
 
 pub use crate::dynamics::model_accelerations;
+use crate::dynamics::{accelerations, uav_gyro_b};
 pub use noise::EstimatorNoise;
 
 /// Joint-space vector (entries past `n_links` are ignored).
@@ -238,18 +239,21 @@ impl DisturbanceEstimator {
     /// One filter step. A refused measurement leaves the filters as they were.
     pub fn update(&mut self, m: &Measurement) -> Result<Estimate, InputError> {
         m.check(self.model.n_links())?;
-        self.update_checked(m, m.rotor_speeds.as_ref(), &EulerTrig::new(&m.euler))
+        self.update_checked(m, m.rotor_speeds.as_ref(), &EulerTrig::new(&m.euler), None)
     }
 
     /// [`DisturbanceEstimator::update`] for a measurement already checked
     /// with [`Measurement::check`], reusing the caller's `sin`/`cos` of its
     /// Euler angles; `speeds` replaces `m.rotor_speeds` (the controller's
-    /// own command when the measurement has none, without a copy of `m`).
+    /// own command when the measurement has none, without a copy of `m`);
+    /// `gyro_b`, when given, is `ω × I_b ω` at `m.omega_b` (the law's, not
+    /// computed twice).
     pub(crate) fn update_checked(
         &mut self,
         m: &Measurement,
         speeds: Option<&[Real; MAX_ROTORS]>,
         trig: &EulerTrig,
+        gyro_b: Option<&Vec3>,
     ) -> Result<Estimate, InputError> {
         let n = self.model.n_links();
         let rot = trig.rotation();
@@ -325,8 +329,12 @@ impl DisturbanceEstimator {
         let mut model_acc = None;
         if let Some(speeds) = speeds {
             let wr = self.allocator.wrench(&RotorVec::from(*speeds));
-            model_acc =
-                model_accelerations(&self.model, &ip, &rot, &m.omega_b, wr.thrust, &wr.torque_b);
+            let gyro = match gyro_b {
+                Some(g) => *g,
+                None => uav_gyro_b(&self.model, &m.omega_b),
+            };
+            let (w, ts) = (&m.omega_b, &wr.torque_b);
+            model_acc = accelerations(&self.model, &ip, &rot, w, &gyro, wr.thrust, ts);
         }
         if let Some((vd, wd)) = &model_acc {
             let (rw, rv) = (
