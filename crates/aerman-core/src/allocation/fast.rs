@@ -59,7 +59,6 @@ impl Allocator {
         let (lo, hi) = (self.u_min, self.u_max);
         let col = |k: usize| self.pinv.column(k).into_owned();
         let mut rp = col(1) * demand.torque_b.x + col(2) * demand.torque_b.y;
-        let thrust_dir = col(0);
         // 1. roll/pitch: fit the spread into the range.
         let (rp_min, rp_max) = self.min_max_active(&rp);
         let spread = rp_max - rp_min;
@@ -69,7 +68,7 @@ impl Allocator {
         }
         // 2. thrust: uniform offset, nearest feasible to the demand. The
         // thrust column of the right inverse is uniform (`uniform`).
-        let per_rotor = self.mean_active(&thrust_dir) * demand.thrust;
+        let per_rotor = self.thrust_mean * demand.thrust;
         let (rp_min, rp_max) = self.min_max_active(&rp);
         let c = math::clamp(per_rotor, lo - rp_min, hi - rp_max);
         let mut u = rp.add_scalar(c);

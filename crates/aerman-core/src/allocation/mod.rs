@@ -214,6 +214,9 @@ pub struct Allocator {
     uniform: bool,
     /// [`fast::fast_path_bound`] (infinite unless `uniform`).
     exact_bound: ([Real; 4], Real),
+    /// The healthy rotors' mean of `pinv`'s thrust column (the fast
+    /// path's uniform shift per newton), 1/N.
+    thrust_mean: Real,
     u_min: Real,
     u_max: Real,
 }
@@ -280,12 +283,14 @@ impl Allocator {
             lost,
             uniform: false,
             exact_bound: ([Real::INFINITY; 4], Real::INFINITY),
+            thrust_mean: 0.0,
             u_min,
             u_max,
         };
+        let t = a.pinv.column(0).into_owned();
+        let mean = a.mean_active(&t);
+        a.thrust_mean = mean;
         if lost == 0 {
-            let t = a.pinv.column(0).into_owned();
-            let mean = a.mean_active(&t);
             let uniform = a.active().all(|i| {
                 t.get(i)
                     .is_some_and(|v| (v - mean).abs() <= crate::tol::RESIDUAL * mean.abs())
