@@ -60,16 +60,17 @@ impl Allocator {
         let col = |k: usize| self.pinv.column(k).into_owned();
         let mut rp = col(1) * demand.torque_b.x + col(2) * demand.torque_b.y;
         // 1. roll/pitch: fit the spread into the range.
-        let (rp_min, rp_max) = self.min_max_active(&rp);
+        let (mut rp_min, mut rp_max) = self.min_max_active(&rp);
         let spread = rp_max - rp_min;
         let scaled = spread > hi - lo;
         if scaled {
             rp *= (hi - lo) / spread;
+            // Unscaled, `rp` and so its range are unchanged.
+            (rp_min, rp_max) = self.min_max_active(&rp);
         }
         // 2. thrust: uniform offset, nearest feasible to the demand. The
         // thrust column of the right inverse is uniform (`uniform`).
         let per_rotor = self.thrust_mean * demand.thrust;
-        let (rp_min, rp_max) = self.min_max_active(&rp);
         let c = math::clamp(per_rotor, lo - rp_min, hi - rp_max);
         let mut u = rp.add_scalar(c);
         // 3. yaw: largest fraction that fits.
