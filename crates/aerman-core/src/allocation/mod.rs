@@ -313,12 +313,16 @@ impl Allocator {
         });
         sum / (n.max(1) as Real)
     }
+    /// The healthy entries' range, in rotor order (a failed rotor gives
+    /// the neutral ±∞: the same result without a filtered iteration).
     fn min_max_active(&self, v: &RotorVec) -> (Real, Real) {
-        self.active()
-            .filter_map(|i| v.get(i).copied())
-            .fold((Real::INFINITY, Real::NEG_INFINITY), |(lo, hi), x| {
-                (lo.min(x), hi.max(x))
-            })
+        let (mut lo, mut hi) = (Real::INFINITY, Real::NEG_INFINITY);
+        for (i, x) in v.iter().enumerate().take(self.count) {
+            let on = (self.health >> i) & 1 == 1;
+            lo = lo.min(if on { *x } else { Real::INFINITY });
+            hi = hi.max(if on { *x } else { Real::NEG_INFINITY });
+        }
+        (lo, hi)
     }
     /// Squared speeds → speeds: failed rotors at `min_speed`, unused slots 0.
     fn speeds(&self, u: &RotorVec) -> RotorVec {
@@ -534,13 +538,16 @@ impl Allocator {
 
     /// Number of healthy rotors at a limit.
     fn at_limit(&self, u: &RotorVec) -> u32 {
-        self.active()
-            .filter_map(|i| u.get(i))
-            .filter(|v| {
-                **v <= self.u_min * (1.0 + crate::tol::TIGHT)
-                    || **v >= self.u_max * (1.0 - crate::tol::TIGHT)
-            })
-            .count() as u32
+        let (lo, hi) = (
+            self.u_min * (1.0 + crate::tol::TIGHT),
+            self.u_max * (1.0 - crate::tol::TIGHT),
+        );
+        let mut n = 0;
+        for (i, v) in u.iter().enumerate().take(self.count) {
+            let on = (self.health >> i) & 1 == 1;
+            n += u32::from(on & ((*v <= lo) | (*v >= hi)));
+        }
+        n
     }
 
     fn deficit(&self, demand: &Wrench, u: &RotorVec) -> Saturation {
