@@ -439,7 +439,7 @@ impl Controller {
             return None;
         }
         let back = (self.cfg.delay_steps as usize).min(self.history_len - 1);
-        let idx = (self.history_head + MAX_DELAY_STEPS + 1 - back) % (MAX_DELAY_STEPS + 1);
+        let idx = wrap_history(self.history_head + MAX_DELAY_STEPS + 1 - back);
         self.history.get(idx).copied()
     }
 
@@ -448,7 +448,7 @@ impl Controller {
     fn remember(&mut self, command: [Real; MAX_ROTORS]) -> [Real; MAX_ROTORS] {
         let speeds = self.rotor_lag.step(&self.delivered, &command);
         self.delivered = speeds;
-        self.history_head = (self.history_head + 1) % (MAX_DELAY_STEPS + 1);
+        self.history_head = wrap_history(self.history_head + 1);
         if let Some(slot) = self.history.get_mut(self.history_head) {
             *slot = speeds;
         }
@@ -580,6 +580,16 @@ impl Controller {
             saturation,
             x: x.into(),
         };
+    }
+}
+
+/// `i mod (MAX_DELAY_STEPS + 1)` for `i < 2 (MAX_DELAY_STEPS + 1)` (a
+/// history index plus at most one length): one compare, not a division.
+fn wrap_history(i: usize) -> usize {
+    if i > MAX_DELAY_STEPS {
+        i - (MAX_DELAY_STEPS + 1)
+    } else {
+        i
     }
 }
 
