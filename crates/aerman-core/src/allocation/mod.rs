@@ -214,6 +214,9 @@ pub struct Allocator {
     uniform: bool,
     /// [`fast::fast_path_bound`] (infinite unless `uniform`).
     exact_bound: ([Real; 4], Real),
+    /// The healthy rotors' mean of `pinv`'s thrust column (the fast
+    /// path's uniform shift per newton), 1/N.
+    thrust_mean: Real,
     u_min: Real,
     u_max: Real,
 }
@@ -280,12 +283,14 @@ impl Allocator {
             lost,
             uniform: false,
             exact_bound: ([Real::INFINITY; 4], Real::INFINITY),
+            thrust_mean: 0.0,
             u_min,
             u_max,
         };
+        let t = a.pinv.column(0).into_owned();
+        let mean = a.mean_active(&t);
+        a.thrust_mean = mean;
         if lost == 0 {
-            let t = a.pinv.column(0).into_owned();
-            let mean = a.mean_active(&t);
             let uniform = a.active().all(|i| {
                 t.get(i)
                     .is_some_and(|v| (v - mean).abs() <= crate::tol::RESIDUAL * mean.abs())
@@ -308,12 +313,16 @@ impl Allocator {
         });
         sum / (n.max(1) as Real)
     }
+    /// The healthy entries' range, in rotor order (a failed rotor gives
+    /// the neutral ±∞: the same result without a filtered iteration).
     fn min_max_active(&self, v: &RotorVec) -> (Real, Real) {
-        self.active()
-            .filter_map(|i| v.get(i).copied())
-            .fold((Real::INFINITY, Real::NEG_INFINITY), |(lo, hi), x| {
-                (lo.min(x), hi.max(x))
-            })
+        let (mut lo, mut hi) = (Real::INFINITY, Real::NEG_INFINITY);
+        for (i, x) in v.iter().enumerate().take(self.count) {
+            let on = (self.health >> i) & 1 == 1;
+            lo = lo.min(if on { *x } else { Real::INFINITY });
+            hi = hi.max(if on { *x } else { Real::NEG_INFINITY });
+        }
+        (lo, hi)
     }
     /// Squared speeds → speeds: failed rotors at `min_speed`, unused slots 0.
     fn speeds(&self, u: &RotorVec) -> RotorVec {
@@ -529,13 +538,16 @@ impl Allocator {
 
     /// Number of healthy rotors at a limit.
     fn at_limit(&self, u: &RotorVec) -> u32 {
-        self.active()
-            .filter_map(|i| u.get(i))
-            .filter(|v| {
-                **v <= self.u_min * (1.0 + crate::tol::TIGHT)
-                    || **v >= self.u_max * (1.0 - crate::tol::TIGHT)
-            })
-            .count() as u32
+        let (lo, hi) = (
+            self.u_min * (1.0 + crate::tol::TIGHT),
+            self.u_max * (1.0 - crate::tol::TIGHT),
+        );
+        let mut n = 0;
+        for (i, v) in u.iter().enumerate().take(self.count) {
+            let on = (self.health >> i) & 1 == 1;
+            n += u32::from(on & ((*v <= lo) | (*v >= hi)));
+        }
+        n
     }
 
     fn deficit(&self, demand: &Wrench, u: &RotorVec) -> Saturation {

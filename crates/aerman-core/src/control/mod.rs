@@ -394,7 +394,11 @@ impl Controller {
         let m = meas;
         let trig = EulerTrig::new(&m.euler);
         // Borrowed, not moved out of the result: no copy of the estimate.
-        let res = self.estimator.update_checked(m, speeds.as_ref(), &trig);
+        // ω × I_b ω at the measured rate: the estimator's model and eq28.
+        let gyro_b = crate::dynamics::uav_gyro_b(self.estimator.model(), &m.omega_b);
+        let res = self
+            .estimator
+            .update_checked(m, speeds.as_ref(), &trig, Some(&gyro_b));
         let est = match &res {
             Ok(e) => e,
             Err(e) => return self.safe(ControlStatus::INPUT_REJECTED, Some(*e)),
@@ -411,8 +415,11 @@ impl Controller {
             };
             self.identify(&filled, est, &trig, &mut payload_status);
         }
-        let mut out = self.law(m, sp, est, &trig, &t_mat, &t_inv);
-        out.status.0 |= payload_status.0;
+        // The law writes `last` in place: one copy of the output (the
+        // returned one), not a local copied twice.
+        self.law(m, sp, est, &trig, (&t_mat, &t_inv), &gyro_b);
+        self.last.status.0 |= payload_status.0;
+        let out = &self.last;
         let finite = out.rotor_speeds.iter().all(|v| v.is_finite())
             && crate::validate::all_finite(out.x.as_slice())
             && out.thrust.is_finite();
@@ -420,9 +427,8 @@ impl Controller {
             self.reset();
             return self.safe(ControlStatus::NUMERIC_FAULT, None);
         }
-        out.delivered_speeds = self.remember(out.rotor_speeds);
-        self.last = out;
-        out
+        self.last.delivered_speeds = self.remember(self.last.rotor_speeds);
+        self.last
     }
 
     /// The predicted speeds delivered `delay_steps` steps before the latest
@@ -433,7 +439,7 @@ impl Controller {
             return None;
         }
         let back = (self.cfg.delay_steps as usize).min(self.history_len - 1);
-        let idx = (self.history_head + MAX_DELAY_STEPS + 1 - back) % (MAX_DELAY_STEPS + 1);
+        let idx = wrap_history(self.history_head + MAX_DELAY_STEPS + 1 - back);
         self.history.get(idx).copied()
     }
 
@@ -442,7 +448,7 @@ impl Controller {
     fn remember(&mut self, command: [Real; MAX_ROTORS]) -> [Real; MAX_ROTORS] {
         let speeds = self.rotor_lag.step(&self.delivered, &command);
         self.delivered = speeds;
-        self.history_head = (self.history_head + 1) % (MAX_DELAY_STEPS + 1);
+        self.history_head = wrap_history(self.history_head + 1);
         if let Some(slot) = self.history.get_mut(self.history_head) {
             *slot = speeds;
         }
@@ -477,16 +483,16 @@ impl Controller {
 
     /// The control law after the estimator: the position loop with the
     /// previous attitude reference, the new reference, the attitude loop
-    /// with it, allocation.
+    /// with it, allocation; the output is written to `last`.
     fn law(
         &mut self,
         m: &Measurement,
         sp: &Setpoint,
         est: &Estimate,
         trig: &EulerTrig,
-        t_mat: &Mat3,
-        t_inv: &Mat3,
-    ) -> ControlOutput {
+        (t_mat, t_inv): (&Mat3, &Mat3),
+        gyro_b: &Vec3,
+    ) {
         let ((f_hat, tau_hat), (f_unmodelled_n, tau_unmodelled_b)) = self.compensation(est, trig);
         let omega = m.omega_b;
         let euler_rate = crate::math::mat_vec(t_mat, &omega);
@@ -532,7 +538,7 @@ impl Controller {
             .euler_rate_matrix_dot(&euler_rate)
             .unwrap_or(Mat3::zeros());
         let ib = &self.estimator.model().uav().inertia_b;
-        let tq = attitude::torque(ib, t_inv, &t_dot, &omega, &nu2, &tau_hat);
+        let tq = attitude::torque(ib, t_inv, &t_dot, &omega, gyro_b, &nu2, &tau_hat);
         let torque_b = tq.total_b;
         let (speeds, saturation, capped) = self
             .allocator
@@ -551,7 +557,7 @@ impl Controller {
             position_bounded: e_p_bounded,
         };
         self.integral.update(&e_p, e_att.z, &limits);
-        ControlOutput {
+        self.last = ControlOutput {
             rotor_speeds: speeds.into(),
             delivered_speeds: speeds.into(),
             integral,
@@ -573,7 +579,17 @@ impl Controller {
             tau_unmodelled_b,
             saturation,
             x: x.into(),
-        }
+        };
+    }
+}
+
+/// `i mod (MAX_DELAY_STEPS + 1)` for `i < 2 (MAX_DELAY_STEPS + 1)` (a
+/// history index plus at most one length): one compare, not a division.
+fn wrap_history(i: usize) -> usize {
+    if i > MAX_DELAY_STEPS {
+        i - (MAX_DELAY_STEPS + 1)
+    } else {
+        i
     }
 }
 
