@@ -175,9 +175,10 @@ pub mod math {
     pub fn exp(x: Real) -> Real {
         <Real as ComplexField>::exp(x)
     }
-    /// `m v` (nalgebra's product), out of line: a step multiplies a dozen
-    /// 3×3 matrices by vectors, and firmware links one copy.
-    #[inline(never)]
+    /// `m v` (nalgebra's product), out of line in the f32 (firmware) build: a
+    /// step multiplies a dozen 3×3 matrices by vectors, and firmware links
+    /// one copy; inlined in f64, where speed on the host counts more.
+    #[cfg_attr(feature = "f32", inline(never))]
     pub(crate) fn mat_vec(m: &crate::Mat3, v: &crate::Vec3) -> crate::Vec3 {
         m * v
     }

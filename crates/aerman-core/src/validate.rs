@@ -29,9 +29,9 @@ pub(crate) fn check_finite(input: Input, x: &[Real]) -> Result<(), InputError> {
     }
 }
 
-/// Finite and within ±[`INPUT_LIMIT`]. Not inlined: a step checks a dozen
-/// inputs, and firmware links one copy.
-#[inline(never)]
+/// Finite and within ±[`INPUT_LIMIT`]. Out of line in the f32 (firmware)
+/// build, which links one copy; inlined in f64.
+#[cfg_attr(feature = "f32", inline(never))]
 pub(crate) fn check_input(input: Input, x: &[Real]) -> Result<(), InputError> {
     // One branch-free pass for the common case (NaN fails `<=`); the error
     // is then named by the checks in their order.
