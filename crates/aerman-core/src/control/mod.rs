@@ -413,7 +413,7 @@ impl Controller {
                 rotor_speeds: speeds,
                 ..*m
             };
-            self.identify(&filled, est, &trig, &mut payload_status);
+            self.identify(&filled, &trig, &mut payload_status);
         }
         // The law writes `last` in place: one copy of the output (the
         // returned one), not a local copied twice.

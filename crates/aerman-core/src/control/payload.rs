@@ -6,7 +6,7 @@
 use super::{hover_speeds, ControlStatus, Controller};
 use crate::arm::ArmKinematics;
 use crate::error::{ErrorKind, Field, ModelError};
-use crate::estimator::{joints, Estimate, Measurement};
+use crate::estimator::Measurement;
 use crate::model::Model;
 use crate::payload::COM_MASS_FLOOR;
 use crate::payload::{folded_link, PayloadEstimate, PayloadInputs, PayloadStatus, Theta};
@@ -82,7 +82,7 @@ impl Controller {
     }
 
     /// `identify_payload`: one estimator update from this step's
-    /// measurement and estimate, then the applied payload one rate-limited
+    /// measurement, then the applied payload one rate-limited
     /// step toward a converged estimate inside the bounds
     /// (`docs/derivations.md#payload`); `PAYLOAD_REJECTED` otherwise. Runs
     /// before the control law, which then uses the model it left. Not
@@ -91,7 +91,6 @@ impl Controller {
     pub(super) fn identify(
         &mut self,
         m: &Measurement,
-        _est: &Estimate,
         trig: &EulerTrig,
         status: &mut ControlStatus,
     ) {
@@ -105,16 +104,7 @@ impl Controller {
         };
         let qdd = m.qdd.unwrap_or(qdd_diff);
         let n = self.estimator.model().n_links();
-        let inp = PayloadInputs {
-            rot_nb: trig.rotation(),
-            omega_b: m.omega_b,
-            omega_dot_b: wd,
-            specific_force_b: f,
-            q: joints(&m.q, n),
-            qd: joints(&m.qd, n),
-            qdd: joints(&qdd, n),
-            rotor_speeds: speeds,
-        };
+        let inp = PayloadInputs::from_measurement(m, trig, wd, f, &qdd, speeds, n);
         let mut kin = ArmKinematics::default();
         let model = self.estimator.model();
         let e = self

@@ -153,6 +153,32 @@ pub struct PayloadInputs<'a> {
     pub rotor_speeds: [Real; MAX_ROTORS],
 }
 
+impl<'a> PayloadInputs<'a> {
+    /// The inputs of one update from a measurement (the model's `n` joints),
+    /// with `ω̇_b` and `q̈` as the caller has them (differenced or known)
+    /// and the rotor speeds acting.
+    pub(crate) fn from_measurement(
+        meas: &'a Measurement,
+        trig: &EulerTrig,
+        omega_dot_b: Vec3,
+        specific_force_b: Vec3,
+        qdd: &'a JointVec,
+        rotor_speeds: [Real; MAX_ROTORS],
+        n: usize,
+    ) -> Self {
+        Self {
+            rot_nb: trig.rotation(),
+            omega_b: meas.omega_b,
+            omega_dot_b,
+            specific_force_b,
+            q: joints(&meas.q, n),
+            qd: joints(&meas.qd, n),
+            qdd: joints(qdd, n),
+            rotor_speeds,
+        }
+    }
+}
+
 /// `θ`, its covariance and the convergence clock; the filtered
 /// differences for `ω̇_b`, `q̈`, the filtered regression's low-passes and
 /// the model-error baseline.
@@ -491,16 +517,7 @@ impl PayloadEstimator {
             return flag(self, PayloadStatus::NO_ROTOR_SPEEDS, None);
         };
         let qdd = meas.qdd.unwrap_or(qdd_diff);
-        let inp = PayloadInputs {
-            rot_nb: trig.rotation(),
-            omega_b: meas.omega_b,
-            omega_dot_b: wd,
-            specific_force_b: f,
-            q: joints(&meas.q, n),
-            qd: joints(&meas.qd, n),
-            qdd: joints(&qdd, n),
-            rotor_speeds: speeds,
-        };
+        let inp = PayloadInputs::from_measurement(meas, &trig, wd, f, &qdd, speeds, n);
         let mut kin = ArmKinematics::default();
         let est = self.filter.update(
             &self.model,
