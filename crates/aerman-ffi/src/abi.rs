@@ -2,8 +2,8 @@
 //! (`convert`) and returns an [`AermanCode`]; none allocates or unwinds.
 
 use crate::checks::{
-    check_optional_out, check_out, code_of, read_in, state, state_mut, write_optional_out,
-    write_out,
+    check_optional_out, check_out, code_of, finish_init, read_in, state, state_mut,
+    write_optional_out, write_out,
 };
 use crate::convert::{
     controller_from_params, default_config, diagnostics, model_from_params, step_controller,
@@ -74,32 +74,14 @@ pub unsafe extern "C" fn aerman_controller_init(
     let g = take!(unsafe { read_in(gains) });
     // SAFETY: checked by `read_in`, readable by the contract.
     let c = take!(unsafe { read_in(config) });
-    let (code, err) = match controller_from_params(&p, &g, &c) {
-        Ok(controller) => {
-            // SAFETY: `st` passed `check_out` for `State` (non-null,
-            // aligned), is writable for AERMAN_CONTROLLER_SIZE ≥
-            // size_of::<State>() bytes by the contract.
-            unsafe {
-                write_out(
-                    st,
-                    State {
-                        magic: MAGIC,
-                        controller,
-                    },
-                )
-            };
-            (AermanCode::Ok, NO_ERROR)
-        }
-        Err((code, e)) => {
-            // SAFETY: as above; only the (plain u64) magic word is written,
-            // which marks the state uninitialised.
-            unsafe { write_out(ptr::addr_of_mut!((*st).magic), 0) };
-            (code, e)
-        }
-    };
-    // SAFETY: `error` passed `check_optional_out`, writable by the contract.
-    unsafe { write_optional_out(error, err) };
-    code
+    let built = controller_from_params(&p, &g, &c).map(|controller| State {
+        magic: MAGIC,
+        controller,
+    });
+    // SAFETY: `st` passed `check_out` for `State` (non-null, aligned) and is
+    // writable for AERMAN_CONTROLLER_SIZE ≥ size_of::<State>() bytes by the
+    // contract; `error` passed `check_optional_out`.
+    unsafe { finish_init(st, ptr::addr_of_mut!((*st).magic), built, error) }
 }
 
 /// One estimate-and-control step: measurement and setpoint in, rotor speeds

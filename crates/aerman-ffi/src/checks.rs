@@ -2,7 +2,8 @@
 //! (null, alignment), the controller's magic word, and counts that index the
 //! fixed C arrays. Values are the core's to check.
 
-use crate::types::{AermanCode, AermanController, State, AERMAN_MAX_LINKS, MAGIC};
+use crate::convert::NO_ERROR;
+use crate::types::{AermanCode, AermanController, AermanError, State, AERMAN_MAX_LINKS, MAGIC};
 use core::ptr;
 
 /// `n_links` as an index bound of `AermanModelParams.links`, or `None` when
@@ -70,6 +71,37 @@ pub(crate) unsafe fn write_optional_out<T>(p: *mut T, v: T) {
         // SAFETY: non-null here; aligned and writable by the contract.
         unsafe { write_out(p, v) }
     }
+}
+
+/// The end of every `*_init`: the built state written to `st`, or, on a
+/// refusal, only its magic word zeroed (the state marked uninitialised);
+/// then the error (or none) to `error`. Returns the code.
+///
+/// # Safety
+/// `st` must have passed [`check_out`] and be writable for a `T`; `magic`
+/// must point to the state's magic word inside it; `error` must have passed
+/// [`check_optional_out`] and be writable when non-null.
+pub(crate) unsafe fn finish_init<T>(
+    st: *mut T,
+    magic: *mut u64,
+    built: Result<T, (AermanCode, AermanError)>,
+    error: *mut AermanError,
+) -> AermanCode {
+    let (code, err) = match built {
+        Ok(state) => {
+            // SAFETY: by this function's contract.
+            unsafe { write_out(st, state) };
+            (AermanCode::Ok, NO_ERROR)
+        }
+        Err((code, e)) => {
+            // SAFETY: as above; only the plain u64 magic word is written.
+            unsafe { write_out(magic, 0) };
+            (code, e)
+        }
+    };
+    // SAFETY: by this function's contract.
+    unsafe { write_optional_out(error, err) };
+    code
 }
 
 /// The state inside an initialised controller.

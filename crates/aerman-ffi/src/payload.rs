@@ -4,7 +4,9 @@
 //! stand-alone estimator in caller-owned memory ([`AermanPayloadEstimator`],
 //! like `AermanController`). The core checks every value.
 
-use crate::checks::{check_optional_out, check_out, read_in, write_optional_out, write_out};
+use crate::checks::{
+    check_optional_out, check_out, finish_init, read_in, write_optional_out, write_out,
+};
 use crate::convert::{measurement, model_error, model_from_params, NO_ERROR};
 use crate::types::*;
 use aerman_core::payload::{
@@ -377,30 +379,13 @@ pub unsafe extern "C" fn aerman_payload_estimator_init(
             PayloadEstimator::new(&m, dt, link, payload_options(&c).0)
                 .map_err(|e| (AermanCode::InvalidConfig, config_error(e)))
         });
-    let (code, err) = match built {
-        Ok(estimator) => {
-            // SAFETY: `st` passed `check_out` (non-null, aligned) and is
-            // writable for the state's size by the contract.
-            unsafe {
-                write_out(
-                    st,
-                    EstimatorState {
-                        magic: ESTIMATOR_MAGIC,
-                        estimator,
-                    },
-                )
-            };
-            (AermanCode::Ok, NO_ERROR)
-        }
-        Err((code, e)) => {
-            // SAFETY: as above; only the plain u64 magic word is written.
-            unsafe { write_out(ptr::addr_of_mut!((*st).magic), 0) };
-            (code, e)
-        }
-    };
-    // SAFETY: `error` passed `check_optional_out`, writable by the contract.
-    unsafe { write_optional_out(error, err) };
-    code
+    let built = built.map(|estimator| EstimatorState {
+        magic: ESTIMATOR_MAGIC,
+        estimator,
+    });
+    // SAFETY: `st` passed `check_out` (non-null, aligned) and is writable for
+    // the state's size by the contract; `error` passed `check_optional_out`.
+    unsafe { finish_init(st, ptr::addr_of_mut!((*st).magic), built, error) }
 }
 
 /// One update from a measurement (`has_specific_force` required; without
