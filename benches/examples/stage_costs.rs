@@ -168,19 +168,7 @@ fn stage_step_transient(c: &mut Controller, m: &Measurement) -> f64 {
 
 /// The measurement of call `k` (the sequence cycled).
 fn meas_at(seq: &[Measurement], k: usize) -> Measurement {
-    seq.get(k % seq.len().max(1))
-        .copied()
-        .unwrap_or(Measurement {
-            position_n: Vec3::zeros(),
-            velocity_n: Vec3::zeros(),
-            euler: Vec3::zeros(),
-            omega_b: Vec3::zeros(),
-            q: [0.0; MAX_LINKS],
-            qd: [0.0; MAX_LINKS],
-            qdd: None,
-            specific_force_b: None,
-            rotor_speeds: None,
-        })
+    seq.get(k % seq.len().max(1)).copied().unwrap_or_default()
 }
 
 /// `m` with the rotor speeds the estimator stages are given.

@@ -199,15 +199,10 @@ mod tests {
             -Real::MIN_POSITIVE,
         ];
         let base = Measurement {
-            position_n: Vec3::zeros(),
-            velocity_n: Vec3::zeros(),
-            euler: Vec3::zeros(),
-            omega_b: Vec3::zeros(),
-            q: [0.0; MAX_LINKS],
-            qd: [0.0; MAX_LINKS],
             qdd: Some([0.0; MAX_LINKS]),
             specific_force_b: Some(Vec3::zeros()),
             rotor_speeds: Some([0.0; MAX_ROTORS]),
+            ..Measurement::default()
         };
         // Slots: 4 x 3 vectors, q, qd, qdd (MAX_LINKS each), f (3), rotors.
         let n_slots = 12 + 3 * MAX_LINKS + 3 + MAX_ROTORS;

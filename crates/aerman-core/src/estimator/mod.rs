@@ -38,8 +38,9 @@ pub use noise::EstimatorNoise;
 /// Joint-space vector (entries past `n_links` are ignored).
 pub type JointVec = [Real; MAX_LINKS];
 
-/// What a vehicle measures at one instant.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// What a vehicle measures at one instant. `Default` is at rest at the
+/// origin, level, the arm at zero, no optional input.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Measurement {
     /// `p_n`, NED position of O, m.
     pub position_n: Vec3,
@@ -415,17 +416,7 @@ mod tests {
         );
         let mut est =
             DisturbanceEstimator::new(&m, 1e-3, TauForm::Exact, EstimatorNoise::default()).unwrap();
-        let mut meas = Measurement {
-            position_n: Vec3::zeros(),
-            velocity_n: Vec3::zeros(),
-            euler: Vec3::zeros(),
-            omega_b: Vec3::zeros(),
-            q: [0.0; MAX_LINKS],
-            qd: [0.0; MAX_LINKS],
-            qdd: None,
-            specific_force_b: None,
-            rotor_speeds: None,
-        };
+        let mut meas = Measurement::default();
         assert!(est.update(&meas).is_ok());
         meas.omega_b.y = Real::NAN;
         assert_eq!(
@@ -448,15 +439,9 @@ mod tests {
         let mut est =
             DisturbanceEstimator::new(&m, 1e-3, TauForm::Exact, EstimatorNoise::default()).unwrap();
         let meas = Measurement {
-            position_n: Vec3::zeros(),
-            velocity_n: Vec3::zeros(),
-            euler: Vec3::zeros(),
-            omega_b: Vec3::zeros(),
-            q: [0.0; MAX_LINKS],
-            qd: [0.0; MAX_LINKS],
-            qdd: None,
             specific_force_b: Some(Vec3::new(0.0, 0.0, -9.81)),
             rotor_speeds: Some([600.0; MAX_ROTORS]),
+            ..Measurement::default()
         };
         assert_eq!(
             est.update(&meas).unwrap().skipped,
