@@ -4,11 +4,14 @@ from __future__ import annotations
 
 import csv
 import io
+import multiprocessing
 import os
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Iterator, Sequence
+from concurrent.futures import ProcessPoolExecutor
+from contextlib import contextmanager
 from pathlib import Path
-from typing import Any, NoReturn
+from typing import Any, NoReturn, TypeVar
 
 from tqdm import tqdm
 
@@ -29,6 +32,48 @@ def progress(total: int, label: str, enabled: bool = True) -> tqdm[NoReturn]:
         unit_scale=True,
         leave=True,
     )
+
+
+J = TypeVar("J")
+R = TypeVar("R")
+
+
+@contextmanager
+def one_blas_thread() -> Iterator[None]:
+    """Pin BLAS/OpenMP to one thread in the spawned workers (they inherit the environment)."""
+    names = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
+    old = {k: os.environ.get(k) for k in names}
+    os.environ.update({k: "1" for k in names})
+    try:
+        yield
+    finally:
+        for k, v in old.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
+
+
+def map_jobs(
+    fn: Callable[[J], R], jobs: Sequence[J], workers: int, label: str, enabled: bool = True
+) -> list[R]:
+    """``fn`` over ``jobs``, results in job order: in this process for
+    ``workers <= 1``, else in ``workers`` spawned processes with BLAS on one
+    thread each (``fn`` and the jobs must pickle); a progress bar (``progress``)."""
+    bar = progress(len(jobs), label, enabled)
+    results: list[R] = []
+    if workers <= 1:
+        for j in jobs:
+            results.append(fn(j))
+            bar.update(1)
+    else:
+        ctx = multiprocessing.get_context("spawn")
+        with one_blas_thread(), ProcessPoolExecutor(workers, mp_context=ctx) as pool:
+            for r in pool.map(fn, jobs):
+                results.append(r)
+                bar.update(1)
+    bar.close()
+    return results
 
 
 def markdown_table(

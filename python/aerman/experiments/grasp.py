@@ -28,9 +28,7 @@ read together; the figures are in :mod:`.grasp_figures`.
 from __future__ import annotations
 
 import math
-import multiprocessing
 from collections.abc import Sequence
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -39,8 +37,7 @@ import numpy as np
 
 from .. import trajectories as tr
 from ..logio import write_csv_atomic
-from .common import progress as progress_bar
-from .common import write_table
+from .common import map_jobs, write_table
 
 DT = 0.001  # s, control period
 T_GRASP = 5.0  # s, the arm closes on the payload
@@ -480,8 +477,6 @@ def run(
     ``…_targets.md``/``.csv``, ``…_estimate.csv`` and the figures in ``out``.
     ``duration`` per flight, default 30 s (20 s with ``quick``), at least
     ``T_GRASP + IDENTIFY_BY + 2`` s."""
-    from .reality import _one_blas_thread
-
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     dur = float(duration if duration is not None else (20.0 if quick else 30.0))
@@ -492,19 +487,7 @@ def run(
     names = list(controllers if controllers is not None else CONTROLLERS)
     idx = list(payloads if payloads is not None else range(len(PAYLOADS)))
     jobs = [Job(p, c, dur, realistic, data, K) for p in idx for c in names]
-    bar = progress_bar(len(jobs), "grasp flights", progress)
-    flights: list[Flight] = []
-    if workers <= 1:
-        for j in jobs:
-            flights.append(fly(j))
-            bar.update(1)
-    else:
-        ctx = multiprocessing.get_context("spawn")
-        with _one_blas_thread(), ProcessPoolExecutor(workers, mp_context=ctx) as pool:
-            for f in pool.map(fly, jobs):
-                flights.append(f)
-                bar.update(1)
-    bar.close()
+    flights = map_jobs(fly, jobs, workers, "grasp flights", progress)
     stem = "grasp_realistic" if realistic else "grasp"
     tag = "realistic plant" if realistic else "hover-experiment noise"
     table, targets = rows(flights)

@@ -15,19 +15,14 @@ the table and the figure are one experiment's definition, read together.
 from __future__ import annotations
 
 import math
-import multiprocessing
-import os
-from collections.abc import Iterator, Sequence
-from concurrent.futures import ProcessPoolExecutor
-from contextlib import contextmanager
+from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from .common import progress as progress_bar
-from .common import pyplot, save_figure, write_table
+from .common import map_jobs, pyplot, save_figure, write_table
 
 DT = 0.001  # s, control period (the hover experiment's)
 SETTLE = 2.0  # s skipped before the means, as the hover experiment
@@ -324,22 +319,6 @@ def figure(results: Sequence[tuple[Job, dict[str, Any]]], path: Path) -> None:
     plt.close(fig)
 
 
-@contextmanager
-def _one_blas_thread() -> Iterator[None]:
-    """Pin BLAS/OpenMP to one thread in the spawned workers (they inherit the environment)."""
-    names = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
-    old = {k: os.environ.get(k) for k in names}
-    os.environ.update({k: "1" for k in names})
-    try:
-        yield
-    finally:
-        for k, v in old.items():
-            if v is None:
-                os.environ.pop(k, None)
-            else:
-                os.environ[k] = v
-
-
 def run(
     base: Any,
     out: Path,
@@ -371,19 +350,7 @@ def run(
         for p in (1, 2)
         for name in CONTROLLERS
     ]
-    bar = progress_bar(len(jobs), "reality flights", progress)
-    results: list[dict[str, Any]] = []
-    if workers <= 1:
-        for j in jobs:
-            results.append(fly(j))
-            bar.update(1)
-    else:
-        ctx = multiprocessing.get_context("spawn")
-        with _one_blas_thread(), ProcessPoolExecutor(workers, mp_context=ctx) as pool:
-            for s in pool.map(fly, jobs):
-                results.append(s)
-                bar.update(1)
-    bar.close()
+    results = map_jobs(fly, jobs, workers, "reality flights", progress)
     done = list(zip(jobs, results, strict=True))
     table = rows(done)
     write_table(
