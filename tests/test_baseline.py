@@ -452,3 +452,29 @@ def test_search_refuses_candidates_below_the_margins_unflown(model: Any) -> None
     assert best == search_base(model)
     with pytest.raises(ValueError, match="no candidate"):
         search_gains(model, grid=((1.0,), (1.0,), (1.0,), (3.0,)))
+
+
+def test_published_realistic_set_keeps_the_margins_and_flies_the_realistic_case(
+    model: Any,
+) -> None:
+    """The ``realistic`` set (docs/baseline.md, the search in the realistic
+    default case) keeps the margins it was searched under at 50 ms (x, y:
+    45.1°, 26.5 ms measured; z 49.8°, 65.1 ms) and holds the realistic
+    default case for 3 s of period 1: cost 20.7 mm measured over its last
+    second (bound 36 mm; the ``lag`` set, searched in the lag-free plant, gives
+    69 mm there)."""
+    from aerman.baseline import GAIN_SETS, fly_hover, margins, published_gains
+    from aerman.baseline.hover import realistic_fly
+
+    nominal, fly = realistic_fly(model)
+    g = published_gains(nominal)
+    assert g == published_gains(nominal, "realistic")
+    m = margins(g, DT, nominal.gravity, 0.05, 1)
+    for axis in ("x", "y", "z"):
+        assert m[axis].phase_deg >= 45.0 and m[axis].delay_s >= 0.010
+    assert m["x"].phase_deg == pytest.approx(45.1, abs=0.1)
+    r = fly_hover(nominal, g, period=1, duration=3.0, **fly)
+    assert r.airborne and r.cost < 0.036
+    assert set(GAIN_SETS) == {"auto", "px4", "tuned", "lag", "realistic"}
+    with pytest.raises(ValueError, match="gains: expected one of"):
+        published_gains(nominal, "stiff")

@@ -65,8 +65,9 @@ def test_baseline_gain_set_follows_the_rotor_time_constant() -> None:
     ideal = spec_from_dict(spec()).nominal_model()
     lag = spec_from_dict(spec(model=str(MODEL_50MS))).nominal_model()
     assert baseline_gains(ideal, "auto") == baseline_gains(ideal, "tuned")
-    assert baseline_gains(lag, "auto") == baseline_gains(lag, "lag")
+    assert baseline_gains(lag, "auto") == baseline_gains(lag, "realistic")
     assert baseline_gains(ideal, "tuned") != baseline_gains(ideal, "lag")
+    assert baseline_gains(lag, "realistic") != baseline_gains(lag, "lag")
 
 
 @pytest.mark.parametrize(

@@ -173,12 +173,78 @@ LAG_GRID: tuple[tuple[float, ...], ...] = (
     (0.5, 1.0, 2.0),
     (0.5, 1.0, 2.0),
 )
+#: The round flown in the realistic plant's default case (50 ms rotors, ±10 %
+#: parameter error, 5 ms latency, biased sensors; :func:`realistic_fly`),
+#: margins at 50 ms.
+REALISTIC_GRID: tuple[tuple[float, ...], ...] = (
+    (0.5, 1.0, 2.0),
+    (2.0, 4.0, 8.0),
+    (1.0, 2.0, 4.0),
+    (0.5, 1.0, 2.0),
+)
+#: Its refinement around the best of :data:`REALISTIC_GRID`, (1, 4, 1, 1).
+REALISTIC_REFINED_GRID: tuple[tuple[float, ...], ...] = (
+    (0.75, 1.0, 1.5),
+    (3.0, 4.0, 6.0),
+    (0.75, 1.0, 1.5),
+    (0.75, 1.0, 1.5),
+)
+
+
+def realistic_fly(model: Any) -> tuple[Any, dict[str, Any]]:
+    """The nominal model (``model`` with 50 ms rotors) and the :func:`fly_hover`
+    keywords of the realistic experiment's default case
+    (:data:`aerman.experiments.reality.DEFAULT`): its perturbed truth, sensors,
+    noise seed, latency and rotor drag, so that a search is scored in the
+    plant the reality experiment flies."""
+    from ..experiments import reality as R
+
+    case = R.DEFAULT
+    nominal = R.nominal_model(model, case.tau_model)
+    fly = {
+        "noise": R.sensors(case),
+        "seed": R.NOISE_SEED,
+        "plant_model": R.truth_model(model, case),
+        "latency_steps": case.latency_steps,
+        "plant_options": {"rotor_drag": R.ROTOR_DRAG},
+    }
+    return nominal, fly
 
 
 def search_base(model: Any) -> BaselineGains:
     """PX4's defaults (converted) with the yaw retune the search starts from."""
     g = BaselineGains.px4_defaults(model, **YAW_RETUNE)
     return g.scaled(yaw_rate=YAW_RATE_SCALE)
+
+
+#: The published gain sets (docs/baseline.md, gain search) as loop scales
+#: (position, velocity, attitude, rate) of :func:`search_base`: ``tuned``, the
+#: best with sensor noise in the lag-free plant; ``lag``, the best held to the
+#: margins at 50 ms rotors, flown in the lag-free plant; ``realistic``, the
+#: best held to the same margins and flown in the realistic default case
+#: (:data:`REALISTIC_REFINED_GRID`).
+PUBLISHED_SCALES: dict[str, tuple[float, float, float, float]] = {
+    "tuned": (16.0, 16.0, 8.0, 1.0),
+    "lag": (1.0, 4.0, 2.0, 0.5),
+    "realistic": (0.75, 4.0, 1.0, 1.5),
+}
+#: What :func:`published_gains` takes: ``px4`` (PX4's defaults, converted),
+#: a key of :data:`PUBLISHED_SCALES`, or ``auto``.
+GAIN_SETS = ("auto", "px4", *PUBLISHED_SCALES)
+
+
+def published_gains(model: Any, choice: str = "auto") -> BaselineGains:
+    """The baseline's gains for the nominal ``model``: ``px4``, a published
+    set (:data:`PUBLISHED_SCALES`), or ``auto`` = ``realistic`` if the model
+    gives a rotor time constant (``rotors.time_constant`` > 0), else
+    ``tuned``. ``ValueError`` names an unknown choice."""
+    if choice == "px4":
+        return BaselineGains.px4_defaults(model)
+    if choice == "auto":
+        choice = "realistic" if float(model.rotors.time_constant) > 0.0 else "tuned"
+    if choice not in PUBLISHED_SCALES:
+        raise ValueError(f"gains: expected one of {', '.join(GAIN_SETS)}, got {choice!r}")
+    return search_base(model).scaled(*PUBLISHED_SCALES[choice])
 
 
 def search_gains(

@@ -144,25 +144,13 @@ def _estimator_noise(level: float) -> dict[str, Any]:
     }
 
 
-#: The baseline's gain sets as scale factors (position, velocity, attitude,
-#: rate) of ``aerman.baseline.search_base`` (docs/baseline.md, gain search):
-#: ``tuned`` is the best set with sensor noise in the lag-free plant, ``lag``
-#: the best set held to the margins with 50 ms rotors.
-BASELINE_SCALES = {"tuned": (16.0, 16.0, 8.0, 1.0), "lag": (1.0, 4.0, 2.0, 0.5)}
-
-
 def baseline_gains(nominal: Model, choice: str) -> Any:
-    """The baseline's gains for the nominal model: ``px4`` (PX4's defaults,
-    converted), ``tuned``, ``lag``, or ``auto`` = ``lag`` if the nominal model
-    gives a rotor time constant (``rotors.time_constant`` > 0), else ``tuned``."""
-    from ..baseline import BaselineGains, search_base
+    """The baseline's gains for the nominal model
+    (:func:`aerman.baseline.published_gains`: ``px4``, ``tuned``, ``lag``,
+    ``realistic`` or ``auto``)."""
+    from ..baseline import published_gains
 
-    if choice == "px4":
-        return BaselineGains.px4_defaults(nominal)
-    if choice == "auto":
-        choice = "lag" if nominal.rotors.time_constant > 0.0 else "tuned"
-    pos, vel, att, rate = BASELINE_SCALES[choice]
-    return search_base(nominal).scaled(position=pos, velocity=vel, attitude=att, rate=rate)
+    return published_gains(nominal, choice)
 
 
 class _BaselineAdapter:

@@ -27,6 +27,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from ..baseline.hover import GAIN_SETS
 from ..model import Model, ModelError
 
 #: Arm motions of the scenario (``aerman.trajectories``): the hover
@@ -35,9 +36,10 @@ ARM_MOTIONS = ("period1", "period2", "hover", "hold")
 #: Controller kinds: aerman's controller, or the PX4-style cascade
 #: ``aerman.Baseline`` (docs/baseline.md).
 CONTROLLER_KINDS = ("aerman", "baseline")
-#: The baseline's gain sets (docs/campaigns.md#controllers): ``auto`` picks
-#: ``lag`` when the nominal model gives a rotor time constant, else ``tuned``.
-BASELINE_GAINS = ("auto", "tuned", "lag", "px4")
+#: The baseline's gain sets (docs/campaigns.md#controllers), those of
+#: :func:`aerman.baseline.published_gains`: ``auto`` picks ``realistic`` when
+#: the nominal model gives a rotor time constant, else ``tuned``.
+BASELINE_GAINS = GAIN_SETS
 _AERMAN_ONLY = (
     "compensate",
     "reject_unmodelled",

@@ -33,9 +33,6 @@ ROTOR_DRAG = 0.01  # s/m, linear rotor drag in every case (docs/plant.md#rotor-d
 CONTROLLERS = ("off", "eq21", "exact", "baseline")
 #: aerman variants: (compensate, exact); integral action stays at its default (on).
 AERMAN = {"off": (False, False), "eq21": (True, False), "exact": (True, True)}
-#: Baseline loop scales (position, velocity, attitude, rate) of docs/baseline.md:
-#: "tuned" for ideal rotors, "tuned for 50 ms rotors" for every lagged case.
-BASELINE_SCALES = {"ideal": (16.0, 16.0, 8.0, 1.0), "lag": (1.0, 4.0, 2.0, 0.5)}
 
 
 @dataclass(frozen=True)
@@ -196,12 +193,13 @@ def fly(job: Job) -> dict[str, Any]:
     return _errors(t[:k_done], err[:k_done], yaw[:k_done], sat[:k_done], job.duration)
 
 
-def baseline_gains(nominal: Any, tau_model: float) -> Any:
-    """The documented baseline gains for the model's time constant (docs/baseline.md)."""
-    from ..baseline import search_base
+def baseline_gains(nominal: Any) -> Any:
+    """The published baseline gains for the nominal model (docs/baseline.md):
+    searched in this experiment's default case whenever the model's rotors
+    lag, the lag-free plant's ``tuned`` set at τ = 0."""
+    from ..baseline import published_gains
 
-    key = "ideal" if tau_model == 0.0 else "lag"
-    return search_base(nominal).scaled(*BASELINE_SCALES[key])
+    return published_gains(nominal, "auto")
 
 
 def _fly_baseline(job: Job, nominal: Any, truth: Any, noise: Any) -> dict[str, Any]:
@@ -209,7 +207,7 @@ def _fly_baseline(job: Job, nominal: Any, truth: Any, noise: Any) -> dict[str, A
 
     r = fly_hover(
         nominal,
-        baseline_gains(nominal, job.case.tau_model),
+        baseline_gains(nominal),
         period=job.period,
         duration=job.duration,
         noise=noise,
