@@ -508,6 +508,10 @@ typedef enum {
    * `payload.baseline_time`, s.
    */
   AERMAN_CONFIG_OPTION_PAYLOAD_BASELINE_TIME,
+  /**
+   * `rotor_lead_tau`, s.
+   */
+  AERMAN_CONFIG_OPTION_ROTOR_LEAD_TAU,
 } AermanConfigOption;
 
 /**
@@ -776,6 +780,13 @@ typedef struct {
    * always, any other value = not cancelled.
    */
   uint32_t skip_angular_acceleration;
+  /**
+   * The rotor-lag lead (the core's `rotor_lead_tau`,
+   * docs/derivations.md#lead), s: 0 (default) = the model's default
+   * (`ControllerConfig::for_model`: 0.02 s when the rotors are slower),
+   * negative = off, positive = that time constant.
+   */
+  AermanReal rotor_lead_tau;
 } AermanConfig;
 
 /**

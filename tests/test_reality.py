@@ -146,6 +146,56 @@ def _still_arm(model: Model, K: Any, latency_steps: int, **options: Any) -> tupl
     return float(roll[500:2500].max()), float(roll[-2000:].max())
 
 
+def _authority(model: Model, K: Any, tau_fit: float, **options: Any) -> list[tuple[float, float]]:
+    """The still-arm release of :func:`_still_arm` (50 ms rotors, clean plant),
+    3 s: per roll and pitch, the least-squares ratio ``b`` of the true
+    angular acceleration ω̇ to the commanded ν2 through a first-order lag of
+    ``tau_fit`` (s), and the relative residual of that fit."""
+    from aerman import _core
+    from aerman import trajectories as tr
+    from aerman.sim import Plant, SensorNoise
+
+    dur = 3.0
+    traj = tr.JointTrajectory([tr.Constant(0.0)] * model.n_links, dur)
+    plant = Plant(model, dt=R.DT, noise=SensorNoise(), seed=1, rotor_drag=0.0)
+    state = plant.reset(euler=(0.02, 0.02, 0.0), reference=traj)
+    ctrl = _core.Controller(model, K, dt=R.DT, **options)
+    n = round(dur / R.DT)
+    nu = np.zeros((n, 2))
+    acc = np.zeros((n, 2))
+    decay = math.exp(-R.DT / tau_fit)
+    lagged = np.zeros(2)
+    for k in range(n):
+        w = ctrl.step(**state.controller_inputs(), setpoint_position=np.zeros(3), setpoint_yaw=0.0)
+        lagged = ctrl.last.nu2[:2] + (lagged - ctrl.last.nu2[:2]) * decay
+        nu[k] = lagged
+        state = plant.step(w)
+        acc[k] = state.truth.body_rate_dot[:2]
+    out = []
+    for ax in (0, 1):
+        x, z = nu[20:2000, ax], acc[20:2000, ax]
+        b = float(x @ z / (x @ x))
+        out.append((b, float(np.linalg.norm(z - b * x) / np.linalg.norm(z))))
+    return out
+
+
+def test_whole_inertia_restores_the_authority(paper_model: Model, gains50: Any) -> None:
+    """docs/derivations.md#whole-inertia and #lead, in MuJoCo: 50 ms rotors
+    (model = truth), the arm still, the model's defaults (eq28 with the whole
+    vehicle's inertia I_C, the 20 ms rotor lead). The true ω̇ of roll and
+    pitch is ``b`` × the commanded ν2 through an exact 20 ms lag: with
+    compensation off measured b = 1.000, residual < 1e-3 (asserted
+    |b − 1| < 0.02, residual < 0.01); with I_b alone it was 0.586
+    (I_b / I_C). With exact compensation b = 0.944 (residual 0.015): its
+    gravity term's estimated v̇ of O still carries part of the arm's
+    reaction, m_s r_oc × (ω̇ × r_oc), late (asserted 0.9-1.0)."""
+    model = R.nominal_model(paper_model, 0.05)
+    for b, res in _authority(model, gains50, 0.02, compensate=False):
+        assert abs(b - 1.0) < 0.02 and res < 0.01, (b, res)
+    for b, res in _authority(model, gains50, 0.02):
+        assert 0.9 < b < 1.0 and res < 0.03, (b, res)
+
+
 def test_whole_controller_delay_margin(paper_model: Model, monkeypatch: pytest.MonkeyPatch) -> None:
     """docs/reality.md#delay-margin. The certificate's eq30 loop gives roll
     72.6 ms for the 50 ms design; the whole controller is lost well below it

@@ -308,7 +308,8 @@ class Controller:
     default) integral action; ``integral=False`` is the paper's eq32. An
     option left out (``None``) takes the core's default for the model (see
     ``options``; with lagged rotors ``compensate_angular_acceleration`` is
-    False)."""
+    False, so eq28 uses the whole vehicle's inertia, and rotors slower than
+    20 ms get the ``rotor_lead_tau`` = 0.02 s lead)."""
 
     def __new__(
         cls,
@@ -330,6 +331,7 @@ class Controller:
         payload_link: int | None = None,
         payload: dict[str, float | bool] | None = None,
         compensate_angular_acceleration: bool | None = None,
+        rotor_lead_tau: float | None = None,
         **noise: float,
     ) -> Self: ...
     def step(

@@ -247,6 +247,8 @@ pub enum ConfigOption {
     PayloadRegressionTau,
     /// `payload.baseline_time`, s.
     PayloadBaselineTime,
+    /// `rotor_lead_tau`, s.
+    RotorLeadTau,
 }
 
 /// A refused option of a controller or an estimator.

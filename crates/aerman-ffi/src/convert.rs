@@ -141,6 +141,8 @@ pub fn default_config() -> AermanConfig {
         payload: crate::payload::default_payload_config(),
         // 0 = the model's default, decided at init (`ControllerConfig::for_model`).
         skip_angular_acceleration: 0,
+        // 0 = the model's default, decided at init.
+        rotor_lead_tau: 0.0,
     }
 }
 
@@ -175,6 +177,15 @@ pub fn controller_from_params(
             0 => ControllerConfig::for_model(&model).compensate_angular_acceleration,
             2 => true,
             _ => false,
+        },
+        // 0: the model's default, negative: off, else as given (a NaN is
+        // refused by the core).
+        rotor_lead_tau: if c.rotor_lead_tau == 0.0 {
+            ControllerConfig::for_model(&model).rotor_lead_tau
+        } else if c.rotor_lead_tau < 0.0 {
+            0.0
+        } else {
+            c.rotor_lead_tau
         },
         ..ControllerConfig::for_model(&model)
     };

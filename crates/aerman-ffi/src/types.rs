@@ -264,6 +264,11 @@ pub struct AermanConfig {
     /// cancelled, as the paper, unless the rotors lag), 2 = cancelled
     /// always, any other value = not cancelled.
     pub skip_angular_acceleration: u32,
+    /// The rotor-lag lead (the core's `rotor_lead_tau`,
+    /// docs/derivations.md#lead), s: 0 (default) = the model's default
+    /// (`ControllerConfig::for_model`: 0.02 s when the rotors are slower),
+    /// negative = off, positive = that time constant.
+    pub rotor_lead_tau: Real,
 }
 
 /// What the vehicle measures at one instant.

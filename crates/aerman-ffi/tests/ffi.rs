@@ -500,9 +500,11 @@ fn rotor_dynamics_and_integral_fields() {
         let (_, got) = step(&mut st, &common::measurement(&m, 2), &csp);
         assert_eq!(got.rotor_speeds, want.rotor_speeds, "step {k}");
     }
-    // 2: the paper's ω̇_b terms whatever the rotors.
+    // 2: the paper's ω̇_b terms whatever the rotors; a negative
+    // rotor_lead_tau: no lead (the paper's command).
     let mut c2 = c0;
     c2.skip_angular_acceleration = 2;
+    c2.rotor_lead_tau = -1.0;
     let (code, _, mut st2) = try_init(&params(&lagged), &g0, &c2);
     assert_eq!(code, AermanCode::Ok);
     let paper_cfg = aerman_core::control::ControllerConfig::default();
@@ -546,6 +548,18 @@ fn rotor_dynamics_and_integral_fields() {
         (
             ConfigOption::IntegralGain as i32,
             ErrorKind::BadRange as i32
+        )
+    );
+    // A non-finite lead is the core's refusal, named.
+    let mut c = c0;
+    c.rotor_lead_tau = f64::NAN;
+    let (code, err, _) = try_init(&p0, &g0, &c);
+    assert_eq!(code, AermanCode::InvalidConfig);
+    assert_eq!(
+        (err.option, err.kind),
+        (
+            ConfigOption::RotorLeadTau as i32,
+            ErrorKind::NonFinite as i32
         )
     );
 }

@@ -60,7 +60,7 @@ impl PyController {
         derivative_tau=None, accel_tau=None, reject_unmodelled=None, delay_steps=None,
         max_position_error=None, integral=true, integral_gain=None, integral_limit=None,
         identify_payload=None, payload_link=None, payload=None, compensate_angular_acceleration=None,
-        **noise))]
+        rotor_lead_tau=None, **noise))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         model: &Bound<'_, PyAny>,
@@ -81,6 +81,7 @@ impl PyController {
         payload_link: Option<i64>,
         payload: Option<&Bound<'_, PyDict>>,
         compensate_angular_acceleration: Option<bool>,
+        rotor_lead_tau: Option<f64>,
         noise: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
         let m = core_model(model)?;
@@ -110,6 +111,7 @@ impl PyController {
             },
             compensate_angular_acceleration: compensate_angular_acceleration
                 .unwrap_or(d.compensate_angular_acceleration),
+            rotor_lead_tau: rotor_lead_tau.unwrap_or(d.rotor_lead_tau),
             noise: noise_from_kwargs(noise)?,
             max_tilt: max_tilt.unwrap_or(d.max_tilt),
             max_position_error: max_position_error.unwrap_or(d.max_position_error),
@@ -299,7 +301,12 @@ impl PyController {
     /// The scalar options in force (the core's defaults where not given):
     /// dt (s), compensate, exact, max_tilt (rad), derivative_tau and
     /// accel_tau (s), reject_unmodelled, delay_steps, max_position_error (m),
-    /// integral_gain, integral_limit (m/s²), identify_payload.
+    /// integral_gain, integral_limit (m/s²), identify_payload,
+    /// compensate_angular_acceleration, whole_inertia (eq28 multiplies ν2
+    /// by the whole vehicle's inertia, docs/derivations.md#whole-inertia),
+    /// rotor_lead_tau (s, 0 = off) and rotor_time_constant_effective (s:
+    /// the lag the delivered speeds follow the allocated ones with,
+    /// docs/derivations.md#lead).
     #[getter]
     fn options<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let c = self.inner.config();
@@ -319,6 +326,15 @@ impl PyController {
         o.set_item(
             "compensate_angular_acceleration",
             c.compensate_angular_acceleration,
+        )?;
+        o.set_item("whole_inertia", c.whole_inertia())?;
+        o.set_item("rotor_lead_tau", c.rotor_lead_tau)?;
+        o.set_item(
+            "rotor_time_constant_effective",
+            aerman_core::rotor::effective_time_constant(
+                self.inner.model().rotors().time_constant,
+                c.rotor_lead_tau,
+            ),
         )?;
         Ok(o)
     }

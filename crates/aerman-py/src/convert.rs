@@ -240,6 +240,7 @@ pub fn option_name(o: ConfigOption) -> &'static str {
         ConfigOption::PayloadMaxMassFraction => "payload.max_mass_fraction",
         ConfigOption::PayloadMaxRadius => "payload.max_radius",
         ConfigOption::PayloadMinMass => "payload.min_mass",
+        ConfigOption::RotorLeadTau => "rotor_lead_tau",
     }
 }
 
@@ -251,9 +252,10 @@ pub fn err_config(e: ConfigError) -> PyErr {
         (ConfigOption::DelaySteps, ErrorKind::BadRange) => {
             "must be at most MAX_DELAY_STEPS (32) steps"
         }
-        (ConfigOption::DerivativeTau | ConfigOption::AccelTau, ErrorKind::BadRange) => {
-            "must be a non-negative number of seconds"
-        }
+        (
+            ConfigOption::DerivativeTau | ConfigOption::AccelTau | ConfigOption::RotorLeadTau,
+            ErrorKind::BadRange,
+        ) => "must be a non-negative number of seconds",
         (ConfigOption::IntegralGain, ErrorKind::BadRange) => {
             "must be in [0, 1) (a fraction of k_p k_d per axis)"
         }

@@ -32,7 +32,22 @@ pub struct ControllerConfig {
     /// cancelling it closes a loop that oscillates near the roll/pitch
     /// crossover (docs/reality.md#tried). [`Self::default`] says true (the
     /// paper); [`Self::for_model`] follows the model's rotors.
+    ///
+    /// False also changes eq28's inertia: `ν2` is multiplied by the whole
+    /// vehicle's inertia about its centre of mass,
+    /// `I_C = I_b + I_man − m_s (|r_oc|² 1 − r_oc r_ocᵀ)` (Σ_B, kg m², at
+    /// this step's arm pose), instead of the UAV's `I_b`: the arm's
+    /// reaction is then cancelled through the commanded `ν2`, not through
+    /// a late `ω̇_b` estimate (`docs/derivations.md#whole-inertia`).
     pub compensate_angular_acceleration: bool,
+    /// Rotor-lag lead ([`crate::rotor::RotorLead`],
+    /// `docs/derivations.md#lead`), s, ≥ 0: the command is shaped so that
+    /// the model's rotors deliver the allocated speeds through a lag of
+    /// this time constant instead of `rotors.time_constant`; 0 (or ≥ the
+    /// model's time constant) = off. [`Self::default`] says 0;
+    /// [`Self::for_model`] says [`DEFAULT_ROTOR_LEAD_TAU`] when the
+    /// model's rotors are slower than that.
+    pub rotor_lead_tau: Real,
     /// Estimator noise model.
     pub noise: EstimatorNoise,
     /// Largest desired tilt, rad.
@@ -77,22 +92,41 @@ pub struct ControllerConfig {
     pub payload_limits: PayloadLimits,
 }
 
+/// The rotor-lag lead of [`ControllerConfig::for_model`], s: the effective
+/// actuator lag at which the default design of the paper platform keeps
+/// ≥ 45° and ≥ 10 ms on the whole tilt loop (docs/margins.md).
+pub const DEFAULT_ROTOR_LEAD_TAU: Real = 0.02;
+
 impl ControllerConfig {
     /// The defaults for `model`, the one rule every front end uses: as
     /// [`Self::default`], but `compensate_angular_acceleration` only when
     /// the rotors do not lag (`rotors.time_constant == 0`, the paper's
-    /// plant). With a lag the late `ω̇_b` estimate is left to the attitude
-    /// loop (docs/reality.md#tried).
+    /// plant; with a lag the late `ω̇_b` estimate is left to the attitude
+    /// loop, docs/reality.md#tried), and the rotor lead
+    /// [`DEFAULT_ROTOR_LEAD_TAU`] when the rotors are slower than it.
     pub fn for_model(model: &Model) -> Self {
+        let tau = model.rotors().time_constant;
         Self {
-            compensate_angular_acceleration: model.rotors().time_constant <= 0.0,
+            compensate_angular_acceleration: tau <= 0.0,
+            rotor_lead_tau: if tau > DEFAULT_ROTOR_LEAD_TAU {
+                DEFAULT_ROTOR_LEAD_TAU
+            } else {
+                0.0
+            },
             ..Self::default()
         }
     }
 
+    /// True when eq28 multiplies `ν2` by the whole vehicle's inertia `I_C`
+    /// (without the `ω̇_b` terms), false for the UAV's `I_b`: the one rule
+    /// (`docs/derivations.md#whole-inertia`).
+    pub fn whole_inertia(&self) -> bool {
+        !self.compensate_angular_acceleration
+    }
+
     /// Check every option once; the error names the option. `max_tilt` in
     /// (0, 1.5) rad, `max_position_error` > 0, `derivative_tau` and
-    /// `accel_tau` ≥ 0, `delay_steps` ≤ [`MAX_DELAY_STEPS`], `dt` in (0, 1]
+    /// `accel_tau` and `rotor_lead_tau` ≥ 0, `delay_steps` ≤ [`MAX_DELAY_STEPS`], `dt` in (0, 1]
     /// s, `integral_gain` in [0, 1), `integral_limit` ≥ 0, every noise
     /// figure > 0, the payload options as [`PayloadConfig::validate`] and
     /// [`PayloadLimits::validate`] (`payload_link` by `Controller::new`);
@@ -115,6 +149,7 @@ impl ControllerConfig {
         for (option, tau) in [
             (ConfigOption::DerivativeTau, self.derivative_tau),
             (ConfigOption::AccelTau, self.accel_tau),
+            (ConfigOption::RotorLeadTau, self.rotor_lead_tau),
         ] {
             if !tau.is_finite() {
                 return bad(option, ErrorKind::NonFinite);
@@ -152,6 +187,7 @@ impl Default for ControllerConfig {
             delay_steps: 0,
             form: TauForm::Paper,
             compensate_angular_acceleration: true,
+            rotor_lead_tau: 0.0,
             noise: EstimatorNoise::default(),
             max_tilt: 0.6,
             max_position_error: 1.0,
@@ -195,8 +231,30 @@ mod tests {
             with_lag,
             Some(ControllerConfig {
                 compensate_angular_acceleration: false,
+                rotor_lead_tau: 0.02,
                 ..ControllerConfig::default()
             })
         );
+        // Rotors as fast as the lead or faster: no lead.
+        let fast = lagged(0.02).map(|m| ControllerConfig::for_model(&m));
+        assert_eq!(fast.map(|c| c.rotor_lead_tau), Some(0.0));
+    }
+
+    #[test]
+    fn a_negative_or_non_finite_lead_is_refused() {
+        use crate::error::{ConfigError, ConfigOption, ErrorKind};
+        for (v, kind) in [
+            (-0.01, ErrorKind::BadRange),
+            (crate::Real::NAN, ErrorKind::NonFinite),
+        ] {
+            let c = ControllerConfig {
+                rotor_lead_tau: v,
+                ..ControllerConfig::default()
+            };
+            assert_eq!(
+                c.validate(),
+                Err(ConfigError::new(ConfigOption::RotorLeadTau, kind))
+            );
+        }
     }
 }

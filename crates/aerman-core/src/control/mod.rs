@@ -10,7 +10,9 @@
 //! - [`integral`]: integral action on `x, y, z, ψ` with anti-windup (beyond
 //!   the paper; on by default, `integral_gain = 0` gives eq32 as printed);
 //! - the rotor model [`crate::rotor`]: the speeds delivered are predicted
-//!   from the commands and fed to the estimator when none are measured.
+//!   from the commands and fed to the estimator when none are measured;
+//!   with `rotor_lead_tau` the command leads the lag
+//!   (`docs/derivations.md#lead`).
 //! - `payload.rs`: a payload folded into the model, set by the caller or
 //!   identified inside the step (`docs/derivations.md#payload`).
 //!
@@ -31,9 +33,10 @@ pub mod integral;
 mod payload;
 pub mod position;
 pub mod reference;
+mod rotors;
 
 pub use attitude::wrap_pi;
-pub use config::ControllerConfig;
+pub use config::{ControllerConfig, DEFAULT_ROTOR_LEAD_TAU};
 pub use reference::thrust_attitude;
 
 use crate::allocation::{lost, Allocator, Saturation, Wrench, MAX_ROTORS};
@@ -43,13 +46,13 @@ use crate::estimator::{DisturbanceEstimator, Estimate, Measurement};
 use crate::model::{LinkParams, Model};
 use crate::payload::{PayloadFilter, Theta};
 use crate::rotation::EulerTrig;
-use crate::rotor::RotorLag;
 use crate::{Mat3, Real, Vec3};
 use attitude::attitude_error;
 use integral::{Integral, StepLimits};
 use nalgebra::{SMatrix, SVector};
 use position::PositionLoop;
 use reference::{AttitudeReference, ReferenceInput};
+use rotors::RotorCommands;
 
 /// State feedback gain of eq32: `u = K x`, rows `(ν1, ν2)`, columns
 /// `(e_p, e_v, e_Φ, e_Φ̇)`.
@@ -139,8 +142,9 @@ pub const MAX_DELAY_STEPS: usize = 32;
 /// Everything one step produced; each term's contribution is kept.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct ControlOutput {
-    /// Rotor speeds, rad/s, rotor order, within `[min_speed, max_speed]`
-    /// (a failed rotor at `min_speed`; slots past the count 0).
+    /// Rotor speeds sent to the ESCs (after the lead of `rotor_lead_tau`),
+    /// rad/s, rotor order, within `[min_speed, max_speed]` (a failed rotor
+    /// at `min_speed`; slots past the count 0).
     pub rotor_speeds: [Real; MAX_ROTORS],
     /// The speeds the rotor model ([`crate::rotor`]) predicts delivered
     /// over this step for this command, rad/s, eq22 order (the command
@@ -201,15 +205,8 @@ pub struct Controller {
     position: PositionLoop,
     reference: AttitudeReference,
     integral: Integral,
-    rotor_lag: RotorLag,
-    /// Predicted delivered speeds of the last step (the hover speeds
-    /// before the first, as a plant starting in hover).
-    delivered: [Real; MAX_ROTORS],
-    /// Past predicted delivered speeds, newest at `history_head`;
-    /// `history_len` valid entries.
-    history: [[Real; MAX_ROTORS]; MAX_DELAY_STEPS + 1],
-    history_head: usize,
-    history_len: usize,
+    /// The lead, the rotor model and its predictions (`rotors.rs`).
+    rotors: RotorCommands,
     last: ControlOutput,
     /// The axes lost at hover with the current rotor health
     /// ([`Allocator::hover_lost`] bits).
@@ -285,11 +282,7 @@ impl Controller {
             position: PositionLoop::new(ms, model.gravity(), cfg.max_tilt, cfg.max_position_error),
             reference: AttitudeReference::new(ms, cfg.dt, cfg.derivative_tau, cfg.accel_tau),
             integral: Integral::new(k, cfg.integral_gain, cfg.integral_limit, cfg.dt),
-            rotor_lag: RotorLag::new(model.rotors(), cfg.dt),
-            delivered: hover_speeds,
-            history: [[0.0; MAX_ROTORS]; MAX_DELAY_STEPS + 1],
-            history_head: 0,
-            history_len: 0,
+            rotors: RotorCommands::new(model.rotors(), cfg.dt, cfg.rotor_lead_tau, hover_speeds),
             last: ControlOutput::default(),
             lost: 0,
             payload_nominal: None,
@@ -332,8 +325,7 @@ impl Controller {
     pub fn reset(&mut self) {
         self.estimator.reset();
         self.payload.reset();
-        self.history_len = 0;
-        self.delivered = self.hover_speeds;
+        self.rotors.reset(self.hover_speeds);
         self.integral.reset();
         self.reference.reset();
         self.last = ControlOutput::default();
@@ -368,7 +360,7 @@ impl Controller {
             ..ControlOutput::default()
         };
         out.status.set(status);
-        out.delivered_speeds = self.remember(self.hover_speeds);
+        out.delivered_speeds = self.rotors.remember(&self.hover_speeds);
         out.integral = self.integral.state();
         self.last = out;
         out
@@ -390,7 +382,9 @@ impl Controller {
         }
         // Without measured speeds, the command that acted (finite: see
         // below), passed on its own rather than in a copy of `meas`.
-        let speeds = meas.rotor_speeds.or_else(|| self.command_at_measurement());
+        let speeds = meas
+            .rotor_speeds
+            .or_else(|| self.rotors.delivered_at(self.cfg.delay_steps as usize));
         let m = meas;
         let trig = EulerTrig::new(&m.euler);
         // Borrowed, not moved out of the result: no copy of the estimate.
@@ -427,33 +421,12 @@ impl Controller {
             self.reset();
             return self.safe(ControlStatus::NUMERIC_FAULT, None);
         }
-        self.last.delivered_speeds = self.remember(self.last.rotor_speeds);
+        // The lead (`rotor_lead_tau`) on the model's own prediction, and
+        // the model then run on what is sent (docs/derivations.md#lead).
+        let command = self.rotors.lead(&self.last.rotor_speeds);
+        self.last.rotor_speeds = command;
+        self.last.delivered_speeds = self.rotors.remember(&command);
         self.last
-    }
-
-    /// The predicted speeds delivered `delay_steps` steps before the latest
-    /// step (the ones the measurement saw), or the latest if the history is
-    /// shorter.
-    fn command_at_measurement(&self) -> Option<[Real; MAX_ROTORS]> {
-        if self.history_len == 0 {
-            return None;
-        }
-        let back = (self.cfg.delay_steps as usize).min(self.history_len - 1);
-        let idx = wrap_history(self.history_head + MAX_DELAY_STEPS + 1 - back);
-        self.history.get(idx).copied()
-    }
-
-    /// Pass the command through the rotor model and keep the delivered
-    /// speeds it predicts (returned).
-    fn remember(&mut self, command: [Real; MAX_ROTORS]) -> [Real; MAX_ROTORS] {
-        let speeds = self.rotor_lag.step(&self.delivered, &command);
-        self.delivered = speeds;
-        self.history_head = wrap_history(self.history_head + 1);
-        if let Some(slot) = self.history.get_mut(self.history_head) {
-            *slot = speeds;
-        }
-        self.history_len = (self.history_len + 1).min(MAX_DELAY_STEPS + 1);
-        speeds
     }
 
     /// `(F̂, τ̂)` used in eq24 and eq28 (`ControllerConfig::compensate`,
@@ -537,8 +510,21 @@ impl Controller {
         let t_dot = trig
             .euler_rate_matrix_dot(&euler_rate)
             .unwrap_or(Mat3::zeros());
-        let ib = &self.estimator.model().uav().inertia_b;
-        let tq = attitude::torque(ib, t_inv, &t_dot, &omega, gyro_b, &nu2, &tau_hat);
+        // eq28's inertia: the UAV's, or the whole vehicle's without the
+        // `ω̇_b` terms (docs/derivations.md#whole-inertia).
+        let model = self.estimator.model();
+        let ib = if self.cfg.whole_inertia() {
+            let ip = &est.inertia;
+            attitude::whole_inertia(
+                &model.uav().inertia_b,
+                &ip.i_man_b,
+                &ip.r_oc_b,
+                model.mass_total(),
+            )
+        } else {
+            model.uav().inertia_b
+        };
+        let tq = attitude::torque(&ib, t_inv, &t_dot, &omega, gyro_b, &nu2, &tau_hat);
         let torque_b = tq.total_b;
         let (speeds, saturation, capped) = self
             .allocator
@@ -580,16 +566,6 @@ impl Controller {
             saturation,
             x: x.into(),
         };
-    }
-}
-
-/// `i mod (MAX_DELAY_STEPS + 1)` for `i < 2 (MAX_DELAY_STEPS + 1)` (a
-/// history index plus at most one length): one compare, not a division.
-fn wrap_history(i: usize) -> usize {
-    if i > MAX_DELAY_STEPS {
-        i - (MAX_DELAY_STEPS + 1)
-    } else {
-        i
     }
 }
 

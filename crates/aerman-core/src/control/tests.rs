@@ -201,3 +201,114 @@ fn set_payload_uses_the_with_payload_model() {
     let w = Allocator::new(m.rotors()).wrench(&hover.into());
     assert!((w.thrust - (m.mass_total() + 0.3) * m.gravity()).abs() < crate::tol::scaled(1e-9));
 }
+
+/// The paper platform with rotors of time constant `tau` (s).
+fn lagged(tau: Real) -> Model {
+    let m = paper();
+    let rotors = crate::RotorParams {
+        time_constant: tau,
+        ..*m.rotors()
+    };
+    Model::new(
+        m.gravity(),
+        *m.uav(),
+        rotors,
+        *m.base_position_b(),
+        *m.base_rotation_b(),
+        m.links(),
+    )
+    .unwrap()
+}
+
+/// `point(m, d) = m (|d|² 1 − d dᵀ)`: a point mass's inertia about a point
+/// `d` away, kg m².
+fn point(m: Real, d: &Vec3) -> Mat3 {
+    (Mat3::identity() * d.norm_squared() - d * d.transpose()) * m
+}
+
+/// docs/derivations.md#whole-inertia: without the `ω̇_b` terms eq28's
+/// linearising torque is `I_C ν2` at level hover at rest (`T = 1`,
+/// `Ṫ = 0`, `ω = 0`), with `I_C` built here independently, about the
+/// system CoM C from each body's own inertia: the UAV's `I_b` shifted from
+/// O, each link's `R_j I_j R_jᵀ` shifted from its CoM. With the terms on
+/// (the paper) it is `I_b ν2`. To round-off (1e-12 of ~0.1 N m).
+#[test]
+fn eq28_uses_the_whole_inertia_without_the_angular_acceleration_terms() {
+    let m = paper();
+    let k = GainMatrix::from_fn(|r, c| if c == r + 6 { -4.0 } else { 0.0 });
+    let meas = Measurement {
+        euler: Vec3::new(0.05, -0.04, 0.0),
+        ..hover_measurement()
+    };
+    let n = m.n_links();
+    let mut kin = crate::arm::ArmKinematics::default();
+    kin.update(&m, &meas.q[..n], &meas.qd[..n], None).unwrap();
+    let ms = m.mass_total();
+    let r_oc = kin
+        .p_c_b
+        .iter()
+        .zip(m.links())
+        .fold(Vec3::zeros(), |a, (p, l)| a + p * l.mass)
+        / ms;
+    let mut i_c = m.uav().inertia_b + point(m.uav().mass, &r_oc);
+    for ((p, i), l) in kin.p_c_b.iter().zip(kin.inertia_b.iter()).zip(m.links()) {
+        i_c += i + point(l.mass, &(p - r_oc));
+    }
+    for (caa, inertia) in [(false, i_c), (true, m.uav().inertia_b)] {
+        let cfg = ControllerConfig {
+            compensate: false,
+            compensate_angular_acceleration: caa,
+            ..ControllerConfig::default()
+        };
+        let mut c = Controller::new(&m, &k, cfg).unwrap();
+        let out = c.step(&meas, &Setpoint::default());
+        let t_inv = euler_rate_matrix(&meas.euler).try_inverse().unwrap();
+        let want = inertia * (t_inv * out.nu2);
+        assert!(
+            (out.torque_linearising_b - want).norm() < crate::tol::scaled(1e-12),
+            "{} vs {want}",
+            out.torque_linearising_b
+        );
+    }
+}
+
+/// docs/derivations.md#lead: with the model's default lead (20 ms on
+/// 50 ms rotors) the controller sends `ω_c ≠ ω_d`, and its prediction of
+/// the delivered speeds is the lag of what it sent (`1 − e^{−dt/τ}` written
+/// out here), step for step, while the set point moves (to round-off,
+/// 1e-9 of ~500 rad/s). Without the lead the same steps send other speeds.
+#[test]
+fn the_prediction_lags_what_is_sent() {
+    let m = lagged(0.05);
+    let k = GainMatrix::from_fn(|r, c| if c == r || c == r + 6 { -2.0 } else { 0.0 });
+    let cfg = ControllerConfig::for_model(&m);
+    assert_eq!(cfg.rotor_lead_tau, 0.02);
+    let mut c = Controller::new(&m, &k, cfg).unwrap();
+    let mut plain = Controller::new(
+        &m,
+        &k,
+        ControllerConfig {
+            rotor_lead_tau: 0.0,
+            ..cfg
+        },
+    )
+    .unwrap();
+    let a = 1.0 - crate::math::exp(-cfg.dt / 0.05);
+    let mut w = *c.hover_speeds();
+    let mut differs = false;
+    for i in 0..200 {
+        let sp = Setpoint {
+            position_n: Vec3::new(0.02 * (i / 50) as Real, 0.0, 0.0),
+            ..Setpoint::default()
+        };
+        let out = c.step(&hover_measurement(), &sp);
+        for (wi, ci) in w.iter_mut().zip(out.rotor_speeds.iter()) {
+            *wi += (ci - *wi) * a;
+        }
+        for (p, d) in w.iter().zip(out.delivered_speeds.iter()) {
+            assert!((p - d).abs() < crate::tol::scaled(1e-9), "{p} vs {d}");
+        }
+        differs |= plain.step(&hover_measurement(), &sp).rotor_speeds != out.rotor_speeds;
+    }
+    assert!(differs);
+}
