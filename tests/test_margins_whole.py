@@ -65,27 +65,35 @@ def _scipy_margins(A: Any, B: Any, K: Any, tau: float) -> dict[str, float]:
 
 
 def test_whole_loop_margins_agree_with_scipy_signal_sweep(lagged: Any) -> None:
-    """The 50 ms design: phase and delay margins of roll and pitch agree to 1 %
-    with the sweep built here (measured PM 22.0°, delay margin 45.8 ms)."""
+    """The 50 ms design, K unchanged, the controller as built by default
+    (eq28 with the whole inertia: authority 1; the 20 ms rotor lead: the
+    loop sees an exact 20 ms lag; docs/derivations.md#whole-inertia, #lead):
+    phase and delay margins of roll and pitch agree to 1 % with the sweep
+    built here (measured 51.5° / 71.6 ms, ≥ 45° / 10 ms required and stored
+    by the synthesis). The controller before both (I_b only, b = 0.586; the
+    raw 50 ms lag) also agrees: 22.0° / 45.8 ms."""
     model, gains, opts = lagged
-    mg = whole_loop_margins(model, gains.K, opts["derivative_tau"], opts["accel_tau"])
+    assert opts["whole_inertia"] is True and opts["rotor_time_constant_effective"] == 0.02
+    td, ta = opts["derivative_tau"], opts["accel_tau"]
     K = np.asarray(gains.K)
-    par = tilt_parameters(model)
-    for name, (r, cp, cv, ra, ca, cav, *_) in TILT.items():
-        A, B, Kl = tilt_loop(
-            (K[r, cp], K[r, cv]),
-            (K[ra, ca], K[ra, cav]),
-            model.gravity,
-            *par[name],
-            opts["derivative_tau"],
-            opts["accel_tau"],
-        )
-        ref = _scipy_margins(A, B, Kl, 0.05)
-        assert mg[name].phase_margin == pytest.approx(ref["pm"], rel=0.01)
-        assert mg[name].delay_margin == pytest.approx(ref["dm"], rel=0.01)
-    assert mg["roll"].delay_margin == pytest.approx(0.0458, rel=0.01)
-    # what `aerman synth` prints: the same loop with the controller's defaults
-    assert controller_whole_loop(model, gains.K) == mg
+    for whole, tau, pm, dm in ((True, 0.02, 51.5, 0.0716), (False, 0.05, 22.0, 0.0458)):
+        mg = whole_loop_margins(model, gains.K, td, ta, tau, whole_inertia=whole)
+        par = tilt_parameters(model, whole_inertia=whole)
+        for name, (r, cp, cv, ra, ca, cav, *_) in TILT.items():
+            A, B, Kl = tilt_loop(
+                (K[r, cp], K[r, cv]), (K[ra, ca], K[ra, cav]), model.gravity, *par[name], td, ta
+            )
+            ref = _scipy_margins(A, B, Kl, tau)
+            assert mg[name].phase_margin == pytest.approx(ref["pm"], rel=0.01)
+            assert mg[name].delay_margin == pytest.approx(ref["dm"], rel=0.01)
+        assert mg["roll"].phase_margin == pytest.approx(pm, abs=0.1)
+        assert mg["roll"].delay_margin == pytest.approx(dm, rel=0.01)
+        if whole:
+            # what `aerman synth` prints and the gains file stores: the
+            # controller as built, read from its options
+            assert controller_whole_loop(model, gains.K) == mg
+            assert gains.whole_loop == mg
+            assert not mg.missing(45.0, 0.010)
 
 
 def _core_response(model: Any, gains: Any, w: float, lever: float) -> complex:
@@ -155,16 +163,20 @@ def rule_design(lagged: Any) -> Any:
 def test_whole_loop_rule_meets_the_bounds_by_an_independent_sweep(
     lagged: Any, rule_design: Any
 ) -> None:
-    """The rule's roll and pitch margins of the whole tilt loop, with the
-    filters it stores, agree to 1 % with the scipy.signal sweep and meet
-    45° / 10 ms (measured 45.4° / 198 ms); eq30's certificate margins still
-    meet them (measured min 53.4°, 114 ms)."""
+    """The rule's roll and pitch margins of the whole tilt loop of the
+    controller as built (whole inertia, the 20 ms lead) with the filters it
+    stores agree to 1 % with the scipy.signal sweep and meet 45° / 10 ms
+    (measured 56.7° / 86.8 ms); eq30's certificate margins still meet them
+    (measured min 49.9°, 93.7 ms). With the default design now meeting the
+    bounds itself the rule is an alternative (softer, faster filters), not
+    the only way to them."""
     model, _, _ = lagged
     g = rule_design
     opts = g.controller_options
     assert opts == {"derivative_tau": 0.01, "accel_tau": 0.005}
     K = np.asarray(g.K)
-    par = tilt_parameters(model)
+    par = tilt_parameters(model, whole_inertia=True)
+    assert g.constraints["tau_effective"] == 0.02
     assert g.whole_loop is not None and g.margins is not None
     for name, (r, cp, cv, ra, ca, cav, *_) in TILT.items():
         A, B, Kl = tilt_loop(
@@ -175,15 +187,15 @@ def test_whole_loop_rule_meets_the_bounds_by_an_independent_sweep(
             opts["derivative_tau"],
             opts["accel_tau"],
         )
-        ref = _scipy_margins(A, B, Kl, 0.05)
+        ref = _scipy_margins(A, B, Kl, 0.02)
         assert g.whole_loop[name].phase_margin == pytest.approx(ref["pm"], rel=0.01)
         assert g.whole_loop[name].delay_margin == pytest.approx(ref["dm"], rel=0.01)
         assert ref["pm"] >= 45.0 and ref["dm"] >= 0.010
     assert not g.margins.missing(45.0, 0.010)
-    assert g.whole_loop["roll"].phase_margin == pytest.approx(45.4, abs=0.5)
+    assert g.whole_loop["roll"].phase_margin == pytest.approx(56.7, abs=0.5)
     assert g.constraints["rule"] == "whole-loop"
     # the same loop from the model: what the file's tilt parameters reproduce
-    assert whole_loop_margins(model, g.K, **opts) == g.whole_loop
+    assert controller_whole_loop(model, g.K, **opts) == g.whole_loop
 
 
 def test_whole_loop_rule_gains_file_round_trip(rule_design: Any, tmp_path: Path) -> None:
@@ -216,3 +228,34 @@ def test_whole_loop_rule_needs_a_lagged_model_and_auto_regions(lagged: Any) -> N
         aerman.synthesize(model, rule="whole-loop", damping=0.9)
     with pytest.raises(SynthesisError, match="rule"):
         aerman.synthesize(model, rule="nope")
+
+
+def test_the_default_design_stores_and_requires_the_whole_loop(lagged: Any, tmp_path: Path) -> None:
+    """A lagged model's default design stores the whole tilt loop's margins of
+    the controller as built under [certificate.margins] with what recomputes
+    them (the lever, authority 1, the effective 20 ms lag), load_gains checks
+    them again, and the design hands no options to the controller (its
+    defaults are the ones the margins were computed for)."""
+    _, gains, _ = lagged
+    text = gains.save(tmp_path / "g.toml").read_text()
+    assert "whole_loop_delay_margin = [" in text and "tau_effective = 0.02" in text
+    back = aerman.load_gains(tmp_path / "g.toml")
+    assert back.whole_loop == gains.whole_loop
+    assert back.controller_options == {}
+    assert gains.constraints["authority_ratio"] == [1.0, 1.0]
+    # the paper's model (no lag) has none
+    assert aerman.synthesize(aerman.load_model(PAPER)).whole_loop is None
+
+
+def test_fast_rotors_narrow_the_attitude_for_the_whole_loop() -> None:
+    """10 ms rotors: no lead (the rotors are faster than 20 ms); the eq30
+    design alone left the whole tilt loop at 42.8° / 6.1 ms, so the search
+    narrows roll and pitch until it meets 45° / 10 ms (measured 56.4° /
+    10.1 ms, roll and pitch discs × 0.76 / 0.71)."""
+    model = R.nominal_model(aerman.load_model(PAPER), 0.01)
+    g = aerman.synthesize(model)
+    assert g.whole_loop is not None and g.margins is not None
+    assert not g.whole_loop.missing(45.0, 0.010)
+    assert not g.margins.missing(45.0, 0.010)
+    assert g.constraints["tau_effective"] == 0.01
+    assert g.constraints["radius_scale"][3] < 1.0

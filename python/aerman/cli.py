@@ -219,18 +219,25 @@ def cmd_synth(args: argparse.Namespace) -> int:
         from .synthesis.margins import MarginsError
         from .synthesis.wholeloop import controller_whole_loop
 
-        print(
-            "whole tilt loop (x, y through the attitude, the arm at q = 0, the reference "
-            "filters; reported, not required: docs/synthesis.md#whole-loop)"
-        )
-        try:
-            wl = controller_whole_loop(model, g.K, mg.tau_rotor, mg.dt, mg.delay_steps)
-            print("\n".join("  " + row for row in wl.table().splitlines()))
-        except MarginsError as e:
-            print(f"  {e}")
-        if g.whole_loop is not None:  # --whole-loop: required, with the filters it stores
+        if g.whole_loop is None:
+            print(
+                "whole tilt loop (x, y through the attitude, the arm at q = 0, the reference "
+                "filters; reported, not required: docs/synthesis.md#whole-loop)"
+            )
+            try:
+                wl = controller_whole_loop(model, g.K, mg.tau_rotor, mg.dt, mg.delay_steps)
+                print("\n".join("  " + row for row in wl.table().splitlines()))
+            except MarginsError as e:
+                print(f"  {e}")
+        else:  # a lagged model (or --whole-loop): required, met, stored
             opts = ", ".join(f"{k} = {v:g} s" for k, v in g.controller_options.items())
-            print(f"whole tilt loop, rule 'whole-loop' ({opts}; required, met, stored)")
+            rule = f"rule 'whole-loop', {opts}" if opts else "the default controller"
+            print(
+                f"whole tilt loop ({rule} as built: effective rotor lag "
+                f"{1e3 * g.whole_loop.tau_rotor:g} ms, authority "
+                f"{g.constraints['authority_ratio'][0]:g}; required, met, stored; "
+                "docs/synthesis.md#whole-loop)"
+            )
             print("\n".join("  " + row for row in g.whole_loop.table().splitlines()))
     print(f"solve time  {g.solve_time:.3f} s")
     written = [args.output] + [x for x in (args.header, args.rust) if x]

@@ -69,8 +69,9 @@ class Gains:
     ``certificate`` (the measured figures of the checks), ``margins`` (the
     per-axis margins of the sampled loop with the rotor lag and the delay,
     :class:`aerman.margins.Margins`) and the ``margin_requirement`` they meet;
-    ``whole_loop``: roll and pitch margins of the whole tilt loop, set by the
-    whole-loop rule only (docs/synthesis.md#whole-loop).
+    ``whole_loop``: roll and pitch margins of the whole tilt loop of the
+    controller as built (required for a lagged model, and by the opt-in
+    whole-loop rule; docs/synthesis.md#whole-loop).
     """
 
     K: Mat
@@ -95,6 +96,8 @@ class Gains:
         """Controller options the design needs (``Controller(model, K, **opts)``):
         the whole-loop rule's filters, else none (the controller's defaults)."""
         c = self.constraints
+        if c.get("rule") != WHOLE_RULE:
+            return {}
         return {k: float(c[k]) for k in ("derivative_tau", "accel_tau") if k in c}
 
     @property
@@ -184,7 +187,7 @@ class Gains:
         if self.whole_loop is not None:
             wl = self.whole_loop
             lines += [
-                "# The whole tilt loop (rule 'whole-loop', docs/synthesis.md#whole-loop):",
+                "# The whole tilt loop of the controller (docs/synthesis.md#whole-loop):",
                 "whole_loop_axes = [" + ", ".join(_s(a.axis) for a in wl.axes) + "]",
                 "whole_loop_phase_margin_deg = ["
                 + ", ".join(_fi(a.phase_margin) for a in wl.axes)
@@ -278,6 +281,7 @@ _CONSTRAINT_KEYS = (
     "structure", "sigma_source", "loop_rate", "lam_search", "lam_range", "solves", "decay",
     "radius", "damping", "kmax", "kmax_method", "authority", "radius_scale", "margin_designs",
     "rejected", "rule", "derivative_tau", "accel_tau", "lever", "authority_ratio", "gravity",
+    "tau_effective",
 )  # fmt: skip
 #: Keys of the whole tilt loop in ``[certificate.margins]`` (whole-loop rule).
 _WHOLE_KEYS = ("whole_loop_axes", "whole_loop_phase_margin_deg", "whole_loop_delay_margin")
@@ -371,9 +375,11 @@ def _read_constraints(rd: Reader, con: Any) -> dict[str, Any]:
     for k in ("decay", "radius", "authority", "radius_scale"):
         if k in con:
             out[k] = rd.vector(con[k], f"constraints.{k}", 6)
-    for k in ("damping", "kmax", "derivative_tau", "accel_tau", "lever", "gravity"):
+    for k in ("damping", "kmax", "derivative_tau", "accel_tau", "gravity", "tau_effective"):
         if k in con:
             out[k] = rd.number(con[k], f"constraints.{k}", positive=True)
+    if "lever" in con:  # O above the centre of mass: either sign
+        out["lever"] = rd.number(con["lever"], "constraints.lever")
     if "rule" in con:
         out["rule"] = rd.string(con["rule"], "constraints.rule", (WHOLE_RULE,))
     if "authority_ratio" in con:
@@ -382,23 +388,28 @@ def _read_constraints(rd: Reader, con: Any) -> dict[str, Any]:
 
 
 def _read_whole_loop(rd: Reader, cert: Any, g: Gains) -> Margins | None:
-    """The whole tilt loop's margins of a whole-loop rule design, computed
-    again from K and the stored tilt parameters, must equal the stored ones
-    (relative MARGINS_RTOL) and meet the requirement."""
+    """The whole tilt loop's margins of a lagged default design or a
+    whole-loop rule design, computed again from K and the stored tilt
+    parameters, must equal the stored ones (relative MARGINS_RTOL) and meet
+    the requirement."""
     from .wholerule import check_whole_loop
 
     f = "certificate.margins"
     mt = cert["margins"]
     have = [k for k in _WHOLE_KEYS if k in mt]
-    if g.constraints.get("rule") != WHOLE_RULE:
+    rule = g.constraints.get("rule") == WHOLE_RULE
+    if not rule and "tau_effective" not in g.constraints:
         if have:
-            raise rd.fail(f"{f}.{have[0]}", f"only a design of rule {WHOLE_RULE!r} has it")
+            raise rd.fail(
+                f"{f}.{have[0]}",
+                f"only a lagged design (constraints.tau_effective) or rule {WHOLE_RULE!r} has it",
+            )
         return None
     missing = [k for k in _WHOLE_KEYS if k not in mt]
     need = ("derivative_tau", "accel_tau", "lever", "authority_ratio", "gravity")
     missing += [f"constraints.{k}" for k in need if k not in g.constraints]
     if missing:
-        raise rd.fail(f, f"rule {WHOLE_RULE!r}: missing {', '.join(missing)}")
+        raise rd.fail(f, f"the whole tilt loop: missing {', '.join(missing)}")
     try:
         wl = check_whole_loop(g, f)
     except SynthesisError as e:

@@ -363,9 +363,15 @@ def synthesize(
                 for a, m in cascade_margins(g.K, req.tau_rotor, dt, delay_steps).items()
                 if not m.meets(req.phase_deg, req.delay_s)
             }
-        if not bad and not casc and mg is not None:
+        wl: Margins | None = None
+        wbad: list[str] = []
+        if lagged and not bad and not casc and mg is not None:
+            wl, wbad = _default_whole_loop(model, g.K, req, dt, delay_steps)
+        if not bad and not casc and not wbad and mg is not None:
             g.margins = mg
             g.margin_requirement = req
+            if wl is not None:
+                _store_whole_loop(g, model, wl)
             if it:
                 g.constraints["radius_scale"] = list(scale)
             g.constraints["margin_designs"] = it + 1
@@ -375,6 +381,10 @@ def synthesize(
             f"at tau_rotor = {1e3 * req.tau_rotor:g} ms ({req.source}), {delay_steps} step(s) "
             f"of delay at dt = {1e3 * dt:g} ms: " + _missing_text(mg, bad, req)
         )
+        if wbad:
+            last += "; the whole tilt loop of the default controller: " + _missing_text(
+                wl, wbad, req
+            )
         if casc:
             last += "; through the attitude loop: " + "; ".join(
                 f"{a}: phase margin {m.phase_margin:.2f}°, delay margin "
@@ -392,6 +402,8 @@ def synthesize(
             bad = [a for a in bad if a not in ("x", "y", "z")]
             casc = {}
         factor = {a: SHRINK_RANGE[0] if mg is None else _shrink(mg[a], req, T) for a in bad}
+        for a in wbad:  # the whole tilt loop: narrow that attitude disc
+            factor[a] = SHRINK_RANGE[0] if wl is None else _shrink(wl[a], req, T)
         for name in casc:
             r, cp, cv, ra, cap, cav = CASCADE[name]
             f = cascade_scale(
@@ -419,6 +431,39 @@ def synthesize(
         f"margins: not met after {MARGIN_ITERATIONS} designs {last}",
         axes=bad,
     )
+
+
+def _default_whole_loop(
+    model: Model, K: Any, req: MarginRequirement, dt: float, delay_steps: int
+) -> tuple[Margins | None, list[str]]:
+    """Roll and pitch margins of the whole tilt loop of the default
+    controller on a lagged model (:func:`.wholeloop.controller_whole_loop`:
+    its inertia rule and effective rotor lag; docs/synthesis.md#whole-loop)
+    and the axes that miss ``req`` (a required margin of the default design)."""
+    from .wholeloop import controller_whole_loop
+
+    try:
+        wl = controller_whole_loop(model, K, req.tau_rotor, dt, delay_steps)
+    except MarginsError as e:
+        return None, list(e.axes) or ["roll", "pitch"]
+    return wl, list(wl.missing(req.phase_deg, req.delay_s))
+
+
+def _store_whole_loop(g: Gains, model: Model, wl: Margins) -> None:
+    """Keep the whole tilt loop's margins and what recomputes them (the
+    lever, the authority of the controller's rule, its filters and effective
+    rotor lag) in the design, for the gains file."""
+    from .wholeloop import controller_tilt, tilt_parameters
+
+    c = controller_tilt(model, g.K)
+    par = tilt_parameters(model, whole_inertia=c["whole_inertia"])
+    g.whole_loop = wl
+    g.constraints["lever"] = par["roll"][0]
+    g.constraints["authority_ratio"] = [par["roll"][1], par["pitch"][1]]
+    g.constraints["gravity"] = float(model.gravity)
+    g.constraints["derivative_tau"] = c["derivative_tau"]
+    g.constraints["accel_tau"] = c["accel_tau"]
+    g.constraints["tau_effective"] = wl.tau_rotor
 
 
 def _whole_loop(

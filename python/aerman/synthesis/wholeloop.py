@@ -9,17 +9,23 @@ the way the core runs it, linearised at hover with the arm still at ``q``
 (docs/reality.md#delay-margin):
 
 - plant about O (Σ_B, small angles, roll; pitch is the same loop with
-  ``x → −x``): ``φ̈ = b u`` with ``b = I_b / I_C`` (the core's
-  feedback linearisation multiplies ν2 by the UAV's ``I_b`` only; ``I_C`` is
-  the whole vehicle's inertia about its centre of mass), ``ÿ_O = g φ + h φ̈``
-  (O sits ``h = r_oc,z`` above that centre: the lever of the tilt);
+  ``x → −x``): ``φ̈ = b u`` with the authority ``b`` of the controller's
+  inertia rule (``options["whole_inertia"]``,
+  docs/derivations.md#whole-inertia): 1 when eq28 multiplies ν2 by the whole
+  vehicle's inertia ``I_C`` about its centre of mass (the default when the
+  rotors lag), ``I_b / I_C`` when by the UAV's ``I_b`` only;
+  ``ÿ_O = g φ + h φ̈`` (O sits ``h = r_oc,z`` above that centre: the lever
+  of the tilt);
 - the controller: ``ν1 = k_p y + k_d ẏ`` (K's rows of x, y), the desired
   tilt ``φ_d = ν1 / g`` (eq24), its rate from ``ν̇1 = k_p ẏ + k_d v̇`` with
   ``v̇`` the estimated acceleration through the low-pass ``accel_tau``, its
   acceleration by the filtered difference ``derivative_tau`` (the core's
   ``ReferenceFilters``), and ``u = k_a (φ − φ_d) + k_da (φ̇ − φ̇_d) + φ̈_d``;
 - the rotor lag, the hold and the computation delay of
-  :func:`.margins.loop_margins`, the loop broken at the roll (pitch) torque
+  :func:`.margins.loop_margins`, the lag being the effective one of the
+  controller (``options["rotor_time_constant_effective"]``: the rotor lead's
+  ``rotor_lead_tau`` when it is on, exact when truth = model,
+  docs/derivations.md#lead), the loop broken at the roll (pitch) torque
   input, which is also the only input of that lateral axis: its delay
   margin is the delay of every measurement of the axis the loop tolerates.
 
@@ -86,10 +92,13 @@ def tilt_loop(
     return A, B, K[None, :]
 
 
-def tilt_parameters(model: Model, q: Any = None) -> dict[str, tuple[float, float]]:
+def tilt_parameters(
+    model: Model, q: Any = None, whole_inertia: bool = False
+) -> dict[str, tuple[float, float]]:
     """``(lever h, authority b)`` of roll and pitch at the arm pose ``q``
     (rad; default 0): h the distance of O above the centre of mass along
-    z_b (m), b = I_b / I_C about that axis."""
+    z_b (m), b = I_b / I_C about that axis, or 1 with ``whole_inertia``
+    (eq28 with I_C, docs/derivations.md#whole-inertia)."""
     n = model.n_links
     qv = np.zeros(n) if q is None else np.asarray(q, dtype=float)
     ip = model.inertia_params(qv, np.zeros(n))
@@ -100,7 +109,7 @@ def tilt_parameters(model: Model, q: Any = None) -> dict[str, tuple[float, float
     out = {}
     for name, (*_, k, _sign) in TILT.items():
         i_c = i_o[k, k] - m * (float(r @ r) - r[k] ** 2)
-        out[name] = (float(r[2]), float(i_b[k, k] / i_c))
+        out[name] = (float(r[2]), 1.0 if whole_inertia else float(i_b[k, k] / i_c))
     return out
 
 
@@ -113,14 +122,16 @@ def whole_loop_margins(
     dt: float = 1e-3,
     delay_steps: int = 1,
     q: Any = None,
+    whole_inertia: bool = False,
 ) -> Margins:
     """Margins of roll and pitch (module docs) for the gain ``K`` (6×12) on
-    ``model`` at arm pose ``q``; ``tau_rotor`` defaults to the model's
-    ``rotors.time_constant``.  Raises :class:`.margins.MarginsError` if a
-    loop is unstable."""
+    ``model`` at arm pose ``q``; ``tau_rotor`` (the actuator lag seen by the
+    loop, s) defaults to the model's ``rotors.time_constant``;
+    ``whole_inertia``: the authority rule (:func:`tilt_parameters`).  Raises
+    :class:`.margins.MarginsError` if a loop is unstable."""
     if tau_rotor is None:
         tau_rotor = model.rotors.time_constant
-    par = tilt_parameters(model, q)
+    par = tilt_parameters(model, q, whole_inertia)
     return _margins(K, par, model.gravity, derivative_tau, accel_tau, tau_rotor, dt, delay_steps)
 
 
@@ -178,25 +189,47 @@ def _margins(
     )
 
 
+def controller_tilt(model: Model, K: Any, **options: Any) -> dict[str, Any]:
+    """What the whole tilt loop needs of the core controller built on
+    ``model`` with ``options`` (every option left out: its defaults for the
+    model; one source): ``derivative_tau``, ``accel_tau`` (s),
+    ``whole_inertia`` (the authority rule) and ``tau_effective`` (s, the
+    lag the delivered rotor speeds follow the allocated ones with)."""
+    from .. import _core
+
+    opts = _core.Controller(model, np.asarray(K, dtype=float), **options).options
+    return {
+        "derivative_tau": float(opts["derivative_tau"]),
+        "accel_tau": float(opts["accel_tau"]),
+        "whole_inertia": bool(opts["whole_inertia"]),
+        "tau_effective": float(opts["rotor_time_constant_effective"]),
+    }
+
+
 def controller_whole_loop(
     model: Model,
     K: Any,
     tau_rotor: float | None = None,
     dt: float = 1e-3,
     delay_steps: int = 1,
+    **options: Any,
 ) -> Margins:
-    """:func:`whole_loop_margins` with the core controller's default
-    ``derivative_tau`` and ``accel_tau`` (read from a controller built with
-    every option left out: one source)."""
-    from .. import _core
-
-    opts = _core.Controller(model, np.asarray(K, dtype=float)).options
+    """:func:`whole_loop_margins` of the core controller as built
+    (:func:`controller_tilt`: its filters, its inertia rule, its effective
+    rotor lag) on ``model`` with rotors of ``tau_rotor`` (s; default the
+    model's own; truth = model, so a lead is exact)."""
+    if tau_rotor is not None and tau_rotor != model.rotors.time_constant:
+        data = model.to_dict()
+        data["rotors"]["time_constant"] = float(tau_rotor)
+        model = type(model)(data)
+    c = controller_tilt(model, K, **options)
     return whole_loop_margins(
         model,
         K,
-        float(opts["derivative_tau"]),
-        float(opts["accel_tau"]),
-        tau_rotor,
+        c["derivative_tau"],
+        c["accel_tau"],
+        c["tau_effective"],
         dt,
         delay_steps,
+        whole_inertia=c["whole_inertia"],
     )

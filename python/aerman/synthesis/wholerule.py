@@ -25,7 +25,7 @@ from .plant import Eq30
 from .regions import default_regions
 from .requirement import NOMINAL, MarginRequirement
 from .result import WHOLE_RULE as RULE
-from .wholeloop import tilt_parameters, whole_loop_from, whole_loop_margins
+from .wholeloop import controller_tilt, controller_whole_loop, tilt_parameters, whole_loop_from
 
 if TYPE_CHECKING:
     from ..model import Model
@@ -72,7 +72,9 @@ def whole_loop_design(
             try:
                 g = design(rad, WHOLE_LOOP_DAMPING)
                 mg = loop_margins(sysm.A, sysm.B, g.K, dt, req.tau_rotor, delay_steps)
-                wl = whole_loop_margins(model, g.K, td, ta, req.tau_rotor, dt, delay_steps)
+                wl = controller_whole_loop(
+                    model, g.K, req.tau_rotor, dt, delay_steps, derivative_tau=td, accel_tau=ta
+                )
             except SynthesisError:
                 continue
             ok30 = not mg.missing(req.phase_deg, req.delay_s)
@@ -93,7 +95,8 @@ def whole_loop_design(
             axes=["roll", "pitch"],
         )
     g, mg, wl, sa, sp = best
-    par = tilt_parameters(model)
+    whole = controller_tilt(model, g.K, derivative_tau=td, accel_tau=ta)["whole_inertia"]
+    par = tilt_parameters(model, whole_inertia=whole)
     g.margins = mg
     g.margin_requirement = req
     g.whole_loop = wl
@@ -105,6 +108,7 @@ def whole_loop_design(
     g.constraints["lever"] = par["roll"][0]
     g.constraints["authority_ratio"] = [par["roll"][1], par["pitch"][1]]
     g.constraints["gravity"] = float(model.gravity)
+    g.constraints["tau_effective"] = wl.tau_rotor
     g.solve_time = time.perf_counter() - t0
     return g
 
@@ -124,7 +128,7 @@ def check_whole_loop(g: Gains, field: str) -> Margins:
             (ratio[0], ratio[1]),
             float(c["derivative_tau"]),
             float(c["accel_tau"]),
-            req.tau_rotor,
+            float(c.get("tau_effective", req.tau_rotor)),
             1.0 / g.loop_rate,
             g.margins.delay_steps if g.margins is not None else 1,
             float(c["gravity"]),
