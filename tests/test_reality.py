@@ -167,7 +167,9 @@ def _authority(model: Model, K: Any, tau_fit: float, **options: Any) -> list[tup
     lagged = np.zeros(2)
     for k in range(n):
         w = ctrl.step(**state.controller_inputs(), setpoint_position=np.zeros(3), setpoint_yaw=0.0)
-        lagged = ctrl.last.nu2[:2] + (lagged - ctrl.last.nu2[:2]) * decay
+        last = ctrl.last
+        assert last is not None
+        lagged = last.nu2[:2] + (lagged - last.nu2[:2]) * decay
         nu[k] = lagged
         state = plant.step(w)
         acc[k] = state.truth.body_rate_dot[:2]
@@ -197,39 +199,31 @@ def test_whole_inertia_restores_the_authority(paper_model: Model, gains50: Any) 
 
 
 def test_whole_controller_delay_margin(paper_model: Model, monkeypatch: pytest.MonkeyPatch) -> None:
-    """docs/reality.md#delay-margin. The certificate's eq30 loop gives roll
-    72.6 ms for the 50 ms design; the whole controller is lost well below it
-    (off, still arm, 65 ms = ⌊0.9 ×⌋: lost at 5.8 s). The tilt loop with the
-    horizontal loop, the arm and the reference filters closed
-    (``whole_loop_margins``) gives 45.8 ms, and that is the whole
-    controller's: with the arm still, released 20 mrad off, compensation off,
-    ⌊0.9 ×⌋ = 41 ms decays (max |roll| 25.6 mrad over 0.5-2.5 s, 2.1 mrad
-    over the last 2 s; asserted below half) and ⌈1.1 ×⌉ = 51 ms grows
-    (33.0 → 85.1 mrad). The default (exact, without the ω̇_b terms, the model
-    lagging) decays at 41 ms (25.8 → 0.6 mrad) and flies the moving-arm hover
-    with it (max |e_p| 31.9 mm, asserted < 64 mm); the paper's ω̇_b terms
-    grow already at 10 ms (52 → 643 mrad)."""
-    from aerman import _core
-    from aerman.synthesis.wholeloop import whole_loop_margins
-
+    """docs/reality.md#delay-margin. The 50 ms design, the controller as built
+    by default (eq28 with the whole vehicle's inertia, the 20 ms rotor lead):
+    the whole tilt loop of the synthesis gives D = 71.6 ms (stored in the
+    design; eq30's roll 72.6 ms). With the arm still, released 20 mrad off,
+    ⌊0.9 D⌋ = 64 ms of extra latency decays (exact: max |roll| 6.5 mrad over
+    0.5-2.5 s, 0.12 mrad over the last 2 s; off 8.4 → 0.12; asserted below
+    half) and ⌈1.1 D⌉ = 79 ms grows (exact 18.5 → 51.9 mrad, off lost). The
+    moving-arm hover (exact) flies at 64 ms (max |e_p| 13.3 mm,
+    asserted < 2×). The paper's ω̇_b terms without the lead still grow at
+    10 ms (the loop they close through a late ω̇_b estimate)."""
     model = R.nominal_model(paper_model, 0.05)
     g = aerman.synthesize(model)
-    assert g.margins is not None
+    assert g.margins is not None and g.whole_loop is not None
     assert min(a.delay_margin for a in g.margins.axes) == pytest.approx(0.0726, rel=0.01)
-    first, last = _still_arm(model, g.K, 65, compensate=False)
-    assert last == math.inf, (first, last)
-    opts = _core.Controller(model, g).options  # the core's filter time constants
-    dm = whole_loop_margins(model, g.K, opts["derivative_tau"], opts["accel_tau"])
-    d = min(a.delay_margin for a in dm.axes)
-    assert d == pytest.approx(0.0458, rel=0.01)
+    d = min(a.delay_margin for a in g.whole_loop.axes)
+    assert d == pytest.approx(0.0716, rel=0.01)
     stable, unstable = math.floor(0.9 * d / R.DT), math.ceil(1.1 * d / R.DT)
-    first, last = _still_arm(model, g.K, stable, compensate=False)
-    assert last < 0.5 * first, (first, last)
-    first, last = _still_arm(model, g.K, unstable, compensate=False)
-    assert last > first, (first, last)
-    first, last = _still_arm(model, g.K, stable)
-    assert last < 0.5 * first, (first, last)
-    first, last = _still_arm(model, g.K, 10, compensate_angular_acceleration=True)
+    for opts in ({"compensate": False}, {}):
+        first, last = _still_arm(model, g.K, stable, **opts)
+        assert last < 0.5 * first, (opts, first, last)
+        first, last = _still_arm(model, g.K, unstable, **opts)
+        assert last > first, (opts, first, last)
+    first, last = _still_arm(
+        model, g.K, 10, compensate_angular_acceleration=True, rotor_lead_tau=0.0
+    )
     assert last > first, (first, last)
     s = _clean_flight(paper_model, g.K, monkeypatch, stable, "exact", 10.0)
-    assert s["airborne"] and s["max_abs_position"] < 0.064, s
+    assert s["airborne"] and s["max_abs_position"] < 0.027, s

@@ -216,13 +216,19 @@ def controller_whole_loop(
 ) -> Margins:
     """:func:`whole_loop_margins` of the core controller as built
     (:func:`controller_tilt`: its filters, its inertia rule, its effective
-    rotor lag) on ``model`` with rotors of ``tau_rotor`` (s; default the
-    model's own; truth = model, so a lead is exact)."""
-    if tau_rotor is not None and tau_rotor != model.rotors.time_constant:
+    rotor lag) for rotors of ``tau_rotor`` (s; default the model's own).  A
+    model without a lag keeps its controller (no lead) and the loop sees
+    ``tau_rotor``; a lagged model is taken with ``rotors.time_constant =
+    tau_rotor`` (the controller built for those rotors: truth = model, so
+    its lead is exact)."""
+    tau_model = model.rotors.time_constant
+    if tau_rotor is not None and tau_rotor != tau_model and tau_model > 0.0:
         data = model.to_dict()
         data["rotors"]["time_constant"] = float(tau_rotor)
         model = type(model)(data)
     c = controller_tilt(model, K, **options)
+    if tau_rotor is not None and tau_model == 0.0:
+        c["tau_effective"] = float(tau_rotor)
     return whole_loop_margins(
         model,
         K,
