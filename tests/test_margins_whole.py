@@ -35,9 +35,14 @@ def lagged() -> tuple[Any, Any, dict[str, Any]]:
     return model, gains, _core.Controller(model, gains).options
 
 
-def _scipy_margins(A: Any, B: Any, K: Any, tau: float) -> dict[str, float]:
+def _scipy_margins(
+    A: Any, B: Any, K: Any, tau: float, lead: tuple[float, float] | None = None
+) -> dict[str, float]:
     """The loop with the lag, ZOH (scipy cont2discrete) and one sample of
-    delay, swept here on a fine grid; crossings by linear interpolation."""
+    delay, swept here on a fine grid; crossings by linear interpolation.
+    ``lead = (τ_m, τ_L)``: in series, the rotor lead as its transfer function
+    written out here, ``c/u = G / (1 − (1 − G) L_m(z))`` with the internal
+    model ``L_m = (1 − a_m) z⁻¹ / (1 − a_m z⁻¹)`` (docs/derivations.md#lead)."""
     n = A.shape[0]
     Ac = np.block([[A, B], [np.zeros((1, n)), -np.ones((1, 1)) / tau]])
     Bc = np.vstack([np.zeros((n, 1)), np.ones((1, 1)) / tau])
@@ -51,6 +56,11 @@ def _scipy_margins(A: Any, B: Any, K: Any, tau: float) -> dict[str, float]:
             for zc in np.array_split(z, 50)
         ]
     )
+    if lead is not None:
+        a_m, a_l = math.exp(-DT / lead[0]), math.exp(-DT / lead[1])
+        gain = (1 - a_l) / (1 - a_m)
+        zi = 1 / z
+        H = H * gain / (1 - (1 - gain) * (1 - a_m) * zi / (1 - a_m * zi))
     lm = np.log(np.abs(H))
     ks = np.flatnonzero(np.sign(lm[:-1]) != np.sign(lm[1:]))
     pms, dms = [], []
@@ -259,3 +269,34 @@ def test_fast_rotors_narrow_the_attitude_for_the_whole_loop() -> None:
     assert not g.margins.missing(45.0, 0.010)
     assert g.constraints["tau_effective"] == 0.01
     assert g.constraints["radius_scale"][3] < 1.0
+
+
+def test_a_slower_truth_than_the_model_through_the_lead(lagged: Any) -> None:
+    """mismatch_whole_loop: the lead, its internal rotor model (50 ms) and the
+    true lag as states of their own. Truth = model: the effective 20 ms lag
+    of controller_whole_loop to 1e-4 (measured 3.5e-5: the lead is exact at
+    the samples, the hold's intra-step shape differs). Truth 80 ms (the
+    reality experiment's mismatch case): agrees to 1 % with the sweep with
+    the lead's transfer function; measured roll 34.1° / 52.8 ms (the lead
+    over-drives slower rotors: 45° holds up to a 60 ms truth, 45.0°)."""
+    from aerman.synthesis.wholeloop import mismatch_whole_loop
+
+    model, gains, opts = lagged
+    same = mismatch_whole_loop(model, gains.K, 0.05)
+    for a, b in zip(same.axes, controller_whole_loop(model, gains.K).axes, strict=True):
+        assert a.phase_margin == pytest.approx(b.phase_margin, rel=1e-4)
+        assert a.delay_margin == pytest.approx(b.delay_margin, rel=1e-4)
+    slow = mismatch_whole_loop(model, gains.K, 0.08)
+    K = np.asarray(gains.K)
+    par = tilt_parameters(model, whole_inertia=True)
+    td, ta = opts["derivative_tau"], opts["accel_tau"]
+    for name, (r, cp, cv, ra, ca, cav, *_) in TILT.items():
+        A, B, Kl = tilt_loop(
+            (K[r, cp], K[r, cv]), (K[ra, ca], K[ra, cav]), model.gravity, *par[name], td, ta
+        )
+        ref = _scipy_margins(A, B, Kl, 0.08, lead=(0.05, 0.02))
+        assert slow[name].phase_margin == pytest.approx(ref["pm"], rel=0.01)
+        assert slow[name].delay_margin == pytest.approx(ref["dm"], rel=0.01)
+    assert slow["roll"].phase_margin == pytest.approx(34.1, abs=0.2)
+    assert slow["roll"].delay_margin == pytest.approx(0.0528, rel=0.01)
+    assert slow.tau_rotor == 0.08

@@ -259,11 +259,19 @@ def sampled_loop(
     dt: float,
     tau_rotor: float = 0.0,
     delay_steps: int = 1,
+    lead: tuple[float, float] | None = None,
 ) -> SampledLoop:
     """The sampled loop of ``ẋ = A x + B ν``, ``τ ν̇ = u_held − ν`` (or
     ``ν = u_held`` for τ = 0), ``u_k = K x_{k − delay_steps}``, zero-order hold
     at ``dt`` (s).  The hold is applied to the lag and the plant together, so
-    the discretisation is exact for this linear model."""
+    the discretisation is exact for this linear model.
+
+    ``lead = (τ_m, τ_L)``: the controller's rotor lead on its own rotor model
+    of time constant τ_m (docs/derivations.md#lead) between the delayed
+    command ``u`` and the hold: ``c = ŵ + G (u − ŵ)``,
+    ``ŵ⁺ = a_m ŵ + (1 − a_m) c``, ``G = (1 − a_L) / (1 − a_m)``,
+    ``a = e^{−dt/τ}``; the plant's lag is ``tau_rotor`` (the truth, which
+    may differ from τ_m).  Ignored unless ``0 < τ_L < τ_m``."""
     A = np.asarray(A, dtype=float)
     B = np.asarray(B, dtype=float)
     K = np.asarray(K, dtype=float)
@@ -281,6 +289,17 @@ def sampled_loop(
         chans += list(range(m))
     else:
         Phi_p, Gamma_p = zoh(A, B, float(dt))
+    if lead is not None and 0.0 < lead[1] < lead[0]:
+        a_m, a_l = math.exp(-dt / lead[0]), math.exp(-dt / lead[1])
+        gain = (1.0 - a_l) / (1.0 - a_m)
+        npl0 = Phi_p.shape[0]
+        Phi_l = np.zeros((npl0 + m, npl0 + m))
+        Phi_l[:npl0, :npl0] = Phi_p
+        Phi_l[:npl0, npl0:] = Gamma_p * (1.0 - gain)
+        Phi_l[npl0:, npl0:] = np.eye(m) * a_l  # a_m + (1 − a_m)(1 − G)
+        Gamma_l = np.vstack([Gamma_p * gain, np.eye(m) * (1.0 - a_m) * gain])
+        Phi_p, Gamma_p = Phi_l, Gamma_l
+        chans += list(range(m))
     npl = Phi_p.shape[0]
     N = npl + delay_steps * m
     Phi = np.zeros((N, N))
@@ -468,6 +487,7 @@ def loop_margins(
     tau_rotor: float = 0.0,
     delay_steps: int = 1,
     names: Sequence[str] | None = None,
+    lead: tuple[float, float] | None = None,
 ) -> Margins:
     """Per-axis margins of ``ẋ = A x + B ν`` under ``u_k = K x_k`` sampled at
     ``dt`` (s), applied ``delay_steps`` samples later through a zero-order
@@ -477,8 +497,9 @@ def loop_margins(
     ``K`` uses the sign of eq30 (``u = K x``, negative feedback built in).
     ``names`` label the inputs (default: x, y, z, roll, pitch, yaw for six).
     Raises :class:`MarginsError` if the sampled closed loop is not stable.
+    ``lead``: the controller's rotor lead (:func:`sampled_loop`).
     """
-    loop = sampled_loop(A, B, K, dt, tau_rotor, delay_steps)
+    loop = sampled_loop(A, B, K, dt, tau_rotor, delay_steps, lead)
     m = loop.Gamma.shape[1]
     if names is None:
         names = AXES if m == len(AXES) else tuple(f"u{i}" for i in range(m))

@@ -365,7 +365,9 @@ def synthesize(
             }
         wl: Margins | None = None
         wbad: list[str] = []
-        if lagged and not bad and not casc and mg is not None:
+        # the controller of a model that declares its lag (whole inertia, the
+        # lead): its whole tilt loop is required too (docs/synthesis.md#whole-loop)
+        if lagged and model.rotors.time_constant > 0 and not bad and not casc and mg is not None:
             wl, wbad = _default_whole_loop(model, g.K, req, dt, delay_steps)
         if not bad and not casc and not wbad and mg is not None:
             g.margins = mg

@@ -162,6 +162,7 @@ def _margins(
     tau_rotor: float,
     dt: float,
     delay_steps: int,
+    lead: tuple[float, float] | None = None,
 ) -> Margins:
     Kf = np.asarray(K, dtype=float)
     axes = []
@@ -177,7 +178,7 @@ def _margins(
             derivative_tau,
             accel_tau,
         )
-        mg = loop_margins(A, B, Kl, dt, tau_rotor, delay_steps, names=[name])
+        mg = loop_margins(A, B, Kl, dt, tau_rotor, delay_steps, names=[name], lead=lead)
         axes.append(mg.axes[0])
         spectral = max(spectral, mg.spectral_radius)
     return Margins(
@@ -193,8 +194,9 @@ def controller_tilt(model: Model, K: Any, **options: Any) -> dict[str, Any]:
     """What the whole tilt loop needs of the core controller built on
     ``model`` with ``options`` (every option left out: its defaults for the
     model; one source): ``derivative_tau``, ``accel_tau`` (s),
-    ``whole_inertia`` (the authority rule) and ``tau_effective`` (s, the
-    lag the delivered rotor speeds follow the allocated ones with)."""
+    ``whole_inertia`` (the authority rule), ``tau_effective`` (s, the
+    lag the delivered rotor speeds follow the allocated ones with) and
+    ``rotor_lead_tau`` (s, 0 = no lead)."""
     from .. import _core
 
     opts = _core.Controller(model, np.asarray(K, dtype=float), **options).options
@@ -203,6 +205,7 @@ def controller_tilt(model: Model, K: Any, **options: Any) -> dict[str, Any]:
         "accel_tau": float(opts["accel_tau"]),
         "whole_inertia": bool(opts["whole_inertia"]),
         "tau_effective": float(opts["rotor_time_constant_effective"]),
+        "rotor_lead_tau": float(opts["rotor_lead_tau"]),
     }
 
 
@@ -238,4 +241,27 @@ def controller_whole_loop(
         dt,
         delay_steps,
         whole_inertia=c["whole_inertia"],
+    )
+
+
+def mismatch_whole_loop(
+    model: Model,
+    K: Any,
+    tau_truth: float,
+    dt: float = 1e-3,
+    delay_steps: int = 1,
+    **options: Any,
+) -> Margins:
+    """The whole tilt loop of the controller built on ``model`` (its filters,
+    inertia rule and rotor lead on its own rotor model of
+    ``rotors.time_constant``) flying rotors of ``tau_truth`` (s): the lead,
+    its internal model and the true lag as separate states
+    (:func:`.margins.sampled_loop` ``lead``), so truth ≠ model is evaluated;
+    with truth = model it equals :func:`controller_whole_loop` (the lead is
+    exact).  ``Margins.tau_rotor`` is the truth's."""
+    c = controller_tilt(model, K, **options)
+    par = tilt_parameters(model, None, c["whole_inertia"])
+    lead = (float(model.rotors.time_constant), c["rotor_lead_tau"])
+    return _margins(
+        K, par, model.gravity, c["derivative_tau"], c["accel_tau"], tau_truth, dt, delay_steps, lead
     )
