@@ -204,9 +204,15 @@ fn set_payload_uses_the_with_payload_model() {
 
 /// The paper platform with rotors of time constant `tau` (s).
 fn lagged(tau: Real) -> Model {
+    slewed(tau, Real::INFINITY)
+}
+
+/// ... and a slew limit `slew` (rad/s²).
+fn slewed(tau: Real, slew: Real) -> Model {
     let m = paper();
     let rotors = crate::RotorParams {
         time_constant: tau,
+        slew_rate: slew,
         ..*m.rotors()
     };
     Model::new(
@@ -273,13 +279,16 @@ fn eq28_uses_the_whole_inertia_without_the_angular_acceleration_terms() {
 }
 
 /// docs/derivations.md#lead: with the model's default lead (20 ms on
-/// 50 ms rotors) the controller sends `ω_c ≠ ω_d`, and its prediction of
-/// the delivered speeds is the lag of what it sent (`1 − e^{−dt/τ}` written
-/// out here), step for step, while the set point moves (to round-off,
-/// 1e-9 of ~500 rad/s). Without the lead the same steps send other speeds.
+/// 50 ms rotors, and a slew limit of 200 rad/s² that the lead's larger
+/// steps reach) the controller sends `ω_c ≠ ω_d`, and its prediction of
+/// the delivered speeds is the lag and slew limit of what it sent (the
+/// lag's `1 − e^{−dt/τ}` and the clamp written out here), step for step,
+/// while the set point moves (to round-off, 1e-9 of ~500 rad/s). Without
+/// the lead the same steps send other speeds.
 #[test]
 fn the_prediction_lags_what_is_sent() {
-    let m = lagged(0.05);
+    let slew = 200.0;
+    let m = slewed(0.05, slew);
     let k = GainMatrix::from_fn(|r, c| if c == r || c == r + 6 { -2.0 } else { 0.0 });
     let cfg = ControllerConfig::for_model(&m);
     assert_eq!(cfg.rotor_lead_tau, 0.02);
@@ -296,14 +305,17 @@ fn the_prediction_lags_what_is_sent() {
     let a = 1.0 - crate::math::exp(-cfg.dt / 0.05);
     let mut w = *c.hover_speeds();
     let mut differs = false;
+    let mut slewed_steps = 0;
     for i in 0..200 {
         let sp = Setpoint {
-            position_n: Vec3::new(0.02 * (i / 50) as Real, 0.0, 0.0),
+            position_n: Vec3::new(0.1 * (i / 50) as Real, 0.0, 0.0),
             ..Setpoint::default()
         };
         let out = c.step(&hover_measurement(), &sp);
         for (wi, ci) in w.iter_mut().zip(out.rotor_speeds.iter()) {
-            *wi += (ci - *wi) * a;
+            let step = (ci - *wi) * a;
+            slewed_steps += usize::from(step.abs() > slew * cfg.dt);
+            *wi += step.clamp(-slew * cfg.dt, slew * cfg.dt);
         }
         for (p, d) in w.iter().zip(out.delivered_speeds.iter()) {
             assert!((p - d).abs() < crate::tol::scaled(1e-9), "{p} vs {d}");
@@ -311,4 +323,5 @@ fn the_prediction_lags_what_is_sent() {
         differs |= plain.step(&hover_measurement(), &sp).rotor_speeds != out.rotor_speeds;
     }
     assert!(differs);
+    assert!(slewed_steps > 0, "the slew limit was never reached");
 }
