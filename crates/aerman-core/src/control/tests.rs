@@ -202,12 +202,8 @@ fn set_payload_uses_the_with_payload_model() {
     assert!((w.thrust - (m.mass_total() + 0.3) * m.gravity()).abs() < crate::tol::scaled(1e-9));
 }
 
-/// The paper platform with rotors of time constant `tau` (s).
-fn lagged(tau: Real) -> Model {
-    slewed(tau, Real::INFINITY)
-}
-
-/// ... and a slew limit `slew` (rad/s²).
+/// The paper platform with rotors of time constant `tau` (s) and a slew
+/// limit `slew` (rad/s²).
 fn slewed(tau: Real, slew: Real) -> Model {
     let m = paper();
     let rotors = crate::RotorParams {
