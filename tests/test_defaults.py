@@ -77,9 +77,10 @@ def test_with_lagged_rotors_the_default_leaves_out_the_angular_acceleration() ->
 
 def test_the_lag_mismatch_flies_by_default(monkeypatch: Any) -> None:
     """80 ms rotors, model 50 ms, eq21, period 1 (docs/reality.md#tried):
-    with the ω̇_b terms compensated (the paper's form, asked for) the flight
-    is lost at 5.35 s; by default (the model lags: without them) it is
-    airborne (max after 5 s 21.8 mm over 30 s)."""
+    with the ω̇_b terms compensated and no rotor lead (the paper's form,
+    asked for) the flight is lost at 5.35 s; by default (the model lags:
+    without them, eq28 with the whole inertia, the 20 ms lead) it is
+    airborne."""
     from functools import partial
 
     from aerman.experiments import reality as R
@@ -90,8 +91,10 @@ def test_the_lag_mismatch_flies_by_default(monkeypatch: Any) -> None:
     job = R.Job(case, "eq21", 1, 6.5, base.to_dict(), k)
     r = R.fly(job)
     assert r["airborne"]
-    # 21.8 mm after 5 s in the 30 s flight; bound about 2x
-    assert r["max_abs_position_after_5s"] < 0.05
+    # 12.5 mm after 5 s in this 6.5 s flight; bound 2x
+    assert r["max_abs_position_after_5s"] < 0.025
     orig = _core.Controller
-    monkeypatch.setattr(_core, "Controller", partial(orig, compensate_angular_acceleration=True))
-    assert not R.fly(job)["airborne"]  # lost at 5.35 s
+    # the paper's omega_dot_b terms without the rotor lead: lost at 5.35 s
+    paper = partial(orig, compensate_angular_acceleration=True, rotor_lead_tau=0.0)
+    monkeypatch.setattr(_core, "Controller", paper)
+    assert not R.fly(job)["airborne"]
