@@ -194,12 +194,14 @@ def fly(job: Job) -> dict[str, Any]:
 
 
 def baseline_gains(nominal: Any) -> Any:
-    """The published baseline gains for the nominal model (docs/baseline.md):
-    searched in this experiment's default case whenever the model's rotors
-    lag, the lag-free plant's ``tuned`` set at τ = 0."""
+    """The baseline's gains in every case: the published set searched in this
+    experiment's default case (docs/baseline.md, ``realistic``). The
+    lag-free plant's ``tuned`` set is not used at τ = 0: it was searched
+    without the latency and the biases every case here has (it is lost
+    there in 3.2–3.3 s)."""
     from ..baseline import published_gains
 
-    return published_gains(nominal, "auto")
+    return published_gains(nominal, "realistic")
 
 
 def _fly_baseline(job: Job, nominal: Any, truth: Any, noise: Any) -> dict[str, Any]:
