@@ -11,7 +11,7 @@
 //! round-off.
 
 use crate::error::{Input, InputError};
-use crate::model::Model;
+use crate::model::{LinkParams, Model};
 use crate::rotation::{columns, from_columns};
 use crate::validate::check_joint_slice;
 use crate::{math, Mat3, Real, Vec3, MAX_LINKS};
@@ -52,7 +52,7 @@ pub struct ArmKinematics {
     pub inertia_b: [Mat3; MAX_LINKS],
     /// `(α, sin α, cos α)` of each link's last update: `α` is a constant of
     /// the model, so its `sin_cos` is recomputed only when it changes.
-    alpha_sc: [[Real; 3]; MAX_LINKS],
+    alpha_sc: AlphaTrig,
 }
 
 impl Default for ArmKinematics {
@@ -69,7 +69,7 @@ impl Default for ArmKinematics {
             omega_b: [Vec3::zeros(); MAX_LINKS],
             alpha_b: [Vec3::zeros(); MAX_LINKS],
             inertia_b: [Mat3::zeros(); MAX_LINKS],
-            alpha_sc: [[0.0, 0.0, 1.0]; MAX_LINKS],
+            alpha_sc: ALPHA_TRIG_NONE,
         }
     }
 }
@@ -120,6 +120,156 @@ fn rotate_inertia(r: &[Vec3; 3], i: &Mat3) -> Mat3 {
     Mat3::new(e(&x, &x), xy, xz, xy, e(&y, &y), yz, xz, yz, e(&z, &z))
 }
 
+/// One link's kinematic quantities (Σ_B), as [`Chain`] yields them: the
+/// link's entries of [`ArmKinematics`].
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct LinkFrame {
+    /// Columns of `^B R_j`.
+    pub(crate) rot: [Vec3; 3],
+    /// `^B z_{j-1}`, the joint axis (unit).
+    pub(crate) axis: Vec3,
+    /// `^B o_{j-1}`, a point on the axis, m.
+    pub(crate) axis_point: Vec3,
+    /// `^B o_j`, m.
+    pub(crate) origin: Vec3,
+    /// `^B p_cj`, m.
+    pub(crate) p_c: Vec3,
+    /// `^B v_cj`, m/s.
+    pub(crate) v_c: Vec3,
+    /// `^B a_cj`, m/s².
+    pub(crate) a_c: Vec3,
+    /// `^B ω_j`, rad/s.
+    pub(crate) omega: Vec3,
+    /// `^B ω̇_j`, rad/s².
+    pub(crate) alpha: Vec3,
+    /// `^B R_j I_j ^B R_jᵀ`, kg m², exactly symmetric.
+    pub(crate) inertia: Mat3,
+}
+
+/// `(α, sin α, cos α)` of each link at its last walk: `α` is a constant of
+/// the model, so its `sin_cos` is recomputed only when it changes.
+pub(crate) type AlphaTrig = [[Real; 3]; MAX_LINKS];
+
+/// The default [`AlphaTrig`] (no link seen yet).
+pub(crate) const ALPHA_TRIG_NONE: AlphaTrig = [[0.0, 0.0, 1.0]; MAX_LINKS];
+
+/// The arm's forward kinematics walked link by link (the one source of the
+/// chain: [`ArmKinematics::update`] stores its frames, the estimator folds
+/// them into the inertia parameters without storing them,
+/// `InertiaParams::from_joints`). Yields each link with its [`LinkFrame`].
+pub(crate) struct Chain<'a> {
+    links: core::iter::Zip<core::slice::Iter<'a, LinkParams>, core::slice::IterMut<'a, [Real; 3]>>,
+    q: &'a [Real],
+    qd: &'a [Real],
+    qdd: Option<&'a [Real]>,
+    j: usize,
+    /// Columns of `^B R_{j-1}`; the third is `z_{j-1}`.
+    r: [Vec3; 3],
+    org: Vec3,
+    w: Vec3,
+    wd: Vec3,
+    v_o: Vec3,
+    a_o: Vec3,
+}
+
+impl<'a> Chain<'a> {
+    /// Check the joint vectors (as [`ArmKinematics::update`]) and start at
+    /// the base pose; `alpha_sc` is the caller's cache of the links' `α`.
+    #[inline(always)]
+    pub(crate) fn new(
+        model: &'a Model,
+        q: &'a [Real],
+        qd: &'a [Real],
+        qdd: Option<&'a [Real]>,
+        alpha_sc: &'a mut AlphaTrig,
+    ) -> Result<Self, InputError> {
+        check_joint_slice(model, Input::Q, q)?;
+        check_joint_slice(model, Input::Qd, qd)?;
+        if let Some(a) = qdd {
+            check_joint_slice(model, Input::Qdd, a)?;
+        }
+        Ok(Self {
+            links: model.links().iter().zip(alpha_sc.iter_mut()),
+            q,
+            qd,
+            qdd,
+            j: 0,
+            r: columns(model.base_rotation_b()),
+            org: *model.base_position_b(),
+            w: Vec3::zeros(),
+            wd: Vec3::zeros(),
+            v_o: Vec3::zeros(),
+            a_o: Vec3::zeros(),
+        })
+    }
+}
+
+impl<'a> Iterator for Chain<'a> {
+    type Item = (&'a LinkParams, LinkFrame);
+
+    #[inline(always)]
+    fn next(&mut self) -> Option<Self::Item> {
+        let (link, alpha_sc) = self.links.next()?;
+        let j = self.j;
+        self.j += 1;
+        let qj = self.q.get(j).copied().unwrap_or(0.0);
+        let qdj = self.qd.get(j).copied().unwrap_or(0.0);
+        let qddj = self.qdd.and_then(|a| a.get(j).copied()).unwrap_or(0.0);
+        let [mut r0, mut r1, mut z] = self.r;
+        let (mut org, w, wd) = (self.org, self.w, self.wd);
+        let (mut v_o, mut a_o) = (self.v_o, self.a_o);
+        if let Some(p) = &link.placement {
+            let mut frame = [r0, r1, z, org, v_o, a_o];
+            place(&mut frame, p, &w, &wd);
+            [r0, r1, z, org, v_o, a_o] = frame;
+        }
+        // Joint j rotates link j about z_{j-1} through o_{j-1}.
+        let w_new = w + z * qdj;
+        let wd_new = wd + z * qddj + w.cross(&z) * qdj;
+        let (st, ct) = math::sin_cos(qj + link.theta_offset);
+        if alpha_sc[0].to_bits() != link.alpha.to_bits() {
+            let (sa, ca) = math::sin_cos(link.alpha);
+            *alpha_sc = [link.alpha, sa, ca];
+        }
+        let [_, sa, ca] = *alpha_sc;
+        // ^B R_j = ^B R_{j-1} Rz(θ) Rx(α): the two elementary rotations
+        // of the columns. The DH translation ^B R_{j-1} (a cθ, a sθ, d)
+        // is a x_j + d z_{j-1}.
+        let rc0 = r0 * ct + r1 * st;
+        let u = r1 * ct - r0 * st;
+        let rc1 = u * ca + z * sa;
+        let rc2 = z * ca - u * sa;
+        let delta = rc0 * link.a + z * link.d;
+        let org_new = org + delta;
+        let w_delta = w_new.cross(&delta);
+        let v_o_new = v_o + w_delta;
+        let a_o_new = a_o + wd_new.cross(&delta) + w_new.cross(&w_delta);
+        let c = &link.com_j;
+        let rho = rc0 * c.x + rc1 * c.y + rc2 * c.z;
+        let w_rho = w_new.cross(&rho);
+        let rot = [rc0, rc1, rc2];
+        let frame = LinkFrame {
+            rot,
+            axis: z,
+            axis_point: org,
+            origin: org_new,
+            p_c: org_new + rho,
+            v_c: v_o_new + w_rho,
+            a_c: a_o_new + wd_new.cross(&rho) + w_new.cross(&w_rho),
+            omega: w_new,
+            alpha: wd_new,
+            inertia: rotate_inertia(&rot, &link.inertia_j),
+        };
+        self.r = rot;
+        self.org = org_new;
+        self.w = w_new;
+        self.wd = wd_new;
+        self.v_o = v_o_new;
+        self.a_o = a_o_new;
+        Some((link, frame))
+    }
+}
+
 impl ArmKinematics {
     /// Forward kinematics of positions, velocities and accelerations.
     ///
@@ -134,83 +284,52 @@ impl ArmKinematics {
         qd: &[Real],
         qdd: Option<&[Real]>,
     ) -> Result<(), InputError> {
-        check_joint_slice(model, Input::Q, q)?;
-        check_joint_slice(model, Input::Qd, qd)?;
-        if let Some(a) = qdd {
-            check_joint_slice(model, Input::Qdd, a)?;
-        }
+        let chain = Chain::new(model, q, qd, qdd, &mut self.alpha_sc)?;
         self.n = model.n_links();
-        // Columns of ^B R_{j-1}; the third is z_{j-1}.
-        let [mut r0, mut r1, mut z] = columns(model.base_rotation_b());
-        let mut org = *model.base_position_b();
-        let mut w = Vec3::zeros();
-        let mut wd = Vec3::zeros();
-        let mut v_o = Vec3::zeros();
-        let mut a_o = Vec3::zeros();
         let out = self
             .rot_b
             .iter_mut()
             .zip(self.inertia_b.iter_mut())
-            .zip(self.alpha_sc.iter_mut())
             .zip(self.axis_b.iter_mut().zip(self.axis_point_b.iter_mut()))
             .zip(self.origin_b.iter_mut().zip(self.p_c_b.iter_mut()))
             .zip(self.v_c_b.iter_mut().zip(self.a_c_b.iter_mut()))
             .zip(self.omega_b.iter_mut().zip(self.alpha_b.iter_mut()));
-        for (j, (link, out)) in model.links().iter().zip(out).enumerate() {
+        for ((_, f), out) in chain.zip(out) {
             let (
-                (((((rot_j, inertia_j), alpha_sc), (axis, axis_point)), (origin, p_c)), (v_c, a_c)),
+                ((((rot_j, inertia_j), (axis, axis_point)), (origin, p_c)), (v_c, a_c)),
                 (omega, alpha),
             ) = out;
-            let qj = q.get(j).copied().unwrap_or(0.0);
-            let qdj = qd.get(j).copied().unwrap_or(0.0);
-            let qddj = qdd.and_then(|a| a.get(j).copied()).unwrap_or(0.0);
-            if let Some(p) = &link.placement {
-                let mut frame = [r0, r1, z, org, v_o, a_o];
-                place(&mut frame, p, &w, &wd);
-                [r0, r1, z, org, v_o, a_o] = frame;
-            }
-            // Joint j rotates link j about z_{j-1} through o_{j-1}.
-            let w_new = w + z * qdj;
-            let wd_new = wd + z * qddj + w.cross(&z) * qdj;
-            let (st, ct) = math::sin_cos(qj + link.theta_offset);
-            if alpha_sc[0].to_bits() != link.alpha.to_bits() {
-                let (sa, ca) = math::sin_cos(link.alpha);
-                *alpha_sc = [link.alpha, sa, ca];
-            }
-            let [_, sa, ca] = *alpha_sc;
-            // ^B R_j = ^B R_{j-1} Rz(θ) Rx(α): the two elementary rotations
-            // of the columns. The DH translation ^B R_{j-1} (a cθ, a sθ, d)
-            // is a x_j + d z_{j-1}.
-            let rc0 = r0 * ct + r1 * st;
-            let u = r1 * ct - r0 * st;
-            let rc1 = u * ca + z * sa;
-            let rc2 = z * ca - u * sa;
-            let delta = rc0 * link.a + z * link.d;
-            let org_new = org + delta;
-            let w_delta = w_new.cross(&delta);
-            let v_o_new = v_o + w_delta;
-            let a_o_new = a_o + wd_new.cross(&delta) + w_new.cross(&w_delta);
-            let c = &link.com_j;
-            let rho = rc0 * c.x + rc1 * c.y + rc2 * c.z;
-            let w_rho = w_new.cross(&rho);
-            *axis = z;
-            *axis_point = org;
-            *origin = org_new;
-            *p_c = org_new + rho;
-            *v_c = v_o_new + w_rho;
-            *a_c = a_o_new + wd_new.cross(&rho) + w_new.cross(&w_rho);
-            *omega = w_new;
-            *alpha = wd_new;
-            *rot_j = from_columns(&rc0, &rc1, &rc2);
-            *inertia_j = rotate_inertia(&[rc0, rc1, rc2], &link.inertia_j);
-            [r0, r1, z] = [rc0, rc1, rc2];
-            org = org_new;
-            w = w_new;
-            wd = wd_new;
-            v_o = v_o_new;
-            a_o = a_o_new;
+            let [rc0, rc1, rc2] = &f.rot;
+            *axis = f.axis;
+            *axis_point = f.axis_point;
+            *origin = f.origin;
+            *p_c = f.p_c;
+            *v_c = f.v_c;
+            *a_c = f.a_c;
+            *omega = f.omega;
+            *alpha = f.alpha;
+            *rot_j = from_columns(rc0, rc1, rc2);
+            *inertia_j = f.inertia;
         }
         Ok(())
+    }
+
+    /// Link `j`'s frame (0-based) of the last update; `None` past the
+    /// array (entries past `n` are zero).
+    pub(crate) fn frame(&self, j: usize) -> Option<LinkFrame> {
+        let rot = columns(self.rot_b.get(j)?);
+        Some(LinkFrame {
+            rot,
+            axis: *self.axis_b.get(j)?,
+            axis_point: *self.axis_point_b.get(j)?,
+            origin: *self.origin_b.get(j)?,
+            p_c: *self.p_c_b.get(j)?,
+            v_c: *self.v_c_b.get(j)?,
+            a_c: *self.a_c_b.get(j)?,
+            omega: *self.omega_b.get(j)?,
+            alpha: *self.alpha_b.get(j)?,
+            inertia: *self.inertia_b.get(j)?,
+        })
     }
 
     /// eq14: the CoM Jacobian `^B J_cj` of link `j` (0-based) at the pose of
@@ -241,7 +360,6 @@ pub(crate) mod tests {
     use super::*;
     use crate::error::ErrorKind;
     use crate::fixtures::paper_model as paper;
-    use crate::model::LinkParams;
 
     /// The kinematics written with nalgebra's full 3×3 products: the
     /// reference of the round-off test.

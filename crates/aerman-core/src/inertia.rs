@@ -1,7 +1,8 @@
 //! Variable inertia parameters (eq15-eq17) and the arm's relative angular
 //! momentum. All in Σ_B, about O, relative to the UAV body.
 
-use crate::arm::ArmKinematics;
+use crate::arm::{AlphaTrig, ArmKinematics, Chain, LinkFrame};
+use crate::error::InputError;
 use crate::model::Model;
 use crate::rotation::columns;
 use crate::{Mat3, Real, Vec3};
@@ -25,67 +26,71 @@ pub struct InertiaParams {
     pub l_man_dot_b: Vec3,
 }
 
-impl InertiaParams {
-    /// Compute from the kinematics of the same instant. Each
-    /// `kin.inertia_b` is taken as symmetric (as [`ArmKinematics::update`]
-    /// leaves it exactly).
-    pub fn from_kinematics(model: &Model, kin: &ArmKinematics) -> Self {
-        let ms = model.mass_total();
-        let mut out = Self::default();
-        let mut sum_p = Vec3::zeros();
-        let mut sum_v = Vec3::zeros();
-        let mut sum_a = Vec3::zeros();
-        let it = model
-            .links()
-            .iter()
-            .zip(kin.p_c_b.iter())
-            .zip(kin.v_c_b.iter())
-            .zip(kin.a_c_b.iter())
-            .zip(kin.omega_b.iter())
-            .zip(kin.alpha_b.iter())
-            .zip(kin.inertia_b.iter());
-        // Upper triangles (11, 22, 33, 12, 13, 23), both matrices being
-        // symmetric (as every R_j I_j R_jᵀ of the kinematics is), of
-        // Σ R_j I_j R_jᵀ, Σ m_j p_j p_jᵀ, their time derivatives
-        // Σ (S_j + S_jᵀ) with S_j = [ω_j]× R_j I_j R_jᵀ (eq17:
-        // [ω]× R I Rᵀ − R I Rᵀ [ω]× = S + Sᵀ) and Σ m_j (v_j p_jᵀ + p_j v_jᵀ);
-        // and the traces Σ m_j |p_j|², Σ m_j p_j·v_j.
-        let (mut rot, mut rot_dot) = ([0.0; 6], [0.0; 6]);
-        let (mut pp, mut pp_dot) = ([0.0; 6], [0.0; 6]);
-        let (mut tr, mut tr_dot): (Real, Real) = (0.0, 0.0);
-        for ((((((link, p), v), a), w), wd), ib) in it {
-            let m = link.mass;
-            let (mp, mv, ma) = (p * m, v * m, a * m);
-            sum_p += mp;
-            sum_v += mv;
-            sum_a += ma;
-            tr += p.dot(&mp);
-            tr_dot += p.dot(&mv);
-            let [b0, b1, b2] = columns(ib);
-            let (s0, s1, s2) = (w.cross(&b0), w.cross(&b1), w.cross(&b2));
-            let terms = [
-                (b0.x, 2.0 * s0.x, p.x * mp.x, 2.0 * (p.x * mv.x)),
-                (b1.y, 2.0 * s1.y, p.y * mp.y, 2.0 * (p.y * mv.y)),
-                (b2.z, 2.0 * s2.z, p.z * mp.z, 2.0 * (p.z * mv.z)),
-                (b1.x, s1.x + s0.y, p.x * mp.y, p.x * mv.y + mv.x * p.y),
-                (b2.x, s2.x + s0.z, p.x * mp.z, p.x * mv.z + mv.x * p.z),
-                (b2.y, s2.y + s1.z, p.y * mp.z, p.y * mv.z + mv.y * p.z),
-            ];
-            let accs = rot
-                .iter_mut()
-                .zip(rot_dot.iter_mut())
-                .zip(pp.iter_mut().zip(pp_dot.iter_mut()));
-            for (((r, rd), (q, qd)), (t_r, t_rd, t_q, t_qd)) in accs.zip(terms) {
-                *r += t_r;
-                *rd += t_rd;
-                *q += t_q;
-                *qd += t_qd;
-            }
-            // L = Σ m p × v + R I Rᵀ ω; L̇ = Σ m p × a + ω × (R I Rᵀ ω) + R I Rᵀ ω̇.
-            let l = ib * w;
-            out.l_man_b += p.cross(&mv) + l;
-            out.l_man_dot_b += p.cross(&ma) + w.cross(&l) + ib * wd;
+/// The running sums of eq15-eq17 over the links, one link at a time (the
+/// one body of [`InertiaParams::from_kinematics`] and
+/// [`InertiaParams::from_joints`]): `Σ m_j p_j`, `Σ m_j v_j`, `Σ m_j a_j`;
+/// the upper triangles (11, 22, 33, 12, 13, 23), both matrices being
+/// symmetric (as every `R_j I_j R_jᵀ` of the kinematics is), of
+/// `Σ R_j I_j R_jᵀ`, `Σ m_j p_j p_jᵀ`, their time derivatives
+/// `Σ (S_j + S_jᵀ)` with `S_j = [ω_j]× R_j I_j R_jᵀ` (eq17:
+/// `[ω]× R I Rᵀ − R I Rᵀ [ω]× = S + Sᵀ`) and `Σ m_j (v_j p_jᵀ + p_j v_jᵀ)`;
+/// the traces `Σ m_j |p_j|²`, `Σ m_j p_j·v_j`; `L_man` and `L̇_man`.
+#[derive(Default)]
+struct Sums {
+    p: Vec3,
+    v: Vec3,
+    a: Vec3,
+    rot: [Real; 6],
+    rot_dot: [Real; 6],
+    pp: [Real; 6],
+    pp_dot: [Real; 6],
+    tr: Real,
+    tr_dot: Real,
+    l: Vec3,
+    l_dot: Vec3,
+}
+
+impl Sums {
+    /// Add link `f` of mass `m` (kg).
+    #[inline(always)]
+    fn add(&mut self, m: Real, f: &LinkFrame) {
+        let (p, v, a, w, wd, ib) = (&f.p_c, &f.v_c, &f.a_c, &f.omega, &f.alpha, &f.inertia);
+        let (mp, mv, ma) = (p * m, v * m, a * m);
+        self.p += mp;
+        self.v += mv;
+        self.a += ma;
+        self.tr += p.dot(&mp);
+        self.tr_dot += p.dot(&mv);
+        let [b0, b1, b2] = columns(ib);
+        let (s0, s1, s2) = (w.cross(&b0), w.cross(&b1), w.cross(&b2));
+        let terms = [
+            (b0.x, 2.0 * s0.x, p.x * mp.x, 2.0 * (p.x * mv.x)),
+            (b1.y, 2.0 * s1.y, p.y * mp.y, 2.0 * (p.y * mv.y)),
+            (b2.z, 2.0 * s2.z, p.z * mp.z, 2.0 * (p.z * mv.z)),
+            (b1.x, s1.x + s0.y, p.x * mp.y, p.x * mv.y + mv.x * p.y),
+            (b2.x, s2.x + s0.z, p.x * mp.z, p.x * mv.z + mv.x * p.z),
+            (b2.y, s2.y + s1.z, p.y * mp.z, p.y * mv.z + mv.y * p.z),
+        ];
+        let accs = self
+            .rot
+            .iter_mut()
+            .zip(self.rot_dot.iter_mut())
+            .zip(self.pp.iter_mut().zip(self.pp_dot.iter_mut()));
+        for (((r, rd), (q, qd)), (t_r, t_rd, t_q, t_qd)) in accs.zip(terms) {
+            *r += t_r;
+            *rd += t_rd;
+            *q += t_q;
+            *qd += t_qd;
         }
+        // L = Σ m p × v + R I Rᵀ ω; L̇ = Σ m p × a + ω × (R I Rᵀ ω) + R I Rᵀ ω̇.
+        let l = ib * w;
+        self.l += p.cross(&mv) + l;
+        self.l_dot += p.cross(&ma) + w.cross(&l) + ib * wd;
+    }
+
+    /// The parameters of the sums, `ms` the system mass (kg).
+    #[inline(always)]
+    fn finish(self, ms: Real) -> InertiaParams {
         // eq16: Σ R I Rᵀ + m (|p|² 1 − p pᵀ); eq17: its derivative.
         let with_trace = |r: [Real; 6], q: [Real; 6], t: Real| {
             let [r0, r1, r2, r3, r4, r5] = r;
@@ -99,12 +104,48 @@ impl InertiaParams {
                 r5 - q5,
             ])
         };
-        out.i_man_b = with_trace(rot, pp, tr);
-        out.i_man_dot_b = with_trace(rot_dot, pp_dot, 2.0 * tr_dot);
-        out.r_oc_b = sum_p / ms;
-        out.r_oc_dot_b = sum_v / ms;
-        out.r_oc_ddot_b = sum_a / ms;
-        out
+        InertiaParams {
+            r_oc_b: self.p / ms,
+            r_oc_dot_b: self.v / ms,
+            r_oc_ddot_b: self.a / ms,
+            i_man_b: with_trace(self.rot, self.pp, self.tr),
+            i_man_dot_b: with_trace(self.rot_dot, self.pp_dot, 2.0 * self.tr_dot),
+            l_man_b: self.l,
+            l_man_dot_b: self.l_dot,
+        }
+    }
+}
+
+impl InertiaParams {
+    /// Compute from the kinematics of the same instant. Each
+    /// `kin.inertia_b` is taken as symmetric (as [`ArmKinematics::update`]
+    /// leaves it exactly).
+    pub fn from_kinematics(model: &Model, kin: &ArmKinematics) -> Self {
+        let mut sums = Sums::default();
+        for (j, link) in model.links().iter().enumerate() {
+            if let Some(f) = kin.frame(j) {
+                sums.add(link.mass, &f);
+            }
+        }
+        sums.finish(model.mass_total())
+    }
+
+    /// [`ArmKinematics::update`] then [`InertiaParams::from_kinematics`],
+    /// bit for bit, without storing the kinematics: each link's frame is
+    /// added to the sums as the chain yields it. `alpha_sc` caches the
+    /// links' `sin α`, `cos α` between calls (start from `ALPHA_TRIG_NONE`).
+    pub(crate) fn from_joints(
+        model: &Model,
+        q: &[Real],
+        qd: &[Real],
+        qdd: Option<&[Real]>,
+        alpha_sc: &mut AlphaTrig,
+    ) -> Result<Self, InputError> {
+        let mut sums = Sums::default();
+        for (link, f) in Chain::new(model, q, qd, qdd, alpha_sc)? {
+            sums.add(link.mass, &f);
+        }
+        Ok(sums.finish(model.mass_total()))
     }
 }
 

@@ -18,7 +18,7 @@
 //! model is in `noise.rs`, the rigid-body model in [`crate::dynamics`].
 
 use crate::allocation::{Allocator, RotorVec, MAX_ROTORS};
-use crate::arm::ArmKinematics;
+use crate::arm::{AlphaTrig, ALPHA_TRIG_NONE};
 use crate::disturbance::{BodyMotion, Disturbance, TauForm};
 use crate::error::{ConfigError, ErrorKind, Input, InputError};
 use crate::inertia::InertiaParams;
@@ -155,7 +155,8 @@ pub struct DisturbanceEstimator {
     pos: ChainBank<4, 3>,
     /// Joint chains `[q, q̇, q̈]`.
     joint: ChainBank<3, MAX_LINKS>,
-    kin: ArmKinematics,
+    /// The links' `sin α`, `cos α` (the arm's kinematics, `crate::arm`).
+    alpha_sc: AlphaTrig,
     initialised: bool,
 }
 
@@ -197,7 +198,7 @@ impl DisturbanceEstimator {
             rate,
             pos,
             joint,
-            kin: ArmKinematics::default(),
+            alpha_sc: ALPHA_TRIG_NONE,
             initialised: false,
         })
     }
@@ -317,13 +318,13 @@ impl DisturbanceEstimator {
                 *c = known.unwrap_or(x.z);
             }
         }
-        self.kin.update(
+        let ip = InertiaParams::from_joints(
             &self.model,
             joints(&q, n),
             joints(&qd, n),
             Some(joints(&qdd, n)),
+            &mut self.alpha_sc,
         )?;
-        let ip = InertiaParams::from_kinematics(&self.model, &self.kin);
         // The model is evaluated at the measured rate, not the filtered one:
         // a filtered rate inside the model would close a loop through the
         // quadratic ω terms that bad data can drive to overflow.
