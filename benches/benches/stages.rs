@@ -175,7 +175,7 @@ fn stages(c: &mut Criterion) {
             c.bench_function(&format!("step/{name}"), |b| {
                 b.iter(|| {
                     let m = it.next().copied().unwrap_or_else(|| measurement(&model, 0));
-                    black_box(ctl.step(black_box(&m), &sp).rotor_speeds)
+                    black_box(ctl.step_ref(black_box(&m), &sp).rotor_speeds)
                 })
             });
         }

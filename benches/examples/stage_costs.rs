@@ -14,7 +14,8 @@
 //! (`model_accelerations`), eq20/eq21 (`disturbance`), the whole estimator
 //! (`estimator`, which contains the four before; `estimator_transient`),
 //! allocation within the limits (`allocation`) and saturated
-//! (`allocation_saturated`), and the whole `Controller::step` (`step`;
+//! (`allocation_saturated`), and the whole step, `Controller::step_ref`
+//! (the output by reference, not copied) (`step`;
 //! `step_transient`); the control law (eq32 position loop, eq24, eq28
 //! attitude) is not public alone: it is `step − estimator − allocation`.
 //!
@@ -154,12 +155,15 @@ fn stage_allocation_saturated(a: &Allocator, w: &Wrench) -> f64 {
 
 #[inline(never)]
 fn stage_step(c: &mut Controller, m: &Measurement) -> f64 {
-    c.step(black_box(m), &setpoint()).rotor_speeds.iter().sum()
+    c.step_ref(black_box(m), &setpoint())
+        .rotor_speeds
+        .iter()
+        .sum()
 }
 
 #[inline(never)]
 fn stage_step_transient(c: &mut Controller, m: &Measurement) -> f64 {
-    c.step(black_box(m), &setpoint())
+    c.step_ref(black_box(m), &setpoint())
         .rotor_speeds
         .iter()
         .sum::<f64>()

@@ -72,13 +72,14 @@ struct Args {
     time_constant: f64,
 }
 
-/// The timed loop of the whole step: `steps` calls, cycling through `seq`.
+/// The timed loop of the whole step (`Controller::step_ref`: the output
+/// read in place, not copied): `steps` calls, cycling through `seq`.
 #[inline(never)]
 fn run_steps(c: &mut Controller, seq: &[Measurement], steps: usize) -> f64 {
     let sp = setpoint();
     let mut sum = 0.0;
     for m in seq.iter().cycle().take(steps) {
-        let out = c.step(black_box(m), black_box(&sp));
+        let out = c.step_ref(black_box(m), black_box(&sp));
         sum += black_box(out.rotor_speeds).iter().sum::<f64>();
     }
     sum

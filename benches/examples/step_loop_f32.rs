@@ -52,7 +52,7 @@ fn pd_gains() -> GainMatrix {
 fn run_steps(c: &mut Controller, seq: &[Measurement], sp: &Setpoint, steps: usize) -> f64 {
     let mut sum = 0.0;
     for m in seq.iter().cycle().take(steps) {
-        let out = c.step(black_box(m), black_box(sp));
+        let out = c.step_ref(black_box(m), black_box(sp));
         sum += f64::from(black_box(out.rotor_speeds).iter().sum::<f32>());
     }
     sum

@@ -360,7 +360,7 @@ impl Controller {
         &self.hover_speeds
     }
 
-    fn safe(&mut self, status: u32, error: Option<InputError>) -> ControlOutput {
+    fn safe(&mut self, status: u32, error: Option<InputError>) -> &ControlOutput {
         let mut out = ControlOutput {
             rotor_speeds: self.hover_speeds,
             error,
@@ -371,7 +371,7 @@ impl Controller {
         out.delivered_speeds = self.remember(self.hover_speeds);
         out.integral = self.integral.state();
         self.last = out;
-        out
+        &self.last
     }
 
     /// One estimate-and-control step. `meas.rotor_speeds` may be `None`:
@@ -379,6 +379,13 @@ impl Controller {
     /// its own commands (for the step `delay_steps` back). Never panics; a
     /// bad input gives the safe hover command and `INPUT_REJECTED`.
     pub fn step(&mut self, meas: &Measurement, sp: &Setpoint) -> ControlOutput {
+        *self.step_ref(meas, sp)
+    }
+
+    /// [`Controller::step`] returning its output by reference (the one in
+    /// [`Controller::last`]): no copy of the whole output, for a caller
+    /// that reads a few fields (the rotor speeds, the status).
+    pub fn step_ref(&mut self, meas: &Measurement, sp: &Setpoint) -> &ControlOutput {
         if self.lost & (lost::ROLL | lost::PITCH | lost::THRUST) != 0 {
             return self.safe(ControlStatus::CONTROL_LOST, None);
         }
@@ -428,7 +435,7 @@ impl Controller {
             return self.safe(ControlStatus::NUMERIC_FAULT, None);
         }
         self.last.delivered_speeds = self.remember(self.last.rotor_speeds);
-        self.last
+        &self.last
     }
 
     /// The predicted speeds delivered `delay_steps` steps before the latest
