@@ -400,16 +400,15 @@ impl Controller {
         let speeds = meas.rotor_speeds.or_else(|| self.command_at_measurement());
         let m = meas;
         let trig = EulerTrig::new(&m.euler);
-        // Borrowed, not moved out of the result: no copy of the estimate.
+        // The estimate is written in place in the estimator: no copy of it.
         // ω × I_b ω at the measured rate: the estimator's model and eq28.
         let gyro_b = crate::dynamics::uav_gyro_b(self.estimator.model(), &m.omega_b);
         let res = self
             .estimator
             .update_checked(m, speeds.as_ref(), &trig, Some(&gyro_b));
-        let est = match &res {
-            Ok(e) => e,
-            Err(e) => return self.safe(ControlStatus::INPUT_REJECTED, Some(*e)),
-        };
+        if let Err(e) = res {
+            return self.safe(ControlStatus::INPUT_REJECTED, Some(e));
+        }
         let (t_mat, t_inv) = match trig.euler_rate_matrix() {
             Ok(t) => (t, trig.euler_rate_matrix_inv()),
             Err(e) => return self.safe(ControlStatus::GIMBAL_LOCK, Some(e)),
@@ -422,9 +421,9 @@ impl Controller {
             };
             self.identify(&filled, &trig, &mut payload_status);
         }
-        // The law writes `last` in place: one copy of the output (the
-        // returned one), not a local copied twice.
-        self.law(m, sp, est, &trig, (&t_mat, &t_inv), &gyro_b);
+        // The law writes `last` in place, returned by reference (`step`
+        // copies it once).
+        self.law(m, sp, &trig, (&t_mat, &t_inv), &gyro_b);
         self.last.status.0 |= payload_status.0;
         let out = &self.last;
         let finite = out.rotor_speeds.iter().all(|v| v.is_finite())
@@ -495,11 +494,12 @@ impl Controller {
         &mut self,
         m: &Measurement,
         sp: &Setpoint,
-        est: &Estimate,
         trig: &EulerTrig,
         (t_mat, t_inv): (&Mat3, &Mat3),
         gyro_b: &Vec3,
     ) {
+        // The estimator's estimate of this step, in place.
+        let est = self.estimator.estimate();
         let ((f_hat, tau_hat), (f_unmodelled_n, tau_unmodelled_b)) = self.compensation(est, trig);
         let omega = m.omega_b;
         let euler_rate = crate::math::mat_vec(t_mat, &omega);

@@ -109,8 +109,8 @@ impl SkippedUpdates {
     }
 }
 
-/// One step's estimate and each term's contribution.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// One step's estimate and each term's contribution (`Default`: all zero).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Estimate {
     /// Filtered `ω_b`, rad/s.
     pub omega_b: Vec3,
@@ -158,6 +158,8 @@ pub struct DisturbanceEstimator {
     /// The links' `sin α`, `cos α` (the arm's kinematics, `crate::arm`).
     alpha_sc: AlphaTrig,
     initialised: bool,
+    /// The estimate, written in place by each update (no copy of it).
+    estimate: Estimate,
 }
 
 /// The first `n` entries of a joint vector.
@@ -200,6 +202,7 @@ impl DisturbanceEstimator {
             joint,
             alpha_sc: ALPHA_TRIG_NONE,
             initialised: false,
+            estimate: Estimate::default(),
         })
     }
 
@@ -241,7 +244,14 @@ impl DisturbanceEstimator {
     /// One filter step. A refused measurement leaves the filters as they were.
     pub fn update(&mut self, m: &Measurement) -> Result<Estimate, InputError> {
         m.check(self.model.n_links())?;
-        self.update_checked(m, m.rotor_speeds.as_ref(), &EulerTrig::new(&m.euler), None)
+        self.update_checked(m, m.rotor_speeds.as_ref(), &EulerTrig::new(&m.euler), None)?;
+        Ok(self.estimate)
+    }
+
+    /// The estimate of the last [`DisturbanceEstimator::update_checked`]
+    /// that succeeded (one that failed may have overwritten part of it).
+    pub(crate) fn estimate(&self) -> &Estimate {
+        &self.estimate
     }
 
     /// [`DisturbanceEstimator::update`] for a measurement already checked
@@ -249,14 +259,15 @@ impl DisturbanceEstimator {
     /// Euler angles; `speeds` replaces `m.rotor_speeds` (the controller's
     /// own command when the measurement has none, without a copy of `m`);
     /// `gyro_b`, when given, is `ω × I_b ω` at `m.omega_b` (the law's, not
-    /// computed twice).
+    /// computed twice). The estimate is written in place
+    /// ([`DisturbanceEstimator::estimate`]).
     pub(crate) fn update_checked(
         &mut self,
         m: &Measurement,
         speeds: Option<&[Real; MAX_ROTORS]>,
         trig: &EulerTrig,
         gyro_b: Option<&Vec3>,
-    ) -> Result<Estimate, InputError> {
+    ) -> Result<(), InputError> {
         let n = self.model.n_links();
         let rot = trig.rotation();
         let nz = self.noise;
@@ -307,9 +318,9 @@ impl DisturbanceEstimator {
             let r = self.joint.update(2, joints(a, n), 1e-12);
             skipped.note(SkippedUpdates::JOINT_ACCEL, r);
         }
-        let mut q = [0.0; MAX_LINKS];
-        let mut qd = [0.0; MAX_LINKS];
-        let mut qdd = [0.0; MAX_LINKS];
+        // Entries past `n` are never written: they stay zero.
+        let est = &mut self.estimate;
+        let (q, qd, qdd) = (&mut est.q, &mut est.qd, &mut est.qdd);
         for (j, x) in self.joint.x.iter().enumerate().take(n) {
             let known = m.qdd.as_ref().and_then(|a| a.get(j).copied());
             if let (Some(a), Some(b), Some(c)) = (q.get_mut(j), qd.get_mut(j), qdd.get_mut(j)) {
@@ -318,13 +329,14 @@ impl DisturbanceEstimator {
                 *c = known.unwrap_or(x.z);
             }
         }
-        let ip = InertiaParams::from_joints(
+        est.inertia = InertiaParams::from_joints(
             &self.model,
-            joints(&q, n),
-            joints(&qd, n),
-            Some(joints(&qdd, n)),
+            joints(q, n),
+            joints(qd, n),
+            Some(joints(qdd, n)),
             &mut self.alpha_sc,
         )?;
+        let ip = &self.estimate.inertia;
         // The model is evaluated at the measured rate, not the filtered one:
         // a filtered rate inside the model would close a loop through the
         // quadratic ω terms that bad data can drive to overflow.
@@ -336,7 +348,7 @@ impl DisturbanceEstimator {
                 None => uav_gyro_b(&self.model, &m.omega_b),
             };
             let (w, ts) = (&m.omega_b, &wr.torque_b);
-            model_acc = accelerations(&self.model, &ip, &rot, w, &gyro, wr.thrust, ts);
+            model_acc = accelerations(&self.model, ip, &rot, w, &gyro, wr.thrust, ts);
         }
         if let Some((vd, wd)) = &model_acc {
             let (rw, rv) = (
@@ -363,7 +375,9 @@ impl DisturbanceEstimator {
             omega_dot_b,
             v_dot_n,
         };
-        let disturbance = Disturbance::compute(&self.model, &ip, &motion, self.form);
+        let est = &mut self.estimate;
+        est.disturbance = Disturbance::compute(&self.model, &est.inertia, &motion, self.form);
+        let disturbance = &est.disturbance;
         let finite = crate::validate::all_finite(disturbance.f_dis_n.as_slice())
             && crate::validate::all_finite(disturbance.tau_dis_b.as_slice())
             && crate::validate::all_finite(v_dot_n.as_slice())
@@ -372,21 +386,15 @@ impl DisturbanceEstimator {
             self.initialised = false;
             return Err(InputError::new(Input::State, ErrorKind::NonFinite));
         }
-        Ok(Estimate {
-            omega_b,
-            omega_dot_b,
-            v_dot_n,
-            q,
-            qd,
-            qdd,
-            model_omega_dot_b: model_acc.map(|(_, wd)| wd),
-            model_v_dot_n: model_acc.map(|(vd, _)| vd),
-            unmodelled_omega_dot_b: Vec3::new(r0.w, r1.w, r2.w),
-            unmodelled_v_dot_n: Vec3::new(p0.w, p1.w, p2.w),
-            inertia: ip,
-            disturbance,
-            skipped,
-        })
+        est.omega_b = omega_b;
+        est.omega_dot_b = omega_dot_b;
+        est.v_dot_n = v_dot_n;
+        est.model_omega_dot_b = model_acc.map(|(_, wd)| wd);
+        est.model_v_dot_n = model_acc.map(|(vd, _)| vd);
+        est.unmodelled_omega_dot_b = Vec3::new(r0.w, r1.w, r2.w);
+        est.unmodelled_v_dot_n = Vec3::new(p0.w, p1.w, p2.w);
+        est.skipped = skipped;
+        Ok(())
     }
 }
 
