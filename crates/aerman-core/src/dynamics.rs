@@ -7,7 +7,7 @@ use crate::disturbance::MotionTerms;
 use crate::inertia::InertiaParams;
 use crate::model::Model;
 use crate::{Mat3, Real, Vec3};
-use nalgebra::{SMatrix, SVector, Vector3};
+use nalgebra::SMatrix;
 
 /// The whole system's spatial inertia about O in Σ_B, acting on `(a_b, ω̇_b)`:
 /// `[[m_s 1, −m_s [r]×], [m_s [r]×, I_b + I_man]]` with `r` the CoM offset.
@@ -72,13 +72,47 @@ pub(crate) fn accelerations(
     let rhs2 = torque_b - gyro_b - t.gyro_b - t.inertia_rate_b + r.cross(&g_b) * ms
         - t.momentum_transport_b
         - ip.l_man_dot_b;
-    let mut rhs = SVector::<Real, 6>::zeros();
-    rhs.fixed_rows_mut::<3>(0).copy_from(&rhs1);
-    rhs.fixed_rows_mut::<3>(3).copy_from(&rhs2);
-    let sol = crate::cholesky::solve(&spatial_inertia(model, ip), &rhs)?;
-    let a_b: Vector3<Real> = sol.fixed_rows::<3>(0).into_owned();
-    let wd_b: Vector3<Real> = sol.fixed_rows::<3>(3).into_owned();
+    let j = model.uav().inertia_b + ip.i_man_b;
+    let (a_b, wd_b) = solve_spatial(ms, &(r * ms), &j, &rhs1, &rhs2)?;
     Some((mv(rot_nb, &a_b), wd_b))
+}
+
+/// `M [a; ω̇] = [b1; b2]` for the spatial inertia `M` of [`spatial_inertia`]
+/// (`ms` the system mass, `mr = m_s r`, `j = I_b + I_man`): the Cholesky
+/// solve `cholesky::solve(M, b)`, operation for operation, with the
+/// products by the exact zeros of `M`'s blocks `m_s 1` and `m_s [r]×` left
+/// out (the same values; only the sign of a zero result could differ).
+/// `None` when a pivot is not positive (as `cholesky::solve`).
+#[inline(always)]
+fn solve_spatial(ms: Real, mr: &Vec3, j: &Mat3, b1: &Vec3, b2: &Vec3) -> Option<(Vec3, Vec3)> {
+    let pivot = |d: Real| (d > 0.0).then(|| crate::math::sqrt(d));
+    // L's columns 0-2: (s, 0, 0, 0, z/s, −y/s), (s, 0, −z/s, 0, x/s),
+    // (s, y/s, −x/s, 0) with s = √m_s, (x, y, z) = m_s r.
+    let s = pivot(ms)?;
+    let (l40, l50) = (mr.z / s, -mr.y / s);
+    let (l31, l51) = (-mr.z / s, mr.x / s);
+    let (l32, l42) = (mr.y / s, -mr.x / s);
+    let l33 = pivot((j.m11 - l31 * l31) - l32 * l32)?;
+    let l43 = (j.m21 - l32 * l42) / l33;
+    let l53 = (j.m31 - l31 * l51) / l33;
+    let l44 = pivot(((j.m22 - l40 * l40) - l42 * l42) - l43 * l43)?;
+    let l54 = ((j.m32 - l40 * l50) - l43 * l53) / l44;
+    let l55 = pivot((((j.m33 - l50 * l50) - l51 * l51) - l53 * l53) - l54 * l54)?;
+    // Forward: L y = b.
+    let y0 = b1.x / s;
+    let y1 = b1.y / s;
+    let y2 = b1.z / s;
+    let y3 = ((b2.x - y1 * l31) - y2 * l32) / l33;
+    let y4 = (((b2.y - y0 * l40) - y2 * l42) - y3 * l43) / l44;
+    let y5 = ((((b2.z - y0 * l50) - y1 * l51) - y3 * l53) - y4 * l54) / l55;
+    // Back: Lᵀ x = y (each dot product from 0.0 upwards).
+    let x5 = (y5 - 0.0) / l55;
+    let x4 = (y4 - (0.0 + l54 * x5)) / l44;
+    let x3 = (y3 - ((0.0 + l43 * x4) + l53 * x5)) / l33;
+    let x2 = (y2 - ((0.0 + l32 * x3) + l42 * x4)) / s;
+    let x1 = (y1 - ((0.0 + l31 * x3) + l51 * x5)) / s;
+    let x0 = (y0 - ((0.0 + l40 * x4) + l50 * x5)) / s;
+    Some((Vec3::new(x0, x1, x2), Vec3::new(x3, x4, x5)))
 }
 #[cfg(test)]
 mod tests {
@@ -87,6 +121,34 @@ mod tests {
     use crate::disturbance::{BodyMotion, Disturbance, TauForm};
     use crate::fixtures::paper_model as paper;
     use crate::rotation::EulerTrig;
+
+    /// The structured solve gives `cholesky::solve` of the spatial inertia's
+    /// values exactly (`==`: a zero may differ in sign), on every path's
+    /// models and joint states, and for an arbitrary right-hand side.
+    #[test]
+    fn structured_solve_equals_the_cholesky_solve() {
+        use crate::arm::tests::{exact_joints, exact_models};
+        use nalgebra::SVector;
+        for m in exact_models() {
+            let n = m.n_links();
+            for s in 0..16 {
+                let [q, qd, qdd] = exact_joints(s);
+                let mut k = ArmKinematics::default();
+                k.update(&m, &q[..n], &qd[..n], Some(&qdd[..n])).unwrap();
+                let ip = InertiaParams::from_kinematics(&m, &k);
+                let t = s as Real;
+                let b1 = Vec3::new(0.3 * t - 2.0, 9.0 - t, -40.0 + 0.1 * t);
+                let b2 = Vec3::new(-0.7 + 0.2 * t, 0.05 * t, 1.5 - 0.3 * t);
+                let ms = m.mass_total();
+                let j = m.uav().inertia_b + ip.i_man_b;
+                let (a, wd) = solve_spatial(ms, &(ip.r_oc_b * ms), &j, &b1, &b2).unwrap();
+                let rhs = SVector::<Real, 6>::new(b1.x, b1.y, b1.z, b2.x, b2.y, b2.z);
+                let want = crate::cholesky::solve(&spatial_inertia(&m, &ip), &rhs).unwrap();
+                let got = SVector::<Real, 6>::new(a.x, a.y, a.z, wd.x, wd.y, wd.z);
+                assert_eq!(got, want, "model with {n} links, sample {s}");
+            }
+        }
+    }
 
     /// The model accelerations satisfy eq19 with the exact disturbance.
     #[test]
