@@ -126,7 +126,84 @@ pub mod math {
         #[cfg(feature = "f32")]
         return crate::sincos::sincos(x);
         #[cfg(not(feature = "f32"))]
-        <Real as ComplexField>::sin_cos(x)
+        match sin_cos_small(x) {
+            Some(sc) => sc,
+            None => <Real as ComplexField>::sin_cos(x),
+        }
+    }
+    /// libm's `sincos` (FreeBSD's `__kernel_sin`, `__kernel_cos` with a
+    /// zero tail) for |x| ≲ π/4, operation for operation, so bit for bit;
+    /// `None` beyond (libm's argument reduction). Inlined: a call would
+    /// spill every live float register of the caller (the arm's chain).
+    #[cfg(not(feature = "f32"))]
+    #[inline(always)]
+    #[allow(clippy::excessive_precision)]
+    fn sin_cos_small(x: Real) -> Option<(Real, Real)> {
+        // The high word of |x|, as libm compares it.
+        let ix = ((x.to_bits() >> 32) as u32) & 0x7fff_ffff;
+        if ix > 0x3fe9_21fb {
+            return None;
+        }
+        if ix < 0x3e46_a09e {
+            // |x| < 2⁻²⁷ √2.
+            return Some((x, 1.0));
+        }
+        const S1: Real = -1.66666666666666324348e-01;
+        const S2: Real = 8.33333333332248946124e-03;
+        const S3: Real = -1.98412698298579493134e-04;
+        const S4: Real = 2.75573137070700676789e-06;
+        const S5: Real = -2.50507602534068634195e-08;
+        const S6: Real = 1.58969099521155010221e-10;
+        const C1: Real = 4.16666666666666019037e-02;
+        const C2: Real = -1.38888888888741095749e-03;
+        const C3: Real = 2.48015872894767294178e-05;
+        const C4: Real = -2.75573143513906633035e-07;
+        const C5: Real = 2.08757232129817482790e-09;
+        const C6: Real = -1.13596475577881948265e-11;
+        let z = x * x;
+        let w = z * z;
+        let r = S2 + z * (S3 + z * S4) + z * w * (S5 + z * S6);
+        let v = z * x;
+        let sin = x + v * (S1 + z * r);
+        let r = z * (C1 + z * (C2 + z * C3)) + w * w * (C4 + z * (C5 + z * C6));
+        let hz = 0.5 * z;
+        let w = 1.0 - hz;
+        let cos = w + (((1.0 - w) - hz) + (z * r - x * 0.0));
+        Some((sin, cos))
+    }
+    /// The inlined kernel equals the library's `sin_cos` bit for bit: a
+    /// dense sweep of [−π/4, π/4] (every argument the kernel takes) and
+    /// the thresholds, zeros and subnormals.
+    #[cfg(all(test, not(feature = "f32")))]
+    #[test]
+    fn sin_cos_small_is_the_library_sin_cos() {
+        let lib = <Real as ComplexField>::sin_cos;
+        let edge = [
+            0.0,
+            -0.0,
+            1e-310,
+            -1e-310,
+            1e-9,
+            1.0e-8,
+            1.4901161193847656e-8,
+        ];
+        let n = 400_000;
+        let sweep = (0..=n).map(|i| consts::FRAC_PI_4 * (2.0 * i as Real / n as Real - 1.0));
+        let bound = f64::from_bits(0x3fe9_21fb_ffff_ffff);
+        let mut taken = 0;
+        for x in sweep.chain(edge).chain([bound, -bound, consts::FRAC_PI_4]) {
+            if let Some((s, c)) = sin_cos_small(x) {
+                let (ls, lc) = lib(x);
+                assert_eq!(
+                    (s.to_bits(), c.to_bits()),
+                    (ls.to_bits(), lc.to_bits()),
+                    "{x:e}"
+                );
+                taken += 1;
+            }
+        }
+        assert!(taken > n, "{taken}");
+        assert_eq!(sin_cos_small(1.0), None);
     }
     /// An angle (rad) wrapped to (−π, π]; exactly `a` inside that interval.
     pub fn wrap_pi(a: Real) -> Real {
