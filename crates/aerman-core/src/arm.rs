@@ -99,6 +99,7 @@ fn full_inertia_columns(r: &[Vec3; 3], i: &Mat3) -> [Vec3; 3] {
 
 /// `R I Rᵀ` (kg m²) for the rotation of columns `r` and a symmetric
 /// inertia `i`, exactly symmetric (the upper triangle, mirrored).
+#[cfg_attr(not(feature = "f32"), inline(always))]
 fn rotate_inertia(r: &[Vec3; 3], i: &Mat3) -> Mat3 {
     let [r0, r1, r2] = r;
     // Every off-diagonal entry ±0: their bits, less the sign, are zero.

@@ -92,6 +92,7 @@ impl MotionTerms {
 
 impl Disturbance {
     /// eq20 and eq21, or the exact form (`docs/derivations.md#eq21`).
+    #[cfg_attr(not(feature = "f32"), inline(always))]
     pub fn compute(model: &Model, ip: &InertiaParams, m: &BodyMotion, form: TauForm) -> Self {
         let ms = model.mass_total();
         let w = m.omega_b;

@@ -51,7 +51,8 @@ pub(crate) fn uav_gyro_b(model: &Model, omega_b: &Vec3) -> Vec3 {
 }
 
 /// [`model_accelerations`] given `gyro_b` = [`uav_gyro_b`] at `omega_b`.
-#[inline(never)]
+#[cfg_attr(feature = "f32", inline(never))]
+#[cfg_attr(not(feature = "f32"), inline(always))]
 pub(crate) fn accelerations(
     model: &Model,
     ip: &InertiaParams,

@@ -25,6 +25,7 @@ pub struct EulerTrig {
 
 impl EulerTrig {
     /// `euler` = (φ, θ, ψ), rad.
+    #[cfg_attr(not(feature = "f32"), inline(always))]
     pub fn new(euler: &Vec3) -> Self {
         let (sphi, cphi) = math::sin_cos(euler.x);
         let (stheta, ctheta) = math::sin_cos(euler.y);
