@@ -184,10 +184,16 @@ impl<'a> Chain<'a> {
         qdd: Option<&'a [Real]>,
         alpha_sc: &'a mut AlphaTrig,
     ) -> Result<Self, InputError> {
-        check_joint_slice(model, Input::Q, q)?;
-        check_joint_slice(model, Input::Qd, qd)?;
-        if let Some(a) = qdd {
-            check_joint_slice(model, Input::Qdd, a)?;
+        let n = model.n_links();
+        let lengths = q.len() == n && qd.len() == n && qdd.is_none_or(|a| a.len() == n);
+        let joints = q.iter().chain(qd).chain(qdd.unwrap_or(&[]));
+        // The common case in one pass; the checks name what is wrong.
+        if !(lengths && math::all_finite(joints)) {
+            check_joint_slice(model, Input::Q, q)?;
+            check_joint_slice(model, Input::Qd, qd)?;
+            if let Some(a) = qdd {
+                check_joint_slice(model, Input::Qdd, a)?;
+            }
         }
         Ok(Self {
             links: model.links().iter().zip(alpha_sc.iter_mut()),

@@ -205,6 +205,35 @@ pub mod math {
         assert!(taken > n, "{taken}");
         assert_eq!(sin_cos_small(1.0), None);
     }
+    /// [`crate::validate::all_finite`] of `xs` without a branch per entry:
+    /// `x · 0` is zero for a finite `x` and NaN for ±∞ or NaN, so the sum
+    /// of the products is zero exactly when every entry is finite.
+    #[inline(always)]
+    pub(crate) fn all_finite<'a>(xs: impl IntoIterator<Item = &'a Real>) -> bool {
+        xs.into_iter().fold(0.0, |sum: Real, x| sum + x * 0.0) == 0.0
+    }
+    #[cfg(test)]
+    #[test]
+    fn all_finite_is_the_validate_rule() {
+        let odd = [Real::INFINITY, Real::NEG_INFINITY, Real::NAN];
+        let fine = [
+            0.0,
+            -0.0,
+            Real::MAX,
+            Real::MIN,
+            Real::MIN_POSITIVE * 0.5,
+            1.0,
+        ];
+        for bad in odd {
+            for pos in 0..fine.len() {
+                let mut v = fine;
+                v[pos] = bad;
+                assert!(!all_finite(&v) && !crate::validate::all_finite(&v));
+            }
+        }
+        assert!(all_finite(&fine) && crate::validate::all_finite(&fine));
+        assert!(all_finite(&[]));
+    }
     /// An angle (rad) wrapped to (−π, π]; exactly `a` inside that interval.
     pub fn wrap_pi(a: Real) -> Real {
         // Already in (−π, π]: the remainder below would return `a` itself.

@@ -378,10 +378,16 @@ impl DisturbanceEstimator {
         let est = &mut self.estimate;
         est.disturbance = Disturbance::compute(&self.model, &est.inertia, &motion, self.form);
         let disturbance = &est.disturbance;
-        let finite = crate::validate::all_finite(disturbance.f_dis_n.as_slice())
-            && crate::validate::all_finite(disturbance.tau_dis_b.as_slice())
-            && crate::validate::all_finite(v_dot_n.as_slice())
-            && crate::validate::all_finite(omega_dot_b.as_slice());
+        let finite = crate::math::all_finite(
+            [
+                &disturbance.f_dis_n,
+                &disturbance.tau_dis_b,
+                &v_dot_n,
+                &omega_dot_b,
+            ]
+            .into_iter()
+            .flat_map(|v| v.iter()),
+        );
         if !finite {
             self.initialised = false;
             return Err(InputError::new(Input::State, ErrorKind::NonFinite));
