@@ -131,29 +131,86 @@ pub mod math {
             None => <Real as ComplexField>::sin_cos(x),
         }
     }
-    /// libm's `sincos` (FreeBSD's `__kernel_sin`, `__kernel_cos` with a
-    /// zero tail) for |x| ≲ π/4, operation for operation, so bit for bit;
-    /// `None` beyond (libm's argument reduction). Inlined: a call would
-    /// spill every live float register of the caller (the arm's chain).
+    /// libm's `sincos` (FreeBSD's `__kernel_sin`, `__kernel_cos` and the
+    /// one-step reduction of `__rem_pio2` by ±π/2 or ±π) for |x| ≲ 5π/4,
+    /// operation for operation, so bit for bit; `None` beyond and near ±π/2,
+    /// ±π (libm's multi-step reduction). Inlined: a call would spill every
+    /// live float register of the caller (the arm's chain).
     #[cfg(not(feature = "f32"))]
     #[inline(always)]
     #[allow(clippy::excessive_precision)]
     fn sin_cos_small(x: Real) -> Option<(Real, Real)> {
+        const PIO2_1: Real = 1.57079632673412561417e+00;
+        const PIO2_1T: Real = 6.07710050650619224932e-11;
         // The high word of |x|, as libm compares it.
         let ix = ((x.to_bits() >> 32) as u32) & 0x7fff_ffff;
-        if ix > 0x3fe9_21fb {
+        if ix <= 0x3fe9_21fb {
+            if ix < 0x3e46_a09e {
+                // |x| < 2⁻²⁷ √2.
+                return Some((x, 1.0));
+            }
+            return Some((k_sin(x, 0.0, false), k_cos(x, 0.0)));
+        }
+        if ix > 0x400f_6a7a || (ix & 0xf_ffff) == 0x9_21fb {
             return None;
         }
-        if ix < 0x3e46_a09e {
-            // |x| < 2⁻²⁷ √2.
-            return Some((x, 1.0));
-        }
+        // x − n π/2 = y0 + y1 with n = ±1 up to 3π/4, else ±2 (n mod 4).
+        let (n, y0, y1) = match (ix <= 0x4002_d97c, x.is_sign_negative()) {
+            (true, false) => {
+                let z = x - PIO2_1;
+                let y0 = z - PIO2_1T;
+                (1, y0, (z - y0) - PIO2_1T)
+            }
+            (true, true) => {
+                let z = x + PIO2_1;
+                let y0 = z + PIO2_1T;
+                (3, y0, (z - y0) + PIO2_1T)
+            }
+            (false, false) => {
+                let z = x - 2.0 * PIO2_1;
+                let y0 = z - 2.0 * PIO2_1T;
+                (2, y0, (z - y0) - 2.0 * PIO2_1T)
+            }
+            (false, true) => {
+                let z = x + 2.0 * PIO2_1;
+                let y0 = z + 2.0 * PIO2_1T;
+                (2, y0, (z - y0) + 2.0 * PIO2_1T)
+            }
+        };
+        let (s, c) = (k_sin(y0, y1, true), k_cos(y0, y1));
+        Some(match n {
+            1 => (c, -s),
+            2 => (-s, -c),
+            _ => (-c, s),
+        })
+    }
+    /// FreeBSD's `__kernel_sin(x, y, iy)`: sin(x + y) for |x| ≤ π/4, the
+    /// tail `y` used when `tail`.
+    #[cfg(not(feature = "f32"))]
+    #[inline(always)]
+    #[allow(clippy::excessive_precision)]
+    fn k_sin(x: Real, y: Real, tail: bool) -> Real {
         const S1: Real = -1.66666666666666324348e-01;
         const S2: Real = 8.33333333332248946124e-03;
         const S3: Real = -1.98412698298579493134e-04;
         const S4: Real = 2.75573137070700676789e-06;
         const S5: Real = -2.50507602534068634195e-08;
         const S6: Real = 1.58969099521155010221e-10;
+        let z = x * x;
+        let w = z * z;
+        let r = S2 + z * (S3 + z * S4) + z * w * (S5 + z * S6);
+        let v = z * x;
+        if tail {
+            x - ((z * (0.5 * y - v * r) - y) - v * S1)
+        } else {
+            x + v * (S1 + z * r)
+        }
+    }
+    /// FreeBSD's `__kernel_cos(x, y)`: cos(x + y) for |x| ≤ π/4.
+    #[cfg(not(feature = "f32"))]
+    #[inline(always)]
+    #[allow(clippy::excessive_precision)]
+    fn k_cos(x: Real, y: Real) -> Real {
         const C1: Real = 4.16666666666666019037e-02;
         const C2: Real = -1.38888888888741095749e-03;
         const C3: Real = 2.48015872894767294178e-05;
@@ -162,18 +219,13 @@ pub mod math {
         const C6: Real = -1.13596475577881948265e-11;
         let z = x * x;
         let w = z * z;
-        let r = S2 + z * (S3 + z * S4) + z * w * (S5 + z * S6);
-        let v = z * x;
-        let sin = x + v * (S1 + z * r);
         let r = z * (C1 + z * (C2 + z * C3)) + w * w * (C4 + z * (C5 + z * C6));
         let hz = 0.5 * z;
         let w = 1.0 - hz;
-        let cos = w + (((1.0 - w) - hz) + (z * r - x * 0.0));
-        Some((sin, cos))
+        w + (((1.0 - w) - hz) + (z * r - x * y))
     }
-    /// The inlined kernel equals the library's `sin_cos` bit for bit: a
-    /// dense sweep of [−π/4, π/4] (every argument the kernel takes) and
-    /// the thresholds, zeros and subnormals.
+    /// The inlined kernels equal the library's `sin_cos` bit for bit: a
+    /// dense sweep of [−5π/4, 5π/4], the thresholds, zeros and subnormals.
     #[cfg(all(test, not(feature = "f32")))]
     #[test]
     fn sin_cos_small_is_the_library_sin_cos() {
@@ -187,11 +239,26 @@ pub mod math {
             1.0e-8,
             1.4901161193847656e-8,
         ];
-        let n = 400_000;
-        let sweep = (0..=n).map(|i| consts::FRAC_PI_4 * (2.0 * i as Real / n as Real - 1.0));
-        let bound = f64::from_bits(0x3fe9_21fb_ffff_ffff);
+        let n = 1_000_000;
+        let wide = 5.0 * consts::FRAC_PI_4;
+        let sweep = (0..=n).map(|i| wide * (2.0 * i as Real / n as Real - 1.0));
+        let bounds = [
+            0x3fe9_21fb,
+            0x4002_d97c,
+            0x400f_6a7a,
+            0x3ff9_21fb,
+            0x4009_21fb,
+        ]
+        .map(|hi: u64| f64::from_bits((hi << 32) | 0xffff_ffff));
+        let near = [
+            consts::FRAC_PI_4,
+            consts::FRAC_PI_2,
+            consts::PI,
+            3.0 * consts::FRAC_PI_4,
+        ];
+        let specials = bounds.into_iter().chain(near).flat_map(|b| [b, -b]);
         let mut taken = 0;
-        for x in sweep.chain(edge).chain([bound, -bound, consts::FRAC_PI_4]) {
+        for x in sweep.chain(edge).chain(specials) {
             if let Some((s, c)) = sin_cos_small(x) {
                 let (ls, lc) = lib(x);
                 assert_eq!(
@@ -202,8 +269,9 @@ pub mod math {
                 taken += 1;
             }
         }
-        assert!(taken > n, "{taken}");
-        assert_eq!(sin_cos_small(1.0), None);
+        // Every argument but those within about 2⁻¹⁰ of ±π/2 and ±π.
+        assert!(taken > n - n / 100, "{taken}");
+        assert_eq!(sin_cos_small(4.0), None);
     }
     /// [`crate::validate::all_finite`] of `xs` without a branch per entry:
     /// `x · 0` is zero for a finite `x` and NaN for ±∞ or NaN, so the sum
