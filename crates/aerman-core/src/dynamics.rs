@@ -67,9 +67,14 @@ pub(crate) fn accelerations(
     let r = &ip.r_oc_b;
     let t = MotionTerms::new(ip, w);
     let mv = crate::math::mat_vec;
-    let g_b = mv(&rot_nb.transpose(), &Vec3::new(0.0, 0.0, model.gravity()));
-    let rhs1 = Vec3::new(0.0, 0.0, -thrust) + g_b * ms
-        - (t.centripetal_b + t.coriolis_b + ip.r_oc_ddot_b) * ms;
+    // Rᵀ g e3: R's third row times g (the products by e3's zeros left out).
+    let g_b = Vec3::new(rot_nb.m31, rot_nb.m32, rot_nb.m33) * model.gravity();
+    // m_s Rᵀ g e3 − F_t e3 − m_s (ω×(ω×r) + 2ω×ṙ + r̈) (−F_t e3's zeros left out).
+    let (gm, acc) = (
+        g_b * ms,
+        (t.centripetal_b + t.coriolis_b + ip.r_oc_ddot_b) * ms,
+    );
+    let rhs1 = Vec3::new(gm.x - acc.x, gm.y - acc.y, (-thrust + gm.z) - acc.z);
     let rhs2 = torque_b - gyro_b - t.gyro_b - t.inertia_rate_b + r.cross(&g_b) * ms
         - t.momentum_transport_b
         - ip.l_man_dot_b;
