@@ -211,7 +211,10 @@ impl<'a> Chain<'a> {
 impl<'a> Iterator for Chain<'a> {
     type Item = (&'a LinkParams, LinkFrame);
 
-    #[inline(always)]
+    /// Inlined in f64; one copy in the f32 (firmware) build, shared by
+    /// [`ArmKinematics::update`] and the estimator.
+    #[cfg_attr(not(feature = "f32"), inline(always))]
+    #[cfg_attr(feature = "f32", inline(never))]
     fn next(&mut self) -> Option<Self::Item> {
         let (link, alpha_sc) = self.links.next()?;
         let j = self.j;
