@@ -448,25 +448,29 @@ type Vec4 = SVector<Real, KN>;
 /// arithmetic. The row update's sums `P h` and `h · P h` run over `KN`
 /// terms (another rounding order below `KN` states; the estimator's row
 /// updates are on four-state chains).
-#[inline(never)]
+#[cfg_attr(feature = "f32", inline(never))]
+#[cfg_attr(not(feature = "f32"), inline(always))]
 fn pad<const N: usize>(m: &SMatrix<Real, N, N>) -> Cov {
     Cov::from_fn(|a, c| m.get((a, c)).copied().unwrap_or(0.0))
 }
 
 /// The top-left `N × N` corner of `m`.
-#[inline(never)]
+#[cfg_attr(feature = "f32", inline(never))]
+#[cfg_attr(not(feature = "f32"), inline(always))]
 fn corner<const N: usize>(m: &Cov) -> SMatrix<Real, N, N> {
     SMatrix::from_fn(|a, c| m.get((a, c)).copied().unwrap_or(0.0))
 }
 
 /// `v` padded with zeros to `KN`.
-#[inline(never)]
+#[cfg_attr(feature = "f32", inline(never))]
+#[cfg_attr(not(feature = "f32"), inline(always))]
 fn pad_vec<const N: usize>(v: &SVector<Real, N>) -> Vec4 {
     Vec4::from_fn(|a, _| v.get(a).copied().unwrap_or(0.0))
 }
 
 /// The first `N` entries of `v`.
-#[inline(never)]
+#[cfg_attr(feature = "f32", inline(never))]
+#[cfg_attr(not(feature = "f32"), inline(always))]
 fn head<const N: usize>(v: &Vec4) -> SVector<Real, N> {
     SVector::from_fn(|a, _| v.get(a).copied().unwrap_or(0.0))
 }
@@ -489,7 +493,8 @@ fn predict_cov<const N: usize>(
 
 /// `P ← F P Fᵀ + Q`, re-symmetrised, with `F` the identity plus `t` and
 /// `h = t²/2` on the first two super-diagonals of states 0-2.
-#[inline(never)]
+#[cfg_attr(feature = "f32", inline(never))]
+#[cfg_attr(not(feature = "f32"), inline(always))]
 fn predict_kernel(t: Real, h: Real, q: &Cov, p: &mut Cov) {
     // rows: P ← F P
     let r1 = p.row(1).clone_owned();
@@ -538,7 +543,8 @@ fn state_update<const N: usize, const M: usize>(
 /// the row `idx` of `P` and `s = P[i, i] + r` (a state), or `c = v = P h`
 /// and `s = h · P h + r` (a row, `P` symmetric); then
 /// `P⁺ = B − w kᵀ + r k kᵀ` with `w = B[:, i]`, or `B h`.
-#[inline(never)]
+#[cfg_attr(feature = "f32", inline(never))]
+#[cfg_attr(not(feature = "f32"), inline(always))]
 fn update_cov(p: &mut Cov, n: usize, row: &Row, h: &Vec4) -> Result<Vec4, KalmanFault> {
     let (idx, r) = (usize::from(row.idx), row.r);
     let state = idx < n;
