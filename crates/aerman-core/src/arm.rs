@@ -173,8 +173,7 @@ pub(crate) struct Chain<'a> {
 impl<'a> Chain<'a> {
     /// Check the joint vectors (as [`ArmKinematics::update`]) and start at
     /// the base pose; `alpha_sc` is the caller's cache of the links' `α`.
-    #[cfg_attr(not(feature = "f32"), inline(always))]
-    #[cfg_attr(feature = "f32", inline(never))]
+    #[inline(always)]
     pub(crate) fn new(
         model: &'a Model,
         q: &'a [Real],
