@@ -352,7 +352,7 @@ impl Controller {
         &self.hover_speeds
     }
 
-    fn safe(&mut self, status: u32, error: Option<InputError>) -> ControlOutput {
+    fn safe(&mut self, status: u32, error: Option<InputError>) -> &ControlOutput {
         let mut out = ControlOutput {
             rotor_speeds: self.hover_speeds,
             error,
@@ -363,7 +363,7 @@ impl Controller {
         out.delivered_speeds = self.rotors.remember(&self.hover_speeds);
         out.integral = self.integral.state();
         self.last = out;
-        out
+        &self.last
     }
 
     /// One estimate-and-control step. `meas.rotor_speeds` may be `None`:
@@ -371,6 +371,13 @@ impl Controller {
     /// its own commands (for the step `delay_steps` back). Never panics; a
     /// bad input gives the safe hover command and `INPUT_REJECTED`.
     pub fn step(&mut self, meas: &Measurement, sp: &Setpoint) -> ControlOutput {
+        *self.step_ref(meas, sp)
+    }
+
+    /// [`Controller::step`] returning its output by reference (the one in
+    /// [`Controller::last`]): no copy of the whole output, for a caller
+    /// that reads a few fields (the rotor speeds, the status).
+    pub fn step_ref(&mut self, meas: &Measurement, sp: &Setpoint) -> &ControlOutput {
         if self.lost & (lost::ROLL | lost::PITCH | lost::THRUST) != 0 {
             return self.safe(ControlStatus::CONTROL_LOST, None);
         }
@@ -387,16 +394,15 @@ impl Controller {
             .or_else(|| self.rotors.delivered_at(self.cfg.delay_steps as usize));
         let m = meas;
         let trig = EulerTrig::new(&m.euler);
-        // Borrowed, not moved out of the result: no copy of the estimate.
+        // The estimate is written in place in the estimator: no copy of it.
         // ω × I_b ω at the measured rate: the estimator's model and eq28.
         let gyro_b = crate::dynamics::uav_gyro_b(self.estimator.model(), &m.omega_b);
         let res = self
             .estimator
             .update_checked(m, speeds.as_ref(), &trig, Some(&gyro_b));
-        let est = match &res {
-            Ok(e) => e,
-            Err(e) => return self.safe(ControlStatus::INPUT_REJECTED, Some(*e)),
-        };
+        if let Err(e) = res {
+            return self.safe(ControlStatus::INPUT_REJECTED, Some(e));
+        }
         let (t_mat, t_inv) = match trig.euler_rate_matrix() {
             Ok(t) => (t, trig.euler_rate_matrix_inv()),
             Err(e) => return self.safe(ControlStatus::GIMBAL_LOCK, Some(e)),
@@ -409,9 +415,9 @@ impl Controller {
             };
             self.identify(&filled, &trig, &mut payload_status);
         }
-        // The law writes `last` in place: one copy of the output (the
-        // returned one), not a local copied twice.
-        self.law(m, sp, est, &trig, (&t_mat, &t_inv), &gyro_b);
+        // The law writes `last` in place, returned by reference (`step`
+        // copies it once).
+        self.law(m, sp, &trig, (&t_mat, &t_inv), &gyro_b);
         self.last.status.0 |= payload_status.0;
         let out = &self.last;
         let finite = out.rotor_speeds.iter().all(|v| v.is_finite())
@@ -426,7 +432,7 @@ impl Controller {
         let command = self.rotors.lead(&self.last.rotor_speeds);
         self.last.rotor_speeds = command;
         self.last.delivered_speeds = self.rotors.remember(&command);
-        self.last
+        &self.last
     }
 
     /// `(F̂, τ̂)` used in eq24 and eq28 (`ControllerConfig::compensate`,
@@ -461,11 +467,12 @@ impl Controller {
         &mut self,
         m: &Measurement,
         sp: &Setpoint,
-        est: &Estimate,
         trig: &EulerTrig,
         (t_mat, t_inv): (&Mat3, &Mat3),
         gyro_b: &Vec3,
     ) {
+        // The estimator's estimate of this step, in place.
+        let est = self.estimator.estimate();
         let ((f_hat, tau_hat), (f_unmodelled_n, tau_unmodelled_b)) = self.compensation(est, trig);
         let omega = m.omega_b;
         let euler_rate = crate::math::mat_vec(t_mat, &omega);
