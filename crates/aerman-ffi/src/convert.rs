@@ -291,7 +291,8 @@ pub fn step_controller(
         };
         return (out, AermanCode::SafeCommand);
     }
-    let o = c.step(&measurement(m), &setpoint(s));
+    let rotors = c.model().rotors().count();
+    let o = c.step_ref(&measurement(m), &setpoint(s));
     let safe = ControlStatus::INPUT_REJECTED
         | ControlStatus::GIMBAL_LOCK
         | ControlStatus::NUMERIC_FAULT
@@ -301,7 +302,7 @@ pub fn step_controller(
     } else {
         AermanCode::Ok
     };
-    (output(&o, c.model().rotors().count()), code)
+    (output(o, rotors), code)
 }
 
 /// The diagnostics of a core controller's last step.

@@ -4,7 +4,7 @@ use crate::convert::{array_arg, check_shape, err_config, vec3_arg};
 use crate::core_model;
 use crate::estimator::{measurement, noise_from_kwargs};
 use crate::step_info::{status_names, PyStepInfo};
-use aerman_core::control::{ControlOutput, Controller, ControllerConfig, GainMatrix, Setpoint};
+use aerman_core::control::{Controller, ControllerConfig, GainMatrix, Setpoint};
 use aerman_core::disturbance::TauForm;
 use aerman_core::Vec3;
 use numpy::{PyArray1, PyArray2, PyArrayMethods};
@@ -50,7 +50,8 @@ fn vec3_or_zero(name: &str, obj: Option<&Bound<'_, PyAny>>) -> PyResult<Vec3> {
 #[pyclass(name = "Controller", module = "aerman._core")]
 pub struct PyController {
     inner: Controller,
-    last: Option<ControlOutput>,
+    /// False before the first step and after `reset` (`last` is None).
+    stepped: bool,
 }
 
 #[pymethods]
@@ -129,7 +130,10 @@ impl PyController {
             payload_limits: crate::payload::options_from_dict(payload)?.1,
         };
         let inner = Controller::new(&m, &k, cfg).map_err(err_config)?;
-        Ok(Self { inner, last: None })
+        Ok(Self {
+            inner,
+            stepped: false,
+        })
     }
 
     /// One estimate-and-control step; returns rotor speeds (6,) in rad/s,
@@ -184,8 +188,8 @@ impl PyController {
             yaw_rate: setpoint_yaw_rate,
             yaw_accel: setpoint_yaw_acceleration,
         };
-        let out = self.inner.step(&m, &sp);
-        self.last = Some(out);
+        let out = self.inner.step_ref(&m, &sp);
+        self.stepped = true;
         Ok(PyArray1::from_slice(
             py,
             out.rotor_speeds.get(..nr).unwrap_or(&[]),
@@ -275,13 +279,17 @@ impl PyController {
     /// Forget all state.
     fn reset(&mut self) {
         self.inner.reset();
-        self.last = None;
+        self.stepped = false;
     }
 
     /// Status bits of the last step (0 = nominal).
     #[getter]
     fn status(&self) -> u32 {
-        self.last.map(|o| o.status.0).unwrap_or(0)
+        if self.stepped {
+            self.inner.last().status.0
+        } else {
+            0
+        }
     }
 
     /// Names of the status bits set in the last step.
@@ -359,6 +367,7 @@ impl PyController {
     #[getter]
     fn last(&self) -> Option<PyStepInfo> {
         let nr = self.inner.model().rotors().count();
-        self.last.map(|o| PyStepInfo::new(o, nr))
+        self.stepped
+            .then(|| PyStepInfo::new(*self.inner.last(), nr))
     }
 }
