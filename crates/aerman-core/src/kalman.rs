@@ -251,7 +251,7 @@ impl<const N: usize, const M: usize> ChainBank<N, M> {
 
     /// Close the last step and open a new one: freeze when the last step
     /// was recorded and its posterior equals the one before, bit for bit.
-    #[inline(always)]
+    #[cfg_attr(not(feature = "f32"), inline(always))]
     fn begin_step(&mut self) {
         if self.frozen {
             if self.at == self.n_rows {
@@ -295,7 +295,7 @@ impl<const N: usize, const M: usize> ChainBank<N, M> {
 
     /// [`ChainBank::predict`] of the covariance and of the first `n` axes'
     /// states only (the others, unused, keep their old values).
-    #[inline(always)]
+    #[cfg_attr(not(feature = "f32"), inline(always))]
     pub fn predict_axes(&mut self, n: usize) {
         self.begin_step();
         let (Some(&t), Some(&h)) = (self.f.get((0, 1)), self.f.get((0, 2))) else {
@@ -327,7 +327,7 @@ impl<const N: usize, const M: usize> ChainBank<N, M> {
     /// `h`) with variance `r`, of the first `z.len()` axes: the frozen gain
     /// when it is this step's next update of the pattern, else the
     /// covariance update.
-    #[inline(always)]
+    #[cfg_attr(not(feature = "f32"), inline(always))]
     fn apply(
         &mut self,
         idx: usize,
@@ -509,7 +509,7 @@ fn predict_kernel(t: Real, h: Real, q: &Cov, p: &mut Cov) {
 }
 
 /// `x[m] ← x[m] + k (z[m] − h x[m])` for the axes with a measurement.
-#[inline(always)]
+#[cfg_attr(not(feature = "f32"), inline(always))]
 fn state_update<const N: usize, const M: usize>(
     xs: &mut [SVector<Real, N>; M],
     idx: usize,

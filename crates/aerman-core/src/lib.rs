@@ -182,6 +182,12 @@ pub mod math {
     pub(crate) fn mat_vec(m: &crate::Mat3, v: &crate::Vec3) -> crate::Vec3 {
         m * v
     }
+    /// `a b` (nalgebra's product), out of line in the f32 (firmware) build
+    /// as [`mat_vec`]: one copy of the 27 products instead of one per use.
+    #[cfg_attr(feature = "f32", inline(never))]
+    pub(crate) fn mat_mul(a: &crate::Mat3, b: &crate::Mat3) -> crate::Mat3 {
+        a * b
+    }
     /// `atan2(y, x)`.
     pub fn atan2(y: Real, x: Real) -> Real {
         <Real as RealField>::atan2(y, x)

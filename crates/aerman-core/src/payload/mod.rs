@@ -58,6 +58,8 @@ pub const PSEUDO_MAX_RADIUS: Real = 1.0;
 
 /// Residual rows `(force N, moment N m)` in Σ_B.
 pub type Rows = SVector<Real, 6>;
+/// `[y | Φ]`: the residual rows and the regressor side by side.
+type Regression = SMatrix<Real, 6, 5>;
 
 /// Status bits of one payload update (0 = applied).
 #[repr(transparent)]
@@ -193,8 +195,8 @@ pub struct PayloadFilter {
     held: Real,
     omega_rate: FilteredRate<Vec3>,
     qd_rate: FilteredRate<SVector<Real, MAX_LINKS>>,
-    rows_lp: LowPass<Rows>,
-    phi_lp: LowPass<Regressor>,
+    /// `[y | Φ]`: the residual rows and the regressor through one low-pass.
+    regression_lp: LowPass<Regression>,
     baseline: Baseline,
     primed: bool,
 }
@@ -232,6 +234,29 @@ impl Baseline {
     }
 }
 
+/// `x y`, or `x yᵀ` with `transpose`, each entry summed in index order
+/// from its first term (nalgebra's rounding), in loops: one small body for
+/// both products of [`joseph`].
+#[inline(never)]
+fn product(x: &Mat4, y: &Mat4, transpose: bool) -> Mat4 {
+    let at = |m: &Mat4, i: usize, j: usize| m.get((i, j)).copied().unwrap_or(0.0);
+    Mat4::from_fn(|i, j| {
+        let yl = |l: usize| if transpose { at(y, j, l) } else { at(y, l, j) };
+        (1..4).fold(at(x, i, 0) * yl(0), |s, l| s + at(x, i, l) * yl(l))
+    })
+}
+
+/// The Joseph-form covariance after the scalar update of row `h` with gain
+/// `k` and variance `r`: `A P Aᵀ + r k kᵀ`, `A = I − k hᵀ`, re-symmetrised
+/// (the rounding of nalgebra's expression of it, entry by entry).
+fn joseph(p: &Mat4, k: &SVector<Real, 4>, h: &SVector<Real, 4>, r: Real) -> Mat4 {
+    let v = |x: &SVector<Real, 4>, i: usize| x.get(i).copied().unwrap_or(0.0);
+    let a = Mat4::from_fn(|i, j| if i == j { 1.0 } else { 0.0 } - v(k, i) * v(h, j));
+    let apa = product(&product(&a, p, false), &a, true);
+    let s = |i: usize, j: usize| apa.get((i, j)).copied().unwrap_or(0.0) + v(k, i) * v(k, j) * r;
+    Mat4::from_fn(|i, j| (s(i, j) + s(j, i)) * 0.5)
+}
+
 fn prior() -> Mat4 {
     let (a, b) = (
         PRIOR_MASS_STD * PRIOR_MASS_STD,
@@ -263,8 +288,7 @@ impl PayloadFilter {
             held: 0.0,
             omega_rate: FilteredRate::new(cfg.rate_tau, dt, Vec3::zeros()),
             qd_rate: FilteredRate::new(cfg.rate_tau, dt, SVector::zeros()),
-            rows_lp: LowPass::new(cfg.regression_tau, dt),
-            phi_lp: LowPass::new(cfg.regression_tau, dt),
+            regression_lp: LowPass::new(cfg.regression_tau, dt),
             baseline: Baseline::default(),
             primed: false,
         })
@@ -278,8 +302,7 @@ impl PayloadFilter {
         self.held = 0.0;
         self.omega_rate.reset();
         self.qd_rate.reset();
-        self.rows_lp.reset(None);
-        self.phi_lp.reset(None);
+        self.regression_lp.reset(None);
         self.baseline = Baseline::default();
         self.primed = false;
     }
@@ -319,12 +342,19 @@ impl PayloadFilter {
         let mass_std = math::sqrt(self.p.m11.max(0.0));
         let (com, com_std) = if m >= COM_MASS_FLOOR {
             // c = s/m: ∂c/∂θ = [−s/m², 1/m].
-            let mut jac = SMatrix::<Real, 3, 4>::zeros();
-            jac.fixed_view_mut::<3, 1>(0, 0).copy_from(&(-s / (m * m)));
-            jac.fixed_view_mut::<3, 3>(0, 1)
-                .copy_from(&(Mat3::identity() / m));
-            let cov = jac * self.p * jac.transpose();
-            let std = Vec3::new(cov.m11, cov.m22, cov.m33).map(|v| math::sqrt(v.max(0.0)));
+            // The diagonal of J P Jᵀ alone, each sum in index order from its
+            // first term (nalgebra's rounding of the full product).
+            let ds = -s / (m * m);
+            let jac = |i: usize, q: usize| match q {
+                0 => ds.get(i).copied().unwrap_or(0.0),
+                _ => (if q == i + 1 { 1.0 } else { 0.0 }) / m,
+            };
+            let p = |q: usize, l: usize| self.p.get((q, l)).copied().unwrap_or(0.0);
+            let jp = |i: usize, l: usize| {
+                (1..4).fold(jac(i, 0) * p(0, l), |a, q| a + jac(i, q) * p(q, l))
+            };
+            let var = |i: usize| (1..4).fold(jp(i, 0) * jac(i, 0), |a, l| a + jp(i, l) * jac(i, l));
+            let std = Vec3::from_fn(|i, _| math::sqrt(var(i).max(0.0)));
             (s / m, std)
         } else {
             (Vec3::zeros(), Vec3::zeros())
@@ -400,8 +430,10 @@ impl PayloadFilter {
         }
         // The same low-pass on both sides: y = Φ θ holds for the filtered
         // rows as well (θ constant), with the noise of both averaged.
-        let y = self.rows_lp.update(y);
-        let phi = self.phi_lp.update(phi);
+        let mut yphi = Regression::zeros();
+        yphi.column_mut(0).copy_from(&y);
+        yphi.fixed_columns_mut::<4>(1).copy_from(&phi);
+        let yphi = self.regression_lp.update(yphi);
         let rows = if self.cfg.use_moment { 6 } else { 3 };
         let (rf, rt) = (
             self.cfg.force_noise * self.cfg.force_noise,
@@ -416,7 +448,8 @@ impl PayloadFilter {
         }
         let mut theta = self.theta;
         for i in 0..rows {
-            let h = SVector::<Real, 4>::from_fn(|j, _| phi.get((i, j)).copied().unwrap_or(0.0));
+            let h =
+                SVector::<Real, 4>::from_fn(|j, _| yphi.get((i, j + 1)).copied().unwrap_or(0.0));
             let r = if i < 3 { rf } else { rt };
             let ph = p * h;
             let s = h.dot(&ph) + r;
@@ -424,11 +457,9 @@ impl PayloadFilter {
                 return fault(self);
             }
             let k = ph / s;
-            let innov = y.get(i).copied().unwrap_or(0.0) - h.dot(&theta);
+            let innov = yphi.get((i, 0)).copied().unwrap_or(0.0) - h.dot(&theta);
             theta += k * innov;
-            let a = Mat4::identity() - k * h.transpose();
-            p = a * p * a.transpose() + k * k.transpose() * r;
-            p = (p + p.transpose()) * 0.5;
+            p = joseph(&p, &k, &h, r);
         }
         if !all_finite(theta.as_slice()) || !all_finite(p.as_slice()) {
             return fault(self);

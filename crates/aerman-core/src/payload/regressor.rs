@@ -8,6 +8,7 @@
 use crate::arm::ArmKinematics;
 use crate::disturbance::{BodyMotion, Disturbance, TauForm};
 use crate::inertia::InertiaParams;
+use crate::math::{mat_mul, mat_vec};
 use crate::model::Model;
 use crate::rotation::skew;
 use crate::{Mat3, Real, Vec3};
@@ -50,13 +51,17 @@ impl LinkMotion {
         let (p, v, a) = (kin.p_c_b.get(j)?, kin.v_c_b.get(j)?, kin.a_c_b.get(j)?);
         let (wj, aj) = (kin.omega_b.get(j)?, kin.alpha_b.get(j)?);
         let (sw, swj) = (skew(omega_b), skew(wj));
-        let m = sw * sw + skew(omega_dot_b) + sw * swj * 2.0 + skew(aj) + swj * swj;
+        let m = mat_mul(&sw, &sw)
+            + skew(omega_dot_b)
+            + mat_mul(&sw, &swj) * 2.0
+            + skew(aj)
+            + mat_mul(&swj, &swj);
         let w = omega_b;
         let a_com = w.cross(&w.cross(p)) + omega_dot_b.cross(p) + w.cross(v) * 2.0 + a;
         Some(Self {
             rot,
             origin: *kin.origin_b.get(j)?,
-            accel_origin: f_b + a_com - m * (rot * link.com_j),
+            accel_origin: f_b + a_com - mat_vec(&m, &mat_vec(&rot, &link.com_j)),
             m,
         })
     }
@@ -64,24 +69,18 @@ impl LinkMotion {
     /// `Φ`: `ΔF_b = Φ_F θ` (rows 0..3) and the part of `ΔM_b` linear in `θ`
     /// (rows 3..6).
     pub fn regressor(&self) -> Regressor {
+        let mr = mat_mul(&self.m, &self.rot);
+        let so = skew(&self.origin);
+        // Moment rows: `o_j ×` the force rows, and `−[a_o]× R_j` on the
+        // first moment's columns.
+        let t0 = mat_vec(&so, &self.accel_origin);
+        let t = mat_mul(&so, &mr) + mat_mul(&-skew(&self.accel_origin), &self.rot);
         let mut phi = Regressor::zeros();
-        let mr = self.m * self.rot;
-        let mut phi_f = SMatrix::<Real, 3, 4>::zeros();
-        phi_f
-            .fixed_view_mut::<3, 1>(0, 0)
+        phi.fixed_view_mut::<3, 1>(0, 0)
             .copy_from(&self.accel_origin);
-        phi_f.fixed_view_mut::<3, 3>(0, 1).copy_from(&mr);
-        let mut phi_t = skew(&self.origin) * phi_f;
-        let cross_a = -skew(&self.accel_origin) * self.rot;
-        for c in 0..3 {
-            for r in 0..3 {
-                if let (Some(d), Some(v)) = (phi_t.get_mut((r, c + 1)), cross_a.get((r, c))) {
-                    *d += *v;
-                }
-            }
-        }
-        phi.fixed_view_mut::<3, 4>(0, 0).copy_from(&phi_f);
-        phi.fixed_view_mut::<3, 4>(3, 0).copy_from(&phi_t);
+        phi.fixed_view_mut::<3, 3>(0, 1).copy_from(&mr);
+        phi.fixed_view_mut::<3, 1>(3, 0).copy_from(&t0);
+        phi.fixed_view_mut::<3, 3>(3, 1).copy_from(&t);
         phi
     }
 
@@ -99,8 +98,8 @@ impl LinkMotion {
         if r > max_radius {
             c *= max_radius / r;
         }
-        let u = self.rot * c;
-        u.cross(&(self.m * u)) * m
+        let u = mat_vec(&self.rot, &c);
+        u.cross(&mat_vec(&self.m, &u)) * m
     }
 }
 
@@ -120,11 +119,11 @@ pub fn predicted_wrench(
         rot_nb: *rot_nb,
         omega_b: *omega_b,
         omega_dot_b: *omega_dot_b,
-        v_dot_n: rot_nb * f_b + Vec3::new(0.0, 0.0, model.gravity()),
+        v_dot_n: mat_vec(rot_nb, f_b) + Vec3::new(0.0, 0.0, model.gravity()),
     };
     let d = Disturbance::compute(model, ip, &motion, TauForm::Exact);
     let ib = model.uav().inertia_b;
-    let f = f_b * model.mass_total() - rot_nb.transpose() * d.f_dis_n;
-    let t = ib * omega_dot_b + omega_b.cross(&(ib * omega_b)) - d.tau_dis_b;
+    let f = f_b * model.mass_total() - mat_vec(&rot_nb.transpose(), &d.f_dis_n);
+    let t = mat_vec(&ib, omega_dot_b) + omega_b.cross(&mat_vec(&ib, omega_b)) - d.tau_dis_b;
     (f, t)
 }

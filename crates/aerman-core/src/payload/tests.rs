@@ -400,3 +400,39 @@ fn a_baseline_takes_a_thrust_error_off_the_payload() {
     assert!(e.status.has(PayloadStatus::BASELINE));
     assert_eq!(e.theta, Theta::zeros());
 }
+
+/// The Joseph update's loops and the CoM variances' diagonal give the bits
+/// of the nalgebra expressions they replaced, on random covariances.
+#[test]
+fn loop_kernels_equal_the_matrix_expressions() {
+    let mut g = Lcg(11);
+    for _ in 0..200 {
+        let l = Mat4::from_fn(|_, _| g.next());
+        let p = l * l.transpose();
+        let (h, r) = (
+            SVector::<Real, 4>::from_fn(|_, _| g.next()),
+            0.3 + g.next().abs(),
+        );
+        let k = p * h / (h.dot(&(p * h)) + r);
+        let a = Mat4::identity() - k * h.transpose();
+        let want = a * p * a.transpose() + k * k.transpose() * r;
+        let want = (want + want.transpose()) * 0.5;
+        assert_eq!(
+            joseph(&p, &k, &h, r).map(Real::to_bits),
+            want.map(Real::to_bits)
+        );
+        let model = paper_model();
+        let mut f = PayloadFilter::new(&model, 1e-3, None, PayloadConfig::default()).unwrap();
+        f.theta = Theta::new(0.05 + g.next().abs(), g.next(), g.next(), g.next());
+        f.p = p;
+        let (m, s) = (f.theta.x, Vec3::new(f.theta.y, f.theta.z, f.theta.w));
+        let mut jac = SMatrix::<Real, 3, 4>::zeros();
+        jac.fixed_view_mut::<3, 1>(0, 0).copy_from(&(-s / (m * m)));
+        jac.fixed_view_mut::<3, 3>(0, 1)
+            .copy_from(&(Mat3::identity() / m));
+        let cov = jac * p * jac.transpose();
+        let std = Vec3::new(cov.m11, cov.m22, cov.m33).map(|v| v.max(0.0).sqrt());
+        let got = f.estimate(PayloadStatus::default(), None).com_std;
+        assert_eq!(got.map(Real::to_bits), std.map(Real::to_bits));
+    }
+}
