@@ -77,7 +77,7 @@ pub struct MotionTerms {
 impl MotionTerms {
     /// The products at the inertia parameters `ip` and body rate `omega_b`
     /// (rad/s, Σ_B).
-    #[inline(always)]
+    #[cfg_attr(not(feature = "f32"), inline(always))]
     pub fn new(ip: &InertiaParams, omega_b: &Vec3) -> Self {
         let w = omega_b;
         Self {

@@ -123,6 +123,7 @@ pub fn rotation_zyx(euler: &Vec3) -> Mat3 {
 }
 
 /// Skew-symmetric matrix `[v]×` with `[v]× w = v × w`.
+#[cfg_attr(feature = "f32", inline(never))]
 pub fn skew(v: &Vec3) -> Mat3 {
     Mat3::new(0.0, -v.z, v.y, v.z, 0.0, -v.x, -v.y, v.x, 0.0)
 }

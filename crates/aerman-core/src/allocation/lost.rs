@@ -212,11 +212,10 @@ pub(super) fn min_norm_feasible(
         let Some(lambda) = crate::cholesky::solve(&g, &c) else {
             continue;
         };
-        let z = rows
-            .iter()
-            .zip(lambda.iter())
-            .take(m)
-            .fold(SVector::<Real, 4>::zeros(), |acc, (a, l)| acc + a * *l);
+        let mut z = SVector::<Real, 4>::zeros();
+        for (a, l) in rows.iter().zip(lambda.iter()).take(m) {
+            z += a * *l;
+        }
         if z.iter().all(|v| v.is_finite())
             && feasible(&z)
             && best.is_none_or(|b| z.norm_squared() < b.norm_squared())

@@ -148,6 +148,12 @@ fn clamp_all(u: &RotorVec, lo: Real, hi: Real) -> RotorVec {
     u.map(|v| math::clamp(v, lo, hi))
 }
 
+/// `a x + b y`; out of line, as [`affine`].
+#[inline(never)]
+fn combine(a: &RotorVec, x: Real, b: &RotorVec, y: Real) -> RotorVec {
+    a * x + b * y
+}
+
 /// `u_p + N z`: a point of the set `M u = b` in null-space coordinates
 /// `z`. Out of line, as [`in_box`].
 #[inline(never)]
@@ -478,8 +484,8 @@ impl Allocator {
         let mut r1_capped = false;
         let target = if dn > 0.0 {
             let (ux, uy) = (d.x / dn, d.y / dn);
-            let along = r_roll * ux + r_pitch * uy;
-            let across = r_roll * (-uy) + r_pitch * ux;
+            let along = combine(r_roll, ux, r_pitch, uy);
+            let across = combine(r_roll, -uy, r_pitch, ux);
             // Only the maximum is used: its budget alone counts as capped.
             let (r1_max, capped) = lp_max(&[across], &[0.0], &along, lo, hi, MAX_LP_STEPS)?;
             r1_capped = capped;
