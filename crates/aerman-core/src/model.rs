@@ -7,7 +7,7 @@ mod principal;
 mod rotors;
 
 use crate::error::{ErrorKind, Field, ModelError};
-use crate::validate::all_finite;
+use crate::validate::all_finite_outlined as all_finite;
 use crate::{Mat3, Real, Vec3, MAX_LINKS};
 use rotors::check_geometry;
 pub use rotors::{Rotor, RotorGeometry, RotorParams};

@@ -20,6 +20,14 @@ pub(crate) fn all_finite(x: &[Real]) -> bool {
     x.iter().all(|v| v.is_finite())
 }
 
+/// [`all_finite`] out of line, for the checks off the nominal step (the
+/// payload's update and fold, the model's link checks): one copy in
+/// firmware, no call where the step's own checks run.
+#[inline(never)]
+pub(crate) fn all_finite_outlined(x: &[Real]) -> bool {
+    all_finite(x)
+}
+
 /// Finite, naming the input.
 pub(crate) fn check_finite(input: Input, x: &[Real]) -> Result<(), InputError> {
     if all_finite(x) {

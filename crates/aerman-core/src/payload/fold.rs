@@ -4,7 +4,7 @@
 
 use crate::error::{ErrorKind, Field, ModelError};
 use crate::model::{check_link_body, LinkParams, Model};
-use crate::validate::all_finite;
+use crate::validate::all_finite_outlined as all_finite;
 use crate::{Mat3, Real, Vec3};
 
 impl Model {
@@ -54,28 +54,26 @@ fn point_inertia(d: &Vec3) -> Mat3 {
     Mat3::identity() * d.norm_squared() - d * d.transpose()
 }
 
-/// [`payload_link`], checked as [`Model::new`] checks a link's mass, CoM
-/// and inertia (`l` is a validated link: its placement and DH row, which
-/// the fold leaves unchanged, passed the same checks already).
+/// The link `l` with the point mass `mass` at `com` (Σ_j) folded in
+/// (`docs/derivations.md#payload`), checked as [`Model::new`] checks a
+/// link's mass, CoM and inertia (`l` is a validated link: its placement and
+/// DH row, which the fold leaves unchanged, passed the same checks already);
+/// `j` (0-based) names the link in errors.
 pub(crate) fn folded_link(
     l: &LinkParams,
     mass: Real,
     com: &Vec3,
     j: usize,
 ) -> Result<LinkParams, ModelError> {
-    let folded = payload_link(l, mass, com, j)?;
+    let mut folded = *l;
+    fold_into(&mut folded, mass, com, j)?;
     check_link_body(&folded, j)?;
     Ok(folded)
 }
 
-/// Link `l` with the point mass `mass` at `com` (Σ_j) folded in
-/// (`docs/derivations.md#payload`); `j` (0-based) names the link in errors.
-pub(crate) fn payload_link(
-    l: &LinkParams,
-    mass: Real,
-    com: &Vec3,
-    j: usize,
-) -> Result<LinkParams, ModelError> {
+/// The fold of [`folded_link`] in place (mass, CoM and inertia; the link
+/// unchanged for `mass = 0`), unchecked but for the payload's own values.
+fn fold_into(l: &mut LinkParams, mass: Real, com: &Vec3, j: usize) -> Result<(), ModelError> {
     if !mass.is_finite() {
         return Err(ModelError::link(Field::LinkMass, ErrorKind::NonFinite, j));
     }
@@ -86,16 +84,14 @@ pub(crate) fn payload_link(
         return Err(ModelError::link(Field::LinkCom, ErrorKind::NonFinite, j));
     }
     if mass == 0.0 {
-        return Ok(*l);
+        return Ok(());
     }
     let total = l.mass + mass;
     let c = (l.com_j * l.mass + com * mass) / total;
     let inertia =
         l.inertia_j + point_inertia(&(l.com_j - c)) * l.mass + point_inertia(&(com - c)) * mass;
-    Ok(LinkParams {
-        mass: total,
-        com_j: c,
-        inertia_j: (inertia + inertia.transpose()) * 0.5,
-        ..*l
-    })
+    l.mass = total;
+    l.com_j = c;
+    l.inertia_j = (inertia + inertia.transpose()) * 0.5;
+    Ok(())
 }

@@ -35,7 +35,7 @@ use crate::filter::{FilteredRate, LowPass};
 use crate::inertia::InertiaParams;
 use crate::model::Model;
 use crate::rotation::EulerTrig;
-use crate::validate::{all_finite, validate_dt};
+use crate::validate::{all_finite_outlined as all_finite, validate_dt};
 use crate::{math, Mat3, Real, Vec3, MAX_LINKS};
 use nalgebra::{SMatrix, SVector};
 pub use regressor::{predicted_wrench, LinkMotion, Regressor, Theta};
@@ -214,12 +214,18 @@ struct Baseline {
     bias: Rows,
 }
 
+/// `x̄ ← x̄ + (x − x̄)/n`, the running mean after its `n`-th sample.
+#[inline(never)]
+fn mean_step(mean: &mut Rows, x: &Rows, n: Real) {
+    *mean += (x - *mean) / n;
+}
+
 impl Baseline {
     fn add(&mut self, y: &Rows, w: &Rows) {
         self.samples = self.samples.saturating_add(1);
         let n = self.samples as Real;
-        self.mean_rows += (y - self.mean_rows) / n;
-        self.mean_wrench += (w - self.mean_wrench) / n;
+        mean_step(&mut self.mean_rows, y, n);
+        mean_step(&mut self.mean_wrench, w, n);
         let wz = self.mean_wrench.z;
         self.kappa = if math::abs(wz) > Real::EPSILON {
             self.mean_rows.z / wz

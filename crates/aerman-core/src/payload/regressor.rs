@@ -14,6 +14,12 @@ use crate::rotation::skew;
 use crate::{Mat3, Real, Vec3};
 use nalgebra::{SMatrix, SVector};
 
+/// `a × b` (nalgebra's), out of line: the payload's code links one copy.
+#[inline(never)]
+fn cross(a: &Vec3, b: &Vec3) -> Vec3 {
+    a.cross(b)
+}
+
 /// Parameter vector `θ = (m_p, m_p c_p)`: kg, kg m (Σ_j).
 pub type Theta = SVector<Real, 4>;
 /// Rows `(ΔF_b, ΔM_b)` of the regressor, N and N m per unit of `θ`.
@@ -57,7 +63,7 @@ impl LinkMotion {
             + skew(aj)
             + mat_mul(&swj, &swj);
         let w = omega_b;
-        let a_com = w.cross(&w.cross(p)) + omega_dot_b.cross(p) + w.cross(v) * 2.0 + a;
+        let a_com = cross(w, &cross(w, p)) + cross(omega_dot_b, p) + cross(w, v) * 2.0 + a;
         Some(Self {
             rot,
             origin: *kin.origin_b.get(j)?,
@@ -99,7 +105,7 @@ impl LinkMotion {
             c *= max_radius / r;
         }
         let u = mat_vec(&self.rot, &c);
-        u.cross(&mat_vec(&self.m, &u)) * m
+        cross(&u, &mat_vec(&self.m, &u)) * m
     }
 }
 
@@ -124,6 +130,6 @@ pub fn predicted_wrench(
     let d = Disturbance::compute(model, ip, &motion, TauForm::Exact);
     let ib = model.uav().inertia_b;
     let f = f_b * model.mass_total() - mat_vec(&rot_nb.transpose(), &d.f_dis_n);
-    let t = mat_vec(&ib, omega_dot_b) + omega_b.cross(&mat_vec(&ib, omega_b)) - d.tau_dis_b;
+    let t = mat_vec(&ib, omega_dot_b) + cross(omega_b, &mat_vec(&ib, omega_b)) - d.tau_dis_b;
     (f, t)
 }
