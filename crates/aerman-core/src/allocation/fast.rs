@@ -57,7 +57,7 @@ impl Allocator {
     /// tolerance: then the deficit is exactly zero (`fast_path_bound`).
     pub(super) fn fast_u(&self, demand: &Wrench) -> (RotorVec, bool) {
         let (lo, hi) = (self.u_min, self.u_max);
-        let col = |k: usize| self.pinv.column(k).into_owned();
+        let col = |k: usize| self.pinv.column(k);
         let mut rp = col(1) * demand.torque_b.x + col(2) * demand.torque_b.y;
         // 1. roll/pitch: fit the spread into the range.
         let (mut rp_min, mut rp_max) = self.min_max_active(&rp);

@@ -379,6 +379,7 @@ impl PayloadFilter {
         }
     }
 
+    #[inline(never)]
     fn criterion(&self, mass_std: Real, com_std: &Vec3) -> bool {
         mass_std <= self.cfg.mass_std && com_std.iter().all(|v| *v <= self.cfg.com_std)
     }
