@@ -91,7 +91,7 @@ fn place(frame: &mut [Vec3; 6], p: &crate::model::Placement, w: &Vec3, wd: &Vec3
 
 /// The columns of `R sym(I)` for a non-diagonal `I`: out of line, so that
 /// the diagonal inertias of DH arms keep the chain's registers.
-#[inline(never)]
+#[cfg_attr(not(feature = "f32"), inline(never))]
 fn full_inertia_columns(r: &[Vec3; 3], i: &Mat3) -> [Vec3; 3] {
     let [r0, r1, r2] = r;
     columns(&(from_columns(r0, r1, r2) * ((i + i.transpose()) * 0.5)))

@@ -460,13 +460,13 @@ fn corner<const N: usize>(m: &Cov) -> SMatrix<Real, N, N> {
 }
 
 /// `v` padded with zeros to `KN`.
-#[inline(never)]
+#[cfg_attr(not(feature = "f32"), inline(never))]
 fn pad_vec<const N: usize>(v: &SVector<Real, N>) -> Vec4 {
     Vec4::from_fn(|a, _| v.get(a).copied().unwrap_or(0.0))
 }
 
 /// The first `N` entries of `v`.
-#[inline(never)]
+#[cfg_attr(not(feature = "f32"), inline(never))]
 fn head<const N: usize>(v: &Vec4) -> SVector<Real, N> {
     SVector::from_fn(|a, _| v.get(a).copied().unwrap_or(0.0))
 }
