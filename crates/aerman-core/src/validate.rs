@@ -85,12 +85,25 @@ impl Measurement {
     /// branch-free pass, the common case of [`Measurement::check`].
     fn all_in_range(&self, n: usize) -> bool {
         let ok = |x: &[Real]| x.iter().fold(true, |a, v| a & (v.abs() <= INPUT_LIMIT));
-        let mut all = ok(self.position_n.as_slice())
+        // The four state vectors: one pass over their twelve values in the
+        // f32 (firmware) build (one loop body), four unrolled ones in f64.
+        #[cfg(feature = "f32")]
+        let state = {
+            let (p, v, e, w) = (
+                &self.position_n,
+                &self.velocity_n,
+                &self.euler,
+                &self.omega_b,
+            );
+            ok(&[p.x, p.y, p.z, v.x, v.y, v.z, e.x, e.y, e.z, w.x, w.y, w.z])
+        };
+        #[cfg(not(feature = "f32"))]
+        let state = ok(self.position_n.as_slice())
             & ok(self.velocity_n.as_slice())
             & ok(self.euler.as_slice())
-            & ok(self.omega_b.as_slice())
-            & ok(self.q.get(..n).unwrap_or(&[]))
-            & ok(self.qd.get(..n).unwrap_or(&[]));
+            & ok(self.omega_b.as_slice());
+        let mut all =
+            state & ok(self.q.get(..n).unwrap_or(&[])) & ok(self.qd.get(..n).unwrap_or(&[]));
         if let Some(a) = &self.qdd {
             all &= ok(a.get(..n).unwrap_or(&[]));
         }
