@@ -27,8 +27,11 @@ library is built in its own target directory
 * with ``thumbv7em-none-eabihf`` installed (``rustup target add``), the step
   ``.text`` of the Cortex-M build: the library linked by the toolchain's
   ``rust-lld`` with ``--gc-sections`` and ``aerman_controller_step`` as the
-  entry point (libc's ``memcpy``/``fmodf`` left unresolved, so not counted),
-  measured with ``llvm-size`` or ``size``.
+  entry point, measured with ``llvm-size`` or ``size``. A symbol left
+  unresolved would not be counted; none is: the ``__aeabi_memcpy``/
+  ``__aeabi_memclr`` the step calls come with the library's
+  ``compiler_builtins`` and count (about 1.1 KiB; a firmware linking newlib
+  may use newlib's instead).
 
 ``measure()`` returns the rows for ``benches/compare.py``; run as a script it
 prints them as a table.

@@ -348,19 +348,16 @@ impl PayloadFilter {
         let mass_std = math::sqrt(self.p.m11.max(0.0));
         let (com, com_std) = if m >= COM_MASS_FLOOR {
             // c = s/m: ∂c/∂θ = [−s/m², 1/m].
-            // The diagonal of J P Jᵀ alone, each sum in index order from its
-            // first term (nalgebra's rounding of the full product).
+            // J P Jᵀ by `product`, J padded with a zero fourth row (the
+            // rows of J are those of nalgebra's 3×4 product, bit for bit).
             let ds = -s / (m * m);
-            let jac = |i: usize, q: usize| match q {
-                0 => ds.get(i).copied().unwrap_or(0.0),
+            let jac = Mat4::from_fn(|i, q| match (i, q) {
+                (3, _) => 0.0,
+                (_, 0) => ds.get(i).copied().unwrap_or(0.0),
                 _ => (if q == i + 1 { 1.0 } else { 0.0 }) / m,
-            };
-            let p = |q: usize, l: usize| self.p.get((q, l)).copied().unwrap_or(0.0);
-            let jp = |i: usize, l: usize| {
-                (1..4).fold(jac(i, 0) * p(0, l), |a, q| a + jac(i, q) * p(q, l))
-            };
-            let var = |i: usize| (1..4).fold(jp(i, 0) * jac(i, 0), |a, l| a + jp(i, l) * jac(i, l));
-            let std = Vec3::from_fn(|i, _| math::sqrt(var(i).max(0.0)));
+            });
+            let cov = product(&product(&jac, &self.p, false), &jac, true);
+            let std = Vec3::new(cov.m11, cov.m22, cov.m33).map(|v| math::sqrt(v.max(0.0)));
             (s / m, std)
         } else {
             (Vec3::zeros(), Vec3::zeros())
