@@ -35,7 +35,7 @@ use crate::filter::{FilteredRate, LowPass};
 use crate::inertia::InertiaParams;
 use crate::model::Model;
 use crate::rotation::EulerTrig;
-use crate::validate::{all_finite, validate_dt};
+use crate::validate::{all_finite_outlined as all_finite, validate_dt};
 use crate::{math, Mat3, Real, Vec3, MAX_LINKS};
 use nalgebra::{SMatrix, SVector};
 pub use regressor::{predicted_wrench, LinkMotion, Regressor, Theta};
@@ -58,6 +58,8 @@ pub const PSEUDO_MAX_RADIUS: Real = 1.0;
 
 /// Residual rows `(force N, moment N m)` in Σ_B.
 pub type Rows = SVector<Real, 6>;
+/// `[y | Φ]`: the residual rows and the regressor side by side.
+type Regression = SMatrix<Real, 6, 5>;
 
 /// Status bits of one payload update (0 = applied).
 #[repr(transparent)]
@@ -193,8 +195,8 @@ pub struct PayloadFilter {
     held: Real,
     omega_rate: FilteredRate<Vec3>,
     qd_rate: FilteredRate<SVector<Real, MAX_LINKS>>,
-    rows_lp: LowPass<Rows>,
-    phi_lp: LowPass<Regressor>,
+    /// `[y | Φ]`: the residual rows and the regressor through one low-pass.
+    regression_lp: LowPass<Regression>,
     baseline: Baseline,
     primed: bool,
 }
@@ -212,12 +214,18 @@ struct Baseline {
     bias: Rows,
 }
 
+/// `x̄ ← x̄ + (x − x̄)/n`, the running mean after its `n`-th sample.
+#[inline(never)]
+fn mean_step(mean: &mut Rows, x: &Rows, n: Real) {
+    *mean += (x - *mean) / n;
+}
+
 impl Baseline {
     fn add(&mut self, y: &Rows, w: &Rows) {
         self.samples = self.samples.saturating_add(1);
         let n = self.samples as Real;
-        self.mean_rows += (y - self.mean_rows) / n;
-        self.mean_wrench += (w - self.mean_wrench) / n;
+        mean_step(&mut self.mean_rows, y, n);
+        mean_step(&mut self.mean_wrench, w, n);
         let wz = self.mean_wrench.z;
         self.kappa = if math::abs(wz) > Real::EPSILON {
             self.mean_rows.z / wz
@@ -230,6 +238,29 @@ impl Baseline {
     fn error(&self, w: &Rows) -> Rows {
         self.bias + w * self.kappa
     }
+}
+
+/// `x y`, or `x yᵀ` with `transpose`, each entry summed in index order
+/// from its first term (nalgebra's rounding), in loops: one small body for
+/// both products of [`joseph`].
+#[inline(never)]
+fn product(x: &Mat4, y: &Mat4, transpose: bool) -> Mat4 {
+    let at = |m: &Mat4, i: usize, j: usize| m.get((i, j)).copied().unwrap_or(0.0);
+    Mat4::from_fn(|i, j| {
+        let yl = |l: usize| if transpose { at(y, j, l) } else { at(y, l, j) };
+        (1..4).fold(at(x, i, 0) * yl(0), |s, l| s + at(x, i, l) * yl(l))
+    })
+}
+
+/// The Joseph-form covariance after the scalar update of row `h` with gain
+/// `k` and variance `r`: `A P Aᵀ + r k kᵀ`, `A = I − k hᵀ`, re-symmetrised
+/// (the rounding of nalgebra's expression of it, entry by entry).
+fn joseph(p: &Mat4, k: &SVector<Real, 4>, h: &SVector<Real, 4>, r: Real) -> Mat4 {
+    let v = |x: &SVector<Real, 4>, i: usize| x.get(i).copied().unwrap_or(0.0);
+    let a = Mat4::from_fn(|i, j| if i == j { 1.0 } else { 0.0 } - v(k, i) * v(h, j));
+    let apa = product(&product(&a, p, false), &a, true);
+    let s = |i: usize, j: usize| apa.get((i, j)).copied().unwrap_or(0.0) + v(k, i) * v(k, j) * r;
+    Mat4::from_fn(|i, j| (s(i, j) + s(j, i)) * 0.5)
 }
 
 fn prior() -> Mat4 {
@@ -263,8 +294,7 @@ impl PayloadFilter {
             held: 0.0,
             omega_rate: FilteredRate::new(cfg.rate_tau, dt, Vec3::zeros()),
             qd_rate: FilteredRate::new(cfg.rate_tau, dt, SVector::zeros()),
-            rows_lp: LowPass::new(cfg.regression_tau, dt),
-            phi_lp: LowPass::new(cfg.regression_tau, dt),
+            regression_lp: LowPass::new(cfg.regression_tau, dt),
             baseline: Baseline::default(),
             primed: false,
         })
@@ -278,8 +308,7 @@ impl PayloadFilter {
         self.held = 0.0;
         self.omega_rate.reset();
         self.qd_rate.reset();
-        self.rows_lp.reset(None);
-        self.phi_lp.reset(None);
+        self.regression_lp.reset(None);
         self.baseline = Baseline::default();
         self.primed = false;
     }
@@ -319,11 +348,15 @@ impl PayloadFilter {
         let mass_std = math::sqrt(self.p.m11.max(0.0));
         let (com, com_std) = if m >= COM_MASS_FLOOR {
             // c = s/m: ∂c/∂θ = [−s/m², 1/m].
-            let mut jac = SMatrix::<Real, 3, 4>::zeros();
-            jac.fixed_view_mut::<3, 1>(0, 0).copy_from(&(-s / (m * m)));
-            jac.fixed_view_mut::<3, 3>(0, 1)
-                .copy_from(&(Mat3::identity() / m));
-            let cov = jac * self.p * jac.transpose();
+            // J P Jᵀ by `product`, J padded with a zero fourth row (the
+            // rows of J are those of nalgebra's 3×4 product, bit for bit).
+            let ds = -s / (m * m);
+            let jac = Mat4::from_fn(|i, q| match (i, q) {
+                (3, _) => 0.0,
+                (_, 0) => ds.get(i).copied().unwrap_or(0.0),
+                _ => (if q == i + 1 { 1.0 } else { 0.0 }) / m,
+            });
+            let cov = product(&product(&jac, &self.p, false), &jac, true);
             let std = Vec3::new(cov.m11, cov.m22, cov.m33).map(|v| math::sqrt(v.max(0.0)));
             (s / m, std)
         } else {
@@ -343,6 +376,7 @@ impl PayloadFilter {
         }
     }
 
+    #[inline(never)]
     fn criterion(&self, mass_std: Real, com_std: &Vec3) -> bool {
         mass_std <= self.cfg.mass_std && com_std.iter().all(|v| *v <= self.cfg.com_std)
     }
@@ -400,8 +434,10 @@ impl PayloadFilter {
         }
         // The same low-pass on both sides: y = Φ θ holds for the filtered
         // rows as well (θ constant), with the noise of both averaged.
-        let y = self.rows_lp.update(y);
-        let phi = self.phi_lp.update(phi);
+        let mut yphi = Regression::zeros();
+        yphi.column_mut(0).copy_from(&y);
+        yphi.fixed_columns_mut::<4>(1).copy_from(&phi);
+        let yphi = self.regression_lp.update(yphi);
         let rows = if self.cfg.use_moment { 6 } else { 3 };
         let (rf, rt) = (
             self.cfg.force_noise * self.cfg.force_noise,
@@ -416,7 +452,8 @@ impl PayloadFilter {
         }
         let mut theta = self.theta;
         for i in 0..rows {
-            let h = SVector::<Real, 4>::from_fn(|j, _| phi.get((i, j)).copied().unwrap_or(0.0));
+            let h =
+                SVector::<Real, 4>::from_fn(|j, _| yphi.get((i, j + 1)).copied().unwrap_or(0.0));
             let r = if i < 3 { rf } else { rt };
             let ph = p * h;
             let s = h.dot(&ph) + r;
@@ -424,11 +461,9 @@ impl PayloadFilter {
                 return fault(self);
             }
             let k = ph / s;
-            let innov = y.get(i).copied().unwrap_or(0.0) - h.dot(&theta);
+            let innov = yphi.get((i, 0)).copied().unwrap_or(0.0) - h.dot(&theta);
             theta += k * innov;
-            let a = Mat4::identity() - k * h.transpose();
-            p = a * p * a.transpose() + k * k.transpose() * r;
-            p = (p + p.transpose()) * 0.5;
+            p = joseph(&p, &k, &h, r);
         }
         if !all_finite(theta.as_slice()) || !all_finite(p.as_slice()) {
             return fault(self);
