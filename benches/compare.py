@@ -22,8 +22,9 @@ exists.
 Rows (per arm: the paper's 2-link arm and a 7-link arm, both from the Rust
 fixtures of ``aerman-benches``, exported with ``step_loop --print-model``):
 
-* ``step``: the whole estimate-and-control step. Rust: ``Controller::step`` in
-  a Rust loop (the ``step_loop`` example, wall clock, median over batches).
+* ``step``: the whole estimate-and-control step. Rust: ``Controller::step_ref``
+  (the output by reference; the old tree's loop calls ``Controller::step``)
+  in a Rust loop (the ``step_loop`` example, wall clock, median over batches).
   Python: ``aerman.Controller.step`` with numpy arguments; its overhead over
   the Rust step is the binding (argument conversion, result array), broken
   down by the cheapest calls into the extension. Instructions per step come
@@ -427,7 +428,7 @@ def table(results: list[dict[str, Any]]) -> str:
         rust = r["rust_step_ns"]
         ki, kid = r["rust_kinematics_inertia_ns"], r["rust_kin_inertia_disturbance_ns"]
         spec = [
-            ("step", "Rust loop (Controller::step)", "rust_step_ns", rust),
+            ("step", "Rust loop (Controller::step_ref)", "rust_step_ns", rust),
             ("step", "Python aerman.Controller.step", "python_step_ns", rust),
             ("step", "  same, Python lists as arguments", "python_step_lists_ns", rust),
             ("kin+inertia", "Rust loop", "rust_kinematics_inertia_ns", ki),
@@ -585,10 +586,10 @@ STAGES = [
     ("estimator", "whole estimator (contains the four above)"),
     ("allocation", "allocation within the limits"),
     ("allocation_saturated", "allocation, saturated (bounded simplex)"),
-    ("step", "whole Controller::step"),
+    ("step", "whole Controller::step_ref"),
     ("kalman_unfrozen", "transient: Kalman work unfrozen (covariance updated)"),
     ("estimator_transient", "transient: whole estimator at step 101"),
-    ("step_transient", "transient: whole Controller::step at step 101"),
+    ("step_transient", "transient: whole Controller::step_ref at step 101"),
 ]
 
 
