@@ -103,21 +103,32 @@ fn bits_eq(a: &[Real], b: &[Real]) -> bool {
 pub struct ChainBank<const N: usize, const M: usize> {
     /// State estimate of each axis.
     pub x: [SVector<Real, N>; M],
+    /// The covariance and its bookkeeping, at `KN` states whatever `N`
+    /// (one body of code for every bank).
+    cov: Shared,
+}
+
+/// The covariance of a bank of `n ≤ KN` states, zero-padded to `KN × KN`
+/// (the padding stays zero: see `mask`), with the frozen bookkeeping.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Shared {
     /// The shared covariance; while frozen, the fixed point (the posterior
     /// of every complete step).
-    p: SMatrix<Real, N, N>,
-    f: SMatrix<Real, N, N>,
-    q: SMatrix<Real, N, N>,
-    p0: SMatrix<Real, N, N>,
+    p: Cov,
+    /// `F[0, 1] = T` and `F[0, 2] = T²/2` of the chain.
+    t: Real,
+    h: Real,
+    q: Cov,
+    p0: Cov,
     /// The posterior of the step before this one.
-    p_start: SMatrix<Real, N, N>,
+    p_start: Cov,
     /// This step's applied updates and their gains (while frozen: the
     /// pattern of every step).
     rows: [Row; MAX_STEP_UPDATES],
-    gains: [SVector<Real, N>; MAX_STEP_UPDATES],
+    gains: [Vec4; MAX_STEP_UPDATES],
     /// The `h` of the recorded row updates (a step with two different rows
     /// is not recorded).
-    row_h: SVector<Real, N>,
+    row_h: Vec4,
     n_rows: usize,
     /// This step is fully recorded in `rows` and `p_start` is valid.
     recorded: bool,
@@ -134,7 +145,7 @@ impl<const M: usize> ChainBank<3, M> {
     pub fn new(dt: Real, jerk_psd: Real, p0_diag: [Real; 3]) -> Self {
         let (f, q) = chain3(dt, jerk_psd);
         let p0 = SMatrix::<Real, 3, 3>::from_diagonal(&SVector::<Real, 3>::from(p0_diag));
-        Self::from_parts(f, q, p0)
+        Self::from_parts(&f, &q, &p0)
     }
 }
 
@@ -143,144 +154,65 @@ impl<const M: usize> ChainBank<4, M> {
     /// is white with PSD `bias_psd` (units²/s³), step `dt`.
     pub fn with_bias(dt: Real, jerk_psd: Real, bias_psd: Real, p0_diag: [Real; 4]) -> Self {
         let (f3, q3) = chain3(dt, jerk_psd);
-        let mut f = SMatrix::<Real, 4, 4>::identity();
-        f.fixed_view_mut::<3, 3>(0, 0).copy_from(&f3);
         let mut q = SMatrix::<Real, 4, 4>::zeros();
         q.fixed_view_mut::<3, 3>(0, 0).copy_from(&q3);
         if let Some(v) = q.get_mut((3, 3)) {
             *v = bias_psd * dt;
         }
         let p0 = SMatrix::<Real, 4, 4>::from_diagonal(&SVector::<Real, 4>::from(p0_diag));
-        Self::from_parts(f, q, p0)
+        Self::from_parts(&f3, &q, &p0)
     }
 }
 
 impl<const N: usize, const M: usize> ChainBank<N, M> {
-    fn from_parts(f: SMatrix<Real, N, N>, q: SMatrix<Real, N, N>, p0: SMatrix<Real, N, N>) -> Self {
+    fn from_parts(
+        f: &SMatrix<Real, 3, 3>,
+        q: &SMatrix<Real, N, N>,
+        p0: &SMatrix<Real, N, N>,
+    ) -> Self {
+        let p0 = pad(p0);
+        let (t, h) = (f.get((0, 1)), f.get((0, 2)));
         Self {
             x: [SVector::zeros(); M],
-            p: p0,
-            f,
-            q,
-            p0,
-            p_start: p0,
-            rows: [Row { idx: 0, r: 0.0 }; MAX_STEP_UPDATES],
-            gains: [SVector::zeros(); MAX_STEP_UPDATES],
-            row_h: SVector::zeros(),
-            n_rows: 0,
-            recorded: false,
-            watch: 0.0,
-            frozen: false,
-            at: 0,
+            cov: Shared {
+                p: p0,
+                t: t.copied().unwrap_or(0.0),
+                h: h.copied().unwrap_or(0.0),
+                q: pad(q),
+                p0,
+                p_start: p0,
+                rows: [Row { idx: 0, r: 0.0 }; MAX_STEP_UPDATES],
+                gains: [Vec4::zeros(); MAX_STEP_UPDATES],
+                row_h: Vec4::zeros(),
+                n_rows: 0,
+                recorded: false,
+                watch: 0.0,
+                frozen: false,
+                at: 0,
+            },
         }
     }
 
     /// Back to the initial covariance with states `x0` (and not frozen).
     pub fn reset(&mut self, x0: [SVector<Real, N>; M]) {
         self.x = x0;
-        self.p = self.p0;
-        self.thaw_to(self.p0);
+        self.cov.thaw_to(self.cov.p0);
     }
 
     /// The covariance now (recomputed from the fixed point in the middle of
     /// a frozen step).
     pub fn covariance(&self) -> SMatrix<Real, N, N> {
-        if self.frozen && self.at != self.n_rows {
-            self.replay(self.at)
-        } else {
-            self.p
-        }
+        corner(&self.cov.covariance(N))
     }
 
     /// Replace the covariance (thaws a frozen bank).
     pub fn set_covariance(&mut self, p: SMatrix<Real, N, N>) {
-        self.thaw_to(p);
+        self.cov.thaw_to(pad(&p));
     }
 
     /// True while the covariance is frozen at its fixed point.
     pub fn is_frozen(&self) -> bool {
-        self.frozen
-    }
-
-    /// `P ← p`, not frozen, this step not freezable.
-    fn thaw_to(&mut self, p: SMatrix<Real, N, N>) {
-        self.p = p;
-        self.frozen = false;
-        self.recorded = false;
-        self.n_rows = 0;
-        self.at = 0;
-    }
-
-    /// The covariance of a frozen bank after the prediction and the first
-    /// `upto` updates of the step: the unfrozen arithmetic on the fixed point.
-    fn replay(&self, upto: usize) -> SMatrix<Real, N, N> {
-        let mut p = self.p;
-        predict_cov(&self.f, &self.q, &mut p);
-        let mut p4 = pad(&p);
-        let h = pad_vec(&self.row_h);
-        for row in self.rows.iter().take(upto) {
-            // These updates succeeded on this same matrix before.
-            let _ = update_cov(&mut p4, N, row, &h);
-        }
-        corner(&p4)
-    }
-
-    /// The covariance update of `row` (`h`: its row when `row.idx == N`)
-    /// by the shared kernel; the gain, or the fault with `P` unchanged.
-    #[inline(always)]
-    fn cov_update(
-        &mut self,
-        row: &Row,
-        h: &SVector<Real, N>,
-    ) -> Result<SVector<Real, N>, KalmanFault> {
-        let mut p = pad(&self.p);
-        let k = update_cov(&mut p, N, row, &pad_vec(h))?;
-        self.p = corner(&p);
-        Ok(head(&k))
-    }
-
-    /// Leave the frozen state in the middle of a step: `P` becomes the
-    /// covariance after the updates applied so far, which stay recorded.
-    #[cold]
-    #[inline(never)]
-    fn thaw(&mut self) {
-        self.p = self.replay(self.at);
-        self.frozen = false;
-        self.n_rows = self.at;
-    }
-
-    /// Close the last step and open a new one: freeze when the last step
-    /// was recorded and its posterior equals the one before, bit for bit.
-    #[cfg_attr(not(feature = "f32"), inline(always))]
-    fn begin_step(&mut self) {
-        if self.frozen {
-            if self.at == self.n_rows {
-                self.at = 0;
-                return;
-            }
-            // Fewer updates than the pattern: the step ends here.
-            self.thaw();
-        }
-        if self.recorded && bits_eq(self.p.as_slice(), self.p_start.as_slice()) {
-            self.frozen = true;
-            self.at = 0;
-            // Rows past the pattern are stale (a longer step recorded
-            // before): no update matches them.
-            for row in self.rows.iter_mut().skip(self.n_rows) {
-                row.idx = u8::MAX;
-            }
-            return;
-        }
-        // Record only near convergence: when the last diagonal entry (the
-        // slowest state) came out of the last step unchanged.
-        let l = N.saturating_sub(1);
-        let last = self.p.get((l, l)).copied().unwrap_or(0.0);
-        self.recorded = last.to_bits() == self.watch.to_bits();
-        self.watch = last;
-        if self.recorded {
-            self.p_start = self.p;
-        }
-        self.n_rows = 0;
+        self.cov.frozen
     }
 
     /// Time update `x ← F x`, `P ← F P Fᵀ + Q`, using the chain's shape:
@@ -297,16 +229,8 @@ impl<const N: usize, const M: usize> ChainBank<N, M> {
     /// states only (the others, unused, keep their old values).
     #[cfg_attr(not(feature = "f32"), inline(always))]
     pub fn predict_axes(&mut self, n: usize) {
-        self.begin_step();
-        let (Some(&t), Some(&h)) = (self.f.get((0, 1)), self.f.get((0, 2))) else {
-            for x in self.x.iter_mut().take(n) {
-                *x = self.f * *x;
-            }
-            if !self.frozen {
-                predict_cov(&self.f, &self.q, &mut self.p);
-            }
-            return;
-        };
+        self.cov.predict(N);
+        let (t, h) = (self.cov.t, self.cov.h);
         for x in self.x.iter_mut().take(n) {
             let (x1, x2) = (x.get(1).copied(), x.get(2).copied());
             if let (Some(x1), Some(x2)) = (x1, x2) {
@@ -318,16 +242,13 @@ impl<const N: usize, const M: usize> ChainBank<N, M> {
                 }
             }
         }
-        if !self.frozen {
-            predict_cov(&self.f, &self.q, &mut self.p);
-        }
     }
 
     /// One scalar update, the measured state `idx` (`idx == N`: the row
     /// `h`) with variance `r`, of the first `z.len()` axes: the frozen gain
     /// when it is this step's next update of the pattern, else the
     /// covariance update.
-    #[cfg_attr(not(feature = "f32"), inline(always))]
+    #[inline(always)]
     fn apply(
         &mut self,
         idx: usize,
@@ -335,74 +256,10 @@ impl<const N: usize, const M: usize> ChainBank<N, M> {
         r: Real,
         z: &[Real],
     ) -> Result<(), KalmanFault> {
-        if self.frozen {
-            if let (Some(row), Some(k)) = (self.rows.get(self.at), self.gains.get(self.at)) {
-                if usize::from(row.idx) == idx
-                    && row.r.to_bits() == r.to_bits()
-                    && (idx < N || bits_eq(self.row_h.as_slice(), h.as_slice()))
-                {
-                    let k = *k;
-                    self.at += 1;
-                    state_update(&mut self.x, idx, h, &k, z);
-                    return Ok(());
-                }
-            }
-        }
-        self.apply_cov(idx, h, r, z)
-    }
-
-    /// [`ChainBank::apply`] off the frozen pattern: thaw, update the
-    /// covariance and the states, record the update (one body for a
-    /// measured state and a row).
-    #[inline(never)]
-    fn apply_cov(
-        &mut self,
-        idx: usize,
-        h: &SVector<Real, N>,
-        r: Real,
-        z: &[Real],
-    ) -> Result<(), KalmanFault> {
-        if self.frozen {
-            self.thaw();
-        }
-        let row = Row {
-            idx: u8::try_from(idx).map_err(|_| KalmanFault::StateIndex)?,
-            r,
-        };
-        let k = self.cov_update(&row, h)?;
-        state_update(&mut self.x, idx, h, &k, z);
-        if self.recorded {
-            self.record(idx, h, r, k);
-        }
+        let h = pad_vec(h);
+        let k = self.cov.gain(N, idx, &h, r)?;
+        state_update(&mut self.x, idx, &h, &k, z);
         Ok(())
-    }
-
-    /// Append an applied update to this step's record (or stop recording
-    /// the step: too many updates, or a second, different row).
-    #[inline(never)]
-    fn record(&mut self, idx: usize, h: &SVector<Real, N>, r: Real, k: SVector<Real, N>) {
-        let n = self.n_rows;
-        if idx >= N {
-            let row_before = self.rows.iter().take(n).any(|rw| usize::from(rw.idx) >= N);
-            if !row_before {
-                self.row_h = *h;
-            } else if !bits_eq(self.row_h.as_slice(), h.as_slice()) {
-                self.recorded = false;
-                return;
-            }
-        }
-        match (
-            self.rows.get_mut(n),
-            self.gains.get_mut(n),
-            u8::try_from(idx),
-        ) {
-            (Some(rw), Some(g), Ok(idx)) => {
-                *rw = Row { idx, r };
-                *g = k;
-                self.n_rows += 1;
-            }
-            _ => self.recorded = false,
-        }
     }
 
     /// Joseph-form update of every axis with its scalar measurement
@@ -432,6 +289,161 @@ impl<const N: usize, const M: usize> ChainBank<N, M> {
     }
 }
 
+/// The bank's covariance work, for a chain of `n` states (`N`, passed in:
+/// one body for every bank in the f32 build).
+impl Shared {
+    /// `P ← p`, not frozen, this step not freezable.
+    fn thaw_to(&mut self, p: Cov) {
+        self.p = p;
+        self.frozen = false;
+        self.recorded = false;
+        self.n_rows = 0;
+        self.at = 0;
+    }
+
+    /// The covariance now (see [`ChainBank::covariance`]).
+    fn covariance(&self, n: usize) -> Cov {
+        if self.frozen && self.at != self.n_rows {
+            self.replay(n, self.at)
+        } else {
+            self.p
+        }
+    }
+
+    /// The covariance of a frozen bank after the prediction and the first
+    /// `upto` updates of the step: the unfrozen arithmetic on the fixed point.
+    fn replay(&self, n: usize, upto: usize) -> Cov {
+        let mut p = self.p;
+        predict_kernel(self.t, self.h, &self.q, &mut p);
+        for row in self.rows.iter().take(upto) {
+            // These updates succeeded on this same matrix before.
+            let _ = update_cov(&mut p, n, row, &self.row_h);
+        }
+        p
+    }
+
+    /// Leave the frozen state in the middle of a step: `P` becomes the
+    /// covariance after the updates applied so far, which stay recorded.
+    #[cold]
+    #[inline(never)]
+    fn thaw(&mut self, n: usize) {
+        self.p = self.replay(n, self.at);
+        self.frozen = false;
+        self.n_rows = self.at;
+    }
+
+    /// Close the last step and open a new one (freeze when the last step
+    /// was recorded and its posterior equals the one before, bit for bit),
+    /// then the covariance's time update unless frozen.
+    #[cfg_attr(feature = "f32", inline(never))]
+    #[cfg_attr(not(feature = "f32"), inline(always))]
+    fn predict(&mut self, n: usize) {
+        self.begin_step(n);
+        if !self.frozen {
+            predict_kernel(self.t, self.h, &self.q, &mut self.p);
+        }
+    }
+
+    #[inline(always)]
+    fn begin_step(&mut self, n: usize) {
+        if self.frozen {
+            if self.at == self.n_rows {
+                self.at = 0;
+                return;
+            }
+            // Fewer updates than the pattern: the step ends here.
+            self.thaw(n);
+        }
+        if self.recorded && bits_eq(self.p.as_slice(), self.p_start.as_slice()) {
+            self.frozen = true;
+            self.at = 0;
+            // Rows past the pattern are stale (a longer step recorded
+            // before): no update matches them.
+            for row in self.rows.iter_mut().skip(self.n_rows) {
+                row.idx = u8::MAX;
+            }
+            return;
+        }
+        // Record only near convergence: when the last diagonal entry (the
+        // slowest state) came out of the last step unchanged.
+        let l = n.saturating_sub(1);
+        let last = self.p.get((l, l)).copied().unwrap_or(0.0);
+        self.recorded = last.to_bits() == self.watch.to_bits();
+        self.watch = last;
+        if self.recorded {
+            self.p_start = self.p;
+        }
+        self.n_rows = 0;
+    }
+
+    /// The gain of one scalar update (see [`ChainBank::apply`], `h` padded):
+    /// the frozen one when it is this step's next update of the pattern,
+    /// else by the covariance update.
+    #[cfg_attr(feature = "f32", inline(never))]
+    #[cfg_attr(not(feature = "f32"), inline(always))]
+    fn gain(&mut self, n: usize, idx: usize, h: &Vec4, r: Real) -> Result<Vec4, KalmanFault> {
+        if self.frozen {
+            if let (Some(row), Some(k)) = (self.rows.get(self.at), self.gains.get(self.at)) {
+                if usize::from(row.idx) == idx
+                    && row.r.to_bits() == r.to_bits()
+                    && (idx < n || bits_eq(self.row_h.as_slice(), h.as_slice()))
+                {
+                    let k = *k;
+                    self.at += 1;
+                    return Ok(k);
+                }
+            }
+        }
+        self.apply_cov(n, idx, h, r)
+    }
+
+    /// [`Shared::gain`] off the frozen pattern: thaw, update the covariance,
+    /// record the update (one body for a measured state and a row).
+    #[inline(never)]
+    fn apply_cov(&mut self, n: usize, idx: usize, h: &Vec4, r: Real) -> Result<Vec4, KalmanFault> {
+        if self.frozen {
+            self.thaw(n);
+        }
+        let row = Row {
+            idx: u8::try_from(idx).map_err(|_| KalmanFault::StateIndex)?,
+            r,
+        };
+        let k = update_cov(&mut self.p, n, &row, h)?;
+        if self.recorded {
+            self.record(n, idx, h, r, k);
+        }
+        Ok(k)
+    }
+
+    /// Append an applied update to this step's record (or stop recording
+    /// the step: too many updates, or a second, different row).
+    #[inline(never)]
+    fn record(&mut self, n: usize, idx: usize, h: &Vec4, r: Real, k: Vec4) {
+        let at = self.n_rows;
+        if idx >= n {
+            let row_before = self.rows.iter().take(at).any(|rw| usize::from(rw.idx) >= n);
+            if !row_before {
+                self.row_h = *h;
+            } else if !bits_eq(self.row_h.as_slice(), h.as_slice()) {
+                self.recorded = false;
+                return;
+            }
+        }
+        match (
+            self.rows.get_mut(at),
+            self.gains.get_mut(at),
+            u8::try_from(idx),
+        ) {
+            (Some(rw), Some(g), Ok(idx)) => {
+                *rw = Row { idx, r };
+                *g = k;
+                self.n_rows += 1;
+            }
+            _ => self.recorded = false,
+        }
+    }
+}
+
 /// The largest chain: the covariance kernels below are compiled once, for
 /// a `KN × KN` covariance; a smaller bank's is padded with zeros (the
 /// constructors make banks of three and four states only).
@@ -448,45 +460,19 @@ type Vec4 = SVector<Real, KN>;
 /// arithmetic. The row update's sums `P h` and `h · P h` run over `KN`
 /// terms (another rounding order below `KN` states; the estimator's row
 /// updates are on four-state chains).
-#[cfg_attr(feature = "f32", inline(never))]
-#[cfg_attr(not(feature = "f32"), inline(always))]
 fn pad<const N: usize>(m: &SMatrix<Real, N, N>) -> Cov {
     Cov::from_fn(|a, c| m.get((a, c)).copied().unwrap_or(0.0))
 }
 
 /// The top-left `N × N` corner of `m`.
-#[cfg_attr(feature = "f32", inline(never))]
-#[cfg_attr(not(feature = "f32"), inline(always))]
 fn corner<const N: usize>(m: &Cov) -> SMatrix<Real, N, N> {
     SMatrix::from_fn(|a, c| m.get((a, c)).copied().unwrap_or(0.0))
 }
 
 /// `v` padded with zeros to `KN`.
-#[cfg_attr(not(feature = "f32"), inline(always))]
+#[inline(always)]
 fn pad_vec<const N: usize>(v: &SVector<Real, N>) -> Vec4 {
     Vec4::from_fn(|a, _| v.get(a).copied().unwrap_or(0.0))
-}
-
-/// The first `N` entries of `v`.
-#[cfg_attr(not(feature = "f32"), inline(always))]
-fn head<const N: usize>(v: &Vec4) -> SVector<Real, N> {
-    SVector::from_fn(|a, _| v.get(a).copied().unwrap_or(0.0))
-}
-
-/// `P ← F P Fᵀ + Q` of a bank's covariance (see [`ChainBank::predict`]).
-#[inline(never)]
-fn predict_cov<const N: usize>(
-    f: &SMatrix<Real, N, N>,
-    q: &SMatrix<Real, N, N>,
-    p: &mut SMatrix<Real, N, N>,
-) {
-    let (Some(&t), Some(&h)) = (f.get((0, 1)), f.get((0, 2))) else {
-        *p = f * *p * f.transpose() + q;
-        return;
-    };
-    let mut p4 = pad(p);
-    predict_kernel(t, h, &pad(q), &mut p4);
-    *p = corner(&p4);
 }
 
 /// `P ← F P Fᵀ + Q`, re-symmetrised, with `F` the identity plus `t` and
@@ -512,26 +498,44 @@ fn predict_kernel(t: Real, h: Real, q: &Cov, p: &mut Cov) {
 }
 
 /// `x[m] ← x[m] + k (z[m] − h x[m])` for the axes with a measurement.
-#[cfg_attr(not(feature = "f32"), inline(always))]
+#[inline(always)]
 fn state_update<const N: usize, const M: usize>(
     xs: &mut [SVector<Real, N>; M],
     idx: usize,
-    h: &SVector<Real, N>,
-    k: &SVector<Real, N>,
+    h: &Vec4,
+    k: &Vec4,
     z: &[Real],
 ) {
-    if idx < N {
-        for (x, zm) in xs.iter_mut().zip(z.iter()) {
-            if let Some(xi) = x.get(idx).copied() {
-                *x += k * (zm - xi);
-            }
-        }
-    } else {
-        for (x, zm) in xs.iter_mut().zip(z.iter()) {
-            let innov = zm - h.dot(x);
-            *x += k * innov;
-        }
+    for (x, zm) in xs.iter_mut().zip(z.iter()) {
+        axis_update(x.as_mut_slice(), idx, h, k, *zm);
     }
+}
+
+/// `x ← x + k (z − h x)` of one axis of `x.len()` states, `h x = x[idx]`
+/// when `idx` is a state (one body for every bank in the f32 build).
+#[cfg_attr(feature = "f32", inline(never))]
+#[cfg_attr(not(feature = "f32"), inline(always))]
+fn axis_update(x: &mut [Real], idx: usize, h: &Vec4, k: &Vec4, z: Real) {
+    let hx = if idx < x.len() {
+        x.get(idx).copied().unwrap_or(0.0)
+    } else {
+        dot(h, x)
+    };
+    let innov = z - hx;
+    for (xi, ki) in x.iter_mut().zip(k.iter()) {
+        *xi += ki * innov;
+    }
+}
+
+/// `h · x` over `x.len()` terms, summed in nalgebra's order for that
+/// length (bit for bit its `dot`: pairs at four, left to right else).
+#[inline(always)]
+fn dot(h: &Vec4, x: &[Real]) -> Real {
+    let t = |i: usize| h.get(i).copied().unwrap_or(0.0) * x.get(i).copied().unwrap_or(0.0);
+    if x.len() == 4 {
+        return (t(0) + t(2)) + (t(1) + t(3));
+    }
+    (1..x.len()).fold(t(0), |s, i| s + t(i))
 }
 
 /// The Joseph-form covariance update of one update (`row`) of a chain of
@@ -571,15 +575,23 @@ fn update_cov(p: &mut Cov, n: usize, row: &Row, h: &Vec4) -> Result<Vec4, Kalman
         b * h
     };
     b -= w * k.transpose();
-    joseph_finish(p, b, &k, r);
+    joseph_finish(p, b, &k, r, n);
     Ok(k)
 }
 
-/// `P ← B + r k kᵀ`, re-symmetrised.
+/// `P ← B + r k kᵀ`, re-symmetrised, and zero outside the top-left `n × n`
+/// corner (the padding, zero already when `P` is finite).
 #[inline(always)]
-fn joseph_finish(p: &mut Cov, b: Cov, k: &Vec4, r: Real) {
+fn joseph_finish(p: &mut Cov, b: Cov, k: &Vec4, r: Real, n: usize) {
     let s = b + k * k.transpose() * r;
-    *p = (s + s.transpose()) * 0.5;
+    let s = (s + s.transpose()) * 0.5;
+    *p = Cov::from_fn(|a, c| {
+        if a < n && c < n {
+            s.get((a, c)).copied().unwrap_or(0.0)
+        } else {
+            0.0
+        }
+    });
 }
 
 #[cfg(test)]
