@@ -3,17 +3,52 @@
 //! filtered difference built on it.
 
 use crate::Real;
-use core::ops::{Add, Div, Mul, Sub};
+use nalgebra::SMatrix;
 
-/// What a filtered value must support: a vector space over [`Real`].
-pub trait Signal:
-    Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Real, Output = Self> + Div<Real, Output = Self>
-{
+/// What a filtered value must support: a fixed array of [`Real`] (a
+/// scalar, a vector, a matrix), filtered entry by entry by one kernel
+/// whatever its shape.
+pub trait Signal: Copy {
+    /// The entries.
+    fn reals(&self) -> &[Real];
+    /// The entries, writable.
+    fn reals_mut(&mut self) -> &mut [Real];
 }
 
-impl<T> Signal for T where
-    T: Copy + Add<Output = T> + Sub<Output = T> + Mul<Real, Output = T> + Div<Real, Output = T>
-{
+impl Signal for Real {
+    fn reals(&self) -> &[Real] {
+        core::slice::from_ref(self)
+    }
+    fn reals_mut(&mut self) -> &mut [Real] {
+        core::slice::from_mut(self)
+    }
+}
+
+impl<const R: usize, const C: usize> Signal for SMatrix<Real, R, C> {
+    fn reals(&self) -> &[Real] {
+        self.as_slice()
+    }
+    fn reals_mut(&mut self) -> &mut [Real] {
+        self.as_mut_slice()
+    }
+}
+
+/// `y ← y + (x − y)·gain`, entry by entry.
+#[cfg_attr(feature = "f32", inline(never))]
+#[cfg_attr(not(feature = "f32"), inline(always))]
+fn low_pass(y: &mut [Real], x: &[Real], gain: Real) {
+    for (yi, xi) in y.iter_mut().zip(x) {
+        *yi += (xi - *yi) * gain;
+    }
+}
+
+/// `d ← (d − prev)/dt`, entry by entry.
+#[cfg_attr(feature = "f32", inline(never))]
+#[cfg_attr(not(feature = "f32"), inline(always))]
+fn difference(d: &mut [Real], prev: &[Real], dt: Real) {
+    for (di, pi) in d.iter_mut().zip(prev) {
+        *di = (*di - pi) / dt;
+    }
 }
 
 /// First-order discrete low-pass `y ← y + (x − y)·dt/(τ + dt)` (backward
@@ -46,7 +81,10 @@ impl<T: Signal> LowPass<T> {
     /// Filter one input; returns the new output.
     pub fn update(&mut self, x: T) -> T {
         let y = match self.y {
-            Some(y) if self.gain != 1.0 => y + (x - y) * self.gain,
+            Some(mut y) if self.gain != 1.0 => {
+                low_pass(y.reals_mut(), x.reals(), self.gain);
+                y
+            }
             _ => x,
         };
         self.y = Some(y);
@@ -91,7 +129,11 @@ impl<T: Signal> FilteredRate<T> {
     /// Take `x_k`; returns the filtered rate.
     pub fn update(&mut self, x: T) -> T {
         let rate = match self.prev {
-            Some(prev) => self.rate.update((x - prev) / self.dt),
+            Some(prev) => {
+                let mut d = x;
+                difference(d.reals_mut(), prev.reals(), self.dt);
+                self.rate.update(d)
+            }
             None => self.rate.value().unwrap_or(self.zero),
         };
         self.prev = Some(x);
