@@ -86,6 +86,16 @@ fn place(frame: &mut [Vec3; 6], p: &crate::model::Placement, w: &Vec3, wd: &Vec3
     [*r0, *r1, *r2] = columns(&(rot * p.rotation));
 }
 
+/// The velocity and the acceleration (Σ_B) of the point `d` (m) away from
+/// a point moving at `v`, `a` on a body turning at `w`, `wd`:
+/// `(v + w × d, a + ẇ × d + w × (w × d))`. One copy in the f32 build.
+#[cfg_attr(not(feature = "f32"), inline(always))]
+#[cfg_attr(feature = "f32", inline(never))]
+fn moved(v: &Vec3, a: &Vec3, w: &Vec3, wd: &Vec3, d: &Vec3) -> (Vec3, Vec3) {
+    let w_d = w.cross(d);
+    (v + w_d, a + wd.cross(d) + w.cross(&w_d))
+}
+
 /// The columns of `R sym(I)` for a non-diagonal `I`: out of line, so that
 /// the diagonal inertias of DH arms keep the chain's registers.
 #[cfg_attr(not(feature = "f32"), inline(never))]
@@ -248,12 +258,10 @@ impl<'a> Iterator for Chain<'a> {
         let rc2 = z * ca - u * sa;
         let delta = rc0 * link.a + z * link.d;
         let org_new = org + delta;
-        let w_delta = w_new.cross(&delta);
-        let v_o_new = v_o + w_delta;
-        let a_o_new = a_o + wd_new.cross(&delta) + w_new.cross(&w_delta);
+        let (v_o_new, a_o_new) = moved(&v_o, &a_o, &w_new, &wd_new, &delta);
         let c = &link.com_j;
         let rho = rc0 * c.x + rc1 * c.y + rc2 * c.z;
-        let w_rho = w_new.cross(&rho);
+        let (v_c, a_c) = moved(&v_o_new, &a_o_new, &w_new, &wd_new, &rho);
         let rot = [rc0, rc1, rc2];
         let frame = LinkFrame {
             rot,
@@ -261,8 +269,8 @@ impl<'a> Iterator for Chain<'a> {
             axis_point: org,
             origin: org_new,
             p_c: org_new + rho,
-            v_c: v_o_new + w_rho,
-            a_c: a_o_new + wd_new.cross(&rho) + w_new.cross(&w_rho),
+            v_c,
+            a_c,
             omega: w_new,
             alpha: wd_new,
             inertia: rotate_inertia(&rot, &link.inertia_j),

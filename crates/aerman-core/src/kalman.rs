@@ -584,14 +584,17 @@ fn update_cov(p: &mut Cov, n: usize, row: &Row, h: &Vec4) -> Result<Vec4, Kalman
 #[inline(always)]
 fn joseph_finish(p: &mut Cov, b: Cov, k: &Vec4, r: Real, n: usize) {
     let s = b + k * k.transpose() * r;
-    let s = (s + s.transpose()) * 0.5;
-    *p = Cov::from_fn(|a, c| {
-        if a < n && c < n {
-            s.get((a, c)).copied().unwrap_or(0.0)
-        } else {
-            0.0
+    *p = (s + s.transpose()) * 0.5;
+    for a in n..KN {
+        for c in 0..KN {
+            if let Some(v) = p.get_mut((a, c)) {
+                *v = 0.0;
+            }
+            if let Some(v) = p.get_mut((c, a)) {
+                *v = 0.0;
+            }
         }
-    });
+    }
 }
 
 #[cfg(test)]
