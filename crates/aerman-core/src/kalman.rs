@@ -248,7 +248,8 @@ impl<const N: usize, const M: usize> ChainBank<N, M> {
     /// `h`) with variance `r`, of the first `z.len()` axes: the frozen gain
     /// when it is this step's next update of the pattern, else the
     /// covariance update.
-    #[inline(always)]
+    #[cfg_attr(feature = "f32", inline(never))]
+    #[cfg_attr(not(feature = "f32"), inline(always))]
     fn apply(
         &mut self,
         idx: usize,
@@ -256,9 +257,21 @@ impl<const N: usize, const M: usize> ChainBank<N, M> {
         r: Real,
         z: &[Real],
     ) -> Result<(), KalmanFault> {
-        let h = pad_vec(h);
-        let k = self.cov.gain(N, idx, &h, r)?;
-        state_update(&mut self.x, idx, &h, &k, z);
+        // f32: one state update after either gain (less code); f64: one in
+        // each branch (the frozen gain stays in registers: fewer
+        // instructions). The same arithmetic.
+        #[cfg(feature = "f32")]
+        {
+            let k = self.cov.gain(N, idx, h.as_slice(), r)?;
+            state_update(&mut self.x, idx, h.as_slice(), &k, z);
+        }
+        #[cfg(not(feature = "f32"))]
+        if let Some(k) = self.cov.frozen_gain(N, idx, h.as_slice(), r) {
+            state_update(&mut self.x, idx, h.as_slice(), &k, z);
+        } else {
+            let k = self.cov.apply_cov(N, idx, h.as_slice(), r)?;
+            state_update(&mut self.x, idx, h.as_slice(), &k, z);
+        }
         Ok(())
     }
 
@@ -376,31 +389,47 @@ impl Shared {
         self.n_rows = 0;
     }
 
-    /// The gain of one scalar update (see [`ChainBank::apply`], `h` padded):
-    /// the frozen one when it is this step's next update of the pattern,
-    /// else by the covariance update.
-    #[cfg_attr(feature = "f32", inline(never))]
-    #[cfg_attr(not(feature = "f32"), inline(always))]
-    fn gain(&mut self, n: usize, idx: usize, h: &Vec4, r: Real) -> Result<Vec4, KalmanFault> {
+    /// The gain of one scalar update: frozen, or by the covariance update.
+    #[cfg(feature = "f32")]
+    #[inline(never)]
+    fn gain(&mut self, n: usize, idx: usize, h: &[Real], r: Real) -> Result<Vec4, KalmanFault> {
+        match self.frozen_gain(n, idx, h, r) {
+            Some(k) => Ok(k),
+            None => self.apply_cov(n, idx, h, r),
+        }
+    }
+
+    /// The frozen gain of one scalar update (see [`ChainBank::apply`]) when
+    /// it is this step's next update of the pattern.
+    #[inline(always)]
+    fn frozen_gain(&mut self, n: usize, idx: usize, h: &[Real], r: Real) -> Option<Vec4> {
         if self.frozen {
             if let (Some(row), Some(k)) = (self.rows.get(self.at), self.gains.get(self.at)) {
                 if usize::from(row.idx) == idx
                     && row.r.to_bits() == r.to_bits()
-                    && (idx < n || bits_eq(self.row_h.as_slice(), h.as_slice()))
+                    && (idx < n || bits_eq(self.row_h.as_slice().get(..n).unwrap_or(&[]), h))
                 {
                     let k = *k;
                     self.at += 1;
-                    return Ok(k);
+                    return Some(k);
                 }
             }
         }
-        self.apply_cov(n, idx, h, r)
+        None
     }
 
-    /// [`Shared::gain`] off the frozen pattern: thaw, update the covariance,
+    /// An update off the frozen pattern (`h` as long as the chain): thaw,
+    /// update the covariance,
     /// record the update (one body for a measured state and a row).
     #[inline(never)]
-    fn apply_cov(&mut self, n: usize, idx: usize, h: &Vec4, r: Real) -> Result<Vec4, KalmanFault> {
+    fn apply_cov(
+        &mut self,
+        n: usize,
+        idx: usize,
+        h: &[Real],
+        r: Real,
+    ) -> Result<Vec4, KalmanFault> {
+        let h = &Vec4::from_fn(|a, _| h.get(a).copied().unwrap_or(0.0));
         if self.frozen {
             self.thaw(n);
         }
@@ -469,12 +498,6 @@ fn corner<const N: usize>(m: &Cov) -> SMatrix<Real, N, N> {
     SMatrix::from_fn(|a, c| m.get((a, c)).copied().unwrap_or(0.0))
 }
 
-/// `v` padded with zeros to `KN`.
-#[inline(always)]
-fn pad_vec<const N: usize>(v: &SVector<Real, N>) -> Vec4 {
-    Vec4::from_fn(|a, _| v.get(a).copied().unwrap_or(0.0))
-}
-
 /// `P ← F P Fᵀ + Q`, re-symmetrised, with `F` the identity plus `t` and
 /// `h = t²/2` on the first two super-diagonals of states 0-2.
 #[cfg_attr(feature = "f32", inline(never))]
@@ -502,7 +525,7 @@ fn predict_kernel(t: Real, h: Real, q: &Cov, p: &mut Cov) {
 fn state_update<const N: usize, const M: usize>(
     xs: &mut [SVector<Real, N>; M],
     idx: usize,
-    h: &Vec4,
+    h: &[Real],
     k: &Vec4,
     z: &[Real],
 ) {
@@ -515,7 +538,7 @@ fn state_update<const N: usize, const M: usize>(
 /// when `idx` is a state (one body for every bank in the f32 build).
 #[cfg_attr(feature = "f32", inline(never))]
 #[cfg_attr(not(feature = "f32"), inline(always))]
-fn axis_update(x: &mut [Real], idx: usize, h: &Vec4, k: &Vec4, z: Real) {
+fn axis_update(x: &mut [Real], idx: usize, h: &[Real], k: &Vec4, z: Real) {
     let hx = if idx < x.len() {
         x.get(idx).copied().unwrap_or(0.0)
     } else {
@@ -530,12 +553,13 @@ fn axis_update(x: &mut [Real], idx: usize, h: &Vec4, k: &Vec4, z: Real) {
 /// `h · x` over `x.len()` terms, summed in nalgebra's order for that
 /// length (bit for bit its `dot`: pairs at four, left to right else).
 #[inline(always)]
-fn dot(h: &Vec4, x: &[Real]) -> Real {
-    let t = |i: usize| h.get(i).copied().unwrap_or(0.0) * x.get(i).copied().unwrap_or(0.0);
-    if x.len() == 4 {
-        return (t(0) + t(2)) + (t(1) + t(3));
+fn dot(h: &[Real], x: &[Real]) -> Real {
+    if let ([h0, h1, h2, h3], [x0, x1, x2, x3]) = (h, x) {
+        return (h0 * x0 + h2 * x2) + (h1 * x1 + h3 * x3);
     }
-    (1..x.len()).fold(t(0), |s, i| s + t(i))
+    let mut t = h.iter().zip(x).map(|(a, b)| a * b);
+    let first = t.next().unwrap_or(0.0);
+    t.fold(first, |s, v| s + v)
 }
 
 /// The Joseph-form covariance update of one update (`row`) of a chain of
