@@ -269,10 +269,18 @@ impl<const N: usize, const M: usize> ChainBank<N, M> {
         if let Some(k) = self.cov.frozen_gain(N, idx, h.as_slice(), r) {
             state_update(&mut self.x, idx, h.as_slice(), &k, z);
         } else {
-            let k = self.cov.apply_cov(N, idx, h.as_slice(), r)?;
+            let k = self.apply_cov(idx, h, r)?;
             state_update(&mut self.x, idx, h.as_slice(), &k, z);
         }
         Ok(())
+    }
+
+    /// [`Shared::apply_cov`] at this bank's size: in f64 one copy per size
+    /// (`n` a constant there: fewer instructions).
+    #[cfg(not(feature = "f32"))]
+    #[inline(never)]
+    fn apply_cov(&mut self, idx: usize, h: &SVector<Real, N>, r: Real) -> Result<Vec4, KalmanFault> {
+        self.cov.apply_cov(N, idx, h.as_slice(), r)
     }
 
     /// Joseph-form update of every axis with its scalar measurement
@@ -419,9 +427,10 @@ impl Shared {
     }
 
     /// An update off the frozen pattern (`h` as long as the chain): thaw,
-    /// update the covariance,
-    /// record the update (one body for a measured state and a row).
-    #[inline(never)]
+    /// update the covariance, record the update (one body for a measured
+    /// state and a row; in f64 inlined in [`ChainBank::apply_cov`]).
+    #[cfg_attr(feature = "f32", inline(never))]
+    #[cfg_attr(not(feature = "f32"), inline(always))]
     fn apply_cov(
         &mut self,
         n: usize,
