@@ -34,8 +34,7 @@ impl<const R: usize, const C: usize> Signal for SMatrix<Real, R, C> {
 }
 
 /// `y ← y + (x − y)·gain`, entry by entry.
-#[cfg_attr(feature = "f32", inline(never))]
-#[cfg_attr(not(feature = "f32"), inline(always))]
+#[inline(always)]
 fn low_pass(y: &mut [Real], x: &[Real], gain: Real) {
     for (yi, xi) in y.iter_mut().zip(x) {
         *yi += (xi - *yi) * gain;
@@ -43,8 +42,7 @@ fn low_pass(y: &mut [Real], x: &[Real], gain: Real) {
 }
 
 /// `d ← (d − prev)/dt`, entry by entry.
-#[cfg_attr(feature = "f32", inline(never))]
-#[cfg_attr(not(feature = "f32"), inline(always))]
+#[inline(always)]
 fn difference(d: &mut [Real], prev: &[Real], dt: Real) {
     for (di, pi) in d.iter_mut().zip(prev) {
         *di = (*di - pi) / dt;

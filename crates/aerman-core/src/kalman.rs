@@ -279,7 +279,12 @@ impl<const N: usize, const M: usize> ChainBank<N, M> {
     /// (`n` a constant there: fewer instructions).
     #[cfg(not(feature = "f32"))]
     #[inline(never)]
-    fn apply_cov(&mut self, idx: usize, h: &SVector<Real, N>, r: Real) -> Result<Vec4, KalmanFault> {
+    fn apply_cov(
+        &mut self,
+        idx: usize,
+        h: &SVector<Real, N>,
+        r: Real,
+    ) -> Result<Vec4, KalmanFault> {
         self.cov.apply_cov(N, idx, h.as_slice(), r)
     }
 
@@ -399,7 +404,7 @@ impl Shared {
 
     /// The gain of one scalar update: frozen, or by the covariance update.
     #[cfg(feature = "f32")]
-    #[inline(never)]
+    #[inline(always)]
     fn gain(&mut self, n: usize, idx: usize, h: &[Real], r: Real) -> Result<Vec4, KalmanFault> {
         match self.frozen_gain(n, idx, h, r) {
             Some(k) => Ok(k),
@@ -529,8 +534,10 @@ fn predict_kernel(t: Real, h: Real, q: &Cov, p: &mut Cov) {
     *p = (*p + p.transpose()) * 0.5;
 }
 
-/// `x[m] ← x[m] + k (z[m] − h x[m])` for the axes with a measurement.
-#[inline(always)]
+/// `x[m] ← x[m] + k (z[m] − h x[m])` for the axes with a measurement
+/// (f32: out of line, one per bank size, the axes' loop inside).
+#[cfg_attr(feature = "f32", inline(never))]
+#[cfg_attr(not(feature = "f32"), inline(always))]
 fn state_update<const N: usize, const M: usize>(
     xs: &mut [SVector<Real, N>; M],
     idx: usize,
@@ -544,9 +551,8 @@ fn state_update<const N: usize, const M: usize>(
 }
 
 /// `x ← x + k (z − h x)` of one axis of `x.len()` states, `h x = x[idx]`
-/// when `idx` is a state (one body for every bank in the f32 build).
-#[cfg_attr(feature = "f32", inline(never))]
-#[cfg_attr(not(feature = "f32"), inline(always))]
+/// when `idx` is a state.
+#[inline(always)]
 fn axis_update(x: &mut [Real], idx: usize, h: &[Real], k: &Vec4, z: Real) {
     let hx = if idx < x.len() {
         x.get(idx).copied().unwrap_or(0.0)
