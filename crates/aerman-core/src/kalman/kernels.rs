@@ -28,9 +28,8 @@ pub(super) fn predict_kernel(t: Real, h: Real, q: &Cov, p: &mut Cov) {
 }
 
 /// `x[m] ← x[m] + k (z[m] − h x[m])` for the axes with a measurement
-/// (f32: out of line, one per bank size, the axes' loop inside).
-#[cfg_attr(feature = "f32", inline(never))]
-#[cfg_attr(not(feature = "f32"), inline(always))]
+/// (inlined in `ChainBank::apply`, one per bank size).
+#[inline(always)]
 pub(super) fn state_update<const N: usize, const M: usize>(
     xs: &mut [SVector<Real, N>; M],
     idx: usize,
