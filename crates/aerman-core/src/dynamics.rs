@@ -152,27 +152,20 @@ mod tests {
     /// models and joint states, and for an arbitrary right-hand side.
     #[test]
     fn structured_solve_equals_the_cholesky_solve() {
-        use crate::arm::tests::{exact_joints, exact_models};
         use nalgebra::SVector;
-        for m in exact_models() {
-            let n = m.n_links();
-            for s in 0..16 {
-                let [q, qd, qdd] = exact_joints(s);
-                let mut k = ArmKinematics::default();
-                k.update(&m, &q[..n], &qd[..n], Some(&qdd[..n])).unwrap();
-                let ip = InertiaParams::from_kinematics(&m, &k);
-                let t = s as Real;
-                let b1 = Vec3::new(0.3 * t - 2.0, 9.0 - t, -40.0 + 0.1 * t);
-                let b2 = Vec3::new(-0.7 + 0.2 * t, 0.05 * t, 1.5 - 0.3 * t);
-                let ms = m.mass_total();
-                let j = m.uav().inertia_b + ip.i_man_b;
-                let (a, wd) = solve_spatial(ms, &(ip.r_oc_b * ms), &j, &b1, &b2).unwrap();
-                let rhs = SVector::<Real, 6>::new(b1.x, b1.y, b1.z, b2.x, b2.y, b2.z);
-                let want = crate::cholesky::solve(&spatial_inertia(&m, &ip), &rhs).unwrap();
-                let got = SVector::<Real, 6>::new(a.x, a.y, a.z, wd.x, wd.y, wd.z);
-                assert_eq!(got, want, "model with {n} links, sample {s}");
-            }
-        }
+        crate::arm::tests::for_each_exact_state(|m, s, k, _| {
+            let ip = InertiaParams::from_kinematics(m, k);
+            let t = s as Real;
+            let b1 = Vec3::new(0.3 * t - 2.0, 9.0 - t, -40.0 + 0.1 * t);
+            let b2 = Vec3::new(-0.7 + 0.2 * t, 0.05 * t, 1.5 - 0.3 * t);
+            let ms = m.mass_total();
+            let j = m.uav().inertia_b + ip.i_man_b;
+            let (a, wd) = solve_spatial(ms, &(ip.r_oc_b * ms), &j, &b1, &b2).unwrap();
+            let rhs = SVector::<Real, 6>::new(b1.x, b1.y, b1.z, b2.x, b2.y, b2.z);
+            let want = crate::cholesky::solve(&spatial_inertia(m, &ip), &rhs).unwrap();
+            let got = SVector::<Real, 6>::new(a.x, a.y, a.z, wd.x, wd.y, wd.z);
+            assert_eq!(got, want, "model with {} links, sample {s}", m.n_links());
+        });
     }
 
     /// The model accelerations satisfy eq19 with the exact disturbance.

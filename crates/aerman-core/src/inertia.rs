@@ -219,36 +219,29 @@ mod tests {
 
     #[test]
     fn symmetric_form_equals_the_full_products_to_round_off() {
-        use crate::arm::tests::{exact_joints, exact_models};
         let mut worst: Real = 0.0;
-        for m in exact_models() {
-            let n = m.n_links();
-            for s in 0..16 {
-                let [q, qd, qdd] = exact_joints(s);
-                let mut k = ArmKinematics::default();
-                k.update(&m, &q[..n], &qd[..n], Some(&qdd[..n])).unwrap();
-                let (a, b) = (InertiaParams::from_kinematics(&m, &k), reference(&m, &k));
-                let rel = |x: &[Real], y: &[Real]| {
-                    let scale = x.iter().fold(Real::MIN_POSITIVE, |s, v| s.max(v.abs()));
-                    x.iter()
-                        .zip(y)
-                        .fold(0.0, |d: Real, (u, v)| d.max((u - v).abs() / scale))
-                };
-                worst = [
-                    rel(a.r_oc_b.as_slice(), b.r_oc_b.as_slice()),
-                    rel(a.r_oc_dot_b.as_slice(), b.r_oc_dot_b.as_slice()),
-                    rel(a.r_oc_ddot_b.as_slice(), b.r_oc_ddot_b.as_slice()),
-                    rel(a.i_man_b.as_slice(), b.i_man_b.as_slice()),
-                    rel(a.i_man_dot_b.as_slice(), b.i_man_dot_b.as_slice()),
-                    rel(a.l_man_b.as_slice(), b.l_man_b.as_slice()),
-                    rel(a.l_man_dot_b.as_slice(), b.l_man_dot_b.as_slice()),
-                ]
-                .into_iter()
-                .fold(worst, Real::max);
-                assert_eq!(a.i_man_b, a.i_man_b.transpose());
-                assert_eq!(a.i_man_dot_b, a.i_man_dot_b.transpose());
-            }
-        }
+        crate::arm::tests::for_each_exact_state(|m, _, k, _| {
+            let (a, b) = (InertiaParams::from_kinematics(m, k), reference(m, k));
+            let rel = |x: &[Real], y: &[Real]| {
+                let scale = x.iter().fold(Real::MIN_POSITIVE, |s, v| s.max(v.abs()));
+                x.iter()
+                    .zip(y)
+                    .fold(0.0, |d: Real, (u, v)| d.max((u - v).abs() / scale))
+            };
+            worst = [
+                rel(a.r_oc_b.as_slice(), b.r_oc_b.as_slice()),
+                rel(a.r_oc_dot_b.as_slice(), b.r_oc_dot_b.as_slice()),
+                rel(a.r_oc_ddot_b.as_slice(), b.r_oc_ddot_b.as_slice()),
+                rel(a.i_man_b.as_slice(), b.i_man_b.as_slice()),
+                rel(a.i_man_dot_b.as_slice(), b.i_man_dot_b.as_slice()),
+                rel(a.l_man_b.as_slice(), b.l_man_b.as_slice()),
+                rel(a.l_man_dot_b.as_slice(), b.l_man_dot_b.as_slice()),
+            ]
+            .into_iter()
+            .fold(worst, Real::max);
+            assert_eq!(a.i_man_b, a.i_man_b.transpose());
+            assert_eq!(a.i_man_dot_b, a.i_man_dot_b.transpose());
+        });
         // Measured 2.2 ulps of the field's largest entry (f32: 2.3);
         // the margin is 2x.
         assert!(worst < 5.0 * Real::EPSILON, "{}", worst / Real::EPSILON);

@@ -53,32 +53,27 @@ fn reference(model: &Model, q: &[Real], qd: &[Real], qdd: &[Real]) -> ArmKinemat
     k
 }
 
-/// Largest entry-wise difference of every field, relative to the field's
-/// largest entry.
+/// Largest entry-wise difference of one field over the links, relative to
+/// the field's largest entry.
+fn field_rel<const R: usize, const C: usize>(
+    x: &[nalgebra::SMatrix<Real, R, C>],
+    y: &[nalgebra::SMatrix<Real, R, C>],
+) -> Real {
+    let scale = x
+        .iter()
+        .map(|u| u.amax())
+        .fold(Real::MIN_POSITIVE, Real::max);
+    x.iter()
+        .zip(y)
+        .map(|(u, v)| (u - v).amax() / scale)
+        .fold(0.0, Real::max)
+}
+
+/// [`field_rel`] of every field, the largest.
 fn max_rel(a: &ArmKinematics, b: &ArmKinematics) -> Real {
     let n = a.n;
-    let vec = |x: &[Vec3; MAX_LINKS], y: &[Vec3; MAX_LINKS]| {
-        let scale = x[..n]
-            .iter()
-            .map(|u| u.amax())
-            .fold(Real::MIN_POSITIVE, Real::max);
-        x[..n]
-            .iter()
-            .zip(&y[..n])
-            .map(|(u, v)| (u - v).amax() / scale)
-            .fold(0.0, Real::max)
-    };
-    let mat = |x: &[Mat3; MAX_LINKS], y: &[Mat3; MAX_LINKS]| {
-        let scale = x[..n]
-            .iter()
-            .map(|u| u.amax())
-            .fold(Real::MIN_POSITIVE, Real::max);
-        x[..n]
-            .iter()
-            .zip(&y[..n])
-            .map(|(u, v)| (u - v).amax() / scale)
-            .fold(0.0, Real::max)
-    };
+    let vec = |x: &[Vec3; MAX_LINKS], y: &[Vec3; MAX_LINKS]| field_rel(&x[..n], &y[..n]);
+    let mat = |x: &[Mat3; MAX_LINKS], y: &[Mat3; MAX_LINKS]| field_rel(&x[..n], &y[..n]);
     [
         vec(&a.origin_b, &b.origin_b),
         vec(&a.axis_b, &b.axis_b),
@@ -98,18 +93,13 @@ fn max_rel(a: &ArmKinematics, b: &ArmKinematics) -> Real {
 #[test]
 fn column_form_equals_the_full_products_to_round_off() {
     let mut worst: Real = 0.0;
-    for m in exact_models() {
+    for_each_exact_state(|m, _, k, [q, qd, qdd]| {
         let n = m.n_links();
-        for s in 0..16 {
-            let [q, qd, qdd] = exact_joints(s);
-            let (q, qd, qdd) = (&q[..n], &qd[..n], &qdd[..n]);
-            let mut k = ArmKinematics::default();
-            k.update(&m, q, qd, Some(qdd)).unwrap();
-            worst = worst.max(max_rel(&k, &reference(&m, q, qd, qdd)));
-            // Exactly symmetric inertias (eq16, eq17 rely on it).
-            assert!(k.inertia_b.iter().all(|i| *i == i.transpose()));
-        }
-    }
+        let (q, qd, qdd) = (&q[..n], &qd[..n], &qdd[..n]);
+        worst = worst.max(max_rel(k, &reference(m, q, qd, qdd)));
+        // Exactly symmetric inertias (eq16, eq17 rely on it).
+        assert!(k.inertia_b.iter().all(|i| *i == i.transpose()));
+    });
     // Measured 1.5 ulps of the field's largest entry (f32: 2.0); the
     // margin is 2x.
     assert!(worst < 4.0 * Real::EPSILON, "{}", worst / Real::EPSILON);
@@ -138,6 +128,23 @@ pub(crate) fn exact_models() -> [Model; 4] {
         crate::fixtures::paper_platform(&full).unwrap(),
         placed(conv.get(..seven.n_links()).unwrap()),
     ]
+}
+
+/// Every model of [`exact_models`] at the 16 samples of [`exact_joints`]:
+/// `f(model, sample, kinematics, joints)`.
+pub(crate) fn for_each_exact_state(
+    mut f: impl FnMut(&Model, usize, &ArmKinematics, &[[Real; MAX_LINKS]; 3]),
+) {
+    for m in exact_models() {
+        let n = m.n_links();
+        for s in 0..16 {
+            let j = exact_joints(s);
+            let mut k = ArmKinematics::default();
+            k.update(&m, &j[0][..n], &j[1][..n], Some(&j[2][..n]))
+                .unwrap();
+            f(&m, s, &k, &j);
+        }
+    }
 }
 
 /// Joint values of the bit-identity tests, sample `s`.
