@@ -108,13 +108,17 @@ pub(super) fn null_space(
 #[derive(Debug, Clone, Copy)]
 pub(super) struct LpRange {
     pub(super) min: Real,
+    /// A minimiser (read by the tests, as the maximiser and `capped`).
+    #[cfg_attr(not(test), allow(dead_code))]
     pub(super) u_min: RotorVec,
     pub(super) max: Real,
+    #[cfg_attr(not(test), allow(dead_code))]
     pub(super) u_max: RotorVec,
     /// Simplex steps taken (pivots and bound flips; read by the tests).
     #[cfg_attr(not(test), allow(dead_code))]
     pub(super) steps: u32,
     /// The step budget ran out: `min`/`max` are the best found, not optimal.
+    #[cfg_attr(not(test), allow(dead_code))]
     pub(super) capped: bool,
 }
 
@@ -140,6 +144,9 @@ struct Tableau {
     upper: [bool; NV],
     /// Upper bound of the artificials: unbounded in phase 1, 0 after.
     art_hi: Real,
+    /// After [`Phase::Reached`]: the entering column and its scaled value
+    /// (the basic values moved along the edge, not pivoted).
+    edge: Option<(usize, Real)>,
 }
 
 /// Outcome of one simplex phase.
@@ -147,6 +154,9 @@ struct Tableau {
 enum Phase {
     Optimal,
     Capped,
+    /// The objective reached the phase's `stop` value along an edge: the
+    /// tableau is the vertex the edge left, the point is in `Tableau::edge`.
+    Reached,
 }
 
 impl Tableau {
@@ -159,8 +169,10 @@ impl Tableau {
     }
 
     /// Maximise `cost · y` from the current basic feasible solution, with at
-    /// most `budget − *steps` more steps. Artificials never re-enter.
-    fn maximise(&mut self, cost: &[Real; NV], steps: &mut u32, budget: u32) -> Phase {
+    /// most `budget − *steps` more steps, stopping on the edge where
+    /// `cost · y` reaches `stop` ([`Phase::Reached`]; `∞` never stops).
+    /// Artificials never re-enter.
+    fn maximise(&mut self, cost: &[Real; NV], steps: &mut u32, budget: u32, stop: Real) -> Phase {
         let cmax = cost.iter().fold(0.0, |m: Real, c| m.max(math::abs(*c)));
         let dtol = LP_TOL * cmax.max(1.0);
         // Reduced costs d_j = cost_j − Σ_i cost_basis(i) t_ij, updated by
@@ -175,6 +187,11 @@ impl Tableau {
                 }
             }
         }
+        let mut z: Real = self
+            .scaled()
+            .iter()
+            .zip(cost.iter())
+            .fold(0.0, |s, (y, c)| s + y * c);
         let mut bland = false;
         loop {
             // Pricing: Dantzig (largest improvement rate), Bland's smallest
@@ -205,6 +222,8 @@ impl Tableau {
                 Some(&dir) => (enter, dir),
                 None => return Phase::Optimal,
             };
+            // The objective's rate along the edge (`best` is `dtol` under Bland).
+            let rate = dir * d.get(j).copied().unwrap_or(0.0);
             if *steps >= budget {
                 return Phase::Capped;
             }
@@ -236,10 +255,21 @@ impl Tableau {
                 }
             }
             bland = step <= LP_TOL;
+            let was_upper = self.upper.get(j).copied().unwrap_or(false);
+            // The objective rises by `rate` per unit of the step; stop on the
+            // edge where it reaches `stop` (no pivot: the edge's point).
+            if z + rate * step >= stop {
+                let theta = ((stop - z) / rate).clamp(0.0, step);
+                for (row, x) in self.t.iter().zip(self.xb.iter_mut()).take(k) {
+                    *x -= dir * row.get(j).copied().unwrap_or(0.0) * theta;
+                }
+                self.edge = Some((j, if was_upper { 1.0 } else { 0.0 } + dir * theta));
+                return Phase::Reached;
+            }
+            z += rate * step;
             for (row, x) in self.t.iter().zip(self.xb.iter_mut()).take(k) {
                 *x -= dir * row.get(j).copied().unwrap_or(0.0) * step;
             }
-            let was_upper = self.upper.get(j).copied().unwrap_or(false);
             let Some((r, to_upper)) = leave else {
                 if let Some(u) = self.upper.get_mut(j) {
                     *u = !was_upper;
@@ -293,10 +323,11 @@ impl Tableau {
         }
     }
 
-    /// The squared speeds of the current vertex, every rotor column in one
-    /// pass: a basic variable's value (the first basis entry naming it),
-    /// else its upper bound when at it, else 0.
-    fn point(&self, lo: Real, span: Real, hi: Real) -> RotorVec {
+    /// The scaled rotor variables of the current vertex (or edge point,
+    /// [`Tableau::edge`]), every rotor column in one pass: a basic
+    /// variable's value (the first basis entry naming it), else its upper
+    /// bound when at it, else 0.
+    fn scaled(&self) -> [Real; MAX_ROTORS] {
         let mut y = [0.0; MAX_ROTORS];
         for (v, (yj, &up)) in y.iter_mut().zip(self.upper.iter()).enumerate() {
             if up {
@@ -308,6 +339,17 @@ impl Tableau {
                 *yj = x;
             }
         }
+        if let Some((j, v)) = self.edge {
+            if let Some(yj) = y.get_mut(j) {
+                *yj = v;
+            }
+        }
+        y
+    }
+
+    /// The squared speeds of [`Tableau::scaled`].
+    fn point(&self, lo: Real, span: Real, hi: Real) -> RotorVec {
+        let y = self.scaled();
         RotorVec::from_fn(|j, _| {
             let v = y.get(j).copied().unwrap_or(0.0);
             math::clamp(lo + span * v, lo, hi)
@@ -327,126 +369,19 @@ pub(super) fn lp_range(
     hi: Real,
     budget: u32,
 ) -> Option<LpRange> {
-    lp_solve(a, b, c, lo, hi, budget, true)
-}
-
-/// The maximum of [`lp_range`] alone (its minimising phase skipped: the
-/// same maximum, point and steps up to it), and whether its budget ran out.
-pub(super) fn lp_max(
-    a: &[RotorVec],
-    b: &[Real],
-    c: &RotorVec,
-    lo: Real,
-    hi: Real,
-    budget: u32,
-) -> Option<(Real, bool)> {
-    lp_solve(a, b, c, lo, hi, budget, false).map(|r| (r.max, r.capped))
-}
-
-/// [`lp_range`]; without `want_min` the range's minimum is its maximum.
-fn lp_solve(
-    a: &[RotorVec],
-    b: &[Real],
-    c: &RotorVec,
-    lo: Real,
-    hi: Real,
-    budget: u32,
-    want_min: bool,
-) -> Option<LpRange> {
-    let k = a.len().min(MAX_ROWS);
     let span = (hi - lo).max(0.0);
-    // Scaled rows: Σ_j a_rj span y_j = b_r − Σ_j a_rj lo, divided by the
-    // row's largest coefficient; the artificials take the residual of the
-    // starting vertex.
-    let mut tab = Tableau {
-        t: [[0.0; NV]; MAX_ROWS],
-        xb: [0.0; MAX_ROWS],
-        basis: [NV; MAX_ROWS],
-        k,
-        // Artificials are never priced.
-        sense: [0.0; NV],
-        upper: [false; NV],
-        art_hi: Real::INFINITY,
-    };
-    // Start every variable at the bound the maximum prefers: phase 1 then
-    // ends near the maximiser.
-    for ((up, s), cj) in tab.upper.iter_mut().zip(tab.sense.iter_mut()).zip(c.iter()) {
-        *up = *cj > 0.0;
-        *s = if *up { -1.0 } else { 1.0 };
-    }
-    let start = RotorVec::from_fn(|j, _| {
-        if c.get(j).copied().unwrap_or(0.0) > 0.0 {
-            hi
-        } else {
-            lo
-        }
-    });
-    for (r, (((row, x), bv), ar)) in tab
-        .t
-        .iter_mut()
-        .zip(tab.xb.iter_mut())
-        .zip(tab.basis.iter_mut())
-        .zip(a.iter())
-        .enumerate()
-    {
-        let scale = ar
-            .iter()
-            .fold(0.0, |m: Real, v| m.max(math::abs(*v * span)));
-        let scale = if scale > 0.0 { scale } else { 1.0 };
-        let rhs = (b.get(r).copied().unwrap_or(0.0)
-            - ar.iter().zip(start.iter()).fold(0.0, |s, (a, x)| s + a * x))
-            / scale;
-        // Artificial column r: sign of the residual, so it starts at |rhs| ≥ 0.
-        let sign = if rhs < 0.0 { -1.0 } else { 1.0 };
-        for (v, aj) in row.iter_mut().zip(ar.iter()) {
-            *v = sign * aj * span / scale;
-        }
-        if let Some(v) = row.get_mut(MAX_ROTORS + r) {
-            *v = 1.0;
-        }
-        *x = sign * rhs;
-        *bv = MAX_ROTORS + r;
-    }
+    let mut tab = Tableau::new(a, b, c, lo, hi);
     let mut steps = 0u32;
-    // Phase 1: maximise −Σ artificials.
-    let mut cost = [0.0; NV];
-    for v in cost.iter_mut().skip(MAX_ROTORS).take(k) {
-        *v = -1.0;
-    }
-    let p1 = tab.maximise(&cost, &mut steps, budget);
-    let infeas: Real = tab
-        .xb
-        .iter()
-        .zip(tab.basis.iter())
-        .take(k)
-        .filter(|(_, &bv)| bv >= MAX_ROTORS)
-        .map(|(x, _)| *x)
-        .sum();
-    if p1 == Phase::Capped || infeas > LP_TOL * (1.0 + k as Real) {
+    if !tab.phase1(&mut steps, budget) {
         return None;
     }
-    tab.art_hi = 0.0;
-    let mut cost = [0.0; NV];
-    for (v, cj) in cost.iter_mut().zip(c.iter()) {
-        *v = cj * span;
-    }
-    let p_max = tab.maximise(&cost, &mut steps, budget);
+    let mut cost = scaled_cost(c, span);
+    let p_max = tab.maximise(&cost, &mut steps, budget, Real::INFINITY);
     let u_max = tab.point(lo, span, hi);
-    if !want_min {
-        let max = dot(c, &u_max);
-        return Some(LpRange {
-            min: max,
-            u_min: u_max,
-            max,
-            u_max,
-            steps,
-            capped: p_max == Phase::Capped,
-        });
-    }
     for v in cost.iter_mut() {
         *v = -*v;
     }
-    let p_min = tab.maximise(&cost, &mut steps, budget);
+    let p_min = tab.maximise(&cost, &mut steps, budget, Real::INFINITY);
     let u_min = tab.point(lo, span, hi);
     Some(LpRange {
         min: dot(c, &u_min),
@@ -456,6 +391,268 @@ fn lp_solve(
         steps,
         capped: p_max == Phase::Capped || p_min == Phase::Capped,
     })
+}
+
+/// `c` per scaled variable (`c_j span`), the artificials 0.
+fn scaled_cost(c: &RotorVec, span: Real) -> [Real; NV] {
+    let mut cost = [0.0; NV];
+    for (v, cj) in cost.iter_mut().zip(c.iter()) {
+        *v = cj * span;
+    }
+    cost
+}
+
+impl Tableau {
+    /// The tableau of `{a u = b, lo ≤ u ≤ lo + span}` at the vertex where
+    /// every variable is at the bound the maximum of `c·u` prefers, the
+    /// artificials basic (phase 1 then ends near the maximiser).
+    fn new(a: &[RotorVec], b: &[Real], c: &RotorVec, lo: Real, hi: Real) -> Self {
+        let k = a.len().min(MAX_ROWS);
+        let span = (hi - lo).max(0.0);
+        let mut tab = Tableau {
+            t: [[0.0; NV]; MAX_ROWS],
+            xb: [0.0; MAX_ROWS],
+            basis: [NV; MAX_ROWS],
+            k,
+            // Artificials are never priced.
+            sense: [0.0; NV],
+            upper: [false; NV],
+            art_hi: Real::INFINITY,
+            edge: None,
+        };
+        for ((up, s), cj) in tab.upper.iter_mut().zip(tab.sense.iter_mut()).zip(c.iter()) {
+            *up = *cj > 0.0;
+            *s = if *up { -1.0 } else { 1.0 };
+        }
+        let start = RotorVec::from_fn(|j, _| {
+            if c.get(j).copied().unwrap_or(0.0) > 0.0 {
+                hi
+            } else {
+                lo
+            }
+        });
+        // Scaled rows: Σ_j a_rj span y_j = b_r − Σ_j a_rj lo, divided by the
+        // row's largest coefficient; the artificials take the residual of the
+        // starting vertex.
+        for (r, (((row, x), bv), ar)) in tab
+            .t
+            .iter_mut()
+            .zip(tab.xb.iter_mut())
+            .zip(tab.basis.iter_mut())
+            .zip(a.iter())
+            .enumerate()
+        {
+            let scale = ar
+                .iter()
+                .fold(0.0, |m: Real, v| m.max(math::abs(*v * span)));
+            let scale = if scale > 0.0 { scale } else { 1.0 };
+            let rhs = (b.get(r).copied().unwrap_or(0.0) - dot(ar, &start)) / scale;
+            // Artificial column r: sign of the residual, so it starts at |rhs| ≥ 0.
+            let sign = if rhs < 0.0 { -1.0 } else { 1.0 };
+            for (v, aj) in row.iter_mut().zip(ar.iter()) {
+                *v = sign * aj * span / scale;
+            }
+            if let Some(v) = row.get_mut(MAX_ROTORS + r) {
+                *v = 1.0;
+            }
+            *x = sign * rhs;
+            *bv = MAX_ROTORS + r;
+        }
+        tab
+    }
+
+    /// Phase 1: maximise −Σ artificials; whether it found a point of the
+    /// set (within `LP_TOL` per row) inside the budget. The artificials are
+    /// held at 0 after.
+    fn phase1(&mut self, steps: &mut u32, budget: u32) -> bool {
+        let k = self.k;
+        self.art_hi = Real::INFINITY;
+        let mut cost = [0.0; NV];
+        for v in cost.iter_mut().skip(MAX_ROTORS).take(k) {
+            *v = -1.0;
+        }
+        let p1 = self.maximise(&cost, steps, budget, Real::INFINITY);
+        let infeas: Real = self
+            .xb
+            .iter()
+            .zip(self.basis.iter())
+            .take(k)
+            .filter(|(_, &bv)| bv >= MAX_ROTORS)
+            .map(|(x, _)| *x)
+            .sum();
+        self.art_hi = 0.0;
+        p1 != Phase::Capped && infeas <= LP_TOL * (1.0 + k as Real)
+    }
+
+    /// Add the equality `c·u = value` as row `k` of the tableau, the other
+    /// rows' basic columns eliminated; `res` its residual at the current
+    /// point. On an edge ([`Tableau::edge`], `value` the edge point's) the
+    /// entering column becomes the row's basic variable: a basis of the
+    /// point at once. At a vertex the row's artificial takes the residual.
+    /// Returns the artificial's value (0 on an edge); `None` when no row is
+    /// left, or on an edge whose pivot vanishes or whose residual exceeds
+    /// `LP_TOL` (no artificial to take it).
+    fn add_row(&mut self, c: &RotorVec, lo: Real, span: Real, value: Real) -> Option<Real> {
+        let k = self.k;
+        let y = self.scaled();
+        let scale = c.iter().fold(0.0, |m: Real, v| m.max(math::abs(*v * span)));
+        let scale = if scale > 0.0 { scale } else { 1.0 };
+        let mut row = [0.0; NV];
+        let mut res = value / scale;
+        for ((v, cj), yj) in row.iter_mut().zip(c.iter()).zip(y.iter()) {
+            *v = cj * span / scale;
+            res -= (cj * lo) / scale + *v * yj;
+        }
+        for (ti, &bv) in self.t.iter().zip(self.basis.iter()).take(k) {
+            let f = row.get(bv).copied().unwrap_or(0.0);
+            if f != 0.0 {
+                for (v, tv) in row.iter_mut().zip(ti.iter()) {
+                    *v -= f * tv;
+                }
+            }
+        }
+        let (j, x) = match self.edge.take() {
+            Some((j, v)) => (j, v),
+            None => {
+                let sign = if res < 0.0 { -1.0 } else { 1.0 };
+                for v in row.iter_mut() {
+                    *v *= sign;
+                }
+                if let Some(v) = row.get_mut(MAX_ROTORS + k) {
+                    *v = 1.0;
+                }
+                (MAX_ROTORS + k, sign * res)
+            }
+        };
+        let p = row.get(j).copied().unwrap_or(0.0);
+        if math::abs(p) <= LP_TOL || (j < MAX_ROTORS && math::abs(res) > LP_TOL) {
+            return None;
+        }
+        for v in row.iter_mut() {
+            *v /= p;
+        }
+        for ti in self.t.iter_mut().take(k) {
+            let f = ti.get(j).copied().unwrap_or(0.0);
+            if f != 0.0 {
+                for (v, rv) in ti.iter_mut().zip(row.iter()) {
+                    *v -= f * rv;
+                }
+            }
+        }
+        *self.t.get_mut(k)? = row;
+        *self.xb.get_mut(k)? = x;
+        *self.basis.get_mut(k)? = j;
+        if let Some(s) = self.sense.get_mut(j) {
+            *s = 0.0;
+        }
+        self.k = k + 1;
+        Some(if j < MAX_ROTORS { 0.0 } else { x })
+    }
+}
+
+/// The prioritised stages' simplex: one tableau over the rotors' box,
+/// each stage adding the equality the stage before fixed (a warm start:
+/// the stage starts at the point the last one ended on, with no phase 1
+/// when that point is on an edge). Steps are counted per stage, each
+/// within [`MAX_LP_STEPS`].
+pub(super) struct Stages {
+    tab: Tableau,
+    lo: Real,
+    span: Real,
+    hi: Real,
+    /// The equalities so far (for a rebuild) and their right-hand sides.
+    rows: [RotorVec; MAX_ROWS],
+    b: [Real; MAX_ROWS],
+    steps: u32,
+}
+
+impl Stages {
+    /// The set `{a u = b, lo ≤ u ≤ hi}` after phase 1, its start at the
+    /// bounds `c`'s maximum prefers; `None` when empty or when phase 1
+    /// spent the budget.
+    pub(super) fn new(
+        a: &[RotorVec],
+        b: &[Real],
+        c: &RotorVec,
+        lo: Real,
+        hi: Real,
+    ) -> Option<Self> {
+        let span = (hi - lo).max(0.0);
+        let mut st = Stages {
+            tab: Tableau::new(a, b, c, lo, hi),
+            lo,
+            span,
+            hi,
+            rows: [RotorVec::zeros(); MAX_ROWS],
+            b: [0.0; MAX_ROWS],
+            steps: 0,
+        };
+        for ((r, v), (ar, br)) in st
+            .rows
+            .iter_mut()
+            .zip(st.b.iter_mut())
+            .zip(a.iter().zip(b.iter()))
+        {
+            *r = *ar;
+            *v = *br;
+        }
+        st.tab.phase1(&mut st.steps, MAX_LP_STEPS).then_some(st)
+    }
+
+    /// The value of `c·u` nearest `target` over the set (`target` clamped
+    /// to the range of `c·u`), a point of the set with that value, and
+    /// whether the stage's budget ran out (then the value is the best
+    /// reached). From the current point only the side of `target` is
+    /// searched, stopping on the edge where `c·u` reaches it.
+    pub(super) fn clamp(&mut self, c: &RotorVec, target: Real) -> (Real, RotorVec, bool) {
+        let (lo, span, hi) = (self.lo, self.span, self.hi);
+        let mut cost = scaled_cost(c, span);
+        // c·u = Σ c_j lo + cost·y: the target of the scaled objective.
+        let offset = c.iter().fold(0.0, |s, v| s + v * lo);
+        let below = dot(c, &self.tab.point(lo, span, hi)) <= target;
+        if !below {
+            for v in cost.iter_mut() {
+                *v = -*v;
+            }
+        }
+        let stop = if below {
+            target - offset
+        } else {
+            offset - target
+        };
+        let phase = self
+            .tab
+            .maximise(&cost, &mut self.steps, MAX_LP_STEPS, stop);
+        let u = self.tab.point(lo, span, hi);
+        let value = if phase == Phase::Reached {
+            target
+        } else {
+            dot(c, &u)
+        };
+        (value, u, phase == Phase::Capped)
+    }
+
+    /// Add the equality `c·u = value` (`value` attained by the current
+    /// point, [`Stages::clamp`]) and start the next stage: its step count
+    /// from 0, phase 1 only when the point is a vertex off the equality by
+    /// more than `LP_TOL`. When the warm start fails the tableau is built
+    /// anew over all the equalities (start at `next`'s preferred bounds).
+    /// `None` when the set is empty or phase 1 spent the budget.
+    pub(super) fn fix(&mut self, c: &RotorVec, value: Real, next: &RotorVec) -> Option<()> {
+        let k = self.tab.k;
+        *self.rows.get_mut(k)? = *c;
+        *self.b.get_mut(k)? = value;
+        self.steps = 0;
+        match self.tab.add_row(c, self.lo, self.span, value) {
+            Some(res) if res <= LP_TOL => Some(()),
+            Some(_) => self.tab.phase1(&mut self.steps, MAX_LP_STEPS).then_some(()),
+            None => {
+                let (a, b) = (self.rows.get(..=k)?, self.b.get(..=k)?);
+                self.tab = Tableau::new(a, b, next, self.lo, self.hi);
+                self.tab.phase1(&mut self.steps, MAX_LP_STEPS).then_some(())
+            }
+        }
+    }
 }
 
 #[cfg(test)]

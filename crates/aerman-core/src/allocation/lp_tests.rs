@@ -285,25 +285,80 @@ fn saturated_allocation_not_capped() {
     }
 }
 
-/// `lp_max` is `lp_range`'s maximum bit for bit, on every budget (its
-/// capped flag only for the maximising phases: never set when the range's
-/// is not).
+/// `c·u` nearest `t` by [`lp_range`] (`None` when empty).
+fn range_clamp(
+    rows: &[RotorVec],
+    b: &[Real],
+    c: &RotorVec,
+    lo: Real,
+    hi: Real,
+    t: Real,
+) -> Option<Real> {
+    super::lp_range(rows, b, c, lo, hi, MAX_LP_STEPS).map(|r| t.max(r.min).min(r.max))
+}
+
+/// The staged simplex of the allocation ([`Stages`]) against a fresh
+/// [`lp_range`] per stage: three stages over the rows of adversarial
+/// problems, each fixing its value (the target below, inside or above
+/// the range) as the next stage's equality, warm-started. The same value
+/// within `TOL` of the functional's scale, the point meeting the
+/// equalities and the box, never capped, at most `MAX_LP_STEPS − 8`
+/// steps per stage (largest seen: printed).
 #[test]
-fn lp_max_is_the_range_maximum() {
-    let (ps, lo, hi) = problems::<3>(500, 11);
-    let mut compared = 0;
-    for p in &ps {
-        for budget in [0, 2, 5, MAX_LP_STEPS] {
-            let r = lp_range(&p.a, &p.b, &p.c, lo, hi, budget);
-            let rows: Vec<RotorVec> = p.a.row_iter().map(|r| r.transpose()).collect();
-            let m = super::lp_max(&rows, p.b.as_slice(), &p.c, lo, hi, budget);
-            assert_eq!(r.is_some(), m.is_some());
-            if let (Some(r), Some((max, capped))) = (r, m) {
-                assert_eq!(max.to_bits(), r.max.to_bits());
-                assert!(!capped || r.capped);
-                compared += 1;
+fn stages_match_fresh_ranges() {
+    let (ps, lo, hi) = problems::<3>(6000, 21);
+    let mut g = Lcg(5);
+    let (mut compared, mut worst) = (0, 0);
+    for (i, p) in ps.iter().enumerate() {
+        let rows: Vec<RotorVec> = p.a.row_iter().map(|r| r.transpose()).collect();
+        let cs = [rows[1], rows[2], p.c];
+        let Some(mut st) = Stages::new(&rows[..1], &p.b.as_slice()[..1], &cs[0], lo, hi) else {
+            continue;
+        };
+        let mut fixed: Vec<Real> = std::vec![p.b[0]];
+        for (s, c) in cs.iter().enumerate() {
+            let scale = c.iter().map(|v| v.abs()).sum::<Real>() * hi;
+            // Targets: the problem's own value, or far below or above.
+            let t = match g.next() {
+                x if x < -0.5 => -2.0 * scale,
+                x if x > 0.5 => 2.0 * scale,
+                x => p.b.get(s + 1).copied().unwrap_or(x * scale),
+            };
+            let want = range_clamp(&rows[..=s], &fixed, c, lo, hi, t).unwrap();
+            let (v, u, capped) = st.clamp(c, t);
+            assert!(!capped, "{i} stage {s}");
+            assert!(
+                (v - want).abs() <= TOL * scale,
+                "{i} stage {s}: {v} vs {want}"
+            );
+            assert!(
+                (dot(c, &u) - v).abs() <= TOL * scale,
+                "{i} stage {s}: point {} vs {v} want {want} t {t} scale {scale}",
+                dot(c, &u)
+            );
+            for (r, bv) in rows.iter().zip(fixed.iter()) {
+                let rs = r.iter().map(|x| x.abs()).sum::<Real>() * hi;
+                assert!(
+                    (dot(r, &u) - bv).abs() <= TOL * rs,
+                    "{i} stage {s}: equality"
+                );
+            }
+            assert!(u.iter().all(|x| *x >= lo && *x <= hi));
+            worst = worst.max(st.steps);
+            compared += 1;
+            if let Some(next) = cs.get(s + 1) {
+                if st.fix(c, v, next).is_none() {
+                    break;
+                }
+                assert!(st.steps <= MAX_LP_STEPS);
+                fixed.push(v);
             }
         }
     }
-    assert!(compared > 500, "{compared}");
+    std::println!("largest stage step count {worst}");
+    assert!(compared > 6000, "{compared}");
+    assert!(
+        worst + 8 <= MAX_LP_STEPS,
+        "largest stage step count {worst}"
+    );
 }

@@ -50,7 +50,7 @@ mod lp;
 use crate::math;
 use crate::model::{Rotor, RotorParams};
 use crate::{Real, Vec3};
-use lp::{lp_max, lp_range, null_space, MAX_LP_STEPS};
+use lp::{lp_range, null_space, Stages, MAX_LP_STEPS};
 use nalgebra::{SMatrix, SVector};
 
 /// Largest number of rotors a model holds (compile time; the fixed size of
@@ -480,46 +480,33 @@ impl Allocator {
         let [r_roll, r_pitch, r_thrust, r_yaw] = &rows;
         let d = nalgebra::Vector2::new(demand.torque_b.x, demand.torque_b.y);
         let dn = d.norm();
-        // 1. roll/pitch: largest fraction of d along its own direction.
-        let mut r1_capped = false;
-        let target = if dn > 0.0 {
+        // One simplex for the three stages, each adding the equality the
+        // one before fixed (`lp::Stages`).
+        let (mut st, target, r1_capped) = if dn > 0.0 {
+            // 1. roll/pitch: largest fraction of d along its own direction;
+            // the equalities `across·u = 0`, `along·u = |target|` are those
+            // of the roll and pitch torque `target`.
             let (ux, uy) = (d.x / dn, d.y / dn);
             let along = combine(r_roll, ux, r_pitch, uy);
             let across = combine(r_roll, -uy, r_pitch, ux);
-            // Only the maximum is used: its budget alone counts as capped.
-            let (r1_max, capped) = lp_max(&[across], &[0.0], &along, lo, hi, MAX_LP_STEPS)?;
-            r1_capped = capped;
-            d * (r1_max / dn).min(1.0)
+            let mut st = Stages::new(&[across], &[0.0], &along, lo, hi)?;
+            let (v1, _, capped) = st.clamp(&along, dn);
+            let v1 = v1.min(dn);
+            st.fix(&along, v1, r_thrust)?;
+            (st, d * (v1 / dn), capped)
         } else {
-            nalgebra::Vector2::zeros()
+            let st = Stages::new(stage(&rows, 2), &[0.0, 0.0], r_thrust, lo, hi)?;
+            (st, nalgebra::Vector2::zeros(), false)
         };
         // 2. thrust nearest the demand.
-        let r2 = lp_range(
-            stage(&rows, 2),
-            &[target.x, target.y],
-            r_thrust,
-            lo,
-            hi,
-            MAX_LP_STEPS,
-        )?;
-        let thrust = math::clamp(demand.thrust, r2.min, r2.max);
-        // 3. yaw nearest the demand: a convex combination of the two extremes.
-        let b3 = [target.x, target.y, thrust];
-        let r3 = lp_range(stage(&rows, 3), &b3, r_yaw, lo, hi, MAX_LP_STEPS)?;
-        let yaw = math::clamp(demand.torque_b.z, r3.min, r3.max);
+        let (thrust, _, r2_capped) = st.clamp(r_thrust, demand.thrust);
+        st.fix(r_thrust, thrust, r_yaw)?;
+        // 3. yaw nearest the demand, and a setting that delivers it.
+        let (yaw, fallback, r3_capped) = st.clamp(r_yaw, demand.torque_b.z);
         // 4. Among the settings that deliver all four, the smallest ‖ω²‖:
         // unique, so the command moves continuously with the demand (the
         // LP vertices above can flip between equally good ones).
         let b4 = nalgebra::Vector4::new(thrust, target.x, target.y, yaw);
-        let fallback = {
-            let span = r3.max - r3.min;
-            let s = if span > 0.0 {
-                (yaw - r3.min) / span
-            } else {
-                0.0
-            };
-            r3.u_min + (r3.u_max - r3.u_min) * s
-        };
         let best = match (self.lost, self.null_dim) {
             (0, 2) => self.min_norm_feasible(&b4),
             (0, _) => lost::min_norm_feasible(
@@ -533,7 +520,7 @@ impl Allocator {
             _ => None,
         };
         let u = best.unwrap_or(fallback);
-        let capped = r1_capped || r2.capped || r3.capped;
+        let capped = r1_capped || r2_capped || r3_capped;
         Some((clamp_all(&u, lo, hi), capped))
     }
 

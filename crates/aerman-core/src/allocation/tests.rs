@@ -130,7 +130,11 @@ fn saturated_command_is_continuous() {
 /// for the bounded simplex of the saturated path (`lp.rs`), whose optima
 /// differ from the vertex enumeration's by rounding only: on these 20,000
 /// demands speeds within 7.8e-12 rad/s, deficits within 5.7e-14 N / N m,
-/// the same rotors at a limit.
+/// the same rotors at a limit. Re-recorded for the staged simplex
+/// (`lp::Stages`: one warm-started tableau for the three stages, each
+/// stopping where it meets the demand): against the ranges per stage it
+/// replaced, speeds within 5.7e-12 rad/s (1.9e-11 with rotor 1 or 5
+/// failed), deficits within 7.2e-14 N / N m, the same rotors at a limit.
 #[test]
 #[allow(clippy::unnecessary_cast)] // `to_bits` is u32 for an f32 `Real`
 fn eq22_outputs_bit_identical() {
@@ -177,7 +181,7 @@ fn eq22_outputs_bit_identical() {
     assert!(n_sat > 5000, "{n_sat}");
     assert_eq!(h, EQ22_HASH, "hash {h:#x}, {n_sat} saturated");
 }
-const EQ22_HASH: u64 = 0x3a11_9ebd_4483_0ac2;
+const EQ22_HASH: u64 = 0x6a7f_535f_242e_bba0;
 
 use crate::model::{Rotor, RotorGeometry};
 
