@@ -89,22 +89,22 @@ impl Allocator {
         let healthy = |i: usize| (health >> i) & 1 == 1;
         // Half-planes a·z ≤ c of the healthy rotors: N_i z ≤ hi − u_p,i and
         // −N_i z ≤ u_p,i − lo; with ‖a‖ (c < 0: the origin is outside).
+        // Only the healthy rotors' lines, in rotor order (a failed rotor's
+        // zero line gives no candidate: no foot, no intersection).
         let mut lines = [(nalgebra::Vector2::<Real>::zeros(), 0.0, 0.0); 2 * MAX_ROTORS];
-        for (i, ((l, u), row)) in lines
-            .chunks_mut(2)
-            .zip(up.iter())
-            .zip(n.row_iter())
-            .enumerate()
-        {
+        let mut nl = 0usize;
+        for (i, (u, row)) in up.iter().zip(n.row_iter()).enumerate() {
             let a = row.transpose();
             let na = a.norm();
-            if let [upper, lower] = l {
-                if healthy(i) {
+            if healthy(i) {
+                if let Some([upper, lower]) = lines.get_mut(nl..nl + 2) {
                     *upper = (a, hi - u, na);
                     *lower = (-a, u - lo, na);
                 }
+                nl += 2;
             }
         }
+        let lines = lines.get(..nl).unwrap_or(&[]);
         let feasible =
             |z: &nalgebra::Vector2<Real>| in_box(&affine(&up, n, z), health, lo, hi, tol);
         if feasible(&nalgebra::Vector2::zeros()) {
