@@ -104,21 +104,18 @@ pub(super) fn null_space(
 }
 
 /// Smallest and largest value of a linear functional over a polytope, with
-/// the squared-speed vectors that attain them.
+/// the squared-speed vectors that attain them (the tests' oracle of the
+/// simplex; the allocation uses [`Stages`]).
+#[cfg(test)]
 #[derive(Debug, Clone, Copy)]
 pub(super) struct LpRange {
     pub(super) min: Real,
-    /// A minimiser (read by the tests, as the maximiser and `capped`).
-    #[cfg_attr(not(test), allow(dead_code))]
     pub(super) u_min: RotorVec,
     pub(super) max: Real,
-    #[cfg_attr(not(test), allow(dead_code))]
     pub(super) u_max: RotorVec,
-    /// Simplex steps taken (pivots and bound flips; read by the tests).
-    #[cfg_attr(not(test), allow(dead_code))]
+    /// Simplex steps taken (pivots and bound flips).
     pub(super) steps: u32,
     /// The step budget ran out: `min`/`max` are the best found, not optimal.
-    #[cfg_attr(not(test), allow(dead_code))]
     pub(super) capped: bool,
 }
 
@@ -361,6 +358,7 @@ impl Tableau {
 /// the equalities, at most [`MAX_ROWS`]; `b` their right-hand sides) within
 /// `budget` simplex steps; `None` when the set is empty (or phase 1 ran out
 /// of steps before finding a point).
+#[cfg(test)]
 pub(super) fn lp_range(
     a: &[RotorVec],
     b: &[Real],
@@ -560,9 +558,6 @@ pub(super) struct Stages {
     lo: Real,
     span: Real,
     hi: Real,
-    /// The equalities so far (for a rebuild) and their right-hand sides.
-    rows: [RotorVec; MAX_ROWS],
-    b: [Real; MAX_ROWS],
     steps: u32,
 }
 
@@ -583,19 +578,8 @@ impl Stages {
             lo,
             span,
             hi,
-            rows: [RotorVec::zeros(); MAX_ROWS],
-            b: [0.0; MAX_ROWS],
             steps: 0,
         };
-        for ((r, v), (ar, br)) in st
-            .rows
-            .iter_mut()
-            .zip(st.b.iter_mut())
-            .zip(a.iter().zip(b.iter()))
-        {
-            *r = *ar;
-            *v = *br;
-        }
         st.tab.phase1(&mut st.steps, MAX_LP_STEPS).then_some(st)
     }
 
@@ -635,23 +619,13 @@ impl Stages {
     /// Add the equality `c·u = value` (`value` attained by the current
     /// point, [`Stages::clamp`]) and start the next stage: its step count
     /// from 0, phase 1 only when the point is a vertex off the equality by
-    /// more than `LP_TOL`. When the warm start fails the tableau is built
-    /// anew over all the equalities (start at `next`'s preferred bounds).
-    /// `None` when the set is empty or phase 1 spent the budget.
-    pub(super) fn fix(&mut self, c: &RotorVec, value: Real, next: &RotorVec) -> Option<()> {
-        let k = self.tab.k;
-        *self.rows.get_mut(k)? = *c;
-        *self.b.get_mut(k)? = value;
+    /// more than `LP_TOL`. `None` when the set is empty, phase 1 spent the
+    /// budget, or the warm start failed (an edge whose pivot vanished or
+    /// whose residual exceeds `LP_TOL`: never seen in the tests).
+    pub(super) fn fix(&mut self, c: &RotorVec, value: Real) -> Option<()> {
         self.steps = 0;
-        match self.tab.add_row(c, self.lo, self.span, value) {
-            Some(res) if res <= LP_TOL => Some(()),
-            Some(_) => self.tab.phase1(&mut self.steps, MAX_LP_STEPS).then_some(()),
-            None => {
-                let (a, b) = (self.rows.get(..=k)?, self.b.get(..=k)?);
-                self.tab = Tableau::new(a, b, next, self.lo, self.hi);
-                self.tab.phase1(&mut self.steps, MAX_LP_STEPS).then_some(())
-            }
-        }
+        let res = self.tab.add_row(c, self.lo, self.span, value)?;
+        (res <= LP_TOL || self.tab.phase1(&mut self.steps, MAX_LP_STEPS)).then_some(())
     }
 }
 

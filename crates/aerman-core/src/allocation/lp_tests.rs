@@ -303,7 +303,7 @@ fn range_clamp(
 /// the range) as the next stage's equality, warm-started. The same value
 /// within `TOL` of the functional's scale, the point meeting the
 /// equalities and the box, never capped, at most `MAX_LP_STEPS − 8`
-/// steps per stage (largest seen: printed).
+/// steps per stage (largest seen: 12), and the warm start never failing.
 #[test]
 fn stages_match_fresh_ranges() {
     let (ps, lo, hi) = problems::<3>(6000, 21);
@@ -346,10 +346,9 @@ fn stages_match_fresh_ranges() {
             assert!(u.iter().all(|x| *x >= lo && *x <= hi));
             worst = worst.max(st.steps);
             compared += 1;
-            if let Some(next) = cs.get(s + 1) {
-                if st.fix(c, v, next).is_none() {
-                    break;
-                }
+            if s + 1 < cs.len() {
+                // `v` is attained by the point: the warm start never fails.
+                assert!(st.fix(c, v).is_some(), "{i} stage {s}: fix");
                 assert!(st.steps <= MAX_LP_STEPS);
                 fixed.push(v);
             }

@@ -50,7 +50,7 @@ mod lp;
 use crate::math;
 use crate::model::{Rotor, RotorParams};
 use crate::{Real, Vec3};
-use lp::{lp_range, null_space, Stages, MAX_LP_STEPS};
+use lp::{null_space, Stages};
 use nalgebra::{SMatrix, SVector};
 
 /// Largest number of rotors a model holds (compile time; the fixed size of
@@ -383,14 +383,15 @@ impl Allocator {
         let (lo, hi) = (self.u_min, self.u_max);
         let rows = self.stage_rows();
         let [_, _, thrust, yaw] = &rows;
-        let thrust_ok = lp_range(stage(&rows, 2), &[0.0, 0.0], thrust, lo, hi, MAX_LP_STEPS)
-            .is_some_and(|r| r.min <= weight && weight <= r.max);
-        if !thrust_ok {
+        // `weight` is in the thrust's range when the stage's clamp meets
+        // it; then zero yaw with that thrust likewise.
+        let Some(mut st) = Stages::new(stage(&rows, 2), &[0.0, 0.0], thrust, lo, hi) else {
+            return lost | lost::THRUST | lost::YAW;
+        };
+        if st.clamp(thrust, weight).0 != weight {
             return lost | lost::THRUST | lost::YAW;
         }
-        let a3 = stage(&rows, 3);
-        let yaw_ok = lp_range(a3, &[0.0, 0.0, weight], yaw, lo, hi, MAX_LP_STEPS)
-            .is_some_and(|r| r.min <= 0.0 && 0.0 <= r.max);
+        let yaw_ok = st.fix(thrust, weight).is_some() && st.clamp(yaw, 0.0).0 == 0.0;
         if !yaw_ok {
             lost |= lost::YAW;
         }
@@ -492,7 +493,7 @@ impl Allocator {
             let mut st = Stages::new(&[across], &[0.0], &along, lo, hi)?;
             let (v1, _, capped) = st.clamp(&along, dn);
             let v1 = v1.min(dn);
-            st.fix(&along, v1, r_thrust)?;
+            st.fix(&along, v1)?;
             (st, d * (v1 / dn), capped)
         } else {
             let st = Stages::new(stage(&rows, 2), &[0.0, 0.0], r_thrust, lo, hi)?;
@@ -500,7 +501,7 @@ impl Allocator {
         };
         // 2. thrust nearest the demand.
         let (thrust, _, r2_capped) = st.clamp(r_thrust, demand.thrust);
-        st.fix(r_thrust, thrust, r_yaw)?;
+        st.fix(r_thrust, thrust)?;
         // 3. yaw nearest the demand, and a setting that delivers it.
         let (yaw, fallback, r3_capped) = st.clamp(r_yaw, demand.torque_b.z);
         // 4. Among the settings that deliver all four, the smallest ‖ω²‖:
