@@ -183,11 +183,19 @@ pub(super) fn min_norm_feasible(
     }
     let feasible = |z: &SVector<Real, 4>| in_box(&affine(up, null, z), health, lo, hi, tol);
     let mut best: Option<SVector<Real, 4>> = None;
-    for mask in 0u32..(1u32 << np) {
+    // The subsets of at most k planes in increasing mask order: a mask of
+    // more than k skips to the next one without its lowest bit's tail
+    // (every mask in between has more bits still).
+    let end = 1u32 << np;
+    let mut next = 0u32;
+    while next < end {
+        let mask = next;
         let m = mask.count_ones() as usize;
         if m > k {
+            next = mask + (mask & mask.wrapping_neg());
             continue;
         }
+        next = mask + 1;
         // z = Aᵀ λ with (A Aᵀ) λ = c, padded to 4×4 by the identity.
         let mut g = SMatrix::<Real, 4, 4>::identity();
         let mut c = SVector::<Real, 4>::zeros();

@@ -199,19 +199,13 @@ impl Tableau {
             let (dr, sr) = (d.split_at(MAX_ROTORS).0, self.sense.split_at(MAX_ROTORS).0);
             let mut enter = NV;
             let mut best = dtol;
-            if bland {
-                for (j, (&dj, &sj)) in dr.iter().zip(sr.iter()).enumerate() {
-                    if sj * dj > best {
-                        enter = j;
+            for (j, (&dj, &sj)) in dr.iter().zip(sr.iter()).enumerate() {
+                let rate = sj * dj;
+                if rate > best {
+                    enter = j;
+                    best = rate;
+                    if bland {
                         break;
-                    }
-                }
-            } else {
-                for (j, (&dj, &sj)) in dr.iter().zip(sr.iter()).enumerate() {
-                    let rate = sj * dj;
-                    if rate > best {
-                        enter = j;
-                        best = rate;
                     }
                 }
             }
@@ -293,28 +287,36 @@ impl Tableau {
             if let Some(x) = self.xb.get_mut(r) {
                 *x = entering;
             }
-            // Pivot row in place, then the other rows in use against it.
-            let Some((head, tail)) = self.t.split_at_mut_checked(r) else {
-                return Phase::Capped;
-            };
-            let Some((prow, rest)) = tail.split_first_mut() else {
-                return Phase::Capped;
-            };
-            let p = prow.get(j).copied().unwrap_or(1.0);
-            for v in prow.iter_mut() {
-                *v /= p;
-            }
-            let dj = d.get(j).copied().unwrap_or(0.0);
-            for (dk, pk) in d.iter_mut().zip(prow.iter()) {
-                *dk -= dj * pk;
-            }
-            let below = k.saturating_sub(r + 1);
-            for row in head.iter_mut().chain(rest.iter_mut().take(below)) {
-                let f = row.get(j).copied().unwrap_or(0.0);
-                if f != 0.0 {
-                    for (v, pv) in row.iter_mut().zip(prow.iter()) {
-                        *v -= f * pv;
-                    }
+            self.pivot(r, j, &mut d);
+        }
+    }
+
+    /// Pivot on row `r`, column `j`: the row divided by its entry, then the
+    /// reduced costs `d` and the other rows in use against it. On a basic
+    /// column's own row (entry 1, zero in the other old rows) it only
+    /// eliminates that column from a row added after.
+    fn pivot(&mut self, r: usize, j: usize, d: &mut [Real; NV]) {
+        let k = self.k;
+        let Some((head, tail)) = self.t.split_at_mut_checked(r) else {
+            return;
+        };
+        let Some((prow, rest)) = tail.split_first_mut() else {
+            return;
+        };
+        let p = prow.get(j).copied().unwrap_or(1.0);
+        for v in prow.iter_mut() {
+            *v /= p;
+        }
+        let dj = d.get(j).copied().unwrap_or(0.0);
+        for (dk, pk) in d.iter_mut().zip(prow.iter()) {
+            *dk -= dj * pk;
+        }
+        let below = k.saturating_sub(r + 1);
+        for row in head.iter_mut().chain(rest.iter_mut().take(below)) {
+            let f = row.get(j).copied().unwrap_or(0.0);
+            if f != 0.0 {
+                for (v, pv) in row.iter_mut().zip(prow.iter()) {
+                    *v -= f * pv;
                 }
             }
         }
@@ -326,9 +328,10 @@ impl Tableau {
     /// bound when at it, else 0.
     fn scaled(&self) -> [Real; MAX_ROTORS] {
         let mut y = [0.0; MAX_ROTORS];
-        for (v, (yj, &up)) in y.iter_mut().zip(self.upper.iter()).enumerate() {
+        // A rotor's upper bound is 1.
+        for (yj, &up) in y.iter_mut().zip(self.upper.iter()) {
             if up {
-                *yj = self.bounds(v).1;
+                *yj = 1.0;
             }
         }
         for (&bv, &x) in self.basis.iter().zip(self.xb.iter()).take(self.k).rev() {
@@ -405,13 +408,12 @@ impl Tableau {
     /// every variable is at the bound the maximum of `c·u` prefers, the
     /// artificials basic (phase 1 then ends near the maximiser).
     fn new(a: &[RotorVec], b: &[Real], c: &RotorVec, lo: Real, hi: Real) -> Self {
-        let k = a.len().min(MAX_ROWS);
         let span = (hi - lo).max(0.0);
         let mut tab = Tableau {
             t: [[0.0; NV]; MAX_ROWS],
             xb: [0.0; MAX_ROWS],
             basis: [NV; MAX_ROWS],
-            k,
+            k: 0,
             // Artificials are never priced.
             sense: [0.0; NV],
             upper: [false; NV],
@@ -422,39 +424,9 @@ impl Tableau {
             *up = *cj > 0.0;
             *s = if *up { -1.0 } else { 1.0 };
         }
-        let start = RotorVec::from_fn(|j, _| {
-            if c.get(j).copied().unwrap_or(0.0) > 0.0 {
-                hi
-            } else {
-                lo
-            }
-        });
-        // Scaled rows: Σ_j a_rj span y_j = b_r − Σ_j a_rj lo, divided by the
-        // row's largest coefficient; the artificials take the residual of the
-        // starting vertex.
-        for (r, (((row, x), bv), ar)) in tab
-            .t
-            .iter_mut()
-            .zip(tab.xb.iter_mut())
-            .zip(tab.basis.iter_mut())
-            .zip(a.iter())
-            .enumerate()
-        {
-            let scale = ar
-                .iter()
-                .fold(0.0, |m: Real, v| m.max(math::abs(*v * span)));
-            let scale = if scale > 0.0 { scale } else { 1.0 };
-            let rhs = (b.get(r).copied().unwrap_or(0.0) - dot(ar, &start)) / scale;
-            // Artificial column r: sign of the residual, so it starts at |rhs| ≥ 0.
-            let sign = if rhs < 0.0 { -1.0 } else { 1.0 };
-            for (v, aj) in row.iter_mut().zip(ar.iter()) {
-                *v = sign * aj * span / scale;
-            }
-            if let Some(v) = row.get_mut(MAX_ROTORS + r) {
-                *v = 1.0;
-            }
-            *x = sign * rhs;
-            *bv = MAX_ROTORS + r;
+        for (ar, br) in a.iter().zip(b.iter()) {
+            // At a vertex with room left: never `None`.
+            let _ = tab.add_row(ar, lo, span, hi, *br);
         }
         tab
     }
@@ -482,69 +454,56 @@ impl Tableau {
         p1 != Phase::Capped && infeas <= LP_TOL * (1.0 + k as Real)
     }
 
-    /// Add the equality `c·u = value` as row `k` of the tableau, the other
-    /// rows' basic columns eliminated; `res` its residual at the current
-    /// point. On an edge ([`Tableau::edge`], `value` the edge point's) the
-    /// entering column becomes the row's basic variable: a basis of the
-    /// point at once. At a vertex the row's artificial takes the residual.
-    /// Returns the artificial's value (0 on an edge); `None` when no row is
-    /// left, or on an edge whose pivot vanishes or whose residual exceeds
-    /// `LP_TOL` (no artificial to take it).
-    fn add_row(&mut self, c: &RotorVec, lo: Real, span: Real, value: Real) -> Option<Real> {
+    /// Add the equality `c·u = value` as row `k` of the tableau (scaled
+    /// by its largest coefficient, oriented so that its artificial starts
+    /// at the residual `|res|` of the current point), the other rows'
+    /// basic columns eliminated. On an edge ([`Tableau::edge`], `value`
+    /// the edge point's) the entering column then becomes the row's basic
+    /// variable: a basis of the point at once. Returns the artificial's
+    /// value (0 on an edge); `None` when no row is left, or on an edge
+    /// whose pivot vanishes or whose residual exceeds `LP_TOL`.
+    fn add_row(
+        &mut self,
+        c: &RotorVec,
+        lo: Real,
+        span: Real,
+        hi: Real,
+        value: Real,
+    ) -> Option<Real> {
         let k = self.k;
-        let y = self.scaled();
         let scale = c.iter().fold(0.0, |m: Real, v| m.max(math::abs(*v * span)));
         let scale = if scale > 0.0 { scale } else { 1.0 };
-        let mut row = [0.0; NV];
-        let mut res = value / scale;
-        for ((v, cj), yj) in row.iter_mut().zip(c.iter()).zip(y.iter()) {
-            *v = cj * span / scale;
-            res -= (cj * lo) / scale + *v * yj;
+        let res = (value - dot(c, &self.point(lo, span, hi))) / scale;
+        let sign = if res < 0.0 { -1.0 } else { 1.0 };
+        let row = self.t.get_mut(k)?;
+        for (v, cj) in row.iter_mut().zip(c.iter()) {
+            *v = sign * cj * span / scale;
         }
-        for (ti, &bv) in self.t.iter().zip(self.basis.iter()).take(k) {
-            let f = row.get(bv).copied().unwrap_or(0.0);
-            if f != 0.0 {
-                for (v, tv) in row.iter_mut().zip(ti.iter()) {
-                    *v -= f * tv;
-                }
-            }
+        if let Some(v) = row.get_mut(MAX_ROTORS + k) {
+            *v = 1.0;
         }
-        let (j, x) = match self.edge.take() {
-            Some((j, v)) => (j, v),
-            None => {
-                let sign = if res < 0.0 { -1.0 } else { 1.0 };
-                for v in row.iter_mut() {
-                    *v *= sign;
-                }
-                if let Some(v) = row.get_mut(MAX_ROTORS + k) {
-                    *v = 1.0;
-                }
-                (MAX_ROTORS + k, sign * res)
-            }
+        *self.basis.get_mut(k)? = MAX_ROTORS + k;
+        *self.xb.get_mut(k)? = sign * res;
+        self.k = k + 1;
+        let mut d = [0.0; NV];
+        for i in 0..k {
+            let bv = self.basis.get(i).copied().unwrap_or(NV);
+            self.pivot(i, bv, &mut d);
+        }
+        let Some((j, v)) = self.edge.take() else {
+            return Some(sign * res);
         };
-        let p = row.get(j).copied().unwrap_or(0.0);
-        if math::abs(p) <= LP_TOL || (j < MAX_ROTORS && math::abs(res) > LP_TOL) {
+        let p = self.t.get(k)?.get(j).copied().unwrap_or(0.0);
+        if math::abs(p) <= LP_TOL || math::abs(res) > LP_TOL {
             return None;
         }
-        for v in row.iter_mut() {
-            *v /= p;
-        }
-        for ti in self.t.iter_mut().take(k) {
-            let f = ti.get(j).copied().unwrap_or(0.0);
-            if f != 0.0 {
-                for (v, rv) in ti.iter_mut().zip(row.iter()) {
-                    *v -= f * rv;
-                }
-            }
-        }
-        *self.t.get_mut(k)? = row;
-        *self.xb.get_mut(k)? = x;
+        self.pivot(k, j, &mut d);
         *self.basis.get_mut(k)? = j;
+        *self.xb.get_mut(k)? = v;
         if let Some(s) = self.sense.get_mut(j) {
             *s = 0.0;
         }
-        self.k = k + 1;
-        Some(if j < MAX_ROTORS { 0.0 } else { x })
+        Some(0.0)
     }
 }
 
@@ -590,20 +549,15 @@ impl Stages {
     /// searched, stopping on the edge where `c·u` reaches it.
     pub(super) fn clamp(&mut self, c: &RotorVec, target: Real) -> (Real, RotorVec, bool) {
         let (lo, span, hi) = (self.lo, self.span, self.hi);
-        let mut cost = scaled_cost(c, span);
-        // c·u = Σ c_j lo + cost·y: the target of the scaled objective.
-        let offset = c.iter().fold(0.0, |s, v| s + v * lo);
-        let below = dot(c, &self.tab.point(lo, span, hi)) <= target;
-        if !below {
-            for v in cost.iter_mut() {
-                *v = -*v;
-            }
-        }
-        let stop = if below {
-            target - offset
+        // Up to `target` (maximise) or down to it (maximise −c·u); with
+        // c·u = Σ c_j lo + span c·y, the scaled objective's stop.
+        let sign = if dot(c, &self.tab.point(lo, span, hi)) <= target {
+            1.0
         } else {
-            offset - target
+            -1.0
         };
+        let cost = scaled_cost(c, sign * span);
+        let stop = sign * (target - dot(c, &RotorVec::repeat(lo)));
         let phase = self
             .tab
             .maximise(&cost, &mut self.steps, MAX_LP_STEPS, stop);
@@ -624,7 +578,7 @@ impl Stages {
     /// whose residual exceeds `LP_TOL`: never seen in the tests).
     pub(super) fn fix(&mut self, c: &RotorVec, value: Real) -> Option<()> {
         self.steps = 0;
-        let res = self.tab.add_row(c, self.lo, self.span, value)?;
+        let res = self.tab.add_row(c, self.lo, self.span, self.hi, value)?;
         (res <= LP_TOL || self.tab.phase1(&mut self.steps, MAX_LP_STEPS)).then_some(())
     }
 }

@@ -133,7 +133,7 @@ fn saturated_command_is_continuous() {
 /// the same rotors at a limit. Re-recorded for the staged simplex
 /// (`lp::Stages`: one warm-started tableau for the three stages, each
 /// stopping where it meets the demand): against the ranges per stage it
-/// replaced, speeds within 5.7e-12 rad/s (1.9e-11 with rotor 1 or 5
+/// replaced, speeds within 6.2e-12 rad/s (1.9e-11 with rotor 1 or 5
 /// failed), deficits within 7.2e-14 N / N m, the same rotors at a limit.
 #[test]
 #[allow(clippy::unnecessary_cast)] // `to_bits` is u32 for an f32 `Real`
@@ -181,7 +181,7 @@ fn eq22_outputs_bit_identical() {
     assert!(n_sat > 5000, "{n_sat}");
     assert_eq!(h, EQ22_HASH, "hash {h:#x}, {n_sat} saturated");
 }
-const EQ22_HASH: u64 = 0x6a7f_535f_242e_bba0;
+const EQ22_HASH: u64 = 0x46b6_e6d3_a07f_b99a;
 
 use crate::model::{Rotor, RotorGeometry};
 
