@@ -474,7 +474,9 @@ impl Allocator {
     }
 
     /// The three prioritised stages as exact linear programs (module docs);
-    /// also whether a stage's step budget ran out.
+    /// also whether a stage's step budget ran out. Out of line: the
+    /// nominal path through [`Self::allocate_bounded`] keeps a lean frame.
+    #[inline(never)]
     fn allocate_exact(&self, demand: &Wrench) -> Option<(RotorVec, bool)> {
         let (lo, hi) = (self.u_min, self.u_max);
         let rows = self.stage_rows();
