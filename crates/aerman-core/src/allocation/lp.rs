@@ -1,29 +1,35 @@
 //! The solvers of the saturated allocation: the null space of the
-//! effectiveness matrix and the range of a linear functional over the box of squared speeds cut
-//! by k ≤ 3 equalities, by a bounded-variable simplex with a fixed step
-//! budget ([`MAX_LP_STEPS`]).
+//! effectiveness matrix, and a bounded-variable simplex over the box of
+//! squared speeds cut by k ≤ 3 equalities with a fixed step budget
+//! ([`MAX_LP_STEPS`]). [`Stages`] runs the three prioritised stages on one
+//! tableau: each stage adds the equality the one before fixed (warm start)
+//! and searches only toward its demand, stopping on the edge that meets it.
 //!
-//! Worst case: at most [`MAX_LP_STEPS`] pivots or bound flips per range
-//! (phase 1, maximum and minimum together), each `O(k (n + k))` for n ≤
-//! `MAX_ROTORS` rotors; the
-//! saturated allocation does three ranges, so its cost is bounded by a
-//! constant whatever the demand. Tolerance: the simplex stops at a vertex
-//! whose reduced costs are within `LP_TOL` (`1024 ε` of the scaled
-//! problem, ε = `Real::EPSILON`) of optimal, so the value is the exact
-//! optimum up to rounding; `tests/test_allocation.py` checks the delivered
-//! wrench against the prioritised optimum of `scipy.optimize.linprog`
-//! within `1e-12` of each axis' full scale in f64 (measured 1.1e-15).
+//! Worst case: at most [`MAX_LP_STEPS`] pivots or bound flips per stage
+//! (its phase 1, if any, and its search together), each `O(k (n + k))`
+//! for n ≤ `MAX_ROTORS` rotors; the saturated allocation does three
+//! stages, so its cost is bounded by a constant whatever the demand.
+//! Tolerance: the simplex stops at a vertex whose reduced costs are within
+//! `LP_TOL` (`1024 ε` of the scaled problem, ε = `Real::EPSILON`) of
+//! optimal, so the value is the exact optimum up to rounding;
+//! `tests/test_allocation.py` checks the delivered wrench against the
+//! prioritised optimum of `scipy.optimize.linprog` within `1e-12` of each
+//! axis' full scale in f64.
+//!
+//! Over 400 lines: the tableau, its pivots and the staged driver belong
+//! together (one tableau type, linked once); the tests are in `lp_tests.rs`.
 
 use super::{dot, RotorVec, MAX_ROTORS};
 use crate::{math, Real};
 use nalgebra::SMatrix;
 
-/// Step budget (pivots plus bound flips) of one range computation: phase 1
-/// (a feasible vertex), the maximum, then the minimum from there. The
-/// largest count seen over 90,000 adversarial problems of the tests
-/// (`allocation::lp` tests: stage rows and random rows, degenerate and
-/// infeasible right-hand sides, 8 variables) is 23; the budget keeps 17
-/// spare. When it is spent the range is marked `capped`: its
+/// Step budget (pivots plus bound flips) of one stage of [`Stages`] (its
+/// phase 1 and its search), and of the tests' full range (phase 1, the
+/// maximum, then the minimum). The largest counts seen over the
+/// adversarial problems of the tests (`allocation::lp` tests: stage rows
+/// and random rows, degenerate and infeasible right-hand sides, 8
+/// variables) are 12 per stage (6,000 three-stage chains) and 23 per full
+/// range (90,000 problems); the budget keeps 17 spare over the larger. When it is spent the range is marked `capped`: its
 /// points are the best feasible vertices found so far (still within the
 /// limits and meeting the equalities), or `None` when phase 1 found none.
 pub const MAX_LP_STEPS: u32 = 40;

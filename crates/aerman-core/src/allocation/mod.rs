@@ -31,7 +31,7 @@
 //! it delivers everything and is returned. Otherwise each stage is a small
 //! linear program over the squared speeds (k ≤ 3 equalities), solved by a
 //! bounded-variable simplex with a fixed step budget (`lp::MAX_LP_STEPS`
-//! per range; [`Allocator::allocate_bounded`] says when it ran out), then
+//! per stage; [`Allocator::allocate_bounded`] says when it ran out), then
 //! the least-norm point of the last stage's set.
 //!
 //! Failed rotors ([`Allocator::with_health`]) have a zero column: they are
