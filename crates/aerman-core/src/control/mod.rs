@@ -91,7 +91,7 @@ impl ControlStatus {
     /// is unchanged (`identify_payload`).
     pub const PAYLOAD_REJECTED: u32 = 1 << 9;
     /// The saturated allocation spent its fixed step budget
-    /// (`allocation::lp::MAX_LP_STEPS` per range) and commands the best
+    /// (`allocation::lp::MAX_LP_STEPS` per stage) and commands the best
     /// feasible rotor speeds it reached; never seen on the tested problems.
     pub const ALLOCATION_CAPPED: u32 = 1 << 10;
     /// Every bit with its name, in bit order: the one list the front ends
