@@ -1360,7 +1360,7 @@ typedef uint32_t AermanStatus;
 #define AERMAN_STATUS_PAYLOAD_REJECTED (1 << 9)
 /**
  * The saturated allocation spent its fixed step budget
- * (`allocation::lp::MAX_LP_STEPS` per range) and commands the best
+ * (`allocation::lp::MAX_LP_STEPS` per stage) and commands the best
  * feasible rotor speeds it reached; never seen on the tested problems.
  */
 #define AERMAN_STATUS_ALLOCATION_CAPPED (1 << 10)
