@@ -3,13 +3,19 @@
 
 use super::{Cov, KalmanFault, Row, Vec4, KN};
 use crate::Real;
-use nalgebra::SVector;
+use nalgebra::{SMatrix, SVector};
 
 /// `P ← F P Fᵀ + Q`, re-symmetrised, with `F` the identity plus `t` and
-/// `h = t²/2` on the first two super-diagonals of states 0-2.
+/// `h = t²/2` on the first two super-diagonals of states 0-2; `N` ≥ 3 (the
+/// banks use the padded `Cov`, the tests a chain at its own size).
 #[cfg_attr(feature = "f32", inline(never))]
 #[cfg_attr(not(feature = "f32"), inline(always))]
-pub(super) fn predict_kernel(t: Real, h: Real, q: &Cov, p: &mut Cov) {
+pub(super) fn predict_kernel<const N: usize>(
+    t: Real,
+    h: Real,
+    q: &SMatrix<Real, N, N>,
+    p: &mut SMatrix<Real, N, N>,
+) {
     // rows: P ← F P
     let r1 = p.row(1).clone_owned();
     let r2 = p.row(2).clone_owned();

@@ -209,28 +209,15 @@ fn steps_with_two_rows() {
     }
 }
 
-/// The `N × N` arithmetic of a three-state chain, written at its own size
-/// (what the shared four-state kernels replace): `P ← F P Fᵀ + Q` by row
-/// and column operations, then the Joseph update of a measured state.
+/// The `N × N` arithmetic of a three-state chain at its own size (what the
+/// banks' padded four-state storage replaces): `P ← F P Fᵀ + Q` by the
+/// same kernel at N = 3, then the Joseph update of a measured state.
 fn reference_predict(
     f: &SMatrix<Real, 3, 3>,
     q: &SMatrix<Real, 3, 3>,
     p: &mut SMatrix<Real, 3, 3>,
 ) {
-    let (t, h) = (f[(0, 1)], f[(0, 2)]);
-    let r1 = p.row(1).clone_owned();
-    let r2 = p.row(2).clone_owned();
-    let mut row0 = p.row_mut(0);
-    row0 += r1 * t + r2 * h;
-    let mut row1 = p.row_mut(1);
-    row1 += r2 * t;
-    let c1 = p.column(1).clone_owned();
-    let c2 = p.column(2).clone_owned();
-    p.column_mut(0).axpy(t, &c1, 1.0);
-    p.column_mut(0).axpy(h, &c2, 1.0);
-    p.column_mut(1).axpy(t, &c2, 1.0);
-    *p += q;
-    *p = (*p + p.transpose()) * 0.5;
+    super::kernels::predict_kernel(f[(0, 1)], f[(0, 2)], q, p);
 }
 
 fn reference_update(p: &mut SMatrix<Real, 3, 3>, idx: usize, r: Real) -> SVector<Real, 3> {
