@@ -88,9 +88,10 @@ fn place(frame: &mut [Vec3; 6], p: &crate::model::Placement, w: &Vec3, wd: &Vec3
 
 /// The velocity and the acceleration (Σ_B) of the point `d` (m) away from
 /// a point moving at `v`, `a` on a body turning at `w`, `wd`:
-/// `(v + w × d, a + ẇ × d + w × (w × d))`. The f32 build only (one copy).
-#[cfg(feature = "f32")]
-#[inline(never)]
+/// `(v + w × d, a + ẇ × d + w × (w × d))`. One out-of-line copy in f32,
+/// in place in f64 (fewer instructions).
+#[cfg_attr(feature = "f32", inline(never))]
+#[cfg_attr(not(feature = "f32"), inline(always))]
 fn moved(v: &Vec3, a: &Vec3, w: &Vec3, wd: &Vec3, d: &Vec3) -> (Vec3, Vec3) {
     let w_d = w.cross(d);
     (v + w_d, a + wd.cross(d) + w.cross(&w_d))
@@ -258,28 +259,10 @@ impl<'a> Iterator for Chain<'a> {
         let rc2 = z * ca - u * sa;
         let delta = rc0 * link.a + z * link.d;
         let org_new = org + delta;
-        // One out-of-line copy in f32; in f64 the expressions in place
-        // (fewer instructions).
-        #[cfg(feature = "f32")]
         let (v_o_new, a_o_new) = moved(&v_o, &a_o, &w_new, &wd_new, &delta);
-        #[cfg(not(feature = "f32"))]
-        let w_delta = w_new.cross(&delta);
-        #[cfg(not(feature = "f32"))]
-        let (v_o_new, a_o_new) = (
-            v_o + w_delta,
-            a_o + wd_new.cross(&delta) + w_new.cross(&w_delta),
-        );
         let c = &link.com_j;
         let rho = rc0 * c.x + rc1 * c.y + rc2 * c.z;
-        #[cfg(feature = "f32")]
         let (v_c, a_c) = moved(&v_o_new, &a_o_new, &w_new, &wd_new, &rho);
-        #[cfg(not(feature = "f32"))]
-        let w_rho = w_new.cross(&rho);
-        #[cfg(not(feature = "f32"))]
-        let (v_c, a_c) = (
-            v_o_new + w_rho,
-            a_o_new + wd_new.cross(&rho) + w_new.cross(&w_rho),
-        );
         let rot = [rc0, rc1, rc2];
         let frame = LinkFrame {
             rot,
