@@ -32,19 +32,11 @@ from typing import Any
 
 import numpy as np
 
+from ..experiments.common import BLAS_ENV, environ
 from . import storage
 from .flight import METRICS, effective_scenario, fly, metrics
 from .sampling import sample_values
 from .spec import CampaignSpec
-
-BLAS_ENV = {
-    "OMP_NUM_THREADS": "1",
-    "OPENBLAS_NUM_THREADS": "1",
-    "MKL_NUM_THREADS": "1",
-    "BLIS_NUM_THREADS": "1",
-    "VECLIB_MAXIMUM_THREADS": "1",
-    "NUMEXPR_NUM_THREADS": "1",
-}
 
 #: Test hook: a run of this sample index raises inside the worker (``AERMAN_CAMPAIGN_FAIL``).
 FAIL_ENV = "AERMAN_CAMPAIGN_FAIL"
@@ -116,20 +108,6 @@ def _local_task(index: int, controller: str) -> dict[str, Any]:
     return execute(_WORKER["spec"], _WORKER["K"], index, controller)
 
 
-@contextlib.contextmanager
-def _env(extra: dict[str, str]) -> Iterator[None]:
-    old = {k: os.environ.get(k) for k in extra}
-    os.environ.update(extra)
-    try:
-        yield
-    finally:
-        for k, v in old.items():
-            if v is None:
-                os.environ.pop(k, None)
-            else:
-                os.environ[k] = v
-
-
 # ---------------------------------------------------------------------------
 # executors: each yields finished rows
 # ---------------------------------------------------------------------------
@@ -138,7 +116,7 @@ def _run_local(
 ) -> Iterator[dict[str, Any]]:
     ctx = multiprocessing.get_context("spawn")
     window = 4 * workers
-    with _env(BLAS_ENV):
+    with environ(BLAS_ENV):
         pool = ProcessPoolExecutor(
             max_workers=workers, mp_context=ctx, initializer=_init_worker, initargs=(spec, K)
         )

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import io
 import multiprocessing
@@ -38,12 +39,23 @@ J = TypeVar("J")
 R = TypeVar("R")
 
 
+#: The thread-count variables of the BLAS/OpenMP libraries, all pinned to 1
+#: for worker processes (the experiments' and the campaigns').
+BLAS_ENV = {
+    "OMP_NUM_THREADS": "1",
+    "OPENBLAS_NUM_THREADS": "1",
+    "MKL_NUM_THREADS": "1",
+    "BLIS_NUM_THREADS": "1",
+    "VECLIB_MAXIMUM_THREADS": "1",
+    "NUMEXPR_NUM_THREADS": "1",
+}
+
+
 @contextmanager
-def one_blas_thread() -> Iterator[None]:
-    """Pin BLAS/OpenMP to one thread in the spawned workers (they inherit the environment)."""
-    names = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
-    old = {k: os.environ.get(k) for k in names}
-    os.environ.update({k: "1" for k in names})
+def environ(extra: dict[str, str]) -> Iterator[None]:
+    """``os.environ`` with ``extra`` set inside the block, restored after it."""
+    old = {k: os.environ.get(k) for k in extra}
+    os.environ.update(extra)
     try:
         yield
     finally:
@@ -52,6 +64,11 @@ def one_blas_thread() -> Iterator[None]:
                 os.environ.pop(k, None)
             else:
                 os.environ[k] = v
+
+
+def one_blas_thread() -> contextlib.AbstractContextManager[None]:
+    """Pin BLAS/OpenMP to one thread in the spawned workers (they inherit the environment)."""
+    return environ(BLAS_ENV)
 
 
 def map_jobs(
