@@ -4,6 +4,17 @@ use super::*;
 use crate::fixtures::paper_model as paper;
 use crate::model::Model;
 
+/// A seeded xorshift64 stream of uniform numbers in [0, 1).
+fn uniform(seed: u64) -> impl FnMut() -> Real {
+    let mut state = seed;
+    move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        (state >> 11) as Real / (1u64 << 53) as Real
+    }
+}
+
 #[test]
 fn reproduces_feasible_wrench() {
     let a = Allocator::new(paper().rotors());
@@ -48,13 +59,7 @@ fn fuzzed_demands_never_panic() {
     let m = paper();
     let r = m.rotors();
     let a = Allocator::new(r);
-    let mut state = 0x9E37_79B9_7F4A_7C15_u64;
-    let mut next = || {
-        state ^= state << 13;
-        state ^= state >> 7;
-        state ^= state << 17;
-        (state >> 11) as Real / (1u64 << 53) as Real
-    };
+    let mut next = uniform(0x9E37_79B9_7F4A_7C15_u64);
     // Extremes of the scalar's range: about 1e-300 and 1e300 in f64.
     let scales = [
         0.0,
@@ -142,13 +147,7 @@ fn eq22_outputs_bit_identical() {
         return; // the hash is of the f64 build
     }
     let a = Allocator::new(paper().rotors());
-    let mut state = 0x2545_F491_4F6C_DD1D_u64;
-    let mut next = || {
-        state ^= state << 13;
-        state ^= state >> 7;
-        state ^= state << 17;
-        (state >> 11) as Real / (1u64 << 53) as Real
-    };
+    let mut next = uniform(0x2545_F491_4F6C_DD1D_u64);
     let mut h: u64 = 0xcbf2_9ce4_8422_2325;
     let mut mix = |x: Real| {
         h ^= x.to_bits() as u64;
@@ -388,13 +387,7 @@ fn geometry_is_validated_with_the_rotor_index() {
 fn fast_path_skip_only_when_deficit_is_zero() {
     let p = paper();
     let base = Allocator::new(p.rotors());
-    let mut state = 0x2545_F491_4F6C_DD1D_u64;
-    let mut next = || {
-        state ^= state << 13;
-        state ^= state >> 7;
-        state ^= state << 17;
-        (state >> 11) as Real / (1u64 << 53) as Real
-    };
+    let mut next = uniform(0x2545_F491_4F6C_DD1D_u64);
     let (mut skipped, mut in_box) = (0usize, 0usize);
     for alloc in [
         base,
