@@ -10,8 +10,8 @@ import numpy as np
 import pyarrow as pa  # type: ignore[import-untyped]
 import pytest
 
+from aerman.baseline import published_gains as baseline_gains
 from aerman.campaign import SpecError, read_runs, run_campaign, sample_values, spec_from_dict
-from aerman.campaign.flight import baseline_gains
 from aerman.campaign.sampling import perturbed_model
 from aerman.sim import Plant
 

@@ -144,22 +144,13 @@ def _estimator_noise(level: float) -> dict[str, Any]:
     }
 
 
-def baseline_gains(nominal: Model, choice: str) -> Any:
-    """The baseline's gains for the nominal model
-    (:func:`aerman.baseline.published_gains`: ``px4``, ``tuned``, ``lag``,
-    ``realistic`` or ``auto``)."""
-    from ..baseline import published_gains
-
-    return published_gains(nominal, choice)
-
-
 class _BaselineAdapter:
     """``aerman.Baseline`` behind the call of ``_core.Controller.step``."""
 
     def __init__(self, nominal: Model, choice: str, dt: float) -> None:
-        from ..baseline import Baseline
+        from ..baseline import Baseline, published_gains
 
-        self._ctrl = Baseline(nominal, baseline_gains(nominal, choice), dt=dt)
+        self._ctrl = Baseline(nominal, published_gains(nominal, choice), dt=dt)
         self.saturated = False
 
     def step(
