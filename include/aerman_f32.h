@@ -512,6 +512,10 @@ typedef enum {
    * `rotor_lead_tau`, s.
    */
   AERMAN_CONFIG_OPTION_ROTOR_LEAD_TAU,
+  /**
+   * `unmodelled_torque_fraction`.
+   */
+  AERMAN_CONFIG_OPTION_UNMODELLED_TORQUE_FRACTION,
 } AermanConfigOption;
 
 /**
@@ -732,8 +736,11 @@ typedef struct {
    */
   AermanReal accel_tau;
   /**
-   * Nonzero: also cancel the estimator's unmodelled wrench (bias states,
-   * a disturbance observer) along with F̂_dis, τ̂_dis (needs `compensate`).
+   * Also cancel the estimator's unmodelled wrench (bias states, a
+   * disturbance observer) along with F̂_dis, τ̂_dis (needs `compensate`):
+   * 0 (default) = the model's default (`ControllerConfig::for_model`:
+   * off for ideal rotors, on when they lag, docs/reality.md#default),
+   * 2 = off, any other value = on.
    */
   uint32_t reject_unmodelled;
   /**
@@ -787,6 +794,19 @@ typedef struct {
    * negative = off, positive = that time constant.
    */
   AermanReal rotor_lead_tau;
+  /**
+   * Integral action on roll and pitch too (the core's `tilt_integral`,
+   * docs/derivations.md#tilt-integral): 0 (default) = the model's
+   * default (on when the rotors lag), 2 = off, any other value = on.
+   */
+  uint32_t tilt_integral;
+  /**
+   * The fraction of the unmodelled torque cancelled with
+   * `reject_unmodelled` (the core's `unmodelled_torque_fraction`), in
+   * [0, 1]: 0 (default) = the model's default (0.7 when the rotors lag,
+   * else 1), negative = none, positive = that fraction.
+   */
+  AermanReal unmodelled_torque_fraction;
 } AermanConfig;
 
 /**

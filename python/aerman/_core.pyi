@@ -308,8 +308,10 @@ class Controller:
     default) integral action; ``integral=False`` is the paper's eq32. An
     option left out (``None``) takes the core's default for the model (see
     ``options``; with lagged rotors ``compensate_angular_acceleration`` is
-    False, so eq28 uses the whole vehicle's inertia, and rotors slower than
-    20 ms get the ``rotor_lead_tau`` = 0.02 s lead)."""
+    False, so eq28 uses the whole vehicle's inertia, rotors slower than
+    20 ms get the ``rotor_lead_tau`` = 0.02 s lead, and ``tilt_integral``
+    and ``reject_unmodelled`` are on, with ``unmodelled_torque_fraction``
+    0.7: docs/reality.md#default)."""
 
     def __new__(
         cls,
@@ -332,6 +334,8 @@ class Controller:
         payload: dict[str, float | bool] | None = None,
         compensate_angular_acceleration: bool | None = None,
         rotor_lead_tau: float | None = None,
+        tilt_integral: bool | None = None,
+        unmodelled_torque_fraction: float | None = None,
         **noise: float,
     ) -> Self: ...
     def step(

@@ -249,6 +249,8 @@ pub enum ConfigOption {
     PayloadBaselineTime,
     /// `rotor_lead_tau`, s.
     RotorLeadTau,
+    /// `unmodelled_torque_fraction`.
+    UnmodelledTorqueFraction,
 }
 
 /// A refused option of a controller or an estimator.

@@ -131,7 +131,8 @@ pub fn default_config() -> AermanConfig {
         max_tilt: c.max_tilt,
         derivative_tau: c.derivative_tau,
         accel_tau: c.accel_tau,
-        reject_unmodelled: u32::from(c.reject_unmodelled),
+        // 0 = the model's default, decided at init.
+        reject_unmodelled: 0,
         delay_steps: c.delay_steps,
         max_position_error: c.max_position_error,
         integral_gain: c.integral_gain,
@@ -143,6 +144,19 @@ pub fn default_config() -> AermanConfig {
         skip_angular_acceleration: 0,
         // 0 = the model's default, decided at init.
         rotor_lead_tau: 0.0,
+        // 0 = the model's default, decided at init.
+        tilt_integral: 0,
+        // 0 = the model's default, decided at init.
+        unmodelled_torque_fraction: 0.0,
+    }
+}
+
+/// A C tri-state switch: 0 = `default`, 2 = off, any other value = on.
+fn switch(v: u32, default: bool) -> bool {
+    match v {
+        0 => default,
+        2 => false,
+        _ => true,
     }
 }
 
@@ -154,6 +168,7 @@ pub fn controller_from_params(
     c: &AermanConfig,
 ) -> Result<Controller, (AermanCode, AermanError)> {
     let model = model_from_params(p).map_err(|e| (AermanCode::InvalidModel, e))?;
+    let model_default = ControllerConfig::for_model(&model);
     let cfg = ControllerConfig {
         dt: c.dt,
         compensate: c.compensate != 0,
@@ -166,7 +181,17 @@ pub fn controller_from_params(
         max_tilt: c.max_tilt,
         derivative_tau: c.derivative_tau,
         accel_tau: c.accel_tau,
-        reject_unmodelled: c.reject_unmodelled != 0,
+        reject_unmodelled: switch(c.reject_unmodelled, model_default.reject_unmodelled),
+        tilt_integral: switch(c.tilt_integral, model_default.tilt_integral),
+        // 0: the model's default, negative: none, else as given (the core
+        // refuses a NaN or more than 1).
+        unmodelled_torque_fraction: if c.unmodelled_torque_fraction == 0.0 {
+            model_default.unmodelled_torque_fraction
+        } else if c.unmodelled_torque_fraction < 0.0 {
+            0.0
+        } else {
+            c.unmodelled_torque_fraction
+        },
         delay_steps: c.delay_steps,
         max_position_error: c.max_position_error,
         integral_gain: c.integral_gain,
@@ -174,20 +199,20 @@ pub fn controller_from_params(
         // 0: the model's default (`ControllerConfig::for_model`), 2: the
         // paper's terms whatever the rotors, any other: skip them.
         compensate_angular_acceleration: match c.skip_angular_acceleration {
-            0 => ControllerConfig::for_model(&model).compensate_angular_acceleration,
+            0 => model_default.compensate_angular_acceleration,
             2 => true,
             _ => false,
         },
         // 0: the model's default, negative: off, else as given (a NaN is
         // refused by the core).
         rotor_lead_tau: if c.rotor_lead_tau == 0.0 {
-            ControllerConfig::for_model(&model).rotor_lead_tau
+            model_default.rotor_lead_tau
         } else if c.rotor_lead_tau < 0.0 {
             0.0
         } else {
             c.rotor_lead_tau
         },
-        ..ControllerConfig::for_model(&model)
+        ..model_default
     };
     // The payload options count only with `identify_payload` (a config
     // zeroed by hand, identification off, builds as before them).

@@ -233,8 +233,11 @@ pub struct AermanConfig {
     /// Time constant of the low-pass on the estimated acceleration fed
     /// forward into the desired attitude rate, s, ≥ 0.
     pub accel_tau: Real,
-    /// Nonzero: also cancel the estimator's unmodelled wrench (bias states,
-    /// a disturbance observer) along with F̂_dis, τ̂_dis (needs `compensate`).
+    /// Also cancel the estimator's unmodelled wrench (bias states, a
+    /// disturbance observer) along with F̂_dis, τ̂_dis (needs `compensate`):
+    /// 0 (default) = the model's default (`ControllerConfig::for_model`:
+    /// off for ideal rotors, on when they lag, docs/reality.md#default),
+    /// 2 = off, any other value = on.
     pub reject_unmodelled: u32,
     /// Known measurement latency in steps, ≤ `AERMAN_MAX_DELAY_STEPS`: the
     /// estimator's model is fed the command that was acting then.
@@ -269,6 +272,15 @@ pub struct AermanConfig {
     /// (`ControllerConfig::for_model`: 0.02 s when the rotors are slower),
     /// negative = off, positive = that time constant.
     pub rotor_lead_tau: Real,
+    /// Integral action on roll and pitch too (the core's `tilt_integral`,
+    /// docs/derivations.md#tilt-integral): 0 (default) = the model's
+    /// default (on when the rotors lag), 2 = off, any other value = on.
+    pub tilt_integral: u32,
+    /// The fraction of the unmodelled torque cancelled with
+    /// `reject_unmodelled` (the core's `unmodelled_torque_fraction`), in
+    /// [0, 1]: 0 (default) = the model's default (0.7 when the rotors lag,
+    /// else 1), negative = none, positive = that fraction.
+    pub unmodelled_torque_fraction: Real,
 }
 
 /// What the vehicle measures at one instant.

@@ -436,7 +436,10 @@ fn defaults_and_sizes() {
     assert_eq!(c.max_tilt, d.max_tilt);
     assert_eq!(c.derivative_tau, d.derivative_tau);
     assert_eq!(c.accel_tau, d.accel_tau);
-    assert_eq!(c.reject_unmodelled != 0, d.reject_unmodelled);
+    // 0: the model's default (off for the paper's ideal rotors).
+    assert_eq!(c.reject_unmodelled, 0);
+    assert!(!d.reject_unmodelled);
+    assert_eq!((c.tilt_integral, c.unmodelled_torque_fraction), (0, 0.0));
     assert_eq!(c.delay_steps, d.delay_steps);
     assert_eq!(c.max_position_error, d.max_position_error);
     assert_eq!(c.noise, d.noise);
@@ -501,10 +504,13 @@ fn rotor_dynamics_and_integral_fields() {
         assert_eq!(got.rotor_speeds, want.rotor_speeds, "step {k}");
     }
     // 2: the paper's ω̇_b terms whatever the rotors; a negative
-    // rotor_lead_tau: no lead (the paper's command).
+    // rotor_lead_tau: no lead (the paper's command); 2: no observer and no
+    // tilt integral.
     let mut c2 = c0;
     c2.skip_angular_acceleration = 2;
     c2.rotor_lead_tau = -1.0;
+    c2.reject_unmodelled = 2;
+    c2.tilt_integral = 2;
     let (code, _, mut st2) = try_init(&params(&lagged), &g0, &c2);
     assert_eq!(code, AermanCode::Ok);
     let paper_cfg = aerman_core::control::ControllerConfig::default();
@@ -560,6 +566,71 @@ fn rotor_dynamics_and_integral_fields() {
         (
             ConfigOption::RotorLeadTau as i32,
             ErrorKind::NonFinite as i32
+        )
+    );
+}
+
+/// `reject_unmodelled`, `tilt_integral` and `unmodelled_torque_fraction`
+/// are the core's options: 0 = the model's default (the paper's model: off,
+/// off, 1), 2 = off, other = on; the C step equals that core controller
+/// bit for bit.
+#[test]
+fn observer_and_tilt_integral_map_to_the_core_options() {
+    use aerman_core::control::{Controller, ControllerConfig};
+    let model = paper_model().unwrap();
+    let csp = common::setpoint(&setpoint());
+    for (ru, ti, frac, want_cfg) in [
+        (0, 0, 0.0, ControllerConfig::default()),
+        (
+            2,
+            2,
+            -1.0,
+            ControllerConfig {
+                unmodelled_torque_fraction: 0.0,
+                ..ControllerConfig::default()
+            },
+        ),
+        (
+            1,
+            1,
+            0.5,
+            ControllerConfig {
+                reject_unmodelled: true,
+                tilt_integral: true,
+                unmodelled_torque_fraction: 0.5,
+                ..ControllerConfig::default()
+            },
+        ),
+    ] {
+        let mut c = c_default_config();
+        (
+            c.reject_unmodelled,
+            c.tilt_integral,
+            c.unmodelled_torque_fraction,
+        ) = (ru, ti, frac);
+        let (code, _, mut st) = try_init(&params(&model), &gains(&pd_gains()), &c);
+        assert_eq!(code, AermanCode::Ok);
+        let mut core = Controller::new(&model, &pd_gains(), want_cfg).unwrap();
+        for k in 0..100 {
+            let m = measurement(&model, k);
+            let want = core.step(&m, &setpoint());
+            let (_, got) = step(&mut st, &common::measurement(&m, 2), &csp);
+            assert_eq!(
+                got.rotor_speeds, want.rotor_speeds,
+                "{ru} {ti} {frac}: step {k}"
+            );
+        }
+    }
+    // More than all of the torque is the core's refusal, named.
+    let mut c = c_default_config();
+    c.unmodelled_torque_fraction = 1.5;
+    let (code, err, _) = try_init(&params(&model), &gains(&pd_gains()), &c);
+    assert_eq!(code, AermanCode::InvalidConfig);
+    assert_eq!(
+        (err.option, err.kind),
+        (
+            ConfigOption::UnmodelledTorqueFraction as i32,
+            ErrorKind::BadRange as i32
         )
     );
 }

@@ -61,7 +61,7 @@ impl PyController {
         derivative_tau=None, accel_tau=None, reject_unmodelled=None, delay_steps=None,
         max_position_error=None, integral=true, integral_gain=None, integral_limit=None,
         identify_payload=None, payload_link=None, payload=None, compensate_angular_acceleration=None,
-        rotor_lead_tau=None, **noise))]
+        rotor_lead_tau=None, tilt_integral=None, unmodelled_torque_fraction=None, **noise))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         model: &Bound<'_, PyAny>,
@@ -83,6 +83,8 @@ impl PyController {
         payload: Option<&Bound<'_, PyDict>>,
         compensate_angular_acceleration: Option<bool>,
         rotor_lead_tau: Option<f64>,
+        tilt_integral: Option<bool>,
+        unmodelled_torque_fraction: Option<f64>,
         noise: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
         let m = core_model(model)?;
@@ -104,6 +106,8 @@ impl PyController {
             dt: dt.unwrap_or(d.dt),
             compensate: compensate.unwrap_or(d.compensate),
             reject_unmodelled: reject_unmodelled.unwrap_or(d.reject_unmodelled),
+            unmodelled_torque_fraction: unmodelled_torque_fraction
+                .unwrap_or(d.unmodelled_torque_fraction),
             delay_steps: delay_steps.unwrap_or(d.delay_steps),
             form: if exact {
                 TauForm::Exact
@@ -124,6 +128,7 @@ impl PyController {
                 0.0
             },
             integral_limit: integral_limit.unwrap_or(d.integral_limit),
+            tilt_integral: tilt_integral.unwrap_or(d.tilt_integral),
             identify_payload: identify_payload.unwrap_or(d.identify_payload),
             payload_link: crate::payload::link_number(payload_link)?,
             payload: crate::payload::options_from_dict(payload)?.0,
@@ -308,8 +313,10 @@ impl PyController {
     /// The gain matrix in use, (6, 12).
     /// The scalar options in force (the core's defaults where not given):
     /// dt (s), compensate, exact, max_tilt (rad), derivative_tau and
-    /// accel_tau (s), reject_unmodelled, delay_steps, max_position_error (m),
-    /// integral_gain, integral_limit (m/s²), identify_payload,
+    /// accel_tau (s), reject_unmodelled, unmodelled_torque_fraction,
+    /// delay_steps, max_position_error (m),
+    /// integral_gain, integral_limit (m/s²), tilt_integral (integral action
+    /// on roll and pitch, docs/derivations.md#tilt-integral), identify_payload,
     /// compensate_angular_acceleration, whole_inertia (eq28 multiplies ν2
     /// by the whole vehicle's inertia, docs/derivations.md#whole-inertia),
     /// rotor_lead_tau (s, 0 = off) and rotor_time_constant_effective (s:
@@ -326,10 +333,12 @@ impl PyController {
         o.set_item("derivative_tau", c.derivative_tau)?;
         o.set_item("accel_tau", c.accel_tau)?;
         o.set_item("reject_unmodelled", c.reject_unmodelled)?;
+        o.set_item("unmodelled_torque_fraction", c.unmodelled_torque_fraction)?;
         o.set_item("delay_steps", c.delay_steps)?;
         o.set_item("max_position_error", c.max_position_error)?;
         o.set_item("integral_gain", c.integral_gain)?;
         o.set_item("integral_limit", c.integral_limit)?;
+        o.set_item("tilt_integral", c.tilt_integral)?;
         o.set_item("identify_payload", c.identify_payload)?;
         o.set_item(
             "compensate_angular_acceleration",

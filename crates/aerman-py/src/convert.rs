@@ -241,6 +241,7 @@ pub fn option_name(o: ConfigOption) -> &'static str {
         ConfigOption::PayloadMaxRadius => "payload.max_radius",
         ConfigOption::PayloadMinMass => "payload.min_mass",
         ConfigOption::RotorLeadTau => "rotor_lead_tau",
+        ConfigOption::UnmodelledTorqueFraction => "unmodelled_torque_fraction",
     }
 }
 
@@ -256,6 +257,7 @@ pub fn err_config(e: ConfigError) -> PyErr {
             ConfigOption::DerivativeTau | ConfigOption::AccelTau | ConfigOption::RotorLeadTau,
             ErrorKind::BadRange,
         ) => "must be a non-negative number of seconds",
+        (ConfigOption::UnmodelledTorqueFraction, ErrorKind::BadRange) => "must be in [0, 1]",
         (ConfigOption::IntegralGain, ErrorKind::BadRange) => {
             "must be in [0, 1) (a fraction of k_p k_d per axis)"
         }

@@ -362,9 +362,10 @@ def run(
             f"Plant: truth model (rotor lag, perturbed by aerman.sim.perturb), "
             f"SensorNoise.realistic(), rotor drag {ROTOR_DRAG:g} s/m, extra latency on every "
             f"measurement not told to the controller. Means after the first {SETTLE:g} s; "
-            f"airborne = |p − p_d| < {LOST:g} m throughout. aerman: integral action on; "
-            "baseline: docs/baseline.md's tuned gains (ideal rotors: 'tuned', else 'tuned "
-            "for 50 ms rotors')."
+            f"airborne = |p − p_d| < {LOST:g} m throughout. aerman: the controller's "
+            "defaults for the model (integral action on; with lagged rotors also on roll "
+            "and pitch, and the unmodelled-wrench observer, docs/reality.md#default); "
+            "baseline: docs/baseline.md's 'realistic' set in every case."
         ),
     )
     figure(done, out / "reality_tau.png")

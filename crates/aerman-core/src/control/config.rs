@@ -21,8 +21,17 @@ pub struct ControllerConfig {
     /// (the estimator's bias states: payload, a weak rotor, wind), a
     /// disturbance observer beyond the paper: `[F_u; τ_u] = M_O [Rᵀ b_v; b_ω]`
     /// with `M_O` the system's spatial inertia about O (Σ_B), `F_u` then
-    /// rotated to NED.
+    /// rotated to NED. [`Self::default`] says false; [`Self::for_model`]
+    /// says true when the model's rotors lag (docs/reality.md#default).
     pub reject_unmodelled: bool,
+    /// With `reject_unmodelled`, the fraction of `τ_u` cancelled, in
+    /// [0, 1]. `τ_u` comes from the measured `ω̇` of the last steps, so its
+    /// cancellation closes a loop through the measurement latency: in full
+    /// it takes the whole controller's delay margin from about 72 to about
+    /// 61 ms at 50 ms rotors (docs/reality.md#delay-margin).
+    /// [`Self::default`] says 1; [`Self::for_model`] says
+    /// [`DEFAULT_UNMODELLED_TORQUE_FRACTION`] when the rotors lag.
+    pub unmodelled_torque_fraction: Real,
     /// eq21 or the exact form for `τ̂_dis`.
     pub form: TauForm,
     /// With `compensate`, also cancel the terms of `F̂_dis`, `τ̂_dis` in the
@@ -79,6 +88,16 @@ pub struct ControllerConfig {
     /// rad/s² for `ψ`, ≥ 0 (0 = no integral). Default 2.0 (0.2 g: a 20 %
     /// thrust error).
     pub integral_limit: Real,
+    /// Integral action on roll and pitch too ([`super::integral`]): the
+    /// attitude rows' `k_I = integral_gain · k_p k_d`, clamped to
+    /// `integral_limit` (rad/s²), added to `ν2`. A static torque error (the
+    /// arm's gravity torque compensated through rotors whose thrust
+    /// coefficient is off, a CoM error) is then removed inside the attitude
+    /// loop; without it the vehicle tilts and only the slow position
+    /// integral pulls it back (`docs/derivations.md#tilt-integral`).
+    /// [`Self::default`] says false (the paper); [`Self::for_model`] says
+    /// true when the model's rotors lag.
+    pub tilt_integral: bool,
     /// Identify a payload inside the step ([`crate::payload`],
     /// `docs/derivations.md#payload`; needs the specific force) and fly
     /// with its converged estimates, applied within `payload_limits`.
@@ -97,17 +116,36 @@ pub struct ControllerConfig {
 /// ≥ 45° and ≥ 10 ms on the whole tilt loop (docs/margins.md).
 pub const DEFAULT_ROTOR_LEAD_TAU: Real = 0.02;
 
+/// The cancelled fraction of the unmodelled torque of
+/// [`ControllerConfig::for_model`] with lagged rotors: the largest in steps
+/// of 0.1 with which the whole controller in MuJoCo still decays at 0.9 ×
+/// the whole tilt loop's delay margin (64 ms of extra latency at 50 ms
+/// rotors; docs/reality.md#delay-margin).
+pub const DEFAULT_UNMODELLED_TORQUE_FRACTION: Real = 0.7;
+
 impl ControllerConfig {
     /// The defaults for `model`, the one rule every front end uses: as
     /// [`Self::default`], but `compensate_angular_acceleration` only when
     /// the rotors do not lag (`rotors.time_constant == 0`, the paper's
     /// plant; with a lag the late `ω̇_b` estimate is left to the attitude
-    /// loop, docs/reality.md#tried), and the rotor lead
-    /// [`DEFAULT_ROTOR_LEAD_TAU`] when the rotors are slower than it.
+    /// loop, docs/reality.md#tried), the rotor lead
+    /// [`DEFAULT_ROTOR_LEAD_TAU`] when the rotors are slower than it, and,
+    /// when they lag, the tilt integral (`tilt_integral`) and the
+    /// unmodelled-wrench observer (`reject_unmodelled`) with
+    /// [`DEFAULT_UNMODELLED_TORQUE_FRACTION`] of its torque
+    /// (docs/reality.md#default).
     pub fn for_model(model: &Model) -> Self {
         let tau = model.rotors().time_constant;
+        let lagged = tau > 0.0;
         Self {
-            compensate_angular_acceleration: tau <= 0.0,
+            compensate_angular_acceleration: !lagged,
+            reject_unmodelled: lagged,
+            unmodelled_torque_fraction: if lagged {
+                DEFAULT_UNMODELLED_TORQUE_FRACTION
+            } else {
+                1.0
+            },
+            tilt_integral: lagged,
             rotor_lead_tau: if tau > DEFAULT_ROTOR_LEAD_TAU {
                 DEFAULT_ROTOR_LEAD_TAU
             } else {
@@ -127,7 +165,8 @@ impl ControllerConfig {
     /// Check every option once; the error names the option. `max_tilt` in
     /// (0, 1.5) rad, `max_position_error` > 0, `derivative_tau` and
     /// `accel_tau` and `rotor_lead_tau` ≥ 0, `delay_steps` ≤ [`MAX_DELAY_STEPS`], `dt` in (0, 1]
-    /// s, `integral_gain` in [0, 1), `integral_limit` ≥ 0, every noise
+    /// s, `integral_gain` in [0, 1), `integral_limit` ≥ 0,
+    /// `unmodelled_torque_fraction` in [0, 1], every noise
     /// figure > 0, the payload options as [`PayloadConfig::validate`] and
     /// [`PayloadLimits::validate`] (`payload_link` by `Controller::new`);
     /// all finite.
@@ -172,6 +211,13 @@ impl ControllerConfig {
                 return bad(option, ErrorKind::BadRange);
             }
         }
+        let f = self.unmodelled_torque_fraction;
+        if !f.is_finite() {
+            return bad(ConfigOption::UnmodelledTorqueFraction, ErrorKind::NonFinite);
+        }
+        if !(0.0..=1.0).contains(&f) {
+            return bad(ConfigOption::UnmodelledTorqueFraction, ErrorKind::BadRange);
+        }
         self.payload.validate()?;
         self.payload_limits.validate()?;
         self.noise.validate()
@@ -184,6 +230,7 @@ impl Default for ControllerConfig {
             dt: 1e-3,
             compensate: true,
             reject_unmodelled: false,
+            unmodelled_torque_fraction: 1.0,
             delay_steps: 0,
             form: TauForm::Paper,
             compensate_angular_acceleration: true,
@@ -195,6 +242,7 @@ impl Default for ControllerConfig {
             accel_tau: 0.02,
             integral_gain: 0.2,
             integral_limit: 2.0,
+            tilt_integral: false,
             identify_payload: false,
             payload_link: 0,
             payload: PayloadConfig::default(),
@@ -220,7 +268,7 @@ mod tests {
     }
 
     #[test]
-    fn the_model_default_drops_the_angular_acceleration_terms_only_with_lag() {
+    fn the_model_defaults_change_only_with_lag() {
         // τ = 0: the paper's defaults, field for field.
         assert_eq!(
             ControllerConfig::for_model(&paper_model()),
@@ -232,12 +280,37 @@ mod tests {
             Some(ControllerConfig {
                 compensate_angular_acceleration: false,
                 rotor_lead_tau: 0.02,
+                reject_unmodelled: true,
+                unmodelled_torque_fraction: 0.7,
+                tilt_integral: true,
                 ..ControllerConfig::default()
             })
         );
         // Rotors as fast as the lead or faster: no lead.
         let fast = lagged(0.02).map(|m| ControllerConfig::for_model(&m));
         assert_eq!(fast.map(|c| c.rotor_lead_tau), Some(0.0));
+        assert_eq!(fast.map(|c| c.tilt_integral), Some(true));
+    }
+
+    #[test]
+    fn an_unmodelled_torque_fraction_outside_0_1_is_refused() {
+        use crate::error::{ConfigError, ConfigOption, ErrorKind};
+        for (v, kind) in [
+            (-0.01, Some(ErrorKind::BadRange)),
+            (1.01, Some(ErrorKind::BadRange)),
+            (crate::Real::NAN, Some(ErrorKind::NonFinite)),
+            (0.0, None),
+            (1.0, None),
+        ] {
+            let c = ControllerConfig {
+                unmodelled_torque_fraction: v,
+                ..ControllerConfig::default()
+            };
+            let want = kind.map_or(Ok(()), |k| {
+                Err(ConfigError::new(ConfigOption::UnmodelledTorqueFraction, k))
+            });
+            assert_eq!(c.validate(), want, "{v}");
+        }
     }
 
     #[test]

@@ -22,6 +22,16 @@
 //! is bounded (`max_position_error`: a far set point, approached at a
 //! bounded speed) `x, y, z` do not integrate at all: that error is a
 //! transient, not an offset.
+//!
+//! Roll and pitch (`ControllerConfig::tilt_integral`, on by default when
+//! the model's rotors lag): `ȧ_i = −k_I,i e_i` on the attitude error
+//! `e_φ`, `e_θ` of eq30 with `k_I,i = integral_gain · k_p,i k_d,i` of the
+//! attitude rows, added to `ν2` (rad/s²), clamped to `±integral_limit`,
+//! frozen while the axis is saturated in the direction it would push. A
+//! static torque error (the arm's gravity torque compensated through
+//! rotors whose thrust coefficient is off) then vanishes inside the
+//! attitude loop instead of tilting the vehicle until the position
+//! integral pulls it back (`docs/derivations.md#tilt-integral`).
 
 use super::{ControlStatus, GainMatrix};
 use crate::allocation::Saturation;
@@ -51,22 +61,51 @@ pub(crate) struct Integral {
     on: bool,
     /// `a_i`: m/s² (`x, y, z`), rad/s² (`ψ`).
     state: [Real; 4],
+    /// `k_I,i dt` of roll and pitch; zero without the tilt integral.
+    tilt_gain_dt: [Real; 2],
+    /// The tilt integral acts.
+    tilt_on: bool,
+    /// `a_φ`, `a_θ`, rad/s².
+    tilt_state: [Real; 2],
+}
+
+/// The tilt integral's gain relative to `integral_gain`: roll and pitch get
+/// `k_I = TILT_INTEGRAL_SCALE · integral_gain · k_p k_d` of their attitude
+/// rows (`docs/derivations.md#tilt-integral`: 0.4 at the default 0.2, the
+/// fastest round multiple that keeps the whole tilt loop of the 50 ms
+/// design ≥ 45°).
+pub const TILT_INTEGRAL_SCALE: Real = 2.0;
+
+/// `integral_gain · k_p k_d dt` of K's row `r` with the position column `p`
+/// and the velocity column `v`; 0 without a positive PD pair.
+fn relative_gain(k: &GainMatrix, (r, p, v): (usize, usize, usize), ratio: Real, dt: Real) -> Real {
+    let (kp, kd) = (
+        -k.get((r, p)).copied().unwrap_or(0.0),
+        -k.get((r, v)).copied().unwrap_or(0.0),
+    );
+    if kp > 0.0 && kd > 0.0 {
+        ratio * kp * kd * dt
+    } else {
+        0.0
+    }
 }
 
 impl Integral {
     /// For the gain `K`, the relative gain and limit of
-    /// `ControllerConfig::integral_gain`/`integral_limit` and the step `dt`.
-    pub fn new(k: &GainMatrix, ratio: Real, limit: Real, dt: Real) -> Self {
+    /// `ControllerConfig::integral_gain`/`integral_limit`, the step `dt`
+    /// and `ControllerConfig::tilt_integral`.
+    pub fn new(k: &GainMatrix, ratio: Real, limit: Real, dt: Real, tilt: bool) -> Self {
         // (row, position column, velocity column) of x, y, z, ψ.
         let cols = [(0, 0, 3), (1, 1, 4), (2, 2, 5), (5, 8, 11)];
         let mut gain_dt = [0.0; 4];
-        for (g, (r, p, v)) in gain_dt.iter_mut().zip(cols) {
-            let (kp, kd) = (
-                -k.get((r, p)).copied().unwrap_or(0.0),
-                -k.get((r, v)).copied().unwrap_or(0.0),
-            );
-            if kp > 0.0 && kd > 0.0 {
-                *g = ratio * kp * kd * dt;
+        for (g, c) in gain_dt.iter_mut().zip(cols) {
+            *g = relative_gain(k, c, ratio, dt);
+        }
+        // Roll and pitch: the attitude rows.
+        let mut tilt_gain_dt = [0.0; 2];
+        if tilt {
+            for (g, c) in tilt_gain_dt.iter_mut().zip([(3, 6, 9), (4, 7, 10)]) {
+                *g = relative_gain(k, c, ratio * TILT_INTEGRAL_SCALE, dt);
             }
         }
         Self {
@@ -74,6 +113,39 @@ impl Integral {
             limit,
             on: limit > 0.0 && gain_dt.iter().any(|g| *g > 0.0),
             state: [0.0; 4],
+            tilt_gain_dt,
+            tilt_on: limit > 0.0 && tilt_gain_dt.iter().any(|g| *g > 0.0),
+            tilt_state: [0.0; 2],
+        }
+    }
+
+    /// True when the tilt integral acts.
+    pub fn tilt_on(&self) -> bool {
+        self.tilt_on
+    }
+
+    /// `(a_φ, a_θ)`, rad/s², added to `ν2`.
+    pub fn tilt(&self) -> [Real; 2] {
+        self.tilt_state
+    }
+
+    /// Integrate one step of the roll and pitch errors (rad) unless that
+    /// axis is saturated in the direction the step would push
+    /// (`saturation.roll_pitch_b`, demanded − delivered, N m, Σ_B).
+    pub fn update_tilt(&mut self, e: [Real; 2], saturation: &Saturation) {
+        if !self.tilt_on {
+            return;
+        }
+        for ((a, g), (ei, s)) in self
+            .tilt_state
+            .iter_mut()
+            .zip(self.tilt_gain_dt.iter())
+            .zip(e.iter().zip(saturation.roll_pitch_b.iter()))
+        {
+            let da = -g * ei;
+            if s * da <= 0.0 {
+                *a = math::clamp(*a + da, -self.limit, self.limit);
+            }
         }
     }
 
@@ -96,6 +168,7 @@ impl Integral {
     /// Forget the state.
     pub fn reset(&mut self) {
         self.state = [0.0; 4];
+        self.tilt_state = [0.0; 2];
     }
 
     /// Integrate one step of the errors `e_p` (m, NED) and `e_ψ` (rad)
@@ -163,7 +236,7 @@ mod tests {
     #[test]
     fn integrates_and_clamps() {
         let dt = 1e-3;
-        let mut it = Integral::new(&pd_gains(), 0.2, 5.0, dt);
+        let mut it = Integral::new(&pd_gains(), 0.2, 5.0, dt, false);
         assert!(it.on());
         for _ in 0..10 {
             it.update(&Vec3::new(0.01, -0.02, 0.03), 0.1, &free());
@@ -177,15 +250,67 @@ mod tests {
             it.update(&Vec3::new(1.0, 1.0, 1.0), 1.0, &free());
         }
         assert_eq!(it.state(), [-5.0; 4]);
-        assert!(!Integral::new(&pd_gains(), 0.0, 0.5, dt).on());
-        assert!(!Integral::new(&pd_gains(), 0.2, 0.0, dt).on());
+        assert!(!Integral::new(&pd_gains(), 0.0, 0.5, dt, true).on());
+        assert!(!Integral::new(&pd_gains(), 0.2, 0.0, dt, true).on());
+    }
+
+    /// The tilt integral: roll and pitch integrate `−k_I e` with
+    /// `k_I = TILT_INTEGRAL_SCALE · ratio · k_p k_d` of the attitude rows
+    /// (to round-off), clamp at the limit, and stay at zero without the
+    /// option; the position and yaw axes are the same either way.
+    #[test]
+    fn tilt_integrates_and_clamps() {
+        let dt = 1e-3;
+        let mut off = Integral::new(&pd_gains(), 0.2, 5.0, dt, false);
+        let mut on = Integral::new(&pd_gains(), 0.2, 5.0, dt, true);
+        assert!(!off.tilt_on() && on.tilt_on());
+        for _ in 0..10 {
+            for it in [&mut off, &mut on] {
+                it.update(&Vec3::new(0.01, -0.02, 0.03), 0.1, &free());
+                it.update_tilt([0.02, -0.01], &Saturation::default());
+            }
+        }
+        assert_eq!(off.tilt(), [0.0; 2]);
+        assert_eq!(off.state(), on.state());
+        let want = |e: Real| -TILT_INTEGRAL_SCALE * 0.2 * 300.0 * 30.0 * e * dt * 10.0;
+        let [a, b] = on.tilt();
+        assert!((a - want(0.02)).abs() < crate::tol::scaled(1e-14), "{a}");
+        assert!((b - want(-0.01)).abs() < crate::tol::scaled(1e-14), "{b}");
+        for _ in 0..100_000 {
+            on.update_tilt([1.0, -1.0], &Saturation::default());
+        }
+        assert_eq!(on.tilt(), [-5.0, 5.0]);
+        on.reset();
+        assert_eq!(on.tilt(), [0.0; 2]);
+        // No integral at all: no tilt integral either.
+        assert!(!Integral::new(&pd_gains(), 0.0, 5.0, dt, true).tilt_on());
+    }
+
+    /// A saturated roll (pitch) freezes that axis in the direction that
+    /// would ask for more of the torque not delivered, and only that axis.
+    #[test]
+    fn tilt_freezes_only_into_a_saturation() {
+        let mut it = Integral::new(&pd_gains(), 0.2, 1.0, 1e-3, true);
+        // Roll short by a positive torque (demanded − delivered > 0): a
+        // negative error makes a_φ grow positive: frozen; pitch free.
+        let sat = Saturation {
+            roll_pitch_b: [0.5, 0.0],
+            ..Saturation::default()
+        };
+        it.update_tilt([-0.1, -0.1], &sat);
+        let [a, b] = it.tilt();
+        assert_eq!(a, 0.0);
+        assert!(b > 0.0);
+        // ... but back out of it, roll integrates.
+        it.update_tilt([0.1, 0.0], &sat);
+        assert!(it.tilt()[0] < 0.0);
     }
 
     /// Each limit freezes only the axes it concerns, in the direction that
     /// pushes further into it.
     #[test]
     fn conditional_integration() {
-        let mut it = Integral::new(&pd_gains(), 0.2, 1.0, 1e-3);
+        let mut it = Integral::new(&pd_gains(), 0.2, 1.0, 1e-3, false);
         // Vehicle above the set point (e_z < 0): a_z grows positive (more
         // downward acceleration, less thrust): frozen by the thrust floor.
         let mut lim = free();

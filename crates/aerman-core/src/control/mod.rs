@@ -8,7 +8,8 @@
 //!   of eq28 with `−τ̂_dis`;
 //! - eq22 allocation ([`crate::allocation`]);
 //! - [`integral`]: integral action on `x, y, z, ψ` with anti-windup (beyond
-//!   the paper; on by default, `integral_gain = 0` gives eq32 as printed);
+//!   the paper; on by default, `integral_gain = 0` gives eq32 as printed),
+//!   and on roll and pitch (`tilt_integral`, by default with lagged rotors);
 //! - the rotor model [`crate::rotor`]: the speeds delivered are predicted
 //!   from the commands and fed to the estimator when none are measured;
 //!   with `rotor_lead_tau` the command leads the lag
@@ -36,7 +37,7 @@ pub mod reference;
 mod rotors;
 
 pub use attitude::wrap_pi;
-pub use config::{ControllerConfig, DEFAULT_ROTOR_LEAD_TAU};
+pub use config::{ControllerConfig, DEFAULT_ROTOR_LEAD_TAU, DEFAULT_UNMODELLED_TORQUE_FRACTION};
 pub use reference::thrust_attitude;
 
 use crate::allocation::{lost, Allocator, Saturation, Wrench, MAX_ROTORS};
@@ -281,7 +282,13 @@ impl Controller {
             hover_speeds,
             position: PositionLoop::new(ms, model.gravity(), cfg.max_tilt, cfg.max_position_error),
             reference: AttitudeReference::new(ms, cfg.dt, cfg.derivative_tau, cfg.accel_tau),
-            integral: Integral::new(k, cfg.integral_gain, cfg.integral_limit, cfg.dt),
+            integral: Integral::new(
+                k,
+                cfg.integral_gain,
+                cfg.integral_limit,
+                cfg.dt,
+                cfg.tilt_integral,
+            ),
             rotors: RotorCommands::new(model.rotors(), cfg.dt, cfg.rotor_lead_tau, hover_speeds),
             last: ControlOutput::default(),
             lost: 0,
@@ -454,7 +461,10 @@ impl Controller {
         };
         let hat = match (self.cfg.compensate, self.cfg.reject_unmodelled) {
             (true, false) => (f_d, tau_d),
-            (true, true) => (f_d + f_u, tau_d + tau_u),
+            (true, true) => (
+                f_d + f_u,
+                tau_d + tau_u * self.cfg.unmodelled_torque_fraction,
+            ),
             (false, _) => (Vec3::zeros(), Vec3::zeros()),
         };
         (hat, (f_u, tau_u))
@@ -514,6 +524,11 @@ impl Controller {
         if self.integral.on() {
             nu2.z += a_int_yaw;
         }
+        if self.integral.tilt_on() {
+            let [a_roll, a_pitch] = self.integral.tilt();
+            nu2.x += a_roll;
+            nu2.y += a_pitch;
+        }
         let t_dot = trig
             .euler_rate_matrix_dot(&euler_rate)
             .unwrap_or(Mat3::zeros());
@@ -550,6 +565,7 @@ impl Controller {
             position_bounded: e_p_bounded,
         };
         self.integral.update(&e_p, e_att.z, &limits);
+        self.integral.update_tilt([e_att.x, e_att.y], &saturation);
         self.last = ControlOutput {
             rotor_speeds: speeds.into(),
             delivered_speeds: speeds.into(),
