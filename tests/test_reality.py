@@ -6,6 +6,7 @@ from __future__ import annotations
 import csv
 import math
 from dataclasses import replace
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -200,13 +201,16 @@ def test_whole_inertia_restores_the_authority(paper_model: Model, gains50: Any) 
 
 def test_whole_controller_delay_margin(paper_model: Model, monkeypatch: pytest.MonkeyPatch) -> None:
     """docs/reality.md#delay-margin. The 50 ms design, the controller as built
-    by default (eq28 with the whole vehicle's inertia, the 20 ms rotor lead):
-    the whole tilt loop of the synthesis gives D = 71.6 ms (stored in the
-    design; eq30's roll 72.6 ms). With the arm still, released 20 mrad off,
-    ⌊0.9 D⌋ = 64 ms of extra latency decays (exact: max |roll| 6.5 mrad over
-    0.5-2.5 s, 0.12 mrad over the last 2 s; off 8.4 → 0.12; asserted below
-    half) and ⌈1.1 D⌉ = 79 ms grows (exact 18.5 → 51.9 mrad, off lost). The
-    moving-arm hover (exact) flies at 64 ms (max |e_p| 13.3 mm,
+    by default (eq28 with the whole vehicle's inertia, the 20 ms rotor lead,
+    the tilt integral, the observer with 0.7 of its torque): the whole tilt
+    loop of the synthesis gives D = 71.6 ms (stored in the design; eq30's
+    roll 72.6 ms). With the arm still, released 20 mrad off,
+    ⌊0.9 D⌋ = 64 ms of extra latency decays (exact: max |roll| 6.3 mrad over
+    0.5-2.5 s, 0.009 mrad over the last 2 s; off 11.3 → 0.04; asserted below
+    half) and ⌈1.1 D⌉ = 79 ms grows (both lost; exact grows from 68 ms). The moving-arm hover
+    (exact, default) flies at 50 ms (max |e_p| 8.9 mm, asserted < 2×; lost
+    at 64 ms: the observer's estimate of the arm's wrench is late by the
+    latency it is not told), and without the observer at 64 ms (20.2 mm,
     asserted < 2×). The paper's ω̇_b terms without the lead still grow at
     10 ms (the loop they close through a late ω̇_b estimate)."""
     model = R.nominal_model(paper_model, 0.05)
@@ -225,5 +229,10 @@ def test_whole_controller_delay_margin(paper_model: Model, monkeypatch: pytest.M
         model, g.K, 10, compensate_angular_acceleration=True, rotor_lead_tau=0.0
     )
     assert last > first, (first, last)
+    s = _clean_flight(paper_model, g.K, monkeypatch, 50, "exact", 10.0)
+    assert s["airborne"] and s["max_abs_position"] < 0.018, s
+    from aerman import _core
+
+    monkeypatch.setattr(_core, "Controller", partial(_core.Controller, reject_unmodelled=False))
     s = _clean_flight(paper_model, g.K, monkeypatch, stable, "exact", 10.0)
-    assert s["airborne"] and s["max_abs_position"] < 0.027, s
+    assert s["airborne"] and s["max_abs_position"] < 0.040, s
