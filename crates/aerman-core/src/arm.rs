@@ -88,18 +88,19 @@ fn place(frame: &mut [Vec3; 6], p: &crate::model::Placement, w: &Vec3, wd: &Vec3
 
 /// The velocity and the acceleration (Σ_B) of the point `d` (m) away from
 /// a point moving at `v`, `a` on a body turning at `w`, `wd`:
-/// `(v + w × d, a + ẇ × d + w × (w × d))`. One out-of-line copy in f32,
-/// in place in f64 (fewer instructions).
-#[cfg_attr(feature = "f32", inline(never))]
-#[cfg_attr(not(feature = "f32"), inline(always))]
+/// `(v + w × d, a + ẇ × d + w × (w × d))`. One out-of-line copy in a size
+/// build (`aerman_size`), else in place (fewer instructions).
+#[cfg_attr(aerman_size, inline(never))]
+#[cfg_attr(not(aerman_size), inline(always))]
 fn moved(v: &Vec3, a: &Vec3, w: &Vec3, wd: &Vec3, d: &Vec3) -> (Vec3, Vec3) {
     let w_d = w.cross(d);
     (v + w_d, a + wd.cross(d) + w.cross(&w_d))
 }
 
 /// The columns of `R sym(I)` for a non-diagonal `I`: out of line, so that
-/// the diagonal inertias of DH arms keep the chain's registers.
-#[cfg_attr(not(feature = "f32"), inline(never))]
+/// the diagonal inertias of DH arms keep the chain's registers (a size
+/// build leaves it to the inliner).
+#[cfg_attr(not(aerman_size), inline(never))]
 fn full_inertia_columns(r: &[Vec3; 3], i: &Mat3) -> [Vec3; 3] {
     let [r0, r1, r2] = r;
     columns(&(from_columns(r0, r1, r2) * ((i + i.transpose()) * 0.5)))
@@ -107,7 +108,7 @@ fn full_inertia_columns(r: &[Vec3; 3], i: &Mat3) -> [Vec3; 3] {
 
 /// `R I Rᵀ` (kg m²) for the rotation of columns `r` and a symmetric
 /// inertia `i`, exactly symmetric (the upper triangle, mirrored).
-#[cfg_attr(not(feature = "f32"), inline(always))]
+#[cfg_attr(not(aerman_size), inline(always))]
 fn rotate_inertia(r: &[Vec3; 3], i: &Mat3) -> Mat3 {
     let [r0, r1, r2] = r;
     // Every off-diagonal entry ±0: their bits, less the sign, are zero.
@@ -222,10 +223,10 @@ impl<'a> Chain<'a> {
 impl<'a> Iterator for Chain<'a> {
     type Item = (&'a LinkParams, LinkFrame);
 
-    /// Inlined in f64; one copy in the f32 (firmware) build, shared by
-    /// [`ArmKinematics::update`] and the estimator.
-    #[cfg_attr(not(feature = "f32"), inline(always))]
-    #[cfg_attr(feature = "f32", inline(never))]
+    /// Inlined; one copy in a size build (`aerman_size`, firmware), shared
+    /// by [`ArmKinematics::update`] and the estimator.
+    #[cfg_attr(not(aerman_size), inline(always))]
+    #[cfg_attr(aerman_size, inline(never))]
     fn next(&mut self) -> Option<Self::Item> {
         let (link, alpha_sc) = self.links.next()?;
         let j = self.j;

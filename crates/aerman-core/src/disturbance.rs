@@ -77,7 +77,7 @@ pub struct MotionTerms {
 impl MotionTerms {
     /// The products at the inertia parameters `ip` and body rate `omega_b`
     /// (rad/s, Σ_B).
-    #[cfg_attr(not(feature = "f32"), inline(always))]
+    #[cfg_attr(not(aerman_size), inline(always))]
     pub fn new(ip: &InertiaParams, omega_b: &Vec3) -> Self {
         let w = omega_b;
         Self {
@@ -92,7 +92,7 @@ impl MotionTerms {
 
 impl Disturbance {
     /// eq20 and eq21, or the exact form (`docs/derivations.md#eq21`).
-    #[cfg_attr(not(feature = "f32"), inline(always))]
+    #[cfg_attr(not(aerman_size), inline(always))]
     pub fn compute(model: &Model, ip: &InertiaParams, m: &BodyMotion, form: TauForm) -> Self {
         let ms = model.mass_total();
         let w = m.omega_b;

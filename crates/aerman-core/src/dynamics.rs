@@ -51,8 +51,8 @@ pub(crate) fn uav_gyro_b(model: &Model, omega_b: &Vec3) -> Vec3 {
 }
 
 /// [`model_accelerations`] given `gyro_b` = [`uav_gyro_b`] at `omega_b`.
-#[cfg_attr(feature = "f32", inline(never))]
-#[cfg_attr(not(feature = "f32"), inline(always))]
+#[cfg_attr(aerman_size, inline(never))]
+#[cfg_attr(not(aerman_size), inline(always))]
 pub(crate) fn accelerations(
     model: &Model,
     ip: &InertiaParams,
@@ -78,13 +78,13 @@ pub(crate) fn accelerations(
     let rhs2 = torque_b - gyro_b - t.gyro_b - t.inertia_rate_b + r.cross(&g_b) * ms
         - t.momentum_transport_b
         - ip.l_man_dot_b;
-    #[cfg(not(feature = "f32"))]
+    #[cfg(not(aerman_size))]
     let (a_b, wd_b) = {
         let j = model.uav().inertia_b + ip.i_man_b;
         solve_spatial(ms, &(r * ms), &j, &rhs1, &rhs2)?
     };
-    // The firmware build links the one Cholesky kernel (the same values).
-    #[cfg(feature = "f32")]
+    // A size build (firmware) links the one Cholesky kernel (the same values).
+    #[cfg(aerman_size)]
     let (a_b, wd_b) = {
         let mut rhs = nalgebra::SVector::<Real, 6>::zeros();
         rhs.fixed_rows_mut::<3>(0).copy_from(&rhs1);
@@ -104,10 +104,10 @@ pub(crate) fn accelerations(
 /// solve `cholesky::solve(M, b)`, operation for operation, with the
 /// products by the exact zeros of `M`'s blocks `m_s 1` and `m_s [r]×` left
 /// out (the same values; only the sign of a zero result could differ).
-/// `None` when a pivot is not positive (as `cholesky::solve`). The f64
-/// build's (the f32 build calls `cholesky::solve`, one kernel for every
-/// solve of the firmware).
-#[cfg(any(test, not(feature = "f32")))]
+/// `None` when a pivot is not positive (as `cholesky::solve`). Outside a
+/// size build (`aerman_size`, which calls `cholesky::solve`, one kernel for
+/// every solve of the firmware).
+#[cfg(any(test, not(aerman_size)))]
 #[inline(always)]
 fn solve_spatial(ms: Real, mr: &Vec3, j: &Mat3, b1: &Vec3, b2: &Vec3) -> Option<(Vec3, Vec3)> {
     let pivot = |d: Real| (d > 0.0).then(|| crate::math::sqrt(d));

@@ -51,10 +51,10 @@ struct Sums {
 }
 
 impl Sums {
-    /// Add link `f` of mass `m` (kg). Inlined in f64; one copy in the f32
-    /// (firmware) build.
-    #[cfg_attr(not(feature = "f32"), inline(always))]
-    #[cfg_attr(feature = "f32", inline(never))]
+    /// Add link `f` of mass `m` (kg). Inlined; one copy in a size build
+    /// (`aerman_size`, firmware).
+    #[cfg_attr(not(aerman_size), inline(always))]
+    #[cfg_attr(aerman_size, inline(never))]
     fn add(&mut self, m: Real, f: &LinkFrame) {
         let (p, v, a, w, wd, ib) = (&f.p_c, &f.v_c, &f.a_c, &f.omega, &f.alpha, &f.inertia);
         let (mp, mv, ma) = (p * m, v * m, a * m);
@@ -91,8 +91,8 @@ impl Sums {
     }
 
     /// The parameters of the sums, `ms` the system mass (kg).
-    #[cfg_attr(not(feature = "f32"), inline(always))]
-    #[cfg_attr(feature = "f32", inline(never))]
+    #[cfg_attr(not(aerman_size), inline(always))]
+    #[cfg_attr(aerman_size, inline(never))]
     fn finish(self, ms: Real) -> InertiaParams {
         // eq16: Σ R I Rᵀ + m (|p|² 1 − p pᵀ); eq17: its derivative.
         let with_trace = |r: [Real; 6], q: [Real; 6], t: Real| {

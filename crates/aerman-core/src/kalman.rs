@@ -228,7 +228,7 @@ impl<const N: usize, const M: usize> ChainBank<N, M> {
 
     /// [`ChainBank::predict`] of the covariance and of the first `n` axes'
     /// states only (the others, unused, keep their old values).
-    #[cfg_attr(not(feature = "f32"), inline(always))]
+    #[cfg_attr(not(aerman_size), inline(always))]
     pub fn predict_axes(&mut self, n: usize) {
         self.cov.predict(N);
         let (t, h) = (self.cov.t, self.cov.h);
@@ -249,8 +249,8 @@ impl<const N: usize, const M: usize> ChainBank<N, M> {
     /// `h`) with variance `r`, of the first `z.len()` axes: the frozen gain
     /// when it is this step's next update of the pattern, else the
     /// covariance update.
-    #[cfg_attr(feature = "f32", inline(never))]
-    #[cfg_attr(not(feature = "f32"), inline(always))]
+    #[cfg_attr(aerman_size, inline(never))]
+    #[cfg_attr(not(aerman_size), inline(always))]
     fn apply(
         &mut self,
         idx: usize,
@@ -258,15 +258,15 @@ impl<const N: usize, const M: usize> ChainBank<N, M> {
         r: Real,
         z: &[Real],
     ) -> Result<(), KalmanFault> {
-        // f32: one state update after either gain (less code); f64: one in
-        // each branch (the frozen gain stays in registers: fewer
-        // instructions). The same arithmetic.
-        #[cfg(feature = "f32")]
+        // A size build (`aerman_size`, see build.rs): one state update after
+        // either gain (less code); else one in each branch (the frozen gain
+        // stays in registers: fewer instructions). The same arithmetic.
+        #[cfg(aerman_size)]
         {
             let k = self.cov.gain(N, idx, h.as_slice(), r)?;
             state_update(&mut self.x, idx, h.as_slice(), &k, z);
         }
-        #[cfg(not(feature = "f32"))]
+        #[cfg(not(aerman_size))]
         if let Some(k) = self.cov.frozen_gain(N, idx, h.as_slice(), r) {
             state_update(&mut self.x, idx, h.as_slice(), &k, z);
         } else {
@@ -276,9 +276,9 @@ impl<const N: usize, const M: usize> ChainBank<N, M> {
         Ok(())
     }
 
-    /// [`Shared::apply_cov`] at this bank's size: in f64 one copy per size
-    /// (`n` a constant there: fewer instructions).
-    #[cfg(not(feature = "f32"))]
+    /// [`Shared::apply_cov`] at this bank's size: outside a size build one
+    /// copy per size (`n` a constant there: fewer instructions).
+    #[cfg(not(aerman_size))]
     #[inline(never)]
     fn apply_cov(
         &mut self,
@@ -362,8 +362,8 @@ impl Shared {
     /// Close the last step and open a new one (freeze when the last step
     /// was recorded and its posterior equals the one before, bit for bit),
     /// then the covariance's time update unless frozen.
-    #[cfg_attr(feature = "f32", inline(never))]
-    #[cfg_attr(not(feature = "f32"), inline(always))]
+    #[cfg_attr(aerman_size, inline(never))]
+    #[cfg_attr(not(aerman_size), inline(always))]
     fn predict(&mut self, n: usize) {
         self.begin_step(n);
         if !self.frozen {
@@ -404,7 +404,7 @@ impl Shared {
     }
 
     /// The gain of one scalar update: frozen, or by the covariance update.
-    #[cfg(feature = "f32")]
+    #[cfg(aerman_size)]
     #[inline(always)]
     fn gain(&mut self, n: usize, idx: usize, h: &[Real], r: Real) -> Result<Vec4, KalmanFault> {
         match self.frozen_gain(n, idx, h, r) {
@@ -434,9 +434,10 @@ impl Shared {
 
     /// An update off the frozen pattern (`h` as long as the chain): thaw,
     /// update the covariance, record the update (one body for a measured
-    /// state and a row; in f64 inlined in [`ChainBank::apply_cov`]).
-    #[cfg_attr(feature = "f32", inline(never))]
-    #[cfg_attr(not(feature = "f32"), inline(always))]
+    /// state and a row; outside a size build inlined in
+    /// [`ChainBank::apply_cov`]).
+    #[cfg_attr(aerman_size, inline(never))]
+    #[cfg_attr(not(aerman_size), inline(always))]
     fn apply_cov(
         &mut self,
         n: usize,

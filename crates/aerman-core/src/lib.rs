@@ -349,16 +349,17 @@ pub mod math {
     pub fn exp(x: Real) -> Real {
         <Real as ComplexField>::exp(x)
     }
-    /// `m v` (nalgebra's product), out of line in the f32 (firmware) build: a
-    /// step multiplies a dozen 3×3 matrices by vectors, and firmware links
-    /// one copy; inlined in f64, where speed on the host counts more.
-    #[cfg_attr(feature = "f32", inline(never))]
+    /// `m v` (nalgebra's product), out of line in a size build
+    /// (`aerman_size`, opt-level "s"/"z": firmware): a step multiplies a
+    /// dozen 3×3 matrices by vectors, and firmware links one copy; inlined
+    /// otherwise, where speed counts more.
+    #[cfg_attr(aerman_size, inline(never))]
     pub(crate) fn mat_vec(m: &crate::Mat3, v: &crate::Vec3) -> crate::Vec3 {
         m * v
     }
-    /// `a b` (nalgebra's product), out of line in the f32 (firmware) build
-    /// as [`mat_vec`]: one copy of the 27 products instead of one per use.
-    #[cfg_attr(feature = "f32", inline(never))]
+    /// `a b` (nalgebra's product), out of line in a size build as
+    /// [`mat_vec`]: one copy of the 27 products instead of one per use.
+    #[cfg_attr(aerman_size, inline(never))]
     pub(crate) fn mat_mul(a: &crate::Mat3, b: &crate::Mat3) -> crate::Mat3 {
         a * b
     }

@@ -25,7 +25,7 @@ pub struct EulerTrig {
 
 impl EulerTrig {
     /// `euler` = (φ, θ, ψ), rad.
-    #[cfg_attr(not(feature = "f32"), inline(always))]
+    #[cfg_attr(not(aerman_size), inline(always))]
     pub fn new(euler: &Vec3) -> Self {
         let (sphi, cphi) = math::sin_cos(euler.x);
         let (stheta, ctheta) = math::sin_cos(euler.y);
@@ -124,7 +124,7 @@ pub fn rotation_zyx(euler: &Vec3) -> Mat3 {
 }
 
 /// Skew-symmetric matrix `[v]×` with `[v]× w = v × w`.
-#[cfg_attr(feature = "f32", inline(never))]
+#[cfg_attr(aerman_size, inline(never))]
 pub fn skew(v: &Vec3) -> Mat3 {
     Mat3::new(0.0, -v.z, v.y, v.z, 0.0, -v.x, -v.y, v.x, 0.0)
 }

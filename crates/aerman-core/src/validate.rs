@@ -37,9 +37,9 @@ pub(crate) fn check_finite(input: Input, x: &[Real]) -> Result<(), InputError> {
     }
 }
 
-/// Finite and within ±[`INPUT_LIMIT`]. Out of line in the f32 (firmware)
-/// build, which links one copy; inlined in f64.
-#[cfg_attr(feature = "f32", inline(never))]
+/// Finite and within ±[`INPUT_LIMIT`]. Out of line in a size build
+/// (`aerman_size`, firmware: one copy linked); else inlined.
+#[cfg_attr(aerman_size, inline(never))]
 pub(crate) fn check_input(input: Input, x: &[Real]) -> Result<(), InputError> {
     // One branch-free pass for the common case (NaN fails `<=`); the error
     // is then named by the checks in their order.
@@ -85,9 +85,9 @@ impl Measurement {
     /// branch-free pass, the common case of [`Measurement::check`].
     fn all_in_range(&self, n: usize) -> bool {
         let ok = |x: &[Real]| x.iter().fold(true, |a, v| a & (v.abs() <= INPUT_LIMIT));
-        // The four state vectors: one pass over their twelve values in the
-        // f32 (firmware) build (one loop body), four unrolled ones in f64.
-        #[cfg(feature = "f32")]
+        // The four state vectors: one pass over their twelve values in a
+        // size build (one loop body), else four unrolled ones.
+        #[cfg(aerman_size)]
         let state = {
             let (p, v, e, w) = (
                 &self.position_n,
@@ -97,7 +97,7 @@ impl Measurement {
             );
             ok(&[p.x, p.y, p.z, v.x, v.y, v.z, e.x, e.y, e.z, w.x, w.y, w.z])
         };
-        #[cfg(not(feature = "f32"))]
+        #[cfg(not(aerman_size))]
         let state = ok(self.position_n.as_slice())
             & ok(self.velocity_n.as_slice())
             & ok(self.euler.as_slice())

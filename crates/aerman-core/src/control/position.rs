@@ -97,9 +97,9 @@ pub(crate) fn nu1(k: &GainMatrix, x: &SVector<Real, 12>, accel_d: &Vec3) -> Vec3
 }
 
 /// `K₁ x` (the translational rows of the gains; also `ν̇1 = K₁ ẋ` of the
-/// attitude reference), out of line in the f32 (firmware) build, where
-/// one copy is linked; inlined in f64.
-#[cfg_attr(feature = "f32", inline(never))]
+/// attitude reference), out of line in a size build (`aerman_size`,
+/// firmware: one copy linked); else inlined.
+#[cfg_attr(aerman_size, inline(never))]
 pub(crate) fn k1_times(k: &GainMatrix, x: &SVector<Real, 12>) -> Vec3 {
     k.fixed_rows::<3>(0) * x
 }

@@ -8,8 +8,8 @@ use nalgebra::{SMatrix, SVector};
 /// `P ← F P Fᵀ + Q`, re-symmetrised, with `F` the identity plus `t` and
 /// `h = t²/2` on the first two super-diagonals of states 0-2; `N` ≥ 3 (the
 /// banks use the padded `Cov`, the tests a chain at its own size).
-#[cfg_attr(feature = "f32", inline(never))]
-#[cfg_attr(not(feature = "f32"), inline(always))]
+#[cfg_attr(aerman_size, inline(never))]
+#[cfg_attr(not(aerman_size), inline(always))]
 pub(super) fn predict_kernel<const N: usize>(
     t: Real,
     h: Real,
@@ -82,8 +82,8 @@ fn dot(h: &[Real], x: &[Real]) -> Real {
 /// the row `idx` of `P` and `s = P[i, i] + r` (a state), or `c = v = P h`
 /// and `s = h · P h + r` (a row, `P` symmetric); then
 /// `P⁺ = B − w kᵀ + r k kᵀ` with `w = B[:, i]`, or `B h`.
-#[cfg_attr(feature = "f32", inline(never))]
-#[cfg_attr(not(feature = "f32"), inline(always))]
+#[cfg_attr(aerman_size, inline(never))]
+#[cfg_attr(not(aerman_size), inline(always))]
 pub(super) fn update_cov(p: &mut Cov, n: usize, row: &Row, h: &Vec4) -> Result<Vec4, KalmanFault> {
     let (idx, r) = (usize::from(row.idx), row.r);
     let state = idx < n;
