@@ -15,7 +15,7 @@ worktree of that commit, ``git worktree add <dir> 6128c40``; its own
 ``target/``), instructions per step, the 7-link step, the worst step of the
 fuzzed saturating sequence (``worst_case`` example) against the median, the
 worst step's instructions, the instructions per stage (``stage_costs``
-example), the Python binding's overhead, and the rows of
+and ``stage_costs_f32`` examples), the Python binding's overhead, and the rows of
 ``benches/firmware.py`` (f32 numerics, code size, memory) when that file
 exists.
 
@@ -81,6 +81,7 @@ WORST_CASE = EXAMPLES / "worst_case"
 STAGE_COSTS = EXAMPLES / "stage_costs"
 STEP_LOOP_F32 = EXAMPLES / "step_loop_f32"
 WORST_CASE_F32 = EXAMPLES / "worst_case_f32"
+STAGE_COSTS_F32 = EXAMPLES / "stage_costs_f32"
 HAS_F32 = (ROOT / "crates" / "aerman-core-f32" / "Cargo.toml").is_file()
 OLD_COMMIT = "6128c40"
 OLD_STEP_NS = 790.0  # 6128c40's nominal step on the paper arm, as quoted in the targets
@@ -593,10 +594,11 @@ STAGES = [
 ]
 
 
-def stage_costs(arm: str, calls: int) -> dict[str, float]:
-    """Instructions per call of each stage (``stage_costs`` example), the
-    stateful ones after ``WARMUP`` calls outside the measured functions."""
-    cmd = [str(STAGE_COSTS), "--arm", arm, "--calls", str(calls), "--warmup", str(WARMUP)]
+def stage_costs(arm: str, calls: int, binary: Path = STAGE_COSTS) -> dict[str, float]:
+    """Instructions per call of each stage (``stage_costs`` example, or
+    ``binary``: ``stage_costs_f32``), the stateful ones after ``WARMUP``
+    calls outside the measured functions."""
+    cmd = [str(binary), "--arm", arm, "--calls", str(calls), "--warmup", str(WARMUP)]
     _, out = _callgrind_ir(cmd)
     inc = _inclusive(out, "stage_")
     Path(out).unlink(missing_ok=True)
@@ -691,7 +693,12 @@ def measure_firmware(args: argparse.Namespace, results: list[dict[str, Any]]) ->
                 "*measured_step*",
             )
             Path(out).unlink(missing_ok=True)
-        fw["stages"] = {a: stage_costs(a, 500 if args.quick else 1000) for a in ("paper", "seven")}
+        calls = 500 if args.quick else 1000
+        fw["stages"] = {a: stage_costs(a, calls) for a in ("paper", "seven")}
+        if HAS_F32 and STAGE_COSTS_F32.is_file():
+            fw["stages_f32"] = {
+                a: stage_costs(a, calls, STAGE_COSTS_F32) for a in ("paper", "seven")
+            }
     fw["firmware_rows"] = None
     fpath = ROOT / "benches" / "firmware.py"
     if fpath.is_file():
@@ -817,14 +824,17 @@ def firmware_targets(fw: dict[str, Any], results: list[dict[str, Any]]) -> list[
                 "—",
             ]
         )
+    stages32 = fw.get("stages_f32") or {}
     for arm, st in (fw.get("stages") or {}).items():
+        st32 = stages32.get(arm, {})
         for name, label in [
             *STAGES,
             ("control_law", "control law = step − estimator − allocation"),
         ]:
             if name in st:
+                f32 = f"{st32[name]:,.0f}" if name in st32 else nb
                 rows.append(
-                    [f"  instructions per stage, {arm}: {label}", f"{st[name]:,.0f}", nb, "—"]
+                    [f"  instructions per stage, {arm}: {label}", f"{st[name]:,.0f}", f32, "—"]
                 )
     paper = next((r for r in results if r["arm"] == "paper2"), None)
     if paper is not None:
@@ -888,7 +898,7 @@ def main(argv: list[str] | None = None) -> int:
         ap.error(f"--arms: unknown {bad} (known: {', '.join(ARMS)})")
     if not args.no_build:
         examples = ["step_loop", "worst_case", "stage_costs"] + (
-            ["step_loop_f32", "worst_case_f32"] if HAS_F32 else []
+            ["step_loop_f32", "worst_case_f32", "stage_costs_f32"] if HAS_F32 else []
         )
         cmd = ["cargo", "build", "--release", "-p", "aerman-benches"]
         _run(cmd + [a for e in examples for a in ("--example", e)])
