@@ -693,6 +693,12 @@ def measure_firmware(args: argparse.Namespace, results: list[dict[str, Any]]) ->
                 "*measured_step*",
             )
             Path(out).unlink(missing_ok=True)
+            if "thaw_step" in wc32:
+                fw["ir_thaw_f32"], out = _callgrind_ir(
+                    [str(WORST_CASE_F32), "--arm", "paper", "--only", wc32["thaw_step"]],
+                    "*measured_step*",
+                )
+                Path(out).unlink(missing_ok=True)
         calls = 500 if args.quick else 1000
         fw["stages"] = {a: stage_costs(a, calls) for a in ("paper", "seven")}
         if HAS_F32 and STAGE_COSTS_F32.is_file():
@@ -820,7 +826,10 @@ def firmware_targets(fw: dict[str, Any], results: list[dict[str, Any]]) -> list[
             [
                 "  thaw step's instructions (frozen banks thaw mid-step, saturated)",
                 f"{fw['ir_thaw']:,} (step {wc['thaw_step']})" + times_nominal(fw["ir_thaw"], ir64),
-                "—",
+                "—"
+                if fw.get("ir_thaw_f32") is None or wc32 is None
+                else f"{fw['ir_thaw_f32']:,} (step {wc32['thaw_step']})"
+                + times_nominal(fw["ir_thaw_f32"], ir32),
                 "—",
             ]
         )

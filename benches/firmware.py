@@ -8,7 +8,10 @@ real Cortex-M build (size only: no chip runs it here).
 For each scalar and each ``opt-level`` ("s" and 3) the release static
 library is built in its own target directory
 (``CARGO_PROFILE_RELEASE_OPT_LEVEL=<o> cargo build --release -p aerman-ffi
-[--features f32] --target-dir target/size-<o>-<scalar>``), then:
+[--features f32] --target-dir target/size-<o>-<scalar>``). At "s" the core's
+build script sets the cfg ``aerman_size`` (its size-first choices: kernels
+out of line, one copy of a loop body; the same values); at 3 they are
+inlined, as in the benches and the Python extension. Then:
 
 * library ``.text``: the sum of the ``.text*`` sections of every member of
   ``libaerman_ffi.a`` (``size -A``), i.e. everything it contains, used or not
