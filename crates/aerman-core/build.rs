@@ -11,7 +11,6 @@
 fn main() {
     println!("cargo::rustc-check-cfg=cfg(feature, values(\"f32\"))");
     println!("cargo::rustc-check-cfg=cfg(aerman_size)");
-    println!("cargo::rerun-if-changed=build.rs");
     println!("cargo::rerun-if-env-changed=OPT_LEVEL");
     let opt = std::env::var("OPT_LEVEL").unwrap_or_default();
     if opt == "s" || opt == "z" {
