@@ -15,6 +15,10 @@ step "Rust: format, lints, unit tests"
 cargo fmt --all -- --check
 cargo clippy --workspace --all-targets -- -D warnings
 cargo test --workspace
+step "Rust: the core's size-build paths (cfg aerman_size, opt-level s) in f64 and f32 (own target dir)"
+cargo test -p aerman-core -p aerman-core-f32 --target-dir target/size-tests \
+  --config 'profile.dev.package.aerman-core.opt-level="s"' \
+  --config 'profile.dev.package.aerman-core-f32.opt-level="s"'
 step "Rust: aerman-core (f64) and its twin aerman-core-f32 build as no_std on their own (and for a Cortex-M4F where that target is installed)"
 cargo build -p aerman-core --release
 cargo build -p aerman-core-f32 --release
