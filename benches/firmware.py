@@ -208,6 +208,17 @@ def measure() -> list[Row]:
         if shutil.which(tool) is None:
             raise RuntimeError(f"{tool} not found on PATH")
     rows: list[Row] = []
+    # The step-code budget is a firmware's, so it is judged on the size build
+    # (opt-level "s", the cfg `aerman_size`) of the chip's own target where
+    # that target is installed: Thumb-2 code is denser than x86_64's, and the
+    # host figure is then only a proxy. Without the target the host's size
+    # build is judged. Opt-level 3 is the speed build (the benches' timings):
+    # its sizes are shown, not judged.
+    thumb_ok = thumb_available()
+
+    def judged(opt: str, cortex: bool) -> bool:
+        return opt == "s" and cortex == thumb_ok
+
     for opt in OPT_LEVELS:
         step: dict[str, int] = {}
         lib: dict[str, int] = {}
@@ -218,10 +229,10 @@ def measure() -> list[Row]:
         rows.append(
             Row(
                 f"step .text, opt-level {opt} ({PROXY})",
-                "≤ 48 KiB in f32",
+                "≤ 48 KiB in f32" if judged(opt, False) else "-",
                 _kib(step["f64"]),
                 _kib(step["f32"]),
-                step["f32"] <= STEP_BUDGET,
+                step["f32"] <= STEP_BUDGET if judged(opt, False) else None,
             )
         )
         rows.append(
@@ -233,16 +244,16 @@ def measure() -> list[Row]:
                 None,
             )
         )
-    if thumb_available():
+    if thumb_ok:
         for opt in OPT_LEVELS:
             thumb = {s: thumb_step_text(build(s, opt, THUMB)) for s in SCALARS}
             rows.append(
                 Row(
                     f"step .text, opt-level {opt} ({THUMB}, Cortex-M build)",
-                    "≤ 48 KiB in f32",
+                    "≤ 48 KiB in f32" if judged(opt, True) else "-",
                     _kib(thumb["f64"]),
                     _kib(thumb["f32"]),
-                    thumb["f32"] <= STEP_BUDGET,
+                    thumb["f32"] <= STEP_BUDGET if judged(opt, True) else None,
                 )
             )
     state = {s: state_bytes(s) for s in SCALARS}
