@@ -18,6 +18,7 @@ from aerman import _core
 from aerman.experiments import reality as R
 from aerman.synthesis.wholeloop import (
     TILT,
+    TILT_INTEGRAL_SCALE,
     controller_whole_loop,
     tilt_loop,
     tilt_parameters,
@@ -77,33 +78,68 @@ def _scipy_margins(
 def test_whole_loop_margins_agree_with_scipy_signal_sweep(lagged: Any) -> None:
     """The 50 ms design, K unchanged, the controller as built by default
     (eq28 with the whole inertia: authority 1; the 20 ms rotor lead: the
-    loop sees an exact 20 ms lag; docs/derivations.md#whole-inertia, #lead):
-    phase and delay margins of roll and pitch agree to 1 % with the sweep
-    built here (measured 51.5° / 71.6 ms, ≥ 45° / 10 ms required and stored
-    by the synthesis). The controller before both (I_b only, b = 0.586; the
-    raw 50 ms lag) also agrees: 22.0° / 45.8 ms."""
+    loop sees an exact 20 ms lag; the tilt integral of 2 x integral_gain;
+    docs/derivations.md#whole-inertia, #lead, #tilt-integral): phase and
+    delay margins of roll and pitch agree to 1 % with the sweep built here
+    (measured 47.0° / 69.5 ms, ≥ 45° / 10 ms required and stored by the
+    synthesis). Without the tilt integral: 51.5° / 71.6 ms; the controller
+    before all three (I_b only, b = 0.586; the raw 50 ms lag; no tilt
+    integral) also agrees: 22.0° / 45.8 ms. The sweep's loop carries the
+    integral as a state of its own, built here from the core's rule."""
     model, gains, opts = lagged
     assert opts["whole_inertia"] is True and opts["rotor_time_constant_effective"] == 0.02
+    assert opts["tilt_integral"] is True and opts["integral_gain"] == 0.2
     td, ta = opts["derivative_tau"], opts["accel_tau"]
     K = np.asarray(gains.K)
-    for whole, tau, pm, dm in ((True, 0.02, 51.5, 0.0716), (False, 0.05, 22.0, 0.0458)):
-        mg = whole_loop_margins(model, gains.K, td, ta, tau, whole_inertia=whole)
+    ratio = TILT_INTEGRAL_SCALE * opts["integral_gain"]
+    cases = (
+        (True, 0.02, ratio, 47.0, 0.0695),
+        (True, 0.02, 0.0, 51.5, 0.0716),
+        (False, 0.05, 0.0, 22.0, 0.0458),
+    )
+    for whole, tau, integral, pm, dm in cases:
+        mg = whole_loop_margins(model, gains.K, td, ta, tau, whole_inertia=whole, integral=integral)
         par = tilt_parameters(model, whole_inertia=whole)
         for name, (r, cp, cv, ra, ca, cav, *_) in TILT.items():
             A, B, Kl = tilt_loop(
                 (K[r, cp], K[r, cv]), (K[ra, ca], K[ra, cav]), model.gravity, *par[name], td, ta
             )
+            if integral > 0.0:
+                A, B, Kl = _with_tilt_integral(
+                    A, B, Kl, integral * K[ra, ca] * K[ra, cav], (K[r, cp], K[r, cv]), model.gravity
+                )
             ref = _scipy_margins(A, B, Kl, tau)
             assert mg[name].phase_margin == pytest.approx(ref["pm"], rel=0.01)
             assert mg[name].delay_margin == pytest.approx(ref["dm"], rel=0.01)
         assert mg["roll"].phase_margin == pytest.approx(pm, abs=0.1)
         assert mg["roll"].delay_margin == pytest.approx(dm, rel=0.01)
-        if whole:
+        if integral > 0.0:
             # what `aerman synth` prints and the gains file stores: the
             # controller as built, read from its options
             assert controller_whole_loop(model, gains.K) == mg
             assert gains.whole_loop == mg
             assert not mg.missing(45.0, 0.010)
+        elif whole:  # the same controller with the option off: the old figures
+            assert controller_whole_loop(model, gains.K, tilt_integral=False) == mg
+
+
+def _with_tilt_integral(
+    A: Any, B: Any, Kl: Any, k_i: float, pd: tuple[float, float], g: float
+) -> Any:
+    """The loop of tilt_loop with the core's tilt integral appended as a
+    state, written out here: ȧ = −k_I (φ − φ_d), φ_d = (k_p y + k_d ẏ) / g
+    (``pd``: K's (k_p, k_d) of ν1), u += a."""
+    e_att = np.zeros(A.shape[0])
+    e_att[2] = 1.0
+    e_att[0] -= pd[0] / g
+    e_att[1] -= pd[1] / g
+    n = A.shape[0]
+    A2 = np.zeros((n + 1, n + 1))
+    A2[:n, :n] = A
+    A2[n, :n] = -k_i * e_att
+    B2 = np.vstack([B, np.zeros((1, 1))])
+    K2 = np.hstack([Kl, np.ones((1, 1))])
+    return A2, B2, K2
 
 
 def _core_response(model: Any, gains: Any, w: float, lever: float) -> complex:
@@ -142,9 +178,11 @@ def _core_response(model: Any, gains: Any, w: float, lever: float) -> complex:
 def test_the_linear_controller_is_the_core_controller(lagged: Any) -> None:
     """At 8 and 12 rad/s (about the tilt crossover), the core's ν2 for the
     rocking motion equals the linear loop's controller, u = K ξ with its
-    filters in steady state, to 2 % in magnitude and 2° in phase (measured:
-    0.16 % / 0.06° at 8 rad/s, 0.09 % / 0.03° at 12; the core's filters are
-    discrete, the model's continuous)."""
+    filters and the tilt integral (−k_I e_φ / s, k_I = 2 x integral_gain x
+    k_a k_da) in steady state, to 2 % in magnitude and 2° in phase
+    (measured: 0.07 % / 0.20° at 8 rad/s, 0.08 % / 0.07° at 12; the core's
+    filters and integral are discrete, the model's continuous; the model
+    without the integral is off by 16 % / 4.0° at 8 rad/s)."""
     model, gains, opts = lagged
     K = np.asarray(gains.K)
     h, _b = tilt_parameters(model)["roll"]
@@ -158,6 +196,8 @@ def test_the_linear_controller_is_the_core_controller(lagged: Any) -> None:
         rate_d = (kp * s * y + kd * acc / (ta * s + 1)) / g
         want = ka * (phi - (kp * y + kd * s * y) / g) + kda * (s * phi - rate_d)
         want += s * rate_d / (td * s + 1)
+        k_i = TILT_INTEGRAL_SCALE * opts["integral_gain"] * ka * kda
+        want += -k_i * (phi - (kp * y + kd * s * y) / g) / s
         got = _core_response(model, gains, w, h)
         assert abs(got) == pytest.approx(abs(want), rel=0.02)
         assert math.degrees(abs(np.angle(got / want))) < 2.0
@@ -175,8 +215,8 @@ def test_whole_loop_rule_meets_the_bounds_by_an_independent_sweep(
 ) -> None:
     """The rule's roll and pitch margins of the whole tilt loop of the
     controller as built (whole inertia, the 20 ms lead) with the filters it
-    stores agree to 1 % with the scipy.signal sweep and meet 45° / 10 ms
-    (measured 56.7° / 86.8 ms); eq30's certificate margins still meet them
+    stores and the tilt integral agree to 1 % with the scipy.signal sweep and
+    meet 45° / 10 ms (measured 54.9° / 88.0 ms); eq30's certificate margins still meet them
     (measured min 49.9°, 93.7 ms). With the default design now meeting the
     bounds itself the rule is an alternative (softer, faster filters), not
     the only way to them."""
@@ -197,12 +237,15 @@ def test_whole_loop_rule_meets_the_bounds_by_an_independent_sweep(
             opts["derivative_tau"],
             opts["accel_tau"],
         )
+        k_i = g.constraints["tilt_integral"] * K[ra, ca] * K[ra, cav]
+        A, B, Kl = _with_tilt_integral(A, B, Kl, k_i, (K[r, cp], K[r, cv]), model.gravity)
         ref = _scipy_margins(A, B, Kl, 0.02)
         assert g.whole_loop[name].phase_margin == pytest.approx(ref["pm"], rel=0.01)
         assert g.whole_loop[name].delay_margin == pytest.approx(ref["dm"], rel=0.01)
         assert ref["pm"] >= 45.0 and ref["dm"] >= 0.010
     assert not g.margins.missing(45.0, 0.010)
-    assert g.whole_loop["roll"].phase_margin == pytest.approx(56.7, abs=0.5)
+    assert g.constraints["tilt_integral"] == TILT_INTEGRAL_SCALE * 0.2
+    assert g.whole_loop["roll"].phase_margin == pytest.approx(54.9, abs=0.5)
     assert g.constraints["rule"] == "whole-loop"
     # the same loop from the model: what the file's tilt parameters reproduce
     assert controller_whole_loop(model, g.K, **opts) == g.whole_loop
@@ -259,9 +302,10 @@ def test_the_default_design_stores_and_requires_the_whole_loop(lagged: Any, tmp_
 
 def test_fast_rotors_narrow_the_attitude_for_the_whole_loop() -> None:
     """10 ms rotors: no lead (the rotors are faster than 20 ms); the eq30
-    design alone left the whole tilt loop at 42.8° / 6.1 ms, so the search
-    narrows roll and pitch until it meets 45° / 10 ms (measured 56.4° /
-    10.1 ms, roll and pitch discs × 0.76 / 0.71)."""
+    design alone left the whole tilt loop (then without the tilt integral) at
+    42.8° / 6.1 ms, so the search narrows roll and pitch until it meets
+    45° / 10 ms (measured with the tilt integral 56.2° / 10.1 ms, roll and
+    pitch discs × 0.763 / 0.712)."""
     model = R.nominal_model(aerman.load_model(PAPER), 0.01)
     g = aerman.synthesize(model)
     assert g.whole_loop is not None and g.margins is not None
@@ -277,8 +321,10 @@ def test_a_slower_truth_than_the_model_through_the_lead(lagged: Any) -> None:
     of controller_whole_loop to 1e-4 (measured 3.5e-5: the lead is exact at
     the samples, the hold's intra-step shape differs). Truth 80 ms (the
     reality experiment's mismatch case): agrees to 1 % with the sweep with
-    the lead's transfer function; measured roll 34.1° / 52.8 ms (the lead
-    over-drives slower rotors: 45° holds up to a 60 ms truth, 45.0°)."""
+    the lead's transfer function and the tilt integral; measured roll
+    29.6° / 48.8 ms (the lead over-drives slower rotors: 45° holds up to a
+    52 ms truth, 45.7°, 45.0° at 53 ms; without the tilt integral 34.1° / 52.8 ms
+    at 80 ms)."""
     from aerman.synthesis.wholeloop import mismatch_whole_loop
 
     model, gains, opts = lagged
@@ -294,9 +340,11 @@ def test_a_slower_truth_than_the_model_through_the_lead(lagged: Any) -> None:
         A, B, Kl = tilt_loop(
             (K[r, cp], K[r, cv]), (K[ra, ca], K[ra, cav]), model.gravity, *par[name], td, ta
         )
+        k_i = TILT_INTEGRAL_SCALE * opts["integral_gain"] * K[ra, ca] * K[ra, cav]
+        A, B, Kl = _with_tilt_integral(A, B, Kl, k_i, (K[r, cp], K[r, cv]), model.gravity)
         ref = _scipy_margins(A, B, Kl, 0.08, lead=(0.05, 0.02))
         assert slow[name].phase_margin == pytest.approx(ref["pm"], rel=0.01)
         assert slow[name].delay_margin == pytest.approx(ref["dm"], rel=0.01)
-    assert slow["roll"].phase_margin == pytest.approx(34.1, abs=0.2)
-    assert slow["roll"].delay_margin == pytest.approx(0.0528, rel=0.01)
+    assert slow["roll"].phase_margin == pytest.approx(29.6, abs=0.2)
+    assert slow["roll"].delay_margin == pytest.approx(0.0488, rel=0.01)
     assert slow.tau_rotor == 0.08

@@ -17,8 +17,9 @@ the centre of mass) are left out; that is **not** conservative: for the
 50 ms design this loop keeps 45.2° / 115 ms while the tilt loop with them
 closed (:mod:`.wholeloop`) had 22.0° / 45.8 ms with eq28's ``I_b`` and no
 rotor lead, the delay margin MuJoCo measured; the controller as built for a
-lagged model (whole inertia, 20 ms lead) has 51.5° / 71.6 ms there
-(docs/synthesis.md#whole-loop).  This is a design rule of the
+lagged model (whole inertia, 20 ms lead, tilt integral) has 47.0° /
+69.5 ms there (51.5° / 71.6 ms without the tilt integral;
+docs/synthesis.md#whole-loop).  This is a design rule of the
 margin search (:func:`aerman.synthesize` with a rotor time constant), not
 a certificate check.
 """

@@ -281,7 +281,7 @@ _CONSTRAINT_KEYS = (
     "structure", "sigma_source", "loop_rate", "lam_search", "lam_range", "solves", "decay",
     "radius", "damping", "kmax", "kmax_method", "authority", "radius_scale", "margin_designs",
     "rejected", "rule", "derivative_tau", "accel_tau", "lever", "authority_ratio", "gravity",
-    "tau_effective",
+    "tau_effective", "tilt_integral",
 )  # fmt: skip
 #: Keys of the whole tilt loop in ``[certificate.margins]`` (whole-loop rule).
 _WHOLE_KEYS = ("whole_loop_axes", "whole_loop_phase_margin_deg", "whole_loop_delay_margin")
@@ -378,6 +378,10 @@ def _read_constraints(rd: Reader, con: Any) -> dict[str, Any]:
     for k in ("damping", "kmax", "derivative_tau", "accel_tau", "gravity", "tau_effective"):
         if k in con:
             out[k] = rd.number(con[k], f"constraints.{k}", positive=True)
+    if "tilt_integral" in con:  # the tilt integral's relative gain; 0 = off
+        out["tilt_integral"] = rd.number(
+            con["tilt_integral"], "constraints.tilt_integral", nonneg=True
+        )
     if "lever" in con:  # O above the centre of mass: either sign
         out["lever"] = rd.number(con["lever"], "constraints.lever")
     if "rule" in con:

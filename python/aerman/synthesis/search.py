@@ -466,6 +466,7 @@ def _store_whole_loop(g: Gains, model: Model, wl: Margins) -> None:
     g.constraints["derivative_tau"] = c["derivative_tau"]
     g.constraints["accel_tau"] = c["accel_tau"]
     g.constraints["tau_effective"] = wl.tau_rotor
+    g.constraints["tilt_integral"] = c["tilt_integral"]
 
 
 def _whole_loop(

@@ -20,7 +20,15 @@ the way the core runs it, linearised at hover with the arm still at ``q``
   tilt ``φ_d = ν1 / g`` (eq24), its rate from ``ν̇1 = k_p ẏ + k_d v̇`` with
   ``v̇`` the estimated acceleration through the low-pass ``accel_tau``, its
   acceleration by the filtered difference ``derivative_tau`` (the core's
-  ``ReferenceFilters``), and ``u = k_a (φ − φ_d) + k_da (φ̇ − φ̇_d) + φ̈_d``;
+  ``ReferenceFilters``), and ``u = k_a (φ − φ_d) + k_da (φ̇ − φ̇_d) + φ̈_d + a_φ``;
+- the tilt integral (``options["tilt_integral"]``, the core's
+  ``control/integral.rs``, docs/derivations.md#tilt-integral): a state
+  ``ȧ_φ = −k_I (φ − φ_d)`` with ``k_I = TILT_INTEGRAL_SCALE ·
+  integral_gain · k_a k_da`` of the attitude row (both negative in K: k_I >
+  0), added to ``u``; continuous here, the core's forward Euler step
+  ``a ← a − k_I dt e`` (used in the next step's ν2) differs by a fraction
+  of a sample; its clamp ``integral_limit`` and its freeze on saturation
+  are not linear and are left out;
 - the rotor lag, the hold and the computation delay of
   :func:`.margins.loop_margins`, the lag being the effective one of the
   controller (``options["rotor_time_constant_effective"]``: the rotor lead's
@@ -29,10 +37,16 @@ the way the core runs it, linearised at hover with the arm still at ``q``
   input, which is also the only input of that lateral axis: its delay
   margin is the delay of every measurement of the axis the loop tolerates.
 
-Measured against MuJoCo with the arm still (docs/reality.md#delay-margin)
-it predicts where the whole controller loses; the integral action, the
-estimator's prediction of the rotor speeds and its fusion are left out (no
-measured effect on the threshold there).
+Left out: the position integral of x and y (``integral_gain``; its corner
+``k_I / k_p = integral_gain · k_d`` is 1 rad/s for the 50 ms design, the
+tilt crossover 12 rad/s), the estimator's prediction of the rotor speeds and
+its fusion, and the unmodelled-wrench observer (``reject_unmodelled``,
+``unmodelled_torque_fraction``), which is not linear in the loop's states:
+the margins here are of the controller without it.  What the observer does to
+the delay margin is measured in MuJoCo only (docs/reality.md#delay-margin):
+with the arm still the whole controller settles at 64 ms of extra latency and
+is lost at 79 ms; with the arm moving it flies 50 ms and is lost at 64 ms
+with the observer, and flies 64 ms without it.
 """
 
 from __future__ import annotations
@@ -49,6 +63,13 @@ if TYPE_CHECKING:
 
 FloatArray = NDArray[np.float64]
 
+#: The core's ``TILT_INTEGRAL_SCALE`` (``control/integral.rs``): roll and
+#: pitch integrate with ``k_I = TILT_INTEGRAL_SCALE · integral_gain · k_p k_d``
+#: of their attitude rows (docs/derivations.md#tilt-integral); repeated here
+#: (the binding does not export it) and checked against the core's ν2 by
+#: tests/test_margins_whole.py.
+TILT_INTEGRAL_SCALE = 2.0
+
 #: Tilt axis → (row of ν1, its position and velocity columns, the attitude
 #: row and its angle and rate columns, inertia index, sign of the lateral axis).
 TILT = {"roll": (1, 1, 4, 3, 6, 9, 0, 1.0), "pitch": (0, 0, 3, 4, 7, 10, 1, -1.0)}
@@ -62,15 +83,20 @@ def tilt_loop(
     authority: float,
     derivative_tau: float,
     accel_tau: float,
+    integral: float = 0.0,
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
     """``(A, B, K)`` of one tilt loop (module docs) for :func:`loop_margins`:
-    states ``(y, ẏ, φ, φ̇, v̇ filtered, φ̇_d filtered)``, input the torque's
-    angular acceleration ν (rad/s²), ``u = K ξ``.  ``pd``, ``attitude``: the
-    (k_p, k_d) of K (negative, eq30 sign); ``lever`` h (m), ``authority`` b,
-    the time constants in s (> 0)."""
+    states ``(y, ẏ, φ, φ̇, v̇ filtered, φ̇_d filtered)`` and, with the tilt
+    integral, its ``a_φ`` (rad/s²); input the torque's angular acceleration
+    ν (rad/s²), ``u = K ξ``.  ``pd``, ``attitude``: the (k_p, k_d) of K
+    (negative, eq30 sign); ``lever`` h (m), ``authority`` b, the time
+    constants in s (> 0); ``integral``: the tilt integral's gain relative to
+    ``k_a k_da`` (``TILT_INTEGRAL_SCALE · integral_gain``; 0 = none: the six
+    states alone; like the core, no integral without a positive PD pair)."""
     kp, kd = pd
     ka, kda = attitude
     g, h, b, td, ta = gravity, lever, authority, derivative_tau, accel_tau
+    k_i = integral * ka * kda if integral > 0.0 and ka < 0.0 and kda < 0.0 else 0.0
     A = np.zeros((6, 6))
     B = np.zeros((6, 1))
     A[0, 1] = 1.0
@@ -89,6 +115,12 @@ def tilt_loop(
     A[5, 5] -= 1.0 / td
     accel_d = (rate_d - e[5]) / td  # φ̈_d, the filtered difference
     K = ka * (e[2] - angle_d) + kda * (e[3] - rate_d) + accel_d
+    if k_i > 0.0:
+        # ȧ_φ = −k_I (φ − φ_d), u += a_φ (the core's update_tilt)
+        row = -k_i * (e[2] - angle_d)
+        A = np.block([[A, np.zeros((6, 1))], [row[None, :], np.zeros((1, 1))]])
+        B = np.vstack([B, np.zeros((1, 1))])
+        K = np.append(K, 1.0)
     return A, B, K[None, :]
 
 
@@ -123,16 +155,20 @@ def whole_loop_margins(
     delay_steps: int = 1,
     q: Any = None,
     whole_inertia: bool = False,
+    integral: float = 0.0,
 ) -> Margins:
     """Margins of roll and pitch (module docs) for the gain ``K`` (6×12) on
     ``model`` at arm pose ``q``; ``tau_rotor`` (the actuator lag seen by the
     loop, s) defaults to the model's ``rotors.time_constant``;
-    ``whole_inertia``: the authority rule (:func:`tilt_parameters`).  Raises
-    :class:`.margins.MarginsError` if a loop is unstable."""
+    ``whole_inertia``: the authority rule (:func:`tilt_parameters`);
+    ``integral``: the tilt integral's relative gain (:func:`tilt_loop`).
+    Raises :class:`.margins.MarginsError` if a loop is unstable."""
     if tau_rotor is None:
         tau_rotor = model.rotors.time_constant
     par = tilt_parameters(model, q, whole_inertia)
-    return _margins(K, par, model.gravity, derivative_tau, accel_tau, tau_rotor, dt, delay_steps)
+    return _margins(
+        K, par, model.gravity, derivative_tau, accel_tau, tau_rotor, dt, delay_steps, integral
+    )
 
 
 def whole_loop_from(
@@ -145,12 +181,16 @@ def whole_loop_from(
     dt: float = 1e-3,
     delay_steps: int = 1,
     gravity: float = 9.81,
+    integral: float = 0.0,
 ) -> Margins:
     """:func:`whole_loop_margins` from the tilt parameters themselves (lever
-    h, m; ratio b of roll and of pitch; gravity m/s²): what a gains file
-    stores and :func:`aerman.load_gains` checks again."""
+    h, m; ratio b of roll and of pitch; gravity m/s²; the tilt integral's
+    relative gain): what a gains file stores and :func:`aerman.load_gains`
+    checks again."""
     par = {"roll": (lever, authority[0]), "pitch": (lever, authority[1])}
-    return _margins(K, par, gravity, derivative_tau, accel_tau, tau_rotor, dt, delay_steps)
+    return _margins(
+        K, par, gravity, derivative_tau, accel_tau, tau_rotor, dt, delay_steps, integral
+    )
 
 
 def _margins(
@@ -162,6 +202,7 @@ def _margins(
     tau_rotor: float,
     dt: float,
     delay_steps: int,
+    integral: float = 0.0,
     lead: tuple[float, float] | None = None,
 ) -> Margins:
     Kf = np.asarray(K, dtype=float)
@@ -177,6 +218,7 @@ def _margins(
             b,
             derivative_tau,
             accel_tau,
+            integral,
         )
         mg = loop_margins(A, B, Kl, dt, tau_rotor, delay_steps, names=[name], lead=lead)
         axes.append(mg.axes[0])
@@ -195,17 +237,22 @@ def controller_tilt(model: Model, K: Any, **options: Any) -> dict[str, Any]:
     ``model`` with ``options`` (every option left out: its defaults for the
     model; one source): ``derivative_tau``, ``accel_tau`` (s),
     ``whole_inertia`` (the authority rule), ``tau_effective`` (s, the
-    lag the delivered rotor speeds follow the allocated ones with) and
-    ``rotor_lead_tau`` (s, 0 = no lead)."""
+    lag the delivered rotor speeds follow the allocated ones with),
+    ``rotor_lead_tau`` (s, 0 = no lead) and ``tilt_integral`` (the tilt
+    integral's gain relative to ``k_a k_da``: ``TILT_INTEGRAL_SCALE ·
+    integral_gain`` when the option is on and ``integral_limit`` > 0, as the
+    core's ``Integral::new``; else 0)."""
     from .. import _core
 
     opts = _core.Controller(model, np.asarray(K, dtype=float), **options).options
+    tilt = bool(opts["tilt_integral"]) and float(opts["integral_limit"]) > 0.0
     return {
         "derivative_tau": float(opts["derivative_tau"]),
         "accel_tau": float(opts["accel_tau"]),
         "whole_inertia": bool(opts["whole_inertia"]),
         "tau_effective": float(opts["rotor_time_constant_effective"]),
         "rotor_lead_tau": float(opts["rotor_lead_tau"]),
+        "tilt_integral": TILT_INTEGRAL_SCALE * float(opts["integral_gain"]) if tilt else 0.0,
     }
 
 
@@ -241,6 +288,7 @@ def controller_whole_loop(
         dt,
         delay_steps,
         whole_inertia=c["whole_inertia"],
+        integral=c["tilt_integral"],
     )
 
 
@@ -263,5 +311,14 @@ def mismatch_whole_loop(
     par = tilt_parameters(model, None, c["whole_inertia"])
     lead = (float(model.rotors.time_constant), c["rotor_lead_tau"])
     return _margins(
-        K, par, model.gravity, c["derivative_tau"], c["accel_tau"], tau_truth, dt, delay_steps, lead
+        K,
+        par,
+        model.gravity,
+        c["derivative_tau"],
+        c["accel_tau"],
+        tau_truth,
+        dt,
+        delay_steps,
+        c["tilt_integral"],
+        lead,
     )

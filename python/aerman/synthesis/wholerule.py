@@ -95,8 +95,8 @@ def whole_loop_design(
             axes=["roll", "pitch"],
         )
     g, mg, wl, sa, sp = best
-    whole = controller_tilt(model, g.K, derivative_tau=td, accel_tau=ta)["whole_inertia"]
-    par = tilt_parameters(model, whole_inertia=whole)
+    c = controller_tilt(model, g.K, derivative_tau=td, accel_tau=ta)
+    par = tilt_parameters(model, whole_inertia=c["whole_inertia"])
     g.margins = mg
     g.margin_requirement = req
     g.whole_loop = wl
@@ -109,6 +109,7 @@ def whole_loop_design(
     g.constraints["authority_ratio"] = [par["roll"][1], par["pitch"][1]]
     g.constraints["gravity"] = float(model.gravity)
     g.constraints["tau_effective"] = wl.tau_rotor
+    g.constraints["tilt_integral"] = c["tilt_integral"]
     g.solve_time = time.perf_counter() - t0
     return g
 
@@ -132,6 +133,7 @@ def check_whole_loop(g: Gains, field: str) -> Margins:
             1.0 / g.loop_rate,
             g.margins.delay_steps if g.margins is not None else 1,
             float(c["gravity"]),
+            float(c.get("tilt_integral", 0.0)),
         )
         wl.require(req.phase_deg, req.delay_s)
     except (KeyError, SynthesisError) as e:
