@@ -203,22 +203,24 @@ def test_whole_controller_delay_margin(paper_model: Model, monkeypatch: pytest.M
     """docs/reality.md#delay-margin. The 50 ms design, the controller as built
     by default (eq28 with the whole vehicle's inertia, the 20 ms rotor lead,
     the tilt integral, the observer with 0.7 of its torque): the whole tilt
-    loop of the synthesis gives D = 71.6 ms (stored in the design; eq30's
-    roll 72.6 ms). With the arm still, released 20 mrad off,
-    ⌊0.9 D⌋ = 64 ms of extra latency decays (exact: max |roll| 6.3 mrad over
-    0.5-2.5 s, 0.009 mrad over the last 2 s; off 11.3 → 0.04; asserted below
-    half) and ⌈1.1 D⌉ = 79 ms grows (both lost; exact grows from 68 ms). The moving-arm hover
-    (exact, default) flies at 50 ms (max |e_p| 8.9 mm, asserted < 2×; lost
-    at 64 ms: the observer's estimate of the arm's wrench is late by the
-    latency it is not told), and without the observer at 64 ms (20.2 mm,
-    asserted < 2×). The paper's ω̇_b terms without the lead still grow at
+    loop of the synthesis, tilt integral included, gives D = 69.5 ms (stored
+    in the design; 71.6 ms without the integral; eq30's roll 72.6 ms). With
+    the arm still, released 20 mrad off, ⌊0.9 D⌋ = 62 ms of extra latency
+    decays (asserted below half; the figures of the docs were measured at
+    64 ms: exact max |roll| 6.3 mrad over 0.5-2.5 s, 0.009 mrad over the
+    last 2 s) and ⌈1.1 D⌉ = 77 ms grows (79 ms in the docs: both lost). The
+    moving-arm hover (exact, default) flies at 50 ms (max |e_p| 8.9 mm,
+    asserted < 2×; lost at 64 ms: the observer's estimate of the arm's
+    wrench is late by the latency it is not told), and without the observer
+    at ⌊0.9 D⌋ (20.2 mm at 64 ms, asserted < 40 mm). The paper's ω̇_b terms
+    without the lead still grow at
     10 ms (the loop they close through a late ω̇_b estimate)."""
     model = R.nominal_model(paper_model, 0.05)
     g = aerman.synthesize(model)
     assert g.margins is not None and g.whole_loop is not None
     assert min(a.delay_margin for a in g.margins.axes) == pytest.approx(0.0726, rel=0.01)
     d = min(a.delay_margin for a in g.whole_loop.axes)
-    assert d == pytest.approx(0.0716, rel=0.01)
+    assert d == pytest.approx(0.0695, rel=0.01)
     stable, unstable = math.floor(0.9 * d / R.DT), math.ceil(1.1 * d / R.DT)
     for opts in ({"compensate": False}, {}):
         first, last = _still_arm(model, g.K, stable, **opts)

@@ -56,6 +56,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
+from .. import _core
 from .margins import Margins, loop_margins
 
 if TYPE_CHECKING:
@@ -65,10 +66,8 @@ FloatArray = NDArray[np.float64]
 
 #: The core's ``TILT_INTEGRAL_SCALE`` (``control/integral.rs``): roll and
 #: pitch integrate with ``k_I = TILT_INTEGRAL_SCALE · integral_gain · k_p k_d``
-#: of their attitude rows (docs/derivations.md#tilt-integral); repeated here
-#: (the binding does not export it) and checked against the core's ν2 by
-#: tests/test_margins_whole.py.
-TILT_INTEGRAL_SCALE = 2.0
+#: of their attitude rows (docs/derivations.md#tilt-integral).
+TILT_INTEGRAL_SCALE = float(_core.TILT_INTEGRAL_SCALE)
 
 #: Tilt axis → (row of ν1, its position and velocity columns, the attitude
 #: row and its angle and rate columns, inertia index, sign of the lateral axis).
