@@ -235,7 +235,8 @@ def cmd_synth(args: argparse.Namespace) -> int:
             print(
                 f"whole tilt loop ({rule} as built: effective rotor lag "
                 f"{1e3 * g.whole_loop.tau_rotor:g} ms, authority "
-                f"{g.constraints['authority_ratio'][0]:g}; required, met, stored; "
+                f"{g.constraints['authority_ratio'][0]:g}, tilt integral "
+                f"{g.constraints.get('tilt_integral', 0.0):g} x k_a k_da; required, met, stored; "
                 "docs/synthesis.md#whole-loop)"
             )
             print("\n".join("  " + row for row in g.whole_loop.table().splitlines()))
