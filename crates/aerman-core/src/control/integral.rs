@@ -53,20 +53,15 @@ pub(crate) struct StepLimits {
 /// The integrator of `(x, y, z, ψ)`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct Integral {
-    /// `k_I,i dt` per axis.
-    gain_dt: [Real; 4],
+    /// `k_I,i dt` of `x, y, z, ψ, φ, θ` (roll and pitch zero without the
+    /// tilt integral).
+    gain_dt: [Real; 6],
     /// `integral_limit`.
     limit: Real,
     /// Enabled: some gain and the limit positive.
     on: bool,
-    /// `a_i`: m/s² (`x, y, z`), rad/s² (`ψ`).
-    state: [Real; 4],
-    /// `k_I,i dt` of roll and pitch; zero without the tilt integral.
-    tilt_gain_dt: [Real; 2],
-    /// The tilt integral acts.
-    tilt_on: bool,
-    /// `a_φ`, `a_θ`, rad/s².
-    tilt_state: [Real; 2],
+    /// `a_i`: m/s² (`x, y, z`), rad/s² (`ψ, φ, θ`).
+    state: [Real; 6],
 }
 
 /// The tilt integral's gain relative to `integral_gain`: roll and pitch get
@@ -97,14 +92,13 @@ impl Integral {
     pub fn new(k: &GainMatrix, ratio: Real, limit: Real, dt: Real, tilt: bool) -> Self {
         // (row, position column, velocity column) of x, y, z, ψ.
         let cols = [(0, 0, 3), (1, 1, 4), (2, 2, 5), (5, 8, 11)];
-        let mut gain_dt = [0.0; 4];
+        let mut gain_dt = [0.0; 6];
         for (g, c) in gain_dt.iter_mut().zip(cols) {
             *g = relative_gain(k, c, ratio, dt);
         }
         // Roll and pitch: the attitude rows.
-        let mut tilt_gain_dt = [0.0; 2];
         if tilt {
-            for (g, c) in tilt_gain_dt.iter_mut().zip([(3, 6, 9), (4, 7, 10)]) {
+            for (g, c) in gain_dt.iter_mut().skip(4).zip([(3, 6, 9), (4, 7, 10)]) {
                 *g = relative_gain(k, c, ratio * TILT_INTEGRAL_SCALE, dt);
             }
         }
@@ -112,41 +106,20 @@ impl Integral {
             gain_dt,
             limit,
             on: limit > 0.0 && gain_dt.iter().any(|g| *g > 0.0),
-            state: [0.0; 4],
-            tilt_gain_dt,
-            tilt_on: limit > 0.0 && tilt_gain_dt.iter().any(|g| *g > 0.0),
-            tilt_state: [0.0; 2],
+            state: [0.0; 6],
         }
     }
 
     /// True when the tilt integral acts.
-    pub fn tilt_on(&self) -> bool {
-        self.tilt_on
+    #[cfg(test)]
+    fn tilt_on(&self) -> bool {
+        self.on && self.gain_dt.iter().skip(4).any(|g| *g > 0.0)
     }
 
-    /// `(a_φ, a_θ)`, rad/s², added to `ν2`.
+    /// `(a_φ, a_θ)`, rad/s², added to `ν2` (zero without the tilt integral).
     pub fn tilt(&self) -> [Real; 2] {
-        self.tilt_state
-    }
-
-    /// Integrate one step of the roll and pitch errors (rad) unless that
-    /// axis is saturated in the direction the step would push
-    /// (`saturation.roll_pitch_b`, demanded − delivered, N m, Σ_B).
-    pub fn update_tilt(&mut self, e: [Real; 2], saturation: &Saturation) {
-        if !self.tilt_on {
-            return;
-        }
-        for ((a, g), (ei, s)) in self
-            .tilt_state
-            .iter_mut()
-            .zip(self.tilt_gain_dt.iter())
-            .zip(e.iter().zip(saturation.roll_pitch_b.iter()))
-        {
-            let da = -g * ei;
-            if s * da <= 0.0 {
-                *a = math::clamp(*a + da, -self.limit, self.limit);
-            }
-        }
+        let [.., roll, pitch] = self.state;
+        [roll, pitch]
     }
 
     /// True when the integral acts.
@@ -156,28 +129,32 @@ impl Integral {
 
     /// `a` of `x, y, z` (m/s², NED) and of `ψ` (rad/s²).
     pub fn contribution(&self) -> (Vec3, Real) {
-        let [x, y, z, yaw] = self.state;
+        let [x, y, z, yaw, ..] = self.state;
         (Vec3::new(x, y, z), yaw)
     }
 
     /// The state `(a_x, a_y, a_z, a_ψ)`.
     pub fn state(&self) -> [Real; 4] {
-        self.state
+        let [x, y, z, yaw, ..] = self.state;
+        [x, y, z, yaw]
     }
 
     /// Forget the state.
     pub fn reset(&mut self) {
-        self.state = [0.0; 4];
-        self.tilt_state = [0.0; 2];
+        self.state = [0.0; 6];
     }
 
-    /// Integrate one step of the errors `e_p` (m, NED) and `e_ψ` (rad)
-    /// unless the step's limits say otherwise (module docs).
-    pub fn update(&mut self, e_p: &Vec3, e_yaw: Real, lim: &StepLimits) {
+    /// Integrate one step of the errors `e_p` (m, NED), `e_ψ` and
+    /// `e_tilt = (e_φ, e_θ)` (rad) unless the step's limits say otherwise
+    /// (module docs; roll and pitch freeze while that axis is saturated in
+    /// the direction the step would push: `saturation.roll_pitch_b`,
+    /// demanded − delivered, N m, Σ_B).
+    pub fn update(&mut self, e_p: &Vec3, e_yaw: Real, e_tilt: [Real; 2], lim: &StepLimits) {
         if !self.on {
             return;
         }
-        let e = [e_p.x, e_p.y, e_p.z, e_yaw];
+        let [e_roll, e_pitch] = e_tilt;
+        let e = [e_p.x, e_p.y, e_p.z, e_yaw, e_roll, e_pitch];
         let sat = &lim.saturation;
         let tilt = lim.status.has(ControlStatus::TILT_LIMITED);
         let floor = lim.status.has(ControlStatus::THRUST_FLOOR);
@@ -198,7 +175,8 @@ impl Integral {
                     (tilt && -da * fi > 0.0) || (roll_pitch && math::abs(*a + da) > math::abs(*a))
                 }
                 2 => (floor && da > 0.0) || (sat.thrust * -da > 0.0),
-                _ => sat.yaw * da > 0.0,
+                3 => sat.yaw * da > 0.0,
+                _ => sat.roll_pitch_b.get(i - 4).is_some_and(|s| s * da > 0.0),
             };
             if !frozen {
                 *a = math::clamp(*a + da, -self.limit, self.limit);
@@ -239,7 +217,7 @@ mod tests {
         let mut it = Integral::new(&pd_gains(), 0.2, 5.0, dt, false);
         assert!(it.on());
         for _ in 0..10 {
-            it.update(&Vec3::new(0.01, -0.02, 0.03), 0.1, &free());
+            it.update(&Vec3::new(0.01, -0.02, 0.03), 0.1, [0.0; 2], &free());
         }
         let want = |kp: Real, kd: Real, e: Real| -0.2 * kp * kd * e * dt * 10.0;
         let s = it.state();
@@ -247,7 +225,7 @@ mod tests {
         assert!((s[2] - want(20.0, 5.0, 0.03)).abs() < crate::tol::scaled(1e-15));
         assert!((s[3] - want(300.0, 30.0, 0.1)).abs() < crate::tol::scaled(1e-14));
         for _ in 0..100_000 {
-            it.update(&Vec3::new(1.0, 1.0, 1.0), 1.0, &free());
+            it.update(&Vec3::new(1.0, 1.0, 1.0), 1.0, [0.0; 2], &free());
         }
         assert_eq!(it.state(), [-5.0; 4]);
         assert!(!Integral::new(&pd_gains(), 0.0, 0.5, dt, true).on());
@@ -266,8 +244,8 @@ mod tests {
         assert!(!off.tilt_on() && on.tilt_on());
         for _ in 0..10 {
             for it in [&mut off, &mut on] {
-                it.update(&Vec3::new(0.01, -0.02, 0.03), 0.1, &free());
-                it.update_tilt([0.02, -0.01], &Saturation::default());
+                it.update(&Vec3::new(0.01, -0.02, 0.03), 0.1, [0.0; 2], &free());
+                it.update(&Vec3::zeros(), 0.0, [0.02, -0.01], &free());
             }
         }
         assert_eq!(off.tilt(), [0.0; 2]);
@@ -277,7 +255,7 @@ mod tests {
         assert!((a - want(0.02)).abs() < crate::tol::scaled(1e-14), "{a}");
         assert!((b - want(-0.01)).abs() < crate::tol::scaled(1e-14), "{b}");
         for _ in 0..100_000 {
-            on.update_tilt([1.0, -1.0], &Saturation::default());
+            on.update(&Vec3::zeros(), 0.0, [1.0, -1.0], &free());
         }
         assert_eq!(on.tilt(), [-5.0, 5.0]);
         on.reset();
@@ -293,16 +271,19 @@ mod tests {
         let mut it = Integral::new(&pd_gains(), 0.2, 1.0, 1e-3, true);
         // Roll short by a positive torque (demanded − delivered > 0): a
         // negative error makes a_φ grow positive: frozen; pitch free.
-        let sat = Saturation {
-            roll_pitch_b: [0.5, 0.0],
-            ..Saturation::default()
+        let sat = StepLimits {
+            saturation: Saturation {
+                roll_pitch_b: [0.5, 0.0],
+                ..Saturation::default()
+            },
+            ..free()
         };
-        it.update_tilt([-0.1, -0.1], &sat);
+        it.update(&Vec3::zeros(), 0.0, [-0.1, -0.1], &sat);
         let [a, b] = it.tilt();
         assert_eq!(a, 0.0);
         assert!(b > 0.0);
         // ... but back out of it, roll integrates.
-        it.update_tilt([0.1, 0.0], &sat);
+        it.update(&Vec3::zeros(), 0.0, [0.1, 0.0], &sat);
         assert!(it.tilt()[0] < 0.0);
     }
 
@@ -315,35 +296,35 @@ mod tests {
         // downward acceleration, less thrust): frozen by the thrust floor.
         let mut lim = free();
         lim.status = ControlStatus(ControlStatus::THRUST_FLOOR);
-        it.update(&Vec3::new(0.0, 0.0, -0.1), 0.0, &lim);
+        it.update(&Vec3::new(0.0, 0.0, -0.1), 0.0, [0.0; 2], &lim);
         assert_eq!(it.state()[2], 0.0);
         // ... but not the other way.
-        it.update(&Vec3::new(0.0, 0.0, 0.1), 0.0, &lim);
+        it.update(&Vec3::new(0.0, 0.0, 0.1), 0.0, [0.0; 2], &lim);
         assert!(it.state()[2] < 0.0);
         it.reset();
         // Thrust saturated high (deficit > 0): more thrust (a_z < 0) frozen.
         let mut lim = free();
         lim.saturation.thrust = 3.0;
-        it.update(&Vec3::new(0.0, 0.0, 0.1), 0.0, &lim);
+        it.update(&Vec3::new(0.0, 0.0, 0.1), 0.0, [0.0; 2], &lim);
         assert_eq!(it.state()[2], 0.0);
         // Tilt limit with f_x > 0: e_x > 0 makes a_x < 0 and f_x larger.
         let mut lim = free();
         lim.status = ControlStatus(ControlStatus::TILT_LIMITED);
         lim.f.x = 10.0;
-        it.update(&Vec3::new(0.1, 0.1, 0.0), 0.0, &lim);
+        it.update(&Vec3::new(0.1, 0.1, 0.0), 0.0, [0.0; 2], &lim);
         let s = it.state();
         assert_eq!(s[0], 0.0);
         assert!(s[1] < 0.0, "y has no horizontal force: free");
         // Yaw saturated with a positive deficit: a_ψ > 0 frozen.
         let mut lim = free();
         lim.saturation.yaw = 0.1;
-        it.update(&Vec3::zeros(), -0.1, &lim);
+        it.update(&Vec3::zeros(), -0.1, [0.0; 2], &lim);
         assert_eq!(it.state()[3], 0.0);
         // A bounded position error: no position axis integrates, yaw does.
         it.reset();
         let mut lim = free();
         lim.position_bounded = true;
-        it.update(&Vec3::new(0.5, -0.5, 0.5), 0.1, &lim);
+        it.update(&Vec3::new(0.5, -0.5, 0.5), 0.1, [0.0; 2], &lim);
         let s = it.state();
         assert_eq!(&s[..3], &[0.0; 3]);
         assert!(s[3] < 0.0);

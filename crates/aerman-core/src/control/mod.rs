@@ -521,14 +521,9 @@ impl Controller {
         let e_att = attitude_error(&m.euler, &desired.euler);
         let x = error_state(&e_p, &e_v, &e_att, &(euler_rate - desired.rate));
         let mut nu2 = attitude::nu2(&self.k, &x, &desired.accel);
-        if self.integral.on() {
-            nu2.z += a_int_yaw;
-        }
-        if self.integral.tilt_on() {
-            let [a_roll, a_pitch] = self.integral.tilt();
-            nu2.x += a_roll;
-            nu2.y += a_pitch;
-        }
+        // Zero while the integrals are off (their states never leave zero).
+        let [a_roll, a_pitch] = self.integral.tilt();
+        nu2 += Vec3::new(a_roll, a_pitch, a_int_yaw);
         let t_dot = trig
             .euler_rate_matrix_dot(&euler_rate)
             .unwrap_or(Mat3::zeros());
@@ -564,8 +559,8 @@ impl Controller {
             saturation,
             position_bounded: e_p_bounded,
         };
-        self.integral.update(&e_p, e_att.z, &limits);
-        self.integral.update_tilt([e_att.x, e_att.y], &saturation);
+        self.integral
+            .update(&e_p, e_att.z, [e_att.x, e_att.y], &limits);
         self.last = ControlOutput {
             rotor_speeds: speeds.into(),
             delivered_speeds: speeds.into(),
