@@ -9,44 +9,21 @@
 //! Prints one `key=value` line as `step_loop` does (median and minimum ns
 //! per call over the batches, the controller's size, a checksum).
 
-use aerman_benches::{sequence, setpoint, Arm};
-use aerman_core_f32::control::{Controller, ControllerConfig, GainMatrix, Setpoint};
+use aerman_benches::{sequence, Arm};
+use aerman_core_f32::control::{Controller, ControllerConfig, Setpoint};
 use aerman_core_f32::estimator::Measurement;
-use aerman_core_f32::{fixtures, Vec3};
+use aerman_core_f32::fixtures;
 use std::hint::black_box;
 use std::process::ExitCode;
 use std::time::Instant;
 
-fn v3(v: &aerman_core::Vec3) -> Vec3 {
-    Vec3::new(v.x as f32, v.y as f32, v.z as f32)
+mod ac {
+    pub use aerman_core_f32::*;
 }
 
-/// The f64 fixture measurement rounded to f32.
-fn to_f32(m: &aerman_core::estimator::Measurement) -> Measurement {
-    Measurement {
-        position_n: v3(&m.position_n),
-        velocity_n: v3(&m.velocity_n),
-        euler: v3(&m.euler),
-        omega_b: v3(&m.omega_b),
-        q: m.q.map(|x| x as f32),
-        qd: m.qd.map(|x| x as f32),
-        qdd: m.qdd.map(|a| a.map(|x| x as f32)),
-        specific_force_b: m.specific_force_b.as_ref().map(v3),
-        rotor_speeds: m.rotor_speeds.map(|a| a.map(|x| x as f32)),
-    }
-}
-
-/// `aerman_benches::pd_gains` in f32.
-fn pd_gains() -> GainMatrix {
-    let (kp, kd, kpa, kda) = (4.0, 4.0, 100.0, 20.0);
-    GainMatrix::from_fn(|r, c| match (r, c) {
-        (r, c) if r < 3 && c == r => -kp,
-        (r, c) if r < 3 && c == r + 3 => -kd,
-        (r, c) if r >= 3 && c == r + 3 => -kpa,
-        (r, c) if r >= 3 && c == r + 6 => -kda,
-        _ => 0.0,
-    })
-}
+#[path = "common/scalar.rs"]
+mod scalar;
+use scalar::{convert, pd_gains, setpoint};
 
 #[inline(never)]
 fn run_steps(c: &mut Controller, seq: &[Measurement], sp: &Setpoint, steps: usize) -> f64 {
@@ -91,13 +68,8 @@ fn main() -> ExitCode {
     let Ok(model64) = model64 else {
         return ExitCode::FAILURE;
     };
-    let seq: Vec<Measurement> = sequence(&model64, 1000).iter().map(to_f32).collect();
-    let sp64 = setpoint();
-    let sp = Setpoint {
-        position_n: v3(&sp64.position_n),
-        yaw: sp64.yaw as f32,
-        ..Setpoint::default()
-    };
+    let seq: Vec<Measurement> = sequence(&model64, 1000).iter().map(convert).collect();
+    let sp = setpoint();
     let mut c = match Controller::new(&model, &pd_gains(), ControllerConfig::default()) {
         Ok(c) => c,
         Err(e) => {

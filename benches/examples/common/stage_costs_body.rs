@@ -4,7 +4,7 @@
 
 use super::ac::allocation::{Allocator, Wrench, MAX_ROTORS};
 use super::ac::arm::ArmKinematics;
-use super::ac::control::{Controller, ControllerConfig, GainMatrix, Setpoint};
+use super::ac::control::{Controller, ControllerConfig};
 use super::ac::disturbance::{BodyMotion, Disturbance, TauForm};
 use super::ac::dynamics::model_accelerations;
 use super::ac::estimator::{DisturbanceEstimator, EstimatorNoise, Measurement};
@@ -17,45 +17,9 @@ use aerman_benches::{sequence, Arm};
 use std::hint::black_box;
 use std::process::ExitCode;
 
-/// `aerman_benches::pd_gains` in this build's scalar.
-fn pd_gains() -> GainMatrix {
-    let (kp, kd, kpa, kda) = (4.0, 4.0, 100.0, 20.0);
-    GainMatrix::from_fn(|r, c| match (r, c) {
-        (r, c) if r < 3 && c == r => -kp,
-        (r, c) if r < 3 && c == r + 3 => -kd,
-        (r, c) if r >= 3 && c == r + 3 => -kpa,
-        (r, c) if r >= 3 && c == r + 6 => -kda,
-        _ => 0.0,
-    })
-}
-
-/// `aerman_benches::setpoint`: hold 1 m up at yaw 0.1 rad.
-fn setpoint() -> Setpoint {
-    Setpoint {
-        position_n: Vec3::new(0.0, 0.0, -1.0),
-        yaw: 0.1,
-        ..Setpoint::default()
-    }
-}
-
-fn v3(v: &aerman_core::Vec3) -> Vec3 {
-    Vec3::new(v.x as Real, v.y as Real, v.z as Real)
-}
-
-/// A fixture measurement (f64) in this build's scalar.
-fn convert(m: &aerman_core::estimator::Measurement) -> Measurement {
-    Measurement {
-        position_n: v3(&m.position_n),
-        velocity_n: v3(&m.velocity_n),
-        euler: v3(&m.euler),
-        omega_b: v3(&m.omega_b),
-        q: m.q.map(|x| x as Real),
-        qd: m.qd.map(|x| x as Real),
-        qdd: m.qdd.map(|a| a.map(|x| x as Real)),
-        specific_force_b: m.specific_force_b.as_ref().map(v3),
-        rotor_speeds: m.rotor_speeds.map(|a| a.map(|x| x as Real)),
-    }
-}
+#[path = "scalar.rs"]
+mod scalar;
+use scalar::{convert, pd_gains, setpoint};
 
 #[inline(never)]
 fn stage_kinematics_inertia(

@@ -160,6 +160,18 @@ fn switch(v: u32, default: bool) -> bool {
     }
 }
 
+/// A C quantity with a model default: 0 = `default`, negative = 0 (none),
+/// else as given (the core refuses a NaN or a value out of its range).
+fn or_default(v: Real, default: Real) -> Real {
+    if v == 0.0 {
+        default
+    } else if v < 0.0 {
+        0.0
+    } else {
+        v
+    }
+}
+
 /// The core controller for C parameters, gains and options; the core
 /// validates all three.
 pub fn controller_from_params(
@@ -183,15 +195,10 @@ pub fn controller_from_params(
         accel_tau: c.accel_tau,
         reject_unmodelled: switch(c.reject_unmodelled, model_default.reject_unmodelled),
         tilt_integral: switch(c.tilt_integral, model_default.tilt_integral),
-        // 0: the model's default, negative: none, else as given (the core
-        // refuses a NaN or more than 1).
-        unmodelled_torque_fraction: if c.unmodelled_torque_fraction == 0.0 {
-            model_default.unmodelled_torque_fraction
-        } else if c.unmodelled_torque_fraction < 0.0 {
-            0.0
-        } else {
-            c.unmodelled_torque_fraction
-        },
+        unmodelled_torque_fraction: or_default(
+            c.unmodelled_torque_fraction,
+            model_default.unmodelled_torque_fraction,
+        ),
         delay_steps: c.delay_steps,
         max_position_error: c.max_position_error,
         integral_gain: c.integral_gain,
@@ -203,15 +210,7 @@ pub fn controller_from_params(
             2 => true,
             _ => false,
         },
-        // 0: the model's default, negative: off, else as given (a NaN is
-        // refused by the core).
-        rotor_lead_tau: if c.rotor_lead_tau == 0.0 {
-            model_default.rotor_lead_tau
-        } else if c.rotor_lead_tau < 0.0 {
-            0.0
-        } else {
-            c.rotor_lead_tau
-        },
+        rotor_lead_tau: or_default(c.rotor_lead_tau, model_default.rotor_lead_tau),
         ..model_default
     };
     // The payload options count only with `identify_payload` (a config
