@@ -7,16 +7,10 @@ use crate::ac::control::{GainMatrix, Setpoint};
 use crate::ac::estimator::Measurement;
 use crate::ac::{Real, Vec3};
 
-/// `aerman_benches::pd_gains` in this build's scalar.
+/// `aerman_benches::pd_gains` in this build's scalar (every gain exact in
+/// f32).
 pub fn pd_gains() -> GainMatrix {
-    let (kp, kd, kpa, kda) = (4.0, 4.0, 100.0, 20.0);
-    GainMatrix::from_fn(|r, c| match (r, c) {
-        (r, c) if r < 3 && c == r => -kp,
-        (r, c) if r < 3 && c == r + 3 => -kd,
-        (r, c) if r >= 3 && c == r + 3 => -kpa,
-        (r, c) if r >= 3 && c == r + 6 => -kda,
-        _ => 0.0,
-    })
+    aerman_benches::pd_gains().map(|x| x as Real)
 }
 
 /// `aerman_benches::setpoint`: hold 1 m up at yaw 0.1 rad.
@@ -28,6 +22,7 @@ pub fn setpoint() -> Setpoint {
     }
 }
 
+/// An f64 vector in this build's scalar.
 pub fn v3(v: &aerman_core::Vec3) -> Vec3 {
     Vec3::new(v.x as Real, v.y as Real, v.z as Real)
 }
