@@ -248,7 +248,7 @@ fn init_refuses_bad_parameters() {
     );
 
     type Case = (fn(&mut AermanConfig), ConfigOption, ErrorKind);
-    let cases: [Case; 11] = [
+    let cases: [Case; 14] = [
         (|c| c.dt = 0.0, ConfigOption::Dt, ErrorKind::BadRange),
         (|c| c.dt = f64::NAN, ConfigOption::Dt, ErrorKind::NonFinite),
         (
@@ -295,6 +295,21 @@ fn init_refuses_bad_parameters() {
             |c| c.noise.bias_linear = f64::NAN,
             ConfigOption::NoiseBiasLinear,
             ErrorKind::NonFinite,
+        ),
+        (
+            |c| c.integral_gain = 1.0,
+            ConfigOption::IntegralGain,
+            ErrorKind::BadRange,
+        ),
+        (
+            |c| c.rotor_lead_tau = f64::NAN,
+            ConfigOption::RotorLeadTau,
+            ErrorKind::NonFinite,
+        ),
+        (
+            |c| c.unmodelled_torque_fraction = 1.5,
+            ConfigOption::UnmodelledTorqueFraction,
+            ErrorKind::BadRange,
         ),
     ];
     for (f, option, kind) in cases {
@@ -546,28 +561,8 @@ fn rotor_dynamics_and_integral_fields() {
     c.integral_gain = 0.0;
     c.integral_limit = 0.0;
     assert_eq!(try_init(&p0, &g0, &c).0, AermanCode::Ok);
-    c.integral_gain = 1.0;
-    let (code, err, _) = try_init(&p0, &g0, &c);
-    assert_eq!(code, AermanCode::InvalidConfig);
-    assert_eq!(
-        (err.option, err.kind),
-        (
-            ConfigOption::IntegralGain as i32,
-            ErrorKind::BadRange as i32
-        )
-    );
-    // A non-finite lead is the core's refusal, named.
-    let mut c = c0;
-    c.rotor_lead_tau = f64::NAN;
-    let (code, err, _) = try_init(&p0, &g0, &c);
-    assert_eq!(code, AermanCode::InvalidConfig);
-    assert_eq!(
-        (err.option, err.kind),
-        (
-            ConfigOption::RotorLeadTau as i32,
-            ErrorKind::NonFinite as i32
-        )
-    );
+    // An integral gain of 1, a NaN lead and more than all of the observer's
+    // torque are the core's refusals, named: `init_refuses_bad_parameters`.
 }
 
 /// `reject_unmodelled`, `tilt_integral` and `unmodelled_torque_fraction`
@@ -621,18 +616,6 @@ fn observer_and_tilt_integral_map_to_the_core_options() {
             );
         }
     }
-    // More than all of the torque is the core's refusal, named.
-    let mut c = c_default_config();
-    c.unmodelled_torque_fraction = 1.5;
-    let (code, err, _) = try_init(&params(&model), &gains(&pd_gains()), &c);
-    assert_eq!(code, AermanCode::InvalidConfig);
-    assert_eq!(
-        (err.option, err.kind),
-        (
-            ConfigOption::UnmodelledTorqueFraction as i32,
-            ErrorKind::BadRange as i32
-        )
-    );
 }
 
 /// `skip_angular_acceleration` is the core's
