@@ -200,23 +200,28 @@ impl ControllerConfig {
         if self.delay_steps as usize > MAX_DELAY_STEPS {
             return bad(ConfigOption::DelaySteps, ErrorKind::BadRange);
         }
-        for (option, v, hi) in [
-            (ConfigOption::IntegralGain, self.integral_gain, 1.0),
-            (ConfigOption::IntegralLimit, self.integral_limit, Real::MAX),
+        // In [0, hi), or [0, hi] where `hi` itself is allowed.
+        for (option, v, hi, hi_allowed) in [
+            (ConfigOption::IntegralGain, self.integral_gain, 1.0, false),
+            (
+                ConfigOption::IntegralLimit,
+                self.integral_limit,
+                Real::MAX,
+                false,
+            ),
+            (
+                ConfigOption::UnmodelledTorqueFraction,
+                self.unmodelled_torque_fraction,
+                1.0,
+                true,
+            ),
         ] {
             if !v.is_finite() {
                 return bad(option, ErrorKind::NonFinite);
             }
-            if !(0.0..hi).contains(&v) {
+            if !(v >= 0.0 && (v < hi || (hi_allowed && v == hi))) {
                 return bad(option, ErrorKind::BadRange);
             }
-        }
-        let f = self.unmodelled_torque_fraction;
-        if !f.is_finite() {
-            return bad(ConfigOption::UnmodelledTorqueFraction, ErrorKind::NonFinite);
-        }
-        if !(0.0..=1.0).contains(&f) {
-            return bad(ConfigOption::UnmodelledTorqueFraction, ErrorKind::BadRange);
         }
         self.payload.validate()?;
         self.payload_limits.validate()?;
