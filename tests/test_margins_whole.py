@@ -18,12 +18,16 @@ from aerman import _core
 from aerman.experiments import reality as R
 from aerman.synthesis.wholeloop import (
     TILT,
-    TILT_INTEGRAL_SCALE,
     controller_whole_loop,
     tilt_loop,
     tilt_parameters,
     whole_loop_margins,
 )
+
+#: The tilt integral's factor, written from docs/derivations.md#tilt-integral
+#: (``k_I = 2 · integral_gain · k_p k_d`` of the attitude rows), not read from
+#: the code under test.
+TILT_INTEGRAL_SCALE = 2.0
 
 PAPER = Path(__file__).resolve().parents[1] / "examples" / "paper_hexarm.toml"
 DT = 1e-3
@@ -89,6 +93,7 @@ def test_whole_loop_margins_agree_with_scipy_signal_sweep(lagged: Any) -> None:
     model, gains, opts = lagged
     assert opts["whole_inertia"] is True and opts["rotor_time_constant_effective"] == 0.02
     assert opts["tilt_integral"] is True and opts["integral_gain"] == 0.2
+    assert opts["tilt_integral_ratio"] == TILT_INTEGRAL_SCALE * 0.2
     td, ta = opts["derivative_tau"], opts["accel_tau"]
     K = np.asarray(gains.K)
     ratio = TILT_INTEGRAL_SCALE * opts["integral_gain"]

@@ -45,7 +45,6 @@ __all__ = [
     "INPUT_LIMIT",
     "MAX_LINKS",
     "MAX_ROTORS",
-    "TILT_INTEGRAL_SCALE",
     "Controller",
     "DisturbanceEstimator",
     "Estimate",
@@ -69,9 +68,6 @@ __all__ = [
 MAX_LINKS: Final[int]
 MAX_ROTORS: Final[int]
 INPUT_LIMIT: Final[float]
-#: Roll and pitch integrate with ``k_I = TILT_INTEGRAL_SCALE · integral_gain · k_p k_d``
-#: of their attitude rows when ``tilt_integral`` is on (docs/derivations.md#tilt-integral).
-TILT_INTEGRAL_SCALE: Final[float]
 
 class ModelError(Exception):
     """A model file or model parameter was refused."""

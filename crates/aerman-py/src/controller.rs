@@ -316,7 +316,9 @@ impl PyController {
     /// accel_tau (s), reject_unmodelled, unmodelled_torque_fraction,
     /// delay_steps, max_position_error (m),
     /// integral_gain, integral_limit (m/s²), tilt_integral (integral action
-    /// on roll and pitch, docs/derivations.md#tilt-integral), identify_payload,
+    /// on roll and pitch, docs/derivations.md#tilt-integral),
+    /// tilt_integral_ratio (its gain relative to the attitude rows' k_p k_d,
+    /// 0 when it does not act), identify_payload,
     /// compensate_angular_acceleration, whole_inertia (eq28 multiplies ν2
     /// by the whole vehicle's inertia, docs/derivations.md#whole-inertia),
     /// rotor_lead_tau (s, 0 = off) and rotor_time_constant_effective (s:
@@ -339,6 +341,7 @@ impl PyController {
         o.set_item("integral_gain", c.integral_gain)?;
         o.set_item("integral_limit", c.integral_limit)?;
         o.set_item("tilt_integral", c.tilt_integral)?;
+        o.set_item("tilt_integral_ratio", c.tilt_integral_ratio())?;
         o.set_item("identify_payload", c.identify_payload)?;
         o.set_item(
             "compensate_angular_acceleration",

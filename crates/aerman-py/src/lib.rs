@@ -446,10 +446,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(allocation::rotor_geometry, m)?)?;
     m.add_function(wrap_pyfunction!(allocation::effectiveness, m)?)?;
     m.add("MAX_ROTORS", aerman_core::allocation::MAX_ROTORS)?;
-    m.add(
-        "TILT_INTEGRAL_SCALE",
-        aerman_core::control::integral::TILT_INTEGRAL_SCALE,
-    )?;
     m.add_function(wrap_pyfunction!(allocation::rotation_zyx, m)?)?;
     Ok(())
 }

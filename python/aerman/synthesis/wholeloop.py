@@ -23,8 +23,8 @@ the way the core runs it, linearised at hover with the arm still at ``q``
   ``ReferenceFilters``), and ``u = k_a (φ − φ_d) + k_da (φ̇ − φ̇_d) + φ̈_d + a_φ``;
 - the tilt integral (``options["tilt_integral"]``, the core's
   ``control/integral.rs``, docs/derivations.md#tilt-integral): a state
-  ``ȧ_φ = −k_I (φ − φ_d)`` with ``k_I = TILT_INTEGRAL_SCALE ·
-  integral_gain · k_a k_da`` of the attitude row (both negative in K: k_I >
+  ``ȧ_φ = −k_I (φ − φ_d)`` with ``k_I = ratio · k_a k_da`` of the attitude
+  row, ``ratio`` the core's ``tilt_integral_ratio`` option (both negative in K: k_I >
   0), added to ``u``; continuous here, the core's forward Euler step
   ``a ← a − k_I dt e`` (used in the next step's ν2) differs by a fraction
   of a sample; its clamp ``integral_limit`` and its freeze on saturation
@@ -56,18 +56,12 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .. import _core
 from .margins import Margins, loop_margins
 
 if TYPE_CHECKING:
     from ..model import Model
 
 FloatArray = NDArray[np.float64]
-
-#: The core's ``TILT_INTEGRAL_SCALE`` (``control/integral.rs``): roll and
-#: pitch integrate with ``k_I = TILT_INTEGRAL_SCALE · integral_gain · k_p k_d``
-#: of their attitude rows (docs/derivations.md#tilt-integral).
-TILT_INTEGRAL_SCALE = float(_core.TILT_INTEGRAL_SCALE)
 
 #: Tilt axis → (row of ν1, its position and velocity columns, the attitude
 #: row and its angle and rate columns, inertia index, sign of the lateral axis).
@@ -90,7 +84,7 @@ def tilt_loop(
     ν (rad/s²), ``u = K ξ``.  ``pd``, ``attitude``: the (k_p, k_d) of K
     (negative, eq30 sign); ``lever`` h (m), ``authority`` b, the time
     constants in s (> 0); ``integral``: the tilt integral's gain relative to
-    ``k_a k_da`` (``TILT_INTEGRAL_SCALE · integral_gain``; 0 = none: the six
+    ``k_a k_da`` (the core's ``tilt_integral_ratio``; 0 = none: the six
     states alone; like the core, no integral without a positive PD pair)."""
     kp, kd = pd
     ka, kda = attitude
@@ -238,20 +232,18 @@ def controller_tilt(model: Model, K: Any, **options: Any) -> dict[str, Any]:
     ``whole_inertia`` (the authority rule), ``tau_effective`` (s, the
     lag the delivered rotor speeds follow the allocated ones with),
     ``rotor_lead_tau`` (s, 0 = no lead) and ``tilt_integral`` (the tilt
-    integral's gain relative to ``k_a k_da``: ``TILT_INTEGRAL_SCALE ·
-    integral_gain`` when the option is on and ``integral_limit`` > 0, as the
-    core's ``Integral::new``; else 0)."""
+    integral's gain relative to ``k_a k_da``, the core's
+    ``tilt_integral_ratio``: 0 when it does not act)."""
     from .. import _core
 
     opts = _core.Controller(model, np.asarray(K, dtype=float), **options).options
-    tilt = bool(opts["tilt_integral"]) and float(opts["integral_limit"]) > 0.0
     return {
         "derivative_tau": float(opts["derivative_tau"]),
         "accel_tau": float(opts["accel_tau"]),
         "whole_inertia": bool(opts["whole_inertia"]),
         "tau_effective": float(opts["rotor_time_constant_effective"]),
         "rotor_lead_tau": float(opts["rotor_lead_tau"]),
-        "tilt_integral": TILT_INTEGRAL_SCALE * float(opts["integral_gain"]) if tilt else 0.0,
+        "tilt_integral": float(opts["tilt_integral_ratio"]),
     }
 
 

@@ -1,6 +1,7 @@
 //! The options of the controller ([`ControllerConfig`]) and their one
 //! validation.
 
+use super::integral::TILT_INTEGRAL_SCALE;
 use super::MAX_DELAY_STEPS;
 use crate::disturbance::TauForm;
 use crate::error::{ConfigError, ConfigOption, ErrorKind};
@@ -155,6 +156,19 @@ impl ControllerConfig {
         }
     }
 
+    /// The tilt integral's gain relative to `k_p k_d` of the attitude rows
+    /// ([`super::integral`], `docs/derivations.md#tilt-integral`):
+    /// `TILT_INTEGRAL_SCALE · integral_gain` when `tilt_integral` is on and
+    /// `integral_limit` > 0, else 0 (no tilt integral). The one rule the
+    /// controller and the whole tilt loop's margins take.
+    pub fn tilt_integral_ratio(&self) -> Real {
+        if self.tilt_integral && self.integral_limit > 0.0 {
+            TILT_INTEGRAL_SCALE * self.integral_gain
+        } else {
+            0.0
+        }
+    }
+
     /// True when eq28 multiplies `ν2` by the whole vehicle's inertia `I_C`
     /// (without the `ω̇_b` terms), false for the UAV's `I_b`: the one rule
     /// (`docs/derivations.md#whole-inertia`).
@@ -295,6 +309,31 @@ mod tests {
         let fast = lagged(0.02).map(|m| ControllerConfig::for_model(&m));
         assert_eq!(fast.map(|c| c.rotor_lead_tau), Some(0.0));
         assert_eq!(fast.map(|c| c.tilt_integral), Some(true));
+    }
+
+    /// The tilt integral acts with `2 · integral_gain` of the attitude rows'
+    /// `k_p k_d` (docs/derivations.md#tilt-integral) only when it is on and
+    /// the integrals have a limit.
+    #[test]
+    fn the_tilt_integral_ratio_follows_its_switch_and_the_limit() {
+        let on = ControllerConfig {
+            tilt_integral: true,
+            ..ControllerConfig::default()
+        };
+        assert_eq!(on.tilt_integral_ratio(), 2.0 * on.integral_gain);
+        assert_eq!(ControllerConfig::default().tilt_integral_ratio(), 0.0);
+        for c in [
+            ControllerConfig {
+                integral_limit: 0.0,
+                ..on
+            },
+            ControllerConfig {
+                integral_gain: 0.0,
+                ..on
+            },
+        ] {
+            assert_eq!(c.tilt_integral_ratio(), 0.0);
+        }
     }
 
     #[test]

@@ -88,8 +88,9 @@ fn relative_gain(k: &GainMatrix, (r, p, v): (usize, usize, usize), ratio: Real, 
 impl Integral {
     /// For the gain `K`, the relative gain and limit of
     /// `ControllerConfig::integral_gain`/`integral_limit`, the step `dt`
-    /// and `ControllerConfig::tilt_integral`.
-    pub fn new(k: &GainMatrix, ratio: Real, limit: Real, dt: Real, tilt: bool) -> Self {
+    /// and the roll and pitch rows' relative gain
+    /// `ControllerConfig::tilt_integral_ratio` (0 = no tilt integral).
+    pub fn new(k: &GainMatrix, ratio: Real, limit: Real, dt: Real, tilt_ratio: Real) -> Self {
         // (row, position column, velocity column) of x, y, z, ψ.
         let cols = [(0, 0, 3), (1, 1, 4), (2, 2, 5), (5, 8, 11)];
         let mut gain_dt = [0.0; 6];
@@ -97,9 +98,9 @@ impl Integral {
             *g = relative_gain(k, c, ratio, dt);
         }
         // Roll and pitch: the attitude rows.
-        if tilt {
+        if tilt_ratio > 0.0 {
             for (g, c) in gain_dt.iter_mut().skip(4).zip([(3, 6, 9), (4, 7, 10)]) {
-                *g = relative_gain(k, c, ratio * TILT_INTEGRAL_SCALE, dt);
+                *g = relative_gain(k, c, tilt_ratio, dt);
             }
         }
         Self {
@@ -214,7 +215,7 @@ mod tests {
     #[test]
     fn integrates_and_clamps() {
         let dt = 1e-3;
-        let mut it = Integral::new(&pd_gains(), 0.2, 5.0, dt, false);
+        let mut it = Integral::new(&pd_gains(), 0.2, 5.0, dt, 0.0);
         assert!(it.on());
         for _ in 0..10 {
             it.update(&Vec3::new(0.01, -0.02, 0.03), 0.1, [0.0; 2], &free());
@@ -228,8 +229,8 @@ mod tests {
             it.update(&Vec3::new(1.0, 1.0, 1.0), 1.0, [0.0; 2], &free());
         }
         assert_eq!(it.state(), [-5.0; 4]);
-        assert!(!Integral::new(&pd_gains(), 0.0, 0.5, dt, true).on());
-        assert!(!Integral::new(&pd_gains(), 0.2, 0.0, dt, true).on());
+        assert!(!Integral::new(&pd_gains(), 0.0, 0.5, dt, 0.0).on());
+        assert!(!Integral::new(&pd_gains(), 0.2, 0.0, dt, TILT_INTEGRAL_SCALE * 0.2).on());
     }
 
     /// The tilt integral: roll and pitch integrate `−k_I e` with
@@ -239,8 +240,8 @@ mod tests {
     #[test]
     fn tilt_integrates_and_clamps() {
         let dt = 1e-3;
-        let mut off = Integral::new(&pd_gains(), 0.2, 5.0, dt, false);
-        let mut on = Integral::new(&pd_gains(), 0.2, 5.0, dt, true);
+        let mut off = Integral::new(&pd_gains(), 0.2, 5.0, dt, 0.0);
+        let mut on = Integral::new(&pd_gains(), 0.2, 5.0, dt, TILT_INTEGRAL_SCALE * 0.2);
         assert!(!off.tilt_on() && on.tilt_on());
         for _ in 0..10 {
             for it in [&mut off, &mut on] {
@@ -260,15 +261,13 @@ mod tests {
         assert_eq!(on.tilt(), [-5.0, 5.0]);
         on.reset();
         assert_eq!(on.tilt(), [0.0; 2]);
-        // No integral at all: no tilt integral either.
-        assert!(!Integral::new(&pd_gains(), 0.0, 5.0, dt, true).tilt_on());
     }
 
     /// A saturated roll (pitch) freezes that axis in the direction that
     /// would ask for more of the torque not delivered, and only that axis.
     #[test]
     fn tilt_freezes_only_into_a_saturation() {
-        let mut it = Integral::new(&pd_gains(), 0.2, 1.0, 1e-3, true);
+        let mut it = Integral::new(&pd_gains(), 0.2, 1.0, 1e-3, TILT_INTEGRAL_SCALE * 0.2);
         // Roll short by a positive torque (demanded − delivered > 0): a
         // negative error makes a_φ grow positive: frozen; pitch free.
         let sat = StepLimits {
@@ -291,7 +290,7 @@ mod tests {
     /// pushes further into it.
     #[test]
     fn conditional_integration() {
-        let mut it = Integral::new(&pd_gains(), 0.2, 1.0, 1e-3, false);
+        let mut it = Integral::new(&pd_gains(), 0.2, 1.0, 1e-3, 0.0);
         // Vehicle above the set point (e_z < 0): a_z grows positive (more
         // downward acceleration, less thrust): frozen by the thrust floor.
         let mut lim = free();

@@ -287,7 +287,7 @@ impl Controller {
                 cfg.integral_gain,
                 cfg.integral_limit,
                 cfg.dt,
-                cfg.tilt_integral,
+                cfg.tilt_integral_ratio(),
             ),
             rotors: RotorCommands::new(model.rotors(), cfg.dt, cfg.rotor_lead_tau, hover_speeds),
             last: ControlOutput::default(),
